@@ -1,0 +1,686 @@
+/*
+ * One SLIP apex-to-apex stride integrated with DOP853, written the way
+ * scipy.integrate._ivp.rk.DOP853 does it, as a native-code baseline for the
+ * locomotor stride benchmark (bench/baselines.py builds and runs it).
+ *
+ * The algorithm follows the benchmark spec, which the numba engine of
+ * locomotor follows too:
+ *   - steps, error norm and step-size control of scipy's DOP853;
+ *   - scipy's select_initial_step (order 7, t_bound = +inf) on entering
+ *     every phase, with a fresh f (no FSAL reuse across an event);
+ *   - after every accepted step [t0, t1] the thresholds are sampled on the
+ *     dense output at theta = j/N_SAMPLES, j = 1..N_SAMPLES; the first
+ *     subinterval with a (half-open) crossing is refined by scipy's brentq
+ *     algorithm on g(dense(t)); the event state is dense(t*).
+ *
+ * Sums run over the stages in increasing order, one state component at a
+ * time, as a plain reading of the numpy expressions in rk.py does; products
+ * with the zero entries of the tableau are skipped (they add exact zeros).
+ *
+ * The DOP853 coefficients are those of scipy's dop853_coefficients.py
+ * (Hairer, Norsett & Wanner; BSD licence), with the same decimal literals,
+ * so the doubles are identical.
+ *
+ * Build:  cc -O3 -march=native -o slip_dop853 slip_dop853.c -lm
+ *         GCC fuses a*b + c into FMAs under -march=native, which moves the
+ *         apex in the last bits (~1e-13, not the step count); add
+ *         -ffp-contract=off for the spec's unfused arithmetic bit for bit.
+ * Run:    ./slip_dop853 [repetitions [y0 vx0]]
+ * Output: "key value ..." lines (see main).
+ */
+#define _POSIX_C_SOURCE 199309L
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+
+#define N_STATES 4
+#define N_STAGES 12           /* DOP853 stages; stage 12 is the FSAL f(t1, y1) */
+#define N_STAGES_EXTENDED 16  /* + 3 extra stages for the dense output */
+#define INTERPOLATOR_POWER 7
+#define N_SAMPLES 4           /* threshold samples per accepted step */
+#define N_THRESHOLDS 2        /* per phase: the phase's own event, then "fell" */
+
+/* Fully unrolled kernel loops turn the tests for zero tableau entries into
+ * compile-time constants, so the skipped products cost nothing (about 1.5x
+ * faster than rolled loops with GCC 12). */
+#define UNROLL _Pragma("GCC unroll 16")
+
+/* ---- SLIP parameters of the benchmark --------------------------------- */
+#define MASS 80.0
+#define LEG_REST_LENGTH 1.0
+#define LEG_STIFFNESS 20000.0
+#define GRAVITY 9.81
+#define TOUCHDOWN_ANGLE_DEG 68.0
+#define PI 3.141592653589793238462643383279502884
+#define RTOL 1e-10
+#define ATOL 1e-10
+
+/* ---- DOP853 step control (scipy rk.py) -------------------------------- */
+#define SAFETY 0.9
+#define MIN_FACTOR 0.2
+#define MAX_FACTOR 10.0
+#define ERROR_ESTIMATOR_ORDER 7
+#define ERROR_EXPONENT (-1.0 / (ERROR_ESTIMATOR_ORDER + 1))
+
+/* ---- event refinement (spec) ------------------------------------------ */
+#define BRENT_XTOL_FACTOR 1e-12  /* xtol = 1e-12 * (1 + |t0|) */
+#define BRENT_RTOL (4.0 * 2.220446049250313e-16)
+#define BRENT_MAXITER 100
+
+/* ---- DOP853 tableau (scipy dop853_coefficients.py) -------------------- */
+/* The stage nodes C are not needed: the SLIP flows are autonomous. */
+static const double A[N_STAGES_EXTENDED][N_STAGES_EXTENDED] = {
+    [1] = {[0] = 5.26001519587677318785587544488e-2},
+    [2] = {[0] = 1.97250569845378994544595329183e-2,
+           [1] = 5.91751709536136983633785987549e-2},
+    [3] = {[0] = 2.95875854768068491816892993775e-2,
+           [2] = 8.87627564304205475450678981324e-2},
+    [4] = {[0] = 2.41365134159266685502369798665e-1,
+           [2] = -8.84549479328286085344864962717e-1,
+           [3] = 9.24834003261792003115737966543e-1},
+    [5] = {[0] = 3.7037037037037037037037037037e-2,
+           [3] = 1.70828608729473871279604482173e-1,
+           [4] = 1.25467687566822425016691814123e-1},
+    [6] = {[0] = 3.7109375e-2,
+           [3] = 1.70252211019544039314978060272e-1,
+           [4] = 6.02165389804559606850219397283e-2,
+           [5] = -1.7578125e-2},
+    [7] = {[0] = 3.70920001185047927108779319836e-2,
+           [3] = 1.70383925712239993810214054705e-1,
+           [4] = 1.07262030446373284651809199168e-1,
+           [5] = -1.53194377486244017527936158236e-2,
+           [6] = 8.27378916381402288758473766002e-3},
+    [8] = {[0] = 6.24110958716075717114429577812e-1,
+           [3] = -3.36089262944694129406857109825,
+           [4] = -8.68219346841726006818189891453e-1,
+           [5] = 2.75920996994467083049415600797e1,
+           [6] = 2.01540675504778934086186788979e1,
+           [7] = -4.34898841810699588477366255144e1},
+    [9] = {[0] = 4.77662536438264365890433908527e-1,
+           [3] = -2.48811461997166764192642586468,
+           [4] = -5.90290826836842996371446475743e-1,
+           [5] = 2.12300514481811942347288949897e1,
+           [6] = 1.52792336328824235832596922938e1,
+           [7] = -3.32882109689848629194453265587e1,
+           [8] = -2.03312017085086261358222928593e-2},
+    [10] = {[0] = -9.3714243008598732571704021658e-1,
+            [3] = 5.18637242884406370830023853209,
+            [4] = 1.09143734899672957818500254654,
+            [5] = -8.14978701074692612513997267357,
+            [6] = -1.85200656599969598641566180701e1,
+            [7] = 2.27394870993505042818970056734e1,
+            [8] = 2.49360555267965238987089396762,
+            [9] = -3.0467644718982195003823669022},
+    [11] = {[0] = 2.27331014751653820792359768449,
+            [3] = -1.05344954667372501984066689879e1,
+            [4] = -2.00087205822486249909675718444,
+            [5] = -1.79589318631187989172765950534e1,
+            [6] = 2.79488845294199600508499808837e1,
+            [7] = -2.85899827713502369474065508674,
+            [8] = -8.87285693353062954433549289258,
+            [9] = 1.23605671757943030647266201528e1,
+            [10] = 6.43392746015763530355970484046e-1},
+    /* row 12 is B, the weights of the 8th-order solution */
+    [12] = {[0] = 5.42937341165687622380535766363e-2,
+            [5] = 4.45031289275240888144113950566,
+            [6] = 1.89151789931450038304281599044,
+            [7] = -5.8012039600105847814672114227,
+            [8] = 3.1116436695781989440891606237e-1,
+            [9] = -1.52160949662516078556178806805e-1,
+            [10] = 2.01365400804030348374776537501e-1,
+            [11] = 4.47106157277725905176885569043e-2},
+    [13] = {[0] = 5.61675022830479523392909219681e-2,
+            [6] = 2.53500210216624811088794765333e-1,
+            [7] = -2.46239037470802489917441475441e-1,
+            [8] = -1.24191423263816360469010140626e-1,
+            [9] = 1.5329179827876569731206322685e-1,
+            [10] = 8.20105229563468988491666602057e-3,
+            [11] = 7.56789766054569976138603589584e-3,
+            [12] = -8.298e-3},
+    [14] = {[0] = 3.18346481635021405060768473261e-2,
+            [5] = 2.83009096723667755288322961402e-2,
+            [6] = 5.35419883074385676223797384372e-2,
+            [7] = -5.49237485713909884646569340306e-2,
+            [10] = -1.08347328697249322858509316994e-4,
+            [11] = 3.82571090835658412954920192323e-4,
+            [12] = -3.40465008687404560802977114492e-4,
+            [13] = 1.41312443674632500278074618366e-1},
+    [15] = {[0] = -4.28896301583791923408573538692e-1,
+            [5] = -4.69762141536116384314449447206,
+            [6] = 7.68342119606259904184240953878,
+            [7] = 4.06898981839711007970213554331,
+            [8] = 3.56727187455281109270669543021e-1,
+            [12] = -1.39902416515901462129418009734e-3,
+            [13] = 2.9475147891527723389556272149,
+            [14] = -9.15095847217987001081870187138},
+};
+#define B (A[N_STAGES])
+
+/* E3 = B - (3rd-order weights), as scipy builds it: same subtractions. */
+static const double E3[N_STAGES + 1] = {
+    5.42937341165687622380535766363e-2 - 0.244094488188976377952755905512,
+    0.0, 0.0, 0.0, 0.0,
+    4.45031289275240888144113950566,
+    1.89151789931450038304281599044,
+    -5.8012039600105847814672114227,
+    3.1116436695781989440891606237e-1 - 0.733846688281611857341361741547,
+    -1.52160949662516078556178806805e-1,
+    2.01365400804030348374776537501e-1,
+    4.47106157277725905176885569043e-2 - 0.220588235294117647058823529412e-1,
+    0.0};
+
+static const double E5[N_STAGES + 1] = {
+    0.1312004499419488073250102996e-1,
+    0.0, 0.0, 0.0, 0.0,
+    -0.1225156446376204440720569753e+1,
+    -0.4957589496572501915214079952,
+    0.1664377182454986536961530415e+1,
+    -0.3503288487499736816886487290,
+    0.3341791187130174790297318841,
+    0.8192320648511571246570742613e-1,
+    -0.2235530786388629525884427845e-1,
+    0.0};
+
+/* Rows 3..6 of the dense-output polynomial; rows 0..2 come from y, f. */
+static const double D[INTERPOLATOR_POWER - 3][N_STAGES_EXTENDED] = {
+    {[0] = -0.84289382761090128651353491142e+1,
+     [5] = 0.56671495351937776962531783590,
+     [6] = -0.30689499459498916912797304727e+1,
+     [7] = 0.23846676565120698287728149680e+1,
+     [8] = 0.21170345824450282767155149946e+1,
+     [9] = -0.87139158377797299206789907490,
+     [10] = 0.22404374302607882758541771650e+1,
+     [11] = 0.63157877876946881815570249290,
+     [12] = -0.88990336451333310820698117400e-1,
+     [13] = 0.18148505520854727256656404962e+2,
+     [14] = -0.91946323924783554000451984436e+1,
+     [15] = -0.44360363875948939664310572000e+1},
+    {[0] = 0.10427508642579134603413151009e+2,
+     [5] = 0.24228349177525818288430175319e+3,
+     [6] = 0.16520045171727028198505394887e+3,
+     [7] = -0.37454675472269020279518312152e+3,
+     [8] = -0.22113666853125306036270938578e+2,
+     [9] = 0.77334326684722638389603898808e+1,
+     [10] = -0.30674084731089398182061213626e+2,
+     [11] = -0.93321305264302278729567221706e+1,
+     [12] = 0.15697238121770843886131091075e+2,
+     [13] = -0.31139403219565177677282850411e+2,
+     [14] = -0.93529243588444783865713862664e+1,
+     [15] = 0.35816841486394083752465898540e+2},
+    {[0] = 0.19985053242002433820987653617e+2,
+     [5] = -0.38703730874935176555105901742e+3,
+     [6] = -0.18917813819516756882830838328e+3,
+     [7] = 0.52780815920542364900561016686e+3,
+     [8] = -0.11573902539959630126141871134e+2,
+     [9] = 0.68812326946963000169666922661e+1,
+     [10] = -0.10006050966910838403183860980e+1,
+     [11] = 0.77771377980534432092869265740,
+     [12] = -0.27782057523535084065932004339e+1,
+     [13] = -0.60196695231264120758267380846e+2,
+     [14] = 0.84320405506677161018159903784e+2,
+     [15] = 0.11992291136182789328035130030e+2},
+    {[0] = -0.25693933462703749003312586129e+2,
+     [5] = -0.15418974869023643374053993627e+3,
+     [6] = -0.23152937917604549567536039109e+3,
+     [7] = 0.35763911791061412378285349910e+3,
+     [8] = 0.93405324183624310003907691704e+2,
+     [9] = -0.37458323136451633156875139351e+2,
+     [10] = 0.10409964950896230045147246184e+3,
+     [11] = 0.29840293426660503123344363579e+2,
+     [12] = -0.43533456590011143754432175058e+2,
+     [13] = 0.96324553959188282948394950600e+2,
+     [14] = -0.39177261675615439165231486172e+2,
+     [15] = -0.14972683625798562581422125276e+3},
+};
+
+/* ---- the SLIP model ---------------------------------------------------- */
+enum phase { DESCENT, STANCE, ASCENT };
+enum { STATE_X, STATE_Y, STATE_VX, STATE_VY };
+
+typedef struct {
+    double foot_x;          /* foot position on the ground during stance */
+    double sin_touchdown;   /* sin/cos of the touchdown angle, computed once */
+    double cos_touchdown;
+} slip_context;
+
+static void slip_rhs(enum phase phase, const slip_context *ctx,
+                     const double *s, double *ds)
+{
+    ds[STATE_X] = s[STATE_VX];
+    ds[STATE_Y] = s[STATE_VY];
+    if (phase == STANCE) {
+        double dx = s[STATE_X] - ctx->foot_x;
+        double leg_length = sqrt(dx * dx + s[STATE_Y] * s[STATE_Y]);
+        double spring_force = LEG_STIFFNESS * (LEG_REST_LENGTH - leg_length);
+        ds[STATE_VX] = spring_force / MASS * dx / leg_length;
+        ds[STATE_VY] = spring_force / MASS * s[STATE_Y] / leg_length - GRAVITY;
+    } else {
+        ds[STATE_VX] = 0.0;
+        ds[STATE_VY] = -GRAVITY;
+    }
+}
+
+/* Threshold 0 is the phase's own event, threshold 1 the terminal "fell"
+ * (the body reaches the ground); both have their crossing direction here. */
+static const int threshold_direction[3][N_THRESHOLDS] = {
+    [DESCENT] = {-1, -1},  /* touchdown, fell */
+    [STANCE] = {+1, -1},   /* liftoff, fell */
+    [ASCENT] = {-1, -1},   /* apex, fell */
+};
+
+static double slip_threshold(enum phase phase, int which,
+                             const slip_context *ctx, const double *s)
+{
+    if (which == 1)
+        return s[STATE_Y];
+    switch (phase) {
+    case DESCENT:
+        return s[STATE_Y] - LEG_REST_LENGTH * ctx->sin_touchdown;
+    case STANCE: {
+        double dx = s[STATE_X] - ctx->foot_x;
+        return sqrt(dx * dx + s[STATE_Y] * s[STATE_Y]) - LEG_REST_LENGTH;
+    }
+    default:
+        return s[STATE_VY];
+    }
+}
+
+/* ---- DOP853 (scipy rk.py) ---------------------------------------------- */
+
+/* scipy common.norm: RMS norm */
+static double rms_norm(const double *v)
+{
+    double sum = 0.0;
+    for (int i = 0; i < N_STATES; i++)
+        sum += v[i] * v[i];
+    return sqrt(sum) / sqrt((double)N_STATES);
+}
+
+/* scipy common.select_initial_step with t_bound = +inf, max_step = inf,
+ * direction = +1, order = 7. */
+static double select_initial_step(enum phase phase, const slip_context *ctx,
+                                  const double *y0, const double *f0)
+{
+    double scale[N_STATES], tmp[N_STATES], y1[N_STATES], f1[N_STATES];
+    for (int i = 0; i < N_STATES; i++)
+        scale[i] = ATOL + fabs(y0[i]) * RTOL;
+    for (int i = 0; i < N_STATES; i++)
+        tmp[i] = y0[i] / scale[i];
+    double d0 = rms_norm(tmp);
+    for (int i = 0; i < N_STATES; i++)
+        tmp[i] = f0[i] / scale[i];
+    double d1 = rms_norm(tmp);
+    double h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
+    /* h0 = min(h0, interval_length) is a no-op for an infinite interval */
+    for (int i = 0; i < N_STATES; i++)
+        y1[i] = y0[i] + h0 * f0[i];
+    slip_rhs(phase, ctx, y1, f1);
+    for (int i = 0; i < N_STATES; i++)
+        tmp[i] = (f1[i] - f0[i]) / scale[i];
+    double d2 = rms_norm(tmp) / h0;
+    double h1;
+    if (d1 <= 1e-15 && d2 <= 1e-15)
+        h1 = fmax(1e-6, h0 * 1e-3);
+    else
+        h1 = pow(0.01 / fmax(d1, d2), 1.0 / (ERROR_ESTIMATOR_ORDER + 1));
+    return fmin(100 * h0, h1);
+}
+
+/* y + (sum_j K[j] * coef[j]) * h over j < n_stages, as scipy's
+ * y + np.dot(K[:s].T, a[:s]) * h (zero coefficients skipped) */
+static void stage_state(const double *y, double h, const double *coef,
+                        int n_stages, double K[][N_STATES], double *out)
+{
+    UNROLL for (int i = 0; i < N_STATES; i++) {
+        double sum = 0.0;
+        UNROLL for (int j = 0; j < n_stages; j++)
+            if (coef[j] != 0.0)
+                sum += K[j][i] * coef[j];
+        out[i] = y[i] + sum * h;
+    }
+}
+
+/* scipy DOP853._estimate_error_norm; K holds the 13 stages incl. FSAL */
+static double error_norm(double K[][N_STATES], double h, const double *scale)
+{
+    double err5_sq = 0.0, err3_sq = 0.0;
+    UNROLL for (int i = 0; i < N_STATES; i++) {
+        double e5 = 0.0, e3 = 0.0;
+        UNROLL for (int j = 0; j < N_STAGES + 1; j++) {
+            if (E5[j] != 0.0)
+                e5 += K[j][i] * E5[j];
+            if (E3[j] != 0.0)
+                e3 += K[j][i] * E3[j];
+        }
+        e5 /= scale[i];
+        e3 /= scale[i];
+        err5_sq += e5 * e5;
+        err3_sq += e3 * e3;
+    }
+    if (err5_sq == 0.0 && err3_sq == 0.0)
+        return 0.0;
+    /* scipy squares np.linalg.norm, i.e. sqrt(sum)^2, not the sum itself */
+    double err5_norm_2 = sqrt(err5_sq) * sqrt(err5_sq);
+    double err3_norm_2 = sqrt(err3_sq) * sqrt(err3_sq);
+    double denom = err5_norm_2 + 0.01 * err3_norm_2;
+    return fabs(h) * err5_norm_2 / sqrt(denom * N_STATES);
+}
+
+typedef struct {
+    double t_old, h;
+    double y_old[N_STATES];
+    double F[INTERPOLATOR_POWER][N_STATES];
+} dense_output;
+
+/* scipy Dop853DenseOutput._call_impl at x = (t - t_old) / h */
+static void dense_eval(const dense_output *dense, double x, double *out)
+{
+    UNROLL for (int i = 0; i < N_STATES; i++) {
+        double v = 0.0;
+        UNROLL for (int k = 0; k < INTERPOLATOR_POWER; k++) {
+            v += dense->F[INTERPOLATOR_POWER - 1 - k][i];
+            v *= (k % 2 == 0) ? x : 1.0 - x;
+        }
+        out[i] = v + dense->y_old[i];
+    }
+}
+
+typedef struct {
+    enum phase phase;
+    const slip_context *ctx;
+    const dense_output *dense;
+    int which;
+} threshold_on_dense;
+
+static double threshold_at_time(const threshold_on_dense *g, double t)
+{
+    double s[N_STATES];
+    dense_eval(g->dense, (t - g->dense->t_old) / g->dense->h, s);
+    return slip_threshold(g->phase, g->which, g->ctx, s);
+}
+
+/* scipy optimize/Zeros/brentq.c.  The values at the bracket ends are the
+ * samples already taken, so the bracket is the one the crossing test saw
+ * (scipy's brentq would evaluate them again). */
+static double brentq_threshold(const threshold_on_dense *g, double xa,
+                               double xb, double fa, double fb, double xtol)
+{
+    double xpre = xa, xcur = xb, fpre = fa, fcur = fb;
+    double xblk = 0.0, fblk = 0.0, spre = 0.0, scur = 0.0;
+    if (fpre == 0.0)
+        return xpre;
+    if (fcur == 0.0)
+        return xcur;
+    for (int i = 0; i < BRENT_MAXITER; i++) {
+        if (fpre != 0.0 && fcur != 0.0 && (signbit(fpre) != signbit(fcur))) {
+            xblk = xpre;
+            fblk = fpre;
+            spre = scur = xcur - xpre;
+        }
+        if (fabs(fblk) < fabs(fcur)) {
+            xpre = xcur; xcur = xblk; xblk = xpre;
+            fpre = fcur; fcur = fblk; fblk = fpre;
+        }
+        double delta = (xtol + BRENT_RTOL * fabs(xcur)) / 2;
+        double sbis = (xblk - xcur) / 2;
+        if (fcur == 0.0 || fabs(sbis) < delta)
+            return xcur;
+        if (fabs(spre) > delta && fabs(fcur) < fabs(fpre)) {
+            double stry;
+            if (xpre == xblk) {
+                stry = -fcur * (xcur - xpre) / (fcur - fpre);  /* secant */
+            } else {  /* inverse quadratic */
+                double dpre = (fpre - fcur) / (xpre - xcur);
+                double dblk = (fblk - fcur) / (xblk - xcur);
+                stry = -fcur * (fblk * dblk - fpre * dpre) /
+                       (dblk * dpre * (fblk - fpre));
+            }
+            if (2 * fabs(stry) < fmin(fabs(spre), 3 * fabs(sbis) - delta)) {
+                spre = scur;
+                scur = stry;
+            } else {
+                spre = sbis;
+                scur = sbis;
+            }
+        } else {
+            spre = sbis;
+            scur = sbis;
+        }
+        xpre = xcur;
+        fpre = fcur;
+        if (fabs(scur) > delta)
+            xcur += scur;
+        else
+            xcur += (sbis > 0 ? delta : -delta);
+        fcur = threshold_at_time(g, xcur);
+    }
+    return xcur;  /* not converged in BRENT_MAXITER: keep the last estimate */
+}
+
+static int crossed(int direction, double g_before, double g_after)
+{
+    if (direction < 0)
+        return g_before > 0.0 && g_after <= 0.0;
+    return g_before < 0.0 && g_after >= 0.0;
+}
+
+typedef struct {
+    int accepted_steps, rejected_steps, rhs_evaluations;
+} stride_stats;
+
+/* Integrate one phase from (t, s) until one of its thresholds crosses.
+ * On return t and s hold the event time and state; the return value is the
+ * index of the threshold that fired, or -1 if the step size collapsed. */
+static int integrate_phase(enum phase phase, const slip_context *ctx,
+                           double *t_io, double *s_io, stride_stats *stats)
+{
+    double K[N_STAGES_EXTENDED][N_STATES];
+    double t = *t_io, y[N_STATES], f[N_STATES];
+    double y_new[N_STATES], stage[N_STATES], scale[N_STATES];
+    double g_before[N_THRESHOLDS], g_sample[N_THRESHOLDS];
+    dense_output dense;
+
+    for (int i = 0; i < N_STATES; i++)
+        y[i] = s_io[i];
+    slip_rhs(phase, ctx, y, f);
+    stats->rhs_evaluations++;
+    double h_abs = select_initial_step(phase, ctx, y, f);
+    stats->rhs_evaluations++;
+    for (int e = 0; e < N_THRESHOLDS; e++)
+        g_before[e] = slip_threshold(phase, e, ctx, y);
+
+    for (;;) {
+        /* ---- one accepted step (scipy RungeKutta._step_impl) ---- */
+        double min_step = 10 * fabs(nextafter(t, INFINITY) - t);
+        if (h_abs < min_step)
+            h_abs = min_step;
+        int step_rejected = 0;
+        double h, t_new;
+        for (;;) {
+            if (h_abs < min_step)
+                return -1;
+            t_new = t + h_abs;
+            h = t_new - t;  /* the step actually taken, as scipy recomputes it */
+            h_abs = fabs(h);
+
+            for (int i = 0; i < N_STATES; i++)
+                K[0][i] = f[i];
+            UNROLL for (int s = 1; s < N_STAGES; s++) {
+                stage_state(y, h, A[s], s, K, stage);
+                slip_rhs(phase, ctx, stage, K[s]);
+            }
+            UNROLL for (int i = 0; i < N_STATES; i++) {
+                double sum = 0.0;
+                UNROLL for (int j = 0; j < N_STAGES; j++)
+                    if (B[j] != 0.0)
+                        sum += K[j][i] * B[j];
+                y_new[i] = y[i] + h * sum;
+            }
+            slip_rhs(phase, ctx, y_new, K[N_STAGES]);  /* FSAL */
+            stats->rhs_evaluations += N_STAGES;
+
+            for (int i = 0; i < N_STATES; i++)
+                scale[i] = ATOL + fmax(fabs(y[i]), fabs(y_new[i])) * RTOL;
+            double err = error_norm(K, h, scale);
+            if (err < 1.0) {
+                double factor = err == 0.0
+                    ? MAX_FACTOR
+                    : fmin(MAX_FACTOR, SAFETY * pow(err, ERROR_EXPONENT));
+                if (step_rejected)
+                    factor = fmin(1.0, factor);
+                h_abs *= factor;
+                break;
+            }
+            h_abs *= fmax(MIN_FACTOR, SAFETY * pow(err, ERROR_EXPONENT));
+            step_rejected = 1;
+            stats->rejected_steps++;
+        }
+        stats->accepted_steps++;
+
+        /* ---- dense output (scipy DOP853._dense_output_impl) ---- */
+        UNROLL for (int s = N_STAGES + 1; s < N_STAGES_EXTENDED; s++) {
+            stage_state(y, h, A[s], s, K, stage);
+            slip_rhs(phase, ctx, stage, K[s]);
+        }
+        stats->rhs_evaluations += N_STAGES_EXTENDED - N_STAGES - 1;
+        dense.t_old = t;
+        dense.h = h;
+        UNROLL for (int i = 0; i < N_STATES; i++) {
+            double f_old = K[0][i], f_new = K[N_STAGES][i];
+            double delta_y = y_new[i] - y[i];
+            dense.y_old[i] = y[i];
+            dense.F[0][i] = delta_y;
+            dense.F[1][i] = h * f_old - delta_y;
+            dense.F[2][i] = 2 * delta_y - h * (f_new + f_old);
+            UNROLL for (int r = 0; r < INTERPOLATOR_POWER - 3; r++) {
+                double sum = 0.0;
+                UNROLL for (int j = 0; j < N_STAGES_EXTENDED; j++)
+                    if (D[r][j] != 0.0)
+                        sum += D[r][j] * K[j][i];
+                dense.F[3 + r][i] = h * sum;
+            }
+        }
+
+        /* ---- events: sample, then refine the first crossing ---- */
+        for (int j = 1; j <= N_SAMPLES; j++) {
+            double theta = (double)j / N_SAMPLES;
+            double sample[N_STATES];
+            dense_eval(&dense, theta, sample);
+            int fired = -1;
+            double t_fired = 0.0;
+            for (int e = 0; e < N_THRESHOLDS; e++) {
+                g_sample[e] = slip_threshold(phase, e, ctx, sample);
+                if (!crossed(threshold_direction[phase][e], g_before[e],
+                             g_sample[e]))
+                    continue;
+                threshold_on_dense g = {phase, ctx, &dense, e};
+                double t_a = t + (double)(j - 1) / N_SAMPLES * h;
+                double t_b = t + theta * h;
+                double t_root = brentq_threshold(
+                    &g, t_a, t_b, g_before[e], g_sample[e],
+                    BRENT_XTOL_FACTOR * (1.0 + fabs(t)));
+                /* several in one subinterval: the earliest root wins */
+                if (fired < 0 || t_root < t_fired) {
+                    fired = e;
+                    t_fired = t_root;
+                }
+            }
+            if (fired >= 0) {
+                dense_eval(&dense, (t_fired - t) / h, s_io);
+                *t_io = t_fired;
+                return fired;
+            }
+            for (int e = 0; e < N_THRESHOLDS; e++)
+                g_before[e] = g_sample[e];
+        }
+
+        t = t_new;
+        for (int i = 0; i < N_STATES; i++) {
+            y[i] = y_new[i];
+            f[i] = K[N_STAGES][i];
+        }
+    }
+}
+
+static double slip_stride_stats(double y0, double vx0, double *out4,
+                                stride_stats *stats)
+{
+    const double touchdown_angle = TOUCHDOWN_ANGLE_DEG * (PI / 180.0);
+    slip_context ctx = {0.0, sin(touchdown_angle), cos(touchdown_angle)};
+    double t = 0.0;
+    double s[N_STATES] = {0.0, y0, vx0, 0.0};
+
+    if (integrate_phase(DESCENT, &ctx, &t, s, stats) != 0)
+        goto failed;
+    ctx.foot_x = s[STATE_X] + LEG_REST_LENGTH * ctx.cos_touchdown;
+    if (integrate_phase(STANCE, &ctx, &t, s, stats) != 0)
+        goto failed;
+    if (integrate_phase(ASCENT, &ctx, &t, s, stats) != 0)
+        goto failed;
+    for (int i = 0; i < N_STATES; i++)
+        out4[i] = s[i];
+    return t;
+
+failed:  /* fell, or the step size collapsed: no next apex */
+    for (int i = 0; i < N_STATES; i++)
+        out4[i] = NAN;
+    return NAN;
+}
+
+/* One SLIP stride from the apex (x = 0, y0, vx0, vy = 0) to the next apex.
+ * Writes the apex state (x, y, vx, vy) to out4 and the number of accepted
+ * DOP853 steps (all three phases) to *nsteps; returns the stride duration,
+ * or NaN (and NaN state) if the body fell or the step size collapsed. */
+double slip_stride(double y0, double vx0, double *out4, int *nsteps)
+{
+    stride_stats stats = {0, 0, 0};
+    double duration = slip_stride_stats(y0, vx0, out4, &stats);
+    *nsteps = stats.accepted_steps;
+    return duration;
+}
+
+static double seconds_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+int main(int argc, char **argv)
+{
+    long repetitions = argc > 1 ? atol(argv[1]) : 10000;
+    double y0 = argc > 3 ? atof(argv[2]) : 1.0;
+    double vx0 = argc > 3 ? atof(argv[3]) : 5.0;
+    const int n_repeats = 7;  /* best of: the least disturbed run */
+    if (repetitions < 1)
+        repetitions = 1;
+
+    /* volatile input and sink keep the compiler from hoisting the stride
+     * out of the timing loop */
+    volatile double y0_in = y0, sink = 0.0;
+    double apex[N_STATES];
+    int nsteps = 0;
+    double best = INFINITY;
+    for (int r = 0; r < n_repeats; r++) {
+        double start = seconds_now();
+        for (long i = 0; i < repetitions; i++) {
+            sink = sink + slip_stride(y0_in, vx0, apex, &nsteps);
+        }
+        double elapsed = seconds_now() - start;
+        if (elapsed < best)
+            best = elapsed;
+    }
+
+    stride_stats stats = {0, 0, 0};
+    double duration = slip_stride_stats(y0, vx0, apex, &stats);
+    printf("us_per_stride %.6f\n", best / repetitions * 1e6);
+    printf("repetitions %ld\n", repetitions);
+    printf("apex_state %.17g %.17g %.17g %.17g\n", apex[0], apex[1], apex[2],
+           apex[3]);
+    printf("stride_time %.17g\n", duration);
+    printf("steps %d\n", stats.accepted_steps);
+    printf("rejected_steps %d\n", stats.rejected_steps);
+    printf("rhs_evaluations %d\n", stats.rhs_evaluations);
+    return isnan(duration) ? 1 : 0;
+}

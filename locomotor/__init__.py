@@ -1,0 +1,33 @@
+"""locomotor: hybrid dynamics of legged locomotion.
+
+Layers, from the bottom: model definitions (:mod:`locomotor.model`,
+:mod:`locomotor.models`), the compiled integrators and event machinery and the
+hybrid executor (:mod:`locomotor.engine`, :func:`simulate`), return-map
+analysis (:mod:`locomotor.analysis`), and the interfaces (:mod:`locomotor.cli`,
+:mod:`locomotor.plots`).
+"""
+import warnings as _warnings
+
+from numba.core.errors import NumbaExperimentalFeatureWarning as _Exp
+
+from .analysis import (
+    Branch, FixedPointResult, Iterates, MapResult, ReturnMap, ReturnMapError, Stability,
+    continue_fixed_points, find_fixed_point, jacobian_fd, jacobian_variational,
+    locate_crossing, stability,
+)
+from .engine import SolverOptions
+from .model import Event, Mode, Model, ModelError, Param, Section
+from .models import get_model, model_names
+from .simulate import EventRecord, Outcome, Trajectory, simulate
+
+_warnings.filterwarnings("ignore", category=_Exp)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Param", "Event", "Mode", "Section", "Model", "ModelError", "get_model", "model_names",
+    "simulate", "Trajectory", "EventRecord", "Outcome", "SolverOptions",
+    "ReturnMap", "ReturnMapError", "MapResult", "Iterates", "find_fixed_point", "FixedPointResult",
+    "jacobian_fd", "jacobian_variational", "stability", "Stability",
+    "continue_fixed_points", "locate_crossing", "Branch",
+]

@@ -1,0 +1,177 @@
+"""Return (Poincare) maps on a model's sections.
+
+A :class:`ReturnMap` lifts a reduced point to a full state, runs the compiled
+engine to the next occurrence of the section's event and reduces the state
+there.  Batches of points and iterates run inside compiled code, so Newton
+steps and finite-difference Jacobians cross from Python once per batch.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from ..engine import SolverOptions, engine_for, status as st
+from ..model import Model, ModelError
+from ..models import get_model
+from ..simulate import Outcome, _section_event, resolve_options
+
+__all__ = ["ReturnMap", "MapResult", "Iterates", "ReturnMapError"]
+
+
+class ReturnMapError(RuntimeError):
+    """The map could not be evaluated at a point (the model fell, stalled...)."""
+
+    def __init__(self, z, outcome: Outcome):
+        super().__init__(f"return map undefined at z = {np.array2string(np.asarray(z), precision=12)}: {outcome}")
+        self.z = np.asarray(z)
+        self.outcome = outcome
+
+
+@dataclass(frozen=True)
+class MapResult:
+    z: np.ndarray
+    period: float
+    outcome: Outcome
+
+
+@dataclass(frozen=True)
+class Iterates:
+    """Rows of ``z`` are z_0 ... z_k (k = ``completed``); periods per return."""
+
+    z: np.ndarray
+    periods: np.ndarray
+    completed: int
+    outcome: Outcome
+
+
+def _outcome(model: Model, status: int) -> Outcome:
+    if status == st.SECTION:
+        return Outcome("completed", "returned to the section")
+    if status == st.TIME:
+        name, msg = st.SECTION_NOT_REACHED
+        return Outcome(name, msg)
+    if status == st.TERMINAL:
+        return Outcome("fell", "a terminal event fired before the section was reached")
+    name, msg = st.OUTCOMES.get(status, ("failed", f"status {status}"))
+    return Outcome(name, msg)
+
+
+class ReturnMap:
+    """The return map of ``section`` of ``model`` at fixed parameters.
+
+    ``fixed`` sets the section's own constants (e.g. the energy ``E`` of the
+    SLIP apex section); ``t_max`` bounds the time of one return.
+    """
+
+    def __init__(
+        self,
+        model: Model | str,
+        section: str | None = None,
+        params: Mapping[str, float] | None = None,
+        fixed: Mapping[str, float] | None = None,
+        *,
+        preset: str | None = None,
+        opts: SolverOptions | None = None,
+        t_max: float = 1e3,
+        **solver,
+    ):
+        self.model = get_model(model)
+        self.section = self.model.section(section)
+        self.section_index = self.model.sections.index(self.section)
+        self.p = self.model.param_vector(params, preset)
+        self.params = self.model.params_dict(self.p)
+        self.s = self.model.fixed_vector(self.section, fixed)
+        self.fixed = {q.name: float(v) for q, v in zip(self.section.fixed, self.s)}
+        self.opts = resolve_options(opts, **solver)
+        if not t_max > 0:
+            raise ModelError(f"t_max = {t_max!r} must be positive")
+        self.engine = engine_for(self.model)
+        self._sec_mode, self._sec_event = _section_event(self.model, self.section.name)
+        self.fopts, self.iopts = self.engine.option_arrays(self.opts, float(t_max))
+        self.t_max = float(t_max)
+
+    # ------------------------------------------------------------------
+    @property
+    def dim(self) -> int:
+        return self.section.dim
+
+    @property
+    def coords(self) -> tuple[str, ...]:
+        return self.section.coords
+
+    def with_params(self, **values) -> "ReturnMap":
+        """A copy at other parameter values."""
+        params = {**self.params, **values}
+        return ReturnMap(self.model, self.section.name, params, self.fixed, opts=self.opts, t_max=self.t_max)
+
+    def point(self, z: Mapping[str, float] | Sequence[float]) -> np.ndarray:
+        """A reduced point from a mapping by coordinate name or a sequence; checked."""
+        if isinstance(z, Mapping):
+            unknown = [k for k in z if k not in self.coords]
+            if unknown:
+                raise ModelError(
+                    f"unknown coordinate {unknown[0]!r} of section {self.section.name!r}; "
+                    f"coordinates: {', '.join(self.coords)}"
+                )
+            missing = [c for c in self.coords if c not in z]
+            if missing:
+                raise ModelError(f"section {self.section.name!r} needs a value for {missing[0]!r}")
+            arr = np.array([float(z[c]) for c in self.coords])
+        else:
+            arr = np.atleast_1d(np.asarray(z, dtype=np.float64)).ravel()
+            if arr.size != self.dim:
+                raise ModelError(
+                    f"section {self.section.name!r} has {self.dim} coordinates "
+                    f"({', '.join(self.coords)}), got {arr.size} values"
+                )
+        bad = np.flatnonzero(~np.isfinite(arr))
+        if bad.size:
+            raise ModelError(f"coordinate {self.coords[bad[0]]!r} must be finite, got {arr[bad[0]]}")
+        if self.section.check is not None:
+            self.section.check(dict(zip(self.coords, arr)), self.params, self.fixed)
+        return arr
+
+    def lift(self, z) -> tuple[str, np.ndarray]:
+        """The full state (and its mode) of a reduced point."""
+        z = self.point(z)
+        mode, x = self.engine.kernel.lift_state(self.engine.tables, self.section_index, z, self.p, self.s)
+        return self.model.modes[mode].name, x[: self.model.modes[mode].dim]
+
+    # ------------------------------------------------------------------
+    def step(self, z) -> MapResult:
+        """One return; never raises for a failed return (see ``outcome``)."""
+        z = self.point(z)
+        out, periods, statuses = self.batch(z[None, :])
+        return MapResult(out[0], float(periods[0]), _outcome(self.model, int(statuses[0])))
+
+    def __call__(self, z) -> np.ndarray:
+        res = self.step(z)
+        if not res.outcome.ok:
+            raise ReturnMapError(z, res.outcome)
+        return res.z
+
+    def batch(self, Z: np.ndarray):
+        """Images, periods and raw statuses at every row of Z (unchecked
+        points; failed rows are NaN): one call into compiled code."""
+        Z = np.ascontiguousarray(Z, dtype=np.float64)
+        return self.engine.kernel.return_map_batch(
+            self.engine.tables, Z, self.p, self.s, self.section_index, self._sec_mode,
+            self._sec_event, self.fopts, self.iopts,
+        )
+
+    def iterate(self, z, n: int) -> Iterates:
+        """``n`` returns from ``z`` (compiled loop); stops early on failure."""
+        if not (isinstance(n, (int, np.integer)) and n >= 0):
+            raise ModelError(f"n = {n!r} must be an integer >= 0")
+        z = self.point(z)
+        zs, periods, status, done = self.engine.kernel.return_map_iterate(
+            self.engine.tables, z, int(n), self.p, self.s, self.section_index, self._sec_mode,
+            self._sec_event, self.fopts, self.iopts,
+        )
+        outcome = Outcome("completed", f"{n} returns") if status == 0 else _outcome(self.model, int(status))
+        return Iterates(zs[: done + 1], periods[:done], int(done), outcome)
+
+    def period(self, z) -> float:
+        return self.step(z).period

@@ -1,0 +1,255 @@
+"""Fixed points, Jacobians and stability of return maps.
+
+Two independent Jacobians of a return map:
+
+* :func:`jacobian_fd`: central differences, the step chosen automatically
+  from a ladder of steps (the pair of neighbouring steps that agree best),
+  with the disagreement as the error estimate;
+* :func:`jacobian_variational`: the variational equations integrated along
+  the orbit, with a saltation matrix at every transition (the event-time
+  shift of thresholds that depend on the state, the entry state and the time
+  since entry, AKH-factored sec. 2), guard and transition-map derivatives by
+  central differences of the compiled functions.
+
+Finite differences near a touchdown singularity are limited by their step,
+not the tolerance (shared/DESIGN.md); the variational Jacobian is not.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..engine import status as st
+from ..model import ModelError
+from .returnmap import ReturnMap, ReturnMapError, _outcome
+
+__all__ = [
+    "FixedPointResult", "Stability", "find_fixed_point", "jacobian_fd",
+    "jacobian_variational", "stability", "verdict_of",
+]
+
+
+@dataclass(frozen=True)
+class FixedPointResult:
+    """``z`` with residual |R(z) - z| (max norm); ``converged`` is False
+    with a ``message`` saying why when no fixed point was found."""
+
+    z: np.ndarray
+    residual: float
+    iterations: int
+    converged: bool
+    message: str
+    period: float = math.nan
+    coords: tuple[str, ...] = ()
+
+    def as_dict(self) -> dict:
+        return dict(zip(self.coords, map(float, self.z)))
+
+
+def find_fixed_point(rmap: ReturnMap, guess, *, tol: float = 1e-11, max_iter: int = 40,
+                     fd_step: float = 1e-6) -> FixedPointResult:
+    """Newton's method on R(z) - z with a finite-difference Jacobian (one
+    compiled batch per iteration) and step halving when the residual grows.
+    """
+    z = rmap.point(guess)
+    d = rmap.dim
+    scale = np.maximum(1.0, np.abs(z))
+    last_res = math.inf
+    period = math.nan
+    for it in range(1, max_iter + 1):
+        h = fd_step * scale
+        Z = np.empty((2 * d + 1, d))
+        Z[0] = z
+        for i in range(d):
+            Z[1 + 2 * i] = z
+            Z[2 + 2 * i] = z
+            Z[1 + 2 * i, i] += h[i]
+            Z[2 + 2 * i, i] -= h[i]
+        out, periods, statuses = rmap.batch(Z)
+        if statuses[0] != st.SECTION:
+            return FixedPointResult(z, math.nan, it, False,
+                                    f"return map undefined at iterate {it}: {_outcome(rmap.model, int(statuses[0]))}",
+                                    coords=rmap.coords)
+        g0 = out[0] - z
+        res = float(np.max(np.abs(g0)))
+        period = float(periods[0])
+        if res <= tol * max(1.0, float(np.max(np.abs(z)))):
+            return FixedPointResult(z, res, it, True, "converged", period, rmap.coords)
+        if np.any(statuses[1:] != st.SECTION):
+            return FixedPointResult(z, res, it, False,
+                                    "return map undefined next to the iterate (finite-difference step)",
+                                    period, rmap.coords)
+        J = np.empty((d, d))
+        for i in range(d):
+            J[:, i] = (out[1 + 2 * i] - out[2 + 2 * i]) / (2 * h[i])
+        A = J - np.eye(d)
+        try:
+            dz = np.linalg.solve(A, -g0)
+        except np.linalg.LinAlgError:
+            return FixedPointResult(z, res, it, False,
+                                    "DR - I is singular: an eigenvalue is 1 (a family of fixed points?)",
+                                    period, rmap.coords)
+        # damped step: halve until the residual does not grow
+        lam = 1.0
+        for _ in range(30):
+            zt = z + lam * dz
+            o, _, s_ = rmap.batch(zt[None, :])
+            if s_[0] == st.SECTION and np.max(np.abs(o[0] - zt)) < max(res, last_res) * (1 + 1e-9) + 1e-300:
+                break
+            lam *= 0.5
+        else:
+            return FixedPointResult(z, res, it, False, "no step reduced the residual", period, rmap.coords)
+        z = zt
+        last_res = res
+    out, periods, statuses = rmap.batch(z[None, :])
+    res = float(np.max(np.abs(out[0] - z))) if statuses[0] == st.SECTION else math.nan
+    return FixedPointResult(z, res, max_iter, False, f"no convergence in {max_iter} iterations",
+                            float(periods[0]), rmap.coords)
+
+
+def jacobian_fd(rmap: ReturnMap, z, *, steps=None) -> tuple[np.ndarray, float]:
+    """Central-difference Jacobian with automatic step selection.
+
+    Central differences at a ladder of relative steps 10^-2 ... 10^-8; the
+    neighbouring pair that agrees best is taken (truncation error falls and
+    round-off grows along the ladder) and its disagreement is returned as the
+    error estimate (max norm).
+    """
+    z = rmap.point(z)
+    d = rmap.dim
+    steps = np.asarray(steps if steps is not None else 10.0 ** -np.arange(2, 9), dtype=float)
+    scale = np.maximum(1.0, np.abs(z))
+    Z = np.empty((len(steps) * 2 * d, d))
+    r = 0
+    for h in steps:
+        for i in range(d):
+            for sgn in (1.0, -1.0):
+                Z[r] = z
+                Z[r, i] += sgn * h * scale[i]
+                r += 1
+    out, _, statuses = rmap.batch(Z)
+    Js = np.full((len(steps), d, d), np.nan)
+    r = 0
+    for k, h in enumerate(steps):
+        for i in range(d):
+            if statuses[r] == st.SECTION and statuses[r + 1] == st.SECTION:
+                Js[k, :, i] = (out[r] - out[r + 1]) / (2 * h * scale[i])
+            r += 2
+    diffs = np.array([np.max(np.abs(Js[k] - Js[k + 1])) for k in range(len(steps) - 1)])
+    if not np.any(np.isfinite(diffs)):
+        raise ReturnMapError(z, _outcome(rmap.model, int(statuses[0])))
+    k = int(np.nanargmin(diffs))
+    return Js[k + 1], float(diffs[k])
+
+
+def jacobian_variational(rmap: ReturnMap, z) -> np.ndarray:
+    """Jacobian from the variational equations with saltation matrices."""
+    z = rmap.point(z)
+    eng, sec = rmap.engine, rmap.section_index
+    kern, T = eng.kernel, eng.tables
+    mode0, x0 = kern.lift_state(T, sec, z, rmap.p, rmap.s)
+    n0 = rmap.model.modes[mode0].dim
+    out, y = eng.simulate_variational(
+        x0[:n0], mode0, rmap.p, t_end=rmap.t_max,
+        section=(rmap._sec_mode, rmap._sec_event), crossings=1, opts=rmap.opts,
+    )
+    if out[0] != st.SECTION:
+        raise ReturnMapError(z, _outcome(rmap.model, int(out[0])))
+    n = rmap.model.modes[out[2]].dim
+    phi = y[n: n + n * n0].reshape(n, n0)
+    x_out = y[:n]
+    d = rmap.dim
+    D_lift = _stencil(lambda zz: kern.lift_state(T, sec, zz, rmap.p, rmap.s)[1][:n0], z)
+    D_red = _stencil(lambda xx: kern.reduce_state(T, sec, xx, rmap.p, rmap.s, d), x_out)
+    return D_red @ phi @ D_lift
+
+
+def _stencil(fun, x, rel=2e-4) -> np.ndarray:
+    """Jacobian of ``fun`` at ``x`` by the fourth-order central stencil (as
+    the engine's saltation derivatives: truncation and round-off both ~1e-12)."""
+    cols = []
+    for j in range(len(x)):
+        d = rel * max(1.0, abs(x[j]))
+        acc = 0.0
+        for off, w in ((1.0, 8.0), (-1.0, -8.0), (2.0, -1.0), (-2.0, 1.0)):
+            xx = x.copy()
+            xx[j] += off * d
+            acc = acc + w * np.asarray(fun(xx), dtype=float)
+        cols.append(acc / (12.0 * d))
+    return np.column_stack(cols)
+
+
+def verdict_of(eigenvalues: np.ndarray, tol: float) -> str:
+    m = float(np.max(np.abs(eigenvalues))) if len(eigenvalues) else 0.0
+    if m < 1.0 - tol:
+        return "stable"
+    if m > 1.0 + tol:
+        return "unstable"
+    return "neutral"
+
+
+@dataclass(frozen=True)
+class Stability:
+    """Linear stability of a fixed point of a return map.
+
+    ``verdict``: stable (all |lambda| < 1 - tol), unstable (some > 1 + tol) or
+    neutral.  ``characteristic_time`` = period / ln|lambda_max| (Steinkamp-
+    hopper sec. 6): the time for the worst mode to grow by e (negative: to
+    decay by e).
+    """
+
+    z: np.ndarray
+    jacobian: np.ndarray
+    eigenvalues: np.ndarray
+    det: float
+    verdict: str
+    tol: float
+    period: float
+    method: str
+    jacobian_error: float = math.nan
+    coords: tuple[str, ...] = field(default=())
+
+    @property
+    def abs_det(self) -> float:
+        return abs(self.det)
+
+    @property
+    def max_modulus(self) -> float:
+        return float(np.max(np.abs(self.eigenvalues)))
+
+    @property
+    def characteristic_time(self) -> float:
+        ln = math.log(self.max_modulus) if self.max_modulus > 0 else -math.inf
+        return self.period / ln if ln != 0 else math.inf
+
+    def as_dict(self) -> dict:
+        return {
+            "fixed_point": dict(zip(self.coords, map(float, self.z))),
+            "eigenvalues": [[float(e.real), float(e.imag)] for e in self.eigenvalues],
+            "abs_det": float(self.abs_det),
+            "det": float(self.det),
+            "verdict": self.verdict,
+            "tolerance": self.tol,
+            "period": float(self.period),
+            "characteristic_time": float(self.characteristic_time),
+            "jacobian": self.jacobian.tolist(),
+            "jacobian_method": self.method,
+            "jacobian_error": float(self.jacobian_error),
+        }
+
+
+def stability(rmap: ReturnMap, z, *, method: str = "fd", tol: float = 1e-6) -> Stability:
+    """Eigenvalues, determinant and verdict of DR at ``z`` (method ``fd``
+    or ``variational``)."""
+    z = rmap.point(z)
+    if method == "fd":
+        J, err = jacobian_fd(rmap, z)
+    elif method == "variational":
+        J, err = jacobian_variational(rmap, z), math.nan
+    else:
+        raise ModelError(f"method = {method!r}; allowed: 'fd', 'variational'")
+    eig = np.linalg.eigvals(J)
+    return Stability(z, J, eig, float(np.linalg.det(J)), verdict_of(eig, tol), tol,
+                     rmap.period(z), method, err, rmap.coords)

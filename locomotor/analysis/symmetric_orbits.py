@@ -1,0 +1,184 @@
+"""Symmetric fixed points of the AKH SLIP models by shooting from mid-stance.
+
+A period-one orbit made of pseudosymmetric stance and flight phases
+(AKH-factored sec. 3.1; AKH-clock's "symmetric fixed points") crosses the
+fixed set of S1 at mid-stance (psi = theta = zetadot = 0) and that of S2 at
+apex (theta = 0, zdot = 0).  Conversely an orbit started on Fix(S1) is
+symmetric in stance, and it is a symmetric fixed point of the return map iff
+its flight is symmetric: the pitch vanishes at apex (theta0 + thetadot0 zdot0
+= 0) and touchdown happens at T = 2 zdot0 (the time reversal of the liftoff
+state).  At fixed energy E this leaves
+
+* ``slip-akh`` (no pitch): one unknown, the mid-stance leg length zeta_b,
+  one equation h(x(2 zdot0), x_LO, 2 zdot0) = 0;
+* ``slip-pitch`` / ``rhex-slip``: two unknowns (zeta_b, thetadot_b), the
+  inner equation theta(apex) = 0 solved by secant steps in thetadot_b for
+  each zeta_b, then the touchdown equation in zeta_b.
+
+Every root is checked: the touchdown found by running the flight chart must
+be the first one (tau = 2 zdot0) and satisfy the event's ``when``; only
+then it is returned.  The chart runs use :mod:`locomotor.analysis.reference`
+(or another runner with the same ``run_chart``).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from ..model import Model, ModelError
+from . import reference as ref
+
+__all__ = ["SymmetricFixedPoint", "symmetric_fixed_points", "mid_stance_state"]
+
+
+@dataclass
+class SymmetricFixedPoint:
+    z: np.ndarray            # liftoff section coordinates: (z, zdot) or (z, theta, zdot, thetadot)
+    zeta_b: float            # mid-stance leg length
+    thetadot_b: float        # mid-stance pitch rate (0 without pitch)
+    liftoff: np.ndarray      # flight state just after liftoff
+    flight_time: float
+    stance_time: float
+
+
+def _has_pitch(model: Model) -> bool:
+    return model.mode("stance").dim == 6
+
+
+def mid_stance_state(model: Model, p, E: float, zeta_b: float, thetadot_b: float = 0.0):
+    """The stance state on Fix(S1) with energy E, or None if E is too low."""
+    from ..models.slip_pitch import pitch_potential
+
+    if _has_pitch(model):
+        V = pitch_potential(zeta_b, 0.0, 0.0, p[0], p[2], p[3], p[4], p[5])
+        q = 2.0 * (E - zeta_b - V) - p[1] * thetadot_b ** 2
+        if q <= 0.0:
+            return None
+        return np.array([zeta_b, 0.0, 0.0, 0.0, math.sqrt(q) / zeta_b, thetadot_b])
+    q = 2.0 * (E - zeta_b - 0.5 * p[0] * (zeta_b - 1.0) ** 2)
+    if q <= 0.0:
+        return None
+    return np.array([zeta_b, 0.0, 0.0, math.sqrt(q) / zeta_b])
+
+
+def _liftoff(model, p, E, zeta_b, thetadot_b, runner):
+    x = mid_stance_state(model, p, E, zeta_b, thetadot_b)
+    if x is None:
+        return None
+    run = runner(model, "stance", x, p)
+    if run.event != "liftoff":
+        return None
+    xf, _ = ref.apply_transition(model, "stance", run.event_index, run.exit, p)
+    return xf, run.tau
+
+
+def _z_index(model):
+    # positions of z, zdot (and theta, thetadot) in the flight state
+    return (1, 3, None, None) if not _has_pitch(model) else (1, 4, 2, 5)
+
+
+def _td_event(model):
+    fl = model.mode("flight")
+    for k, ev in enumerate(fl.events):
+        if ev.name == "touchdown":
+            return k, ev
+    raise ModelError(f"model {model.name!r} has no flight touchdown event")
+
+
+def _touchdown_residual(model, p, xf):
+    """h(x(2 zdot0), x_LO, 2 zdot0) of the flight's touchdown threshold."""
+    fl = model.mode("flight")
+    k, ev = _td_event(model)
+    iz, izd, _, _ = _z_index(model)
+    T = 2.0 * xf[izd]
+    x = np.empty(fl.dim)
+    fl.closed_form(T, xf, p, x)
+    return float(ev.threshold(x, xf, T, p)), T, x
+
+
+def _pitch_apex(model, xf):
+    _, izd, ith, ithd = _z_index(model)
+    return xf[ith] + xf[ithd] * xf[izd]
+
+
+def symmetric_fixed_points(model: Model, params=None, E: float = 2.1, zeta_grid=None, *,
+                           runner=None, tol: float = 1e-9, cache: dict | None = None) -> list[SymmetricFixedPoint]:
+    """All symmetric fixed points found along ``zeta_grid`` (module docstring).
+
+    ``cache`` (a dict kept by the caller) stores the stance branch, which
+    depends only on the stance parameters (the leading parameters of
+    slip-akh, slip-pitch and rhex-slip: gamma, or gamma, J, d, c_tt, c_tp,
+    c_pp), so scans over leg-policy or clock parameters reuse it.
+    """
+    p = model.param_vector(params) if not isinstance(params, np.ndarray) else np.asarray(params, float)
+    run_chart = runner or (lambda m, mode, x, pp: ref.run_chart(m, mode, x, pp))
+    grid = np.linspace(0.6, 0.995, 80) if zeta_grid is None else np.asarray(zeta_grid, float)
+    pitch = _has_pitch(model)
+    iz, izd, ith, ithd = _z_index(model)
+    cache = {} if cache is None else cache
+    skey = (model.mode("stance").flow.__name__, float(E)) + tuple(float(v) for v in (p[:6] if pitch else p[:1]))
+
+    def branch(zb):
+        """(liftoff flight state, stance time) on the curve theta(apex) = 0."""
+        key = (float(zb),) + skey
+        if key in cache:
+            return cache[key]
+        out = None
+        if not pitch:
+            out = _liftoff(model, p, E, zb, 0.0, run_chart)
+        else:
+            a, b = 0.0, 1e-3
+            ra, rb = _liftoff(model, p, E, zb, a, run_chart), _liftoff(model, p, E, zb, b, run_chart)
+            if ra is not None and rb is not None:
+                fa, fb = _pitch_apex(model, ra[0]), _pitch_apex(model, rb[0])
+                for _ in range(40):
+                    if fb == fa:
+                        break
+                    c = b - fb * (b - a) / (fb - fa)
+                    rc = _liftoff(model, p, E, zb, c, run_chart)
+                    if rc is None:
+                        break
+                    a, fa, b, fb, rb = b, fb, c, _pitch_apex(model, rc[0]), rc
+                    if abs(fb) < 1e-15:
+                        break
+                out = rb + (b,) if abs(fb) < 1e-11 else None
+        cache[key] = out
+        return out
+
+    def F(zb):
+        br = branch(zb)
+        if br is None or br[0][izd] <= 0.0:
+            return float("nan")
+        return _touchdown_residual(model, p, br[0])[0]
+
+    vals = np.array([F(zb) for zb in grid])
+    found = []
+    _, ev = _td_event(model)
+    for i in range(len(grid) - 1):
+        fa, fb = vals[i], vals[i + 1]
+        if not (np.isfinite(fa) and np.isfinite(fb)) or fa * fb > 0.0:
+            continue
+        try:
+            zb = brentq(F, grid[i], grid[i + 1], xtol=1e-15, rtol=8.9e-16, maxiter=200)
+        except ValueError:
+            continue
+        br = branch(zb)
+        if br is None:
+            continue
+        xf, ts = br[0], br[1]
+        h, T, xT = _touchdown_residual(model, p, xf)
+        if abs(h) > 1e-10 or (ev.when is not None and not ev.when(xT, xf, T, p)):
+            continue
+        try:
+            fl = run_chart(model, "flight", xf, p)
+        except ModelError:
+            continue
+        if fl.event != "touchdown" or abs(fl.tau - T) > tol * max(1.0, T) * 1e3:
+            continue
+        z = np.array([xf[iz], xf[izd]]) if not pitch else np.array([xf[iz], xf[ith], xf[izd], xf[ithd]])
+        found.append(SymmetricFixedPoint(z, float(zb), float(br[2]) if pitch else 0.0, xf, float(T),
+                                         2.0 * float(ts)))
+    return found

@@ -1,0 +1,115 @@
+"""The compiled layer: tableaus, the engine template, code generation and
+the thin wrapper that calls the compiled executor with plain arrays."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model import Model, ModelError
+from . import status
+from .codegen import compiled_module, engine_module
+
+METHODS = {"dop853": 0, "dopri5": 1, "rk4": 2}
+
+__all__ = ["Engine", "SolverOptions", "METHODS", "status", "engine_for"]
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """Integrator and event settings shared by simulate and the return maps.
+
+    ``event_samples``: thresholds are checked at this many points inside each
+    step (on the dense output), so sign changes inside a step are found, not
+    only those between its ends.  ``h`` is the fixed step of ``rk4``.
+    ``zeno_dwell``/``zeno_count``: that many consecutive transitions, each
+    after less than ``zeno_dwell * (1 + |t|)`` in its mode, end the run as Zeno.
+    """
+
+    method: str = "dop853"
+    rtol: float = 1e-10
+    atol: float = 1e-10
+    h: float = 1e-3
+    max_steps: int = 1_000_000
+    max_events: int = 100_000
+    event_samples: int = 4
+    zeno_dwell: float = 1e-9
+    zeno_count: int = 8
+
+    def __post_init__(self):
+        if self.method not in METHODS:
+            raise ModelError(f"method {self.method!r} is unknown; choose one of {', '.join(METHODS)}")
+        for name in ("rtol", "atol", "h", "zeno_dwell"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
+                raise ModelError(f"{name} = {v!r} must be a positive finite number")
+        if self.rtol < 1e-14:
+            raise ModelError(f"rtol = {self.rtol!r} is below the floating-point limit; allowed: [1e-14, 1)")
+        for name in ("max_steps", "max_events", "event_samples", "zeno_count"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, np.integer)) and v >= 1):
+                raise ModelError(f"{name} = {v!r} must be an integer >= 1")
+
+    @property
+    def code(self) -> int:
+        return METHODS[self.method]
+
+
+class Engine:
+    """A model bound to its compiled module."""
+
+    def __init__(self, model: Model):
+        self.model = model
+        self.module = compiled_module(model)
+        self.kernel = engine_module()
+        self.tables = self.module.TABLES
+
+    def workspace(self, var: bool) -> np.ndarray:
+        return np.empty(self.kernel.workspace_shape(self.tables, var))
+
+    @staticmethod
+    def option_arrays(opts: SolverOptions, t_max: float = np.inf):
+        fopts = np.array([opts.rtol, opts.atol, opts.h, opts.zeno_dwell, t_max], dtype=np.float64)
+        iopts = np.array([opts.code, opts.max_steps, opts.max_events, opts.event_samples,
+                          opts.zeno_count], dtype=np.int64)
+        return fopts, iopts
+
+    def padded(self, x, var=False) -> np.ndarray:
+        nmax = self.module.NMAX
+        buf = np.zeros(nmax + nmax * nmax if var else nmax)
+        buf[: len(x)] = x
+        return buf
+
+    def simulate(self, x0, mode: int, p, *, x_entry=None, tau0=0.0, t0=0.0, t_end=np.inf,
+                 section=(-1, -1), crossings=0, opts: SolverOptions = SolverOptions()):
+        fopts, iopts = self.option_arrays(opts)
+        W = self.workspace(False)
+        out = self.kernel.simulate(
+            self.tables, self.padded(x0), int(mode),
+            self.padded(x0 if x_entry is None else x_entry), float(tau0), float(t0),
+            np.asarray(p, dtype=np.float64), float(t_end), int(section[0]), int(section[1]),
+            int(crossings), fopts, iopts, W,
+        )
+        return out, W[0].copy()
+
+    def simulate_variational(self, x0, mode: int, p, *, t_end=np.inf, section=(-1, -1),
+                             crossings=0, opts: SolverOptions = SolverOptions()):
+        fopts, iopts = self.option_arrays(opts)
+        W = self.workspace(True)
+        out = self.kernel.simulate_variational(
+            self.tables, self.padded(x0, True), int(mode), np.asarray(p, dtype=np.float64),
+            float(t_end), int(section[0]), int(section[1]), int(crossings), fopts, iopts, W,
+        )
+        return out, W[0].copy()
+
+
+_engines: dict[int, Engine] = {}
+
+
+def engine_for(model: Model) -> Engine:
+    """One Engine per model object (the module cache is keyed by content)."""
+    eng = _engines.get(id(model))
+    if eng is None or eng.model is not model:
+        eng = Engine(model)
+        _engines[id(model)] = eng
+    return eng

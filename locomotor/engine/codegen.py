@@ -1,0 +1,261 @@
+"""Bind a model to the engine: one generated module per model, cached on disk.
+
+The model's functions (their source, via :func:`inspect.getsource`), C
+callbacks that dispatch over modes and events (``numba.cfunc`` with the
+signatures of :mod:`locomotor.engine.callbacks`) and the mode tables are
+written into one file whose name hashes everything it depends on (plus the
+numba and Python versions), then imported; everything in it has
+``cache=True``.  The engine (:mod:`locomotor.engine.kernel`) is copied the
+same way and compiled once for all models; it reaches a model through the
+callback addresses in ``TABLES``.  Files are written once, atomically,
+because numba judges staleness by mtime and does not follow edits of callees
+in other files (shared/DESIGN.md).
+"""
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import inspect
+import os
+import re
+import sys
+import tempfile
+import textwrap
+from pathlib import Path
+from types import ModuleType
+from typing import Callable
+
+import numba
+
+from ..model import Model, ModelError
+
+_ENGINE_DIR = Path(__file__).resolve().parent
+_ENGINE_SOURCES = "".join((_ENGINE_DIR / f).read_text() for f in ("kernel.py", "callbacks.py", "tableaus.py", "unrolled.py"))
+
+_loaded: dict[str, ModuleType] = {}
+
+
+def cache_dir() -> Path:
+    """Where generated modules and numba's cache live (``LOCOMOTOR_CACHE_DIR``
+    overrides ``~/.cache/locomotor``)."""
+    root = os.environ.get("LOCOMOTOR_CACHE_DIR")
+    base = Path(root) if root else Path.home() / ".cache" / "locomotor"
+    return base / f"numba-{numba.__version__}"
+
+
+def _function_source(fn: Callable, role: str) -> str:
+    if not callable(fn) or getattr(fn, "__name__", "<lambda>") == "<lambda>":
+        raise ModelError(f"{role}: needs a named plain function (def), got {fn!r}")
+    if hasattr(fn, "py_func"):  # an njit dispatcher: take the Python function
+        fn = fn.py_func
+    try:
+        src = inspect.getsource(fn)
+    except (OSError, TypeError) as exc:
+        raise ModelError(
+            f"{role}: cannot read the source of {fn.__name__!r} ({exc}); define model "
+            "functions with def in a file or notebook cell"
+        ) from None
+    src = textwrap.dedent(src)
+    lines = src.splitlines()
+    while lines and lines[0].lstrip().startswith("@"):
+        lines.pop(0)
+    return "\n".join(lines) + "\n"
+
+
+class _Collector:
+    """Gathers the distinct functions a model uses, in a stable order."""
+
+    def __init__(self) -> None:
+        self.sources: dict[str, str] = {}
+        self.objects: dict[str, Callable] = {}
+
+    def add(self, fn: Callable, role: str) -> str:
+        name = fn.__name__
+        if name in self.objects:
+            if self.objects[name] is not fn and _function_source(self.objects[name], role) != _function_source(fn, role):
+                raise ModelError(
+                    f"{role}: two different functions are both named {name!r}; rename one"
+                )
+            return name
+        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name) or name.startswith(("model_", "section_", "_")):
+            raise ModelError(f"{role}: function name {name!r} is reserved or invalid")
+        self.objects[name] = fn
+        self.sources[name] = _function_source(fn, role)
+        return name
+
+
+def generate_source(model: Model) -> str:
+    """The complete source of the model's compiled module."""
+    col = _Collector()
+    for h in model.helpers:
+        col.add(h, f"model {model.name!r} helper")
+    modes = model.modes
+    n_modes = len(modes)
+    maxev = max(1, max(len(m.events) for m in modes))
+    dims = [m.dim for m in modes]
+    nmax = max(dims)
+    idx = {m.name: i for i, m in enumerate(modes)}
+
+    flow_calls, thr_calls, when_calls, reset_calls, cf_calls, cfs_calls = [], [], [], [], [], []
+    directions, targets, has_when, has_cf = [], [], [], []
+    for i, m in enumerate(modes):
+        kw = "if" if i == 0 else "elif"
+        fname = col.add(m.flow, f"mode {m.name!r} flow")
+        flow_calls.append(f"    {kw} mode == {i}:\n        {fname}(t, x, p, dx)")
+        drow, trow, wrow = [], [], []
+        tb, wb, rb = [], [], []
+        for k, ev in enumerate(m.events):
+            role = f"event {ev.name!r} of mode {m.name!r}"
+            tname = col.add(ev.threshold, role + " threshold")
+            tb.append(f"        {'elif' if tb else 'if'} k == {k}:\n            return float({tname}(x, xe, tau, p))")
+            if ev.when is not None:
+                wname = col.add(ev.when, role + " condition")
+                wb.append(f"        {'elif' if wb else 'if'} k == {k}:\n            return bool({wname}(x, xe, tau, p))")
+            drow.append(ev.direction)
+            if ev.terminal is not None:
+                trow.append(-2)
+            elif ev.target is None:
+                trow.append(-1)
+            else:
+                trow.append(idx[ev.target])
+            wrow.append(ev.when is not None)
+            if ev.reset is not None:
+                rname = col.add(ev.reset, role + " transition map")
+                rb.append(f"        {'elif' if rb else 'if'} k == {k}:\n            {rname}(x, p, xn)\n            return")
+        drow += [0] * (maxev - len(drow))
+        trow += [-1] * (maxev - len(trow))
+        wrow += [False] * (maxev - len(wrow))
+        directions.append(drow)
+        targets.append(trow)
+        has_when.append(wrow)
+        if tb:
+            thr_calls.append(f"    {kw} mode == {i}:\n" + "\n".join(tb))
+        if wb:
+            when_calls.append(f"    {kw} mode == {i}:\n" + "\n".join(wb))
+        if rb:
+            reset_calls.append(f"    {kw} mode == {i}:\n" + "\n".join(rb))
+        has_cf.append(m.closed_form is not None)
+        if m.closed_form is not None:
+            cname = col.add(m.closed_form, f"mode {m.name!r} closed form")
+            sname = col.add(m.closed_form_step, f"mode {m.name!r} closed-form step")
+            cf_calls.append(f"    {kw} mode == {i}:\n        {cname}(tau, xe, p, x)")
+            cfs_calls.append(f"    {kw} mode == {i}:\n        return float({sname}(xe, p))")
+
+    lift_calls, reduce_calls = [], []
+    for j, sec in enumerate(model.sections):
+        kw = "if" if j == 0 else "elif"
+        lname = col.add(sec.lift, f"section {sec.name!r} lift")
+        rname = col.add(sec.reduce, f"section {sec.name!r} reduce")
+        lift_calls.append(f"    {kw} sec == {j}:\n        {lname}(z, p, s, x)\n        return {idx[sec.mode]}")
+        reduce_calls.append(f"    {kw} sec == {j}:\n        {rname}(x, p, s, z)")
+
+    def block(calls: list[str]) -> str:
+        return "\n".join(calls) + "\n" if calls else ""
+
+    def fix_if(calls: list[str]) -> list[str]:
+        # branches were numbered per mode; the first emitted one must be "if"
+        if calls and calls[0].lstrip().startswith("elif"):
+            calls[0] = calls[0].replace("elif", "if", 1)
+        return calls
+
+    thr_calls, when_calls, reset_calls = fix_if(thr_calls), fix_if(when_calls), fix_if(reset_calls)
+    cf_calls, cfs_calls = fix_if(cf_calls), fix_if(cfs_calls)
+
+    nx = nmax + nmax * nmax
+    npar = max(1, len(model.params))
+    nz = max([1] + [sec.dim for sec in model.sections])
+    ns = max([1] + [len(sec.fixed) for sec in model.sections])
+    x_views = "    x = carray(xp, NX)\n"
+    parts = [
+        f"# Generated by locomotor.engine.codegen for model {model.name!r}. Do not edit:\n"
+        "# the file name hashes its content, a changed model gets a new file.\n",
+        "import math\n\nimport numpy as np\nfrom numba import carray, cfunc, njit\n\n"
+        "from locomotor.engine.callbacks import CALLBACK_SIGNATURES as SIG\n\n",
+        f"NX = {nx}\nNP = {npar}\nNZ = {nz}\nNS = {ns}\n",
+    ]
+    for name, value in model.constants.items():
+        parts.append(f"{name} = {float(value)!r}\n")
+    parts.append("\n")
+    for name, src in col.sources.items():
+        parts.append("@njit(cache=True)\n" + src + "\n\n")
+    parts.append(
+        f"MODE_DIM = np.array({dims!r}, dtype=np.int64)\n"
+        f"N_EVENTS = np.array({[len(m.events) for m in modes]!r}, dtype=np.int64)\n"
+        f"EV_DIRECTION = np.array({directions!r}, dtype=np.int64).reshape({n_modes}, {maxev})\n"
+        f"EV_TARGET = np.array({targets!r}, dtype=np.int64).reshape({n_modes}, {maxev})\n"
+        f"EV_HAS_WHEN = np.array({[[int(v) for v in r] for r in has_when]!r}, dtype=np.int64).reshape({n_modes}, {maxev})\n"
+        f"HAS_CLOSED_FORM = np.array({[int(v) for v in has_cf]!r}, dtype=np.int64)\n"
+        f"NMAX = {nmax}\nMAXEV = {maxev}\n\n\n"
+    )
+
+    def cfunc_def(role, args, views, body, tail):
+        return (f"@cfunc(SIG[{role!r}], cache=True)\ndef model_{role}({args}):\n" + views
+                + (body or "") + tail + "\n\n")
+
+    xp_view = "    x = carray(xp, NX)\n    p = carray(pp, NP)\n"
+    parts.append(cfunc_def("flow", "mode, t, xp, pp, dxp", xp_view + "    dx = carray(dxp, NX)\n",
+                           block(flow_calls), "    return\n"))
+    thr_view = "    x = carray(xp, NX)\n    xe = carray(xep, NX)\n    p = carray(pp, NP)\n"
+    parts.append(cfunc_def("threshold", "mode, k, xp, xep, tau, pp", thr_view, block(thr_calls), "    return 0.0\n"))
+    when_body = block(when_calls).replace("return bool(", "return int(")
+    parts.append(cfunc_def("when", "mode, k, xp, xep, tau, pp", thr_view, when_body, "    return 1\n"))
+    parts.append(cfunc_def("reset", "mode, k, xp, pp, xnp", xp_view + "    xn = carray(xnp, NX)\n",
+                           block(reset_calls),
+                           "    for i in range(MODE_DIM[mode]):\n        xn[i] = x[i]\n"))
+    parts.append(cfunc_def("closed_form", "mode, tau, xep, pp, xp",
+                           "    xe = carray(xep, NX)\n    p = carray(pp, NP)\n    x = carray(xp, NX)\n",
+                           block(cf_calls), "    return\n"))
+    parts.append(cfunc_def("closed_form_step", "mode, xep, pp", "    xe = carray(xep, NX)\n    p = carray(pp, NP)\n",
+                           block(cfs_calls), "    return 1.0\n"))
+    sec_view = "    z = carray(zp, NZ)\n    p = carray(pp, NP)\n    s = carray(sp, NS)\n    x = carray(xp, NX)\n"
+    parts.append(cfunc_def("lift", "sec, zp, pp, sp, xp", sec_view, block(lift_calls), "    return -1\n"))
+    parts.append(cfunc_def("reduce", "sec, xp, pp, sp, zp", sec_view, block(reduce_calls), "    return\n"))
+    parts.append(
+        "CALLBACKS = np.array([model_flow.address, model_threshold.address, model_when.address,\n"
+        "                      model_reset.address, model_closed_form.address,\n"
+        "                      model_closed_form_step.address, model_lift.address,\n"
+        "                      model_reduce.address], dtype=np.int64)\n"
+        "TABLES = (CALLBACKS, MODE_DIM, N_EVENTS, EV_DIRECTION, EV_TARGET, EV_HAS_WHEN,\n"
+        "          HAS_CLOSED_FORM, NMAX, MAXEV)\n"
+    )
+    return "".join(parts)
+
+
+def _slug(name: str) -> str:
+    return re.sub(r"[^A-Za-z0-9]+", "_", name).strip("_").lower() or "model"
+
+
+def _load(name: str, source: str) -> ModuleType:
+    """Write ``source`` once under a content-hashed name and import it."""
+    digest = hashlib.sha256(
+        "\0".join([source, _ENGINE_SOURCES, numba.__version__, sys.version]).encode()
+    ).hexdigest()[:20]
+    if digest in _loaded:
+        return _loaded[digest]
+    folder = cache_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    stem = f"{_slug(name)}_{digest}"
+    path = folder / f"{stem}.py"
+    if not path.exists():
+        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
+        with os.fdopen(fd, "w") as fh:
+            fh.write(source)
+        os.replace(tmp, path)
+    spec = importlib.util.spec_from_file_location(f"locomotor_generated_{stem}", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    _loaded[digest] = module
+    return module
+
+
+def engine_module() -> ModuleType:
+    """The compiled engine, shared by all models."""
+    from .unrolled import steppers_source
+
+    return _load("engine", (_ENGINE_DIR / "kernel.py").read_text() + "\n\n" + steppers_source())
+
+
+def compiled_module(model: Model) -> ModuleType:
+    """The generated, imported module of ``model``'s callbacks and tables."""
+    return _load(f"model_{model.name}", generate_source(model))

@@ -1,0 +1,937 @@
+"""The compiled engine: integrators, step-size controller, event locator,
+hybrid executor and return-map loops.
+
+Compiled once with ``cache=True`` and shared by every model.  This file is
+not imported from the package: :func:`locomotor.engine.codegen.engine_module`
+copies it into the cache folder under a name that hashes it together with
+:mod:`~locomotor.engine.callbacks` and :mod:`~locomotor.engine.tableaus`,
+because numba judges a cache stale by the caller's file alone and would keep
+old code after an edit of a callee.  A model reaches
+it as the tuple ``T`` (:func:`locomotor.engine.codegen.model_tables`):
+
+====  ==========================================================
+T[0]  int64[8]: addresses of the model's C callbacks (flow, threshold,
+      when, reset, closed form, closed-form step, lift, reduce)
+T[1]  mode dimensions          T[2]  number of events per mode
+T[3]  event directions         T[4]  event targets (mode, -1 observer,
+T[5]  event has a condition          -2 terminal)
+T[6]  mode has a closed form   T[7]  largest dimension  T[8]  most events
+====  ==========================================================
+
+shared/DESIGN.md measured the ways of binding model functions to a numba
+engine: functions passed as arguments or captured in closures recompile in
+every process, and a generated module per model recompiles the whole engine
+for each model (~30 s here).  Addresses of ``cfunc`` callbacks passed as plain
+integers keep both this module and the per-model callbacks in numba's cache,
+and a new model compiles in about a second.  Calls go through
+:mod:`locomotor.engine.callbacks`.
+
+Plain floats and arrays only; statuses are integers that the Python layer
+turns into messages (:mod:`locomotor.engine.status`).
+"""
+import math
+
+import numpy as np
+from numba import njit
+
+from locomotor.engine.callbacks import (
+    call_closed_form, call_closed_form_step, call_flow, call_lift, call_reduce,
+    call_reset, call_threshold, call_when,
+)
+from locomotor.engine.tableaus import (
+    DOP853_A, DOP853_B, DOP853_C, DOP853_D, DOP853_E3, DOP853_E5,
+    DOPRI5_A, DOPRI5_B, DOPRI5_C, DOPRI5_E, DOPRI5_P,
+    RK4_A, RK4_B, RK4_C,
+)
+
+METHOD_DOP853 = 0
+METHOD_DOPRI5 = 1
+METHOD_RK4 = 2
+
+SAFETY = 0.9
+MIN_FACTOR = 0.2
+MAX_FACTOR = 10.0
+
+# statuses (mirrored in locomotor/engine/status.py)
+ST_TIME = 1
+ST_SECTION = 2
+ST_TERMINAL = 3
+ST_ZENO = 4
+ST_MAX_STEPS = 5
+ST_MAX_EVENTS = 6
+ST_STEP_TOO_SMALL = 7
+ST_NONFINITE = 8
+
+# rows of the workspace W (shape (W_ROWS + 2 * nmax, ntot))
+R_Y = 0
+R_YNEW = 1
+R_F = 2
+R_FNEW = 3
+R_XS = 4
+R_TMP = 5
+R_TMP2 = 6
+R_XE = 7
+R_XOLD = 8
+R_AUX = 9
+R_AUX2 = 10
+R_K = 11          # 16 stage rows
+R_D = 27          # 7 dense-output rows
+W_ROWS = 34       # then nmax rows of the flow Jacobian and nmax rows of DT
+
+# Derivatives of compiled model functions (Df for the variational equations,
+# threshold gradients and transition-map Jacobians for the saltation) use the
+# fourth-order central stencil [8 (f(+d) - f(-d)) - (f(+2d) - f(-2d))] / 12d:
+# with d = 2e-4 relative its truncation (~d^4) and round-off (~eps/d) errors
+# are both near 1e-12, where a second-order stencil cannot go below ~1e-10.
+FD_REL = 2e-4
+
+STENCIL_OFFSET = np.array([1.0, -1.0, 2.0, -2.0])
+STENCIL_WEIGHT = np.array([8.0, -8.0, -1.0, 1.0]) / 12.0
+
+# Functions that allocate nothing are compiled with _nrt=False: every array
+# view made in a non-inlined function costs an atomic incref and decref, and
+# those were half of the time of a SLIP stride.  For the same reason ``run``
+# makes its row views once, outside its loop.
+
+
+@njit(cache=True)
+def workspace_shape(T, var):
+    ntot = T[7] + T[7] * T[7] if var else T[7]
+    return W_ROWS + 2 * T[7], ntot
+
+
+@njit(cache=True, _nrt=False)
+def _all_finite(v, n):
+    for i in range(n):
+        if not math.isfinite(v[i]):
+            return False
+    return True
+
+
+# ---------------------------------------------------------------- right-hand side
+@njit(cache=True, _nrt=False)
+def _rhs(T, var, mode, t, y, p, n, n0, dy, W):
+    """Flow of ``mode``; with ``var`` also Phi' = Df(x) Phi (Phi is n x n0,
+    row-major after the n states), Df by central differences."""
+    call_flow(T[0][0], mode, t, y, p, dy)
+    if not var:
+        return
+    xp = W[R_AUX]
+    fp = W[R_AUX2]
+    jrow = W_ROWS
+    for j in range(n):
+        for i in range(n):
+            xp[i] = y[i]
+            W[jrow + i, j] = 0.0
+        d = FD_REL * max(1.0, abs(y[j]))
+        for q in range(4):
+            xp[j] = y[j] + STENCIL_OFFSET[q] * d
+            call_flow(T[0][0], mode, t, xp, p, fp)
+            for i in range(n):
+                W[jrow + i, j] += STENCIL_WEIGHT[q] * fp[i]
+        for i in range(n):
+            W[jrow + i, j] /= d
+    for i in range(n):
+        for c in range(n0):
+            acc = 0.0
+            for j in range(n):
+                acc += W[jrow + i, j] * y[n + j * n0 + c]
+            dy[n + i * n0 + c] = acc
+
+
+# ---------------------------------------------------------------- steppers
+@njit(cache=True, _nrt=False)
+def _error_scale(y, y_new, atol, rtol, i):
+    return atol + max(abs(y[i]), abs(y_new[i])) * rtol
+
+
+# _step_dop853, _dense_prepare_dop853 and _step_dopri5 are generated with their
+# tableaus unrolled (locomotor/engine/unrolled.py) and appended to this file.
+
+
+@njit(cache=True, _nrt=False)
+def _step_rk4(T, var, mode, t, y, f, h, p, n, n0, N, W):
+    K = W[R_K:R_K + 4]
+    ys = W[R_TMP2]
+    for i in range(N):
+        K[0, i] = f[i]
+    for s in range(1, 4):
+        for i in range(N):
+            acc = 0.0
+            for j in range(s):
+                acc += RK4_A[s, j] * K[j, i]
+            ys[i] = y[i] + h * acc
+        _rhs(T, var, mode, t + RK4_C[s] * h, ys, p, n, n0, K[s], W)
+    y_new = W[R_YNEW]
+    for i in range(N):
+        acc = 0.0
+        for j in range(4):
+            acc += RK4_B[j] * K[j, i]
+        y_new[i] = y[i] + h * acc
+    f_new = W[R_FNEW]
+    _rhs(T, var, mode, t + h, y_new, p, n, n0, f_new, W)
+    # cubic Hermite dense output: what SimSect refines its events on
+    D = W[R_D:R_D + 7]
+    for i in range(N):
+        D[0, i] = h * f[i]
+        D[1, i] = y_new[i]
+        D[2, i] = h * f_new[i]
+
+
+@njit(cache=True, _nrt=False)
+def _dense_eval(method, theta, y_old, N, W, out):
+    D = W[R_D:R_D + 7]
+    if method == METHOD_DOP853:
+        om = 1.0 - theta
+        for i in range(N):
+            acc = 0.0
+            for r in range(6, -1, -1):
+                acc += D[r, i]
+                if (6 - r) % 2 == 0:
+                    acc *= theta
+                else:
+                    acc *= om
+            out[i] = y_old[i] + acc
+    elif method == METHOD_DOPRI5:
+        for i in range(N):
+            acc = 0.0
+            for k in range(3, -1, -1):
+                acc = (acc + D[k, i]) * theta
+            out[i] = y_old[i] + acc
+    else:
+        t2 = theta * theta
+        t3 = t2 * theta
+        h00 = 2.0 * t3 - 3.0 * t2 + 1.0
+        h10 = t3 - 2.0 * t2 + theta
+        h01 = -2.0 * t3 + 3.0 * t2
+        h11 = t3 - t2
+        for i in range(N):
+            out[i] = h00 * y_old[i] + h10 * D[0, i] + h01 * D[1, i] + h11 * D[2, i]
+
+
+# ---------------------------------------------------------------- step control
+@njit(cache=True, _nrt=False)
+def control_step(err, h_abs, order, rejected):
+    """Step-size controller (scipy's rules): returns (accept, new |h|)."""
+    expo = -1.0 / (order + 1.0)
+    if err < 1.0:
+        if err == 0.0:
+            factor = MAX_FACTOR
+        else:
+            factor = min(MAX_FACTOR, SAFETY * err ** expo)
+        if rejected:
+            factor = min(1.0, factor)
+        return True, h_abs * factor
+    if not math.isfinite(err):
+        return False, h_abs * MIN_FACTOR
+    return False, h_abs * max(MIN_FACTOR, SAFETY * err ** expo)
+
+
+@njit(cache=True, _nrt=False)
+def initial_step(T, var, mode, t, y, f, p, n, n0, N, order, rtol, atol, interval, W):
+    """Hairer, Norsett & Wanner II.4, as scipy's select_initial_step."""
+    d0 = 0.0
+    d1 = 0.0
+    for i in range(N):
+        sc = atol + abs(y[i]) * rtol
+        d0 += (y[i] / sc) ** 2
+        d1 += (f[i] / sc) ** 2
+    d0 = math.sqrt(d0 / N)
+    d1 = math.sqrt(d1 / N)
+    if d0 < 1e-5 or d1 < 1e-5:
+        h0 = 1e-6
+    else:
+        h0 = 0.01 * d0 / d1
+    h0 = min(h0, interval)
+    y1 = W[R_TMP]
+    for i in range(N):
+        y1[i] = y[i] + h0 * f[i]
+    # f(y1) lands in a row that _rhs does not use as scratch
+    _rhs(T, var, mode, t + h0, y1, p, n, n0, W[R_XS], W)
+    d2 = 0.0
+    for i in range(N):
+        sc = atol + abs(y[i]) * rtol
+        d2 += ((W[R_XS, i] - f[i]) / sc) ** 2
+    d2 = math.sqrt(d2 / N) / h0
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** (1.0 / (order + 1.0))
+    return min(100.0 * h0, h1, interval)
+
+
+# ---------------------------------------------------------------- events
+@njit(cache=True, _nrt=False)
+def _crosses(ga, gb, direction):
+    # half-open (t_a, t_b]: a threshold exactly zero at t_a does not fire
+    if direction >= 0 and ga < 0.0 and gb >= 0.0:
+        return True
+    if direction <= 0 and ga > 0.0 and gb <= 0.0:
+        return True
+    return False
+
+
+@njit(cache=True, _nrt=False)
+def _state_at(T, cf, method, mode, t, t0, h, t_entry, y_old, xe, p, N, W, out):
+    if cf:
+        call_closed_form(T[0][4], mode, t - t_entry, xe, p, out)
+    else:
+        _dense_eval(method, (t - t0) / h, y_old, N, W, out)
+
+
+@njit(cache=True, _nrt=False)
+def _locate(T, cf, method, mode, k, ta, tb, ga, gb, t0, h, t_entry, y_old, xe, p, N, W):
+    """Brent's method (scipy's brentq) for the threshold along the step."""
+    xs = W[R_XS]
+    xtol = 1e-12 * (1.0 + abs(ta)) * 0.5
+    rtol = 4.0 * 2.220446049250313e-16
+    xpre = ta
+    xcur = tb
+    fpre = ga
+    fcur = gb
+    xblk = 0.0
+    fblk = 0.0
+    spre = 0.0
+    scur = 0.0
+    delta = 0.0
+    if fcur == 0.0:
+        return xcur
+    for _ in range(100):
+        if fpre != 0.0 and fcur != 0.0 and ((fpre < 0.0) != (fcur < 0.0)):
+            xblk = xpre
+            fblk = fpre
+            spre = xcur - xpre
+            scur = spre
+        if abs(fblk) < abs(fcur):
+            xpre = xcur
+            xcur = xblk
+            xblk = xpre
+            fpre = fcur
+            fcur = fblk
+            fblk = fpre
+        delta = (xtol + rtol * abs(xcur)) / 2.0
+        sbis = (xblk - xcur) / 2.0
+        if fcur == 0.0 or abs(sbis) < delta:
+            break
+        if abs(spre) > delta and abs(fcur) < abs(fpre):
+            if xpre == xblk:
+                stry = -fcur * (xcur - xpre) / (fcur - fpre)
+            else:
+                dpre = (fpre - fcur) / (xpre - xcur)
+                dblk = (fblk - fcur) / (xblk - xcur)
+                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
+            if 2.0 * abs(stry) < min(abs(spre), 3.0 * abs(sbis) - delta):
+                spre = scur
+                scur = stry
+            else:
+                spre = sbis
+                scur = sbis
+        else:
+            spre = sbis
+            scur = sbis
+        xpre = xcur
+        fpre = fcur
+        if abs(scur) > delta:
+            xcur += scur
+        elif sbis > 0.0:
+            xcur += delta
+        else:
+            xcur -= delta
+        _state_at(T, cf, method, mode, xcur, t0, h, t_entry, y_old, xe, p, N, W, xs)
+        fcur = call_threshold(T[0][1], mode, k, xs, xe, xcur - t_entry, p)
+    # of the two bracket ends within tolerance, take the one past the
+    # crossing, so that the state handed to the transition map is past the
+    # threshold
+    if fcur != 0.0 and (fcur < 0.0) != (gb < 0.0) and abs(xblk - xcur) <= 4.0 * delta:
+        return xblk
+    return xcur
+
+
+@njit(cache=True)
+def _grow_rows(a, count):
+    b = np.empty((2 * a.shape[0] + 64 + count, a.shape[1]))
+    b[:count] = a[:count]
+    return b
+
+
+@njit(cache=True)
+def _grow_vec_f(a, count):
+    b = np.empty(2 * a.shape[0] + 64)
+    b[:count] = a[:count]
+    return b
+
+
+@njit(cache=True)
+def _grow_vec_i(a, count):
+    b = np.empty(2 * a.shape[0] + 64, dtype=np.int64)
+    b[:count] = a[:count]
+    return b
+
+
+@njit(cache=True, _nrt=False)
+def _saltation(T, mode, k, target, t_star, t_entry, n, n0, p, W, E, out_m):
+    """Variational update at an event (AKH-factored's transition maps with
+    the event-time shift).  On entry W[R_XS] holds the augmented state
+    (x-, Phi) at t*, W[R_XE] the augmented entry state (x_e, Phi_e) and E the
+    sensitivity of the entry time.  Writes M = Phi + f- dt, the perturbed
+    state at its own event time (n x n0), into out_m, and the event-time
+    sensitivity dt (n0) into W[R_TMP2]."""
+    xs = W[R_XS]
+    xe = W[R_XE]
+    xp = W[R_AUX]
+    tau = t_star - t_entry
+    fm = W[R_TMP]
+    call_flow(T[0][0], mode, t_star, xs, p, fm)
+    # threshold gradients by central differences
+    hx = W[R_FNEW]
+    he = W[R_F]
+    for j in range(n):
+        for i in range(n):
+            xp[i] = xs[i]
+        d = FD_REL * max(1.0, abs(xs[j]))
+        acc = 0.0
+        for q in range(4):
+            xp[j] = xs[j] + STENCIL_OFFSET[q] * d
+            acc += STENCIL_WEIGHT[q] * call_threshold(T[0][1], mode, k, xp, xe, tau, p)
+        hx[j] = acc / d
+    for j in range(n):
+        for i in range(n):
+            xp[i] = xe[i]
+        d = FD_REL * max(1.0, abs(xe[j]))
+        acc = 0.0
+        for q in range(4):
+            xp[j] = xe[j] + STENCIL_OFFSET[q] * d
+            acc += STENCIL_WEIGHT[q] * call_threshold(T[0][1], mode, k, xs, xp, tau, p)
+        he[j] = acc / d
+    d = FD_REL * max(1.0, abs(tau))
+    acc = 0.0
+    for q in range(4):
+        acc += STENCIL_WEIGHT[q] * call_threshold(T[0][1], mode, k, xs, xe, tau + STENCIL_OFFSET[q] * d, p)
+    htau = acc / d
+    denom = htau
+    for j in range(n):
+        denom += hx[j] * fm[j]
+    dt = W[R_TMP2]
+    for c in range(n0):
+        acc = -htau * E[c]
+        for j in range(n):
+            acc += hx[j] * xs[n + j * n0 + c] + he[j] * xe[n + j * n0 + c]
+        dt[c] = -acc / denom
+    for i in range(n):
+        for c in range(n0):
+            out_m[i * n0 + c] = xs[n + i * n0 + c] + fm[i] * dt[c]
+
+
+@njit(cache=True, _nrt=False)
+def _reset_jacobian(T, mode, k, target, x, p, n, n_new, W):
+    """DT (n_new x n) by central differences, into the W rows after the Df rows."""
+    xp = W[R_AUX]
+    xa = W[R_F]
+    base = W_ROWS + T[7]
+    for j in range(n):
+        for i in range(n):
+            xp[i] = x[i]
+        for i in range(n_new):
+            W[base + i, j] = 0.0
+        d = FD_REL * max(1.0, abs(x[j]))
+        for q in range(4):
+            xp[j] = x[j] + STENCIL_OFFSET[q] * d
+            call_reset(T[0][3], mode, k, xp, p, xa)
+            for i in range(n_new):
+                W[base + i, j] += STENCIL_WEIGHT[q] * xa[i]
+        for i in range(n_new):
+            W[base + i, j] /= d
+
+
+# ---------------------------------------------------------------- hybrid executor
+@njit(cache=True)
+def run(T, var, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross,
+        method, rtol, atol, h_fixed, max_steps, max_events, n_samples,
+        zeno_dwell, zeno_count, record, W):
+    """Run the hybrid system from (t0, x0) in mode0.
+
+    Stops at t_end, at the n_cross-th occurrence of event ``sec_event`` of
+    mode ``sec_mode`` (n_cross <= 0: never), at a terminal event, or on a
+    failure status.  With ``var`` the variational equations run alongside
+    (x0 then holds only the states; Phi starts as the identity).  The final
+    (augmented) state is left in W[R_Y].
+    """
+    # unpacked once: taking an array out of T inside the loop costs an
+    # atomic incref/decref pair each time
+    cbs = T[0]
+    cb_flow = cbs[0]
+    cb_threshold = cbs[1]
+    cb_when = cbs[2]
+    cb_reset = cbs[3]
+    cb_closed_form = cbs[4]
+    cb_closed_form_step = cbs[5]
+    mode_dim = T[1]
+    n_events = T[2]
+    ev_direction = T[3]
+    ev_target = T[4]
+    ev_has_when = T[5]
+    has_closed_form = T[6]
+    nmax = T[7]
+    maxev = T[8]
+    order = 7 if method == METHOD_DOP853 else 4
+    mode = mode0
+    n = mode_dim[mode]
+    n0 = n
+    N = n + n * n0 if var else n
+    y = W[R_Y]
+    f = W[R_F]
+    xe = W[R_XE]
+    xold = W[R_XOLD]
+    y_new = W[R_YNEW]
+    xs = W[R_XS]
+    xn = W[R_AUX2]
+    dt_row = W[R_TMP2]
+    fplus = W[R_TMP]
+    E = np.zeros(n0 if var else 1)
+    mbuf = np.empty(nmax * nmax if var else 1)
+    for i in range(n):
+        y[i] = x0[i]
+        xe[i] = xe0[i]
+    if var:
+        for i in range(n):
+            for c in range(n0):
+                v = 1.0 if i == c else 0.0
+                y[n + i * n0 + c] = v
+                xe[n + i * n0 + c] = v
+    t = t0
+    t_entry = t0 - tau0
+
+    cap = 64 if record else 1
+    rec_t = np.empty(cap)
+    rec_mode = np.empty(cap, dtype=np.int64)
+    rec_x = np.empty((cap, nmax))
+    ecap = 16 if record else 1
+    ev_t = np.empty(ecap)
+    ev_id = np.empty(ecap, dtype=np.int64)
+    ev_xb = np.empty((ecap, nmax))
+    ev_xa = np.empty((ecap, nmax))
+    n_rec = 0
+    n_ev = 0
+    if record:
+        rec_t[0] = t
+        rec_mode[0] = mode
+        for i in range(nmax):
+            rec_x[0, i] = y[i] if i < n else np.nan
+        n_rec = 1
+
+    ga = np.empty(maxev + 1)
+    gb = np.empty(maxev + 1)
+    cand_t = np.empty(maxev + 1)
+    cand_k = np.empty(maxev + 1, dtype=np.int64)
+
+    status = 0
+    term_event = -1
+    n_steps = 0
+    n_events_total = 0
+    hits = 0
+    zeno_run = 0
+    entered = True
+    h_abs = 0.0
+    cf = False
+    ne = 0
+    section_stop = False
+    need_room = False
+    while True:
+        while status == 0:
+            # the record buffers grow here, outside the loop: an array that
+            # may be reassigned inside it is reference-counted on every pass
+            if record and (n_rec + 4 > rec_t.shape[0] or n_ev + n_samples * maxev + 2 > ev_t.shape[0]):
+                need_room = True
+                break
+            if entered:
+                entered = False
+                cf = has_closed_form[mode] != 0 and not var
+                ne = n_events[mode]
+                for k in range(ne):
+                    ga[k] = call_threshold(cb_threshold, mode, k, y, xe, t - t_entry, p)
+                if not cf:
+                    _rhs(T, var, mode, t, y, p, n, n0, f, W)
+                    if method == METHOD_RK4:
+                        h_abs = h_fixed
+                    else:
+                        h_abs = initial_step(T, var, mode, t, y, f, p, n, n0, N, order,
+                                             rtol, atol, t_end - t, W)
+            if t >= t_end:
+                status = ST_TIME
+                break
+            if n_steps >= max_steps:
+                status = ST_MAX_STEPS
+                break
+            # ---- advance one step: [t, t_new]
+            if cf:
+                dt = call_closed_form_step(cb_closed_form_step, mode, xe, p)
+                t_new = min(t + dt, t_end)
+                h = t_new - t
+                call_closed_form(cb_closed_form, mode, t_new - t_entry, xe, p, y_new)
+                n_steps += 1
+                if not _all_finite(y_new, n):
+                    status = ST_NONFINITE
+                    break
+            else:
+                rejected = False
+                while True:
+                    min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
+                    if h_abs < min_step:
+                        status = ST_STEP_TOO_SMALL
+                        break
+                    h = min(h_abs, t_end - t)
+                    n_steps += 1
+                    if method == METHOD_DOP853:
+                        err = _step_dop853(T, var, mode, t, y, f, h, p, n, n0, N, atol, rtol, W)
+                    elif method == METHOD_DOPRI5:
+                        err = _step_dopri5(T, var, mode, t, y, f, h, p, n, n0, N, atol, rtol, W)
+                    else:
+                        _step_rk4(T, var, mode, t, y, f, h, p, n, n0, N, W)
+                        err = 0.0 if _all_finite(W[R_YNEW], N) else np.inf
+                    if method == METHOD_RK4:
+                        if err == 0.0:
+                            break
+                        status = ST_NONFINITE
+                        break
+                    accept, h_next = control_step(err, h, order, rejected)
+                    if accept:
+                        h_abs = h_next
+                        break
+                    rejected = True
+                    h_abs = h_next
+                    if n_steps >= max_steps:
+                        status = ST_MAX_STEPS
+                        break
+                if status != 0:
+                    break
+                t_new = t + h
+                if method == METHOD_DOP853 and ne > 0:
+                    _dense_prepare_dop853(T, var, mode, t, y, f, h, p, n, n0, N, W)
+            # ---- scan the step for threshold crossings, sub-interval by sub-interval
+            for i in range(N):
+                xold[i] = y[i]
+            fired = -1
+            t_star = t_new
+            if ne > 0:
+                ta = t
+                for j in range(1, n_samples + 1):
+                    if j == n_samples:
+                        tb = t_new
+                        for i in range(N):
+                            xs[i] = y_new[i]
+                    else:
+                        tb = t + h * j / n_samples
+                        _state_at(T, cf, method, mode, tb, t, h, t_entry, xold, xe, p, N, W, xs)
+                    for k in range(ne):
+                        gb[k] = call_threshold(cb_threshold, mode, k, xs, xe, tb - t_entry, p)
+                    nc = 0
+                    for k in range(ne):
+                        if _crosses(ga[k], gb[k], ev_direction[mode, k]):
+                            tk = _locate(T, cf, method, mode, k, ta, tb, ga[k], gb[k], t, h,
+                                         t_entry, xold, xe, p, N, W)
+                            if ev_has_when[mode, k]:
+                                _state_at(T, cf, method, mode, tk, t, h, t_entry, xold, xe, p, N, W, xs)
+                                if not call_when(cb_when, mode, k, xs, xe, tk - t_entry, p):
+                                    continue
+                            # insertion by time; ties keep declaration order
+                            pos = nc
+                            while pos > 0 and cand_t[pos - 1] > tk:
+                                cand_t[pos] = cand_t[pos - 1]
+                                cand_k[pos] = cand_k[pos - 1]
+                                pos -= 1
+                            cand_t[pos] = tk
+                            cand_k[pos] = k
+                            nc += 1
+                    # process crossings in time order: observers are logged and the
+                    # scan goes on; the first transition or terminal event ends it
+                    for c in range(nc):
+                        k = cand_k[c]
+                        tk = cand_t[c]
+                        _state_at(T, cf, method, mode, tk, t, h, t_entry, xold, xe, p, N, W, xs)
+                        target = ev_target[mode, k]
+                        n_events_total += 1
+                        if record:
+                            ev_t[n_ev] = tk
+                            ev_id[n_ev] = mode * maxev + k
+                            for i in range(nmax):
+                                ev_xb[n_ev, i] = xs[i] if i < n else np.nan
+                                ev_xa[n_ev, i] = np.nan
+                        is_section = mode == sec_mode and k == sec_event
+                        if is_section:
+                            hits += 1
+                        if target == -1:
+                            if record:
+                                for i in range(n):
+                                    ev_xa[n_ev, i] = xs[i]
+                                n_ev += 1
+                            if is_section and hits >= n_cross and n_cross > 0:
+                                fired = k
+                                t_star = tk
+                                status = ST_SECTION
+                                break
+                            continue
+                        fired = k
+                        t_star = tk
+                        section_stop = is_section and n_cross > 0 and hits >= n_cross
+                        if record:
+                            n_ev += 1
+                        break
+                    if fired >= 0 or status != 0:
+                        break
+                    if n_events_total >= max_events:
+                        status = ST_MAX_EVENTS
+                        break
+                    for k in range(ne):
+                        ga[k] = gb[k]
+                    ta = tb
+            if status == ST_MAX_EVENTS:
+                break
+            if fired < 0:
+                # no event: accept the whole step
+                t = t_new
+                for i in range(N):
+                    y[i] = y_new[i]
+                    f[i] = W[R_FNEW, i]
+                if record:
+                    rec_t[n_rec] = t
+                    rec_mode[n_rec] = mode
+                    for i in range(nmax):
+                        rec_x[n_rec, i] = y[i] if i < n else np.nan
+                    n_rec += 1
+                if not cf and method != METHOD_RK4 and not _all_finite(y, n):
+                    status = ST_NONFINITE
+                continue
+            # ---- an event at t_star; W[R_XS] holds the state there
+            target = ev_target[mode, fired]
+            if record:
+                rec_t[n_rec] = t_star
+                rec_mode[n_rec] = mode
+                for i in range(nmax):
+                    rec_x[n_rec, i] = xs[i] if i < n else np.nan
+                n_rec += 1
+            if var:
+                _saltation(T, mode, fired, target, t_star, t_entry, n, n0, p, W, E, mbuf)
+            t = t_star
+            if status == ST_SECTION and target == -1:
+                for i in range(n):
+                    y[i] = xs[i]
+                if var:
+                    for i in range(n * n0):
+                        y[n + i] = mbuf[i]
+                break
+            if target == -2:
+                for i in range(N):
+                    y[i] = xs[i]
+                status = ST_TERMINAL
+                term_event = mode * maxev + fired
+                break
+            # ---- transition: apply the map, enter the target mode
+            n_new = mode_dim[target]
+            call_reset(cb_reset, mode, fired, xs, p, xn)
+            if var:
+                _reset_jacobian(T, mode, fired, target, xs, p, n, n_new, W)
+                for c in range(n0):
+                    E[c] = dt_row[c]
+                base = W_ROWS + nmax
+                for i in range(n_new):
+                    for c in range(n0):
+                        acc = 0.0
+                        for j in range(n):
+                            acc += W[base + i, j] * mbuf[j * n0 + c]
+                        xe[n_new + i * n0 + c] = acc
+                for i in range(n_new):
+                    y[i] = xn[i]
+                call_flow(cb_flow, target, t, y, p, fplus)
+                for i in range(n_new):
+                    for c in range(n0):
+                        y[n_new + i * n0 + c] = xe[n_new + i * n0 + c] - fplus[i] * E[c]
+            else:
+                for i in range(n_new):
+                    y[i] = xn[i]
+            for i in range(n_new):
+                xe[i] = y[i]
+            if record:
+                for i in range(n_new):
+                    ev_xa[n_ev - 1, i] = y[i]
+            if not _all_finite(y, n_new):
+                status = ST_NONFINITE
+                mode = target
+                break
+            dwell = t - t_entry
+            if dwell < zeno_dwell * (1.0 + abs(t)):
+                zeno_run += 1
+            else:
+                zeno_run = 0
+            mode = target
+            n = n_new
+            N = n + n * n0 if var else n
+            t_entry = t
+            entered = True
+            if record:
+                rec_t[n_rec] = t
+                rec_mode[n_rec] = mode
+                for i in range(nmax):
+                    rec_x[n_rec, i] = y[i] if i < n else np.nan
+                n_rec += 1
+            if section_stop:
+                status = ST_SECTION
+                if var:
+                    # the section's output is the perturbed state at its own event
+                    # time, DT M, not referred back to the nominal time
+                    for i in range(n * n0):
+                        y[n + i] = xe[n + i]
+                break
+            if zeno_run >= zeno_count:
+                status = ST_ZENO
+                break
+            if n_events_total >= max_events:
+                status = ST_MAX_EVENTS
+                break
+        if need_room:
+            need_room = False
+            rec_t = _grow_vec_f(rec_t, n_rec)
+            rec_mode = _grow_vec_i(rec_mode, n_rec)
+            rec_x = _grow_rows(rec_x, n_rec)
+            ev_t = _grow_vec_f(ev_t, n_ev)
+            ev_id = _grow_vec_i(ev_id, n_ev)
+            ev_xb = _grow_rows(ev_xb, n_ev)
+            ev_xa = _grow_rows(ev_xa, n_ev)
+            continue
+        break
+    return (status, t, mode, t_entry, n_steps, n_events_total, hits, term_event,
+            n_rec, rec_t, rec_mode, rec_x, n_ev, ev_t, ev_id, ev_xb, ev_xa)
+
+
+# ---------------------------------------------------------------- entry points
+# Python calls these.  Each fixes ``var`` and ``record`` to literals, which
+# numba specialises on: a run with both as runtime flags measured 5x slower
+# per step.  Scalar options travel in two small arrays because the dispatcher
+# types every argument on every call from Python.
+#   fopts = [rtol, atol, h_fixed, zeno_dwell, t_max]
+#   iopts = [method, max_steps, max_events, event_samples, zeno_count]
+
+@njit(cache=True)
+def simulate(T, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross,
+             fopts, iopts, W):
+    return run(T, False, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross,
+               iopts[0], fopts[0], fopts[1], fopts[2], iopts[1], iopts[2], iopts[3],
+               fopts[3], iopts[4], True, W)
+
+
+@njit(cache=True)
+def simulate_variational(T, x0, mode0, p, t_end, sec_mode, sec_event, n_cross, fopts, iopts, W):
+    """Run with the variational equations from x_entry = x0, tau = 0; the
+    final augmented state (x, Phi) is left in W[R_Y]."""
+    return run(T, True, x0, mode0, x0, 0.0, 0.0, p, t_end, sec_mode, sec_event, n_cross,
+               iopts[0], fopts[0], fopts[1], fopts[2], iopts[1], iopts[2], iopts[3],
+               fopts[3], iopts[4], False, W)
+
+
+@njit(cache=True)
+def _return_once(T, z, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, z_out):
+    mode0 = call_lift(T[0][6], sec, z, p, s, x0)
+    res = run(T, False, x0, mode0, x0, 0.0, 0.0, p, fopts[4], sec_mode, sec_event, 1,
+              iopts[0], fopts[0], fopts[1], fopts[2], iopts[1], iopts[2], iopts[3],
+              fopts[3], iopts[4], False, W)
+    status = res[0]
+    if status == ST_SECTION:
+        call_reduce(T[0][7], sec, W[R_Y], p, s, z_out)
+    return status, res[1]
+
+
+@njit(cache=True)
+def return_map_batch(T, Z, p, s, sec, sec_mode, sec_event, fopts, iopts):
+    """The return map at every row of Z: images, periods and statuses."""
+    W = np.empty(workspace_shape(T, False))
+    x0 = np.zeros(T[7])
+    m, dz = Z.shape
+    out = np.full((m, dz), np.nan)
+    periods = np.full(m, np.nan)
+    statuses = np.zeros(m, dtype=np.int64)
+    zc = np.empty(dz)
+    zi = np.empty(dz)
+    for r in range(m):
+        for i in range(dz):
+            zi[i] = Z[r, i]
+        st, period = _return_once(T, zi, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc)
+        statuses[r] = st
+        if st == ST_SECTION:
+            for i in range(dz):
+                out[r, i] = zc[i]
+            periods[r] = period
+    return out, periods, statuses
+
+
+@njit(cache=True)
+def return_map_iterate(T, z0, n_iter, p, s, sec, sec_mode, sec_event, fopts, iopts):
+    """n_iter returns in compiled code: the iterates (row 0 is z0), periods,
+    and the status of the first failed return with its index (0, n_iter when
+    all succeeded)."""
+    W = np.empty(workspace_shape(T, False))
+    x0 = np.zeros(T[7])
+    dz = z0.shape[0]
+    zs = np.full((n_iter + 1, dz), np.nan)
+    periods = np.full(n_iter, np.nan)
+    for i in range(dz):
+        zs[0, i] = z0[i]
+    zc = np.empty(dz)
+    zi = np.empty(dz)
+    for it in range(n_iter):
+        for i in range(dz):
+            zi[i] = zs[it, i]
+        st, period = _return_once(T, zi, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc)
+        if st != ST_SECTION:
+            return zs, periods, st, it
+        for i in range(dz):
+            zs[it + 1, i] = zc[i]
+        periods[it] = period
+    return zs, periods, 0, n_iter
+
+
+@njit(cache=True)
+def lift_state(T, sec, z, p, s):
+    """(mode, state) of a reduced point; the state padded to the largest dim."""
+    x = np.zeros(T[7])
+    mode = call_lift(T[0][6], sec, z, p, s, x)
+    return mode, x
+
+
+@njit(cache=True)
+def reduce_state(T, sec, x, p, s, dz):
+    z = np.zeros(dz)
+    xx = np.zeros(T[7] + T[7] * T[7])
+    for i in range(x.shape[0]):
+        xx[i] = x[i]
+    call_reduce(T[0][7], sec, xx, p, s, z)
+    return z
+
+
+@njit(cache=True)
+def eval_flow(T, mode, t, x, p):
+    """The flow of ``mode`` at one state (for checks from Python)."""
+    xx = np.zeros(T[7] + T[7] * T[7])
+    dx = np.zeros(T[7] + T[7] * T[7])
+    for i in range(x.shape[0]):
+        xx[i] = x[i]
+    call_flow(T[0][0], mode, t, xx, p, dx)
+    return dx[: T[1][mode]].copy()
+
+
+@njit(cache=True)
+def eval_threshold(T, mode, k, x, xe, tau, p):
+    xx = np.zeros(T[7] + T[7] * T[7])
+    ee = np.zeros(T[7] + T[7] * T[7])
+    for i in range(x.shape[0]):
+        xx[i] = x[i]
+        ee[i] = xe[i]
+    return call_threshold(T[0][1], mode, k, xx, ee, tau, p)
+
+
+@njit(cache=True)
+def eval_reset(T, mode, k, x, p, n_out):
+    xx = np.zeros(T[7] + T[7] * T[7])
+    xn = np.zeros(T[7] + T[7] * T[7])
+    for i in range(x.shape[0]):
+        xx[i] = x[i]
+    call_reset(T[0][3], mode, k, xx, p, xn)
+    return xn[:n_out].copy()

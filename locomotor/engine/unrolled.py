@@ -1,0 +1,109 @@
+"""Source of the explicit Runge-Kutta steppers with their tableaus unrolled.
+
+Loops over a Butcher tableau spend most of a step multiplying by its zeros
+(DOP853 has 78 stage coefficients below the diagonal, many zero).  Writing
+each stage's combination out with the nonzero coefficients as literals let
+LLVM drop them: a DOP853 step of SLIP went from 1.0 us (step + dense output)
+to a fraction of that.  The generated functions have the signatures the
+engine (kernel.py) calls; codegen.engine_module appends this source to it.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import tableaus as tb
+
+
+def _combo(coefs, rows, prefix="k") -> str:
+    terms = [f"{float(c)!r} * {prefix}{j}[i]" for j, c in zip(rows, coefs) if c != 0.0]
+    return " + ".join(terms) if terms else "0.0"
+
+
+def _row_views(count: int) -> str:
+    return "".join(f"    k{j} = W[R_K + {j}]\n" for j in range(count))
+
+
+def _stages(A, C, first: int, last: int) -> str:
+    out = []
+    for s in range(first, last):
+        combo = _combo(A[s, :s], range(s))
+        out.append(
+            f"    for i in range(N):\n        ys[i] = y[i] + h * ({combo})\n"
+            f"    _rhs(T, var, mode, t + {float(C[s])!r} * h, ys, p, n, n0, k{s}, W)\n"
+        )
+    return "".join(out)
+
+
+def dop853_source() -> str:
+    A, C, B = tb.DOP853_A, tb.DOP853_C, tb.DOP853_B
+    src = [
+        "@njit(cache=True, _nrt=False)\n"
+        "def _step_dop853(T, var, mode, t, y, f, h, p, n, n0, N, atol, rtol, W):\n"
+        '    """One DOP853 step (as scipy\'s DOP853): writes y_new, f_new; returns\n'
+        '    the error norm (scipy\'s combination of the 5th- and 3rd-order estimates)."""\n',
+        _row_views(13),
+        "    ys = W[R_TMP2]\n    y_new = W[R_YNEW]\n    f_new = W[R_FNEW]\n",
+        "    for i in range(N):\n        k0[i] = f[i]\n",
+        _stages(A, C, 1, 12),
+        f"    for i in range(N):\n        y_new[i] = y[i] + h * ({_combo(B, range(12))})\n",
+        "    _rhs(T, var, mode, t + h, y_new, p, n, n0, f_new, W)\n",
+        "    for i in range(N):\n        k12[i] = f_new[i]\n",
+        "    e5 = 0.0\n    e3 = 0.0\n    for i in range(N):\n"
+        "        sc = atol + max(abs(y[i]), abs(y_new[i])) * rtol\n"
+        f"        a5 = ({_combo(tb.DOP853_E5, range(13))}) / sc\n"
+        f"        a3 = ({_combo(tb.DOP853_E3, range(13))}) / sc\n"
+        "        e5 += a5 * a5\n        e3 += a3 * a3\n"
+        "    if e5 == 0.0 and e3 == 0.0:\n        return 0.0\n"
+        "    return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * N)\n\n\n",
+        "@njit(cache=True, _nrt=False)\n"
+        "def _dense_prepare_dop853(T, var, mode, t, y, f, h, p, n, n0, N, W):\n"
+        '    """The 3 extra stages and the 7 interpolant rows of scipy\'s DOP853."""\n',
+        _row_views(16),
+        "    ys = W[R_TMP2]\n    y_new = W[R_YNEW]\n    f_new = W[R_FNEW]\n",
+        _stages(A, C, 13, 16),
+        "".join(f"    d{r} = W[R_D + {r}]\n" for r in range(7)),
+        "    for i in range(N):\n        dy = y_new[i] - y[i]\n        d0[i] = dy\n"
+        "        d1[i] = h * f[i] - dy\n        d2[i] = 2.0 * dy - h * (f_new[i] + f[i])\n",
+        "".join(f"        d{3 + r}[i] = h * ({_combo(tb.DOP853_D[r], range(16))})\n" for r in range(4)),
+        "\n\n",
+    ]
+    return "".join(src)
+
+
+def dopri5_source() -> str:
+    A, C, B, E, P = tb.DOPRI5_A, tb.DOPRI5_C, tb.DOPRI5_B, tb.DOPRI5_E, tb.DOPRI5_P
+    A = np.vstack([A, np.zeros((1, A.shape[1]))])
+    src = [
+        "@njit(cache=True, _nrt=False)\n"
+        "def _step_dopri5(T, var, mode, t, y, f, h, p, n, n0, N, atol, rtol, W):\n"
+        '    """One Dormand-Prince 5(4) step (scipy\'s RK45) with its quartic dense\n'
+        '    output rows h (K^T P)[:, k]; returns the RMS error norm."""\n',
+        _row_views(7),
+        "    ys = W[R_TMP2]\n    y_new = W[R_YNEW]\n    f_new = W[R_FNEW]\n",
+        "    for i in range(N):\n        k0[i] = f[i]\n",
+    ]
+    for s in range(1, 6):
+        combo = _combo(A[s, :s], range(s))
+        src.append(
+            f"    for i in range(N):\n        ys[i] = y[i] + h * ({combo})\n"
+            f"    _rhs(T, var, mode, t + {float(C[s])!r} * h, ys, p, n, n0, k{s}, W)\n"
+        )
+    src += [
+        f"    for i in range(N):\n        y_new[i] = y[i] + h * ({_combo(B, range(6))})\n",
+        "    _rhs(T, var, mode, t + h, y_new, p, n, n0, f_new, W)\n",
+        "    for i in range(N):\n        k6[i] = f_new[i]\n",
+        "".join(f"    d{r} = W[R_D + {r}]\n" for r in range(4)),
+        "    e = 0.0\n    for i in range(N):\n"
+        "        sc = atol + max(abs(y[i]), abs(y_new[i])) * rtol\n"
+        f"        r = h * ({_combo(E, range(7))}) / sc\n        e += r * r\n",
+        "".join(f"        d{c}[i] = h * ({_combo(P[:, c], range(7))})\n" for c in range(4)),
+        "    return math.sqrt(e / N)\n\n\n",
+    ]
+    return "".join(src)
+
+
+def steppers_source() -> str:
+    return (
+        "# " + "-" * 70 + " generated by locomotor/engine/unrolled.py\n"
+        + dop853_source() + dopri5_source()
+    )

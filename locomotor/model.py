@@ -1,0 +1,334 @@
+"""Model definitions: the declarative layer of locomotor.
+
+A hybrid model (AKH-factored sec. 2) is a set of *modes* (charts).  Each mode
+has a flow, the *events* that may end it (threshold functions with a crossing
+direction, a target mode and a transition map) and, optionally, a closed-form
+flow.  A model also names its parameters and its Poincare *sections*.
+
+The model declares; the engine decides.  Nothing here is compiled: the
+functions a model names are plain Python functions whose *source* is copied
+into a generated module (see :mod:`locomotor.engine.codegen`) and compiled by
+numba with ``cache=True`` there.  The contract for those functions:
+
+* They are plain ``def`` functions without decorators, defined in a file (so
+  that :func:`inspect.getsource` finds them), and self-contained: they may use
+  ``math``, ``np`` (numpy), the model's ``helpers`` (other plain functions,
+  copied too) and the model's ``constants``; nothing else from their module.
+* ``p`` is a float64 array of the model's parameters in declaration order;
+  ``x`` the state of the current mode (``len(mode.states)`` entries; arrays
+  passed in may be longer, use only the leading entries).
+
+=================  =========================================  ===============
+role               signature                                  returns
+=================  =========================================  ===============
+flow               ``f(t, x, p, dx)``                          writes ``dx``
+threshold          ``h(x, x_entry, tau, p)``                   float
+transition map     ``T(x, p, x_new)``                          writes ``x_new``
+event condition    ``when(x, x_entry, tau, p)``                bool
+closed-form flow   ``phi(tau, x_entry, p, x)``                 writes ``x``
+closed-form step   ``dt(x_entry, p)``                          float
+section lift       ``lift(z, p, s, x)``                        writes ``x``
+section reduce     ``reduce(x, p, s, z)``                      writes ``z``
+=================  =========================================  ===============
+
+``x_entry`` is the state on entering the mode and ``tau`` the time since
+entry: AKH-factored lets thresholds depend on both (its eq. 11 is a touchdown
+condition written in the liftoff state and the time of flight).
+
+Crossing convention (Drake's half-open interval): an event with direction
++1 fires when its threshold goes from < 0 to >= 0, direction -1 from > 0 to
+<= 0, direction 0 either way.  A threshold that is exactly zero at the start of
+a step does not fire, so a heelstrike guard that is zero right after its own
+transition does not re-fire.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Mapping, Sequence
+
+import numpy as np
+
+__all__ = ["Param", "Event", "Mode", "Section", "Model", "ModelError"]
+
+
+class ModelError(ValueError):
+    """An invalid model definition, parameter value or state."""
+
+
+@dataclass(frozen=True)
+class Param:
+    """A named scalar parameter with unit, default and valid range.
+
+    The range is open at both ends unless ``closed`` names the ends that are
+    allowed (``"low"``, ``"high"`` or ``"both"``).
+    """
+
+    name: str
+    default: float
+    unit: str = ""
+    low: float = -math.inf
+    high: float = math.inf
+    closed: str = ""
+    doc: str = ""
+
+    def range_text(self) -> str:
+        lo_br = "[" if self.closed in ("low", "both") else "("
+        hi_br = "]" if self.closed in ("high", "both") else ")"
+        return f"{lo_br}{self.low:g}, {self.high:g}{hi_br}"
+
+    def check(self, value: float, what: str = "parameter") -> float:
+        """Return ``value`` as float, or raise ModelError naming this parameter."""
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            raise ModelError(f"{what} {self.name!r} must be a number, got {value!r}") from None
+        lo_ok = v >= self.low if self.closed in ("low", "both") else v > self.low
+        hi_ok = v <= self.high if self.closed in ("high", "both") else v < self.high
+        if math.isnan(v) or not (lo_ok and hi_ok):
+            unit = f" {self.unit}" if self.unit else ""
+            raise ModelError(
+                f"{what} {self.name!r} = {value!r} is out of range; "
+                f"allowed: {self.range_text()}{unit}"
+            )
+        return v
+
+
+@dataclass(frozen=True)
+class Event:
+    """A named threshold function of a mode (a witness function in Drake).
+
+    * ``target`` is a mode name: a transition, with transition map ``reset``
+      (identity when omitted; required when the dimension changes).
+    * ``terminal`` is a reason: the simulation ends with outcome ``fell`` and
+      that reason (the body touches the ground, the walker falls).
+    * neither: an *observer* event, logged and usable as a Poincare section,
+      that changes nothing (an apex, a mid-stance crossing).
+
+    ``when`` (optional) rejects crossings where it is false, e.g. the
+    simplest walker's scuffing near theta = 0.
+    """
+
+    name: str
+    threshold: Callable
+    direction: int = 0
+    target: str | None = None
+    reset: Callable | None = None
+    terminal: str | None = None
+    when: Callable | None = None
+    doc: str = ""
+
+    @property
+    def kind(self) -> str:
+        if self.terminal is not None:
+            return "terminal"
+        return "transition" if self.target is not None else "observer"
+
+
+@dataclass(frozen=True)
+class Mode:
+    """A chart: its state names, flow and outgoing events.
+
+    ``closed_form`` (with ``closed_form_step``, the spacing at which the
+    engine samples thresholds along it) replaces integration, e.g. ballistic
+    flight.  ``symmetry`` is an optional time-reversal involution given as a
+    sequence of +-1 signs on the states (AKH-factored eq. 7, 9: S x with
+    -S f(S x) = f(x)).
+    """
+
+    name: str
+    states: tuple[str, ...]
+    flow: Callable
+    events: tuple[Event, ...] = ()
+    closed_form: Callable | None = None
+    closed_form_step: Callable | None = None
+    symmetry: tuple[float, ...] | None = None
+    doc: str = ""
+
+    @property
+    def dim(self) -> int:
+        return len(self.states)
+
+
+@dataclass(frozen=True)
+class Section:
+    """A Poincare section: an event of a mode and reduced coordinates on it.
+
+    The return map starts from ``lift(z)`` in ``mode`` (with the entry state
+    equal to the lifted state and tau = 0) and stops at the next occurrence
+    of ``event``; the state just after the event (after its transition map,
+    in the target mode) is reduced by ``reduce``.  ``fixed`` are the
+    section's own constants (e.g. the energy of an apex section), passed to
+    lift and reduce as the array ``s``.  ``check(z, params, fixed)`` is an
+    optional Python validator that raises :class:`ModelError` for reduced
+    points that cannot be lifted (an apex below touchdown height).
+    """
+
+    name: str
+    mode: str
+    event: str
+    coords: tuple[str, ...]
+    lift: Callable
+    reduce: Callable
+    fixed: tuple[Param, ...] = ()
+    check: Callable | None = None
+    doc: str = ""
+
+    @property
+    def dim(self) -> int:
+        return len(self.coords)
+
+
+@dataclass(frozen=True)
+class Model:
+    """A hybrid model: parameters, modes and sections.
+
+    ``initial_mode`` and ``x0`` (a mapping of state names to values) are the
+    defaults used by :func:`locomotor.simulate` and the CLI.  ``presets`` map
+    a preset name to parameter overrides.  ``helpers`` are plain functions the
+    model's functions call; ``constants`` are module-level float constants of
+    the generated module.
+    """
+
+    name: str
+    params: tuple[Param, ...]
+    modes: tuple[Mode, ...]
+    sections: tuple[Section, ...] = ()
+    initial_mode: str | None = None
+    x0: Mapping[str, float] = field(default_factory=dict)
+    presets: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
+    helpers: tuple[Callable, ...] = ()
+    constants: Mapping[str, float] = field(default_factory=dict)
+    doc: str = ""
+
+    def __post_init__(self):
+        names = [m.name for m in self.modes]
+        if len(set(names)) != len(names):
+            raise ModelError(f"model {self.name!r}: duplicate mode names in {names}")
+        pnames = [p.name for p in self.params]
+        if len(set(pnames)) != len(pnames):
+            raise ModelError(f"model {self.name!r}: duplicate parameter names in {pnames}")
+        for mode in self.modes:
+            enames = [e.name for e in mode.events]
+            if len(set(enames)) != len(enames):
+                raise ModelError(f"mode {mode.name!r}: duplicate event names {enames}")
+            for ev in mode.events:
+                if ev.direction not in (-1, 0, 1):
+                    raise ModelError(f"event {ev.name!r}: direction must be -1, 0 or +1")
+                if ev.target is not None:
+                    if ev.target not in names:
+                        raise ModelError(
+                            f"event {ev.name!r} of mode {mode.name!r} targets unknown mode "
+                            f"{ev.target!r}; modes: {', '.join(names)}"
+                        )
+                    tgt = self.mode(ev.target)
+                    if ev.reset is None and tgt.dim != mode.dim:
+                        raise ModelError(
+                            f"event {ev.name!r} changes dimension {mode.dim} -> {tgt.dim} "
+                            "and needs a transition map (reset)"
+                        )
+                if ev.target is not None and ev.terminal is not None:
+                    raise ModelError(f"event {ev.name!r}: give target or terminal, not both")
+            if (mode.closed_form is None) != (mode.closed_form_step is None):
+                raise ModelError(f"mode {mode.name!r}: closed_form needs closed_form_step")
+            if mode.symmetry is not None and len(mode.symmetry) != mode.dim:
+                raise ModelError(f"mode {mode.name!r}: symmetry needs {mode.dim} signs")
+        for sec in self.sections:
+            m = self.mode(sec.mode)
+            if sec.event not in [e.name for e in m.events]:
+                raise ModelError(f"section {sec.name!r}: mode {sec.mode!r} has no event {sec.event!r}")
+        if self.initial_mode is not None and self.initial_mode not in names:
+            raise ModelError(f"initial_mode {self.initial_mode!r} is not a mode")
+
+    # -- look-ups -------------------------------------------------------
+    def mode(self, name: str) -> Mode:
+        for m in self.modes:
+            if m.name == name:
+                return m
+        raise ModelError(
+            f"model {self.name!r} has no mode {name!r}; modes: {', '.join(m.name for m in self.modes)}"
+        )
+
+    def mode_index(self, name: str) -> int:
+        return [m.name for m in self.modes].index(self.mode(name).name)
+
+    def section(self, name: str | None = None) -> Section:
+        if not self.sections:
+            raise ModelError(f"model {self.name!r} declares no Poincare section")
+        if name is None:
+            return self.sections[0]
+        for s in self.sections:
+            if s.name == name:
+                return s
+        raise ModelError(
+            f"model {self.name!r} has no section {name!r}; sections: "
+            f"{', '.join(s.name for s in self.sections)}"
+        )
+
+    @property
+    def param_names(self) -> tuple[str, ...]:
+        return tuple(p.name for p in self.params)
+
+    @property
+    def max_dim(self) -> int:
+        return max(m.dim for m in self.modes)
+
+    # -- validation at the boundary ---------------------------------------
+    def param_vector(self, values: Mapping[str, float] | None = None, preset: str | None = None) -> np.ndarray:
+        """Defaults, then the preset, then ``values``; every value checked."""
+        merged: dict[str, float] = {}
+        if preset is not None:
+            if preset not in self.presets:
+                raise ModelError(
+                    f"model {self.name!r} has no preset {preset!r}; presets: "
+                    f"{', '.join(self.presets) or '(none)'}"
+                )
+            merged.update(self.presets[preset])
+        merged.update(values or {})
+        unknown = [k for k in merged if k not in self.param_names]
+        if unknown:
+            raise ModelError(
+                f"unknown parameter {unknown[0]!r} for model {self.name!r}; "
+                f"valid: {', '.join(self.param_names)}"
+            )
+        return np.array(
+            [p.check(merged.get(p.name, p.default)) for p in self.params], dtype=np.float64
+        )
+
+    def params_dict(self, p: np.ndarray) -> dict[str, float]:
+        return {q.name: float(v) for q, v in zip(self.params, p)}
+
+    def state_vector(self, mode: str, values: Mapping[str, float] | Sequence[float]) -> np.ndarray:
+        """A state of ``mode`` from a mapping by name or a sequence; checked."""
+        m = self.mode(mode)
+        if isinstance(values, Mapping):
+            unknown = [k for k in values if k not in m.states]
+            if unknown:
+                raise ModelError(
+                    f"unknown state {unknown[0]!r} for mode {m.name!r}; states: {', '.join(m.states)}"
+                )
+            missing = [s for s in m.states if s not in values]
+            if missing:
+                raise ModelError(f"mode {m.name!r} needs a value for state {missing[0]!r}")
+            x = np.array([float(values[s]) for s in m.states])
+        else:
+            x = np.asarray(values, dtype=np.float64).ravel()
+            if x.size != m.dim:
+                raise ModelError(
+                    f"mode {m.name!r} has {m.dim} states ({', '.join(m.states)}), got {x.size} values"
+                )
+        bad = np.flatnonzero(~np.isfinite(x))
+        if bad.size:
+            raise ModelError(f"state {m.states[bad[0]]!r} must be finite, got {x[bad[0]]}")
+        return x
+
+    def fixed_vector(self, section: Section, values: Mapping[str, float] | None = None) -> np.ndarray:
+        values = dict(values or {})
+        names = [q.name for q in section.fixed]
+        unknown = [k for k in values if k not in names]
+        if unknown:
+            raise ModelError(
+                f"unknown section constant {unknown[0]!r} for section {section.name!r}; "
+                f"valid: {', '.join(names) or '(none)'}"
+            )
+        return np.array([q.check(values.get(q.name, q.default), "section constant") for q in section.fixed])

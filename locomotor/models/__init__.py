@@ -1,0 +1,29 @@
+"""The model registry: name -> factory, imported lazily so that
+``locomotor models`` does not import every model module."""
+from __future__ import annotations
+
+import importlib
+
+from ..model import Model, ModelError
+
+# name: (module, factory). A factory takes keyword options (e.g. a leg
+# placement policy) and returns a Model; with no options, the default model.
+REGISTRY: dict[str, tuple[str, str]] = {
+    "simplest-walker": ("locomotor.models.simplest_walker", "simplest_walker"),
+    "rimless-wheel": ("locomotor.models.rimless_wheel", "rimless_wheel"),
+    "slip": ("locomotor.models.slip", "slip"),
+}
+
+
+def model_names() -> list[str]:
+    return sorted(REGISTRY)
+
+
+def get_model(name: str | Model, **options) -> Model:
+    """The model called ``name`` (or ``name`` itself if it is a Model)."""
+    if isinstance(name, Model):
+        return name
+    if name not in REGISTRY:
+        raise ModelError(f"unknown model {name!r}; available: {', '.join(model_names())}")
+    module, factory = REGISTRY[name]
+    return getattr(importlib.import_module(module), factory)(**options)

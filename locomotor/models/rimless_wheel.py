@@ -1,0 +1,109 @@
+"""The rimless wheel (McGeer 1990; Coleman, Chatterjee & Ruina 1997): n
+massless spokes of length l around a hub of mass m with radius of gyration r
+about it, rolling down a slope gamma.
+
+theta is the angle of the stance spoke from the vertical (downhill
+positive), alpha = pi/n half the angle between spokes.  Stance is an
+inverted pendulum about the foot::
+
+    (l^2 + r^2) theta'' = g l sin(theta)
+
+The next spoke strikes the slope at theta = gamma + alpha; angular momentum
+about the new foot is conserved in the plastic impact::
+
+    theta+ = theta- - 2 alpha,   theta'+ = mu theta'-,
+    mu = (r^2 + l^2 cos(2 alpha)) / (r^2 + l^2)
+
+If theta' reaches zero before the impact the wheel stops (it rocks back).
+"""
+from __future__ import annotations
+
+import math
+
+from ..model import Event, Mode, Model, ModelError, Param, Section
+
+N, GAMMA, L, G, R = 0, 1, 2, 3, 4
+
+
+def wheel_flow(t, x, p, dx):
+    dx[0] = x[1]
+    dx[1] = p[3] * p[2] / (p[2] * p[2] + p[4] * p[4]) * math.sin(x[0])
+
+
+def wheel_next_spoke(x, xe, tau, p):
+    return x[0] - (p[1] + math.pi / p[0])
+
+
+def wheel_impact(x, p, xn):
+    alpha = math.pi / p[0]
+    l2, r2 = p[2] * p[2], p[4] * p[4]
+    xn[0] = x[0] - 2.0 * alpha
+    xn[1] = x[1] * (r2 + l2 * math.cos(2.0 * alpha)) / (r2 + l2)
+
+
+def wheel_rate(x, xe, tau, p):
+    return x[1]
+
+
+def wheel_after_impact(z, p, s, x):
+    x[0] = p[1] - math.pi / p[0]
+    x[1] = z[0]
+
+
+def wheel_reduce(x, p, s, z):
+    z[0] = x[1]
+
+
+def _check(z, params, fixed):
+    if not z["omega"] > 0:
+        raise ModelError(f"omega = {z['omega']!r} rad/s is out of range; allowed: (0, inf) (rolling downhill)")
+
+
+def impact_ratio(params: dict) -> float:
+    alpha = math.pi / params["n"]
+    l2, r2 = params["l"] ** 2, params["r"] ** 2
+    return (r2 + l2 * math.cos(2 * alpha)) / (r2 + l2)
+
+
+def closed_form_fixed_point(params: dict) -> tuple[float, float]:
+    """(omega+ just after impact, eigenvalue) of the steady rolling gait.
+
+    Energy from theta+ = gamma - alpha to theta- = gamma + alpha gives
+    omega-^2 = omega+^2 + 4 c sin(alpha) sin(gamma), c = g l / (l^2 + r^2);
+    with omega+ = mu omega-, the fixed point is omega+ = mu sqrt(4 c sin(alpha)
+    sin(gamma) / (1 - mu^2)) and d omega+'/d omega+ = mu omega+/omega- = mu^2.
+    """
+    alpha = math.pi / params["n"]
+    c = params["g"] * params["l"] / (params["l"] ** 2 + params["r"] ** 2)
+    mu = impact_ratio(params)
+    omega_minus = math.sqrt(4 * c * math.sin(alpha) * math.sin(params["gamma"]) / (1 - mu * mu))
+    return mu * omega_minus, mu * mu
+
+
+def rimless_wheel() -> Model:
+    mode = Mode(
+        "stance",
+        ("theta", "omega"),
+        wheel_flow,
+        events=(
+            Event("impact", wheel_next_spoke, +1, target="stance", reset=wheel_impact,
+                  doc="theta = gamma + alpha: the next spoke strikes"),
+            Event("stop", wheel_rate, -1, terminal="the wheel stopped and rocks back"),
+        ),
+    )
+    return Model(
+        name="rimless-wheel",
+        params=(
+            Param("n", 8.0, "spokes", 2.0, doc="number of spokes (alpha = pi/n)"),
+            Param("gamma", 0.08, "rad", 0.0, math.pi / 2, doc="slope"),
+            Param("l", 1.0, "m", 0.0, doc="spoke length"),
+            Param("g", 9.81, "m/s^2", 0.0, doc="gravity"),
+            Param("r", 0.0, "m", 0.0, closed="low", doc="radius of gyration about the hub (0: point mass)"),
+        ),
+        modes=(mode,),
+        sections=(Section("impact", "stance", "impact", ("omega",), wheel_after_impact, wheel_reduce,
+                          check=_check, doc="just after an impact"),),
+        initial_mode="stance",
+        x0={"theta": 0.08 - math.pi / 8, "omega": 1.0},
+        doc=__doc__,
+    )

@@ -1,0 +1,100 @@
+"""Garcia, Chatterjee, Ruina & Coleman's simplest walking model
+(J. Biomech. Eng. 1998), as in Dilmac-thesis ch. 2, eq. 2.1-2.3.
+
+A point-mass hip on two massless legs of length l with infinitesimal point
+feet, walking down a slope gamma; time in units of sqrt(l/g).  theta is the
+stance-leg angle from the slope normal, phi the angle between the legs::
+
+    theta'' = sin(theta - gamma)                                        (2.1)
+    phi''   = sin(phi) (theta'^2 - cos(theta - gamma)) + sin(theta - gamma)  (2.2)
+
+Heelstrike when phi = 2 theta (eq. 2.4); the legs swap and the transition
+map (eq. 2.3) is::
+
+    theta+ = -theta-,  theta'+ = cos(2 theta-) theta'-,
+    phi+ = -2 theta-,  phi'+ = cos(2 theta-) (1 - cos(2 theta-)) theta'-
+
+The condition phi = 2 theta also holds when the legs pass each other near
+theta = 0 (scuffing); like Garcia et al. that crossing is ignored: the event
+counts only past mid-stance, theta < 0.  The walker falls when the hip
+reaches the ground (|theta| = pi/2).
+"""
+from __future__ import annotations
+
+import math
+
+from ..model import Event, Mode, Model, ModelError, Param, Section
+
+
+def walker_flow(t, x, p, dx):
+    theta, theta_dot, phi = x[0], x[1], x[2]
+    gamma = p[0]
+    dx[0] = theta_dot
+    dx[1] = math.sin(theta - gamma)
+    dx[2] = x[3]
+    dx[3] = math.sin(phi) * (theta_dot * theta_dot - math.cos(theta - gamma)) + math.sin(theta - gamma)
+
+
+def walker_heelstrike_gap(x, xe, tau, p):
+    return x[2] - 2.0 * x[0]
+
+
+def walker_past_midstance(x, xe, tau, p):
+    return x[0] < 0.0
+
+
+def walker_swap_legs(x, p, xn):
+    c = math.cos(2.0 * x[0])
+    xn[0] = -x[0]
+    xn[1] = c * x[1]
+    xn[2] = -2.0 * x[0]
+    xn[3] = c * (1.0 - c) * x[1]
+
+
+def walker_hip_height(x, xe, tau, p):
+    return math.cos(x[0])
+
+
+def walker_after_heelstrike(z, p, s, x):
+    x[0] = z[0]
+    x[1] = z[1]
+    x[2] = 2.0 * z[0]
+    x[3] = (1.0 - math.cos(2.0 * z[0])) * z[1]
+
+
+def walker_reduce(x, p, s, z):
+    z[0] = x[0]
+    z[1] = x[1]
+
+
+def _check(z, params, fixed):
+    if not 0.0 < z["theta"] < math.pi / 2:
+        raise ModelError(f"theta = {z['theta']!r} rad is out of range; allowed: (0, pi/2) just after heelstrike")
+
+
+def simplest_walker() -> Model:
+    mode = Mode(
+        "stance",
+        ("theta", "theta_dot", "phi", "phi_dot"),
+        walker_flow,
+        events=(
+            Event("heelstrike", walker_heelstrike_gap, 0, target="stance", reset=walker_swap_legs,
+                  when=walker_past_midstance, doc="phi = 2 theta past mid-stance (eq. 2.4)"),
+            Event("hip-down", walker_hip_height, -1, terminal="the hip reached the ground"),
+        ),
+    )
+    return Model(
+        name="simplest-walker",
+        params=(Param("gamma", 0.009, "rad", -0.5, 0.5, doc="slope (downhill positive)"),),
+        modes=(mode,),
+        sections=(
+            Section("heelstrike", "stance", "heelstrike", ("theta", "theta_dot"),
+                    walker_after_heelstrike, walker_reduce, check=_check,
+                    doc="just after heelstrike; phi = 2 theta and phi' follow from eq. 2.3"),
+        ),
+        initial_mode="stance",
+        # Garcia et al.'s stable (long-period) gait at gamma = 0.009
+        x0={"theta": 0.200310900544287, "theta_dot": -0.199832473004977,
+            "phi": 0.400621801088574, "phi_dot": -0.015822999948318},
+        doc=__doc__,
+    )

@@ -1,0 +1,221 @@
+"""Spring-loaded inverted pendulum (SLIP): a point mass on a massless linear
+spring leg, dimensional, with a fixed touchdown angle.
+
+Seyfarth, Geyer, Guenther & Blickhan (J. Biomech. 2002) parameters are the
+defaults: m = 80 kg, L0 = 1 m, k = 20 kN/m, touchdown angle 68 deg from the
+ground, and the energy of an apex 1 m high at 5 m/s.
+
+Flight (ballistic)::
+
+    x'' = 0,  y'' = -g
+
+touchdown when the foot, held at the touchdown angle alpha (from the
+horizontal, foot ahead of the hip), reaches the ground:
+y = L0 sin(alpha) while falling; the foot is then fixed at
+xf = x + L0 cos(alpha).  Stance, with leg length l = sqrt((x - xf)^2 + y^2)::
+
+    m x'' = k (L0 - l) (x - xf) / l
+    m y'' = k (L0 - l) y / l - m g
+
+liftoff when the leg is back to its rest length, l = L0, while extending.
+The total energy E = m (vx^2 + vy^2)/2 + m g y + k (L0 - l)^2 / 2 is
+conserved; the apex return map at fixed E is one-dimensional (apex height).
+
+States: flight (x, y, vx, vy); stance adds the foot position xf, set by the
+touchdown transition map (the dimension changes 4 -> 5 -> 4).
+"""
+from __future__ import annotations
+
+import math
+
+from ..model import Event, Mode, Model, ModelError, Param, Section
+
+M, L0, K, ALPHA, G = 0, 1, 2, 3, 4  # indices into p, in declaration order
+
+
+# --- flight --------------------------------------------------------------
+def slip_flight(t, x, p, dx):
+    dx[0] = x[2]
+    dx[1] = x[3]
+    dx[2] = 0.0
+    dx[3] = -p[4]
+
+
+def slip_ballistic(tau, xe, p, x):
+    x[0] = xe[0] + xe[2] * tau
+    x[1] = xe[1] + xe[3] * tau - 0.5 * p[4] * tau * tau
+    x[2] = xe[2]
+    x[3] = xe[3] - p[4] * tau
+
+
+def slip_ballistic_step(xe, p):
+    # threshold sampling spacing along the parabola: 1/16 of the pendulum
+    # time sqrt(L0/g); two touchdown crossings closer than that would need an
+    # apex within ~g dt^2/8 (a few mm at L0 = 1 m) of touchdown height
+    return math.sqrt(p[1] / p[4]) / 16.0
+
+
+def slip_touchdown_height(x, xe, tau, p):
+    return x[1] - p[1] * math.sin(math.radians(p[3]))
+
+
+def slip_place_foot(x, p, xn):
+    xn[0] = x[0]
+    xn[1] = x[1]
+    xn[2] = x[2]
+    xn[3] = x[3]
+    xn[4] = x[0] + p[1] * math.cos(math.radians(p[3]))
+
+
+def slip_vertical_velocity(x, xe, tau, p):
+    return x[3]
+
+
+def slip_body_height(x, xe, tau, p):
+    return x[1]
+
+
+# --- stance --------------------------------------------------------------
+def slip_stance(t, x, p, dx):
+    rx = x[0] - x[4]
+    ry = x[1]
+    leg = math.sqrt(rx * rx + ry * ry)
+    push = p[2] * (p[1] - leg) / (p[0] * leg)
+    dx[0] = x[2]
+    dx[1] = x[3]
+    dx[2] = push * rx
+    dx[3] = push * ry - p[4]
+    dx[4] = 0.0
+
+
+def slip_leg_extension(x, xe, tau, p):
+    rx = x[0] - x[4]
+    return math.sqrt(rx * rx + x[1] * x[1]) - p[1]
+
+
+def slip_release_foot(x, p, xn):
+    xn[0] = x[0]
+    xn[1] = x[1]
+    xn[2] = x[2]
+    xn[3] = x[3]
+
+
+# --- apex sections -------------------------------------------------------
+def slip_apex_lift(z, p, s, x):
+    x[0] = 0.0
+    x[1] = z[0]
+    x[2] = math.sqrt(max(0.0, 2.0 * (s[0] / p[0] - p[4] * z[0])))
+    x[3] = 0.0
+
+
+def slip_apex_reduce(x, p, s, z):
+    z[0] = x[1]
+
+
+def slip_apex_state_lift(z, p, s, x):
+    x[0] = 0.0
+    x[1] = z[0]
+    x[2] = z[1]
+    x[3] = 0.0
+
+
+def slip_apex_state_reduce(x, p, s, z):
+    z[0] = x[1]
+    z[1] = x[2]
+
+
+def _touchdown_height(params):
+    return params["L0"] * math.sin(math.radians(params["alpha"]))
+
+
+def _check_apex(z, params, fixed):
+    y = z["y"]
+    y_td = _touchdown_height(params)
+    y_max = fixed["E"] / (params["m"] * params["g"])
+    if not (y_td < y < y_max):
+        raise ModelError(
+            f"apex height y = {y!r} m is out of range; allowed: ({y_td:.6g}, {y_max:.6g}) m "
+            f"(above the touchdown height L0 sin(alpha), below E/(m g))"
+        )
+
+
+def _check_apex_state(z, params, fixed):
+    y_td = _touchdown_height(params)
+    if not z["y"] > y_td:
+        raise ModelError(
+            f"apex height y = {z['y']!r} m is out of range; allowed: ({y_td:.6g}, inf) m "
+            "(above the touchdown height L0 sin(alpha))"
+        )
+    if not z["vx"] > 0:
+        raise ModelError(f"apex speed vx = {z['vx']!r} m/s is out of range; allowed: (0, inf) m/s")
+
+
+def apex_energy(m: float = 80.0, g: float = 9.81, height: float = 1.0, speed: float = 5.0) -> float:
+    """Total energy [J] of an apex at ``height`` [m] and forward ``speed`` [m/s]."""
+    return m * g * height + 0.5 * m * speed * speed
+
+
+def slip(flight: str = "closed-form") -> Model:
+    """The dimensional SLIP.  ``flight="integrated"`` integrates the flight
+    phase like the stance (for benchmarks against other integrators)
+    instead of using its closed form."""
+    if flight not in ("closed-form", "integrated"):
+        raise ModelError(f"flight = {flight!r}; allowed: 'closed-form', 'integrated'")
+    fell = "the body reached the ground"
+    flight_mode = Mode(
+        "flight",
+        ("x", "y", "vx", "vy"),
+        slip_flight,
+        events=(
+            Event("touchdown", slip_touchdown_height, -1, target="stance", reset=slip_place_foot,
+                  doc="y = L0 sin(alpha) while falling"),
+            Event("apex", slip_vertical_velocity, -1, doc="vy = 0 from above: highest point"),
+            Event("ground", slip_body_height, -1, terminal=fell),
+        ),
+        closed_form=slip_ballistic if flight == "closed-form" else None,
+        closed_form_step=slip_ballistic_step if flight == "closed-form" else None,
+        symmetry=(-1.0, 1.0, 1.0, -1.0),
+    )
+    stance_mode = Mode(
+        "stance",
+        ("x", "y", "vx", "vy", "xf"),
+        slip_stance,
+        events=(
+            Event("liftoff", slip_leg_extension, +1, target="flight", reset=slip_release_foot,
+                  doc="leg back at rest length while extending"),
+            Event("ground", slip_body_height, -1, terminal=fell),
+        ),
+    )
+    energy = Param("E", apex_energy(), "J", 0.0, doc="total energy (default: 1 m apex at 5 m/s, m = 80 kg)")
+    return Model(
+        name="slip" if flight == "closed-form" else "slip-integrated-flight",
+        params=(
+            Param("m", 80.0, "kg", 0.0, doc="body mass"),
+            Param("L0", 1.0, "m", 0.0, doc="leg rest length"),
+            Param("k", 20000.0, "N/m", 0.0, doc="leg stiffness"),
+            Param("alpha", 68.0, "deg", 0.0, 90.0, doc="touchdown angle from the ground"),
+            Param("g", 9.81, "m/s^2", 0.0, doc="gravity"),
+        ),
+        modes=(flight_mode, stance_mode),
+        sections=(
+            Section("apex", "flight", "apex", ("y",), slip_apex_lift, slip_apex_reduce,
+                    fixed=(energy,), check=_check_apex,
+                    doc="apex height at fixed total energy E"),
+            Section("apex-state", "flight", "apex", ("y", "vx"), slip_apex_state_lift,
+                    slip_apex_state_reduce, check=_check_apex_state,
+                    doc="apex height and forward speed (energy conservation makes one eigenvalue 1)"),
+        ),
+        initial_mode="flight",
+        x0={"x": 0.0, "y": 1.0, "vx": 5.0, "vy": 0.0},
+        doc=__doc__,
+    )
+
+
+def energy(x, params: dict, mode: str) -> float:
+    """Total mechanical energy [J] of a state (flight or stance)."""
+    m, g, k, l0 = params["m"], params["g"], params["k"], params["L0"]
+    e = 0.5 * m * (x[2] ** 2 + x[3] ** 2) + m * g * x[1]
+    if mode == "stance":
+        leg = math.hypot(x[0] - x[4], x[1])
+        e += 0.5 * k * (l0 - leg) ** 2
+    return e

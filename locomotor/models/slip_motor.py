@@ -1,0 +1,338 @@
+"""SLIP with a DC motor at the hip that swings the leg in flight
+(Dilmac-thesis ch. 3).
+
+Body (eq. 3.1-3.10).  A point mass ``m`` at the hip on a massless leg with a
+linear spring (stiffness ``k``, rest length ``l0``).  The leg angle ``theta``
+is the thesis's: the angle between the leg and the ground, i.e. the direction
+of the vector from the foot to the hip measured from +x,
+``theta = arctan((y_h - y_f) / (x_h - x_f))`` (eq. 3.4, 3.7); 90 deg is a
+vertical leg and the touchdown reference 97 deg puts the foot 7 deg ahead of
+the hip for motion in +x.  (This is *not* AKH-factored's angle from the
+vertical.)
+
+* ``stance`` (eq. 3.1-3.3, 3.7-3.8): the foot is pinned at ``(xf, 0)``
+  (``xf`` a state with zero derivative, set by touchdown), and
+  ``x'' = (k/m)(l0 - l) cos(theta)``, ``y'' = (k/m)(l0 - l) sin(theta) - g``
+  with ``l = sqrt((x - xf)^2 + y^2)``.  The thesis prints the spring term of
+  3.1 with a minus sign and ``(l - l0)``; the physics (a compressed spring
+  pushes the hip away from the foot) fixes the sign used here.
+* ``flight`` (eq. 3.5-3.6, 3.9-3.10): ballistic body, leg at rest length at
+  the motor angle, foot at ``(x - l0 cos(theta), y - l0 sin(theta))``.
+* touchdown (eq. 3.11): ``y - l0 sin(theta) = 0``, falling; sets
+  ``xf = x - l0 cos(theta)``.  Accepted only when the hip moves towards the
+  foot (``(cos theta, sin theta) . (vx, vy) < 0``, the leg would compress):
+  a massless leg that meets the ground while the hip moves away from the
+  foot carries no force, and taking it as a touchdown would make stance and
+  flight chatter (Zeno) when the swinging leg sweeps into the ground behind
+  the hip after a stumble.  Not in the thesis.
+* liftoff (eq. 3.12): ``l - l0 = 0``, lengthening.
+
+Motor (eq. 3.13-3.14, Table 3.1) and controller, states of the flight flow::
+
+    J theta'' + b theta' = k_m I              (3.13)
+    L I' + R I = V - k_m theta'               (3.14)
+    V = Kp e + Ki int(e) + Kd e',  e = theta_ref - theta,  e' = -theta'
+
+``theta`` is the motor angle, which in flight *is* the leg angle (direct
+drive, no gear: the thesis gives none).  The PID (Kp = 1.12, Ki = 0.58,
+Kd = 0.042, found by the thesis with a genetic algorithm; reference 97 deg,
+Table 3.3) acts in flight only ("when the system is in the stance phase, it
+performs its dynamics without any control sign", sec. 3.2.1).  The thesis
+does not give the gains' units; they are taken per radian (V/rad).  The
+closed loop's characteristic polynomial is
+``J L s^4 + (J R + b L) s^3 + (b R + k_m^2 + k_m Kd) s^2 + k_m Kp s + k_m Ki``;
+per radian its roots are -293, -20.0 +- 9.3i and -0.542 /s (the last nearly
+cancelled by the PID zero at -0.528), so the leg settles in well under a
+flight time; read per degree they would be -153 +- 544i, -26.2 and
+-0.529 /s (a lightly damped motor resonance).  Per radian, the voltage stays below 1 V and the current below
+2.1 A (plausible for the motor of Table 3.1); per degree (preset
+``dilmac-gains-per-deg``) they reach 51 V and 41 A.
+
+What the preset does (checked numerically, see tests/test_dilmac_models.py):
+from Table 3.3 the leg first reaches 97 deg about 0.2 s after each liftoff
+and then creeps past it, driven by the PID integral, to 0.59, 0.75, 0.89,
+1.17 deg above the reference at the first four touchdowns (per degree:
+0.20, 0.29, 0.36, 0.49 deg).  The thesis's "without any overshoot"
+(Fig. 3.12, drawn on a 0-180 deg scale) does not resolve this.  The run is
+not periodic: the forward speed grows hop by hop (1.59, 1.80, 2.15, 2.71,
+3.34 m/s at liftoff) and the robot trips (touchdown right after a liftoff,
+leg behind the hip) and falls at t = 3.32 s; the thesis shows the first 3 s
+(hip x about 6.4 m at 3 s here, Fig. 3.8 ends near 7 m).  At the energy of
+Table 3.3 (E = 11.174 J) the apex return map with the controller in the loop
+has a fixed point at y = 1.0511 m (vx = 1.313 m/s, touchdown at 97.21 deg),
+with eigenvalues 2.07 (unstable) and four below 0.01 (the motor states,
+slaved to the liftoff state).
+
+Modelling choices the thesis leaves open (stated here):
+
+* In stance the motor is unpowered and open-circuit (``I = 0``) and its shaft
+  turns with the leg; its angle and speed are the leg's, so stance needs no
+  motor states.  At liftoff the flight states are set to
+  ``theta = theta_LO``, ``theta' = dtheta/dt`` of the leg at liftoff (shaft
+  speed continuous), ``I = 0`` and the PID integral ``e_int = 0``.
+* The leg and the rotor are massless as far as the body is concerned (the
+  thesis's SLIP assumption): the motor torque has no reaction on the body,
+  so the body is ballistic in flight and the controller changes no body
+  energy.  The total body energy is conserved over the whole hybrid run.
+* Table 3.3's initial state is in stance but the foot position is not given;
+  ``x0`` puts the foot at the origin, under the initial hip ``x = 0`` (leg
+  vertical, 0.1 m compressed).
+
+Transfer function.  Eliminating ``I`` from 3.13-3.14 gives (eq. 3.15)::
+
+    theta(s)/V(s) = k_m / (J L s^3 + (J R + b L) s^2 + (b R + k_m^2) s)
+
+With Table 3.1 (J = 0.00025, b = 0.0001, k_m = 0.05, R = 0.5, L = 0.0015)
+that is ``0.05 / (3.75e-7 s^3 + 1.2515e-4 s^2 + 2.55e-3 s)``.  The thesis's
+eq. 3.16 prints ``0.005 / (3.75e-6 s^3 + 1.265e-4 s^2 + 2.55e-3 s)``: its
+s^3 and s^2 coefficients are those of L = 0.015 H (J L = 3.75e-6,
+J R + b L = 1.265e-4), ten times Table 3.1's inductance, and its numerator is
+a tenth of k_m.  The model follows the equations and Table 3.1 (L = 0.0015 H,
+preset ``dilmac``); preset ``dilmac-eq3.16`` uses L = 0.015 H, the inductance
+eq. 3.16 implies (the numerator 0.005 matches neither and is taken as a
+misprint).  See :func:`motor_transfer_function`.
+
+Sections: ``apex`` (the flight apex ``y' = 0``, an observer event) with the
+total energy ``E`` as the section's constant and reduced coordinates
+``(y, theta, omega, current, e_int)``; ``vx`` follows from ``E``.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..model import Event, Mode, Model, Param, Section
+
+__all__ = ["slip_motor", "motor_transfer_function", "INITIAL_CONDITIONS", "body_energy"]
+
+# Parameter order (indices into p):
+# 0 m, 1 k, 2 l0, 3 g, 4 J, 5 b_m, 6 k_m, 7 R, 8 L, 9 Kp, 10 Ki, 11 Kd, 12 theta_ref
+PARAMS = (
+    Param("m", 1.0, "kg", 0.0, math.inf, doc="body (hip) mass, Table 3.2"),
+    Param("k", 1000.0, "N/m", 0.0, math.inf, doc="leg spring stiffness, Table 3.2"),
+    Param("l0", 0.5, "m", 0.0, math.inf, doc="leg rest length, Table 3.2"),
+    Param("g", 9.81, "m/s^2", 0.0, math.inf, doc="gravity, Table 3.2"),
+    Param("J", 0.00025, "kg m^2", 0.0, math.inf, doc="motor and load inertia, Table 3.1"),
+    Param("b_m", 0.0001, "N m s/rad", 0.0, math.inf, closed="low", doc="motor viscous friction, Table 3.1"),
+    Param("k_m", 0.05, "N m/A", 0.0, math.inf, doc="torque and speed constant, Table 3.1"),
+    Param("R", 0.5, "ohm", 0.0, math.inf, doc="terminal resistance, Table 3.1"),
+    Param("L", 0.0015, "H", 0.0, math.inf, doc="terminal inductance, Table 3.1"),
+    Param("Kp", 1.12, "V/rad", 0.0, math.inf, closed="low", doc="PID proportional gain, sec. 3.4"),
+    Param("Ki", 0.58, "V/(rad s)", 0.0, math.inf, closed="low", doc="PID integral gain, sec. 3.4"),
+    Param("Kd", 0.042, "V s/rad", 0.0, math.inf, closed="low", doc="PID derivative gain, sec. 3.4"),
+    Param("theta_ref", math.radians(97.0), "rad", 0.0, math.pi,
+          doc="touchdown-angle reference (97 deg, Table 3.3), from the ground"),
+)
+
+STANCE_STATES = ("x", "y", "vx", "vy", "xf")
+FLIGHT_STATES = ("x", "y", "vx", "vy", "theta", "omega", "current", "e_int")
+
+
+def sm_stance_flow(t, x, p, dx):
+    m = p[0]
+    k = p[1]
+    l0 = p[2]
+    g = p[3]
+    rx = x[0] - x[4]
+    ry = x[1]
+    l = math.sqrt(rx * rx + ry * ry)
+    f = k * (l0 - l) / (m * l)
+    dx[0] = x[2]
+    dx[1] = x[3]
+    dx[2] = f * rx
+    dx[3] = f * ry - g
+    dx[4] = 0.0
+
+
+def sm_flight_flow(t, x, p, dx):
+    g = p[3]
+    J = p[4]
+    bm = p[5]
+    km = p[6]
+    R = p[7]
+    L = p[8]
+    kp = p[9]
+    ki = p[10]
+    kd = p[11]
+    ref = p[12]
+    th = x[4]
+    om = x[5]
+    cur = x[6]
+    e = ref - th
+    v = kp * e + ki * x[7] - kd * om
+    dx[0] = x[2]
+    dx[1] = x[3]
+    dx[2] = 0.0
+    dx[3] = -g
+    dx[4] = om
+    dx[5] = (km * cur - bm * om) / J
+    dx[6] = (v - R * cur - km * om) / L
+    dx[7] = e
+
+
+def sm_liftoff_h(x, x_entry, tau, p):
+    rx = x[0] - x[4]
+    return math.sqrt(rx * rx + x[1] * x[1]) - p[2]
+
+
+def sm_liftoff_T(x, p, x_new):
+    rx = x[0] - x[4]
+    ry = x[1]
+    l2 = rx * rx + ry * ry
+    x_new[0] = x[0]
+    x_new[1] = x[1]
+    x_new[2] = x[2]
+    x_new[3] = x[3]
+    x_new[4] = math.atan2(ry, rx)
+    x_new[5] = (rx * x[3] - ry * x[2]) / l2
+    x_new[6] = 0.0
+    x_new[7] = 0.0
+
+
+def sm_touchdown_h(x, x_entry, tau, p):
+    return x[1] - p[2] * math.sin(x[4])
+
+
+def sm_touchdown_when(x, x_entry, tau, p):
+    # the leg would be compressed: the hip approaches the foot
+    return math.cos(x[4]) * x[2] + math.sin(x[4]) * x[3] < 0.0
+
+
+def sm_touchdown_T(x, p, x_new):
+    x_new[0] = x[0]
+    x_new[1] = x[1]
+    x_new[2] = x[2]
+    x_new[3] = x[3]
+    x_new[4] = x[0] - p[2] * math.cos(x[4])
+
+
+def sm_apex_h(x, x_entry, tau, p):
+    return x[3]
+
+
+def sm_ground_h(x, x_entry, tau, p):
+    return x[1]
+
+
+def sm_apex_lift(z, p, s, x):
+    m = p[0]
+    g = p[3]
+    x[0] = 0.0
+    x[1] = z[0]
+    x[2] = math.sqrt(max(2.0 * (s[0] / m - g * z[0]), 0.0))
+    x[3] = 0.0
+    x[4] = z[1]
+    x[5] = z[2]
+    x[6] = z[3]
+    x[7] = z[4]
+
+
+def sm_apex_reduce(x, p, s, z):
+    z[0] = x[1]
+    z[1] = x[4]
+    z[2] = x[5]
+    z[3] = x[6]
+    z[4] = x[7]
+
+
+def _apex_check(z, params, fixed):
+    # z, params, fixed: mappings by name (the engine's convention)
+    from ..model import ModelError
+
+    y_max = fixed["E"] / (params["m"] * params["g"])
+    if not z["y"] < y_max:
+        raise ModelError(
+            f"apex height y = {z['y']!r} m is out of range; allowed: below E/(m g) = {y_max:.6g} m"
+        )
+    y_td = params["l0"] * math.sin(z["theta"])
+    if not z["y"] > y_td:
+        raise ModelError(
+            f"apex height y = {z['y']!r} m is out of range; allowed: above the foot-down height "
+            f"l0 sin(theta) = {y_td:.6g} m"
+        )
+
+
+def body_energy(x, mode, p):
+    """Kinetic + gravitational (+ spring, in stance) energy of the body, J."""
+    m, k, l0, g = p[0], p[1], p[2], p[3]
+    e = 0.5 * m * (x[2] ** 2 + x[3] ** 2) + m * g * x[1]
+    if mode == "stance":
+        l = math.hypot(x[0] - x[4], x[1])
+        e += 0.5 * k * (l0 - l) ** 2
+    return e
+
+
+def motor_transfer_function(p=None):
+    """Numerator and denominator (descending powers of s) of theta(s)/V(s),
+    eq. 3.15, from the parameter vector ``p`` (defaults: Table 3.1)."""
+    if p is None:
+        p = np.array([q.default for q in PARAMS])
+    J, b, km, R, L = (float(p[i]) for i in (4, 5, 6, 7, 8))
+    return np.array([km]), np.array([J * L, J * R + b * L, b * R + km * km, 0.0])
+
+
+# Table 3.3 (initial position and velocity; the foot position is our choice,
+# see the module docstring).  mode, state
+INITIAL_CONDITIONS = {
+    "table-3.3": ("stance", {"x": 0.0, "y": 0.4, "vx": 1.5, "vy": 1.5, "xf": 0.0}),
+}
+
+_E_TABLE_3_3 = 0.5 * (1.5 ** 2 + 1.5 ** 2) + 9.81 * 0.4 + 0.5 * 1000.0 * 0.1 ** 2
+
+
+def slip_motor() -> Model:
+    """SLIP with a PID-controlled DC hip motor (see the module docstring)."""
+    stance = Mode(
+        name="stance",
+        states=STANCE_STATES,
+        flow=sm_stance_flow,
+        events=(
+            Event("liftoff", sm_liftoff_h, direction=+1, target="flight", reset=sm_liftoff_T,
+                  doc="eq. 3.12: leg back at rest length while lengthening"),
+            Event("ground", sm_ground_h, direction=-1, terminal="body on the ground",
+                  doc="the hip reaches the ground"),
+        ),
+        doc="eq. 3.1-3.3, 3.7-3.8: foot pinned at (xf, 0); motor unpowered",
+    )
+    flight = Mode(
+        name="flight",
+        states=FLIGHT_STATES,
+        flow=sm_flight_flow,
+        events=(
+            Event("touchdown", sm_touchdown_h, direction=-1, target="stance", reset=sm_touchdown_T,
+                  when=sm_touchdown_when,
+                  doc="eq. 3.11: the foot reaches the ground, the hip approaching it"),
+            Event("apex", sm_apex_h, direction=-1, doc="top of the flight (observer)"),
+            Event("ground", sm_ground_h, direction=-1, terminal="body on the ground",
+                  doc="the hip reaches the ground (leg above the horizontal)"),
+        ),
+        doc="eq. 3.5-3.6, 3.9-3.10 and 3.13-3.14: ballistic body, PID-driven motor",
+    )
+    apex = Section(
+        name="apex",
+        mode="flight",
+        event="apex",
+        coords=("y", "theta", "omega", "current", "e_int"),
+        lift=sm_apex_lift,
+        reduce=sm_apex_reduce,
+        fixed=(Param("E", _E_TABLE_3_3, "J", 0.0, math.inf,
+                     doc="total body energy (default: Table 3.3's initial state)"),),
+        check=_apex_check,
+        doc="flight apex; vx from the energy E, x = 0",
+    )
+    table = {q.name: q.default for q in PARAMS}
+    eq316 = dict(table, L=0.015)
+    r2d = 180.0 / math.pi
+    per_deg = dict(table, Kp=1.12 * r2d, Ki=0.58 * r2d, Kd=0.042 * r2d)
+    mode0, x0 = INITIAL_CONDITIONS["table-3.3"]
+    return Model(
+        name="slip-motor",
+        params=PARAMS,
+        modes=(stance, flight),
+        sections=(apex,),
+        initial_mode=mode0,
+        x0=dict(x0),
+        presets={"dilmac": table, "dilmac-eq3.16": eq316, "dilmac-gains-per-deg": per_deg},
+        doc=__doc__,
+    )

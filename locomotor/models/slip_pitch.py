@@ -1,0 +1,307 @@
+"""SLIP with pitching dynamics and hip offset (AKH-factored sec. 3.1), dimensionless.
+
+A rigid body (mass m, moment of inertia I) with a massless spring leg on a
+frictionless hip a distance d from the centre of mass (AKH-factored Fig. 1).
+Units as in AKH-factored sec. 3.1.2: length eta_0 (leg rest length), time
+sqrt(eta_0 / g), energy m g eta_0; J = I / (m eta_0^2), d-tilde = d / eta_0.
+
+Stance (AKH-factored eq. 6), x1 = (zeta, psi, theta, zetadot, psidot, thetadot):
+(zeta, psi) are the polar coordinates of the COM about the foot (psi from the
+vertical, positive with the COM ahead of the foot), theta the pitch angle
+(counter-clockwise, nose up).  The hip sits at d (-sin theta, cos theta) from
+the COM; this is what makes the spring length the printed
+eta = sqrt(d^2 + zeta^2 + 2 d zeta cos(psi + theta)).  The equations follow
+from L = (zetadot^2 + zeta^2 psidot^2 + J thetadot^2)/2 - zeta cos psi - V:
+
+    zeta''  = zeta psi'^2 - cos psi - dV/dzeta
+    psi''   = (sin psi - 2 zeta' psi' - dV/dpsi / zeta) / zeta
+    theta'' = -dV/dtheta / J
+
+which is eq. 6 for V = V(eta).  The stance potential is the AKH-clock eq. 15
+form, satisfying P1-P3 of AKH-clock sec. 1.3.1 (gravity added separately; V
+even under (psi, theta) -> (-psi, -theta); V factorised with a factor that
+vanishes at liftoff and touchdown):
+
+    V = gamma/2 (eta - 1)^2 (1 + c_tt theta^2 + c_tp theta psi + c_pp psi^2).
+
+With c_tt = c_tp = c_pp = 0 this is the spring V(eta) of AKH-factored.  S1 =
+diag(1, -1, -1, -1, 1, 1) (eq. 7).  Liftoff: h = eta^2 - 1 crossing zero from
+below (sec. 3.1.1).
+
+Flight (eq. 8), x2 = (y, z, theta, ydot, zdot, thetadot), y from the last
+foothold; S2 = diag(-1, 1, -1, 1, -1, 1) (eq. 9 with the upper signs: y -> -y,
+ydot -> ydot, matching S1).  Touchdown: eq. 11, h = z + d cos(theta) -
+cos(phi(tau)), the hip height reaching the leg's reach with phi in
+(3 pi/2, 2 pi).  Policies:
+
+``"fixed"``          phi = 2 pi - beta (inertial frame).
+``"recirculation"``  the eq. 15 family with the liftoff angle of the hip,
+                     phi = k arccos(z0 + d cos theta0) + alpha(tau - l zdot0),
+                     alpha(x) = alpha_A + omega x (x >= 0), 0 (x < 0).  The
+                     paper leaves the pitching case to AKH-clock; this is the
+                     direct generalisation (the liftoff leg angle is the angle
+                     of the hip seen from the old foot).
+
+Section ``liftoff``: (z, theta, zdot, thetadot) at liftoff, energy E as the
+section constant; the lifted state is a flight state with the hip at unit
+distance ahead of the old foot and ydot from the energy.
+"""
+from __future__ import annotations
+
+import math
+
+from ..model import Event, Mode, Model, ModelError, Param, Section
+from .slip_akh import akh_in_touchdown_quadrant, akh_leg_angle
+
+__all__ = ["slip_pitch", "pitch_stance_rhs", "pitch_potential"]
+
+
+# --------------------------------------------------------------------- helpers
+def pitch_potential(zeta, psi, theta, gamma, d, ctt, ctp, cpp):
+    """V of AKH-clock eq. 15 with the spring length of AKH-factored eq. 6."""
+    eta = math.sqrt(d * d + zeta * zeta + 2.0 * d * zeta * math.cos(psi + theta))
+    w = 1.0 + ctt * theta * theta + ctp * theta * psi + cpp * psi * psi
+    return 0.5 * gamma * (eta - 1.0) ** 2 * w
+
+
+def pitch_stance_rhs(x, gamma, J, d, ctt, ctp, cpp, dx):
+    """Stance vector field (module docstring) for potential pitch_potential."""
+    zeta = x[0]
+    psi = x[1]
+    theta = x[2]
+    zd = x[3]
+    pd = x[4]
+    cs = math.cos(psi + theta)
+    sn = math.sin(psi + theta)
+    eta = math.sqrt(d * d + zeta * zeta + 2.0 * d * zeta * cs)
+    w = 1.0 + ctt * theta * theta + ctp * theta * psi + cpp * psi * psi
+    a = gamma * (eta - 1.0) * w / eta          # dV/deta / eta
+    b = 0.5 * gamma * (eta - 1.0) * (eta - 1.0)
+    v_zeta = a * (zeta + d * cs)
+    v_psi = -a * d * zeta * sn + b * (ctp * theta + 2.0 * cpp * psi)
+    v_theta = -a * d * zeta * sn + b * (2.0 * ctt * theta + ctp * psi)
+    dx[0] = zd
+    dx[1] = pd
+    dx[2] = x[5]
+    dx[3] = zeta * pd * pd - math.cos(psi) - v_zeta
+    dx[4] = (math.sin(psi) - 2.0 * zd * pd - v_psi / zeta) / zeta
+    dx[5] = -v_theta / J
+
+
+def pitch_touchdown_state(x, d, xn):
+    """Flight (y, z, theta, ydot, zdot, thetadot) -> stance polar state, the
+    foot placed where the unit leg from the hip meets the ground ahead of it."""
+    theta = x[2]
+    c = x[1] + d * math.cos(theta)
+    if c > 1.0:
+        c = 1.0
+    elif c < -1.0:
+        c = -1.0
+    Y = d * math.sin(theta) - math.sqrt(1.0 - c * c)   # COM - foot, horizontal
+    Z = x[1]
+    zeta = math.sqrt(Y * Y + Z * Z)
+    xn[0] = zeta
+    xn[1] = math.atan2(Y, Z)
+    xn[2] = theta
+    xn[3] = (Y * x[3] + Z * x[4]) / zeta
+    xn[4] = (Z * x[3] - Y * x[4]) / (zeta * zeta)
+    xn[5] = x[5]
+
+
+# --------------------------------------------------------------------- flight
+def pitch_flight_flow(t, x, p, dx):
+    dx[0] = x[3]
+    dx[1] = x[4]
+    dx[2] = x[5]
+    dx[3] = 0.0
+    dx[4] = -1.0
+    dx[5] = 0.0
+
+
+def pitch_flight_closed_form(tau, xe, p, x):
+    x[0] = xe[0] + xe[3] * tau
+    x[1] = xe[1] + xe[4] * tau - 0.5 * tau * tau
+    x[2] = xe[2] + xe[5] * tau
+    x[3] = xe[3]
+    x[4] = xe[4] - tau
+    x[5] = xe[5]
+
+
+def pitch_step_fixed(xe, p):
+    return 0.02
+
+
+def pitch_step_recirculation(xe, p):
+    # p = (gamma, J, d, ctt, ctp, cpp, k, l, alpha_A, omega)
+    return min(0.02, 0.02 / (abs(p[9]) + abs(xe[5]) + 1e-12))
+
+
+def pitch_td_fixed(x, xe, tau, p):
+    # p = (gamma, J, d, ctt, ctp, cpp, beta)
+    return x[1] + p[2] * math.cos(x[2]) - math.cos(p[6])
+
+
+def pitch_td_recirculation(x, xe, tau, p):
+    # the hip height at liftoff plays the role of z0 in eq. 15
+    phi = akh_leg_angle(tau, xe[1] + p[2] * math.cos(xe[2]), xe[4], p[6], p[7], p[8], p[9])
+    return x[1] + p[2] * math.cos(x[2]) - math.cos(phi)
+
+
+def pitch_td_when_recirculation(x, xe, tau, p):
+    phi = akh_leg_angle(tau, xe[1] + p[2] * math.cos(xe[2]), xe[4], p[6], p[7], p[8], p[9])
+    return akh_in_touchdown_quadrant(phi)
+
+
+def pitch_touchdown_map(x, p, xn):
+    pitch_touchdown_state(x, p[2], xn)
+
+
+def pitch_apex(x, xe, tau, p):
+    return x[4]
+
+
+def pitch_flight_fell(x, xe, tau, p):
+    return x[1]
+
+
+# --------------------------------------------------------------------- stance
+def pitch_stance_flow(t, x, p, dx):
+    pitch_stance_rhs(x, p[0], p[1], p[2], p[3], p[4], p[5], dx)
+
+
+def pitch_liftoff(x, xe, tau, p):
+    d = p[2]
+    return d * d + x[0] * x[0] + 2.0 * d * x[0] * math.cos(x[1] + x[2]) - 1.0
+
+
+def pitch_stance_fell(x, xe, tau, p):
+    return x[0] * math.cos(x[1])
+
+
+def pitch_liftoff_map(x, p, xn):
+    zeta = x[0]
+    s = math.sin(x[1])
+    c = math.cos(x[1])
+    xn[0] = zeta * s
+    xn[1] = zeta * c
+    xn[2] = x[2]
+    xn[3] = x[3] * s + zeta * x[4] * c
+    xn[4] = x[3] * c - zeta * x[4] * s
+    xn[5] = x[5]
+
+
+# --------------------------------------------------------------------- section
+def pitch_lift_liftoff(z, p, s, x):
+    # z = (z, theta, zdot, thetadot) at liftoff; s = (E,); p[1] = J, p[2] = d
+    d = p[2]
+    c = z[0] + d * math.cos(z[1])
+    x[0] = d * math.sin(z[1]) + math.sqrt(max(0.0, 1.0 - c * c))
+    x[1] = z[0]
+    x[2] = z[1]
+    x[3] = math.sqrt(max(0.0, 2.0 * (s[0] - z[0]) - z[2] * z[2] - p[1] * z[3] * z[3]))
+    x[4] = z[2]
+    x[5] = z[3]
+
+
+def pitch_reduce_liftoff(x, p, s, z):
+    z[0] = x[1]
+    z[1] = x[2]
+    z[2] = x[4]
+    z[3] = x[5]
+
+
+def _check_pitch_liftoff(z, params, fixed):
+    zz, th, zd, thd = (float(v) for v in z)
+    J, d = float(params[1]), float(params[2])
+    E = float(fixed[0])
+    c = zz + d * math.cos(th)
+    if not (-1.0 < c < 1.0):
+        raise ModelError(f"hip height z + d cos(theta) = {c} must lie in (-1, 1) at liftoff")
+    if 2.0 * (E - zz) - zd * zd - J * thd * thd <= 0.0:
+        raise ModelError(f"state {tuple(z)} has no positive forward speed at energy E = {E}")
+
+
+COMMON_PARAMS = (
+    Param("gamma", 13.0, "", 0.0, math.inf, doc="dimensionless stiffness kappa eta_0 / (m g)"),
+    Param("J", 0.75, "", 0.0, math.inf, doc="dimensionless moment of inertia I / (m eta_0^2)"),
+    Param("d", 0.0, "", 0.0, 1.0, closed="low", doc="hip offset above the COM in units of eta_0"),
+    Param("c_tt", 0.0, "", -math.inf, math.inf, doc="AKH-clock eq. 15 coefficient of theta^2"),
+    Param("c_tp", 0.0, "", -math.inf, math.inf, doc="AKH-clock eq. 15 coefficient of theta psi"),
+    Param("c_pp", 0.0, "", -math.inf, math.inf, doc="AKH-clock eq. 15 coefficient of psi^2"),
+)
+
+
+def pitch_modes(td, when, step, stance_flow=pitch_stance_flow, touchdown_map=pitch_touchdown_map,
+                td_doc="eq. 11"):
+    flight = Mode(
+        "flight", ("y", "z", "theta", "ydot", "zdot", "thetadot"), pitch_flight_flow,
+        events=(
+            Event("touchdown", td, -1, target="stance", reset=touchdown_map, when=when, doc=td_doc),
+            Event("apex", pitch_apex, -1, doc="zdot = 0 from above"),
+            Event("fell", pitch_flight_fell, -1, terminal="the body touched the ground in flight"),
+        ),
+        closed_form=pitch_flight_closed_form, closed_form_step=step,
+        symmetry=(-1.0, 1.0, -1.0, 1.0, -1.0, 1.0),
+        doc="ballistic flight with pitch, AKH-factored eq. 8/10; S2 of eq. 9",
+    )
+    stance = Mode(
+        "stance", ("zeta", "psi", "theta", "zetadot", "psidot", "thetadot"), stance_flow,
+        events=(
+            Event("liftoff", pitch_liftoff, 1, target="flight", reset=pitch_liftoff_map,
+                  doc="h = eta^2 - 1 (AKH-factored sec. 3.1.1)"),
+            Event("fell", pitch_stance_fell, -1, terminal="the body touched the ground in stance"),
+        ),
+        symmetry=(1.0, -1.0, -1.0, -1.0, 1.0, 1.0),
+        doc="AKH-factored eq. 6 with the AKH-clock eq. 15 potential; S1 of eq. 7",
+    )
+    return flight, stance
+
+
+def liftoff_section(doc="(z, theta, zdot, thetadot) just after liftoff; the lifted state is a flight state"):
+    return Section(
+        "liftoff", "stance", "liftoff", ("z", "theta", "zdot", "thetadot"),
+        pitch_lift_liftoff, pitch_reduce_liftoff,
+        fixed=(Param("E", 2.1, "", -math.inf, math.inf, doc="total energy / (m g eta_0)"),),
+        check=_check_pitch_liftoff, doc=doc,
+    )
+
+
+def _override(params, defaults, what):
+    if not defaults:
+        return tuple(params)
+    names = [q.name for q in params]
+    unknown = [k for k in defaults if k not in names]
+    if unknown:
+        raise ModelError(f"{what} has no parameter {unknown[0]!r}; valid: {', '.join(names)}")
+    return tuple(Param(q.name, float(defaults.get(q.name, q.default)), q.unit, q.low, q.high, q.closed, q.doc)
+                 for q in params)
+
+
+def slip_pitch(policy: str = "recirculation", **defaults) -> Model:
+    """SLIP with pitch and hip offset; ``policy`` "fixed" or "recirculation"."""
+    if policy == "fixed":
+        params = COMMON_PARAMS + (Param("beta", 0.5, "rad", 0.0, math.pi / 2,
+                                        doc="touchdown angle from the vertical"),)
+        td, when, step = pitch_td_fixed, None, pitch_step_fixed
+    elif policy == "recirculation":
+        params = COMMON_PARAMS + (
+            Param("k", 1.0, "", 0.0, math.inf, closed="low", doc="eq. 15"),
+            Param("l", 0.0, "", 0.0, math.inf, closed="low", doc="eq. 15"),
+            Param("alpha_A", math.pi, "rad", -math.inf, math.inf, doc="eq. 15"),
+            Param("omega", 14.0, "", -math.inf, math.inf, doc="eq. 15, dimensionless"),
+        )
+        td, when, step = pitch_td_recirculation, pitch_td_when_recirculation, pitch_step_recirculation
+    else:
+        raise ModelError(f"unknown policy {policy!r}; choose fixed or recirculation")
+    params = _override(params, defaults, f"slip_pitch({policy!r})")
+    flight, stance = pitch_modes(td, when, step)
+    return Model(
+        name=f"slip-pitch-{policy}",
+        params=params,
+        modes=(flight, stance),
+        sections=(liftoff_section(),),
+        initial_mode="flight",
+        x0={"y": 0.4, "z": 0.92, "theta": 0.0, "ydot": 1.5, "zdot": 0.1, "thetadot": 0.0},
+        helpers=(akh_leg_angle, akh_in_touchdown_quadrant, pitch_stance_rhs, pitch_touchdown_state),
+        doc=__doc__,
+    )

@@ -1,0 +1,276 @@
+"""The hybrid executor's Python face: :func:`simulate` and :class:`Trajectory`.
+
+The compiled engine (:mod:`locomotor.engine.kernel`) does the work; this
+module checks inputs at the boundary, turns statuses into outcomes with
+messages, and returns plain objects.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from .engine import SolverOptions, engine_for, status as st
+from .model import Model, ModelError
+from .models import get_model
+
+__all__ = ["simulate", "Trajectory", "EventRecord", "Outcome", "resolve_options"]
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """How a run ended: ``status`` is one of completed, fell, zeno,
+    section_not_reached, step_limit, event_limit, step_too_small, nonfinite;
+    ``reason`` names the terminal event for ``fell``."""
+
+    status: str
+    message: str
+    reason: str | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "completed"
+
+    def __str__(self) -> str:
+        return f"{self.status}: {self.message}" + (f" ({self.reason})" if self.reason else "")
+
+
+@dataclass(frozen=True)
+class EventRecord:
+    t: float
+    name: str
+    from_mode: str
+    to_mode: str | None
+    x_before: np.ndarray
+    x_after: np.ndarray | None
+
+
+@dataclass
+class Trajectory:
+    """Samples at the integrator's steps and events, the event log and the
+    outcome.  ``x`` has one row per sample, padded with NaN to the largest
+    mode dimension; ``mode`` holds mode indices (names in ``mode_names``)."""
+
+    model: Model
+    params: np.ndarray
+    t: np.ndarray
+    x: np.ndarray
+    mode: np.ndarray
+    events: list[EventRecord]
+    outcome: Outcome
+    n_steps: int
+    crossings: int
+    mode_names: tuple[str, ...] = field(default=())
+
+    @property
+    def t_final(self) -> float:
+        return float(self.t[-1])
+
+    @property
+    def x_final(self) -> np.ndarray:
+        n = self.model.modes[int(self.mode[-1])].dim
+        return self.x[-1, :n].copy()
+
+    @property
+    def mode_final(self) -> str:
+        return self.mode_names[int(self.mode[-1])]
+
+    def mode_sequence(self) -> list[str]:
+        """Modes in the order visited (consecutive repeats collapsed)."""
+        seq: list[str] = []
+        for m in self.mode:
+            name = self.mode_names[int(m)]
+            if not seq or seq[-1] != name:
+                seq.append(name)
+        return seq
+
+    def events_named(self, name: str) -> list[EventRecord]:
+        return [e for e in self.events if e.name == name]
+
+    def state(self, name: str) -> np.ndarray:
+        """The samples of the state called ``name`` (NaN in modes without it)."""
+        out = np.full(len(self.t), np.nan)
+        for i, mode in enumerate(self.model.modes):
+            if name in mode.states:
+                rows = self.mode == i
+                out[rows] = self.x[rows, mode.states.index(name)]
+        return out
+
+    def sample(self, times: Sequence[float], opts: SolverOptions | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """States at the requested times (dense sampling): reruns the engine
+        from the nearest earlier sample, mode by mode.  Returns (x, mode)."""
+        times = np.asarray(times, dtype=float)
+        if times.size and (times.min() < self.t[0] or times.max() > self.t[-1]):
+            raise ModelError(
+                f"sample times must lie in [{self.t[0]:g}, {self.t[-1]:g}], got "
+                f"[{times.min():g}, {times.max():g}]"
+            )
+        eng = engine_for(self.model)
+        opts = opts or SolverOptions()
+        xs = np.full((times.size, self.x.shape[1]), np.nan)
+        modes = np.zeros(times.size, dtype=np.int64)
+        entry_time = _entry_times(self)
+        for j, tq in enumerate(times):
+            i = int(np.searchsorted(self.t, tq, side="right") - 1)
+            # samples at an event time appear twice (before and after): take the later
+            m = int(self.mode[i])
+            n = self.model.modes[m].dim
+            if tq == self.t[i]:
+                xs[j, :n] = self.x[i, :n]
+                modes[j] = m
+                continue
+            t_e, x_e = entry_time[i]
+            out, _ = eng.simulate(self.x[i, :n], m, self.params, x_entry=x_e, tau0=self.t[i] - t_e,
+                                  t0=self.t[i], t_end=float(tq), opts=opts)
+            n_rec = out[8]
+            xs[j, :n] = out[11][n_rec - 1, :n]
+            modes[j] = out[10][n_rec - 1]
+        return xs, modes
+
+    def to_dataframe(self):
+        """Samples as a pandas DataFrame (columns t, mode and every state)."""
+        try:
+            import pandas as pd
+        except ImportError as exc:  # pragma: no cover - depends on the extra
+            raise ImportError("to_dataframe needs pandas: pip install 'locomotor[data]'") from exc
+        cols = {"t": self.t, "mode": [self.mode_names[int(m)] for m in self.mode]}
+        names: list[str] = []
+        for mode in self.model.modes:
+            for s in mode.states:
+                if s not in names:
+                    names.append(s)
+        for s in names:
+            cols[s] = self.state(s)
+        return pd.DataFrame(cols)
+
+    def events_dataframe(self):
+        import pandas as pd
+
+        return pd.DataFrame(
+            {
+                "t": [e.t for e in self.events],
+                "event": [e.name for e in self.events],
+                "from": [e.from_mode for e in self.events],
+                "to": [e.to_mode for e in self.events],
+            }
+        )
+
+
+def _entry_times(traj: Trajectory) -> list[tuple[float, np.ndarray]]:
+    """For each sample, the time and state at which its mode was entered."""
+    out = []
+    t_e, x_e = traj.t[0], traj.x[0]
+    for i in range(len(traj.t)):
+        if i > 0 and (traj.mode[i] != traj.mode[i - 1] or
+                      (traj.t[i] == traj.t[i - 1] and not np.array_equal(traj.x[i], traj.x[i - 1], equal_nan=True))):
+            t_e, x_e = traj.t[i], traj.x[i]
+        n = traj.model.modes[int(traj.mode[i])].dim
+        out.append((float(t_e), x_e[:n].copy()))
+    return out
+
+
+def resolve_options(opts: SolverOptions | None, **overrides) -> SolverOptions:
+    base = opts or SolverOptions()
+    if not overrides:
+        return base
+    merged = {**base.__dict__, **{k: v for k, v in overrides.items() if v is not None}}
+    return SolverOptions(**merged)
+
+
+def outcome_of(model: Model, status: int, term_event: int, n_cross_wanted: int, hits: int) -> Outcome:
+    if status == st.TERMINAL:
+        maxev = max(1, max(len(m.events) for m in model.modes))
+        mode = model.modes[term_event // maxev]
+        ev = mode.events[term_event % maxev]
+        return Outcome("fell", f"terminal event {ev.name!r} in mode {mode.name!r}", ev.terminal)
+    if status == st.TIME and n_cross_wanted > 0 and hits < n_cross_wanted:
+        name, msg = st.SECTION_NOT_REACHED
+        return Outcome(name, f"{msg} ({hits} of {n_cross_wanted} crossings)")
+    name, msg = st.OUTCOMES[status]
+    return Outcome(name, msg)
+
+
+def simulate(
+    model: Model | str,
+    x0: Mapping[str, float] | Sequence[float] | None = None,
+    mode: str | None = None,
+    params: Mapping[str, float] | None = None,
+    *,
+    preset: str | None = None,
+    t_end: float | None = None,
+    section: str | None = None,
+    crossings: int | None = None,
+    opts: SolverOptions | None = None,
+    **solver,
+) -> Trajectory:
+    """Simulate ``model`` from ``x0`` in ``mode``.
+
+    Stops at ``t_end``, after ``crossings`` occurrences of the event of
+    ``section`` (a section name, or an event name ``"mode.event"``), or at a
+    terminal outcome, whichever comes first.  With neither ``t_end`` nor
+    ``crossings``, runs 10 time units.  Solver settings (``method``,
+    ``rtol``, ``atol``, ``h``, ``max_steps``, ...) are those of
+    :class:`~locomotor.engine.SolverOptions`.
+    """
+    model = get_model(model)
+    p = model.param_vector(params, preset)
+    mode = mode or model.initial_mode or model.modes[0].name
+    x = model.state_vector(mode, model.x0 if x0 is None else x0)
+    opts = resolve_options(opts, **solver)
+    sec = (-1, -1)
+    if crossings is not None:
+        if not (isinstance(crossings, (int, np.integer)) and crossings >= 1):
+            raise ModelError(f"crossings = {crossings!r} must be an integer >= 1")
+        sec = _section_event(model, section)
+    elif section is not None:
+        raise ModelError("section needs crossings (how many crossings to stop after)")
+    if t_end is None:
+        t_end = math.inf if crossings is not None else 10.0
+    t_end = float(t_end)
+    if not t_end > 0 or math.isnan(t_end):
+        raise ModelError(f"t_end = {t_end!r} must be positive")
+    eng = engine_for(model)
+    out, _ = eng.simulate(x, model.mode_index(mode), p, t_end=t_end, section=sec,
+                          crossings=crossings or 0, opts=opts)
+    (status, t, m_final, t_entry, n_steps, n_events, hits, term_event,
+     n_rec, rec_t, rec_mode, rec_x, n_ev, ev_t, ev_id, ev_xb, ev_xa) = out
+    names = tuple(m.name for m in model.modes)
+    maxev = max(1, max(len(m.events) for m in model.modes))
+    events = []
+    for i in range(n_ev):
+        mi, k = divmod(int(ev_id[i]), maxev)
+        src = model.modes[mi]
+        ev = src.events[k]
+        to = ev.target if ev.kind == "transition" else (src.name if ev.kind == "observer" else None)
+        xa = None
+        if to is not None:
+            xa = ev_xa[i, : model.mode(to).dim].copy()
+        events.append(EventRecord(float(ev_t[i]), ev.name, src.name, to, ev_xb[i, : src.dim].copy(), xa))
+    return Trajectory(
+        model=model,
+        params=p,
+        t=rec_t[:n_rec].copy(),
+        x=rec_x[:n_rec].copy(),
+        mode=rec_mode[:n_rec].copy(),
+        events=events,
+        outcome=outcome_of(model, status, term_event, crossings or 0, hits),
+        n_steps=int(n_steps),
+        crossings=int(hits),
+        mode_names=names,
+    )
+
+
+def _section_event(model: Model, section: str | None) -> tuple[int, int]:
+    """(mode index, event index) of a section name or ``"mode.event"``."""
+    if section is not None and "." in section:
+        mname, ename = section.split(".", 1)
+        m = model.mode(mname)
+        names = [e.name for e in m.events]
+        if ename not in names:
+            raise ModelError(f"mode {mname!r} has no event {ename!r}; events: {', '.join(names)}")
+        return model.mode_index(mname), names.index(ename)
+    sec = model.section(section)
+    m = model.mode(sec.mode)
+    return model.mode_index(sec.mode), [e.name for e in m.events].index(sec.event)
