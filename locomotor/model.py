@@ -154,10 +154,13 @@ class Mode:
 class Section:
     """A Poincare section: an event of a mode and reduced coordinates on it.
 
-    The return map starts from ``lift(z)`` in ``mode`` (with the entry state
-    equal to the lifted state and tau = 0) and stops at the next occurrence
-    of ``event``; the state just after the event (after its transition map,
-    in the target mode) is reduced by ``reduce``.  ``fixed`` are the
+    Points of the section are states just after ``event`` of ``mode``: in the
+    event's target mode for a transition (after its transition map), in
+    ``mode`` itself for an observer.  The return map starts from ``lift(z)``
+    in that mode (with the entry state equal to the lifted state and tau = 0)
+    and stops at the next occurrence of ``event``; the state just after it is
+    reduced by ``reduce``.  ``check(z, params, fixed)`` receives dicts by
+    name.  ``fixed`` are the
     section's own constants (e.g. the energy of an apex section), passed to
     lift and reduce as the array ``s``.  ``check(z, params, fixed)`` is an
     optional Python validator that raises :class:`ModelError` for reduced
@@ -237,6 +240,8 @@ class Model:
             m = self.mode(sec.mode)
             if sec.event not in [e.name for e in m.events]:
                 raise ModelError(f"section {sec.name!r}: mode {sec.mode!r} has no event {sec.event!r}")
+            if next(e for e in m.events if e.name == sec.event).kind == "terminal":
+                raise ModelError(f"section {sec.name!r}: event {sec.event!r} is terminal")
         if self.initial_mode is not None and self.initial_mode not in names:
             raise ModelError(f"initial_mode {self.initial_mode!r} is not a mode")
 
@@ -251,6 +256,11 @@ class Model:
 
     def mode_index(self, name: str) -> int:
         return [m.name for m in self.modes].index(self.mode(name).name)
+
+    def section_start_mode(self, section: Section) -> Mode:
+        """The mode that points of ``section`` live in (see :class:`Section`)."""
+        ev = next(e for e in self.mode(section.mode).events if e.name == section.event)
+        return self.mode(ev.target) if ev.target is not None else self.mode(section.mode)
 
     def section(self, name: str | None = None) -> Section:
         if not self.sections:

@@ -33,6 +33,15 @@ def test_time_reversal_holds_for_every_mode(factory):
     assert checks and all(c.passed for c in checks.values()), [str(c) for c in checks.values()]
 
 
+def test_time_reversal_of_the_dimensional_slip():
+    from locomotor.models.slip import slip
+
+    m = slip()
+    assert check_time_reversal(m, "flight", low=0.2, high=1.2).passed
+    # its stance declares no symmetry; the reflection x -> -x (xf too) with t -> -t is one
+    assert check_time_reversal(m, "stance", symmetry=(-1.0, 1.0, 1.0, -1.0, -1.0), low=0.2, high=1.2).passed
+
+
 def _damped_stance(t, x, p, dx):
     dx[0] = x[2]
     dx[1] = x[3]
@@ -83,7 +92,7 @@ def test_fig2_fixed_point_is_found_by_shooting():
 def test_factorisation_of_slip_isolates_the_flight_factor():
     m = slip_akh()
     z = np.array(FIG2[3.3])
-    f = factorise(m, z, {"k": 3.3})
+    f = factorise(m, z, {"k": 3.3}, backend="reference")
     assert f.pseudosymmetric
     fl, st = f.flows
     assert fl.det == pytest.approx(cf.flight_det_eq17(z[0], z[1], 3.3, 14.0), abs=1e-8)
@@ -91,10 +100,11 @@ def test_factorisation_of_slip_isolates_the_flight_factor():
     assert all(t.det == pytest.approx(1.0, abs=1e-8) for t in f.transitions)
     assert f.det == pytest.approx(fl.det, abs=1e-8)
     assert st.symmetry.threshold_invariant and not fl.symmetry.threshold_invariant
-    g = factorise(m, np.array(FIG2[1.0]), {"k": 1.0})
+    g = factorise(m, np.array(FIG2[1.0]), {"k": 1.0}, backend="reference")
     assert g.flows[0].symmetry.threshold_invariant      # AKH-factored appendix: k = 1, l = 0
     # off the fixed point the charts are not pseudosymmetric
-    assert not any(c.pseudosymmetric for c in pseudosymmetric_orbit(m, z + [0.0, 0.01], {"k": 3.3}))
+    assert not any(c.pseudosymmetric for c in pseudosymmetric_orbit(m, z + [0.0, 0.01], {"k": 3.3},
+                                                                 backend="reference"))
 
 
 def test_fixed_policy_and_retraction_have_rank_one():
@@ -177,3 +187,32 @@ def test_lls_fixed_point_and_rank_four():
                     np.array(lls_transition_5d(z5, 1.0)))[i] / h for j in range(5)] for i in range(5)
                   for h in [1e-6]]).reshape(5, 5)
     assert np.linalg.matrix_rank(T) == 4
+
+
+@pytest.mark.parametrize("factory,params,z", [
+    (lambda: slip_akh(), {"k": 3.3}, FIG2[3.3]),
+    (lambda: rhex_slip(c_tt=2.0, c_tp=4.0, c_pp=2.0), RHEX[3][1],
+     (8.86257600e-01, 4.92590002e-04, 8.45731709e-02, -5.82442394e-03)),
+])
+def test_compiled_engine_agrees_with_reference(factory, params, z):
+    pytest.importorskip("locomotor.engine")
+    from locomotor.reproduce.akh import liftoff_jacobian
+
+    m = factory()
+    try:
+        zn_e, J_e, src = liftoff_jacobian(m, z, params, 2.1, backend="engine")
+    except ImportError:
+        pytest.skip("engine not importable")
+    zn_r, J_r, _ = liftoff_jacobian(m, z, params, 2.1, backend="reference")
+    assert src == "engine"
+    assert np.allclose(zn_e, zn_r, atol=1e-10)
+    assert np.allclose(J_e, J_r, atol=1e-7)
+    fe = factorise(m, np.asarray(z), params, backend="engine", invariance=False)
+    assert fe.backend == "engine" and fe.det == pytest.approx(np.linalg.det(J_r), abs=1e-6)
+
+
+def test_time_reversal_of_the_compiled_flows():
+    pytest.importorskip("locomotor.engine")
+    m = slip_akh()
+    checks = check_model_symmetries(m, low=0.2, high=1.2, compiled=True)
+    assert all(c.passed for c in checks.values())

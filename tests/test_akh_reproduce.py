@@ -1,13 +1,14 @@
 """locomotor.reproduce.akh: the Fig. 2 numbers and a small Table 1/2 grid."""
 import json
 
+import numpy as np
 import pytest
 
 from locomotor.reproduce.akh import akh_fig2, akh_table1, format_fig2, format_table1
 
 
 def test_akh_fig2_numbers(tmp_path):
-    r = akh_fig2(tmp_path, backend="reference", plots=False, zeta_grid=[0.83, 0.85, 0.87])
+    r = akh_fig2(tmp_path, backend="reference", plots=False, zeta_grid=np.linspace(0.83, 0.87, 9))
     assert r["agrees_1e-7"] and r["max_abs_difference"] < 1e-7
     assert r["all_complex"]
     verdicts = {row["k"]: row["verdict"] for row in r["rows"]}

@@ -278,8 +278,12 @@ def test_slip_motor_transitions_are_consistent():
     xn = reset(model, "stance", "liftoff", xs, p)
     assert xn[4] == pytest.approx(lo)
     h = 1e-7
-    ang = lambda y: math.atan2(y[1], y[0] - y[4])
-    assert xn[5] == pytest.approx((ang(xs + h * np.r_[xs[2:4], 0, 0, 0]) - ang(xs - h * np.r_[xs[2:4], 0, 0, 0])) / (2 * h), rel=1e-6)
+    v = np.r_[xs[2:4], 0.0, 0.0, 0.0]  # d/dt of the stance state's positions
+
+    def ang(y):
+        return math.atan2(y[1], y[0] - y[4])
+
+    assert xn[5] == pytest.approx((ang(xs + h * v) - ang(xs - h * v)) / (2 * h), rel=1e-6)
     assert xn[6] == 0.0 and xn[7] == 0.0
 
 

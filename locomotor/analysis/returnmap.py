@@ -130,7 +130,7 @@ class ReturnMap:
         if bad.size:
             raise ModelError(f"coordinate {self.coords[bad[0]]!r} must be finite, got {arr[bad[0]]}")
         if self.section.check is not None:
-            self.section.check(dict(zip(self.coords, arr)), self.params, self.fixed)
+            self.section.check(dict(zip(self.coords, map(float, arr))), self.params, self.fixed)
         return arr
 
     def lift(self, z) -> tuple[str, np.ndarray]:

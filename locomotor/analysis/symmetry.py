@@ -79,13 +79,15 @@ class SymmetryCheck:
 def check_time_reversal(model: Model, mode: str, params: Mapping | np.ndarray | None = None, *,
                         n_samples: int = 32, low=None, high=None, states=None, seed: int = 0,
                         tol: float = 1e-9, flow: Callable | None = None, t: float = 0.0,
-                        symmetry: Sequence[float] | None = None) -> SymmetryCheck:
+                        symmetry: Sequence[float] | None = None, compiled: bool = False) -> SymmetryCheck:
     """Check -S f(S x) = f(x) on random states of ``mode``.
 
     ``states`` (rows) or a box [``low``, ``high``] (default [-1, 1] in every
     coordinate, a number or one value per state) give the test states.
     ``flow`` defaults to the mode's plain Python flow (it runs uncompiled on
-    numpy arrays); pass a compiled one with the same signature to check that.
+    numpy arrays); ``compiled=True`` takes the numba-compiled flow of the
+    model's generated module instead (:func:`locomotor.engine.engine_for`), or
+    pass any function with the same signature.
     ``symmetry`` overrides the mode's declared signs.  The error at x is
     |f(x) + S f(S x)|_inf / (1 + |f(x)|_inf); states where f is not finite
     are skipped.
@@ -99,7 +101,14 @@ def check_time_reversal(model: Model, mode: str, params: Mapping | np.ndarray | 
     if not np.all(np.abs(S) == 1.0):
         raise ModelError("a time-reversal involution given as signs needs entries +-1")
     p = model.param_vector(params) if not isinstance(params, np.ndarray) else np.asarray(params, float)
-    fn = flow if flow is not None else m.flow
+    if flow is not None:
+        fn = flow
+    elif compiled:
+        from ..engine import engine_for
+
+        fn = getattr(engine_for(model).module, m.flow.__name__)
+    else:
+        fn = m.flow
     if states is None:
         rng = np.random.default_rng(seed)
         lo = np.broadcast_to(np.asarray(-1.0 if low is None else low, dtype=float), (m.dim,))
@@ -113,8 +122,8 @@ def check_time_reversal(model: Model, mode: str, params: Mapping | np.ndarray | 
     for x in X:
         with np.errstate(all="ignore"):
             try:
-                fn(t, x.copy(), p, fx)
-                fn(-t, S * x, p, fs)
+                fn(float(t), x.copy(), p, fx)
+                fn(float(-t), S * x, p, fs)
             except (ZeroDivisionError, ValueError, OverflowError):
                 continue
         if not (np.all(np.isfinite(fx)) and np.all(np.isfinite(fs))):
@@ -291,7 +300,7 @@ class ChartSymmetry:
 
 def chart_pseudosymmetry(model: Model, mode: str, x_entry, params=None, *, coords: Callable | None = None,
                          s=None, ignore: Sequence[str] = (), tol: float = 1e-7,
-                         backend: str = "reference", run=None) -> ChartSymmetry:
+                         backend: str = "auto", run=None) -> ChartSymmetry:
     """Is the orbit of chart ``mode`` from ``x_entry`` pseudosymmetric, S r(x) = x?
 
     Compared in boundary coordinates ``coords(x, p, s)`` if given, else in the
@@ -315,7 +324,7 @@ def chart_pseudosymmetry(model: Model, mode: str, x_entry, params=None, *, coord
 
 
 def threshold_defect(model: Model, mode: str, entries, delta: float, params=None, *,
-                     backend: str = "reference") -> float:
+                     backend: str = "auto") -> float:
     """AKH-factored eq. 3 tested near an orbit: max |h(S x0, S r(x0), tau(x0))| / delta
     over the entry states ``entries`` (perturbations of size ~delta of a
     pseudosymmetric entry state, on the entry manifold)."""
@@ -385,7 +394,7 @@ class Factorisation:
 
 
 def factorise(model: Model, z, params=None, section: str | None = None, fixed=None, *,
-              coords: Mapping[str, Callable] | None = None, backend: str = "reference",
+              coords: Mapping[str, Callable] | None = None, backend: str = "auto",
               tol: float = 1e-7, max_charts: int = 50, invariance: bool = True,
               delta: float = 1e-4) -> Factorisation:
     """Factor the return map of ``section`` at ``z`` into chart flow maps and
@@ -489,7 +498,7 @@ def _chart_entries(model, sec, runner, z, p, s, n):
 
 
 def pseudosymmetric_orbit(model: Model, z, params=None, section: str | None = None, fixed=None, *,
-                          backend: str = "reference", tol: float = 1e-7) -> list[ChartSymmetry]:
+                          backend: str = "auto", tol: float = 1e-7) -> list[ChartSymmetry]:
     """Pseudosymmetry of every chart of the orbit through z (one return)."""
     sec = model.section(section)
     p = model.param_vector(params) if not isinstance(params, np.ndarray) else params

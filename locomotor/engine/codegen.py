@@ -146,7 +146,8 @@ def generate_source(model: Model) -> str:
         kw = "if" if j == 0 else "elif"
         lname = col.add(sec.lift, f"section {sec.name!r} lift")
         rname = col.add(sec.reduce, f"section {sec.name!r} reduce")
-        lift_calls.append(f"    {kw} sec == {j}:\n        {lname}(z, p, s, x)\n        return {idx[sec.mode]}")
+        start = idx[model.section_start_mode(sec).name]
+        lift_calls.append(f"    {kw} sec == {j}:\n        {lname}(z, p, s, x)\n        return {start}")
         reduce_calls.append(f"    {kw} sec == {j}:\n        {rname}(x, p, s, z)")
 
     def block(calls: list[str]) -> str:

@@ -580,6 +580,10 @@ def run(T, var, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross
                         status = ST_STEP_TOO_SMALL
                         break
                     h = min(h_abs, t_end - t)
+                    if var and has_closed_form[mode] != 0:
+                        # the variational run integrates closed-form modes:
+                        # keep to the closed form's sampling, skip no crossing
+                        h = min(h, call_closed_form_step(cb_closed_form_step, mode, xe, p))
                     n_steps += 1
                     if method == METHOD_DOP853:
                         err = _step_dop853(T, var, mode, t, y, f, h, p, n, n0, N, atol, rtol, W)

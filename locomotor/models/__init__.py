@@ -12,6 +12,16 @@ REGISTRY: dict[str, tuple[str, str]] = {
     "simplest-walker": ("locomotor.models.simplest_walker", "simplest_walker"),
     "rimless-wheel": ("locomotor.models.rimless_wheel", "rimless_wheel"),
     "slip": ("locomotor.models.slip", "slip"),
+    # AKH-factored, AKH-clock
+    "slip-akh": ("locomotor.models.slip_akh", "slip_akh"),
+    "slip-pitch": ("locomotor.models.slip_pitch", "slip_pitch"),
+    "rhex-slip": ("locomotor.models.rhex_slip", "rhex_slip"),
+    "lls": ("locomotor.models.lls", "lls"),
+    # Dilmac-thesis
+    "compass-gait": ("locomotor.models.compass_gait", "compass_gait"),
+    "slip-motor": ("locomotor.models.slip_motor", "slip_motor"),
+    "bslip": ("locomotor.models.bslip", "bslip"),
+    "bar-robot": ("locomotor.models.bar_robot", "bar_robot"),
 }
 
 

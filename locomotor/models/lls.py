@@ -173,8 +173,8 @@ def lls_reduce_beta(x, p, s, z):
 
 
 def _check(z, params, fixed):
-    if not float(z[0]) > 0.0:
-        raise ModelError(f"speed v = {z[0]} must be positive")
+    if not float(z["v"]) > 0.0:
+        raise ModelError(f"speed v = {z['v']} must be positive")
 
 
 def lls_transition_5d(state, beta):
@@ -219,7 +219,10 @@ def lls(**defaults) -> Model:
     )
     return Model(
         name="lls", params=params, modes=(left, right), sections=sections, initial_mode="left",
-        x0={"zeta": 0.0125, "psi": -2.5, "theta": 0.0, "zetadot": -0.2, "psidot": 0.0, "thetadot": 0.0},
+        # left touchdown on the symmetric gait at v = 0.2 m/s with the defaults
+        # (delta = 0.1799, theta = -4.2e-5, omega = -1.096 rad/s; tests/test_akh_models.py)
+        x0={"zeta": 8.90139791e-03, "psi": -1.90304600, "theta": -4.16257543e-05,
+            "zetadot": -9.80076583e-02, "psidot": 19.5857082, "thetadot": -1.09616048},
         helpers=(lls_place_foot, lls_state_from_reduced, lls_reduced_state),
         doc=__doc__,
     )

@@ -185,6 +185,7 @@ def slip(flight: str = "closed-form") -> Model:
                   doc="leg back at rest length while extending"),
             Event("ground", slip_body_height, -1, terminal=fell),
         ),
+        symmetry=(-1.0, 1.0, 1.0, -1.0, -1.0),
     )
     energy = Param("E", apex_energy(), "J", 0.0, doc="total energy (default: 1 m apex at 5 m/s, m = 80 kg)")
     return Model(

@@ -237,8 +237,9 @@ def akh_reduce_liftoff(x, p, s, z):
 def _check_liftoff(z, params, fixed):
     from ..model import ModelError
 
-    zz, zd = float(z[0]), float(z[1])
-    E = float(fixed[0]) if len(fixed) else 2.1
+    # z, params, fixed: mappings by name (the ReturnMap convention)
+    zz, zd = float(z["z"]), float(z["zdot"])
+    E = float(fixed["E"])
     if not (-1.0 < zz < 1.0):
         raise ModelError(f"liftoff height z = {zz} must lie in (-1, 1) (unit leg length)")
     if 2.0 * (E - zz) - zd * zd <= 0.0:
@@ -248,6 +249,16 @@ def _check_liftoff(z, params, fixed):
 
 
 # --------------------------------------------------------------------- factory
+# default initial states: liftoff states of symmetric fixed points at E = 2.1 with the
+# default parameters (fixed: unstable, |lambda| = 2.44; retraction: stable, 0.764;
+# recirculation k = 1: neutral, the Fig. 2 k = 1 orbit)
+_X0 = {
+    "fixed": (0.47942554, 0.87758256, 1.56186199, 0.07363421),
+    "retraction": (0.46216618, 0.88679334, 1.55757202, 0.01956364),
+    "recirculation": (0.48019913, 0.87715951, 1.56199891, 0.07642247),
+}
+
+
 def slip_akh(policy: str = "recirculation", **defaults) -> Model:
     """The dimensionless AKH SLIP with leg-placement ``policy``.
 
@@ -325,7 +336,7 @@ def slip_akh(policy: str = "recirculation", **defaults) -> Model:
         modes=(flight, stance),
         sections=(section,),
         initial_mode="flight",
-        x0={"y": 0.4, "z": 0.92, "ydot": 1.5, "zdot": 0.1},
+        x0=dict(zip(("y", "z", "ydot", "zdot"), _X0[policy])),
         presets=presets,
         helpers=(akh_leg_angle, akh_in_touchdown_quadrant),
         doc=__doc__,

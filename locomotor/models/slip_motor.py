@@ -44,24 +44,28 @@ closed loop's characteristic polynomial is
 per radian its roots are -293, -20.0 +- 9.3i and -0.542 /s (the last nearly
 cancelled by the PID zero at -0.528), so the leg settles in well under a
 flight time; read per degree they would be -153 +- 544i, -26.2 and
--0.529 /s (a lightly damped motor resonance).  Per radian, the voltage stays below 1 V and the current below
-2.1 A (plausible for the motor of Table 3.1); per degree (preset
-``dilmac-gains-per-deg``) they reach 51 V and 41 A.
+-0.529 /s (a lightly damped motor resonance).  Per radian, the voltage
+stays below 1 V and the current below 2.1 A (plausible for the motor of
+Table 3.1); per degree (preset ``dilmac-gains-per-deg``) they reach 51 V and
+41 A.
 
-What the preset does (checked numerically, see tests/test_dilmac_models.py):
+What the preset does (checked numerically, tests/test_dilmac_sim.py):
 from Table 3.3 the leg first reaches 97 deg about 0.2 s after each liftoff
 and then creeps past it, driven by the PID integral, to 0.59, 0.75, 0.89,
-1.17 deg above the reference at the first four touchdowns (per degree:
-0.20, 0.29, 0.36, 0.49 deg).  The thesis's "without any overshoot"
+1.17, 1.47 deg above the reference at the five touchdowns (per degree, the
+first four: 0.20, 0.29, 0.36, 0.49 deg).  The thesis's "without any overshoot"
 (Fig. 3.12, drawn on a 0-180 deg scale) does not resolve this.  The run is
 not periodic: the forward speed grows hop by hop (1.59, 1.80, 2.15, 2.71,
-3.34 m/s at liftoff) and the robot trips (touchdown right after a liftoff,
-leg behind the hip) and falls at t = 3.32 s; the thesis shows the first 3 s
-(hip x about 6.4 m at 3 s here, Fig. 3.8 ends near 7 m).  At the energy of
-Table 3.3 (E = 11.174 J) the apex return map with the controller in the loop
-has a fixed point at y = 1.0511 m (vx = 1.313 m/s, touchdown at 97.21 deg),
-with eigenvalues 2.07 (unstable) and four below 0.01 (the motor states,
-slaved to the liftoff state).
+3.34, 3.66 m/s at liftoff) and after the sixth liftoff, far behind the hip,
+the leg swings forward into the ground behind the hip (no touchdown: the hip
+moves away from the foot) and the body falls at t = 3.45 s; the thesis shows
+the first 3 s (hip x about 6.4 m at 3 s here, Fig. 3.8 ends near 7 m).
+At the energy of Table 3.3 (E = 11.174 J) the apex return map with the controller in the loop
+has a fixed point at y = 1.04142 m (vx = 1.3839 m/s, touchdown at 97.59 deg,
+liftoff at 82.41 deg), with eigenvalues 2.005 (unstable), -0.0137 and three
+below 1e-7 (the motor states, slaved to the liftoff state); with the gains
+per degree: y = 1.05111 m, vx = 1.3134 m/s, touchdown at 97.21 deg,
+eigenvalues 2.066, -0.0071 and three below 1e-5.
 
 Modelling choices the thesis leaves open (stated here):
 

@@ -211,9 +211,10 @@ def pitch_reduce_liftoff(x, p, s, z):
 
 
 def _check_pitch_liftoff(z, params, fixed):
-    zz, th, zd, thd = (float(v) for v in z)
-    J, d = float(params[1]), float(params[2])
-    E = float(fixed[0])
+    # z, params, fixed: mappings by name (the ReturnMap convention)
+    zz, th, zd, thd = (float(z[c]) for c in ("z", "theta", "zdot", "thetadot"))
+    J, d = float(params["J"]), float(params["d"])
+    E = float(fixed["E"])
     c = zz + d * math.cos(th)
     if not (-1.0 < c < 1.0):
         raise ModelError(f"hip height z + d cos(theta) = {c} must lie in (-1, 1) at liftoff")
@@ -301,7 +302,10 @@ def slip_pitch(policy: str = "recirculation", **defaults) -> Model:
         modes=(flight, stance),
         sections=(liftoff_section(),),
         initial_mode="flight",
-        x0={"y": 0.4, "z": 0.92, "theta": 0.0, "ydot": 1.5, "zdot": 0.1, "thetadot": 0.0},
+        # with the default d = c_* = 0 the pitch decouples: the slip-akh default orbits, theta = 0
+        x0=dict(zip(("y", "z", "theta", "ydot", "zdot", "thetadot"),
+                    (0.47942554, 0.87758256, 0.0, 1.56186199, 0.07363421, 0.0) if policy == "fixed" else
+                    (0.48019913, 0.87715951, 0.0, 1.56199891, 0.07642247, 0.0))),
         helpers=(akh_leg_angle, akh_in_touchdown_quadrant, pitch_stance_rhs, pitch_touchdown_state),
         doc=__doc__,
     )

@@ -1,0 +1,130 @@
+"""Benchmark: the SLIP apex-to-apex stride and the fixed-point searches.
+
+Run with ``make bench`` (or ``.venv/bin/python bench/bench_stride.py``).
+Everything is measured in this run, against baselines in this run, and
+printed as ratios; the machines are shared and noisy, so each figure is the
+best of several repeats.
+
+1. One stride (DOP853, rtol = atol = 1e-10, touchdown / liftoff / apex
+   events located on the dense output) in locomotor's compiled engine,
+   against the same stride in ``scipy.integrate.solve_ivp`` (three calls with
+   terminal events) and in C -O3 (``bench/c/slip_dop853.c``, the same
+   algorithm), built by this script.  Flight is integrated in all three.
+2. The SLIP fixed point with its eigenvalue, the simplest walker's fixed
+   point with its eigenvalues.
+3. ``locomotor fixed-point slip`` wall time from a warm cache (new process).
+
+Targets (issue 2): >= 300x faster than solve_ivp; <= 1.5x the C time;
+SLIP fixed point + eigenvalues < 1 ms; walker < 5 ms; CLI < 3 s.
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+import baselines  # noqa: E402
+
+import locomotor as lm  # noqa: E402
+from locomotor.models.slip import slip  # noqa: E402
+
+
+def best_of(fn, repeats=7):
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def stride_benchmark(reps: int) -> dict:
+    start = np.array([baselines.APEX_START["y"], baselines.APEX_START["vx"]])
+    integrated = lm.ReturnMap(slip("integrated"), "apex-state")
+    closed = lm.ReturnMap("slip", "apex-state")
+    integrated.iterate(start, 2)
+    closed.iterate(start, 2)
+    # iterate() runs `reps` strides in compiled code: the first one starts at
+    # the benchmark apex, the rest follow the orbit (it converges to the
+    # fixed point, so every stride has the same structure)
+    t_int = best_of(lambda: integrated.iterate(start, reps)) / reps * 1e6
+    t_closed = best_of(lambda: closed.iterate(start, reps)) / reps * 1e6
+    t_call = best_of(lambda: [integrated.step(start) for _ in range(200)]) / 200 * 1e6
+    nxt = integrated(start)
+    return {"us_per_stride": t_int, "us_per_stride_closed_form_flight": t_closed,
+            "us_per_call_from_python": t_call, "next_apex": nxt.tolist()}
+
+
+def fixed_point_benchmark() -> dict:
+    rm = lm.ReturnMap("slip", "apex")
+    rw = lm.ReturnMap("simplest-walker", params={"gamma": 0.009})
+
+    def slip_fp():
+        fp = lm.find_fixed_point(rm, [1.0])
+        lm.stability(rm, fp.z)
+
+    def walker_fp():
+        fp = lm.find_fixed_point(rw, [0.2, -0.2])
+        lm.stability(rw, fp.z)
+
+    slip_fp()
+    walker_fp()
+    return {"slip_fixed_point_ms": best_of(slip_fp, 20) * 1e3,
+            "walker_fixed_point_ms": best_of(walker_fp, 20) * 1e3}
+
+
+def cli_benchmark() -> float:
+    exe = Path(sys.executable).with_name("locomotor")
+    cmd = [str(exe), "fixed-point", "slip", "--json"]
+    subprocess.run(cmd, check=True, capture_output=True)  # warm the cache
+    return best_of(lambda: subprocess.run(cmd, check=True, capture_output=True), 3)
+
+
+def main():
+    reps = int(os.environ.get("BENCH_REPS", "20000"))
+    with tempfile.TemporaryDirectory() as tmp:
+        exe = baselines.build_c(tmp)
+        c = baselines.run_c(exe, reps)
+    scipy_ = baselines.time_solve_ivp(reps=100, repeats=3)
+    ours = stride_benchmark(reps)
+    fps = fixed_point_benchmark()
+    cli = cli_benchmark()
+    apex_diff = float(np.max(np.abs(np.array(ours["next_apex"]) - np.array(c["apex_state"])[[1, 2]])))
+    rows = {
+        "locomotor_us_per_stride": ours["us_per_stride"],
+        "locomotor_closed_form_flight_us_per_stride": ours["us_per_stride_closed_form_flight"],
+        "locomotor_us_per_call_from_python": ours["us_per_call_from_python"],
+        "c_us_per_stride": c["us_per_stride"],
+        "solve_ivp_us_per_stride": scipy_["us_per_stride"],
+        "speedup_vs_solve_ivp": scipy_["us_per_stride"] / ours["us_per_stride"],
+        "ratio_to_c": ours["us_per_stride"] / c["us_per_stride"],
+        "next_apex_difference_vs_c": apex_diff,
+        **fps,
+        "cli_fixed_point_slip_s": cli,
+    }
+    print(f"SLIP stride, DOP853 rtol=atol=1e-10, {reps} strides:")
+    print(f"  locomotor (compiled loop)     {rows['locomotor_us_per_stride']:9.2f} us")
+    print(f"  locomotor, closed-form flight {rows['locomotor_closed_form_flight_us_per_stride']:9.2f} us")
+    print(f"  locomotor, one call from Python {rows['locomotor_us_per_call_from_python']:7.2f} us")
+    print(f"  C -O3 (same algorithm)        {rows['c_us_per_stride']:9.2f} us")
+    print(f"  scipy solve_ivp               {rows['solve_ivp_us_per_stride']:9.2f} us")
+    print(f"  speed-up vs solve_ivp: {rows['speedup_vs_solve_ivp']:.0f}x (target >= 300x)")
+    print(f"  time ratio to C:       {rows['ratio_to_c']:.2f} (target <= 1.5)")
+    print(f"  next apex vs C: max difference {apex_diff:.1e}")
+    print(f"SLIP fixed point + eigenvalue:     {fps['slip_fixed_point_ms']:.3f} ms (target < 1 ms)")
+    print(f"walker fixed point + eigenvalues:  {fps['walker_fixed_point_ms']:.3f} ms (target < 5 ms)")
+    print(f"`locomotor fixed-point slip`, warm: {cli:.2f} s (target < 3 s)")
+    print(json.dumps(rows))
+
+
+if __name__ == "__main__":
+    main()

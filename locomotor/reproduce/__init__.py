@@ -1,0 +1,157 @@
+"""Reproducible results: one entry per paper result (``locomotor reproduce``).
+
+Each entry computes its numbers, writes its figures and returns a dict;
+``run_entry`` prints either a report or the dict as JSON.
+"""
+from __future__ import annotations
+
+import importlib
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import click
+import numpy as np
+
+from ..model import ModelError
+
+__all__ = ["ENTRIES", "Entry", "run_entry", "slip_seyfarth"]
+
+
+@dataclass(frozen=True)
+class Entry:
+    title: str
+    target: str  # "module:function" taking (out_dir, plot) and returning a dict
+    report: Callable[[dict], str] | None = None
+
+    def function(self):
+        module, fn = self.target.split(":")
+        return getattr(importlib.import_module(module), fn)
+
+
+def slip_seyfarth(out_dir: Path | None = None, plot: str | None = None, *, perturbation: float = 0.03,
+                  returns: int = 12) -> dict:
+    """The flagship job: the SLIP running gait at Seyfarth et al.'s parameters
+    (m = 80 kg, L0 = 1 m, k = 20 kN/m, touchdown angle 68 deg, the energy of a
+    1 m apex at 5 m/s), its eigenvalue by two independent Jacobians, and the
+    return-map iterates from a perturbed apex."""
+    from ..analysis import ReturnMap, find_fixed_point, stability
+    from ..models.slip import apex_energy
+    from ..simulate import simulate
+
+    energy = apex_energy(80.0, 9.81, 1.0, 5.0)
+    rm = ReturnMap("slip", "apex", fixed={"E": energy})
+    fp = find_fixed_point(rm, [1.0])
+    if not fp.converged:
+        raise ModelError(f"no SLIP fixed point found: {fp.message}")
+    st_fd = stability(rm, fp.z, method="fd")
+    st_var = stability(rm, fp.z, method="variational")
+    start = fp.z + perturbation
+    it = rm.iterate(start, returns)
+    mode, x0 = rm.lift(start)
+    traj = simulate(rm.model, x0, mode, rm.params, section="apex", crossings=4)
+    result = {
+        "model": "slip", "params": rm.params, "energy_J": energy,
+        "fixed_point": {"apex_height_m": float(fp.z[0]),
+                        "apex_speed_m_s": float(rm.lift(fp.z)[1][2])},
+        "residual": fp.residual, "iterations": fp.iterations, "period_s": fp.period,
+        "eigenvalues": [[float(e.real), float(e.imag)] for e in st_fd.eigenvalues],
+        "eigenvalues_variational": [[float(e.real), float(e.imag)] for e in st_var.eigenvalues],
+        "jacobian_difference": float(np.max(np.abs(st_fd.jacobian - st_var.jacobian))),
+        "abs_det": st_fd.abs_det, "verdict": st_fd.verdict,
+        "characteristic_time_s": st_fd.characteristic_time,
+        "perturbed_start_m": float(start[0]),
+        "iterates_m": [float(v) for v in it.z[:, 0]],
+    }
+    path = plot or (str(Path(out_dir) / "slip_seyfarth.png") if out_dir else None)
+    if path:
+        from ..plots import flagship_figure
+
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        flagship_figure(traj, it, rm.coords, fp.z, path)
+        result["figure"] = path
+    return result
+
+
+def _report_slip(r: dict) -> str:
+    lines = [
+        "SLIP running gait, Seyfarth et al. (2002) parameters: m = 80 kg, L0 = 1 m, k = 20 kN/m,",
+        f"touchdown angle 68 deg, E = {r['energy_J']:.4f} J (1 m apex at 5 m/s)",
+        f"fixed point: apex height {r['fixed_point']['apex_height_m']:.12f} m, "
+        f"apex speed {r['fixed_point']['apex_speed_m_s']:.12f} m/s",
+        f"  residual {r['residual']:.2e} after {r['iterations']} Newton iterations; stride time {r['period_s']:.9f} s",
+        "eigenvalue (finite differences): " + ", ".join(f"{a:.10f}{b:+.10f}j" for a, b in r["eigenvalues"]),
+        "eigenvalue (variational):        " + ", ".join(f"{a:.10f}{b:+.10f}j" for a, b in r["eigenvalues_variational"]),
+        f"  the two Jacobians differ by {r['jacobian_difference']:.1e}",
+        f"|det| = {r['abs_det']:.10f}; verdict: {r['verdict']}; "
+        f"characteristic time {r['characteristic_time_s']:.4f} s",
+        f"iterates from {r['perturbed_start_m']:.4f} m: " + ", ".join(f"{v:.6f}" for v in r["iterates_m"][:6]) + ", ...",
+    ]
+    if "figure" in r:
+        lines.append(f"wrote {r['figure']}")
+    return "\n".join(lines)
+
+
+def _lazy_report(target: str) -> Callable[[dict], str]:
+    def report(result: dict) -> str:
+        module, fn = target.split(":")
+        return getattr(importlib.import_module(module), fn)(result)
+
+    return report
+
+
+ENTRIES: dict[str, Entry] = {
+    "slip-seyfarth": Entry("SLIP running gait at Seyfarth's parameters (the flagship job)",
+                           "locomotor.reproduce:slip_seyfarth", _report_slip),
+    "akh-fig2": Entry("AKH-factored Fig. 2: det(DR) numeric vs eq. 17, iterates for k in {1/6, .5, 1, 2, 3.3}",
+                      "locomotor.reproduce.akh:akh_fig2", _lazy_report("locomotor.reproduce.akh:format_fig2")),
+    "akh-table1": Entry("AKH-clock Tables 1-2: rhex-slip symmetric fixed points per region pair, |det| vs Table 1",
+                        "locomotor.reproduce.akh:akh_table1", _lazy_report("locomotor.reproduce.akh:format_table1")),
+    "slip-policy-map": Entry("slip-akh stability map over the recirculation policy (k, omega)",
+                             "locomotor.reproduce.akh:slip_policy_map", None),
+}
+for _name, (_title, _target, _report) in {
+    "dilmac-ch2": ("Dilmac-thesis ch. 2: compass gait from eq. 2.5-2.8, Fig. 2.6-2.7", "ch2", "report_ch2"),
+    "dilmac-ch3": ("Dilmac-thesis ch. 3: SLIP with DC-motor hip and PID, Fig. 3.8-3.13", "ch3", "report_ch3"),
+    "dilmac-ch4": ("Dilmac-thesis ch. 4: bipedal SLIP, Fig. 4.8-4.16", "ch4", "report_ch4"),
+    "dilmac-ch5": ("Dilmac-thesis ch. 5: bar-mass robot, Fig. 5.3-5.10", "ch5", "report_ch5"),
+}.items():
+    ENTRIES[_name] = Entry(_title, f"locomotor.reproduce.dilmac:{_target}",
+                           _lazy_report(f"locomotor.reproduce.dilmac:{_report}"))
+
+
+def _clean(o):
+    if isinstance(o, dict):
+        return {k: _clean(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_clean(v) for v in o]
+    if isinstance(o, np.ndarray):
+        return _clean(o.tolist())
+    if isinstance(o, (np.floating, float)):
+        v = float(o)
+        return v if math.isfinite(v) else None
+    if isinstance(o, np.integer):
+        return int(o)
+    if isinstance(o, complex):
+        return [o.real, o.imag]
+    return o
+
+
+def run_entry(name: str, out_dir: str | None = "out", plot: str | None = None, as_json: bool = False) -> dict:
+    if name not in ENTRIES:
+        raise ModelError(f"unknown result {name!r}; available: {', '.join(ENTRIES)}")
+    entry = ENTRIES[name]
+    fn = entry.function()
+    if out_dir:
+        Path(out_dir).mkdir(parents=True, exist_ok=True)
+    kwargs = {"plot": plot} if plot is not None else {}
+    result = fn(Path(out_dir) if out_dir else None, **kwargs)
+    if as_json:
+        click.echo(json.dumps(_clean(result)))
+    elif entry.report is not None:
+        click.echo(entry.report(result))
+    else:
+        click.echo(json.dumps(_clean(result), indent=1))
+    return result

@@ -1,0 +1,139 @@
+"""The models of the foundation against closed forms, physics and papers."""
+import math
+
+import numpy as np
+import pytest
+
+import locomotor as lm
+from locomotor.models.rimless_wheel import closed_form_fixed_point
+from locomotor.models.slip import apex_energy, energy
+
+
+def test_slip_energy_conserved_over_100_strides():
+    traj = lm.simulate("slip", section="apex", crossings=100)
+    assert traj.outcome.ok and traj.crossings == 100
+    params = traj.model.params_dict(traj.params)
+    e0 = energy(traj.x[0], params, "flight")
+    worst = 0.0
+    for i in range(len(traj.t)):
+        mode = traj.mode_names[int(traj.mode[i])]
+        worst = max(worst, abs(energy(traj.x[i], params, mode) - e0) / e0)
+    assert worst < 1e-9
+
+
+def test_slip_foot_fixed_in_stance_and_dimension_change():
+    traj = lm.simulate("slip", section="apex", crossings=2)
+    stance = traj.mode == traj.mode_names.index("stance")
+    xf = traj.x[stance, 4]
+    td = traj.events_named("touchdown")
+    assert len(td) == 2 and len(td[0].x_after) == 5 and len(traj.events_named("liftoff")[0].x_after) == 4
+    for e in td:
+        assert abs(e.x_after[4] - (e.x_before[0] + math.cos(math.radians(68.0)))) < 1e-15
+    assert len(np.unique(np.round(xf, 12))) == 2
+
+
+@pytest.mark.parametrize("n,gamma,r", [(8, 0.08, 0.0), (6, 0.2, 0.3), (12, 0.05, 0.5)])
+def test_rimless_wheel_fixed_point_and_eigenvalue_closed_forms(n, gamma, r):
+    rm = lm.ReturnMap("rimless-wheel", params={"n": n, "gamma": gamma, "r": r}, rtol=1e-12, atol=1e-12)
+    omega, lam = closed_form_fixed_point(rm.params)
+    fp = lm.find_fixed_point(rm, [omega * 1.3])
+    assert fp.converged
+    assert abs(fp.z[0] - omega) < 1e-10
+    s = lm.stability(rm, fp.z, method="variational")
+    assert abs(s.eigenvalues[0] - lam) < 1e-10
+    assert s.verdict == "stable"
+
+
+def test_rimless_wheel_that_stops_is_an_outcome():
+    rm = lm.ReturnMap("rimless-wheel", params={"gamma": 0.01})
+    assert rm.step([0.05]).outcome.status == "fell"
+    fp = lm.find_fixed_point(rm, [0.05])
+    assert not fp.converged and "fell" in fp.message
+
+
+def test_simplest_walker_stable_gait_and_period_doubling():
+    rm = lm.ReturnMap("simplest-walker", params={"gamma": 0.009})
+    fp = lm.find_fixed_point(rm, [0.2, -0.2])
+    assert fp.converged
+    # Garcia et al. (1998): theta = 0.20031, theta' = -0.19983 at gamma = 0.009
+    np.testing.assert_allclose(fp.z, [0.20031, -0.19983], atol=1e-5)
+    assert lm.stability(rm, fp.z).verdict == "stable"
+    branch = lm.continue_fixed_points(rm, "gamma", np.linspace(0.009, 0.0152, 11), fp.z)
+    assert branch.message == "completed", branch.message
+    low = dict(zip(branch.values, branch.stabilities))
+    min_real = {v: float(np.min(s.eigenvalues.real)) for v, s in low.items()}
+    at_0150 = lm.stability(rm.with_params(gamma=0.0150),
+                           lm.find_fixed_point(rm.with_params(gamma=0.0150), branch.points[-2]).z)
+    assert np.min(at_0150.eigenvalues.real) > -1.0 and abs(at_0150.eigenvalues).max() < 1.0
+    assert min_real[branch.values[-1]] < -1.0   # gamma = 0.0152: period doubling has happened
+    assert np.all(np.isreal(low[branch.values[-1]].eigenvalues))
+
+
+JACOBIAN_CASES = [
+    ("slip", "apex", None, [0.94]),
+    ("slip", "apex-state", None, [0.96, 5.0]),
+    ("simplest-walker", "heelstrike", None, [0.2003, -0.1998]),
+    ("rimless-wheel", "impact", {"r": 0.2}, [1.1]),
+]
+
+
+@pytest.mark.parametrize("name,section,params,z", JACOBIAN_CASES, ids=[c[0] + ":" + c[1] for c in JACOBIAN_CASES])
+def test_finite_difference_and_variational_jacobians_agree(name, section, params, z):
+    rm = lm.ReturnMap(name, section, params)
+    J_fd, err = lm.jacobian_fd(rm, z)
+    J_var = lm.jacobian_variational(rm, z)
+    assert err < 1e-6
+    np.testing.assert_allclose(J_var, J_fd, atol=1e-6, rtol=0)
+
+
+def test_bouncing_ball_example(ball):
+    rm = lm.ReturnMap(ball)
+    np.testing.assert_allclose(rm([3.0]), [2.4], rtol=1e-12)
+    np.testing.assert_allclose(lm.jacobian_variational(rm, [3.0]), [[0.8]], atol=1e-9)
+
+
+def test_slip_seyfarth_flagship_numbers():
+    from locomotor.reproduce import slip_seyfarth
+
+    r = slip_seyfarth()
+    assert r["verdict"] == "stable"
+    assert abs(r["eigenvalues"][0][0] - r["eigenvalues_variational"][0][0]) < 1e-6
+    # the fixed point conserves the given energy: apex speed from E
+    y, v = r["fixed_point"]["apex_height_m"], r["fixed_point"]["apex_speed_m_s"]
+    assert abs(80 * 9.81 * y + 40 * v * v - apex_energy()) < 1e-9
+    assert abs(r["iterates_m"][-1] - y) < 1e-6
+
+
+def test_dense_sampling_and_dataframe():
+    traj = lm.simulate("slip", {"x": 0.0, "y": 1.0, "vx": 5.0, "vy": 0.0}, t_end=0.1)
+    ts = np.linspace(0.0, 0.1, 7)
+    xs, modes = traj.sample(ts)
+    np.testing.assert_allclose(xs[:, 1], 1.0 - 0.5 * 9.81 * ts ** 2, atol=1e-13)
+    np.testing.assert_allclose(xs[:, 0], 5.0 * ts, atol=1e-13)
+    full = lm.simulate("slip", section="apex", crossings=1)
+    df = full.to_dataframe()
+    assert list(df.columns) == ["t", "mode", "x", "y", "vx", "vy", "xf"]
+    assert set(df["mode"]) == {"flight", "stance"}
+    # sampling inside stance reruns the engine from the last sample
+    mid = 0.5 * (full.events_named("touchdown")[0].t + full.events_named("liftoff")[0].t)
+    xs, modes = full.sample([mid])
+    assert full.mode_names[modes[0]] == "stance" and 0.8 < xs[0, 1] < 0.93
+
+
+def test_bad_inputs_raise_model_errors():
+    with pytest.raises(lm.ModelError, match="out of range; allowed"):
+        lm.ReturnMap("slip", params={"alpha": 95.0})
+    with pytest.raises(lm.ModelError, match="apex height"):
+        lm.ReturnMap("slip")([0.5])
+    with pytest.raises(lm.ModelError, match="has 1 coordinates"):
+        lm.ReturnMap("slip")([0.95, 5.0])
+    with pytest.raises(lm.ModelError, match="must be finite"):
+        lm.simulate("slip", [0.0, float("nan"), 5.0, 0.0])
+    with pytest.raises(lm.ModelError, match="unknown state"):
+        lm.simulate("slip", {"x": 0, "y": 1, "vx": 5, "vy": 0, "z": 1})
+    with pytest.raises(lm.ModelError, match="method"):
+        lm.simulate("slip", method="euler")
+    with pytest.raises(lm.ModelError, match="rtol"):
+        lm.simulate("slip", rtol=-1.0)
+    with pytest.raises(lm.ModelError, match="preset"):
+        lm.simulate("slip", preset="nope")
