@@ -76,7 +76,7 @@ class Engine:
 
     def padded(self, x, var=False) -> np.ndarray:
         nmax = self.module.NMAX
-        buf = np.zeros(nmax + nmax * nmax if var else nmax)
+        buf = np.zeros(self.kernel.workspace_shape(self.tables, var)[1])
         buf[: len(x)] = x
         return buf
 

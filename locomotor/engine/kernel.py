@@ -62,7 +62,9 @@ ST_MAX_EVENTS = 6
 ST_STEP_TOO_SMALL = 7
 ST_NONFINITE = 8
 
-# rows of the workspace W (shape (W_ROWS + 2 * nmax, ntot))
+# rows of the workspace W (shape (W_ROWS + 2 * nmax, max(ntot, maxev + 1)));
+# everything the executor needs lives here or in the record buffers its
+# caller passes, so that a return-map iteration allocates nothing
 R_Y = 0
 R_YNEW = 1
 R_F = 2
@@ -76,7 +78,13 @@ R_AUX = 9
 R_AUX2 = 10
 R_K = 11          # 16 stage rows
 R_D = 27          # 7 dense-output rows
-W_ROWS = 34       # then nmax rows of the flow Jacobian and nmax rows of DT
+R_GA = 34         # thresholds at the start of a sub-interval
+R_GB = 35         # thresholds at its end
+R_CT = 36         # candidate event times
+R_CK = 37         # candidate event indices (as floats)
+R_E = 38          # sensitivity of the mode-entry time (variational)
+R_M = 39          # Phi + f- dt at an event (variational, n x n0)
+W_ROWS = 40       # then nmax rows of the flow Jacobian and nmax rows of DT
 
 # Derivatives of compiled model functions (Df for the variational equations,
 # threshold gradients and transition-map Jacobians for the saltation) use the
@@ -97,7 +105,7 @@ STENCIL_WEIGHT = np.array([8.0, -8.0, -1.0, 1.0]) / 12.0
 @njit(cache=True)
 def workspace_shape(T, var):
     ntot = T[7] + T[7] * T[7] if var else T[7]
-    return W_ROWS + 2 * T[7], ntot
+    return W_ROWS + 2 * T[7], max(ntot, T[8] + 1)
 
 
 @njit(cache=True, _nrt=False)
@@ -447,14 +455,16 @@ def _reset_jacobian(T, mode, k, target, x, p, n, n_new, W):
 @njit(cache=True)
 def run(T, var, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross,
         method, rtol, atol, h_fixed, max_steps, max_events, n_samples,
-        zeno_dwell, zeno_count, record, W):
+        zeno_dwell, zeno_count, record, W, rec_t, rec_mode, rec_x, ev_t, ev_id, ev_xb, ev_xa):
     """Run the hybrid system from (t0, x0) in mode0.
 
     Stops at t_end, at the n_cross-th occurrence of event ``sec_event`` of
     mode ``sec_mode`` (n_cross <= 0: never), at a terminal event, or on a
     failure status.  With ``var`` the variational equations run alongside
     (x0 then holds only the states; Phi starts as the identity).  The final
-    (augmented) state is left in W[R_Y].
+    (augmented) state is left in W[R_Y].  With ``record`` the samples and
+    the event log go to the rec_* and ev_* buffers, which grow as needed
+    (the grown ones are returned).
     """
     # unpacked once: taking an array out of T inside the loop costs an
     # atomic incref/decref pair each time
@@ -487,8 +497,10 @@ def run(T, var, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross
     xn = W[R_AUX2]
     dt_row = W[R_TMP2]
     fplus = W[R_TMP]
-    E = np.zeros(n0 if var else 1)
-    mbuf = np.empty(nmax * nmax if var else 1)
+    E = W[R_E]
+    mbuf = W[R_M]
+    for i in range(n0):
+        E[i] = 0.0
     for i in range(n):
         y[i] = x0[i]
         xe[i] = xe0[i]
@@ -501,15 +513,6 @@ def run(T, var, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross
     t = t0
     t_entry = t0 - tau0
 
-    cap = 64 if record else 1
-    rec_t = np.empty(cap)
-    rec_mode = np.empty(cap, dtype=np.int64)
-    rec_x = np.empty((cap, nmax))
-    ecap = 16 if record else 1
-    ev_t = np.empty(ecap)
-    ev_id = np.empty(ecap, dtype=np.int64)
-    ev_xb = np.empty((ecap, nmax))
-    ev_xa = np.empty((ecap, nmax))
     n_rec = 0
     n_ev = 0
     if record:
@@ -519,10 +522,10 @@ def run(T, var, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross
             rec_x[0, i] = y[i] if i < n else np.nan
         n_rec = 1
 
-    ga = np.empty(maxev + 1)
-    gb = np.empty(maxev + 1)
-    cand_t = np.empty(maxev + 1)
-    cand_k = np.empty(maxev + 1, dtype=np.int64)
+    ga = W[R_GA]
+    gb = W[R_GB]
+    cand_t = W[R_CT]
+    cand_k = W[R_CK]
 
     status = 0
     term_event = -1
@@ -649,7 +652,7 @@ def run(T, var, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross
                     # process crossings in time order: observers are logged and the
                     # scan goes on; the first transition or terminal event ends it
                     for c in range(nc):
-                        k = cand_k[c]
+                        k = int(cand_k[c])
                         tk = cand_t[c]
                         _state_at(T, cf, method, mode, tk, t, h, t_entry, xold, xe, p, N, W, xs)
                         target = ev_target[mode, k]
@@ -817,26 +820,38 @@ def run(T, var, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross
 @njit(cache=True)
 def simulate(T, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross,
              fopts, iopts, W):
+    nmax = T[7]
     return run(T, False, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross,
                iopts[0], fopts[0], fopts[1], fopts[2], iopts[1], iopts[2], iopts[3],
-               fopts[3], iopts[4], True, W)
+               fopts[3], iopts[4], True, W, np.empty(64), np.empty(64, dtype=np.int64),
+               np.empty((64, nmax)), np.empty(16), np.empty(16, dtype=np.int64),
+               np.empty((16, nmax)), np.empty((16, nmax)))
+
+
+@njit(cache=True)
+def _no_records(nmax):
+    return (np.empty(1), np.empty(1, dtype=np.int64), np.empty((1, nmax)), np.empty(1),
+            np.empty(1, dtype=np.int64), np.empty((1, nmax)), np.empty((1, nmax)))
 
 
 @njit(cache=True)
 def simulate_variational(T, x0, mode0, p, t_end, sec_mode, sec_event, n_cross, fopts, iopts, W):
     """Run with the variational equations from x_entry = x0, tau = 0; the
     final augmented state (x, Phi) is left in W[R_Y]."""
+    recs = _no_records(T[7])
     return run(T, True, x0, mode0, x0, 0.0, 0.0, p, t_end, sec_mode, sec_event, n_cross,
                iopts[0], fopts[0], fopts[1], fopts[2], iopts[1], iopts[2], iopts[3],
-               fopts[3], iopts[4], False, W)
+               fopts[3], iopts[4], False, W, recs[0], recs[1], recs[2], recs[3], recs[4],
+               recs[5], recs[6])
 
 
 @njit(cache=True)
-def _return_once(T, z, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, z_out):
+def _return_once(T, z, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, z_out, recs):
     mode0 = call_lift(T[0][6], sec, z, p, s, x0)
     res = run(T, False, x0, mode0, x0, 0.0, 0.0, p, fopts[4], sec_mode, sec_event, 1,
               iopts[0], fopts[0], fopts[1], fopts[2], iopts[1], iopts[2], iopts[3],
-              fopts[3], iopts[4], False, W)
+              fopts[3], iopts[4], False, W, recs[0], recs[1], recs[2], recs[3], recs[4],
+              recs[5], recs[6])
     status = res[0]
     if status == ST_SECTION:
         call_reduce(T[0][7], sec, W[R_Y], p, s, z_out)
@@ -848,6 +863,7 @@ def return_map_batch(T, Z, p, s, sec, sec_mode, sec_event, fopts, iopts):
     """The return map at every row of Z: images, periods and statuses."""
     W = np.empty(workspace_shape(T, False))
     x0 = np.zeros(T[7])
+    recs = _no_records(T[7])
     m, dz = Z.shape
     out = np.full((m, dz), np.nan)
     periods = np.full(m, np.nan)
@@ -857,7 +873,7 @@ def return_map_batch(T, Z, p, s, sec, sec_mode, sec_event, fopts, iopts):
     for r in range(m):
         for i in range(dz):
             zi[i] = Z[r, i]
-        st, period = _return_once(T, zi, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc)
+        st, period = _return_once(T, zi, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc, recs)
         statuses[r] = st
         if st == ST_SECTION:
             for i in range(dz):
@@ -873,6 +889,7 @@ def return_map_iterate(T, z0, n_iter, p, s, sec, sec_mode, sec_event, fopts, iop
     all succeeded)."""
     W = np.empty(workspace_shape(T, False))
     x0 = np.zeros(T[7])
+    recs = _no_records(T[7])
     dz = z0.shape[0]
     zs = np.full((n_iter + 1, dz), np.nan)
     periods = np.full(n_iter, np.nan)
@@ -883,7 +900,7 @@ def return_map_iterate(T, z0, n_iter, p, s, sec, sec_mode, sec_event, fopts, iop
     for it in range(n_iter):
         for i in range(dz):
             zi[i] = zs[it, i]
-        st, period = _return_once(T, zi, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc)
+        st, period = _return_once(T, zi, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc, recs)
         if st != ST_SECTION:
             return zs, periods, st, it
         for i in range(dz):
