@@ -137,3 +137,33 @@ def test_bad_inputs_raise_model_errors():
         lm.simulate("slip", rtol=-1.0)
     with pytest.raises(lm.ModelError, match="preset"):
         lm.simulate("slip", preset="nope")
+
+
+def test_dimensional_slip_recirculation_is_akh_fig2_in_units():
+    """slip(policy="recirculation") in SI units at the Fig. 2 point k = 1
+    (gamma = 13, E-bar = 2.1, alpha_A = pi, omega-bar = 14) has the fixed
+    point of the dimensionless slip-akh, scaled, and det DR = 1 (eq. 17)."""
+    from locomotor.models.slip import slip
+
+    m, L0, g = 80.0, 1.3, 9.81
+    params = dict(m=m, L0=L0, g=g, k=13.0 * m * g / L0, k_rec=1.0, l_rec=0.0, alpha_A=math.pi,
+                  omega=14.0 * math.sqrt(g / L0))
+    rm = lm.ReturnMap(slip(policy="recirculation"), "liftoff", params, {"E": 2.1 * m * g * L0},
+                      rtol=1e-12, atol=1e-12)
+    scale = np.array([L0, math.sqrt(g * L0)])
+    fp = lm.find_fixed_point(rm, np.array([0.8772, 0.0764]) * scale)
+    assert fp.converged
+    np.testing.assert_allclose(fp.z / scale, [0.877159505266, 0.076422472440], atol=1e-9)
+    st = lm.stability(rm, fp.z, method="variational")
+    assert abs(st.det - 1.0) < 1e-7 and np.all(np.abs(st.eigenvalues.imag) > 0.1)
+
+
+def test_dimensional_slip_retraction_policy():
+    from locomotor.models.slip import slip
+
+    rm = lm.ReturnMap(slip(policy="retraction"), "apex")
+    fp = lm.find_fixed_point(rm, [0.96])
+    assert fp.converged
+    st = lm.stability(rm, fp.z)
+    assert st.verdict == "stable"
+    np.testing.assert_allclose(lm.jacobian_variational(rm, fp.z), st.jacobian, atol=1e-6)

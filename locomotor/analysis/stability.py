@@ -166,9 +166,9 @@ def jacobian_variational(rmap: ReturnMap, z) -> np.ndarray:
     return D_red @ phi @ D_lift
 
 
-def _stencil(fun, x, rel=2e-4) -> np.ndarray:
+def _stencil(fun, x, rel=1e-5) -> np.ndarray:
     """Jacobian of ``fun`` at ``x`` by the fourth-order central stencil (as
-    the engine's saltation derivatives: truncation and round-off both ~1e-12)."""
+    the engine's saltation derivatives, same step)."""
     cols = []
     for j in range(len(x)):
         d = rel * max(1.0, abs(x[j]))

@@ -245,7 +245,16 @@ def _load(name: str, source: str) -> ModuleType:
     spec = importlib.util.spec_from_file_location(f"locomotor_generated_{stem}", path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
+    try:
+        spec.loader.exec_module(module)
+    except numba.core.errors.TypingError as exc:
+        missing = re.search(r"NameError: name '(\w+)' is not defined", str(exc))
+        if missing:
+            raise ModelError(
+                f"model {name!r}: a model function uses {missing.group(1)!r}, which the generated "
+                "module does not have; list it in the model's helpers (a function) or constants"
+            ) from None
+        raise ModelError(f"model {name!r} does not compile with numba ({path}):\n{exc}") from None
     _loaded[digest] = module
     return module
 

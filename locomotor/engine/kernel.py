@@ -88,10 +88,12 @@ W_ROWS = 40       # then nmax rows of the flow Jacobian and nmax rows of DT
 
 # Derivatives of compiled model functions (Df for the variational equations,
 # threshold gradients and transition-map Jacobians for the saltation) use the
-# fourth-order central stencil [8 (f(+d) - f(-d)) - (f(+2d) - f(-2d))] / 12d:
-# with d = 2e-4 relative its truncation (~d^4) and round-off (~eps/d) errors
-# are both near 1e-12, where a second-order stencil cannot go below ~1e-10.
-FD_REL = 2e-4
+# fourth-order central stencil [8 (f(+d) - f(-d)) - (f(+2d) - f(-2d))] / 12d
+# with d = 1e-5 relative: truncation (~d^4) is negligible and round-off
+# (~eps/d) ~3e-11, where a second-order stencil cannot go below ~1e-10.  A
+# wider stencil would be more accurate on smooth functions but straddles the
+# kinks of piecewise laws (the RHex clock's regions) near an event.
+FD_REL = 1e-5
 
 STENCIL_OFFSET = np.array([1.0, -1.0, 2.0, -2.0])
 STENCIL_WEIGHT = np.array([8.0, -8.0, -1.0, 1.0]) / 12.0

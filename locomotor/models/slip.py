@@ -23,12 +23,31 @@ conserved; the apex return map at fixed E is one-dimensional (apex height).
 
 States: flight (x, y, vx, vy); stance adds the foot position xf, set by the
 touchdown transition map (the dimension changes 4 -> 5 -> 4).
+
+Leg-placement policies (``slip(policy=...)``), AKH-factored eq. 15 in
+dimensional form.  With the paper's leg angle phi (the hip seen from the
+foot, from the vertical, positive with the hip ahead), flight entered from
+(y0, vy0) at liftoff and tau the time since liftoff::
+
+    phi(tau) = k_rec arccos(y0 / L0) + a(tau - l_rec vy0 / g),
+    a(s) = alpha_A + omega s for s >= 0, 0 for s < 0
+
+(the dimensionless eq. 15 with t-bar = t sqrt(g/L0), zdot-bar = vy /
+sqrt(g L0), omega-bar = omega sqrt(L0/g)).  Touchdown is eq. 11:
+y = L0 cos(phi(tau)) with phi in (3 pi/2, 2 pi) mod 2 pi (the foot ahead of
+the hip), a threshold on the state, the liftoff state and the time since
+liftoff.  ``"fixed"`` is the touchdown angle alpha above; ``"retraction"``
+is k_rec = 0, l_rec = 1 (the leg at alpha_A at the apex, then rotating at
+omega); ``"recirculation"`` the whole family.  For policies that use the
+liftoff state, return maps belong on the ``liftoff`` section (the apex
+section's lifted state is no liftoff state).
 """
 from __future__ import annotations
 
 import math
 
 from ..model import Event, Mode, Model, ModelError, Param, Section
+from .slip_akh import akh_in_touchdown_quadrant, akh_leg_angle
 
 M, L0, K, ALPHA, G = 0, 1, 2, 3, 4  # indices into p, in declaration order
 
@@ -60,11 +79,43 @@ def slip_touchdown_height(x, xe, tau, p):
 
 
 def slip_place_foot(x, p, xn):
+    # the leg of rest length L0 reaches from the hip down to the ground ahead
     xn[0] = x[0]
     xn[1] = x[1]
     xn[2] = x[2]
     xn[3] = x[3]
-    xn[4] = x[0] + p[1] * math.cos(math.radians(p[3]))
+    xn[4] = x[0] + math.sqrt(max(0.0, p[1] * p[1] - x[1] * x[1]))
+
+
+# p = (m, L0, k, alpha, g, alpha_A, omega) for retraction and
+# (m, L0, k, alpha, g, k_rec, l_rec, alpha_A, omega) for recirculation
+def slip_retraction_angle(tau, xe, p):
+    return akh_leg_angle(tau, xe[1] / p[1], xe[3] / p[4], 0.0, 1.0, p[5], p[6])
+
+
+def slip_recirculation_angle(tau, xe, p):
+    return akh_leg_angle(tau, xe[1] / p[1], xe[3] / p[4], p[5], p[6], p[7], p[8])
+
+
+def slip_touchdown_retraction(x, xe, tau, p):
+    return x[1] - p[1] * math.cos(slip_retraction_angle(tau, xe, p))
+
+
+def slip_foot_ahead_retraction(x, xe, tau, p):
+    return akh_in_touchdown_quadrant(slip_retraction_angle(tau, xe, p))
+
+
+def slip_touchdown_recirculation(x, xe, tau, p):
+    return x[1] - p[1] * math.cos(slip_recirculation_angle(tau, xe, p))
+
+
+def slip_foot_ahead_recirculation(x, xe, tau, p):
+    return akh_in_touchdown_quadrant(slip_recirculation_angle(tau, xe, p))
+
+
+def slip_policy_step(xe, p):
+    # thresholds sampled every 0.02 rad of leg rotation, and at least 1/16 of sqrt(L0/g)
+    return min(math.sqrt(p[1] / p[4]) / 16.0, 0.02 / (abs(p[len(p) - 1]) + 1e-12))
 
 
 def slip_vertical_velocity(x, xe, tau, p):
@@ -112,6 +163,19 @@ def slip_apex_reduce(x, p, s, z):
     z[0] = x[1]
 
 
+def slip_liftoff_lift(z, p, s, x):
+    # foot at the origin, hip at unit leg length ahead of it, speed from E
+    x[0] = math.sqrt(max(0.0, p[1] * p[1] - z[0] * z[0]))
+    x[1] = z[0]
+    x[2] = math.sqrt(max(0.0, 2.0 * (s[0] / p[0] - p[4] * z[0]) - z[1] * z[1]))
+    x[3] = z[1]
+
+
+def slip_liftoff_reduce(x, p, s, z):
+    z[0] = x[1]
+    z[1] = x[3]
+
+
 def slip_apex_state_lift(z, p, s, x):
     x[0] = 0.0
     x[1] = z[0]
@@ -150,30 +214,65 @@ def _check_apex_state(z, params, fixed):
         raise ModelError(f"apex speed vx = {z['vx']!r} m/s is out of range; allowed: (0, inf) m/s")
 
 
+def _check_liftoff(z, params, fixed):
+    y, vy = z["y"], z["vy"]
+    if not 0.0 < y < params["L0"]:
+        raise ModelError(f"liftoff height y = {y!r} m is out of range; allowed: (0, {params['L0']:g}) m")
+    if not vy > 0:
+        raise ModelError(f"liftoff vertical speed vy = {vy!r} m/s is out of range; allowed: (0, inf) m/s")
+    if 2.0 * (fixed["E"] / params["m"] - params["g"] * y) - vy * vy <= 0:
+        raise ModelError(f"liftoff state y = {y!r} m, vy = {vy!r} m/s needs more energy than E = {fixed['E']:g} J")
+
+
+POLICIES = ("fixed", "retraction", "recirculation")
+
+
 def apex_energy(m: float = 80.0, g: float = 9.81, height: float = 1.0, speed: float = 5.0) -> float:
     """Total energy [J] of an apex at ``height`` [m] and forward ``speed`` [m/s]."""
     return m * g * height + 0.5 * m * speed * speed
 
 
-def slip(flight: str = "closed-form") -> Model:
-    """The dimensional SLIP.  ``flight="integrated"`` integrates the flight
-    phase like the stance (for benchmarks against other integrators)
-    instead of using its closed form."""
+def slip(flight: str = "closed-form", policy: str = "fixed") -> Model:
+    """The dimensional SLIP with a leg-placement ``policy`` (see the module
+    docstring).  ``flight="integrated"`` integrates the flight phase like the
+    stance (for benchmarks against other integrators) instead of using its
+    closed form."""
     if flight not in ("closed-form", "integrated"):
         raise ModelError(f"flight = {flight!r}; allowed: 'closed-form', 'integrated'")
+    if policy not in POLICIES:
+        raise ModelError(f"policy = {policy!r}; allowed: {', '.join(POLICIES)}")
     fell = "the body reached the ground"
+    extra: tuple[Param, ...] = ()
+    if policy == "fixed":
+        touchdown = Event("touchdown", slip_touchdown_height, -1, target="stance", reset=slip_place_foot,
+                          doc="y = L0 sin(alpha) while falling")
+        step = slip_ballistic_step
+    else:
+        thr, cond = ((slip_touchdown_retraction, slip_foot_ahead_retraction) if policy == "retraction"
+                     else (slip_touchdown_recirculation, slip_foot_ahead_recirculation))
+        touchdown = Event("touchdown", thr, -1, target="stance", reset=slip_place_foot, when=cond,
+                          doc="eq. 11: y = L0 cos(phi(tau)), foot ahead of the hip")
+        step = slip_policy_step
+        if policy == "recirculation":
+            extra += (Param("k_rec", 1.0, "", 0.0, closed="low", doc="weight of the liftoff angle (eq. 15)"),
+                      Param("l_rec", 0.0, "", 0.0, closed="low", doc="delay in units of vy0/g (eq. 15)"))
+        # defaults: recirculation as AKH-factored Fig. 2 (alpha_A = pi, omega-bar
+        # = 14 at L0 = 1 m); retraction a stable gait at the default energy
+        extra += (Param("alpha_A", math.pi if policy == "recirculation" else 2 * math.pi - 0.42, "rad",
+                        doc="leg angle offset of eq. 15 (from the vertical, AKH convention)"),
+                  Param("omega", 14.0 * math.sqrt(9.81) if policy == "recirculation" else 0.5, "rad/s",
+                        doc="leg rotation rate (eq. 15)"))
     flight_mode = Mode(
         "flight",
         ("x", "y", "vx", "vy"),
         slip_flight,
         events=(
-            Event("touchdown", slip_touchdown_height, -1, target="stance", reset=slip_place_foot,
-                  doc="y = L0 sin(alpha) while falling"),
+            touchdown,
             Event("apex", slip_vertical_velocity, -1, doc="vy = 0 from above: highest point"),
             Event("ground", slip_body_height, -1, terminal=fell),
         ),
         closed_form=slip_ballistic if flight == "closed-form" else None,
-        closed_form_step=slip_ballistic_step if flight == "closed-form" else None,
+        closed_form_step=step if flight == "closed-form" else None,
         symmetry=(-1.0, 1.0, 1.0, -1.0),
     )
     stance_mode = Mode(
@@ -188,15 +287,16 @@ def slip(flight: str = "closed-form") -> Model:
         symmetry=(-1.0, 1.0, 1.0, -1.0, -1.0),
     )
     energy = Param("E", apex_energy(), "J", 0.0, doc="total energy (default: 1 m apex at 5 m/s, m = 80 kg)")
+    name = "slip" + ("" if policy == "fixed" else f"-{policy}") + ("" if flight == "closed-form" else "-integrated-flight")
     return Model(
-        name="slip" if flight == "closed-form" else "slip-integrated-flight",
+        name=name,
         params=(
             Param("m", 80.0, "kg", 0.0, doc="body mass"),
             Param("L0", 1.0, "m", 0.0, doc="leg rest length"),
             Param("k", 20000.0, "N/m", 0.0, doc="leg stiffness"),
             Param("alpha", 68.0, "deg", 0.0, 90.0, doc="touchdown angle from the ground"),
             Param("g", 9.81, "m/s^2", 0.0, doc="gravity"),
-        ),
+        ) + extra,
         modes=(flight_mode, stance_mode),
         sections=(
             Section("apex", "flight", "apex", ("y",), slip_apex_lift, slip_apex_reduce,
@@ -205,9 +305,13 @@ def slip(flight: str = "closed-form") -> Model:
             Section("apex-state", "flight", "apex", ("y", "vx"), slip_apex_state_lift,
                     slip_apex_state_reduce, check=_check_apex_state,
                     doc="apex height and forward speed (energy conservation makes one eigenvalue 1)"),
+            Section("liftoff", "stance", "liftoff", ("y", "vy"), slip_liftoff_lift, slip_liftoff_reduce,
+                    fixed=(energy,), check=_check_liftoff,
+                    doc="AKH-factored's map on (y, vy) at liftoff, at fixed energy"),
         ),
         initial_mode="flight",
         x0={"x": 0.0, "y": 1.0, "vx": 5.0, "vy": 0.0},
+        helpers=(akh_leg_angle, akh_in_touchdown_quadrant, slip_retraction_angle, slip_recirculation_angle),
         doc=__doc__,
     )
 
