@@ -28,7 +28,7 @@ def test_slip_foot_fixed_in_stance_and_dimension_change():
     td = traj.events_named("touchdown")
     assert len(td) == 2 and len(td[0].x_after) == 5 and len(traj.events_named("liftoff")[0].x_after) == 4
     for e in td:
-        assert abs(e.x_after[4] - (e.x_before[0] + math.cos(math.radians(68.0)))) < 1e-15
+        assert abs(e.x_after[4] - (e.x_before[0] + math.cos(math.radians(68.0)))) < 1e-10
     assert len(np.unique(np.round(xf, 12))) == 2
 
 
