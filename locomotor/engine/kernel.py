@@ -84,7 +84,8 @@ R_CT = 36         # candidate event times
 R_CK = 37         # candidate event indices (as floats)
 R_E = 38          # sensitivity of the mode-entry time (variational)
 R_M = 39          # Phi + f- dt at an event (variational, n x n0)
-W_ROWS = 40       # then nmax rows of the flow Jacobian and nmax rows of DT
+R_S = 40          # the executor's resumable loop state (19 numbers)
+W_ROWS = 41       # then nmax rows of the flow Jacobian and nmax rows of DT
 
 # Derivatives of compiled model functions (Df for the variational equations,
 # threshold gradients and transition-map Jacobians for the saltation) use the
@@ -107,7 +108,7 @@ STENCIL_WEIGHT = np.array([8.0, -8.0, -1.0, 1.0]) / 12.0
 @njit(cache=True)
 def workspace_shape(T, var):
     ntot = T[7] + T[7] * T[7] if var else T[7]
-    return W_ROWS + 2 * T[7], max(ntot, T[8] + 1)
+    return W_ROWS + 2 * T[7], max(ntot, T[8] + 1, 19)
 
 
 @njit(cache=True, _nrt=False)
@@ -120,10 +121,10 @@ def _all_finite(v, n):
 
 # ---------------------------------------------------------------- right-hand side
 @njit(cache=True, _nrt=False)
-def _rhs(T, var, mode, t, y, p, n, n0, dy, W):
+def _rhs(cbs, var, mode, t, y, p, n, n0, dy, W):
     """Flow of ``mode``; with ``var`` also Phi' = Df(x) Phi (Phi is n x n0,
     row-major after the n states), Df by central differences."""
-    call_flow(T[0][0], mode, t, y, p, dy)
+    call_flow(cbs[0], mode, t, y, p, dy)
     if not var:
         return
     xp = W[R_AUX]
@@ -136,7 +137,7 @@ def _rhs(T, var, mode, t, y, p, n, n0, dy, W):
         d = FD_REL * max(1.0, abs(y[j]))
         for q in range(4):
             xp[j] = y[j] + STENCIL_OFFSET[q] * d
-            call_flow(T[0][0], mode, t, xp, p, fp)
+            call_flow(cbs[0], mode, t, xp, p, fp)
             for i in range(n):
                 W[jrow + i, j] += STENCIL_WEIGHT[q] * fp[i]
         for i in range(n):
@@ -160,7 +161,7 @@ def _error_scale(y, y_new, atol, rtol, i):
 
 
 @njit(cache=True, _nrt=False)
-def _step_rk4(T, var, mode, t, y, f, h, p, n, n0, N, W):
+def _step_rk4(cbs, var, mode, t, y, f, h, p, n, n0, N, W):
     K = W[R_K:R_K + 4]
     ys = W[R_TMP2]
     for i in range(N):
@@ -171,7 +172,7 @@ def _step_rk4(T, var, mode, t, y, f, h, p, n, n0, N, W):
             for j in range(s):
                 acc += RK4_A[s, j] * K[j, i]
             ys[i] = y[i] + h * acc
-        _rhs(T, var, mode, t + RK4_C[s] * h, ys, p, n, n0, K[s], W)
+        _rhs(cbs, var, mode, t + RK4_C[s] * h, ys, p, n, n0, K[s], W)
     y_new = W[R_YNEW]
     for i in range(N):
         acc = 0.0
@@ -179,7 +180,7 @@ def _step_rk4(T, var, mode, t, y, f, h, p, n, n0, N, W):
             acc += RK4_B[j] * K[j, i]
         y_new[i] = y[i] + h * acc
     f_new = W[R_FNEW]
-    _rhs(T, var, mode, t + h, y_new, p, n, n0, f_new, W)
+    _rhs(cbs, var, mode, t + h, y_new, p, n, n0, f_new, W)
     # cubic Hermite dense output: what SimSect refines its events on
     D = W[R_D:R_D + 7]
     for i in range(N):
@@ -238,7 +239,7 @@ def control_step(err, h_abs, order, rejected):
 
 
 @njit(cache=True, _nrt=False)
-def initial_step(T, var, mode, t, y, f, p, n, n0, N, order, rtol, atol, interval, W):
+def initial_step(cbs, var, mode, t, y, f, p, n, n0, N, order, rtol, atol, interval, W):
     """Hairer, Norsett & Wanner II.4, as scipy's select_initial_step."""
     d0 = 0.0
     d1 = 0.0
@@ -257,7 +258,7 @@ def initial_step(T, var, mode, t, y, f, p, n, n0, N, order, rtol, atol, interval
     for i in range(N):
         y1[i] = y[i] + h0 * f[i]
     # f(y1) lands in a row that _rhs does not use as scratch
-    _rhs(T, var, mode, t + h0, y1, p, n, n0, W[R_XS], W)
+    _rhs(cbs, var, mode, t + h0, y1, p, n, n0, W[R_XS], W)
     d2 = 0.0
     for i in range(N):
         sc = atol + abs(y[i]) * rtol
@@ -282,15 +283,15 @@ def _crosses(ga, gb, direction):
 
 
 @njit(cache=True, _nrt=False)
-def _state_at(T, cf, method, mode, t, t0, h, t_entry, y_old, xe, p, N, W, out):
+def _state_at(cbs, cf, method, mode, t, t0, h, t_entry, y_old, xe, p, N, W, out):
     if cf:
-        call_closed_form(T[0][4], mode, t - t_entry, xe, p, out)
+        call_closed_form(cbs[4], mode, t - t_entry, xe, p, out)
     else:
         _dense_eval(method, (t - t0) / h, y_old, N, W, out)
 
 
 @njit(cache=True, _nrt=False)
-def _locate(T, cf, method, mode, k, ta, tb, ga, gb, t0, h, t_entry, y_old, xe, p, N, W):
+def _locate(cbs, cf, method, mode, k, ta, tb, ga, gb, t0, h, t_entry, y_old, xe, p, N, W):
     """Brent's method (scipy's brentq) for the threshold along the step."""
     xs = W[R_XS]
     xtol = 1e-12 * (1.0 + abs(ta)) * 0.5
@@ -347,14 +348,51 @@ def _locate(T, cf, method, mode, k, ta, tb, ga, gb, t0, h, t_entry, y_old, xe, p
             xcur += delta
         else:
             xcur -= delta
-        _state_at(T, cf, method, mode, xcur, t0, h, t_entry, y_old, xe, p, N, W, xs)
-        fcur = call_threshold(T[0][1], mode, k, xs, xe, xcur - t_entry, p)
+        _state_at(cbs, cf, method, mode, xcur, t0, h, t_entry, y_old, xe, p, N, W, xs)
+        fcur = call_threshold(cbs[1], mode, k, xs, xe, xcur - t_entry, p)
     # of the two bracket ends within tolerance, take the one past the
     # crossing, so that the state handed to the transition map is past the
     # threshold
     if fcur != 0.0 and (fcur < 0.0) != (gb < 0.0) and abs(xblk - xcur) <= 4.0 * delta:
         return xblk
     return xcur
+
+
+@njit(cache=True, _nrt=False)
+def _hermite_prescan(cbs, mode, ne, t, h, t_entry, y, f, y_new, xe, p, N, W, n_samples, ev_direction):
+    """True if some threshold changes sign between the samples of the step on
+    the cubic Hermite interpolant (which needs no extra stages).  Leaves the
+    thresholds at the step end (exact: from y_new) in W[R_GB]."""
+    ga = W[R_GA]
+    gh = W[R_CT]
+    gb = W[R_GB]
+    xs = W[R_XS]
+    f_new = W[R_FNEW]
+    for k in range(ne):
+        gh[k] = ga[k]
+    crossed = False
+    for j in range(1, n_samples + 1):
+        tb = t + h * j / n_samples
+        if j == n_samples:
+            tb = t + h
+            for i in range(N):
+                xs[i] = y_new[i]
+        else:
+            th = j / n_samples
+            t2 = th * th
+            t3 = t2 * th
+            h00 = 2.0 * t3 - 3.0 * t2 + 1.0
+            h10 = (t3 - 2.0 * t2 + th) * h
+            h01 = -2.0 * t3 + 3.0 * t2
+            h11 = (t3 - t2) * h
+            for i in range(N):
+                xs[i] = h00 * y[i] + h10 * f[i] + h01 * y_new[i] + h11 * f_new[i]
+        for k in range(ne):
+            gb[k] = call_threshold(cbs[1], mode, k, xs, xe, tb - t_entry, p)
+            if _crosses(gh[k], gb[k], ev_direction[mode, k]):
+                crossed = True
+            gh[k] = gb[k]
+    return crossed
 
 
 @njit(cache=True)
@@ -379,7 +417,7 @@ def _grow_vec_i(a, count):
 
 
 @njit(cache=True, _nrt=False)
-def _saltation(T, mode, k, target, t_star, t_entry, n, n0, p, W, E, out_m):
+def _saltation(cbs, mode, k, target, t_star, t_entry, n, n0, p, W, E, out_m):
     """Variational update at an event (AKH-factored's transition maps with
     the event-time shift).  On entry W[R_XS] holds the augmented state
     (x-, Phi) at t*, W[R_XE] the augmented entry state (x_e, Phi_e) and E the
@@ -391,7 +429,7 @@ def _saltation(T, mode, k, target, t_star, t_entry, n, n0, p, W, E, out_m):
     xp = W[R_AUX]
     tau = t_star - t_entry
     fm = W[R_TMP]
-    call_flow(T[0][0], mode, t_star, xs, p, fm)
+    call_flow(cbs[0], mode, t_star, xs, p, fm)
     # threshold gradients by central differences
     hx = W[R_FNEW]
     he = W[R_F]
@@ -402,7 +440,7 @@ def _saltation(T, mode, k, target, t_star, t_entry, n, n0, p, W, E, out_m):
         acc = 0.0
         for q in range(4):
             xp[j] = xs[j] + STENCIL_OFFSET[q] * d
-            acc += STENCIL_WEIGHT[q] * call_threshold(T[0][1], mode, k, xp, xe, tau, p)
+            acc += STENCIL_WEIGHT[q] * call_threshold(cbs[1], mode, k, xp, xe, tau, p)
         hx[j] = acc / d
     for j in range(n):
         for i in range(n):
@@ -411,12 +449,12 @@ def _saltation(T, mode, k, target, t_star, t_entry, n, n0, p, W, E, out_m):
         acc = 0.0
         for q in range(4):
             xp[j] = xe[j] + STENCIL_OFFSET[q] * d
-            acc += STENCIL_WEIGHT[q] * call_threshold(T[0][1], mode, k, xs, xp, tau, p)
+            acc += STENCIL_WEIGHT[q] * call_threshold(cbs[1], mode, k, xs, xp, tau, p)
         he[j] = acc / d
     d = FD_REL * max(1.0, abs(tau))
     acc = 0.0
     for q in range(4):
-        acc += STENCIL_WEIGHT[q] * call_threshold(T[0][1], mode, k, xs, xe, tau + STENCIL_OFFSET[q] * d, p)
+        acc += STENCIL_WEIGHT[q] * call_threshold(cbs[1], mode, k, xs, xe, tau + STENCIL_OFFSET[q] * d, p)
     htau = acc / d
     denom = htau
     for j in range(n):
@@ -433,11 +471,11 @@ def _saltation(T, mode, k, target, t_star, t_entry, n, n0, p, W, E, out_m):
 
 
 @njit(cache=True, _nrt=False)
-def _reset_jacobian(T, mode, k, target, x, p, n, n_new, W):
+def _reset_jacobian(cbs, mode, k, target, x, p, n, n_new, W):
     """DT (n_new x n) by central differences, into the W rows after the Df rows."""
     xp = W[R_AUX]
     xa = W[R_F]
-    base = W_ROWS + T[7]
+    base = W_ROWS + (W.shape[0] - W_ROWS) // 2
     for j in range(n):
         for i in range(n):
             xp[i] = x[i]
@@ -446,7 +484,7 @@ def _reset_jacobian(T, mode, k, target, x, p, n, n_new, W):
         d = FD_REL * max(1.0, abs(x[j]))
         for q in range(4):
             xp[j] = x[j] + STENCIL_OFFSET[q] * d
-            call_reset(T[0][3], mode, k, xp, p, xa)
+            call_reset(cbs[3], mode, k, xp, p, xa)
             for i in range(n_new):
                 W[base + i, j] += STENCIL_WEIGHT[q] * xa[i]
         for i in range(n_new):
@@ -454,22 +492,61 @@ def _reset_jacobian(T, mode, k, target, x, p, n, n_new, W):
 
 
 # ---------------------------------------------------------------- hybrid executor
-@njit(cache=True)
-def run(T, var, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross,
-        method, rtol, atol, h_fixed, max_steps, max_events, n_samples,
-        zeno_dwell, zeno_count, record, W, rec_t, rec_mode, rec_x, ev_t, ev_id, ev_xb, ev_xa):
-    """Run the hybrid system from (t0, x0) in mode0.
+@njit(cache=True, _nrt=False)
+def _run_start(T, var, x0, mode0, xe0, tau0, t0, record, W, rec_t, rec_mode, rec_x):
+    """Initial state (and Phi = I for the variational run), the first
+    sample, and the loop state of _run_core in W[R_S]."""
+    nmax = T[7]
+    n = T[1][mode0]
+    n0 = n
+    y = W[R_Y]
+    xe = W[R_XE]
+    E = W[R_E]
+    S = W[R_S]
+    for i in range(n0):
+        E[i] = 0.0
+    for i in range(n):
+        y[i] = x0[i]
+        xe[i] = xe0[i]
+    if var:
+        for i in range(n):
+            for c in range(n0):
+                v = 1.0 if i == c else 0.0
+                y[n + i * n0 + c] = v
+                xe[n + i * n0 + c] = v
+    n_rec = 0
+    if record:
+        rec_t[0] = t0
+        rec_mode[0] = mode0
+        for i in range(nmax):
+            rec_x[0, i] = y[i] if i < n else np.nan
+        n_rec = 1
+    # t, t_entry, h_abs, mode, n, N, n0, cf, ne, entered, n_steps,
+    # n_events_total, hits, zeno_run, n_rec, n_ev, status, term_event, section_stop
+    S[0] = t0
+    S[1] = t0 - tau0
+    S[2] = 0.0
+    S[3] = mode0
+    S[4] = n
+    S[5] = n + n * n0 if var else n
+    S[6] = n0
+    S[7] = 0.0
+    S[8] = 0.0
+    S[9] = 1.0
+    for i in range(10, 19):
+        S[i] = 0.0
+    S[14] = n_rec
+    S[17] = -1.0
 
-    Stops at t_end, at the n_cross-th occurrence of event ``sec_event`` of
-    mode ``sec_mode`` (n_cross <= 0: never), at a terminal event, or on a
-    failure status.  With ``var`` the variational equations run alongside
-    (x0 then holds only the states; Phi starts as the identity).  The final
-    (augmented) state is left in W[R_Y].  With ``record`` the samples and
-    the event log go to the rec_* and ev_* buffers, which grow as needed
-    (the grown ones are returned).
-    """
-    # unpacked once: taking an array out of T inside the loop costs an
-    # atomic incref/decref pair each time
+
+@njit(cache=True, _nrt=False)
+def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, method, rtol, atol, h_fixed,
+              max_steps, max_events, n_samples, zeno_dwell, zeno_count, record, W,
+              rec_t, rec_mode, rec_x, ev_t, ev_id, ev_xb, ev_xa):
+    """The executor's loop, resumable: its state lives in W[R_S].  Returns
+    True when it stopped because the record buffers are full.  Compiled
+    without NRT, so that none of its array views is reference-counted
+    (atomic increments and decrements were half of a SLIP stride's time)."""
     cbs = T[0]
     cb_flow = cbs[0]
     cb_threshold = cbs[1]
@@ -486,10 +563,6 @@ def run(T, var, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross
     nmax = T[7]
     maxev = T[8]
     order = 7 if method == METHOD_DOP853 else 4
-    mode = mode0
-    n = mode_dim[mode]
-    n0 = n
-    N = n + n * n0 if var else n
     y = W[R_Y]
     f = W[R_F]
     xe = W[R_XE]
@@ -501,314 +574,347 @@ def run(T, var, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross
     fplus = W[R_TMP]
     E = W[R_E]
     mbuf = W[R_M]
-    for i in range(n0):
-        E[i] = 0.0
-    for i in range(n):
-        y[i] = x0[i]
-        xe[i] = xe0[i]
-    if var:
-        for i in range(n):
-            for c in range(n0):
-                v = 1.0 if i == c else 0.0
-                y[n + i * n0 + c] = v
-                xe[n + i * n0 + c] = v
-    t = t0
-    t_entry = t0 - tau0
-
-    n_rec = 0
-    n_ev = 0
-    if record:
-        rec_t[0] = t
-        rec_mode[0] = mode
-        for i in range(nmax):
-            rec_x[0, i] = y[i] if i < n else np.nan
-        n_rec = 1
-
     ga = W[R_GA]
     gb = W[R_GB]
     cand_t = W[R_CT]
     cand_k = W[R_CK]
-
-    status = 0
-    term_event = -1
-    n_steps = 0
-    n_events_total = 0
-    hits = 0
-    zeno_run = 0
-    entered = True
-    h_abs = 0.0
-    cf = False
-    ne = 0
-    section_stop = False
+    S = W[R_S]
+    t = S[0]
+    t_entry = S[1]
+    h_abs = S[2]
+    mode = int(S[3])
+    n = int(S[4])
+    N = int(S[5])
+    n0 = int(S[6])
+    cf = bool(S[7])
+    ne = int(S[8])
+    entered = bool(S[9])
+    n_steps = int(S[10])
+    n_events_total = int(S[11])
+    hits = int(S[12])
+    zeno_run = int(S[13])
+    n_rec = int(S[14])
+    n_ev = int(S[15])
+    status = int(S[16])
+    term_event = int(S[17])
+    section_stop = bool(S[18])
     need_room = False
-    while True:
-        while status == 0:
-            # the record buffers grow here, outside the loop: an array that
-            # may be reassigned inside it is reference-counted on every pass
-            if record and (n_rec + 4 > rec_t.shape[0] or n_ev + n_samples * maxev + 2 > ev_t.shape[0]):
-                need_room = True
-                break
-            if entered:
-                entered = False
-                cf = has_closed_form[mode] != 0 and not var
-                ne = n_events[mode]
-                for k in range(ne):
-                    ga[k] = call_threshold(cb_threshold, mode, k, y, xe, t - t_entry, p)
-                if not cf:
-                    _rhs(T, var, mode, t, y, p, n, n0, f, W)
-                    if method == METHOD_RK4:
-                        h_abs = h_fixed
-                    else:
-                        h_abs = initial_step(T, var, mode, t, y, f, p, n, n0, N, order,
-                                             rtol, atol, t_end - t, W)
-            if t >= t_end:
-                status = ST_TIME
-                break
-            if n_steps >= max_steps:
-                status = ST_MAX_STEPS
-                break
-            # ---- advance one step: [t, t_new]
-            if cf:
-                dt = call_closed_form_step(cb_closed_form_step, mode, xe, p)
-                t_new = min(t + dt, t_end)
-                h = t_new - t
-                call_closed_form(cb_closed_form, mode, t_new - t_entry, xe, p, y_new)
-                n_steps += 1
-                if not _all_finite(y_new, n):
-                    status = ST_NONFINITE
-                    break
-            else:
-                rejected = False
-                while True:
-                    min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
-                    if h_abs < min_step:
-                        status = ST_STEP_TOO_SMALL
-                        break
-                    h = min(h_abs, t_end - t)
-                    if var and has_closed_form[mode] != 0:
-                        # the variational run integrates closed-form modes:
-                        # keep to the closed form's sampling, skip no crossing
-                        h = min(h, call_closed_form_step(cb_closed_form_step, mode, xe, p))
-                    n_steps += 1
-                    if method == METHOD_DOP853:
-                        err = _step_dop853(T, var, mode, t, y, f, h, p, n, n0, N, atol, rtol, W)
-                    elif method == METHOD_DOPRI5:
-                        err = _step_dopri5(T, var, mode, t, y, f, h, p, n, n0, N, atol, rtol, W)
-                    else:
-                        _step_rk4(T, var, mode, t, y, f, h, p, n, n0, N, W)
-                        err = 0.0 if _all_finite(W[R_YNEW], N) else np.inf
-                    if method == METHOD_RK4:
-                        if err == 0.0:
-                            break
-                        status = ST_NONFINITE
-                        break
-                    accept, h_next = control_step(err, h, order, rejected)
-                    if accept:
-                        h_abs = h_next
-                        break
-                    rejected = True
-                    h_abs = h_next
-                    if n_steps >= max_steps:
-                        status = ST_MAX_STEPS
-                        break
-                if status != 0:
-                    break
-                t_new = t + h
-                if method == METHOD_DOP853 and ne > 0:
-                    _dense_prepare_dop853(T, var, mode, t, y, f, h, p, n, n0, N, W)
-            # ---- scan the step for threshold crossings, sub-interval by sub-interval
-            for i in range(N):
-                xold[i] = y[i]
-            fired = -1
-            t_star = t_new
-            if ne > 0:
-                ta = t
-                for j in range(1, n_samples + 1):
-                    if j == n_samples:
-                        tb = t_new
-                        for i in range(N):
-                            xs[i] = y_new[i]
-                    else:
-                        tb = t + h * j / n_samples
-                        _state_at(T, cf, method, mode, tb, t, h, t_entry, xold, xe, p, N, W, xs)
-                    for k in range(ne):
-                        gb[k] = call_threshold(cb_threshold, mode, k, xs, xe, tb - t_entry, p)
-                    nc = 0
-                    for k in range(ne):
-                        if _crosses(ga[k], gb[k], ev_direction[mode, k]):
-                            tk = _locate(T, cf, method, mode, k, ta, tb, ga[k], gb[k], t, h,
-                                         t_entry, xold, xe, p, N, W)
-                            if ev_has_when[mode, k]:
-                                _state_at(T, cf, method, mode, tk, t, h, t_entry, xold, xe, p, N, W, xs)
-                                if not call_when(cb_when, mode, k, xs, xe, tk - t_entry, p):
-                                    continue
-                            # insertion by time; ties keep declaration order
-                            pos = nc
-                            while pos > 0 and cand_t[pos - 1] > tk:
-                                cand_t[pos] = cand_t[pos - 1]
-                                cand_k[pos] = cand_k[pos - 1]
-                                pos -= 1
-                            cand_t[pos] = tk
-                            cand_k[pos] = k
-                            nc += 1
-                    # process crossings in time order: observers are logged and the
-                    # scan goes on; the first transition or terminal event ends it
-                    for c in range(nc):
-                        k = int(cand_k[c])
-                        tk = cand_t[c]
-                        _state_at(T, cf, method, mode, tk, t, h, t_entry, xold, xe, p, N, W, xs)
-                        target = ev_target[mode, k]
-                        n_events_total += 1
-                        if record:
-                            ev_t[n_ev] = tk
-                            ev_id[n_ev] = mode * maxev + k
-                            for i in range(nmax):
-                                ev_xb[n_ev, i] = xs[i] if i < n else np.nan
-                                ev_xa[n_ev, i] = np.nan
-                        is_section = mode == sec_mode and k == sec_event
-                        if is_section:
-                            hits += 1
-                        if target == -1:
-                            if record:
-                                for i in range(n):
-                                    ev_xa[n_ev, i] = xs[i]
-                                n_ev += 1
-                            if is_section and hits >= n_cross and n_cross > 0:
-                                fired = k
-                                t_star = tk
-                                status = ST_SECTION
-                                break
-                            continue
-                        fired = k
-                        t_star = tk
-                        section_stop = is_section and n_cross > 0 and hits >= n_cross
-                        if record:
-                            n_ev += 1
-                        break
-                    if fired >= 0 or status != 0:
-                        break
-                    if n_events_total >= max_events:
-                        status = ST_MAX_EVENTS
-                        break
-                    for k in range(ne):
-                        ga[k] = gb[k]
-                    ta = tb
-            if status == ST_MAX_EVENTS:
-                break
-            if fired < 0:
-                # no event: accept the whole step
-                t = t_new
-                for i in range(N):
-                    y[i] = y_new[i]
-                    f[i] = W[R_FNEW, i]
-                if record:
-                    rec_t[n_rec] = t
-                    rec_mode[n_rec] = mode
-                    for i in range(nmax):
-                        rec_x[n_rec, i] = y[i] if i < n else np.nan
-                    n_rec += 1
-                if not cf and method != METHOD_RK4 and not _all_finite(y, n):
-                    status = ST_NONFINITE
-                continue
-            # ---- an event at t_star; W[R_XS] holds the state there
-            target = ev_target[mode, fired]
-            if record:
-                rec_t[n_rec] = t_star
-                rec_mode[n_rec] = mode
-                for i in range(nmax):
-                    rec_x[n_rec, i] = xs[i] if i < n else np.nan
-                n_rec += 1
-            if var:
-                _saltation(T, mode, fired, target, t_star, t_entry, n, n0, p, W, E, mbuf)
-            t = t_star
-            if status == ST_SECTION and target == -1:
-                for i in range(n):
-                    y[i] = xs[i]
-                if var:
-                    for i in range(n * n0):
-                        y[n + i] = mbuf[i]
-                break
-            if target == -2:
-                for i in range(N):
-                    y[i] = xs[i]
-                status = ST_TERMINAL
-                term_event = mode * maxev + fired
-                break
-            # ---- transition: apply the map, enter the target mode
-            n_new = mode_dim[target]
-            call_reset(cb_reset, mode, fired, xs, p, xn)
-            if var:
-                _reset_jacobian(T, mode, fired, target, xs, p, n, n_new, W)
-                for c in range(n0):
-                    E[c] = dt_row[c]
-                base = W_ROWS + nmax
-                for i in range(n_new):
-                    for c in range(n0):
-                        acc = 0.0
-                        for j in range(n):
-                            acc += W[base + i, j] * mbuf[j * n0 + c]
-                        xe[n_new + i * n0 + c] = acc
-                for i in range(n_new):
-                    y[i] = xn[i]
-                call_flow(cb_flow, target, t, y, p, fplus)
-                for i in range(n_new):
-                    for c in range(n0):
-                        y[n_new + i * n0 + c] = xe[n_new + i * n0 + c] - fplus[i] * E[c]
-            else:
-                for i in range(n_new):
-                    y[i] = xn[i]
-            for i in range(n_new):
-                xe[i] = y[i]
-            if record:
-                for i in range(n_new):
-                    ev_xa[n_ev - 1, i] = y[i]
-            if not _all_finite(y, n_new):
+    while status == 0:
+        # the caller grows the record buffers (allocation needs NRT)
+        if record and (n_rec + 4 > rec_t.shape[0] or n_ev + n_samples * maxev + 2 > ev_t.shape[0]):
+            need_room = True
+            break
+        if entered:
+            entered = False
+            cf = has_closed_form[mode] != 0 and not var
+            ne = n_events[mode]
+            for k in range(ne):
+                ga[k] = call_threshold(cb_threshold, mode, k, y, xe, t - t_entry, p)
+            if not cf:
+                _rhs(cbs, var, mode, t, y, p, n, n0, f, W)
+                if method == METHOD_RK4:
+                    h_abs = h_fixed
+                else:
+                    h_abs = initial_step(cbs, var, mode, t, y, f, p, n, n0, N, order,
+                                         rtol, atol, t_end - t, W)
+        if t >= t_end:
+            status = ST_TIME
+            break
+        if n_steps >= max_steps:
+            status = ST_MAX_STEPS
+            break
+        # ---- advance one step: [t, t_new]
+        if cf:
+            dt = call_closed_form_step(cb_closed_form_step, mode, xe, p)
+            t_new = min(t + dt, t_end)
+            h = t_new - t
+            call_closed_form(cb_closed_form, mode, t_new - t_entry, xe, p, y_new)
+            n_steps += 1
+            if not _all_finite(y_new, n):
                 status = ST_NONFINITE
-                mode = target
                 break
-            dwell = t - t_entry
-            if dwell < zeno_dwell * (1.0 + abs(t)):
-                zeno_run += 1
+        else:
+            rejected = False
+            while True:
+                min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
+                if h_abs < min_step:
+                    status = ST_STEP_TOO_SMALL
+                    break
+                h = min(h_abs, t_end - t)
+                if var and has_closed_form[mode] != 0:
+                    # the variational run integrates closed-form modes:
+                    # keep to the closed form's sampling, skip no crossing
+                    h = min(h, call_closed_form_step(cb_closed_form_step, mode, xe, p))
+                n_steps += 1
+                if method == METHOD_DOP853:
+                    err = _step_dop853(cbs, var, mode, t, y, f, h, p, n, n0, N, atol, rtol, W)
+                elif method == METHOD_DOPRI5:
+                    err = _step_dopri5(cbs, var, mode, t, y, f, h, p, n, n0, N, atol, rtol, W)
+                else:
+                    _step_rk4(cbs, var, mode, t, y, f, h, p, n, n0, N, W)
+                    err = 0.0 if _all_finite(W[R_YNEW], N) else np.inf
+                if method == METHOD_RK4:
+                    if err == 0.0:
+                        break
+                    status = ST_NONFINITE
+                    break
+                accept, h_next = control_step(err, h, order, rejected)
+                if accept:
+                    h_abs = h_next
+                    break
+                rejected = True
+                h_abs = h_next
+                if n_steps >= max_steps:
+                    status = ST_MAX_STEPS
+                    break
+            if status != 0:
+                break
+            t_new = t + h
+        # ---- scan the step for threshold crossings, sub-interval by sub-interval
+        for i in range(N):
+            xold[i] = y[i]
+        fired = -1
+        t_star = t_new
+        scan = ne > 0
+        if scan and not cf and method == METHOD_DOP853:
+            # a cheap look first, at the same sample points on the cubic
+            # Hermite interpolant of (y, f, y_new, f_new): only a step with
+            # a sign change there pays for DOP853's dense output (3 more
+            # stages) and is scanned again on it
+            if _hermite_prescan(cbs, mode, ne, t, h, t_entry, xold, f, y_new, xe, p, N, W,
+                                n_samples, ev_direction):
+                _dense_prepare_dop853(cbs, var, mode, t, y, f, h, p, n, n0, N, W)
             else:
-                zeno_run = 0
-            mode = target
-            n = n_new
-            N = n + n * n0 if var else n
-            t_entry = t
-            entered = True
+                scan = False
+                for k in range(ne):
+                    ga[k] = gb[k]
+        if scan:
+            ta = t
+            for j in range(1, n_samples + 1):
+                if j == n_samples:
+                    tb = t_new
+                    for i in range(N):
+                        xs[i] = y_new[i]
+                else:
+                    tb = t + h * j / n_samples
+                    _state_at(cbs, cf, method, mode, tb, t, h, t_entry, xold, xe, p, N, W, xs)
+                for k in range(ne):
+                    gb[k] = call_threshold(cb_threshold, mode, k, xs, xe, tb - t_entry, p)
+                nc = 0
+                for k in range(ne):
+                    if _crosses(ga[k], gb[k], ev_direction[mode, k]):
+                        tk = _locate(cbs, cf, method, mode, k, ta, tb, ga[k], gb[k], t, h,
+                                     t_entry, xold, xe, p, N, W)
+                        if ev_has_when[mode, k]:
+                            _state_at(cbs, cf, method, mode, tk, t, h, t_entry, xold, xe, p, N, W, xs)
+                            if not call_when(cb_when, mode, k, xs, xe, tk - t_entry, p):
+                                continue
+                        # insertion by time; ties keep declaration order
+                        pos = nc
+                        while pos > 0 and cand_t[pos - 1] > tk:
+                            cand_t[pos] = cand_t[pos - 1]
+                            cand_k[pos] = cand_k[pos - 1]
+                            pos -= 1
+                        cand_t[pos] = tk
+                        cand_k[pos] = k
+                        nc += 1
+                # process crossings in time order: observers are logged and the
+                # scan goes on; the first transition or terminal event ends it
+                for c in range(nc):
+                    k = int(cand_k[c])
+                    tk = cand_t[c]
+                    _state_at(cbs, cf, method, mode, tk, t, h, t_entry, xold, xe, p, N, W, xs)
+                    target = ev_target[mode, k]
+                    n_events_total += 1
+                    if record:
+                        ev_t[n_ev] = tk
+                        ev_id[n_ev] = mode * maxev + k
+                        for i in range(nmax):
+                            ev_xb[n_ev, i] = xs[i] if i < n else np.nan
+                            ev_xa[n_ev, i] = np.nan
+                    is_section = mode == sec_mode and k == sec_event
+                    if is_section:
+                        hits += 1
+                    if target == -1:
+                        if record:
+                            for i in range(n):
+                                ev_xa[n_ev, i] = xs[i]
+                            n_ev += 1
+                        if is_section and hits >= n_cross and n_cross > 0:
+                            fired = k
+                            t_star = tk
+                            status = ST_SECTION
+                            break
+                        continue
+                    fired = k
+                    t_star = tk
+                    section_stop = is_section and n_cross > 0 and hits >= n_cross
+                    if record:
+                        n_ev += 1
+                    break
+                if fired >= 0 or status != 0:
+                    break
+                if n_events_total >= max_events:
+                    status = ST_MAX_EVENTS
+                    break
+                for k in range(ne):
+                    ga[k] = gb[k]
+                ta = tb
+        if status == ST_MAX_EVENTS:
+            break
+        if fired < 0:
+            # no event: accept the whole step
+            t = t_new
+            for i in range(N):
+                y[i] = y_new[i]
+                f[i] = W[R_FNEW, i]
             if record:
                 rec_t[n_rec] = t
                 rec_mode[n_rec] = mode
                 for i in range(nmax):
                     rec_x[n_rec, i] = y[i] if i < n else np.nan
                 n_rec += 1
-            if section_stop:
-                status = ST_SECTION
-                if var:
-                    # the section's output is the perturbed state at its own event
-                    # time, DT M, not referred back to the nominal time
-                    for i in range(n * n0):
-                        y[n + i] = xe[n + i]
-                break
-            if zeno_run >= zeno_count:
-                status = ST_ZENO
-                break
-            if n_events_total >= max_events:
-                status = ST_MAX_EVENTS
-                break
-        if need_room:
-            need_room = False
-            rec_t = _grow_vec_f(rec_t, n_rec)
-            rec_mode = _grow_vec_i(rec_mode, n_rec)
-            rec_x = _grow_rows(rec_x, n_rec)
-            ev_t = _grow_vec_f(ev_t, n_ev)
-            ev_id = _grow_vec_i(ev_id, n_ev)
-            ev_xb = _grow_rows(ev_xb, n_ev)
-            ev_xa = _grow_rows(ev_xa, n_ev)
+            if not cf and method != METHOD_RK4 and not _all_finite(y, n):
+                status = ST_NONFINITE
             continue
-        break
-    return (status, t, mode, t_entry, n_steps, n_events_total, hits, term_event,
-            n_rec, rec_t, rec_mode, rec_x, n_ev, ev_t, ev_id, ev_xb, ev_xa)
+        # ---- an event at t_star; W[R_XS] holds the state there
+        target = ev_target[mode, fired]
+        if record:
+            rec_t[n_rec] = t_star
+            rec_mode[n_rec] = mode
+            for i in range(nmax):
+                rec_x[n_rec, i] = xs[i] if i < n else np.nan
+            n_rec += 1
+        if var:
+            _saltation(cbs, mode, fired, target, t_star, t_entry, n, n0, p, W, E, mbuf)
+        t = t_star
+        if status == ST_SECTION and target == -1:
+            for i in range(n):
+                y[i] = xs[i]
+            if var:
+                for i in range(n * n0):
+                    y[n + i] = mbuf[i]
+            break
+        if target == -2:
+            for i in range(N):
+                y[i] = xs[i]
+            status = ST_TERMINAL
+            term_event = mode * maxev + fired
+            break
+        # ---- transition: apply the map, enter the target mode
+        n_new = mode_dim[target]
+        call_reset(cb_reset, mode, fired, xs, p, xn)
+        if var:
+            _reset_jacobian(cbs, mode, fired, target, xs, p, n, n_new, W)
+            for c in range(n0):
+                E[c] = dt_row[c]
+            base = W_ROWS + nmax
+            for i in range(n_new):
+                for c in range(n0):
+                    acc = 0.0
+                    for j in range(n):
+                        acc += W[base + i, j] * mbuf[j * n0 + c]
+                    xe[n_new + i * n0 + c] = acc
+            for i in range(n_new):
+                y[i] = xn[i]
+            call_flow(cb_flow, target, t, y, p, fplus)
+            for i in range(n_new):
+                for c in range(n0):
+                    y[n_new + i * n0 + c] = xe[n_new + i * n0 + c] - fplus[i] * E[c]
+        else:
+            for i in range(n_new):
+                y[i] = xn[i]
+        for i in range(n_new):
+            xe[i] = y[i]
+        if record:
+            for i in range(n_new):
+                ev_xa[n_ev - 1, i] = y[i]
+        if not _all_finite(y, n_new):
+            status = ST_NONFINITE
+            mode = target
+            break
+        dwell = t - t_entry
+        if dwell < zeno_dwell * (1.0 + abs(t)):
+            zeno_run += 1
+        else:
+            zeno_run = 0
+        mode = target
+        n = n_new
+        N = n + n * n0 if var else n
+        t_entry = t
+        entered = True
+        if record:
+            rec_t[n_rec] = t
+            rec_mode[n_rec] = mode
+            for i in range(nmax):
+                rec_x[n_rec, i] = y[i] if i < n else np.nan
+            n_rec += 1
+        if section_stop:
+            status = ST_SECTION
+            if var:
+                # the section's output is the perturbed state at its own event
+                # time, DT M, not referred back to the nominal time
+                for i in range(n * n0):
+                    y[n + i] = xe[n + i]
+            break
+        if zeno_run >= zeno_count:
+            status = ST_ZENO
+            break
+        if n_events_total >= max_events:
+            status = ST_MAX_EVENTS
+            break
+    S[0] = t
+    S[1] = t_entry
+    S[2] = h_abs
+    S[3] = mode
+    S[4] = n
+    S[5] = N
+    S[6] = n0
+    S[7] = cf
+    S[8] = ne
+    S[9] = entered
+    S[10] = n_steps
+    S[11] = n_events_total
+    S[12] = hits
+    S[13] = zeno_run
+    S[14] = n_rec
+    S[15] = n_ev
+    S[16] = status
+    S[17] = term_event
+    S[18] = section_stop
+    return need_room
+
+
+@njit(cache=True)
+def run(T, var, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross,
+        method, rtol, atol, h_fixed, max_steps, max_events, n_samples,
+        zeno_dwell, zeno_count, record, W, rec_t, rec_mode, rec_x, ev_t, ev_id, ev_xb, ev_xa):
+    """Run the hybrid system from (t0, x0) in mode0.
+
+    Stops at t_end, at the n_cross-th occurrence of event ``sec_event`` of
+    mode ``sec_mode`` (n_cross <= 0: never), at a terminal event, or on a
+    failure status.  With ``var`` the variational equations run alongside
+    (x0 then holds only the states; Phi starts as the identity).  The final
+    (augmented) state is left in W[R_Y].  With ``record`` the samples and
+    the event log go to the rec_* and ev_* buffers, which grow as needed
+    (the grown ones are returned).
+    """
+    _run_start(T, var, x0, mode0, xe0, tau0, t0, record, W, rec_t, rec_mode, rec_x)
+    while _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, method, rtol, atol, h_fixed,
+                    max_steps, max_events, n_samples, zeno_dwell, zeno_count, record, W,
+                    rec_t, rec_mode, rec_x, ev_t, ev_id, ev_xb, ev_xa):
+        n_rec = int(W[R_S, 14])
+        n_ev = int(W[R_S, 15])
+        rec_t = _grow_vec_f(rec_t, n_rec)
+        rec_mode = _grow_vec_i(rec_mode, n_rec)
+        rec_x = _grow_rows(rec_x, n_rec)
+        ev_t = _grow_vec_f(ev_t, n_ev)
+        ev_id = _grow_vec_i(ev_id, n_ev)
+        ev_xb = _grow_rows(ev_xb, n_ev)
+        ev_xa = _grow_rows(ev_xa, n_ev)
+    S = W[R_S]
+    return (int(S[16]), S[0], int(S[3]), S[1], int(S[10]), int(S[11]), int(S[12]), int(S[17]),
+            int(S[14]), rec_t, rec_mode, rec_x, int(S[15]), ev_t, ev_id, ev_xb, ev_xa)
 
 
 # ---------------------------------------------------------------- entry points
@@ -847,17 +953,20 @@ def simulate_variational(T, x0, mode0, p, t_end, sec_mode, sec_event, n_cross, f
                recs[5], recs[6])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _return_once(T, z, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, z_out, recs):
+    """One return of the section; (status, period).  Calls the executor's
+    start and loop directly: without records nothing needs to grow, and
+    ``run``'s tuple of buffers would cost reference counting per return."""
     mode0 = call_lift(T[0][6], sec, z, p, s, x0)
-    res = run(T, False, x0, mode0, x0, 0.0, 0.0, p, fopts[4], sec_mode, sec_event, 1,
-              iopts[0], fopts[0], fopts[1], fopts[2], iopts[1], iopts[2], iopts[3],
-              fopts[3], iopts[4], False, W, recs[0], recs[1], recs[2], recs[3], recs[4],
-              recs[5], recs[6])
-    status = res[0]
+    _run_start(T, False, x0, mode0, x0, 0.0, 0.0, False, W, recs[0], recs[1], recs[2])
+    _run_core(T, False, p, fopts[4], sec_mode, sec_event, 1, iopts[0], fopts[0], fopts[1],
+              fopts[2], iopts[1], iopts[2], iopts[3], fopts[3], iopts[4], False, W,
+              recs[0], recs[1], recs[2], recs[3], recs[4], recs[5], recs[6])
+    status = int(W[R_S, 16])
     if status == ST_SECTION:
         call_reduce(T[0][7], sec, W[R_Y], p, s, z_out)
-    return status, res[1]
+    return status, W[R_S, 0]
 
 
 @njit(cache=True)

@@ -29,7 +29,7 @@ def _stages(A, C, first: int, last: int) -> str:
         combo = _combo(A[s, :s], range(s))
         out.append(
             f"    for i in range(N):\n        ys[i] = y[i] + h * ({combo})\n"
-            f"    _rhs(T, var, mode, t + {float(C[s])!r} * h, ys, p, n, n0, k{s}, W)\n"
+            f"    _rhs(cbs, var, mode, t + {float(C[s])!r} * h, ys, p, n, n0, k{s}, W)\n"
         )
     return "".join(out)
 
@@ -38,7 +38,7 @@ def dop853_source() -> str:
     A, C, B = tb.DOP853_A, tb.DOP853_C, tb.DOP853_B
     src = [
         "@njit(cache=True, _nrt=False)\n"
-        "def _step_dop853(T, var, mode, t, y, f, h, p, n, n0, N, atol, rtol, W):\n"
+        "def _step_dop853(cbs, var, mode, t, y, f, h, p, n, n0, N, atol, rtol, W):\n"
         '    """One DOP853 step (as scipy\'s DOP853): writes y_new, f_new; returns\n'
         '    the error norm (scipy\'s combination of the 5th- and 3rd-order estimates)."""\n',
         _row_views(13),
@@ -46,7 +46,7 @@ def dop853_source() -> str:
         "    for i in range(N):\n        k0[i] = f[i]\n",
         _stages(A, C, 1, 12),
         f"    for i in range(N):\n        y_new[i] = y[i] + h * ({_combo(B, range(12))})\n",
-        "    _rhs(T, var, mode, t + h, y_new, p, n, n0, f_new, W)\n",
+        "    _rhs(cbs, var, mode, t + h, y_new, p, n, n0, f_new, W)\n",
         "    for i in range(N):\n        k12[i] = f_new[i]\n",
         "    e5 = 0.0\n    e3 = 0.0\n    for i in range(N):\n"
         "        sc = atol + max(abs(y[i]), abs(y_new[i])) * rtol\n"
@@ -56,7 +56,7 @@ def dop853_source() -> str:
         "    if e5 == 0.0 and e3 == 0.0:\n        return 0.0\n"
         "    return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * N)\n\n\n",
         "@njit(cache=True, _nrt=False)\n"
-        "def _dense_prepare_dop853(T, var, mode, t, y, f, h, p, n, n0, N, W):\n"
+        "def _dense_prepare_dop853(cbs, var, mode, t, y, f, h, p, n, n0, N, W):\n"
         '    """The 3 extra stages and the 7 interpolant rows of scipy\'s DOP853."""\n',
         _row_views(16),
         "    ys = W[R_TMP2]\n    y_new = W[R_YNEW]\n    f_new = W[R_FNEW]\n",
@@ -75,7 +75,7 @@ def dopri5_source() -> str:
     A = np.vstack([A, np.zeros((1, A.shape[1]))])
     src = [
         "@njit(cache=True, _nrt=False)\n"
-        "def _step_dopri5(T, var, mode, t, y, f, h, p, n, n0, N, atol, rtol, W):\n"
+        "def _step_dopri5(cbs, var, mode, t, y, f, h, p, n, n0, N, atol, rtol, W):\n"
         '    """One Dormand-Prince 5(4) step (scipy\'s RK45) with its quartic dense\n'
         '    output rows h (K^T P)[:, k]; returns the RMS error norm."""\n',
         _row_views(7),
@@ -86,11 +86,11 @@ def dopri5_source() -> str:
         combo = _combo(A[s, :s], range(s))
         src.append(
             f"    for i in range(N):\n        ys[i] = y[i] + h * ({combo})\n"
-            f"    _rhs(T, var, mode, t + {float(C[s])!r} * h, ys, p, n, n0, k{s}, W)\n"
+            f"    _rhs(cbs, var, mode, t + {float(C[s])!r} * h, ys, p, n, n0, k{s}, W)\n"
         )
     src += [
         f"    for i in range(N):\n        y_new[i] = y[i] + h * ({_combo(B, range(6))})\n",
-        "    _rhs(T, var, mode, t + h, y_new, p, n, n0, f_new, W)\n",
+        "    _rhs(cbs, var, mode, t + h, y_new, p, n, n0, f_new, W)\n",
         "    for i in range(N):\n        k6[i] = f_new[i]\n",
         "".join(f"    d{r} = W[R_D + {r}]\n" for r in range(4)),
         "    e = 0.0\n    for i in range(N):\n"
