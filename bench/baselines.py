@@ -16,8 +16,10 @@ numba engine of locomotor:
 
 * :func:`build_c` / :func:`time_c`: ``bench/c/slip_dop853.c``, a C (-O3)
   transcription of scipy's DOP853 (steps, error norm, step control, initial
-  step and dense output) with the benchmark's event rule (4 dense samples per
-  step, Brent refinement), i.e. the same algorithm the numba engine runs.
+  step and dense output) with the benchmark's event rule (4 samples per
+  step, first on the cubic Hermite interpolant, then, on a step with a sign
+  change there, on the dense output, and Brent refinement), i.e. the same
+  algorithm the numba engine runs.
   It is the "how fast can this algorithm go" reference.
 * :func:`time_solve_ivp`: the stride as a researcher writes it today, three
   ``scipy.integrate.solve_ivp(method='DOP853')`` calls with terminal events.

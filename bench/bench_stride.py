@@ -69,12 +69,10 @@ def fixed_point_benchmark() -> dict:
     rw = lm.ReturnMap("simplest-walker", params={"gamma": 0.009})
 
     def slip_fp():
-        fp = lm.find_fixed_point(rm, [1.0])
-        lm.stability(rm, fp.z)
+        lm.stability(rm, lm.find_fixed_point(rm, [1.0]))
 
     def walker_fp():
-        fp = lm.find_fixed_point(rw, [0.2, -0.2])
-        lm.stability(rw, fp.z)
+        lm.stability(rw, lm.find_fixed_point(rw, [0.2, -0.2]))
 
     slip_fp()
     walker_fp()

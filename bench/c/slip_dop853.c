@@ -9,7 +9,9 @@
  *   - scipy's select_initial_step (order 7, t_bound = +inf) on entering
  *     every phase, with a fresh f (no FSAL reuse across an event);
  *   - after every accepted step [t0, t1] the thresholds are sampled on the
- *     dense output at theta = j/N_SAMPLES, j = 1..N_SAMPLES; the first
+ *     dense output at theta = j/N_SAMPLES, j = 1..N_SAMPLES (a step
+ *     whose thresholds show no sign change at those points on the cubic
+ *     Hermite interpolant is not scanned further); the first
  *     subinterval with a (half-open) crossing is refined by scipy's brentq
  *     algorithm on g(dense(t)); the event state is dense(t*).
  *
@@ -537,6 +539,47 @@ static int integrate_phase(enum phase phase, const slip_context *ctx,
             stats->rejected_steps++;
         }
         stats->accepted_steps++;
+
+        /* ---- events, a cheap look first: the thresholds at the same sample
+         * points on the cubic Hermite interpolant of (y, f, y_new, f_new);
+         * only a step with a sign change there builds the dense output and
+         * is scanned again on it (as locomotor's engine does) ---- */
+        {
+            double g_h[N_THRESHOLDS];
+            int any_crossing = 0;
+            for (int e = 0; e < N_THRESHOLDS; e++)
+                g_h[e] = g_before[e];
+            for (int j = 1; j <= N_SAMPLES; j++) {
+                double sample[N_STATES];
+                if (j == N_SAMPLES) {
+                    for (int i = 0; i < N_STATES; i++)
+                        sample[i] = y_new[i];
+                } else {
+                    double th = (double)j / N_SAMPLES, t2 = th * th, t3 = t2 * th;
+                    double h00 = 2 * t3 - 3 * t2 + 1, h10 = (t3 - 2 * t2 + th) * h;
+                    double h01 = -2 * t3 + 3 * t2, h11 = (t3 - t2) * h;
+                    for (int i = 0; i < N_STATES; i++)
+                        sample[i] = h00 * y[i] + h10 * K[0][i] + h01 * y_new[i]
+                                    + h11 * K[N_STAGES][i];
+                }
+                for (int e = 0; e < N_THRESHOLDS; e++) {
+                    double g = slip_threshold(phase, e, ctx, sample);
+                    if (crossed(threshold_direction[phase][e], g_h[e], g))
+                        any_crossing = 1;
+                    g_h[e] = g;
+                }
+            }
+            if (!any_crossing) {
+                for (int e = 0; e < N_THRESHOLDS; e++)
+                    g_before[e] = g_h[e];
+                t = t_new;
+                for (int i = 0; i < N_STATES; i++) {
+                    y[i] = y_new[i];
+                    f[i] = K[N_STAGES][i];
+                }
+                continue;
+            }
+        }
 
         /* ---- dense output (scipy DOP853._dense_output_impl) ---- */
         UNROLL for (int s = N_STAGES + 1; s < N_STAGES_EXTENDED; s++) {

@@ -7,6 +7,7 @@ steps and finite-difference Jacobians cross from Python once per batch.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Mapping, Sequence
 
@@ -119,6 +120,8 @@ class ReturnMap:
             if missing:
                 raise ModelError(f"section {self.section.name!r} needs a value for {missing[0]!r}")
             arr = np.array([float(z[c]) for c in self.coords])
+        elif isinstance(z, np.ndarray) and z.dtype == np.float64 and z.shape == (self.dim,):
+            arr = z
         else:
             arr = np.atleast_1d(np.asarray(z, dtype=np.float64)).ravel()
             if arr.size != self.dim:
@@ -126,11 +129,12 @@ class ReturnMap:
                     f"section {self.section.name!r} has {self.dim} coordinates "
                     f"({', '.join(self.coords)}), got {arr.size} values"
                 )
-        bad = np.flatnonzero(~np.isfinite(arr))
-        if bad.size:
-            raise ModelError(f"coordinate {self.coords[bad[0]]!r} must be finite, got {arr[bad[0]]}")
+        values = arr.tolist()
+        for name, v in zip(self.coords, values):
+            if not math.isfinite(v):
+                raise ModelError(f"coordinate {name!r} must be finite, got {v}")
         if self.section.check is not None:
-            self.section.check(dict(zip(self.coords, map(float, arr))), self.params, self.fixed)
+            self.section.check(dict(zip(self.coords, values)), self.params, self.fixed)
         return arr
 
     def lift(self, z) -> tuple[str, np.ndarray]:

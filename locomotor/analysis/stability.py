@@ -49,31 +49,51 @@ class FixedPointResult:
 
 
 def find_fixed_point(rmap: ReturnMap, guess, *, tol: float = 1e-11, max_iter: int = 40,
-                     fd_step: float = 1e-6) -> FixedPointResult:
-    """Newton's method on R(z) - z with a finite-difference Jacobian (one
-    compiled batch per iteration) and step halving when the residual grows.
+                     fd_step: float = 1e-6, noise_floor: float = 1e-8) -> FixedPointResult:
+    """Newton's method on R(z) - z with a finite-difference Jacobian.
+
+    Each iteration is one compiled batch: the iterate and its central
+    differences.  A step that makes the residual grow is halved (up to 12
+    times) before the next Jacobian is taken.  Converged when the residual
+    is below ``tol`` (relative to max(1, |z|)), or when no step reduces a
+    residual already below ``noise_floor``: the map's own integration error
+    (an unstable eigenvalue amplifies it) then limits the fixed point, and
+    the message says so.
     """
     z = rmap.point(guess)
     d = rmap.dim
     scale = np.maximum(1.0, np.abs(z))
-    last_res = math.inf
+    h = fd_step * scale
+    offsets = np.zeros((2 * d + 1, d))
+    for i in range(d):
+        offsets[1 + 2 * i, i] = h[i]
+        offsets[2 + 2 * i, i] = -h[i]
+    res_prev, z_prev, dz_prev = math.inf, None, None
+    halvings = 0
     period = math.nan
     for it in range(1, max_iter + 1):
-        h = fd_step * scale
-        Z = np.empty((2 * d + 1, d))
-        Z[0] = z
-        for i in range(d):
-            Z[1 + 2 * i] = z
-            Z[2 + 2 * i] = z
-            Z[1 + 2 * i, i] += h[i]
-            Z[2 + 2 * i, i] -= h[i]
-        out, periods, statuses = rmap.batch(Z)
-        if statuses[0] != st.SECTION:
+        out, periods, statuses = rmap.batch(z + offsets)
+        ok = statuses[0] == st.SECTION
+        res = float(np.max(np.abs(out[0] - z))) if ok else math.inf
+        if not res < res_prev * (1 + 1e-9) + 1e-300 and z_prev is not None:
+            # the last step made things worse: halve it and try again
+            halvings += 1
+            if halvings > 12:
+                zscale = max(1.0, float(np.max(np.abs(z_prev))))
+                if res_prev <= noise_floor * zscale:
+                    return FixedPointResult(z_prev, res_prev, it, True,
+                                            f"converged to the map's accuracy (residual {res_prev:.1e})",
+                                            period, rmap.coords)
+                return FixedPointResult(z_prev, res_prev, it, False, "no step reduced the residual",
+                                        math.nan, rmap.coords)
+            dz_prev = 0.5 * dz_prev
+            z = z_prev + dz_prev
+            continue
+        if not ok:
             return FixedPointResult(z, math.nan, it, False,
                                     f"return map undefined at iterate {it}: {_outcome(rmap.model, int(statuses[0]))}",
                                     coords=rmap.coords)
-        g0 = out[0] - z
-        res = float(np.max(np.abs(g0)))
+        halvings = 0
         period = float(periods[0])
         if res <= tol * max(1.0, float(np.max(np.abs(z)))):
             return FixedPointResult(z, res, it, True, "converged", period, rmap.coords)
@@ -84,25 +104,14 @@ def find_fixed_point(rmap: ReturnMap, guess, *, tol: float = 1e-11, max_iter: in
         J = np.empty((d, d))
         for i in range(d):
             J[:, i] = (out[1 + 2 * i] - out[2 + 2 * i]) / (2 * h[i])
-        A = J - np.eye(d)
         try:
-            dz = np.linalg.solve(A, -g0)
+            dz = np.linalg.solve(J - np.eye(d), z - out[0])
         except np.linalg.LinAlgError:
             return FixedPointResult(z, res, it, False,
                                     "DR - I is singular: an eigenvalue is 1 (a family of fixed points?)",
                                     period, rmap.coords)
-        # damped step: halve until the residual does not grow
-        lam = 1.0
-        for _ in range(30):
-            zt = z + lam * dz
-            o, _, s_ = rmap.batch(zt[None, :])
-            if s_[0] == st.SECTION and np.max(np.abs(o[0] - zt)) < max(res, last_res) * (1 + 1e-9) + 1e-300:
-                break
-            lam *= 0.5
-        else:
-            return FixedPointResult(z, res, it, False, "no step reduced the residual", period, rmap.coords)
-        z = zt
-        last_res = res
+        res_prev, z_prev, dz_prev = res, z, dz
+        z = z + dz
     out, periods, statuses = rmap.batch(z[None, :])
     res = float(np.max(np.abs(out[0] - z))) if statuses[0] == st.SECTION else math.nan
     return FixedPointResult(z, res, max_iter, False, f"no convergence in {max_iter} iterations",
@@ -112,14 +121,14 @@ def find_fixed_point(rmap: ReturnMap, guess, *, tol: float = 1e-11, max_iter: in
 def jacobian_fd(rmap: ReturnMap, z, *, steps=None) -> tuple[np.ndarray, float]:
     """Central-difference Jacobian with automatic step selection.
 
-    Central differences at a ladder of relative steps 10^-2 ... 10^-8; the
+    Central differences at a ladder of relative steps 10^-3 ... 10^-7; the
     neighbouring pair that agrees best is taken (truncation error falls and
     round-off grows along the ladder) and its disagreement is returned as the
     error estimate (max norm).
     """
     z = rmap.point(z)
     d = rmap.dim
-    steps = np.asarray(steps if steps is not None else 10.0 ** -np.arange(2, 9), dtype=float)
+    steps = np.asarray(steps if steps is not None else 10.0 ** -np.arange(3, 8), dtype=float)
     scale = np.maximum(1.0, np.abs(z))
     Z = np.empty((len(steps) * 2 * d, d))
     r = 0
@@ -240,9 +249,14 @@ class Stability:
         }
 
 
-def stability(rmap: ReturnMap, z, *, method: str = "fd", tol: float = 1e-6) -> Stability:
+def stability(rmap: ReturnMap, z, *, method: str = "fd", tol: float = 1e-6,
+              period: float | None = None) -> Stability:
     """Eigenvalues, determinant and verdict of DR at ``z`` (method ``fd``
-    or ``variational``)."""
+    or ``variational``); ``z`` may be a :class:`FixedPointResult`, whose
+    period is then reused."""
+    if isinstance(z, FixedPointResult):
+        period = z.period if period is None else period
+        z = z.z
     z = rmap.point(z)
     if method == "fd":
         J, err = jacobian_fd(rmap, z)
@@ -251,5 +265,7 @@ def stability(rmap: ReturnMap, z, *, method: str = "fd", tol: float = 1e-6) -> S
     else:
         raise ModelError(f"method = {method!r}; allowed: 'fd', 'variational'")
     eig = np.linalg.eigvals(J)
+    if period is None or not math.isfinite(period):
+        period = rmap.period(z)
     return Stability(z, J, eig, float(np.linalg.det(J)), verdict_of(eig, tol), tol,
-                     rmap.period(z), method, err, rmap.coords)
+                     period, method, err, rmap.coords)
