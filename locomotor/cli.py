@@ -81,6 +81,7 @@ def models_cmd(as_json):
                           "fixed": [{"name": q.name, "unit": q.unit, "default": q.default}
                                     for q in s.fixed]} for s in m.sections],
             "presets": list(m.presets),
+            "initial_conditions": {k: {"mode": md, "state": dict(v)} for k, (md, v) in m.initial_conditions.items()},
         }
     if as_json:
         click.echo(json.dumps(out, indent=1))
@@ -98,6 +99,8 @@ def models_cmd(as_json):
             click.echo(f"    section {s['name']}: {s['mode']}.{s['event']} -> ({', '.join(s['coords'])}){fixed}")
         if info["presets"]:
             click.echo(f"    presets: {', '.join(info['presets'])}")
+        if info["initial_conditions"]:
+            click.echo(f"    initial conditions (--initial): {', '.join(info['initial_conditions'])}")
 
 
 _param_opt = click.option("-p", "--param", "params", multiple=True, metavar="NAME=VALUE",
@@ -114,6 +117,7 @@ _rtol_opt = click.option("--rtol", type=float, default=1e-10, show_default=True,
 @_preset_opt
 @click.option("--x0", "x0", multiple=True, metavar="NAME=VALUE", help="Initial state (all states of the mode).")
 @click.option("--mode", default=None, help="Initial mode (default: the model's).")
+@click.option("--initial", default=None, help="A named initial condition of the model (see `models`).")
 @click.option("--strides", type=int, default=None, help="Stop after N crossings of the section.")
 @click.option("--section", default=None, help="Section counted by --strides (default: the model's first).")
 @click.option("--time", "t_end", type=float, default=None, help="Stop at this time.")
@@ -122,7 +126,7 @@ _rtol_opt = click.option("--rtol", type=float, default=1e-10, show_default=True,
 @_method_opt
 @_rtol_opt
 @_friendly
-def simulate_cmd(model, params, preset, x0, mode, strides, section, t_end, out, plot, method, rtol):
+def simulate_cmd(model, params, preset, x0, mode, initial, strides, section, t_end, out, plot, method, rtol):
     """Simulate MODEL and report the outcome, events and final state."""
     from .simulate import simulate
 
@@ -130,7 +134,7 @@ def simulate_cmd(model, params, preset, x0, mode, strides, section, t_end, out, 
     if strides is not None and strides < 1:
         raise ModelError(f"--strides {strides} must be >= 1")
     traj = simulate(m, _pairs(x0, "state") or None, mode, _pairs(params, "parameter"), preset=preset,
-                    t_end=t_end, section=section, crossings=strides, method=method, rtol=rtol,
+                    initial=initial, t_end=t_end, section=section, crossings=strides, method=method, rtol=rtol,
                     atol=rtol)
     click.echo(f"outcome: {traj.outcome}")
     click.echo(f"t = {traj.t_final:.12g}, steps {traj.n_steps}, events {len(traj.events)}, "

@@ -188,7 +188,8 @@ class Model:
 
     ``initial_mode`` and ``x0`` (a mapping of state names to values) are the
     defaults used by :func:`locomotor.simulate` and the CLI.  ``presets`` map
-    a preset name to parameter overrides.  ``helpers`` are plain functions the
+    a preset name to parameter overrides; ``initial_conditions`` map a name
+    (a paper's table, say) to a start ``(mode, {state: value})``.  ``helpers`` are plain functions the
     model's functions call; ``constants`` are module-level float constants of
     the generated module.
     """
@@ -200,6 +201,7 @@ class Model:
     initial_mode: str | None = None
     x0: Mapping[str, float] = field(default_factory=dict)
     presets: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
+    initial_conditions: Mapping[str, tuple[str, Mapping[str, float]]] = field(default_factory=dict)
     helpers: tuple[Callable, ...] = ()
     constants: Mapping[str, float] = field(default_factory=dict)
     doc: str = ""
@@ -244,6 +246,18 @@ class Model:
                 raise ModelError(f"section {sec.name!r}: event {sec.event!r} is terminal")
         if self.initial_mode is not None and self.initial_mode not in names:
             raise ModelError(f"initial_mode {self.initial_mode!r} is not a mode")
+        for key, (mode, values) in self.initial_conditions.items():
+            self.state_vector(mode, values)
+
+    def initial_condition(self, name: str) -> tuple[str, np.ndarray]:
+        """(mode, state) of a named initial condition."""
+        if name not in self.initial_conditions:
+            raise ModelError(
+                f"model {self.name!r} has no initial condition {name!r}; available: "
+                f"{', '.join(self.initial_conditions) or '(none)'}"
+            )
+        mode, values = self.initial_conditions[name]
+        return mode, self.state_vector(mode, values)
 
     # -- look-ups -------------------------------------------------------
     def mode(self, name: str) -> Mode:

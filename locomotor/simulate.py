@@ -199,6 +199,7 @@ def simulate(
     params: Mapping[str, float] | None = None,
     *,
     preset: str | None = None,
+    initial: str | None = None,
     t_end: float | None = None,
     section: str | None = None,
     crossings: int | None = None,
@@ -212,12 +213,18 @@ def simulate(
     terminal outcome, whichever comes first.  With neither ``t_end`` nor
     ``crossings``, runs 10 time units.  Solver settings (``method``,
     ``rtol``, ``atol``, ``h``, ``max_steps``, ...) are those of
-    :class:`~locomotor.engine.SolverOptions`.
+    :class:`~locomotor.engine.SolverOptions`.  ``initial`` names one of the
+    model's ``initial_conditions`` (mode and state) instead of x0 and mode.
     """
     model = get_model(model)
     p = model.param_vector(params, preset)
-    mode = mode or model.initial_mode or model.modes[0].name
-    x = model.state_vector(mode, model.x0 if x0 is None else x0)
+    if initial is not None:
+        if x0 is not None or mode is not None:
+            raise ModelError("give either initial or x0 and mode, not both")
+        mode, x = model.initial_condition(initial)
+    else:
+        mode = mode or model.initial_mode or model.modes[0].name
+        x = model.state_vector(mode, model.x0 if x0 is None else x0)
     opts = resolve_options(opts, **solver)
     sec = (-1, -1)
     if crossings is not None:

@@ -77,3 +77,11 @@ def test_help_everywhere(run):
     for cmd in ((), ("models",), ("simulate",), ("fixed-point",), ("reproduce",), ("demo",)):
         res = run(*cmd, "--help")
         assert res.exit_code == 0 and "Usage" in res.output
+
+
+def test_simulate_from_a_named_initial_condition(run):
+    res = run("simulate", "bar-robot", "--preset", "table-5.3", "--initial", "table-5.3", "--time", "2")
+    assert res.exit_code == 0, res.output
+    assert "outcome: fell" in res.output
+    res = run("simulate", "bar-robot", "--initial", "table-9.9")
+    assert res.exit_code == 2 and "no initial condition 'table-9.9'; available: table-5.2" in res.output

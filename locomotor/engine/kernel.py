@@ -122,11 +122,18 @@ def _all_finite(v, n):
 # ---------------------------------------------------------------- right-hand side
 @njit(cache=True, _nrt=False)
 def _rhs(cbs, var, mode, t, y, p, n, n0, dy, W):
-    """Flow of ``mode``; with ``var`` also Phi' = Df(x) Phi (Phi is n x n0,
-    row-major after the n states), Df by central differences."""
+    """Flow of ``mode`` (with ``var``, the variational equations too)."""
+    if var:
+        _rhs_variational(cbs, mode, t, y, p, n, n0, dy, W)
+    else:
+        call_flow(cbs[0], mode, t, y, p, dy)
+
+
+@njit(cache=True, _nrt=False)
+def _rhs_variational(cbs, mode, t, y, p, n, n0, dy, W):
+    """Flow of ``mode`` and Phi' = Df(x) Phi (Phi is n x n0, row-major
+    after the n states), Df by the fourth-order central stencil."""
     call_flow(cbs[0], mode, t, y, p, dy)
-    if not var:
-        return
     xp = W[R_AUX]
     fp = W[R_AUX2]
     jrow = W_ROWS

@@ -424,6 +424,7 @@ def bar_robot() -> Model:
         initial_mode=mode0,
         x0=dict(x0),
         presets={"dilmac": table, "table-5.2": table, "table-5.3": table, "table-5.4": table},
+        initial_conditions=INITIAL_CONDITIONS,
         helpers=(br_leg_force, br_body, br_copy_body, br_beta_front, br_beta_rear),
         doc=__doc__,
     )

@@ -486,6 +486,7 @@ def bslip() -> Model:
         initial_mode=mode0,
         x0=dict(x0),
         presets={"dilmac": table},
+        initial_conditions=INITIAL_CONDITIONS,
         helpers=(bs_motor, bs_single_stance),
         doc=__doc__,
     )

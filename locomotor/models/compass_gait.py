@@ -273,5 +273,7 @@ def compass_gait() -> Model:
             # the limit a -> 0, m/mh -> 0, in dimensionless units.
             "dilmac-ch2": {"mh": 1.0, "m": 1e-7, "a": 0.0, "b": 1.0, "gamma": 0.004, "g": 1.0},
         },
+        # the thesis's eq. 2.5-2.8, in this model's coordinates (g = l = 1)
+        initial_conditions={"dilmac-eq2.5": ("stance", from_simplest(**GARCIA_STATE_DILMAC, gamma=0.004))},
         doc=__doc__,
     )

@@ -338,5 +338,6 @@ def slip_motor() -> Model:
         initial_mode=mode0,
         x0=dict(x0),
         presets={"dilmac": table, "dilmac-eq3.16": eq316, "dilmac-gains-per-deg": per_deg},
+        initial_conditions=INITIAL_CONDITIONS,
         doc=__doc__,
     )
