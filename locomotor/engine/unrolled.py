@@ -3,9 +3,11 @@
 Loops over a Butcher tableau spend most of a step multiplying by its zeros
 (DOP853 has 78 stage coefficients below the diagonal, many zero).  Writing
 each stage's combination out with the nonzero coefficients as literals let
-LLVM drop them: a DOP853 step of SLIP went from 1.0 us (step + dense output)
-to a fraction of that.  The generated functions have the signatures the
-engine (kernel.py) calls; codegen.engine_module appends this source to it.
+LLVM drop them: a DOP853 step of SLIP (step + dense output) went from 1.0 us
+to 0.44 us here, and the stride from 12 to 11 us.  DOP853 also has versions
+for small state dimensions with a constant loop bound (another 12% on the
+stride).  The generated functions have the signatures the engine
+(kernel.py) calls; codegen.engine_module appends this source to it.
 """
 from __future__ import annotations
 
@@ -23,32 +25,37 @@ def _row_views(count: int) -> str:
     return "".join(f"    k{j} = W[R_K + {j}]\n" for j in range(count))
 
 
-def _stages(A, C, first: int, last: int) -> str:
+def _stages(A, C, first: int, last: int, nexpr: str = "N") -> str:
     out = []
     for s in range(first, last):
         combo = _combo(A[s, :s], range(s))
         out.append(
-            f"    for i in range(N):\n        ys[i] = y[i] + h * ({combo})\n"
+            f"    for i in range({nexpr}):\n        ys[i] = y[i] + h * ({combo})\n"
             f"    _rhs(cbs, var, mode, t + {float(C[s])!r} * h, ys, p, n, n0, k{s}, W)\n"
         )
     return "".join(out)
 
 
-def dop853_source() -> str:
+# State dimensions with their own DOP853 step and dense output: a constant
+# loop bound lets LLVM unroll and vectorise the stage sums (as a C compiler
+# does for a fixed-size problem); other dimensions (and the variational
+# runs) take the generic version.
+SPECIALISED_DIMS = (2, 3, 4, 5, 6, 7, 8)
+
+
+def _dop853_functions(suffix: str, nexpr: str) -> str:
     A, C, B = tb.DOP853_A, tb.DOP853_C, tb.DOP853_B
     src = [
         "@njit(cache=True, _nrt=False)\n"
-        "def _step_dop853(cbs, var, mode, t, y, f, h, p, n, n0, N, atol, rtol, W):\n"
-        '    """One DOP853 step (as scipy\'s DOP853): writes y_new, f_new; returns\n'
-        '    the error norm (scipy\'s combination of the 5th- and 3rd-order estimates)."""\n',
+        f"def _step_dop853{suffix}(cbs, var, mode, t, y, f, h, p, n, n0, N, atol, rtol, W):\n",
         _row_views(13),
         "    ys = W[R_TMP2]\n    y_new = W[R_YNEW]\n    f_new = W[R_FNEW]\n",
-        "    for i in range(N):\n        k0[i] = f[i]\n",
-        _stages(A, C, 1, 12),
-        f"    for i in range(N):\n        y_new[i] = y[i] + h * ({_combo(B, range(12))})\n",
+        f"    for i in range({nexpr}):\n        k0[i] = f[i]\n",
+        _stages(A, C, 1, 12, nexpr),
+        f"    for i in range({nexpr}):\n        y_new[i] = y[i] + h * ({_combo(B, range(12))})\n",
         "    _rhs(cbs, var, mode, t + h, y_new, p, n, n0, f_new, W)\n",
-        "    for i in range(N):\n        k12[i] = f_new[i]\n",
-        "    e5 = 0.0\n    e3 = 0.0\n    for i in range(N):\n"
+        f"    for i in range({nexpr}):\n        k12[i] = f_new[i]\n",
+        f"    e5 = 0.0\n    e3 = 0.0\n    for i in range({nexpr}):\n"
         "        sc = atol + max(abs(y[i]), abs(y_new[i])) * rtol\n"
         f"        a5 = ({_combo(tb.DOP853_E5, range(13))}) / sc\n"
         f"        a3 = ({_combo(tb.DOP853_E3, range(13))}) / sc\n"
@@ -56,18 +63,38 @@ def dop853_source() -> str:
         "    if e5 == 0.0 and e3 == 0.0:\n        return 0.0\n"
         "    return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * N)\n\n\n",
         "@njit(cache=True, _nrt=False)\n"
-        "def _dense_prepare_dop853(cbs, var, mode, t, y, f, h, p, n, n0, N, W):\n"
-        '    """The 3 extra stages and the 7 interpolant rows of scipy\'s DOP853."""\n',
+        f"def _dense_prepare_dop853{suffix}(cbs, var, mode, t, y, f, h, p, n, n0, N, W):\n",
         _row_views(16),
         "    ys = W[R_TMP2]\n    y_new = W[R_YNEW]\n    f_new = W[R_FNEW]\n",
-        _stages(A, C, 13, 16),
+        _stages(A, C, 13, 16, nexpr),
         "".join(f"    d{r} = W[R_D + {r}]\n" for r in range(7)),
-        "    for i in range(N):\n        dy = y_new[i] - y[i]\n        d0[i] = dy\n"
+        f"    for i in range({nexpr}):\n        dy = y_new[i] - y[i]\n        d0[i] = dy\n"
         "        d1[i] = h * f[i] - dy\n        d2[i] = 2.0 * dy - h * (f_new[i] + f[i])\n",
         "".join(f"        d{3 + r}[i] = h * ({_combo(tb.DOP853_D[r], range(16))})\n" for r in range(4)),
         "\n\n",
     ]
     return "".join(src)
+
+
+def _dispatcher(name: str, args: str, doc: str) -> str:
+    lines = [f"@njit(cache=True, _nrt=False)\ndef {name}({args}):\n    \"\"\"{doc}\"\"\"\n"]
+    for d in SPECIALISED_DIMS:
+        lines.append(f"    if N == {d}:\n        return {name}_{d}({args})\n")
+    lines.append(f"    return {name}_any({args})\n\n\n")
+    return "".join(lines)
+
+
+def dop853_source() -> str:
+    parts = [_dop853_functions("_any", "N")]
+    parts += [_dop853_functions(f"_{d}", str(d)) for d in SPECIALISED_DIMS]
+    parts.append(_dispatcher(
+        "_step_dop853", "cbs, var, mode, t, y, f, h, p, n, n0, N, atol, rtol, W",
+        "One DOP853 step (as scipy's DOP853): writes y_new, f_new; returns\n"
+        "    the error norm (scipy's combination of the 5th- and 3rd-order estimates)."))
+    parts.append(_dispatcher(
+        "_dense_prepare_dop853", "cbs, var, mode, t, y, f, h, p, n, n0, N, W",
+        "The 3 extra stages and the 7 interpolant rows of scipy's DOP853."))
+    return "".join(parts)
 
 
 def dopri5_source() -> str:
