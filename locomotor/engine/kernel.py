@@ -500,10 +500,19 @@ def _reset_jacobian(cbs, mode, k, target, x, p, n, n_new, W):
 
 # ---------------------------------------------------------------- hybrid executor
 @njit(cache=True, _nrt=False)
+def _record_sample(rec_t, rec_mode, rec_x, n_rec, t, mode, x, n):
+    """Append a sample (padded with NaN past the mode's n states)."""
+    rec_t[n_rec] = t
+    rec_mode[n_rec] = mode
+    for i in range(rec_x.shape[1]):
+        rec_x[n_rec, i] = x[i] if i < n else np.nan
+    return n_rec + 1
+
+
+@njit(cache=True, _nrt=False)
 def _run_start(T, var, x0, mode0, xe0, tau0, t0, record, W, rec_t, rec_mode, rec_x):
     """Initial state (and Phi = I for the variational run), the first
     sample, and the loop state of _run_core in W[R_S]."""
-    nmax = T[7]
     n = T[1][mode0]
     n0 = n
     y = W[R_Y]
@@ -523,11 +532,7 @@ def _run_start(T, var, x0, mode0, xe0, tau0, t0, record, W, rec_t, rec_mode, rec
                 xe[n + i * n0 + c] = v
     n_rec = 0
     if record:
-        rec_t[0] = t0
-        rec_mode[0] = mode0
-        for i in range(nmax):
-            rec_x[0, i] = y[i] if i < n else np.nan
-        n_rec = 1
+        n_rec = _record_sample(rec_t, rec_mode, rec_x, 0, t0, mode0, y, n)
     # t, t_entry, h_abs, mode, n, N, n0, cf, ne, entered, n_steps,
     # n_events_total, hits, zeno_run, n_rec, n_ev, status, term_event, section_stop
     S[0] = t0
@@ -776,22 +781,14 @@ def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, method, rtol, atol
                 y[i] = y_new[i]
                 f[i] = W[R_FNEW, i]
             if record:
-                rec_t[n_rec] = t
-                rec_mode[n_rec] = mode
-                for i in range(nmax):
-                    rec_x[n_rec, i] = y[i] if i < n else np.nan
-                n_rec += 1
+                n_rec = _record_sample(rec_t, rec_mode, rec_x, n_rec, t, mode, y, n)
             if not cf and method != METHOD_RK4 and not _all_finite(y, n):
                 status = ST_NONFINITE
             continue
         # ---- an event at t_star; W[R_XS] holds the state there
         target = ev_target[mode, fired]
         if record:
-            rec_t[n_rec] = t_star
-            rec_mode[n_rec] = mode
-            for i in range(nmax):
-                rec_x[n_rec, i] = xs[i] if i < n else np.nan
-            n_rec += 1
+            n_rec = _record_sample(rec_t, rec_mode, rec_x, n_rec, t_star, mode, xs, n)
         if var:
             _saltation(cbs, mode, fired, target, t_star, t_entry, n, n0, p, W, E, mbuf)
         t = t_star
@@ -851,11 +848,7 @@ def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, method, rtol, atol
         t_entry = t
         entered = True
         if record:
-            rec_t[n_rec] = t
-            rec_mode[n_rec] = mode
-            for i in range(nmax):
-                rec_x[n_rec, i] = y[i] if i < n else np.nan
-            n_rec += 1
+            n_rec = _record_sample(rec_t, rec_mode, rec_x, n_rec, t, mode, y, n)
         if section_stop:
             status = ST_SECTION
             if var:

@@ -258,15 +258,21 @@ def ch3(out_dir=None, plot=None, *, t_end: float = 3.0) -> dict:
             _time_plot(plt, d.t, [(np.degrees(theta), "theta")], out_dir, "fig3.12_theta", "theta [deg]",
                        switch=sw, ticks=ticks, ref=ref),
         ]
-        fig, ax = plt.subplots(figsize=(7, 2.6))
-        ax.plot(x, y)
-        ax.set_aspect("equal")
-        ax.set_xlabel("x [m]")
-        ax.set_ylabel("y [m]")
-        figs.append(_save(fig, out_dir, "fig3.13_trajectory"))
-        plt.close(fig)
+        figs.append(_path_plot(plt, x, y, out_dir, "fig3.13_trajectory"))
         result["figures"] = figs
     return _finish(result, out_dir, "dilmac_ch3")
+
+
+def _path_plot(plt, x, y, out_dir, name):
+    """The hip's path in the sagittal plane, to scale."""
+    fig, ax = plt.subplots(figsize=(7, 2.6))
+    ax.plot(x, y)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    path = _save(fig, out_dir, name)
+    plt.close(fig)
+    return path
 
 
 def report_ch3(r: dict) -> str:
@@ -343,13 +349,7 @@ def ch4(out_dir=None, plot=None, *, t_end: float = 5.0) -> dict:
                                ("fig4.15_left_angle", feet["l"][2], "left leg angle [deg]")):
             figs.append(_time_plot(plt, d.t, [(v, label)], out_dir, name, label, switch=sw, ticks=ticks,
                                    ref=ref if name.startswith(("fig4.14", "fig4.15")) else None))
-        fig, ax = plt.subplots(figsize=(7, 2.6))
-        ax.plot(x, y)
-        ax.set_aspect("equal")
-        ax.set_xlabel("x [m]")
-        ax.set_ylabel("y [m]")
-        figs.append(_save(fig, out_dir, "fig4.16_trajectory"))
-        plt.close(fig)
+        figs.append(_path_plot(plt, x, y, out_dir, "fig4.16_trajectory"))
         result["figures"] = figs
     return _finish(result, out_dir, "dilmac_ch4")
 
