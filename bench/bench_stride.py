@@ -104,6 +104,7 @@ def main():
         "c_us_per_stride": c["us_per_stride"],
         "solve_ivp_us_per_stride": scipy_["us_per_stride"],
         "speedup_vs_solve_ivp": scipy_["us_per_stride"] / ours["us_per_stride"],
+        "speedup_vs_solve_ivp_closed_form_flight": scipy_["us_per_stride"] / ours["us_per_stride_closed_form_flight"],
         "ratio_to_c": ours["us_per_stride"] / c["us_per_stride"],
         "next_apex_difference_vs_c": apex_diff,
         **fps,
@@ -115,7 +116,8 @@ def main():
     print(f"  locomotor, one call from Python {rows['locomotor_us_per_call_from_python']:7.2f} us")
     print(f"  C -O3 (same algorithm)        {rows['c_us_per_stride']:9.2f} us")
     print(f"  scipy solve_ivp               {rows['solve_ivp_us_per_stride']:9.2f} us")
-    print(f"  speed-up vs solve_ivp: {rows['speedup_vs_solve_ivp']:.0f}x (target >= 300x)")
+    print(f"  speed-up vs solve_ivp: {rows['speedup_vs_solve_ivp']:.0f}x (target >= 300x); "
+          f"with closed-form flight {rows['speedup_vs_solve_ivp_closed_form_flight']:.0f}x")
     print(f"  time ratio to C:       {rows['ratio_to_c']:.2f} (target <= 1.5)")
     print(f"  next apex vs C: max difference {apex_diff:.1e}")
     print(f"SLIP fixed point + eigenvalue:     {fps['slip_fixed_point_ms']:.3f} ms (target < 1 ms)")
