@@ -217,10 +217,8 @@ def apply_transition(model: Model, mode_name: str, k: int, x, p, *, var: bool = 
 
 
 def section_mode(model: Model, section) -> str:
-    """The mode of the lifted state: the target of the section's event, or the
-    section's own mode for an observer event."""
-    ev = next(e for e in model.mode(section.mode).events if e.name == section.event)
-    return ev.target or section.mode
+    """The mode of the lifted state (:meth:`Model.section_start_mode`)."""
+    return model.section_start_mode(section).name
 
 
 def lift_state(model: Model, section, z, p, s) -> np.ndarray:
