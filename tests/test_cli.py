@@ -26,6 +26,7 @@ def test_models_json_lists_params_modes_sections(run):
     assert [m["name"] for m in slip["modes"]] == ["flight", "stance"]
     assert slip["sections"][0]["coords"] == ["y"]
     assert "simplest-walker" in info and "rimless-wheel" in info
+    assert {p["name"] for p in info["slip-recirculation"]["params"]} >= {"k_rec", "l_rec", "alpha_A", "omega"}
 
 
 def test_fixed_point_json_is_one_object(run):

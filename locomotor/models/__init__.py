@@ -6,12 +6,14 @@ import importlib
 
 from ..model import Model, ModelError
 
-# name: (module, factory). A factory takes keyword options (e.g. a leg
-# placement policy) and returns a Model; with no options, the default model.
-REGISTRY: dict[str, tuple[str, str]] = {
+# name: (module, factory[, options]). A factory takes keyword options (e.g. a
+# leg-placement policy) and returns a Model; a name may fix some options.
+REGISTRY: dict[str, tuple] = {
     "simplest-walker": ("locomotor.models.simplest_walker", "simplest_walker"),
     "rimless-wheel": ("locomotor.models.rimless_wheel", "rimless_wheel"),
     "slip": ("locomotor.models.slip", "slip"),
+    "slip-retraction": ("locomotor.models.slip", "slip", {"policy": "retraction"}),
+    "slip-recirculation": ("locomotor.models.slip", "slip", {"policy": "recirculation"}),
     # AKH-factored, AKH-clock
     "slip-akh": ("locomotor.models.slip_akh", "slip_akh"),
     "slip-pitch": ("locomotor.models.slip_pitch", "slip_pitch"),
@@ -35,5 +37,5 @@ def get_model(name: str | Model, **options) -> Model:
         return name
     if name not in REGISTRY:
         raise ModelError(f"unknown model {name!r}; available: {', '.join(model_names())}")
-    module, factory = REGISTRY[name]
-    return getattr(importlib.import_module(module), factory)(**options)
+    module, factory, *fixed = REGISTRY[name]
+    return getattr(importlib.import_module(module), factory)(**{**(fixed[0] if fixed else {}), **options})
