@@ -6,10 +6,6 @@ hybrid executor (:mod:`locomotor.engine`, :func:`simulate`), return-map
 analysis (:mod:`locomotor.analysis`), and the interfaces (:mod:`locomotor.cli`,
 :mod:`locomotor.plots`).
 """
-import warnings as _warnings
-
-from numba.core.errors import NumbaExperimentalFeatureWarning as _Exp
-
 from .analysis import (
     Branch, FixedPointResult, Iterates, MapResult, ReturnMap, ReturnMapError, Stability,
     continue_fixed_points, find_fixed_point, jacobian_fd, jacobian_variational,
@@ -19,8 +15,6 @@ from .engine import SolverOptions
 from .model import Event, Mode, Model, ModelError, Param, Section
 from .models import get_model, model_names
 from .simulate import EventRecord, Outcome, Trajectory, simulate
-
-_warnings.filterwarnings("ignore", category=_Exp)
 
 __version__ = "0.1.0"
 

@@ -158,11 +158,6 @@ def _rhs_variational(cbs, mode, t, y, p, n, n0, dy, W):
 
 
 # ---------------------------------------------------------------- steppers
-@njit(cache=True, _nrt=False)
-def _error_scale(y, y_new, atol, rtol, i):
-    return atol + max(abs(y[i]), abs(y_new[i])) * rtol
-
-
 # _step_dop853, _dense_prepare_dop853 and _step_dopri5 are generated with their
 # tableaus unrolled (locomotor/engine/unrolled.py) and appended to this file.
 
@@ -1036,34 +1031,3 @@ def reduce_state(T, sec, x, p, s, dz):
         xx[i] = x[i]
     call_reduce(T[0][7], sec, xx, p, s, z)
     return z
-
-
-@njit(cache=True)
-def eval_flow(T, mode, t, x, p):
-    """The flow of ``mode`` at one state (for checks from Python)."""
-    xx = np.zeros(T[7] + T[7] * T[7])
-    dx = np.zeros(T[7] + T[7] * T[7])
-    for i in range(x.shape[0]):
-        xx[i] = x[i]
-    call_flow(T[0][0], mode, t, xx, p, dx)
-    return dx[: T[1][mode]].copy()
-
-
-@njit(cache=True)
-def eval_threshold(T, mode, k, x, xe, tau, p):
-    xx = np.zeros(T[7] + T[7] * T[7])
-    ee = np.zeros(T[7] + T[7] * T[7])
-    for i in range(x.shape[0]):
-        xx[i] = x[i]
-        ee[i] = xe[i]
-    return call_threshold(T[0][1], mode, k, xx, ee, tau, p)
-
-
-@njit(cache=True)
-def eval_reset(T, mode, k, x, p, n_out):
-    xx = np.zeros(T[7] + T[7] * T[7])
-    xn = np.zeros(T[7] + T[7] * T[7])
-    for i in range(x.shape[0]):
-        xx[i] = x[i]
-    call_reset(T[0][3], mode, k, xx, p, xn)
-    return xn[:n_out].copy()
