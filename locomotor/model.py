@@ -297,6 +297,12 @@ class Model:
     def max_dim(self) -> int:
         return max(m.dim for m in self.modes)
 
+    @property
+    def max_events(self) -> int:
+        """Events per mode in the engine's tables (at least 1); an event id
+        there is mode_index * max_events + event_index."""
+        return max(1, max(len(m.events) for m in self.modes))
+
     # -- validation at the boundary ---------------------------------------
     def param_vector(self, values: Mapping[str, float] | None = None, preset: str | None = None) -> np.ndarray:
         """Defaults, then the preset, then ``values``; every value checked."""

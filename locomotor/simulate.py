@@ -179,11 +179,18 @@ def resolve_options(opts: SolverOptions | None, **overrides) -> SolverOptions:
     return SolverOptions(**merged)
 
 
-def outcome_of(model: Model, status: int, term_event: int, n_cross_wanted: int, hits: int) -> Outcome:
+def outcome_of(model: Model, status: int, term_event: int = -1, n_cross_wanted: int = 0,
+               hits: int = 0) -> Outcome:
+    """The Outcome of an engine status; ``term_event`` (an engine event id,
+    -1 when unknown) names the terminal event, ``n_cross_wanted`` and
+    ``hits`` tell a run that ran out of time from one that never reached its
+    section."""
     if status == st.TERMINAL:
-        maxev = max(1, max(len(m.events) for m in model.modes))
-        mode = model.modes[term_event // maxev]
-        ev = mode.events[term_event % maxev]
+        if term_event < 0:
+            return Outcome("fell", "a terminal event fired")
+        mode_index, k = divmod(term_event, model.max_events)
+        mode = model.modes[mode_index]
+        ev = mode.events[k]
         return Outcome("fell", f"terminal event {ev.name!r} in mode {mode.name!r}", ev.terminal)
     if status == st.TIME and n_cross_wanted > 0 and hits < n_cross_wanted:
         name, msg = st.SECTION_NOT_REACHED
@@ -244,10 +251,9 @@ def simulate(
     (status, t, m_final, t_entry, n_steps, n_events, hits, term_event,
      n_rec, rec_t, rec_mode, rec_x, n_ev, ev_t, ev_id, ev_xb, ev_xa) = out
     names = tuple(m.name for m in model.modes)
-    maxev = max(1, max(len(m.events) for m in model.modes))
     events = []
     for i in range(n_ev):
-        mi, k = divmod(int(ev_id[i]), maxev)
+        mi, k = divmod(int(ev_id[i]), model.max_events)
         src = model.modes[mi]
         ev = src.events[k]
         to = ev.target if ev.kind == "transition" else (src.name if ev.kind == "observer" else None)

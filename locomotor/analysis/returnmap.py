@@ -13,10 +13,10 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from ..engine import SolverOptions, engine_for, status as st
+from ..engine import SolverOptions, engine_for
 from ..model import Model, ModelError
 from ..models import get_model
-from ..simulate import Outcome, _section_event, resolve_options
+from ..simulate import Outcome, _section_event, outcome_of, resolve_options
 
 __all__ = ["ReturnMap", "MapResult", "Iterates", "ReturnMapError"]
 
@@ -48,15 +48,8 @@ class Iterates:
 
 
 def _outcome(model: Model, status: int) -> Outcome:
-    if status == st.SECTION:
-        return Outcome("completed", "returned to the section")
-    if status == st.TIME:
-        name, msg = st.SECTION_NOT_REACHED
-        return Outcome(name, msg)
-    if status == st.TERMINAL:
-        return Outcome("fell", "a terminal event fired before the section was reached")
-    name, msg = st.OUTCOMES.get(status, ("failed", f"status {status}"))
-    return Outcome(name, msg)
+    """The outcome of one return (batches report statuses only)."""
+    return outcome_of(model, status, n_cross_wanted=1)
 
 
 class ReturnMap:

@@ -208,7 +208,7 @@ def _first_transition(model, mode, out):
     rec_x, n_ev, ev_t, ev_id, ev_xb, ev_xa; event ids mode * MAXEV + k)."""
     m = model.mode(mode)
     n_ev, ev_t, ev_id, ev_xb = out[12], out[13], out[14], out[15]
-    maxev = max(1, max(len(mm.events) for mm in model.modes))
+    maxev = model.max_events
     mi = model.mode_index(mode)
     for i in range(int(n_ev)):
         mo, k = divmod(int(ev_id[i]), maxev)

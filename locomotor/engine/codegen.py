@@ -91,7 +91,7 @@ def generate_source(model: Model) -> str:
         col.add(h, f"model {model.name!r} helper")
     modes = model.modes
     n_modes = len(modes)
-    maxev = max(1, max(len(m.events) for m in modes))
+    maxev = model.max_events
     dims = [m.dim for m in modes]
     nmax = max(dims)
     idx = {m.name: i for i, m in enumerate(modes)}
