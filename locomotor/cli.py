@@ -147,13 +147,13 @@ def simulate_cmd(model, params, preset, x0, mode, initial, strides, section, t_e
         _write_csv(traj, out)
         click.echo(f"wrote {out}")
     if plot:
-        from .plots import _plt, plot_trajectory
+        from .plots import plot_trajectory, pyplot
 
         axes = plot_trajectory(traj, dense=800)
         fig = axes[0].figure
         fig.tight_layout()
         fig.savefig(plot, dpi=110)
-        _plt().close(fig)
+        pyplot().close(fig)
         click.echo(f"wrote {plot}")
 
 

@@ -12,10 +12,12 @@ import numpy as np
 from .analysis.returnmap import Iterates
 from .simulate import Trajectory
 
-__all__ = ["plot_trajectory", "plot_iterates", "flagship_figure", "save"]
+__all__ = ["pyplot", "plot_trajectory", "plot_iterates", "flagship_figure", "save"]
 
 
-def _plt():
+def pyplot():
+    """matplotlib.pyplot on the Agg backend, unless a notebook's inline
+    backend is active (then that one, so figures still show)."""
     import matplotlib
 
     if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
@@ -43,7 +45,7 @@ def plot_trajectory(traj: Trajectory, states: Sequence[str] | None = None, axes=
 
     ``dense`` > 0 resamples at that many evenly spaced times (the engine's
     steps are long where the flow is smooth)."""
-    plt = _plt()
+    plt = pyplot()
     names = list(states) if states else [s for s in dict.fromkeys(
         s for m in traj.model.modes for s in m.states)]
     if axes is None:
@@ -73,7 +75,7 @@ def plot_trajectory(traj: Trajectory, states: Sequence[str] | None = None, axes=
 
 def plot_iterates(it: Iterates, coords: Sequence[str], ax=None, fixed_point=None):
     """A cobweb (1-D maps) or the iterates in the plane of the first two coordinates."""
-    plt = _plt()
+    plt = pyplot()
     if ax is None:
         _, ax = plt.subplots(figsize=(4.5, 4.5))
     z = it.z
@@ -104,7 +106,7 @@ def plot_iterates(it: Iterates, coords: Sequence[str], ax=None, fixed_point=None
 
 def flagship_figure(traj: Trajectory, it: Iterates, coords, fixed_point, path: str):
     """Body path, states over time and the return-map iterates in one PNG."""
-    plt = _plt()
+    plt = pyplot()
     fig = plt.figure(figsize=(11, 6.5))
     gs = fig.add_gridspec(3, 2, width_ratios=[1.6, 1])
     ax_path = fig.add_subplot(gs[0, 0])
@@ -128,4 +130,4 @@ def flagship_figure(traj: Trajectory, it: Iterates, coords, fixed_point, path: s
 
 def save(fig, path: str):
     fig.savefig(path, dpi=110)
-    _plt().close(fig)
+    pyplot().close(fig)

@@ -35,6 +35,7 @@ from ..analysis import closed_forms as cf
 from ..analysis import reference as ref
 from ..analysis.symmetric_orbits import symmetric_fixed_points
 from ..model import ModelError
+from ..plots import pyplot
 
 __all__ = ["akh_fig2", "akh_table1", "slip_policy_map", "FIG2_K", "liftoff_jacobian", "liftoff_map"]
 
@@ -196,10 +197,7 @@ def akh_fig2(out_dir=None, *, backend: str = "auto", iterations: int = 450, plot
 
 
 def _fig2_plots(model, rows, out: Path, backend, iterations):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     files = []
     fig, ax = plt.subplots(figsize=(5, 4))
@@ -337,10 +335,7 @@ def akh_table1(out_dir=None, *, backend: str = "auto", grid: dict | None = None,
 
 
 def _table1_plot(good, out: Path):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     pairs = sorted({tuple(r["pair"]) for r in good})

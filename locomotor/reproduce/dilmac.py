@@ -37,6 +37,7 @@ from ..models import bar_robot as BR
 from ..models import bslip as BS
 from ..models import compass_gait as CG
 from ..models import slip_motor as SM
+from ..plots import pyplot
 
 __all__ = ["ch2", "ch3", "ch4", "ch5", "CHAPTERS", "REPORTS", "ENTRIES"]
 
@@ -46,15 +47,6 @@ def _api():
     from ..simulate import simulate
 
     return simulate, ReturnMap, find_fixed_point, stability
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def _dense(traj, n: int = 1500):
@@ -178,7 +170,7 @@ def ch2(out_dir=None, plot=None, *, steps: int = 12) -> dict:
                 "after_last_heelstrike": list(CG.to_simplest(strikes[-1].x_after, gamma0)) if strikes else None},
     }
     if out_dir is not None:
-        plt = _plt()
+        plt = pyplot()
         d = _dense(traj)
         theta = gamma0 - d.state("stance")
         phi = d.state("swing") - d.state("stance")
@@ -240,7 +232,7 @@ def ch3(out_dir=None, plot=None, *, t_end: float = 3.0) -> dict:
         "eigenvalues": _eig(st.eigenvalues), "verdict": st.verdict,
     }
     if out_dir is not None:
-        plt = _plt()
+        plt = pyplot()
         d = _dense(traj)
         x, y, xf = d.state("x"), d.state("y"), d.state("xf")
         stance = ~np.isnan(xf)
@@ -326,7 +318,7 @@ def ch4(out_dir=None, plot=None, *, t_end: float = 5.0) -> dict:
         "eigenvalues": _eig(st.eigenvalues), "verdict": st.verdict,
     }
     if out_dir is not None:
-        plt = _plt()
+        plt = pyplot()
         d = _dense(traj)
         x, y = d.state("x"), d.state("y")
         order = ["right_stance", "left_flight", "left_stance", "right_flight", "double_stance"]
@@ -398,7 +390,7 @@ def ch5(out_dir=None, plot=None, *, t_end: float = 10.0) -> dict:
             run["l0_minus_lf0_m"] = -BR.br_len_f6_h(xs, xs, 0.0, pv)
         result["runs"][key] = run
         if out_dir is not None:
-            plt = _plt()
+            plt = pyplot()
             d = _dense(traj)
             alpha = np.degrees(d.state("alpha"))
             x, y = d.state("x"), d.state("y")
