@@ -131,10 +131,7 @@ class Trajectory:
 
     def to_dataframe(self):
         """Samples as a pandas DataFrame (columns t, mode and every state)."""
-        try:
-            import pandas as pd
-        except ImportError as exc:  # pragma: no cover - depends on the extra
-            raise ImportError("to_dataframe needs pandas: pip install 'locomotor[data]'") from exc
+        pd = _pandas()
         cols = {"t": self.t, "mode": [self.mode_names[int(m)] for m in self.mode]}
         names: list[str] = []
         for mode in self.model.modes:
@@ -146,9 +143,8 @@ class Trajectory:
         return pd.DataFrame(cols)
 
     def events_dataframe(self):
-        import pandas as pd
-
-        return pd.DataFrame(
+        """The event log as a pandas DataFrame (t, event, from, to)."""
+        return _pandas().DataFrame(
             {
                 "t": [e.t for e in self.events],
                 "event": [e.name for e in self.events],
@@ -156,6 +152,14 @@ class Trajectory:
                 "to": [e.to_mode for e in self.events],
             }
         )
+
+
+def _pandas():
+    try:
+        import pandas
+    except ImportError as exc:  # pragma: no cover - depends on the extra
+        raise ImportError("data frames need pandas: pip install 'locomotor[data]'") from exc
+    return pandas
 
 
 def _entry_times(traj: Trajectory) -> list[tuple[float, np.ndarray]]:

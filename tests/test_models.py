@@ -114,6 +114,7 @@ def test_dense_sampling_and_dataframe():
     df = full.to_dataframe()
     assert list(df.columns) == ["t", "mode", "x", "y", "vx", "vy", "xf"]
     assert set(df["mode"]) == {"flight", "stance"}
+    assert list(full.events_dataframe()["event"]) == [e.name for e in full.events]
     # sampling inside stance reruns the engine from the last sample
     mid = 0.5 * (full.events_named("touchdown")[0].t + full.events_named("liftoff")[0].t)
     xs, modes = full.sample([mid])
