@@ -3,7 +3,8 @@
 Run with ``make bench`` (or ``.venv/bin/python bench/bench_stride.py``).
 Everything is measured in this run, against baselines in this run, and
 printed as ratios; the machines are shared and noisy, so each figure is the
-best of several repeats.
+best of several repeats, and the stride's three implementations are timed
+in alternating rounds (``BENCH_ROUNDS``, default 3).
 
 1. One stride (DOP853, rtol = atol = 1e-10, touchdown / liftoff / apex
    events located on the dense output) in locomotor's compiled engine,
@@ -89,11 +90,27 @@ def cli_benchmark() -> float:
 
 def main():
     reps = int(os.environ.get("BENCH_REPS", "20000"))
+    rounds = int(os.environ.get("BENCH_ROUNDS", "3"))
+    # The VM's speed drifts over minutes, and not equally for every kind of
+    # code, so the three implementations are timed in alternating rounds
+    # and each keeps its best round: a slow phase then hits all of them.
+    ours = None
+    c = scipy_ = None
     with tempfile.TemporaryDirectory() as tmp:
         exe = baselines.build_c(tmp)
-        c = baselines.run_c(exe, reps)
-    scipy_ = baselines.time_solve_ivp(reps=100, repeats=3)
-    ours = stride_benchmark(reps)
+        for _ in range(rounds):
+            c_round = baselines.run_c(exe, reps)
+            ours_round = stride_benchmark(reps)
+            scipy_round = baselines.time_solve_ivp(reps=100, repeats=3)
+            if c is None or c_round["us_per_stride"] < c["us_per_stride"]:
+                c = c_round
+            if scipy_ is None or scipy_round["us_per_stride"] < scipy_["us_per_stride"]:
+                scipy_ = scipy_round
+            if ours is None:
+                ours = ours_round
+            else:
+                for key in ("us_per_stride", "us_per_stride_closed_form_flight", "us_per_call_from_python"):
+                    ours[key] = min(ours[key], ours_round[key])
     fps = fixed_point_benchmark()
     cli = cli_benchmark()
     apex_diff = float(np.max(np.abs(np.array(ours["next_apex"]) - np.array(c["apex_state"])[[1, 2]])))
@@ -110,7 +127,7 @@ def main():
         **fps,
         "cli_fixed_point_slip_s": cli,
     }
-    print(f"SLIP stride, DOP853 rtol=atol=1e-10, {reps} strides:")
+    print(f"SLIP stride, DOP853 rtol=atol=1e-10, {reps} strides, best of {rounds} alternating rounds:")
     print(f"  locomotor (compiled loop)     {rows['locomotor_us_per_stride']:9.2f} us")
     print(f"  locomotor, closed-form flight {rows['locomotor_closed_form_flight_us_per_stride']:9.2f} us")
     print(f"  locomotor, one call from Python {rows['locomotor_us_per_call_from_python']:7.2f} us")

@@ -48,17 +48,8 @@ def test_two_crossings_inside_one_step_are_found():
     assert missed.outcome.status == "completed"
 
 
-def test_event_time_accuracy_on_harmonic_oscillator():
-    def flow(t, x, p, dx):
-        dx[0] = x[1]
-        dx[1] = -x[0]
-
-    def q(x, xe, tau, p):
-        return x[0]
-
-    model = lm.Model("osc", (), (lm.Mode("m", ("q", "v"), flow,
-                                         events=(lm.Event("zero", q, 0, target="m"),)),),
-                     initial_mode="m", x0={"q": 1.0, "v": 0.0})
+def test_event_time_accuracy_on_harmonic_oscillator(oscillator):
+    model = oscillator
     traj = lm.simulate(model, t_end=30.0)
     times = np.array([e.t for e in traj.events_named("zero")])
     exact = math.pi / 2 + math.pi * np.arange(len(times))

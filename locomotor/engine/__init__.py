@@ -8,7 +8,7 @@ import numpy as np
 
 from ..model import Model, ModelError
 from . import status
-from .codegen import compiled_module, engine_module
+from .codegen import compiled_module, engine_module, specialisation_enabled
 
 METHODS = {"dop853": 0, "dopri5": 1, "rk4": 2}
 
@@ -24,6 +24,9 @@ class SolverOptions:
     only those between its ends.  ``h`` is the fixed step of ``rk4``.
     ``zeno_dwell``/``zeno_count``: that many consecutive transitions, each
     after less than ``zeno_dwell * (1 + |t|)`` in its mode, end the run as Zeno.
+    ``specialise``: DOP853 runs each mode's own compiled stages and threshold
+    scan, generated with the model (the engine's arithmetic, term for term,
+    so the results are the same bits); ``False`` takes the generic path.
     """
 
     method: str = "dop853"
@@ -35,6 +38,7 @@ class SolverOptions:
     event_samples: int = 4
     zeno_dwell: float = 1e-9
     zeno_count: int = 8
+    specialise: bool = True
 
     def __post_init__(self):
         if self.method not in METHODS:
@@ -49,6 +53,8 @@ class SolverOptions:
             v = getattr(self, name)
             if not (isinstance(v, (int, np.integer)) and v >= 1):
                 raise ModelError(f"{name} = {v!r} must be an integer >= 1")
+        if not isinstance(self.specialise, (bool, np.bool_)):
+            raise ModelError(f"specialise = {self.specialise!r} must be True or False")
 
     @property
     def code(self) -> int:
@@ -58,9 +64,9 @@ class SolverOptions:
 class Engine:
     """A model bound to its compiled module."""
 
-    def __init__(self, model: Model):
+    def __init__(self, model: Model, specialise: bool | None = None):
         self.model = model
-        self.module = compiled_module(model)
+        self.module = compiled_module(model, specialise)
         self.kernel = engine_module()
         self.tables = self.module.TABLES
 
@@ -71,7 +77,7 @@ class Engine:
     def option_arrays(opts: SolverOptions, t_max: float = np.inf):
         fopts = np.array([opts.rtol, opts.atol, opts.h, opts.zeno_dwell, t_max], dtype=np.float64)
         iopts = np.array([opts.code, opts.max_steps, opts.max_events, opts.event_samples,
-                          opts.zeno_count], dtype=np.int64)
+                          opts.zeno_count, int(opts.specialise)], dtype=np.int64)
         return fopts, iopts
 
     def padded(self, x, var=False) -> np.ndarray:
@@ -103,13 +109,15 @@ class Engine:
         return out, W[0].copy()
 
 
-_engines: dict[int, Engine] = {}
+_engines: dict[tuple[int, bool], Engine] = {}
 
 
 def engine_for(model: Model) -> Engine:
-    """One Engine per model object (the module cache is keyed by content)."""
-    eng = _engines.get(id(model))
+    """One Engine per model object and LOCOMOTOR_SPECIALISE setting (the
+    module cache is keyed by content)."""
+    key = (id(model), specialisation_enabled())
+    eng = _engines.get(key)
     if eng is None or eng.model is not model:
-        eng = Engine(model)
-        _engines[id(model)] = eng
+        eng = Engine(model, key[1])
+        _engines[key] = eng
     return eng

@@ -81,6 +81,16 @@ def call_reduce(typingctx, addr, sec, x, p, s, z):
     return _sig("v", addr, sec, x, p, s, z), _caller("v", "iaaaa")
 
 
+@intrinsic
+def call_step(typingctx, addr, mode, t, h, W, ncols, p, atol, rtol):
+    return _sig("f", addr, mode, t, h, W, ncols, p, atol, rtol), _caller("f", "iffaiaff")
+
+
+@intrinsic
+def call_scan(typingctx, addr, mode, t, h, t_entry, W, ncols, p, n_samples):
+    return _sig("i", addr, mode, t, h, t_entry, W, ncols, p, n_samples), _caller("i", "ifffaiai")
+
+
 # C signatures of the callbacks, for numba.cfunc in the generated modules
 _P = types.CPointer(types.float64)
 CALLBACK_SIGNATURES = {
@@ -92,5 +102,11 @@ CALLBACK_SIGNATURES = {
     "closed_form_step": types.float64(types.int64, _P, _P),
     "lift": types.int64(types.int64, _P, _P, _P, _P),
     "reduce": types.void(types.int64, _P, _P, _P, _P),
+    # the model's own DOP853 step and threshold pre-scan (specialised.py);
+    # W is passed as its data pointer and column count
+    "step": types.float64(types.int64, types.float64, types.float64, _P, types.int64, _P,
+                          types.float64, types.float64),
+    "scan": types.int64(types.int64, types.float64, types.float64, types.float64, _P, types.int64,
+                        _P, types.int64),
 }
 CALLBACK_ORDER = tuple(CALLBACK_SIGNATURES)

@@ -28,11 +28,20 @@ from typing import Callable
 import numba
 
 from ..model import Model, ModelError
+from .specialised import MAX_SPECIALISED_DIM, dispatch_source, scan_source, step_source
+from .specialised import enabled as specialisation_enabled
 
 _ENGINE_DIR = Path(__file__).resolve().parent
-_ENGINE_SOURCES = "".join((_ENGINE_DIR / f).read_text() for f in ("kernel.py", "callbacks.py", "tableaus.py", "unrolled.py"))
+_ENGINE_SOURCES = "".join((_ENGINE_DIR / f).read_text() for f in ("kernel.py", "callbacks.py", "layout.py", "tableaus.py", "unrolled.py", "specialised.py"))
 
 _loaded: dict[str, ModuleType] = {}
+
+# names the generated module uses for itself (imports and the callbacks'
+# arguments and locals); a model function of that name would be shadowed
+_RESERVED = frozenset(
+    "math np numba carray cfunc njit mode t h k i sec tau x xe xn dx z s p W "
+    "xp xep xnp dxp zp sp pp Wp ncols atol rtol t_entry n_samples".split()
+)
 
 
 def cache_dir() -> Path:
@@ -77,15 +86,22 @@ class _Collector:
                     f"{role}: two different functions are both named {name!r}; rename one"
                 )
             return name
-        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name) or name.startswith(("model_", "section_", "_")):
+        if (not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name) or name.startswith(("model_", "section_", "_"))
+                or name in _RESERVED):
             raise ModelError(f"{role}: function name {name!r} is reserved or invalid")
         self.objects[name] = fn
         self.sources[name] = _function_source(fn, role)
         return name
 
+    def name_of(self, fn: Callable) -> str:
+        """The name of a function already added."""
+        assert self.objects.get(fn.__name__) is not None
+        return fn.__name__
 
-def generate_source(model: Model) -> str:
-    """The complete source of the model's compiled module."""
+
+def generate_source(model: Model, specialise: bool = True) -> str:
+    """The complete source of the model's compiled module; with
+    ``specialise``, small modes get their own DOP853 stages (specialised.py)."""
     col = _Collector()
     for h in model.helpers:
         col.add(h, f"model {model.name!r} helper")
@@ -211,13 +227,21 @@ def generate_source(model: Model) -> str:
     sec_view = "    z = carray(zp, NZ)\n    p = carray(pp, NP)\n    s = carray(sp, NS)\n    x = carray(xp, NX)\n"
     parts.append(cfunc_def("lift", "sec, zp, pp, sp, xp", sec_view, block(lift_calls), "    return -1\n"))
     parts.append(cfunc_def("reduce", "sec, xp, pp, sp, zp", sec_view, block(reduce_calls), "    return\n"))
+    specialised = [i for i, m in enumerate(modes) if specialise and m.dim <= MAX_SPECIALISED_DIM]
+    for i in specialised:
+        m = modes[i]
+        parts.append(step_source(i, col.name_of(m.flow), m.dim))
+        parts.append(scan_source(i, m.dim, [(col.name_of(ev.threshold), ev.direction) for ev in m.events]))
+    parts.append(dispatch_source(specialised))
     parts.append(
+        f"SPECIALISED = np.array({[int(i in specialised) for i in range(n_modes)]!r}, dtype=np.int64)\n"
         "CALLBACKS = np.array([model_flow.address, model_threshold.address, model_when.address,\n"
         "                      model_reset.address, model_closed_form.address,\n"
         "                      model_closed_form_step.address, model_lift.address,\n"
-        "                      model_reduce.address], dtype=np.int64)\n"
+        "                      model_reduce.address, model_step.address, model_scan.address],\n"
+        "                     dtype=np.int64)\n"
         "TABLES = (CALLBACKS, MODE_DIM, N_EVENTS, EV_DIRECTION, EV_TARGET, EV_HAS_WHEN,\n"
-        "          HAS_CLOSED_FORM, NMAX, MAXEV)\n"
+        "          HAS_CLOSED_FORM, NMAX, MAXEV, SPECIALISED)\n"
     )
     return "".join(parts)
 
@@ -266,6 +290,9 @@ def engine_module() -> ModuleType:
     return _load("engine", (_ENGINE_DIR / "kernel.py").read_text() + "\n\n" + steppers_source())
 
 
-def compiled_module(model: Model) -> ModuleType:
-    """The generated, imported module of ``model``'s callbacks and tables."""
-    return _load(f"model_{model.name}", generate_source(model))
+def compiled_module(model: Model, specialise: bool | None = None) -> ModuleType:
+    """The generated, imported module of ``model``'s callbacks and tables
+    (``specialise=None``: unless ``LOCOMOTOR_SPECIALISE=0``)."""
+    if specialise is None:
+        specialise = specialisation_enabled()
+    return _load(f"model_{model.name}", generate_source(model, specialise))

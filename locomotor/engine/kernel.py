@@ -10,12 +10,14 @@ old code after an edit of a callee.  A model reaches
 it as the tuple ``T`` (:func:`locomotor.engine.codegen.model_tables`):
 
 ====  ==========================================================
-T[0]  int64[8]: addresses of the model's C callbacks (flow, threshold,
-      when, reset, closed form, closed-form step, lift, reduce)
+T[0]  int64[10]: addresses of the model's C callbacks (flow, threshold,
+      when, reset, closed form, closed-form step, lift, reduce, and the
+      model's own DOP853 step and threshold scan)
 T[1]  mode dimensions          T[2]  number of events per mode
 T[3]  event directions         T[4]  event targets (mode, -1 observer,
 T[5]  event has a condition          -2 terminal)
 T[6]  mode has a closed form   T[7]  largest dimension  T[8]  most events
+T[9]  mode has its own compiled step and scan (T[0][8], T[0][9])
 ====  ==========================================================
 
 shared/DESIGN.md measured the ways of binding model functions to a numba
@@ -36,7 +38,11 @@ from numba import njit
 
 from locomotor.engine.callbacks import (
     call_closed_form, call_closed_form_step, call_flow, call_lift, call_reduce,
-    call_reset, call_threshold, call_when,
+    call_reset, call_scan, call_step, call_threshold, call_when,
+)
+from locomotor.engine.layout import (
+    R_AUX, R_AUX2, R_CK, R_CT, R_D, R_E, R_F, R_FNEW, R_GA, R_GB, R_K, R_M, R_S, R_TMP,
+    R_TMP2, R_XE, R_XOLD, R_XS, R_Y, R_YNEW, W_ROWS,
 )
 from locomotor.engine.tableaus import (
     DOP853_A, DOP853_B, DOP853_C, DOP853_D, DOP853_E3, DOP853_E5,
@@ -62,30 +68,7 @@ ST_MAX_EVENTS = 6
 ST_STEP_TOO_SMALL = 7
 ST_NONFINITE = 8
 
-# rows of the workspace W (shape (W_ROWS + 2 * nmax, max(ntot, maxev + 1)));
-# everything the executor needs lives here or in the record buffers its
-# caller passes, so that a return-map iteration allocates nothing
-R_Y = 0
-R_YNEW = 1
-R_F = 2
-R_FNEW = 3
-R_XS = 4
-R_TMP = 5
-R_TMP2 = 6
-R_XE = 7
-R_XOLD = 8
-R_AUX = 9
-R_AUX2 = 10
-R_K = 11          # 16 stage rows
-R_D = 27          # 7 dense-output rows
-R_GA = 34         # thresholds at the start of a sub-interval
-R_GB = 35         # thresholds at its end
-R_CT = 36         # candidate event times
-R_CK = 37         # candidate event indices (as floats)
-R_E = 38          # sensitivity of the mode-entry time (variational)
-R_M = 39          # Phi + f- dt at an event (variational, n x n0)
-R_S = 40          # the executor's resumable loop state (19 numbers)
-W_ROWS = 41       # then nmax rows of the flow Jacobian and nmax rows of DT
+# rows of the workspace W: locomotor/engine/layout.py
 
 # Derivatives of compiled model functions (Df for the variational equations,
 # threshold gradients and transition-map Jacobians for the saltation) use the
@@ -195,15 +178,16 @@ def _step_rk4(cbs, var, mode, t, y, f, h, p, n, n0, N, W):
 def _dense_eval(method, theta, y_old, N, W, out):
     D = W[R_D:R_D + 7]
     if method == METHOD_DOP853:
+        # scipy's Dop853DenseOutput: alternating factors theta, 1 - theta
         om = 1.0 - theta
         for i in range(N):
-            acc = 0.0
-            for r in range(6, -1, -1):
-                acc += D[r, i]
-                if (6 - r) % 2 == 0:
-                    acc *= theta
-                else:
-                    acc *= om
+            acc = D[6, i] * theta
+            acc = (acc + D[5, i]) * om
+            acc = (acc + D[4, i]) * theta
+            acc = (acc + D[3, i]) * om
+            acc = (acc + D[2, i]) * theta
+            acc = (acc + D[1, i]) * om
+            acc = (acc + D[0, i]) * theta
             out[i] = y_old[i] + acc
     elif method == METHOD_DOPRI5:
         for i in range(N):
@@ -224,20 +208,30 @@ def _dense_eval(method, theta, y_old, N, W, out):
 
 # ---------------------------------------------------------------- step control
 @njit(cache=True, _nrt=False)
+def _root_order(x, order):
+    """x ** (1 / (order + 1)); for DOP853 (order 7) as three square roots,
+    which are exact to rounding each and cost a third of libm's pow (pow
+    was 8% of a SLIP stride)."""
+    if order == 7:
+        return math.sqrt(math.sqrt(math.sqrt(x)))
+    return x ** (1.0 / (order + 1.0))
+
+
+@njit(cache=True, _nrt=False)
 def control_step(err, h_abs, order, rejected):
-    """Step-size controller (scipy's rules): returns (accept, new |h|)."""
-    expo = -1.0 / (order + 1.0)
+    """Step-size controller (scipy's rules, factor SAFETY err^(-1/(order+1))):
+    returns (accept, new |h|)."""
     if err < 1.0:
         if err == 0.0:
             factor = MAX_FACTOR
         else:
-            factor = min(MAX_FACTOR, SAFETY * err ** expo)
+            factor = min(MAX_FACTOR, SAFETY / _root_order(err, order))
         if rejected:
             factor = min(1.0, factor)
         return True, h_abs * factor
     if not math.isfinite(err):
         return False, h_abs * MIN_FACTOR
-    return False, h_abs * max(MIN_FACTOR, SAFETY * err ** expo)
+    return False, h_abs * max(MIN_FACTOR, SAFETY / _root_order(err, order))
 
 
 @njit(cache=True, _nrt=False)
@@ -269,7 +263,7 @@ def initial_step(cbs, var, mode, t, y, f, p, n, n0, N, order, rtol, atol, interv
     if d1 <= 1e-15 and d2 <= 1e-15:
         h1 = max(1e-6, h0 * 1e-3)
     else:
-        h1 = (0.01 / max(d1, d2)) ** (1.0 / (order + 1.0))
+        h1 = _root_order(0.01 / max(d1, d2), order)
     return min(100.0 * h0, h1, interval)
 
 
@@ -373,14 +367,15 @@ def _hermite_prescan(cbs, mode, ne, t, h, t_entry, y, f, y_new, xe, p, N, W, n_s
     for k in range(ne):
         gh[k] = ga[k]
     crossed = False
+    inv = 1.0 / n_samples
     for j in range(1, n_samples + 1):
-        tb = t + h * j / n_samples
         if j == n_samples:
             tb = t + h
             for i in range(N):
                 xs[i] = y_new[i]
         else:
-            th = j / n_samples
+            th = j * inv
+            tb = t + h * th
             t2 = th * th
             t3 = t2 * th
             h00 = 2.0 * t3 - 3.0 * t2 + 1.0
@@ -548,7 +543,7 @@ def _run_start(T, var, x0, mode0, xe0, tau0, t0, record, W, rec_t, rec_mode, rec
 
 @njit(cache=True, _nrt=False)
 def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, method, rtol, atol, h_fixed,
-              max_steps, max_events, n_samples, zeno_dwell, zeno_count, record, W,
+              max_steps, max_events, n_samples, zeno_dwell, zeno_count, specialise, record, W,
               rec_t, rec_mode, rec_x, ev_t, ev_id, ev_xb, ev_xa):
     """The executor's loop, resumable: its state lives in W[R_S].  Returns
     True when it stopped because the record buffers are full.  Compiled
@@ -561,12 +556,17 @@ def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, method, rtol, atol
     cb_reset = cbs[3]
     cb_closed_form = cbs[4]
     cb_closed_form_step = cbs[5]
+    cb_step = cbs[8]
+    cb_scan = cbs[9]
+    ncols = W.shape[1]
     mode_dim = T[1]
     n_events = T[2]
     ev_direction = T[3]
     ev_target = T[4]
     ev_has_when = T[5]
     has_closed_form = T[6]
+    # the model's own compiled DOP853 stages and threshold scan (specialised.py)
+    own_code = T[9]
     nmax = T[7]
     maxev = T[8]
     order = 7 if method == METHOD_DOP853 else 4
@@ -643,8 +643,10 @@ def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, method, rtol, atol
         else:
             rejected = False
             while True:
-                min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
-                if h_abs < min_step:
+                # scipy's 10 ulp(t) limit; ulp(t) <= eps |t| spares the
+                # nextafter call on all but tiny steps
+                if h_abs < 10.0 * 2.220446049250313e-16 * abs(t) + 1e-300 and \
+                        h_abs < 10.0 * abs(np.nextafter(t, np.inf) - t):
                     status = ST_STEP_TOO_SMALL
                     break
                 h = min(h_abs, t_end - t)
@@ -654,7 +656,10 @@ def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, method, rtol, atol
                     h = min(h, call_closed_form_step(cb_closed_form_step, mode, xe, p))
                 n_steps += 1
                 if method == METHOD_DOP853:
-                    err = _step_dop853(cbs, var, mode, t, y, f, h, p, n, n0, N, atol, rtol, W)
+                    if specialise and not var and own_code[mode] != 0:
+                        err = call_step(cb_step, mode, t, h, W, ncols, p, atol, rtol)
+                    else:
+                        err = _step_dop853(cbs, var, mode, t, y, f, h, p, n, n0, N, atol, rtol, W)
                 elif method == METHOD_DOPRI5:
                     err = _step_dopri5(cbs, var, mode, t, y, f, h, p, n, n0, N, atol, rtol, W)
                 else:
@@ -688,8 +693,12 @@ def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, method, rtol, atol
             # Hermite interpolant of (y, f, y_new, f_new): only a step with
             # a sign change there pays for DOP853's dense output (3 more
             # stages) and is scanned again on it
-            if _hermite_prescan(cbs, mode, ne, t, h, t_entry, xold, f, y_new, xe, p, N, W,
-                                n_samples, ev_direction):
+            if specialise and own_code[mode] != 0:
+                crossed = call_scan(cb_scan, mode, t, h, t_entry, W, ncols, p, n_samples) != 0
+            else:
+                crossed = _hermite_prescan(cbs, mode, ne, t, h, t_entry, xold, f, y_new, xe, p, N, W,
+                                           n_samples, ev_direction)
+            if crossed:
                 _dense_prepare_dop853(cbs, var, mode, t, y, f, h, p, n, n0, N, W)
             else:
                 scan = False
@@ -883,7 +892,8 @@ def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, method, rtol, atol
 @njit(cache=True)
 def run(T, var, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross,
         method, rtol, atol, h_fixed, max_steps, max_events, n_samples,
-        zeno_dwell, zeno_count, record, W, rec_t, rec_mode, rec_x, ev_t, ev_id, ev_xb, ev_xa):
+        zeno_dwell, zeno_count, specialise, record, W, rec_t, rec_mode, rec_x, ev_t, ev_id,
+        ev_xb, ev_xa):
     """Run the hybrid system from (t0, x0) in mode0.
 
     Stops at t_end, at the n_cross-th occurrence of event ``sec_event`` of
@@ -896,8 +906,8 @@ def run(T, var, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross
     """
     _run_start(T, var, x0, mode0, xe0, tau0, t0, record, W, rec_t, rec_mode, rec_x)
     while _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, method, rtol, atol, h_fixed,
-                    max_steps, max_events, n_samples, zeno_dwell, zeno_count, record, W,
-                    rec_t, rec_mode, rec_x, ev_t, ev_id, ev_xb, ev_xa):
+                    max_steps, max_events, n_samples, zeno_dwell, zeno_count, specialise, record,
+                    W, rec_t, rec_mode, rec_x, ev_t, ev_id, ev_xb, ev_xa):
         n_rec = int(W[R_S, 14])
         n_ev = int(W[R_S, 15])
         rec_t = _grow_vec_f(rec_t, n_rec)
@@ -918,7 +928,7 @@ def run(T, var, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross
 # per step.  Scalar options travel in two small arrays because the dispatcher
 # types every argument on every call from Python.
 #   fopts = [rtol, atol, h_fixed, zeno_dwell, t_max]
-#   iopts = [method, max_steps, max_events, event_samples, zeno_count]
+#   iopts = [method, max_steps, max_events, event_samples, zeno_count, specialise]
 
 @njit(cache=True)
 def simulate(T, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross,
@@ -926,7 +936,7 @@ def simulate(T, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross
     nmax = T[7]
     return run(T, False, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross,
                iopts[0], fopts[0], fopts[1], fopts[2], iopts[1], iopts[2], iopts[3],
-               fopts[3], iopts[4], True, W, np.empty(64), np.empty(64, dtype=np.int64),
+               fopts[3], iopts[4], iopts[5] != 0, True, W, np.empty(64), np.empty(64, dtype=np.int64),
                np.empty((64, nmax)), np.empty(16), np.empty(16, dtype=np.int64),
                np.empty((16, nmax)), np.empty((16, nmax)))
 
@@ -944,7 +954,7 @@ def simulate_variational(T, x0, mode0, p, t_end, sec_mode, sec_event, n_cross, f
     recs = _no_records(T[7])
     return run(T, True, x0, mode0, x0, 0.0, 0.0, p, t_end, sec_mode, sec_event, n_cross,
                iopts[0], fopts[0], fopts[1], fopts[2], iopts[1], iopts[2], iopts[3],
-               fopts[3], iopts[4], False, W, recs[0], recs[1], recs[2], recs[3], recs[4],
+               fopts[3], iopts[4], iopts[5] != 0, False, W, recs[0], recs[1], recs[2], recs[3], recs[4],
                recs[5], recs[6])
 
 
@@ -956,7 +966,7 @@ def _return_once(T, z, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, z_ou
     mode0 = call_lift(T[0][6], sec, z, p, s, x0)
     _run_start(T, False, x0, mode0, x0, 0.0, 0.0, False, W, recs[0], recs[1], recs[2])
     _run_core(T, False, p, fopts[4], sec_mode, sec_event, 1, iopts[0], fopts[0], fopts[1],
-              fopts[2], iopts[1], iopts[2], iopts[3], fopts[3], iopts[4], False, W,
+              fopts[2], iopts[1], iopts[2], iopts[3], fopts[3], iopts[4], iopts[5] != 0, False, W,
               recs[0], recs[1], recs[2], recs[3], recs[4], recs[5], recs[6])
     status = int(W[R_S, 16])
     if status == ST_SECTION:

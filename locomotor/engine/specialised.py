@@ -1,0 +1,151 @@
+"""Source of each model's own DOP853 step and threshold pre-scan, generated
+into the model's module (:mod:`locomotor.engine.codegen`).
+
+The engine's steppers (unrolled.py) reach the flow through a C callback, so
+LLVM must assume that every flow call may write anywhere: each stage reloads
+all earlier stages from memory.  Here the mode's flow and thresholds are
+compiled into the stages themselves with the state dimension fixed, and
+every stage value is a local variable that LLVM keeps in a register: a SLIP
+stance step went from ~350 ns to ~230 ns, and the SLIP stride from 10-14 us
+to 6.5 us, the time of the C baseline.  (Loops over the state with the
+stages in stack arrays compile faster but ran the stride in 9.6 us.)
+
+The price is compile time, ~3-4 s per mode the first time a model is used
+(numba's front end is slow on long straight-line code), so only modes up to
+MAX_SPECIALISED_DIM states get their own stages, and ``LOCOMOTOR_SPECIALISE=0``
+in the environment generates none (the test suite does that, except for the
+tests that compare both paths).  The arithmetic is the engine's, term for term (same
+coefficients, same order, no contraction), so both paths give the same bits;
+``SolverOptions(specialise=False)`` takes the generic path.
+
+Generated per mode (``i`` its index):
+
+``_step_mode{i}(t, h, W, p, atol, rtol)``
+    one DOP853 step from W[R_Y], W[R_F]: y_new, f_new and the 13 stage rows
+    into W, returns the error norm (engine: ``_step_dop853``);
+``_scan_mode{i}(t, h, t_entry, W, p, n_samples)``
+    the thresholds at the sample points of the step on the cubic Hermite
+    interpolant; True if one changes sign in its direction; the values at
+    the step end go to W[R_GB] (engine: ``_hermite_prescan``).
+"""
+from __future__ import annotations
+
+import os
+
+from . import layout as L
+from . import tableaus as tb
+
+# Larger modes take the engine's generic stepper: the generated code grows
+# with the dimension and so does numba's compile time (~0.8 s per state).
+MAX_SPECIALISED_DIM = 6
+
+
+def enabled() -> bool:
+    """False when ``LOCOMOTOR_SPECIALISE=0``: models then get no own stages."""
+    return os.environ.get("LOCOMOTOR_SPECIALISE", "1").strip().lower() not in ("0", "false", "no", "off")
+
+
+def _combo(coefs, rows, i) -> str:
+    terms = [f"{float(c)!r} * _k{j}_{i}" for j, c in zip(rows, coefs) if c != 0.0]
+    return " + ".join(terms) if terms else "0.0"
+
+
+# Every local name of the generated code starts with "_": model functions,
+# which the generated module calls by their own names, may not (codegen).
+def step_source(index: int, flow: str, n: int) -> str:
+    A, C, B = tb.DOP853_A, tb.DOP853_C, tb.DOP853_B
+    out = [
+        "@njit(cache=True, _nrt=False)\n"
+        f"def _step_mode{index}(_t, _h, _W, _p, _atol, _rtol):\n"
+        f"    _y = _W[{L.R_Y}]\n    _f = _W[{L.R_F}]\n    _ys = _W[{L.R_TMP2}]\n"
+        f"    _y_new = _W[{L.R_YNEW}]\n    _f_new = _W[{L.R_FNEW}]\n",
+    ]
+    out += [f"    _y{i} = _y[{i}]\n" for i in range(n)]
+    out += [f"    _k0_{i} = _f[{i}]\n    _W[{L.R_K}, {i}] = _k0_{i}\n" for i in range(n)]
+    for s in range(1, 12):
+        out += [f"    _ys[{i}] = _y{i} + _h * ({_combo(A[s, :s], range(s), i)})\n" for i in range(n)]
+        out.append(f"    _k{s} = _W[{L.R_K + s}]\n    {flow}(_t + {float(C[s])!r} * _h, _ys, _p, _k{s})\n")
+        out += [f"    _k{s}_{i} = _k{s}[{i}]\n" for i in range(n)]
+    out += [f"    _yn{i} = _y{i} + _h * ({_combo(B, range(12), i)})\n    _y_new[{i}] = _yn{i}\n"
+            for i in range(n)]
+    out.append(f"    {flow}(_t + _h, _y_new, _p, _f_new)\n")
+    out += [f"    _k12_{i} = _f_new[{i}]\n    _W[{L.R_K + 12}, {i}] = _k12_{i}\n" for i in range(n)]
+    out.append("    _e5 = 0.0\n    _e3 = 0.0\n")
+    for i in range(n):
+        out.append(
+            f"    _sc = _atol + max(abs(_y{i}), abs(_yn{i})) * _rtol\n"
+            f"    _a5 = ({_combo(tb.DOP853_E5, range(13), i)}) / _sc\n"
+            f"    _a3 = ({_combo(tb.DOP853_E3, range(13), i)}) / _sc\n"
+            "    _e5 += _a5 * _a5\n    _e3 += _a3 * _a3\n"
+        )
+    out.append(
+        "    if _e5 == 0.0 and _e3 == 0.0:\n        return 0.0\n"
+        f"    return abs(_h) * _e5 / math.sqrt((_e5 + 0.01 * _e3) * {n})\n\n\n"
+    )
+    return "".join(out)
+
+
+def _crossing(direction: int, before: str, after: str) -> str:
+    # the engine's half-open rule (_crosses): a threshold exactly zero at the
+    # start of a sub-interval does not fire
+    rising = f"({before} < 0.0 and {after} >= 0.0)"
+    falling = f"({before} > 0.0 and {after} <= 0.0)"
+    if direction > 0:
+        return rising
+    if direction < 0:
+        return falling
+    return f"{rising} or {falling}"
+
+
+def scan_source(index: int, n: int, thresholds: list[tuple[str, int]]) -> str:
+    out = [
+        "@njit(cache=True, _nrt=False)\n"
+        f"def _scan_mode{index}(_t, _h, _t_entry, _W, _p, _n_samples):\n"
+        f"    _y = _W[{L.R_XOLD}]\n    _f = _W[{L.R_F}]\n    _y_new = _W[{L.R_YNEW}]\n"
+        f"    _f_new = _W[{L.R_FNEW}]\n    _xe = _W[{L.R_XE}]\n    _xs = _W[{L.R_XS}]\n"
+        f"    _ga = _W[{L.R_GA}]\n    _gb = _W[{L.R_GB}]\n",
+    ]
+    out += [f"    _y{i} = _y[{i}]\n    _f{i} = _f[{i}]\n    _yn{i} = _y_new[{i}]\n    _fn{i} = _f_new[{i}]\n"
+            for i in range(n)]
+    out += [f"    _g{k} = _ga[{k}]\n" for k in range(len(thresholds))]
+    out.append(
+        "    _crossed = False\n    _inv = 1.0 / _n_samples\n"
+        "    for _j in range(1, _n_samples):\n"
+        "        _th = _j * _inv\n        _t2 = _th * _th\n        _t3 = _t2 * _th\n"
+        "        _h00 = 2.0 * _t3 - 3.0 * _t2 + 1.0\n        _h10 = (_t3 - 2.0 * _t2 + _th) * _h\n"
+        "        _h01 = -2.0 * _t3 + 3.0 * _t2\n        _h11 = (_t3 - _t2) * _h\n"
+        "        _tau = _t + _h * _th - _t_entry\n"
+    )
+    out += [f"        _xs[{i}] = _h00 * _y{i} + _h10 * _f{i} + _h01 * _yn{i} + _h11 * _fn{i}\n"
+            for i in range(n)]
+    for k, (name, direction) in enumerate(thresholds):
+        out.append(f"        _v = float({name}(_xs, _xe, _tau, _p))\n"
+                   f"        if {_crossing(direction, f'_g{k}', '_v')}:\n            _crossed = True\n"
+                   f"        _g{k} = _v\n")
+    out.append("    _tau = _t + _h - _t_entry\n")
+    for k, (name, direction) in enumerate(thresholds):
+        out.append(f"    _v = float({name}(_y_new, _xe, _tau, _p))\n"
+                   f"    if {_crossing(direction, f'_g{k}', '_v')}:\n        _crossed = True\n"
+                   f"    _gb[{k}] = _v\n")
+    out.append("    return _crossed\n\n\n")
+    return "".join(out)
+
+
+def dispatch_source(specialised: list[int]) -> str:
+    """The two callbacks over the specialised modes (the others: -1.0 / -1;
+    the engine only calls them for modes flagged in SPECIALISED)."""
+    step = [f"    {'if' if j == 0 else 'elif'} mode == {i}:\n"
+            f"        return _step_mode{i}(t, h, W, p, atol, rtol)\n"
+            for j, i in enumerate(specialised)]
+    scan = [f"    {'if' if j == 0 else 'elif'} mode == {i}:\n"
+            f"        return 1 if _scan_mode{i}(t, h, t_entry, W, p, n_samples) else 0\n"
+            for j, i in enumerate(specialised)]
+    views = f"    W = carray(Wp, ({L.W_ROWS}, ncols))\n    p = carray(pp, NP)\n"
+    return (
+        "@cfunc(SIG['step'], cache=True)\n"
+        "def model_step(mode, t, h, Wp, ncols, pp, atol, rtol):\n" + views + "".join(step)
+        + "    return -1.0\n\n\n"
+        "@cfunc(SIG['scan'], cache=True)\n"
+        "def model_scan(mode, t, h, t_entry, Wp, ncols, pp, n_samples):\n" + views + "".join(scan)
+        + "    return -1\n\n\n"
+    )

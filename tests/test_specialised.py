@@ -1,0 +1,87 @@
+"""The models' own compiled DOP853 stages and threshold scans
+(locomotor/engine/specialised.py) against the engine's generic path: the
+same arithmetic, so the same bits, on models with integrated flight, a
+tau- and entry-state-dependent threshold with a condition, a direction-0
+event, and a mode too large to specialise."""
+import math
+
+import numpy as np
+import pytest
+
+import locomotor as lm
+from locomotor.engine import engine_for
+from locomotor.engine.specialised import MAX_SPECIALISED_DIM
+from locomotor.models import get_model
+from locomotor.models.slip import slip
+
+
+@pytest.fixture
+def specialised(monkeypatch):
+    monkeypatch.setenv("LOCOMOTOR_SPECIALISE", "1")
+
+
+def _same_run(model, **kw):
+    fast = lm.simulate(model, **kw)
+    generic = lm.simulate(model, specialise=False, **kw)
+    assert fast.outcome.status == generic.outcome.status
+    assert fast.n_steps == generic.n_steps
+    np.testing.assert_array_equal(fast.t, generic.t)
+    np.testing.assert_array_equal(fast.x, generic.x)
+    assert [(e.name, e.t) for e in fast.events] == [(e.name, e.t) for e in generic.events]
+    return fast
+
+
+def test_slip_stride_is_bit_identical(specialised):
+    model = slip("integrated")
+    assert engine_for(model).tables[9].tolist() == [1, 1]
+    traj = _same_run(model, section="apex-state", crossings=5)
+    assert traj.crossings == 5 and traj.n_steps > 50
+
+
+def test_slip_return_map_is_bit_identical(specialised):
+    model = slip("integrated")
+    fast = lm.ReturnMap(model, "apex-state")
+    generic = lm.ReturnMap(model, "apex-state", opts=lm.SolverOptions(specialise=False))
+    z = np.array([1.0, 5.0])
+    np.testing.assert_array_equal(fast.iterate(z, 20).z, generic.iterate(z, 20).z)
+    # the variational run uses the model's threshold scan (its stepper
+    # integrates Phi too and stays generic)
+    np.testing.assert_array_equal(lm.jacobian_variational(fast, z), lm.jacobian_variational(generic, z))
+
+
+def test_leg_retraction_policy_is_bit_identical(specialised):
+    # touchdown threshold of the time since liftoff and the liftoff state,
+    # with the foot-ahead condition
+    model = get_model("slip-retraction")
+    _same_run(model, section="liftoff", crossings=3)
+
+
+def test_walker_and_direction_zero_event(specialised, oscillator):
+    walker = get_model("simplest-walker")
+    _same_run(walker, params={"gamma": 0.009}, section="heelstrike", crossings=5)
+    assert engine_for(oscillator).tables[9].tolist() == [1]
+    traj = _same_run(oscillator, t_end=10.0)
+    times = np.array([e.t for e in traj.events_named("zero")])
+    assert len(times) == 3
+    assert np.all(np.abs(times - (math.pi / 2 + math.pi * np.arange(len(times)))) < 1e-9)
+
+
+def test_large_mode_takes_the_generic_stepper(specialised):
+    n = 7
+    assert n > MAX_SPECIALISED_DIM
+
+    def chain(t, x, p, dx):
+        for i in range(7):
+            dx[i] = -(i + 1.0) * x[i]
+
+    def first(x, xe, tau, p):
+        return x[0] - 0.5
+
+    model = lm.Model("decay-chain", (), (lm.Mode("m", tuple(f"q{i}" for i in range(n)), chain,
+                     events=(lm.Event("half", first, -1, terminal="halved"),)),),
+                     initial_mode="m", x0={f"q{i}": 1.0 for i in range(n)})
+    assert engine_for(model).tables[9].tolist() == [0]
+    traj = lm.simulate(model, t_end=5.0)
+    assert traj.outcome.status == "fell"
+    assert abs(traj.t_final - math.log(2.0)) < 1e-10
+    np.testing.assert_allclose(traj.x_final, np.exp(-np.arange(1, n + 1) * math.log(2.0)), rtol=0, atol=1e-9)
