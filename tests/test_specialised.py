@@ -1,8 +1,8 @@
 """The models' own compiled DOP853 stages and threshold scans
 (locomotor/engine/specialised.py) against the engine's generic path: the
-same arithmetic, so the same bits, on models with integrated flight, a
-tau- and entry-state-dependent threshold with a condition, a direction-0
-event, and a mode too large to specialise."""
+same arithmetic, so the same bits, on models with integrated and closed-form
+flight, a tau- and entry-state-dependent threshold with a condition, a
+direction-0 event, and a mode too large to specialise."""
 import math
 
 import numpy as np
@@ -36,6 +36,14 @@ def test_slip_stride_is_bit_identical(specialised):
     assert engine_for(model).tables[9].tolist() == [1, 1]
     traj = _same_run(model, section="apex-state", crossings=5)
     assert traj.crossings == 5 and traj.n_steps > 50
+
+
+def test_closed_form_flight_is_bit_identical(specialised):
+    # the flight's closed form is scanned by the model's own code first
+    model = slip()
+    assert engine_for(model).tables[9].tolist() == [1, 1]
+    traj = _same_run(model, section="apex", crossings=5)
+    assert traj.crossings == 5
 
 
 def test_slip_return_map_is_bit_identical(specialised):

@@ -91,6 +91,11 @@ def call_scan(typingctx, addr, mode, t, h, t_entry, W, ncols, p, n_samples):
     return _sig("i", addr, mode, t, h, t_entry, W, ncols, p, n_samples), _caller("i", "ifffaiai")
 
 
+@intrinsic
+def call_cfscan(typingctx, addr, mode, t, t_new, t_entry, W, ncols, p, n_samples):
+    return _sig("i", addr, mode, t, t_new, t_entry, W, ncols, p, n_samples), _caller("i", "ifffaiai")
+
+
 # C signatures of the callbacks, for numba.cfunc in the generated modules
 _P = types.CPointer(types.float64)
 CALLBACK_SIGNATURES = {
@@ -108,5 +113,7 @@ CALLBACK_SIGNATURES = {
                           types.float64, types.float64),
     "scan": types.int64(types.int64, types.float64, types.float64, types.float64, _P, types.int64,
                         _P, types.int64),
+    "cfscan": types.int64(types.int64, types.float64, types.float64, types.float64, _P, types.int64,
+                          _P, types.int64),
 }
 CALLBACK_ORDER = tuple(CALLBACK_SIGNATURES)

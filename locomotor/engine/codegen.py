@@ -28,7 +28,9 @@ from typing import Callable
 import numba
 
 from ..model import Model, ModelError
-from .specialised import MAX_SPECIALISED_DIM, dispatch_source, scan_source, step_source
+from .specialised import (
+    MAX_SPECIALISED_DIM, closed_form_scan_source, dispatch_source, scan_source, step_source,
+)
 from .specialised import enabled as specialisation_enabled
 
 _ENGINE_DIR = Path(__file__).resolve().parent
@@ -228,17 +230,22 @@ def generate_source(model: Model, specialise: bool = True) -> str:
     parts.append(cfunc_def("lift", "sec, zp, pp, sp, xp", sec_view, block(lift_calls), "    return -1\n"))
     parts.append(cfunc_def("reduce", "sec, xp, pp, sp, zp", sec_view, block(reduce_calls), "    return\n"))
     specialised = [i for i, m in enumerate(modes) if specialise and m.dim <= MAX_SPECIALISED_DIM]
+    closed = [i for i in specialised if modes[i].closed_form is not None]
     for i in specialised:
         m = modes[i]
+        thresholds = [(col.name_of(ev.threshold), ev.direction) for ev in m.events]
         parts.append(step_source(i, col.name_of(m.flow), m.dim))
-        parts.append(scan_source(i, m.dim, [(col.name_of(ev.threshold), ev.direction) for ev in m.events]))
-    parts.append(dispatch_source(specialised))
+        parts.append(scan_source(i, m.dim, thresholds))
+        if i in closed:
+            parts.append(closed_form_scan_source(i, col.name_of(m.closed_form), thresholds))
+    parts.append(dispatch_source(specialised, closed))
     parts.append(
         f"SPECIALISED = np.array({[int(i in specialised) for i in range(n_modes)]!r}, dtype=np.int64)\n"
         "CALLBACKS = np.array([model_flow.address, model_threshold.address, model_when.address,\n"
         "                      model_reset.address, model_closed_form.address,\n"
         "                      model_closed_form_step.address, model_lift.address,\n"
-        "                      model_reduce.address, model_step.address, model_scan.address],\n"
+        "                      model_reduce.address, model_step.address, model_scan.address,\n"
+        "                      model_cfscan.address],\n"
         "                     dtype=np.int64)\n"
         "TABLES = (CALLBACKS, MODE_DIM, N_EVENTS, EV_DIRECTION, EV_TARGET, EV_HAS_WHEN,\n"
         "          HAS_CLOSED_FORM, NMAX, MAXEV, SPECIALISED)\n"

@@ -10,14 +10,14 @@ old code after an edit of a callee.  A model reaches
 it as the tuple ``T`` (:func:`locomotor.engine.codegen.model_tables`):
 
 ====  ==========================================================
-T[0]  int64[10]: addresses of the model's C callbacks (flow, threshold,
+T[0]  int64[11]: addresses of the model's C callbacks (flow, threshold,
       when, reset, closed form, closed-form step, lift, reduce, and the
-      model's own DOP853 step and threshold scan)
+      model's own DOP853 step, threshold scan and closed-form scan)
 T[1]  mode dimensions          T[2]  number of events per mode
 T[3]  event directions         T[4]  event targets (mode, -1 observer,
 T[5]  event has a condition          -2 terminal)
 T[6]  mode has a closed form   T[7]  largest dimension  T[8]  most events
-T[9]  mode has its own compiled step and scan (T[0][8], T[0][9])
+T[9]  mode has its own compiled step and scans (T[0][8..10])
 ====  ==========================================================
 
 shared/DESIGN.md measured the ways of binding model functions to a numba
@@ -38,7 +38,7 @@ from numba import njit
 
 from locomotor.engine.callbacks import (
     call_closed_form, call_closed_form_step, call_flow, call_lift, call_reduce,
-    call_reset, call_scan, call_step, call_threshold, call_when,
+    call_cfscan, call_reset, call_scan, call_step, call_threshold, call_when,
 )
 from locomotor.engine.layout import (
     R_AUX, R_AUX2, R_CK, R_CT, R_D, R_E, R_F, R_FNEW, R_GA, R_GB, R_K, R_M, R_S, R_TMP,
@@ -558,6 +558,7 @@ def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, method, rtol, atol
     cb_closed_form_step = cbs[5]
     cb_step = cbs[8]
     cb_scan = cbs[9]
+    cb_cfscan = cbs[10]
     ncols = W.shape[1]
     mode_dim = T[1]
     n_events = T[2]
@@ -606,6 +607,8 @@ def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, method, rtol, atol
     term_event = int(S[17])
     section_stop = bool(S[18])
     need_room = False
+    # the closed form's sampling step depends on the entry state only
+    cf_dt = call_closed_form_step(cb_closed_form_step, mode, xe, p) if cf else 0.0
     while status == 0:
         # the caller grows the record buffers (allocation needs NRT)
         if record and (n_rec + 4 > rec_t.shape[0] or n_ev + n_samples * maxev + 2 > ev_t.shape[0]):
@@ -614,6 +617,8 @@ def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, method, rtol, atol
         if entered:
             entered = False
             cf = has_closed_form[mode] != 0 and not var
+            if cf:
+                cf_dt = call_closed_form_step(cb_closed_form_step, mode, xe, p)
             ne = n_events[mode]
             for k in range(ne):
                 ga[k] = call_threshold(cb_threshold, mode, k, y, xe, t - t_entry, p)
@@ -632,8 +637,7 @@ def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, method, rtol, atol
             break
         # ---- advance one step: [t, t_new]
         if cf:
-            dt = call_closed_form_step(cb_closed_form_step, mode, xe, p)
-            t_new = min(t + dt, t_end)
+            t_new = min(t + cf_dt, t_end)
             h = t_new - t
             call_closed_form(cb_closed_form, mode, t_new - t_entry, xe, p, y_new)
             n_steps += 1
@@ -701,6 +705,13 @@ def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, method, rtol, atol
             if crossed:
                 _dense_prepare_dop853(cbs, var, mode, t, y, f, h, p, n, n0, N, W)
             else:
+                scan = False
+                for k in range(ne):
+                    ga[k] = gb[k]
+        elif scan and cf and specialise and own_code[mode] != 0:
+            # the model's own scan takes the engine's sample times and
+            # states: only a step with a crossing is scanned again here
+            if call_cfscan(cb_cfscan, mode, t, t_new, t_entry, W, ncols, p, n_samples) == 0:
                 scan = False
                 for k in range(ne):
                     ga[k] = gb[k]

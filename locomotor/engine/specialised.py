@@ -26,7 +26,10 @@ Generated per mode (``i`` its index):
 ``_scan_mode{i}(t, h, t_entry, W, p, n_samples)``
     the thresholds at the sample points of the step on the cubic Hermite
     interpolant; True if one changes sign in its direction; the values at
-    the step end go to W[R_GB] (engine: ``_hermite_prescan``).
+    the step end go to W[R_GB] (engine: ``_hermite_prescan``);
+``_cfscan_mode{i}(t, t_new, t_entry, W, p, n_samples)``
+    for a mode with a closed-form flow, the same on the closed form, at the
+    times and states of the engine's own scan.
 """
 from __future__ import annotations
 
@@ -131,7 +134,38 @@ def scan_source(index: int, n: int, thresholds: list[tuple[str, int]]) -> str:
     return "".join(out)
 
 
-def dispatch_source(specialised: list[int]) -> str:
+def closed_form_scan_source(index: int, closed_form: str, thresholds: list[tuple[str, int]]) -> str:
+    """For a mode with a closed-form flow: the thresholds at the step's
+    sample points on the closed form, as the engine's scan takes them (same
+    times, same states, so the same decision); True if one changes sign.
+    Only a step with a crossing is then scanned by the engine."""
+    out = [
+        "@njit(cache=True, _nrt=False)\n"
+        f"def _cfscan_mode{index}(_t, _t_new, _t_entry, _W, _p, _n_samples):\n"
+        f"    _y_new = _W[{L.R_YNEW}]\n    _xe = _W[{L.R_XE}]\n    _xs = _W[{L.R_XS}]\n"
+        f"    _ga = _W[{L.R_GA}]\n    _gb = _W[{L.R_GB}]\n    _h = _t_new - _t\n",
+    ]
+    out += [f"    _g{k} = _ga[{k}]\n" for k in range(len(thresholds))]
+    out.append(
+        "    _crossed = False\n"
+        "    for _j in range(1, _n_samples):\n"
+        "        _tau = _t + _h * _j / _n_samples - _t_entry\n"
+        f"        {closed_form}(_tau, _xe, _p, _xs)\n"
+    )
+    for k, (name, direction) in enumerate(thresholds):
+        out.append(f"        _v = float({name}(_xs, _xe, _tau, _p))\n"
+                   f"        if {_crossing(direction, f'_g{k}', '_v')}:\n            _crossed = True\n"
+                   f"        _g{k} = _v\n")
+    out.append("    _tau = _t_new - _t_entry\n")
+    for k, (name, direction) in enumerate(thresholds):
+        out.append(f"    _v = float({name}(_y_new, _xe, _tau, _p))\n"
+                   f"    if {_crossing(direction, f'_g{k}', '_v')}:\n        _crossed = True\n"
+                   f"    _gb[{k}] = _v\n")
+    out.append("    return _crossed\n\n\n")
+    return "".join(out)
+
+
+def dispatch_source(specialised: list[int], closed_form: list[int]) -> str:
     """The two callbacks over the specialised modes (the others: -1.0 / -1;
     the engine only calls them for modes flagged in SPECIALISED)."""
     step = [f"    {'if' if j == 0 else 'elif'} mode == {i}:\n"
@@ -140,6 +174,9 @@ def dispatch_source(specialised: list[int]) -> str:
     scan = [f"    {'if' if j == 0 else 'elif'} mode == {i}:\n"
             f"        return 1 if _scan_mode{i}(t, h, t_entry, W, p, n_samples) else 0\n"
             for j, i in enumerate(specialised)]
+    cfscan = [f"    {'if' if j == 0 else 'elif'} mode == {i}:\n"
+              f"        return 1 if _cfscan_mode{i}(t, t_new, t_entry, W, p, n_samples) else 0\n"
+              for j, i in enumerate(closed_form)]
     views = f"    W = carray(Wp, ({L.W_ROWS}, ncols))\n    p = carray(pp, NP)\n"
     return (
         "@cfunc(SIG['step'], cache=True)\n"
@@ -147,5 +184,8 @@ def dispatch_source(specialised: list[int]) -> str:
         + "    return -1.0\n\n\n"
         "@cfunc(SIG['scan'], cache=True)\n"
         "def model_scan(mode, t, h, t_entry, Wp, ncols, pp, n_samples):\n" + views + "".join(scan)
+        + "    return -1\n\n\n"
+        "@cfunc(SIG['cfscan'], cache=True)\n"
+        "def model_cfscan(mode, t, t_new, t_entry, Wp, ncols, pp, n_samples):\n" + views + "".join(cfscan)
         + "    return -1\n\n\n"
     )
