@@ -34,7 +34,11 @@ from .specialised import (
 from .specialised import enabled as specialisation_enabled
 
 _ENGINE_DIR = Path(__file__).resolve().parent
-_ENGINE_SOURCES = "".join((_ENGINE_DIR / f).read_text() for f in ("kernel.py", "callbacks.py", "layout.py", "tableaus.py", "unrolled.py", "specialised.py"))
+# what the engine's compiled code depends on (specialised.py is not: what it
+# writes is part of each model's own generated source, which is hashed too)
+_ENGINE_SOURCES = "".join(
+    (_ENGINE_DIR / f).read_text() for f in ("kernel.py", "callbacks.py", "layout.py", "tableaus.py", "unrolled.py")
+)
 
 _loaded: dict[str, ModuleType] = {}
 

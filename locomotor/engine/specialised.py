@@ -6,11 +6,13 @@ LLVM must assume that every flow call may write anywhere: each stage reloads
 all earlier stages from memory.  Here the mode's flow and thresholds are
 compiled into the stages themselves with the state dimension fixed, and
 every stage value is a local variable that LLVM keeps in a register: a SLIP
-stance step went from ~350 ns to ~230 ns, and the SLIP stride from 10-14 us
-to 6.5 us, the time of the C baseline.  (Loops over the state with the
-stages in stack arrays compile faster but ran the stride in 9.6 us.)
+stance step went from ~350 ns to ~230 ns, and the SLIP stride with
+integrated flight ran 1.4-1.6x faster than on the generic path in
+back-to-back runs (10.2 -> 6.3 us, 13.9 -> 9.8 us as the VM's speed
+drifted).  Loops over the state with the stages in stack arrays compile
+faster but gained almost nothing (9.6 us against 9.8 us).
 
-The price is compile time, ~3-4 s per mode the first time a model is used
+The price is compile time, 2-4 s per mode the first time a model is used
 (numba's front end is slow on long straight-line code), so only modes up to
 MAX_SPECIALISED_DIM states get their own stages, and ``LOCOMOTOR_SPECIALISE=0``
 in the environment generates none (the test suite does that, except for the
