@@ -102,19 +102,39 @@ def _crossing(direction: int, before: str, after: str) -> str:
     return f"{rising} or {falling}"
 
 
+def _check_thresholds(thresholds: list[tuple[str, int]], inside: bool) -> str:
+    """Evaluate every threshold at _xs (a sample inside the step) or at
+    _y_new (the step end, where the values are kept in W[R_GB]) and note a
+    crossing since the previous sample."""
+    pad, state = ("        ", "_xs") if inside else ("    ", "_y_new")
+    out = []
+    for k, (name, direction) in enumerate(thresholds):
+        keep = f"_g{k} = _v" if inside else f"_gb[{k}] = _v"
+        out.append(f"{pad}_v = float({name}({state}, _xe, _tau, _p))\n"
+                   f"{pad}if {_crossing(direction, f'_g{k}', '_v')}:\n{pad}    _crossed = True\n"
+                   f"{pad}{keep}\n")
+    return "".join(out)
+
+
+def _scan_head(name: str, args: str, thresholds: list[tuple[str, int]]) -> str:
+    return (
+        "@njit(cache=True, _nrt=False)\n"
+        f"def {name}({args}):\n"
+        f"    _y_new = _W[{L.R_YNEW}]\n    _xe = _W[{L.R_XE}]\n    _xs = _W[{L.R_XS}]\n"
+        f"    _ga = _W[{L.R_GA}]\n    _gb = _W[{L.R_GB}]\n    _crossed = False\n"
+        + "".join(f"    _g{k} = _ga[{k}]\n" for k in range(len(thresholds)))
+    )
+
+
 def scan_source(index: int, n: int, thresholds: list[tuple[str, int]]) -> str:
     out = [
-        "@njit(cache=True, _nrt=False)\n"
-        f"def _scan_mode{index}(_t, _h, _t_entry, _W, _p, _n_samples):\n"
-        f"    _y = _W[{L.R_XOLD}]\n    _f = _W[{L.R_F}]\n    _y_new = _W[{L.R_YNEW}]\n"
-        f"    _f_new = _W[{L.R_FNEW}]\n    _xe = _W[{L.R_XE}]\n    _xs = _W[{L.R_XS}]\n"
-        f"    _ga = _W[{L.R_GA}]\n    _gb = _W[{L.R_GB}]\n",
+        _scan_head(f"_scan_mode{index}", "_t, _h, _t_entry, _W, _p, _n_samples", thresholds),
+        f"    _y = _W[{L.R_XOLD}]\n    _f = _W[{L.R_F}]\n    _f_new = _W[{L.R_FNEW}]\n",
     ]
     out += [f"    _y{i} = _y[{i}]\n    _f{i} = _f[{i}]\n    _yn{i} = _y_new[{i}]\n    _fn{i} = _f_new[{i}]\n"
             for i in range(n)]
-    out += [f"    _g{k} = _ga[{k}]\n" for k in range(len(thresholds))]
     out.append(
-        "    _crossed = False\n    _inv = 1.0 / _n_samples\n"
+        "    _inv = 1.0 / _n_samples\n"
         "    for _j in range(1, _n_samples):\n"
         "        _th = _j * _inv\n        _t2 = _th * _th\n        _t3 = _t2 * _th\n"
         "        _h00 = 2.0 * _t3 - 3.0 * _t2 + 1.0\n        _h10 = (_t3 - 2.0 * _t2 + _th) * _h\n"
@@ -123,15 +143,9 @@ def scan_source(index: int, n: int, thresholds: list[tuple[str, int]]) -> str:
     )
     out += [f"        _xs[{i}] = _h00 * _y{i} + _h10 * _f{i} + _h01 * _yn{i} + _h11 * _fn{i}\n"
             for i in range(n)]
-    for k, (name, direction) in enumerate(thresholds):
-        out.append(f"        _v = float({name}(_xs, _xe, _tau, _p))\n"
-                   f"        if {_crossing(direction, f'_g{k}', '_v')}:\n            _crossed = True\n"
-                   f"        _g{k} = _v\n")
+    out.append(_check_thresholds(thresholds, True))
     out.append("    _tau = _t + _h - _t_entry\n")
-    for k, (name, direction) in enumerate(thresholds):
-        out.append(f"    _v = float({name}(_y_new, _xe, _tau, _p))\n"
-                   f"    if {_crossing(direction, f'_g{k}', '_v')}:\n        _crossed = True\n"
-                   f"    _gb[{k}] = _v\n")
+    out.append(_check_thresholds(thresholds, False))
     out.append("    return _crossed\n\n\n")
     return "".join(out)
 
@@ -141,35 +155,22 @@ def closed_form_scan_source(index: int, closed_form: str, thresholds: list[tuple
     sample points on the closed form, as the engine's scan takes them (same
     times, same states, so the same decision); True if one changes sign.
     Only a step with a crossing is then scanned by the engine."""
-    out = [
-        "@njit(cache=True, _nrt=False)\n"
-        f"def _cfscan_mode{index}(_t, _t_new, _t_entry, _W, _p, _n_samples):\n"
-        f"    _y_new = _W[{L.R_YNEW}]\n    _xe = _W[{L.R_XE}]\n    _xs = _W[{L.R_XS}]\n"
-        f"    _ga = _W[{L.R_GA}]\n    _gb = _W[{L.R_GB}]\n    _h = _t_new - _t\n",
-    ]
-    out += [f"    _g{k} = _ga[{k}]\n" for k in range(len(thresholds))]
-    out.append(
-        "    _crossed = False\n"
+    return "".join([
+        _scan_head(f"_cfscan_mode{index}", "_t, _t_new, _t_entry, _W, _p, _n_samples", thresholds),
+        "    _h = _t_new - _t\n"
         "    for _j in range(1, _n_samples):\n"
         "        _tau = _t + _h * _j / _n_samples - _t_entry\n"
-        f"        {closed_form}(_tau, _xe, _p, _xs)\n"
-    )
-    for k, (name, direction) in enumerate(thresholds):
-        out.append(f"        _v = float({name}(_xs, _xe, _tau, _p))\n"
-                   f"        if {_crossing(direction, f'_g{k}', '_v')}:\n            _crossed = True\n"
-                   f"        _g{k} = _v\n")
-    out.append("    _tau = _t_new - _t_entry\n")
-    for k, (name, direction) in enumerate(thresholds):
-        out.append(f"    _v = float({name}(_y_new, _xe, _tau, _p))\n"
-                   f"    if {_crossing(direction, f'_g{k}', '_v')}:\n        _crossed = True\n"
-                   f"    _gb[{k}] = _v\n")
-    out.append("    return _crossed\n\n\n")
-    return "".join(out)
+        f"        {closed_form}(_tau, _xe, _p, _xs)\n",
+        _check_thresholds(thresholds, True),
+        "    _tau = _t_new - _t_entry\n",
+        _check_thresholds(thresholds, False),
+        "    return _crossed\n\n\n",
+    ])
 
 
 def dispatch_source(specialised: list[int], closed_form: list[int]) -> str:
-    """The two callbacks over the specialised modes (the others: -1.0 / -1;
-    the engine only calls them for modes flagged in SPECIALISED)."""
+    """The three callbacks over the specialised modes (the others: -1.0 /
+    -1; the engine only calls them for modes flagged in SPECIALISED)."""
     step = [f"    {'if' if j == 0 else 'elif'} mode == {i}:\n"
             f"        return _step_mode{i}(t, h, W, p, atol, rtol)\n"
             for j, i in enumerate(specialised)]
