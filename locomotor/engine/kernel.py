@@ -692,29 +692,26 @@ def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, method, rtol, atol
         fired = -1
         t_star = t_new
         scan = ne > 0
-        if scan and not cf and method == METHOD_DOP853:
-            # a cheap look first, at the same sample points on the cubic
-            # Hermite interpolant of (y, f, y_new, f_new): only a step with
-            # a sign change there pays for DOP853's dense output (3 more
-            # stages) and is scanned again on it
-            if specialise and own_code[mode] != 0:
+        own = specialise and own_code[mode] != 0
+        if scan and ((cf and own) or (not cf and method == METHOD_DOP853)):
+            # a cheap look first: only a step with a sign change at the
+            # sample points is scanned again below.  Integrated, the look is
+            # on the cubic Hermite interpolant of (y, f, y_new, f_new), which
+            # spares DOP853's dense output (3 more stages); on a closed form
+            # it takes the scan's own times and states (the model's code)
+            if cf:
+                crossed = call_cfscan(cb_cfscan, mode, t, t_new, t_entry, W, ncols, p, n_samples) != 0
+            elif own:
                 crossed = call_scan(cb_scan, mode, t, h, t_entry, W, ncols, p, n_samples) != 0
             else:
                 crossed = _hermite_prescan(cbs, mode, ne, t, h, t_entry, xold, f, y_new, xe, p, N, W,
                                            n_samples, ev_direction)
-            if crossed:
+            if not crossed:
+                scan = False
+                for k in range(ne):
+                    ga[k] = gb[k]
+            elif not cf:
                 _dense_prepare_dop853(cbs, var, mode, t, y, f, h, p, n, n0, N, W)
-            else:
-                scan = False
-                for k in range(ne):
-                    ga[k] = gb[k]
-        elif scan and cf and specialise and own_code[mode] != 0:
-            # the model's own scan takes the engine's sample times and
-            # states: only a step with a crossing is scanned again here
-            if call_cfscan(cb_cfscan, mode, t, t_new, t_entry, W, ncols, p, n_samples) == 0:
-                scan = False
-                for k in range(ne):
-                    ga[k] = gb[k]
         if scan:
             ta = t
             for j in range(1, n_samples + 1):
