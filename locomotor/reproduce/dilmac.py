@@ -199,9 +199,37 @@ def report_ch2(r: dict) -> str:
 
 
 # ---------------------------------------------------------------------------
+def _apex_gait(model, energy_of, mode0, x0, guess, *, tol=None, **solver) -> dict:
+    """The apex return map at the body energy of the initial condition
+    (``energy_of``, the model module's body_energy): its fixed point from
+    ``guess`` and its stability, as result entries."""
+    _, ReturnMap, find_fixed_point, stability = _api()
+    pv = model.param_vector(preset="dilmac")
+    E = energy_of(model.state_vector(mode0, x0), mode0, pv)
+    rm = ReturnMap(model, section="apex", preset="dilmac", fixed={"E": E}, **solver)
+    fp = find_fixed_point(rm, guess) if tol is None else find_fixed_point(rm, guess, tol=tol)
+    st = stability(rm, fp.z)
+    return {
+        "energy_J": E,
+        "apex_fixed_point": fp.as_dict(), "apex_fixed_point_converged": fp.converged,
+        "apex_speed_m_s": float(rm.lift(fp.z)[1][2]),
+        "eigenvalues": _eig(st.eigenvalues), "verdict": st.verdict,
+    }
+
+
+def _foot(x, y, xf, theta, l0):
+    """Foot position and leg angle along a dense run: in stance the foot is
+    pinned at xf and the angle follows the hip; in flight the foot is at the
+    end of the leg of rest length l0 held at theta."""
+    down = ~np.isnan(xf)
+    theta = theta.copy()
+    theta[down] = np.arctan2(y[down], x[down] - xf[down])
+    return np.where(down, xf, x - l0 * np.cos(theta)), np.where(down, 0.0, y - l0 * np.sin(theta)), theta
+
+
 def ch3(out_dir=None, plot=None, *, t_end: float = 3.0) -> dict:
     """SLIP with the DC-motor hip and the PID (Tables 3.1-3.3)."""
-    simulate, ReturnMap, find_fixed_point, stability = _api()
+    simulate = _api()[0]
     model = SM.slip_motor()
     pv = model.param_vector(preset="dilmac")
     p = model.params_dict(pv)
@@ -210,10 +238,6 @@ def ch3(out_dir=None, plot=None, *, t_end: float = 3.0) -> dict:
     traj = simulate(model, x0=x0, mode=mode0, preset="dilmac", t_end=t_end)
     longer = simulate(model, x0=x0, mode=mode0, preset="dilmac", t_end=10.0)
     per_deg = simulate(model, x0=x0, mode=mode0, preset="dilmac-gains-per-deg", t_end=10.0)
-    E = SM.body_energy(model.state_vector(mode0, x0), mode0, pv)
-    rm = ReturnMap(model, section="apex", preset="dilmac", fixed={"E": E}, rtol=1e-12, atol=1e-12)
-    fp = find_fixed_point(rm, [1.045, math.radians(97.5), 0.0, 0.0, 0.01], tol=1e-10)
-    st = stability(rm, fp.z)
     num, den = SM.motor_transfer_function(pv)
     td = lambda tr: [math.degrees(e.x_before[4]) - ref for e in tr.events_named("touchdown")]
     result = {
@@ -226,21 +250,15 @@ def ch3(out_dir=None, plot=None, *, t_end: float = 3.0) -> dict:
         "x_hip_at_3s": float(traj.x_final[0]) if t_end == 3.0 else None,
         "outcome": str(longer.outcome), "end_time": longer.t_final,
         "outcome_gains_per_deg": str(per_deg.outcome), "end_time_gains_per_deg": per_deg.t_final,
-        "energy_J": E,
-        "apex_fixed_point": fp.as_dict(), "apex_fixed_point_converged": fp.converged,
-        "apex_speed_m_s": float(rm.lift(fp.z)[1][2]),
-        "eigenvalues": _eig(st.eigenvalues), "verdict": st.verdict,
+        **_apex_gait(model, SM.body_energy, mode0, x0, [1.045, math.radians(97.5), 0.0, 0.0, 0.01],
+                     tol=1e-10, rtol=1e-12, atol=1e-12),
     }
     if out_dir is not None:
         plt = pyplot()
         d = _dense(traj)
         x, y, xf = d.state("x"), d.state("y"), d.state("xf")
-        stance = ~np.isnan(xf)
-        theta = d.state("theta")
-        theta[stance] = np.arctan2(y[stance], x[stance] - xf[stance])
-        foot_x = np.where(stance, xf, x - p["l0"] * np.cos(theta))
-        foot_y = np.where(stance, 0.0, y - p["l0"] * np.sin(theta))
-        sw = (~stance).astype(int)
+        foot_x, foot_y, theta = _foot(x, y, xf, d.state("theta"), p["l0"])
+        sw = np.isnan(xf).astype(int)
         ticks = ["stance", "flight"]
         figs = [
             _time_plot(plt, d.t, [(x, "x-h")], out_dir, "fig3.8_x_hip", "x-h [m]", switch=sw, ticks=ticks),
@@ -293,7 +311,7 @@ def _touchdown_error(e, ref_deg):
 
 def ch4(out_dir=None, plot=None, *, t_end: float = 5.0) -> dict:
     """Bipedal SLIP (Tables 4.1-4.2)."""
-    simulate, ReturnMap, find_fixed_point, stability = _api()
+    simulate = _api()[0]
     model = BS.bslip()
     pv = model.param_vector(preset="dilmac")
     p = model.params_dict(pv)
@@ -301,10 +319,6 @@ def ch4(out_dir=None, plot=None, *, t_end: float = 5.0) -> dict:
     mode0, x0 = BS.INITIAL_CONDITIONS["table-4.2"]
     traj = simulate(model, x0=x0, mode=mode0, preset="dilmac", t_end=t_end)
     seq = traj.mode_sequence()
-    E = BS.body_energy(model.state_vector(mode0, x0), mode0, pv)
-    rm = ReturnMap(model, section="apex", preset="dilmac", fixed={"E": E})
-    fp = find_fixed_point(rm, [1.0557, -4.5077, 0.629, -0.0104, -0.0324, 0.0105, 0.030])
-    st = stability(rm, fp.z)
     result = {
         "model": "bslip, preset dilmac (Tables 4.1-4.2; hip motors of Table 3.1, P gain per rad)",
         "mode_sequence": seq,
@@ -312,10 +326,7 @@ def ch4(out_dir=None, plot=None, *, t_end: float = 5.0) -> dict:
         "touchdown_angle_error_deg": [_touchdown_error(e, ref) for e in traj.events if e.name.startswith("touchdown")],
         "liftoff_speed_m_s": [e.x_after[2] for e in traj.events if e.name.startswith("liftoff")],
         "outcome": str(traj.outcome), "x_hip_end": float(traj.x_final[0]),
-        "energy_J": E,
-        "apex_fixed_point": fp.as_dict(), "apex_fixed_point_converged": fp.converged,
-        "apex_speed_m_s": float(rm.lift(fp.z)[1][2]),
-        "eigenvalues": _eig(st.eigenvalues), "verdict": st.verdict,
+        **_apex_gait(model, BS.body_energy, mode0, x0, [1.0557, -4.5077, 0.629, -0.0104, -0.0324, 0.0105, 0.030]),
     }
     if out_dir is not None:
         plt = pyplot()
@@ -326,11 +337,8 @@ def ch4(out_dir=None, plot=None, *, t_end: float = 5.0) -> dict:
         ticks = ["RS", "LF", "LS", "RF", "DS"]
         feet = {}
         for side in ("r", "l"):
-            xf, th = d.state(f"xf_{side}"), d.state(f"th_{side}")
-            down = ~np.isnan(xf)
-            th[down] = np.arctan2(y[down], x[down] - xf[down])
-            feet[side] = (np.where(down, xf, x - p["l0"] * np.cos(th)),
-                          np.where(down, 0.0, y - p["l0"] * np.sin(th)), np.degrees(np.mod(th, 2 * np.pi)))
+            foot_x, foot_y, th = _foot(x, y, d.state(f"xf_{side}"), d.state(f"th_{side}"), p["l0"])
+            feet[side] = (foot_x, foot_y, np.degrees(np.mod(th, 2 * np.pi)))
         figs = []
         for name, v, label in (("fig4.8_x_hip", x, "x-h [m]"), ("fig4.9_y_hip", y, "y-h [m]"),
                                ("fig4.10_x_right_foot", feet["r"][0], "x right foot [m]"),
