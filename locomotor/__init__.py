@@ -11,7 +11,7 @@ from .analysis import (
     continue_fixed_points, find_fixed_point, jacobian_fd, jacobian_variational,
     locate_crossing, stability,
 )
-from .engine import SolverOptions
+from .engine import Interrupted, SolverOptions
 from .model import Event, Mode, Model, ModelError, Param, Section
 from .models import get_model, model_names
 from .simulate import EventRecord, Outcome, Trajectory, simulate
@@ -20,7 +20,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "Param", "Event", "Mode", "Section", "Model", "ModelError", "get_model", "model_names",
-    "simulate", "Trajectory", "EventRecord", "Outcome", "SolverOptions",
+    "simulate", "Trajectory", "EventRecord", "Outcome", "SolverOptions", "Interrupted",
     "ReturnMap", "ReturnMapError", "MapResult", "Iterates", "find_fixed_point", "FixedPointResult",
     "jacobian_fd", "jacobian_variational", "stability", "Stability",
     "continue_fixed_points", "locate_crossing", "Branch",

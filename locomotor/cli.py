@@ -174,7 +174,7 @@ def default_guess(rmap) -> np.ndarray:
     start = model.section_start_mode(rmap.section).name
     if model.x0 and (model.initial_mode or model.modes[0].name) == start:
         x = model.state_vector(start, model.x0)
-        return rmap.engine.kernel.reduce_state(rmap.engine.tables, rmap.section_index, x, rmap.p, rmap.s, rmap.dim)
+        return rmap.engine.reduce(rmap.section_index, x, rmap.p, rmap.s, rmap.dim)
     return np.ones(rmap.dim)
 
 

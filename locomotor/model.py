@@ -49,11 +49,35 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["Param", "Event", "Mode", "Section", "Model", "ModelError"]
+__all__ = ["Param", "Event", "Mode", "Section", "Model", "ModelError", "ParamVector"]
 
 
 class ModelError(ValueError):
     """An invalid model definition, parameter value or state."""
+
+
+class ParamVector(np.ndarray):
+    """A model's parameter vector whose entries are also attributes by name
+    (``p.k``), as model functions read them: in compiled code the generator
+    turns ``p.k`` into ``p[i]``; called from Python, a model function reads
+    the attribute of this array."""
+
+    def __new__(cls, values, names: tuple[str, ...]):
+        obj = np.asarray(values, dtype=np.float64).view(cls)
+        obj._names = names
+        return obj
+
+    def __array_finalize__(self, obj):
+        self._names = getattr(obj, "_names", ())
+
+    def __getattr__(self, name: str) -> float:
+        names = self.__dict__.get("_names", ())
+        if name in names:
+            return float(self[names.index(name)])
+        raise AttributeError(f"no parameter {name!r}; parameters: {', '.join(names)}")
+
+    def __reduce__(self):
+        return (ParamVector, (np.asarray(self), self._names))
 
 
 @dataclass(frozen=True)
@@ -192,6 +216,14 @@ class Model:
     (a paper's table, say) to a start ``(mode, {state: value})``.  ``helpers`` are plain functions the
     model's functions call; ``constants`` are module-level float constants of
     the generated module.
+
+    Model functions read parameters by name: a name of a parameter that a
+    function uses without defining it is bound to its entry of ``p`` when
+    the function is compiled (``k`` or ``p.k``; ``p[i]``, the entry in
+    declaration order, still works).  ``derived`` parameters (name ->
+    function of the parameters by name, e.g. the sine of a touchdown angle)
+    are computed once per parameter set and read by name the same way; they
+    follow the declared parameters in ``p``.
     """
 
     name: str
@@ -204,13 +236,14 @@ class Model:
     initial_conditions: Mapping[str, tuple[str, Mapping[str, float]]] = field(default_factory=dict)
     helpers: tuple[Callable, ...] = ()
     constants: Mapping[str, float] = field(default_factory=dict)
+    derived: Mapping[str, Callable[[Mapping[str, float]], float]] = field(default_factory=dict)
     doc: str = ""
 
     def __post_init__(self):
         names = [m.name for m in self.modes]
         if len(set(names)) != len(names):
             raise ModelError(f"model {self.name!r}: duplicate mode names in {names}")
-        pnames = [p.name for p in self.params]
+        pnames = [p.name for p in self.params] + list(self.derived)
         if len(set(pnames)) != len(pnames):
             raise ModelError(f"model {self.name!r}: duplicate parameter names in {pnames}")
         for mode in self.modes:
@@ -321,9 +354,27 @@ class Model:
                 f"unknown parameter {unknown[0]!r} for model {self.name!r}; "
                 f"valid: {', '.join(self.param_names)}"
             )
-        return np.array(
-            [p.check(merged.get(p.name, p.default)) for p in self.params], dtype=np.float64
-        )
+        return self.with_derived([p.check(merged.get(p.name, p.default)) for p in self.params])
+
+    @property
+    def bound_names(self) -> tuple[str, ...]:
+        """The names model functions may read from ``p``, in their order there."""
+        return self.param_names + tuple(self.derived)
+
+    def with_derived(self, values: Sequence[float]) -> np.ndarray:
+        """The parameter vector of the compiled code: the declared values,
+        then the derived ones."""
+        base = [float(v) for v in values]
+        if not self.derived:
+            return ParamVector(base, self.bound_names)
+        named = dict(zip(self.param_names, base))
+        extra = []
+        for name, fn in self.derived.items():
+            v = float(fn(named))
+            if not math.isfinite(v):
+                raise ModelError(f"derived parameter {name!r} = {v!r} is not finite at {named}")
+            extra.append(v)
+        return ParamVector(base + extra, self.bound_names)
 
     def params_dict(self, p: np.ndarray) -> dict[str, float]:
         return {q.name: float(v) for q, v in zip(self.params, p)}

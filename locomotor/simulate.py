@@ -12,7 +12,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from .engine import SolverOptions, engine_for, status as st
+from .engine import Interrupted, SolverOptions, engine_for, status as st
 from .model import Model, ModelError
 from .models import get_model
 
@@ -122,11 +122,10 @@ class Trajectory:
                 modes[j] = m
                 continue
             t_e, x_e = entry_time[i]
-            out, _ = eng.simulate(self.x[i, :n], m, self.params, x_entry=x_e, tau0=self.t[i] - t_e,
-                                  t0=self.t[i], t_end=float(tq), opts=opts)
-            n_rec = out[8]
-            xs[j, :n] = out[11][n_rec - 1, :n]
-            modes[j] = out[10][n_rec - 1]
+            out, _ = eng.run(self.x[i, :n], m, self.params, x_entry=x_e, tau0=self.t[i] - t_e,
+                             t0=self.t[i], t_end=float(tq), opts=opts)
+            xs[j, :n] = out.records.x[out.n_rec - 1, :n]
+            modes[j] = out.records.mode[out.n_rec - 1]
         return xs, modes
 
     def to_dataframe(self):
@@ -215,6 +214,7 @@ def simulate(
     section: str | None = None,
     crossings: int | None = None,
     opts: SolverOptions | None = None,
+    record_every: int = 1,
     **solver,
 ) -> Trajectory:
     """Simulate ``model`` from ``x0`` in ``mode``.
@@ -226,6 +226,14 @@ def simulate(
     ``rtol``, ``atol``, ``h``, ``max_steps``, ...) are those of
     :class:`~locomotor.engine.SolverOptions`.  ``initial`` names one of the
     model's ``initial_conditions`` (mode and state) instead of x0 and mode.
+
+    ``record_every``: keep every n-th integrator step as a sample (0: only
+    the samples at events, the start and the end), so that memory stays
+    bounded on long runs; events are always logged in full.
+
+    Ctrl-C stops the run within a fraction of a second and raises
+    :class:`~locomotor.Interrupted`, whose ``partial`` is the trajectory up
+    to then (outcome ``interrupted``).
     """
     model = get_model(model)
     p = model.param_vector(params, preset)
@@ -249,11 +257,26 @@ def simulate(
     t_end = float(t_end)
     if not t_end > 0 or math.isnan(t_end):
         raise ModelError(f"t_end = {t_end!r} must be positive")
+    if not (isinstance(record_every, (int, np.integer)) and not isinstance(record_every, bool)
+            and 0 <= record_every <= 2**62):
+        raise ModelError(f"record_every = {record_every!r} is out of range; allowed: an integer >= 0 "
+                         "(0: keep only the samples at events)")
     eng = engine_for(model)
-    out, _ = eng.simulate(x, model.mode_index(mode), p, t_end=t_end, section=sec,
-                          crossings=crossings or 0, opts=opts)
-    (status, t, m_final, t_entry, n_steps, n_events, hits, term_event,
-     n_rec, rec_t, rec_mode, rec_x, n_ev, ev_t, ev_id, ev_xb, ev_xa) = out
+    try:
+        out, _ = eng.run(x, model.mode_index(mode), p, t_end=t_end, section=sec,
+                         crossings=crossings or 0, opts=opts, record_every=record_every)
+    except Interrupted as exc:
+        if exc.partial is None:
+            raise
+        raise Interrupted(_trajectory(model, p, exc.partial, crossings or 0, interrupted=True)) from None
+    return _trajectory(model, p, out, crossings or 0)
+
+
+def _trajectory(model: Model, p, out, crossings_wanted: int, interrupted: bool = False) -> Trajectory:
+    """The Trajectory of an engine RunResult."""
+    rec = out.records
+    n_rec, n_ev = out.n_rec, out.n_ev
+    ev_t, ev_id, ev_xb, ev_xa = rec.ev_t, rec.ev_id, rec.ev_x_before, rec.ev_x_after
     names = tuple(m.name for m in model.modes)
     events = []
     for i in range(n_ev):
@@ -268,13 +291,14 @@ def simulate(
     return Trajectory(
         model=model,
         params=p,
-        t=rec_t[:n_rec].copy(),
-        x=rec_x[:n_rec].copy(),
-        mode=rec_mode[:n_rec].copy(),
+        t=rec.t[:n_rec].copy(),
+        x=rec.x[:n_rec].copy(),
+        mode=rec.mode[:n_rec].copy(),
         events=events,
-        outcome=outcome_of(model, status, term_event, crossings or 0, hits),
-        n_steps=int(n_steps),
-        crossings=int(hits),
+        outcome=(outcome_of(model, st.INTERRUPTED) if interrupted
+                 else outcome_of(model, out.status, out.term_event, crossings_wanted, out.hits)),
+        n_steps=int(out.n_steps),
+        crossings=int(out.hits),
         mode_names=names,
     )
 

@@ -43,9 +43,10 @@ def test_two_crossings_inside_one_step_are_found():
     traj = lm.simulate(model, t_end=3.0, method="rk4", h=2.0, event_samples=8)
     assert traj.outcome.status == "fell" and traj.n_steps == 1
     assert abs(traj.t_final - exact) < 1e-12
-    # a locator that looks only at the ends of a step misses the pair
-    missed = lm.simulate(model, t_end=3.0, method="rk4", h=2.0, event_samples=1)
-    assert missed.outcome.status == "completed"
+    # with one sub-interval a step's ends show nothing; the turn of the
+    # threshold's cubic between them still finds the pair
+    one = lm.simulate(model, t_end=3.0, method="rk4", h=2.0, event_samples=1)
+    assert one.outcome.status == "fell" and abs(one.t_final - exact) < 1e-12
 
 
 def test_event_time_accuracy_on_harmonic_oscillator(oscillator):

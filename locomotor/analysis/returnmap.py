@@ -133,7 +133,7 @@ class ReturnMap:
     def lift(self, z) -> tuple[str, np.ndarray]:
         """The full state (and its mode) of a reduced point."""
         z = self.point(z)
-        mode, x = self.engine.kernel.lift_state(self.engine.tables, self.section_index, z, self.p, self.s)
+        mode, x = self.engine.lift(self.section_index, z, self.p, self.s)
         return self.model.modes[mode].name, x[: self.model.modes[mode].dim]
 
     # ------------------------------------------------------------------
@@ -152,10 +152,8 @@ class ReturnMap:
     def batch(self, Z: np.ndarray):
         """Images, periods and raw statuses at every row of Z (unchecked
         points; failed rows are NaN): one call into compiled code."""
-        Z = np.ascontiguousarray(Z, dtype=np.float64)
-        return self.engine.kernel.return_map_batch(
-            self.engine.tables, Z, self.p, self.s, self.section_index, self._sec_mode,
-            self._sec_event, self.fopts, self.iopts,
+        return self.engine.return_map_batch(
+            Z, self.p, self.s, self.section_index, self._sec_mode, self._sec_event, self.fopts, self.iopts,
         )
 
     def iterate(self, z, n: int) -> Iterates:
@@ -163,9 +161,9 @@ class ReturnMap:
         if not (isinstance(n, (int, np.integer)) and n >= 0):
             raise ModelError(f"n = {n!r} must be an integer >= 0")
         z = self.point(z)
-        zs, periods, status, done = self.engine.kernel.return_map_iterate(
-            self.engine.tables, z, int(n), self.p, self.s, self.section_index, self._sec_mode,
-            self._sec_event, self.fopts, self.iopts,
+        zs, periods, status, done = self.engine.return_map_iterate(
+            z, int(n), self.p, self.s, self.section_index, self._sec_mode, self._sec_event,
+            self.fopts, self.iopts,
         )
         outcome = Outcome("completed", f"{n} returns") if status == 0 else _outcome(self.model, int(status))
         return Iterates(zs[: done + 1], periods[:done], int(done), outcome)

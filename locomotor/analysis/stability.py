@@ -157,21 +157,20 @@ def jacobian_variational(rmap: ReturnMap, z) -> np.ndarray:
     """Jacobian from the variational equations with saltation matrices."""
     z = rmap.point(z)
     eng, sec = rmap.engine, rmap.section_index
-    kern, T = eng.kernel, eng.tables
-    mode0, x0 = kern.lift_state(T, sec, z, rmap.p, rmap.s)
+    mode0, x0 = eng.lift(sec, z, rmap.p, rmap.s)
     n0 = rmap.model.modes[mode0].dim
-    out, y = eng.simulate_variational(
+    out, y = eng.run_variational(
         x0[:n0], mode0, rmap.p, t_end=rmap.t_max,
         section=(rmap._sec_mode, rmap._sec_event), crossings=1, opts=rmap.opts,
     )
-    if out[0] != st.SECTION:
-        raise ReturnMapError(z, _outcome(rmap.model, int(out[0])))
-    n = rmap.model.modes[out[2]].dim
+    if out.status != st.SECTION:
+        raise ReturnMapError(z, _outcome(rmap.model, out.status))
+    n = rmap.model.modes[out.mode].dim
     phi = y[n: n + n * n0].reshape(n, n0)
     x_out = y[:n]
     d = rmap.dim
-    D_lift = _stencil(lambda zz: kern.lift_state(T, sec, zz, rmap.p, rmap.s)[1][:n0], z)
-    D_red = _stencil(lambda xx: kern.reduce_state(T, sec, xx, rmap.p, rmap.s, d), x_out)
+    D_lift = _stencil(lambda zz: eng.lift(sec, zz, rmap.p, rmap.s)[1][:n0], z)
+    D_red = _stencil(lambda xx: eng.reduce(sec, xx, rmap.p, rmap.s, d), x_out)
     return D_red @ phi @ D_lift
 
 

@@ -173,7 +173,7 @@ def _engine_runner():
             mi = model.mode_index(mode)
             m = model.mode(mode)
             k = next((i for i, ev in enumerate(m.events) if ev.target is not None), -1)
-            out, _ = eng.simulate(np.asarray(x, float), mi, np.asarray(p, float), t_end=1e6,
+            out, _ = eng.run(np.asarray(x, float), mi, np.asarray(p, float), t_end=1e6,
                                   section=(mi, k) if k >= 0 else (-1, -1), crossings=1 if k >= 0 else 0,
                                   opts=self.opts)
             return _first_transition(model, mode, out)
@@ -203,11 +203,9 @@ def _engine_runner():
 
 def _first_transition(model, mode, out):
     """(event name, index, tau, state before) of the first transition or
-    terminal event in an engine record (the engine's result tuple: status, t,
-    mode, t_entry, n_steps, n_events, hits, term_event, n_rec, rec_t, rec_mode,
-    rec_x, n_ev, ev_t, ev_id, ev_xb, ev_xa; event ids mode * MAXEV + k)."""
+    terminal event in an engine RunResult (event ids mode * maxev + k)."""
     m = model.mode(mode)
-    n_ev, ev_t, ev_id, ev_xb = out[12], out[13], out[14], out[15]
+    n_ev, ev_t, ev_id, ev_xb = out.n_ev, out.records.ev_t, out.records.ev_id, out.records.ev_x_before
     maxev = model.max_events
     mi = model.mode_index(mode)
     for i in range(int(n_ev)):
@@ -216,7 +214,7 @@ def _first_transition(model, mode, out):
             break
         if m.events[k].kind != "observer":
             return m.events[k].name, k, float(ev_t[i]), np.asarray(ev_xb[i][: m.dim], float).copy()
-    raise ModelError(f"no transition out of mode {mode!r} was recorded (engine status {out[0]})")
+    raise ModelError(f"no transition out of mode {mode!r} was recorded (engine status {out.status})")
 
 
 def _runner(backend: str):

@@ -1,29 +1,85 @@
 """The compiled layer: tableaus, the engine template, code generation and
-the thin wrapper that calls the compiled executor with plain arrays."""
+:class:`Engine`, the one way into compiled code.
+
+Everything crossing into and out of the compiled engine is named in
+:mod:`locomotor.engine.layout`; statuses are :mod:`locomotor.engine.status`.
+"""
 from __future__ import annotations
 
+import signal
+import threading
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..model import Model, ModelError
-from . import status
+from . import layout, status
 from .codegen import compiled_module, engine_module, specialisation_enabled
+from .layout import MAX_EVENT_SAMPLES, METHOD_NAMES, RunResult
 
-METHODS = {"dop853": 0, "dopri5": 1, "rk4": 2}
+METHODS = {name: code for code, name in enumerate(METHOD_NAMES)}
 
-__all__ = ["Engine", "SolverOptions", "METHODS", "status", "engine_for"]
+# Steps of one compiled call before control returns to Python, which then
+# acts on Ctrl-C: a few milliseconds of a SLIP run, well under a second for
+# any model here, and a per-call overhead of a fraction of a per cent.
+STEP_BUDGET = 50_000
+# rows of a return-map batch per compiled call, for the same reason
+BATCH_ROWS = 1024
+
+__all__ = ["Engine", "SolverOptions", "METHODS", "status", "engine_for", "Interrupted", "RunResult"]
+
+
+class _DeferredInterrupt:
+    """Ctrl-C held back while compiled code runs, acted on between slices.
+
+    A KeyboardInterrupt raised by Python's own handler can land inside
+    numba's dispatcher while it boxes a result, which crashes the process;
+    so while a run is in flight SIGINT only sets ``requested`` (in the main
+    thread, and only where Python's default handler is in place: an ignored
+    SIGINT stays ignored, a program's own handler stays its own)."""
+
+    def __init__(self):
+        self.requested = False
+        self._old = None
+
+    def _note(self, signum, frame):
+        self.requested = True
+
+    def __enter__(self):
+        if (threading.current_thread() is threading.main_thread()
+                and signal.getsignal(signal.SIGINT) is signal.default_int_handler):
+            self._old = signal.signal(signal.SIGINT, self._note)
+        return self
+
+    def __exit__(self, *exc):
+        if self._old is not None:
+            signal.signal(signal.SIGINT, self._old)
+        return False
+
+
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C during a run.  ``partial`` holds what was computed until then
+    (a :class:`RunResult` from the engine; a Trajectory with outcome
+    ``interrupted`` from :func:`locomotor.simulate`)."""
+
+    def __init__(self, partial=None):
+        super().__init__("interrupted")
+        self.partial = partial
 
 
 @dataclass(frozen=True)
 class SolverOptions:
     """Integrator and event settings shared by simulate and the return maps.
 
-    ``event_samples``: thresholds are checked at this many points inside each
-    step (on the dense output), so sign changes inside a step are found, not
-    only those between its ends.  ``h`` is the fixed step of ``rk4``.
+    ``event_samples``: each step is split into this many sub-intervals,
+    over which every threshold is modelled by the cubic of its values and
+    time derivatives at their ends (:mod:`locomotor.engine.crossing` states
+    the guarantee); more sub-intervals shrink the model's error by the
+    fourth power.  ``h`` is the fixed step of ``rk4``.
     ``zeno_dwell``/``zeno_count``: that many consecutive transitions, each
     after less than ``zeno_dwell * (1 + |t|)`` in its mode, end the run as Zeno.
+    ``max_steps``/``max_events``: a run ends with outcome step_limit or
+    event_limit when it reaches either.
     ``specialise``: DOP853 runs each mode's own compiled stages and threshold
     scan, generated with the model (the engine's arithmetic, term for term,
     so the results are the same bits); ``False`` takes the generic path.
@@ -53,6 +109,9 @@ class SolverOptions:
             v = getattr(self, name)
             if not (isinstance(v, (int, np.integer)) and v >= 1):
                 raise ModelError(f"{name} = {v!r} must be an integer >= 1")
+        if self.event_samples > MAX_EVENT_SAMPLES:
+            raise ModelError(f"event_samples = {self.event_samples!r} is out of range; allowed: "
+                             f"[1, {MAX_EVENT_SAMPLES}]")
         if not isinstance(self.specialise, (bool, np.bool_)):
             raise ModelError(f"specialise = {self.specialise!r} must be True or False")
 
@@ -62,51 +121,144 @@ class SolverOptions:
 
 
 class Engine:
-    """A model bound to its compiled module."""
+    """A model bound to its compiled module: the one way into compiled code
+    for the analysis layer and the interfaces.
+
+    Runs go through the compiled executor in slices of ``STEP_BUDGET`` steps,
+    so that Ctrl-C is acted on within a slice: it raises :class:`Interrupted`
+    with what was computed until then.
+    """
 
     def __init__(self, model: Model, specialise: bool | None = None):
         self.model = model
         self.module = compiled_module(model, specialise)
         self.kernel = engine_module()
-        self.tables = self.module.TABLES
+        self.tables: layout.ModelTables = self.module.TABLES
 
+    # ------------------------------------------------------------ buffers
     def workspace(self, var: bool) -> np.ndarray:
         return np.empty(self.kernel.workspace_shape(self.tables, var))
 
     @staticmethod
-    def option_arrays(opts: SolverOptions, t_max: float = np.inf):
-        fopts = np.array([opts.rtol, opts.atol, opts.h, opts.zeno_dwell, t_max], dtype=np.float64)
-        iopts = np.array([opts.code, opts.max_steps, opts.max_events, opts.event_samples,
-                          opts.zeno_count, int(opts.specialise)], dtype=np.int64)
+    def option_arrays(opts: SolverOptions, t_max: float = np.inf, *, step_budget: int = STEP_BUDGET,
+                      record_every: int = 1):
+        """The ``fopts`` and ``iopts`` arrays the compiled code reads (layout.py)."""
+        fopts = np.empty(layout.N_FOPTS)
+        fopts[layout.FOPT_RTOL] = opts.rtol
+        fopts[layout.FOPT_ATOL] = opts.atol
+        fopts[layout.FOPT_H] = opts.h
+        fopts[layout.FOPT_ZENO_DWELL] = opts.zeno_dwell
+        fopts[layout.FOPT_T_MAX] = t_max
+        iopts = np.empty(layout.N_IOPTS, dtype=np.int64)
+        iopts[layout.IOPT_METHOD] = opts.code
+        iopts[layout.IOPT_MAX_STEPS] = opts.max_steps
+        iopts[layout.IOPT_MAX_EVENTS] = opts.max_events
+        iopts[layout.IOPT_EVENT_SAMPLES] = opts.event_samples
+        iopts[layout.IOPT_ZENO_COUNT] = opts.zeno_count
+        iopts[layout.IOPT_SPECIALISE] = int(opts.specialise)
+        iopts[layout.IOPT_STEP_BUDGET] = step_budget
+        iopts[layout.IOPT_RECORD_EVERY] = record_every
         return fopts, iopts
 
     def padded(self, x, var=False) -> np.ndarray:
-        nmax = self.module.NMAX
         buf = np.zeros(self.kernel.workspace_shape(self.tables, var)[1])
         buf[: len(x)] = x
         return buf
 
-    def simulate(self, x0, mode: int, p, *, x_entry=None, tau0=0.0, t0=0.0, t_end=np.inf,
-                 section=(-1, -1), crossings=0, opts: SolverOptions = SolverOptions()):
-        fopts, iopts = self.option_arrays(opts)
+    # ------------------------------------------------------------ runs
+    def run(self, x0, mode: int, p, *, x_entry=None, tau0=0.0, t0=0.0, t_end=np.inf,
+            section=(-1, -1), crossings=0, opts: SolverOptions = SolverOptions(),
+            record_every: int = 1, step_budget: int = STEP_BUDGET) -> tuple[RunResult, np.ndarray]:
+        """A recorded run from (t0, x0) in ``mode`` (entered ``tau0`` ago in
+        ``x_entry``); stops at ``t_end``, after ``crossings`` crossings of
+        ``section`` = (mode, event), at a terminal event or on a failure.
+        ``record_every``: keep every n-th step sample (0: events only);
+        ``step_budget``: steps per compiled call (0: the whole run in one).
+        Returns the RunResult and the final state row."""
+        fopts, iopts = self.option_arrays(opts, record_every=record_every, step_budget=step_budget)
         W = self.workspace(False)
-        out = self.kernel.simulate(
-            self.tables, self.padded(x0), int(mode),
-            self.padded(x0 if x_entry is None else x_entry), float(tau0), float(t0),
-            np.asarray(p, dtype=np.float64), float(t_end), int(section[0]), int(section[1]),
-            int(crossings), fopts, iopts, W,
-        )
-        return out, W[0].copy()
+        p = np.asarray(p, dtype=np.float64)
+        args = (float(t_end), int(section[0]), int(section[1]), int(crossings), fopts, iopts, W)
+        with _DeferredInterrupt() as ctrl_c:
+            result = self.kernel.simulate(
+                self.tables, self.padded(x0), int(mode),
+                self.padded(x0 if x_entry is None else x_entry), float(tau0), float(t0), p, *args)
+            while result.status == status.RUNNING:
+                if ctrl_c.requested:
+                    raise Interrupted(result)
+                result = self.kernel.simulate_resume(self.tables, p, *args, result.records)
+        return result, W[layout.R_Y].copy()
 
-    def simulate_variational(self, x0, mode: int, p, *, t_end=np.inf, section=(-1, -1),
-                             crossings=0, opts: SolverOptions = SolverOptions()):
+    def run_variational(self, x0, mode: int, p, *, t_end=np.inf, section=(-1, -1), crossings=0,
+                        opts: SolverOptions = SolverOptions()) -> tuple[RunResult, np.ndarray]:
+        """A run with the variational equations (Phi = I at the start, x_entry
+        = x0); returns the RunResult and the final augmented state (x, Phi)."""
         fopts, iopts = self.option_arrays(opts)
         W = self.workspace(True)
-        out = self.kernel.simulate_variational(
-            self.tables, self.padded(x0, True), int(mode), np.asarray(p, dtype=np.float64),
-            float(t_end), int(section[0]), int(section[1]), int(crossings), fopts, iopts, W,
-        )
-        return out, W[0].copy()
+        p = np.asarray(p, dtype=np.float64)
+        args = (float(t_end), int(section[0]), int(section[1]), int(crossings), fopts, iopts, W)
+        with _DeferredInterrupt() as ctrl_c:
+            result = self.kernel.simulate_variational(self.tables, self.padded(x0, True), int(mode), p, *args)
+            while result.status == status.RUNNING:
+                if ctrl_c.requested:
+                    raise Interrupted()
+                result = self.kernel.simulate_variational_resume(self.tables, p, *args)
+        return result, W[layout.R_Y].copy()
+
+    # ------------------------------------------------------------ return maps
+    def return_map_batch(self, Z, p, s, section: int, sec_mode: int, sec_event: int, fopts, iopts):
+        """Images, periods and statuses of the return map at every row of Z,
+        in slices of BATCH_ROWS rows per compiled call."""
+        Z = np.ascontiguousarray(Z, dtype=np.float64)
+        p = np.asarray(p, dtype=np.float64)
+        if len(Z) <= BATCH_ROWS:
+            return self.kernel.return_map_batch(self.tables, Z, p, s, section, sec_mode, sec_event, fopts, iopts)
+        parts = []
+        with _DeferredInterrupt() as ctrl_c:
+            for i in range(0, len(Z), BATCH_ROWS):
+                if ctrl_c.requested:
+                    raise Interrupted()
+                parts.append(self.kernel.return_map_batch(self.tables, Z[i:i + BATCH_ROWS], p, s, section,
+                                                          sec_mode, sec_event, fopts, iopts))
+        return tuple(np.concatenate([part[c] for part in parts]) for c in range(3))
+
+    def return_map_iterate(self, z0, n: int, p, s, section: int, sec_mode: int, sec_event: int,
+                           fopts, iopts):
+        """``n`` returns from z0 in slices of BATCH_ROWS returns: iterates,
+        periods, the status of the first failed return and its index."""
+        z0 = np.ascontiguousarray(z0, dtype=np.float64)
+        p = np.asarray(p, dtype=np.float64)
+        zs_parts, period_parts = [z0[None, :]], []
+        done = 0
+        st = 0
+        with _DeferredInterrupt() as ctrl_c:
+            while done < n:
+                if ctrl_c.requested:
+                    raise Interrupted()
+                zs, periods, st, k = self.kernel.return_map_iterate(
+                    self.tables, zs_parts[-1][-1], min(BATCH_ROWS, n - done), p, s, section, sec_mode,
+                    sec_event, fopts, iopts)
+                zs_parts.append(zs[1:k + 1])
+                period_parts.append(periods[:k])
+                done += k
+                if st != 0:
+                    break
+        zs = np.full((n + 1, len(z0)), np.nan)
+        got = np.concatenate(zs_parts)
+        zs[: len(got)] = got
+        periods = np.full(n, np.nan)
+        got_p = np.concatenate(period_parts) if period_parts else np.empty(0)
+        periods[: len(got_p)] = got_p
+        return zs, periods, st, done
+
+    def lift(self, section: int, z, p, s) -> tuple[int, np.ndarray]:
+        """(mode index, state padded to the largest dimension) of a reduced point."""
+        return self.kernel.lift_state(self.tables, section, np.asarray(z, dtype=np.float64),
+                                      np.asarray(p, dtype=np.float64), s)
+
+    def reduce(self, section: int, x, p, s, dz: int) -> np.ndarray:
+        return self.kernel.reduce_state(self.tables, section, np.asarray(x, dtype=np.float64),
+                                        np.asarray(p, dtype=np.float64), s, dz)
 
 
 _engines: dict[tuple[int, bool], Engine] = {}

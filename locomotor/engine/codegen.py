@@ -13,6 +13,8 @@ in other files (shared/DESIGN.md).
 """
 from __future__ import annotations
 
+import ast
+import builtins
 import hashlib
 import importlib.util
 import inspect
@@ -28,6 +30,7 @@ from typing import Callable
 import numba
 
 from ..model import Model, ModelError
+from .layout import TARGET_OBSERVER, TARGET_TERMINAL
 from .specialised import (
     MAX_SPECIALISED_DIM, closed_form_scan_source, dispatch_source, scan_source, step_source,
 )
@@ -37,7 +40,8 @@ _ENGINE_DIR = Path(__file__).resolve().parent
 # what the engine's compiled code depends on (specialised.py is not: what it
 # writes is part of each model's own generated source, which is hashed too)
 _ENGINE_SOURCES = "".join(
-    (_ENGINE_DIR / f).read_text() for f in ("kernel.py", "callbacks.py", "layout.py", "tableaus.py", "unrolled.py")
+    (_ENGINE_DIR / f).read_text()
+    for f in ("kernel.py", "callbacks.py", "crossing.py", "layout.py", "status.py", "tableaus.py", "unrolled.py")
 )
 
 _loaded: dict[str, ModuleType] = {}
@@ -77,12 +81,72 @@ def _function_source(fn: Callable, role: str) -> str:
     return "\n".join(lines) + "\n"
 
 
+# the names the generated module defines for itself: a model function that
+# reads a global of one of these names would silently get the generated value
+GENERATED_NAMES = frozenset(
+    "NX NP NZ NS MODE_DIM N_EVENTS EV_DIRECTION EV_TARGET EV_HAS_WHEN HAS_CLOSED_FORM NMAX MAXEV "
+    "SPECIALISED CALLBACKS TABLES SIG carray cfunc njit ModelTables RATE_STEP".split()
+)
+_AVAILABLE = frozenset(("math", "np")) | frozenset(dir(builtins))
+
+
+def _bind_parameter_names(src: str, names: tuple[str, ...], role: str, model_name: str) -> str:
+    """``p.name`` -> ``p[i]`` in a model function's source, i the name's
+    entry in the model's parameter vector (Drake's named parameter
+    accessors, generated: no runtime cost, the same arithmetic)."""
+    if "p." not in src:
+        return src
+    tree = ast.parse(src)
+    fdef = tree.body[0]
+    if "p" not in [a.arg for a in fdef.args.args]:
+        return src
+    index = {n: i for i, n in enumerate(names)}
+    changed = False
+
+    class Bind(ast.NodeTransformer):
+        def visit_Attribute(self, node):
+            nonlocal changed
+            self.generic_visit(node)
+            if isinstance(node.value, ast.Name) and node.value.id == "p":
+                if node.attr not in index:
+                    raise ModelError(
+                        f"{role}: {fdef.name}() reads p.{node.attr}, but model {model_name!r} has no "
+                        f"parameter {node.attr!r}; parameters: {', '.join(names) or '(none)'}"
+                    )
+                changed = True
+                return ast.copy_location(
+                    ast.Subscript(value=ast.Name("p", ast.Load()), slice=ast.Constant(index[node.attr]),
+                                  ctx=node.ctx), node)
+            return node
+
+    tree = Bind().visit(tree)
+    if not changed:
+        return src
+    return ast.unparse(ast.fix_missing_locations(tree)) + "\n"
+
+
+def _free_names(src: str) -> tuple[str, set[str]]:
+    """(function name, the global names it reads) of a function's source."""
+    fdef = ast.parse(src).body[0]
+    local = {a.arg for a in fdef.args.args}
+    loads = set()
+    for node in ast.walk(fdef):
+        if isinstance(node, ast.Name):
+            if isinstance(node.ctx, ast.Load):
+                loads.add(node.id)
+            else:
+                local.add(node.id)
+    return fdef.name, loads - local
+
+
 class _Collector:
     """Gathers the distinct functions a model uses, in a stable order."""
 
-    def __init__(self) -> None:
+    def __init__(self, model: Model | None = None) -> None:
         self.sources: dict[str, str] = {}
         self.objects: dict[str, Callable] = {}
+        self.roles: dict[str, str] = {}
+        self.model = model
 
     def add(self, fn: Callable, role: str) -> str:
         name = fn.__name__
@@ -96,8 +160,37 @@ class _Collector:
                 or name in _RESERVED):
             raise ModelError(f"{role}: function name {name!r} is reserved or invalid")
         self.objects[name] = fn
-        self.sources[name] = _function_source(fn, role)
+        src = _function_source(fn, role)
+        self.roles[name] = role
+        if self.model is not None:
+            src = _bind_parameter_names(src, self.model.bound_names, role, self.model.name)
+        self.sources[name] = src
         return name
+
+    def check_globals(self, constants) -> None:
+        """Every global a model function reads is one the generated module
+        provides as documented (math, np, builtins, the model's functions and
+        constants), and none is a name the module uses for itself."""
+        known = _AVAILABLE | set(self.sources) | set(constants)
+        for name in constants:
+            if name in GENERATED_NAMES or name in self.sources or name.startswith(("_", "model_")):
+                raise ModelError(f"constant {name!r} clashes with a name of the generated module "
+                                 "or a model function; rename it")
+        for fname, src in self.sources.items():
+            _, free = _free_names(src)
+            for g in sorted(free):
+                if g in GENERATED_NAMES:
+                    raise ModelError(
+                        f"{self.roles[fname]}: {fname}() reads the global {g!r}, a name the generated "
+                        "module uses for itself, so the compiled code would not see your value; "
+                        "rename it and list it in the model's constants"
+                    )
+                if g not in known:
+                    raise ModelError(
+                        f"{self.roles[fname]}: {fname}() reads the global {g!r}, which the generated "
+                        "module does not have; list it in the model's helpers (a function) or "
+                        "constants (a number)"
+                    )
 
     def name_of(self, fn: Callable) -> str:
         """The name of a function already added."""
@@ -108,7 +201,7 @@ class _Collector:
 def generate_source(model: Model, specialise: bool = True) -> str:
     """The complete source of the model's compiled module; with
     ``specialise``, small modes get their own DOP853 stages (specialised.py)."""
-    col = _Collector()
+    col = _Collector(model)
     for h in model.helpers:
         col.add(h, f"model {model.name!r} helper")
     modes = model.modes
@@ -135,9 +228,9 @@ def generate_source(model: Model, specialise: bool = True) -> str:
                 wb.append(f"        {'elif' if wb else 'if'} k == {k}:\n            return bool({wname}(x, xe, tau, p))")
             drow.append(ev.direction)
             if ev.terminal is not None:
-                trow.append(-2)
+                trow.append(TARGET_TERMINAL)
             elif ev.target is None:
-                trow.append(-1)
+                trow.append(TARGET_OBSERVER)
             else:
                 trow.append(idx[ev.target])
             wrow.append(ev.when is not None)
@@ -145,7 +238,7 @@ def generate_source(model: Model, specialise: bool = True) -> str:
                 rname = col.add(ev.reset, role + " transition map")
                 rb.append(f"        {'elif' if rb else 'if'} k == {k}:\n            {rname}(x, p, xn)\n            return")
         drow += [0] * (maxev - len(drow))
-        trow += [-1] * (maxev - len(trow))
+        trow += [TARGET_OBSERVER] * (maxev - len(trow))
         wrow += [False] * (maxev - len(wrow))
         directions.append(drow)
         targets.append(trow)
@@ -172,6 +265,8 @@ def generate_source(model: Model, specialise: bool = True) -> str:
         lift_calls.append(f"    {kw} sec == {j}:\n        {lname}(z, p, s, x)\n        return {start}")
         reduce_calls.append(f"    {kw} sec == {j}:\n        {rname}(x, p, s, z)")
 
+    col.check_globals(model.constants)
+
     def block(calls: list[str]) -> str:
         return "\n".join(calls) + "\n" if calls else ""
 
@@ -185,7 +280,7 @@ def generate_source(model: Model, specialise: bool = True) -> str:
     cf_calls, cfs_calls = fix_if(cf_calls), fix_if(cfs_calls)
 
     nx = nmax + nmax * nmax
-    npar = max(1, len(model.params))
+    npar = max(1, len(model.bound_names))
     nz = max([1] + [sec.dim for sec in model.sections])
     ns = max([1] + [len(sec.fixed) for sec in model.sections])
     x_views = "    x = carray(xp, NX)\n"
@@ -193,7 +288,9 @@ def generate_source(model: Model, specialise: bool = True) -> str:
         f"# Generated by locomotor.engine.codegen for model {model.name!r}. Do not edit:\n"
         "# the file name hashes its content, a changed model gets a new file.\n",
         "import math\n\nimport numpy as np\nfrom numba import carray, cfunc, njit\n\n"
-        "from locomotor.engine.callbacks import CALLBACK_SIGNATURES as SIG\n\n",
+        "from locomotor.engine.callbacks import CALLBACK_SIGNATURES as SIG\n"
+        "from locomotor.engine.crossing import RATE_STEP\n"
+        "from locomotor.engine.layout import ModelTables\n\n",
         f"NX = {nx}\nNP = {npar}\nNZ = {nz}\nNS = {ns}\n",
     ]
     for name, value in model.constants.items():
@@ -237,7 +334,7 @@ def generate_source(model: Model, specialise: bool = True) -> str:
     closed = [i for i in specialised if modes[i].closed_form is not None]
     for i in specialised:
         m = modes[i]
-        thresholds = [(col.name_of(ev.threshold), ev.direction) for ev in m.events]
+        thresholds = [col.name_of(ev.threshold) for ev in m.events]
         parts.append(step_source(i, col.name_of(m.flow), m.dim))
         parts.append(scan_source(i, m.dim, thresholds))
         if i in closed:
@@ -251,8 +348,8 @@ def generate_source(model: Model, specialise: bool = True) -> str:
         "                      model_reduce.address, model_step.address, model_scan.address,\n"
         "                      model_cfscan.address],\n"
         "                     dtype=np.int64)\n"
-        "TABLES = (CALLBACKS, MODE_DIM, N_EVENTS, EV_DIRECTION, EV_TARGET, EV_HAS_WHEN,\n"
-        "          HAS_CLOSED_FORM, NMAX, MAXEV, SPECIALISED)\n"
+        "TABLES = ModelTables(CALLBACKS, MODE_DIM, N_EVENTS, EV_DIRECTION, EV_TARGET, EV_HAS_WHEN,\n"
+        "                     HAS_CLOSED_FORM, NMAX, MAXEV, SPECIALISED)\n"
     )
     return "".join(parts)
 

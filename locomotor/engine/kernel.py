@@ -4,32 +4,35 @@ hybrid executor and return-map loops.
 Compiled once with ``cache=True`` and shared by every model.  This file is
 not imported from the package: :func:`locomotor.engine.codegen.engine_module`
 copies it into the cache folder under a name that hashes it together with
-:mod:`~locomotor.engine.callbacks` and :mod:`~locomotor.engine.tableaus`,
-because numba judges a cache stale by the caller's file alone and would keep
-old code after an edit of a callee.  A model reaches
-it as the tuple ``T`` (:func:`locomotor.engine.codegen.model_tables`):
+the modules it imports, because numba judges a cache stale by the caller's
+file alone and would keep old code after an edit of a callee.
 
-====  ==========================================================
-T[0]  int64[11]: addresses of the model's C callbacks (flow, threshold,
-      when, reset, closed form, closed-form step, lift, reduce, and the
-      model's own DOP853 step, threshold scan and closed-form scan)
-T[1]  mode dimensions          T[2]  number of events per mode
-T[3]  event directions         T[4]  event targets (mode, -1 observer,
-T[5]  event has a condition          -2 terminal)
-T[6]  mode has a closed form   T[7]  largest dimension  T[8]  most events
-T[9]  mode has its own compiled step and scans (T[0][8..10])
-====  ==========================================================
+What crosses the boundary is named in :mod:`locomotor.engine.layout`: a
+model reaches the engine as its ``ModelTables`` (callback addresses and mode
+tables), options arrive as ``Options``, a run returns a ``RunResult``, and
+the executor's resumable loop state lives in the slots ``S_*`` of the
+workspace row ``W[R_S]``.  The crossing rule is
+:mod:`locomotor.engine.crossing`, statuses are
+:mod:`locomotor.engine.status`; the Python layer reaches all of this only
+through :class:`locomotor.engine.Engine`.
 
-shared/DESIGN.md measured the ways of binding model functions to a numba
-engine: functions passed as arguments or captured in closures recompile in
-every process, and a generated module per model recompiles the whole engine
-for each model (~30 s here).  Addresses of ``cfunc`` callbacks passed as plain
-integers keep both this module and the per-model callbacks in numba's cache,
-and a new model compiles in about a second.  Calls go through
-:mod:`locomotor.engine.callbacks`.
+The layers, top to bottom:
 
-Plain floats and arrays only; statuses are integers that the Python layer
-turns into messages (:mod:`locomotor.engine.status`).
+* the right-hand side (a mode's flow, or with ``var`` the variational
+  equations too) and the one finite-difference stencil for derivatives of
+  model functions;
+* steppers (RK4 here, DOP853 and Dormand-Prince 5(4) generated from their
+  tableaus by unrolled.py and appended to this file) and the step-size
+  controller;
+* events: threshold samples on an interpolant, the crossing search within
+  a sub-interval, Brent's method on the dense output;
+* the executor: ``_run_start``, then ``_run_core``'s loop of
+  ``_enter_mode`` / ``_advance`` / ``_scan_step`` / ``_take_event``;
+* entry points called from Python: runs, return-map batches and iterates.
+
+Model functions are reached through C callbacks by address (the binding
+that keeps this module and every model in numba's cache and lets a new
+model compile in about a second; docs/design.md has the measurements).
 """
 import math
 
@@ -37,12 +40,26 @@ import numpy as np
 from numba import njit
 
 from locomotor.engine.callbacks import (
-    call_closed_form, call_closed_form_step, call_flow, call_lift, call_reduce,
-    call_cfscan, call_reset, call_scan, call_step, call_threshold, call_when,
+    call_cfscan, call_closed_form, call_closed_form_step, call_flow, call_lift, call_reduce,
+    call_reset, call_scan, call_step, call_threshold, call_when,
+)
+from locomotor.engine.crossing import (
+    RATE_STEP, crosses, curvature, suspect, turns_to_examine, zero_start_fires,
 )
 from locomotor.engine.layout import (
-    R_AUX, R_AUX2, R_CK, R_CT, R_D, R_E, R_F, R_FNEW, R_GA, R_GB, R_K, R_M, R_S, R_TMP,
-    R_TMP2, R_XE, R_XOLD, R_XS, R_Y, R_YNEW, W_ROWS,
+    CB_CFSCAN, CB_CLOSED_FORM, CB_CLOSED_FORM_STEP, CB_FLOW, CB_LIFT, CB_REDUCE, CB_RESET,
+    CB_SCAN, CB_STEP, CB_THRESHOLD, CB_WHEN, FOPT_ATOL, FOPT_H, FOPT_RTOL, FOPT_T_MAX,
+    FOPT_ZENO_DWELL, IOPT_EVENT_SAMPLES, IOPT_MAX_EVENTS, IOPT_MAX_STEPS, IOPT_METHOD,
+    IOPT_RECORD_EVERY, IOPT_SPECIALISE, IOPT_STEP_BUDGET, IOPT_ZENO_COUNT, METHOD_DOP853,
+    METHOD_DOPRI5, METHOD_ERROR_ORDER, METHOD_RK4, N_SLOTS, R_AUX, R_AUX2, R_CK, R_CT, R_D,
+    R_DS, R_E, R_F, R_FNEW, R_GS, R_K, R_M, R_S, R_TMP, R_TMP2, R_XE, R_XOLD, R_XR, R_XS, R_Y,
+    R_YNEW, S_CLOSED_FORM, S_ENTERED, S_EVENTS_FIRED, S_FIRST_STEP, S_H, S_HITS, S_MODE, S_N,
+    S_N0, S_N_AUG, S_N_EV, S_N_EVENTS, S_N_REC, S_SECTION_STOP, S_SINCE_RECORD, S_STATUS,
+    S_STEPS, S_T, S_TERM_EVENT, S_T_ENTRY, S_ZENO_RUN, TARGET_OBSERVER, TARGET_TERMINAL,
+    W_ROWS, Options, Records, RunResult,
+)
+from locomotor.engine.status import (
+    MAX_EVENTS, MAX_STEPS, NONFINITE, RUNNING, SECTION, STEP_TOO_SMALL, TERMINAL, TIME, ZENO,
 )
 from locomotor.engine.tableaus import (
     DOP853_A, DOP853_B, DOP853_C, DOP853_D, DOP853_E3, DOP853_E5,
@@ -50,25 +67,19 @@ from locomotor.engine.tableaus import (
     RK4_A, RK4_B, RK4_C,
 )
 
-METHOD_DOP853 = 0
-METHOD_DOPRI5 = 1
-METHOD_RK4 = 2
-
 SAFETY = 0.9
 MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
 
-# statuses (mirrored in locomotor/engine/status.py)
-ST_TIME = 1
-ST_SECTION = 2
-ST_TERMINAL = 3
-ST_ZENO = 4
-ST_MAX_STEPS = 5
-ST_MAX_EVENTS = 6
-ST_STEP_TOO_SMALL = 7
-ST_NONFINITE = 8
+# how _run_core returned
+CORE_STOPPED = 0      # the run ended: see its status
+CORE_NEED_ROOM = 1    # the record buffers are full: grow them and call again
+CORE_BUDGET = 2       # the step budget of this call is spent: Python may look at signals
 
-# rows of the workspace W: locomotor/engine/layout.py
+# where threshold samples come from
+SOURCE_HERMITE = 0    # the cubic Hermite interpolant of (y, f, y_new, f_new)
+SOURCE_DENSE = 1      # the method's own dense output
+SOURCE_CLOSED_FORM = 2
 
 # Derivatives of compiled model functions (Df for the variational equations,
 # threshold gradients and transition-map Jacobians for the saltation) use the
@@ -82,16 +93,32 @@ FD_REL = 1e-5
 STENCIL_OFFSET = np.array([1.0, -1.0, 2.0, -2.0])
 STENCIL_WEIGHT = np.array([8.0, -8.0, -1.0, 1.0]) / 12.0
 
+# what a stencil differentiates
+FD_FLOW = 0
+FD_RESET = 1
+WRT_X = 0
+WRT_X_ENTRY = 1
+WRT_TAU = 2
+
 # Functions that allocate nothing are compiled with _nrt=False: every array
 # view made in a non-inlined function costs an atomic incref and decref, and
-# those were half of the time of a SLIP stride.  For the same reason ``run``
-# makes its row views once, outside its loop.
+# those were half of the time of a SLIP stride.  For the same reason
+# _run_core makes its row views once, outside its loop.
 
 
 @njit(cache=True)
 def workspace_shape(T, var):
-    ntot = T[7] + T[7] * T[7] if var else T[7]
-    return W_ROWS + 2 * T[7], max(ntot, T[8] + 1, 19)
+    ntot = T.nmax + T.nmax * T.nmax if var else T.nmax
+    return W_ROWS + 2 * T.nmax, max(ntot, 3 * T.maxev + 1, N_SLOTS)
+
+
+@njit(cache=True)
+def options(fopts, iopts):
+    """The named options of the two arrays Python passes (layout.py)."""
+    return Options(iopts[IOPT_METHOD], fopts[FOPT_RTOL], fopts[FOPT_ATOL], fopts[FOPT_H],
+                   fopts[FOPT_ZENO_DWELL], fopts[FOPT_T_MAX], iopts[IOPT_MAX_STEPS],
+                   iopts[IOPT_MAX_EVENTS], iopts[IOPT_EVENT_SAMPLES], iopts[IOPT_ZENO_COUNT],
+                   iopts[IOPT_SPECIALISE] != 0, iopts[IOPT_STEP_BUDGET], iopts[IOPT_RECORD_EVERY])
 
 
 @njit(cache=True, _nrt=False)
@@ -102,6 +129,65 @@ def _all_finite(v, n):
     return True
 
 
+# ---------------------------------------------------------------- derivatives
+@njit(cache=True, _nrt=False)
+def _fd_step(v):
+    return FD_REL * max(1.0, abs(v))
+
+
+@njit(cache=True, _nrt=False)
+def _fd_jacobian(cbs, what, mode, k, t, x, p, n, n_out, W, base, scratch):
+    """d(out)/dx of the flow (``what`` = FD_FLOW) or of event k's transition
+    map (FD_RESET) by the stencil: column j < n into rows base .. base +
+    n_out of W; the function's output goes through row ``scratch``."""
+    xp = W[R_AUX]
+    out = W[scratch]
+    for j in range(n):
+        for i in range(n):
+            xp[i] = x[i]
+        for i in range(n_out):
+            W[base + i, j] = 0.0
+        d = _fd_step(x[j])
+        for q in range(4):
+            xp[j] = x[j] + STENCIL_OFFSET[q] * d
+            if what == FD_FLOW:
+                call_flow(cbs[CB_FLOW], mode, t, xp, p, out)
+            else:
+                call_reset(cbs[CB_RESET], mode, k, xp, p, out)
+            for i in range(n_out):
+                W[base + i, j] += STENCIL_WEIGHT[q] * out[i]
+        for i in range(n_out):
+            W[base + i, j] /= d
+
+
+@njit(cache=True, _nrt=False)
+def _fd_threshold(cbs, mode, k, x, xe, tau, p, wrt, j, xp):
+    """dh/dx_j, dh/dxe_j or dh/dtau (``wrt``) of event k's threshold by the
+    stencil; xp is scratch holding a copy of the vector differentiated."""
+    if wrt == WRT_TAU:
+        v = tau
+    elif wrt == WRT_X:
+        v = x[j]
+    else:
+        v = xe[j]
+    d = _fd_step(v)
+    acc = 0.0
+    for q in range(4):
+        vq = v + STENCIL_OFFSET[q] * d
+        if wrt == WRT_TAU:
+            g = call_threshold(cbs[CB_THRESHOLD], mode, k, x, xe, vq, p)
+        elif wrt == WRT_X:
+            xp[j] = vq
+            g = call_threshold(cbs[CB_THRESHOLD], mode, k, xp, xe, tau, p)
+        else:
+            xp[j] = vq
+            g = call_threshold(cbs[CB_THRESHOLD], mode, k, x, xp, tau, p)
+        acc += STENCIL_WEIGHT[q] * g
+    if wrt != WRT_TAU:
+        xp[j] = v
+    return acc / d
+
+
 # ---------------------------------------------------------------- right-hand side
 @njit(cache=True, _nrt=False)
 def _rhs(cbs, var, mode, t, y, p, n, n0, dy, W):
@@ -109,29 +195,16 @@ def _rhs(cbs, var, mode, t, y, p, n, n0, dy, W):
     if var:
         _rhs_variational(cbs, mode, t, y, p, n, n0, dy, W)
     else:
-        call_flow(cbs[0], mode, t, y, p, dy)
+        call_flow(cbs[CB_FLOW], mode, t, y, p, dy)
 
 
 @njit(cache=True, _nrt=False)
 def _rhs_variational(cbs, mode, t, y, p, n, n0, dy, W):
     """Flow of ``mode`` and Phi' = Df(x) Phi (Phi is n x n0, row-major
-    after the n states), Df by the fourth-order central stencil."""
-    call_flow(cbs[0], mode, t, y, p, dy)
-    xp = W[R_AUX]
-    fp = W[R_AUX2]
+    after the n states), Df by the stencil into the W rows after W_ROWS."""
+    call_flow(cbs[CB_FLOW], mode, t, y, p, dy)
     jrow = W_ROWS
-    for j in range(n):
-        for i in range(n):
-            xp[i] = y[i]
-            W[jrow + i, j] = 0.0
-        d = FD_REL * max(1.0, abs(y[j]))
-        for q in range(4):
-            xp[j] = y[j] + STENCIL_OFFSET[q] * d
-            call_flow(cbs[0], mode, t, xp, p, fp)
-            for i in range(n):
-                W[jrow + i, j] += STENCIL_WEIGHT[q] * fp[i]
-        for i in range(n):
-            W[jrow + i, j] /= d
+    _fd_jacobian(cbs, FD_FLOW, mode, 0, t, y, p, n, n, W, jrow, R_AUX2)
     for i in range(n):
         for c in range(n0):
             acc = 0.0
@@ -206,6 +279,20 @@ def _dense_eval(method, theta, y_old, N, W, out):
             out[i] = h00 * y_old[i] + h10 * D[0, i] + h01 * D[1, i] + h11 * D[2, i]
 
 
+@njit(cache=True, _nrt=False)
+def _hermite_eval(theta, h, y, f, y_new, f_new, N, out):
+    """The cubic Hermite interpolant of (y, f, y_new, f_new) at theta: no
+    extra stages, what the cheap look at a step samples."""
+    t2 = theta * theta
+    t3 = t2 * theta
+    h00 = 2.0 * t3 - 3.0 * t2 + 1.0
+    h10 = (t3 - 2.0 * t2 + theta) * h
+    h01 = -2.0 * t3 + 3.0 * t2
+    h11 = (t3 - t2) * h
+    for i in range(N):
+        out[i] = h00 * y[i] + h10 * f[i] + h01 * y_new[i] + h11 * f_new[i]
+
+
 # ---------------------------------------------------------------- step control
 @njit(cache=True, _nrt=False)
 def _root_order(x, order):
@@ -269,21 +356,81 @@ def initial_step(cbs, var, mode, t, y, f, p, n, n0, N, order, rtol, atol, interv
 
 # ---------------------------------------------------------------- events
 @njit(cache=True, _nrt=False)
-def _crosses(ga, gb, direction):
-    # half-open (t_a, t_b]: a threshold exactly zero at t_a does not fire
-    if direction >= 0 and ga < 0.0 and gb >= 0.0:
-        return True
-    if direction <= 0 and ga > 0.0 and gb <= 0.0:
-        return True
-    return False
+def _state_at(cbs, cf, method, mode, t, t0, h, t_entry, y_old, xe, p, N, W, out):
+    if cf:
+        call_closed_form(cbs[CB_CLOSED_FORM], mode, t - t_entry, xe, p, out)
+    else:
+        _dense_eval(method, (t - t0) / h, y_old, N, W, out)
 
 
 @njit(cache=True, _nrt=False)
-def _state_at(cbs, cf, method, mode, t, t0, h, t_entry, y_old, xe, p, N, W, out):
-    if cf:
-        call_closed_form(cbs[4], mode, t - t_entry, xe, p, out)
-    else:
-        _dense_eval(method, (t - t0) / h, y_old, N, W, out)
+def _threshold_at(cbs, cf, method, mode, k, tq, t0, h, t_entry, y_old, xe, p, N, W):
+    """Threshold k at time tq of the step, on its dense output (state in W[R_XS])."""
+    xs = W[R_XS]
+    _state_at(cbs, cf, method, mode, tq, t0, h, t_entry, y_old, xe, p, N, W, xs)
+    return call_threshold(cbs[CB_THRESHOLD], mode, k, xs, xe, tq - t_entry, p)
+
+
+@njit(cache=True, _nrt=False)
+def _sample_thresholds(cbs, source, method, mode, ne, ns, t, h, t_new, t_entry, p, N, W):
+    """Every threshold at the step's samples j = 1 .. ns (rows R_GS + j; row
+    R_GS holds them at the step start already) and their time derivatives
+    at j = 0 .. ns (rows R_DS + j), each a forward difference along the same
+    source over RATE_STEP of the step.  The samples are where the engine's
+    scan has always looked: j h / ns on the dense output or closed form,
+    j (1 / ns) on the Hermite interpolant; the last one is the step end."""
+    y_old = W[R_XOLD]
+    f_old = W[R_F]
+    y_new = W[R_YNEW]
+    f_new = W[R_FNEW]
+    xe = W[R_XE]
+    xs = W[R_XS]
+    xr = W[R_XR]
+    cb = cbs[CB_THRESHOLD]
+    inv = 1.0 / ns
+    rate_dt = RATE_STEP * h
+    for j in range(ns + 1):
+        if j == 0:
+            theta = 0.0
+            tb = t
+        elif j == ns:
+            theta = 1.0
+            tb = t_new
+            for i in range(N):
+                xs[i] = y_new[i]
+        elif source == SOURCE_HERMITE:
+            theta = j * inv
+            tb = t + h * theta
+            _hermite_eval(theta, h, y_old, f_old, y_new, f_new, N, xs)
+        else:
+            tb = t + h * j / ns
+            theta = (tb - t) / h
+            _state_at(cbs, source == SOURCE_CLOSED_FORM, method, mode, tb, t, h, t_entry, y_old, xe,
+                      p, N, W, xs)
+        if j > 0:
+            for k in range(ne):
+                W[R_GS + j, k] = call_threshold(cb, mode, k, xs, xe, tb - t_entry, p)
+        if source == SOURCE_HERMITE:
+            _hermite_eval(theta + RATE_STEP, h, y_old, f_old, y_new, f_new, N, xr)
+        elif source == SOURCE_DENSE:
+            _dense_eval(method, theta + RATE_STEP, y_old, N, W, xr)
+        else:
+            call_closed_form(cbs[CB_CLOSED_FORM], mode, tb + rate_dt - t_entry, xe, p, xr)
+        for k in range(ne):
+            g = call_threshold(cb, mode, k, xr, xe, tb + rate_dt - t_entry, p)
+            W[R_DS + j, k] = (g - W[R_GS + j, k]) / rate_dt
+
+
+@njit(cache=True, _nrt=False)
+def _step_suspect(T, mode, ne, ns, h, zero_start, W):
+    """True if some sub-interval of the step may hold a crossing (crossing.py)."""
+    dt = h / ns
+    for j in range(1, ns + 1):
+        for k in range(ne):
+            if suspect(W[R_GS + j - 1, k], W[R_DS + j - 1, k], W[R_GS + j, k], W[R_DS + j, k], dt,
+                       T.ev_direction[mode, k], zero_start and j == 1):
+                return True
+    return False
 
 
 @njit(cache=True, _nrt=False)
@@ -345,7 +492,7 @@ def _locate(cbs, cf, method, mode, k, ta, tb, ga, gb, t0, h, t_entry, y_old, xe,
         else:
             xcur -= delta
         _state_at(cbs, cf, method, mode, xcur, t0, h, t_entry, y_old, xe, p, N, W, xs)
-        fcur = call_threshold(cbs[1], mode, k, xs, xe, xcur - t_entry, p)
+        fcur = call_threshold(cbs[CB_THRESHOLD], mode, k, xs, xe, xcur - t_entry, p)
     # of the two bracket ends within tolerance, take the one past the
     # crossing, so that the state handed to the transition map is past the
     # threshold
@@ -355,41 +502,119 @@ def _locate(cbs, cf, method, mode, k, ta, tb, ga, gb, t0, h, t_entry, y_old, xe,
 
 
 @njit(cache=True, _nrt=False)
-def _hermite_prescan(cbs, mode, ne, t, h, t_entry, y, f, y_new, xe, p, N, W, n_samples, ev_direction):
-    """True if some threshold changes sign between the samples of the step on
-    the cubic Hermite interpolant (which needs no extra stages).  Leaves the
-    thresholds at the step end (exact: from y_new) in W[R_GB]."""
-    ga = W[R_GA]
-    gh = W[R_CT]
-    gb = W[R_GB]
-    xs = W[R_XS]
-    f_new = W[R_FNEW]
-    for k in range(ne):
-        gh[k] = ga[k]
-    crossed = False
-    inv = 1.0 / n_samples
-    for j in range(1, n_samples + 1):
-        if j == n_samples:
-            tb = t + h
-            for i in range(N):
-                xs[i] = y_new[i]
+def _refine_turn(cbs, cf, method, mode, k, a, b, sign, t0, h, t_entry, y_old, xe, p, N, W):
+    """The threshold's extremum towards zero in (a, b) (sign: +1 where it is
+    positive, -1 where negative), by golden-section search on the dense
+    output; stops as soon as the threshold reaches zero or beyond.
+    Returns (t, h(t))."""
+    inv_phi = 0.6180339887498949
+    c = b - inv_phi * (b - a)
+    d = a + inv_phi * (b - a)
+    fc = sign * _threshold_at(cbs, cf, method, mode, k, c, t0, h, t_entry, y_old, xe, p, N, W)
+    fd = sign * _threshold_at(cbs, cf, method, mode, k, d, t0, h, t_entry, y_old, xe, p, N, W)
+    for _ in range(200):
+        if fc <= 0.0:
+            return c, sign * fc
+        if fd <= 0.0:
+            return d, sign * fd
+        if b - a <= 1e-13 * (1.0 + abs(a)):
+            break
+        if fc < fd:
+            b = d
+            d = c
+            fd = fc
+            c = b - inv_phi * (b - a)
+            fc = sign * _threshold_at(cbs, cf, method, mode, k, c, t0, h, t_entry, y_old, xe, p, N, W)
         else:
-            th = j * inv
-            tb = t + h * th
-            t2 = th * th
-            t3 = t2 * th
-            h00 = 2.0 * t3 - 3.0 * t2 + 1.0
-            h10 = (t3 - 2.0 * t2 + th) * h
-            h01 = -2.0 * t3 + 3.0 * t2
-            h11 = (t3 - t2) * h
-            for i in range(N):
-                xs[i] = h00 * y[i] + h10 * f[i] + h01 * y_new[i] + h11 * f_new[i]
-        for k in range(ne):
-            gb[k] = call_threshold(cbs[1], mode, k, xs, xe, tb - t_entry, p)
-            if _crosses(gh[k], gb[k], ev_direction[mode, k]):
-                crossed = True
-            gh[k] = gb[k]
-    return crossed
+            a = c
+            c = d
+            fc = fd
+            d = a + inv_phi * (b - a)
+            fd = sign * _threshold_at(cbs, cf, method, mode, k, d, t0, h, t_entry, y_old, xe, p, N, W)
+    if fc < fd:
+        return c, sign * fc
+    return d, sign * fd
+
+
+@njit(cache=True, _nrt=False)
+def _add_candidate(T, cf, method, mode, k, tk, t0, h, t_entry, y_old, xe, p, N, W, nc):
+    """Keep the crossing of event k at tk unless its condition rejects it;
+    candidates stay sorted by time, ties in declaration order."""
+    cbs = T.callbacks
+    if T.ev_has_when[mode, k]:
+        xs = W[R_XS]
+        _state_at(cbs, cf, method, mode, tk, t0, h, t_entry, y_old, xe, p, N, W, xs)
+        if not call_when(cbs[CB_WHEN], mode, k, xs, xe, tk - t_entry, p):
+            return nc
+    cand_t = W[R_CT]
+    cand_k = W[R_CK]
+    pos = nc
+    while pos > 0 and cand_t[pos - 1] > tk:
+        cand_t[pos] = cand_t[pos - 1]
+        cand_k[pos] = cand_k[pos - 1]
+        pos -= 1
+    cand_t[pos] = tk
+    cand_k[pos] = k
+    return nc + 1
+
+
+@njit(cache=True, _nrt=False)
+def _crossings_in(T, cf, method, mode, ne, j, ta, tb, t0, h, t_entry, zero_start, p, N, W):
+    """The crossings of every threshold in the sub-interval (ta, tb], the
+    j-th of the step, into the candidate rows; returns their count.
+
+    Where the cubic model of a threshold (crossing.py) turns inside the
+    sub-interval, the turn is examined on the dense output, refined to the
+    true extremum if it turns towards zero, and each monotone piece is
+    searched on its own: a crossing between two samples is not missed, and
+    of two crossings in one sub-interval both are found, in order."""
+    cbs = T.callbacks
+    y_old = W[R_XOLD]
+    xe = W[R_XE]
+    nc = 0
+    dt = tb - ta
+    for k in range(ne):
+        direction = T.ev_direction[mode, k]
+        ga = W[R_GS + j - 1, k]
+        da = W[R_DS + j - 1, k]
+        gb = W[R_GS + j, k]
+        db = W[R_DS + j, k]
+        if zero_start and j == 1 and zero_start_fires(ga, da, gb, dt, direction):
+            nc = _add_candidate(T, cf, method, mode, k, ta, t0, h, t_entry, y_old, xe, p, N, W, nc)
+            continue
+        n_turns, s1, s2, examine = turns_to_examine(ga, da, gb, db, dt)
+        if not examine:
+            if crosses(ga, gb, direction):
+                tk = _locate(cbs, cf, method, mode, k, ta, tb, ga, gb, t0, h, t_entry, y_old, xe, p, N, W)
+                nc = _add_candidate(T, cf, method, mode, k, tk, t0, h, t_entry, y_old, xe, p, N, W, nc)
+            continue
+        # the pieces between the turns, each monotone in the cubic model
+        tl = ta
+        gl = ga
+        for c in range(n_turns + 1):
+            if c < n_turns:
+                s = s1 if c == 0 else s2
+                tr = ta + s * dt
+                gr = _threshold_at(cbs, cf, method, mode, k, tr, t0, h, t_entry, y_old, xe, p, N, W)
+                sign = 1.0 if gr > 0.0 else -1.0
+                if gr != 0.0 and sign * curvature(ga, da, gb, db, dt, s) > 0.0 and not crosses(gl, gr, 0):
+                    # a turn towards zero that the dense output does not
+                    # show beyond it: the true extremum may be
+                    t_next = ta + s2 * dt if c == 0 and n_turns == 2 else tb
+                    tm, gm = _refine_turn(cbs, cf, method, mode, k, tl, t_next, sign, t0, h, t_entry,
+                                          y_old, xe, p, N, W)
+                    if sign * gm < sign * gr:
+                        tr = tm
+                        gr = gm
+            else:
+                tr = tb
+                gr = gb
+            if crosses(gl, gr, direction):
+                tk = _locate(cbs, cf, method, mode, k, tl, tr, gl, gr, t0, h, t_entry, y_old, xe, p, N, W)
+                nc = _add_candidate(T, cf, method, mode, k, tk, t0, h, t_entry, y_old, xe, p, N, W, nc)
+            tl = tr
+            gl = gr
+    return nc
 
 
 @njit(cache=True)
@@ -413,6 +638,14 @@ def _grow_vec_i(a, count):
     return b
 
 
+@njit(cache=True)
+def _grown(rec, n_rec, n_ev):
+    return Records(_grow_vec_f(rec.t, n_rec), _grow_vec_i(rec.mode, n_rec), _grow_rows(rec.x, n_rec),
+                   _grow_vec_f(rec.ev_t, n_ev), _grow_vec_i(rec.ev_id, n_ev),
+                   _grow_rows(rec.ev_x_before, n_ev), _grow_rows(rec.ev_x_after, n_ev))
+
+
+# ---------------------------------------------------------------- saltation
 @njit(cache=True, _nrt=False)
 def _saltation(cbs, mode, k, target, t_star, t_entry, n, n0, p, W, E, out_m):
     """Variational update at an event (AKH-factored's transition maps with
@@ -426,33 +659,19 @@ def _saltation(cbs, mode, k, target, t_star, t_entry, n, n0, p, W, E, out_m):
     xp = W[R_AUX]
     tau = t_star - t_entry
     fm = W[R_TMP]
-    call_flow(cbs[0], mode, t_star, xs, p, fm)
-    # threshold gradients by central differences
+    call_flow(cbs[CB_FLOW], mode, t_star, xs, p, fm)
+    # threshold gradients by the stencil
     hx = W[R_FNEW]
     he = W[R_F]
+    for i in range(n):
+        xp[i] = xs[i]
     for j in range(n):
-        for i in range(n):
-            xp[i] = xs[i]
-        d = FD_REL * max(1.0, abs(xs[j]))
-        acc = 0.0
-        for q in range(4):
-            xp[j] = xs[j] + STENCIL_OFFSET[q] * d
-            acc += STENCIL_WEIGHT[q] * call_threshold(cbs[1], mode, k, xp, xe, tau, p)
-        hx[j] = acc / d
+        hx[j] = _fd_threshold(cbs, mode, k, xp, xe, tau, p, WRT_X, j, xp)
+    for i in range(n):
+        xp[i] = xe[i]
     for j in range(n):
-        for i in range(n):
-            xp[i] = xe[i]
-        d = FD_REL * max(1.0, abs(xe[j]))
-        acc = 0.0
-        for q in range(4):
-            xp[j] = xe[j] + STENCIL_OFFSET[q] * d
-            acc += STENCIL_WEIGHT[q] * call_threshold(cbs[1], mode, k, xs, xp, tau, p)
-        he[j] = acc / d
-    d = FD_REL * max(1.0, abs(tau))
-    acc = 0.0
-    for q in range(4):
-        acc += STENCIL_WEIGHT[q] * call_threshold(cbs[1], mode, k, xs, xe, tau + STENCIL_OFFSET[q] * d, p)
-    htau = acc / d
+        he[j] = _fd_threshold(cbs, mode, k, xs, xp, tau, p, WRT_X_ENTRY, j, xp)
+    htau = _fd_threshold(cbs, mode, k, xs, xe, tau, p, WRT_TAU, 0, xp)
     denom = htau
     for j in range(n):
         denom += hx[j] * fm[j]
@@ -468,42 +687,28 @@ def _saltation(cbs, mode, k, target, t_star, t_entry, n, n0, p, W, E, out_m):
 
 
 @njit(cache=True, _nrt=False)
-def _reset_jacobian(cbs, mode, k, target, x, p, n, n_new, W):
-    """DT (n_new x n) by central differences, into the W rows after the Df rows."""
-    xp = W[R_AUX]
-    xa = W[R_F]
+def _reset_jacobian(cbs, mode, k, x, p, n, n_new, W):
+    """DT (n_new x n) by the stencil, into the W rows after the Df rows."""
     base = W_ROWS + (W.shape[0] - W_ROWS) // 2
-    for j in range(n):
-        for i in range(n):
-            xp[i] = x[i]
-        for i in range(n_new):
-            W[base + i, j] = 0.0
-        d = FD_REL * max(1.0, abs(x[j]))
-        for q in range(4):
-            xp[j] = x[j] + STENCIL_OFFSET[q] * d
-            call_reset(cbs[3], mode, k, xp, p, xa)
-            for i in range(n_new):
-                W[base + i, j] += STENCIL_WEIGHT[q] * xa[i]
-        for i in range(n_new):
-            W[base + i, j] /= d
+    _fd_jacobian(cbs, FD_RESET, mode, k, 0.0, x, p, n, n_new, W, base, R_F)
 
 
 # ---------------------------------------------------------------- hybrid executor
 @njit(cache=True, _nrt=False)
-def _record_sample(rec_t, rec_mode, rec_x, n_rec, t, mode, x, n):
+def _record_sample(rec, n_rec, t, mode, x, n):
     """Append a sample (padded with NaN past the mode's n states)."""
-    rec_t[n_rec] = t
-    rec_mode[n_rec] = mode
-    for i in range(rec_x.shape[1]):
-        rec_x[n_rec, i] = x[i] if i < n else np.nan
+    rec.t[n_rec] = t
+    rec.mode[n_rec] = mode
+    for i in range(rec.x.shape[1]):
+        rec.x[n_rec, i] = x[i] if i < n else np.nan
     return n_rec + 1
 
 
 @njit(cache=True, _nrt=False)
-def _run_start(T, var, x0, mode0, xe0, tau0, t0, record, W, rec_t, rec_mode, rec_x):
+def _run_start(T, var, x0, mode0, xe0, tau0, t0, record, W, rec):
     """Initial state (and Phi = I for the variational run), the first
     sample, and the loop state of _run_core in W[R_S]."""
-    n = T[1][mode0]
+    n = T.mode_dim[mode0]
     n0 = n
     y = W[R_Y]
     xe = W[R_XE]
@@ -520,337 +725,356 @@ def _run_start(T, var, x0, mode0, xe0, tau0, t0, record, W, rec_t, rec_mode, rec
                 v = 1.0 if i == c else 0.0
                 y[n + i * n0 + c] = v
                 xe[n + i * n0 + c] = v
-    n_rec = 0
-    if record:
-        n_rec = _record_sample(rec_t, rec_mode, rec_x, 0, t0, mode0, y, n)
-    # t, t_entry, h_abs, mode, n, N, n0, cf, ne, entered, n_steps,
-    # n_events_total, hits, zeno_run, n_rec, n_ev, status, term_event, section_stop
-    S[0] = t0
-    S[1] = t0 - tau0
-    S[2] = 0.0
-    S[3] = mode0
-    S[4] = n
-    S[5] = n + n * n0 if var else n
-    S[6] = n0
-    S[7] = 0.0
-    S[8] = 0.0
-    S[9] = 1.0
-    for i in range(10, 19):
+    for i in range(S.shape[0]):
         S[i] = 0.0
-    S[14] = n_rec
-    S[17] = -1.0
+    S[S_T] = t0
+    S[S_T_ENTRY] = t0 - tau0
+    S[S_MODE] = mode0
+    S[S_N] = n
+    S[S_N_AUG] = n + n * n0 if var else n
+    S[S_N0] = n0
+    S[S_ENTERED] = 1.0
+    S[S_TERM_EVENT] = -1.0
+    if record:
+        S[S_N_REC] = _record_sample(rec, 0, t0, mode0, y, n)
 
 
 @njit(cache=True, _nrt=False)
-def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, method, rtol, atol, h_fixed,
-              max_steps, max_events, n_samples, zeno_dwell, zeno_count, specialise, record, W,
-              rec_t, rec_mode, rec_x, ev_t, ev_id, ev_xb, ev_xa):
-    """The executor's loop, resumable: its state lives in W[R_S].  Returns
-    True when it stopped because the record buffers are full.  Compiled
-    without NRT, so that none of its array views is reference-counted
-    (atomic increments and decrements were half of a SLIP stride's time)."""
-    cbs = T[0]
-    cb_flow = cbs[0]
-    cb_threshold = cbs[1]
-    cb_when = cbs[2]
-    cb_reset = cbs[3]
-    cb_closed_form = cbs[4]
-    cb_closed_form_step = cbs[5]
-    cb_step = cbs[8]
-    cb_scan = cbs[9]
-    cb_cfscan = cbs[10]
-    ncols = W.shape[1]
-    mode_dim = T[1]
-    n_events = T[2]
-    ev_direction = T[3]
-    ev_target = T[4]
-    ev_has_when = T[5]
-    has_closed_form = T[6]
-    # the model's own compiled DOP853 stages and threshold scan (specialised.py)
-    own_code = T[9]
-    nmax = T[7]
-    maxev = T[8]
-    order = 7 if method == METHOD_DOP853 else 4
+def _enter_mode(T, var, mode, t, t_entry, t_end, h_abs, p, n, n0, N, opts, W):
+    """Set up a mode's first step: its thresholds at entry (row R_GS), and
+    the flow with the initial step size, or the closed form's sampling step.
+    Returns (closed form?, its step, number of events, |h|)."""
+    cbs = T.callbacks
+    y = W[R_Y]
+    xe = W[R_XE]
+    cf = T.has_closed_form[mode] != 0 and not var
+    cf_dt = call_closed_form_step(cbs[CB_CLOSED_FORM_STEP], mode, xe, p) if cf else 0.0
+    ne = T.n_events[mode]
+    for k in range(ne):
+        W[R_GS, k] = call_threshold(cbs[CB_THRESHOLD], mode, k, y, xe, t - t_entry, p)
+    if not cf:
+        _rhs(cbs, var, mode, t, y, p, n, n0, W[R_F], W)
+        if opts.method == METHOD_RK4:
+            h_abs = opts.h_fixed
+        else:
+            h_abs = initial_step(cbs, var, mode, t, y, W[R_F], p, n, n0, N,
+                                 METHOD_ERROR_ORDER[opts.method], opts.rtol, opts.atol, t_end - t, W)
+    return cf, cf_dt, ne, h_abs
+
+
+@njit(cache=True, _nrt=False)
+def _advance(T, var, cf, cf_dt, mode, t, t_end, t_entry, h_abs, n_steps, p, n, n0, N, opts, W):
+    """One step from t into W[R_YNEW] (and W[R_FNEW]): the closed form at its
+    sampling step, or the integrator's next accepted step (rejected tries are
+    retried smaller).  Returns (status, t_new, h, |h| for the next step,
+    steps taken so far)."""
+    cbs = T.callbacks
     y = W[R_Y]
     f = W[R_F]
-    xe = W[R_XE]
-    xold = W[R_XOLD]
     y_new = W[R_YNEW]
+    method = opts.method
+    if cf:
+        t_new = min(t + cf_dt, t_end)
+        call_closed_form(cbs[CB_CLOSED_FORM], mode, t_new - t_entry, W[R_XE], p, y_new)
+        n_steps += 1
+        if not _all_finite(y_new, n):
+            return NONFINITE, t_new, t_new - t, h_abs, n_steps
+        return RUNNING, t_new, t_new - t, h_abs, n_steps
+    order = METHOD_ERROR_ORDER[method]
+    own_step = method == METHOD_DOP853 and opts.specialise and not var and T.own_code[mode] != 0
+    ncols = W.shape[1]
+    rejected = False
+    while True:
+        # scipy's 10 ulp(t) limit; ulp(t) <= eps |t| spares the nextafter
+        # call on all but tiny steps
+        if h_abs < 10.0 * 2.220446049250313e-16 * abs(t) + 1e-300 and \
+                h_abs < 10.0 * abs(np.nextafter(t, np.inf) - t):
+            return STEP_TOO_SMALL, t, 0.0, h_abs, n_steps
+        h = min(h_abs, t_end - t)
+        if var and T.has_closed_form[mode] != 0:
+            # the variational run integrates closed-form modes: keep to the
+            # closed form's sampling, skip no crossing
+            h = min(h, call_closed_form_step(cbs[CB_CLOSED_FORM_STEP], mode, W[R_XE], p))
+        n_steps += 1
+        if own_step:
+            err = call_step(cbs[CB_STEP], mode, t, h, W, ncols, p, opts.atol, opts.rtol)
+        elif method == METHOD_DOP853:
+            err = _step_dop853(cbs, var, mode, t, y, f, h, p, n, n0, N, opts.atol, opts.rtol, W)
+        elif method == METHOD_DOPRI5:
+            err = _step_dopri5(cbs, var, mode, t, y, f, h, p, n, n0, N, opts.atol, opts.rtol, W)
+        else:
+            _step_rk4(cbs, var, mode, t, y, f, h, p, n, n0, N, W)
+            if _all_finite(y_new, N):
+                return RUNNING, t + h, h, h_abs, n_steps
+            return NONFINITE, t, h, h_abs, n_steps
+        accept, h_next = control_step(err, h, order, rejected)
+        h_abs = h_next
+        if accept:
+            return RUNNING, t + h, h, h_abs, n_steps
+        rejected = True
+        if n_steps >= opts.max_steps:
+            return MAX_STEPS, t, h, h_abs, n_steps
+
+
+@njit(cache=True, _nrt=False)
+def _scan_step(T, var, cf, mode, ne, t, t_new, h, t_entry, zero_start, p, n, n0, N, opts, W, rec, record,
+               sec_mode, sec_event, n_cross, hits, n_events_total, n_ev):
+    """Look for crossings in the step [t, t_new] (the thresholds at t are in
+    row R_GS) and log the observers among them.  A cheap look comes first:
+    on the cubic Hermite interpolant of (y, f, y_new, f_new), which spares
+    DOP853's dense output (3 more stages), or on a closed form at the scan's
+    own times; only a step that may hold a crossing (crossing.suspect) is
+    searched on the dense output.
+
+    Returns (index of the transition or terminal event that ends the step or
+    -1, its time, status, section hits, events fired, events logged,
+    whether this transition completes the requested section crossings)."""
+    fired = -1
+    t_star = t_new
+    status = RUNNING
+    section_stop = False
+    if ne == 0:
+        return fired, t_star, status, hits, n_events_total, n_ev, section_stop
+    cbs = T.callbacks
+    method = opts.method
+    ns = opts.n_samples
+    ncols = W.shape[1]
+    own = opts.specialise and T.own_code[mode] != 0
+    y_old = W[R_XOLD]
+    xe = W[R_XE]
     xs = W[R_XS]
-    xn = W[R_AUX2]
-    dt_row = W[R_TMP2]
-    fplus = W[R_TMP]
-    E = W[R_E]
-    mbuf = W[R_M]
-    ga = W[R_GA]
-    gb = W[R_GB]
+    if cf:
+        if own:
+            call_cfscan(cbs[CB_CFSCAN], mode, t, t_new, t_entry, W, ncols, p, ns)
+        else:
+            _sample_thresholds(cbs, SOURCE_CLOSED_FORM, method, mode, ne, ns, t, h, t_new, t_entry, p, N, W)
+        if not _step_suspect(T, mode, ne, ns, h, zero_start, W):
+            return fired, t_star, status, hits, n_events_total, n_ev, section_stop
+    else:
+        if method == METHOD_DOP853:
+            if own:
+                call_scan(cbs[CB_SCAN], mode, t, h, t_entry, W, ncols, p, ns)
+            else:
+                _sample_thresholds(cbs, SOURCE_HERMITE, method, mode, ne, ns, t, h, t_new, t_entry, p, N, W)
+            if not _step_suspect(T, mode, ne, ns, h, zero_start, W):
+                return fired, t_star, status, hits, n_events_total, n_ev, section_stop
+            _dense_prepare_dop853(cbs, var, mode, t, y_old, W[R_F], h, p, n, n0, N, W)
+        _sample_thresholds(cbs, SOURCE_DENSE, method, mode, ne, ns, t, h, t_new, t_entry, p, N, W)
+    maxev = T.maxev
+    nmax = T.nmax
     cand_t = W[R_CT]
     cand_k = W[R_CK]
+    ta = t
+    for j in range(1, ns + 1):
+        tb = t_new if j == ns else t + h * j / ns
+        nc = _crossings_in(T, cf, method, mode, ne, j, ta, tb, t, h, t_entry, zero_start, p, N, W)
+        # in time order: observers are logged and the search goes on; the
+        # first transition or terminal event ends it
+        for c in range(nc):
+            k = int(cand_k[c])
+            tk = cand_t[c]
+            _state_at(cbs, cf, method, mode, tk, t, h, t_entry, y_old, xe, p, N, W, xs)
+            target = T.ev_target[mode, k]
+            n_events_total += 1
+            if record:
+                rec.ev_t[n_ev] = tk
+                rec.ev_id[n_ev] = mode * maxev + k
+                for i in range(nmax):
+                    rec.ev_x_before[n_ev, i] = xs[i] if i < n else np.nan
+                    rec.ev_x_after[n_ev, i] = np.nan
+            is_section = mode == sec_mode and k == sec_event
+            if is_section:
+                hits += 1
+            if target == TARGET_OBSERVER:
+                if record:
+                    for i in range(n):
+                        rec.ev_x_after[n_ev, i] = xs[i]
+                    n_ev += 1
+                if is_section and hits >= n_cross and n_cross > 0:
+                    fired = k
+                    t_star = tk
+                    status = SECTION
+                    break
+                continue
+            fired = k
+            t_star = tk
+            section_stop = is_section and n_cross > 0 and hits >= n_cross
+            if record:
+                n_ev += 1
+            break
+        if fired >= 0 or status != RUNNING:
+            break
+        if n_events_total >= opts.max_events:
+            status = MAX_EVENTS
+            break
+        ta = tb
+    return fired, t_star, status, hits, n_events_total, n_ev, section_stop
+
+
+@njit(cache=True, _nrt=False)
+def _transition(T, var, mode, k, target, t, p, n, n0, W):
+    """Apply event k's transition map to the state at the event (W[R_XS],
+    with var its saltation-corrected Phi in W[R_M]) and make it the state
+    and entry state of the target mode.  Returns the target's dimension."""
+    cbs = T.callbacks
+    xs = W[R_XS]
+    xn = W[R_AUX2]
+    y = W[R_Y]
+    xe = W[R_XE]
+    n_new = T.mode_dim[target]
+    call_reset(cbs[CB_RESET], mode, k, xs, p, xn)
+    if var:
+        E = W[R_E]
+        mbuf = W[R_M]
+        dt_row = W[R_TMP2]
+        fplus = W[R_TMP]
+        _reset_jacobian(cbs, mode, k, xs, p, n, n_new, W)
+        for c in range(n0):
+            E[c] = dt_row[c]
+        base = W_ROWS + T.nmax
+        for i in range(n_new):
+            for c in range(n0):
+                acc = 0.0
+                for j in range(n):
+                    acc += W[base + i, j] * mbuf[j * n0 + c]
+                xe[n_new + i * n0 + c] = acc
+        for i in range(n_new):
+            y[i] = xn[i]
+        call_flow(cbs[CB_FLOW], target, t, y, p, fplus)
+        for i in range(n_new):
+            for c in range(n0):
+                y[n_new + i * n0 + c] = xe[n_new + i * n0 + c] - fplus[i] * E[c]
+    else:
+        for i in range(n_new):
+            y[i] = xn[i]
+    for i in range(n_new):
+        xe[i] = y[i]
+    return n_new
+
+
+@njit(cache=True, _nrt=False)
+def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, opts, budget, record, W, rec):
+    """The executor's loop, resumable: its state lives in W[R_S] (S_* slots)
+    and is saved there whenever it returns: CORE_STOPPED when the run has
+    ended (its status in S_STATUS), CORE_NEED_ROOM when the record buffers
+    are full, CORE_BUDGET after ``budget`` steps (0: no limit).  Compiled
+    without NRT, so that none of its array views is reference-counted
+    (atomic increments and decrements were half of a SLIP stride's time)."""
+    y = W[R_Y]
+    y_new = W[R_YNEW]
+    xs = W[R_XS]
+    mbuf = W[R_M]
+    xold = W[R_XOLD]
     S = W[R_S]
-    t = S[0]
-    t_entry = S[1]
-    h_abs = S[2]
-    mode = int(S[3])
-    n = int(S[4])
-    N = int(S[5])
-    n0 = int(S[6])
-    cf = bool(S[7])
-    ne = int(S[8])
-    entered = bool(S[9])
-    n_steps = int(S[10])
-    n_events_total = int(S[11])
-    hits = int(S[12])
-    zeno_run = int(S[13])
-    n_rec = int(S[14])
-    n_ev = int(S[15])
-    status = int(S[16])
-    term_event = int(S[17])
-    section_stop = bool(S[18])
-    need_room = False
+    t = S[S_T]
+    t_entry = S[S_T_ENTRY]
+    h_abs = S[S_H]
+    mode = int(S[S_MODE])
+    n = int(S[S_N])
+    N = int(S[S_N_AUG])
+    n0 = int(S[S_N0])
+    cf = bool(S[S_CLOSED_FORM])
+    ne = int(S[S_N_EVENTS])
+    entered = bool(S[S_ENTERED])
+    first_step = bool(S[S_FIRST_STEP])
+    n_steps = int(S[S_STEPS])
+    n_events_total = int(S[S_EVENTS_FIRED])
+    hits = int(S[S_HITS])
+    zeno_run = int(S[S_ZENO_RUN])
+    n_rec = int(S[S_N_REC])
+    n_ev = int(S[S_N_EV])
+    status = int(S[S_STATUS])
+    term_event = int(S[S_TERM_EVENT])
+    section_stop = bool(S[S_SECTION_STOP])
+    since_record = int(S[S_SINCE_RECORD])
+    maxev = T.maxev
+    code = CORE_STOPPED
+    steps_at_call = n_steps
     # the closed form's sampling step depends on the entry state only
-    cf_dt = call_closed_form_step(cb_closed_form_step, mode, xe, p) if cf else 0.0
-    while status == 0:
+    cf_dt = call_closed_form_step(T.callbacks[CB_CLOSED_FORM_STEP], mode, W[R_XE], p) if cf else 0.0
+    while status == RUNNING:
         # the caller grows the record buffers (allocation needs NRT)
-        if record and (n_rec + 4 > rec_t.shape[0] or n_ev + n_samples * maxev + 2 > ev_t.shape[0]):
-            need_room = True
+        if record and (n_rec + 5 > rec.t.shape[0] or
+                       n_ev + 3 * opts.n_samples * maxev + 2 > rec.ev_t.shape[0]):
+            code = CORE_NEED_ROOM
+            break
+        if budget > 0 and n_steps - steps_at_call >= budget:
+            code = CORE_BUDGET
             break
         if entered:
             entered = False
-            cf = has_closed_form[mode] != 0 and not var
-            if cf:
-                cf_dt = call_closed_form_step(cb_closed_form_step, mode, xe, p)
-            ne = n_events[mode]
-            for k in range(ne):
-                ga[k] = call_threshold(cb_threshold, mode, k, y, xe, t - t_entry, p)
-            if not cf:
-                _rhs(cbs, var, mode, t, y, p, n, n0, f, W)
-                if method == METHOD_RK4:
-                    h_abs = h_fixed
-                else:
-                    h_abs = initial_step(cbs, var, mode, t, y, f, p, n, n0, N, order,
-                                         rtol, atol, t_end - t, W)
+            first_step = True
+            cf, cf_dt, ne, h_abs = _enter_mode(T, var, mode, t, t_entry, t_end, h_abs, p, n, n0, N, opts, W)
         if t >= t_end:
-            status = ST_TIME
+            status = TIME
             break
-        if n_steps >= max_steps:
-            status = ST_MAX_STEPS
+        if n_steps >= opts.max_steps:
+            status = MAX_STEPS
             break
-        # ---- advance one step: [t, t_new]
-        if cf:
-            t_new = min(t + cf_dt, t_end)
-            h = t_new - t
-            call_closed_form(cb_closed_form, mode, t_new - t_entry, xe, p, y_new)
-            n_steps += 1
-            if not _all_finite(y_new, n):
-                status = ST_NONFINITE
-                break
-        else:
-            rejected = False
-            while True:
-                # scipy's 10 ulp(t) limit; ulp(t) <= eps |t| spares the
-                # nextafter call on all but tiny steps
-                if h_abs < 10.0 * 2.220446049250313e-16 * abs(t) + 1e-300 and \
-                        h_abs < 10.0 * abs(np.nextafter(t, np.inf) - t):
-                    status = ST_STEP_TOO_SMALL
-                    break
-                h = min(h_abs, t_end - t)
-                if var and has_closed_form[mode] != 0:
-                    # the variational run integrates closed-form modes:
-                    # keep to the closed form's sampling, skip no crossing
-                    h = min(h, call_closed_form_step(cb_closed_form_step, mode, xe, p))
-                n_steps += 1
-                if method == METHOD_DOP853:
-                    if specialise and not var and own_code[mode] != 0:
-                        err = call_step(cb_step, mode, t, h, W, ncols, p, atol, rtol)
-                    else:
-                        err = _step_dop853(cbs, var, mode, t, y, f, h, p, n, n0, N, atol, rtol, W)
-                elif method == METHOD_DOPRI5:
-                    err = _step_dopri5(cbs, var, mode, t, y, f, h, p, n, n0, N, atol, rtol, W)
-                else:
-                    _step_rk4(cbs, var, mode, t, y, f, h, p, n, n0, N, W)
-                    err = 0.0 if _all_finite(W[R_YNEW], N) else np.inf
-                if method == METHOD_RK4:
-                    if err == 0.0:
-                        break
-                    status = ST_NONFINITE
-                    break
-                accept, h_next = control_step(err, h, order, rejected)
-                if accept:
-                    h_abs = h_next
-                    break
-                rejected = True
-                h_abs = h_next
-                if n_steps >= max_steps:
-                    status = ST_MAX_STEPS
-                    break
-            if status != 0:
-                break
-            t_new = t + h
-        # ---- scan the step for threshold crossings, sub-interval by sub-interval
+        status, t_new, h, h_abs, n_steps = _advance(T, var, cf, cf_dt, mode, t, t_end, t_entry, h_abs,
+                                                    n_steps, p, n, n0, N, opts, W)
+        if status == STEP_TOO_SMALL and zeno_run > 0 and t - t_entry < opts.zeno_dwell * (1.0 + abs(t)):
+            # transitions were accumulating and the next dwell is below the
+            # resolution of t: Zeno, seen at the floating-point limit
+            status = ZENO
+        if status != RUNNING:
+            break
         for i in range(N):
             xold[i] = y[i]
-        fired = -1
-        t_star = t_new
-        scan = ne > 0
-        own = specialise and own_code[mode] != 0
-        if scan and ((cf and own) or (not cf and method == METHOD_DOP853)):
-            # a cheap look first: only a step with a sign change at the
-            # sample points is scanned again below.  Integrated, the look is
-            # on the cubic Hermite interpolant of (y, f, y_new, f_new), which
-            # spares DOP853's dense output (3 more stages); on a closed form
-            # it takes the scan's own times and states (the model's code)
-            if cf:
-                crossed = call_cfscan(cb_cfscan, mode, t, t_new, t_entry, W, ncols, p, n_samples) != 0
-            elif own:
-                crossed = call_scan(cb_scan, mode, t, h, t_entry, W, ncols, p, n_samples) != 0
-            else:
-                crossed = _hermite_prescan(cbs, mode, ne, t, h, t_entry, xold, f, y_new, xe, p, N, W,
-                                           n_samples, ev_direction)
-            if not crossed:
-                scan = False
-                for k in range(ne):
-                    ga[k] = gb[k]
-            elif not cf:
-                _dense_prepare_dop853(cbs, var, mode, t, y, f, h, p, n, n0, N, W)
-        if scan:
-            ta = t
-            for j in range(1, n_samples + 1):
-                if j == n_samples:
-                    tb = t_new
-                    for i in range(N):
-                        xs[i] = y_new[i]
-                else:
-                    tb = t + h * j / n_samples
-                    _state_at(cbs, cf, method, mode, tb, t, h, t_entry, xold, xe, p, N, W, xs)
-                for k in range(ne):
-                    gb[k] = call_threshold(cb_threshold, mode, k, xs, xe, tb - t_entry, p)
-                nc = 0
-                for k in range(ne):
-                    if _crosses(ga[k], gb[k], ev_direction[mode, k]):
-                        tk = _locate(cbs, cf, method, mode, k, ta, tb, ga[k], gb[k], t, h,
-                                     t_entry, xold, xe, p, N, W)
-                        if ev_has_when[mode, k]:
-                            _state_at(cbs, cf, method, mode, tk, t, h, t_entry, xold, xe, p, N, W, xs)
-                            if not call_when(cb_when, mode, k, xs, xe, tk - t_entry, p):
-                                continue
-                        # insertion by time; ties keep declaration order
-                        pos = nc
-                        while pos > 0 and cand_t[pos - 1] > tk:
-                            cand_t[pos] = cand_t[pos - 1]
-                            cand_k[pos] = cand_k[pos - 1]
-                            pos -= 1
-                        cand_t[pos] = tk
-                        cand_k[pos] = k
-                        nc += 1
-                # process crossings in time order: observers are logged and the
-                # scan goes on; the first transition or terminal event ends it
-                for c in range(nc):
-                    k = int(cand_k[c])
-                    tk = cand_t[c]
-                    _state_at(cbs, cf, method, mode, tk, t, h, t_entry, xold, xe, p, N, W, xs)
-                    target = ev_target[mode, k]
-                    n_events_total += 1
-                    if record:
-                        ev_t[n_ev] = tk
-                        ev_id[n_ev] = mode * maxev + k
-                        for i in range(nmax):
-                            ev_xb[n_ev, i] = xs[i] if i < n else np.nan
-                            ev_xa[n_ev, i] = np.nan
-                    is_section = mode == sec_mode and k == sec_event
-                    if is_section:
-                        hits += 1
-                    if target == -1:
-                        if record:
-                            for i in range(n):
-                                ev_xa[n_ev, i] = xs[i]
-                            n_ev += 1
-                        if is_section and hits >= n_cross and n_cross > 0:
-                            fired = k
-                            t_star = tk
-                            status = ST_SECTION
-                            break
-                        continue
-                    fired = k
-                    t_star = tk
-                    section_stop = is_section and n_cross > 0 and hits >= n_cross
-                    if record:
-                        n_ev += 1
-                    break
-                if fired >= 0 or status != 0:
-                    break
-                if n_events_total >= max_events:
-                    status = ST_MAX_EVENTS
-                    break
-                for k in range(ne):
-                    ga[k] = gb[k]
-                ta = tb
-        if status == ST_MAX_EVENTS:
+        fired, t_star, status, hits, n_events_total, n_ev, section_stop = _scan_step(
+            T, var, cf, mode, ne, t, t_new, h, t_entry, first_step, p, n, n0, N, opts, W, rec, record,
+            sec_mode, sec_event, n_cross, hits, n_events_total, n_ev)
+        if status == MAX_EVENTS:
             break
         if fired < 0:
-            # no event: accept the whole step
+            # no event: accept the whole step; the thresholds at its end
+            # (the last sample, taken at y_new) start the next one
+            for k in range(ne):
+                W[R_GS, k] = W[R_GS + opts.n_samples, k]
+            first_step = False
             t = t_new
             for i in range(N):
                 y[i] = y_new[i]
-                f[i] = W[R_FNEW, i]
+                W[R_F, i] = W[R_FNEW, i]
             if record:
-                n_rec = _record_sample(rec_t, rec_mode, rec_x, n_rec, t, mode, y, n)
-            if not cf and method != METHOD_RK4 and not _all_finite(y, n):
-                status = ST_NONFINITE
+                since_record += 1
+                if opts.record_every > 0 and since_record >= opts.record_every:
+                    n_rec = _record_sample(rec, n_rec, t, mode, y, n)
+                    since_record = 0
+            if not cf and opts.method != METHOD_RK4 and not _all_finite(y, n):
+                status = NONFINITE
             continue
         # ---- an event at t_star; W[R_XS] holds the state there
-        target = ev_target[mode, fired]
+        target = T.ev_target[mode, fired]
         if record:
-            n_rec = _record_sample(rec_t, rec_mode, rec_x, n_rec, t_star, mode, xs, n)
+            n_rec = _record_sample(rec, n_rec, t_star, mode, xs, n)
+            since_record = 0
         if var:
-            _saltation(cbs, mode, fired, target, t_star, t_entry, n, n0, p, W, E, mbuf)
+            _saltation(T.callbacks, mode, fired, target, t_star, t_entry, n, n0, p, W, W[R_E], mbuf)
         t = t_star
-        if status == ST_SECTION and target == -1:
+        if status == SECTION and target == TARGET_OBSERVER:
             for i in range(n):
                 y[i] = xs[i]
             if var:
                 for i in range(n * n0):
                     y[n + i] = mbuf[i]
             break
-        if target == -2:
+        if target == TARGET_TERMINAL:
             for i in range(N):
                 y[i] = xs[i]
-            status = ST_TERMINAL
+            status = TERMINAL
             term_event = mode * maxev + fired
             break
         # ---- transition: apply the map, enter the target mode
-        n_new = mode_dim[target]
-        call_reset(cb_reset, mode, fired, xs, p, xn)
-        if var:
-            _reset_jacobian(cbs, mode, fired, target, xs, p, n, n_new, W)
-            for c in range(n0):
-                E[c] = dt_row[c]
-            base = W_ROWS + nmax
-            for i in range(n_new):
-                for c in range(n0):
-                    acc = 0.0
-                    for j in range(n):
-                        acc += W[base + i, j] * mbuf[j * n0 + c]
-                    xe[n_new + i * n0 + c] = acc
-            for i in range(n_new):
-                y[i] = xn[i]
-            call_flow(cb_flow, target, t, y, p, fplus)
-            for i in range(n_new):
-                for c in range(n0):
-                    y[n_new + i * n0 + c] = xe[n_new + i * n0 + c] - fplus[i] * E[c]
-        else:
-            for i in range(n_new):
-                y[i] = xn[i]
-        for i in range(n_new):
-            xe[i] = y[i]
+        n_new = _transition(T, var, mode, fired, target, t, p, n, n0, W)
         if record:
             for i in range(n_new):
-                ev_xa[n_ev - 1, i] = y[i]
+                rec.ev_x_after[n_ev - 1, i] = y[i]
         if not _all_finite(y, n_new):
-            status = ST_NONFINITE
+            status = NONFINITE
             mode = target
             break
-        dwell = t - t_entry
-        if dwell < zeno_dwell * (1.0 + abs(t)):
+        if t - t_entry < opts.zeno_dwell * (1.0 + abs(t)):
             zeno_run += 1
         else:
             zeno_run = 0
@@ -860,134 +1084,136 @@ def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, method, rtol, atol
         t_entry = t
         entered = True
         if record:
-            n_rec = _record_sample(rec_t, rec_mode, rec_x, n_rec, t, mode, y, n)
+            n_rec = _record_sample(rec, n_rec, t, mode, y, n)
         if section_stop:
-            status = ST_SECTION
+            status = SECTION
             if var:
                 # the section's output is the perturbed state at its own event
                 # time, DT M, not referred back to the nominal time
                 for i in range(n * n0):
-                    y[n + i] = xe[n + i]
+                    y[n + i] = W[R_XE, n + i]
             break
-        if zeno_run >= zeno_count:
-            status = ST_ZENO
+        if zeno_run >= opts.zeno_count:
+            status = ZENO
             break
-        if n_events_total >= max_events:
-            status = ST_MAX_EVENTS
+        if n_events_total >= opts.max_events:
+            status = MAX_EVENTS
             break
-    S[0] = t
-    S[1] = t_entry
-    S[2] = h_abs
-    S[3] = mode
-    S[4] = n
-    S[5] = N
-    S[6] = n0
-    S[7] = cf
-    S[8] = ne
-    S[9] = entered
-    S[10] = n_steps
-    S[11] = n_events_total
-    S[12] = hits
-    S[13] = zeno_run
-    S[14] = n_rec
-    S[15] = n_ev
-    S[16] = status
-    S[17] = term_event
-    S[18] = section_stop
-    return need_room
+    if record and status != RUNNING and since_record > 0:
+        # steps left out by record_every: the run still ends on its last state
+        n_rec = _record_sample(rec, n_rec, t, mode, y, n)
+        since_record = 0
+    S[S_T] = t
+    S[S_T_ENTRY] = t_entry
+    S[S_H] = h_abs
+    S[S_MODE] = mode
+    S[S_N] = n
+    S[S_N_AUG] = N
+    S[S_N0] = n0
+    S[S_CLOSED_FORM] = cf
+    S[S_N_EVENTS] = ne
+    S[S_ENTERED] = entered
+    S[S_FIRST_STEP] = first_step
+    S[S_STEPS] = n_steps
+    S[S_EVENTS_FIRED] = n_events_total
+    S[S_HITS] = hits
+    S[S_ZENO_RUN] = zeno_run
+    S[S_N_REC] = n_rec
+    S[S_N_EV] = n_ev
+    S[S_STATUS] = status
+    S[S_TERM_EVENT] = term_event
+    S[S_SECTION_STOP] = section_stop
+    S[S_SINCE_RECORD] = since_record
+    return code
 
 
 @njit(cache=True)
-def run(T, var, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross,
-        method, rtol, atol, h_fixed, max_steps, max_events, n_samples,
-        zeno_dwell, zeno_count, specialise, record, W, rec_t, rec_mode, rec_x, ev_t, ev_id,
-        ev_xb, ev_xa):
-    """Run the hybrid system from (t0, x0) in mode0.
-
-    Stops at t_end, at the n_cross-th occurrence of event ``sec_event`` of
-    mode ``sec_mode`` (n_cross <= 0: never), at a terminal event, or on a
-    failure status.  With ``var`` the variational equations run alongside
-    (x0 then holds only the states; Phi starts as the identity).  The final
-    (augmented) state is left in W[R_Y].  With ``record`` the samples and
-    the event log go to the rec_* and ev_* buffers, which grow as needed
-    (the grown ones are returned).
-    """
-    _run_start(T, var, x0, mode0, xe0, tau0, t0, record, W, rec_t, rec_mode, rec_x)
-    while _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, method, rtol, atol, h_fixed,
-                    max_steps, max_events, n_samples, zeno_dwell, zeno_count, specialise, record,
-                    W, rec_t, rec_mode, rec_x, ev_t, ev_id, ev_xb, ev_xa):
-        n_rec = int(W[R_S, 14])
-        n_ev = int(W[R_S, 15])
-        rec_t = _grow_vec_f(rec_t, n_rec)
-        rec_mode = _grow_vec_i(rec_mode, n_rec)
-        rec_x = _grow_rows(rec_x, n_rec)
-        ev_t = _grow_vec_f(ev_t, n_ev)
-        ev_id = _grow_vec_i(ev_id, n_ev)
-        ev_xb = _grow_rows(ev_xb, n_ev)
-        ev_xa = _grow_rows(ev_xa, n_ev)
+def _result(W, rec):
     S = W[R_S]
-    return (int(S[16]), S[0], int(S[3]), S[1], int(S[10]), int(S[11]), int(S[12]), int(S[17]),
-            int(S[14]), rec_t, rec_mode, rec_x, int(S[15]), ev_t, ev_id, ev_xb, ev_xa)
+    return RunResult(int(S[S_STATUS]), S[S_T], int(S[S_MODE]), S[S_T_ENTRY], int(S[S_STEPS]),
+                     int(S[S_EVENTS_FIRED]), int(S[S_HITS]), int(S[S_TERM_EVENT]), int(S[S_N_REC]),
+                     int(S[S_N_EV]), rec)
+
+
+@njit(cache=True)
+def _resume(T, var, p, t_end, sec_mode, sec_event, n_cross, opts, record, W, rec):
+    """Go on with the run whose loop state is in W[R_S] until it stops or
+    its step budget is spent (then its status is RUNNING), growing the
+    record buffers as needed."""
+    while _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, opts, opts.step_budget, record,
+                    W, rec) == CORE_NEED_ROOM:
+        rec = _grown(rec, int(W[R_S, S_N_REC]), int(W[R_S, S_N_EV]))
+    return _result(W, rec)
+
+
+@njit(cache=True)
+def _new_records(nmax, samples, events):
+    return Records(np.empty(samples), np.empty(samples, dtype=np.int64), np.empty((samples, nmax)),
+                   np.empty(events), np.empty(events, dtype=np.int64), np.empty((events, nmax)),
+                   np.empty((events, nmax)))
 
 
 # ---------------------------------------------------------------- entry points
 # Python calls these.  Each fixes ``var`` and ``record`` to literals, which
 # numba specialises on: a run with both as runtime flags measured 5x slower
-# per step.  Scalar options travel in two small arrays because the dispatcher
-# types every argument on every call from Python.
-#   fopts = [rtol, atol, h_fixed, zeno_dwell, t_max]
-#   iopts = [method, max_steps, max_events, event_samples, zeno_count, specialise]
+# per step.  Scalar options travel in two small arrays (fopts, iopts: the
+# FOPT_* and IOPT_* slots of layout.py) because the dispatcher types every
+# argument on every call from Python.  A run returns to Python after the
+# options' step budget; the *_resume entry points go on with it, so Python
+# can act on Ctrl-C in between.
 
 @njit(cache=True)
-def simulate(T, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross,
-             fopts, iopts, W):
-    nmax = T[7]
-    return run(T, False, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross,
-               iopts[0], fopts[0], fopts[1], fopts[2], iopts[1], iopts[2], iopts[3],
-               fopts[3], iopts[4], iopts[5] != 0, True, W, np.empty(64), np.empty(64, dtype=np.int64),
-               np.empty((64, nmax)), np.empty(16), np.empty(16, dtype=np.int64),
-               np.empty((16, nmax)), np.empty((16, nmax)))
+def simulate(T, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross, fopts, iopts, W):
+    """Start a recorded run from (t0, x0) in mode0 (entered at t0 - tau0 in
+    xe0); stops at t_end, at the n_cross-th occurrence of event sec_event of
+    mode sec_mode (n_cross <= 0: never), at a terminal event, on a failure
+    status or when its step budget is spent."""
+    rec = _new_records(T.nmax, 64, 16)
+    _run_start(T, False, x0, mode0, xe0, tau0, t0, True, W, rec)
+    return _resume(T, False, p, t_end, sec_mode, sec_event, n_cross, options(fopts, iopts), True, W, rec)
 
 
 @njit(cache=True)
-def _no_records(nmax):
-    return (np.empty(1), np.empty(1, dtype=np.int64), np.empty((1, nmax)), np.empty(1),
-            np.empty(1, dtype=np.int64), np.empty((1, nmax)), np.empty((1, nmax)))
+def simulate_resume(T, p, t_end, sec_mode, sec_event, n_cross, fopts, iopts, W, rec):
+    return _resume(T, False, p, t_end, sec_mode, sec_event, n_cross, options(fopts, iopts), True, W, rec)
 
 
 @njit(cache=True)
 def simulate_variational(T, x0, mode0, p, t_end, sec_mode, sec_event, n_cross, fopts, iopts, W):
-    """Run with the variational equations from x_entry = x0, tau = 0; the
-    final augmented state (x, Phi) is left in W[R_Y]."""
-    recs = _no_records(T[7])
-    return run(T, True, x0, mode0, x0, 0.0, 0.0, p, t_end, sec_mode, sec_event, n_cross,
-               iopts[0], fopts[0], fopts[1], fopts[2], iopts[1], iopts[2], iopts[3],
-               fopts[3], iopts[4], iopts[5] != 0, False, W, recs[0], recs[1], recs[2], recs[3], recs[4],
-               recs[5], recs[6])
+    """Start a run with the variational equations from x_entry = x0, tau = 0;
+    the (augmented) state (x, Phi) is left in W[R_Y]."""
+    rec = _new_records(T.nmax, 1, 1)
+    _run_start(T, True, x0, mode0, x0, 0.0, 0.0, False, W, rec)
+    return _resume(T, True, p, t_end, sec_mode, sec_event, n_cross, options(fopts, iopts), False, W, rec)
+
+
+@njit(cache=True)
+def simulate_variational_resume(T, p, t_end, sec_mode, sec_event, n_cross, fopts, iopts, W):
+    rec = _new_records(T.nmax, 1, 1)
+    return _resume(T, True, p, t_end, sec_mode, sec_event, n_cross, options(fopts, iopts), False, W, rec)
 
 
 @njit(cache=True, _nrt=False)
-def _return_once(T, z, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, z_out, recs):
+def _return_once(T, z, p, s, sec, sec_mode, sec_event, opts, W, x0, z_out, rec):
     """One return of the section; (status, period).  Calls the executor's
     start and loop directly: without records nothing needs to grow, and
-    ``run``'s tuple of buffers would cost reference counting per return."""
-    mode0 = call_lift(T[0][6], sec, z, p, s, x0)
-    _run_start(T, False, x0, mode0, x0, 0.0, 0.0, False, W, recs[0], recs[1], recs[2])
-    _run_core(T, False, p, fopts[4], sec_mode, sec_event, 1, iopts[0], fopts[0], fopts[1],
-              fopts[2], iopts[1], iopts[2], iopts[3], fopts[3], iopts[4], iopts[5] != 0, False, W,
-              recs[0], recs[1], recs[2], recs[3], recs[4], recs[5], recs[6])
-    status = int(W[R_S, 16])
-    if status == ST_SECTION:
-        call_reduce(T[0][7], sec, W[R_Y], p, s, z_out)
-    return status, W[R_S, 0]
+    no step budget applies (Python slices batches instead)."""
+    mode0 = call_lift(T.callbacks[CB_LIFT], sec, z, p, s, x0)
+    _run_start(T, False, x0, mode0, x0, 0.0, 0.0, False, W, rec)
+    _run_core(T, False, p, opts.t_max, sec_mode, sec_event, 1, opts, 0, False, W, rec)
+    status = int(W[R_S, S_STATUS])
+    if status == SECTION:
+        call_reduce(T.callbacks[CB_REDUCE], sec, W[R_Y], p, s, z_out)
+    return status, W[R_S, S_T]
 
 
 @njit(cache=True)
 def return_map_batch(T, Z, p, s, sec, sec_mode, sec_event, fopts, iopts):
     """The return map at every row of Z: images, periods and statuses."""
+    opts = options(fopts, iopts)
     W = np.empty(workspace_shape(T, False))
-    x0 = np.zeros(T[7])
-    recs = _no_records(T[7])
+    x0 = np.zeros(T.nmax)
+    rec = _new_records(T.nmax, 1, 1)
     m, dz = Z.shape
     out = np.full((m, dz), np.nan)
     periods = np.full(m, np.nan)
@@ -997,9 +1223,9 @@ def return_map_batch(T, Z, p, s, sec, sec_mode, sec_event, fopts, iopts):
     for r in range(m):
         for i in range(dz):
             zi[i] = Z[r, i]
-        st, period = _return_once(T, zi, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc, recs)
+        st, period = _return_once(T, zi, p, s, sec, sec_mode, sec_event, opts, W, x0, zc, rec)
         statuses[r] = st
-        if st == ST_SECTION:
+        if st == SECTION:
             for i in range(dz):
                 out[r, i] = zc[i]
             periods[r] = period
@@ -1011,9 +1237,10 @@ def return_map_iterate(T, z0, n_iter, p, s, sec, sec_mode, sec_event, fopts, iop
     """n_iter returns in compiled code: the iterates (row 0 is z0), periods,
     and the status of the first failed return with its index (0, n_iter when
     all succeeded)."""
+    opts = options(fopts, iopts)
     W = np.empty(workspace_shape(T, False))
-    x0 = np.zeros(T[7])
-    recs = _no_records(T[7])
+    x0 = np.zeros(T.nmax)
+    rec = _new_records(T.nmax, 1, 1)
     dz = z0.shape[0]
     zs = np.full((n_iter + 1, dz), np.nan)
     periods = np.full(n_iter, np.nan)
@@ -1024,8 +1251,8 @@ def return_map_iterate(T, z0, n_iter, p, s, sec, sec_mode, sec_event, fopts, iop
     for it in range(n_iter):
         for i in range(dz):
             zi[i] = zs[it, i]
-        st, period = _return_once(T, zi, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc, recs)
-        if st != ST_SECTION:
+        st, period = _return_once(T, zi, p, s, sec, sec_mode, sec_event, opts, W, x0, zc, rec)
+        if st != SECTION:
             return zs, periods, st, it
         for i in range(dz):
             zs[it + 1, i] = zc[i]
@@ -1036,16 +1263,16 @@ def return_map_iterate(T, z0, n_iter, p, s, sec, sec_mode, sec_event, fopts, iop
 @njit(cache=True)
 def lift_state(T, sec, z, p, s):
     """(mode, state) of a reduced point; the state padded to the largest dim."""
-    x = np.zeros(T[7])
-    mode = call_lift(T[0][6], sec, z, p, s, x)
+    x = np.zeros(T.nmax)
+    mode = call_lift(T.callbacks[CB_LIFT], sec, z, p, s, x)
     return mode, x
 
 
 @njit(cache=True)
 def reduce_state(T, sec, x, p, s, dz):
     z = np.zeros(dz)
-    xx = np.zeros(T[7] + T[7] * T[7])
+    xx = np.zeros(T.nmax + T.nmax * T.nmax)
     for i in range(x.shape[0]):
         xx[i] = x[i]
-    call_reduce(T[0][7], sec, xx, p, s, z)
+    call_reduce(T.callbacks[CB_REDUCE], sec, xx, p, s, z)
     return z

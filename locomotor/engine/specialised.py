@@ -27,8 +27,9 @@ Generated per mode (``i`` its index):
     into W, returns the error norm (engine: ``_step_dop853``);
 ``_scan_mode{i}(t, h, t_entry, W, p, n_samples)``
     the thresholds at the sample points of the step on the cubic Hermite
-    interpolant; True if one changes sign in its direction; the values at
-    the step end go to W[R_GB] (engine: ``_hermite_prescan``);
+    interpolant and their rates, into the rows R_GS + j and R_DS + j
+    (engine: ``_sample_thresholds``); the engine then applies the crossing
+    rule (crossing.py) to them, the one rule for every path;
 ``_cfscan_mode{i}(t, t_new, t_entry, W, p, n_samples)``
     for a mode with a closed-form flow, the same on the closed form, at the
     times and states of the engine's own scan.
@@ -90,95 +91,96 @@ def step_source(index: int, flow: str, n: int) -> str:
     return "".join(out)
 
 
-def _crossing(direction: int, before: str, after: str) -> str:
-    # the engine's half-open rule (_crosses): a threshold exactly zero at the
-    # start of a sub-interval does not fire
-    rising = f"({before} < 0.0 and {after} >= 0.0)"
-    falling = f"({before} > 0.0 and {after} <= 0.0)"
-    if direction > 0:
-        return rising
-    if direction < 0:
-        return falling
-    return f"{rising} or {falling}"
+def _sample_values(thresholds: list[str], state: str, pad: str) -> str:
+    return "".join(f"{pad}_W[{L.R_GS} + _j, {k}] = float({name}({state}, _xe, _tau, _p))\n"
+                   for k, name in enumerate(thresholds))
 
 
-def _check_thresholds(thresholds: list[tuple[str, int]], inside: bool) -> str:
-    """Evaluate every threshold at _xs (a sample inside the step) or at
-    _y_new (the step end, where the values are kept in W[R_GB]) and note a
-    crossing since the previous sample."""
-    pad, state = ("        ", "_xs") if inside else ("    ", "_y_new")
-    out = []
-    for k, (name, direction) in enumerate(thresholds):
-        keep = f"_g{k} = _v" if inside else f"_gb[{k}] = _v"
-        out.append(f"{pad}_v = float({name}({state}, _xe, _tau, _p))\n"
-                   f"{pad}if {_crossing(direction, f'_g{k}', '_v')}:\n{pad}    _crossed = True\n"
-                   f"{pad}{keep}\n")
+def _sample_rates(thresholds: list[str], pad: str) -> str:
+    return "".join(
+        f"{pad}_W[{L.R_DS} + _j, {k}] = (float({name}(_xr, _xe, _tau, _p)) - _W[{L.R_GS} + _j, {k}]) / _rate_dt\n"
+        for k, name in enumerate(thresholds))
+
+
+def _hermite(target: str, theta: str, n: int, pad: str) -> str:
+    out = [f"{pad}_t2 = {theta} * {theta}\n{pad}_t3 = _t2 * {theta}\n"
+           f"{pad}_h00 = 2.0 * _t3 - 3.0 * _t2 + 1.0\n{pad}_h10 = (_t3 - 2.0 * _t2 + {theta}) * _h\n"
+           f"{pad}_h01 = -2.0 * _t3 + 3.0 * _t2\n{pad}_h11 = (_t3 - _t2) * _h\n"]
+    out += [f"{pad}{target}[{i}] = _h00 * _y{i} + _h10 * _f{i} + _h01 * _yn{i} + _h11 * _fn{i}\n"
+            for i in range(n)]
     return "".join(out)
 
 
-def _scan_head(name: str, args: str, thresholds: list[tuple[str, int]]) -> str:
+def _scan_head(name: str, args: str) -> str:
     return (
         "@njit(cache=True, _nrt=False)\n"
         f"def {name}({args}):\n"
         f"    _y_new = _W[{L.R_YNEW}]\n    _xe = _W[{L.R_XE}]\n    _xs = _W[{L.R_XS}]\n"
-        f"    _ga = _W[{L.R_GA}]\n    _gb = _W[{L.R_GB}]\n    _crossed = False\n"
-        + "".join(f"    _g{k} = _ga[{k}]\n" for k in range(len(thresholds)))
+        f"    _xr = _W[{L.R_XR}]\n"
     )
 
 
-def scan_source(index: int, n: int, thresholds: list[tuple[str, int]]) -> str:
+def scan_source(index: int, n: int, thresholds: list[str]) -> str:
+    """The thresholds at the step's samples and their rates on the cubic
+    Hermite interpolant, as the engine's _sample_thresholds writes them."""
     out = [
-        _scan_head(f"_scan_mode{index}", "_t, _h, _t_entry, _W, _p, _n_samples", thresholds),
+        _scan_head(f"_scan_mode{index}", "_t, _h, _t_entry, _W, _p, _n_samples"),
         f"    _y = _W[{L.R_XOLD}]\n    _f = _W[{L.R_F}]\n    _f_new = _W[{L.R_FNEW}]\n",
     ]
     out += [f"    _y{i} = _y[{i}]\n    _f{i} = _f[{i}]\n    _yn{i} = _y_new[{i}]\n    _fn{i} = _f_new[{i}]\n"
             for i in range(n)]
     out.append(
-        "    _inv = 1.0 / _n_samples\n"
-        "    for _j in range(1, _n_samples):\n"
-        "        _th = _j * _inv\n        _t2 = _th * _th\n        _t3 = _t2 * _th\n"
-        "        _h00 = 2.0 * _t3 - 3.0 * _t2 + 1.0\n        _h10 = (_t3 - 2.0 * _t2 + _th) * _h\n"
-        "        _h01 = -2.0 * _t3 + 3.0 * _t2\n        _h11 = (_t3 - _t2) * _h\n"
-        "        _tau = _t + _h * _th - _t_entry\n"
+        "    _inv = 1.0 / _n_samples\n    _rate_dt = RATE_STEP * _h\n"
+        "    for _j in range(_n_samples + 1):\n"
+        "        if _j == 0:\n            _th = 0.0\n            _tb = _t\n"
+        "        elif _j == _n_samples:\n            _th = 1.0\n            _tb = _t + _h\n"
     )
-    out += [f"        _xs[{i}] = _h00 * _y{i} + _h10 * _f{i} + _h01 * _yn{i} + _h11 * _fn{i}\n"
-            for i in range(n)]
-    out.append(_check_thresholds(thresholds, True))
-    out.append("    _tau = _t + _h - _t_entry\n")
-    out.append(_check_thresholds(thresholds, False))
-    out.append("    return _crossed\n\n\n")
+    out += [f"            _xs[{i}] = _yn{i}\n" for i in range(n)]
+    out.append("        else:\n            _th = _j * _inv\n            _tb = _t + _h * _th\n")
+    out.append(_hermite("_xs", "_th", n, "            "))
+    out.append("        if _j > 0:\n            _tau = _tb - _t_entry\n")
+    out.append(_sample_values(thresholds, "_xs", "            "))
+    out.append("        _thr = _th + RATE_STEP\n")
+    out.append(_hermite("_xr", "_thr", n, "        "))
+    out.append("        _tau = _tb + _rate_dt - _t_entry\n")
+    out.append(_sample_rates(thresholds, "        "))
+    out.append("    return 0\n\n\n")
     return "".join(out)
 
 
-def closed_form_scan_source(index: int, closed_form: str, thresholds: list[tuple[str, int]]) -> str:
+def closed_form_scan_source(index: int, closed_form: str, thresholds: list[str]) -> str:
     """For a mode with a closed-form flow: the thresholds at the step's
-    sample points on the closed form, as the engine's scan takes them (same
-    times, same states, so the same decision); True if one changes sign.
-    Only a step with a crossing is then scanned by the engine."""
+    samples and their rates on the closed form, at the times of the engine's
+    own scan (so the same values, which the engine then uses)."""
     return "".join([
-        _scan_head(f"_cfscan_mode{index}", "_t, _t_new, _t_entry, _W, _p, _n_samples", thresholds),
-        "    _h = _t_new - _t\n"
-        "    for _j in range(1, _n_samples):\n"
-        "        _tau = _t + _h * _j / _n_samples - _t_entry\n"
-        f"        {closed_form}(_tau, _xe, _p, _xs)\n",
-        _check_thresholds(thresholds, True),
-        "    _tau = _t_new - _t_entry\n",
-        _check_thresholds(thresholds, False),
-        "    return _crossed\n\n\n",
+        _scan_head(f"_cfscan_mode{index}", "_t, _t_new, _t_entry, _W, _p, _n_samples"),
+        "    _h = _t_new - _t\n    _rate_dt = RATE_STEP * _h\n"
+        "    for _j in range(_n_samples + 1):\n"
+        "        if _j == 0:\n            _tb = _t\n"
+        "        elif _j == _n_samples:\n            _tb = _t_new\n"
+        "            for _i in range(_xs.shape[0]):\n                _xs[_i] = _y_new[_i]\n"
+        "        else:\n            _tb = _t + _h * _j / _n_samples\n"
+        f"            {closed_form}(_tb - _t_entry, _xe, _p, _xs)\n"
+        "        if _j > 0:\n            _tau = _tb - _t_entry\n",
+        _sample_values(thresholds, "_xs", "            "),
+        f"        {closed_form}(_tb + _rate_dt - _t_entry, _xe, _p, _xr)\n"
+        "        _tau = _tb + _rate_dt - _t_entry\n",
+        _sample_rates(thresholds, "        "),
+        "    return 0\n\n\n",
     ])
 
 
 def dispatch_source(specialised: list[int], closed_form: list[int]) -> str:
     """The three callbacks over the specialised modes (the others: -1.0 /
-    -1; the engine only calls them for modes flagged in SPECIALISED)."""
+    -1; the engine only calls them for modes flagged in ``own_code``)."""
     step = [f"    {'if' if j == 0 else 'elif'} mode == {i}:\n"
             f"        return _step_mode{i}(t, h, W, p, atol, rtol)\n"
             for j, i in enumerate(specialised)]
     scan = [f"    {'if' if j == 0 else 'elif'} mode == {i}:\n"
-            f"        return 1 if _scan_mode{i}(t, h, t_entry, W, p, n_samples) else 0\n"
+            f"        return _scan_mode{i}(t, h, t_entry, W, p, n_samples)\n"
             for j, i in enumerate(specialised)]
     cfscan = [f"    {'if' if j == 0 else 'elif'} mode == {i}:\n"
-              f"        return 1 if _cfscan_mode{i}(t, t_new, t_entry, W, p, n_samples) else 0\n"
+              f"        return _cfscan_mode{i}(t, t_new, t_entry, W, p, n_samples)\n"
               for j, i in enumerate(closed_form)]
     views = f"    W = carray(Wp, ({L.W_ROWS}, ncols))\n    p = carray(pp, NP)\n"
     return (

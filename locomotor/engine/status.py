@@ -5,6 +5,7 @@ Status codes live inside compiled code, messages outside (as diffrax's
 """
 from __future__ import annotations
 
+RUNNING = 0          # inside compiled code: the run goes on (a step budget returned control)
 TIME = 1
 SECTION = 2
 TERMINAL = 3
@@ -13,6 +14,7 @@ MAX_STEPS = 5
 MAX_EVENTS = 6
 STEP_TOO_SMALL = 7
 NONFINITE = 8
+INTERRUPTED = 9      # set by the Python layer: Ctrl-C between two slices of a run
 
 # outcome name and message for each status; hints say what to try
 OUTCOMES: dict[int, tuple[str, str]] = {
@@ -26,6 +28,7 @@ OUTCOMES: dict[int, tuple[str, str]] = {
     STEP_TOO_SMALL: ("step_too_small", "the step size fell below the floating-point "
                                        "resolution of t: the flow is stiff or singular here"),
     NONFINITE: ("nonfinite", "the state became NaN or infinite"),
+    INTERRUPTED: ("interrupted", "interrupted (Ctrl-C); the result holds what was computed until then"),
 }
 SECTION_NOT_REACHED = ("section_not_reached", "the section was never reached before the time "
                                              "limit; try a larger `t_max` or another start")

@@ -34,6 +34,7 @@ import numpy as np
 from ..analysis import closed_forms as cf
 from ..analysis import reference as ref
 from ..analysis.symmetric_orbits import symmetric_fixed_points
+from ..engine import status
 from ..model import ModelError
 from ..plots import pyplot
 
@@ -74,9 +75,10 @@ def liftoff_map(model, params, E, backend="auto", rtol=1e-12):
 
     def R(z):
         x0 = ref.lift_state(model, sec, z, p, s)
-        out, y = engine.simulate(x0, fi, p, t_end=1e3, section=(si, 0), crossings=1, opts=opts)
-        if int(out[0]) != 2:  # ST_SECTION
-            raise ModelError(f"return map from z = {np.asarray(z)} did not reach liftoff (engine status {out[0]})")
+        out, y = engine.run(x0, fi, p, t_end=1e3, section=(si, 0), crossings=1, opts=opts)
+        if out.status != status.SECTION:
+            raise ModelError(f"return map from z = {np.asarray(z)} did not reach liftoff "
+                             f"({status.OUTCOMES[out.status][1]})")
         zo = np.empty(dz)
         sec.reduce(y[:nf], p, s, zo)
         return zo
@@ -99,10 +101,11 @@ def liftoff_jacobian(model, z, params, E, backend="auto", rtol=1e-12):
     n = model.mode("flight").dim
     x0 = ref.lift_state(model, sec, z, p, s)
     L = ref._fd_cols(lambda q: ref.lift_state(model, sec, q, p, s), z, n)
-    out, y = engine.simulate_variational(x0, fi, p, t_end=1e3, section=(si, 0), crossings=1,
-                                         opts=Opts(rtol=rtol, atol=rtol))
-    if int(out[0]) != 2:
-        raise ModelError(f"variational run from z = {z} did not reach liftoff (engine status {out[0]})")
+    out, y = engine.run_variational(x0, fi, p, t_end=1e3, section=(si, 0), crossings=1,
+                                    opts=Opts(rtol=rtol, atol=rtol))
+    if out.status != status.SECTION:
+        raise ModelError(f"variational run from z = {z} did not reach liftoff "
+                         f"({status.OUTCOMES[out.status][1]})")
     Phi = y[n:n + n * n].reshape(n, n)
 
     def red(xx):

@@ -1,0 +1,169 @@
+"""The crossing rule, in one place (Drake keeps its witness rule in one
+function): when a threshold h(t) fires within a sub-interval [t_a, t_b] of
+a step, given its values and time derivatives (rates) at both ends.
+
+Both the engine (kernel.py) and the threshold scans generated into each
+model's module (specialised.py) import these functions, so every scan makes
+the same decision.
+
+The rule
+--------
+* **Half-open interval** (t_a, t_b]: direction +1 fires when h goes from
+  < 0 to >= 0, -1 from > 0 to <= 0, 0 either way.  A threshold exactly zero
+  at t_a does not fire, so a guard that is zero right after its own
+  transition does not fire again.
+* **Zero start, tangent departure**: the one exception.  A threshold that is
+  zero when its mode is entered, with zero rate, and that then moves to the
+  side its crossing leads to (a ball with restitution 0 left at rest on the
+  floor under gravity), fires at once: the state sits on the boundary and
+  the flow takes it out without crossing, so the event's condition holds
+  from the start.  A departure with a nonzero rate (a walker's heelstrike
+  guard right after the leg swap) is the ordinary half-open case.
+* **No crossing between samples is missed** by looking only at the signs of
+  the samples: over each sub-interval h is modelled by the cubic Hermite
+  interpolant of its values and rates, and every extremum of that cubic
+  inside the sub-interval that turns towards zero is examined on the
+  integrator's dense output (and refined to the true extremum when the
+  dense output does not already cross there).  The cubic is exact for a
+  threshold that is a polynomial of degree <= 3 in time along the flow (a
+  height in ballistic flight); otherwise its error over a sub-interval of
+  length dt is at most dt^4 max|h''''| / 384, and a crossing is missed only
+  if its excursion beyond zero is below that bound *and* the cubic shows no
+  turn there.  ``event_samples`` sets how many sub-intervals a step has: it
+  shrinks dt, and so the bound, by its fourth power; it is no longer the
+  safety net.
+"""
+import math
+
+from numba import njit
+
+# a rate is a forward difference along the interpolant over this fraction
+# of the step: small against any sub-interval, large against round-off
+RATE_STEP = 2.0 ** -24
+# a zero-start departure is tangent when its initial rate moves the
+# threshold by less than this fraction of its change over the sub-interval
+TANGENT = 1e-5
+
+
+@njit(cache=True, _nrt=False)
+def crosses(ga, gb, direction):
+    """The half-open rule on (t_a, t_b]: a threshold zero at t_a does not fire."""
+    if direction >= 0 and ga < 0.0 and gb >= 0.0:
+        return True
+    if direction <= 0 and ga > 0.0 and gb <= 0.0:
+        return True
+    return False
+
+
+@njit(cache=True, _nrt=False)
+def zero_start_fires(ga, da, gb, dt, direction):
+    """A threshold zero at mode entry that leaves tangentially (zero rate)
+    towards the side its crossing leads to."""
+    if ga != 0.0 or direction == 0:
+        return False
+    if abs(da) * dt > TANGENT * abs(gb):
+        return False
+    return gb < 0.0 if direction < 0 else gb > 0.0
+
+
+@njit(cache=True, _nrt=False)
+def cubic(ga, da, gb, db, dt, s):
+    """The cubic Hermite model of h at s in [0, 1] of the sub-interval."""
+    s2 = s * s
+    s3 = s2 * s
+    return ((2.0 * s3 - 3.0 * s2 + 1.0) * ga + (s3 - 2.0 * s2 + s) * dt * da
+            + (3.0 * s2 - 2.0 * s3) * gb + (s3 - s2) * dt * db)
+
+
+@njit(cache=True, _nrt=False)
+def critical_points(ga, da, gb, db, dt):
+    """(count, s1, s2): where the cubic's derivative vanishes inside (0, 1),
+    in increasing order."""
+    a2 = 6.0 * (ga - gb) + 3.0 * dt * (da + db)
+    a1 = 6.0 * (gb - ga) - dt * (4.0 * da + 2.0 * db)
+    a0 = dt * da
+    r1 = -1.0
+    r2 = -1.0
+    scale = abs(a2) + abs(a1) + abs(a0)
+    if scale == 0.0 or not math.isfinite(scale):
+        return 0, 0.0, 0.0
+    if abs(a2) <= 1e-14 * scale:
+        if a1 != 0.0:
+            r1 = -a0 / a1
+    else:
+        disc = a1 * a1 - 4.0 * a2 * a0
+        if disc < 0.0:
+            return 0, 0.0, 0.0
+        q = -0.5 * (a1 + math.copysign(math.sqrt(disc), a1))
+        if q != 0.0:
+            r1 = q / a2
+            r2 = a0 / q
+        else:
+            r1 = 0.0
+    if r2 < r1:
+        r1, r2 = r2, r1
+    n = 0
+    s1 = 0.0
+    s2 = 0.0
+    for r in (r1, r2):
+        if 0.0 < r < 1.0:
+            if n == 0:
+                s1 = r
+            else:
+                s2 = r
+            n += 1
+    return n, s1, s2
+
+
+@njit(cache=True, _nrt=False)
+def curvature(ga, da, gb, db, dt, s):
+    """The cubic's second derivative (in s) at s."""
+    return ((12.0 * s - 6.0) * ga + (6.0 * s - 4.0) * dt * da + (6.0 - 12.0 * s) * gb
+            + (6.0 * s - 2.0) * dt * db)
+
+
+@njit(cache=True, _nrt=False)
+def side(ga, gb):
+    """+1 or -1 if neither end is beyond zero from the other (one may be
+    zero), 0 if the ends lie on opposite sides."""
+    if ga >= 0.0 and gb >= 0.0:
+        return 1.0 if ga > 0.0 or gb > 0.0 else 0.0
+    if ga <= 0.0 and gb <= 0.0:
+        return -1.0
+    return 0.0
+
+
+@njit(cache=True, _nrt=False)
+def turns_to_examine(ga, da, gb, db, dt):
+    """(count, s1, s2, examine): the cubic's turns inside (0, 1), and
+    whether they may hide crossings that the ends do not show.  With the ends
+    on opposite sides only a cubic with three roots can; otherwise a turn
+    towards zero can: a minimum of |h| between the ends, whatever its value
+    in the model (the dense output decides)."""
+    n, s1, s2 = critical_points(ga, da, gb, db, dt)
+    if n == 0:
+        return n, s1, s2, False
+    sgn = side(ga, gb)
+    if sgn == 0.0:
+        # three roots: the first turn beyond zero towards gb, the second back
+        if n < 2:
+            return n, s1, s2, False
+        g1 = cubic(ga, da, gb, db, dt, s1)
+        g2 = cubic(ga, da, gb, db, dt, s2)
+        return n, s1, s2, (g1 > 0.0) == (gb > 0.0) and (g2 > 0.0) == (ga > 0.0) and g1 != 0.0 and g2 != 0.0
+    examine = sgn * curvature(ga, da, gb, db, dt, s1) > 0.0
+    if n == 2 and sgn * curvature(ga, da, gb, db, dt, s2) > 0.0:
+        examine = True
+    return n, s1, s2, examine
+
+
+@njit(cache=True, _nrt=False)
+def suspect(ga, da, gb, db, dt, direction, zero_start):
+    """True if the sub-interval may hold a crossing: a sign change by the
+    half-open rule, a firing zero start, or turns of the cubic that may hide
+    crossings."""
+    if crosses(ga, gb, direction):
+        return True
+    if zero_start and zero_start_fires(ga, da, gb, dt, direction):
+        return True
+    return turns_to_examine(ga, da, gb, db, dt)[3]
