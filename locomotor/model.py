@@ -49,11 +49,18 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["Param", "Event", "Mode", "Section", "Model", "ModelError"]
+__all__ = ["Param", "Event", "Mode", "Section", "Model", "ModelError", "LocomotorRuntimeError"]
 
 
 class ModelError(ValueError):
-    """An invalid model definition, parameter value or state."""
+    """Bad input: an invalid model definition, parameter value, state or
+    option.  The message is one line naming the argument and what is allowed."""
+
+
+class LocomotorRuntimeError(RuntimeError):
+    """Valid input whose computation could not be carried out: a return map
+    undefined at a point, an unusable compiled-code cache.  Outcomes that a
+    run reports (fell, zeno, limits, no convergence) are results, not errors."""
 
 
 @dataclass(frozen=True)

@@ -28,6 +28,7 @@ from typing import Callable
 import numba
 
 from ..model import Model, ModelError
+from . import cache
 from .specialised import (
     MAX_SPECIALISED_DIM, closed_form_scan_source, dispatch_source, scan_source, step_source,
 )
@@ -52,9 +53,17 @@ _RESERVED = frozenset(
 
 def cache_dir() -> Path:
     """Where generated modules and numba's cache live (``LOCOMOTOR_CACHE_DIR``
-    overrides ``~/.cache/locomotor``)."""
+    overrides ``~/.cache/locomotor``; without a home folder, this user's
+    private folder of :mod:`locomotor.engine.cache`).  A folder that cannot
+    be written is replaced by that private one when modules are loaded."""
     root = os.environ.get("LOCOMOTOR_CACHE_DIR")
-    base = Path(root) if root else Path.home() / ".cache" / "locomotor"
+    if root:
+        base = Path(root)
+    else:
+        try:
+            base = Path.home() / ".cache" / "locomotor"
+        except (RuntimeError, KeyError):
+            base = cache.private_root()
     return base / f"numba-{numba.__version__}"
 
 
@@ -262,34 +271,43 @@ def _slug(name: str) -> str:
 
 
 def _load(name: str, source: str) -> ModuleType:
-    """Write ``source`` once under a content-hashed name and import it."""
+    """Write ``source`` once under a content-hashed name and import it (the
+    cache's rules: :mod:`locomotor.engine.cache`)."""
     digest = hashlib.sha256(
         "\0".join([source, _ENGINE_SOURCES, numba.__version__, sys.version]).encode()
     ).hexdigest()[:20]
     if digest in _loaded:
         return _loaded[digest]
-    folder = cache_dir()
-    folder.mkdir(parents=True, exist_ok=True)
     stem = f"{_slug(name)}_{digest}"
-    path = folder / f"{stem}.py"
-    if not path.exists():
-        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
-        with os.fdopen(fd, "w") as fh:
-            fh.write(source)
-        os.replace(tmp, path)
-    spec = importlib.util.spec_from_file_location(f"locomotor_generated_{stem}", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    try:
-        spec.loader.exec_module(module)
-    except numba.core.errors.TypingError as exc:
-        missing = re.search(r"NameError: name '(\w+)' is not defined", str(exc))
-        if missing:
-            raise ModelError(
-                f"model {name!r}: a model function uses {missing.group(1)!r}, which the generated "
-                "module does not have; list it in the model's helpers (a function) or constants"
-            ) from None
-        raise ModelError(f"model {name!r} does not compile with numba ({path}):\n{exc}") from None
+    for attempt in (1, 2):
+        path = cache.prepare_entry(cache_dir(), stem, source)
+        spec = importlib.util.spec_from_file_location(f"locomotor_generated_{stem}", path)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[spec.name] = module
+        try:
+            spec.loader.exec_module(module)
+            break
+        except numba.core.errors.TypingError as exc:
+            sys.modules.pop(spec.name, None)
+            missing = re.search(r"NameError: name '(\w+)' is not defined", str(exc))
+            if missing:
+                raise ModelError(
+                    f"model {name!r}: a model function uses {missing.group(1)!r}, which the generated "
+                    "module does not have; list it in the model's helpers (a function) or constants"
+                ) from None
+            raise ModelError(f"model {name!r} does not compile with numba ({path}):\n{exc}") from None
+        except Exception as exc:
+            # what numba read back from the cache was unusable: rebuild once
+            sys.modules.pop(spec.name, None)
+            if attempt == 2 and isinstance(exc, numba.core.errors.NumbaError):
+                raise ModelError(f"model {name!r} does not compile with numba ({path}):\n{exc}") from None
+            if attempt == 2:
+                raise cache.CacheError(
+                    f"the compiled-code cache entry {path} fails to load even after a rebuild "
+                    f"({type(exc).__name__}: {exc}); delete {path.parent} and retry"
+                ) from exc
+            cache.discard_entry(path.parent, stem)
+    cache.fix_modes(path.parent, stem)
     _loaded[digest] = module
     return module
 
