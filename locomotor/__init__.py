@@ -12,7 +12,8 @@ from .analysis import (
     locate_crossing, stability,
 )
 from .engine import SolverOptions
-from .model import Event, Mode, Model, ModelError, Param, Section
+from .engine.cache import CacheError, CacheWarning
+from .model import Event, LocomotorRuntimeError, Mode, Model, ModelError, Param, Section
 from .models import get_model, model_names
 from .simulate import EventRecord, Outcome, Trajectory, simulate
 
@@ -20,6 +21,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "Param", "Event", "Mode", "Section", "Model", "ModelError", "get_model", "model_names",
+    "LocomotorRuntimeError", "CacheError", "CacheWarning",
     "simulate", "Trajectory", "EventRecord", "Outcome", "SolverOptions",
     "ReturnMap", "ReturnMapError", "MapResult", "Iterates", "find_fixed_point", "FixedPointResult",
     "jacobian_fd", "jacobian_variational", "stability", "Stability",

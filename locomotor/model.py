@@ -49,7 +49,10 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["Param", "Event", "Mode", "Section", "Model", "ModelError", "LocomotorRuntimeError"]
+__all__ = ["Param", "Event", "Mode", "Section", "Model", "ModelError", "LocomotorRuntimeError",
+           "check_integer", "check_number", "INT64_MAX"]
+
+INT64_MAX = 2 ** 63 - 1
 
 
 class ModelError(ValueError):
@@ -61,6 +64,41 @@ class LocomotorRuntimeError(RuntimeError):
     """Valid input whose computation could not be carried out: a return map
     undefined at a point, an unusable compiled-code cache.  Outcomes that a
     run reports (fell, zeno, limits, no convergence) are results, not errors."""
+
+
+def _range_text(low, high, closed: str) -> str:
+    lo_br = "[" if closed in ("low", "both") else "("
+    hi_br = "]" if closed in ("high", "both") else ")"
+    return f"{lo_br}{low:g}, {high:g}{hi_br}"
+
+
+def check_number(name: str, value, low: float = -math.inf, high: float = math.inf, closed: str = "",
+                 unit: str = "") -> float:
+    """``value`` as a float, or a ModelError naming ``name`` and the range
+    (open at both ends unless ``closed`` is "low", "high" or "both");
+    booleans and strings are not numbers here."""
+    allowed = _range_text(low, high, closed) + (f" {unit}" if unit else "")
+    if isinstance(value, (bool, np.bool_, str, bytes)):
+        raise ModelError(f"{name} = {value!r} is not a number; allowed: {allowed}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ModelError(f"{name} = {value!r} is not a number; allowed: {allowed}") from None
+    lo_ok = v >= low if closed in ("low", "both") else v > low
+    hi_ok = v <= high if closed in ("high", "both") else v < high
+    if math.isnan(v) or not (lo_ok and hi_ok):
+        raise ModelError(f"{name} = {value!r} is out of range; allowed: {allowed}")
+    return v
+
+
+def check_integer(name: str, value, low: int = 1, high: int = INT64_MAX) -> int:
+    """``value`` as an int in [low, high] (the engine's int64 at most), or a
+    ModelError naming ``name`` and the range; booleans are not integers here."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise ModelError(f"{name} = {value!r} is not an integer; allowed: integers in [{low}, {high}]")
+    if not low <= value <= high:
+        raise ModelError(f"{name} = {value!r} is out of range; allowed: integers in [{low}, {high}]")
+    return int(value)
 
 
 @dataclass(frozen=True)
@@ -80,9 +118,7 @@ class Param:
     doc: str = ""
 
     def range_text(self) -> str:
-        lo_br = "[" if self.closed in ("low", "both") else "("
-        hi_br = "]" if self.closed in ("high", "both") else ")"
-        return f"{lo_br}{self.low:g}, {self.high:g}{hi_br}"
+        return _range_text(self.low, self.high, self.closed)
 
     def check(self, value: float, what: str = "parameter") -> float:
         """Return ``value`` as float, or raise ModelError naming this parameter."""
@@ -172,6 +208,9 @@ class Section:
     lift and reduce as the array ``s``.  ``check(z, params, fixed)`` is an
     optional Python validator that raises :class:`ModelError` for reduced
     points that cannot be lifted (an apex below touchdown height).
+    ``check_fixed(params, fixed)`` (optional) raises :class:`ModelError`
+    naming the constant when the section constants leave no point to lift
+    (an energy below that of the lowest apex).
     """
 
     name: str
@@ -183,6 +222,7 @@ class Section:
     fixed: tuple[Param, ...] = ()
     check: Callable | None = None
     doc: str = ""
+    check_fixed: Callable | None = None
 
     @property
     def dim(self) -> int:
@@ -214,6 +254,12 @@ class Model:
     doc: str = ""
 
     def __post_init__(self):
+        if not self.modes:
+            raise ModelError(f"model {self.name!r} has no modes; a model needs at least one Mode")
+        for mode in self.modes:
+            if not mode.states:
+                raise ModelError(f"mode {mode.name!r} of model {self.name!r} has no states; "
+                                 "a mode needs at least one state name")
         names = [m.name for m in self.modes]
         if len(set(names)) != len(names):
             raise ModelError(f"model {self.name!r}: duplicate mode names in {names}")
@@ -312,7 +358,19 @@ class Model:
 
     # -- validation at the boundary ---------------------------------------
     def param_vector(self, values: Mapping[str, float] | None = None, preset: str | None = None) -> np.ndarray:
-        """Defaults, then the preset, then ``values``; every value checked."""
+        """Defaults, then the preset, then ``values`` (a mapping by name, or
+        a sequence of every parameter in declaration order); every value checked."""
+        if values is not None and not isinstance(values, Mapping):
+            if isinstance(values, (str, bytes)) or not isinstance(values, (Sequence, np.ndarray)):
+                raise ModelError(f"params = {values!r} must be a mapping of parameter names to values "
+                                 f"or a sequence of {len(self.params)} values")
+            seq = list(np.asarray(values, dtype=object).ravel())
+            if len(seq) != len(self.params):
+                raise ModelError(
+                    f"params: model {self.name!r} has {len(self.params)} parameters "
+                    f"({', '.join(self.param_names) or 'none'}), got {len(seq)} values"
+                )
+            values = dict(zip(self.param_names, seq))
         merged: dict[str, float] = {}
         if preset is not None:
             if preset not in self.presets:
@@ -347,9 +405,19 @@ class Model:
             missing = [s for s in m.states if s not in values]
             if missing:
                 raise ModelError(f"mode {m.name!r} needs a value for state {missing[0]!r}")
-            x = np.array([float(values[s]) for s in m.states])
+            x = np.array([check_number(f"state {s!r}", values[s]) for s in m.states])
         else:
-            x = np.asarray(values, dtype=np.float64).ravel()
+            if isinstance(values, (str, bytes)):
+                raise ModelError(f"state of mode {m.name!r} = {values!r} must be {m.dim} numbers "
+                                 f"({', '.join(m.states)})")
+            try:
+                x = np.asarray(values, dtype=np.float64).ravel()
+            except (TypeError, ValueError):
+                items = list(values) if isinstance(values, Sequence) else [values]
+                for name, v in zip(m.states, items):
+                    check_number(f"state {name!r}", v)
+                raise ModelError(f"state of mode {m.name!r} = {values!r} must be {m.dim} numbers "
+                                 f"({', '.join(m.states)})") from None
             if x.size != m.dim:
                 raise ModelError(
                     f"mode {m.name!r} has {m.dim} states ({', '.join(m.states)}), got {x.size} values"

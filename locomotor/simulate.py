@@ -6,6 +6,7 @@ messages, and returns plain objects.
 """
 from __future__ import annotations
 
+import ctypes
 import math
 from dataclasses import dataclass, field
 from typing import Mapping, Sequence
@@ -13,10 +14,10 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from .engine import SolverOptions, engine_for, status as st
-from .model import Model, ModelError
+from .model import INT64_MAX, Model, ModelError, check_integer, check_number
 from .models import get_model
 
-__all__ = ["simulate", "Trajectory", "EventRecord", "Outcome", "resolve_options"]
+__all__ = ["simulate", "Trajectory", "EventRecord", "Outcome", "resolve_options", "check_start_state"]
 
 
 @dataclass(frozen=True)
@@ -234,22 +235,25 @@ def simulate(
             raise ModelError("give either initial or x0 and mode, not both")
         mode, x = model.initial_condition(initial)
     else:
+        if mode is not None and not isinstance(mode, str):
+            raise ModelError(f"mode = {mode!r} must be a mode name; modes: "
+                             f"{', '.join(m.name for m in model.modes)}")
         mode = mode or model.initial_mode or model.modes[0].name
         x = model.state_vector(mode, model.x0 if x0 is None else x0)
     opts = resolve_options(opts, **solver)
     sec = (-1, -1)
     if crossings is not None:
-        if not (isinstance(crossings, (int, np.integer)) and crossings >= 1):
-            raise ModelError(f"crossings = {crossings!r} must be an integer >= 1")
+        crossings = check_integer("crossings", crossings, 1, INT64_MAX)
+        if section is not None and not isinstance(section, str):
+            raise ModelError(f"section = {section!r} must be a section name or 'mode.event'")
         sec = _section_event(model, section)
     elif section is not None:
         raise ModelError("section needs crossings (how many crossings to stop after)")
     if t_end is None:
         t_end = math.inf if crossings is not None else 10.0
-    t_end = float(t_end)
-    if not t_end > 0 or math.isnan(t_end):
-        raise ModelError(f"t_end = {t_end!r} must be positive")
+    t_end = check_number("t_end", t_end, 0.0, math.inf, "high")
     eng = engine_for(model)
+    check_start_state(model, mode, x, p, eng)
     out, _ = eng.simulate(x, model.mode_index(mode), p, t_end=t_end, section=sec,
                           crossings=crossings or 0, opts=opts)
     (status, t, m_final, t_entry, n_steps, n_events, hits, term_event,
@@ -277,6 +281,35 @@ def simulate(
         crossings=int(hits),
         mode_names=names,
     )
+
+
+def check_start_state(model: Model, mode: str, x: np.ndarray, p: np.ndarray, eng=None) -> None:
+    """Reject a start state that lies beyond one of its mode's terminal
+    events: its threshold already on the side the event fires towards (below
+    zero for direction -1, above for +1, with its condition true).  Such a
+    run never fires the event (a crossing needs both sides) and would go on
+    in a state the model declares impossible, e.g. below the ground.  A
+    threshold exactly zero is allowed (the half-open rule)."""
+    eng = eng or engine_for(model)
+    mi = model.mode_index(mode)
+    m = model.modes[mi]
+    terminal = [(k, ev) for k, ev in enumerate(m.events) if ev.terminal is not None and ev.direction != 0]
+    if not terminal:
+        return
+    as_ptr = lambda a: a.ctypes.data_as(ctypes.POINTER(ctypes.c_double))  # noqa: E731
+    xs = eng.padded(x)
+    ps = np.zeros(max(1, len(p)))
+    ps[: len(p)] = p
+    threshold, when = eng.module.model_threshold.ctypes, eng.module.model_when.ctypes
+    for k, ev in terminal:
+        h = threshold(mi, k, as_ptr(xs), as_ptr(xs), 0.0, as_ptr(ps))
+        if ev.direction * h > 0 and (ev.when is None or when(mi, k, as_ptr(xs), as_ptr(xs), 0.0, as_ptr(ps))):
+            state = ", ".join(f"{n}={v:g}" for n, v in zip(m.states, x))
+            side = "below" if ev.direction < 0 else "above"
+            raise ModelError(
+                f"start state ({state}) of mode {m.name!r} is invalid: it is already past terminal event "
+                f"{ev.name!r} ({ev.terminal}; its threshold is {h:.6g}, allowed: not {side} 0)"
+            )
 
 
 def _section_event(model: Model, section: str | None) -> tuple[int, int]:

@@ -14,15 +14,16 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ..engine import SolverOptions, engine_for
-from ..model import Model, ModelError
+from ..model import INT64_MAX, LocomotorRuntimeError, Model, ModelError, check_integer, check_number
 from ..models import get_model
 from ..simulate import Outcome, _section_event, outcome_of, resolve_options
 
 __all__ = ["ReturnMap", "MapResult", "Iterates", "ReturnMapError"]
 
 
-class ReturnMapError(RuntimeError):
-    """The map could not be evaluated at a point (the model fell, stalled...)."""
+class ReturnMapError(LocomotorRuntimeError):
+    """The map could not be evaluated at a point (the model fell, stalled...):
+    a runtime failure at a valid point, not bad input (:class:`ModelError`)."""
 
     def __init__(self, z, outcome: Outcome):
         super().__init__(f"return map undefined at z = {np.array2string(np.asarray(z), precision=12)}: {outcome}")
@@ -79,8 +80,9 @@ class ReturnMap:
         self.s = self.model.fixed_vector(self.section, fixed)
         self.fixed = {q.name: float(v) for q, v in zip(self.section.fixed, self.s)}
         self.opts = resolve_options(opts, **solver)
-        if not t_max > 0:
-            raise ModelError(f"t_max = {t_max!r} must be positive")
+        t_max = check_number("t_max", t_max, 0.0, math.inf)
+        if self.section.check_fixed is not None:
+            self.section.check_fixed(self.params, self.fixed)
         self.engine = engine_for(self.model)
         self._sec_mode, self._sec_event = _section_event(self.model, self.section.name)
         self.fopts, self.iopts = self.engine.option_arrays(self.opts, float(t_max))
@@ -112,11 +114,14 @@ class ReturnMap:
             missing = [c for c in self.coords if c not in z]
             if missing:
                 raise ModelError(f"section {self.section.name!r} needs a value for {missing[0]!r}")
-            arr = np.array([float(z[c]) for c in self.coords])
+            arr = np.array([check_number(f"coordinate {c!r}", z[c]) for c in self.coords])
         elif isinstance(z, np.ndarray) and z.dtype == np.float64 and z.shape == (self.dim,):
             arr = z
         else:
-            arr = np.atleast_1d(np.asarray(z, dtype=np.float64)).ravel()
+            try:
+                arr = np.atleast_1d(np.asarray(z, dtype=np.float64)).ravel()
+            except (TypeError, ValueError):
+                raise ModelError(f"z = {z!r} must be {self.dim} numbers ({', '.join(self.coords)})") from None
             if arr.size != self.dim:
                 raise ModelError(
                     f"section {self.section.name!r} has {self.dim} coordinates "
@@ -150,9 +155,18 @@ class ReturnMap:
         return res.z
 
     def batch(self, Z: np.ndarray):
-        """Images, periods and raw statuses at every row of Z (unchecked
-        points; failed rows are NaN): one call into compiled code."""
-        Z = np.ascontiguousarray(Z, dtype=np.float64)
+        """Images, periods and raw statuses at every row of Z (an (n, dim)
+        array; its values unchecked, failed rows are NaN): one call into
+        compiled code."""
+        try:
+            Z = np.ascontiguousarray(Z, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ModelError(f"Z must be an array of numbers of shape (n, {self.dim})") from None
+        if Z.ndim != 2 or Z.shape[1] != self.dim:
+            raise ModelError(
+                f"Z has shape {Z.shape}; allowed: (n, {self.dim}), one row per point of section "
+                f"{self.section.name!r} ({', '.join(self.coords)})"
+            )
         return self.engine.kernel.return_map_batch(
             self.engine.tables, Z, self.p, self.s, self.section_index, self._sec_mode,
             self._sec_event, self.fopts, self.iopts,
@@ -160,8 +174,7 @@ class ReturnMap:
 
     def iterate(self, z, n: int) -> Iterates:
         """``n`` returns from ``z`` (compiled loop); stops early on failure."""
-        if not (isinstance(n, (int, np.integer)) and n >= 0):
-            raise ModelError(f"n = {n!r} must be an integer >= 0")
+        n = check_integer("n", n, 0, INT64_MAX)
         z = self.point(z)
         zs, periods, status, done = self.engine.kernel.return_map_iterate(
             self.engine.tables, z, int(n), self.p, self.s, self.section_index, self._sec_mode,

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..engine import status as st
-from ..model import ModelError
+from ..model import INT64_MAX, ModelError, check_integer, check_number
 from .returnmap import ReturnMap, ReturnMapError, _outcome
 
 __all__ = [
@@ -60,6 +60,10 @@ def find_fixed_point(rmap: ReturnMap, guess, *, tol: float = 1e-11, max_iter: in
     (an unstable eigenvalue amplifies it) then limits the fixed point, and
     the message says so.
     """
+    tol = check_number("tol", tol, 0.0, 1.0)
+    max_iter = check_integer("max_iter", max_iter, 1, INT64_MAX)
+    fd_step = check_number("fd_step", fd_step, 0.0, 1.0)
+    noise_floor = check_number("noise_floor", noise_floor, 0.0, 1.0, "low")
     z = rmap.point(guess)
     d = rmap.dim
     scale = np.maximum(1.0, np.abs(z))
@@ -128,7 +132,18 @@ def jacobian_fd(rmap: ReturnMap, z, *, steps=None) -> tuple[np.ndarray, float]:
     """
     z = rmap.point(z)
     d = rmap.dim
-    steps = np.asarray(steps if steps is not None else 10.0 ** -np.arange(3, 8), dtype=float)
+    if steps is None:
+        steps = 10.0 ** -np.arange(3, 8)
+    else:
+        try:
+            steps = np.asarray(steps, dtype=float)
+        except (TypeError, ValueError):
+            raise ModelError(f"steps = {steps!r} must be relative steps in (0, 1)") from None
+        if steps.ndim != 1 or steps.size < 2:
+            raise ModelError(f"steps = {steps.tolist()!r}: allowed: at least 2 relative steps in (0, 1) "
+                             "(neighbours are compared)")
+        for h in steps:
+            check_number("steps entry", float(h), 0.0, 1.0)
     scale = np.maximum(1.0, np.abs(z))
     Z = np.empty((len(steps) * 2 * d, d))
     r = 0
@@ -254,9 +269,12 @@ def stability(rmap: ReturnMap, z, *, method: str = "fd", tol: float = 1e-6,
     """Eigenvalues, determinant and verdict of DR at ``z`` (method ``fd``
     or ``variational``); ``z`` may be a :class:`FixedPointResult`, whose
     period is then reused."""
+    tol = check_number("tol", tol, 0.0, 1.0, "low")
     if isinstance(z, FixedPointResult):
         period = z.period if period is None else period
         z = z.z
+    if period is not None and not (isinstance(period, float) and math.isnan(period)):
+        period = check_number("period", period, 0.0, math.inf)
     z = rmap.point(z)
     if method == "fd":
         J, err = jacobian_fd(rmap, z)

@@ -41,18 +41,21 @@ class SolverOptions:
     specialise: bool = True
 
     def __post_init__(self):
+        # allowed: rtol in [1e-14, 1e-2] (above, no correct digit is left
+        # in events or return maps; below, more than float64 holds), atol, h
+        # and zeno_dwell positive and finite, the counts int64 integers >= 1
+        import math
+
+        from ..model import INT64_MAX, check_integer, check_number
+
         if self.method not in METHODS:
-            raise ModelError(f"method {self.method!r} is unknown; choose one of {', '.join(METHODS)}")
-        for name in ("rtol", "atol", "h", "zeno_dwell"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
-                raise ModelError(f"{name} = {v!r} must be a positive finite number")
-        if self.rtol < 1e-14:
-            raise ModelError(f"rtol = {self.rtol!r} is below the floating-point limit; allowed: [1e-14, 1)")
+            raise ModelError(f"method = {self.method!r} is unknown; allowed: {', '.join(METHODS)}")
+        check_number("rtol", self.rtol, 1e-14, 1e-2, "both")
+        check_number("atol", self.atol, 0.0, math.inf)
+        check_number("h", self.h, 0.0, math.inf)
+        check_number("zeno_dwell", self.zeno_dwell, 0.0, math.inf)
         for name in ("max_steps", "max_events", "event_samples", "zeno_count"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, np.integer)) and v >= 1):
-                raise ModelError(f"{name} = {v!r} must be an integer >= 1")
+            check_integer(name, getattr(self, name), 1, INT64_MAX)
         if not isinstance(self.specialise, (bool, np.bool_)):
             raise ModelError(f"specialise = {self.specialise!r} must be True or False")
 

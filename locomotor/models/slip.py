@@ -203,6 +203,16 @@ def _check_apex(z, params, fixed):
         )
 
 
+def _check_apex_energy(params, fixed):
+    y_td = _touchdown_height(params)
+    e_min = params["m"] * params["g"] * y_td
+    if not fixed["E"] > e_min:
+        raise ModelError(
+            f"section constant E = {fixed['E']!r} J is out of range; allowed: ({e_min:.6g}, inf) J "
+            "(above m g L0 sin(alpha), the energy of an apex at touchdown height)"
+        )
+
+
 def _check_apex_state(z, params, fixed):
     y_td = _touchdown_height(params)
     if not z["y"] > y_td:
@@ -301,7 +311,7 @@ def slip(flight: str = "closed-form", policy: str = "fixed") -> Model:
         sections=(
             Section("apex", "flight", "apex", ("y",), slip_apex_lift, slip_apex_reduce,
                     fixed=(energy,), check=_check_apex,
-                    doc="apex height at fixed total energy E"),
+                    doc="apex height at fixed total energy E", check_fixed=_check_apex_energy),
             Section("apex-state", "flight", "apex", ("y", "vx"), slip_apex_state_lift,
                     slip_apex_state_reduce, check=_check_apex_state,
                     doc="apex height and forward speed (energy conservation makes one eigenvalue 1)"),
