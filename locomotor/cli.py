@@ -1,20 +1,49 @@
 """The ``locomotor`` command: a thin layer over the public API.
 
-Errors in what the user typed print one line on stderr and exit with status
-2; nothing aborts with a traceback.
+Errors print one line on stderr; nothing aborts with a traceback.  The exit
+status says the outcome (``EXIT_CODES``): 0 completed (a fixed point
+found), 1 a runtime failure (a return map undefined, an unusable cache),
+2 bad input, 3 the model fell, 4 a run stopped short (a step or event limit,
+Zeno, a section never reached, a step too small, a non-finite state), 5 no
+fixed point found, 6 an output file could not be written (whatever the outcome; the result is
+on stdout and the file's content in a temporary file named on stderr),
+130 interrupted.  Output
+paths are checked, and their missing folders created, before computing.
+With ``--json`` stdout holds one strict JSON object (no NaN or Infinity:
+null) and messages go to stderr.
 """
 from __future__ import annotations
 
 import json
 import math
+import os
 import sys
+import tempfile
 from functools import wraps
+from pathlib import Path
 
 import click
 import numpy as np
 
-from .model import ModelError
+from .model import INT64_MAX, LocomotorRuntimeError, ModelError, check_integer, check_number
 from .models import get_model, model_names
+
+EXIT_OK, EXIT_RUNTIME, EXIT_BAD_INPUT, EXIT_FELL, EXIT_STOPPED, EXIT_NOT_CONVERGED, EXIT_WRITE = 0, 1, 2, 3, 4, 5, 6
+EXIT_INTERRUPTED = 130
+EXIT_CODES = {
+    EXIT_OK: "completed; a fixed point found",
+    EXIT_RUNTIME: "runtime failure (return map undefined, compiled-code cache unusable)",
+    EXIT_BAD_INPUT: "bad input (the message names the option and what is allowed)",
+    EXIT_FELL: "simulate: the model fell (a terminal event)",
+    EXIT_STOPPED: "simulate: stopped short (step or event limit, zeno, section not reached, "
+                  "step too small, non-finite state)",
+    EXIT_NOT_CONVERGED: "fixed-point: no fixed point found",
+    EXIT_WRITE: "an output could not be written (the result is kept, see stderr)",
+    EXIT_INTERRUPTED: "interrupted (Ctrl-C)",
+}
+OUTCOME_EXIT = {"completed": EXIT_OK, "fell": EXIT_FELL, "interrupted": EXIT_INTERRUPTED}
+# the API's advice names SolverOptions fields; the CLI names its own options
+CLI_ADVICE = {"`max_steps`": "--max-steps", "`max_events`": "--max-events", "`t_max`": "--time"}
 
 
 def _pairs(values, what: str) -> dict[str, float]:
@@ -30,15 +59,126 @@ def _pairs(values, what: str) -> dict[str, float]:
     return out
 
 
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
 def _friendly(fn):
     @wraps(fn)
     def wrapper(*args, **kwargs):
         try:
             return fn(*args, **kwargs)
         except ModelError as exc:
-            click.echo(f"error: {exc}", err=True)
-            sys.exit(2)
+            click.echo(f"error: {_one_line(exc)}", err=True)
+            sys.exit(EXIT_BAD_INPUT)
+        except LocomotorRuntimeError as exc:
+            click.echo(f"error: {_one_line(exc)}", err=True)
+            sys.exit(EXIT_RUNTIME)
+        except KeyboardInterrupt:
+            click.echo("interrupted", err=True)
+            sys.exit(EXIT_INTERRUPTED)
+        except OSError as exc:  # an output that failed after its check
+            where = f"{exc.filename}: " if exc.filename else ""
+            click.echo(f"error: {where}{exc.strerror or _one_line(exc)}", err=True)
+            sys.exit(EXIT_WRITE)
     return wrapper
+
+
+def _strict(o):
+    """``o`` with numpy values as Python ones and non-finite floats as None."""
+    if isinstance(o, dict):
+        return {str(k): _strict(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_strict(v) for v in o]
+    if isinstance(o, np.ndarray):
+        return _strict(o.tolist())
+    if isinstance(o, (np.floating, float)):
+        v = float(o)
+        return v if math.isfinite(v) else None
+    if isinstance(o, np.bool_):
+        return bool(o)
+    if isinstance(o, np.integer):
+        return int(o)
+    if isinstance(o, complex):
+        return [_strict(o.real), _strict(o.imag)]
+    return o
+
+
+def _emit_json(obj) -> None:
+    """One strict JSON object on stdout."""
+    click.echo(json.dumps(_strict(obj), allow_nan=False))
+
+
+def _note(message: str, as_json: bool) -> None:
+    """A message: on stdout in text mode, on stderr beside JSON."""
+    click.echo(message, err=as_json)
+
+
+def prepare_output(path: str | None, option: str, folder: bool = False) -> str | None:
+    """Check before computing that ``path`` (a file, or a folder with
+    ``folder``) can be written, creating missing parent folders (every
+    command does); a ModelError naming ``option`` otherwise."""
+    if path is None:
+        return None
+    target = Path(path)
+    try:
+        if folder:
+            target.mkdir(parents=True, exist_ok=True)
+            tempfile.TemporaryFile(dir=target).close()
+            return path
+        if target.is_dir():
+            raise ModelError(f"{option} {path}: is a folder; allowed: a file path")
+        target.parent.mkdir(parents=True, exist_ok=True)
+        existed = target.exists()
+        with open(target, "a"):
+            pass
+        if not existed:
+            target.unlink()
+    except OSError as exc:
+        raise ModelError(f"{option} {path}: cannot be written ({exc.strerror or exc}); "
+                         "allowed: a path in a writable folder") from None
+    return path
+
+
+def write_or_keep(path: str, write, suffix: str, as_json: bool) -> bool:
+    """Write with ``write(path)``; if that fails, write to a temporary file
+    instead and say both on stderr.  True when ``path`` was written."""
+    try:
+        write(path)
+        _note(f"wrote {path}", as_json)
+        return True
+    except OSError as exc:
+        reason = exc.strerror or str(exc)
+    fd, kept = tempfile.mkstemp(prefix="locomotor-", suffix=suffix)
+    os.close(fd)
+    try:
+        write(kept)
+        click.echo(f"error: cannot write {path} ({reason}); kept the output in {kept}", err=True)
+    except OSError as exc2:
+        click.echo(f"error: cannot write {path} ({reason}) nor {kept} ({exc2.strerror or exc2})", err=True)
+    return False
+
+
+def _count(option: str, value, low: int = 1):
+    return None if value is None else check_integer(option, value, low, INT64_MAX)
+
+
+def _solver_settings(method, rtol, atol, max_steps, max_events) -> dict:
+    """Solver keywords of simulate/ReturnMap, each checked under its option's name."""
+    out = {"method": method,
+           "rtol": check_number("--rtol", rtol, 1e-14, 1e-2, "both"),
+           "atol": check_number("--atol", atol, 0.0, math.inf)}
+    if max_steps is not None:
+        out["max_steps"] = _count("--max-steps", max_steps)
+    if max_events is not None:
+        out["max_events"] = _count("--max-events", max_events)
+    return out
+
+
+def _cli_message(message: str) -> str:
+    for api, cli in CLI_ADVICE.items():
+        message = message.replace(api, cli)
+    return message
 
 
 def _json_default(o):
@@ -108,7 +248,16 @@ _param_opt = click.option("-p", "--param", "params", multiple=True, metavar="NAM
 _preset_opt = click.option("--preset", default=None, help="Start from a named parameter preset.")
 _method_opt = click.option("--method", type=click.Choice(["dop853", "dopri5", "rk4"]), default="dop853",
                            show_default=True, help="Integrator.")
-_rtol_opt = click.option("--rtol", type=float, default=1e-10, show_default=True, help="Relative tolerance.")
+_rtol_opt = click.option("--rtol", type=float, default=1e-10, show_default=True,
+                         help="Relative tolerance, in [1e-14, 1e-2].")
+_atol_opt = click.option("--atol", type=float, default=1e-10, show_default=True,
+                         help="Absolute tolerance, > 0 (independent of --rtol).")
+# click.INT accepts any size: the range is checked with the option's name
+_max_steps_opt = click.option("--max-steps", type=int, default=None,
+                              help="Stop a run after this many steps (default 1000000).")
+_max_events_opt = click.option("--max-events", type=int, default=None,
+                               help="Stop a run after this many events (default 100000).")
+_json_opt = click.option("--json", "as_json", is_flag=True, help="One strict JSON object on stdout, messages on stderr.")
 
 
 @main.command("simulate")
@@ -121,40 +270,74 @@ _rtol_opt = click.option("--rtol", type=float, default=1e-10, show_default=True,
 @click.option("--strides", type=int, default=None, help="Stop after N crossings of the section.")
 @click.option("--section", default=None, help="Section counted by --strides (default: the model's first).")
 @click.option("--time", "t_end", type=float, default=None, help="Stop at this time.")
-@click.option("--out", type=click.Path(dir_okay=False), default=None, help="Write the samples as CSV.")
-@click.option("--plot", type=click.Path(dir_okay=False), default=None, help="Write a PNG of the states.")
+@click.option("--out", type=click.Path(dir_okay=False), default=None,
+              help="Write the samples as CSV (missing folders are created).")
+@click.option("--plot", type=click.Path(dir_okay=False), default=None,
+              help="Write a PNG of the states (missing folders are created).")
 @_method_opt
 @_rtol_opt
+@_atol_opt
+@_max_steps_opt
+@_max_events_opt
+@_json_opt
 @_friendly
-def simulate_cmd(model, params, preset, x0, mode, initial, strides, section, t_end, out, plot, method, rtol):
-    """Simulate MODEL and report the outcome, events and final state."""
+def simulate_cmd(model, params, preset, x0, mode, initial, strides, section, t_end, out, plot, method, rtol,
+                 atol, max_steps, max_events, as_json):
+    """Simulate MODEL and report the outcome, events and final state.
+
+    Exit status: 0 completed, 3 fell, 4 stopped short (a limit, zeno, section
+    not reached...), 2 bad input, 6 an output could not be written."""
     from .simulate import simulate
 
     m = get_model(model)
-    if strides is not None and strides < 1:
-        raise ModelError(f"--strides {strides} must be >= 1")
+    strides = _count("--strides", strides)
+    if t_end is not None:
+        t_end = check_number("--time", t_end, 0.0, math.inf, "high")
+    solver = _solver_settings(method, rtol, atol, max_steps, max_events)
+    prepare_output(out, "--out")
+    prepare_output(plot, "--plot")
     traj = simulate(m, _pairs(x0, "state") or None, mode, _pairs(params, "parameter"), preset=preset,
-                    initial=initial, t_end=t_end, section=section, crossings=strides, method=method, rtol=rtol,
-                    atol=rtol)
-    click.echo(f"outcome: {traj.outcome}")
-    click.echo(f"t = {traj.t_final:.12g}, steps {traj.n_steps}, events {len(traj.events)}, "
-               f"section crossings {traj.crossings}")
-    click.echo(f"modes: {' > '.join(traj.mode_sequence()[:12])}{' ...' if len(traj.mode_sequence()) > 12 else ''}")
+                    initial=initial, t_end=t_end, section=section, crossings=strides, **solver)
     names = m.mode(traj.mode_final).states
-    click.echo("final state (" + traj.mode_final + "): " +
-               ", ".join(f"{n}={v:.12g}" for n, v in zip(names, traj.x_final)))
+    message = _cli_message(traj.outcome.message)
+    code = OUTCOME_EXIT.get(traj.outcome.status, EXIT_STOPPED)
+    if as_json:
+        counts: dict[str, int] = {}
+        for e in traj.events:
+            counts[e.name] = counts.get(e.name, 0) + 1
+        _emit_json({"model": m.name, "params": m.params_dict(traj.params),
+                    "outcome": {"status": traj.outcome.status, "message": message, "reason": traj.outcome.reason},
+                    "exit_code": code, "t_final": traj.t_final, "steps": traj.n_steps,
+                    "events": len(traj.events), "event_counts": counts, "section_crossings": traj.crossings,
+                    "mode_final": traj.mode_final, "x_final": dict(zip(names, traj.x_final)),
+                    "samples": len(traj.t), "out": out, "plot": plot})
+    else:
+        click.echo(f"outcome: {traj.outcome.status}: {message}"
+                   + (f" ({traj.outcome.reason})" if traj.outcome.reason else ""))
+        click.echo(f"t = {traj.t_final:.12g}, steps {traj.n_steps}, events {len(traj.events)}, "
+                   f"section crossings {traj.crossings}")
+        seq = traj.mode_sequence()
+        click.echo(f"modes: {' > '.join(seq[:12])}{' ...' if len(seq) > 12 else ''}")
+        click.echo("final state (" + traj.mode_final + "): " +
+                   ", ".join(f"{n}={v:.12g}" for n, v in zip(names, traj.x_final)))
+    written = True
     if out:
-        _write_csv(traj, out)
-        click.echo(f"wrote {out}")
+        written &= write_or_keep(out, lambda path: _write_csv(traj, path), ".csv", as_json)
     if plot:
-        from .plots import plot_trajectory, pyplot
+        written &= write_or_keep(plot, lambda path: _plot_trajectory(traj, path), ".png", as_json)
+    sys.exit(code if written else EXIT_WRITE)
 
-        axes = plot_trajectory(traj, dense=800)
-        fig = axes[0].figure
+
+def _plot_trajectory(traj, path):
+    from .plots import plot_trajectory, pyplot
+
+    axes = plot_trajectory(traj, dense=800)
+    fig = axes[0].figure
+    try:
         fig.tight_layout()
-        fig.savefig(plot, dpi=110)
+        fig.savefig(path, dpi=110, format="png")
+    finally:
         pyplot().close(fig)
-        click.echo(f"wrote {plot}")
 
 
 def _write_csv(traj, path):
@@ -186,16 +369,23 @@ def default_guess(rmap) -> np.ndarray:
 @click.option("--fixed", "fixed", multiple=True, metavar="NAME=VALUE", help="Section constant (e.g. E for the SLIP apex).")
 @click.option("--guess", "guess", multiple=True, metavar="NAME=VALUE", help="Start of the search, by coordinate name.")
 @click.option("--jacobian", type=click.Choice(["fd", "variational"]), default="fd", show_default=True)
-@click.option("--json", "as_json", is_flag=True, help="One JSON object on stdout, nothing else.")
+@_json_opt
 @_method_opt
 @_rtol_opt
+@_atol_opt
+@_max_steps_opt
+@_max_events_opt
 @_friendly
-def fixed_point_cmd(model, params, preset, section, fixed, guess, jacobian, as_json, method, rtol):
-    """Find a fixed point of MODEL's return map; eigenvalues, |det|, verdict."""
+def fixed_point_cmd(model, params, preset, section, fixed, guess, jacobian, as_json, method, rtol, atol,
+                    max_steps, max_events):
+    """Find a fixed point of MODEL's return map; eigenvalues, |det|, verdict.
+
+    Exit status: 0 found, 5 not found, 1 the return map undefined at the
+    fixed point, 2 bad input."""
     from .analysis import ReturnMap, find_fixed_point, stability
 
     rm = ReturnMap(model, section, _pairs(params, "parameter"), _pairs(fixed, "section constant"),
-                   preset=preset, method=method, rtol=rtol, atol=rtol)
+                   preset=preset, **_solver_settings(method, rtol, atol, max_steps, max_events))
     g = _pairs(guess, "coordinate")
     if g:
         base = dict(zip(rm.coords, default_guess(rm)))
@@ -205,7 +395,7 @@ def fixed_point_cmd(model, params, preset, section, fixed, guess, jacobian, as_j
         start = default_guess(rm)
     fp = find_fixed_point(rm, start)
     result = {"model": rm.model.name, "section": rm.section.name, "params": rm.params, "fixed": rm.fixed,
-              "converged": fp.converged, "message": fp.message, "iterations": fp.iterations,
+              "converged": fp.converged, "message": _cli_message(fp.message), "iterations": fp.iterations,
               "residual": _finite(fp.residual), "fixed_point": fp.as_dict(), "period": _finite(fp.period)}
     if fp.converged:
         s = stability(rm, fp.z, method=jacobian)
@@ -214,10 +404,10 @@ def fixed_point_cmd(model, params, preset, section, fixed, guess, jacobian, as_j
                                           "characteristic_time", "jacobian", "jacobian_method")})
         result["characteristic_time"] = _finite(result["characteristic_time"])
     if as_json:
-        click.echo(json.dumps(result, default=_json_default))
+        _emit_json(result)
     else:
         click.echo(f"{rm.model.name}, section {rm.section.name}: "
-                   + ("converged" if fp.converged else f"NOT converged ({fp.message})")
+                   + ("converged" if fp.converged else f"NOT converged ({_cli_message(fp.message)})")
                    + f" after {fp.iterations} iterations, residual {fp.residual:.3g}")
         click.echo("fixed point: " + ", ".join(f"{k}={v:.12g}" for k, v in fp.as_dict().items()))
         if fp.converged:
@@ -227,7 +417,7 @@ def fixed_point_cmd(model, params, preset, section, fixed, guess, jacobian, as_j
             click.echo(f"verdict: {s.verdict} (neutral within {s.tol:g} of |lambda| = 1)")
             click.echo(f"characteristic time: {s.characteristic_time:.6g}")
     if not fp.converged:
-        sys.exit(1)
+        sys.exit(EXIT_NOT_CONVERGED)
 
 
 @main.command("demo")
@@ -238,6 +428,7 @@ def demo_cmd(plot, as_json):
     """The flagship job: Seyfarth's SLIP running gait, its stability, a figure."""
     from .reproduce import run_entry
 
+    prepare_output(plot, "--plot")
     run_entry("slip-seyfarth", out_dir=None, plot=plot, as_json=as_json)
 
 
@@ -245,18 +436,28 @@ def demo_cmd(plot, as_json):
 @click.argument("name", required=False)
 @click.option("--list", "list_", is_flag=True, help="List the reproducible results.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), default="out", show_default=True,
-              help="Folder for the figures.")
-@click.option("--json", "as_json", is_flag=True, help="One JSON object on stdout.")
+              help="Folder for the figures (created if missing).")
+@_json_opt
 @_friendly
 def reproduce_cmd(name, list_, out_dir, as_json):
     """Reproduce a result of the papers (see --list)."""
     from .reproduce import ENTRIES, run_entry
 
     if list_ or name is None:
+        if as_json:
+            _emit_json({key: entry.title for key, entry in ENTRIES.items()})
+            return
         for key, entry in ENTRIES.items():
             click.echo(f"{key:18s} {entry.title}")
         return
-    run_entry(name, out_dir=out_dir, as_json=as_json)
+    if name not in ENTRIES:
+        raise ModelError(f"unknown result {name!r}; available: {', '.join(ENTRIES)}")
+    prepare_output(out_dir, "--out", folder=True)
+    try:
+        run_entry(name, out_dir=out_dir, as_json=as_json)
+    except OSError as exc:
+        click.echo(f"error: writing into {out_dir} failed: {exc.strerror or exc}", err=True)
+        sys.exit(EXIT_WRITE)
 
 
 if __name__ == "__main__":  # pragma: no cover
