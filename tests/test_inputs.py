@@ -59,6 +59,8 @@ CASES = {
     "atol zero": (lambda rm: lm.SolverOptions(atol=0.0), "atol = 0.0 is out of range; allowed: (0, inf)"),
     "max_steps beyond int64": (lambda rm: lm.SolverOptions(max_steps=10 ** 30),
                                "max_steps = 1000000000000000000000000000000 is out of range; allowed: integers in [1,"),
+    "event_samples too many": (lambda rm: lm.SolverOptions(event_samples=10 ** 9),
+                               "event_samples = 1000000000 is out of range; allowed: integers in [1, 10000]"),
     "max_events zero": (lambda rm: lm.SolverOptions(max_events=0), "max_events = 0 is out of range"),
     "max_events a float": (lambda rm: lm.SolverOptions(max_events=1e5), "max_events = 100000.0 is not an integer"),
     "energy below the section's": (lambda rm: lm.ReturnMap("slip", fixed={"E": 100.0}),

@@ -43,7 +43,8 @@ class SolverOptions:
     def __post_init__(self):
         # allowed: rtol in [1e-14, 1e-2] (above, no correct digit is left
         # in events or return maps; below, more than float64 holds), atol, h
-        # and zeno_dwell positive and finite, the counts int64 integers >= 1
+        # and zeno_dwell positive and finite, the counts int64 integers >= 1,
+        # event_samples at most 10^4 (the event log grows by that per step)
         import math
 
         from ..model import INT64_MAX, check_integer, check_number
@@ -54,8 +55,9 @@ class SolverOptions:
         check_number("atol", self.atol, 0.0, math.inf)
         check_number("h", self.h, 0.0, math.inf)
         check_number("zeno_dwell", self.zeno_dwell, 0.0, math.inf)
-        for name in ("max_steps", "max_events", "event_samples", "zeno_count"):
+        for name in ("max_steps", "max_events", "zeno_count"):
             check_integer(name, getattr(self, name), 1, INT64_MAX)
+        check_integer("event_samples", self.event_samples, 1, 10_000)
         if not isinstance(self.specialise, (bool, np.bool_)):
             raise ModelError(f"specialise = {self.specialise!r} must be True or False")
 
