@@ -6,6 +6,7 @@ messages, and returns plain objects.
 """
 from __future__ import annotations
 
+import ctypes
 import math
 from dataclasses import dataclass, field
 from typing import Mapping, Sequence
@@ -13,10 +14,10 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from .engine import Interrupted, SolverOptions, engine_for, status as st
-from .model import Model, ModelError
+from .model import INT64_MAX, Model, ModelError, check_integer, check_number
 from .models import get_model
 
-__all__ = ["simulate", "Trajectory", "EventRecord", "Outcome", "resolve_options"]
+__all__ = ["simulate", "Trajectory", "EventRecord", "Outcome", "resolve_options", "check_start_state"]
 
 
 @dataclass(frozen=True)
@@ -242,26 +243,26 @@ def simulate(
             raise ModelError("give either initial or x0 and mode, not both")
         mode, x = model.initial_condition(initial)
     else:
+        if mode is not None and not isinstance(mode, str):
+            raise ModelError(f"mode = {mode!r} must be a mode name; modes: "
+                             f"{', '.join(m.name for m in model.modes)}")
         mode = mode or model.initial_mode or model.modes[0].name
         x = model.state_vector(mode, model.x0 if x0 is None else x0)
     opts = resolve_options(opts, **solver)
     sec = (-1, -1)
     if crossings is not None:
-        if not (isinstance(crossings, (int, np.integer)) and crossings >= 1):
-            raise ModelError(f"crossings = {crossings!r} must be an integer >= 1")
+        crossings = check_integer("crossings", crossings, 1, INT64_MAX)
+        if section is not None and not isinstance(section, str):
+            raise ModelError(f"section = {section!r} must be a section name or 'mode.event'")
         sec = _section_event(model, section)
     elif section is not None:
         raise ModelError("section needs crossings (how many crossings to stop after)")
     if t_end is None:
         t_end = math.inf if crossings is not None else 10.0
-    t_end = float(t_end)
-    if not t_end > 0 or math.isnan(t_end):
-        raise ModelError(f"t_end = {t_end!r} must be positive")
-    if not (isinstance(record_every, (int, np.integer)) and not isinstance(record_every, bool)
-            and 0 <= record_every <= 2**62):
-        raise ModelError(f"record_every = {record_every!r} is out of range; allowed: an integer >= 0 "
-                         "(0: keep only the samples at events)")
+    t_end = check_number("t_end", t_end, 0.0, math.inf, "high")
+    record_every = check_integer("record_every", record_every, 0, INT64_MAX)
     eng = engine_for(model)
+    check_start_state(model, mode, x, p, eng)
     try:
         out, _ = eng.run(x, model.mode_index(mode), p, t_end=t_end, section=sec,
                          crossings=crossings or 0, opts=opts, record_every=record_every)
@@ -301,6 +302,43 @@ def _trajectory(model: Model, p, out, crossings_wanted: int, interrupted: bool =
         crossings=int(out.hits),
         mode_names=names,
     )
+
+
+def check_start_state(model: Model, mode: str, x: np.ndarray, p: np.ndarray, eng=None) -> None:
+    """Reject a start state that lies beyond one of its mode's terminal
+    events: its threshold already on the side the event fires towards (below
+    zero for direction -1, above for +1, with its condition true).  Such a
+    run never fires the event (a crossing needs both sides) and would go on
+    in a state the model declares impossible, e.g. below the ground.  A
+    threshold exactly zero is allowed (the half-open rule)."""
+    eng = eng or engine_for(model)
+    mi = model.mode_index(mode)
+    m = model.modes[mi]
+    terminal = [(k, ev) for k, ev in enumerate(m.events) if ev.terminal is not None and ev.direction != 0]
+    if not terminal:
+        return
+    as_ptr = lambda a: a.ctypes.data_as(ctypes.POINTER(ctypes.c_double))  # noqa: E731
+    xs = eng.padded(x)
+    ps = np.zeros(max(1, len(p)))
+    ps[: len(p)] = p
+    threshold, when = eng.module.model_threshold.ctypes, eng.module.model_when.ctypes
+    for k, ev in terminal:
+        h = threshold(mi, k, as_ptr(xs), as_ptr(xs), 0.0, as_ptr(ps))
+        if h == 0.0:
+            # on the guard: invalid if the flow takes it through at once (the
+            # half-open rule would let it pass unseen); judged a short way on
+            dx = np.zeros_like(xs)
+            eng.module.model_flow.ctypes(mi, 0.0, as_ptr(xs), as_ptr(ps), as_ptr(dx))
+            dt = 1e-8
+            ahead = xs + dt * dx
+            h = threshold(mi, k, as_ptr(ahead), as_ptr(xs), dt, as_ptr(ps))
+        if ev.direction * h > 0 and (ev.when is None or when(mi, k, as_ptr(xs), as_ptr(xs), 0.0, as_ptr(ps))):
+            state = ", ".join(f"{n}={v:g}" for n, v in zip(m.states, x))
+            side = "below" if ev.direction < 0 else "above"
+            raise ModelError(
+                f"start state ({state}) of mode {m.name!r} is invalid: it is already past terminal event "
+                f"{ev.name!r} ({ev.terminal}; its threshold is {h:.6g}, allowed: not {side} 0)"
+            )
 
 
 def _section_event(model: Model, section: str | None) -> tuple[int, int]:
