@@ -11,6 +11,10 @@ from .analysis import (
     continue_fixed_points, find_fixed_point, jacobian_fd, jacobian_variational,
     locate_crossing, stability,
 )
+from .analysis import (
+    BifurcationCurve, ContinuationResult, IteratedMap, SpecialPoint, continuation, continue_bifurcation,
+    iterated_map, switch_at_period_doubling,
+)
 from .engine import SolverOptions
 from .model import Event, Mode, Model, ModelError, Param, Section
 from .models import get_model, model_names
@@ -24,4 +28,6 @@ __all__ = [
     "ReturnMap", "ReturnMapError", "MapResult", "Iterates", "find_fixed_point", "FixedPointResult",
     "jacobian_fd", "jacobian_variational", "stability", "Stability",
     "continue_fixed_points", "locate_crossing", "Branch",
+    "continuation", "ContinuationResult", "SpecialPoint", "switch_at_period_doubling",
+    "continue_bifurcation", "BifurcationCurve", "iterated_map", "IteratedMap",
 ]

@@ -1,5 +1,9 @@
 """Return-map analysis: maps, fixed points, Jacobians, stability, continuation."""
-from .continuation import Branch, continue_fixed_points, locate_crossing
+from .continuation import (
+    SPECIAL_KINDS, BifurcationCurve, Branch, ContinuationPoint, ContinuationResult, SpecialPoint,
+    continuation, continue_bifurcation, continue_fixed_points, locate_crossing, switch_at_period_doubling,
+)
+from .iterated import IteratedMap, iterated_map
 from .returnmap import Iterates, MapResult, ReturnMap, ReturnMapError
 from .stability import (
     FixedPointResult, Stability, find_fixed_point, jacobian_fd, jacobian_variational, stability,
@@ -9,4 +13,6 @@ __all__ = [
     "ReturnMap", "ReturnMapError", "MapResult", "Iterates", "FixedPointResult", "Stability",
     "find_fixed_point", "jacobian_fd", "jacobian_variational", "stability",
     "Branch", "continue_fixed_points", "locate_crossing",
+    "continuation", "ContinuationResult", "ContinuationPoint", "SpecialPoint", "SPECIAL_KINDS",
+    "switch_at_period_doubling", "continue_bifurcation", "BifurcationCurve", "IteratedMap", "iterated_map",
 ]
