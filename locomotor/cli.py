@@ -259,5 +259,86 @@ def reproduce_cmd(name, list_, out_dir, as_json):
     run_entry(name, out_dir=out_dir, as_json=as_json)
 
 
+@main.command("continue")
+@click.argument("model")
+@click.argument("param")
+@click.option("--from", "start", type=float, required=True, help="One end of the parameter range (the first point).")
+@click.option("--to", "stop", type=float, required=True, help="The other end of the range.")
+@click.option("--at", type=float, default=None, help="Parameter value of the first point (default: --from).")
+@_param_opt
+@_preset_opt
+@click.option("--section", default=None, help="Poincare section (default: the model's first).")
+@click.option("--fixed", "fixed", multiple=True, metavar="NAME=VALUE", help="Section constant (e.g. E for the SLIP apex).")
+@click.option("--guess", "guess", multiple=True, metavar="NAME=VALUE",
+              help="Start of the first fixed-point search, by coordinate name.")
+@click.option("--directions", type=click.Choice(["forward", "backward", "both"]), default="forward",
+              show_default=True, help="Follow the branch from the first point towards --to, away from it, or both.")
+@click.option("--ds", type=float, default=0.02, show_default=True,
+              help="First arclength step (the parameter in units of the range).")
+@click.option("--ds-max", type=float, default=0.1, show_default=True, help="Largest arclength step.")
+@click.option("--max-points", type=int, default=400, show_default=True, help="Most points per direction.")
+@click.option("--cascade", type=int, default=0, show_default=True,
+              help="Switch to the period-2 branch at the first period doubling, and so on, this many times.")
+@click.option("--coord", default=None, help="Coordinate on the figure's vertical axis (or max_modulus).")
+@click.option("--json", "as_json", is_flag=True, help="Every point and special point as one strict JSON object.")
+@click.option("--plot", type=click.Path(dir_okay=False), default=None, help="Write the bifurcation diagram (PNG).")
+@_method_opt
+@_rtol_opt
+@_friendly
+def continue_cmd(model, param, start, stop, at, params, preset, section, fixed, guess, directions, ds, ds_max,
+                 max_points, cascade, coord, as_json, plot, method, rtol):
+    """Follow the branch of fixed points of MODEL's return map in PARAM
+    (pseudo-arclength), with its folds, period doublings, Neimark-Sacker
+    points, branch points and complex-real transitions."""
+    from .analysis import ReturnMap, continuation, switch_at_period_doubling
+
+    if cascade < 0:
+        raise ModelError(f"--cascade {cascade} must be >= 0")
+    rm = ReturnMap(model, section, _pairs(params, "parameter"), _pairs(fixed, "section constant"),
+                   preset=preset, method=method, rtol=rtol, atol=rtol)
+    if param not in rm.model.param_names:
+        raise ModelError(f"unknown parameter {param!r}; valid: {', '.join(rm.model.param_names)}")
+    first_at = start if at is None else at
+    rm_start = rm.with_params(**{param: first_at})
+    g = _pairs(guess, "coordinate")
+    base = dict(zip(rm.coords, default_guess(rm_start)))
+    base.update(g)
+    z0 = rm_start.point(base)
+    opts = dict(ds=ds, ds_max=max(ds_max, ds), ds_min=min(1e-7, ds), max_points=max_points)
+    branches = [continuation(rm, param, start, stop, z0, at=at, directions=directions, **opts)]
+    while len(branches) <= cascade and branches[-1].special("period-doubling"):
+        branches.append(switch_at_period_doubling(branches[-1], **opts))
+    if as_json:
+        out = branches[0].as_dict()
+        out["period_doubled"] = [b.as_dict() for b in branches[1:]]
+        click.echo(json.dumps(out, allow_nan=False))
+    else:
+        for b in branches:
+            click.echo(f"{rm.model.name}, section {rm.section.name}, period {b.period}: {len(b.points)} points in "
+                       f"{param}; " + "; ".join(f"{k}: {v}" for k, v in b.messages.items()))
+            width = max(10, max((len(c) for c in b.coords), default=0))
+            click.echo(f"  {param:>14s}  " + "  ".join(f"{c:>{width}s}" for c in b.coords)
+                       + "    max|lambda|  verdict")
+            for p in b.points:
+                click.echo(f"  {p.param:14.8g}  " + "  ".join(f"{v:{width}.8g}" for v in p.z)
+                           + f"  {p.max_modulus:13.6g}  {p.verdict}")
+            for sp in b.special_points:
+                ev = ", ".join(f"{e.real:.6g}{e.imag:+.6g}j" for e in sp.eigenvalues)
+                click.echo(f"  {sp.label} {sp.kind} at {param} = {sp.param:.12g}: "
+                           + ", ".join(f"{c}={v:.10g}" for c, v in zip(b.coords, sp.z))
+                           + f"; eigenvalues {ev}" + ("" if sp.located else f" ({sp.message})"))
+    if plot:
+        from .plots import plot_bifurcation, pyplot, save
+
+        ax = plot_bifurcation(branches, coord=coord)
+        ax.figure.tight_layout()
+        save(ax.figure, plot)
+        pyplot()
+        if not as_json:
+            click.echo(f"wrote {plot}")
+    if not branches[0].points:
+        sys.exit(1)
+
+
 if __name__ == "__main__":  # pragma: no cover
     main()

@@ -131,3 +131,110 @@ def flagship_figure(traj: Trajectory, it: Iterates, coords, fixed_point, path: s
 def save(fig, path: str):
     fig.savefig(path, dpi=110)
     pyplot().close(fig)
+
+
+# ---------------------------------------------------------------- continuation
+_SPECIAL_STYLE = {"fold": ("s", "#c33"), "period-doubling": ("o", "#36c"), "neimark-sacker": ("D", "#393"),
+                  "branch-point": ("^", "#939"), "complex-real": ("x", "#777")}
+
+
+def _branch_values(result, coord):
+    """Per point, the plotted values: the coordinate ``coord`` of every point
+    of the orbit (one for a fixed point of R, n for one of R^n), or max |lambda|."""
+    if coord == "max_modulus":
+        return [[p.max_modulus] for p in result.points]
+    if coord not in result.coords:
+        from .model import ModelError
+
+        raise ModelError(f"coord = {coord!r}; allowed: {', '.join(result.coords)}, max_modulus")
+    i = result.coords.index(coord)
+    rmap = result.rmap
+    if getattr(rmap, "n", 1) > 1:
+        out = []
+        for p in result.points:
+            try:
+                out.append(list(rmap.with_params(**{result.param: p.param}).orbit(p.z)[:, i]))
+            except Exception:  # the orbit of a point at a range end may fail; plot its own value
+                out.append([p.z[i]])
+        return out
+    return [[p.z[i]] for p in result.points]
+
+
+def plot_bifurcation(results, coord: str | None = None, ax=None, labels: bool = True):
+    """Bifurcation diagram of one or more :class:`ContinuationResult`: a
+    coordinate of the fixed point (default the first; ``"max_modulus"`` for
+    max |lambda|) against the parameter, stable parts solid, unstable
+    dashed, special points marked and labelled (LP fold, PD period doubling,
+    NS Neimark-Sacker, BP branch point, CR complex pair becoming real).
+    Branches of R^n show all n points of their orbits."""
+    plt = pyplot()
+    results = list(results) if isinstance(results, (list, tuple)) else [results]
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6.4, 4.2))
+    colors = ["k", "#36c", "#c63", "#393", "#939"]
+    seen_kinds = set()
+    for b, res in enumerate(results):
+        if not res.points:
+            continue
+        c = coord or res.coords[0]
+        vals = _branch_values(res, c)
+        x = res.params
+        stable = res.stable
+        color = colors[b % len(colors)]
+        n_orbit = max(len(v) for v in vals)
+        for j in range(n_orbit):
+            y = np.array([v[j] if j < len(v) else v[0] for v in vals])
+            start = 0
+            for i in range(1, len(x) + 1):
+                if i == len(x) or stable[i] != stable[start]:
+                    seg = slice(start, min(i + 1, len(x)))
+                    ax.plot(x[seg], y[seg], color=color, lw=1.6 if stable[start] else 1.1,
+                            ls="-" if stable[start] else "--")
+                    start = i
+        ax.plot([], [], color=color, lw=1.4,
+                label=f"period {res.period}" if len(results) > 1 else f"{res.rmap.model.name}")
+        for sp in res.special_points:
+            marker, mcolor = _SPECIAL_STYLE[sp.kind]
+            if c == "max_modulus":
+                yv = [float(np.max(np.abs(sp.eigenvalues)))]
+            else:
+                yv = [sp.z[res.coords.index(c)]]
+            ax.plot([sp.param] * len(yv), yv, marker, color=mcolor, ms=7, mfc="none" if marker != "x" else mcolor,
+                    mew=1.6, label=f"{sp.label}: {sp.kind}" if sp.kind not in seen_kinds else None, zorder=5)
+            seen_kinds.add(sp.kind)
+            if labels:
+                for yy in yv:
+                    ax.annotate(sp.label, (sp.param, yy), textcoords="offset points", xytext=(5, 5),
+                                fontsize=8, color=mcolor)
+    ax.plot([], [], color="#555", ls="-", label="stable")
+    ax.plot([], [], color="#555", ls="--", label="unstable")
+    first = results[0]
+    unit = next((q.unit for q in first.rmap.model.params if q.name == first.param), "")
+    ax.set_xlabel(f"{first.param}" + (f" [{unit}]" if unit else ""))
+    ax.set_ylabel("max |lambda|" if (coord == "max_modulus") else (coord or first.coords[0]))
+    ax.set_title(f"{first.rmap.model.name}, section {first.rmap.section.name}: branch in {first.param}", fontsize=9)
+    ax.legend(fontsize=7, loc="best")
+    return ax
+
+
+def plot_bifurcation_curve(curves, ax=None):
+    """Curves of folds / period doublings (:class:`BifurcationCurve`) in the
+    plane of their two parameters."""
+    plt = pyplot()
+    curves = list(curves) if isinstance(curves, (list, tuple)) else [curves]
+    if ax is None:
+        _, ax = plt.subplots(figsize=(5.2, 4.2))
+    for cv in curves:
+        if not cv.points:
+            continue
+        P = cv.params
+        marker, color = _SPECIAL_STYLE[cv.kind]
+        ax.plot(P[:, 0], P[:, 1], color=color, lw=1.5, label=f"{cv.kind} ({cv.as_dict()['label']})")
+    if curves:
+        ax.set_xlabel(curves[0].names[0])
+        ax.set_ylabel(curves[0].names[1])
+    ax.legend(fontsize=8)
+    return ax
+
+
+__all__ += ["plot_bifurcation", "plot_bifurcation_curve"]
