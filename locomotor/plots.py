@@ -180,6 +180,19 @@ def plot_bifurcation(results, coord: str | None = None, ax=None, labels: bool = 
         vals = _branch_values(res, c)
         x = res.params
         stable = res.stable
+        if res.origin is not None:
+            # a switched branch starts at the doubling it was born at (all its orbit points there)
+            o = res.origin
+            if c == "max_modulus":
+                y0 = [1.0]
+            else:
+                try:
+                    y0 = list(res.rmap.with_params(**{res.param: o.param}).orbit(o.z)[:, res.coords.index(c)])
+                except Exception:  # pragma: no cover - the orbit existed when the doubling was located
+                    y0 = [o.z[res.coords.index(c)]]
+            vals = [y0] + vals
+            x = np.concatenate([[o.param], x])
+            stable = np.concatenate([[stable[0]], stable])
         color = colors[b % len(colors)]
         n_orbit = max(len(v) for v in vals)
         for j in range(n_orbit):

@@ -229,3 +229,17 @@ def test_cli_continue_json_is_strict_and_plot_is_written(tmp_path):
     assert png.stat().st_size > 5000
     bad = CliRunner().invoke(main, ["continue", "slip", "beta", "--from", "1", "--to", "2"])
     assert bad.exit_code == 2 and "unknown parameter 'beta'" in bad.output
+
+
+def test_branch_point_of_the_doubled_map_is_the_period_doubling(walker):
+    # the period-1 gait is also a branch of fixed points of R o R, which the period-2
+    # branch crosses at the doubling: a pitchfork, so a branch point of R o R there
+    rm, res = walker
+    pd = res.special("period-doubling")[0]
+    near = min(res.points, key=lambda p: abs(p.param - 0.0148))
+    doubled = lm.continuation(lm.iterated_map(rm, 2), "gamma", near.param, 0.0154, near.z)
+    (bp,) = doubled.special("branch-point")
+    assert abs(bp.param - pd.param) < 1e-6
+    assert np.allclose(bp.z, pd.z, atol=1e-5)
+    assert not doubled.special("period-doubling")        # R o R has the eigenvalue +1 there, not -1
+    assert np.min(np.abs(bp.eigenvalues - 1.0)) < 1e-5

@@ -155,6 +155,7 @@ class ContinuationResult:
     special_points: list[SpecialPoint]
     messages: dict[str, str]
     failures: dict[str, str]
+    origin: SpecialPoint | None = None   # the period doubling a switched branch was born at
 
     @property
     def coords(self) -> tuple[str, ...]:
@@ -197,6 +198,7 @@ class ContinuationResult:
             "points": [p.as_dict(self.coords) for p in self.points],
             "special_points": [s.as_dict(self.coords) for s in self.special_points],
             "messages": dict(self.messages), "failures": dict(self.failures),
+            "born_at": None if self.origin is None else self.origin.as_dict(self.coords),
         }
 
     def to_dataframe(self):
@@ -771,8 +773,10 @@ def switch_at_period_doubling(result: ContinuationResult, special: SpecialPoint 
                               list(r2.coords) + [result.param])
     msgs = {"forward": _unscale_message(msg, pts, d, fam, result.param)}
     fails = {"forward": msgs["forward"]} if failed else {}
-    return _assemble(r2, result.param, start, stop, [first] + pts, evaluate, fam, _detect_kinds(detect),
-                     param_xtol, verdict_tol, msgs, fails, opts)
+    out = _assemble(r2, result.param, start, stop, [first] + pts, evaluate, fam, _detect_kinds(detect),
+                    param_xtol, verdict_tol, msgs, fails, opts)
+    out.origin = special
+    return out
 
 
 # ---------------------------------------------------------------- two-parameter continuation
