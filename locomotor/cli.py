@@ -304,7 +304,7 @@ def continue_cmd(model, param, start, stop, at, params, preset, section, fixed, 
     base = dict(zip(rm.coords, default_guess(rm_start)))
     base.update(g)
     z0 = rm_start.point(base)
-    opts = dict(ds=ds, ds_max=max(ds_max, ds), ds_min=min(1e-7, ds), max_points=max_points)
+    opts = dict(ds=ds, ds_max=ds_max, ds_min=min(1e-7, ds), max_points=max_points)
     branches = [continuation(rm, param, start, stop, z0, at=at, directions=directions, **opts)]
     while len(branches) <= cascade and branches[-1].special("period-doubling"):
         branches.append(switch_at_period_doubling(branches[-1], **opts))

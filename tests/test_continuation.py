@@ -179,7 +179,10 @@ def test_slip_band_of_stable_touchdown_angles(slip_band):
 
 
 def test_two_parameter_curves_of_the_band_ends(slip_band):
+    from locomotor.plots import plot_bifurcation_curve, pyplot
+
     rm, res = slip_band
+    curves = []
     for kind in ("period-doubling", "fold"):
         (sp,) = res.special(kind)
         curve = lm.continue_bifurcation(res, sp, "k", 16000.0, 26000.0)
@@ -194,6 +197,11 @@ def test_two_parameter_curves_of_the_band_ends(slip_band):
                               directions="both", ds=0.05)
         found = [s.param for s in one.special(kind)]
         assert found and min(abs(f - alpha_c) for f in found) < 1e-5
+        curves.append(curve)
+    # the two curves bound the stable band in the (alpha, k) plane
+    ax = plot_bifurcation_curve(curves)
+    assert len(ax.lines) == 2 and ax.get_xlabel() == "alpha" and ax.get_ylabel() == "k"
+    pyplot().close(ax.figure)
 
 
 # ---------------------------------------------------------------- API and CLI
@@ -243,3 +251,13 @@ def test_branch_point_of_the_doubled_map_is_the_period_doubling(walker):
     assert np.allclose(bp.z, pd.z, atol=1e-5)
     assert not doubled.special("period-doubling")        # R o R has the eigenvalue +1 there, not -1
     assert np.min(np.abs(bp.eigenvalues - 1.0)) < 1e-5
+
+
+def test_directions_from_a_range_end_and_from_inside():
+    rm = lm.ReturnMap("rimless-wheel")
+    omega0, _ = closed_form_fixed_point(dict(rm.params, gamma=0.2))
+    back = lm.continuation(rm, "gamma", 0.2, 0.3, [1.2 * omega0], directions="backward")
+    assert len(back.points) == 1 and "range end" in back.messages["backward"] and not back.failures
+    both = lm.continuation(rm, "gamma", 0.1, 0.3, [1.2 * omega0], at=0.2, directions="both")
+    assert both.params[0] == 0.1 and both.params[-1] == 0.3 and np.all(np.diff(both.params) > 0)
+    assert {"forward", "backward"} == set(both.messages) and not both.failures

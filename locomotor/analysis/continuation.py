@@ -420,11 +420,12 @@ def _march(evaluate, first: _Raw, t0, bounds, opts: _StepOptions, names) -> tupl
             landing = None
             frac = 1.0
             for j, (lo, hi) in bounds.items():
-                for edge in (lo, hi):
-                    if (edge - prev.w[j]) * (w_pred[j] - edge) > 0 or (w_pred[j] == edge and t[j] != 0):
-                        f = (edge - prev.w[j]) / (w_pred[j] - prev.w[j])
-                        if f < frac:
-                            frac, landing = f, (j, edge)
+                if lo < w_pred[j] < hi:
+                    continue
+                edge = lo if w_pred[j] <= lo else hi
+                f = (edge - prev.w[j]) / (w_pred[j] - prev.w[j])
+                if f < frac:
+                    frac, landing = max(f, 0.0), (j, edge)
             if landing is not None:
                 j, edge = landing
                 if frac <= 1e-12:
