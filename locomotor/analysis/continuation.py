@@ -442,8 +442,9 @@ def _march(evaluate, first: _Raw, t0, bounds, opts: _StepOptions, names) -> tupl
                 t_new = _tangent(corr.ev.A, t)
                 if t_new @ t >= opts.min_cos or ds_try <= 2 * opts.ds_min:
                     break
+                turn = math.degrees(math.acos(max(-1.0, min(1.0, float(t_new @ t)))))
                 corr = _Correction(False, corr.w, corr.ev, corr.iterations, corr.residual,
-                                   f"the tangent turned by {math.degrees(math.acos(max(-1, min(1, t_new @ t)))):.0f} degrees")
+                                   f"the tangent turned by {turn:.0f} degrees")
             ds_try *= 0.5
             if ds_try < opts.ds_min:
                 return pts, f"step size below ds_min = {opts.ds_min:g}: {corr.message}", True
@@ -513,16 +514,17 @@ def _check_step_options(ds, ds_min, ds_max, max_points):
         raise ModelError(f"max_points = {max_points!r} must be an integer >= 2")
 
 
-def continuation(rmap, param: str, start: float, stop: float, guess=None, *, at: float | None = None,
+def continuation(rmap, param: str, start: float, stop: float, guess, *, at: float | None = None,
                  ds: float = 0.02, ds_min: float = 1e-7, ds_max: float = 0.1, max_points: int = 400,
                  directions: str = "forward", tol: float = 1e-10, noise_floor: float = 1e-8,
                  fd_step: float = 1e-6, detect: bool | Sequence[str] = True,
                  param_xtol: float = 1e-10, verdict_tol: float = 1e-6) -> ContinuationResult:
     """Follow a branch of fixed points of ``rmap`` in ``param`` over [start, stop].
 
-    The first point is the fixed point at ``at`` (default ``start``) found
-    from ``guess`` (a sequence or a mapping by coordinate; default the map's
-    current fixed point search from ``guess`` is required).  ``directions``:
+    ``rmap``: a :class:`ReturnMap` or an :func:`iterated_map`.  The first
+    point is the fixed point at ``at`` (default ``start``) that
+    :func:`find_fixed_point` finds from ``guess`` (a sequence, or a mapping
+    by coordinate name).  ``directions``:
     ``"forward"`` (towards ``stop``), ``"backward"`` or ``"both"``; each
     direction ends where the branch leaves [start, stop] (its last point
     exactly on the end), after ``max_points`` points or at a failure (kept in
@@ -535,7 +537,7 @@ def continuation(rmap, param: str, start: float, stop: float, guess=None, *, at:
     ``detect``: True, False or the kinds to look for (see SPECIAL_KINDS);
     special points are located to ``param_xtol`` in the parameter.
     """
-    if isinstance(directions, str) is False or directions not in _DIRECTIONS:
+    if not isinstance(directions, str) or directions not in _DIRECTIONS:
         raise ModelError(f"directions = {directions!r}; allowed: {', '.join(_DIRECTIONS)}")
     _check_step_options(ds, ds_min, ds_max, max_points)
     for name, v in (("start", start), ("stop", stop)):
@@ -549,8 +551,6 @@ def continuation(rmap, param: str, start: float, stop: float, guess=None, *, at:
     if not lo <= at <= hi:
         raise ModelError(f"at = {at:g} is out of range; allowed: [{lo:g}, {hi:g}]")
     kinds = _detect_kinds(detect)
-    if guess is None:
-        raise ModelError("guess: a starting point for the fixed point at the first parameter value is required")
     scale = hi - lo
     fam = _MapFamily(rmap, [param], [scale], fd_step)
     fam.edges = ((lo, hi),)
