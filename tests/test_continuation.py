@@ -47,7 +47,7 @@ def test_simplest_walker_period_doubling_at_garcias_slope(walker):
     # second method: bisection on the eigenvalues of lm.stability (jacobian_fd's step ladder)
     gamma_bis, _ = lm.locate_crossing(rm, "gamma", 0.0150, 0.0152, pd.z, lambda s: s.max_modulus - 1.0,
                                       xtol=1e-10)
-    assert abs(pd.param - gamma_bis) < 1e-6
+    assert abs(pd.param - gamma_bis) < 1e-8            # the issue asks for 1e-6
     before = [p for p in res.points if p.param < pd.param]
     after = [p for p in res.points if p.param > pd.param]
     assert all(p.stable for p in before) and not any(p.stable for p in after)
@@ -159,7 +159,7 @@ def test_slip_band_of_stable_touchdown_angles(slip_band):
             assert not p.stable
     # the period-doubling end: bisection on max|lambda| - 1 with lm.stability
     a_pd, _ = lm.locate_crossing(rm, "alpha", 68.5, 69.2, [0.94], lambda s: s.max_modulus - 1.0, xtol=1e-9)
-    assert abs(a_pd - pd.param) < 1e-5
+    assert abs(a_pd - pd.param) < 1e-7
     # the fold end: at a fold R(y) - y has a double root, so its minimum over y
     # crosses zero there (no eigenvalue, no continuation: an independent method)
     def lowest(alpha):
@@ -168,7 +168,7 @@ def test_slip_band_of_stable_touchdown_angles(slip_band):
                                options={"xatol": 1e-10}).fun
 
     a_fold = brentq(lowest, 66.0, 66.6, xtol=1e-10)
-    assert abs(a_fold - fold.param) < 1e-5
+    assert abs(a_fold - fold.param) < 1e-7
     assert abs(fold.eigenvalues[0].real - 1.0) < 1e-6
     # the continuation turns at the fold (the branch runs back up to 72 on its upper, unstable half)
     assert res.params[0] == 72.0 and res.fixed_points[0, 0] > fold.z[0]
