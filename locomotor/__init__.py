@@ -7,9 +7,10 @@ analysis (:mod:`locomotor.analysis`), and the interfaces (:mod:`locomotor.cli`,
 :mod:`locomotor.plots`).
 """
 from .analysis import (
-    Branch, FixedPointResult, Iterates, MapResult, ReturnMap, ReturnMapError, Stability,
-    continue_fixed_points, find_fixed_point, jacobian_fd, jacobian_variational,
-    locate_crossing, stability,
+    BifurcationCurve, Branch, ContinuationResult, FixedPointResult, IteratedMap, Iterates, MapResult,
+    ReturnMap, ReturnMapError, SpecialPoint, Stability, continuation, continue_bifurcation,
+    continue_fixed_points, find_fixed_point, iterated_map, jacobian_fd, jacobian_variational,
+    locate_crossing, stability, switch_at_period_doubling,
 )
 from .engine import Interrupted, SolverOptions
 from .engine.cache import CacheError, CacheWarning
@@ -26,4 +27,6 @@ __all__ = [
     "ReturnMap", "ReturnMapError", "MapResult", "Iterates", "find_fixed_point", "FixedPointResult",
     "jacobian_fd", "jacobian_variational", "stability", "Stability",
     "continue_fixed_points", "locate_crossing", "Branch",
+    "continuation", "ContinuationResult", "SpecialPoint", "switch_at_period_doubling",
+    "continue_bifurcation", "BifurcationCurve", "iterated_map", "IteratedMap",
 ]
