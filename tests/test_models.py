@@ -69,6 +69,62 @@ def test_simplest_walker_stable_gait_and_period_doubling():
     assert np.all(np.isreal(low[branch.values[-1]].eigenvalues))
 
 
+def _garcia_reference_map(z, gamma):
+    """The simplest walker's heelstrike-to-heelstrike map written afresh with
+    scipy's solve_ivp (Garcia et al. 1998, eq. 2.1-2.3 of Dilmac-thesis):
+    the first crossing of phi = 2 theta with phi - 2 theta increasing and
+    theta < 0, then the leg swap."""
+    from scipy.integrate import solve_ivp
+
+    def flow(t, x):
+        th, thd, ph, phd = x
+        return [thd, math.sin(th - gamma), phd,
+                math.sin(ph) * (thd * thd - math.cos(th - gamma)) + math.sin(th - gamma)]
+
+    def gap(t, x):
+        return x[2] - 2.0 * x[0]
+
+    gap.direction = 1
+    x0 = [z[0], z[1], 2.0 * z[0], (1.0 - math.cos(2.0 * z[0])) * z[1]]
+    sol = solve_ivp(flow, (0.0, 8.0), x0, method="DOP853", rtol=1e-12, atol=1e-12, events=gap)
+    hits = [(t, x) for t, x in zip(sol.t_events[0], sol.y_events[0]) if x[0] < 0.0]
+    t, x = hits[0]
+    return np.array([-x[0], math.cos(2.0 * x[0]) * x[1]]), t
+
+
+# Garcia, Chatterjee, Ruina & Coleman (1998) at gamma = 0.009: the long- and
+# short-period gaits, theta* and theta_dot* just after heelstrike, and the
+# eigenvalues of the reduced map (the paper's 4x4 Jacobian has these two and
+# two zeros).  The gait values are the paper's; the eigenvalues are those of
+# the scipy reference above (long period -0.190 +- 0.558 i, |lambda| = 0.589;
+# short period 4.004 and 0.460).
+GARCIA_GAITS = {
+    "long": ((0.200310900544287, -0.199832473004977), 3.88246, [-0.19010 + 0.55760j, -0.19010 - 0.55760j]),
+    "short": ((0.193937369810, -0.203866927442), 3.09611, [4.00386, 0.45959]),
+}
+
+
+@pytest.mark.parametrize("gait", list(GARCIA_GAITS))
+def test_simplest_walker_finds_both_garcia_gaits(gait):
+    z_paper, period_ref, eig_ref = GARCIA_GAITS[gait]
+    rm = lm.ReturnMap("simplest-walker", params={"gamma": 0.009}, rtol=1e-12, atol=1e-12)
+    guess = np.array(z_paper) + [1e-3, -1e-3]
+    fp = lm.find_fixed_point(rm, guess)
+    assert fp.converged and fp.iterations >= 2, fp.message
+    np.testing.assert_allclose(fp.z, z_paper, rtol=0, atol=1e-9)
+    assert abs(fp.period - period_ref) < 1e-5
+    # the independent map returns the engine's fixed point to itself
+    z_ref, t_ref = _garcia_reference_map(fp.z, 0.009)
+    np.testing.assert_allclose(z_ref, fp.z, rtol=0, atol=1e-9)
+    assert abs(t_ref - fp.period) < 1e-8
+    for method in ("fd", "variational"):
+        eig = lm.stability(rm, fp.z, method=method).eigenvalues
+        eig = sorted(eig, key=lambda e: (-abs(e), e.imag))
+        np.testing.assert_allclose(eig, sorted(eig_ref, key=lambda e: (-abs(e), e.imag)), rtol=0, atol=2e-5)
+    verdict = lm.stability(rm, fp.z).verdict
+    assert verdict == ("stable" if gait == "long" else "unstable")
+
+
 JACOBIAN_CASES = [
     ("slip", "apex", None, [0.94]),
     ("slip", "apex-state", None, [0.96, 5.0]),

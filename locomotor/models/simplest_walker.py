@@ -15,9 +15,14 @@ map (eq. 2.3) is::
     phi+ = -2 theta-,  phi'+ = cos(2 theta-) (1 - cos(2 theta-)) theta'-
 
 The condition phi = 2 theta also holds when the legs pass each other near
-theta = 0 (scuffing); like Garcia et al. that crossing is ignored: the event
-counts only past mid-stance, theta < 0.  The walker falls when the hip
-reaches the ground (|theta| = pi/2).
+mid-stance (scuffing); like Garcia et al. that crossing is ignored.  After
+heelstrike phi - 2 theta grows from zero, turns negative when the swing leg
+passes the stance leg and comes back up through zero at the next heelstrike:
+the heelstrike is the crossing with phi - 2 theta *increasing* (direction
++1), past mid-stance (theta < 0).  On the short-period gait the scuffing
+crossing itself happens past mid-stance (theta about -0.05, phi - 2 theta
+decreasing), so the direction, not the sign of theta, is what tells the two
+apart.  The walker falls when the hip reaches the ground (|theta| = pi/2).
 """
 from __future__ import annotations
 
@@ -78,8 +83,8 @@ def simplest_walker() -> Model:
         ("theta", "theta_dot", "phi", "phi_dot"),
         walker_flow,
         events=(
-            Event("heelstrike", walker_heelstrike_gap, 0, target="stance", reset=walker_swap_legs,
-                  when=walker_past_midstance, doc="phi = 2 theta past mid-stance (eq. 2.4)"),
+            Event("heelstrike", walker_heelstrike_gap, +1, target="stance", reset=walker_swap_legs,
+                  when=walker_past_midstance, doc="phi = 2 theta, phi - 2 theta increasing, past mid-stance (eq. 2.4)"),
             Event("hip-down", walker_hip_height, -1, terminal="the hip reached the ground"),
         ),
     )
