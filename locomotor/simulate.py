@@ -51,7 +51,10 @@ class EventRecord:
 class Trajectory:
     """Samples at the integrator's steps and events, the event log and the
     outcome.  ``x`` has one row per sample, padded with NaN to the largest
-    mode dimension; ``mode`` holds mode indices (names in ``mode_names``)."""
+    mode dimension; ``mode`` holds mode indices (names in ``mode_names``).
+    ``opts`` are the solver options the run was made with; :meth:`sample`
+    re-integrates with them, so dense samples of an rk4 or loose-tolerance
+    run come from the same integrator as its own samples."""
 
     model: Model
     params: np.ndarray
@@ -63,6 +66,7 @@ class Trajectory:
     n_steps: int
     crossings: int
     mode_names: tuple[str, ...] = field(default=())
+    opts: SolverOptions | None = None
 
     @property
     def t_final(self) -> float:
@@ -100,7 +104,8 @@ class Trajectory:
 
     def sample(self, times: Sequence[float], opts: SolverOptions | None = None) -> tuple[np.ndarray, np.ndarray]:
         """States at the requested times (dense sampling): reruns the engine
-        from the nearest earlier sample, mode by mode.  Returns (x, mode)."""
+        from the nearest earlier sample, mode by mode, with ``opts`` (default:
+        the options the trajectory was made with).  Returns (x, mode)."""
         times = np.asarray(times, dtype=float)
         if times.size and (times.min() < self.t[0] or times.max() > self.t[-1]):
             raise ModelError(
@@ -108,7 +113,7 @@ class Trajectory:
                 f"[{times.min():g}, {times.max():g}]"
             )
         eng = engine_for(self.model)
-        opts = opts or SolverOptions()
+        opts = opts or self.opts or SolverOptions()
         xs = np.full((times.size, self.x.shape[1]), np.nan)
         modes = np.zeros(times.size, dtype=np.int64)
         entry_time = _entry_times(self)
@@ -276,6 +281,7 @@ def simulate(
         n_steps=int(n_steps),
         crossings=int(hits),
         mode_names=names,
+        opts=opts,
     )
 
 

@@ -177,6 +177,33 @@ def test_dense_sampling_and_dataframe():
     assert full.mode_names[modes[0]] == "stance" and 0.8 < xs[0, 1] < 0.93
 
 
+def test_sample_keeps_the_options_of_the_run(oscillator):
+    traj = lm.simulate(oscillator, t_end=3.0, method="rk4", h=0.1)
+    assert traj.opts.method == "rk4" and traj.opts.h == 0.1
+    steps = np.diff(traj.t)
+    i = int(np.argmax(steps))          # a whole step, no event inside
+    # just before the end of that step the rerun from sample i is the run's
+    # own step (shortened by 1e-12); a default DOP853 rerun is not
+    tq = traj.t[i + 1] - 1e-12
+    xs, _ = traj.sample([tq])
+    np.testing.assert_allclose(xs[0, :2], traj.x[i + 1, :2], rtol=0, atol=1e-10)
+    tight, _ = traj.sample([tq], opts=lm.SolverOptions())
+    assert np.max(np.abs(tight[0, :2] - traj.x[i + 1, :2])) > 1e-8
+    # mid-step: one classical RK4 step of half the length from sample i
+    x, half = traj.x[i, :2], 0.5 * steps[i]
+
+    def f(y):
+        return np.array([y[1], -y[0]])
+
+    k1 = f(x)
+    k2 = f(x + 0.5 * half * k1)
+    k3 = f(x + 0.5 * half * k2)
+    k4 = f(x + half * k3)
+    by_hand = x + half / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    xs, _ = traj.sample([traj.t[i] + half])
+    np.testing.assert_allclose(xs[0, :2], by_hand, rtol=0, atol=1e-14)
+
+
 def test_bad_inputs_raise_model_errors():
     with pytest.raises(lm.ModelError, match="out of range; allowed"):
         lm.ReturnMap("slip", params={"alpha": 95.0})
