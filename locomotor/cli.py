@@ -131,6 +131,7 @@ def simulate_cmd(model, params, preset, x0, mode, initial, strides, section, t_e
     from .simulate import simulate
 
     m = get_model(model)
+    all_default = not (params or preset or x0 or mode or initial)
     if strides is not None and strides < 1:
         raise ModelError(f"--strides {strides} must be >= 1")
     traj = simulate(m, _pairs(x0, "state") or None, mode, _pairs(params, "parameter"), preset=preset,
@@ -143,6 +144,8 @@ def simulate_cmd(model, params, preset, x0, mode, initial, strides, section, t_e
     names = m.mode(traj.mode_final).states
     click.echo("final state (" + traj.mode_final + "): " +
                ", ".join(f"{n}={v:.12g}" for n, v in zip(names, traj.x_final)))
+    if all_default and m.no_gait_reason:
+        click.echo(_no_gait_line(m))
     if out:
         _write_csv(traj, out)
         click.echo(f"wrote {out}")
@@ -165,6 +168,10 @@ def _write_csv(traj, path):
         for i in range(len(traj.t)):
             vals = ["" if math.isnan(c[i]) else repr(float(c[i])) for c in cols]
             fh.write(",".join([repr(float(traj.t[i])), traj.mode_names[int(traj.mode[i])]] + vals) + "\n")
+
+
+def _no_gait_line(model) -> str:
+    return f"{model.name} has no default gait: {model.no_gait_reason}"
 
 
 def default_guess(rmap) -> np.ndarray:
@@ -194,6 +201,13 @@ def fixed_point_cmd(model, params, preset, section, fixed, guess, jacobian, as_j
     """Find a fixed point of MODEL's return map; eigenvalues, |det|, verdict."""
     from .analysis import ReturnMap, find_fixed_point, stability
 
+    m = get_model(model)
+    if m.no_gait_reason and not (params or preset or section or fixed or guess):
+        if as_json:
+            click.echo(json.dumps({"model": m.name, "converged": False, "no_gait_reason": m.no_gait_reason}))
+        else:
+            click.echo(_no_gait_line(m))
+        return
     rm = ReturnMap(model, section, _pairs(params, "parameter"), _pairs(fixed, "section constant"),
                    preset=preset, method=method, rtol=rtol, atol=rtol)
     g = _pairs(guess, "coordinate")

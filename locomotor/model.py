@@ -191,7 +191,9 @@ class Model:
     a preset name to parameter overrides; ``initial_conditions`` map a name
     (a paper's table, say) to a start ``(mode, {state: value})``.  ``helpers`` are plain functions the
     model's functions call; ``constants`` are module-level float constants of
-    the generated module.
+    the generated module.  ``no_gait_reason`` (one line) says why the defaults
+    have no periodic gait to find or run on (``None``: ``x0`` lies on one, or
+    its reduction is a good guess for the first section's fixed point).
     """
 
     name: str
@@ -205,6 +207,7 @@ class Model:
     helpers: tuple[Callable, ...] = ()
     constants: Mapping[str, float] = field(default_factory=dict)
     doc: str = ""
+    no_gait_reason: str | None = None
 
     def __post_init__(self):
         names = [m.name for m in self.modes]
@@ -248,6 +251,8 @@ class Model:
             raise ModelError(f"initial_mode {self.initial_mode!r} is not a mode")
         for key, (mode, values) in self.initial_conditions.items():
             self.state_vector(mode, values)
+        if self.no_gait_reason is not None and (not self.no_gait_reason.strip() or "\n" in self.no_gait_reason):
+            raise ModelError(f"model {self.name!r}: no_gait_reason must be one non-empty line")
 
     def initial_condition(self, name: str) -> tuple[str, np.ndarray]:
         """(mode, state) of a named initial condition."""

@@ -108,7 +108,7 @@ def test_dilmac_ch2_initial_values_are_the_fixed_point_at_slope_0_004(cg):
 # -- slip-motor ---------------------------------------------------------------
 @pytest.fixture(scope="module")
 def sm_run(sm):
-    return simulate(sm, preset="dilmac", t_end=3.0)
+    return simulate(sm, preset="dilmac", initial="table-3.3", t_end=3.0)
 
 
 def test_slip_motor_modes_feet_and_flights(sm, sm_run):
@@ -154,13 +154,13 @@ def test_slip_motor_pid_reaches_the_reference_before_each_touchdown(sm, sm_run):
     assert n >= 3
     td = [math.degrees(e.x_before[4]) - ref for e in sm_run.events_named("touchdown")]
     assert td[0] == pytest.approx(0.59, abs=0.01)
-    deg = simulate(sm, preset="dilmac-gains-per-deg", t_end=2.6)
+    deg = simulate(sm, preset="dilmac-gains-per-deg", initial="table-3.3", t_end=2.6)
     td = [math.degrees(e.x_before[4]) - ref for e in deg.events_named("touchdown")]
     assert len(td) >= 4 and max(abs(v) for v in td[:4]) < 0.5
 
 
 def test_slip_motor_table_3_3_run_speeds_up_and_falls(sm):
-    traj = simulate(sm, preset="dilmac", t_end=10.0)
+    traj = simulate(sm, preset="dilmac", initial="table-3.3", t_end=10.0)
     lo = [e.x_after[2] for e in traj.events_named("liftoff")]
     assert np.all(np.diff(lo) > 0)
     assert traj.outcome.status == "fell" and 3.0 < traj.t_final < 4.0
@@ -183,7 +183,7 @@ FIG_4_2 = ["left_stance", "right_flight", "right_stance", "left_flight"]
 
 @pytest.fixture(scope="module")
 def bs_run(bs):
-    return simulate(bs, preset="dilmac", t_end=4.0)
+    return simulate(bs, preset="dilmac", initial="table-4.2", t_end=4.0)
 
 
 def test_bslip_follows_fig_4_2(bs_run):

@@ -427,4 +427,6 @@ def bar_robot() -> Model:
         initial_conditions=INITIAL_CONDITIONS,
         helpers=(br_leg_force, br_body, br_copy_body, br_beta_front, br_beta_rear),
         doc=__doc__,
+        no_gait_reason=("Dilmac-thesis ch. 5 runs the uncontrolled robot from Tables 5.2-5.4 and gives no "
+                        "periodic gait (each leg keeps its liftoff angle); run those with --initial table-5.x"),
     )

@@ -64,7 +64,7 @@ sweep under the hip, i.e. through the ground.)
 
 Table 4.2's initial state is in left stance with the left foot at the origin;
 the thesis computes the right foot "from initial angle of the right leg"
-without giving it: ``x0`` takes ``theta_r = 0`` (the flight reference), at
+without giving it: ``initial="table-4.2"`` takes ``theta_r = 0`` (the flight reference), at
 rest.
 
 What the preset does (checked numerically): from Table 4.2 the run follows
@@ -393,6 +393,10 @@ def body_energy(x, mode, p):
 
 
 # Table 4.2: left stance, left foot at the origin; right leg angle our choice.
+GAIT_APEX = {"x": 0.0, "y": 1.055661722187037, "vx": 2.4890262050638854, "vy": 0.0,
+             "th_r": -4.5076949382074805, "om_r": 0.6289924610811221, "i_r": -0.010420069591896513,
+             "th_l": -0.03235971777663241, "om_l": 0.010530860504706897, "i_l": 0.02996397692506994}
+
 INITIAL_CONDITIONS = {
     "table-4.2": (
         "left_stance",
@@ -477,14 +481,16 @@ def bslip() -> Model:
         doc="apex of the right flight, one stride; vx from E, x = 0",
     )
     table = {q.name: q.default for q in PARAMS}
-    mode0, x0 = INITIAL_CONDITIONS["table-4.2"]
     return Model(
         name="bslip",
         params=PARAMS,
         modes=(rs, lf, ls, rf, ds),
         sections=(apex,),
-        initial_mode=mode0,
-        x0=dict(x0),
+        # the apex of the controlled stride at Table 4.1's parameters and the
+        # energy of Table 4.2's start (unstable: |lambda| = 4.9); the thesis's
+        # own start is ``initial="table-4.2"``
+        initial_mode="right_flight",
+        x0=GAIT_APEX,
         presets={"dilmac": table},
         initial_conditions=INITIAL_CONDITIONS,
         helpers=(bs_motor, bs_single_stance),

@@ -232,6 +232,21 @@ def apex_energy(m: float = 80.0, g: float = 9.81, height: float = 1.0, speed: fl
     return m * g * height + 0.5 * m * speed * speed
 
 
+# The recirculation policy reads the liftoff state, so its default section is
+# liftoff (an apex state is no liftoff state) and its default start the state
+# just after liftoff on its gait at the defaults (E of a 1 m apex at 5 m/s,
+# k_rec = 1: neutral, eigenvalues -0.912 +- 0.410 i on the unit circle).
+RECIRCULATION_GAIT = {"x": math.sqrt(1.0 - 0.933685031966 ** 2), "y": 0.933685031966,
+                      "vx": math.sqrt(2.0 * (apex_energy() / 80.0 - 9.81 * 0.933685031966) - 0.269487247371 ** 2),
+                      "vy": 0.269487247371}
+
+
+def _liftoff_first(policy: str, sections: tuple) -> tuple:
+    if policy != "recirculation":
+        return sections
+    return tuple(s for s in sections if s.name == "liftoff") + tuple(s for s in sections if s.name != "liftoff")
+
+
 def slip(flight: str = "closed-form", policy: str = "fixed") -> Model:
     """The dimensional SLIP with a leg-placement ``policy`` (see the module
     docstring).  ``flight="integrated"`` integrates the flight phase like the
@@ -298,7 +313,7 @@ def slip(flight: str = "closed-form", policy: str = "fixed") -> Model:
             Param("g", 9.81, "m/s^2", 0.0, doc="gravity"),
         ) + extra,
         modes=(flight_mode, stance_mode),
-        sections=(
+        sections=_liftoff_first(policy, (
             Section("apex", "flight", "apex", ("y",), slip_apex_lift, slip_apex_reduce,
                     fixed=(energy,), check=_check_apex,
                     doc="apex height at fixed total energy E"),
@@ -308,9 +323,9 @@ def slip(flight: str = "closed-form", policy: str = "fixed") -> Model:
             Section("liftoff", "stance", "liftoff", ("y", "vy"), slip_liftoff_lift, slip_liftoff_reduce,
                     fixed=(energy,), check=_check_liftoff,
                     doc="AKH-factored's map on (y, vy) at liftoff, at fixed energy"),
-        ),
+        )),
         initial_mode="flight",
-        x0={"x": 0.0, "y": 1.0, "vx": 5.0, "vy": 0.0},
+        x0=RECIRCULATION_GAIT if policy == "recirculation" else {"x": 0.0, "y": 1.0, "vx": 5.0, "vy": 0.0},
         helpers=(akh_leg_angle, akh_in_touchdown_quadrant, slip_retraction_angle, slip_recirculation_angle),
         doc=__doc__,
     )

@@ -79,7 +79,7 @@ Modelling choices the thesis leaves open (stated here):
   so the body is ballistic in flight and the controller changes no body
   energy.  The total body energy is conserved over the whole hybrid run.
 * Table 3.3's initial state is in stance but the foot position is not given;
-  ``x0`` puts the foot at the origin, under the initial hip ``x = 0`` (leg
+  ``initial="table-3.3"`` puts the foot at the origin, under the initial hip ``x = 0`` (leg
   vertical, 0.1 m compressed).
 
 Transfer function.  Eliminating ``I`` from 3.13-3.14 gives (eq. 3.15)::
@@ -278,6 +278,10 @@ def motor_transfer_function(p=None):
 
 # Table 3.3 (initial position and velocity; the foot position is our choice,
 # see the module docstring).  mode, state
+GAIT_APEX = {"x": 0.0, "y": 1.0414222125752945, "vx": 1.3839422637063743, "vy": 0.0,
+             "theta": 1.7056735808959689, "omega": -0.0023273425260656113,
+             "current": -0.0015768247582135435, "e_int": 0.022939028705201026}
+
 INITIAL_CONDITIONS = {
     "table-3.3": ("stance", {"x": 0.0, "y": 0.4, "vx": 1.5, "vy": 1.5, "xf": 0.0}),
 }
@@ -329,14 +333,16 @@ def slip_motor() -> Model:
     eq316 = dict(table, L=0.015)
     r2d = 180.0 / math.pi
     per_deg = dict(table, Kp=1.12 * r2d, Ki=0.58 * r2d, Kd=0.042 * r2d)
-    mode0, x0 = INITIAL_CONDITIONS["table-3.3"]
     return Model(
         name="slip-motor",
         params=PARAMS,
         modes=(stance, flight),
         sections=(apex,),
-        initial_mode=mode0,
-        x0=dict(x0),
+        # the apex of the controlled gait at Table 3.1's parameters and the
+        # energy of Table 3.3's start (unstable: |lambda| = 2.0); the thesis's
+        # own start, which speeds up and falls, is ``initial="table-3.3"``
+        initial_mode="flight",
+        x0=GAIT_APEX,
         presets={"dilmac": table, "dilmac-eq3.16": eq316, "dilmac-gains-per-deg": per_deg},
         initial_conditions=INITIAL_CONDITIONS,
         doc=__doc__,

@@ -308,4 +308,13 @@ def slip_pitch(policy: str = "recirculation", **defaults) -> Model:
                     (0.48019913, 0.87715951, 0.0, 1.56199891, 0.07642247, 0.0))),
         helpers=(akh_leg_angle, akh_in_touchdown_quadrant, pitch_stance_rhs, pitch_touchdown_state),
         doc=__doc__,
+        no_gait_reason=_decoupled_reason(params),
     )
+
+
+def _decoupled_reason(params) -> str | None:
+    values = {q.name: q.default for q in params}
+    if values["d"] == 0.0 and values["c_tt"] == values["c_tp"] == values["c_pp"] == 0.0:
+        return ("with the default d = 0 and c_* = 0 the pitch decouples: every constant pitch rate is "
+                "a gait (DR - I is singular); give a hip offset, e.g. -p d=0.1")
+    return None

@@ -1,0 +1,44 @@
+"""Every registered model's default `fixed-point` and `simulate`: a gait, or
+one line saying why the defaults have none."""
+import json
+
+import pytest
+from click.testing import CliRunner
+
+from locomotor.cli import main
+from locomotor.models import get_model, model_names
+
+
+@pytest.fixture(scope="module")
+def run():
+    runner = CliRunner()
+    return lambda *args: runner.invoke(main, list(args))
+
+
+@pytest.mark.parametrize("name", model_names())
+def test_default_fixed_point_converges_or_says_why_not(run, name):
+    model = get_model(name)
+    res = run("fixed-point", name, "--json")
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.output)
+    if model.no_gait_reason:
+        assert out == {"model": model.name, "converged": False, "no_gait_reason": model.no_gait_reason}
+        text = run("fixed-point", name)
+        assert text.exit_code == 0
+        assert text.output.strip().splitlines() == [f"{model.name} has no default gait: {model.no_gait_reason}"]
+    else:
+        assert out["converged"], out["message"]
+        assert out["residual"] < 1e-8
+        assert out["verdict"] in ("stable", "unstable", "neutral")
+
+
+@pytest.mark.parametrize("name", model_names())
+def test_default_simulation_completes_or_says_why_not(run, name):
+    model = get_model(name)
+    res = run("simulate", name)
+    assert res.exit_code == 0, res.output
+    lines = res.output.strip().splitlines()
+    if model.no_gait_reason:
+        assert lines[-1] == f"{model.name} has no default gait: {model.no_gait_reason}"
+    else:
+        assert lines[0] == "outcome: completed: reached the requested end time", res.output
