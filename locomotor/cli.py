@@ -62,6 +62,11 @@ def main():
     periodic gaits and ask whether those gaits are stable."""
 
 
+def _summary(doc: str | None) -> str:
+    """The first paragraph of a docstring on one line (whole sentences)."""
+    return " ".join((doc or "").strip().split("\n\n")[0].split())
+
+
 @main.command("models")
 @click.option("--json", "as_json", is_flag=True, help="One JSON object on stdout.")
 @_friendly
@@ -71,7 +76,7 @@ def models_cmd(as_json):
     for name in model_names():
         m = get_model(name)
         out[name] = {
-            "doc": (m.doc or "").strip().splitlines()[0] if m.doc else "",
+            "doc": _summary(m.doc),
             "params": [{"name": p.name, "unit": p.unit, "default": p.default, "range": p.range_text(),
                         "doc": p.doc} for p in m.params],
             "modes": [{"name": md.name, "states": list(md.states),

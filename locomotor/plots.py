@@ -12,7 +12,7 @@ import numpy as np
 from .analysis.returnmap import Iterates
 from .simulate import Trajectory
 
-__all__ = ["pyplot", "plot_trajectory", "plot_iterates", "flagship_figure", "save"]
+__all__ = ["pyplot", "plot_trajectory", "plot_iterates", "map_curve", "flagship_figure", "save"]
 
 
 def pyplot():
@@ -73,8 +73,21 @@ def plot_trajectory(traj: Trajectory, states: Sequence[str] | None = None, axes=
     return axes
 
 
-def plot_iterates(it: Iterates, coords: Sequence[str], ax=None, fixed_point=None):
-    """A cobweb (1-D maps) or the iterates in the plane of the first two coordinates."""
+def map_curve(rmap, lo: float, hi: float, n: int = 200) -> tuple[np.ndarray, np.ndarray]:
+    """A 1-D return map evaluated at ``n`` points of [lo, hi] (one compiled
+    batch); NaN where the map is undefined (the model fell, ...)."""
+    from .engine import status as st
+
+    zs = np.linspace(lo, hi, n)
+    images, _, statuses = rmap.batch(zs[:, None])
+    values = np.where(statuses == st.SECTION, images[:, 0], np.nan)
+    return zs, values
+
+
+def plot_iterates(it: Iterates, coords: Sequence[str], ax=None, fixed_point=None, rmap=None):
+    """A cobweb (1-D maps) or the iterates in the plane of the first two
+    coordinates.  With ``rmap`` (the map that made the iterates), a 1-D
+    cobweb also shows the map itself over the plotted range."""
     plt = pyplot()
     if ax is None:
         _, ax = plt.subplots(figsize=(4.5, 4.5))
@@ -82,7 +95,10 @@ def plot_iterates(it: Iterates, coords: Sequence[str], ax=None, fixed_point=None
     if z.shape[1] == 1:
         lo, hi = np.nanmin(z), np.nanmax(z)
         pad = 0.1 * (hi - lo + 1e-9)
-        ax.plot([lo - pad, hi + pad], [lo - pad, hi + pad], color="#999", lw=0.8)
+        ax.plot([lo - pad, hi + pad], [lo - pad, hi + pad], color="#999", lw=0.8, label="identity")
+        if rmap is not None:
+            zs, values = map_curve(rmap, lo - pad, hi + pad)
+            ax.plot(zs, values, color="k", lw=1.2, label="return map")
         xs, ys = [z[0, 0]], [z[0, 0]]
         for k in range(len(z) - 1):
             xs += [z[k, 0], z[k + 1, 0]]
@@ -104,7 +120,7 @@ def plot_iterates(it: Iterates, coords: Sequence[str], ax=None, fixed_point=None
     return ax
 
 
-def flagship_figure(traj: Trajectory, it: Iterates, coords, fixed_point, path: str):
+def flagship_figure(traj: Trajectory, it: Iterates, coords, fixed_point, path: str, rmap=None):
     """Body path, states over time and the return-map iterates in one PNG."""
     plt = pyplot()
     fig = plt.figure(figsize=(11, 6.5))
@@ -123,7 +139,7 @@ def flagship_figure(traj: Trajectory, it: Iterates, coords, fixed_point, path: s
     axes = [fig.add_subplot(gs[1, 0]), fig.add_subplot(gs[2, 0])]
     plot_trajectory(traj, ["y", "vy"], axes=np.array(axes), dense=600)
     ax_map = fig.add_subplot(gs[:, 1])
-    plot_iterates(it, coords, ax=ax_map, fixed_point=fixed_point)
+    plot_iterates(it, coords, ax=ax_map, fixed_point=fixed_point, rmap=rmap)
     fig.tight_layout()
     save(fig, path)
 

@@ -42,3 +42,16 @@ def test_default_simulation_completes_or_says_why_not(run, name):
         assert lines[-1] == f"{model.name} has no default gait: {model.no_gait_reason}"
     else:
         assert lines[0] == "outcome: completed: reached the requested end time", res.output
+
+
+def test_models_descriptions_are_whole_sentences(run):
+    res = run("models")
+    assert res.exit_code == 0
+    heads = {line.split(": ", 1)[0]: line.split(": ", 1)[1] for line in res.output.splitlines()
+             if not line.startswith(" ")}
+    assert sorted(heads) == model_names()
+    for name, text in heads.items():
+        assert text.endswith("."), (name, text)
+        first = get_model(name).doc.strip().split("\n\n")[0]
+        assert text == " ".join(first.split())
+    assert "fixed touchdown angle" not in heads["slip-retraction"] + heads["slip-recirculation"]

@@ -225,6 +225,13 @@ def _check_liftoff(z, params, fixed):
 
 
 POLICIES = ("fixed", "retraction", "recirculation")
+POLICY_SUMMARIES = {
+    "fixed": "",
+    "retraction": ("SLIP with leg retraction: the leg at alpha_A at the apex, then rotating at omega "
+                   "(AKH-factored eq. 15 with k_rec = 0, l_rec = 1), dimensional.\n\n"),
+    "recirculation": ("SLIP with AKH-factored's leg-recirculation family (eq. 15-17): the touchdown "
+                      "angle from the liftoff angle and the time since liftoff, dimensional.\n\n"),
+}
 
 
 def apex_energy(m: float = 80.0, g: float = 9.81, height: float = 1.0, speed: float = 5.0) -> float:
@@ -327,7 +334,7 @@ def slip(flight: str = "closed-form", policy: str = "fixed") -> Model:
         initial_mode="flight",
         x0=RECIRCULATION_GAIT if policy == "recirculation" else {"x": 0.0, "y": 1.0, "vx": 5.0, "vy": 0.0},
         helpers=(akh_leg_angle, akh_in_touchdown_quadrant, slip_retraction_angle, slip_recirculation_angle),
-        doc=__doc__,
+        doc=POLICY_SUMMARIES[policy] + __doc__,
     )
 
 

@@ -70,7 +70,7 @@ def slip_seyfarth(out_dir: Path | None = None, plot: str | None = None, *, pertu
         from ..plots import flagship_figure
 
         Path(path).parent.mkdir(parents=True, exist_ok=True)
-        flagship_figure(traj, it, rm.coords, fp.z, path)
+        flagship_figure(traj, it, rm.coords, fp.z, path, rmap=rm)
         result["figure"] = path
     return result
 
