@@ -300,7 +300,8 @@ def clock_det_table1(pair, z0: float, zdot0: float, thetadot0: float,
     The printed table's numerator reads (-zdot - thetadot s)(omega_s/omega_f - 1)
     for (2 -> 3): that is the same expression with zdot the vertical velocity at
     *touchdown* (= -zdot0 on a symmetric orbit); we use liftoff values
-    throughout, checked against numerical Jacobians (tests/test_akh_rhex.py).
+    throughout, checked against numerical Jacobians (tests/test_akh_models.py,
+    ``test_rhex_table1``).
     theta0 does not enter.
     """
     omega, k, _ = clock_leg_angle_coefficients(pair, t_c, t_s, phi_s, phi_o)

@@ -47,7 +47,8 @@ Parameters (SI): the defaults are cockroach-like (Blaberus discoidalis) values
 as used by Schmitt & Holmes 2000 from the data of Full & Tu 1990 and Kram et
 al. 1997: m = 2.5 g, I = 2.04e-7 kg m^2, l0 = 1 cm, k = 2.25 N/m, beta = 1 rad,
 d = -2.5 mm (COP behind the COM), at speeds of about 0.2 m/s.  These numbers are
-quoted from memory of that paper, not from a text in shared/papers; treat them
+quoted from memory of that paper, not from one of the papers this project
+implements (docs/references.md); treat them
 as representative, not as a reproduction of its tables.
 """
 from __future__ import annotations

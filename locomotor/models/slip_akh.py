@@ -19,7 +19,7 @@ Modes (states in the paper's coordinates):
             mass (= hip) is ahead of the foot (eq. 6, d = 0). S1 = diag(1, -1,
             -1, 1) (eq. 7 without theta).
 
-Leg angle convention (shared/papers/README.md): phi is the angle of the hip
+Leg angle convention (AKH-factored sec. 3.1.3; docs/design.md): phi is the angle of the hip
 seen from the foot, from the vertical, positive when the hip is ahead of the
 foot.  Touchdown (eq. 11, d = 0) is z(t) = cos(phi(t)) with phi in
 (3 pi/2, 2 pi) modulo 2 pi, i.e. the foot ahead of the hip; the threshold is
