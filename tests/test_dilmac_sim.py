@@ -74,13 +74,17 @@ def test_compass_gait_limit_is_the_simplest_walker(cg, g, l):
     gamma = 0.009
     sw = simplest_walker()
     rs = ReturnMap(sw, section="heelstrike", params={"gamma": gamma})
-    fs = find_fixed_point(rs, [0.2003, -0.1998])
-    assert fs.converged
+    fs = find_fixed_point(rs, [0.2013, -0.2008])
+    assert fs.converged and fs.iterations >= 2
+    # Garcia et al. (1998), the long-period gait at gamma = 0.009
+    np.testing.assert_allclose(fs.z, [0.200310900544287, -0.199832473004977], atol=1e-8)
     params = dict(cg.presets["dilmac-ch2"], gamma=gamma, g=g, b=l)
     rc = ReturnMap(cg, section="heelstrike", params=params)
-    x = CG.from_simplest(fs.z[0], fs.z[1], 2 * fs.z[0], (1 - math.cos(2 * fs.z[0])) * fs.z[1], gamma, g, l)
+    # the compass gait starts from the walker's gait lifted with a 1e-3 rad error
+    th0, thd0 = fs.z[0] + 1e-3, fs.z[1] - 1e-3
+    x = CG.from_simplest(th0, thd0, 2 * th0, (1 - math.cos(2 * th0)) * thd0, gamma, g, l)
     fc = find_fixed_point(rc, [x["stance"], x["stance_dot"], x["swing_dot"]])
-    assert fc.converged
+    assert fc.converged and fc.iterations >= 2
     th, thd, ph, phd = CG.to_simplest([fc.z[0], 2 * gamma - fc.z[0], fc.z[1], fc.z[2]], gamma, g, l)
     assert th == pytest.approx(fs.z[0], abs=1e-6)
     assert thd == pytest.approx(fs.z[1], abs=1e-6)
@@ -239,9 +243,14 @@ def test_bslip_double_stance_in_and_out(bs):
 
 def test_bslip_stride_map_with_controller(bs):
     rm = ReturnMap(bs, section="apex", preset="dilmac")
-    fp = find_fixed_point(rm, [1.0557, -4.5077, 0.629, -0.0104, -0.0324, 0.0105, 0.030])
-    assert fp.converged
+    guess = [1.05, -4.5, 0.6, 0.0, 0.0, 0.0, 0.03]
+    fp = find_fixed_point(rm, guess)
+    assert fp.converged and fp.iterations >= 3
     assert fp.z[0] == pytest.approx(1.05566, abs=1e-4)
+    assert np.max(np.abs(fp.z - guess)) > 0.02
+    # the map returns the point, and so does a run at a tighter tolerance
+    tight = ReturnMap(bs, section="apex", preset="dilmac", rtol=1e-12, atol=1e-12)
+    assert np.max(np.abs(tight.step(fp.z).z - fp.z)) < 1e-6
     x = rm.lift(fp.z)[1]
     assert x[2] == pytest.approx(2.489, abs=1e-3)
     st = stability(rm, fp.z)

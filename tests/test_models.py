@@ -245,9 +245,15 @@ def test_dimensional_slip_recirculation_is_akh_fig2_in_units():
 def test_dimensional_slip_retraction_policy():
     from locomotor.models.slip import slip
 
-    rm = lm.ReturnMap(slip(policy="retraction"), "apex")
+    model = slip(policy="retraction")
+    rm = lm.ReturnMap(model, "apex")
     fp = lm.find_fixed_point(rm, [0.96])
-    assert fp.converged
+    assert fp.converged and fp.iterations >= 2
+    assert abs(fp.z[0] - 0.96) > 0.01
+    # another integrator (Dormand-Prince 5(4)) runs the lifted point back to its apex height
+    mode, x0 = rm.lift(fp.z)
+    run = lm.simulate(model, x0, mode, section="apex", crossings=1, method="dopri5", rtol=1e-12, atol=1e-12)
+    assert run.outcome.ok and abs(run.events_named("apex")[0].x_before[1] - fp.z[0]) < 1e-9
     st = lm.stability(rm, fp.z)
     assert st.verdict == "stable"
     np.testing.assert_allclose(lm.jacobian_variational(rm, fp.z), st.jacobian, atol=1e-6)

@@ -326,7 +326,8 @@ def ch4(out_dir=None, plot=None, *, t_end: float = 5.0) -> dict:
         "touchdown_angle_error_deg": [_touchdown_error(e, ref) for e in traj.events if e.name.startswith("touchdown")],
         "liftoff_speed_m_s": [e.x_after[2] for e in traj.events if e.name.startswith("liftoff")],
         "outcome": str(traj.outcome), "x_hip_end": float(traj.x_final[0]),
-        **_apex_gait(model, BS.body_energy, mode0, x0, [1.0557, -4.5077, 0.629, -0.0104, -0.0324, 0.0105, 0.030]),
+        # a round guess near the stride of Fig. 4.2: Newton does the rest
+        **_apex_gait(model, BS.body_energy, mode0, x0, [1.05, -4.5, 0.6, 0.0, 0.0, 0.0, 0.03]),
     }
     if out_dir is not None:
         plt = pyplot()
