@@ -23,10 +23,29 @@ def test_fixed_angle_and_retraction_give_rank_one():
     assert cf.akh_policy_det("retraction", 0.9, 0.3, {"omega": 3.0}) == pytest.approx(0.0, abs=1e-15)
 
 
-def test_eq14_and_eq13_reduce_to_each_other():
-    args = (0.88, 0.07, -1.3, 0.4, 9.0)
-    assert cf.flight_det_eq14(*args) == pytest.approx(
-        cf.flight_det_eq13(0.88, 0.07, 0.0, 0.0, 0.0, -1.3, 0.4, 0.0, 9.0), abs=1e-15)
+def test_eq14_against_finite_differences_of_the_flight_map():
+    """Eq. 14 (d = 0, no pitch) at a pseudosymmetric flight (touchdown at the
+    liftoff height, t_TD = 2 zdot0) against the determinant of the numerically
+    differentiated flight map (z0, zdot0) -> (z, zdot) at touchdown."""
+    z0, zd0, w, c1, c2 = 0.88, 0.07, 9.0, 0.7, -0.2
+    # the offset puts the touchdown of the base point at t = 2 zdot0, z = z0
+    c0 = 2 * math.pi - math.acos(z0) - (c1 * math.acos(z0) + c2 * zd0 + w * 2 * zd0)
+
+    def phi(t, a, b, th, thd):
+        return c0 + c1 * math.acos(a) + c2 * b + w * t
+
+    assert _touchdown_time(z0, zd0, 0.0, 0.0, 0.0, phi) == pytest.approx(2 * zd0, abs=1e-12)
+
+    def flight(q):
+        t = _touchdown_time(q[0], q[1], 0.0, 0.0, 0.0, phi)
+        return np.array([q[0] + q[1] * t - t * t / 2, q[1] - t])
+
+    h = 1e-6
+    x0 = np.array([z0, zd0])
+    J = np.column_stack([(flight(x0 + e) - flight(x0 - e)) / (2 * h) for e in np.eye(2) * h])
+    det14 = cf.flight_det_eq14(z0, zd0, -c1 / math.sqrt(1 - z0 * z0), c2, w)
+    assert np.linalg.det(J) == pytest.approx(det14, abs=1e-7)
+    assert abs(det14 - 1.0) > 0.02
 
 
 def _touchdown_time(z0, zd0, th0, thd0, d, phi):
@@ -111,10 +130,37 @@ def test_table1_unit_for_k1_and_side_condition():
         cf.flight_det_eq17(0.88, 0.08, ws / wf, ws))
 
 
+def _symmetric_region_pairs(phi_o, t_c, t_s, phi_s, n=499):
+    """Region pairs (liftoff, touchdown) that the clock itself (eq. 7) allows
+    on a symmetric orbit: phi_L(t_LO) + phi_R(t_TD) = 0 with t_LO < t_TD in
+    the half period."""
+    from scipy.optimize import brentq
+
+    out = set()
+    for tlo in np.linspace(5e-4, t_c / 2 - 5e-4, n):
+        a = cf.clock_angle(tlo, "L", t_c, t_s, phi_s, phi_o)
+
+        def gap(t):
+            return cf.clock_angle(t, "R", t_c, t_s, phi_s, phi_o) + a
+
+        if gap(0.0) * gap(t_c / 2) > 0:
+            continue
+        ttd = brentq(gap, 0.0, t_c / 2, xtol=1e-14)
+        if ttd > tlo:
+            out.add((cf.clock_region(tlo, t_c, t_s), cf.clock_region(ttd, t_c, t_s)))
+    return out
+
+
 def test_table2():
-    assert set(cf.allowed_transitions(1)) == {(1, 1), (1, 2), (2, 2), (1, 3)}
-    assert set(cf.allowed_transitions(0)) == {(2, 2), (1, 3)}
-    assert set(cf.allowed_transitions(-1)) == {(2, 2), (1, 3), (2, 3), (3, 3)}
+    """AKH-clock Table 2 against the pairs the clock allows, over several clocks."""
+    clocks = ((0.7, 0.9), (0.9, 0.3), (0.8, 0.8), (0.8, 1.0))
+    for sign in (1, -1):
+        found = set()
+        for t_s, phi_s in clocks:
+            for size in (0.05, 0.4, 0.8):
+                found |= _symmetric_region_pairs(sign * size, 2.0, t_s, phi_s)
+        assert found == set(cf.allowed_transitions(sign)), sign
+    assert _symmetric_region_pairs(0.0, 2.0, 0.7, 0.9) == set(cf.allowed_transitions(0))
     assert not cf.transition_allowed((3, 3), 0.1) and cf.transition_allowed((3, 3), -0.1)
     r = cf.clock_stability_condition(0.1, 0.88, 0.08, -0.006, stable=True)
     assert r["side_condition"] and not r["ok"]

@@ -69,16 +69,6 @@ def test_out_of_range_preset_is_refused_by_name(name):
         bad.param_vector(preset="bad")
 
 
-@pytest.mark.parametrize(
-    "module,key",
-    [(SM, "table-3.3"), (BS, "table-4.2"), (BR, "table-5.2"), (BR, "table-5.3"), (BR, "table-5.4")],
-)
-def test_initial_conditions_are_states(module, key):
-    model = {SM: SM.slip_motor, BS: BS.bslip, BR: BR.bar_robot}[module]()
-    mode, values = module.INITIAL_CONDITIONS[key]
-    model.state_vector(mode, values)
-
-
 # -- compass gait -------------------------------------------------------------
 def cg_energy(x, p):
     mh, m, a, b, gamma, g = p

@@ -24,7 +24,9 @@ def test_ch3_summary():
     assert max(abs(v) for v in r["touchdown_angle_error_deg_gains_per_deg"][:4]) < 0.5
     assert r["outcome"].startswith("fell") and 3.0 < r["end_time"] < 4.0
     assert r["apex_fixed_point"]["y"] == pytest.approx(1.04142, abs=1e-4) and r["verdict"] == "unstable"
-    D.report_ch3(r)
+    text = D.report_ch3(r)
+    assert f"{r['touchdown_angle_error_deg'][0]:.3f}" in text and "unstable" in text
+    assert f"y = {r['apex_fixed_point']['y']:.6f} m" in text
 
 
 def test_ch4_summary():
@@ -32,7 +34,8 @@ def test_ch4_summary():
     assert r["mode_sequence"][:4] == ["left_stance", "right_flight", "right_stance", "left_flight"]
     assert max(abs(v) for v in r["touchdown_angle_error_deg"]) < 0.5
     assert r["apex_fixed_point"]["y"] == pytest.approx(1.05566, abs=1e-4)
-    D.report_ch4(r)
+    text = D.report_ch4(r)
+    assert f"{r['apex_fixed_point']['y']:.6f}" in text
 
 
 def test_ch5_writes_figures_and_json(tmp_path):

@@ -154,10 +154,40 @@ def test_slip_seyfarth_flagship_numbers():
     r = slip_seyfarth()
     assert r["verdict"] == "stable"
     assert abs(r["eigenvalues"][0][0] - r["eigenvalues_variational"][0][0]) < 1e-6
-    # the fixed point conserves the given energy: apex speed from E
     y, v = r["fixed_point"]["apex_height_m"], r["fixed_point"]["apex_speed_m_s"]
-    assert abs(80 * 9.81 * y + 40 * v * v - apex_energy()) < 1e-9
+    assert r["iterations"] >= 2 and abs(y - 1.0) > 0.05
+    # an independent stride (scipy solve_ivp, SLIP written afresh) returns the apex
+    y_next, t_stride = _scipy_slip_stride(y, v)
+    assert abs(y_next - y) < 1e-8
+    assert abs(t_stride - r["period_s"]) < 1e-8
     assert abs(r["iterates_m"][-1] - y) < 1e-6
+
+
+def _scipy_slip_stride(y0, vx0, m=80.0, k=20000.0, l0=1.0, alpha_deg=68.0, g=9.81):
+    """Apex to apex: ballistic fall to y = l0 sin(alpha), stance on the spring
+    from a foot l0 cos(alpha) ahead, liftoff at l = l0, rise to vy = 0."""
+    from scipy.integrate import solve_ivp
+
+    y_td = l0 * math.sin(math.radians(alpha_deg))
+    t_fall = math.sqrt(2.0 * (y0 - y_td) / g)
+    x, y, vx, vy = vx0 * t_fall, y_td, vx0, -g * t_fall
+    xf = x + l0 * math.cos(math.radians(alpha_deg))
+
+    def stance(t, s):
+        dxs, ys = s[0] - xf, s[1]
+        leg = math.hypot(dxs, ys)
+        f = k * (l0 - leg) / (m * leg)
+        return [s[2], s[3], f * dxs, f * ys - g]
+
+    def liftoff(t, s):
+        return math.hypot(s[0] - xf, s[1]) - l0
+
+    liftoff.terminal, liftoff.direction = True, 1
+    sol = solve_ivp(stance, (0.0, 2.0), [x, y, vx, vy], method="DOP853", rtol=1e-12, atol=1e-12,
+                    events=liftoff, first_step=1e-6)
+    t_stance = sol.t_events[0][0]
+    _, y1, _, vy1 = sol.y_events[0][0]
+    return y1 + vy1 * vy1 / (2.0 * g), t_fall + t_stance + vy1 / g
 
 
 def test_dense_sampling_and_dataframe():
