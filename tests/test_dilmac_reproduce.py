@@ -24,7 +24,11 @@ def test_ch3_summary():
     assert max(abs(v) for v in r["touchdown_angle_error_deg_gains_per_deg"][:4]) < 0.5
     assert r["outcome"].startswith("fell") and 3.0 < r["end_time"] < 4.0
     assert r["apex_fixed_point"]["y"] == pytest.approx(1.04142, abs=1e-4) and r["verdict"] == "unstable"
+    # the thesis says "without any overshoot"; the run overshoots in every flight, and says so
+    assert len(r["flight_overshoot_deg"]) >= 5 and min(r["flight_overshoot_deg"]) > 0.5
+    assert [c["agrees"] for c in r["paper_vs_computed"]] == [False]
     text = D.report_ch3(r)
+    assert "without any overshoot" in text and "DISAGREES" in text
     assert f"{r['touchdown_angle_error_deg'][0]:.3f}" in text and "unstable" in text
     assert f"y = {r['apex_fixed_point']['y']:.6f} m" in text
 
@@ -34,7 +38,13 @@ def test_ch4_summary():
     assert r["mode_sequence"][:4] == ["left_stance", "right_flight", "right_stance", "left_flight"]
     assert max(abs(v) for v in r["touchdown_angle_error_deg"]) < 0.5
     assert r["apex_fixed_point"]["y"] == pytest.approx(1.05566, abs=1e-4)
+    # the thesis says the robot goes ahead; it turns back at the sixth liftoff, and says so
+    longer = r["longer_run"]
+    assert longer["first_backward_liftoff_s"] == pytest.approx(4.33, abs=0.01)
+    assert longer["liftoff_speed_m_s"][5] == pytest.approx(-2.35, abs=0.01) and longer["outcome"].startswith("fell")
+    assert [c["agrees"] for c in r["paper_vs_computed"]] == [False]
     text = D.report_ch4(r)
+    assert "goes ahead" in text and "DISAGREES" in text and "-2.35 m/s (backwards)" in text
     assert f"{r['apex_fixed_point']['y']:.6f}" in text
 
 

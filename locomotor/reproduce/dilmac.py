@@ -240,6 +240,7 @@ def ch3(out_dir=None, plot=None, *, t_end: float = 3.0) -> dict:
     per_deg = simulate(model, x0=x0, mode=mode0, preset="dilmac-gains-per-deg", t_end=10.0)
     num, den = SM.motor_transfer_function(pv)
     td = lambda tr: [math.degrees(e.x_before[4]) - ref for e in tr.events_named("touchdown")]
+    overshoot = _flight_overshoot_deg(longer, ref)
     result = {
         "model": "slip-motor, preset dilmac (Tables 3.1-3.3; PID gains per rad)",
         "transfer_function_eq3.15": {"num": num, "den": den,
@@ -250,9 +251,21 @@ def ch3(out_dir=None, plot=None, *, t_end: float = 3.0) -> dict:
         "x_hip_at_3s": float(traj.x_final[0]) if t_end == 3.0 else None,
         "outcome": str(longer.outcome), "end_time": longer.t_final,
         "outcome_gains_per_deg": str(per_deg.outcome), "end_time_gains_per_deg": per_deg.t_final,
+        "flight_overshoot_deg": overshoot,
         **_apex_gait(model, SM.body_energy, mode0, x0, [1.045, math.radians(97.5), 0.0, 0.0, 0.01],
                      tol=1e-10, rtol=1e-12, atol=1e-12),
     }
+    result["paper_vs_computed"] = [{
+        "claim": "sec. 3.4, Fig. 3.12: the PID sets the touchdown angle 'without any overshoot'",
+        "computed": (f"the leg passes 97 deg in each of the {len(overshoot)} flights that reach it, by up to "
+                     f"{max(overshoot):.2f} deg; at the touchdowns "
+                     f"{min(result['touchdown_angle_error_deg']):.2f} to {max(result['touchdown_angle_error_deg']):.2f} deg "
+                     "above the reference"),
+        "agrees": False,
+        "why": ("the thesis's claim: the motor's angle integrates its voltage, so the leg comes to rest only "
+                "at V = 0, i.e. with the PID integral back where it started (0 at liftoff); the error must "
+                "change sign, so any Ki > 0 overshoots; 1.7 deg is under 1% of Fig. 3.12's 0-180 deg axis"),
+    }]
     if out_dir is not None:
         plt = pyplot()
         d = _dense(traj)
@@ -271,6 +284,34 @@ def ch3(out_dir=None, plot=None, *, t_end: float = 3.0) -> dict:
         figs.append(_path_plot(plt, x, y, out_dir, "fig3.13_trajectory"))
         result["figures"] = figs
     return _finish(result, out_dir, "dilmac_ch3")
+
+
+def _flight_overshoot_deg(traj, ref_deg: float) -> list[float]:
+    """For each flight that reaches the reference, how far (deg) the leg
+    angle goes past it afterwards (the recorded steps)."""
+    theta = np.degrees(traj.state("theta"))
+    flight = traj.mode == traj.mode_names.index("flight")
+    out, start = [], None
+    for i in range(len(traj.t) + 1):
+        inside = i < len(traj.t) and flight[i]
+        if inside and start is None:
+            start = i
+        elif not inside and start is not None:
+            seg = theta[start:i]
+            reached = np.flatnonzero(seg >= ref_deg)
+            if reached.size:
+                out.append(float(np.max(seg[reached[0]:]) - ref_deg))
+            start = None
+    return out
+
+
+def _comparison_lines(r: dict) -> list[str]:
+    lines = ["paper vs computed:"]
+    for c in r.get("paper_vs_computed", []):
+        lines.append(f"  thesis: {c['claim']}")
+        lines.append(f"  computed: {c['computed']}  -> {'agrees' if c['agrees'] else 'DISAGREES'}")
+        lines.append(f"  why: {c['why']}")
+    return lines
 
 
 def _path_plot(plt, x, y, out_dir, name):
@@ -299,7 +340,7 @@ def report_ch3(r: dict) -> str:
         f"apex fixed point at E = {r['energy_J']:.4f} J: y = {fp['y']:.6f} m, vx = {r['apex_speed_m_s']:.6f} m/s, "
         f"leg at apex {math.degrees(fp['theta']):.4f} deg (converged: {r['apex_fixed_point_converged']})",
         "eigenvalues: " + ", ".join(f"{a:.4g}{b:+.2g}j" for a, b in r["eigenvalues"]) + f" ({r['verdict']})",
-    ]
+    ] + _comparison_lines(r)
     return "\n".join(lines + [f"wrote {p}" for p in r.get("figures", [])])
 
 
@@ -318,7 +359,10 @@ def ch4(out_dir=None, plot=None, *, t_end: float = 5.0) -> dict:
     ref = math.degrees(p["theta_td"])
     mode0, x0 = BS.INITIAL_CONDITIONS["table-4.2"]
     traj = simulate(model, x0=x0, mode=mode0, preset="dilmac", t_end=t_end)
+    longer = simulate(model, x0=x0, mode=mode0, preset="dilmac", t_end=max(t_end, 10.0))
     seq = traj.mode_sequence()
+    liftoffs = [e for e in longer.events if e.name.startswith("liftoff")]
+    backward = next((e for e in liftoffs if e.x_after[2] < 0.0), None)
     result = {
         "model": "bslip, preset dilmac (Tables 4.1-4.2; hip motors of Table 3.1, P gain per rad)",
         "mode_sequence": seq,
@@ -328,7 +372,27 @@ def ch4(out_dir=None, plot=None, *, t_end: float = 5.0) -> dict:
         "outcome": str(traj.outcome), "x_hip_end": float(traj.x_final[0]),
         # a round guess near the stride of Fig. 4.2: Newton does the rest
         **_apex_gait(model, BS.body_energy, mode0, x0, [1.05, -4.5, 0.6, 0.0, 0.0, 0.0, 0.03]),
+        "longer_run": {"t_end": longer.t_final, "outcome": str(longer.outcome),
+                       "liftoff_speed_m_s": [e.x_after[2] for e in liftoffs],
+                       "x_hip_max_m": float(np.nanmax(longer.state("x"))),
+                       "first_backward_liftoff_s": backward.t if backward else None},
     }
+    lam = max(abs(complex(a, b)) for a, b in result["eigenvalues"])
+    speeds = result["longer_run"]["liftoff_speed_m_s"]
+    forward = [v for v in speeds if v > 0]
+    result["paper_vs_computed"] = [{
+        "claim": "sec. 4.3, Fig. 4.8: 'the system goes ahead during the simulation'",
+        "computed": (f"ahead up to x = {result['longer_run']['x_hip_max_m']:.2f} m; liftoff speed "
+                     f"{forward[0]:.2f} -> {forward[-1]:.2f} m/s over {len(forward)} liftoffs, "
+                     + (f"then {speeds[len(forward)]:.2f} m/s (backwards) at t = {backward.t:.2f} s; "
+                        if backward else "")
+                     + f"run to {longer.t_final:.2f} s: {longer.outcome.status}"),
+        "agrees": backward is None and longer.outcome.ok,
+        "why": (f"the model with the thesis's parameters: Table 4.2's start is not on a gait, and the stride "
+                f"gait at its energy is unstable (largest |eigenvalue| {lam:.2f}), so the speed drifts down "
+                "stride by stride until the fixed 105 deg touchdown throws the body back; the thesis shows "
+                "no time axis for Fig. 4.8, and its first strides (forward) agree"),
+    }]
     if out_dir is not None:
         plt = pyplot()
         d = _dense(traj)
@@ -368,7 +432,7 @@ def report_ch4(r: dict) -> str:
         f"stride fixed point at E = {r['energy_J']:.4f} J: apex y = {fp['y']:.6f} m, "
         f"vx = {r['apex_speed_m_s']:.6f} m/s (converged: {r['apex_fixed_point_converged']})",
         "eigenvalues: " + ", ".join(f"{a:.4g}{b:+.2g}j" for a, b in r["eigenvalues"]) + f" ({r['verdict']})",
-    ]
+    ] + _comparison_lines(r)
     return "\n".join(lines + [f"wrote {p}" for p in r.get("figures", [])])
 
 
