@@ -2,12 +2,39 @@ import os
 import sys
 from pathlib import Path
 
-# Models get their own compiled DOP853 stages only in test_specialised.py
-# (which compares them with the generic path bit for bit): generating them
-# for every model of the suite would add ~3-4 s of first compile per mode.
+# The suite runs on the generic engine path (LOCOMOTOR_SPECIALISE=0: a model
+# compiles in 1-2 s), and the physics tests run a second time on the default
+# path that users get, each model with its own compiled DOP853 stages
+# (2-4 s of first compile per mode, paid once per model per run: the compiled
+# modules are cached by content).  test_specialised.py compares the two paths
+# bit for bit.
 os.environ.setdefault("LOCOMOTOR_SPECIALISE", "0")
 
 import pytest
+
+PHYSICS_FILES = {"test_models", "test_dilmac_sim", "test_akh_models", "test_events",
+                 "test_dilmac_reproduce", "test_akh_reproduce"}
+ENGINE_PATHS = ("generic", "default")
+
+
+def pytest_generate_tests(metafunc):
+    if "engine_path" in metafunc.fixturenames and Path(str(metafunc.definition.fspath)).stem in PHYSICS_FILES:
+        # session scope: pytest runs every physics test on one path, then on the other
+        metafunc.parametrize("engine_path", ENGINE_PATHS, indirect=True, scope="session")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def engine_path(request):
+    """Which engine path the test runs on: "generic" (the suite's) or
+    "default" (the models' own compiled stages, as users run them)."""
+    path = getattr(request, "param", "generic")
+    before = os.environ.get("LOCOMOTOR_SPECIALISE")
+    os.environ["LOCOMOTOR_SPECIALISE"] = "1" if path == "default" else "0"
+    yield path
+    if before is None:
+        os.environ.pop("LOCOMOTOR_SPECIALISE", None)
+    else:
+        os.environ["LOCOMOTOR_SPECIALISE"] = before
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "examples"))

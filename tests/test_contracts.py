@@ -14,7 +14,7 @@ from click.testing import CliRunner
 
 import locomotor as lm
 from locomotor.cli import default_guess, main
-from locomotor.models import get_model, model_names
+from locomotor.models import model_names
 
 # bar-robot's apex map is defined nowhere we know of: from every thesis start
 # the uncontrolled robot falls before its second apex (Model.no_gait_reason)

@@ -111,7 +111,7 @@ def test_dilmac_ch2_initial_values_are_the_fixed_point_at_slope_0_004(cg):
 
 # -- slip-motor ---------------------------------------------------------------
 @pytest.fixture(scope="module")
-def sm_run(sm):
+def sm_run(sm, engine_path):
     return simulate(sm, preset="dilmac", initial="table-3.3", t_end=3.0)
 
 
@@ -186,7 +186,7 @@ FIG_4_2 = ["left_stance", "right_flight", "right_stance", "left_flight"]
 
 
 @pytest.fixture(scope="module")
-def bs_run(bs):
+def bs_run(bs, engine_path):
     return simulate(bs, preset="dilmac", initial="table-4.2", t_end=4.0)
 
 

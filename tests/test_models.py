@@ -6,7 +6,7 @@ import pytest
 
 import locomotor as lm
 from locomotor.models.rimless_wheel import closed_form_fixed_point
-from locomotor.models.slip import apex_energy, energy
+from locomotor.models.slip import energy
 
 
 def test_slip_energy_conserved_over_100_strides():
@@ -93,11 +93,13 @@ def _garcia_reference_map(z, gamma):
 
 
 # Garcia, Chatterjee, Ruina & Coleman (1998) at gamma = 0.009: the long- and
-# short-period gaits, theta* and theta_dot* just after heelstrike, and the
-# eigenvalues of the reduced map (the paper's 4x4 Jacobian has these two and
-# two zeros).  The gait values are the paper's; the eigenvalues are those of
-# the scipy reference above (long period -0.190 +- 0.558 i, |lambda| = 0.589;
-# short period 4.004 and 0.460).
+# short-period gaits, theta* and theta_dot* just after heelstrike, the step
+# time and the eigenvalues of the reduced map (the paper's 4x4 Jacobian has
+# these two and two zeros).  Long period: the paper's 15-digit fixed point
+# (the model's x0).  Short period, step times and eigenvalues: the scipy
+# reference above (fsolve on it, central differences), which agrees with the
+# paper to the digits we know of it (short gait 0.19394, -0.20387; long-period
+# eigenvalues with real part -0.19, |lambda| 0.59; short period unstable).
 GARCIA_GAITS = {
     "long": ((0.200310900544287, -0.199832473004977), 3.88246, [-0.19010 + 0.55760j, -0.19010 - 0.55760j]),
     "short": ((0.193937369810, -0.203866927442), 3.09611, [4.00386, 0.45959]),
@@ -287,3 +289,11 @@ def test_dimensional_slip_retraction_policy():
     st = lm.stability(rm, fp.z)
     assert st.verdict == "stable"
     np.testing.assert_allclose(lm.jacobian_variational(rm, fp.z), st.jacobian, atol=1e-6)
+
+
+def test_physics_tests_run_on_the_path_they_name(engine_path):
+    from locomotor.engine import engine_for
+
+    # table 9: which modes run their own compiled stages (none on the generic path)
+    own = engine_for(lm.get_model("slip")).tables[9].tolist()
+    assert own == ([1, 1] if engine_path == "default" else [0, 0])
