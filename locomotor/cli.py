@@ -208,6 +208,11 @@ def main():
     periodic gaits and ask whether those gaits are stable."""
 
 
+def _summary(doc: str | None) -> str:
+    """The first paragraph of a docstring on one line (whole sentences)."""
+    return " ".join((doc or "").strip().split("\n\n")[0].split())
+
+
 @main.command("models")
 @click.option("--json", "as_json", is_flag=True, help="One JSON object on stdout.")
 @_friendly
@@ -217,7 +222,7 @@ def models_cmd(as_json):
     for name in model_names():
         m = get_model(name)
         out[name] = {
-            "doc": (m.doc or "").strip().splitlines()[0] if m.doc else "",
+            "doc": _summary(m.doc),
             "params": [{"name": p.name, "unit": p.unit, "default": p.default, "range": p.range_text(),
                         "doc": p.doc} for p in m.params],
             "modes": [{"name": md.name, "states": list(md.states),
@@ -296,6 +301,7 @@ def simulate_cmd(model, params, preset, x0, mode, initial, strides, section, t_e
     from .simulate import simulate
 
     m = get_model(model)
+    all_default = not (params or preset or x0 or mode or initial)
     strides = _count("--strides", strides)
     if t_end is not None:
         t_end = check_number("--time", t_end, 0.0, math.inf, "high")
@@ -326,6 +332,8 @@ def simulate_cmd(model, params, preset, x0, mode, initial, strides, section, t_e
         click.echo(f"modes: {' > '.join(seq[:12])}{' ...' if len(seq) > 12 else ''}")
         click.echo("final state (" + traj.mode_final + "): " +
                    ", ".join(f"{n}={v:.12g}" for n, v in zip(names, traj.x_final)))
+        if all_default and m.no_gait_reason:
+            click.echo(_no_gait_line(m))
     written = True
     if out:
         written &= write_or_keep(out, lambda path: _write_csv(traj, path), ".csv", as_json)
@@ -354,6 +362,10 @@ def _write_csv(traj, path):
         for i in range(len(traj.t)):
             vals = ["" if math.isnan(c[i]) else repr(float(c[i])) for c in cols]
             fh.write(",".join([repr(float(traj.t[i])), traj.mode_names[int(traj.mode[i])]] + vals) + "\n")
+
+
+def _no_gait_line(model) -> str:
+    return f"{model.name} has no default gait: {model.no_gait_reason}"
 
 
 def default_guess(rmap) -> np.ndarray:
@@ -390,6 +402,13 @@ def fixed_point_cmd(model, params, preset, section, fixed, guess, jacobian, as_j
     fixed point, 2 bad input."""
     from .analysis import ReturnMap, find_fixed_point, stability
 
+    m = get_model(model)
+    if m.no_gait_reason and not (params or preset or section or fixed or guess):
+        if as_json:
+            click.echo(json.dumps({"model": m.name, "converged": False, "no_gait_reason": m.no_gait_reason}))
+        else:
+            click.echo(_no_gait_line(m))
+        return
     rm = ReturnMap(model, section, _pairs(params, "parameter"), _pairs(fixed, "section constant"),
                    preset=preset, **_solver_settings(method, rtol, atol, max_steps, max_events))
     g = _pairs(guess, "coordinate")

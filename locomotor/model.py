@@ -262,15 +262,17 @@ class Model:
     a preset name to parameter overrides; ``initial_conditions`` map a name
     (a paper's table, say) to a start ``(mode, {state: value})``.  ``helpers`` are plain functions the
     model's functions call; ``constants`` are module-level float constants of
-    the generated module.
+    the generated module.  ``no_gait_reason`` (one line) says why the defaults
+    have no periodic gait to find or run on (``None``: ``x0`` lies on one, or
+    its reduction is a good guess for the first section's fixed point).
 
-    Model functions read parameters by name: a name of a parameter that a
-    function uses without defining it is bound to its entry of ``p`` when
-    the function is compiled (``k`` or ``p.k``; ``p[i]``, the entry in
-    declaration order, still works).  ``derived`` parameters (name ->
-    function of the parameters by name, e.g. the sine of a touchdown angle)
-    are computed once per parameter set and read by name the same way; they
-    follow the declared parameters in ``p``.
+    Model functions read parameters by name, ``p.k``: the generator turns
+    ``p.k`` into ``p[i]``, i the entry of ``k`` in the parameter vector, so
+    it costs nothing at run time (``p[i]``, in declaration order, still
+    works).  ``derived`` parameters (name -> function of the parameters by
+    name, e.g. the sine of a touchdown angle) are computed once per
+    parameter set and read the same way (``p.sin_alpha``); they follow the
+    declared parameters in ``p``.
     """
 
     name: str
@@ -285,6 +287,7 @@ class Model:
     constants: Mapping[str, float] = field(default_factory=dict)
     derived: Mapping[str, Callable[[Mapping[str, float]], float]] = field(default_factory=dict)
     doc: str = ""
+    no_gait_reason: str | None = None
 
     def __post_init__(self):
         if not self.modes:
@@ -334,6 +337,8 @@ class Model:
             raise ModelError(f"initial_mode {self.initial_mode!r} is not a mode")
         for key, (mode, values) in self.initial_conditions.items():
             self.state_vector(mode, values)
+        if self.no_gait_reason is not None and (not self.no_gait_reason.strip() or "\n" in self.no_gait_reason):
+            raise ModelError(f"model {self.name!r}: no_gait_reason must be one non-empty line")
 
     def initial_condition(self, name: str) -> tuple[str, np.ndarray]:
         """(mode, state) of a named initial condition."""

@@ -52,7 +52,10 @@ class EventRecord:
 class Trajectory:
     """Samples at the integrator's steps and events, the event log and the
     outcome.  ``x`` has one row per sample, padded with NaN to the largest
-    mode dimension; ``mode`` holds mode indices (names in ``mode_names``)."""
+    mode dimension; ``mode`` holds mode indices (names in ``mode_names``).
+    ``opts`` are the solver options the run was made with; :meth:`sample`
+    re-integrates with them, so dense samples of an rk4 or loose-tolerance
+    run come from the same integrator as its own samples."""
 
     model: Model
     params: np.ndarray
@@ -64,6 +67,7 @@ class Trajectory:
     n_steps: int
     crossings: int
     mode_names: tuple[str, ...] = field(default=())
+    opts: SolverOptions | None = None
 
     @property
     def t_final(self) -> float:
@@ -101,7 +105,8 @@ class Trajectory:
 
     def sample(self, times: Sequence[float], opts: SolverOptions | None = None) -> tuple[np.ndarray, np.ndarray]:
         """States at the requested times (dense sampling): reruns the engine
-        from the nearest earlier sample, mode by mode.  Returns (x, mode)."""
+        from the nearest earlier sample, mode by mode, with ``opts`` (default:
+        the options the trajectory was made with).  Returns (x, mode)."""
         times = np.asarray(times, dtype=float)
         if times.size and (times.min() < self.t[0] or times.max() > self.t[-1]):
             raise ModelError(
@@ -109,7 +114,7 @@ class Trajectory:
                 f"[{times.min():g}, {times.max():g}]"
             )
         eng = engine_for(self.model)
-        opts = opts or SolverOptions()
+        opts = opts or self.opts or SolverOptions()
         xs = np.full((times.size, self.x.shape[1]), np.nan)
         modes = np.zeros(times.size, dtype=np.int64)
         entry_time = _entry_times(self)
@@ -269,11 +274,12 @@ def simulate(
     except Interrupted as exc:
         if exc.partial is None:
             raise
-        raise Interrupted(_trajectory(model, p, exc.partial, crossings or 0, interrupted=True)) from None
-    return _trajectory(model, p, out, crossings or 0)
+        raise Interrupted(_trajectory(model, p, opts, exc.partial, crossings or 0, interrupted=True)) from None
+    return _trajectory(model, p, opts, out, crossings or 0)
 
 
-def _trajectory(model: Model, p, out, crossings_wanted: int, interrupted: bool = False) -> Trajectory:
+def _trajectory(model: Model, p, opts: SolverOptions, out, crossings_wanted: int,
+                interrupted: bool = False) -> Trajectory:
     """The Trajectory of an engine RunResult."""
     rec = out.records
     n_rec, n_ev = out.n_rec, out.n_ev
@@ -301,6 +307,7 @@ def _trajectory(model: Model, p, out, crossings_wanted: int, interrupted: bool =
         n_steps=int(out.n_steps),
         crossings=int(out.hits),
         mode_names=names,
+        opts=opts,
     )
 
 
