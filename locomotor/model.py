@@ -431,6 +431,20 @@ class Model:
         """The names model functions may read from ``p``, in their order there."""
         return self.param_names + tuple(self.derived)
 
+    def as_param_vector(self, p) -> "ParamVector":
+        """``p`` (a parameter vector as the compiled code takes it, derived
+        entries included) with its entries readable by name, for calling the
+        model's functions from Python."""
+        if isinstance(p, ParamVector) and p._names == self.bound_names:
+            return p
+        arr = np.asarray(p, dtype=np.float64)
+        if arr.shape != (len(self.bound_names),):
+            if arr.shape == (len(self.params),):
+                return self.with_derived(arr)
+            raise ModelError(f"params has shape {arr.shape}; allowed: ({len(self.params)},), one value "
+                             f"per parameter ({', '.join(self.param_names)})")
+        return ParamVector(arr, self.bound_names)
+
     def with_derived(self, values: Sequence[float]) -> np.ndarray:
         """The parameter vector of the compiled code: the declared values,
         then the derived ones."""

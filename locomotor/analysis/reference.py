@@ -89,7 +89,7 @@ def run_chart(model: Model, mode_name: str, x_entry, p, *, var: bool = False, t_
     mode = model.mode(mode_name)
     n = mode.dim
     xe = np.asarray(x_entry, dtype=float)[:n].copy()
-    p = np.asarray(p, dtype=float)
+    p = model.as_param_vector(p)
     f = _flow_fn(mode, p)
     evs = mode.events
 
@@ -194,7 +194,7 @@ def apply_transition(model: Model, mode_name: str, k: int, x, p, *, var: bool = 
     ev = model.mode(mode_name).events[k]
     tgt = model.mode(ev.target)
     x = np.asarray(x, dtype=float)
-    p = np.asarray(p, dtype=float)
+    p = model.as_param_vector(p)
 
     def T(xx):
         out = np.empty(tgt.dim)
@@ -223,7 +223,7 @@ def section_mode(model: Model, section) -> str:
 
 def lift_state(model: Model, section, z, p, s) -> np.ndarray:
     x = np.empty(model.mode(section_mode(model, section)).dim)
-    section.lift(np.asarray(z, dtype=float), np.asarray(p, dtype=float), np.asarray(s, dtype=float), x)
+    section.lift(np.asarray(z, dtype=float), model.as_param_vector(p), np.asarray(s, dtype=float), x)
     return x
 
 
@@ -255,7 +255,7 @@ def reference_return_map(model: Model, z, params=None, section: str | None = Non
                          var: bool = False, max_charts: int = 50) -> ReferenceOrbit:
     """One return of ``section`` computed by the reference executor."""
     sec = model.section(section)
-    p = model.param_vector(params) if not isinstance(params, np.ndarray) else params
+    p = model.param_vector(params) if not isinstance(params, np.ndarray) else model.as_param_vector(params)
     s = model.fixed_vector(sec, fixed) if not isinstance(fixed, np.ndarray) else fixed
     z = np.asarray(z, dtype=float)
     dz = len(z)

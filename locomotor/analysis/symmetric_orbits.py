@@ -113,7 +113,7 @@ def symmetric_fixed_points(model: Model, params=None, E: float = 2.1, zeta_grid=
     slip-akh, slip-pitch and rhex-slip: gamma, or gamma, J, d, c_tt, c_tp,
     c_pp), so scans over leg-policy or clock parameters reuse it.
     """
-    p = model.param_vector(params) if not isinstance(params, np.ndarray) else np.asarray(params, float)
+    p = model.param_vector(params) if not isinstance(params, np.ndarray) else model.as_param_vector(params)
     run_chart = runner or (lambda m, mode, x, pp: ref.run_chart(m, mode, x, pp))
     grid = np.linspace(0.6, 0.995, 80) if zeta_grid is None else np.asarray(zeta_grid, float)
     pitch = _has_pitch(model)

@@ -100,7 +100,7 @@ def check_time_reversal(model: Model, mode: str, params: Mapping | np.ndarray | 
                          f"symmetry needs {m.dim} signs, got {S.size}")
     if not np.all(np.abs(S) == 1.0):
         raise ModelError("a time-reversal involution given as signs needs entries +-1")
-    p = model.param_vector(params) if not isinstance(params, np.ndarray) else np.asarray(params, float)
+    p = model.param_vector(params) if not isinstance(params, np.ndarray) else model.as_param_vector(params)
     if flow is not None:
         fn = flow
     elif compiled:
@@ -307,7 +307,7 @@ def chart_pseudosymmetry(model: Model, mode: str, x_entry, params=None, *, coord
     """
     m = model.mode(mode)
     S = np.asarray(m.symmetry if m.symmetry is not None else np.ones(m.dim), dtype=float)
-    p = model.param_vector(params) if not isinstance(params, np.ndarray) else params
+    p = model.param_vector(params) if not isinstance(params, np.ndarray) else model.as_param_vector(params)
     s = np.asarray(s if s is not None else [], float)
     if run is None:
         run = _runner(backend).run_chart(model, mode, x_entry, p, False)
@@ -328,7 +328,7 @@ def threshold_defect(model: Model, mode: str, entries, delta: float, params=None
     pseudosymmetric entry state, on the entry manifold)."""
     m = model.mode(mode)
     S = np.asarray(m.symmetry, dtype=float)
-    p = model.param_vector(params) if not isinstance(params, np.ndarray) else params
+    p = model.param_vector(params) if not isinstance(params, np.ndarray) else model.as_param_vector(params)
     runner = _runner(backend)
     worst = 0.0
     for x0 in entries:
@@ -408,7 +408,7 @@ def factorise(model: Model, z, params=None, section: str | None = None, fixed=No
     """
     runner = _runner(backend)
     sec = model.section(section)
-    p = model.param_vector(params) if not isinstance(params, np.ndarray) else params
+    p = model.param_vector(params) if not isinstance(params, np.ndarray) else model.as_param_vector(params)
     s = model.fixed_vector(sec, fixed) if not isinstance(fixed, np.ndarray) else fixed
     z = np.asarray(z, float)
     dz = len(z)
@@ -499,7 +499,7 @@ def pseudosymmetric_orbit(model: Model, z, params=None, section: str | None = No
                           backend: str = "auto", tol: float = 1e-7) -> list[ChartSymmetry]:
     """Pseudosymmetry of every chart of the orbit through z (one return)."""
     sec = model.section(section)
-    p = model.param_vector(params) if not isinstance(params, np.ndarray) else params
+    p = model.param_vector(params) if not isinstance(params, np.ndarray) else model.as_param_vector(params)
     s = model.fixed_vector(sec, fixed) if not isinstance(fixed, np.ndarray) else fixed
     runner = _runner(backend)
     cmap = boundary_coordinates(model, sec.name)

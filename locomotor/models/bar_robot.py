@@ -102,9 +102,9 @@ def br_leg_force(hx, hy, fx, k, l0):
 
 def br_body(x, p, dx, ffx, ffy, frx, fry):
     """Body derivatives (rows 0-5) given the front and rear leg forces."""
-    m = p[0]
-    g = p[3]
-    d = p[4]
+    m = p.m
+    g = p.g
+    d = p.d
     ca = math.cos(x[2])
     sa = math.sin(x[2])
     dx[0] = x[3]
@@ -117,9 +117,9 @@ def br_body(x, p, dx, ffx, ffy, frx, fry):
 
 
 def br_ds_flow(t, x, p, dx):
-    k = p[1]
-    l0 = p[2]
-    h = 0.5 * p[4]
+    k = p.k
+    l0 = p.l0
+    h = 0.5 * p.d
     ca = math.cos(x[2])
     sa = math.sin(x[2])
     ffx, ffy = br_leg_force(x[0] + h * ca, x[1] + h * sa, x[6], k, l0)
@@ -130,16 +130,16 @@ def br_ds_flow(t, x, p, dx):
 
 
 def br_fs_flow(t, x, p, dx):
-    h = 0.5 * p[4]
-    ffx, ffy = br_leg_force(x[0] + h * math.cos(x[2]), x[1] + h * math.sin(x[2]), x[6], p[1], p[2])
+    h = 0.5 * p.d
+    ffx, ffy = br_leg_force(x[0] + h * math.cos(x[2]), x[1] + h * math.sin(x[2]), x[6], p.k, p.l0)
     br_body(x, p, dx, ffx, ffy, 0.0, 0.0)
     dx[6] = 0.0
     dx[7] = 0.0
 
 
 def br_rs_flow(t, x, p, dx):
-    h = 0.5 * p[4]
-    frx, fry = br_leg_force(x[0] - h * math.cos(x[2]), x[1] - h * math.sin(x[2]), x[6], p[1], p[2])
+    h = 0.5 * p.d
+    frx, fry = br_leg_force(x[0] - h * math.cos(x[2]), x[1] - h * math.sin(x[2]), x[6], p.k, p.l0)
     br_body(x, p, dx, 0.0, 0.0, frx, fry)
     dx[6] = 0.0
     dx[7] = 0.0
@@ -154,46 +154,46 @@ def br_fl_flow(t, x, p, dx):
 # -- thresholds ------------------------------------------------------------
 def br_len_f6_h(x, x_entry, tau, p):
     """Front leg length - l0, front foot at x[6] (double and front stance)."""
-    h = 0.5 * p[4]
+    h = 0.5 * p.d
     rx = x[0] + h * math.cos(x[2]) - x[6]
     ry = x[1] + h * math.sin(x[2])
-    return math.sqrt(rx * rx + ry * ry) - p[2]
+    return math.sqrt(rx * rx + ry * ry) - p.l0
 
 
 def br_len_r7_h(x, x_entry, tau, p):
     """Rear leg length - l0, rear foot at x[7] (double stance)."""
-    h = 0.5 * p[4]
+    h = 0.5 * p.d
     rx = x[0] - h * math.cos(x[2]) - x[7]
     ry = x[1] - h * math.sin(x[2])
-    return math.sqrt(rx * rx + ry * ry) - p[2]
+    return math.sqrt(rx * rx + ry * ry) - p.l0
 
 
 def br_len_r6_h(x, x_entry, tau, p):
     """Rear leg length - l0, rear foot at x[6] (rear stance)."""
-    h = 0.5 * p[4]
+    h = 0.5 * p.d
     rx = x[0] - h * math.cos(x[2]) - x[6]
     ry = x[1] - h * math.sin(x[2])
-    return math.sqrt(rx * rx + ry * ry) - p[2]
+    return math.sqrt(rx * rx + ry * ry) - p.l0
 
 
 def br_td_r7_h(x, x_entry, tau, p):
     """Rear foot height, beta_r at x[7] (front stance)."""
-    return x[1] - 0.5 * p[4] * math.sin(x[2]) - p[2] * math.sin(x[2] + x[7])
+    return x[1] - 0.5 * p.d * math.sin(x[2]) - p.l0 * math.sin(x[2] + x[7])
 
 
 def br_td_f7_h(x, x_entry, tau, p):
     """Front foot height, beta_f at x[7] (rear stance, flight)."""
-    return x[1] + 0.5 * p[4] * math.sin(x[2]) - p[2] * math.sin(x[2] + x[7])
+    return x[1] + 0.5 * p.d * math.sin(x[2]) - p.l0 * math.sin(x[2] + x[7])
 
 
 def br_td_r6_h(x, x_entry, tau, p):
     """Rear foot height, beta_r at x[6] (flight)."""
-    return x[1] - 0.5 * p[4] * math.sin(x[2]) - p[2] * math.sin(x[2] + x[6])
+    return x[1] - 0.5 * p.d * math.sin(x[2]) - p.l0 * math.sin(x[2] + x[6])
 
 
 def br_td_f7_when(x, x_entry, tau, p):
     """The front hip approaches its foot (beta_f at x[7]): the leg would compress."""
-    h = 0.5 * p[4]
+    h = 0.5 * p.d
     vx = x[3] - h * math.sin(x[2]) * x[5]
     vy = x[4] + h * math.cos(x[2]) * x[5]
     psi = x[2] + x[7]
@@ -202,7 +202,7 @@ def br_td_f7_when(x, x_entry, tau, p):
 
 def br_td_r7_when(x, x_entry, tau, p):
     """The rear hip approaches its foot (beta_r at x[7])."""
-    h = 0.5 * p[4]
+    h = 0.5 * p.d
     vx = x[3] + h * math.sin(x[2]) * x[5]
     vy = x[4] - h * math.cos(x[2]) * x[5]
     psi = x[2] + x[7]
@@ -211,7 +211,7 @@ def br_td_r7_when(x, x_entry, tau, p):
 
 def br_td_r6_when(x, x_entry, tau, p):
     """The rear hip approaches its foot (beta_r at x[6])."""
-    h = 0.5 * p[4]
+    h = 0.5 * p.d
     vx = x[3] + h * math.sin(x[2]) * x[5]
     vy = x[4] - h * math.cos(x[2]) * x[5]
     psi = x[2] + x[6]
@@ -219,11 +219,11 @@ def br_td_r6_when(x, x_entry, tau, p):
 
 
 def br_front_end_h(x, x_entry, tau, p):
-    return x[1] + 0.5 * p[4] * math.sin(x[2])
+    return x[1] + 0.5 * p.d * math.sin(x[2])
 
 
 def br_rear_end_h(x, x_entry, tau, p):
-    return x[1] - 0.5 * p[4] * math.sin(x[2])
+    return x[1] - 0.5 * p.d * math.sin(x[2])
 
 
 def br_apex_h(x, x_entry, tau, p):
@@ -237,12 +237,12 @@ def br_copy_body(x, x_new):
 
 
 def br_beta_front(x, xfoot, p):
-    h = 0.5 * p[4]
+    h = 0.5 * p.d
     return math.atan2(x[1] + h * math.sin(x[2]), x[0] + h * math.cos(x[2]) - xfoot) - x[2]
 
 
 def br_beta_rear(x, xfoot, p):
-    h = 0.5 * p[4]
+    h = 0.5 * p.d
     return math.atan2(x[1] - h * math.sin(x[2]), x[0] - h * math.cos(x[2]) - xfoot) - x[2]
 
 
@@ -278,27 +278,27 @@ def br_fs_to_ds(x, p, x_new):
     """Front stance, rear touchdown -> double stance."""
     br_copy_body(x, x_new)
     x_new[6] = x[6]
-    x_new[7] = x[0] - 0.5 * p[4] * math.cos(x[2]) - p[2] * math.cos(x[2] + x[7])
+    x_new[7] = x[0] - 0.5 * p.d * math.cos(x[2]) - p.l0 * math.cos(x[2] + x[7])
 
 
 def br_rs_to_ds(x, p, x_new):
     """Rear stance, front touchdown -> double stance."""
     br_copy_body(x, x_new)
-    x_new[6] = x[0] + 0.5 * p[4] * math.cos(x[2]) - p[2] * math.cos(x[2] + x[7])
+    x_new[6] = x[0] + 0.5 * p.d * math.cos(x[2]) - p.l0 * math.cos(x[2] + x[7])
     x_new[7] = x[6]
 
 
 def br_fl_to_fs(x, p, x_new):
     """Flight, front touchdown -> front stance (beta_r carried)."""
     br_copy_body(x, x_new)
-    x_new[6] = x[0] + 0.5 * p[4] * math.cos(x[2]) - p[2] * math.cos(x[2] + x[7])
+    x_new[6] = x[0] + 0.5 * p.d * math.cos(x[2]) - p.l0 * math.cos(x[2] + x[7])
     x_new[7] = x[6]
 
 
 def br_fl_to_rs(x, p, x_new):
     """Flight, rear touchdown -> rear stance (beta_f carried)."""
     br_copy_body(x, x_new)
-    x_new[6] = x[0] - 0.5 * p[4] * math.cos(x[2]) - p[2] * math.cos(x[2] + x[6])
+    x_new[6] = x[0] - 0.5 * p.d * math.cos(x[2]) - p.l0 * math.cos(x[2] + x[6])
     x_new[7] = x[7]
 
 
@@ -325,7 +325,7 @@ def br_apex_reduce(x, p, s, z):
 
 def body_energy(x, mode, p):
     """Kinetic + gravitational + spring energy (J) in ``mode``."""
-    m, k, l0, g, d = (float(v) for v in p[:5])
+    m, k, l0, g, d = p.m, p.k, p.l0, p.g, p.d
     e = 0.5 * m * (x[3] ** 2 + x[4] ** 2) + 0.5 * (m * d * d / 12.0) * x[5] ** 2 + m * g * x[1]
     h = 0.5 * d
     ca, sa = math.cos(x[2]), math.sin(x[2])

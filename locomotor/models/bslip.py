@@ -119,12 +119,12 @@ DS_STATES = BODY + ("xf_r", "xf_l")
 
 def bs_motor(th, om, cur, ref, p, d, i):
     """Writes d[i:i+3] = (theta', omega', I') of a P-driven hip motor."""
-    J = p[4]
-    bm = p[5]
-    km = p[6]
-    R = p[7]
-    L = p[8]
-    v = p[9] * (ref - th)
+    J = p.J
+    bm = p.b_m
+    km = p.k_m
+    R = p.R
+    L = p.L
+    v = p.Kp * (ref - th)
     d[i] = om
     d[i + 1] = (km * cur - bm * om) / J
     d[i + 2] = (v - R * cur - km * om) / L
@@ -132,10 +132,10 @@ def bs_motor(th, om, cur, ref, p, d, i):
 
 def bs_single_stance(x, p, dx):
     """Body derivatives with the foot at x[4] (rows 0-3 of dx)."""
-    m = p[0]
-    k = p[1]
-    l0 = p[2]
-    g = p[3]
+    m = p.m
+    k = p.k
+    l0 = p.l0
+    g = p.g
     rx = x[0] - x[4]
     ry = x[1]
     l = math.sqrt(rx * rx + ry * ry)
@@ -149,37 +149,37 @@ def bs_single_stance(x, p, dx):
 
 def bs_rs_flow(t, x, p, dx):
     bs_single_stance(x, p, dx)
-    bs_motor(x[5], x[6], x[7], p[10] - 2.0 * math.pi, p, dx, 5)
+    bs_motor(x[5], x[6], x[7], p.theta_td - 2.0 * math.pi, p, dx, 5)
 
 
 def bs_ls_flow(t, x, p, dx):
     bs_single_stance(x, p, dx)
-    bs_motor(x[5], x[6], x[7], p[10] - 2.0 * math.pi, p, dx, 5)
+    bs_motor(x[5], x[6], x[7], p.theta_td - 2.0 * math.pi, p, dx, 5)
 
 
 def bs_lf_flow(t, x, p, dx):
     dx[0] = x[2]
     dx[1] = x[3]
     dx[2] = 0.0
-    dx[3] = -p[3]
-    bs_motor(x[4], x[5], x[6], p[11], p, dx, 4)  # right: flight reference
-    bs_motor(x[7], x[8], x[9], p[10] - 2.0 * math.pi, p, dx, 7)  # left: touchdown
+    dx[3] = -p.g
+    bs_motor(x[4], x[5], x[6], p.theta_fly, p, dx, 4)  # right: flight reference
+    bs_motor(x[7], x[8], x[9], p.theta_td - 2.0 * math.pi, p, dx, 7)  # left: touchdown
 
 
 def bs_rf_flow(t, x, p, dx):
     dx[0] = x[2]
     dx[1] = x[3]
     dx[2] = 0.0
-    dx[3] = -p[3]
-    bs_motor(x[4], x[5], x[6], p[10] - 2.0 * math.pi, p, dx, 4)  # right: touchdown
-    bs_motor(x[7], x[8], x[9], p[11], p, dx, 7)  # left: flight reference
+    dx[3] = -p.g
+    bs_motor(x[4], x[5], x[6], p.theta_td - 2.0 * math.pi, p, dx, 4)  # right: touchdown
+    bs_motor(x[7], x[8], x[9], p.theta_fly, p, dx, 7)  # left: flight reference
 
 
 def bs_ds_flow(t, x, p, dx):
-    m = p[0]
-    k = p[1]
-    l0 = p[2]
-    g = p[3]
+    m = p.m
+    k = p.k
+    l0 = p.l0
+    g = p.g
     rx = x[0] - x[4]
     lx = x[0] - x[5]
     y = x[1]
@@ -199,32 +199,32 @@ def bs_ds_flow(t, x, p, dx):
 def bs_liftoff4_h(x, x_entry, tau, p):
     """Single stance: the stance leg (foot x[4]) back at rest length."""
     rx = x[0] - x[4]
-    return math.sqrt(rx * rx + x[1] * x[1]) - p[2]
+    return math.sqrt(rx * rx + x[1] * x[1]) - p.l0
 
 
 def bs_ds_liftoff_r_h(x, x_entry, tau, p):
     rx = x[0] - x[4]
-    return math.sqrt(rx * rx + x[1] * x[1]) - p[2]
+    return math.sqrt(rx * rx + x[1] * x[1]) - p.l0
 
 
 def bs_ds_liftoff_l_h(x, x_entry, tau, p):
     lx = x[0] - x[5]
-    return math.sqrt(lx * lx + x[1] * x[1]) - p[2]
+    return math.sqrt(lx * lx + x[1] * x[1]) - p.l0
 
 
 def bs_td5_h(x, x_entry, tau, p):
     """Foot height of the flying leg whose angle is x[5] (RS: left, LS: right)."""
-    return x[1] - p[2] * math.sin(x[5])
+    return x[1] - p.l0 * math.sin(x[5])
 
 
 def bs_td_r_h(x, x_entry, tau, p):
     """Flight: right foot height (eq. 4.13)."""
-    return x[1] - p[2] * math.sin(x[4])
+    return x[1] - p.l0 * math.sin(x[4])
 
 
 def bs_td_l_h(x, x_entry, tau, p):
     """Flight: left foot height (eq. 4.15)."""
-    return x[1] - p[2] * math.sin(x[7])
+    return x[1] - p.l0 * math.sin(x[7])
 
 
 def bs_td5_when(x, x_entry, tau, p):
@@ -287,7 +287,7 @@ def bs_fl_to_ls(x, p, x_new):
     x_new[1] = x[1]
     x_new[2] = x[2]
     x_new[3] = x[3]
-    x_new[4] = x[0] - p[2] * math.cos(x[7])
+    x_new[4] = x[0] - p.l0 * math.cos(x[7])
     x_new[5] = x[4]
     x_new[6] = x[5]
     x_new[7] = x[6]
@@ -299,7 +299,7 @@ def bs_fl_to_rs(x, p, x_new):
     x_new[1] = x[1]
     x_new[2] = x[2]
     x_new[3] = x[3]
-    x_new[4] = x[0] - p[2] * math.cos(x[4])
+    x_new[4] = x[0] - p.l0 * math.cos(x[4])
     x_new[5] = x[7]
     x_new[6] = x[8]
     x_new[7] = x[9]
@@ -312,7 +312,7 @@ def bs_rs_to_ds(x, p, x_new):
     x_new[2] = x[2]
     x_new[3] = x[3]
     x_new[4] = x[4]
-    x_new[5] = x[0] - p[2] * math.cos(x[5])
+    x_new[5] = x[0] - p.l0 * math.cos(x[5])
 
 
 def bs_ls_to_ds(x, p, x_new):
@@ -321,7 +321,7 @@ def bs_ls_to_ds(x, p, x_new):
     x_new[1] = x[1]
     x_new[2] = x[2]
     x_new[3] = x[3]
-    x_new[4] = x[0] - p[2] * math.cos(x[5])
+    x_new[4] = x[0] - p.l0 * math.cos(x[5])
     x_new[5] = x[4]
 
 
@@ -355,8 +355,8 @@ def bs_ds_to_rs(x, p, x_new):
 
 # -- section ---------------------------------------------------------------
 def bs_apex_lift(z, p, s, x):
-    m = p[0]
-    g = p[3]
+    m = p.m
+    g = p.g
     x[0] = 0.0
     x[1] = z[0]
     x[2] = math.sqrt(max(2.0 * (s[0] / m - g * z[0]), 0.0))
@@ -383,7 +383,7 @@ def _apex_check(z, params, fixed):
 
 def body_energy(x, mode, p):
     """Kinetic + gravitational + spring energy of the body (J) in ``mode``."""
-    m, k, l0, g = p[0], p[1], p[2], p[3]
+    m, k, l0, g = p.m, p.k, p.l0, p.g
     e = 0.5 * m * (x[2] ** 2 + x[3] ** 2) + m * g * x[1]
     feet = {"right_stance": (4,), "left_stance": (4,), "double_stance": (4, 5)}.get(mode, ())
     for i in feet:

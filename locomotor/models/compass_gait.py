@@ -102,11 +102,11 @@ GARCIA_STATE_DILMAC = {"theta": 0.1534, "theta_dot": -0.1561, "phi": 0.33, "phi_
 
 
 def cg_flow(t, x, p, dx):
-    mh = p[0]
-    m = p[1]
-    a = p[2]
-    b = p[3]
-    g = p[5]
+    mh = p.mh
+    m = p.m
+    a = p.a
+    b = p.b
+    g = p.g
     l = a + b
     st = x[0]
     sw = x[1]
@@ -129,7 +129,7 @@ def cg_flow(t, x, p, dx):
 
 
 def cg_heelstrike_h(x, x_entry, tau, p):
-    return x[0] + x[1] - 2.0 * p[4]
+    return x[0] + x[1] - 2.0 * p.gamma
 
 
 def cg_heelstrike_when(x, x_entry, tau, p):
@@ -138,10 +138,10 @@ def cg_heelstrike_when(x, x_entry, tau, p):
 
 
 def cg_heelstrike_T(x, p, x_new):
-    mh = p[0]
-    m = p[1]
-    a = p[2]
-    b = p[3]
+    mh = p.mh
+    m = p.m
+    a = p.a
+    b = p.b
     l = a + b
     st = x[0]
     sw = x[1]
@@ -169,12 +169,12 @@ def cg_heelstrike_T(x, p, x_new):
 
 def cg_fall_h(x, x_entry, tau, p):
     # hip height above the ramp, in leg lengths
-    return math.cos(x[0] - p[4])
+    return math.cos(x[0] - p.gamma)
 
 
 def cg_section_lift(z, p, s, x):
     x[0] = z[0]
-    x[1] = 2.0 * p[4] - z[0]
+    x[1] = 2.0 * p.gamma - z[0]
     x[2] = z[1]
     x[3] = z[2]
     x[4] = 0.0

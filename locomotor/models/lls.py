@@ -118,11 +118,11 @@ def lls_reduced_state(x, z):
 # --------------------------------------------------------------------- model functions
 def lls_stance_flow(t, x, p, dx):
     # p = (m, I, k, l0, d, beta)
-    m = p[0]
-    inertia = p[1]
-    k = p[2]
-    l0 = p[3]
-    d = p[4]
+    m = p.m
+    inertia = p.I
+    k = p.k
+    l0 = p.l0
+    d = p.d
     zeta = x[0]
     rel = x[1] - x[2]
     c = math.cos(rel)
@@ -138,25 +138,25 @@ def lls_stance_flow(t, x, p, dx):
 
 
 def lls_liftoff(x, xe, tau, p):
-    d = p[4]
+    d = p.d
     zeta = x[0]
-    return math.sqrt(zeta * zeta + d * d + 2.0 * d * zeta * math.cos(x[1] - x[2])) - p[3]
+    return math.sqrt(zeta * zeta + d * d + 2.0 * d * zeta * math.cos(x[1] - x[2])) - p.l0
 
 
 def lls_touchdown_right(x, p, xn):
-    lls_place_foot(x, p[4], p[3], -1.0, p[5], xn)
+    lls_place_foot(x, p.d, p.l0, -1.0, p.beta, xn)
 
 
 def lls_touchdown_left(x, p, xn):
-    lls_place_foot(x, p[4], p[3], 1.0, p[5], xn)
+    lls_place_foot(x, p.d, p.l0, 1.0, p.beta, xn)
 
 
 def lls_lift(z, p, s, x):
-    lls_state_from_reduced(z[0], z[1], z[2], z[3], p[4], p[3], 1.0, p[5], x)
+    lls_state_from_reduced(z[0], z[1], z[2], z[3], p.d, p.l0, 1.0, p.beta, x)
 
 
 def lls_lift_beta(z, p, s, x):
-    lls_state_from_reduced(z[0], z[1], z[2], z[3], p[4], p[3], 1.0, z[4], x)
+    lls_state_from_reduced(z[0], z[1], z[2], z[3], p.d, p.l0, 1.0, z[4], x)
 
 
 def lls_reduce(x, p, s, z):
@@ -167,8 +167,8 @@ def lls_reduce_beta(x, p, s, z):
     lls_reduced_state(x, z)
     # the angle of the leg (COP -> foot) to the body axis, read off the state
     th = x[2]
-    fx = -(x[0] * math.cos(x[1]) + p[4] * math.cos(th))
-    fy = -(x[0] * math.sin(x[1]) + p[4] * math.sin(th))
+    fx = -(x[0] * math.cos(x[1]) + p.d * math.cos(th))
+    fy = -(x[0] * math.sin(x[1]) + p.d * math.sin(th))
     b = math.atan2(fy, fx) - th
     z[4] = math.atan2(math.sin(b), math.cos(b))
 

@@ -83,11 +83,11 @@ def rhex_leg_angle(tau, xe, theta, p):
 
     p = (gamma, J, d, c_tt, c_tp, c_pp, t_c, t_s, phi_s, phi_o); xe the flight
     state at liftoff, theta the current pitch."""
-    d = p[2]
-    t_c = p[6]
-    t_s = p[7]
-    phi_s = p[8]
-    phi_o = p[9]
+    d = p.d
+    t_c = p.t_c
+    t_s = p.t_s
+    phi_s = p.phi_s
+    phi_o = p.phi_o
     c = xe[1] + d * math.cos(xe[2])
     if c > 1.0:
         c = 1.0
@@ -100,7 +100,7 @@ def rhex_leg_angle(tau, xe, theta, p):
 
 def rhex_td(x, xe, tau, p):
     phi = rhex_leg_angle(tau, xe, x[2], p)
-    return x[1] + p[2] * math.cos(x[2]) - math.cos(phi)
+    return x[1] + p.d * math.cos(x[2]) - math.cos(phi)
 
 
 def rhex_td_when(x, xe, tau, p):
@@ -108,7 +108,7 @@ def rhex_td_when(x, xe, tau, p):
 
 
 def rhex_step(xe, p):
-    wf = (2.0 * math.pi - p[8]) / (p[6] - p[7])
+    wf = (2.0 * math.pi - p.phi_s) / (p.t_c - p.t_s)
     return min(0.02, 0.02 / (wf + abs(xe[5]) + 1e-12))
 
 

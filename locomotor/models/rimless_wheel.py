@@ -27,16 +27,16 @@ N, GAMMA, L, G, R = 0, 1, 2, 3, 4
 
 def wheel_flow(t, x, p, dx):
     dx[0] = x[1]
-    dx[1] = p[3] * p[2] / (p[2] * p[2] + p[4] * p[4]) * math.sin(x[0])
+    dx[1] = p.g * p.l / (p.l * p.l + p.r * p.r) * math.sin(x[0])
 
 
 def wheel_next_spoke(x, xe, tau, p):
-    return x[0] - (p[1] + math.pi / p[0])
+    return x[0] - (p.gamma + math.pi / p.n)
 
 
 def wheel_impact(x, p, xn):
-    alpha = math.pi / p[0]
-    l2, r2 = p[2] * p[2], p[4] * p[4]
+    alpha = math.pi / p.n
+    l2, r2 = p.l * p.l, p.r * p.r
     xn[0] = x[0] - 2.0 * alpha
     xn[1] = x[1] * (r2 + l2 * math.cos(2.0 * alpha)) / (r2 + l2)
 
@@ -46,7 +46,7 @@ def wheel_rate(x, xe, tau, p):
 
 
 def wheel_after_impact(z, p, s, x):
-    x[0] = p[1] - math.pi / p[0]
+    x[0] = p.gamma - math.pi / p.n
     x[1] = z[0]
 
 

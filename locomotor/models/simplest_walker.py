@@ -33,7 +33,7 @@ from ..model import Event, Mode, Model, ModelError, Param, Section
 
 def walker_flow(t, x, p, dx):
     theta, theta_dot, phi = x[0], x[1], x[2]
-    gamma = p[0]
+    gamma = p.gamma
     dx[0] = theta_dot
     dx[1] = math.sin(theta - gamma)
     dx[2] = x[3]

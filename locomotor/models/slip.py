@@ -49,33 +49,30 @@ import math
 from ..model import Event, Mode, Model, ModelError, Param, Section
 from .slip_akh import akh_in_touchdown_quadrant, akh_leg_angle
 
-M, L0, K, ALPHA, G = 0, 1, 2, 3, 4  # indices into p, in declaration order
-
-
 # --- flight --------------------------------------------------------------
 def slip_flight(t, x, p, dx):
     dx[0] = x[2]
     dx[1] = x[3]
     dx[2] = 0.0
-    dx[3] = -p[4]
+    dx[3] = -p.g
 
 
 def slip_ballistic(tau, xe, p, x):
     x[0] = xe[0] + xe[2] * tau
-    x[1] = xe[1] + xe[3] * tau - 0.5 * p[4] * tau * tau
+    x[1] = xe[1] + xe[3] * tau - 0.5 * p.g * tau * tau
     x[2] = xe[2]
-    x[3] = xe[3] - p[4] * tau
+    x[3] = xe[3] - p.g * tau
 
 
 def slip_ballistic_step(xe, p):
     # threshold sampling spacing along the parabola: 1/16 of the pendulum
     # time sqrt(L0/g); two touchdown crossings closer than that would need an
     # apex within ~g dt^2/8 (a few mm at L0 = 1 m) of touchdown height
-    return math.sqrt(p[1] / p[4]) / 16.0
+    return math.sqrt(p.L0 / p.g) / 16.0
 
 
 def slip_touchdown_height(x, xe, tau, p):
-    return x[1] - p[1] * math.sin(math.radians(p[3]))
+    return x[1] - p.L0 * p.sin_alpha
 
 
 def slip_place_foot(x, p, xn):
@@ -84,21 +81,19 @@ def slip_place_foot(x, p, xn):
     xn[1] = x[1]
     xn[2] = x[2]
     xn[3] = x[3]
-    xn[4] = x[0] + math.sqrt(max(0.0, p[1] * p[1] - x[1] * x[1]))
+    xn[4] = x[0] + math.sqrt(max(0.0, p.L0 * p.L0 - x[1] * x[1]))
 
 
-# p = (m, L0, k, alpha, g, alpha_A, omega) for retraction and
-# (m, L0, k, alpha, g, k_rec, l_rec, alpha_A, omega) for recirculation
 def slip_retraction_angle(tau, xe, p):
-    return akh_leg_angle(tau, xe[1] / p[1], xe[3] / p[4], 0.0, 1.0, p[5], p[6])
+    return akh_leg_angle(tau, xe[1] / p.L0, xe[3] / p.g, 0.0, 1.0, p.alpha_A, p.omega)
 
 
 def slip_recirculation_angle(tau, xe, p):
-    return akh_leg_angle(tau, xe[1] / p[1], xe[3] / p[4], p[5], p[6], p[7], p[8])
+    return akh_leg_angle(tau, xe[1] / p.L0, xe[3] / p.g, p.k_rec, p.l_rec, p.alpha_A, p.omega)
 
 
 def slip_touchdown_retraction(x, xe, tau, p):
-    return x[1] - p[1] * math.cos(slip_retraction_angle(tau, xe, p))
+    return x[1] - p.L0 * math.cos(slip_retraction_angle(tau, xe, p))
 
 
 def slip_foot_ahead_retraction(x, xe, tau, p):
@@ -106,7 +101,7 @@ def slip_foot_ahead_retraction(x, xe, tau, p):
 
 
 def slip_touchdown_recirculation(x, xe, tau, p):
-    return x[1] - p[1] * math.cos(slip_recirculation_angle(tau, xe, p))
+    return x[1] - p.L0 * math.cos(slip_recirculation_angle(tau, xe, p))
 
 
 def slip_foot_ahead_recirculation(x, xe, tau, p):
@@ -115,7 +110,7 @@ def slip_foot_ahead_recirculation(x, xe, tau, p):
 
 def slip_policy_step(xe, p):
     # thresholds sampled every 0.02 rad of leg rotation, and at least 1/16 of sqrt(L0/g)
-    return min(math.sqrt(p[1] / p[4]) / 16.0, 0.02 / (abs(p[len(p) - 1]) + 1e-12))
+    return min(math.sqrt(p.L0 / p.g) / 16.0, 0.02 / (abs(p.omega) + 1e-12))
 
 
 def slip_vertical_velocity(x, xe, tau, p):
@@ -131,17 +126,17 @@ def slip_stance(t, x, p, dx):
     rx = x[0] - x[4]
     ry = x[1]
     leg = math.sqrt(rx * rx + ry * ry)
-    push = p[2] * (p[1] - leg) / (p[0] * leg)
+    push = p.k * (p.L0 - leg) / (p.m * leg)
     dx[0] = x[2]
     dx[1] = x[3]
     dx[2] = push * rx
-    dx[3] = push * ry - p[4]
+    dx[3] = push * ry - p.g
     dx[4] = 0.0
 
 
 def slip_leg_extension(x, xe, tau, p):
     rx = x[0] - x[4]
-    return math.sqrt(rx * rx + x[1] * x[1]) - p[1]
+    return math.sqrt(rx * rx + x[1] * x[1]) - p.L0
 
 
 def slip_release_foot(x, p, xn):
@@ -155,7 +150,7 @@ def slip_release_foot(x, p, xn):
 def slip_apex_lift(z, p, s, x):
     x[0] = 0.0
     x[1] = z[0]
-    x[2] = math.sqrt(max(0.0, 2.0 * (s[0] / p[0] - p[4] * z[0])))
+    x[2] = math.sqrt(max(0.0, 2.0 * (s[0] / p.m - p.g * z[0])))
     x[3] = 0.0
 
 
@@ -165,9 +160,9 @@ def slip_apex_reduce(x, p, s, z):
 
 def slip_liftoff_lift(z, p, s, x):
     # foot at the origin, hip at unit leg length ahead of it, speed from E
-    x[0] = math.sqrt(max(0.0, p[1] * p[1] - z[0] * z[0]))
+    x[0] = math.sqrt(max(0.0, p.L0 * p.L0 - z[0] * z[0]))
     x[1] = z[0]
-    x[2] = math.sqrt(max(0.0, 2.0 * (s[0] / p[0] - p[4] * z[0]) - z[1] * z[1]))
+    x[2] = math.sqrt(max(0.0, 2.0 * (s[0] / p.m - p.g * z[0]) - z[1] * z[1]))
     x[3] = z[1]
 
 
@@ -189,6 +184,10 @@ def slip_apex_state_reduce(x, p, s, z):
 
 
 def _touchdown_height(params):
+    """L0 sin(alpha) with a fixed touchdown angle; a policy's touchdown height
+    varies from stride to stride, and only the ground bounds an apex."""
+    if "alpha" not in params:
+        return 0.0
     return params["L0"] * math.sin(math.radians(params["alpha"]))
 
 
@@ -275,11 +274,16 @@ def slip(flight: str = "closed-form", policy: str = "fixed") -> Model:
         raise ModelError(f"policy = {policy!r}; allowed: {', '.join(POLICIES)}")
     fell = "the body reached the ground"
     extra: tuple[Param, ...] = ()
+    derived = {}
+    helpers: tuple = ()
     if policy == "fixed":
         touchdown = Event("touchdown", slip_touchdown_height, -1, target="stance", reset=slip_place_foot,
                           doc="y = L0 sin(alpha) while falling")
         step = slip_ballistic_step
+        derived = {"sin_alpha": lambda q: math.sin(math.radians(q["alpha"]))}
     else:
+        helpers = (akh_leg_angle, akh_in_touchdown_quadrant,
+                   slip_retraction_angle if policy == "retraction" else slip_recirculation_angle)
         thr, cond = ((slip_touchdown_retraction, slip_foot_ahead_retraction) if policy == "retraction"
                      else (slip_touchdown_recirculation, slip_foot_ahead_recirculation))
         touchdown = Event("touchdown", thr, -1, target="stance", reset=slip_place_foot, when=cond,
@@ -326,9 +330,12 @@ def slip(flight: str = "closed-form", policy: str = "fixed") -> Model:
             Param("m", 80.0, "kg", 0.0, doc="body mass"),
             Param("L0", 1.0, "m", 0.0, doc="leg rest length"),
             Param("k", 20000.0, "N/m", 0.0, doc="leg stiffness"),
-            Param("alpha", 68.0, "deg", 0.0, 90.0, doc="touchdown angle from the ground"),
+        # only the fixed policy has a touchdown angle: the others would list it unused
+        ) + ((Param("alpha", 68.0, "deg", 0.0, 90.0, doc="touchdown angle from the ground"),)
+             if policy == "fixed" else ()) + (
             Param("g", 9.81, "m/s^2", 0.0, doc="gravity"),
         ) + extra,
+        derived=derived,
         modes=(flight_mode, stance_mode),
         sections=_liftoff_first(policy, (
             Section("apex", "flight", "apex", ("y",), slip_apex_lift, slip_apex_reduce,
@@ -343,7 +350,7 @@ def slip(flight: str = "closed-form", policy: str = "fixed") -> Model:
         )),
         initial_mode="flight",
         x0=RECIRCULATION_GAIT if policy == "recirculation" else {"x": 0.0, "y": 1.0, "vx": 5.0, "vy": 0.0},
-        helpers=(akh_leg_angle, akh_in_touchdown_quadrant, slip_retraction_angle, slip_recirculation_angle),
+        helpers=helpers,
         doc=POLICY_SUMMARIES[policy] + __doc__,
     )
 

@@ -124,37 +124,37 @@ def akh_step_slow(xe, p):
 
 def akh_step_retraction(xe, p):
     # p = (gamma, alpha_A, omega): sample the threshold every 0.02 rad of leg rotation
-    return min(0.02, 0.02 / (abs(p[2]) + 1e-12))
+    return min(0.02, 0.02 / (abs(p.omega) + 1e-12))
 
 
 def akh_step_recirculation(xe, p):
     # p = (gamma, k, l, alpha_A, omega)
-    return min(0.02, 0.02 / (abs(p[4]) + 1e-12))
+    return min(0.02, 0.02 / (abs(p.omega) + 1e-12))
 
 
 def akh_td_fixed(x, xe, tau, p):
     # p = (gamma, beta); phi = 2 pi - beta
-    return x[1] - math.cos(p[1])
+    return x[1] - math.cos(p.beta)
 
 
 def akh_td_retraction(x, xe, tau, p):
     # p = (gamma, alpha_A, omega); k = 0, l = 1
-    phi = akh_leg_angle(tau, xe[1], xe[3], 0.0, 1.0, p[1], p[2])
+    phi = akh_leg_angle(tau, xe[1], xe[3], 0.0, 1.0, p.alpha_A, p.omega)
     return x[1] - math.cos(phi)
 
 
 def akh_td_when_retraction(x, xe, tau, p):
-    return akh_in_touchdown_quadrant(akh_leg_angle(tau, xe[1], xe[3], 0.0, 1.0, p[1], p[2]))
+    return akh_in_touchdown_quadrant(akh_leg_angle(tau, xe[1], xe[3], 0.0, 1.0, p.alpha_A, p.omega))
 
 
 def akh_td_recirculation(x, xe, tau, p):
     # p = (gamma, k, l, alpha_A, omega)
-    phi = akh_leg_angle(tau, xe[1], xe[3], p[1], p[2], p[3], p[4])
+    phi = akh_leg_angle(tau, xe[1], xe[3], p.k, p.l, p.alpha_A, p.omega)
     return x[1] - math.cos(phi)
 
 
 def akh_td_when_recirculation(x, xe, tau, p):
-    return akh_in_touchdown_quadrant(akh_leg_angle(tau, xe[1], xe[3], p[1], p[2], p[3], p[4]))
+    return akh_in_touchdown_quadrant(akh_leg_angle(tau, xe[1], xe[3], p.k, p.l, p.alpha_A, p.omega))
 
 
 def akh_apex(x, xe, tau, p):
@@ -196,7 +196,7 @@ def akh_stance_flow(t, x, p, dx):
     pd = x[3]
     dx[0] = zd
     dx[1] = pd
-    dx[2] = zeta * pd * pd - math.cos(psi) - p[0] * (zeta - 1.0)
+    dx[2] = zeta * pd * pd - math.cos(psi) - p.gamma * (zeta - 1.0)
     dx[3] = (math.sin(psi) - 2.0 * zd * pd) / zeta
 
 

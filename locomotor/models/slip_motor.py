@@ -134,10 +134,10 @@ FLIGHT_STATES = ("x", "y", "vx", "vy", "theta", "omega", "current", "e_int")
 
 
 def sm_stance_flow(t, x, p, dx):
-    m = p[0]
-    k = p[1]
-    l0 = p[2]
-    g = p[3]
+    m = p.m
+    k = p.k
+    l0 = p.l0
+    g = p.g
     rx = x[0] - x[4]
     ry = x[1]
     l = math.sqrt(rx * rx + ry * ry)
@@ -150,16 +150,16 @@ def sm_stance_flow(t, x, p, dx):
 
 
 def sm_flight_flow(t, x, p, dx):
-    g = p[3]
-    J = p[4]
-    bm = p[5]
-    km = p[6]
-    R = p[7]
-    L = p[8]
-    kp = p[9]
-    ki = p[10]
-    kd = p[11]
-    ref = p[12]
+    g = p.g
+    J = p.J
+    bm = p.b_m
+    km = p.k_m
+    R = p.R
+    L = p.L
+    kp = p.Kp
+    ki = p.Ki
+    kd = p.Kd
+    ref = p.theta_ref
     th = x[4]
     om = x[5]
     cur = x[6]
@@ -177,7 +177,7 @@ def sm_flight_flow(t, x, p, dx):
 
 def sm_liftoff_h(x, x_entry, tau, p):
     rx = x[0] - x[4]
-    return math.sqrt(rx * rx + x[1] * x[1]) - p[2]
+    return math.sqrt(rx * rx + x[1] * x[1]) - p.l0
 
 
 def sm_liftoff_T(x, p, x_new):
@@ -195,7 +195,7 @@ def sm_liftoff_T(x, p, x_new):
 
 
 def sm_touchdown_h(x, x_entry, tau, p):
-    return x[1] - p[2] * math.sin(x[4])
+    return x[1] - p.l0 * math.sin(x[4])
 
 
 def sm_touchdown_when(x, x_entry, tau, p):
@@ -208,7 +208,7 @@ def sm_touchdown_T(x, p, x_new):
     x_new[1] = x[1]
     x_new[2] = x[2]
     x_new[3] = x[3]
-    x_new[4] = x[0] - p[2] * math.cos(x[4])
+    x_new[4] = x[0] - p.l0 * math.cos(x[4])
 
 
 def sm_apex_h(x, x_entry, tau, p):
@@ -220,8 +220,8 @@ def sm_ground_h(x, x_entry, tau, p):
 
 
 def sm_apex_lift(z, p, s, x):
-    m = p[0]
-    g = p[3]
+    m = p.m
+    g = p.g
     x[0] = 0.0
     x[1] = z[0]
     x[2] = math.sqrt(max(2.0 * (s[0] / m - g * z[0]), 0.0))
@@ -259,7 +259,7 @@ def _apex_check(z, params, fixed):
 
 def body_energy(x, mode, p):
     """Kinetic + gravitational (+ spring, in stance) energy of the body, J."""
-    m, k, l0, g = p[0], p[1], p[2], p[3]
+    m, k, l0, g = p.m, p.k, p.l0, p.g
     e = 0.5 * m * (x[2] ** 2 + x[3] ** 2) + m * g * x[1]
     if mode == "stance":
         l = math.hypot(x[0] - x[4], x[1])

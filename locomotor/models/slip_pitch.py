@@ -133,27 +133,27 @@ def pitch_step_fixed(xe, p):
 
 def pitch_step_recirculation(xe, p):
     # p = (gamma, J, d, ctt, ctp, cpp, k, l, alpha_A, omega)
-    return min(0.02, 0.02 / (abs(p[9]) + abs(xe[5]) + 1e-12))
+    return min(0.02, 0.02 / (abs(p.omega) + abs(xe[5]) + 1e-12))
 
 
 def pitch_td_fixed(x, xe, tau, p):
     # p = (gamma, J, d, ctt, ctp, cpp, beta)
-    return x[1] + p[2] * math.cos(x[2]) - math.cos(p[6])
+    return x[1] + p.d * math.cos(x[2]) - math.cos(p.beta)
 
 
 def pitch_td_recirculation(x, xe, tau, p):
     # the hip height at liftoff plays the role of z0 in eq. 15
-    phi = akh_leg_angle(tau, xe[1] + p[2] * math.cos(xe[2]), xe[4], p[6], p[7], p[8], p[9])
-    return x[1] + p[2] * math.cos(x[2]) - math.cos(phi)
+    phi = akh_leg_angle(tau, xe[1] + p.d * math.cos(xe[2]), xe[4], p.k, p.l, p.alpha_A, p.omega)
+    return x[1] + p.d * math.cos(x[2]) - math.cos(phi)
 
 
 def pitch_td_when_recirculation(x, xe, tau, p):
-    phi = akh_leg_angle(tau, xe[1] + p[2] * math.cos(xe[2]), xe[4], p[6], p[7], p[8], p[9])
+    phi = akh_leg_angle(tau, xe[1] + p.d * math.cos(xe[2]), xe[4], p.k, p.l, p.alpha_A, p.omega)
     return akh_in_touchdown_quadrant(phi)
 
 
 def pitch_touchdown_map(x, p, xn):
-    pitch_touchdown_state(x, p[2], xn)
+    pitch_touchdown_state(x, p.d, xn)
 
 
 def pitch_apex(x, xe, tau, p):
@@ -166,11 +166,11 @@ def pitch_flight_fell(x, xe, tau, p):
 
 # --------------------------------------------------------------------- stance
 def pitch_stance_flow(t, x, p, dx):
-    pitch_stance_rhs(x, p[0], p[1], p[2], p[3], p[4], p[5], dx)
+    pitch_stance_rhs(x, p.gamma, p.J, p.d, p.c_tt, p.c_tp, p.c_pp, dx)
 
 
 def pitch_liftoff(x, xe, tau, p):
-    d = p[2]
+    d = p.d
     return d * d + x[0] * x[0] + 2.0 * d * x[0] * math.cos(x[1] + x[2]) - 1.0
 
 
@@ -192,13 +192,13 @@ def pitch_liftoff_map(x, p, xn):
 
 # --------------------------------------------------------------------- section
 def pitch_lift_liftoff(z, p, s, x):
-    # z = (z, theta, zdot, thetadot) at liftoff; s = (E,); p[1] = J, p[2] = d
-    d = p[2]
+    # z = (z, theta, zdot, thetadot) at liftoff; s = (E,); p.J = J, p.d = d
+    d = p.d
     c = z[0] + d * math.cos(z[1])
     x[0] = d * math.sin(z[1]) + math.sqrt(max(0.0, 1.0 - c * c))
     x[1] = z[0]
     x[2] = z[1]
-    x[3] = math.sqrt(max(0.0, 2.0 * (s[0] - z[0]) - z[2] * z[2] - p[1] * z[3] * z[3]))
+    x[3] = math.sqrt(max(0.0, 2.0 * (s[0] - z[0]) - z[2] * z[2] - p.J * z[3] * z[3]))
     x[4] = z[2]
     x[5] = z[3]
 
