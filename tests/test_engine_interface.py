@@ -157,3 +157,22 @@ def test_ctrl_c_stops_a_long_run_within_a_second_and_keeps_what_it_did():
     # a second of bouncing, every bounce of it kept: 2 sqrt(2 / g) apart
     assert int(words[2]) > 100 and float(words[3]) > 100 * 2 * math.sqrt(2 / 9.81)
     assert waited < 5.0
+
+
+# ---------------------------------------------------------------- debug mode
+def forgetful_flow(t, x, p, dx):
+    dx[0] = x[1]
+
+
+def flow_reading_past_its_parameters(t, x, p, dx):
+    dx[0] = x[1]
+    dx[1] = -p[5]
+
+
+@pytest.mark.parametrize("flow", [forgetful_flow, flow_reading_past_its_parameters])
+def test_debug_mode_shows_an_unwritten_output_or_a_read_past_the_parameters(monkeypatch, flow):
+    model = lm.Model(f"debug-{flow.__name__}", (lm.Param("g", 9.81), lm.Param("c", 1.0)),
+                     (lm.Mode("m", ("q", "v"), flow),), initial_mode="m", x0={"q": 0.0, "v": 1.0})
+    monkeypatch.setenv("LOCOMOTOR_DEBUG", "1")
+    traj = lm.simulate(model, t_end=1.0)
+    assert traj.outcome.status == "nonfinite" and traj.n_steps <= 2

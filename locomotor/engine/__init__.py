@@ -14,7 +14,7 @@ import numpy as np
 
 from ..model import Model, ModelError
 from . import layout, status
-from .codegen import compiled_module, engine_module, specialisation_enabled
+from .codegen import compiled_module, debug_enabled, engine_module, specialisation_enabled
 from .layout import MAX_EVENT_SAMPLES, METHOD_NAMES, RunResult
 
 METHODS = {name: code for code, name in enumerate(METHOD_NAMES)}
@@ -131,9 +131,10 @@ class Engine:
     with what was computed until then.
     """
 
-    def __init__(self, model: Model, specialise: bool | None = None):
+    def __init__(self, model: Model, specialise: bool | None = None, debug: bool | None = None):
         self.model = model
-        self.module = compiled_module(model, specialise)
+        self.debug = debug_enabled() if debug is None else debug
+        self.module = compiled_module(model, specialise, self.debug)
         self.kernel = engine_module()
         self.tables: layout.ModelTables = self.module.TABLES
 
@@ -162,6 +163,14 @@ class Engine:
         iopts[layout.IOPT_RECORD_EVERY] = record_every
         return fopts, iopts
 
+    def params(self, p) -> np.ndarray:
+        """``p`` as the compiled code takes it; in debug mode followed by NaN,
+        so that a read past the model's parameters shows."""
+        p = np.asarray(p, dtype=np.float64)
+        if self.debug:
+            p = np.concatenate([p, np.full(64, np.nan)])
+        return p
+
     def padded(self, x, var=False) -> np.ndarray:
         buf = np.zeros(self.kernel.workspace_shape(self.tables, var)[1])
         buf[: len(x)] = x
@@ -179,7 +188,7 @@ class Engine:
         Returns the RunResult and the final state row."""
         fopts, iopts = self.option_arrays(opts, record_every=record_every, step_budget=step_budget)
         W = self.workspace(False)
-        p = np.asarray(p, dtype=np.float64)
+        p = self.params(p)
         args = (float(t_end), int(section[0]), int(section[1]), int(crossings), fopts, iopts, W)
         with _DeferredInterrupt() as ctrl_c:
             result = self.kernel.simulate(
@@ -197,7 +206,7 @@ class Engine:
         = x0); returns the RunResult and the final augmented state (x, Phi)."""
         fopts, iopts = self.option_arrays(opts)
         W = self.workspace(True)
-        p = np.asarray(p, dtype=np.float64)
+        p = self.params(p)
         args = (float(t_end), int(section[0]), int(section[1]), int(crossings), fopts, iopts, W)
         with _DeferredInterrupt() as ctrl_c:
             result = self.kernel.simulate_variational(self.tables, self.padded(x0, True), int(mode), p, *args)
@@ -212,7 +221,7 @@ class Engine:
         """Images, periods and statuses of the return map at every row of Z,
         in slices of BATCH_ROWS rows per compiled call."""
         Z = np.ascontiguousarray(Z, dtype=np.float64)
-        p = np.asarray(p, dtype=np.float64)
+        p = self.params(p)
         if len(Z) <= BATCH_ROWS:
             return self.kernel.return_map_batch(self.tables, Z, p, s, section, sec_mode, sec_event, fopts, iopts)
         parts = []
@@ -229,7 +238,7 @@ class Engine:
         """``n`` returns from z0 in slices of BATCH_ROWS returns: iterates,
         periods, the status of the first failed return and its index."""
         z0 = np.ascontiguousarray(z0, dtype=np.float64)
-        p = np.asarray(p, dtype=np.float64)
+        p = self.params(p)
         zs_parts, period_parts = [z0[None, :]], []
         done = 0
         st = 0
@@ -256,22 +265,22 @@ class Engine:
     def lift(self, section: int, z, p, s) -> tuple[int, np.ndarray]:
         """(mode index, state padded to the largest dimension) of a reduced point."""
         return self.kernel.lift_state(self.tables, section, np.asarray(z, dtype=np.float64),
-                                      np.asarray(p, dtype=np.float64), s)
+                                      self.params(p), s)
 
     def reduce(self, section: int, x, p, s, dz: int) -> np.ndarray:
         return self.kernel.reduce_state(self.tables, section, np.asarray(x, dtype=np.float64),
-                                        np.asarray(p, dtype=np.float64), s, dz)
+                                        self.params(p), s, dz)
 
 
-_engines: dict[tuple[int, bool], Engine] = {}
+_engines: dict[tuple[int, bool, bool], Engine] = {}
 
 
 def engine_for(model: Model) -> Engine:
-    """One Engine per model object and LOCOMOTOR_SPECIALISE setting (the
-    module cache is keyed by content)."""
-    key = (id(model), specialisation_enabled())
+    """One Engine per model object and LOCOMOTOR_SPECIALISE and
+    LOCOMOTOR_DEBUG setting (the module cache is keyed by content)."""
+    key = (id(model), specialisation_enabled(), debug_enabled())
     eng = _engines.get(key)
     if eng is None or eng.model is not model:
-        eng = Engine(model, key[1])
+        eng = Engine(model, key[1], key[2])
         _engines[key] = eng
     return eng

@@ -94,7 +94,7 @@ def _function_source(fn: Callable, role: str) -> str:
 # reads a global of one of these names would silently get the generated value
 GENERATED_NAMES = frozenset(
     "NX NP NZ NS MODE_DIM N_EVENTS EV_DIRECTION EV_TARGET EV_HAS_WHEN HAS_CLOSED_FORM NMAX MAXEV "
-    "SPECIALISED CALLBACKS TABLES SIG carray cfunc njit ModelTables RATE_STEP".split()
+    "SPECIALISED CALLBACKS TABLES SEC_DIM SIG carray cfunc njit ModelTables RATE_STEP".split()
 )
 _AVAILABLE = frozenset(("math", "np")) | frozenset(dir(builtins))
 
@@ -207,9 +207,20 @@ class _Collector:
         return fn.__name__
 
 
-def generate_source(model: Model, specialise: bool = True) -> str:
+def debug_enabled() -> bool:
+    """True when ``LOCOMOTOR_DEBUG=1``: every output a model function is given
+    is filled with NaN before the call, and the engine passes parameters
+    followed by NaN, so an entry a function forgets to write, or a parameter
+    read past the model's own, turns the run ``nonfinite`` instead of
+    running on garbage.  Off by default: it costs a few stores per call and
+    disables the models' own compiled stages."""
+    return os.environ.get("LOCOMOTOR_DEBUG", "0").strip().lower() in ("1", "true", "yes", "on")
+
+
+def generate_source(model: Model, specialise: bool = True, debug: bool = False) -> str:
     """The complete source of the model's compiled module; with
-    ``specialise``, small modes get their own DOP853 stages (specialised.py)."""
+    ``specialise``, small modes get their own DOP853 stages (specialised.py);
+    with ``debug``, outputs are filled with NaN before each call (debug_enabled)."""
     col = _Collector(model)
     for h in model.helpers:
         col.add(h, f"model {model.name!r} helper")
@@ -314,31 +325,37 @@ def generate_source(model: Model, specialise: bool = True) -> str:
         f"EV_TARGET = np.array({targets!r}, dtype=np.int64).reshape({n_modes}, {maxev})\n"
         f"EV_HAS_WHEN = np.array({[[int(v) for v in r] for r in has_when]!r}, dtype=np.int64).reshape({n_modes}, {maxev})\n"
         f"HAS_CLOSED_FORM = np.array({[int(v) for v in has_cf]!r}, dtype=np.int64)\n"
-        f"NMAX = {nmax}\nMAXEV = {maxev}\n\n\n"
+        + (f"SEC_DIM = np.array({[sec.dim for sec in model.sections] or [0]!r}, dtype=np.int64)\n"
+           if debug else "")
+        + f"NMAX = {nmax}\nMAXEV = {maxev}\n\n\n"
     )
 
-    def cfunc_def(role, args, views, body, tail):
-        return (f"@cfunc(SIG[{role!r}], cache=True)\ndef model_{role}({args}):\n" + views
+    def cfunc_def(role, args, views, body, tail, output=None):
+        # only the entries the caller's buffer surely has: the views are
+        # longer than some of the buffers behind them
+        fill = (f"    for i in range({output[1]}):\n        {output[0]}[i] = np.nan\n"
+                if debug and output else "")
+        return (f"@cfunc(SIG[{role!r}], cache=True)\ndef model_{role}({args}):\n" + views + fill
                 + (body or "") + tail + "\n\n")
 
     xp_view = "    x = carray(xp, NX)\n    p = carray(pp, NP)\n"
     parts.append(cfunc_def("flow", "mode, t, xp, pp, dxp", xp_view + "    dx = carray(dxp, NX)\n",
-                           block(flow_calls), "    return\n"))
+                           block(flow_calls), "    return\n", ("dx", "MODE_DIM[mode]")))
     thr_view = "    x = carray(xp, NX)\n    xe = carray(xep, NX)\n    p = carray(pp, NP)\n"
     parts.append(cfunc_def("threshold", "mode, k, xp, xep, tau, pp", thr_view, block(thr_calls), "    return 0.0\n"))
     when_body = block(when_calls).replace("return bool(", "return int(")
     parts.append(cfunc_def("when", "mode, k, xp, xep, tau, pp", thr_view, when_body, "    return 1\n"))
     parts.append(cfunc_def("reset", "mode, k, xp, pp, xnp", xp_view + "    xn = carray(xnp, NX)\n",
                            block(reset_calls),
-                           "    for i in range(MODE_DIM[mode]):\n        xn[i] = x[i]\n"))
+                           "    for i in range(MODE_DIM[mode]):\n        xn[i] = x[i]\n", ("xn", "NMAX")))
     parts.append(cfunc_def("closed_form", "mode, tau, xep, pp, xp",
                            "    xe = carray(xep, NX)\n    p = carray(pp, NP)\n    x = carray(xp, NX)\n",
-                           block(cf_calls), "    return\n"))
+                           block(cf_calls), "    return\n", ("x", "MODE_DIM[mode]")))
     parts.append(cfunc_def("closed_form_step", "mode, xep, pp", "    xe = carray(xep, NX)\n    p = carray(pp, NP)\n",
                            block(cfs_calls), "    return 1.0\n"))
     sec_view = "    z = carray(zp, NZ)\n    p = carray(pp, NP)\n    s = carray(sp, NS)\n    x = carray(xp, NX)\n"
-    parts.append(cfunc_def("lift", "sec, zp, pp, sp, xp", sec_view, block(lift_calls), "    return -1\n"))
-    parts.append(cfunc_def("reduce", "sec, xp, pp, sp, zp", sec_view, block(reduce_calls), "    return\n"))
+    parts.append(cfunc_def("lift", "sec, zp, pp, sp, xp", sec_view, block(lift_calls), "    return -1\n", ("x", "NMAX")))
+    parts.append(cfunc_def("reduce", "sec, xp, pp, sp, zp", sec_view, block(reduce_calls), "    return\n", ("z", "SEC_DIM[sec]")))
     specialised = [i for i, m in enumerate(modes) if specialise and m.dim <= MAX_SPECIALISED_DIM]
     closed = [i for i in specialised if modes[i].closed_form is not None]
     for i in specialised:
@@ -416,9 +433,12 @@ def engine_module() -> ModuleType:
     return _load("engine", (_ENGINE_DIR / "kernel.py").read_text() + "\n\n" + steppers_source())
 
 
-def compiled_module(model: Model, specialise: bool | None = None) -> ModuleType:
+def compiled_module(model: Model, specialise: bool | None = None, debug: bool | None = None) -> ModuleType:
     """The generated, imported module of ``model``'s callbacks and tables
-    (``specialise=None``: unless ``LOCOMOTOR_SPECIALISE=0``)."""
+    (``specialise=None``: unless ``LOCOMOTOR_SPECIALISE=0``; ``debug=None``:
+    ``LOCOMOTOR_DEBUG``; a debug module has no own stages)."""
+    if debug is None:
+        debug = debug_enabled()
     if specialise is None:
         specialise = specialisation_enabled()
-    return _load(f"model_{model.name}", generate_source(model, specialise))
+    return _load(f"model_{model.name}", generate_source(model, specialise and not debug, debug))

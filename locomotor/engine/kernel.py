@@ -811,6 +811,9 @@ def _advance(T, var, cf, cf_dt, mode, t, t_end, t_entry, h_abs, n_steps, p, n, n
         h_abs = h_next
         if accept:
             return RUNNING, t + h, h, h_abs, n_steps
+        if not math.isfinite(err) and not _all_finite(f, N):
+            # the flow itself is not finite here: no smaller step will do
+            return NONFINITE, t, h, h_abs, n_steps
         rejected = True
         if n_steps >= opts.max_steps:
             return MAX_STEPS, t, h, h_abs, n_steps
