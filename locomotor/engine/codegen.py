@@ -37,7 +37,7 @@ _ENGINE_DIR = Path(__file__).resolve().parent
 # what the engine's compiled code depends on (specialised.py is not: what it
 # writes is part of each model's own generated source, which is hashed too)
 _ENGINE_SOURCES = "".join(
-    (_ENGINE_DIR / f).read_text() for f in ("kernel.py", "callbacks.py", "layout.py", "tableaus.py", "unrolled.py")
+    (_ENGINE_DIR / f).read_text() for f in ("kernel.py", "callbacks.py", "layout.py", "tableaus.py", "unrolled.py", "batch.py")
 )
 
 _loaded: dict[str, ModuleType] = {}
@@ -296,9 +296,11 @@ def _load(name: str, source: str) -> ModuleType:
 
 def engine_module() -> ModuleType:
     """The compiled engine, shared by all models."""
+    from .batch import batch_source
     from .unrolled import steppers_source
 
-    return _load("engine", (_ENGINE_DIR / "kernel.py").read_text() + "\n\n" + steppers_source())
+    return _load("engine", (_ENGINE_DIR / "kernel.py").read_text() + "\n\n" + steppers_source()
+                 + "\n\n" + batch_source())
 
 
 def compiled_module(model: Model, specialise: bool | None = None) -> ModuleType:

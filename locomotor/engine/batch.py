@@ -1,0 +1,259 @@
+"""Source of the batched fixed-point solver, appended to the engine module.
+
+A sweep solves one fixed point per grid point, each with its own parameter
+vector and section constants.  :func:`locomotor.analysis.find_fixed_point`
+crosses from Python into compiled code once per Newton iteration; for a
+million-point stability map that crossing, not the integration, is the
+cost.  The functions here run the same Newton iteration (the same
+acceptance test, step halving, noise-floor rule and messages, see
+``find_fixed_point``) for a whole batch of points in one compiled call, and
+return each point's central-difference Jacobian at the fixed point (the
+stencil of its last Newton iterate) for the eigenvalues, which numpy takes
+on the stack of Jacobians.
+
+Points are solved in the order given.  With ``warm`` set, a point starts
+from the last converged point of the batch (the caller orders the batch so
+that this is a grid neighbour) and, when that start does not converge,
+once more from its own guess; the first point starts from its guess.
+
+The text is appended to the engine (kernel.py) by
+:func:`locomotor.engine.codegen.engine_module`, so it is compiled and cached
+with it and may call the engine's ``_return_once``, ``workspace_shape``,
+``_no_records`` and ``ST_*`` statuses.
+"""
+from __future__ import annotations
+
+# Outcome codes of one point (the Python layer keeps their messages:
+# locomotor.sweep.OUTCOME_MESSAGES); 0 and 1 are converged.
+FP_CONVERGED = 0
+FP_MAP_ACCURACY = 1
+FP_MAP_UNDEFINED = 2
+FP_STENCIL_UNDEFINED = 3
+FP_NO_DECREASE = 4
+FP_SINGULAR = 5
+FP_MAX_ITER = 6
+
+_SOURCE = '''
+FP_CONVERGED = 0
+FP_MAP_ACCURACY = 1
+FP_MAP_UNDEFINED = 2
+FP_STENCIL_UNDEFINED = 3
+FP_NO_DECREASE = 4
+FP_SINGULAR = 5
+FP_MAX_ITER = 6
+
+
+@njit(cache=True, _nrt=False)
+def _solve_shifted(J, rhs, d, A, dz):
+    """dz = (J - I)^-1 rhs by Gaussian elimination with partial pivoting
+    (A is scratch); False when a pivot is exactly zero (singular)."""
+    for i in range(d):
+        for j in range(d):
+            A[i, j] = J[i, j] - (1.0 if i == j else 0.0)
+        dz[i] = rhs[i]
+    for c in range(d):
+        piv = c
+        for r in range(c + 1, d):
+            if abs(A[r, c]) > abs(A[piv, c]):
+                piv = r
+        if A[piv, c] == 0.0:
+            return False
+        if piv != c:
+            for j in range(d):
+                tmp = A[c, j]
+                A[c, j] = A[piv, j]
+                A[piv, j] = tmp
+            tmp = dz[c]
+            dz[c] = dz[piv]
+            dz[piv] = tmp
+        for r in range(c + 1, d):
+            f = A[r, c] / A[c, c]
+            if f != 0.0:
+                for j in range(c, d):
+                    A[r, j] -= f * A[c, j]
+                dz[r] -= f * dz[c]
+    for c in range(d - 1, -1, -1):
+        acc = dz[c]
+        for j in range(c + 1, d):
+            acc -= A[c, j] * dz[j]
+        dz[c] = acc / A[c, c]
+    return True
+
+
+@njit(cache=True)
+def _stencil_jacobian(T, z, h, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc, zi, recs, J):
+    """Central differences of the map at z with steps h into J; 0 or the
+    status of the first failed return."""
+    d = z.shape[0]
+    for i in range(d):
+        for sgn in range(2):
+            for q in range(d):
+                zi[q] = z[q]
+            zi[i] += h[i] if sgn == 0 else -h[i]
+            st, _ = _return_once(T, zi, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc, recs)
+            if st != ST_SECTION:
+                return st
+            for q in range(d):
+                if sgn == 0:
+                    J[q, i] = zc[q]
+                else:
+                    J[q, i] = (J[q, i] - zc[q]) / (2.0 * h[i])
+    return 0
+
+
+@njit(cache=True)
+def _newton_point(T, guess, p, s, sec, sec_mode, sec_event, fopts, iopts, tol, max_iter,
+                  fd_step, noise_floor, W, x0, recs, z_out, J_out):
+    """find_fixed_point's Newton iteration from ``guess``; writes the point
+    and the Jacobian at it; returns (outcome, residual, iterations, period,
+    status of the failed return or 0)."""
+    d = guess.shape[0]
+    z = guess.copy()
+    h = np.empty(d)
+    for i in range(d):
+        h[i] = fd_step * max(1.0, abs(z[i]))
+    zc = np.empty(d)
+    zi = np.empty(d)
+    f0 = np.empty(d)
+    rhs = np.empty(d)
+    dz = np.zeros(d)
+    z_prev = np.empty(d)
+    J = np.empty((d, d))
+    J_prev = np.empty((d, d))
+    A = np.empty((d, d))
+    res_prev = np.inf
+    have_prev = False
+    halvings = 0
+    period = np.nan
+    for it in range(1, max_iter + 1):
+        st, per = _return_once(T, z, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc, recs)
+        ok = st == ST_SECTION
+        res = np.inf
+        if ok:
+            res = 0.0
+            for i in range(d):
+                f0[i] = zc[i]
+                res = max(res, abs(zc[i] - z[i]))
+        if have_prev and not res < res_prev * (1 + 1e-9) + 1e-300:
+            # the last step made things worse: halve it and try again
+            halvings += 1
+            if halvings > 12:
+                zscale = 1.0
+                for i in range(d):
+                    zscale = max(zscale, abs(z_prev[i]))
+                for i in range(d):
+                    z_out[i] = z_prev[i]
+                if res_prev <= noise_floor * zscale:
+                    for i in range(d):
+                        for j in range(d):
+                            J_out[i, j] = J_prev[i, j]
+                    return FP_MAP_ACCURACY, res_prev, it, period, 0
+                return FP_NO_DECREASE, res_prev, it, np.nan, 0
+            for i in range(d):
+                dz[i] = 0.5 * dz[i]
+                z[i] = z_prev[i] + dz[i]
+            continue
+        if not ok:
+            for i in range(d):
+                z_out[i] = z[i]
+            return FP_MAP_UNDEFINED, np.nan, it, np.nan, st
+        halvings = 0
+        period = per
+        zscale = 1.0
+        for i in range(d):
+            zscale = max(zscale, abs(z[i]))
+        fail = _stencil_jacobian(T, z, h, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc, zi, recs, J)
+        for i in range(d):
+            z_out[i] = z[i]
+        if res <= tol * zscale:
+            for i in range(d):
+                for j in range(d):
+                    J_out[i, j] = J[i, j] if fail == 0 else np.nan
+            return FP_CONVERGED, res, it, period, fail
+        if fail != 0:
+            return FP_STENCIL_UNDEFINED, res, it, period, fail
+        for i in range(d):
+            rhs[i] = z[i] - f0[i]
+        if not _solve_shifted(J, rhs, d, A, dz):
+            return FP_SINGULAR, res, it, period, 0
+        res_prev = res
+        have_prev = True
+        for i in range(d):
+            z_prev[i] = z[i]
+            z[i] = z[i] + dz[i]
+            for j in range(d):
+                J_prev[i, j] = J[i, j]
+    st, per = _return_once(T, z, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc, recs)
+    res = np.nan
+    if st == ST_SECTION:
+        res = 0.0
+        for i in range(d):
+            res = max(res, abs(zc[i] - z[i]))
+    for i in range(d):
+        z_out[i] = z[i]
+    return FP_MAX_ITER, res, max_iter, per, 0 if st == ST_SECTION else st
+
+
+@njit(cache=True)
+def fixed_point_batch(T, G, P, S, warm, sec, sec_mode, sec_event, fopts, iopts, tol, max_iter,
+                      fd_step, noise_floor):
+    """Fixed points of the return map for every row of G (guesses), P
+    (parameter vectors) and S (section constants), in row order.
+
+    Returns the points (NaN rows where no iterate was defined), the
+    Jacobians at them, residuals, iterations, periods, outcome codes, the
+    status of the return that failed (0: none) and whether the point was
+    warm-started from an earlier row."""
+    m, d = G.shape
+    W = np.empty(workspace_shape(T, False))
+    x0 = np.zeros(T[7])
+    recs = _no_records(T[7])
+    Z = np.full((m, d), np.nan)
+    Jac = np.full((m, d, d), np.nan)
+    residual = np.full(m, np.nan)
+    iterations = np.zeros(m, dtype=np.int64)
+    period = np.full(m, np.nan)
+    outcome = np.zeros(m, dtype=np.int64)
+    status = np.zeros(m, dtype=np.int64)
+    warm_started = np.zeros(m, dtype=np.bool_)
+    p = np.empty(P.shape[1])
+    s = np.empty(S.shape[1])
+    start = np.empty(d)
+    last = np.empty(d)
+    have_last = False
+    z = np.empty(d)
+    J = np.empty((d, d))
+    for r in range(m):
+        for i in range(P.shape[1]):
+            p[i] = P[r, i]
+        for i in range(S.shape[1]):
+            s[i] = S[r, i]
+        attempts = 2 if (warm and have_last) else 1
+        for a in range(attempts):
+            from_last = attempts == 2 and a == 0
+            for i in range(d):
+                start[i] = last[i] if from_last else G[r, i]
+            oc, res, its, per, fst = _newton_point(T, start, p, s, sec, sec_mode, sec_event, fopts, iopts,
+                                                   tol, max_iter, fd_step, noise_floor, W, x0, recs, z, J)
+            if oc <= FP_MAP_ACCURACY or a == attempts - 1:
+                break
+        outcome[r] = oc
+        residual[r] = res
+        iterations[r] = its
+        period[r] = per
+        status[r] = fst
+        warm_started[r] = from_last
+        for i in range(d):
+            Z[r, i] = z[i]
+            for j in range(d):
+                Jac[r, i, j] = J[i, j] if oc <= FP_MAP_ACCURACY else np.nan
+        if oc <= FP_MAP_ACCURACY:
+            have_last = True
+            for i in range(d):
+                last[i] = z[i]
+    return Z, Jac, residual, iterations, period, outcome, status, warm_started
+'''
+
+
+def batch_source() -> str:
+    return "# " + "-" * 70 + " generated by locomotor/engine/batch.py\n" + _SOURCE

@@ -1,0 +1,228 @@
+"""The zarr store of a sweep: a template written once, chunks written into
+their regions, a ``done`` flag per point written last.
+
+The template (coordinates, attributes, the metadata of every variable) is
+written by ``to_zarr(compute=False)`` into a temporary folder that is then
+renamed to the store, so a store either exists whole or not at all.  Each
+chunk of points is one zarr chunk of every variable; its results are
+written with ``to_zarr(region=...)`` and only then its ``done`` flags, so a
+sweep killed at any moment leaves every chunk either complete (done) or to
+be recomputed (its half-written data is overwritten with the same values).
+A ``done`` chunk that cannot be read (killed while it was written) counts
+as not done.
+"""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from ..model import Model, ModelError
+from .compute import MAP_STATUSES, OUTCOMES, SIM_OUTCOMES, VERDICTS, legend
+from .spec import (
+    chunk_grid, chunk_slices, n_chunks, shape_of, spec_difference, spec_json, variable_names,
+)
+
+SPEC_ATTR = "sweep_spec"
+
+
+def _xr():
+    try:
+        import xarray as xr
+    except ImportError:  # pragma: no cover - the sweep extra is missing
+        raise ModelError("sweeps need xarray, zarr and dask: pip install 'locomotor[sweep]'") from None
+    return xr
+
+
+def variable_layout(spec: dict) -> dict[str, tuple[tuple[str, ...], np.dtype, dict]]:
+    """name -> (trailing dims, dtype, attrs) of every result variable."""
+    out: dict[str, tuple[tuple[str, ...], np.dtype, dict]] = {}
+    if "coords" in spec:
+        c = ", ".join(spec["coords"])
+        out.update({
+            "fixed_point": (("coordinate",), np.float64, {"long_name": f"fixed point ({c})",
+                                                          "coordinate_names": list(spec["coords"])}),
+            "jacobian": (("coordinate", "coordinate_in"), np.float64,
+                         {"long_name": "central-difference Jacobian of the return map at the fixed point"}),
+            "eigenvalues": (("eig",), np.complex128,
+                            {"long_name": "eigenvalues of the Jacobian, largest modulus first"}),
+            "max_modulus": ((), np.float64, {"long_name": "|lambda|max"}),
+            "abs_det": ((), np.float64, {"long_name": "|det| of the Jacobian"}),
+            "verdict": ((), np.int8, {"long_name": "linear stability", **legend(VERDICTS),
+                                      "tolerance": spec["stability_tol"]}),
+            "period": ((), np.float64, {"long_name": "time of one return", "units": "model time"}),
+            "residual": ((), np.float64, {"long_name": "|R(z) - z| (max norm)"}),
+            "iterations": ((), np.int32, {"long_name": "Newton iterations"}),
+            "outcome": ((), np.int8, {"long_name": "outcome of the fixed-point search", **legend(OUTCOMES)}),
+            "map_status": ((), np.int8, {"long_name": "why the failing return failed", **legend(MAP_STATUSES)}),
+            "warm_start": ((), np.bool_, {"long_name": "started from a solved neighbour (else from the guess)"}),
+        })
+    if "simulate" in spec:
+        out["sim_outcome"] = ((), np.int8, {"long_name": "outcome of the simulation", **legend(SIM_OUTCOMES)})
+        out["sim_time"] = ((), np.float64, {"long_name": "end time of the simulation"})
+        for name, fid in spec["simulate"]["metrics"].items():
+            out[name] = ((), np.float64, {"long_name": f"metric {name}", "function": fid})
+    assert list(out) == variable_names(spec)
+    return out
+
+
+def _extra_sizes(spec: dict) -> dict[str, int]:
+    d = len(spec.get("coords", ()))
+    return {"coordinate": d, "coordinate_in": d, "eig": d}
+
+
+def template(spec: dict, model: Model, version: str):
+    """The sweep's dataset with lazy (dask) variables: written with
+    compute=False it stores coordinates, attributes and metadata only."""
+    xr = _xr()
+    import dask.array as da
+
+    dims = tuple(d["name"] for d in spec["grid"])
+    shape = shape_of(spec)
+    extra = _extra_sizes(spec)
+    data = {}
+    for name, (trail, dtype, attrs) in variable_layout(spec).items():
+        full = shape + tuple(extra[t] for t in trail)
+        chunks = tuple(spec["chunks"]) + tuple(extra[t] for t in trail)
+        fill = {np.dtype(np.float64): np.nan, np.dtype(np.complex128): np.nan + 0j}.get(np.dtype(dtype), 0)
+        data[name] = xr.Variable(dims + trail, da.full(full, fill, chunks=chunks, dtype=dtype), attrs)
+    data["done"] = xr.Variable(dims, da.zeros(shape, chunks=tuple(spec["chunks"]), dtype=bool),
+                               {"long_name": "point computed and stored"})
+    coords = {d["name"]: (d["name"], np.asarray(d["values"]), {"units": d["unit"], "kind": d["kind"]})
+              for d in spec["grid"]}
+    ds = xr.Dataset(data, coords=coords)
+    ds.attrs.update({
+        "title": f"locomotor sweep of {model.name!r} ({spec['job']})",
+        "model": model.name,
+        "model_doc": (model.doc or "").strip().splitlines()[0] if model.doc else "",
+        "parameter_defaults": {p.name: p.default for p in model.params},
+        "parameter_units": {p.name: p.unit for p in model.params},
+        "parameters": spec["params"],
+        "job": spec["job"],
+        "locomotor_version": version,
+        SPEC_ATTR: spec_json(spec),
+    })
+    if "section" in spec:
+        ds.attrs.update({"section": spec["section"], "section_constants": spec["fixed"],
+                         "coordinate_names": list(spec["coords"])})
+    return ds
+
+
+def _quiet():
+    ctx = warnings.catch_warnings()
+    ctx.__enter__()
+    warnings.filterwarnings("ignore", message=".*[Cc]onsolidated metadata.*")
+    return ctx
+
+
+def stored_spec(path: str | os.PathLike) -> dict:
+    import zarr
+
+    try:
+        group = zarr.open_group(str(path), mode="r")
+        raw = group.attrs[SPEC_ATTR]
+    except Exception:
+        raise ModelError(f"store {os.fspath(path)!r} exists but is not a locomotor sweep store; "
+                         "give another --store") from None
+    return json.loads(raw)
+
+
+def prepare(path: str | os.PathLike, spec: dict, model: Model, version: str) -> None:
+    """Create the store from its template, or check that the existing one
+    holds this very sweep."""
+    path = Path(path)
+    if path.exists():
+        diff = spec_difference(stored_spec(path), spec)
+        if diff is not None:
+            raise ModelError(f"store {os.fspath(path)!r} holds a different sweep ({diff}); "
+                             "use another store or delete this one")
+        return
+    tmp = path.with_name(f".{path.name}.template-{os.getpid()}")
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    ds = template(spec, model, version)
+    ctx = _quiet()
+    try:
+        ds.to_zarr(str(tmp), compute=False, mode="w-", consolidated=False, zarr_format=3)
+    finally:
+        ctx.__exit__(None, None, None)
+    os.replace(tmp, path)
+
+
+def done_chunks(path: str | os.PathLike, spec: dict) -> set[int]:
+    """Indices of the chunks whose every point is stored."""
+    import zarr
+
+    arr = zarr.open_array(str(Path(path) / "done"), mode="r")
+    done = set()
+    try:
+        flags = arr[...]
+        whole = True
+    except Exception:
+        whole = False
+    for index in range(n_chunks(spec)):
+        sl = chunk_slices(spec, index)
+        try:
+            ok = bool(np.all(flags[sl])) if whole else bool(np.all(arr[sl]))
+        except Exception:
+            ok = False  # a chunk file cut short by a kill: recompute it
+        if ok:
+            done.add(index)
+    return done
+
+
+def write_chunk(path: str | os.PathLike, spec: dict, index: int, arrays: dict[str, np.ndarray]) -> None:
+    """The chunk's results into their region, then its done flags."""
+    xr = _xr()
+    dims = tuple(d["name"] for d in spec["grid"])
+    sl = chunk_slices(spec, index)
+    extra = _extra_sizes(spec)
+    region = dict(zip(dims, sl))
+    layout = variable_layout(spec)
+    data = {}
+    for name, (trail, dtype, _) in layout.items():
+        data[name] = xr.Variable(dims + trail, np.asarray(arrays[name], dtype=dtype))
+        for t in trail:
+            region[t] = slice(0, extra[t])
+    shape = tuple(s.stop - s.start for s in sl)
+    ctx = _quiet()
+    try:
+        xr.Dataset(data).to_zarr(str(path), region=region, consolidated=False)
+        done = xr.Dataset({"done": xr.Variable(dims, np.ones(shape, dtype=bool))})
+        done.to_zarr(str(path), region=dict(zip(dims, sl)), consolidated=False)
+    finally:
+        ctx.__exit__(None, None, None)
+
+
+def in_memory(spec: dict, model: Model, version: str, results: dict[int, dict[str, np.ndarray]]):
+    """The dataset of a sweep without a store (results kept in memory)."""
+    xr = _xr()
+    lazy = template(spec, model, version)
+    # fresh arrays: dask would hand identical fills back as one shared array
+    ds = xr.Dataset({name: xr.Variable(v.dims, np.full(v.shape, v.dtype.type(0) if v.dtype.kind in "bi"
+                                                       else np.nan, dtype=v.dtype), v.attrs)
+                     for name, v in lazy.data_vars.items()}, coords=lazy.coords, attrs=lazy.attrs)
+    for index, arrays in results.items():
+        sl = chunk_slices(spec, index)
+        for name, arr in arrays.items():
+            ds[name].values[sl] = arr
+        ds["done"].values[sl] = True
+    return ds
+
+
+def open_sweep(path: str | os.PathLike):
+    """The dataset of a sweep store (lazy; complete or not)."""
+    xr = _xr()
+    stored_spec(path)
+    ctx = _quiet()
+    try:
+        return xr.open_zarr(str(path), consolidated=False)
+    finally:
+        ctx.__exit__(None, None, None)
+
+
+__all__ = ["prepare", "done_chunks", "write_chunk", "open_sweep", "template", "chunk_grid"]
