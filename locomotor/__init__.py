@@ -18,10 +18,21 @@ from .simulate import EventRecord, Outcome, Trajectory, simulate
 
 __version__ = "0.1.0"
 
+from .sweep import SweepInterrupted, open_sweep, sweep  # noqa: E402  (needs __version__ at run time only)
+
+
+def plot_sweep(*args, **kwargs):
+    """Heat map of a sweep store (see :func:`locomotor.plots.plot_sweep`)."""
+    from .plots import plot_sweep as _plot_sweep
+
+    return _plot_sweep(*args, **kwargs)
+
+
 __all__ = [
     "Param", "Event", "Mode", "Section", "Model", "ModelError", "get_model", "model_names",
     "simulate", "Trajectory", "EventRecord", "Outcome", "SolverOptions",
     "ReturnMap", "ReturnMapError", "MapResult", "Iterates", "find_fixed_point", "FixedPointResult",
     "jacobian_fd", "jacobian_variational", "stability", "Stability",
     "continue_fixed_points", "locate_crossing", "Branch",
+    "sweep", "open_sweep", "plot_sweep", "SweepInterrupted",
 ]

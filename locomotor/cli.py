@@ -259,5 +259,121 @@ def reproduce_cmd(name, list_, out_dir, as_json):
     run_entry(name, out_dir=out_dir, as_json=as_json)
 
 
+
+def _metric_functions(items) -> dict:
+    """--metric NAME=MODULE:FUNCTION -> {NAME: function}."""
+    import importlib
+
+    out = {}
+    for item in items:
+        name, sep, target = item.partition("=")
+        module, sep2, attr = target.partition(":")
+        if not (sep and sep2 and name.strip() and module and attr):
+            raise ModelError(f"metric {item!r} must look like NAME=MODULE:FUNCTION")
+        try:
+            fn = getattr(importlib.import_module(module), attr)
+        except (ImportError, AttributeError) as exc:
+            raise ModelError(f"metric {name.strip()!r}: cannot load {target!r} ({exc})") from None
+        out[name.strip()] = fn
+    return out
+
+
+def _count_codes(ds, name) -> dict:
+    if name not in ds.data_vars:
+        return {}
+    done = ds["done"].values
+    values = ds[name].values[done]
+    meanings = ds[name].attrs["flag_meanings"].split()
+    codes = ds[name].attrs["flag_values"]
+    return {m: int(np.sum(values == c)) for c, m in zip(codes, meanings) if np.any(values == c)}
+
+
+@main.command("sweep")
+@click.argument("model")
+@click.option("--grid", "grid", multiple=True, required=True, metavar="NAME=START:STOP:N",
+              help="A swept parameter, section constant or coordinate (repeatable; or NAME=V1,V2,...).")
+@click.option("--store", type=click.Path(file_okay=False), required=True,
+              help="Zarr folder for the results; run the same command again to resume.")
+@click.option("--job", type=click.Choice(["fixed-point", "simulate", "both"]), default="fixed-point",
+              show_default=True)
+@_param_opt
+@_preset_opt
+@click.option("--section", default=None, help="Poincare section (default: the model's first).")
+@click.option("--fixed", "fixed", multiple=True, metavar="NAME=VALUE", help="Section constant.")
+@click.option("--guess", "guess", multiple=True, metavar="NAME=VALUE", help="Newton start, by coordinate name.")
+@click.option("--x0", "x0", multiple=True, metavar="NAME=VALUE", help="Initial state of the simulate job.")
+@click.option("--metric", "metric", multiple=True, metavar="NAME=MODULE:FUNCTION",
+              help="A metric of the simulation: a function of the trajectory returning a float.")
+@click.option("--t-end", "t_end", type=float, default=None, help="Simulation end time.")
+@click.option("--crossings", type=int, default=None, help="Simulation length in section crossings.")
+@click.option("--chunk", "chunk", multiple=True, metavar="NAME=SIZE", help="Points per chunk along a dim.")
+@click.option("--dask", "dask", default=None, metavar="ADDRESS|local",
+              help="Run on a Dask scheduler (or start a LocalCluster with 'local').")
+@click.option("--workers", type=int, default=None, help="Worker processes (default: one per core).")
+@click.option("--json", "as_json", is_flag=True, help="One JSON object on stdout, no progress bar.")
+@_method_opt
+@_rtol_opt
+@_friendly
+def sweep_cmd(model, grid, store, job, params, preset, section, fixed, guess, x0, metric, t_end, crossings,
+              chunk, dask, workers, as_json, method, rtol):
+    """Sweep MODEL over a grid: fixed points and stability, or simulations."""
+    import time
+
+    from .sweep import SweepInterrupted, parse_range, sweep
+
+    grid_values = {}
+    for item in grid:
+        name, sep, text = item.partition("=")
+        if not sep or not name.strip():
+            raise ModelError(f"grid {item!r} must look like NAME=START:STOP:N")
+        if name.strip() in grid_values:
+            raise ModelError(f"grid {name.strip()!r} is given twice")
+        grid_values[name.strip()] = parse_range(text.strip())
+    chunks = {k: int(v) for k, v in _pairs(chunk, "chunk").items()} or None
+    settings = {}
+    if job != "fixed-point":
+        settings.update(t_end=t_end, crossings=crossings, x0=_pairs(x0, "state") or None)
+    start = time.perf_counter()
+    try:
+        ds = sweep(model, grid_values, job=job, store=store, executor="dask" if dask else "local",
+                   address=dask, workers=workers, progress=None if not as_json else False,
+                   metrics=_metric_functions(metric), guess=_pairs(guess, "coordinate") or None,
+                   section=section, params=_pairs(params, "parameter"), fixed=_pairs(fixed, "section constant"),
+                   preset=preset, chunks=chunks, method=method, rtol=rtol, atol=rtol, **settings)
+    except SweepInterrupted as exc:
+        click.echo(exc.message, err=True)
+        sys.exit(130)
+    seconds = time.perf_counter() - start
+    done = int(ds["done"].values.sum())
+    result = {"model": ds.attrs["model"], "store": store, "job": job, "dims": dict(ds["done"].sizes),
+              "points": int(ds["done"].size), "done": done, "seconds": seconds,
+              "outcomes": _count_codes(ds, "outcome"), "verdicts": _count_codes(ds, "verdict"),
+              "simulation_outcomes": _count_codes(ds, "sim_outcome")}
+    if as_json:
+        click.echo(json.dumps(result, default=_json_default))
+        return
+    click.echo(f"{result['model']}: {done} of {result['points']} points in {store} "
+               f"({seconds:.1f} s this run)")
+    for key in ("outcomes", "verdicts", "simulation_outcomes"):
+        if result[key]:
+            click.echo(f"{key.replace('_', ' ')}: " + ", ".join(f"{k} {v}" for k, v in result[key].items()))
+
+
+@main.command("plot-sweep")
+@click.argument("store", type=click.Path(exists=True, file_okay=False))
+@click.option("--var", default=None, help="Variable to draw (default: the verdict); NAME[i] picks an entry.")
+@click.option("--x", "x", default=None, help="Swept dim along x (default: the last).")
+@click.option("--y", "y", default=None, help="Swept dim along y (default: the one before).")
+@click.option("--select", "select", multiple=True, metavar="NAME=VALUE", help="Value of another swept dim.")
+@click.option("--out", type=click.Path(dir_okay=False), required=True, help="PNG to write.")
+@_friendly
+def plot_sweep_cmd(store, var, x, y, select, out):
+    """Heat map of a sweep STORE (complete or not), the stable region outlined."""
+    from .plots import plot_sweep
+
+    plot_sweep(store, var, x=x, y=y, select=_pairs(select, "select"), path=out)
+    click.echo(f"wrote {out}")
+
+
 if __name__ == "__main__":  # pragma: no cover
     main()

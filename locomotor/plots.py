@@ -131,3 +131,134 @@ def flagship_figure(traj: Trajectory, it: Iterates, coords, fixed_point, path: s
 def save(fig, path: str):
     fig.savefig(path, dpi=110)
     pyplot().close(fig)
+
+
+_VERDICT_COLOURS = {0: "#4c9a5b", 1: "#d0603f", 2: "#e8c547", -1: "#9a9a9a"}
+
+
+def _sweep_variable(ds, var: str):
+    """A variable of a sweep dataset; ``name[i]`` or ``name[coordinate]``
+    picks along its extra dimension (default: the first entry)."""
+    import json
+
+    from .model import ModelError
+
+    name, _, pick = var.partition("[")
+    pick = pick.rstrip("]")
+    if name not in ds.data_vars:
+        raise ModelError(f"--var {var!r}: the store has no variable {name!r}; variables: "
+                         f"{', '.join(v for v in ds.data_vars if v != 'done')}")
+    da = ds[name]
+    grid = [d["name"] for d in json.loads(ds.attrs["sweep_spec"])["grid"]]
+    for dim in [d for d in da.dims if d not in grid]:
+        if pick:
+            names = list(ds.attrs.get("coordinate_names", []))
+            if pick in names:
+                index = names.index(pick)
+            else:
+                try:
+                    index = int(pick)
+                except ValueError:
+                    raise ModelError(f"--var {var!r}: {pick!r} is neither an index nor a coordinate "
+                                     f"({', '.join(names)})") from None
+            if not 0 <= index < da.sizes[dim]:
+                raise ModelError(f"--var {var!r}: index {index} is out of range; allowed: 0 to {da.sizes[dim] - 1}")
+        else:
+            index = 0
+        da = da.isel({dim: index})
+    return da
+
+
+def plot_sweep(store, var: str | None = None, *, x: str | None = None, y: str | None = None,
+               select: dict | None = None, ax=None, path: str | None = None):
+    """Heat map of a sweep variable over two swept dimensions.
+
+    ``store`` is a sweep store (path) or its dataset; ``var`` a result
+    variable (default: the stability verdict, drawn in its own colours;
+    complex values are drawn by modulus, ``name[i]`` picks an entry of a
+    vector variable).  The stable region (verdict stable) is outlined;
+    points not yet computed (a sweep still running or interrupted) are
+    blank.  ``x``/``y`` choose the dims (default: the last two swept);
+    other swept dims are fixed by ``select`` ({name: value}, nearest) or at
+    their first value.
+    """
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+    from matplotlib.patches import Patch
+
+    import json
+
+    from .model import ModelError
+    from .sweep import open_sweep
+
+    ds = store if hasattr(store, "data_vars") else open_sweep(store)
+    spec = json.loads(ds.attrs["sweep_spec"])
+    grid = [d["name"] for d in spec["grid"]]
+    units = {d["name"]: d["unit"] for d in spec["grid"]}
+    if len(grid) < 2 and (x is None or y is None):
+        x, y = grid[0], None
+    else:
+        x = x or grid[-1]
+        y = y or next(g for g in reversed(grid) if g != x)
+    for dim in (x, y):
+        if dim is not None and dim not in grid:
+            raise ModelError(f"dimension {dim!r} is not swept; swept: {', '.join(grid)}")
+    select = dict(select or {})
+    for name in select:
+        if name not in grid:
+            raise ModelError(f"select {name!r} is not swept; swept: {', '.join(grid)}")
+    has_verdict = "verdict" in ds.data_vars
+    var = var or ("verdict" if has_verdict else next(v for v in ds.data_vars if v != "done"))
+
+    def cut(da):
+        for dim in grid:
+            if dim in (x, y) or dim not in da.dims:
+                continue
+            da = da.sel({dim: select[dim]}, method="nearest") if dim in select else da.isel({dim: 0})
+        return da.transpose(*[d for d in (y, x) if d is not None])
+
+    done = cut(ds["done"]).values.astype(bool)
+    field = cut(_sweep_variable(ds, var)).values
+    if np.iscomplexobj(field):
+        field = np.abs(field)
+    field = np.where(done, field.astype(float), np.nan)
+    plt = pyplot()
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    xs = ds[x].values
+    if y is None:
+        ax.plot(xs, field, ".-", color="k")
+        ax.set_ylabel(var)
+    else:
+        ys = ds[y].values
+        if var == "verdict":
+            codes = [-1, 0, 1, 2]
+            cmap = ListedColormap([_VERDICT_COLOURS[c] for c in codes]).with_extremes(bad=(1, 1, 1, 0))
+            mesh = ax.pcolormesh(xs, ys, np.ma.masked_invalid(field), cmap=cmap, shading="nearest",
+                                 norm=BoundaryNorm([-1.5, -0.5, 0.5, 1.5, 2.5], cmap.N))
+            names = ["no fixed point", "stable", "unstable", "neutral"]
+            ax.legend(handles=[Patch(color=_VERDICT_COLOURS[c], label=n) for c, n in zip(codes, names)],
+                      loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, frameon=False)
+        else:
+            cmap = plt.get_cmap("viridis").with_extremes(bad=(1, 1, 1, 0))
+            mesh = ax.pcolormesh(xs, ys, np.ma.masked_invalid(field), cmap=cmap, shading="nearest")
+            bar = ax.figure.colorbar(mesh, ax=ax)
+            bar.set_label(var)
+        if has_verdict and len(xs) > 1 and len(ys) > 1:
+            stable = np.where(done, cut(ds["verdict"]).values == 0, False).astype(float)
+            if 0 < stable.sum() < stable.size:
+                # a ring of unstable half a cell outside closes the outline at the edges of the grid
+                def ring(v):
+                    return np.concatenate([[v[0] - (v[1] - v[0]) / 2], v, [v[-1] + (v[-1] - v[-2]) / 2]])
+
+                ax.contour(ring(xs), ring(ys), np.pad(stable, 1), levels=[0.5], colors="k", linewidths=1.4)
+        ax.set_ylabel(f"{y} [{units[y]}]" if units[y] else y)
+    ax.set_xlabel(f"{x} [{units[x]}]" if units[x] else x)
+    n_done, n_all = int(np.sum(done)), done.size
+    title = f"{ds.attrs.get('model', '')}: {var}"
+    if n_done < n_all:
+        title += f" ({n_done} of {n_all} points computed)"
+    ax.set_title(title, fontsize=10)
+    if path is not None:
+        ax.figure.tight_layout()
+        save(ax.figure, path)
+    return ax

@@ -178,7 +178,7 @@ def build_spec(model: Model | str, grid: Mapping[str, Sequence[float]], *, job: 
             sim["mode"] = mode
             sim["x0"] = {k: float(v) for k, v in zip(model.mode(mode).states, model.state_vector(mode, state))}
         spec["simulate"] = sim
-    taken = set(d["name"] for d in dims) | set(variable_names(spec))
+    taken = set(d["name"] for d in dims) | (set(variable_names(spec)) - set(metrics)) | {"done"}
     for name in metrics:
         if name in taken or name in ("coordinate", "coordinate_in", "eig"):
             raise ModelError(f"metric name {name!r} clashes with a grid name or result variable; rename it")
