@@ -13,8 +13,13 @@ on the stack of Jacobians.
 
 Points are solved in the order given.  With ``warm`` set, a point starts
 from the last converged point of the batch (the caller orders the batch so
-that this is a grid neighbour) and, when that start does not converge,
-once more from its own guess; the first point starts from its guess.
+that this is a grid neighbour), first by chord iterations with that
+point's Jacobian (one return per iteration instead of 1 + 2d; accepted
+when the residual halves at every iteration and reaches find_fixed_point's
+tolerance within ``MAX_CHORD`` iterations, the Jacobian then taken at the
+new point), then by Newton from the same start, and when that does not
+converge once more by Newton from its own guess; the first point starts
+from its guess.
 
 The text is appended to the engine (kernel.py) by
 :func:`locomotor.engine.codegen.engine_module`, so it is compiled and cached
@@ -41,6 +46,7 @@ FP_STENCIL_UNDEFINED = 3
 FP_NO_DECREASE = 4
 FP_SINGULAR = 5
 FP_MAX_ITER = 6
+MAX_CHORD = 8
 
 
 @njit(cache=True, _nrt=False)
@@ -195,6 +201,53 @@ def _newton_point(T, guess, p, s, sec, sec_mode, sec_event, fopts, iopts, tol, m
 
 
 @njit(cache=True)
+def _chord_point(T, start, J0, p, s, sec, sec_mode, sec_event, fopts, iopts, tol, max_chord, fd_step,
+                 W, x0, recs, z_out, J_out):
+    """Chord iterations from a neighbour's fixed point with the neighbour's
+    Jacobian (one return per iteration instead of 1 + 2d); True with the
+    point, its own stencil Jacobian, residual, iterations and period when
+    they reach find_fixed_point's tolerance while contracting."""
+    d = start.shape[0]
+    z = start.copy()
+    zc = np.empty(d)
+    zi = np.empty(d)
+    rhs = np.empty(d)
+    dz = np.empty(d)
+    A = np.empty((d, d))
+    h = np.empty(d)
+    res_prev = np.inf
+    for it in range(1, max_chord + 1):
+        st, per = _return_once(T, z, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc, recs)
+        if st != ST_SECTION:
+            return False, np.nan, it, np.nan
+        res = 0.0
+        zscale = 1.0
+        for i in range(d):
+            res = max(res, abs(zc[i] - z[i]))
+            zscale = max(zscale, abs(z[i]))
+        if res <= tol * zscale:
+            # find_fixed_point's stencil step: fd_step relative to the start
+            for i in range(d):
+                h[i] = fd_step * max(1.0, abs(start[i]))
+            if _stencil_jacobian(T, z, h, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc, zi, recs,
+                                 J_out) != 0:
+                return False, np.nan, it, np.nan
+            for i in range(d):
+                z_out[i] = z[i]
+            return True, res, it, per
+        if not res < 0.5 * res_prev:
+            return False, np.nan, it, np.nan
+        res_prev = res
+        for i in range(d):
+            rhs[i] = z[i] - zc[i]
+        if not _solve_shifted(J0, rhs, d, A, dz):
+            return False, np.nan, it, np.nan
+        for i in range(d):
+            z[i] += dz[i]
+    return False, np.nan, max_chord, np.nan
+
+
+@njit(cache=True)
 def fixed_point_batch(T, G, P, S, warm, sec, sec_mode, sec_event, fopts, iopts, tol, max_iter,
                       fd_step, noise_floor):
     """Fixed points of the return map for every row of G (guesses), P
@@ -220,6 +273,7 @@ def fixed_point_batch(T, G, P, S, warm, sec, sec_mode, sec_event, fopts, iopts, 
     s = np.empty(S.shape[1])
     start = np.empty(d)
     last = np.empty(d)
+    Jlast = np.empty((d, d))
     have_last = False
     z = np.empty(d)
     J = np.empty((d, d))
@@ -228,15 +282,23 @@ def fixed_point_batch(T, G, P, S, warm, sec, sec_mode, sec_event, fopts, iopts, 
             p[i] = P[r, i]
         for i in range(S.shape[1]):
             s[i] = S[r, i]
-        attempts = 2 if (warm and have_last) else 1
-        for a in range(attempts):
-            from_last = attempts == 2 and a == 0
-            for i in range(d):
-                start[i] = last[i] if from_last else G[r, i]
-            oc, res, its, per, fst = _newton_point(T, start, p, s, sec, sec_mode, sec_event, fopts, iopts,
-                                                   tol, max_iter, fd_step, noise_floor, W, x0, recs, z, J)
-            if oc <= FP_MAP_ACCURACY or a == attempts - 1:
-                break
+        done = False
+        from_last = False
+        if warm and have_last:
+            ok, res, its, per = _chord_point(T, last, Jlast, p, s, sec, sec_mode, sec_event, fopts, iopts, tol,
+                                             MAX_CHORD, fd_step, W, x0, recs, z, J)
+            if ok:
+                oc, fst, from_last, done = FP_CONVERGED, 0, True, True
+        if not done:
+            attempts = 2 if (warm and have_last) else 1
+            for a in range(attempts):
+                from_last = attempts == 2 and a == 0
+                for i in range(d):
+                    start[i] = last[i] if from_last else G[r, i]
+                oc, res, its, per, fst = _newton_point(T, start, p, s, sec, sec_mode, sec_event, fopts, iopts,
+                                                       tol, max_iter, fd_step, noise_floor, W, x0, recs, z, J)
+                if oc <= FP_MAP_ACCURACY or a == attempts - 1:
+                    break
         outcome[r] = oc
         residual[r] = res
         iterations[r] = its
@@ -247,10 +309,12 @@ def fixed_point_batch(T, G, P, S, warm, sec, sec_mode, sec_event, fopts, iopts, 
             Z[r, i] = z[i]
             for j in range(d):
                 Jac[r, i, j] = J[i, j] if oc <= FP_MAP_ACCURACY else np.nan
-        if oc <= FP_MAP_ACCURACY:
+        if oc <= FP_MAP_ACCURACY and np.isfinite(J[0, 0]):
             have_last = True
             for i in range(d):
                 last[i] = z[i]
+                for j in range(d):
+                    Jlast[i, j] = J[i, j]
     return Z, Jac, residual, iterations, period, outcome, status, warm_started
 '''
 

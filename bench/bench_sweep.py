@@ -1,0 +1,168 @@
+"""Benchmark: a SLIP stability map (fixed point and eigenvalue per point
+over leg stiffness k and touchdown angle alpha) by ``lm.sweep`` against a
+plain Python loop over ``find_fixed_point`` + ``stability``, in one run.
+
+Run with ``make bench-sweep`` (or ``.venv/bin/python bench/bench_sweep.py
+[--points N] [--workers W]``).  Printed, all measured in this run:
+
+1. the sweep of N points (square grid, k 15-35 kN/m, alpha 64-74 deg,
+   Seyfarth's SLIP at its default energy, guess y = 0.97 m) with the local
+   executor (W worker processes) into a zarr store: points per second, wall
+   time including the store and the workers' start;
+2. the Python loop over a sub-grid of the same range (about 400 points,
+   serpentine order, each point started from the last solved one like the
+   sweep's warm start, else from the guess): points per second; and the
+   batched path on that same sub-grid in this one process (per-core
+   comparison on identical points);
+3. the ratios; the mix of outcomes (points with no gait cost up to 2 x 40
+   Newton iterations, in both paths);
+4. the per-point overhead of the Dask executor (a LocalCluster of W
+   workers) against the local one on the same sweep, with the cluster's
+   start-up time on its own.
+
+Issue 10 asks for 20x over the Python loop and 10^6 points in under 60 s on
+the 2-core machine.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+import locomotor as lm
+from locomotor.sweep.compute import OUTCOMES, compute_chunk
+from locomotor.sweep.spec import build_spec, n_chunks, serpentine
+
+K_RANGE = (15000.0, 35000.0)
+ALPHA_RANGE = (64.0, 74.0)
+GUESS = [0.97]
+
+
+def grid(n_side: int) -> dict[str, np.ndarray]:
+    return {"k": np.linspace(*K_RANGE, n_side), "alpha": np.linspace(*ALPHA_RANGE, n_side)}
+
+
+def python_loop(g: dict[str, np.ndarray]) -> tuple[float, int]:
+    """Seconds for find_fixed_point + stability at every point, warm-started
+    from the last converged one; and how many converged."""
+    order = serpentine((g["k"].size, g["alpha"].size))
+    last = None
+    converged = 0
+    t0 = time.perf_counter()
+    for i, j in order:
+        rm = lm.ReturnMap("slip", params={"k": g["k"][i], "alpha": g["alpha"][j]})
+        fp = None
+        for start in ([last] if last is not None else []) + [GUESS]:
+            try:
+                fp = lm.find_fixed_point(rm, start)
+            except lm.ModelError:  # a start outside the section at these parameters
+                fp = None
+                continue
+            if fp.converged:
+                break
+        if fp is not None and fp.converged:
+            lm.stability(rm, fp)
+            last = fp.z
+            converged += 1
+    return time.perf_counter() - t0, converged
+
+
+def batched_in_process(g: dict[str, np.ndarray]) -> float:
+    spec, _ = build_spec("slip", g, guess=GUESS)
+    compute_chunk(spec, "slip", {}, 0)  # the engine loaded and dispatched once
+    t0 = time.perf_counter()
+    for i in range(n_chunks(spec)):
+        compute_chunk(spec, "slip", {}, i)
+    return time.perf_counter() - t0
+
+
+def timed_sweep(g, store: Path, **kw) -> tuple[float, object]:
+    shutil.rmtree(store, ignore_errors=True)
+    t0 = time.perf_counter()
+    ds = lm.sweep("slip", g, guess=GUESS, store=store, progress=False, **kw)
+    return time.perf_counter() - t0, ds
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--points", type=int, default=40_000, help="points of the sweep (a square grid)")
+    ap.add_argument("--workers", type=int, default=2, help="worker processes of the sweep")
+    ap.add_argument("--loop-points", type=int, default=400, help="points of the Python loop")
+    ap.add_argument("--dask-points", type=int, default=10_000, help="points of the Dask comparison (0: skip)")
+    ap.add_argument("--json", action="store_true", help="print one JSON object")
+    args = ap.parse_args()
+    side = max(2, int(round(math.sqrt(args.points))))
+    n = side * side
+    tmp = Path(tempfile.mkdtemp(prefix="bench-sweep-"))
+    out: dict = {"points": n, "workers": args.workers}
+    try:
+        # warm-up: the engine (numba cache), a pool of workers that load it
+        lm.sweep("slip", grid(4), guess=GUESS, executor="serial", progress=False)
+
+        t_sweep, ds = timed_sweep(grid(side), tmp / "map.zarr", executor="local", workers=args.workers)
+        codes, counts = np.unique(ds.outcome.values, return_counts=True)
+        out["sweep_seconds"] = t_sweep
+        out["sweep_points_per_s"] = n / t_sweep
+        out["outcomes"] = {OUTCOMES[int(c)][0]: int(m) for c, m in zip(codes, counts)}
+        out["stable"] = int((ds.verdict.values == 0).sum())
+
+        loop_side = max(2, int(round(math.sqrt(args.loop_points))))
+        g_loop = grid(loop_side)
+        t_loop, conv_loop = python_loop(g_loop)
+        t_batch = batched_in_process(g_loop)
+        out["loop_points"] = loop_side ** 2
+        out["loop_points_per_s"] = loop_side ** 2 / t_loop
+        out["loop_converged"] = conv_loop
+        out["batched_same_points_per_s"] = loop_side ** 2 / t_batch
+        out["ratio_sweep_vs_loop"] = out["sweep_points_per_s"] / out["loop_points_per_s"]
+        out["ratio_per_core_same_points"] = t_loop / t_batch
+        out["seconds_for_1e6_points_at_this_rate"] = 1e6 / out["sweep_points_per_s"]
+
+        if args.dask_points:
+            dside = max(2, int(round(math.sqrt(args.dask_points))))
+            gd = grid(dside)
+            t_local, _ = timed_sweep(gd, tmp / "local.zarr", executor="local", workers=args.workers)
+            from distributed import Client, LocalCluster
+
+            t0 = time.perf_counter()
+            with LocalCluster(n_workers=args.workers, threads_per_worker=1, dashboard_address=None,
+                              silence_logs=40) as cluster, Client(cluster):
+                pass
+            t_start = time.perf_counter() - t0
+            t_dask, _ = timed_sweep(gd, tmp / "dask.zarr", executor="dask", workers=args.workers)
+            out["dask_points"] = dside ** 2
+            out["local_seconds"] = t_local
+            out["dask_seconds"] = t_dask
+            out["dask_cluster_start_seconds"] = t_start
+            out["dask_overhead_us_per_point"] = (t_dask - t_local) / dside ** 2 * 1e6
+            out["dask_overhead_us_per_point_without_start"] = (t_dask - t_start - t_local) / dside ** 2 * 1e6
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    if args.json:
+        print(json.dumps(out))
+        return
+    print(f"SLIP stability map, {n} points (k {K_RANGE[0]:g}-{K_RANGE[1]:g} N/m x alpha "
+          f"{ALPHA_RANGE[0]:g}-{ALPHA_RANGE[1]:g} deg), {args.workers} local workers, zarr store")
+    print(f"  outcomes: {', '.join(f'{k} {v}' for k, v in out['outcomes'].items())}; stable {out['stable']}")
+    print(f"  sweep:            {out['sweep_points_per_s']:10.0f} points/s  ({out['sweep_seconds']:.1f} s; "
+          f"1e6 points would take {out['seconds_for_1e6_points_at_this_rate']:.0f} s)")
+    print(f"  Python loop:      {out['loop_points_per_s']:10.0f} points/s  ({out['loop_points']} points, "
+          f"find_fixed_point + stability, warm-started)")
+    print(f"  batched, 1 proc:  {out['batched_same_points_per_s']:10.0f} points/s  (the loop's points)")
+    print(f"  ratio sweep / loop: {out['ratio_sweep_vs_loop']:.1f}x   per core, same points: "
+          f"{out['ratio_per_core_same_points']:.1f}x")
+    if "dask_seconds" in out:
+        print(f"Dask LocalCluster vs local processes, {out['dask_points']} points: {out['dask_seconds']:.2f} s vs "
+              f"{out['local_seconds']:.2f} s -> {out['dask_overhead_us_per_point']:.0f} us/point "
+              f"({out['dask_overhead_us_per_point_without_start']:.0f} us/point without the cluster's "
+              f"{out['dask_cluster_start_seconds']:.1f} s start)")
+
+
+if __name__ == "__main__":
+    main()
