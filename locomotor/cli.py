@@ -310,12 +310,14 @@ def _count_codes(ds, name) -> dict:
 @click.option("--dask", "dask", default=None, metavar="ADDRESS|local",
               help="Run on a Dask scheduler (or start a LocalCluster with 'local').")
 @click.option("--workers", type=int, default=None, help="Worker processes (default: one per core).")
+@click.option("--no-warm-start", "cold", is_flag=True,
+              help="Start every point from the guess, not from a solved neighbour.")
 @click.option("--json", "as_json", is_flag=True, help="One JSON object on stdout, no progress bar.")
 @_method_opt
 @_rtol_opt
 @_friendly
 def sweep_cmd(model, grid, store, job, params, preset, section, fixed, guess, x0, metric, t_end, crossings,
-              chunk, dask, workers, as_json, method, rtol):
+              chunk, dask, workers, cold, as_json, method, rtol):
     """Sweep MODEL over a grid: fixed points and stability, or simulations."""
     import time
 
@@ -339,7 +341,8 @@ def sweep_cmd(model, grid, store, job, params, preset, section, fixed, guess, x0
                    address=dask, workers=workers, progress=None if not as_json else False,
                    metrics=_metric_functions(metric), guess=_pairs(guess, "coordinate") or None,
                    section=section, params=_pairs(params, "parameter"), fixed=_pairs(fixed, "section constant"),
-                   preset=preset, chunks=chunks, method=method, rtol=rtol, atol=rtol, **settings)
+                   preset=preset, chunks=chunks, method=method, rtol=rtol, atol=rtol,
+                   warm_start=not cold, **settings)
     except SweepInterrupted as exc:
         click.echo(exc.message, err=True)
         sys.exit(130)

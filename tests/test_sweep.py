@@ -103,24 +103,30 @@ def test_non_converging_point_is_recorded_with_its_message():
     assert ds.outcome.attrs["flag_meanings"].split()[2] == "map_undefined"
 
 
-def test_warm_starts_solve_fixed_points_in_fewer_iterations(cold):
-    warm = lm.sweep("slip", {"k": K, "alpha": ALPHA}, guess=GUESS, executor="serial", chunks={"k": 2, "alpha": 3})
-    ok = warm.outcome.values <= 1
-    # every stored point is a fixed point: Newton from it stops at once, there
-    for idx in zip(*np.nonzero(ok)):
-        z = warm.fixed_point.values[idx]
-        rm = lm.ReturnMap("slip", params={"k": K[idx[0]], "alpha": ALPHA[idx[1]]})
-        fp = lm.find_fixed_point(rm, z)
-        assert fp.converged and fp.iterations == 1 and abs(fp.z[0] - z[0]) < 1e-12
-    # each chunk's first point (in serpentine order) starts from the guess, the others from a neighbour
+def test_warm_starts_find_the_same_gaits_with_fewer_returns():
+    """A fine grid inside the band of gaits: each point but a chunk's first
+    is solved from its neighbour (quasi-Newton, one return per iteration),
+    to the fixed point Newton finds from the guess."""
+    grid = {"k": np.linspace(19000.0, 21000.0, 4), "alpha": np.linspace(67.5, 68.5, 6)}
+    kw = dict(guess=GUESS, executor="serial", chunks={"k": 2, "alpha": 3})
+    warm = lm.sweep("slip", grid, **kw)
+    cold = lm.sweep("slip", grid, warm_start=False, **kw)
+    assert (warm.outcome.values == 0).all() and (cold.outcome.values == 0).all()
+    assert np.allclose(warm.fixed_point.values, cold.fixed_point.values, rtol=0, atol=1e-10)
+    assert np.allclose(warm.eigenvalues.values, cold.eigenvalues.values, rtol=0, atol=1e-6)  # FD noise
     starts = warm.warm_start.values
     spec = json.loads(warm.attrs["sweep_spec"])
-    for c in range(n_chunks(spec)):
+    for c in range(n_chunks(spec)):  # serpentine order starts at the chunk's corner, from the guess
         sl = chunk_slices(spec, c)
-        assert not starts[sl][0, 0]
-    assert starts.sum() >= 5
-    both = ok & starts & (cold.outcome.values <= 1)
-    assert warm.iterations.values[both].sum() < cold.iterations.values[both].sum()
+        assert not starts[sl][0, 0] and starts[sl].sum() == starts[sl].size - 1
+    # quasi-Newton: one return per iteration (plus the final stencil), Newton: 1 + 2d per iteration
+    returns_warm = np.where(starts, warm.iterations.values + 2, 3 * warm.iterations.values).sum()
+    assert returns_warm < 0.6 * (3 * cold.iterations.values).sum()
+    for idx in zip(*np.nonzero(starts)):
+        z = warm.fixed_point.values[idx]
+        rm = lm.ReturnMap("slip", params={"k": grid["k"][idx[0]], "alpha": grid["alpha"][idx[1]]})
+        fp = lm.find_fixed_point(rm, z)
+        assert fp.converged and fp.iterations == 1 and abs(fp.z[0] - z[0]) < 1e-12
 
 
 def test_two_dimensional_section_matches_find_fixed_point():

@@ -13,13 +13,16 @@ on the stack of Jacobians.
 
 Points are solved in the order given.  With ``warm`` set, a point starts
 from the last converged point of the batch (the caller orders the batch so
-that this is a grid neighbour), first by chord iterations with that
-point's Jacobian (one return per iteration instead of 1 + 2d; accepted
-when the residual halves at every iteration and reaches find_fixed_point's
-tolerance within ``MAX_CHORD`` iterations, the Jacobian then taken at the
-new point), then by Newton from the same start, and when that does not
-converge once more by Newton from its own guess; the first point starts
-from its guess.
+that this is a grid neighbour) by quasi-Newton iterations that start with
+that point's Jacobian and improve it by Broyden's update: one return per
+iteration instead of 1 + 2d, accepted when the residual halves at every
+iteration and reaches find_fixed_point's tolerance within ``MAX_CHORD``
+iterations (the Jacobian is then taken at the new point).  Otherwise, and for the first point, Newton runs from the
+point's own guess, as find_fixed_point would.  These iterations only
+converge to a fixed point close to the neighbour's, so the warm start does
+not jump to another branch where the neighbour's branch ends (Newton from
+the neighbour did: the SLIP's high-apex gaits).  It does follow the branch
+of the chunk's first point where several coexist.
 
 The text is appended to the engine (kernel.py) by
 :func:`locomotor.engine.codegen.engine_module`, so it is compiled and cached
@@ -29,7 +32,7 @@ with it and may call the engine's ``_return_once``, ``workspace_shape``,
 from __future__ import annotations
 
 # Outcome codes of one point (the Python layer keeps their messages:
-# locomotor.sweep.OUTCOME_MESSAGES); 0 and 1 are converged.
+# locomotor.sweep.OUTCOMES); 0 and 1 are converged.
 FP_CONVERGED = 0
 FP_MAP_ACCURACY = 1
 FP_MAP_UNDEFINED = 2
@@ -46,7 +49,7 @@ FP_STENCIL_UNDEFINED = 3
 FP_NO_DECREASE = 4
 FP_SINGULAR = 5
 FP_MAX_ITER = 6
-MAX_CHORD = 8
+MAX_CHORD = 10
 
 
 @njit(cache=True, _nrt=False)
@@ -203,16 +206,20 @@ def _newton_point(T, guess, p, s, sec, sec_mode, sec_event, fopts, iopts, tol, m
 @njit(cache=True)
 def _chord_point(T, start, J0, p, s, sec, sec_mode, sec_event, fopts, iopts, tol, max_chord, fd_step,
                  W, x0, recs, z_out, J_out):
-    """Chord iterations from a neighbour's fixed point with the neighbour's
-    Jacobian (one return per iteration instead of 1 + 2d); True with the
-    point, its own stencil Jacobian, residual, iterations and period when
-    they reach find_fixed_point's tolerance while contracting."""
+    """Quasi-Newton iterations from a neighbour's fixed point, starting with
+    the neighbour's Jacobian and improving it by Broyden's update (one
+    return per iteration instead of 1 + 2d); True with the point, its own
+    stencil Jacobian, residual, iterations and period when they reach
+    find_fixed_point's tolerance while the residual at least halves at every
+    iteration."""
     d = start.shape[0]
     z = start.copy()
+    Jb = J0.copy()
     zc = np.empty(d)
     zi = np.empty(d)
     rhs = np.empty(d)
     dz = np.empty(d)
+    r_old = np.empty(d)
     A = np.empty((d, d))
     h = np.empty(d)
     res_prev = np.inf
@@ -237,10 +244,23 @@ def _chord_point(T, start, J0, p, s, sec, sec_mode, sec_event, fopts, iopts, tol
             return True, res, it, per
         if not res < 0.5 * res_prev:
             return False, np.nan, it, np.nan
+        if it > 1:
+            # Broyden: Jb += (dR - Jb dz) dz^T / |dz|^2 with the step just taken
+            nrm = 0.0
+            for i in range(d):
+                nrm += dz[i] * dz[i]
+            if nrm > 0.0:
+                for i in range(d):
+                    acc = zc[i] - r_old[i]
+                    for j in range(d):
+                        acc -= Jb[i, j] * dz[j]
+                    for j in range(d):
+                        Jb[i, j] += acc * dz[j] / nrm
         res_prev = res
         for i in range(d):
             rhs[i] = z[i] - zc[i]
-        if not _solve_shifted(J0, rhs, d, A, dz):
+            r_old[i] = zc[i]
+        if not _solve_shifted(Jb, rhs, d, A, dz):
             return False, np.nan, it, np.nan
         for i in range(d):
             z[i] += dz[i]
@@ -290,15 +310,10 @@ def fixed_point_batch(T, G, P, S, warm, sec, sec_mode, sec_event, fopts, iopts, 
             if ok:
                 oc, fst, from_last, done = FP_CONVERGED, 0, True, True
         if not done:
-            attempts = 2 if (warm and have_last) else 1
-            for a in range(attempts):
-                from_last = attempts == 2 and a == 0
-                for i in range(d):
-                    start[i] = last[i] if from_last else G[r, i]
-                oc, res, its, per, fst = _newton_point(T, start, p, s, sec, sec_mode, sec_event, fopts, iopts,
-                                                       tol, max_iter, fd_step, noise_floor, W, x0, recs, z, J)
-                if oc <= FP_MAP_ACCURACY or a == attempts - 1:
-                    break
+            for i in range(d):
+                start[i] = G[r, i]
+            oc, res, its, per, fst = _newton_point(T, start, p, s, sec, sec_mode, sec_event, fopts, iopts,
+                                                   tol, max_iter, fd_step, noise_floor, W, x0, recs, z, J)
         outcome[r] = oc
         residual[r] = res
         iterations[r] = its
