@@ -19,6 +19,7 @@ from .simulate import EventRecord, Outcome, Trajectory, simulate
 __version__ = "0.1.0"
 
 from .sweep import SweepInterrupted, open_sweep, sweep  # noqa: E402  (needs __version__ at run time only)
+from .sweep import messages as sweep_messages  # noqa: E402
 
 
 def plot_sweep(*args, **kwargs):
@@ -34,5 +35,5 @@ __all__ = [
     "ReturnMap", "ReturnMapError", "MapResult", "Iterates", "find_fixed_point", "FixedPointResult",
     "jacobian_fd", "jacobian_variational", "stability", "Stability",
     "continue_fixed_points", "locate_crossing", "Branch",
-    "sweep", "open_sweep", "plot_sweep", "SweepInterrupted",
+    "sweep", "open_sweep", "plot_sweep", "sweep_messages", "SweepInterrupted",
 ]
