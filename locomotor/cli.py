@@ -346,6 +346,9 @@ def sweep_cmd(model, grid, store, job, params, preset, section, fixed, guess, x0
     except SweepInterrupted as exc:
         click.echo(exc.message, err=True)
         sys.exit(130)
+    except KeyboardInterrupt:  # before any chunk ran: nothing to lose
+        click.echo("sweep interrupted before it started; run the same command again to start it", err=True)
+        sys.exit(130)
     seconds = time.perf_counter() - start
     done = int(ds["done"].values.sum())
     result = {"model": ds.attrs["model"], "store": store, "job": job, "dims": dict(ds["done"].sizes),

@@ -268,6 +268,25 @@ def test_simulate_job_over_initial_states():
             assert ds.sim_time.values[i, j] == traj.t_final
 
 
+def test_cli_simulate_job_with_a_metric(tmp_path):
+    store = tmp_path / "sim.zarr"
+    args = ["sweep", "slip", "--job", "simulate", "--grid", "k=18000,22000", "--grid", "y=0.95:1.05:3",
+            "--t-end", "2", "--metric", "speed=test_sweep:mean_forward_speed", "--store", str(store), "--json"]
+    res = CliRunner().invoke(main, args)
+    assert res.exit_code == 0, res.output
+    info = json.loads(res.output)
+    ds = open_sweep(store)
+    expected = {}
+    for k in (18000.0, 22000.0):
+        for y in (0.95, 1.0, 1.05):
+            traj = lm.simulate("slip", {"x": 0.0, "y": y, "vx": 5.0, "vy": 0.0}, params={"k": k}, t_end=2.0)
+            expected[traj.outcome.status] = expected.get(traj.outcome.status, 0) + 1
+            assert float(ds.speed.sel(k=k, y=y).values) == mean_forward_speed(traj)
+    assert info["done"] == 6 and info["simulation_outcomes"] == expected
+    res = CliRunner().invoke(main, args[:-5] + ["--metric", "speed=nosuchmodule:f", "--store", str(store)])
+    assert res.exit_code == 2 and "cannot load 'nosuchmodule:f'" in res.output
+
+
 def test_plot_of_a_partly_computed_store_leaves_missing_points_blank(tmp_path):
     store = tmp_path / "part.zarr"
     spec, model = build_spec("slip", {"k": K, "alpha": ALPHA}, guess=GUESS, chunks={"k": 2, "alpha": 3})

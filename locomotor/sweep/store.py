@@ -141,9 +141,9 @@ def prepare(path: str | os.PathLike, spec: dict, model: Model, version: str) -> 
             raise ModelError(f"store {os.fspath(path)!r} holds a different sweep ({diff}); "
                              "use another store or delete this one")
         return
+    for stale in path.parent.glob(f".{path.name}.template-*"):  # left by a run killed while it made one
+        shutil.rmtree(stale, ignore_errors=True)
     tmp = path.with_name(f".{path.name}.template-{os.getpid()}")
-    if tmp.exists():
-        shutil.rmtree(tmp)
     ds = template(spec, model, version)
     ctx = _quiet()
     try:
