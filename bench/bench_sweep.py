@@ -6,12 +6,14 @@ Run with ``make bench-sweep`` (or ``.venv/bin/python bench/bench_sweep.py
 [--points N] [--workers W]``).  Printed, all measured in this run:
 
 1. the sweep of N points (square grid, k 15-35 kN/m, alpha 64-74 deg,
-   Seyfarth's SLIP at its default energy, guess y = 0.97 m) with the local
+   Seyfarth's SLIP at its default energy, guess y = 0.97 m, returns longer
+   than T_MAX = 5 s count as failed, in both paths) with the local
    executor (W worker processes) into a zarr store: points per second, wall
    time including the store and the workers' start;
 2. the Python loop over a sub-grid of the same range (about 400 points,
-   serpentine order, each point started from the last solved one like the
-   sweep's warm start, else from the guess): points per second; and the
+   serpentine order), each point from the guess, and again started first
+   from the last solved point, then from the guess: points per second of
+   the faster of the two (the baseline); and the
    batched path on that same sub-grid in this one process (per-core
    comparison on identical points);
 3. the ratios; the mix of outcomes (points with no gait cost up to 2 x 40
@@ -42,23 +44,29 @@ from locomotor.sweep.spec import build_spec, n_chunks, serpentine
 K_RANGE = (15000.0, 35000.0)
 ALPHA_RANGE = (64.0, 74.0)
 GUESS = [0.97]
+# a return longer than this fails (section not reached); a stride takes
+# ~0.3 s.  At the default t_max = 1000 s the starts from which the body stays
+# on its spring without lifting off (no apex again) integrate 1000 s per
+# return: 70x the cost of a Newton iteration, in both paths alike.
+T_MAX = 5.0
 
 
 def grid(n_side: int) -> dict[str, np.ndarray]:
     return {"k": np.linspace(*K_RANGE, n_side), "alpha": np.linspace(*ALPHA_RANGE, n_side)}
 
 
-def python_loop(g: dict[str, np.ndarray]) -> tuple[float, int]:
-    """Seconds for find_fixed_point + stability at every point, warm-started
-    from the last converged one; and how many converged."""
+def python_loop(g: dict[str, np.ndarray], warm: bool) -> tuple[float, int]:
+    """Seconds for find_fixed_point + stability at every point (from the
+    guess, or with ``warm`` first from the last converged point, then from
+    the guess); and how many converged."""
     order = serpentine((g["k"].size, g["alpha"].size))
     last = None
     converged = 0
     t0 = time.perf_counter()
     for i, j in order:
-        rm = lm.ReturnMap("slip", params={"k": g["k"][i], "alpha": g["alpha"][j]})
+        rm = lm.ReturnMap("slip", params={"k": g["k"][i], "alpha": g["alpha"][j]}, t_max=T_MAX)
         fp = None
-        for start in ([last] if last is not None else []) + [GUESS]:
+        for start in ([last] if warm and last is not None else []) + [GUESS]:
             try:
                 fp = lm.find_fixed_point(rm, start)
             except lm.ModelError:  # a start outside the section at these parameters
@@ -74,7 +82,7 @@ def python_loop(g: dict[str, np.ndarray]) -> tuple[float, int]:
 
 
 def batched_in_process(g: dict[str, np.ndarray]) -> float:
-    spec, _ = build_spec("slip", g, guess=GUESS)
+    spec, _ = build_spec("slip", g, guess=GUESS, t_max=T_MAX)
     compute_chunk(spec, "slip", {}, 0)  # the engine loaded and dispatched once
     t0 = time.perf_counter()
     for i in range(n_chunks(spec)):
@@ -85,7 +93,7 @@ def batched_in_process(g: dict[str, np.ndarray]) -> float:
 def timed_sweep(g, store: Path, **kw) -> tuple[float, object]:
     shutil.rmtree(store, ignore_errors=True)
     t0 = time.perf_counter()
-    ds = lm.sweep("slip", g, guess=GUESS, store=store, progress=False, **kw)
+    ds = lm.sweep("slip", g, guess=GUESS, store=store, progress=False, t_max=T_MAX, **kw)
     return time.perf_counter() - t0, ds
 
 
@@ -114,11 +122,15 @@ def main() -> None:
 
         loop_side = max(2, int(round(math.sqrt(args.loop_points))))
         g_loop = grid(loop_side)
-        t_loop, conv_loop = python_loop(g_loop)
+        t_cold, conv_cold = python_loop(g_loop, warm=False)
+        t_warm, conv_warm = python_loop(g_loop, warm=True)
         t_batch = batched_in_process(g_loop)
+        t_loop = min(t_cold, t_warm)  # the faster loop is the baseline
         out["loop_points"] = loop_side ** 2
+        out["loop_cold_points_per_s"] = loop_side ** 2 / t_cold
+        out["loop_warm_points_per_s"] = loop_side ** 2 / t_warm
         out["loop_points_per_s"] = loop_side ** 2 / t_loop
-        out["loop_converged"] = conv_loop
+        out["loop_converged"] = {"cold": conv_cold, "warm": conv_warm}
         out["batched_same_points_per_s"] = loop_side ** 2 / t_batch
         out["ratio_sweep_vs_loop"] = out["sweep_points_per_s"] / out["loop_points_per_s"]
         out["ratio_per_core_same_points"] = t_loop / t_batch
@@ -148,12 +160,13 @@ def main() -> None:
         print(json.dumps(out))
         return
     print(f"SLIP stability map, {n} points (k {K_RANGE[0]:g}-{K_RANGE[1]:g} N/m x alpha "
-          f"{ALPHA_RANGE[0]:g}-{ALPHA_RANGE[1]:g} deg), {args.workers} local workers, zarr store")
+          f"{ALPHA_RANGE[0]:g}-{ALPHA_RANGE[1]:g} deg, t_max {T_MAX:g} s), {args.workers} local workers, zarr store")
     print(f"  outcomes: {', '.join(f'{k} {v}' for k, v in out['outcomes'].items())}; stable {out['stable']}")
     print(f"  sweep:            {out['sweep_points_per_s']:10.0f} points/s  ({out['sweep_seconds']:.1f} s; "
           f"1e6 points would take {out['seconds_for_1e6_points_at_this_rate']:.0f} s)")
     print(f"  Python loop:      {out['loop_points_per_s']:10.0f} points/s  ({out['loop_points']} points, "
-          f"find_fixed_point + stability, warm-started)")
+          f"find_fixed_point + stability; from the guess {out['loop_cold_points_per_s']:.0f}/s, "
+          f"warm-started {out['loop_warm_points_per_s']:.0f}/s)")
     print(f"  batched, 1 proc:  {out['batched_same_points_per_s']:10.0f} points/s  (the loop's points)")
     print(f"  ratio sweep / loop: {out['ratio_sweep_vs_loop']:.1f}x   per core, same points: "
           f"{out['ratio_per_core_same_points']:.1f}x")
