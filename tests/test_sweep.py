@@ -231,6 +231,10 @@ def test_dask_local_cluster_and_local_processes_store_the_same_bits(tmp_path):
     assert _tree(tmp_path / "dask.zarr") == _tree(tmp_path / "local.zarr")
     ds = open_sweep(tmp_path / "dask.zarr")
     assert ds.done.values.all() and ds.eigenvalues.dtype == np.complex128
+    # the store round-trips what was computed (complex eigenvalues included), bit for bit
+    mem = lm.sweep("slip", grid, guess=GUESS, executor="serial", chunks={"k": 1})
+    for name in mem.data_vars:
+        assert np.array_equal(ds[name].values, mem[name].values, equal_nan=name not in ("done", "warm_start")), name
     assert ds.k.attrs["units"] == "N/m" and ds.attrs["model"] == "slip"
     assert ds.attrs["parameter_defaults"]["k"] == 20000.0 and ds.attrs["locomotor_version"] == lm.__version__
 
