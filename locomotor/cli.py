@@ -307,6 +307,8 @@ def _count_codes(ds, name) -> dict:
 @click.option("--t-end", "t_end", type=float, default=None, help="Simulation end time.")
 @click.option("--crossings", type=int, default=None, help="Simulation length in section crossings.")
 @click.option("--chunk", "chunk", multiple=True, metavar="NAME=SIZE", help="Points per chunk along a dim.")
+@click.option("--t-max", "t_max", type=float, default=1e3, show_default=True,
+              help="Longest time of one return; longer ones count as failed.")
 @click.option("--dask", "dask", default=None, metavar="ADDRESS|local",
               help="Run on a Dask scheduler (or start a LocalCluster with 'local').")
 @click.option("--workers", type=int, default=None, help="Worker processes (default: one per core).")
@@ -317,7 +319,7 @@ def _count_codes(ds, name) -> dict:
 @_rtol_opt
 @_friendly
 def sweep_cmd(model, grid, store, job, params, preset, section, fixed, guess, x0, metric, t_end, crossings,
-              chunk, dask, workers, cold, as_json, method, rtol):
+              chunk, t_max, dask, workers, cold, as_json, method, rtol):
     """Sweep MODEL over a grid: fixed points and stability, or simulations."""
     import time
 
@@ -342,7 +344,7 @@ def sweep_cmd(model, grid, store, job, params, preset, section, fixed, guess, x0
                    metrics=_metric_functions(metric), guess=_pairs(guess, "coordinate") or None,
                    section=section, params=_pairs(params, "parameter"), fixed=_pairs(fixed, "section constant"),
                    preset=preset, chunks=chunks, method=method, rtol=rtol, atol=rtol,
-                   warm_start=not cold, **settings)
+                   warm_start=not cold, t_max=t_max, **settings)
     except SweepInterrupted as exc:
         click.echo(exc.message, err=True)
         sys.exit(130)
