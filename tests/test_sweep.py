@@ -239,6 +239,34 @@ def test_dask_local_cluster_and_local_processes_store_the_same_bits(tmp_path):
     assert ds.attrs["parameter_defaults"]["k"] == 20000.0 and ds.attrs["locomotor_version"] == lm.__version__
 
 
+def speed_but_kill_the_worker_once(marker, traj):
+    """A metric whose first call, in all the run, takes its worker process down."""
+    try:
+        fd = os.open(marker, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+    except FileExistsError:
+        return mean_forward_speed(traj)
+    os.close(fd)
+    os._exit(1)
+
+
+@pytest.mark.parametrize("executor", ["local", "dask"])
+def test_a_lost_worker_is_replaced_and_its_chunk_run_again(tmp_path, executor):
+    if executor == "dask":
+        pytest.importorskip("distributed")
+    import functools
+
+    grid = {"k": K[1:3], "alpha": ALPHA[2:4]}
+    kw = dict(job="both", guess=GUESS, crossings=2, chunks={"k": 1})
+    metric = functools.partial(speed_but_kill_the_worker_once, str(tmp_path / "killed"))
+    ds = lm.sweep("slip", grid, store=tmp_path / "s.zarr", executor=executor, workers=2,
+                  address="local", metrics={"speed": metric}, **kw)
+    assert (tmp_path / "killed").exists()  # a worker did die
+    ref = lm.sweep("slip", grid, executor="serial", metrics={"speed": mean_forward_speed}, **kw)
+    assert ds.done.values.all()
+    assert np.array_equal(ds.speed.values, ref.speed.values)
+    assert np.array_equal(ds.fixed_point.values, ref.fixed_point.values)
+
+
 def mean_forward_speed(traj):
     return float((traj.x[-1, 0] - traj.x[0, 0]) / (traj.t[-1] - traj.t[0]))
 

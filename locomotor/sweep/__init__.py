@@ -100,23 +100,36 @@ def _ignore_sigint():  # worker initializer: Ctrl-C is the parent's to handle
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _run_local(spec, model_arg, metrics, pending, workers) -> Iterator[tuple[int, dict]]:
+def _run_local(spec, model_arg, metrics, pending, workers, retries) -> Iterator[tuple[int, dict]]:
+    """Chunks on a pool of processes; a pool broken by a lost worker is
+    started again for the chunks not yet returned, ``retries`` times."""
     import multiprocessing as mp
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
 
     method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method),
-                               initializer=_ignore_sigint)
-    futures = {}
-    try:
-        futures = {pool.submit(compute_chunk, spec, model_arg, metrics, i): i for i in pending}
-        remaining = set(futures)
-        while remaining:
-            finished, remaining = wait(remaining, return_when=FIRST_COMPLETED)
-            for fut in sorted(finished, key=futures.get):
-                yield futures[fut], fut.result()
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+    todo = list(pending)
+    for attempt in range(retries + 1):
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method),
+                                   initializer=_ignore_sigint)
+        try:
+            futures = {pool.submit(compute_chunk, spec, model_arg, metrics, i): i for i in todo}
+            remaining = set(futures)
+            while remaining:
+                finished, remaining = wait(remaining, return_when=FIRST_COMPLETED)
+                for fut in sorted(finished, key=futures.get):
+                    try:
+                        result = fut.result()
+                    except BrokenProcessPool:
+                        if attempt == retries:
+                            raise ModelError(f"sweep workers died {retries + 1} times; giving up") from None
+                        continue
+                    todo.remove(futures[fut])
+                    yield futures[fut], result
+            if not todo:
+                return
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _run_dask(spec, model_arg, metrics, pending, workers, address, retries) -> Iterator[tuple[int, dict]]:
@@ -178,8 +191,8 @@ def sweep(model, grid: Mapping[str, Sequence[float]], *, job: str = "fixed-point
 
     ``executor``: ``"local"`` (a process per core, or ``workers``),
     ``"dask"`` (``address`` of a scheduler, or None/"local" for a
-    LocalCluster of ``workers`` processes; a chunk whose worker is lost is
-    retried ``retries`` times) or ``"serial"`` (this process).  Whichever
+    LocalCluster of ``workers`` processes) or ``"serial"`` (this process);
+    chunks whose worker is lost are run again, up to ``retries`` times.  Whichever
     runs it, a point gets the same bits.  With process executors, call
     sweep under ``if __name__ == "__main__":`` in scripts, and give metrics
     as module-level functions (they are pickled).
@@ -217,7 +230,7 @@ def sweep(model, grid: Mapping[str, Sequence[float]], *, job: str = "fixed-point
     if executor == "serial" or not pending:
         results = _run_serial(spec, model_arg, metrics, pending)
     elif executor == "local":
-        results = _run_local(spec, model_arg, metrics, pending, min(workers, len(pending)))
+        results = _run_local(spec, model_arg, metrics, pending, min(workers, len(pending)), retries)
     else:
         results = _run_dask(spec, model_arg, metrics, pending, workers, address, retries)
     memory: dict[int, dict] = {}

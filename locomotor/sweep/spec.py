@@ -8,6 +8,7 @@ nothing that does not (the executor, the number of workers).
 """
 from __future__ import annotations
 
+import functools
 import json
 import math
 from dataclasses import asdict
@@ -70,7 +71,9 @@ def default_chunks(shape: Sequence[int]) -> list[int]:
 
 
 def _function_id(fn: Callable) -> str:
-    return f"{getattr(fn, '__module__', '?')}.{getattr(fn, '__qualname__', repr(fn))}"
+    if isinstance(fn, functools.partial):
+        return f"{_function_id(fn.func)}(*{fn.args!r}, **{fn.keywords!r})"
+    return f"{getattr(fn, '__module__', '?')}.{getattr(fn, '__qualname__', type(fn).__qualname__)}"
 
 
 def build_spec(model: Model | str, grid: Mapping[str, Sequence[float]], *, job: str = "fixed-point",
