@@ -26,8 +26,9 @@ of the chunk's first point where several coexist.
 
 The text is appended to the engine (kernel.py) by
 :func:`locomotor.engine.codegen.engine_module`, so it is compiled and cached
-with it and may call the engine's ``_return_once``, ``workspace_shape``,
-``_no_records`` and ``ST_*`` statuses.
+with it.  It reaches the engine through ``_batch_buffers``,
+``_batch_return`` and ``BATCH_SECTION`` only (the engine's ``_return_once``,
+``workspace_shape``, ``_no_records`` and ``ST_SECTION``).
 """
 from __future__ import annotations
 
@@ -50,6 +51,21 @@ FP_NO_DECREASE = 4
 FP_SINGULAR = 5
 FP_MAX_ITER = 6
 MAX_CHORD = 10
+
+# The engine's calling convention is known here only: these three names.
+BATCH_SECTION = ST_SECTION
+
+
+@njit(cache=True)
+def _batch_buffers(T):
+    """Workspace, lift buffer and (empty) records for one return at a time."""
+    return np.empty(workspace_shape(T, False)), np.zeros(T[7]), _no_records(T[7])
+
+
+@njit(cache=True)
+def _batch_return(T, z, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, z_out, recs):
+    """One return of the section: (status, period); z_out is the image."""
+    return _return_once(T, z, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, z_out, recs)
 
 
 @njit(cache=True, _nrt=False)
@@ -99,8 +115,8 @@ def _stencil_jacobian(T, z, h, p, s, sec, sec_mode, sec_event, fopts, iopts, W, 
             for q in range(d):
                 zi[q] = z[q]
             zi[i] += h[i] if sgn == 0 else -h[i]
-            st, _ = _return_once(T, zi, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc, recs)
-            if st != ST_SECTION:
+            st, _ = _batch_return(T, zi, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc, recs)
+            if st != BATCH_SECTION:
                 return st
             for q in range(d):
                 if sgn == 0:
@@ -135,8 +151,8 @@ def _newton_point(T, guess, p, s, sec, sec_mode, sec_event, fopts, iopts, tol, m
     halvings = 0
     period = np.nan
     for it in range(1, max_iter + 1):
-        st, per = _return_once(T, z, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc, recs)
-        ok = st == ST_SECTION
+        st, per = _batch_return(T, z, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc, recs)
+        ok = st == BATCH_SECTION
         res = np.inf
         if ok:
             res = 0.0
@@ -192,15 +208,15 @@ def _newton_point(T, guess, p, s, sec, sec_mode, sec_event, fopts, iopts, tol, m
             z[i] = z[i] + dz[i]
             for j in range(d):
                 J_prev[i, j] = J[i, j]
-    st, per = _return_once(T, z, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc, recs)
+    st, per = _batch_return(T, z, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc, recs)
     res = np.nan
-    if st == ST_SECTION:
+    if st == BATCH_SECTION:
         res = 0.0
         for i in range(d):
             res = max(res, abs(zc[i] - z[i]))
     for i in range(d):
         z_out[i] = z[i]
-    return FP_MAX_ITER, res, max_iter, per, 0 if st == ST_SECTION else st
+    return FP_MAX_ITER, res, max_iter, per, 0 if st == BATCH_SECTION else st
 
 
 @njit(cache=True)
@@ -224,8 +240,8 @@ def _chord_point(T, start, J0, p, s, sec, sec_mode, sec_event, fopts, iopts, tol
     h = np.empty(d)
     res_prev = np.inf
     for it in range(1, max_chord + 1):
-        st, per = _return_once(T, z, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc, recs)
-        if st != ST_SECTION:
+        st, per = _batch_return(T, z, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc, recs)
+        if st != BATCH_SECTION:
             return False, np.nan, it, np.nan
         res = 0.0
         zscale = 1.0
@@ -278,9 +294,7 @@ def fixed_point_batch(T, G, P, S, warm, sec, sec_mode, sec_event, fopts, iopts, 
     status of the return that failed (0: none) and whether the point was
     warm-started from an earlier row."""
     m, d = G.shape
-    W = np.empty(workspace_shape(T, False))
-    x0 = np.zeros(T[7])
-    recs = _no_records(T[7])
+    W, x0, recs = _batch_buffers(T)
     Z = np.full((m, d), np.nan)
     Jac = np.full((m, d, d), np.nan)
     residual = np.full(m, np.nan)
