@@ -182,7 +182,9 @@ def sweep(model, grid: Mapping[str, Sequence[float]], *, job: str = "fixed-point
     iterations, outcome), ``"simulate"`` (a run from the model's initial
     state, or ``x0=``, for ``t_end`` or ``crossings``; ``metrics`` maps
     names to functions of the :class:`~locomotor.Trajectory` returning a
-    float) or ``"both"`` (the fixed point, then a run from it).
+    float; one that raises ValueError, ArithmeticError or IndexError, say on
+    a run that fell at once, is stored as NaN) or ``"both"`` (the fixed
+    point, then a run from it).
 
     ``store``: a zarr folder; results are saved chunk by chunk and a sweep
     started again with the same arguments resumes where it stopped (a

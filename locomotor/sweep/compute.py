@@ -164,12 +164,12 @@ def _simulate_points(spec, m: Model, opts, rmap, P, S, values, z, metrics) -> di
             x0 = state
         traj = simulate(m, x0, mode, params, t_end=t_end, crossings=sim["crossings"],
                         section=spec.get("section") if sim["crossings"] else None, opts=opts)
-        out["sim_outcome"][r] = _SIM_CODE.get(traj.outcome.status, 0)
+        out["sim_outcome"][r] = _SIM_CODE[traj.outcome.status]
         out["sim_time"][r] = traj.t_final
         for name, fn in metrics.items():
             try:
                 out[name][r] = float(fn(traj))
-            except (ValueError, ArithmeticError, IndexError):
+            except (ValueError, ArithmeticError, IndexError):  # e.g. a run too short for the metric
                 out[name][r] = math.nan
     return out
 

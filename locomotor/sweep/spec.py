@@ -134,10 +134,10 @@ def build_spec(model: Model | str, grid: Mapping[str, Sequence[float]], *, job: 
             raise ModelError(f"metric {name!r} must be a function of the trajectory, got {fn!r}")
     if metrics and job == "fixed-point":
         raise ModelError("metrics need a simulation: use job='simulate' or job='both'")
-    for name, label in ((tol, "tol"), (fd_step, "fd_step"), (noise_floor, "noise_floor"),
-                        (stability_tol, "stability_tol"), (t_max, "t_max")):
-        if not (isinstance(name, (int, float)) and math.isfinite(name) and name > 0):
-            raise ModelError(f"{label} = {name!r} must be a positive finite number")
+    for value, label in ((tol, "tol"), (fd_step, "fd_step"), (noise_floor, "noise_floor"),
+                         (stability_tol, "stability_tol"), (t_max, "t_max")):
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            raise ModelError(f"{label} = {value!r} must be a positive finite number")
     if not (isinstance(max_iter, (int, np.integer)) and max_iter >= 1):
         raise ModelError(f"max_iter = {max_iter!r} must be an integer >= 1")
     spec: dict = {
