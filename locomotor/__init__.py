@@ -20,6 +20,17 @@ from .simulate import EventRecord, Outcome, Trajectory, simulate
 
 __version__ = "0.1.0"
 
+from .sweep import SweepInterrupted, open_sweep, sweep  # noqa: E402  (needs __version__ at run time only)
+from .sweep import messages as sweep_messages  # noqa: E402
+
+
+def plot_sweep(*args, **kwargs):
+    """Heat map of a sweep store (see :func:`locomotor.plots.plot_sweep`)."""
+    from .plots import plot_sweep as _plot_sweep
+
+    return _plot_sweep(*args, **kwargs)
+
+
 __all__ = [
     "Param", "Event", "Mode", "Section", "Model", "ModelError", "get_model", "model_names",
     "LocomotorRuntimeError", "CacheError", "CacheWarning",
@@ -29,4 +40,5 @@ __all__ = [
     "continue_fixed_points", "locate_crossing", "Branch",
     "continuation", "ContinuationResult", "SpecialPoint", "switch_at_period_doubling",
     "continue_bifurcation", "BifurcationCurve", "iterated_map", "IteratedMap",
+    "sweep", "open_sweep", "plot_sweep", "sweep_messages", "SweepInterrupted",
 ]

@@ -262,6 +262,18 @@ class Engine:
         periods[: len(got_p)] = got_p
         return zs, periods, st, done
 
+    def fixed_point_batch(self, G, P, S, warm: bool, section: int, sec_mode: int, sec_event: int, fopts, iopts,
+                          tol: float, max_iter: int, fd_step: float, noise_floor: float):
+        """Fixed points for every row of G (guesses), P (parameter vectors,
+        derived entries included) and S (section constants) in one compiled
+        call (locomotor/engine/batch.py)."""
+        P = np.ascontiguousarray(P, dtype=np.float64)
+        if self.debug:
+            P = np.hstack([P, np.full((len(P), 64), np.nan)])
+        return self.kernel.fixed_point_batch(
+            self.tables, np.ascontiguousarray(G, dtype=np.float64), P, np.ascontiguousarray(S, dtype=np.float64),
+            bool(warm), section, sec_mode, sec_event, fopts, iopts, tol, max_iter, fd_step, noise_floor)
+
     def lift(self, section: int, z, p, s) -> tuple[int, np.ndarray]:
         """(mode index, state padded to the largest dimension) of a reduced point."""
         return self.kernel.lift_state(self.tables, section, np.asarray(z, dtype=np.float64),

@@ -42,7 +42,8 @@ _ENGINE_DIR = Path(__file__).resolve().parent
 # writes is part of each model's own generated source, which is hashed too)
 _ENGINE_SOURCES = "".join(
     (_ENGINE_DIR / f).read_text()
-    for f in ("kernel.py", "callbacks.py", "crossing.py", "layout.py", "status.py", "tableaus.py", "unrolled.py")
+    for f in ("kernel.py", "callbacks.py", "crossing.py", "layout.py", "status.py", "tableaus.py", "unrolled.py",
+              "batch.py")
 )
 
 _loaded: dict[str, ModuleType] = {}
@@ -428,9 +429,11 @@ def _load(name: str, source: str) -> ModuleType:
 
 def engine_module() -> ModuleType:
     """The compiled engine, shared by all models."""
+    from .batch import batch_source
     from .unrolled import steppers_source
 
-    return _load("engine", (_ENGINE_DIR / "kernel.py").read_text() + "\n\n" + steppers_source())
+    return _load("engine", (_ENGINE_DIR / "kernel.py").read_text() + "\n\n" + steppers_source()
+                 + "\n\n" + batch_source())
 
 
 def compiled_module(model: Model, specialise: bool | None = None, debug: bool | None = None) -> ModuleType:
