@@ -4,7 +4,7 @@ import locomotor as lm
 
 def fall(t, x, p, dx):                 # flow: x = (height, velocity)
     dx[0] = x[1]
-    dx[1] = -p[1]                      # p = (e, g), in declaration order
+    dx[1] = -p.g                       # parameters by name
 
 
 def height(x, x_entry, tau, p):        # threshold: impact when height = 0
@@ -13,7 +13,7 @@ def height(x, x_entry, tau, p):        # threshold: impact when height = 0
 
 def bounce(x, p, x_new):               # transition map: v -> -e v
     x_new[0] = 0.0
-    x_new[1] = -p[0] * x[1]
+    x_new[1] = -p.e * x[1]
 
 
 def lift(z, p, s, x):                  # section: z = (speed just after impact)

@@ -14,7 +14,8 @@ numba with ``cache=True`` there.  The contract for those functions:
   that :func:`inspect.getsource` finds them), and self-contained: they may use
   ``math``, ``np`` (numpy), the model's ``helpers`` (other plain functions,
   copied too) and the model's ``constants``; nothing else from their module.
-* ``p`` is a float64 array of the model's parameters in declaration order;
+* ``p`` holds the model's parameters (and its derived ones): read them by
+  name, ``p.k`` (compiled as ``p[i]``, in declaration order, at no cost);
   ``x`` the state of the current mode (``len(mode.states)`` entries; arrays
   passed in may be longer, use only the leading entries).
 
