@@ -52,14 +52,13 @@ def enabled() -> bool:
 
 
 def _combo(coefs, rows, i) -> str:
-    terms = [f"{float(c)!r} * _k{j}_{i}" for j, c in zip(rows, coefs) if c != 0.0]
-    return " + ".join(terms) if terms else "0.0"
+    return tb.combination(coefs, rows, lambda j: f"_k{j}_{i}")
 
 
 # Every local name of the generated code starts with "_": model functions,
 # which the generated module calls by their own names, may not (codegen).
 def step_source(index: int, flow: str, n: int) -> str:
-    A, C, B = tb.DOP853_A, tb.DOP853_C, tb.DOP853_B
+    B = tb.DOP853_B
     out = [
         "@njit(cache=True, _nrt=False)\n"
         f"def _step_mode{index}(_t, _h, _W, _p, _atol, _rtol):\n"
@@ -68,9 +67,9 @@ def step_source(index: int, flow: str, n: int) -> str:
     ]
     out += [f"    _y{i} = _y[{i}]\n" for i in range(n)]
     out += [f"    _k0_{i} = _f[{i}]\n    _W[{L.R_K}, {i}] = _k0_{i}\n" for i in range(n)]
-    for s in range(1, 12):
-        out += [f"    _ys[{i}] = _y{i} + _h * ({_combo(A[s, :s], range(s), i)})\n" for i in range(n)]
-        out.append(f"    _k{s} = _W[{L.R_K + s}]\n    {flow}(_t + {float(C[s])!r} * _h, _ys, _p, _k{s})\n")
+    for s, c, a in tb.dop853_stages(1, 12):
+        out += [f"    _ys[{i}] = _y{i} + _h * ({_combo(a, range(s), i)})\n" for i in range(n)]
+        out.append(f"    _k{s} = _W[{L.R_K + s}]\n    {flow}(_t + {c!r} * _h, _ys, _p, _k{s})\n")
         out += [f"    _k{s}_{i} = _k{s}[{i}]\n" for i in range(n)]
     out += [f"    _yn{i} = _y{i} + _h * ({_combo(B, range(12), i)})\n    _y_new[{i}] = _yn{i}\n"
             for i in range(n)]

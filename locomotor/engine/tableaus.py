@@ -179,3 +179,18 @@ RK4_B = np.array([1.0, 2.0, 2.0, 1.0]) / 6.0
 
 # error-estimator orders used by the step-size controller and initial step
 ERROR_ORDER = {"dop853": 7, "dopri5": 4, "rk4": 4}
+
+
+def combination(coefs, rows, term) -> str:
+    """``sum c_j * term(j)`` over the nonzero coefficients, in tableau order,
+    as source text: the one place where a row of a tableau becomes code, for
+    the engine's steppers (unrolled.py) and for the models' own DOP853 stages
+    (specialised.py) alike, so both paths do the same arithmetic, term for
+    term, and give the same bits."""
+    terms = [f"{float(c)!r} * {term(j)}" for j, c in zip(rows, coefs) if c != 0.0]
+    return " + ".join(terms) if terms else "0.0"
+
+
+def dop853_stages(first: int = 1, last: int = DOP853_N_STAGES):
+    """(s, c_s, row s of A) for the stages s in [first, last) of DOP853."""
+    return [(s, float(DOP853_C[s]), DOP853_A[s, :s]) for s in range(first, last)]

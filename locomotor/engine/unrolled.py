@@ -16,22 +16,20 @@ import numpy as np
 from . import tableaus as tb
 
 
-def _combo(coefs, rows, prefix="k") -> str:
-    terms = [f"{float(c)!r} * {prefix}{j}[i]" for j, c in zip(rows, coefs) if c != 0.0]
-    return " + ".join(terms) if terms else "0.0"
+def _combo(coefs, rows) -> str:
+    return tb.combination(coefs, rows, lambda j: f"k{j}[i]")
 
 
 def _row_views(count: int) -> str:
     return "".join(f"    k{j} = W[R_K + {j}]\n" for j in range(count))
 
 
-def _stages(A, C, first: int, last: int, nexpr: str = "N") -> str:
+def _stages(first: int, last: int, nexpr: str = "N") -> str:
     out = []
-    for s in range(first, last):
-        combo = _combo(A[s, :s], range(s))
+    for s, c, a in tb.dop853_stages(first, last):
         out.append(
-            f"    for i in range({nexpr}):\n        ys[i] = y[i] + h * ({combo})\n"
-            f"    _rhs(cbs, var, mode, t + {float(C[s])!r} * h, ys, p, n, n0, k{s}, W)\n"
+            f"    for i in range({nexpr}):\n        ys[i] = y[i] + h * ({_combo(a, range(s))})\n"
+            f"    _rhs(cbs, var, mode, t + {c!r} * h, ys, p, n, n0, k{s}, W)\n"
         )
     return "".join(out)
 
@@ -44,14 +42,14 @@ SPECIALISED_DIMS = (2, 3, 4, 5, 6, 7, 8)
 
 
 def _dop853_functions(suffix: str, nexpr: str) -> str:
-    A, C, B = tb.DOP853_A, tb.DOP853_C, tb.DOP853_B
+    B = tb.DOP853_B
     src = [
         "@njit(cache=True, _nrt=False)\n"
         f"def _step_dop853{suffix}(cbs, var, mode, t, y, f, h, p, n, n0, N, atol, rtol, W):\n",
         _row_views(13),
         "    ys = W[R_TMP2]\n    y_new = W[R_YNEW]\n    f_new = W[R_FNEW]\n",
         f"    for i in range({nexpr}):\n        k0[i] = f[i]\n",
-        _stages(A, C, 1, 12, nexpr),
+        _stages(1, 12, nexpr),
         f"    for i in range({nexpr}):\n        y_new[i] = y[i] + h * ({_combo(B, range(12))})\n",
         "    _rhs(cbs, var, mode, t + h, y_new, p, n, n0, f_new, W)\n",
         f"    for i in range({nexpr}):\n        k12[i] = f_new[i]\n",
@@ -66,7 +64,7 @@ def _dop853_functions(suffix: str, nexpr: str) -> str:
         f"def _dense_prepare_dop853{suffix}(cbs, var, mode, t, y, f, h, p, n, n0, N, W):\n",
         _row_views(16),
         "    ys = W[R_TMP2]\n    y_new = W[R_YNEW]\n    f_new = W[R_FNEW]\n",
-        _stages(A, C, 13, 16, nexpr),
+        _stages(13, 16, nexpr),
         "".join(f"    d{r} = W[R_D + {r}]\n" for r in range(7)),
         f"    for i in range({nexpr}):\n        dy = y_new[i] - y[i]\n        d0[i] = dy\n"
         "        d1[i] = h * f[i] - dy\n        d2[i] = 2.0 * dy - h * (f_new[i] + f[i])\n",
