@@ -8,6 +8,8 @@ from __future__ import annotations
 import importlib
 import json
 import math
+import shutil
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -144,14 +146,54 @@ def run_entry(name: str, out_dir: str | None = "out", plot: str | None = None, a
         raise ModelError(f"unknown result {name!r}; available: {', '.join(ENTRIES)}")
     entry = ENTRIES[name]
     fn = entry.function()
-    if out_dir:
-        Path(out_dir).mkdir(parents=True, exist_ok=True)
     kwargs = {"plot": plot} if plot is not None else {}
-    result = fn(Path(out_dir) if out_dir else None, **kwargs)
+    if not out_dir:
+        result = fn(None, **kwargs)
+        _show(entry, result, as_json)
+        return result
+    # The figures and files are made in a private folder first and moved to
+    # out_dir at the end, so that a folder that fills up or goes away half
+    # way loses nothing: the numbers are printed, and files that could not
+    # be moved stay where they were made, named in the error.
+    final = Path(out_dir)
+    final.mkdir(parents=True, exist_ok=True)
+    work = Path(tempfile.mkdtemp(prefix=f"locomotor-{name}-"))
+    result = fn(work, **kwargs)
+    failed = []
+    for path in sorted(p for p in work.rglob("*") if p.is_file()):
+        target = final / path.relative_to(work)
+        try:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(path, target)
+        except OSError as exc:
+            failed.append((target, exc))
+    result = _relocated(result, str(work), str(final))
+    _show(entry, result, as_json)
+    if failed:
+        target, exc = failed[0]
+        raise OSError(exc.errno, f"{len(failed)} file(s) not written to {final} (first: {target.name}: "
+                      f"{exc.strerror or exc}); they are kept in {work}")
+    shutil.rmtree(work, ignore_errors=True)
+    return result
+
+
+def _show(entry, result, as_json: bool) -> None:
     if as_json:
         click.echo(json.dumps(_clean(result)))
     elif entry.report is not None:
         click.echo(entry.report(result))
     else:
         click.echo(json.dumps(_clean(result), indent=1))
-    return result
+
+
+def _relocated(value, old: str, new: str):
+    """``value`` with every path under ``old`` (a string) moved under ``new``."""
+    if isinstance(value, Path):
+        return Path(_relocated(str(value), old, new))
+    if isinstance(value, str):
+        return new + value[len(old):] if value.startswith(old) else value
+    if isinstance(value, dict):
+        return {k: _relocated(v, old, new) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return type(value)(_relocated(v, old, new) for v in value)
+    return value

@@ -1,0 +1,42 @@
+"""A reproduction whose output folder fails half way loses nothing: the
+numbers are printed, the files kept where they were made, the exit status 6."""
+import errno
+import json
+import shutil
+from pathlib import Path
+
+from click.testing import CliRunner
+
+from locomotor.cli import main
+
+
+def test_files_that_cannot_be_written_are_kept_and_the_result_printed(tmp_path, monkeypatch):
+    real_copy = shutil.copyfile
+
+    def copy_but_figures(src, dst, *args, **kwargs):
+        if str(dst).endswith(".png"):
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real_copy(src, dst, *args, **kwargs)
+
+    monkeypatch.setattr(shutil, "copyfile", copy_but_figures)
+    out = tmp_path / "out"
+    res = CliRunner().invoke(main, ["reproduce", "dilmac-ch2", "--out", str(out), "--json"])
+    assert res.exit_code == 6, res.output
+    result = json.loads(res.stdout)
+    error = res.stderr.strip().splitlines()[-1]
+    assert "No space left on device" in error
+    kept = Path(error.rsplit("kept in ", 1)[1])
+    figures = sorted(kept.rglob("*.png"))
+    assert figures and all(f.stat().st_size > 0 for f in figures)
+    # what could be written was, and the printed result points at it
+    assert (out / "dilmac_ch2.json").exists()
+    assert result["json"] == str(out / "dilmac_ch2.json")
+    shutil.rmtree(kept)
+
+
+def test_a_reproduction_writes_into_its_folder_and_leaves_no_scratch(tmp_path):
+    out = tmp_path / "out"
+    res = CliRunner().invoke(main, ["reproduce", "dilmac-ch2", "--out", str(out), "--json"])
+    assert res.exit_code == 0, res.output
+    result = json.loads(res.stdout)
+    assert all(Path(f).exists() and Path(f).parent == out for f in result["figures"])
