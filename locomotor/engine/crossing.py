@@ -21,24 +21,25 @@ The rule
   guard right after the leg swap) is the ordinary half-open case.
 * **No crossing between samples is missed** by looking only at the signs of
   the samples: over each sub-interval h is modelled by the cubic Hermite
-  interpolant of its values and rates, and every extremum of that cubic
-  inside the sub-interval that turns towards zero is examined on the
-  integrator's dense output (and refined to the true extremum when the
-  dense output does not already cross there).  The cubic is exact for a
-  threshold that is a polynomial of degree <= 3 in time along the flow (a
-  height in ballistic flight); otherwise its error over a sub-interval of
-  length dt is at most dt^4 max|h''''| / 384, and a crossing is missed only
-  if its excursion beyond zero is below that bound *and* the cubic shows no
-  turn there.  ``event_samples`` sets how many sub-intervals a step has: it
-  shrinks dt, and so the bound, by its fourth power; it is no longer the
-  safety net.
+  interpolant of its values and rates (at a step's ends the rate along the
+  flow itself, inside the step central differences of the neighbouring
+  samples), and every turn of that cubic towards zero inside the
+  sub-interval is examined on the integrator's dense output, and refined to
+  the true extremum when the dense output does not cross there by more than
+  the cubic's own error.  The model is exact for a threshold that is
+  quadratic in time along the flow (a height in ballistic flight, however
+  long the step); otherwise its error over a sub-interval of length dt is
+  of order dt^4 max|h^(4)|, and a crossing is missed only if its excursion
+  beyond zero is below that *and* the cubic shows no turn there.
+  ``event_samples`` sets how many sub-intervals a step has: it shrinks dt,
+  and so the bound, by its fourth power; it is no longer the safety net.
 """
 import math
 
 from numba import njit
 
-# a rate is a forward difference along the interpolant over this fraction
-# of the step: small against any sub-interval, large against round-off
+# a rate is a forward difference along the flow over this fraction of the
+# step: small against any sub-interval, large against round-off
 RATE_STEP = 2.0 ** -24
 # a zero-start departure is tangent when its initial rate moves the
 # threshold by less than this fraction of its change over the sub-interval
@@ -134,27 +135,41 @@ def side(ga, gb):
 
 
 @njit(cache=True, _nrt=False)
-def turns_to_examine(ga, da, gb, db, dt):
-    """(count, s1, s2, examine): the cubic's turns inside (0, 1), and
-    whether they may hide crossings that the ends do not show.  With the ends
-    on opposite sides only a cubic with three roots can; otherwise a turn
-    towards zero can: a minimum of |h| between the ends, whatever its value
-    in the model (the dense output decides)."""
-    n, s1, s2 = critical_points(ga, da, gb, db, dt)
-    if n == 0:
-        return n, s1, s2, False
+def may_hide_crossings(ga, da, gb, db, dt):
+    """Whether the cubic's turns may hide crossings that its ends do not
+    show.  With the ends on opposite sides only a cubic with three roots
+    can; otherwise any turn towards zero can (a minimum of |h| inside),
+    however deep the cubic places it: the cheap look samples a cruder
+    interpolant than the dense output, and the engine examines such a turn
+    on the dense output (kernel._crossings_in).  The signs of the cubic's
+    derivative at the ends and at its vertex decide most cases without a
+    square root, so the look at every sub-interval stays cheap."""
     sgn = side(ga, gb)
+    a2 = 6.0 * (ga - gb) + 3.0 * dt * (da + db)
+    a1 = 6.0 * (gb - ga) - dt * (4.0 * da + 2.0 * db)
+    d0 = dt * da                  # G'(0)
+    d1 = a2 + a1 + d0             # G'(1)
+    if sgn != 0.0 and sgn * d0 >= 0.0 and sgn * d1 < 0.0:
+        return False              # one turn, a maximum of |G|
+    if not (sgn != 0.0 and sgn * d0 <= 0.0 and sgn * d1 > 0.0):
+        # G' has one sign at both ends: two turns or none
+        if a2 == 0.0:
+            return False
+        s = -a1 / (2.0 * a2)
+        if not 0.0 < s < 1.0 or not (d0 - a1 * a1 / (4.0 * a2)) * d0 < 0.0:
+            return False
+    n, s1, s2 = critical_points(ga, da, gb, db, dt)
     if sgn == 0.0:
-        # three roots: the first turn beyond zero towards gb, the second back
         if n < 2:
-            return n, s1, s2, False
+            return False
         g1 = cubic(ga, da, gb, db, dt, s1)
         g2 = cubic(ga, da, gb, db, dt, s2)
-        return n, s1, s2, (g1 > 0.0) == (gb > 0.0) and (g2 > 0.0) == (ga > 0.0) and g1 != 0.0 and g2 != 0.0
-    examine = sgn * curvature(ga, da, gb, db, dt, s1) > 0.0
-    if n == 2 and sgn * curvature(ga, da, gb, db, dt, s2) > 0.0:
-        examine = True
-    return n, s1, s2, examine
+        return (g1 > 0.0) == (gb > 0.0) and (g2 > 0.0) == (ga > 0.0) and g1 != 0.0 and g2 != 0.0
+    for c in range(n):
+        s = s1 if c == 0 else s2
+        if sgn * curvature(ga, da, gb, db, dt, s) > 0.0:
+            return True
+    return False
 
 
 @njit(cache=True, _nrt=False)
@@ -166,4 +181,4 @@ def suspect(ga, da, gb, db, dt, direction, zero_start):
         return True
     if zero_start and zero_start_fires(ga, da, gb, dt, direction):
         return True
-    return turns_to_examine(ga, da, gb, db, dt)[3]
+    return may_hide_crossings(ga, da, gb, db, dt)

@@ -44,7 +44,7 @@ from locomotor.engine.callbacks import (
     call_reset, call_scan, call_step, call_threshold, call_when,
 )
 from locomotor.engine.crossing import (
-    RATE_STEP, crosses, curvature, suspect, turns_to_examine, zero_start_fires,
+    RATE_STEP, critical_points, crosses, cubic, curvature, may_hide_crossings, suspect, zero_start_fires,
 )
 from locomotor.engine.layout import (
     CB_CFSCAN, CB_CLOSED_FORM, CB_CLOSED_FORM_STEP, CB_FLOW, CB_LIFT, CB_REDUCE, CB_RESET,
@@ -373,28 +373,21 @@ def _threshold_at(cbs, cf, method, mode, k, tq, t0, h, t_entry, y_old, xe, p, N,
 
 @njit(cache=True, _nrt=False)
 def _sample_thresholds(cbs, source, method, mode, ne, ns, t, h, t_new, t_entry, p, N, W):
-    """Every threshold at the step's samples j = 1 .. ns (rows R_GS + j; row
-    R_GS holds them at the step start already) and their time derivatives
-    at j = 0 .. ns (rows R_DS + j), each a forward difference along the same
-    source over RATE_STEP of the step.  The samples are where the engine's
-    scan has always looked: j h / ns on the dense output or closed form,
-    j (1 / ns) on the Hermite interpolant; the last one is the step end."""
+    """Every threshold at the step's samples j = 1 .. ns into rows R_GS + j
+    (row R_GS holds them at the step start already), then their time
+    derivatives (_step_rates).  The samples are where the engine's scan has
+    always looked: j h / ns on the dense output or closed form, j (1 / ns)
+    on the Hermite interpolant; the last one is the step end, y_new."""
     y_old = W[R_XOLD]
     f_old = W[R_F]
     y_new = W[R_YNEW]
     f_new = W[R_FNEW]
     xe = W[R_XE]
     xs = W[R_XS]
-    xr = W[R_XR]
     cb = cbs[CB_THRESHOLD]
     inv = 1.0 / ns
-    rate_dt = RATE_STEP * h
-    for j in range(ns + 1):
-        if j == 0:
-            theta = 0.0
-            tb = t
-        elif j == ns:
-            theta = 1.0
+    for j in range(1, ns + 1):
+        if j == ns:
             tb = t_new
             for i in range(N):
                 xs[i] = y_new[i]
@@ -404,24 +397,51 @@ def _sample_thresholds(cbs, source, method, mode, ne, ns, t, h, t_new, t_entry, 
             _hermite_eval(theta, h, y_old, f_old, y_new, f_new, N, xs)
         else:
             tb = t + h * j / ns
-            theta = (tb - t) / h
             _state_at(cbs, source == SOURCE_CLOSED_FORM, method, mode, tb, t, h, t_entry, y_old, xe,
                       p, N, W, xs)
-        if j > 0:
-            for k in range(ne):
-                W[R_GS + j, k] = call_threshold(cb, mode, k, xs, xe, tb - t_entry, p)
-        if source == SOURCE_HERMITE:
-            _hermite_eval(theta + RATE_STEP, h, y_old, f_old, y_new, f_new, N, xr)
-        elif source == SOURCE_DENSE:
-            _dense_eval(method, theta + RATE_STEP, y_old, N, W, xr)
-        else:
-            call_closed_form(cbs[CB_CLOSED_FORM], mode, tb + rate_dt - t_entry, xe, p, xr)
         for k in range(ne):
-            g = call_threshold(cb, mode, k, xr, xe, tb + rate_dt - t_entry, p)
-            W[R_DS + j, k] = (g - W[R_GS + j, k]) / rate_dt
+            W[R_GS + j, k] = call_threshold(cb, mode, k, xs, xe, tb - t_entry, p)
+    _step_rates(cbs, source == SOURCE_CLOSED_FORM, mode, ne, ns, t_new, h, t_entry, p, N, W)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
+def _rates_at(cbs, cf, mode, ne, row, t, x, f, h, t_entry, p, N, W):
+    """d/dt of every threshold at (t, x), sample ``row``: a forward
+    difference over RATE_STEP h along the flow f (or the closed form), into
+    row R_DS + row."""
+    xr = W[R_XR]
+    xe = W[R_XE]
+    rate_dt = RATE_STEP * h
+    if cf:
+        call_closed_form(cbs[CB_CLOSED_FORM], mode, t + rate_dt - t_entry, xe, p, xr)
+    else:
+        for i in range(N):
+            xr[i] = x[i] + rate_dt * f[i]
+    for k in range(ne):
+        g = call_threshold(cbs[CB_THRESHOLD], mode, k, xr, xe, t + rate_dt - t_entry, p)
+        W[R_DS + row, k] = (g - W[R_GS + row, k]) / rate_dt
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _interior_rates(ne, ns, h, W):
+    span = 2.0 * h / ns
+    for j in range(1, ns):
+        for k in range(ne):
+            W[R_DS + j, k] = (W[R_GS + j + 1, k] - W[R_GS + j - 1, k]) / span
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _step_rates(cbs, cf, mode, ne, ns, t_new, h, t_entry, p, N, W):
+    """The thresholds' rates at the samples of a step whose values are in
+    place: at its end from the flow there (the one extra threshold call a
+    step costs), inside by central differences of the neighbouring samples
+    (exact for a threshold quadratic in time); the start's are the previous
+    step's end's (or the mode entry's)."""
+    _rates_at(cbs, cf, mode, ne, ns, t_new, W[R_YNEW], W[R_FNEW], h, t_entry, p, N, W)
+    _interior_rates(ne, ns, h, W)
+
+
+@njit(cache=True, _nrt=False, inline="always")
 def _step_suspect(T, mode, ne, ns, h, zero_start, W):
     """True if some sub-interval of the step may hold a crossing (crossing.py)."""
     dt = h / ns
@@ -582,13 +602,13 @@ def _crossings_in(T, cf, method, mode, ne, j, ta, tb, t0, h, t_entry, zero_start
         if zero_start and j == 1 and zero_start_fires(ga, da, gb, dt, direction):
             nc = _add_candidate(T, cf, method, mode, k, ta, t0, h, t_entry, y_old, xe, p, N, W, nc)
             continue
-        n_turns, s1, s2, examine = turns_to_examine(ga, da, gb, db, dt)
-        if not examine:
+        if not may_hide_crossings(ga, da, gb, db, dt):
             if crosses(ga, gb, direction):
                 tk = _locate(cbs, cf, method, mode, k, ta, tb, ga, gb, t0, h, t_entry, y_old, xe, p, N, W)
                 nc = _add_candidate(T, cf, method, mode, k, tk, t0, h, t_entry, y_old, xe, p, N, W, nc)
             continue
         # the pieces between the turns, each monotone in the cubic model
+        n_turns, s1, s2 = critical_points(ga, da, gb, db, dt)
         tl = ta
         gl = ga
         for c in range(n_turns + 1):
@@ -597,9 +617,12 @@ def _crossings_in(T, cf, method, mode, ne, j, ta, tb, t0, h, t_entry, zero_start
                 tr = ta + s * dt
                 gr = _threshold_at(cbs, cf, method, mode, k, tr, t0, h, t_entry, y_old, xe, p, N, W)
                 sign = 1.0 if gr > 0.0 else -1.0
-                if gr != 0.0 and sign * curvature(ga, da, gb, db, dt, s) > 0.0 and not crosses(gl, gr, 0):
+                model_error = abs(gr - cubic(ga, da, gb, db, dt, s))
+                if (gr != 0.0 and sign * curvature(ga, da, gb, db, dt, s) > 0.0 and not crosses(gl, gr, 0)
+                        and sign * gr <= 4.0 * model_error):
                     # a turn towards zero that the dense output does not
-                    # show beyond it: the true extremum may be
+                    # show beyond it, by less than the cubic's own error
+                    # there: the true extremum may be
                     t_next = ta + s2 * dt if c == 0 and n_turns == 2 else tb
                     tm, gm = _refine_turn(cbs, cf, method, mode, k, tl, t_next, sign, t0, h, t_entry,
                                           y_old, xe, p, N, W)
@@ -759,10 +782,12 @@ def _enter_mode(T, var, mode, t, t_entry, t_end, h_abs, p, n, n0, N, opts, W):
         else:
             h_abs = initial_step(cbs, var, mode, t, y, W[R_F], p, n, n0, N,
                                  METHOD_ERROR_ORDER[opts.method], opts.rtol, opts.atol, t_end - t, W)
+    if ne > 0:
+        _rates_at(cbs, cf, mode, ne, 0, t, y, W[R_F], cf_dt if cf else h_abs, t_entry, p, N, W)
     return cf, cf_dt, ne, h_abs
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def _advance(T, var, cf, cf_dt, mode, t, t_end, t_entry, h_abs, n_steps, p, n, n0, N, opts, W):
     """One step from t into W[R_YNEW] (and W[R_FNEW]): the closed form at its
     sampling step, or the integrator's next accepted step (rejected tries are
@@ -819,7 +844,7 @@ def _advance(T, var, cf, cf_dt, mode, t, t_end, t_entry, h_abs, n_steps, p, n, n
             return MAX_STEPS, t, h, h_abs, n_steps
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def _scan_step(T, var, cf, mode, ne, t, t_new, h, t_entry, zero_start, p, n, n0, N, opts, W, rec, record,
                sec_mode, sec_event, n_cross, hits, n_events_total, n_ev):
     """Look for crossings in the step [t, t_new] (the thresholds at t are in
@@ -849,6 +874,7 @@ def _scan_step(T, var, cf, mode, ne, t, t_new, h, t_entry, zero_start, p, n, n0,
     if cf:
         if own:
             call_cfscan(cbs[CB_CFSCAN], mode, t, t_new, t_entry, W, ncols, p, ns)
+            _interior_rates(ne, ns, h, W)
         else:
             _sample_thresholds(cbs, SOURCE_CLOSED_FORM, method, mode, ne, ns, t, h, t_new, t_entry, p, N, W)
         if not _step_suspect(T, mode, ne, ns, h, zero_start, W):
@@ -857,6 +883,7 @@ def _scan_step(T, var, cf, mode, ne, t, t_new, h, t_entry, zero_start, p, n, n0,
         if method == METHOD_DOP853:
             if own:
                 call_scan(cbs[CB_SCAN], mode, t, h, t_entry, W, ncols, p, ns)
+                _interior_rates(ne, ns, h, W)
             else:
                 _sample_thresholds(cbs, SOURCE_HERMITE, method, mode, ne, ns, t, h, t_new, t_entry, p, N, W)
             if not _step_suspect(T, mode, ne, ns, h, zero_start, W):
@@ -1034,6 +1061,7 @@ def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, opts, budget, reco
             # (the last sample, taken at y_new) start the next one
             for k in range(ne):
                 W[R_GS, k] = W[R_GS + opts.n_samples, k]
+                W[R_DS, k] = W[R_DS + opts.n_samples, k]
             first_step = False
             t = t_new
             for i in range(N):

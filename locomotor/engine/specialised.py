@@ -95,12 +95,6 @@ def _sample_values(thresholds: list[str], state: str, pad: str) -> str:
                    for k, name in enumerate(thresholds))
 
 
-def _sample_rates(thresholds: list[str], pad: str) -> str:
-    return "".join(
-        f"{pad}_W[{L.R_DS} + _j, {k}] = (float({name}(_xr, _xe, _tau, _p)) - _W[{L.R_GS} + _j, {k}]) / _rate_dt\n"
-        for k, name in enumerate(thresholds))
-
-
 def _hermite(target: str, theta: str, n: int, pad: str) -> str:
     out = [f"{pad}_t2 = {theta} * {theta}\n{pad}_t3 = _t2 * {theta}\n"
            f"{pad}_h00 = 2.0 * _t3 - 3.0 * _t2 + 1.0\n{pad}_h10 = (_t3 - 2.0 * _t2 + {theta}) * _h\n"
@@ -119,9 +113,18 @@ def _scan_head(name: str, args: str) -> str:
     )
 
 
+def _end_rates(thresholds: list[str], state: str) -> str:
+    """The thresholds' rates at the step end, as the engine's _rates_at."""
+    return "".join(
+        f"    _W[{L.R_DS} + _n_samples, {k}] = (float({name}({state}, _xe, _tau, _p)) "
+        f"- _W[{L.R_GS} + _n_samples, {k}]) / _rate_dt\n"
+        for k, name in enumerate(thresholds))
+
+
 def scan_source(index: int, n: int, thresholds: list[str]) -> str:
-    """The thresholds at the step's samples and their rates on the cubic
-    Hermite interpolant, as the engine's _sample_thresholds writes them."""
+    """The thresholds at the step's samples on the cubic Hermite
+    interpolant and their rate at the step end, as the engine's
+    _sample_thresholds writes them (the engine adds the inner rates)."""
     out = [
         _scan_head(f"_scan_mode{index}", "_t, _h, _t_entry, _W, _p, _n_samples"),
         f"    _y = _W[{L.R_XOLD}]\n    _f = _W[{L.R_F}]\n    _f_new = _W[{L.R_FNEW}]\n",
@@ -130,41 +133,38 @@ def scan_source(index: int, n: int, thresholds: list[str]) -> str:
             for i in range(n)]
     out.append(
         "    _inv = 1.0 / _n_samples\n    _rate_dt = RATE_STEP * _h\n"
-        "    for _j in range(_n_samples + 1):\n"
-        "        if _j == 0:\n            _th = 0.0\n            _tb = _t\n"
-        "        elif _j == _n_samples:\n            _th = 1.0\n            _tb = _t + _h\n"
+        "    for _j in range(1, _n_samples + 1):\n"
+        "        if _j == _n_samples:\n            _tb = _t + _h\n"
     )
     out += [f"            _xs[{i}] = _yn{i}\n" for i in range(n)]
     out.append("        else:\n            _th = _j * _inv\n            _tb = _t + _h * _th\n")
     out.append(_hermite("_xs", "_th", n, "            "))
-    out.append("        if _j > 0:\n            _tau = _tb - _t_entry\n")
-    out.append(_sample_values(thresholds, "_xs", "            "))
-    out.append("        _thr = _th + RATE_STEP\n")
-    out.append(_hermite("_xr", "_thr", n, "        "))
-    out.append("        _tau = _tb + _rate_dt - _t_entry\n")
-    out.append(_sample_rates(thresholds, "        "))
+    out.append("        _tau = _tb - _t_entry\n")
+    out.append(_sample_values(thresholds, "_xs", "        "))
+    out += [f"    _xr[{i}] = _yn{i} + _rate_dt * _fn{i}\n" for i in range(n)]
+    out.append("    _tau = _t + _h + _rate_dt - _t_entry\n")
+    out.append(_end_rates(thresholds, "_xr"))
     out.append("    return 0\n\n\n")
     return "".join(out)
 
 
 def closed_form_scan_source(index: int, closed_form: str, thresholds: list[str]) -> str:
     """For a mode with a closed-form flow: the thresholds at the step's
-    samples and their rates on the closed form, at the times of the engine's
-    own scan (so the same values, which the engine then uses)."""
+    samples and their rate at its end on the closed form, at the times of
+    the engine's own scan (so the same values, which the engine then uses)."""
     return "".join([
         _scan_head(f"_cfscan_mode{index}", "_t, _t_new, _t_entry, _W, _p, _n_samples"),
         "    _h = _t_new - _t\n    _rate_dt = RATE_STEP * _h\n"
-        "    for _j in range(_n_samples + 1):\n"
-        "        if _j == 0:\n            _tb = _t\n"
-        "        elif _j == _n_samples:\n            _tb = _t_new\n"
+        "    for _j in range(1, _n_samples + 1):\n"
+        "        if _j == _n_samples:\n            _tb = _t_new\n"
         "            for _i in range(_xs.shape[0]):\n                _xs[_i] = _y_new[_i]\n"
         "        else:\n            _tb = _t + _h * _j / _n_samples\n"
         f"            {closed_form}(_tb - _t_entry, _xe, _p, _xs)\n"
-        "        if _j > 0:\n            _tau = _tb - _t_entry\n",
-        _sample_values(thresholds, "_xs", "            "),
-        f"        {closed_form}(_tb + _rate_dt - _t_entry, _xe, _p, _xr)\n"
-        "        _tau = _tb + _rate_dt - _t_entry\n",
-        _sample_rates(thresholds, "        "),
+        "        _tau = _tb - _t_entry\n",
+        _sample_values(thresholds, "_xs", "        "),
+        f"    {closed_form}(_t_new + _rate_dt - _t_entry, _xe, _p, _xr)\n"
+        "    _tau = _t_new + _rate_dt - _t_entry\n",
+        _end_rates(thresholds, "_xr"),
         "    return 0\n\n\n",
     ])
 
