@@ -259,7 +259,7 @@ def simulate(
         crossings = check_integer("crossings", crossings, 1, INT64_MAX)
         if section is not None and not isinstance(section, str):
             raise ModelError(f"section = {section!r} must be a section name or 'mode.event'")
-        sec = _section_event(model, section)
+        sec = section_event(model, section)
     elif section is not None:
         raise ModelError("section needs crossings (how many crossings to stop after)")
     if t_end is None:
@@ -348,7 +348,7 @@ def check_start_state(model: Model, mode: str, x: np.ndarray, p: np.ndarray, eng
             )
 
 
-def _section_event(model: Model, section: str | None) -> tuple[int, int]:
+def section_event(model: Model, section: str | None) -> tuple[int, int]:
     """(mode index, event index) of a section name or ``"mode.event"``."""
     if section is not None and "." in section:
         mname, ename = section.split(".", 1)

@@ -35,6 +35,8 @@ from typing import Callable, Iterable
 
 import numpy as np
 
+from .differences import central_jacobian
+
 __all__ = [
     "flight_det_eq12", "flight_det_eq13", "flight_det_eq14", "flight_det_eq16",
     "flight_det_eq17", "flight_det_fixed", "flight_det_retraction",
@@ -153,15 +155,9 @@ def flight_det_from_leg_angle(phi: Callable, z0: float, zdot0: float, theta0: fl
     (inertial angle, including any -theta(t) of a body-frame law), its
     partials by central differences at t = 2 zdot0."""
     T = 2.0 * zdot0
-
-    def dd(i):
-        a = [T, z0, zdot0, theta0, thetadot0]
-        b = list(a)
-        a[i] += h
-        b[i] -= h
-        return (phi(*a) - phi(*b)) / (2.0 * h)
-
-    return flight_det_eq13(z0, zdot0, theta0, thetadot0, d, dd(1), dd(2), dd(3), dd(0))
+    dphi = central_jacobian(lambda v: phi(*(float(c) for c in v), thetadot0), [T, z0, zdot0, theta0], h,
+                            relative=False)[0].tolist()
+    return flight_det_eq13(z0, zdot0, theta0, thetadot0, d, dphi[1], dphi[2], dphi[3], dphi[0])
 
 
 # ============================================================ AKH-clock

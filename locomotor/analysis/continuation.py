@@ -45,7 +45,8 @@ from scipy.optimize import brentq
 from ..engine import status as st
 from ..model import ModelError
 from .iterated import IteratedMap, iterated_map
-from .returnmap import ReturnMap, _outcome
+from .differences import central_points, central_steps, columns_from_rows
+from .returnmap import ReturnMap, outcome_of_return
 from .stability import Stability, find_fixed_point, stability, verdict_of
 
 __all__ = [
@@ -260,23 +261,13 @@ class _MapFamily:
                     m[k] = e
         return m
 
-    def z_offsets(self, z, rel=None) -> tuple[np.ndarray, np.ndarray]:
-        h = (self.fd_step if rel is None else rel) * np.maximum(1.0, np.abs(z))
-        off = np.zeros((2 * self.d, self.d))
-        for i in range(self.d):
-            off[2 * i, i], off[2 * i + 1, i] = h[i], -h[i]
-        return off, h
+    def z_points(self, z, rel=None) -> tuple[np.ndarray, np.ndarray]:
+        """The central-difference points around z and their steps."""
+        h = central_steps(z, self.fd_step if rel is None else rel)
+        return central_points(z, h), h
 
     def mu_step(self, mu) -> float:
         return self.fd_step * max(1.0, abs(mu))
-
-
-def _jac_from_stencil(out, h) -> np.ndarray:
-    d = len(h)
-    J = np.empty((d, d))
-    for i in range(d):
-        J[:, i] = (out[2 * i] - out[2 * i + 1]) / (2 * h[i])
-    return J
 
 
 @dataclass
@@ -293,12 +284,12 @@ def _fixed_point_system(fam: _MapFamily) -> Callable:
     def evaluate(w):
         z = w[:d]
         mus = fam.mus(w)
-        off, h = fam.z_offsets(z)
-        out, _, sts = fam.at(mus).batch(np.vstack([z, z + off]))
+        pts, h = fam.z_points(z)
+        out, _, sts = fam.at(mus).batch(np.vstack([z, pts]))
         if np.any(sts != st.SECTION):
             bad = int(sts[np.flatnonzero(sts != st.SECTION)[0]])
-            return f"return map undefined at or next to the point: {_outcome(fam.rmap.model, bad)}"
-        DR = _jac_from_stencil(out[1:], h)
+            return f"return map undefined at or next to the point: {outcome_of_return(fam.rmap.model, bad)}"
+        DR = columns_from_rows(out[1:], h)
         A = np.zeros((d, d + len(mus)))
         A[:, :d] = DR - np.eye(d)
         for k, mu in enumerate(mus):
@@ -310,7 +301,7 @@ def _fixed_point_system(fam: _MapFamily) -> Callable:
                 o, _, s = fam.at(m2).batch(z[None, :])
                 if s[0] != st.SECTION:
                     return (f"return map undefined at {fam.names[k]} = {m2[k]:.10g} "
-                            f"(parameter difference): {_outcome(fam.rmap.model, int(s[0]))}")
+                            f"(parameter difference): {outcome_of_return(fam.rmap.model, int(s[0]))}")
                 imgs.append(o[0])
             A[:, d + k] = (imgs[0] - imgs[1]) / (2 * hm) * fam.scales[k]
         return _Eval(out[0] - z, A, DR)
@@ -837,13 +828,13 @@ def _augmented_system(fam: _MapFamily, target: float, b: np.ndarray, c: np.ndarr
         """DzR at every row of Z (one batch)."""
         rows, hs = [], []
         for z in Z:
-            off, h = fam.z_offsets(z)
-            rows.append(z + off)
+            pts, h = fam.z_points(z)
+            rows.append(pts)
             hs.append(h)
         out, _, sts = fam.at(mus).batch(np.vstack(rows))
         if np.any(sts != st.SECTION):
             return None
-        return [_jac_from_stencil(out[2 * d * k: 2 * d * (k + 1)], hs[k]) for k in range(len(Z))]
+        return [columns_from_rows(out[2 * d * k: 2 * d * (k + 1)], hs[k]) for k in range(len(Z))]
 
     def evaluate(w):
         ev = base(w)
@@ -851,13 +842,8 @@ def _augmented_system(fam: _MapFamily, target: float, b: np.ndarray, c: np.ndarr
             return ev
         z, mus = w[:d], fam.mus(w)
         g0 = g_of(ev.DR)
-        hz = g_step * np.maximum(1.0, np.abs(z))
-        Zs = []
-        for i in range(d):
-            for sgn in (1.0, -1.0):
-                zz = z.copy()
-                zz[i] += sgn * hz[i]
-                Zs.append(zz)
+        hz = central_steps(z, g_step)
+        Zs = central_points(z, hz)
         DRs = dr_at(mus, Zs)
         if DRs is None:
             return "return map undefined next to the point (test-function difference)"

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..engine import status as st
 from ..model import ModelError
-from .returnmap import Iterates, MapResult, ReturnMap, ReturnMapError, _outcome
+from .returnmap import Iterates, MapResult, ReturnMap, ReturnMapError, outcome_of_return
 
 __all__ = ["IteratedMap", "iterated_map"]
 
@@ -65,7 +65,7 @@ class IteratedMap:
     def step(self, z) -> MapResult:
         z = self.point(z)
         out, periods, statuses = self.batch(z[None, :])
-        return MapResult(out[0], float(periods[0]), _outcome(self.model, int(statuses[0])))
+        return MapResult(out[0], float(periods[0]), outcome_of_return(self.model, int(statuses[0])))
 
     def __call__(self, z) -> np.ndarray:
         res = self.step(z)

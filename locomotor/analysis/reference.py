@@ -31,6 +31,7 @@ from scipy.linalg import expm
 from scipy.optimize import brentq
 
 from ..model import Model, ModelError
+from .differences import central_jacobian
 
 __all__ = ["ChartRun", "run_chart", "apply_transition", "lift_state", "section_mode",
            "reference_return_map", "ReferenceOrbit"]
@@ -67,14 +68,7 @@ def _flow_fn(mode, p):
 def flow_jacobian(mode, x, p, h: float = 1e-6) -> np.ndarray:
     """Df(x) by central differences."""
     f = _flow_fn(mode, p)
-    n = mode.dim
-    J = np.empty((n, n))
-    for j in range(n):
-        e = np.zeros(n)
-        d = h * max(1.0, abs(x[j]))
-        e[j] = d
-        J[:, j] = (f(0.0, x + e) - f(0.0, x - e)) / (2.0 * d)
-    return J
+    return central_jacobian(lambda xx: f(0.0, xx), x, h)
 
 
 def _crosses(ga, gb, direction):
@@ -179,10 +173,9 @@ def run_chart(model: Model, mode_name: str, x_entry, p, *, var: bool = False, t_
     if var:
         fx = f(0.0, xk)
         eps = 1e-7
-        I = np.eye(n) * eps
-        hx = np.array([(H(k, xk + e, tk) - H(k, xk - e, tk)) / (2 * eps) for e in I])
-        he = np.array([(ev.threshold(xk, xe + e, tk, p) - ev.threshold(xk, xe - e, tk, p)) / (2 * eps) for e in I])
-        ht = (H(k, xk, tk + eps) - H(k, xk, tk - eps)) / (2 * eps)
+        hx = central_jacobian(lambda xx: H(k, xx, tk), xk, eps, relative=False)[0]
+        he = central_jacobian(lambda ee: float(ev.threshold(xk, ee, tk, p)), xe, eps, relative=False)[0]
+        ht = float(central_jacobian(lambda tt: H(k, xk, float(tt[0])), [tk], eps, relative=False)[0, 0])
         dtau = -(hx @ Phi + he) / (hx @ fx + ht)
         run.Phi, run.dtau = Phi, dtau
         run.D = Phi + np.outer(fx, dtau)
@@ -207,13 +200,7 @@ def apply_transition(model: Model, mode_name: str, k: int, x, p, *, var: bool = 
     xn = T(x)
     if not var:
         return xn, None
-    D = np.empty((tgt.dim, len(x)))
-    for j in range(len(x)):
-        e = np.zeros(len(x))
-        d = 1e-6 * max(1.0, abs(x[j]))
-        e[j] = d
-        D[:, j] = (T(x + e) - T(x - e)) / (2 * d)
-    return xn, D
+    return xn, central_jacobian(T, x, 1e-6)
 
 
 def section_mode(model: Model, section) -> str:
@@ -240,17 +227,6 @@ class ReferenceOrbit:
     jacobian: np.ndarray | None = None
 
 
-def _fd_cols(fun, x, m, h=1e-6):
-    x = np.asarray(x, dtype=float)
-    out = np.empty((m, len(x)))
-    for j in range(len(x)):
-        e = np.zeros(len(x))
-        d = h * max(1.0, abs(x[j]))
-        e[j] = d
-        out[:, j] = (fun(x + e) - fun(x - e)) / (2 * d)
-    return out
-
-
 def reference_return_map(model: Model, z, params=None, section: str | None = None, fixed=None, *,
                          var: bool = False, max_charts: int = 50) -> ReferenceOrbit:
     """One return of ``section`` computed by the reference executor."""
@@ -263,7 +239,7 @@ def reference_return_map(model: Model, z, params=None, section: str | None = Non
     x = lift_state(model, sec, z, p, s)
     orbit = ReferenceOrbit(z=z, z_next=np.full(dz, np.nan))
     if var:
-        orbit.lift_jacobian = _fd_cols(lambda q: lift_state(model, sec, q, p, s), z, len(x))
+        orbit.lift_jacobian = central_jacobian(lambda q: lift_state(model, sec, q, p, s), z)
         M = orbit.lift_jacobian
     for _ in range(max_charts):
         run = run_chart(model, mode, x, p, var=var)
@@ -288,6 +264,6 @@ def reference_return_map(model: Model, z, params=None, section: str | None = Non
 
     orbit.z_next = red(x)
     if var:
-        orbit.reduce_jacobian = _fd_cols(red, x, dz)
+        orbit.reduce_jacobian = central_jacobian(red, x)
         orbit.jacobian = orbit.reduce_jacobian @ M
     return orbit

@@ -16,9 +16,9 @@ import numpy as np
 from ..engine import SolverOptions, engine_for
 from ..model import INT64_MAX, LocomotorRuntimeError, Model, ModelError, check_integer, check_number
 from ..models import get_model
-from ..simulate import Outcome, _section_event, outcome_of, resolve_options
+from ..simulate import Outcome, section_event, outcome_of, resolve_options
 
-__all__ = ["ReturnMap", "MapResult", "Iterates", "ReturnMapError"]
+__all__ = ["ReturnMap", "MapResult", "Iterates", "ReturnMapError", "outcome_of_return"]
 
 
 class ReturnMapError(LocomotorRuntimeError):
@@ -48,7 +48,7 @@ class Iterates:
     outcome: Outcome
 
 
-def _outcome(model: Model, status: int) -> Outcome:
+def outcome_of_return(model: Model, status: int) -> Outcome:
     """The outcome of one return (batches report statuses only)."""
     return outcome_of(model, status, n_cross_wanted=1)
 
@@ -84,7 +84,7 @@ class ReturnMap:
         if self.section.check_fixed is not None:
             self.section.check_fixed(self.params, self.fixed)
         self.engine = engine_for(self.model)
-        self._sec_mode, self._sec_event = _section_event(self.model, self.section.name)
+        self._sec_mode, self._sec_event = section_event(self.model, self.section.name)
         self.fopts, self.iopts = self.engine.option_arrays(self.opts, float(t_max))
         self.t_max = float(t_max)
 
@@ -146,7 +146,7 @@ class ReturnMap:
         """One return; never raises for a failed return (see ``outcome``)."""
         z = self.point(z)
         out, periods, statuses = self.batch(z[None, :])
-        return MapResult(out[0], float(periods[0]), _outcome(self.model, int(statuses[0])))
+        return MapResult(out[0], float(periods[0]), outcome_of_return(self.model, int(statuses[0])))
 
     def __call__(self, z) -> np.ndarray:
         res = self.step(z)
@@ -179,7 +179,8 @@ class ReturnMap:
             z, int(n), self.p, self.s, self.section_index, self._sec_mode, self._sec_event,
             self.fopts, self.iopts,
         )
-        outcome = Outcome("completed", f"{n} returns") if status == 0 else _outcome(self.model, int(status))
+        outcome = (Outcome("completed", f"{n} returns") if status == 0
+                   else outcome_of_return(self.model, int(status)))
         return Iterates(zs[: done + 1], periods[:done], int(done), outcome)
 
     def period(self, z) -> float:

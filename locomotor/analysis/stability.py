@@ -23,7 +23,8 @@ import numpy as np
 
 from ..engine import status as st
 from ..model import INT64_MAX, ModelError, check_integer, check_number
-from .returnmap import ReturnMap, ReturnMapError, _outcome
+from .differences import central_jacobian, central_points, central_steps, columns_from_rows
+from .returnmap import ReturnMap, ReturnMapError, outcome_of_return
 
 __all__ = [
     "FixedPointResult", "Stability", "find_fixed_point", "jacobian_fd",
@@ -66,17 +67,12 @@ def find_fixed_point(rmap: ReturnMap, guess, *, tol: float = 1e-11, max_iter: in
     noise_floor = check_number("noise_floor", noise_floor, 0.0, 1.0, "low")
     z = rmap.point(guess)
     d = rmap.dim
-    scale = np.maximum(1.0, np.abs(z))
-    h = fd_step * scale
-    offsets = np.zeros((2 * d + 1, d))
-    for i in range(d):
-        offsets[1 + 2 * i, i] = h[i]
-        offsets[2 + 2 * i, i] = -h[i]
+    h = central_steps(z, fd_step)        # from the guess, kept for every iteration
     res_prev, z_prev, dz_prev = math.inf, None, None
     halvings = 0
     period = math.nan
     for it in range(1, max_iter + 1):
-        out, periods, statuses = rmap.batch(z + offsets)
+        out, periods, statuses = rmap.batch(np.vstack([z, central_points(z, h)]))
         ok = statuses[0] == st.SECTION
         res = float(np.max(np.abs(out[0] - z))) if ok else math.inf
         if not res < res_prev * (1 + 1e-9) + 1e-300 and z_prev is not None:
@@ -95,7 +91,8 @@ def find_fixed_point(rmap: ReturnMap, guess, *, tol: float = 1e-11, max_iter: in
             continue
         if not ok:
             return FixedPointResult(z, math.nan, it, False,
-                                    f"return map undefined at iterate {it}: {_outcome(rmap.model, int(statuses[0]))}",
+                                    f"return map undefined at iterate {it}: "
+                                    f"{outcome_of_return(rmap.model, int(statuses[0]))}",
                                     coords=rmap.coords)
         halvings = 0
         period = float(periods[0])
@@ -105,9 +102,7 @@ def find_fixed_point(rmap: ReturnMap, guess, *, tol: float = 1e-11, max_iter: in
             return FixedPointResult(z, res, it, False,
                                     "return map undefined next to the iterate (finite-difference step)",
                                     period, rmap.coords)
-        J = np.empty((d, d))
-        for i in range(d):
-            J[:, i] = (out[1 + 2 * i] - out[2 + 2 * i]) / (2 * h[i])
+        J = columns_from_rows(out[1:], h)
         try:
             dz = np.linalg.solve(J - np.eye(d), z - out[0])
         except np.linalg.LinAlgError:
@@ -144,26 +139,13 @@ def jacobian_fd(rmap: ReturnMap, z, *, steps=None) -> tuple[np.ndarray, float]:
                              "(neighbours are compared)")
         for h in steps:
             check_number("steps entry", float(h), 0.0, 1.0)
-    scale = np.maximum(1.0, np.abs(z))
-    Z = np.empty((len(steps) * 2 * d, d))
-    r = 0
-    for h in steps:
-        for i in range(d):
-            for sgn in (1.0, -1.0):
-                Z[r] = z
-                Z[r, i] += sgn * h * scale[i]
-                r += 1
-    out, _, statuses = rmap.batch(Z)
-    Js = np.full((len(steps), d, d), np.nan)
-    r = 0
-    for k, h in enumerate(steps):
-        for i in range(d):
-            if statuses[r] == st.SECTION and statuses[r + 1] == st.SECTION:
-                Js[k, :, i] = (out[r] - out[r + 1]) / (2 * h * scale[i])
-            r += 2
+    ladder = [central_steps(z, float(h)) for h in steps]
+    out, _, statuses = rmap.batch(np.vstack([central_points(z, hk) for hk in ladder]))
+    out[statuses != st.SECTION] = np.nan     # a column with a failed row is NaN, not a number
+    Js = np.stack([columns_from_rows(out[2 * d * k: 2 * d * (k + 1)], hk) for k, hk in enumerate(ladder)])
     diffs = np.array([np.max(np.abs(Js[k] - Js[k + 1])) for k in range(len(steps) - 1)])
     if not np.any(np.isfinite(diffs)):
-        raise ReturnMapError(z, _outcome(rmap.model, int(statuses[0])))
+        raise ReturnMapError(z, outcome_of_return(rmap.model, int(statuses[0])))
     k = int(np.nanargmin(diffs))
     return Js[k + 1], float(diffs[k])
 
@@ -179,29 +161,15 @@ def jacobian_variational(rmap: ReturnMap, z) -> np.ndarray:
         section=(rmap._sec_mode, rmap._sec_event), crossings=1, opts=rmap.opts,
     )
     if out.status != st.SECTION:
-        raise ReturnMapError(z, _outcome(rmap.model, out.status))
+        raise ReturnMapError(z, outcome_of_return(rmap.model, out.status))
     n = rmap.model.modes[out.mode].dim
     phi = y[n: n + n * n0].reshape(n, n0)
     x_out = y[:n]
     d = rmap.dim
-    D_lift = _stencil(lambda zz: eng.lift(sec, zz, rmap.p, rmap.s)[1][:n0], z)
-    D_red = _stencil(lambda xx: eng.reduce(sec, xx, rmap.p, rmap.s, d), x_out)
+    # the fourth-order stencil and step of the engine's saltation derivatives
+    D_lift = central_jacobian(lambda zz: eng.lift(sec, zz, rmap.p, rmap.s)[1][:n0], z, 1e-5, stencil="fourth")
+    D_red = central_jacobian(lambda xx: eng.reduce(sec, xx, rmap.p, rmap.s, d), x_out, 1e-5, stencil="fourth")
     return D_red @ phi @ D_lift
-
-
-def _stencil(fun, x, rel=1e-5) -> np.ndarray:
-    """Jacobian of ``fun`` at ``x`` by the fourth-order central stencil (as
-    the engine's saltation derivatives, same step)."""
-    cols = []
-    for j in range(len(x)):
-        d = rel * max(1.0, abs(x[j]))
-        acc = 0.0
-        for off, w in ((1.0, 8.0), (-1.0, -8.0), (2.0, -1.0), (-2.0, 1.0)):
-            xx = x.copy()
-            xx[j] += off * d
-            acc = acc + w * np.asarray(fun(xx), dtype=float)
-        cols.append(acc / (12.0 * d))
-    return np.column_stack(cols)
 
 
 def verdict_of(eigenvalues: np.ndarray, tol: float) -> str:

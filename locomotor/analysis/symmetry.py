@@ -31,7 +31,7 @@ eigenvalues are coordinate independent (eq. 5; for SLIP flight they are
 
 Backends: ``"reference"`` (:mod:`locomotor.analysis.reference`, scipy,
 slow, independent of the compiled engine) and ``"engine"`` (the compiled
-engine, see :func:`_engine_runner`; the default when it is importable).
+engine, see :func:`engine_runner`; the default when it is importable).
 """
 from __future__ import annotations
 
@@ -43,11 +43,12 @@ import numpy as np
 
 from ..model import Model, ModelError
 from . import reference as ref
+from .differences import central_jacobian
 
 __all__ = [
     "symmetry_matrix", "SymmetryCheck", "check_time_reversal", "check_model_symmetries",
     "ChartSymmetry", "chart_pseudosymmetry", "FactorReport", "Factorisation", "factorise",
-    "boundary_coordinates", "pseudosymmetric_orbit",
+    "boundary_coordinates", "pseudosymmetric_orbit", "engine_runner",
 ]
 
 
@@ -154,7 +155,7 @@ class _ReferenceRunner:
         return ref.apply_transition(model, mode, k, x, p, var=var)
 
 
-def _engine_runner():
+def engine_runner():
     """A runner on the compiled engine: a chart's flow map by an engine run from
     its entry state that stops at the chart's first transition (the engine's
     section stop on that event, crossings = 1), the state before the
@@ -185,14 +186,7 @@ def _engine_runner():
             x = np.asarray(x, float)[: m.dim]
             run = ref.ChartRun(mode, x.copy(), ev_name, k, ev.kind, ev.target, tau, xb)
             if var:
-                n = m.dim
-                D = np.empty((n, n))
-                for j in range(n):
-                    e = np.zeros(n)
-                    d = 1e-5 * max(1.0, abs(x[j]))
-                    e[j] = d
-                    D[:, j] = (self._once(model, mode, x + e, p)[3] - self._once(model, mode, x - e, p)[3]) / (2 * d)
-                run.D = D
+                run.D = central_jacobian(lambda xx: self._once(model, mode, xx, p)[3], x, 1e-5)
             return run
 
         def transition(self, model, mode, k, x, p, var):
@@ -221,10 +215,10 @@ def _runner(backend: str):
     if backend == "reference":
         return _ReferenceRunner()
     if backend == "engine":
-        return _engine_runner()
+        return engine_runner()
     if backend == "auto":
         try:
-            return _engine_runner()
+            return engine_runner()
         except ImportError:
             return _ReferenceRunner()
     raise ModelError(f"backend {backend!r}; choose 'auto', 'engine' or 'reference'")
@@ -266,15 +260,7 @@ def boundary_coordinates(model: Model, section: str | None = None) -> dict[str, 
 
 
 def _dc(c, x, p, s, h=1e-6):
-    x = np.asarray(x, float)
-    c0 = c(x, p, s)
-    J = np.empty((len(c0), len(x)))
-    for j in range(len(x)):
-        e = np.zeros(len(x))
-        d = h * max(1.0, abs(x[j]))
-        e[j] = d
-        J[:, j] = (c(x + e, p, s) - c(x - e, p, s)) / (2 * d)
-    return J
+    return central_jacobian(lambda xx: c(xx, p, s), x, h)
 
 
 # ============================================================ pseudosymmetry
@@ -416,7 +402,7 @@ def factorise(model: Model, z, params=None, section: str | None = None, fixed=No
     cmap.update(coords or {})
     mode = ref.section_mode(model, sec)
     x = ref.lift_state(model, sec, z, p, s)
-    M = ref._fd_cols(lambda q: ref.lift_state(model, sec, q, p, s), z, len(x))
+    M = central_jacobian(lambda q: ref.lift_state(model, sec, q, p, s), z)
     factors: list[FactorReport] = []
     for _ in range(max_charts):
         if mode not in cmap:

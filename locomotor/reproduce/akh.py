@@ -34,8 +34,7 @@ import numpy as np
 from ..analysis import closed_forms as cf
 from ..analysis import reference as ref
 from ..analysis.symmetric_orbits import symmetric_fixed_points
-from ..engine import status
-from ..model import ModelError
+from ..model import LocomotorRuntimeError, ModelError
 from ..plots import pyplot
 
 __all__ = ["akh_fig2", "akh_table1", "slip_policy_map", "FIG2_K", "liftoff_jacobian", "liftoff_map"]
@@ -46,83 +45,62 @@ FIG2_E = 2.1
 
 
 # ------------------------------------------------------------------ plumbing
-def _engine(model, backend):
+def _use_engine(backend) -> bool:
+    """Whether the compiled engine computes the numbers (``auto``: when importable)."""
     if backend == "reference":
-        return None
+        return False
     try:
-        from ..engine import SolverOptions, engine_for
-
-        return engine_for(model), SolverOptions
+        import locomotor.engine  # noqa: F401
     except ImportError:
         if backend == "engine":
             raise
-        return None
+        return False
+    return True
+
+
+def _liftoff_return_map(model, params, E, rtol):
+    from ..analysis import ReturnMap
+
+    return ReturnMap(model, "liftoff", params, {"E": E}, rtol=rtol, atol=rtol)
 
 
 def liftoff_map(model, params, E, backend="auto", rtol=1e-12):
-    """z -> R(z) on the liftoff section (the lifted state is a flight state)."""
-    sec = model.section("liftoff")
-    p = model.param_vector(params)
-    s = np.array([E], float)
-    eng = _engine(model, backend)
-    if eng is None:
-        return lambda z: ref.reference_return_map(model, z, p, "liftoff", s).z_next
-    engine, Opts = eng
-    opts = Opts(rtol=rtol, atol=rtol)
-    fi, si = model.mode_index("flight"), model.mode_index("stance")
-    nf = model.mode("flight").dim
-    dz = sec.dim
+    """z -> R(z) on the liftoff section (the lifted state is a flight state).
 
-    def R(z):
-        x0 = ref.lift_state(model, sec, z, p, s)
-        out, y = engine.run(x0, fi, p, t_end=1e3, section=(si, 0), crossings=1, opts=opts)
-        if out.status != status.SECTION:
-            raise ModelError(f"return map from z = {np.asarray(z)} did not reach liftoff "
-                             f"({status.OUTCOMES[out.status][1]})")
-        zo = np.empty(dz)
-        sec.reduce(y[:nf], p, s, zo)
-        return zo
-
-    return R
+    A failed return raises :class:`~locomotor.analysis.ReturnMapError`
+    (engine) or :class:`~locomotor.model.ModelError` (reference executor)."""
+    if not _use_engine(backend):
+        sec = model.section("liftoff")
+        p = model.param_vector(params)
+        s = np.array([E], float)
+        return lambda z: ref.reference_return_map(model, z, p, sec.name, s).z_next
+    return _liftoff_return_map(model, params, E, rtol)
 
 
 def liftoff_jacobian(model, z, params, E, backend="auto", rtol=1e-12):
-    """(R(z), DR(z), source): engine variational equations, else the reference executor."""
-    sec = model.section("liftoff")
-    p = model.param_vector(params)
-    s = np.array([E], float)
+    """(R(z), DR(z), source): engine variational equations, else the reference executor.
+
+    A failed return raises :class:`~locomotor.model.ModelError` naming z."""
     z = np.asarray(z, float)
-    eng = _engine(model, backend)
-    if eng is None:
-        o = ref.reference_return_map(model, z, p, "liftoff", s, var=True)
+    if not _use_engine(backend):
+        o = ref.reference_return_map(model, z, model.param_vector(params), "liftoff", np.array([E], float), var=True)
         return o.z_next, o.jacobian, "reference"
-    engine, Opts = eng
-    fi, si = model.mode_index("flight"), model.mode_index("stance")
-    n = model.mode("flight").dim
-    x0 = ref.lift_state(model, sec, z, p, s)
-    L = ref._fd_cols(lambda q: ref.lift_state(model, sec, q, p, s), z, n)
-    out, y = engine.run_variational(x0, fi, p, t_end=1e3, section=(si, 0), crossings=1,
-                                    opts=Opts(rtol=rtol, atol=rtol))
-    if out.status != status.SECTION:
-        raise ModelError(f"variational run from z = {z} did not reach liftoff "
-                         f"({status.OUTCOMES[out.status][1]})")
-    Phi = y[n:n + n * n].reshape(n, n)
+    from ..analysis import ReturnMapError, jacobian_variational
 
-    def red(xx):
-        zo = np.empty(sec.dim)
-        sec.reduce(xx, p, s, zo)
-        return zo
-
-    Dred = ref._fd_cols(red, y[:n], sec.dim)
-    return red(y[:n]), Dred @ Phi @ L, "engine"
+    rm = _liftoff_return_map(model, params, E, rtol)
+    try:
+        image, J = rm(z), jacobian_variational(rm, z)
+    except ReturnMapError as exc:
+        raise ModelError(f"return from z = {z} did not reach liftoff ({exc.outcome})") from None
+    return image, J, "engine"
 
 
 def _runner(model, backend):
-    if _engine(model, backend) is None:
+    if not _use_engine(backend):
         return None
-    from ..analysis.symmetry import _engine_runner
+    from ..analysis.symmetry import engine_runner
 
-    er = _engine_runner()
+    er = engine_runner()
     return lambda m, mode, x, pp: er.run_chart(m, mode, x, pp, False)
 
 
@@ -225,7 +203,7 @@ def _fig2_plots(model, rows, out: Path, backend, iterations):
         for _ in range(iterations):
             try:
                 z = R(z)
-            except ModelError:
+            except (ModelError, LocomotorRuntimeError):
                 break
             pts.append(z)
         pts = np.array(pts)[::every]
