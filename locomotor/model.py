@@ -50,7 +50,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 __all__ = ["Param", "Event", "Mode", "Section", "Model", "ModelError", "LocomotorRuntimeError", "ParamVector",
-           "check_integer", "check_number", "INT64_MAX"]
+           "SymmetricOrbitSpec", "check_integer", "check_number", "INT64_MAX"]
 
 INT64_MAX = 2 ** 63 - 1
 
@@ -254,6 +254,33 @@ class Section:
 
 
 @dataclass(frozen=True)
+class SymmetricOrbitSpec:
+    """What shooting for symmetric fixed points from mid-stance needs of a
+    stance/flight model (AKH-factored sec. 3.1), declared by the model:
+    the names of its modes, events, flight states and stance parameters,
+    and ``mid_stance(p, E, zeta_b, thetadot_b)``: the stance state on the
+    fixed set of the stance symmetry (mid-stance) with energy E, leg length
+    zeta_b and pitch rate thetadot_b, or None where E is too low for it.
+    ``pitch`` / ``pitch_rate`` name the flight's pitch states (None: no
+    pitch, one unknown zeta_b)."""
+
+    mid_stance: Callable
+    stance: str = "stance"
+    flight: str = "flight"
+    liftoff: str = "liftoff"
+    touchdown: str = "touchdown"
+    height: str = "z"
+    vertical_speed: str = "zdot"
+    pitch: str | None = None
+    pitch_rate: str | None = None
+    stance_params: tuple[str, ...] = ()   # the parameters the stance phase reads
+
+    @property
+    def has_pitch(self) -> bool:
+        return self.pitch is not None
+
+
+@dataclass(frozen=True)
 class Model:
     """A hybrid model: parameters, modes and sections.
 
@@ -265,6 +292,8 @@ class Model:
     the generated module.  ``no_gait_reason`` (one line) says why the defaults
     have no periodic gait to find or run on (``None``: ``x0`` lies on one, or
     its reduction is a good guess for the first section's fixed point).
+    ``symmetric_orbit`` declares what the symmetric-orbit shooting
+    (:mod:`locomotor.analysis.symmetric_orbits`) needs; None: not available.
 
     Model functions read parameters by name, ``p.k``: the generator turns
     ``p.k`` into ``p[i]``, i the entry of ``k`` in the parameter vector, so
@@ -288,6 +317,7 @@ class Model:
     derived: Mapping[str, Callable[[Mapping[str, float]], float]] = field(default_factory=dict)
     doc: str = ""
     no_gait_reason: str | None = None
+    symmetric_orbit: SymmetricOrbitSpec | None = None
 
     def __post_init__(self):
         if not self.modes:

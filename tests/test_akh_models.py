@@ -216,3 +216,17 @@ def test_time_reversal_of_the_compiled_flows():
     m = slip_akh()
     checks = check_model_symmetries(m, low=0.2, high=1.2, compiled=True)
     assert all(c.passed for c in checks.values())
+
+
+def test_symmetric_orbits_need_the_models_declaration():
+    from dataclasses import replace
+
+    from locomotor.models.slip import slip
+
+    with pytest.raises(ModelError, match="symmetric_orbit") as err:
+        symmetric_fixed_points(slip(), None, 2.1, np.linspace(0.83, 0.86, 4))
+    assert "\n" not in str(err.value)
+    m = slip_akh()
+    renamed = replace(m, symmetric_orbit=replace(m.symmetric_orbit, vertical_speed="zd"))
+    with pytest.raises(ModelError, match="'zd'"):
+        symmetric_fixed_points(renamed, {"k": 1 / 6}, 2.1, np.linspace(0.83, 0.86, 4))

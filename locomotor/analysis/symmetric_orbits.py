@@ -15,6 +15,10 @@ state).  At fixed energy E this leaves
   inner equation theta(apex) = 0 solved by secant steps in thetadot_b for
   each zeta_b, then the touchdown equation in zeta_b.
 
+The model declares its modes, events, flight states, stance parameters and
+mid-stance state (:class:`~locomotor.model.SymmetricOrbitSpec`,
+``Model.symmetric_orbit``); a model without that declaration is refused.
+
 Every root is checked: the touchdown found by running the flight chart must
 be the first one (tau = 2 zdot0) and satisfy the event's ``when``; only
 then it is returned.  The chart runs use :mod:`locomotor.analysis.reference`
@@ -28,10 +32,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from ..model import Model, ModelError
+from ..model import Model, ModelError, SymmetricOrbitSpec
 from . import reference as ref
 
-__all__ = ["SymmetricFixedPoint", "symmetric_fixed_points", "mid_stance_state"]
+__all__ = ["SymmetricFixedPoint", "symmetric_fixed_points", "mid_stance_state", "orbit_spec"]
 
 
 @dataclass
@@ -44,63 +48,62 @@ class SymmetricFixedPoint:
     stance_time: float
 
 
-def _has_pitch(model: Model) -> bool:
-    return model.mode("stance").dim == 6
+def orbit_spec(model: Model) -> SymmetricOrbitSpec:
+    """The model's declaration of what this analysis needs (``Model.symmetric_orbit``)."""
+    spec = model.symmetric_orbit
+    if spec is None:
+        raise ModelError(f"model {model.name!r} declares no symmetric_orbit (a SymmetricOrbitSpec); "
+                         "shooting for symmetric fixed points needs it")
+    return spec
 
 
 def mid_stance_state(model: Model, p, E: float, zeta_b: float, thetadot_b: float = 0.0):
     """The stance state on Fix(S1) with energy E, or None if E is too low."""
-    from ..models.slip_pitch import pitch_potential
-
-    if _has_pitch(model):
-        V = pitch_potential(zeta_b, 0.0, 0.0, p[0], p[2], p[3], p[4], p[5])
-        q = 2.0 * (E - zeta_b - V) - p[1] * thetadot_b ** 2
-        if q <= 0.0:
-            return None
-        return np.array([zeta_b, 0.0, 0.0, 0.0, math.sqrt(q) / zeta_b, thetadot_b])
-    q = 2.0 * (E - zeta_b - 0.5 * p[0] * (zeta_b - 1.0) ** 2)
-    if q <= 0.0:
-        return None
-    return np.array([zeta_b, 0.0, 0.0, math.sqrt(q) / zeta_b])
+    return orbit_spec(model).mid_stance(model.as_param_vector(p), E, zeta_b, thetadot_b)
 
 
-def _liftoff(model, p, E, zeta_b, thetadot_b, runner):
-    x = mid_stance_state(model, p, E, zeta_b, thetadot_b)
+def _liftoff(model, spec, p, E, zeta_b, thetadot_b, runner):
+    x = spec.mid_stance(p, E, zeta_b, thetadot_b)
     if x is None:
         return None
-    run = runner(model, "stance", x, p)
-    if run.event != "liftoff":
+    run = runner(model, spec.stance, x, p)
+    if run.event != spec.liftoff:
         return None
-    xf, _ = ref.apply_transition(model, "stance", run.event_index, run.exit, p)
+    xf, _ = ref.apply_transition(model, spec.stance, run.event_index, run.exit, p)
     return xf, run.tau
 
 
-def _z_index(model):
-    # positions of z, zdot (and theta, thetadot) in the flight state
-    return (1, 3, None, None) if not _has_pitch(model) else (1, 4, 2, 5)
+def _flight_slots(model, spec):
+    """Positions of (z, zdot, theta, thetadot) in the flight state (None: no pitch)."""
+    states = model.mode(spec.flight).states
+    names = (spec.height, spec.vertical_speed, spec.pitch, spec.pitch_rate)
+    for name in names:
+        if name is not None and name not in states:
+            raise ModelError(f"model {model.name!r}: symmetric_orbit names flight state {name!r}; "
+                             f"flight states: {', '.join(states)}")
+    return tuple(None if name is None else states.index(name) for name in names)
 
 
-def _td_event(model):
-    fl = model.mode("flight")
+def _td_event(model, spec):
+    fl = model.mode(spec.flight)
     for k, ev in enumerate(fl.events):
-        if ev.name == "touchdown":
+        if ev.name == spec.touchdown:
             return k, ev
-    raise ModelError(f"model {model.name!r} has no flight touchdown event")
+    raise ModelError(f"model {model.name!r} has no flight event {spec.touchdown!r}")
 
 
-def _touchdown_residual(model, p, xf):
+def _touchdown_residual(model, spec, slots, p, xf):
     """h(x(2 zdot0), x_LO, 2 zdot0) of the flight's touchdown threshold."""
-    fl = model.mode("flight")
-    k, ev = _td_event(model)
-    iz, izd, _, _ = _z_index(model)
-    T = 2.0 * xf[izd]
+    fl = model.mode(spec.flight)
+    k, ev = _td_event(model, spec)
+    T = 2.0 * xf[slots[1]]
     x = np.empty(fl.dim)
     fl.closed_form(T, xf, p, x)
     return float(ev.threshold(x, xf, T, p)), T, x
 
 
-def _pitch_apex(model, xf):
-    _, izd, ith, ithd = _z_index(model)
+def _pitch_apex(slots, xf):
+    _, izd, ith, ithd = slots
     return xf[ith] + xf[ithd] * xf[izd]
 
 
@@ -109,17 +112,20 @@ def symmetric_fixed_points(model: Model, params=None, E: float = 2.1, zeta_grid=
     """All symmetric fixed points found along ``zeta_grid`` (module docstring).
 
     ``cache`` (a dict kept by the caller) stores the stance branch, which
-    depends only on the stance parameters (the leading parameters of
-    slip-akh, slip-pitch and rhex-slip: gamma, or gamma, J, d, c_tt, c_tp,
-    c_pp), so scans over leg-policy or clock parameters reuse it.
+    depends only on the stance parameters (the model's
+    ``symmetric_orbit.stance_params``), so scans over leg-policy or clock
+    parameters reuse it.
     """
+    spec = orbit_spec(model)
     p = model.param_vector(params) if not isinstance(params, np.ndarray) else model.as_param_vector(params)
     run_chart = runner or (lambda m, mode, x, pp: ref.run_chart(m, mode, x, pp))
     grid = np.linspace(0.6, 0.995, 80) if zeta_grid is None else np.asarray(zeta_grid, float)
-    pitch = _has_pitch(model)
-    iz, izd, ith, ithd = _z_index(model)
+    pitch = spec.has_pitch
+    slots = _flight_slots(model, spec)
+    iz, izd, ith, ithd = slots
     cache = {} if cache is None else cache
-    skey = (model.mode("stance").flow.__name__, float(E)) + tuple(float(v) for v in (p[:6] if pitch else p[:1]))
+    skey = ((model.mode(spec.stance).flow.__name__, float(E))
+            + tuple(float(getattr(p, name)) for name in spec.stance_params))
 
     def branch(zb):
         """(liftoff flight state, stance time) on the curve theta(apex) = 0."""
@@ -128,20 +134,20 @@ def symmetric_fixed_points(model: Model, params=None, E: float = 2.1, zeta_grid=
             return cache[key]
         out = None
         if not pitch:
-            out = _liftoff(model, p, E, zb, 0.0, run_chart)
+            out = _liftoff(model, spec, p, E, zb, 0.0, run_chart)
         else:
             a, b = 0.0, 1e-3
-            ra, rb = _liftoff(model, p, E, zb, a, run_chart), _liftoff(model, p, E, zb, b, run_chart)
+            ra, rb = _liftoff(model, spec, p, E, zb, a, run_chart), _liftoff(model, spec, p, E, zb, b, run_chart)
             if ra is not None and rb is not None:
-                fa, fb = _pitch_apex(model, ra[0]), _pitch_apex(model, rb[0])
+                fa, fb = _pitch_apex(slots, ra[0]), _pitch_apex(slots, rb[0])
                 for _ in range(40):
                     if fb == fa:
                         break
                     c = b - fb * (b - a) / (fb - fa)
-                    rc = _liftoff(model, p, E, zb, c, run_chart)
+                    rc = _liftoff(model, spec, p, E, zb, c, run_chart)
                     if rc is None:
                         break
-                    a, fa, b, fb, rb = b, fb, c, _pitch_apex(model, rc[0]), rc
+                    a, fa, b, fb, rb = b, fb, c, _pitch_apex(slots, rc[0]), rc
                     if abs(fb) < 1e-15:
                         break
                 out = rb + (b,) if abs(fb) < 1e-11 else None
@@ -152,11 +158,11 @@ def symmetric_fixed_points(model: Model, params=None, E: float = 2.1, zeta_grid=
         br = branch(zb)
         if br is None or br[0][izd] <= 0.0:
             return float("nan")
-        return _touchdown_residual(model, p, br[0])[0]
+        return _touchdown_residual(model, spec, slots, p, br[0])[0]
 
     vals = np.array([F(zb) for zb in grid])
     found = []
-    _, ev = _td_event(model)
+    _, ev = _td_event(model, spec)
     for i in range(len(grid) - 1):
         fa, fb = vals[i], vals[i + 1]
         if not (np.isfinite(fa) and np.isfinite(fb)) or fa * fb > 0.0:
@@ -169,14 +175,14 @@ def symmetric_fixed_points(model: Model, params=None, E: float = 2.1, zeta_grid=
         if br is None:
             continue
         xf, ts = br[0], br[1]
-        h, T, xT = _touchdown_residual(model, p, xf)
+        h, T, xT = _touchdown_residual(model, spec, slots, p, xf)
         if abs(h) > 1e-10 or (ev.when is not None and not ev.when(xT, xf, T, p)):
             continue
         try:
-            fl = run_chart(model, "flight", xf, p)
+            fl = run_chart(model, spec.flight, xf, p)
         except ModelError:
             continue
-        if fl.event != "touchdown" or abs(fl.tau - T) > tol * max(1.0, T) * 1e3:
+        if fl.event != spec.touchdown or abs(fl.tau - T) > tol * max(1.0, T) * 1e3:
             continue
         z = np.array([xf[iz], xf[izd]]) if not pitch else np.array([xf[iz], xf[ith], xf[izd], xf[ithd]])
         found.append(SymmetricFixedPoint(z, float(zb), float(br[2]) if pitch else 0.0, xf, float(T),

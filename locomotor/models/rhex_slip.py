@@ -42,6 +42,7 @@ import math
 from ..model import Model, ModelError, Param
 from .slip_akh import akh_in_touchdown_quadrant
 from .slip_pitch import (
+    PITCH_SYMMETRIC_ORBIT,
     COMMON_PARAMS, _override, liftoff_section, pitch_modes, pitch_stance_rhs, pitch_touchdown_state,
 )
 
@@ -140,4 +141,5 @@ def rhex_slip(**defaults) -> Model:
         helpers=(akh_in_touchdown_quadrant, pitch_stance_rhs, pitch_touchdown_state,
                  rhex_clock_g, rhex_clock_g_inv, rhex_leg_angle),
         doc=__doc__,
+        symmetric_orbit=PITCH_SYMMETRIC_ORBIT,   # the slip-pitch stance and flight
     )

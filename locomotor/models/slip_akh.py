@@ -68,7 +68,7 @@ import math
 
 import numpy as np
 
-from ..model import Event, Mode, Model, Param, Section
+from ..model import Event, Mode, Model, Param, Section, SymmetricOrbitSpec
 
 __all__ = ["slip_akh", "POLICIES", "dimensionless_params", "time_scale", "akh_leg_angle"]
 
@@ -198,6 +198,20 @@ def akh_stance_flow(t, x, p, dx):
     dx[1] = pd
     dx[2] = zeta * pd * pd - math.cos(psi) - p.gamma * (zeta - 1.0)
     dx[3] = (math.sin(psi) - 2.0 * zd * pd) / zeta
+
+
+def akh_mid_stance(p, E, zeta_b, thetadot_b=0.0):
+    """The stance state (zeta_b, 0, 0, psidot) at mid-stance (on Fix(S1), AKH-factored
+    eq. 7) with energy E = zeta^2 psidot^2 / 2 + zeta + gamma/2 (zeta - 1)^2 (eq. 6 with
+    d = 0 at psi = zetadot = 0), or None if E is too low; there is no pitch, so
+    ``thetadot_b`` is unused."""
+    q = 2.0 * (E - zeta_b - 0.5 * p.gamma * (zeta_b - 1.0) ** 2)
+    if q <= 0.0:
+        return None
+    return np.array([zeta_b, 0.0, 0.0, math.sqrt(q) / zeta_b])
+
+
+AKH_SYMMETRIC_ORBIT = SymmetricOrbitSpec(akh_mid_stance, stance_params=("gamma",))
 
 
 def akh_liftoff(x, xe, tau, p):
@@ -340,6 +354,7 @@ def slip_akh(policy: str = "recirculation", **defaults) -> Model:
         presets=presets,
         helpers=(akh_leg_angle, akh_in_touchdown_quadrant),
         doc=__doc__,
+        symmetric_orbit=AKH_SYMMETRIC_ORBIT,
     )
 
 

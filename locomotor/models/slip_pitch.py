@@ -50,7 +50,9 @@ from __future__ import annotations
 
 import math
 
-from ..model import Event, Mode, Model, ModelError, Param, Section
+import numpy as np
+
+from ..model import Event, Mode, Model, ModelError, Param, Section, SymmetricOrbitSpec
 from .slip_akh import akh_in_touchdown_quadrant, akh_leg_angle
 
 __all__ = ["slip_pitch", "pitch_stance_rhs", "pitch_potential"]
@@ -62,6 +64,22 @@ def pitch_potential(zeta, psi, theta, gamma, d, ctt, ctp, cpp):
     eta = math.sqrt(d * d + zeta * zeta + 2.0 * d * zeta * math.cos(psi + theta))
     w = 1.0 + ctt * theta * theta + ctp * theta * psi + cpp * psi * psi
     return 0.5 * gamma * (eta - 1.0) ** 2 * w
+
+
+def pitch_mid_stance(p, E, zeta_b, thetadot_b):
+    """The stance state (zeta_b, 0, 0, 0, psidot, thetadot_b) at mid-stance (on Fix(S1),
+    AKH-factored eq. 7) with energy E = (zeta^2 psidot^2 + J thetadot^2) / 2 + zeta + V
+    (the Lagrangian above at psi = theta = zetadot = 0, V of AKH-clock eq. 15), or None
+    if E is too low."""
+    V = pitch_potential(zeta_b, 0.0, 0.0, p.gamma, p.d, p.c_tt, p.c_tp, p.c_pp)
+    q = 2.0 * (E - zeta_b - V) - p.J * thetadot_b ** 2
+    if q <= 0.0:
+        return None
+    return np.array([zeta_b, 0.0, 0.0, 0.0, math.sqrt(q) / zeta_b, thetadot_b])
+
+
+PITCH_SYMMETRIC_ORBIT = SymmetricOrbitSpec(pitch_mid_stance, pitch="theta", pitch_rate="thetadot",
+                                           stance_params=("gamma", "J", "d", "c_tt", "c_tp", "c_pp"))
 
 
 def pitch_stance_rhs(x, gamma, J, d, ctt, ctp, cpp, dx):
@@ -309,6 +327,7 @@ def slip_pitch(policy: str = "recirculation", **defaults) -> Model:
         helpers=(akh_leg_angle, akh_in_touchdown_quadrant, pitch_stance_rhs, pitch_touchdown_state),
         doc=__doc__,
         no_gait_reason=_decoupled_reason(params),
+        symmetric_orbit=PITCH_SYMMETRIC_ORBIT,
     )
 
 
