@@ -45,7 +45,7 @@ from scipy.optimize import brentq
 from ..engine import status as st
 from ..model import ModelError
 from .iterated import IteratedMap, iterated_map
-from .differences import central_points, central_steps, columns_from_rows
+from .differences import central_jacobian, central_points, central_steps, columns_from_rows
 from .returnmap import ReturnMap, outcome_of_return
 from .stability import Stability, find_fixed_point, stability, verdict_of
 
@@ -277,6 +277,10 @@ class _Eval:
     DR: np.ndarray         # DzR at the point
 
 
+class _Undefined(Exception):
+    """A return map undefined at a difference point (its message says where)."""
+
+
 def _fixed_point_system(fam: _MapFamily) -> Callable:
     """w = (z, mu / scale) -> F = R(z) - z and [DzF, DmuF * scale]."""
     d = fam.d
@@ -292,18 +296,20 @@ def _fixed_point_system(fam: _MapFamily) -> Callable:
         DR = columns_from_rows(out[1:], h)
         A = np.zeros((d, d + len(mus)))
         A[:, :d] = DR - np.eye(d)
-        for k, mu in enumerate(mus):
-            hm = fam.mu_step(mu)
-            imgs = []
-            for sgn in (1.0, -1.0):
-                m2 = mus.copy()
-                m2[k] += sgn * hm
-                o, _, s = fam.at(m2).batch(z[None, :])
-                if s[0] != st.SECTION:
-                    return (f"return map undefined at {fam.names[k]} = {m2[k]:.10g} "
-                            f"(parameter difference): {outcome_of_return(fam.rmap.model, int(s[0]))}")
-                imgs.append(o[0])
-            A[:, d + k] = (imgs[0] - imgs[1]) / (2 * hm) * fam.scales[k]
+
+        def image(m2):
+            o, _, s = fam.at(m2).batch(z[None, :])
+            if s[0] != st.SECTION:
+                k = int(np.flatnonzero(m2 != mus)[0])
+                raise _Undefined(f"return map undefined at {fam.names[k]} = {m2[k]:.10g} "
+                                 f"(parameter difference): {outcome_of_return(fam.rmap.model, int(s[0]))}")
+            return o[0]
+
+        if len(mus):
+            try:
+                A[:, d:] = central_jacobian(image, mus, fam.fd_step) * fam.scales
+            except _Undefined as exc:
+                return str(exc)
         return _Eval(out[0] - z, A, DR)
 
     return evaluate
@@ -848,19 +854,19 @@ def _augmented_system(fam: _MapFamily, target: float, b: np.ndarray, c: np.ndarr
         if DRs is None:
             return "return map undefined next to the point (test-function difference)"
         row = np.zeros(d + len(mus))
-        for i in range(d):
-            row[i] = (g_of(DRs[2 * i]) - g_of(DRs[2 * i + 1])) / (2 * hz[i])
-        for k, mu in enumerate(mus):
-            hm = g_step * max(1.0, abs(mu))
-            vals = []
-            for sgn in (1.0, -1.0):
-                m2 = mus.copy()
-                m2[k] += sgn * hm
-                DR2 = dr_at(m2, [z])
-                if DR2 is None:
-                    return "return map undefined next to the point (test-function difference)"
-                vals.append(g_of(DR2[0]))
-            row[d + k] = (vals[0] - vals[1]) / (2 * hm) * fam.scales[k]
+        row[:d] = columns_from_rows([[g_of(DR)] for DR in DRs], hz)[0]
+
+        def g_at(m2):
+            DR2 = dr_at(m2, [z])
+            if DR2 is None:
+                raise _Undefined("return map undefined next to the point (test-function difference)")
+            return g_of(DR2[0])
+
+        if len(mus):
+            try:
+                row[d:] = central_jacobian(g_at, mus, g_step)[0] * fam.scales
+            except _Undefined as exc:
+                return str(exc)
         return _Eval(np.append(ev.H, g0), np.vstack([ev.A, row]), ev.DR)
 
     return evaluate

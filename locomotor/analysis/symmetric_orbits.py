@@ -26,7 +26,6 @@ then it is returned.  The chart runs use :mod:`locomotor.analysis.reference`
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
