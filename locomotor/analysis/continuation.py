@@ -266,8 +266,6 @@ class _MapFamily:
         h = central_steps(z, self.fd_step if rel is None else rel)
         return central_points(z, h), h
 
-    def mu_step(self, mu) -> float:
-        return self.fd_step * max(1.0, abs(mu))
 
 
 @dataclass

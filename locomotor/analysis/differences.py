@@ -6,7 +6,7 @@ default) or ``step`` itself.  Stencils:
 * ``"second"``: (f(x + d e_j) - f(x - d e_j)) / (2 d), error O(d^2);
 * ``"fourth"``: (8 f(x + d e_j) - 8 f(x - d e_j) - f(x + 2 d e_j) + f(x - 2 d e_j)) / (12 d),
   error O(d^4), summed in that order (the engine's saltation derivatives use
-  the same stencil and step).
+  the same stencil).
 
 A perturbed point differs from ``x`` in entry j only.  Callers that
 evaluate many points in one compiled call build them with
@@ -22,11 +22,9 @@ from ..model import ModelError
 
 __all__ = ["central_jacobian", "central_steps", "central_points", "columns_from_rows"]
 
-# (offset in steps, weight) and the denominator in steps of each stencil
-_STENCILS = {
-    "second": (((1.0, None), (-1.0, None)), 2.0),
-    "fourth": (((1.0, 8.0), (-1.0, -8.0), (2.0, -1.0), (-2.0, 1.0)), 12.0),
-}
+# the points of each stencil, in steps from x (evaluated in this order)
+_OFFSETS = {"second": (1.0, -1.0), "fourth": (1.0, -1.0, 2.0, -2.0)}
+_FOURTH_WEIGHTS = (8.0, -8.0, -1.0, 1.0)
 
 
 def central_steps(x, step: float, relative: bool = True) -> np.ndarray:
@@ -40,17 +38,15 @@ def central_steps(x, step: float, relative: bool = True) -> np.ndarray:
 def central_jacobian(fun: Callable, x, step: float = 1e-6, *, relative: bool = True,
                      stencil: str = "second") -> np.ndarray:
     """Jacobian (m, n) of ``fun`` (R^n -> R^m; a scalar counts as m = 1) at ``x``."""
-    try:
-        offsets, denominator = _STENCILS[stencil]
-    except KeyError:
-        raise ModelError(f"stencil = {stencil!r}; allowed: {', '.join(map(repr, _STENCILS))}") from None
+    if stencil not in _OFFSETS:
+        raise ModelError(f"stencil = {stencil!r}; allowed: {', '.join(map(repr, _OFFSETS))}")
     x = np.asarray(x, dtype=float)
     h = central_steps(x, step, relative)
     cols = []
     for j in range(len(x)):
         d = h[j]
         values = []
-        for off, _ in offsets:
+        for off in _OFFSETS[stencil]:
             xx = x.copy()
             xx[j] += off * d
             values.append(np.atleast_1d(np.asarray(fun(xx), dtype=float)))
@@ -58,9 +54,9 @@ def central_jacobian(fun: Callable, x, step: float = 1e-6, *, relative: bool = T
             cols.append((values[0] - values[1]) / (2.0 * d))
         else:
             acc = 0.0
-            for (_, w), v in zip(offsets, values):
+            for w, v in zip(_FOURTH_WEIGHTS, values):
                 acc = acc + w * v
-            cols.append(acc / (denominator * d))
+            cols.append(acc / (12.0 * d))
     if not cols:
         return np.empty((np.atleast_1d(np.asarray(fun(x), dtype=float)).size, 0))
     return np.column_stack(cols)
