@@ -50,7 +50,7 @@ def _use_engine(backend) -> bool:
     if backend == "reference":
         return False
     try:
-        import locomotor.engine  # noqa: F401
+        from .. import engine  # noqa: F401
     except ImportError:
         if backend == "engine":
             raise
