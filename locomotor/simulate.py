@@ -6,7 +6,6 @@ messages, and returns plain objects.
 """
 from __future__ import annotations
 
-import ctypes
 import math
 from dataclasses import dataclass, field
 from typing import Mapping, Sequence
@@ -324,22 +323,14 @@ def check_start_state(model: Model, mode: str, x: np.ndarray, p: np.ndarray, eng
     terminal = [(k, ev) for k, ev in enumerate(m.events) if ev.terminal is not None and ev.direction != 0]
     if not terminal:
         return
-    as_ptr = lambda a: a.ctypes.data_as(ctypes.POINTER(ctypes.c_double))  # noqa: E731
-    xs = eng.padded(x)
-    ps = np.zeros(max(1, len(p)))
-    ps[: len(p)] = p
-    threshold, when = eng.module.model_threshold.ctypes, eng.module.model_when.ctypes
     for k, ev in terminal:
-        h = threshold(mi, k, as_ptr(xs), as_ptr(xs), 0.0, as_ptr(ps))
+        h = eng.threshold(mi, k, x, x, 0.0, p)
         if h == 0.0:
             # on the guard: invalid if the flow takes it through at once (the
             # half-open rule would let it pass unseen); judged a short way on
-            dx = np.zeros_like(xs)
-            eng.module.model_flow.ctypes(mi, 0.0, as_ptr(xs), as_ptr(ps), as_ptr(dx))
             dt = 1e-8
-            ahead = xs + dt * dx
-            h = threshold(mi, k, as_ptr(ahead), as_ptr(xs), dt, as_ptr(ps))
-        if ev.direction * h > 0 and (ev.when is None or when(mi, k, as_ptr(xs), as_ptr(xs), 0.0, as_ptr(ps))):
+            h = eng.threshold(mi, k, x + dt * eng.flow(mi, 0.0, x, p), x, dt, p)
+        if ev.direction * h > 0 and (ev.when is None or eng.condition(mi, k, x, x, 0.0, p)):
             state = ", ".join(f"{n}={v:g}" for n, v in zip(m.states, x))
             side = "below" if ev.direction < 0 else "above"
             raise ModelError(

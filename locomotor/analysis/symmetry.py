@@ -107,7 +107,10 @@ def check_time_reversal(model: Model, mode: str, params: Mapping | np.ndarray | 
     elif compiled:
         from ..engine import engine_for
 
-        fn = getattr(engine_for(model).module, m.flow.__name__)
+        eng, mi = engine_for(model), model.mode_index(mode)
+
+        def fn(tt, x, pp, dx):
+            dx[:] = eng.flow(mi, tt, x, pp)
     else:
         fn = m.flow
     if states is None:

@@ -6,6 +6,7 @@ Everything crossing into and out of the compiled engine is named in
 """
 from __future__ import annotations
 
+import ctypes
 import signal
 import threading
 from dataclasses import dataclass
@@ -273,6 +274,35 @@ class Engine:
         return self.kernel.fixed_point_batch(
             self.tables, np.ascontiguousarray(G, dtype=np.float64), P, np.ascontiguousarray(S, dtype=np.float64),
             bool(warm), section, sec_mode, sec_event, fopts, iopts, tol, max_iter, fd_step, noise_floor)
+
+    # ------------------------------------------------------------ model functions, compiled
+    def _buffer(self, x) -> np.ndarray:
+        buf = np.zeros(self.module.NX)
+        buf[: len(x)] = x
+        return buf
+
+    @staticmethod
+    def _ptr(a: np.ndarray):
+        return a.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+
+    def flow(self, mode: int, t: float, x, p) -> np.ndarray:
+        """The compiled flow of ``mode`` at (t, x), called from Python."""
+        xb, pb = self._buffer(x), self.params(p)
+        dx = np.zeros(self.module.NX)
+        self.module.model_flow.ctypes(int(mode), float(t), self._ptr(xb), self._ptr(pb), self._ptr(dx))
+        return dx[: self.model.modes[mode].dim]
+
+    def threshold(self, mode: int, k: int, x, x_entry, tau: float, p) -> float:
+        """The compiled threshold of event k of ``mode``, called from Python."""
+        xb, xeb, pb = self._buffer(x), self._buffer(x_entry), self.params(p)
+        return self.module.model_threshold.ctypes(int(mode), int(k), self._ptr(xb), self._ptr(xeb), float(tau),
+                                                  self._ptr(pb))
+
+    def condition(self, mode: int, k: int, x, x_entry, tau: float, p) -> bool:
+        """The compiled condition (``when``) of event k of ``mode``; True without one."""
+        xb, xeb, pb = self._buffer(x), self._buffer(x_entry), self.params(p)
+        return bool(self.module.model_when.ctypes(int(mode), int(k), self._ptr(xb), self._ptr(xeb), float(tau),
+                                                  self._ptr(pb)))
 
     def lift(self, section: int, z, p, s) -> tuple[int, np.ndarray]:
         """(mode index, state padded to the largest dimension) of a reduced point."""
