@@ -295,5 +295,5 @@ def test_physics_tests_run_on_the_path_they_name(engine_path):
     from locomotor.engine import engine_for
 
     # table 9: which modes run their own compiled stages (none on the generic path)
-    own = engine_for(lm.get_model("slip")).tables[9].tolist()
+    own = engine_for(lm.get_model("slip")).tables.own_code.tolist()
     assert own == ([1, 1] if engine_path == "default" else [0, 0])

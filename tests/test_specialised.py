@@ -33,7 +33,7 @@ def _same_run(model, **kw):
 
 def test_slip_stride_is_bit_identical(specialised):
     model = slip("integrated")
-    assert engine_for(model).tables[9].tolist() == [1, 1]
+    assert engine_for(model).tables.own_code.tolist() == [1, 1]
     traj = _same_run(model, section="apex-state", crossings=5)
     assert traj.crossings == 5 and traj.n_steps > 50
 
@@ -41,7 +41,7 @@ def test_slip_stride_is_bit_identical(specialised):
 def test_closed_form_flight_is_bit_identical(specialised):
     # the flight's closed form is scanned by the model's own code first
     model = slip()
-    assert engine_for(model).tables[9].tolist() == [1, 1]
+    assert engine_for(model).tables.own_code.tolist() == [1, 1]
     traj = _same_run(model, section="apex", crossings=5)
     assert traj.crossings == 5
 
@@ -67,7 +67,7 @@ def test_leg_retraction_policy_is_bit_identical(specialised):
 def test_walker_and_direction_zero_event(specialised, oscillator):
     walker = get_model("simplest-walker")
     _same_run(walker, params={"gamma": 0.009}, section="heelstrike", crossings=5)
-    assert engine_for(oscillator).tables[9].tolist() == [1]
+    assert engine_for(oscillator).tables.own_code.tolist() == [1]
     traj = _same_run(oscillator, t_end=10.0)
     times = np.array([e.t for e in traj.events_named("zero")])
     assert len(times) == 3
@@ -88,7 +88,7 @@ def test_large_mode_takes_the_generic_stepper(specialised):
     model = lm.Model("decay-chain", (), (lm.Mode("m", tuple(f"q{i}" for i in range(n)), chain,
                      events=(lm.Event("half", first, -1, terminal="halved"),)),),
                      initial_mode="m", x0={f"q{i}": 1.0 for i in range(n)})
-    assert engine_for(model).tables[9].tolist() == [0]
+    assert engine_for(model).tables.own_code.tolist() == [0]
     traj = lm.simulate(model, t_end=5.0)
     assert traj.outcome.status == "fell"
     assert abs(traj.t_final - math.log(2.0)) < 1e-10
