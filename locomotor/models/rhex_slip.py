@@ -43,7 +43,7 @@ from ..model import Model, ModelError, Param
 from .slip_akh import akh_in_touchdown_quadrant
 from .slip_pitch import (
     PITCH_SYMMETRIC_ORBIT,
-    COMMON_PARAMS, _override, liftoff_section, pitch_modes, pitch_stance_rhs, pitch_touchdown_state,
+    COMMON_PARAMS, with_defaults, liftoff_section, pitch_modes, pitch_stance_rhs, pitch_touchdown_state,
 )
 
 __all__ = ["rhex_slip", "rhex_clock_g", "rhex_clock_g_inv", "rhex_leg_angle"]
@@ -124,7 +124,7 @@ def rhex_slip(**defaults) -> Model:
         Param("phi_s", 1.0, "rad", 0.0, 2 * math.pi, doc="slow-phase sweep angle"),
         Param("phi_o", -0.1, "rad", -math.pi, math.pi, doc="leg offset angle (centre of the sweep)"),
     )
-    params = _override(params, defaults, "rhex_slip")
+    params = with_defaults(params, defaults, "rhex_slip")
     byname = {q.name: q.default for q in params}
     if not byname["t_s"] < 0.5 * byname["t_c"]:
         raise ModelError(f"rhex_slip needs t_s < t_c / 2 (AKH-clock R1); got t_s = {byname['t_s']}, "

@@ -285,7 +285,7 @@ def liftoff_section(doc="(z, theta, zdot, thetadot) just after liftoff; the lift
     )
 
 
-def _override(params, defaults, what):
+def with_defaults(params, defaults, what):
     if not defaults:
         return tuple(params)
     names = [q.name for q in params]
@@ -312,7 +312,7 @@ def slip_pitch(policy: str = "recirculation", **defaults) -> Model:
         td, when, step = pitch_td_recirculation, pitch_td_when_recirculation, pitch_step_recirculation
     else:
         raise ModelError(f"unknown policy {policy!r}; choose fixed or recirculation")
-    params = _override(params, defaults, f"slip_pitch({policy!r})")
+    params = with_defaults(params, defaults, f"slip_pitch({policy!r})")
     flight, stance = pitch_modes(td, when, step)
     return Model(
         name=f"slip-pitch-{policy}",
