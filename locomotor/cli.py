@@ -368,17 +368,6 @@ def _no_gait_line(model) -> str:
     return f"{model.name} has no default gait: {model.no_gait_reason}"
 
 
-def default_guess(rmap) -> np.ndarray:
-    """The model's default state reduced onto the section (when it lies in
-    the section's mode), else ones."""
-    model = rmap.model
-    start = model.section_start_mode(rmap.section).name
-    if model.x0 and (model.initial_mode or model.modes[0].name) == start:
-        x = model.state_vector(start, model.x0)
-        return rmap.engine.reduce(rmap.section_index, x, rmap.p, rmap.s, rmap.dim)
-    return np.ones(rmap.dim)
-
-
 @main.command("fixed-point")
 @click.argument("model")
 @_param_opt
@@ -413,11 +402,11 @@ def fixed_point_cmd(model, params, preset, section, fixed, guess, jacobian, as_j
                    preset=preset, **_solver_settings(method, rtol, atol, max_steps, max_events))
     g = _pairs(guess, "coordinate")
     if g:
-        base = dict(zip(rm.coords, default_guess(rm)))
+        base = dict(zip(rm.coords, rm.default_guess()))
         base.update(g)
         start = rm.point(base)
     else:
-        start = default_guess(rm)
+        start = rm.default_guess()
     fp = find_fixed_point(rm, start)
     result = {"model": rm.model.name, "section": rm.section.name, "params": rm.params, "fixed": rm.fixed,
               "converged": fp.converged, "message": _cli_message(fp.message), "iterations": fp.iterations,
@@ -527,7 +516,7 @@ def continue_cmd(model, param, start, stop, at, params, preset, section, fixed, 
     first_at = start if at is None else at
     rm_start = rm.with_params(**{param: first_at})
     g = _pairs(guess, "coordinate")
-    base = dict(zip(rm.coords, default_guess(rm_start)))
+    base = dict(zip(rm.coords, rm_start.default_guess()))
     base.update(g)
     z0 = rm_start.point(base)
     opts = dict(ds=ds, ds_max=ds_max, ds_min=min(1e-7, ds), max_points=max_points)

@@ -13,7 +13,7 @@ import pytest
 from click.testing import CliRunner
 
 import locomotor as lm
-from locomotor.cli import default_guess, main
+from locomotor.cli import main
 from locomotor.models import model_names
 
 # bar-robot's apex map is defined nowhere we know of: from every thesis start
@@ -25,7 +25,7 @@ JACOBIAN_PARAMS = {"slip-pitch": {"d": 0.1}}   # d = 0 decouples the pitch (a fa
 @pytest.mark.parametrize("name", JACOBIAN_MODELS)
 def test_variational_jacobian_matches_finite_differences(name):
     rm = lm.ReturnMap(name, params=JACOBIAN_PARAMS.get(name), rtol=1e-12, atol=1e-12)
-    z = default_guess(rm)
+    z = rm.default_guess()
     fd, err = lm.jacobian_fd(rm, z)
     var = lm.jacobian_variational(rm, z)
     assert fd.shape == var.shape == (rm.dim, rm.dim)

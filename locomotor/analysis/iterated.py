@@ -8,12 +8,12 @@ import numpy as np
 
 from ..engine import status as st
 from ..model import ModelError
-from .returnmap import Iterates, MapResult, ReturnMap, ReturnMapError, outcome_of_return
+from .returnmap import Iterates, MapCalls, MapResult, ReturnMap, ReturnMapError, outcome_of_return
 
 __all__ = ["IteratedMap", "iterated_map"]
 
 
-class IteratedMap:
+class IteratedMap(MapCalls):
     """R^n for a return map R; every batch is n compiled calls of R's batch
     (rows that fail stay failed: NaN image, the first failing status)."""
 
@@ -62,16 +62,6 @@ class IteratedMap:
         periods[failed] = np.nan
         return out, periods, statuses
 
-    def step(self, z) -> MapResult:
-        z = self.point(z)
-        out, periods, statuses = self.batch(z[None, :])
-        return MapResult(out[0], float(periods[0]), outcome_of_return(self.model, int(statuses[0])))
-
-    def __call__(self, z) -> np.ndarray:
-        res = self.step(z)
-        if not res.outcome.ok:
-            raise ReturnMapError(z, res.outcome)
-        return res.z
 
     def iterate(self, z, n: int) -> Iterates:
         """``n`` applications of R^n (n * self.n returns of R)."""

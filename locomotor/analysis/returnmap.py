@@ -53,7 +53,24 @@ def outcome_of_return(model: Model, status: int) -> Outcome:
     return outcome_of(model, status, n_cross_wanted=1)
 
 
-class ReturnMap:
+class MapCalls:
+    """What every map offers on top of its ``point`` and ``batch``: one
+    return as a result, and the map as a function."""
+
+    def step(self, z) -> MapResult:
+        """One return; never raises for a failed return (see ``outcome``)."""
+        z = self.point(z)
+        out, periods, statuses = self.batch(z[None, :])
+        return MapResult(out[0], float(periods[0]), outcome_of_return(self.model, int(statuses[0])))
+
+    def __call__(self, z) -> np.ndarray:
+        res = self.step(z)
+        if not res.outcome.ok:
+            raise ReturnMapError(z, res.outcome)
+        return res.z
+
+
+class ReturnMap(MapCalls):
     """The return map of ``section`` of ``model`` at fixed parameters.
 
     ``fixed`` sets the section's own constants (e.g. the energy ``E`` of the
@@ -141,18 +158,17 @@ class ReturnMap:
         mode, x = self.engine.lift(self.section_index, z, self.p, self.s)
         return self.model.modes[mode].name, x[: self.model.modes[mode].dim]
 
-    # ------------------------------------------------------------------
-    def step(self, z) -> MapResult:
-        """One return; never raises for a failed return (see ``outcome``)."""
-        z = self.point(z)
-        out, periods, statuses = self.batch(z[None, :])
-        return MapResult(out[0], float(periods[0]), outcome_of_return(self.model, int(statuses[0])))
+    def default_guess(self) -> np.ndarray:
+        """The model's default state reduced onto the section (when it lies
+        in the section's start mode), else ones."""
+        model = self.model
+        start = model.section_start_mode(self.section).name
+        if model.x0 and (model.initial_mode or model.modes[0].name) == start:
+            x = model.state_vector(start, model.x0)
+            return self.engine.reduce(self.section_index, x, self.p, self.s, self.dim)
+        return np.ones(self.dim)
 
-    def __call__(self, z) -> np.ndarray:
-        res = self.step(z)
-        if not res.outcome.ok:
-            raise ReturnMapError(z, res.outcome)
-        return res.z
+    # ------------------------------------------------------------------
 
     def batch(self, Z: np.ndarray):
         """Images, periods and raw statuses at every row of Z (an (n, dim)

@@ -155,8 +155,8 @@ def build_spec(model: Model | str, grid: Mapping[str, Sequence[float]], *, job: 
         from ..analysis import ReturnMap
 
         rmap = ReturnMap(model, section, base_params, fixed, opts=options, t_max=t_max)
-        start = default_guess(rmap) if guess is None else rmap.point(
-            {**dict(zip(rmap.coords, default_guess(rmap))), **guess} if isinstance(guess, Mapping) else guess)
+        start = rmap.default_guess() if guess is None else rmap.point(
+            {**dict(zip(rmap.coords, rmap.default_guess())), **guess} if isinstance(guess, Mapping) else guess)
         spec.update({
             "section": rmap.section.name,
             "coords": list(rmap.coords),
@@ -186,17 +186,6 @@ def build_spec(model: Model | str, grid: Mapping[str, Sequence[float]], *, job: 
         if name in taken or name in ("coordinate", "coordinate_in", "eig"):
             raise ModelError(f"metric name {name!r} clashes with a grid name or result variable; rename it")
     return spec, model
-
-
-def default_guess(rmap) -> np.ndarray:
-    """The model's default state reduced onto the section (when it lies in
-    the section's start mode), else ones."""
-    model = rmap.model
-    start = model.section_start_mode(rmap.section).name
-    if model.x0 and (model.initial_mode or model.modes[0].name) == start:
-        x = model.state_vector(start, model.x0)
-        return rmap.engine.reduce(rmap.section_index, x, rmap.p, rmap.s, rmap.dim)
-    return np.ones(rmap.dim)
 
 
 def variable_names(spec: dict) -> list[str]:
