@@ -24,6 +24,7 @@ REGISTRY: dict[str, tuple] = {
     "slip-motor": ("locomotor.models.slip_motor", "slip_motor"),
     "bslip": ("locomotor.models.bslip", "bslip"),
     "bar-robot": ("locomotor.models.bar_robot", "bar_robot"),
+    "steinkamp-hopper": ("locomotor.models.steinkamp_hopper", "steinkamp_hopper"),
 }
 
 

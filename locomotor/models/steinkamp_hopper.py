@@ -1,0 +1,607 @@
+"""Steinkamp's passive hopper: two planar rigid bodies joined by a leaf spring
+(Stiesberg, van Oijen & Ruina, "Steinkamp's toy can hop 100 times but can't
+stand up", ASME J. Mechanisms Robotics 9(1), 011013, 2017; short name
+Steinkamp-hopper), sec. 3.  The variant here is the paper's GS model: the
+slot of the pin-in-slot inextensibility constraint is fixed in the body.
+
+Frames (sec. 3.1.1, Fig. 7b).  The ground frame is aligned with the ramp:
+X downhill along the slope, Y normal to it, gravity (g sin gamma, -g cos
+gamma).  The hinge frame is fixed in the body at the spring-relaxed hinge,
+x forward, y along the slot (up); the leaf spring lies along x.  In the
+spring-relaxed state the body COM is at (r0x, r0y), the leg COM at (r1x,
+r1y) and the foot centre at (l - r_f)(sin alpha, -cos alpha) in that frame
+(l: hinge to the far edge of the foot along the line through the foot
+centre; alpha: leg angle from the body's -y axis, forward positive).
+
+Deformation (eq. 1).  The leg's pin slides a distance d along the slot and
+the leg turns by theta relative to the body: the leg frame is the hinge
+frame translated by d along y and turned by theta.  These are the
+generalized coordinates, so the slot constraint holds exactly by
+construction (no projection, no drift).  The spring force and torque on
+(d, theta) are -(K [d, theta] + C [d', theta']) with
+
+* eq. 2, K = EI/L [[12/L^2, -6b/L], [-6b/L, 4]] (b = 1: Euler-Bernoulli
+  clamped beam; the sign of b is the sign convention of a beam running from
+  its clamp on the body in the +x direction of the hinge frame to the leg,
+  d up, theta counter-clockwise);
+* eq. 3, C = R(c3)^T diag(c1^2, c2^2) R(c3) in the nondimensional units
+  (length l, time sqrt(l/g), mass m0) of sec. 3.1.1, acting on (d/l, theta):
+  c1, c2 are dimensionless, c3 an angle.
+
+Flight (5 DOF, sec. 3.1): x = (X0, Y0, phi, d, theta) and their rates, X0,
+Y0 the body COM, phi the body angle (counter-clockwise).  The leg angle is
+psi = phi + theta.
+
+Stance (3 DOF): the round foot rolls without slipping, so its centre is at
+(xc - r_f psi, r_f) with xc constant in a stance phase; x = (phi, d, theta,
+rates, xc).  Both constraints (no penetration, rolling) hold exactly by
+construction.
+
+Equations of motion: M(q) q'' = sum_i J_i^T m_i (g - a_i) + Q_spring, J_i
+the Jacobian of body i's COM in the chosen coordinates and a_i its
+velocity-dependent acceleration (the virtual power form of sec. 4).
+
+Foot strike: plastic in both directions (sec. 3); the impulse acts at the
+contact point only, so the post-strike stance velocities u+ solve
+M_stance u+ = G^T M_flight q'-, G the stance-to-flight velocity map.  This
+is angular momentum balance about the contact point for the whole hopper,
+angular momentum of the body about the pin and momentum of the body along
+the slot (the slot transmits no impulse along itself), which the tests
+check.  Lift-off: the normal contact force, computed from the stance
+accelerations, reaches zero (sec. 3.1); the state is continuous there.
+
+Parameters (the 19 of sec. 3.1.1: 8 geometric, 11 mechanical), SI units.
+The paper's Appendix A (the parameter table) is not available.  Measured,
+stated in sec. 2 and 3.2: m0 = 0.403 kg (body and tail), m1 = 0.012 kg,
+COM height about 0.18 m (here l + r0y - ... with the defaults, 0.185 m),
+r_f = 0.016 m, gamma = 0.079 rad; c1 from the 6.5 s decay of the swing
+mode with the body clamped (:func:`swing_mode_damping`; the paper's
+"dimensionless modal damping 0.837" is in a normalisation it does not
+give, and cannot be eq. 3's c1 in (l, g, m0) units: that would damp the
+swing mode several times critically).  Assumed (plausible for the device
+in Fig. 1-2, not measured here): I0, I1, l, r0y, r1x, r1y, alpha, L, EI, b.
+Fitted (sec. 3.2, 5: "the damping matrix parameters c1, c2, and c3 and the
+body COM position r0x"): c2, r0x and the spring stiffness EI, see the
+``fitted`` preset and :data:`FIT`.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..model import Event, Mode, Model, ModelError, Param, Section
+
+__all__ = [
+    "steinkamp_hopper", "PARAMS", "FLIGHT_STATES", "STANCE_STATES", "SECTION_COORDS",
+    "stiffness_matrix", "damping_matrix", "clamped_leg_modes", "swing_mode_damping",
+    "flight_accel", "stance_accel", "strike_velocities", "body_positions", "energy",
+    "momentum_about", "FIT", "nondimensional",
+]
+
+FLIGHT_STATES = ("X0", "Y0", "phi", "d", "theta", "X0dot", "Y0dot", "phidot", "ddot", "thetadot")
+STANCE_STATES = ("phi", "d", "theta", "phidot", "ddot", "thetadot", "xc")
+SECTION_COORDS = ("phi", "d", "theta", "phidot", "ddot", "thetadot")
+
+PARAMS = (
+    # geometric (8), sec. 3.1.1 and Fig. 7b
+    Param("r0x", 0.0, "m", -0.1, 0.1, doc="body+tail COM, hinge frame x (fitted, the sliding weight)"),
+    Param("r0y", 0.045, "m", -0.1, 0.3, doc="body+tail COM, hinge frame y (assumed)"),
+    Param("r1x", 0.0, "m", -0.1, 0.1, doc="leg COM, hinge frame x (assumed)"),
+    Param("r1y", -0.08, "m", -0.3, 0.1, doc="leg COM, hinge frame y (assumed)"),
+    Param("l", 0.14, "m", 0.0, 1.0, doc="hinge to far edge of the foot (assumed)"),
+    Param("alpha", 0.0, "rad", -0.5, 0.5, doc="relaxed leg angle from the body's -y axis (assumed)"),
+    Param("r_f", 0.016, "m", 0.0, 0.1, closed="low", doc="foot radius (measured, sec. 2)"),
+    Param("gamma", 0.079, "rad", -0.5, 0.5, doc="ramp slope (measured, sec. 2)"),
+    # mechanical (11), sec. 3.1.1 and Fig. 7c
+    Param("m0", 0.403, "kg", 0.0, 10.0, doc="body and tail mass (measured, sec. 2)"),
+    Param("I0", 0.004, "kg m^2", 0.0, 1.0, doc="body+tail moment of inertia about its COM (assumed)"),
+    Param("m1", 0.012, "kg", 0.0, 1.0, doc="leg mass (measured, sec. 2)"),
+    Param("I1", 2.0e-5, "kg m^2", 0.0, 0.1, doc="leg moment of inertia about its COM (assumed)"),
+    Param("g", 9.81, "m/s^2", 0.0, 100.0, closed="low", doc="gravitational acceleration"),
+    Param("EI", 0.004, "N m^2", 0.0, 10.0, doc="leaf spring bending stiffness, eq. 2 (assumed, fitted)"),
+    Param("L", 0.012, "m", 0.0, 0.2, doc="leaf spring length, eq. 2 (assumed)"),
+    Param("b", 1.0, "", -1.1547, 1.1547, doc="eq. 2 coupling (1: beam theory; K > 0 for b^2 < 4/3)"),
+    Param("c1", 0.0, "", 0.0, 10.0, closed="low", doc="eq. 3, sqrt of the first modal damping, nondimensional"),
+    Param("c2", 0.0, "", 0.0, 10.0, closed="low", doc="eq. 3, sqrt of the second modal damping, nondimensional"),
+    Param("c3", 0.0, "rad", -math.pi, math.pi, closed="both", doc="eq. 3, rotation of the damping eigenvectors"),
+)
+
+
+# --------------------------------------------------------------- eq. 2 and 3
+def _stiffness(q):
+    k = q["EI"] / q["L"]
+    return (12.0 * k / q["L"] ** 2, -6.0 * q["b"] * k / q["L"], 4.0 * k)
+
+
+def _damping_nd(q):
+    c, s = math.cos(q["c3"]), math.sin(q["c3"])
+    a, e = q["c1"] ** 2, q["c2"] ** 2
+    # R^T diag(a, e) R with R = [[c, -s], [s, c]]
+    return (a * c * c + e * s * s, -a * c * s + e * s * c, a * s * s + e * c * c)
+
+
+def _damping_dimensional(q):
+    """eq. 3's C (in (d/l, theta), force / (m0 g), time sqrt(l/g)) in SI."""
+    c11, c12, c22 = _damping_nd(q)
+    m0, g, l = q["m0"], q["g"], q["l"]
+    return (m0 * c11 * math.sqrt(g / l), m0 * c12 * math.sqrt(g * l), m0 * c22 * l * math.sqrt(g * l))
+
+
+DERIVED = {
+    "k_dd": lambda q: _stiffness(q)[0],
+    "k_dt": lambda q: _stiffness(q)[1],
+    "k_tt": lambda q: _stiffness(q)[2],
+    "c_dd": lambda q: _damping_dimensional(q)[0],
+    "c_dt": lambda q: _damping_dimensional(q)[1],
+    "c_tt": lambda q: _damping_dimensional(q)[2],
+    "foot_x": lambda q: (q["l"] - q["r_f"]) * math.sin(q["alpha"]),
+    "foot_y": lambda q: -(q["l"] - q["r_f"]) * math.cos(q["alpha"]),
+    "g_x": lambda q: q["g"] * math.sin(q["gamma"]),
+    "g_y": lambda q: -q["g"] * math.cos(q["gamma"]),
+}
+
+
+def stiffness_matrix(params) -> np.ndarray:
+    """eq. 2, SI (N/m, N, N m/rad) on (d, theta)."""
+    kdd, kdt, ktt = _stiffness(params)
+    return np.array([[kdd, kdt], [kdt, ktt]])
+
+
+def damping_matrix(params, dimensional: bool = True) -> np.ndarray:
+    """eq. 3: SI on (d, theta) rates, or nondimensional on (d/l, theta)."""
+    c = _damping_dimensional(params) if dimensional else _damping_nd(params)
+    return np.array([[c[0], c[1]], [c[1], c[2]]])
+
+
+def clamped_leg_mass(params) -> np.ndarray:
+    """M of sec. 3.2: the leg's mass matrix on (d, theta) with the body clamped."""
+    m1, I1, r1x, r1y = params["m1"], params["I1"], params["r1x"], params["r1y"]
+    # leg COM at (0, d) + Rot(theta) r1: at theta = 0, d/dd = (0, 1), d/dtheta = (-r1y, r1x)
+    return np.array([[m1, m1 * r1x], [m1 * r1x, m1 * (r1x ** 2 + r1y ** 2) + I1]])
+
+
+def clamped_leg_modes(params):
+    """(angular frequencies rad/s, mode shapes as columns) of the leg on the
+    clamped body, swing (lowest) first."""
+    M, K = clamped_leg_mass(params), stiffness_matrix(params)
+    w2, V = np.linalg.eig(np.linalg.solve(M, K))
+    order = np.argsort(w2.real)
+    return np.sqrt(w2.real[order]), V.real[:, order]
+
+
+def swing_mode_damping(params, decay_time: float = 6.5):
+    """(c1, c3) of eq. 3 so that the swing mode of the clamped-body leg
+    decays (amplitude by e) in ``decay_time`` seconds and C shares the
+    eigenvectors of M^-1 K (sec. 3.2's modal damping assumption).
+
+    In nondimensional units (d/l, theta, time sqrt(l/g), mass m0) the mode
+    shape v of the swing mode, normalised, is C's first eigenvector
+    (cos c3, -sin c3) and the modal equation m_v a'' + c1^2 a' + k_v a = 0
+    decays as exp(-c1^2 t / (2 m_v)): c1^2 = 2 m_v / T, m_v = v^T M v
+    (with c1^2 << 2 sqrt(m_v k_v), light damping)."""
+    l, g, m0 = params["l"], params["g"], params["m0"]
+    _, V = clamped_leg_modes(params)
+    scale = np.diag([1.0 / l, 1.0])              # SI (d, theta) -> (d/l, theta)
+    v = scale @ V[:, 0]
+    v = v / np.linalg.norm(v)
+    if v[0] < 0:
+        v = -v
+    M_nd = np.diag([l, 1.0]) @ clamped_leg_mass(params) @ np.diag([l, 1.0]) / (m0 * l * l)
+    m_v = float(v @ M_nd @ v)
+    T_nd = decay_time / math.sqrt(l / g)
+    c3 = math.atan2(-v[1], v[0])
+    return math.sqrt(2.0 * m_v / T_nd), c3
+
+
+def nondimensional(params) -> dict:
+    """The parameters in the units of sec. 3.1.1 (length l, acceleration g,
+    mass m0): lengths / l, masses / m0, inertias / (m0 l^2), EI / (m0 g l^2)."""
+    l, g, m0 = params["l"], params["g"], params["m0"]
+    out = {}
+    for name in ("r0x", "r0y", "r1x", "r1y", "r_f", "L"):
+        out[name] = params[name] / l
+    out.update(alpha=params["alpha"], gamma=params["gamma"], m1=params["m1"] / m0,
+               I0=params["I0"] / (m0 * l * l), I1=params["I1"] / (m0 * l * l),
+               EI=params["EI"] / (m0 * g * l * l), b=params["b"], c1=params["c1"], c2=params["c2"],
+               c3=params["c3"])
+    return out
+
+
+# --------------------------------------------------------------- helpers (compiled)
+def sk_solve(A, rhs, n, out):
+    """out = A^-1 rhs for a small symmetric positive definite A (Gauss,
+    no pivoting needed); A and rhs are overwritten."""
+    for k in range(n):
+        piv = A[k, k]
+        for i in range(k + 1, n):
+            f = A[i, k] / piv
+            for j in range(k, n):
+                A[i, j] -= f * A[k, j]
+            rhs[i] -= f * rhs[k]
+    for i in range(n - 1, -1, -1):
+        acc = rhs[i]
+        for j in range(i + 1, n):
+            acc -= A[i, j] * out[j]
+        out[i] = acc / A[i, i]
+
+
+def sk_vectors(phi, d, theta, p, v):
+    """Body COM -> pin (A), pin -> leg COM (B), pin -> foot centre (F) and the
+    slot direction e, in the ground frame: v = (Ax, Ay, Bx, By, Fx, Fy, ex, ey)."""
+    c = math.cos(phi)
+    s = math.sin(phi)
+    psi = phi + theta
+    cp = math.cos(psi)
+    sp = math.sin(psi)
+    ax = -p.r0x
+    ay = d - p.r0y
+    v[0] = c * ax - s * ay
+    v[1] = s * ax + c * ay
+    v[2] = cp * p.r1x - sp * p.r1y
+    v[3] = sp * p.r1x + cp * p.r1y
+    v[4] = cp * p.foot_x - sp * p.foot_y
+    v[5] = sp * p.foot_x + cp * p.foot_y
+    v[6] = -s
+    v[7] = c
+
+
+def sk_spring(d, theta, dd, dtheta, p, f):
+    """Generalized spring forces on (d, theta), eq. 1: -(K q + C q')."""
+    f[0] = -(p.k_dd * d + p.k_dt * theta + p.c_dd * dd + p.c_dt * dtheta)
+    f[1] = -(p.k_dt * d + p.k_tt * theta + p.c_dt * dd + p.c_tt * dtheta)
+
+
+def sk_flight_jacobians(x, p, J0, J1, bias1):
+    """COM Jacobians (2 x 5) of body and leg in flight, and the leg's
+    velocity-dependent acceleration (the body's is zero)."""
+    v = np.empty(8)
+    sk_vectors(x[2], x[3], x[4], p, v)
+    w = x[7]
+    wpsi = x[7] + x[9]
+    dd = x[8]
+    for i in range(2):
+        for j in range(5):
+            J0[i, j] = 0.0
+            J1[i, j] = 0.0
+    J0[0, 0] = 1.0
+    J0[1, 1] = 1.0
+    J1[0, 0] = 1.0
+    J1[1, 1] = 1.0
+    J1[0, 2] = -v[1] - v[3]
+    J1[1, 2] = v[0] + v[2]
+    J1[0, 3] = v[6]
+    J1[1, 3] = v[7]
+    J1[0, 4] = -v[3]
+    J1[1, 4] = v[2]
+    # d/dt^2 (A + B) at fixed q'': -w^2 A + 2 w d' perp(e) - psi'^2 B, perp(e) = (-ey, ex)
+    bias1[0] = -w * w * v[0] + 2.0 * w * dd * (-v[7]) - wpsi * wpsi * v[2]
+    bias1[1] = -w * w * v[1] + 2.0 * w * dd * v[6] - wpsi * wpsi * v[3]
+
+
+def sk_flight_accel(x, p, qdd):
+    """q'' in flight: M q'' = sum J^T m (g - a) + Q_spring."""
+    J0 = np.empty((2, 5))
+    J1 = np.empty((2, 5))
+    bias1 = np.empty(2)
+    sk_flight_jacobians(x, p, J0, J1, bias1)
+    M = np.zeros((5, 5))
+    rhs = np.zeros(5)
+    for i in range(5):
+        for j in range(5):
+            M[i, j] = p.m0 * (J0[0, i] * J0[0, j] + J0[1, i] * J0[1, j]) \
+                + p.m1 * (J1[0, i] * J1[0, j] + J1[1, i] * J1[1, j])
+        rhs[i] = p.m0 * (J0[0, i] * p.g_x + J0[1, i] * p.g_y) \
+            + p.m1 * (J1[0, i] * (p.g_x - bias1[0]) + J1[1, i] * (p.g_y - bias1[1]))
+    # rotations: body phi (column 2), leg phi + theta (columns 2 and 4)
+    M[2, 2] += p.I0 + p.I1
+    M[2, 4] += p.I1
+    M[4, 2] += p.I1
+    M[4, 4] += p.I1
+    f = np.empty(2)
+    sk_spring(x[3], x[4], x[8], x[9], p, f)
+    rhs[3] += f[0]
+    rhs[4] += f[1]
+    sk_solve(M, rhs, 5, qdd)
+
+
+def sk_stance_jacobians(x, p, J0, J1, bias0, bias1):
+    """COM Jacobians (2 x 3) of body and leg in stance on (phi, d, theta),
+    and their velocity-dependent accelerations."""
+    v = np.empty(8)
+    sk_vectors(x[0], x[1], x[2], p, v)
+    w = x[3]
+    dd = x[4]
+    wpsi = x[3] + x[5]
+    rf = p.r_f
+    # R0 = F - Fv - A, R1 = F - Fv + B, F = (xc - r_f psi, r_f); perp(u) = (-uy, ux)
+    J0[0, 0] = -rf + v[5] + v[1]
+    J0[1, 0] = -v[4] - v[0]
+    J0[0, 1] = -v[6]
+    J0[1, 1] = -v[7]
+    J0[0, 2] = -rf + v[5]
+    J0[1, 2] = -v[4]
+    J1[0, 0] = -rf + v[5] - v[3]
+    J1[1, 0] = -v[4] + v[2]
+    J1[0, 1] = 0.0
+    J1[1, 1] = 0.0
+    J1[0, 2] = J1[0, 0]
+    J1[1, 2] = J1[1, 0]
+    bias0[0] = wpsi * wpsi * v[4] + w * w * v[0] - 2.0 * w * dd * (-v[7])
+    bias0[1] = wpsi * wpsi * v[5] + w * w * v[1] - 2.0 * w * dd * v[6]
+    bias1[0] = wpsi * wpsi * (v[4] - v[2])
+    bias1[1] = wpsi * wpsi * (v[5] - v[3])
+
+
+def sk_stance_accel(x, p, qdd):
+    """q'' in stance; returns the normal contact force (N)."""
+    J0 = np.empty((2, 3))
+    J1 = np.empty((2, 3))
+    bias0 = np.empty(2)
+    bias1 = np.empty(2)
+    sk_stance_jacobians(x, p, J0, J1, bias0, bias1)
+    M = np.zeros((3, 3))
+    rhs = np.zeros(3)
+    for i in range(3):
+        for j in range(3):
+            M[i, j] = p.m0 * (J0[0, i] * J0[0, j] + J0[1, i] * J0[1, j]) \
+                + p.m1 * (J1[0, i] * J1[0, j] + J1[1, i] * J1[1, j])
+        rhs[i] = p.m0 * (J0[0, i] * (p.g_x - bias0[0]) + J0[1, i] * (p.g_y - bias0[1])) \
+            + p.m1 * (J1[0, i] * (p.g_x - bias1[0]) + J1[1, i] * (p.g_y - bias1[1]))
+    M[0, 0] += p.I0 + p.I1
+    M[0, 2] += p.I1
+    M[2, 0] += p.I1
+    M[2, 2] += p.I1
+    f = np.empty(2)
+    sk_spring(x[1], x[2], x[4], x[5], p, f)
+    rhs[1] += f[0]
+    rhs[2] += f[1]
+    sk_solve(M, rhs, 3, qdd)
+    a0y = J0[1, 0] * qdd[0] + J0[1, 1] * qdd[1] + J0[1, 2] * qdd[2] + bias0[1]
+    a1y = J1[1, 0] * qdd[0] + J1[1, 2] * qdd[2] + bias1[1]
+    # the ground's normal force balances the Y momentum rate less gravity
+    return p.m0 * a0y + p.m1 * a1y - (p.m0 + p.m1) * p.g_y
+
+
+def sk_foot_centre_flight(x, p, out):
+    v = np.empty(8)
+    sk_vectors(x[2], x[3], x[4], p, v)
+    out[0] = x[0] + v[0] + v[4]
+    out[1] = x[1] + v[1] + v[5]
+
+
+# --------------------------------------------------------------- flight mode
+def sk_flight_flow(t, x, p, dx):
+    qdd = np.empty(5)
+    sk_flight_accel(x, p, qdd)
+    for i in range(5):
+        dx[i] = x[5 + i]
+        dx[5 + i] = qdd[i]
+
+
+def sk_touchdown(x, xe, tau, p):
+    """Height of the foot's lowest point above the ramp."""
+    fc = np.empty(2)
+    sk_foot_centre_flight(x, p, fc)
+    return fc[1] - p.r_f
+
+
+def sk_strike_when(x, xe, tau, p):
+    """Accept a strike only with the foot approaching the ramp (faster than
+    0.1 mm/s): right after lift-off the foot leaves the ramp with zero
+    normal velocity and acceleration, and a threshold a rounding error below
+    zero must not re-enter stance."""
+    v = np.empty(8)
+    sk_vectors(x[2], x[3], x[4], p, v)
+    wpsi = x[7] + x[9]
+    # d/dt of Y0 + A_y + F_y: A' = w perp(A) + d' e, F' = psi' perp(F)
+    vy = x[6] + x[7] * v[0] + x[8] * v[7] + wpsi * v[4]
+    return vy < -1e-4
+
+
+def sk_flight_fell(x, xe, tau, p):
+    return x[2] * x[2] - 1.0
+
+
+def sk_strike(x, p, xn):
+    """Plastic foot strike (sec. 3, 4): M_stance u+ = G^T M_flight q'-."""
+    fc = np.empty(2)
+    sk_foot_centre_flight(x, p, fc)
+    xn[0] = x[2]
+    xn[1] = x[3]
+    xn[2] = x[4]
+    xn[6] = fc[0] + p.r_f * (x[2] + x[4])
+    J0f = np.empty((2, 5))
+    J1f = np.empty((2, 5))
+    b1f = np.empty(2)
+    sk_flight_jacobians(x, p, J0f, J1f, b1f)
+    v1x = 0.0
+    v1y = 0.0
+    for j in range(5):
+        v1x += J1f[0, j] * x[5 + j]
+        v1y += J1f[1, j] * x[5 + j]
+    J0 = np.empty((2, 3))
+    J1 = np.empty((2, 3))
+    b0 = np.empty(2)
+    b1 = np.empty(2)
+    sk_stance_jacobians(xn, p, J0, J1, b0, b1)
+    M = np.zeros((3, 3))
+    rhs = np.zeros(3)
+    for i in range(3):
+        for j in range(3):
+            M[i, j] = p.m0 * (J0[0, i] * J0[0, j] + J0[1, i] * J0[1, j]) \
+                + p.m1 * (J1[0, i] * J1[0, j] + J1[1, i] * J1[1, j])
+        rhs[i] = p.m0 * (J0[0, i] * x[5] + J0[1, i] * x[6]) + p.m1 * (J1[0, i] * v1x + J1[1, i] * v1y)
+    M[0, 0] += p.I0 + p.I1
+    M[0, 2] += p.I1
+    M[2, 0] += p.I1
+    M[2, 2] += p.I1
+    rhs[0] += p.I0 * x[7] + p.I1 * (x[7] + x[9])
+    rhs[2] += p.I1 * (x[7] + x[9])
+    u = np.empty(3)
+    sk_solve(M, rhs, 3, u)
+    xn[3] = u[0]
+    xn[4] = u[1]
+    xn[5] = u[2]
+
+
+# --------------------------------------------------------------- stance mode
+def sk_stance_flow(t, x, p, dx):
+    qdd = np.empty(3)
+    sk_stance_accel(x, p, qdd)
+    for i in range(3):
+        dx[i] = x[3 + i]
+        dx[3 + i] = qdd[i]
+    dx[6] = 0.0
+
+
+def sk_normal_force(x, xe, tau, p):
+    qdd = np.empty(3)
+    return sk_stance_accel(x, p, qdd)
+
+
+def sk_stance_fell(x, xe, tau, p):
+    return x[0] * x[0] - 1.0
+
+
+def sk_liftoff(x, p, xn):
+    """Stance -> flight: the state is continuous (sec. 3.1)."""
+    v = np.empty(8)
+    sk_vectors(x[0], x[1], x[2], p, v)
+    psi = x[0] + x[2]
+    fcx = x[6] - p.r_f * psi
+    xn[0] = fcx - v[4] - v[0]
+    xn[1] = p.r_f - v[5] - v[1]
+    xn[2] = x[0]
+    xn[3] = x[1]
+    xn[4] = x[2]
+    J0 = np.empty((2, 3))
+    J1 = np.empty((2, 3))
+    b0 = np.empty(2)
+    b1 = np.empty(2)
+    sk_stance_jacobians(x, p, J0, J1, b0, b1)
+    xn[5] = J0[0, 0] * x[3] + J0[0, 1] * x[4] + J0[0, 2] * x[5]
+    xn[6] = J0[1, 0] * x[3] + J0[1, 1] * x[4] + J0[1, 2] * x[5]
+    xn[7] = x[3]
+    xn[8] = x[4]
+    xn[9] = x[5]
+
+
+# --------------------------------------------------------------- section
+def sk_lift_strike(z, p, s, x):
+    for i in range(6):
+        x[i] = z[i]
+    x[6] = 0.0
+
+
+def sk_reduce_strike(x, p, s, z):
+    for i in range(6):
+        z[i] = x[i]
+
+
+# --------------------------------------------------------------- Python-side physics
+def _pv(model, params):
+    return params if hasattr(params, "_names") and "k_dd" in params._names else model.param_vector(params)
+
+
+def flight_accel(x, p) -> np.ndarray:
+    out = np.empty(5)
+    sk_flight_accel(np.asarray(x, float), p, out)
+    return out
+
+
+def stance_accel(x, p):
+    """(q'', normal force) in stance."""
+    out = np.empty(3)
+    n = sk_stance_accel(np.asarray(x, float), p, out)
+    return out, n
+
+
+def strike_velocities(x, p) -> np.ndarray:
+    xn = np.empty(7)
+    sk_strike(np.asarray(x, float), p, xn)
+    return xn
+
+
+def body_positions(x, p, mode: str):
+    """(R0, v0, omega0, R1, v1, omega1) of both COMs in the ground frame."""
+    x = np.asarray(x, float)
+    if mode == "stance":
+        xf = np.empty(10)
+        sk_liftoff(x, p, xf)
+        x = xf
+    v = np.empty(8)
+    sk_vectors(x[2], x[3], x[4], p, v)
+    J0 = np.empty((2, 5))
+    J1 = np.empty((2, 5))
+    b1 = np.empty(2)
+    sk_flight_jacobians(x, p, J0, J1, b1)
+    R0 = x[0:2].copy()
+    R1 = R0 + v[0:2] + v[2:4]
+    return R0, x[5:7].copy(), x[7], R1, J1 @ x[5:10], x[7] + x[9]
+
+
+def energy(x, p, mode: str) -> float:
+    """Kinetic + gravitational + spring energy (J)."""
+    R0, v0, w0, R1, v1, w1 = body_positions(x, p, mode)
+    x = np.asarray(x, float)
+    d, th = (x[1], x[2]) if mode == "stance" else (x[3], x[4])
+    K = np.array([[p.k_dd, p.k_dt], [p.k_dt, p.k_tt]])
+    q = np.array([d, th])
+    gvec = np.array([p.g_x, p.g_y])
+    return (0.5 * p.m0 * v0 @ v0 + 0.5 * p.I0 * w0 ** 2 + 0.5 * p.m1 * v1 @ v1 + 0.5 * p.I1 * w1 ** 2
+            - p.m0 * gvec @ R0 - p.m1 * gvec @ R1 + 0.5 * q @ K @ q)
+
+
+def momentum_about(x, p, mode: str, point) -> float:
+    """Angular momentum (kg m^2/s, counter-clockwise) of the hopper about a ground point."""
+    R0, v0, w0, R1, v1, w1 = body_positions(x, p, mode)
+    c = np.asarray(point, float)
+
+    def cross(a, b):
+        return a[0] * b[1] - a[1] * b[0]
+
+    return p.m0 * cross(R0 - c, v0) + p.I0 * w0 + p.m1 * cross(R1 - c, v1) + p.I1 * w1
+
+
+# --------------------------------------------------------------- the model
+FIT: dict = {}
+
+
+def steinkamp_hopper() -> Model:
+    flight = Mode(
+        "flight", FLIGHT_STATES, sk_flight_flow,
+        events=(
+            Event("strike", sk_touchdown, -1, target="stance", reset=sk_strike, when=sk_strike_when,
+                  doc="the foot's lowest point reaches the ramp; plastic collision"),
+            Event("fell", sk_flight_fell, +1, terminal="the body pitched past 1 rad in flight"),
+        ),
+        doc="5 DOF: body COM, body angle, slot displacement d, relative angle theta",
+    )
+    stance = Mode(
+        "stance", STANCE_STATES, sk_stance_flow,
+        events=(
+            Event("liftoff", sk_normal_force, -1, target="flight", reset=sk_liftoff,
+                  doc="the normal contact force reaches zero"),
+            Event("fell", sk_stance_fell, +1, terminal="the body pitched past 1 rad in stance"),
+        ),
+        doc="3 DOF: the foot rolls without slipping; xc fixes where",
+    )
+    section = Section(
+        "strike", "flight", "strike", SECTION_COORDS, sk_lift_strike, sk_reduce_strike,
+        doc="just after foot strike (stance, xc = 0); 6 coordinates, one eigenvalue 0 along the flow",
+    )
+    return Model(
+        name="steinkamp-hopper",
+        params=PARAMS,
+        modes=(flight, stance),
+        sections=(section,),
+        initial_mode="flight",
+        x0=dict(zip(FLIGHT_STATES, (0.0, 0.19, 0.0, 0.0, 0.0, 0.5, 0.3, 0.0, 0.0, 0.0))),
+        presets={},
+        helpers=(sk_solve, sk_vectors, sk_spring, sk_flight_jacobians, sk_flight_accel,
+                 sk_stance_jacobians, sk_stance_accel, sk_foot_centre_flight),
+        derived=DERIVED,
+        doc=__doc__,
+        no_gait_reason="the default (unfitted) parameters have no known gait; use -P fitted",
+    )
