@@ -3,6 +3,7 @@ from .continuation import (
     SPECIAL_KINDS, BifurcationCurve, Branch, ContinuationPoint, ContinuationResult, SpecialPoint,
     continuation, continue_bifurcation, continue_fixed_points, locate_crossing, switch_at_period_doubling,
 )
+from .descent import DescentResult, DescentTrial, eigenvalue_descent
 from .iterated import IteratedMap, iterated_map
 from .returnmap import Iterates, MapResult, ReturnMap, ReturnMapError
 from .stability import (
@@ -15,4 +16,5 @@ __all__ = [
     "Branch", "continue_fixed_points", "locate_crossing",
     "continuation", "ContinuationResult", "ContinuationPoint", "SpecialPoint", "SPECIAL_KINDS",
     "switch_at_period_doubling", "continue_bifurcation", "BifurcationCurve", "IteratedMap", "iterated_map",
+    "eigenvalue_descent", "DescentResult", "DescentTrial",
 ]

@@ -564,8 +564,23 @@ def momentum_about(x, p, mode: str, point) -> float:
     return p.m0 * cross(R0 - c, v0) + p.I0 * w0 + p.m1 * cross(R1 - c, v1) + p.I1 * w1
 
 
-# --------------------------------------------------------------- the model
-FIT: dict = {}
+# --------------------------------------------------------------- the fit
+# The ``fitted`` preset: Gauss-Newton with continuation (locomotor.reproduce.steinkamp.fit_gait)
+# on the fixed-point equations of the strike map plus the observed period, stance time and
+# speed, over ``names``, from a gait found by Newton from a hop-iteration seed.  c1, c3 are
+# those of the 6.5 s swing decay at the default stiffness; ``residuals`` are the fitted gait's
+# metrics less the observed ones (sec. 2): the continuation stalls where it is (c2 -> 0:
+# this branch would need less dissipation than any c2 >= 0 gives).
+FIT = {
+    "names": ('r0x', 'c2', 'EI', 'L', 'r0y', 'I0'),
+    "params": {'c1': 0.02125, 'c3': -1.528, 'r0x': -0.006355260104497651, 'c2': 0.04350095236889194,
+               'EI': 0.007625458292426159, 'L': 0.021545041198177812, 'r0y': 0.04560868100276866,
+               'I0': 0.0037912685024644537},
+    "z": [0.3712539400383001, -0.005049250578320873, -0.4153100202352128, -0.3301956521817607,
+          0.5602188201838109, -1.098483077846662],
+    "residuals": {'period_s': 0.03990880723615009, 'stance_s': -0.003237426991446881,
+                  'speed_m_s': -0.10992644047993022},
+}
 
 
 def steinkamp_hopper() -> Model:
@@ -598,7 +613,8 @@ def steinkamp_hopper() -> Model:
         sections=(section,),
         initial_mode="flight",
         x0=dict(zip(FLIGHT_STATES, (0.0, 0.19, 0.0, 0.0, 0.0, 0.5, 0.3, 0.0, 0.0, 0.0))),
-        presets={},
+        initial_conditions={"fitted-gait": ("stance", dict(zip(STANCE_STATES, (*FIT["z"], 0.0))))},
+        presets={"fitted": dict(FIT["params"])},
         helpers=(sk_solve, sk_vectors, sk_spring, sk_flight_jacobians, sk_flight_accel,
                  sk_stance_jacobians, sk_stance_accel, sk_foot_centre_flight),
         derived=DERIVED,

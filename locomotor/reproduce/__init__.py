@@ -112,6 +112,9 @@ ENTRIES: dict[str, Entry] = {
     "slip-policy-map": Entry("slip-akh stability map over the recirculation policy (k, omega)",
                              "locomotor.reproduce.akh:slip_policy_map", None),
 }
+ENTRIES["steinkamp-fig9"] = Entry(
+    "Steinkamp-hopper Fig. 9: eigenvalues of the fitted gait with the unit circle, paper's beside",
+    "locomotor.reproduce.steinkamp:steinkamp_fig9", _lazy_report("locomotor.reproduce.steinkamp:format_fig9"))
 for _name, (_title, _target, _report) in {
     "dilmac-ch2": ("Dilmac-thesis ch. 2: compass gait from eq. 2.5-2.8, Fig. 2.6-2.7", "ch2", "report_ch2"),
     "dilmac-ch3": ("Dilmac-thesis ch. 3: SLIP with DC-motor hip and PID, Fig. 3.8-3.13", "ch3", "report_ch3"),

@@ -1,0 +1,368 @@
+"""Steinkamp-hopper (Stiesberg, van Oijen & Ruina, "Steinkamp's toy can hop
+100 times but can't stand up", ASME J. Mechanisms Robotics 9(1), 2017):
+the gait of the ``steinkamp-hopper`` model, its fit to the observed motion
+(sec. 2, 3.2) and its eigenvalues (sec. 5.1, Fig. 9).
+
+Every number printed beside a paper's number is computed here; none is
+tuned to the paper's eigenvalues (only the observed gait is fitted).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..model import LocomotorRuntimeError, ModelError
+
+__all__ = [
+    "OBSERVED", "PAPER_EIGENVALUES", "GaitMetrics", "gait_metrics", "fit_gait", "fitted_gait",
+    "label_modes", "steinkamp_fig9", "format_fig9", "SOLVER",
+]
+
+# sec. 2: about 11 hops per second (period about 90 ms), stance about 25 ms,
+# about 0.5 m/s (20-25 hops per metre)
+OBSERVED = {"period_s": 1.0 / 11.0, "stance_s": 0.025, "speed_m_s": 0.5}
+# sec. 5.1 and Fig. 9: speed eigenvalue about 1.03 (real), totter pair
+# |lambda| = 0.985 at arg 0.558, swing pair well inside the unit circle
+PAPER_EIGENVALUES = {"speed": 1.03, "totter_modulus": 0.985, "totter_arg": 0.558}
+SOLVER = {"rtol": 1e-11, "atol": 1e-12}
+
+
+@dataclass(frozen=True)
+class GaitMetrics:
+    period_s: float
+    stance_s: float
+    step_m: float
+    swing_rad: float        # forward swing of the leg (ground frame) in flight
+    retraction_rad_s: float  # leg angular rate just before strike (< 0: retraction)
+    speed_m_s: float
+
+    def as_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+def gait_metrics(model, params, z) -> GaitMetrics:
+    """One cycle from the post-strike point ``z``: its period, stance time,
+    step length (the foot's advance), leg swing and retraction."""
+    from ..simulate import simulate
+
+    rm_mode = "stance"
+    x = np.concatenate([np.asarray(z, float), [0.0]])
+    traj = simulate(model, x, rm_mode, params, section="strike", crossings=1, **SOLVER)
+    if not traj.outcome.ok:
+        raise LocomotorRuntimeError(f"no full hop from z = {np.round(z, 6).tolist()}: {traj.outcome}")
+    lift = traj.events_named("liftoff")
+    strike = traj.events_named("strike")
+    if not lift or not strike:
+        raise LocomotorRuntimeError(f"the hop from z = {np.round(z, 6).tolist()} has no lift-off")
+    psi = traj.state("phi") + traj.state("theta")
+    flight = traj.mode == model.mode_index("flight")
+    xb = strike[-1].x_before
+    step = float(strike[-1].x_after[6])   # xc after the strike; it was 0 and psi returns
+    period = float(strike[-1].t)
+    return GaitMetrics(period, float(lift[0].t), step, float(np.nanmax(psi[flight]) - psi[0]),
+                       float(xb[7] + xb[9]), step / period)
+
+
+def _unpack(u, names, base):
+    params = dict(base)
+    for name, v in zip(names, u[6:]):
+        params[name] = _FROM[name](v)
+    return u[:6], params
+
+
+# unknowns scaled to order one: r0x in cm, the others by logarithms (positive)
+# (c2 by its logarithm: the fit cannot make the damping negative, and where c2 stops
+# mattering the other unknowns take over)
+_TO = {"r0x": lambda v: v / 0.01, "c2": lambda v: math.log(v), "EI": lambda v: math.log(v),
+       "L": lambda v: math.log(v), "I0": lambda v: math.log(v), "r0y": lambda v: v / 0.01,
+       "r1y": lambda v: v / 0.01, "I1": lambda v: math.log(v), "gamma": lambda v: v / 0.01}
+_FROM = {"r0x": lambda v: v * 0.01, "c2": lambda v: math.exp(v), "EI": lambda v: math.exp(v),
+         "L": lambda v: math.exp(v), "I0": lambda v: math.exp(v), "r0y": lambda v: v * 0.01,
+         "r1y": lambda v: v * 0.01, "I1": lambda v: math.exp(v), "gamma": lambda v: v * 0.01}
+
+
+def _residual(model, u, names, base, targets):
+    from ..analysis import ReturnMap
+
+    z, params = _unpack(u, names, base)
+    try:
+        rm = ReturnMap(model, "strike", params, **SOLVER)
+        res = rm.step(z)
+        if not res.outcome.ok:
+            return None
+        g = gait_metrics(model, params, z)
+    except (ModelError, LocomotorRuntimeError):
+        return None
+    r = [*(res.z - z)]
+    r.append((g.period_s - targets["period_s"]) / targets["period_s"])
+    r.append((g.stance_s - targets["stance_s"]) / targets["stance_s"])
+    r.append((g.speed_m_s - targets["speed_m_s"]) / targets["speed_m_s"])
+    return np.array(r)
+
+
+def _gauss_newton(model, u, names, base, tg, max_iter, tol, max_step, history, k, log):
+    for it in range(max_iter):
+        F = _residual(model, u, names, base, tg)
+        if F is None:
+            raise LocomotorRuntimeError("the hop fails at the iterate")
+        norm = float(np.max(np.abs(F)))
+        history.append((k, it, norm))
+        if log:
+            log(f"stage {k} iteration {it}: |F| = {norm:.2e}")
+        if norm < tol:
+            return u
+        J = np.empty((F.size, u.size))
+        for j in range(u.size):
+            h = 1e-6 * max(1.0, abs(u[j]))
+            up, um = u.copy(), u.copy()
+            up[j] += h
+            um[j] -= h
+            Fp, Fm = _residual(model, up, names, base, tg), _residual(model, um, names, base, tg)
+            if Fp is None or Fm is None:
+                raise LocomotorRuntimeError("the hop fails next to the iterate")
+            J[:, j] = (Fp - Fm) / (2 * h)
+        # Levenberg-Marquardt: the smallest damping mu whose step lowers the residual
+        JtJ, JtF = J.T @ J, J.T @ F
+        for mu in (0.0, 1e-6, 1e-4, 1e-2, 1e-1, 1.0, 10.0):
+            du = -np.linalg.lstsq(JtJ + mu * np.eye(u.size), JtF, rcond=None)[0]
+            du *= min(1.0, max_step / float(np.max(np.abs(du))))
+            Fn = _residual(model, u + du, names, base, tg)
+            if Fn is not None and np.max(np.abs(Fn)) < norm:
+                break
+        else:
+            raise LocomotorRuntimeError(f"no step reduces the residual {norm:.2e}")
+        u = u + du
+    raise LocomotorRuntimeError(f"no convergence in {max_iter} iterations")
+
+
+def fit_gait(model, base: dict, z0, names=("r0x", "c2", "EI", "L"), targets=None, stages: int = 8,
+             max_iter: int = 12, tol: float = 1e-10, max_step: float = 0.3, log=None):
+    """Fit ``names`` so that the periodic gait matches ``targets`` (default
+    :data:`OBSERVED`), by Gauss-Newton on (z, parameters) with the fixed
+    point equations and the targets as residuals (minimum-norm steps when
+    there are more unknowns than equations), the targets moved from the
+    seed gait's values to the observed ones in ``stages`` (continuation).
+
+    Returns (z, params, residuals of the targets, history)."""
+    targets = dict(OBSERVED if targets is None else targets)
+    for name in names:
+        if name not in _TO:
+            raise ModelError(f"names: {name!r} cannot be fitted; allowed: {', '.join(_TO)}")
+    u = np.concatenate([np.asarray(z0, float), [_TO[n](base[n]) for n in names]])
+    g0 = gait_metrics(model, base, z0)
+    start = {"period_s": g0.period_s, "stance_s": g0.stance_s, "speed_m_s": g0.speed_m_s}
+    history = []
+    s_done, ds, k = 0.0, 1.0 / stages, 0
+    while s_done < 1.0:
+        if ds < 1e-3:
+            raise LocomotorRuntimeError(f"fit: continuation stalled at {s_done:.3f} of the way to the targets")
+        s_try = min(1.0, s_done + ds)
+        k += 1
+        tg = {key: start[key] + s_try * (targets[key] - start[key]) for key in targets}
+        try:
+            u_new = _gauss_newton(model, u, names, base, tg, max_iter, tol, max_step, history, k, log)
+        except LocomotorRuntimeError as err:
+            if log:
+                log(f"step to {s_try:.3f} failed ({err}); halving")
+            ds *= 0.5
+            continue
+        u, s_done = u_new, s_try
+        if log:
+            z_k, p_k = _unpack(u, names, base)
+            log(f"reached {s_done:.4f}: z = {z_k.tolist()!r}, " + ", ".join(f"{n} = {p_k[n]!r}" for n in names))
+        ds = min(2.0 * ds, 1.0 / stages) if len(history) and history[-1][1] < 4 else ds
+    z, params = _unpack(u, names, base)
+    g = gait_metrics(model, params, z)
+    resid = {"period_s": g.period_s - targets["period_s"], "stance_s": g.stance_s - targets["stance_s"],
+             "speed_m_s": g.speed_m_s - targets["speed_m_s"]}
+    return z, params, resid, history
+
+
+# --------------------------------------------------------------- eigenvector labels
+MODE_NAMES = ("speed", "totter", "swing", "bounce")
+
+
+def _physical_shares(model, params, z, vectors) -> np.ndarray:
+    """For each eigenvector (columns, section coordinates) its share of an
+    energy-like norm split into forward speed, body pitch (totter), leg
+    swing and bounce: how much of the perturbation is which motion."""
+    from ..models.steinkamp_hopper import body_positions
+
+    p = model.param_vector(params)
+    M = p.m0 + p.m1
+    h = p.l + p.r0y                       # COM height scale for the pitch
+    I_pitch = p.I0 + p.m0 * h * h
+    I_leg = p.I1 + p.m1 * (p.r1x ** 2 + p.r1y ** 2)
+
+    def phys(zz):
+        x = np.concatenate([zz, [0.0]])
+        _, v0, _, _, _, _ = body_positions(x, p, "stance")
+        return np.array([v0[0], v0[1]])
+
+    base = np.asarray(z, float)
+    D = np.empty((2, 6))
+    for j in range(6):
+        e = np.zeros(6)
+        e[j] = 1e-6
+        D[:, j] = (phys(base + e) - phys(base - e)) / 2e-6
+    shares = []
+    for k in range(vectors.shape[1]):
+        v = vectors[:, k]
+        dv = D @ v
+        e_speed = 0.5 * M * abs(dv[0]) ** 2
+        e_bounce = 0.5 * M * abs(dv[1]) ** 2 + 0.5 * p.k_dd * abs(v[1]) ** 2 + 0.5 * p.m0 * abs(v[4]) ** 2
+        e_totter = 0.5 * I_pitch * abs(v[3]) ** 2 + 0.5 * M * p.g * h * abs(v[0]) ** 2
+        e_swing = 0.5 * I_leg * abs(v[5]) ** 2 + 0.5 * p.k_tt * abs(v[2]) ** 2
+        tot = e_speed + e_bounce + e_totter + e_swing
+        shares.append(np.array([e_speed, e_totter, e_swing, e_bounce]) / tot)
+    return np.array(shares)
+
+
+def label_modes(model, params, z, jacobian):
+    """Eigenvalues of ``jacobian`` with labels from their eigenvectors
+    (Steinkamp-hopper sec. 5.1): "along-flow" for the section's zero
+    eigenvalue, "speed" for the real eigenvalue whose eigenvector is most
+    forward speed, "totter" and "swing" for the complex pairs most body
+    pitch and most leg swing.  Returns a list of dicts, largest |lambda| first."""
+    lam, V = np.linalg.eig(jacobian)
+    shares = _physical_shares(model, params, z, V)
+    order = np.argsort(-np.abs(lam))
+    labels = {}
+    zero = [i for i in order if abs(lam[i]) < 1e-5]
+    for i in zero:
+        labels[i] = "along-flow"
+    real = [i for i in order if i not in labels and abs(lam[i].imag) < 1e-9]
+    upper = [i for i in order if i not in labels and lam[i].imag > 1e-9]
+    if real:
+        i = max(real, key=lambda i: shares[i][0])
+        labels[i] = "speed"
+    for name, col in (("totter", 1), ("swing", 2)):
+        free = [i for i in upper if i not in labels]
+        if free:
+            labels[max(free, key=lambda i: shares[i][col])] = name
+    out = []
+    for i in order:
+        name = labels.get(i)
+        if name is None:
+            conj = [j for j in upper if abs(lam[j] - np.conj(lam[i])) < 1e-9 * max(1, abs(lam[i]))]
+            name = labels.get(conj[0]) if conj else None
+        if name is None:
+            name = MODE_NAMES[int(np.argmax(shares[i]))]
+            # a second mode mostly of the same motion: say which kind it is
+            name += "-like" if name in labels.values() else ""
+        out.append({"eigenvalue": complex(lam[i]), "modulus": float(abs(lam[i])),
+                    "argument": float(abs(np.angle(lam[i]))), "label": name,
+                    "shares": dict(zip(MODE_NAMES, map(float, shares[i])))})
+    return out
+
+
+# --------------------------------------------------------------- the fitted gait
+def fitted_gait(model=None):
+    """(ReturnMap, FixedPointResult) of the ``fitted`` preset's gait, Newton
+    from the stored fixed point (a few iterations at most)."""
+    from ..analysis import ReturnMap, find_fixed_point
+    from ..models import get_model
+    from ..models.steinkamp_hopper import FIT
+
+    model = get_model(model or "steinkamp-hopper")
+    rm = ReturnMap(model, "strike", preset="fitted", **SOLVER)
+    fp = find_fixed_point(rm, FIT["z"])
+    if not fp.converged:
+        raise LocomotorRuntimeError(f"the fitted gait was not found again: {fp.message}")
+    return rm, fp
+
+
+def _paper_points():
+    a, r = PAPER_EIGENVALUES["totter_arg"], PAPER_EIGENVALUES["totter_modulus"]
+    return {"speed": [complex(PAPER_EIGENVALUES["speed"], 0.0)],
+            "totter": [r * complex(math.cos(a), math.sin(a)), r * complex(math.cos(a), -math.sin(a))]}
+
+
+def steinkamp_fig9(out_dir: Path | None = None, plot: str | None = None) -> dict:
+    """Fig. 9: the eigenvalues of the fitted gait's strike-to-strike map, by
+    central differences and by the variational equations, labelled from
+    their eigenvectors, with the paper's values beside them."""
+    from ..analysis import stability
+    from ..models.steinkamp_hopper import FIT
+
+    rm, fp = fitted_gait()
+    s_fd = stability(rm, fp, method="fd")
+    s_var = stability(rm, fp, method="variational")
+    modes = label_modes(rm.model, rm.params, fp.z, s_fd.jacobian)
+    g = gait_metrics(rm.model, rm.params, fp.z)
+    result = {
+        "params": rm.params, "fit_residuals": FIT.get("residuals"), "fit_names": FIT.get("names"),
+        "fixed_point": dict(zip(rm.coords, map(float, fp.z))), "newton_residual": fp.residual,
+        "gait": g.as_dict(), "observed": OBSERVED,
+        "modes": [{**m, "eigenvalue": [m["eigenvalue"].real, m["eigenvalue"].imag]} for m in modes],
+        "eigenvalues_fd": [[e.real, e.imag] for e in s_fd.eigenvalues],
+        "eigenvalues_variational": [[e.real, e.imag] for e in s_var.eigenvalues],
+        "jacobian_difference": float(np.max(np.abs(s_fd.jacobian - s_var.jacobian))),
+        "jacobian_fd_error": s_fd.jacobian_error,
+        "max_modulus": s_fd.max_modulus, "verdict": s_fd.verdict,
+        "characteristic_time_s": s_fd.characteristic_time, "paper": PAPER_EIGENVALUES,
+    }
+    path = plot or (str(Path(out_dir) / "steinkamp_fig9.png") if out_dir else None)
+    if path:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(5, 5))
+        t = np.linspace(0, 2 * np.pi, 400)
+        ax.plot(np.cos(t), np.sin(t), "k-", lw=0.8, label="unit circle")
+        for m in modes:
+            e = m["eigenvalue"]
+            ax.plot(e.real, e.imag, "bx", ms=9)
+            ax.annotate(m["label"], (e.real, e.imag), textcoords="offset points", xytext=(5, 5), fontsize=8)
+        for name, pts in _paper_points().items():
+            for e in pts:
+                ax.plot(e.real, e.imag, "ro", mfc="none", ms=9)
+        ax.plot([], [], "bx", label="computed (central differences)")
+        ax.plot([], [], "ro", mfc="none", label="paper, sec. 5.1")
+        ax.set_aspect("equal")
+        ax.set_xlabel("Re lambda")
+        ax.set_ylabel("Im lambda")
+        ax.set_title("Steinkamp hopper, strike-to-strike map (Fig. 9)")
+        ax.legend(fontsize=7, loc="lower left")
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        result["figure"] = path
+    return result
+
+
+def format_fig9(r: dict) -> str:
+    g, obs = r["gait"], r["observed"]
+    lines = [
+        "Steinkamp-hopper Fig. 9: eigenvalues of the fitted gait (strike-to-strike map, slot in body)",
+        f"gait: period {g['period_s'] * 1e3:.2f} ms (observed ~{obs['period_s'] * 1e3:.1f}), "
+        f"stance {g['stance_s'] * 1e3:.2f} ms (~{obs['stance_s'] * 1e3:.0f}), "
+        f"speed {g['speed_m_s']:.4f} m/s (~{obs['speed_m_s']:.1f}), {1.0 / g['step_m']:.1f} hops/m (20-25)",
+        f"      leg swing forward in flight {g['swing_rad']:.3f} rad (~0.4), leg rate at strike "
+        f"{g['retraction_rad_s']:.3f} rad/s ({'retraction' if g['retraction_rad_s'] < 0 else 'no retraction'})",
+        f"fixed point residual {r['newton_residual']:.1e}; fit residuals: "
+        + ", ".join(f"{k} {v:+.2e}" for k, v in (r["fit_residuals"] or {}).items()),
+        f"{'mode':<11}{'lambda':>26}{'|lambda|':>10}{'arg':>8}   paper",
+    ]
+    paper = {"speed": f"{r['paper']['speed']:.3f} (real)",
+             "totter": f"|l| {r['paper']['totter_modulus']:.3f}, arg {r['paper']['totter_arg']:.3f}",
+             "swing": "well inside the unit circle", "along-flow": "0 (GS model)"}
+    for m in r["modes"]:
+        re, im = m["eigenvalue"]
+        lines.append(f"{m['label']:<11}{re:>13.6f}{im:+12.6f}j{m['modulus']:>10.5f}{m['argument']:>8.4f}   "
+                     f"{paper.get(m['label'], '')}")
+    lines.append(f"central differences vs variational equations: Jacobians differ by {r['jacobian_difference']:.1e} "
+                 f"(fd error estimate {r['jacobian_fd_error']:.1e})")
+    lines.append(f"max |lambda| = {r['max_modulus']:.5f} (paper ~1.03): {r['verdict']}; characteristic time "
+                 f"{r['characteristic_time_s']:.3f} s (paper ~3 s)")
+    tot = [m for m in r["modes"] if m["label"] == "totter"]
+    if tot and tot[0]["argument"] > 0:
+        lines.append(f"totter period 2 pi / arg = {2 * math.pi / tot[0]['argument']:.1f} hops (paper ~11)")
+    if "figure" in r:
+        lines.append(f"wrote {r['figure']}")
+    return "\n".join(lines)

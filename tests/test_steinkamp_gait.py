@@ -1,0 +1,80 @@
+"""The strike-to-strike return map of the Steinkamp hopper (Steinkamp-hopper
+sec. 4.1, 5.1): the fitted gait by Newton from a seed that needs real
+iterations, its fit residuals, and its eigenvalues by two independent
+Jacobians, with the along-the-flow eigenvalue zero of the GS section."""
+import numpy as np
+import pytest
+
+from locomotor.analysis import ReturnMap, find_fixed_point, stability
+from locomotor.models import get_model
+from locomotor.models.steinkamp_hopper import FIT, sk_stance_flow
+from locomotor.reproduce.steinkamp import OBSERVED, SOLVER, gait_metrics, label_modes
+
+
+@pytest.fixture(scope="module")
+def rmap():
+    return ReturnMap(get_model("steinkamp-hopper"), "strike", preset="fitted", **SOLVER)
+
+
+@pytest.fixture(scope="module")
+def gait(rmap):
+    z_star = np.array(FIT["z"])
+    seed = z_star * (1.0 + np.array([2e-3, -3e-3, 2e-3, -2e-3, 3e-3, -2e-3]))
+    return find_fixed_point(rmap, seed)
+
+
+def test_newton_finds_the_fitted_gait_from_a_seed(rmap, gait):
+    assert gait.converged, gait.message
+    assert gait.iterations >= 3
+    assert np.max(np.abs(gait.z - np.array(FIT["z"]))) < 1e-7
+    assert gait.residual < 1e-10
+
+
+def test_fitted_gait_has_the_stated_residuals(rmap, gait):
+    g = gait_metrics(rmap.model, rmap.params, gait.z)
+    for key, target in OBSERVED.items():
+        assert getattr(g, key) - target == pytest.approx(FIT["residuals"][key], abs=1e-6)
+    assert g.period_s == pytest.approx(gait.period, rel=1e-9)
+
+
+@pytest.fixture(scope="module")
+def both(rmap, gait):
+    return stability(rmap, gait, method="fd"), stability(rmap, gait, method="variational")
+
+
+def test_eigenvalues_by_central_differences_and_variational_equations_agree(both):
+    s_fd, s_var = both
+    a = np.sort_complex(s_fd.eigenvalues)
+    b = np.sort_complex(s_var.eigenvalues)
+    assert np.max(np.abs(a - b)) < 1e-4 * max(1.0, np.max(np.abs(a)))
+    assert np.max(np.abs(s_fd.jacobian - s_var.jacobian)) < 1e-3 * max(1.0, np.max(np.abs(s_fd.jacobian)))
+
+
+def test_flow_direction_is_the_zero_eigenvalue(rmap, gait, both):
+    """Points of the section further along the stance flow reach the same
+    next strike: DR f = 0, the 'irrelevant along-the-trajectory eigenvalue
+    of zero' of the paper's GS model (sec. 4.1)."""
+    s_fd, _ = both
+    x = np.concatenate([gait.z, [0.0]])
+    dx = np.empty(7)
+    sk_stance_flow(0.0, x, rmap.p, dx)
+    f = dx[:6]
+    assert np.linalg.norm(s_fd.jacobian @ f) < 1e-5 * np.linalg.norm(s_fd.jacobian) * np.linalg.norm(f)
+    assert min(abs(s_fd.eigenvalues)) < 1e-5
+
+
+def test_modes_are_labelled_from_eigenvectors(rmap, gait, both):
+    modes = label_modes(rmap.model, rmap.params, gait.z, both[0].jacobian)
+    labels = [m["label"] for m in modes]
+    assert labels.count("along-flow") == 1
+    assert "speed" in labels
+    for m in modes:
+        assert sum(m["shares"].values()) == pytest.approx(1.0)
+    real = [m for m in modes if abs(m["eigenvalue"].imag) < 1e-9 and m["label"] != "along-flow"]
+    speed = next(m for m in modes if m["label"] == "speed")
+    assert speed["shares"]["speed"] == max(m["shares"]["speed"] for m in real)
+    assert speed["shares"]["speed"] > 0.5
+    for m in modes:   # a conjugate pair carries one label
+        for k in modes:
+            if abs(k["eigenvalue"] - np.conj(m["eigenvalue"])) < 1e-9:
+                assert k["label"] == m["label"]
