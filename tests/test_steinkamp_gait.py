@@ -70,10 +70,13 @@ def test_modes_are_labelled_from_eigenvectors(rmap, gait, both):
     assert "speed" in labels
     for m in modes:
         assert sum(m["shares"].values()) == pytest.approx(1.0)
-    real = [m for m in modes if abs(m["eigenvalue"].imag) < 1e-9 and m["label"] != "along-flow"]
     speed = next(m for m in modes if m["label"] == "speed")
-    assert speed["shares"]["speed"] == max(m["shares"]["speed"] for m in real)
-    assert speed["shares"]["speed"] > 0.5
+    assert abs(speed["eigenvalue"].imag) < 1e-9 and abs(speed["eigenvalue"]) > 1e-3
+    totter = [m for m in modes if m["label"] == "totter"]
+    swing = [m for m in modes if m["label"] == "swing"]
+    assert len(totter) == 2 and len(swing) == 2          # two complex pairs
+    assert totter[0]["shares"]["totter"] > swing[0]["shares"]["totter"]
+    assert swing[0]["shares"]["swing"] > totter[0]["shares"]["swing"]
     for m in modes:   # a conjugate pair carries one label
         for k in modes:
             if abs(k["eigenvalue"] - np.conj(m["eigenvalue"])) < 1e-9:

@@ -53,7 +53,7 @@ accelerations, reaches zero (sec. 3.1); the state is continuous there.
 Parameters (the 19 of sec. 3.1.1: 8 geometric, 11 mechanical), SI units.
 The paper's Appendix A (the parameter table) is not available.  Measured,
 stated in sec. 2 and 3.2: m0 = 0.403 kg (body and tail), m1 = 0.012 kg,
-COM height about 0.18 m (here l + r0y - ... with the defaults, 0.185 m),
+COM height about 0.18 m (l + r0y = 0.185 m here),
 r_f = 0.016 m, gamma = 0.079 rad; c1 from the 6.5 s decay of the swing
 mode with the body clamped (:func:`swing_mode_damping`; the paper's
 "dimensionless modal damping 0.837" is in a normalisation it does not
@@ -61,8 +61,11 @@ give, and cannot be eq. 3's c1 in (l, g, m0) units: that would damp the
 swing mode several times critically).  Assumed (plausible for the device
 in Fig. 1-2, not measured here): I0, I1, l, r0y, r1x, r1y, alpha, L, EI, b.
 Fitted (sec. 3.2, 5: "the damping matrix parameters c1, c2, and c3 and the
-body COM position r0x"): c2, r0x and the spring stiffness EI, see the
-``fitted`` preset and :data:`FIT`.
+body COM position r0x"): r0x and c2, and the leaf spring's EI and L (the
+paper refined K from deflection and vibration tests we do not have), see
+the ``fitted`` preset and :data:`FIT`: r0x = -20.6 mm, c2 = 0.503,
+EI = 0.0216 N m^2, L = 32.3 mm; c1 = 0.0214, c3 = -1.455 rad from the
+decay at that stiffness.
 """
 from __future__ import annotations
 
@@ -99,8 +102,8 @@ PARAMS = (
     Param("m1", 0.012, "kg", 0.0, 1.0, doc="leg mass (measured, sec. 2)"),
     Param("I1", 2.0e-5, "kg m^2", 0.0, 0.1, doc="leg moment of inertia about its COM (assumed)"),
     Param("g", 9.81, "m/s^2", 0.0, 100.0, closed="low", doc="gravitational acceleration"),
-    Param("EI", 0.004, "N m^2", 0.0, 10.0, doc="leaf spring bending stiffness, eq. 2 (assumed, fitted)"),
-    Param("L", 0.012, "m", 0.0, 0.2, doc="leaf spring length, eq. 2 (assumed)"),
+    Param("EI", 0.004, "N m^2", 0.0, 10.0, doc="leaf spring bending stiffness, eq. 2 (fitted)"),
+    Param("L", 0.012, "m", 0.0, 0.2, doc="leaf spring length, eq. 2 (fitted)"),
     Param("b", 1.0, "", -1.1547, 1.1547, doc="eq. 2 coupling (1: beam theory; K > 0 for b^2 < 4/3)"),
     Param("c1", 0.0, "", 0.0, 10.0, closed="low", doc="eq. 3, sqrt of the first modal damping, nondimensional"),
     Param("c2", 0.0, "", 0.0, 10.0, closed="low", doc="eq. 3, sqrt of the second modal damping, nondimensional"),
@@ -565,21 +568,23 @@ def momentum_about(x, p, mode: str, point) -> float:
 
 
 # --------------------------------------------------------------- the fit
-# The ``fitted`` preset: Gauss-Newton with continuation (locomotor.reproduce.steinkamp.fit_gait)
-# on the fixed-point equations of the strike map plus the observed period, stance time and
-# speed, over ``names``, from a gait found by Newton from a hop-iteration seed.  c1, c3 are
-# those of the 6.5 s swing decay at the default stiffness; ``residuals`` are the fitted gait's
-# metrics less the observed ones (sec. 2): the continuation stalls where it is (c2 -> 0:
-# this branch would need less dissipation than any c2 >= 0 gives).
+# The ``fitted`` preset (sec. 3.2, 5): r0x, c2, EI, L fitted so that the periodic gait has the
+# observed period 1/11 s, stance 25 ms and speed 0.5 m/s (sec. 2), by Gauss-Newton with
+# continuation (locomotor.reproduce.steinkamp.fit_gait) on the strike map's fixed-point
+# equations plus those three targets, from a retraction gait found by Newton from hop
+# iterates at c2 = 1; c1 and c3 are then those of the 6.5 s swing decay at the fitted
+# stiffness (swing_mode_damping), and the fit repeated until they agree (to 1e-8).
+# ``residuals``: the fitted gait's metrics less the observed ones.  Nothing was fitted to the
+# paper's eigenvalues.  Not fitted, and a consequence: the leg's forward swing in flight,
+# 0.478 rad (observed about 0.4), and its retraction at strike (leg rate -19.2 rad/s).
 FIT = {
-    "names": ('r0x', 'c2', 'EI', 'L', 'r0y', 'I0'),
-    "params": {'c1': 0.02125, 'c3': -1.528, 'r0x': -0.006355260104497651, 'c2': 0.04350095236889194,
-               'EI': 0.007625458292426159, 'L': 0.021545041198177812, 'r0y': 0.04560868100276866,
-               'I0': 0.0037912685024644537},
-    "z": [0.3712539400383001, -0.005049250578320873, -0.4153100202352128, -0.3301956521817607,
-          0.5602188201838109, -1.098483077846662],
-    "residuals": {'period_s': 0.03990880723615009, 'stance_s': -0.003237426991446881,
-                  'speed_m_s': -0.10992644047993022},
+    "names": ('r0x', 'c2', 'EI', 'L'),
+    "params": {'r0x': -0.020596515958467582, 'c2': 0.5034182693724145, 'EI': 0.021594265345841947,
+               'L': 0.03232807245366249, 'c1': 0.021426955119595734, 'c3': -1.4546443166997074},
+    "z": [0.14005755360268182, -0.00314779883836957, -0.1935089995350593, 0.5252098215588908,
+          0.2822694628815716, -4.388076804342643],
+    "residuals": {'period_s': 4.3021142204224816e-15, 'stance_s': 1.1796119636642288e-16,
+                  'speed_m_s': -1.4349632593280148e-13},
 }
 
 

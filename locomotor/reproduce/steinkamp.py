@@ -97,9 +97,9 @@ def _residual(model, u, names, base, targets):
     except (ModelError, LocomotorRuntimeError):
         return None
     r = [*(res.z - z)]
-    r.append((g.period_s - targets["period_s"]) / targets["period_s"])
-    r.append((g.stance_s - targets["stance_s"]) / targets["stance_s"])
-    r.append((g.speed_m_s - targets["speed_m_s"]) / targets["speed_m_s"])
+    for key in ("period_s", "stance_s", "speed_m_s"):
+        if key in targets:
+            r.append((getattr(g, key) - targets[key]) / targets[key])
     return np.array(r)
 
 
@@ -153,7 +153,7 @@ def fit_gait(model, base: dict, z0, names=("r0x", "c2", "EI", "L"), targets=None
             raise ModelError(f"names: {name!r} cannot be fitted; allowed: {', '.join(_TO)}")
     u = np.concatenate([np.asarray(z0, float), [_TO[n](base[n]) for n in names]])
     g0 = gait_metrics(model, base, z0)
-    start = {"period_s": g0.period_s, "stance_s": g0.stance_s, "speed_m_s": g0.speed_m_s}
+    start = {key: getattr(g0, key) for key in targets}
     history = []
     s_done, ds, k = 0.0, 1.0 / stages, 0
     while s_done < 1.0:
@@ -176,8 +176,7 @@ def fit_gait(model, base: dict, z0, names=("r0x", "c2", "EI", "L"), targets=None
         ds = min(2.0 * ds, 1.0 / stages) if len(history) and history[-1][1] < 4 else ds
     z, params = _unpack(u, names, base)
     g = gait_metrics(model, params, z)
-    resid = {"period_s": g.period_s - targets["period_s"], "stance_s": g.stance_s - targets["stance_s"],
-             "speed_m_s": g.speed_m_s - targets["speed_m_s"]}
+    resid = {key: getattr(g, key) - targets[key] for key in targets}
     return z, params, resid, history
 
 
@@ -186,38 +185,45 @@ MODE_NAMES = ("speed", "totter", "swing", "bounce")
 
 
 def _physical_shares(model, params, z, vectors) -> np.ndarray:
-    """For each eigenvector (columns, section coordinates) its share of an
-    energy-like norm split into forward speed, body pitch (totter), leg
-    swing and bounce: how much of the perturbation is which motion."""
+    """For each eigenvector (columns, section coordinates) how much it moves
+    the forward speed, the body pitch (totter), the leg swing and the bounce,
+    each relative to how much that quantity varies over the gait's own hop
+    (so that a stiff leg spring does not make every mode look like swing);
+    normalised to shares summing to one."""
     from ..models.steinkamp_hopper import body_positions
+    from ..simulate import simulate
 
     p = model.param_vector(params)
-    M = p.m0 + p.m1
-    h = p.l + p.r0y                       # COM height scale for the pitch
-    I_pitch = p.I0 + p.m0 * h * h
-    I_leg = p.I1 + p.m1 * (p.r1x ** 2 + p.r1y ** 2)
-
-    def phys(zz):
-        x = np.concatenate([zz, [0.0]])
-        _, v0, _, _, _, _ = body_positions(x, p, "stance")
-        return np.array([v0[0], v0[1]])
-
     base = np.asarray(z, float)
+    traj = simulate(model, np.concatenate([base, [0.0]]), "stance", params, section="strike", crossings=1,
+                    **SOLVER)
+
+    def span(name):
+        v = traj.state(name)
+        return float(np.nanmax(v) - np.nanmin(v))
+
+    vx_scale = abs(float(body_positions(np.concatenate([base, [0.0]]), p, "stance")[1][0]))
+    scales = {"phi": span("phi"), "phidot": span("phidot"), "theta": span("theta"), "thetadot": span("thetadot"),
+              "d": span("d"), "ddot": span("ddot")}
+
+    def vel(zz):
+        return body_positions(np.concatenate([zz, [0.0]]), p, "stance")[1]
+
     D = np.empty((2, 6))
     for j in range(6):
         e = np.zeros(6)
         e[j] = 1e-6
-        D[:, j] = (phys(base + e) - phys(base - e)) / 2e-6
+        D[:, j] = (vel(base + e) - vel(base - e)) / 2e-6
     shares = []
     for k in range(vectors.shape[1]):
         v = vectors[:, k]
         dv = D @ v
-        e_speed = 0.5 * M * abs(dv[0]) ** 2
-        e_bounce = 0.5 * M * abs(dv[1]) ** 2 + 0.5 * p.k_dd * abs(v[1]) ** 2 + 0.5 * p.m0 * abs(v[4]) ** 2
-        e_totter = 0.5 * I_pitch * abs(v[3]) ** 2 + 0.5 * M * p.g * h * abs(v[0]) ** 2
-        e_swing = 0.5 * I_leg * abs(v[5]) ** 2 + 0.5 * p.k_tt * abs(v[2]) ** 2
-        tot = e_speed + e_bounce + e_totter + e_swing
-        shares.append(np.array([e_speed, e_totter, e_swing, e_bounce]) / tot)
+        speed = abs(dv[0]) / max(vx_scale, 1e-12)
+        totter = math.hypot(abs(v[0]) / scales["phi"], abs(v[3]) / scales["phidot"])
+        swing = math.hypot(abs(v[2]) / scales["theta"], abs(v[5]) / scales["thetadot"])
+        bounce = math.hypot(abs(v[1]) / scales["d"], abs(v[4]) / scales["ddot"])
+        tot = speed + totter + swing + bounce
+        shares.append(np.array([speed, totter, swing, bounce]) / tot)
     return np.array(shares)
 
 
