@@ -81,3 +81,33 @@ def test_modes_are_labelled_from_eigenvectors(rmap, gait, both):
         for k in modes:
             if abs(k["eigenvalue"] - np.conj(m["eigenvalue"])) < 1e-9:
                 assert k["label"] == m["label"]
+
+
+def test_constraints_hold_over_100_hops_of_the_gait(rmap, gait):
+    """Slot, contact and rolling hold by construction (minimal coordinates in
+    both modes); over 100 hops the foot leaves the ramp from where the rolling
+    contact put it and meets the ramp where the strike map says, to 1e-10 m,
+    and the hopper is still on its (barely unstable) cycle."""
+    import locomotor as lm
+    from locomotor.models.steinkamp_hopper import sk_foot_centre_flight
+
+    p = rmap.p
+    traj = lm.simulate(rmap.model, np.concatenate([gait.z, [0.0]]), "stance", rmap.params,
+                       section="strike", crossings=100, record_every=0, **SOLVER)
+    assert traj.outcome.ok and len(traj.events_named("strike")) == 100
+    fc = np.empty(2)
+    worst = 0.0
+    for e in traj.events:
+        if e.name == "liftoff":
+            sk_foot_centre_flight(e.x_after, p, fc)
+            rolled = e.x_before[6] - p.r_f * (e.x_before[0] + e.x_before[2])
+            worst = max(worst, abs(fc[1] - p.r_f), abs(fc[0] - rolled))
+        elif e.name == "strike":
+            sk_foot_centre_flight(e.x_before, p, fc)
+            worst = max(worst, abs(fc[1] - p.r_f),
+                        abs(fc[0] - (e.x_after[6] - p.r_f * (e.x_after[0] + e.x_after[2]))))
+    assert worst < 1e-10
+    last = traj.events_named("strike")[-1].x_after
+    assert np.max(np.abs(last[:6] - gait.z)) < 1e-6
+    # 100 steps of 1/22 m: the distance the hopper travelled
+    assert last[6] == pytest.approx(100 * 0.5 / 11.0, rel=1e-6)

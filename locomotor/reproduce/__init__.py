@@ -115,6 +115,9 @@ ENTRIES: dict[str, Entry] = {
 ENTRIES["steinkamp-fig9"] = Entry(
     "Steinkamp-hopper Fig. 9: eigenvalues of the fitted gait with the unit circle, paper's beside",
     "locomotor.reproduce.steinkamp:steinkamp_fig9", _lazy_report("locomotor.reproduce.steinkamp:format_fig9"))
+ENTRIES["steinkamp-fall"] = Entry(
+    "Steinkamp-hopper sec. 5.2: hops to a fall from a 1e-10 perturbation vs the linear estimate",
+    "locomotor.reproduce.steinkamp:steinkamp_fall", _lazy_report("locomotor.reproduce.steinkamp:format_fall"))
 for _name, (_title, _target, _report) in {
     "dilmac-ch2": ("Dilmac-thesis ch. 2: compass gait from eq. 2.5-2.8, Fig. 2.6-2.7", "ch2", "report_ch2"),
     "dilmac-ch3": ("Dilmac-thesis ch. 3: SLIP with DC-motor hip and PID, Fig. 3.8-3.13", "ch3", "report_ch3"),

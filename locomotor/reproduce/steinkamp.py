@@ -372,3 +372,70 @@ def format_fig9(r: dict) -> str:
     if "figure" in r:
         lines.append(f"wrote {r['figure']}")
     return "\n".join(lines)
+
+
+# --------------------------------------------------------------- the fall (sec. 5.2)
+def steinkamp_fall(out_dir: Path | None = None, plot: str | None = None, *, perturbation: float = 1e-10,
+                   max_hops: int = 3000, fall_size: float = 0.1) -> dict:
+    """Hops until a fall from the fitted gait perturbed by ``perturbation``
+    (along the most unstable eigenvector, and with no perturbation at all:
+    the integration error alone), against the linear estimate
+    n = ln(fall_size / perturbation) / ln |lambda_max| (sec. 5.2: "falls after
+    about 700 steps ... 1.03^700 x 1e-13 ~ 0.1")."""
+    from ..analysis import stability
+
+    rm, fp = fitted_gait()
+    s = stability(rm, fp, method="fd")
+    lam, V = np.linalg.eig(s.jacobian)
+    k = int(np.argmax(np.abs(lam)))
+    v = np.real(V[:, k]) if abs(lam[k].imag) < 1e-12 else np.real(V[:, k]) + np.imag(V[:, k])
+    v = v / np.max(np.abs(v))
+    runs = {}
+    for name, dz in (("eigenvector", perturbation * v), ("none", 0.0 * v)):
+        it = rm.iterate(fp.z + dz, max_hops)
+        dist = np.abs(it.z - fp.z).max(axis=1)
+        runs[name] = {"hops": int(it.completed), "outcome": str(it.outcome),
+                      "deviation": dist.tolist()}
+    mod = float(abs(lam[k]))
+    result = {"max_modulus": mod, "perturbation": perturbation, "fall_size": fall_size,
+              "linear_estimate_hops": math.log(fall_size / perturbation) / math.log(mod) if mod > 1 else math.inf,
+              "hops_perturbed": runs["eigenvector"]["hops"], "outcome_perturbed": runs["eigenvector"]["outcome"],
+              "hops_unperturbed": runs["none"]["hops"], "outcome_unperturbed": runs["none"]["outcome"],
+              "paper": {"hops": 700, "max_modulus": 1.03}}
+    path = plot or (str(Path(out_dir) / "steinkamp_fall.png") if out_dir else None)
+    if path:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for name, r in runs.items():
+            d = np.maximum(np.array(r["deviation"]), 1e-17)
+            ax.semilogy(np.arange(d.size), d, label=f"start: {name} ({r['hops']} hops)")
+        n = np.arange(max(r["hops"] for r in runs.values()) + 1)
+        ax.semilogy(n, perturbation * mod ** n, "k--", lw=0.8, label=f"{perturbation:g} |lambda_max|^n")
+        ax.axhline(fall_size, color="grey", lw=0.5)
+        ax.set_xlabel("hop")
+        ax.set_ylabel("max |z_n - z*|")
+        ax.legend(fontsize=7)
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        result["figure"] = path
+    return result
+
+
+def format_fall(r: dict) -> str:
+    lines = [
+        "Steinkamp-hopper sec. 5.2: hops until a fall from the fitted gait",
+        f"max |lambda| = {r['max_modulus']:.5f} (paper ~{r['paper']['max_modulus']})",
+        f"perturbed by {r['perturbation']:g} along the leading eigenvector: {r['hops_perturbed']} hops "
+        f"({r['outcome_perturbed']})",
+        f"  linear estimate ln({r['fall_size']:g}/{r['perturbation']:g}) / ln|lambda_max| = "
+        f"{r['linear_estimate_hops']:.0f} hops (paper: falls after ~{r['paper']['hops']} hops at 1.03)",
+        f"unperturbed (integration error only): {r['hops_unperturbed']} hops ({r['outcome_unperturbed']})",
+    ]
+    if "figure" in r:
+        lines.append(f"wrote {r['figure']}")
+    return "\n".join(lines)
