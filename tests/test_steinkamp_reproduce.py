@@ -33,3 +33,14 @@ def test_fall_happens_near_the_linear_estimate():
     est = r["linear_estimate_hops"]
     assert math.isfinite(est) and 0.5 * est < r["hops_perturbed"] < 2.0 * est
     assert "700" in format_fall(r)
+
+
+def test_fig6b_modulation_follows_the_totter_eigenvalue():
+    """The nonlinear simulation's foot-height modulation repeats every
+    2 pi / arg(lambda_totter) hops (sec. 5.1): simulation against linearisation."""
+    from locomotor.reproduce.steinkamp import format_fig6b, steinkamp_fig6b
+
+    r = steinkamp_fig6b(None)
+    assert r["hops"] == 84
+    assert r["modulation_period_hops"] == pytest.approx(r["totter_period_hops"], rel=0.1)
+    assert "11" in format_fig6b(r)

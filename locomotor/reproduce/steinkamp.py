@@ -439,3 +439,107 @@ def format_fall(r: dict) -> str:
     if "figure" in r:
         lines.append(f"wrote {r['figure']}")
     return "\n".join(lines)
+
+
+# --------------------------------------------------------------- Fig. 6b
+def _foot_apexes(model, p, traj):
+    """(distance of the foot at each strike, highest foot height in the flight before)."""
+    from ..models.steinkamp_hopper import sk_foot_centre_flight
+
+    fl = model.mode_index("flight")
+    fc = np.empty(2)
+    heights, dists = [], []
+    current = None
+    for i in range(len(traj.t)):
+        if int(traj.mode[i]) == fl:
+            sk_foot_centre_flight(traj.x[i, :10], p, fc)
+            h = fc[1] - p.r_f
+            current = h if current is None else max(current, h)
+        elif current is not None:
+            heights.append(current)
+            current = None
+            dists.append(float(traj.x[i, 6]))
+    return np.array(dists), np.array(heights)
+
+
+def steinkamp_fig6b(out_dir: Path | None = None, plot: str | None = None, *, perturbation: float = 3e-5,
+                    hops: int = 84) -> dict:
+    """Fig. 6b: foot height against distance from a start slightly off the
+    cycle (along the totter eigenvector), its modulation period in hops from
+    the zero crossings of the apex height less its value on the cycle, and
+    2 pi / arg(lambda_totter) beside it (the paper: about 11 hops)."""
+    from ..analysis import stability
+    from ..simulate import simulate
+
+    rm, fp = fitted_gait()
+    s = stability(rm, fp, method="fd")
+    modes = label_modes(rm.model, rm.params, fp.z, s.jacobian)
+    totter = next(m for m in modes if m["label"] == "totter")
+    lam, V = np.linalg.eig(s.jacobian)
+    k = int(np.argmin(np.abs(lam - totter["eigenvalue"])))
+    v = np.real(V[:, k])
+    v = v / np.max(np.abs(v))
+    x0 = np.concatenate([fp.z + perturbation * v, [0.0]])
+    traj = simulate(rm.model, x0, "stance", rm.params, section="strike", crossings=hops, **SOLVER)
+    ref = simulate(rm.model, np.concatenate([fp.z, [0.0]]), "stance", rm.params, section="strike",
+                   crossings=1, **SOLVER)
+    dists, heights = _foot_apexes(rm.model, rm.p, traj)
+    _, h_star = _foot_apexes(rm.model, rm.p, ref)
+    dev = heights - h_star[0]
+    sign = np.sign(dev)
+    crossings = np.flatnonzero(sign[1:] * sign[:-1] < 0)
+    period = 2.0 * float(np.mean(np.diff(crossings))) if crossings.size >= 3 else math.nan
+    result = {"hops": int(len(heights)), "outcome": str(traj.outcome), "perturbation": perturbation,
+              "totter": {"modulus": totter["modulus"], "argument": totter["argument"]},
+              "totter_period_hops": 2 * math.pi / totter["argument"] if totter["argument"] > 0 else math.inf,
+              "modulation_period_hops": period, "foot_apex_on_cycle_m": float(h_star[0]),
+              "distance_m": dists.tolist(), "foot_apex_m": heights.tolist(),
+              "paper": {"modulation_period_hops": 11, "totter_period_hops": 2 * math.pi / 0.558}}
+    path = plot or (str(Path(out_dir) / "steinkamp_fig6b.png") if out_dir else None)
+    if path:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        t = traj.t
+        from ..models.steinkamp_hopper import sk_foot_centre_flight
+
+        fc = np.empty(2)
+        xs, ys = [], []
+        for i in range(len(t)):
+            m = int(traj.mode[i])
+            if m == rm.model.mode_index("flight"):
+                sk_foot_centre_flight(traj.x[i, :10], rm.p, fc)
+                xs.append(fc[0])
+                ys.append(fc[1] - rm.p.r_f)
+            else:
+                xs.append(traj.x[i, 6] - rm.p.r_f * (traj.x[i, 0] + traj.x[i, 2]))
+                ys.append(0.0)
+        fig, ax = plt.subplots(figsize=(8, 3))
+        ax.plot(xs, np.array(ys) * 1e3, lw=0.5)
+        ax.plot(dists, heights * 1e3, "r.", ms=3, label="highest foot point of each flight")
+        ax.legend(fontsize=7, loc="lower right")
+        ax.set_xlabel("distance along the ramp (m)")
+        ax.set_ylabel("foot height (mm)")
+        ax.set_title(f"Fig. 6b: modulation every {period:.1f} hops; 2 pi/arg(lambda_totter) = "
+                     f"{result['totter_period_hops']:.1f} (paper ~11)", fontsize=9)
+        fig.tight_layout()
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        result["figure"] = path
+    return result
+
+
+def format_fig6b(r: dict) -> str:
+    lines = [
+        "Steinkamp-hopper Fig. 6b: foot height vs distance, started off the cycle along the totter mode",
+        f"{r['hops']} hops ({r['outcome']}); perturbation {r['perturbation']:g}",
+        f"modulation of the foot apex height: every {r['modulation_period_hops']:.1f} hops (paper ~11)",
+        f"2 pi / arg(lambda_totter) = {r['totter_period_hops']:.1f} hops (paper 2 pi / 0.558 = "
+        f"{r['paper']['totter_period_hops']:.1f}); |lambda_totter| = {r['totter']['modulus']:.4f} (paper 0.985)",
+    ]
+    if "figure" in r:
+        lines.append(f"wrote {r['figure']}")
+    return "\n".join(lines)
