@@ -32,7 +32,8 @@ def _drop_state(p, height=0.002, speed=0.5, theta=0.15):
 
 
 def _run(model, params, t_end=0.25, **opts):
-    p = model.param_vector(params)
+    # the unfitted start of sec. 3.2 (softer spring): hops from a hand-made drop
+    p = model.param_vector(params, preset="initial")
     traj = lm.simulate(model, _drop_state(p), "flight", model.params_dict(p), t_end=t_end,
                        **{**TIGHT, **opts})
     return p, traj
@@ -96,6 +97,25 @@ def test_strike_conserves_angular_momentum_about_contact_point(model):
         assert np.linalg.norm(v1a - v1b) > 0.1 and np.linalg.norm(v0a - v0b) > 1e-5
 
 
+def test_normal_force_on_the_gait_is_positive_and_vanishes_at_liftoff(model):
+    """On the fitted gait the ramp pushes through the whole stance (the model
+    has no bounce: a strike leaving a negative normal force would keep a
+    pulling contact, and the gait does not do that) and lets go at zero."""
+    from locomotor.models.steinkamp_hopper import FIT
+
+    p = model.param_vector()
+    x = np.array(FIT["z"] + [0.0])
+    traj = lm.simulate(model, x, "stance", section="strike", crossings=2, **TIGHT)
+    lifts = traj.events_named("liftoff")
+    assert len(lifts) == 2
+    weight = (p.m0 + p.m1) * p.g
+    for e in lifts:
+        assert abs(stance_accel(e.x_before, p)[1]) < 1e-9 * weight
+    rows = np.flatnonzero((traj.mode == model.mode_index("stance")) & (traj.t < lifts[0].t))
+    forces = np.array([stance_accel(traj.x[i, :7], p)[1] for i in rows])
+    assert forces.min() > 0.0 and forces.max() > 3 * weight
+
+
 def test_normal_force_vanishes_at_liftoff(model):
     p, traj = _run(model, {"c1": 0.02, "c2": 0.1})
     lifts = traj.events_named("liftoff")
@@ -115,7 +135,7 @@ def test_liftoff_state_matches_contact_geometry(model):
     """The lift-off map puts the foot's lowest point on the ramp where the
     rolling contact left it, and the strike map the reverse: no drift from
     the constraints, which hold by construction in both modes, over 100 hops."""
-    p = model.param_vector({"c1": 0.02, "c2": 0.1})
+    p = model.param_vector({"c1": 0.02, "c2": 0.1}, preset="initial")
     fc = np.empty(2)
     worst = 0.0
     traj = lm.simulate(model, _drop_state(p), "flight", model.params_dict(p), t_end=0.4, **TIGHT)

@@ -79,7 +79,7 @@ __all__ = [
     "steinkamp_hopper", "PARAMS", "FLIGHT_STATES", "STANCE_STATES", "SECTION_COORDS",
     "stiffness_matrix", "damping_matrix", "clamped_leg_modes", "swing_mode_damping",
     "flight_accel", "stance_accel", "strike_velocities", "body_positions", "energy",
-    "momentum_about", "FIT", "nondimensional",
+    "momentum_about", "FIT", "INITIAL_GUESS", "nondimensional",
 ]
 
 FLIGHT_STATES = ("X0", "Y0", "phi", "d", "theta", "X0dot", "Y0dot", "phidot", "ddot", "thetadot")
@@ -105,9 +105,9 @@ PARAMS = (
     Param("EI", 0.004, "N m^2", 0.0, 10.0, doc="leaf spring bending stiffness, eq. 2 (fitted)"),
     Param("L", 0.012, "m", 0.0, 0.2, doc="leaf spring length, eq. 2 (fitted)"),
     Param("b", 1.0, "", -1.1547, 1.1547, doc="eq. 2 coupling (1: beam theory; K > 0 for b^2 < 4/3)"),
-    Param("c1", 0.0, "", 0.0, 10.0, closed="low", doc="eq. 3, sqrt of the first modal damping, nondimensional"),
+    Param("c1", 0.02125, "", 0.0, 10.0, closed="low", doc="eq. 3, sqrt of the first modal damping, nondimensional"),
     Param("c2", 0.0, "", 0.0, 10.0, closed="low", doc="eq. 3, sqrt of the second modal damping, nondimensional"),
-    Param("c3", 0.0, "rad", -math.pi, math.pi, closed="both", doc="eq. 3, rotation of the damping eigenvectors"),
+    Param("c3", -1.528, "rad", -math.pi, math.pi, closed="both", doc="eq. 3, rotation of the damping eigenvectors"),
 )
 
 
@@ -577,6 +577,10 @@ def momentum_about(x, p, mode: str, point) -> float:
 # ``residuals``: the fitted gait's metrics less the observed ones.  Nothing was fitted to the
 # paper's eigenvalues.  Not fitted, and a consequence: the leg's forward swing in flight,
 # 0.478 rad (observed about 0.4), and its retraction at strike (leg rate -19.2 rad/s).
+# Where the fit started (sec. 3.2's "initial simulations"): the declared defaults of PARAMS
+# (the paper's stated values and our assumptions), c2 = 0, c1 and c3 from the 6.5 s decay
+# at this stiffness.
+INITIAL_GUESS = {"r0x": 0.0, "c2": 0.0, "EI": 0.004, "L": 0.012, "c1": 0.02125, "c3": -1.528}
 FIT = {
     "names": ('r0x', 'c2', 'EI', 'L'),
     "params": {'r0x': -0.020596515958467582, 'c2': 0.5034182693724145, 'EI': 0.021594265345841947,
@@ -611,18 +615,21 @@ def steinkamp_hopper() -> Model:
         "strike", "flight", "strike", SECTION_COORDS, sk_lift_strike, sk_reduce_strike,
         doc="just after foot strike (stance, xc = 0); 6 coordinates, one eigenvalue 0 along the flow",
     )
+    fitted = FIT["params"]
+    params = tuple(Param(q.name, float(fitted.get(q.name, q.default)), q.unit, q.low, q.high, q.closed, q.doc)
+                   for q in PARAMS)
     return Model(
         name="steinkamp-hopper",
-        params=PARAMS,
+        params=params,
         modes=(flight, stance),
         sections=(section,),
-        initial_mode="flight",
-        x0=dict(zip(FLIGHT_STATES, (0.0, 0.19, 0.0, 0.0, 0.0, 0.5, 0.3, 0.0, 0.0, 0.0))),
+        # the defaults are the fitted set, and x0 the state just after a strike on its gait
+        initial_mode="stance",
+        x0=dict(zip(STANCE_STATES, (*FIT["z"], 0.0))),
         initial_conditions={"fitted-gait": ("stance", dict(zip(STANCE_STATES, (*FIT["z"], 0.0))))},
-        presets={"fitted": dict(FIT["params"])},
+        presets={"fitted": dict(FIT["params"]), "initial": dict(INITIAL_GUESS)},
         helpers=(sk_solve, sk_vectors, sk_spring, sk_flight_jacobians, sk_flight_accel,
                  sk_stance_jacobians, sk_stance_accel, sk_foot_centre_flight),
         derived=DERIVED,
         doc=__doc__,
-        no_gait_reason="the default (unfitted) parameters have no known gait; use -P fitted",
     )
