@@ -111,3 +111,19 @@ def test_constraints_hold_over_100_hops_of_the_gait(rmap, gait):
     assert np.max(np.abs(last[:6] - gait.z)) < 1e-6
     # 100 steps of 1/22 m: the distance the hopper travelled
     assert last[6] == pytest.approx(100 * 0.5 / 11.0, rel=1e-6)
+
+
+def test_fit_recovers_the_observed_gait_from_perturbed_parameters(rmap):
+    """fit_gait from parameters a few per cent off the fitted set (and the
+    fitted z, no longer a fixed point there) meets the fixed-point equations
+    and the three observed targets again; with four unknowns for three targets
+    the parameters are one point of a curve, so only the targets are compared."""
+    from locomotor.reproduce.steinkamp import fit_gait
+
+    base = dict(rmap.params)
+    base.update(r0x=base["r0x"] * 1.03, c2=base["c2"] * 0.97, EI=base["EI"] * 1.02, L=base["L"] * 0.99)
+    z, params, resid, history = fit_gait(rmap.model, base, FIT["z"], stages=1)
+    assert len(history) >= 3 and history[0][2] > 1e-3
+    assert max(abs(v) for v in resid.values()) < 1e-8
+    rm = ReturnMap(rmap.model, "strike", params, **SOLVER)
+    assert np.max(np.abs(rm(z) - z)) < 1e-9
