@@ -118,6 +118,9 @@ ENTRIES["steinkamp-fig9"] = Entry(
 ENTRIES["steinkamp-fig6b"] = Entry(
     "Steinkamp-hopper Fig. 6b: foot height vs distance off the cycle, modulation vs 2 pi / arg(lambda_totter)",
     "locomotor.reproduce.steinkamp:steinkamp_fig6b", _lazy_report("locomotor.reproduce.steinkamp:format_fig6b"))
+ENTRIES["steinkamp-fig10"] = Entry(
+    "Steinkamp-hopper Fig. 10: random-descent optimisation of max |lambda| over c2, c3, r0x",
+    "locomotor.reproduce.steinkamp:steinkamp_fig10", _lazy_report("locomotor.reproduce.steinkamp:format_fig10"))
 ENTRIES["steinkamp-fall"] = Entry(
     "Steinkamp-hopper sec. 5.2: hops to a fall from a 1e-10 perturbation vs the linear estimate",
     "locomotor.reproduce.steinkamp:steinkamp_fall", _lazy_report("locomotor.reproduce.steinkamp:format_fall"))

@@ -543,3 +543,66 @@ def format_fig6b(r: dict) -> str:
     if "figure" in r:
         lines.append(f"wrote {r['figure']}")
     return "\n".join(lines)
+
+
+# --------------------------------------------------------------- Fig. 10
+FIG10_BOUNDS = {"c2": (0.3, 0.8), "c3": (-1.8, -1.1), "r0x": (-0.03, -0.01)}
+
+
+def steinkamp_fig10(out_dir: Path | None = None, plot: str | None = None, *, trials: int = 40,
+                    seed: int = 1) -> dict:
+    """Fig. 10: a random-descent optimisation of max |lambda| (sec. 5.2) over
+    the least-constrained parameters (c2, c3, r0x, as the paper's authors
+    chose), from the fitted gait; every trial's eigenvalues are kept."""
+    from ..analysis import eigenvalue_descent, stability
+
+    rm, fp = fitted_gait()
+    res = eigenvalue_descent(rm, fp.z, tuple(FIG10_BOUNDS), bounds=FIG10_BOUNDS, delta_f=-3e-3, refresh=10,
+                             max_step=0.05, max_trials=trials, max_rejections=15, seed=seed,
+                             scales={"c2": 0.5, "c3": 0.3, "r0x": 0.02})
+    result = {"start_max_modulus": res.start_objective, "end_max_modulus": res.objective,
+              "start_params": {n: rm.params[n] for n in FIG10_BOUNDS},
+              "end_params": {n: res.params[n] for n in FIG10_BOUNDS}, "stop_reason": res.stop_reason,
+              "trials": len(res.trials), "accepted": len(res.accepted),
+              "no_fixed_point": sum(1 for t in res.trials if t.reason == "no fixed point found"),
+              "end_eigenvalues": [[e.real, e.imag] for e in res.eigenvalues], "seed": seed,
+              "paper": "the speed eigenvalue stays near 1 (> 1) for the entire run; no stable gait near the device"}
+    path = plot or (str(Path(out_dir) / "steinkamp_fig10.png") if out_dir else None)
+    if path:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(5, 5))
+        t = np.linspace(0, 2 * np.pi, 400)
+        ax.plot(np.cos(t), np.sin(t), "k-", lw=0.8)
+        for tr in res.trials:
+            if tr.eigenvalues.size:
+                ax.plot(tr.eigenvalues.real, tr.eigenvalues.imag, "g." if tr.accepted else "r.", ms=3)
+        ax.plot([], [], "g.", label="accepted trials")
+        ax.plot([], [], "r.", label="rejected trials")
+        st = stability(rm, fp).eigenvalues
+        ax.plot(st.real, st.imag, "ks", mfc="none", label="start")
+        ax.plot(res.eigenvalues.real, res.eigenvalues.imag, "bx", ms=9, label="end")
+        ax.set_aspect("equal")
+        ax.legend(fontsize=7, loc="lower left")
+        ax.set_title(f"Fig. 10: max |lambda| {res.start_objective:.4f} -> {res.objective:.4f}", fontsize=9)
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        result["figure"] = path
+    return result
+
+
+def format_fig10(r: dict) -> str:
+    lines = [
+        "Steinkamp-hopper Fig. 10: random-descent optimisation of max |lambda| over c2, c3, r0x",
+        f"max |lambda|: {r['start_max_modulus']:.5f} -> {r['end_max_modulus']:.5f} after {r['trials']} trials "
+        f"({r['accepted']} accepted, {r['no_fixed_point']} without a fixed point; stop: {r['stop_reason']})",
+        "parameters: " + ", ".join(f"{k} {r['start_params'][k]:.5g} -> {r['end_params'][k]:.5g}" for k in r["end_params"]),
+        f"paper: {r['paper']}",
+    ]
+    if "figure" in r:
+        lines.append(f"wrote {r['figure']}")
+    return "\n".join(lines)
