@@ -65,7 +65,9 @@ body COM position r0x"): r0x and c2, and the leaf spring's EI and L (the
 paper refined K from deflection and vibration tests we do not have), see
 the ``fitted`` preset and :data:`FIT`: r0x = -20.6 mm, c2 = 0.503,
 EI = 0.0216 N m^2, L = 32.3 mm; c1 = 0.0214, c3 = -1.455 rad from the
-decay at that stiffness.
+decay at that stiffness. The model's defaults are the fitted set and
+its x0 the state just after a strike on that gait; the ``initial`` preset
+is where the fit started (PARAMS' declared values, c2 = 0).
 """
 from __future__ import annotations
 

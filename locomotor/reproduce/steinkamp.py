@@ -1,7 +1,9 @@
 """Steinkamp-hopper (Stiesberg, van Oijen & Ruina, "Steinkamp's toy can hop
 100 times but can't stand up", ASME J. Mechanisms Robotics 9(1), 2017):
 the gait of the ``steinkamp-hopper`` model, its fit to the observed motion
-(sec. 2, 3.2) and its eigenvalues (sec. 5.1, Fig. 9).
+(sec. 2, 3.2), its eigenvalues (sec. 5.1, Fig. 9), the period ~11 modulation
+(Fig. 6b), the fall from a tiny perturbation (sec. 5.2) and an eigenvalue
+optimisation run (Fig. 10).
 
 Every number printed beside a paper's number is computed here; none is
 tuned to the paper's eigenvalues (only the observed gait is fitted).
@@ -18,7 +20,8 @@ from ..model import LocomotorRuntimeError, ModelError
 
 __all__ = [
     "OBSERVED", "PAPER_EIGENVALUES", "GaitMetrics", "gait_metrics", "fit_gait", "fitted_gait",
-    "label_modes", "steinkamp_fig9", "format_fig9", "SOLVER",
+    "label_modes", "steinkamp_fig9", "format_fig9", "SOLVER", "steinkamp_fall", "format_fall",
+    "steinkamp_fig6b", "format_fig6b", "steinkamp_fig10", "format_fig10",
 ]
 
 # sec. 2: about 11 hops per second (period about 90 ms), stance about 25 ms,
