@@ -127,3 +127,18 @@ def test_fit_recovers_the_observed_gait_from_perturbed_parameters(rmap):
     assert max(abs(v) for v in resid.values()) < 1e-8
     rm = ReturnMap(rmap.model, "strike", params, **SOLVER)
     assert np.max(np.abs(rm(z) - z)) < 1e-9
+
+
+def test_more_body_inertia_lowers_the_totter_argument(rmap, gait):
+    """Steinkamp-hopper sec. 5.1: "Increasing body inertia causes a decrease
+    in the totter mode argument"; the modulus is relatively insensitive."""
+    out = []
+    for factor in (0.8, 1.25):
+        rm = rmap.with_params(I0=rmap.params["I0"] * factor)
+        fp = find_fixed_point(rm, gait.z)
+        assert fp.converged
+        modes = label_modes(rm.model, rm.params, fp.z, stability(rm, fp).jacobian)
+        out.append(next(m for m in modes if m["label"] == "totter"))
+    low, high = out
+    assert high["argument"] < low["argument"]
+    assert abs(high["modulus"] - low["modulus"]) < abs(high["argument"] - low["argument"])
