@@ -1,0 +1,611 @@
+"""Steinkamp-hopper (Stiesberg, van Oijen & Ruina, "Steinkamp's toy can hop
+100 times but can't stand up", ASME J. Mechanisms Robotics 9(1), 2017):
+the gait of the ``steinkamp-hopper`` model, its fit to the observed motion
+(sec. 2, 3.2), its eigenvalues (sec. 5.1, Fig. 9), the period ~11 modulation
+(Fig. 6b), the fall from a tiny perturbation (sec. 5.2) and an eigenvalue
+optimisation run (Fig. 10).
+
+Every number printed beside a paper's number is computed here; none is
+tuned to the paper's eigenvalues (only the observed gait is fitted).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..model import LocomotorRuntimeError, ModelError
+
+__all__ = [
+    "OBSERVED", "PAPER_EIGENVALUES", "GaitMetrics", "gait_metrics", "fit_gait", "fitted_gait",
+    "label_modes", "steinkamp_fig9", "format_fig9", "SOLVER", "steinkamp_fall", "format_fall",
+    "steinkamp_fig6b", "format_fig6b", "steinkamp_fig10", "format_fig10",
+]
+
+# sec. 2: about 11 hops per second (period about 90 ms), stance about 25 ms,
+# about 0.5 m/s (20-25 hops per metre)
+OBSERVED = {"period_s": 1.0 / 11.0, "stance_s": 0.025, "speed_m_s": 0.5}
+# sec. 5.1 and Fig. 9: speed eigenvalue about 1.03 (real), totter pair
+# |lambda| = 0.985 at arg 0.558, swing pair well inside the unit circle
+PAPER_EIGENVALUES = {"speed": 1.03, "totter_modulus": 0.985, "totter_arg": 0.558}
+SOLVER = {"rtol": 1e-11, "atol": 1e-12}
+
+
+@dataclass(frozen=True)
+class GaitMetrics:
+    period_s: float
+    stance_s: float
+    step_m: float
+    swing_rad: float        # forward swing of the leg (ground frame) in flight
+    retraction_rad_s: float  # leg angular rate just before strike (< 0: retraction)
+    speed_m_s: float
+
+    def as_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+def gait_metrics(model, params, z) -> GaitMetrics:
+    """One cycle from the post-strike point ``z``: its period, stance time,
+    step length (the foot's advance), leg swing and retraction."""
+    from ..simulate import simulate
+
+    rm_mode = "stance"
+    x = np.concatenate([np.asarray(z, float), [0.0]])
+    traj = simulate(model, x, rm_mode, params, section="strike", crossings=1, **SOLVER)
+    if not traj.outcome.ok:
+        raise LocomotorRuntimeError(f"no full hop from z = {np.round(z, 6).tolist()}: {traj.outcome}")
+    lift = traj.events_named("liftoff")
+    strike = traj.events_named("strike")
+    if not lift or not strike:
+        raise LocomotorRuntimeError(f"the hop from z = {np.round(z, 6).tolist()} has no lift-off")
+    psi = traj.state("phi") + traj.state("theta")
+    flight = traj.mode == model.mode_index("flight")
+    xb = strike[-1].x_before
+    step = float(strike[-1].x_after[6])   # xc after the strike; it was 0 and psi returns
+    period = float(strike[-1].t)
+    return GaitMetrics(period, float(lift[0].t), step, float(np.nanmax(psi[flight]) - psi[0]),
+                       float(xb[7] + xb[9]), step / period)
+
+
+def _unpack(u, names, base):
+    params = dict(base)
+    for name, v in zip(names, u[6:]):
+        params[name] = _FROM[name](v)
+    return u[:6], params
+
+
+# unknowns scaled to order one: r0x in cm, the others by logarithms (positive)
+# (c2 by its logarithm: the fit cannot make the damping negative, and where c2 stops
+# mattering the other unknowns take over)
+_TO = {"r0x": lambda v: v / 0.01, "c2": lambda v: math.log(v), "EI": lambda v: math.log(v),
+       "L": lambda v: math.log(v), "I0": lambda v: math.log(v), "r0y": lambda v: v / 0.01,
+       "r1y": lambda v: v / 0.01, "I1": lambda v: math.log(v), "gamma": lambda v: v / 0.01}
+_FROM = {"r0x": lambda v: v * 0.01, "c2": lambda v: math.exp(v), "EI": lambda v: math.exp(v),
+         "L": lambda v: math.exp(v), "I0": lambda v: math.exp(v), "r0y": lambda v: v * 0.01,
+         "r1y": lambda v: v * 0.01, "I1": lambda v: math.exp(v), "gamma": lambda v: v * 0.01}
+
+
+def _residual(model, u, names, base, targets):
+    from ..analysis import ReturnMap
+
+    z, params = _unpack(u, names, base)
+    try:
+        rm = ReturnMap(model, "strike", params, **SOLVER)
+        res = rm.step(z)
+        if not res.outcome.ok:
+            return None
+        g = gait_metrics(model, params, z)
+    except (ModelError, LocomotorRuntimeError):
+        return None
+    r = [*(res.z - z)]
+    for key in ("period_s", "stance_s", "speed_m_s"):
+        if key in targets:
+            r.append((getattr(g, key) - targets[key]) / targets[key])
+    return np.array(r)
+
+
+def _gauss_newton(model, u, names, base, tg, max_iter, tol, max_step, history, k, log):
+    for it in range(max_iter):
+        F = _residual(model, u, names, base, tg)
+        if F is None:
+            raise LocomotorRuntimeError("the hop fails at the iterate")
+        norm = float(np.max(np.abs(F)))
+        history.append((k, it, norm))
+        if log:
+            log(f"stage {k} iteration {it}: |F| = {norm:.2e}")
+        if norm < tol:
+            return u
+        J = np.empty((F.size, u.size))
+        for j in range(u.size):
+            h = 1e-6 * max(1.0, abs(u[j]))
+            up, um = u.copy(), u.copy()
+            up[j] += h
+            um[j] -= h
+            Fp, Fm = _residual(model, up, names, base, tg), _residual(model, um, names, base, tg)
+            if Fp is None or Fm is None:
+                raise LocomotorRuntimeError("the hop fails next to the iterate")
+            J[:, j] = (Fp - Fm) / (2 * h)
+        # Levenberg-Marquardt: the smallest damping mu whose step lowers the residual
+        JtJ, JtF = J.T @ J, J.T @ F
+        for mu in (0.0, 1e-6, 1e-4, 1e-2, 1e-1, 1.0, 10.0):
+            du = -np.linalg.lstsq(JtJ + mu * np.eye(u.size), JtF, rcond=None)[0]
+            du *= min(1.0, max_step / float(np.max(np.abs(du))))
+            Fn = _residual(model, u + du, names, base, tg)
+            if Fn is not None and np.max(np.abs(Fn)) < norm:
+                break
+        else:
+            raise LocomotorRuntimeError(f"no step reduces the residual {norm:.2e}")
+        u = u + du
+    raise LocomotorRuntimeError(f"no convergence in {max_iter} iterations")
+
+
+def fit_gait(model, base: dict, z0, names=("r0x", "c2", "EI", "L"), targets=None, stages: int = 8,
+             max_iter: int = 12, tol: float = 1e-10, max_step: float = 0.3, log=None):
+    """Fit ``names`` so that the periodic gait matches ``targets`` (default
+    :data:`OBSERVED`), by Gauss-Newton on (z, parameters) with the fixed
+    point equations and the targets as residuals (minimum-norm steps when
+    there are more unknowns than equations), the targets moved from the
+    seed gait's values to the observed ones in ``stages`` (continuation).
+
+    Returns (z, params, residuals of the targets, history)."""
+    targets = dict(OBSERVED if targets is None else targets)
+    for name in names:
+        if name not in _TO:
+            raise ModelError(f"names: {name!r} cannot be fitted; allowed: {', '.join(_TO)}")
+    u = np.concatenate([np.asarray(z0, float), [_TO[n](base[n]) for n in names]])
+    g0 = gait_metrics(model, base, z0)
+    start = {key: getattr(g0, key) for key in targets}
+    history = []
+    s_done, ds, k = 0.0, 1.0 / stages, 0
+    while s_done < 1.0:
+        if ds < 1e-3:
+            raise LocomotorRuntimeError(f"fit: continuation stalled at {s_done:.3f} of the way to the targets")
+        s_try = min(1.0, s_done + ds)
+        k += 1
+        tg = {key: start[key] + s_try * (targets[key] - start[key]) for key in targets}
+        try:
+            u_new = _gauss_newton(model, u, names, base, tg, max_iter, tol, max_step, history, k, log)
+        except LocomotorRuntimeError as err:
+            if log:
+                log(f"step to {s_try:.3f} failed ({err}); halving")
+            ds *= 0.5
+            continue
+        u, s_done = u_new, s_try
+        if log:
+            z_k, p_k = _unpack(u, names, base)
+            log(f"reached {s_done:.4f}: z = {z_k.tolist()!r}, " + ", ".join(f"{n} = {p_k[n]!r}" for n in names))
+        ds = min(2.0 * ds, 1.0 / stages) if len(history) and history[-1][1] < 4 else ds
+    z, params = _unpack(u, names, base)
+    g = gait_metrics(model, params, z)
+    resid = {key: getattr(g, key) - targets[key] for key in targets}
+    return z, params, resid, history
+
+
+# --------------------------------------------------------------- eigenvector labels
+MODE_NAMES = ("speed", "totter", "swing", "bounce")
+
+
+def _physical_shares(model, params, z, vectors) -> np.ndarray:
+    """For each eigenvector (columns, section coordinates) how much it moves
+    the forward speed, the body pitch (totter), the leg swing and the bounce,
+    each relative to how much that quantity varies over the gait's own hop
+    (so that a stiff leg spring does not make every mode look like swing);
+    normalised to shares summing to one."""
+    from ..models.steinkamp_hopper import body_positions
+    from ..simulate import simulate
+
+    p = model.param_vector(params)
+    base = np.asarray(z, float)
+    traj = simulate(model, np.concatenate([base, [0.0]]), "stance", params, section="strike", crossings=1,
+                    **SOLVER)
+
+    def span(name):
+        v = traj.state(name)
+        return float(np.nanmax(v) - np.nanmin(v))
+
+    vx_scale = abs(float(body_positions(np.concatenate([base, [0.0]]), p, "stance")[1][0]))
+    scales = {"phi": span("phi"), "phidot": span("phidot"), "theta": span("theta"), "thetadot": span("thetadot"),
+              "d": span("d"), "ddot": span("ddot")}
+
+    def vel(zz):
+        return body_positions(np.concatenate([zz, [0.0]]), p, "stance")[1]
+
+    D = np.empty((2, 6))
+    for j in range(6):
+        e = np.zeros(6)
+        e[j] = 1e-6
+        D[:, j] = (vel(base + e) - vel(base - e)) / 2e-6
+    shares = []
+    for k in range(vectors.shape[1]):
+        v = vectors[:, k]
+        dv = D @ v
+        speed = abs(dv[0]) / max(vx_scale, 1e-12)
+        totter = math.hypot(abs(v[0]) / scales["phi"], abs(v[3]) / scales["phidot"])
+        swing = math.hypot(abs(v[2]) / scales["theta"], abs(v[5]) / scales["thetadot"])
+        bounce = math.hypot(abs(v[1]) / scales["d"], abs(v[4]) / scales["ddot"])
+        tot = speed + totter + swing + bounce
+        shares.append(np.array([speed, totter, swing, bounce]) / tot)
+    return np.array(shares)
+
+
+def label_modes(model, params, z, jacobian):
+    """Eigenvalues of ``jacobian`` with labels from their eigenvectors
+    (Steinkamp-hopper sec. 5.1): "along-flow" for the section's zero
+    eigenvalue, "speed" for the real eigenvalue whose eigenvector is most
+    forward speed, "totter" and "swing" for the complex pairs most body
+    pitch and most leg swing.  Returns a list of dicts, largest |lambda| first."""
+    lam, V = np.linalg.eig(jacobian)
+    shares = _physical_shares(model, params, z, V)
+    order = np.argsort(-np.abs(lam))
+    labels = {}
+    zero = [i for i in order if abs(lam[i]) < 1e-5]
+    for i in zero:
+        labels[i] = "along-flow"
+    real = [i for i in order if i not in labels and abs(lam[i].imag) < 1e-9]
+    upper = [i for i in order if i not in labels and lam[i].imag > 1e-9]
+    if real:
+        i = max(real, key=lambda i: shares[i][0])
+        labels[i] = "speed"
+    for name, col in (("totter", 1), ("swing", 2)):
+        free = [i for i in upper if i not in labels]
+        if free:
+            labels[max(free, key=lambda i: shares[i][col])] = name
+    out = []
+    for i in order:
+        name = labels.get(i)
+        if name is None:
+            conj = [j for j in upper if abs(lam[j] - np.conj(lam[i])) < 1e-9 * max(1, abs(lam[i]))]
+            name = labels.get(conj[0]) if conj else None
+        if name is None:
+            name = MODE_NAMES[int(np.argmax(shares[i]))]
+            # a second mode mostly of the same motion: say which kind it is
+            name += "-like" if name in labels.values() else ""
+        out.append({"eigenvalue": complex(lam[i]), "modulus": float(abs(lam[i])),
+                    "argument": float(abs(np.angle(lam[i]))), "label": name,
+                    "shares": dict(zip(MODE_NAMES, map(float, shares[i])))})
+    return out
+
+
+# --------------------------------------------------------------- the fitted gait
+def fitted_gait(model=None):
+    """(ReturnMap, FixedPointResult) of the ``fitted`` preset's gait, Newton
+    from the stored fixed point (a few iterations at most)."""
+    from ..analysis import ReturnMap, find_fixed_point
+    from ..models import get_model
+    from ..models.steinkamp_hopper import FIT
+
+    model = get_model(model or "steinkamp-hopper")
+    rm = ReturnMap(model, "strike", preset="fitted", **SOLVER)
+    fp = find_fixed_point(rm, FIT["z"])
+    if not fp.converged:
+        raise LocomotorRuntimeError(f"the fitted gait was not found again: {fp.message}")
+    return rm, fp
+
+
+def _paper_points():
+    a, r = PAPER_EIGENVALUES["totter_arg"], PAPER_EIGENVALUES["totter_modulus"]
+    return {"speed": [complex(PAPER_EIGENVALUES["speed"], 0.0)],
+            "totter": [r * complex(math.cos(a), math.sin(a)), r * complex(math.cos(a), -math.sin(a))]}
+
+
+def steinkamp_fig9(out_dir: Path | None = None, plot: str | None = None) -> dict:
+    """Fig. 9: the eigenvalues of the fitted gait's strike-to-strike map, by
+    central differences and by the variational equations, labelled from
+    their eigenvectors, with the paper's values beside them."""
+    from ..analysis import stability
+    from ..models.steinkamp_hopper import FIT
+
+    rm, fp = fitted_gait()
+    s_fd = stability(rm, fp, method="fd")
+    s_var = stability(rm, fp, method="variational")
+    modes = label_modes(rm.model, rm.params, fp.z, s_fd.jacobian)
+    g = gait_metrics(rm.model, rm.params, fp.z)
+    result = {
+        "params": rm.params, "fit_residuals": FIT.get("residuals"), "fit_names": FIT.get("names"),
+        "fixed_point": dict(zip(rm.coords, map(float, fp.z))), "newton_residual": fp.residual,
+        "gait": g.as_dict(), "observed": OBSERVED,
+        "modes": [{**m, "eigenvalue": [m["eigenvalue"].real, m["eigenvalue"].imag]} for m in modes],
+        "eigenvalues_fd": [[e.real, e.imag] for e in s_fd.eigenvalues],
+        "eigenvalues_variational": [[e.real, e.imag] for e in s_var.eigenvalues],
+        "jacobian_difference": float(np.max(np.abs(s_fd.jacobian - s_var.jacobian))),
+        "jacobian_fd_error": s_fd.jacobian_error,
+        "max_modulus": s_fd.max_modulus, "verdict": s_fd.verdict,
+        "characteristic_time_s": s_fd.characteristic_time, "paper": PAPER_EIGENVALUES,
+    }
+    path = plot or (str(Path(out_dir) / "steinkamp_fig9.png") if out_dir else None)
+    if path:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(5, 5))
+        t = np.linspace(0, 2 * np.pi, 400)
+        ax.plot(np.cos(t), np.sin(t), "k-", lw=0.8, label="unit circle")
+        for m in modes:
+            e = m["eigenvalue"]
+            ax.plot(e.real, e.imag, "bx", ms=9)
+            ax.annotate(m["label"], (e.real, e.imag), textcoords="offset points", xytext=(5, 5), fontsize=8)
+        for name, pts in _paper_points().items():
+            for e in pts:
+                ax.plot(e.real, e.imag, "ro", mfc="none", ms=9)
+        ax.plot([], [], "bx", label="computed (central differences)")
+        ax.plot([], [], "ro", mfc="none", label="paper, sec. 5.1")
+        ax.set_aspect("equal")
+        ax.set_xlabel("Re lambda")
+        ax.set_ylabel("Im lambda")
+        ax.set_title("Steinkamp hopper, strike-to-strike map (Fig. 9)")
+        ax.legend(fontsize=7, loc="lower left")
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        result["figure"] = path
+    return result
+
+
+def format_fig9(r: dict) -> str:
+    g, obs = r["gait"], r["observed"]
+    lines = [
+        "Steinkamp-hopper Fig. 9: eigenvalues of the fitted gait (strike-to-strike map, slot in body)",
+        f"gait: period {g['period_s'] * 1e3:.2f} ms (observed ~{obs['period_s'] * 1e3:.1f}), "
+        f"stance {g['stance_s'] * 1e3:.2f} ms (~{obs['stance_s'] * 1e3:.0f}), "
+        f"speed {g['speed_m_s']:.4f} m/s (~{obs['speed_m_s']:.1f}), {1.0 / g['step_m']:.1f} hops/m (20-25)",
+        f"      leg swing forward in flight {g['swing_rad']:.3f} rad (~0.4), leg rate at strike "
+        f"{g['retraction_rad_s']:.3f} rad/s ({'retraction' if g['retraction_rad_s'] < 0 else 'no retraction'})",
+        f"fixed point residual {r['newton_residual']:.1e}; fit residuals: "
+        + ", ".join(f"{k} {v:+.2e}" for k, v in (r["fit_residuals"] or {}).items()),
+        f"{'mode':<11}{'lambda':>26}{'|lambda|':>10}{'arg':>8}   paper",
+    ]
+    paper = {"speed": f"{r['paper']['speed']:.3f} (real)",
+             "totter": f"|l| {r['paper']['totter_modulus']:.3f}, arg {r['paper']['totter_arg']:.3f}",
+             "swing": "well inside the unit circle", "along-flow": "0 (GS model)"}
+    for m in r["modes"]:
+        re, im = m["eigenvalue"]
+        lines.append(f"{m['label']:<11}{re:>13.6f}{im:+12.6f}j{m['modulus']:>10.5f}{m['argument']:>8.4f}   "
+                     f"{paper.get(m['label'], '')}")
+    lines.append(f"central differences vs variational equations: Jacobians differ by {r['jacobian_difference']:.1e} "
+                 f"(fd error estimate {r['jacobian_fd_error']:.1e})")
+    lines.append(f"max |lambda| = {r['max_modulus']:.5f} (paper ~1.03): {r['verdict']}; characteristic time "
+                 f"{r['characteristic_time_s']:.3f} s (paper ~3 s)")
+    tot = [m for m in r["modes"] if m["label"] == "totter"]
+    if tot and tot[0]["argument"] > 0:
+        lines.append(f"totter period 2 pi / arg = {2 * math.pi / tot[0]['argument']:.1f} hops (paper ~11)")
+    if "figure" in r:
+        lines.append(f"wrote {r['figure']}")
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------- the fall (sec. 5.2)
+def steinkamp_fall(out_dir: Path | None = None, plot: str | None = None, *, perturbation: float = 1e-10,
+                   max_hops: int = 3000, fall_size: float = 0.1) -> dict:
+    """Hops until a fall from the fitted gait perturbed by ``perturbation``
+    (along the most unstable eigenvector, and with no perturbation at all:
+    the integration error alone), against the linear estimate
+    n = ln(fall_size / perturbation) / ln |lambda_max| (sec. 5.2: "falls after
+    about 700 steps ... 1.03^700 x 1e-13 ~ 0.1")."""
+    from ..analysis import stability
+
+    rm, fp = fitted_gait()
+    s = stability(rm, fp, method="fd")
+    lam, V = np.linalg.eig(s.jacobian)
+    k = int(np.argmax(np.abs(lam)))
+    v = np.real(V[:, k]) if abs(lam[k].imag) < 1e-12 else np.real(V[:, k]) + np.imag(V[:, k])
+    v = v / np.max(np.abs(v))
+    runs = {}
+    for name, dz in (("eigenvector", perturbation * v), ("none", 0.0 * v)):
+        it = rm.iterate(fp.z + dz, max_hops)
+        dist = np.abs(it.z - fp.z).max(axis=1)
+        runs[name] = {"hops": int(it.completed), "outcome": str(it.outcome),
+                      "deviation": dist.tolist()}
+    mod = float(abs(lam[k]))
+    result = {"max_modulus": mod, "perturbation": perturbation, "fall_size": fall_size,
+              "linear_estimate_hops": math.log(fall_size / perturbation) / math.log(mod) if mod > 1 else math.inf,
+              "hops_perturbed": runs["eigenvector"]["hops"], "outcome_perturbed": runs["eigenvector"]["outcome"],
+              "hops_unperturbed": runs["none"]["hops"], "outcome_unperturbed": runs["none"]["outcome"],
+              "paper": {"hops": 700, "max_modulus": 1.03}}
+    path = plot or (str(Path(out_dir) / "steinkamp_fall.png") if out_dir else None)
+    if path:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for name, r in runs.items():
+            d = np.maximum(np.array(r["deviation"]), 1e-17)
+            ax.semilogy(np.arange(d.size), d, label=f"start: {name} ({r['hops']} hops)")
+        n = np.arange(max(r["hops"] for r in runs.values()) + 1)
+        ax.semilogy(n, perturbation * mod ** n, "k--", lw=0.8, label=f"{perturbation:g} |lambda_max|^n")
+        ax.axhline(fall_size, color="grey", lw=0.5)
+        ax.set_xlabel("hop")
+        ax.set_ylabel("max |z_n - z*|")
+        ax.legend(fontsize=7)
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        result["figure"] = path
+    return result
+
+
+def format_fall(r: dict) -> str:
+    lines = [
+        "Steinkamp-hopper sec. 5.2: hops until a fall from the fitted gait",
+        f"max |lambda| = {r['max_modulus']:.5f} (paper ~{r['paper']['max_modulus']})",
+        f"perturbed by {r['perturbation']:g} along the leading eigenvector: {r['hops_perturbed']} hops "
+        f"({r['outcome_perturbed']})",
+        f"  linear estimate ln({r['fall_size']:g}/{r['perturbation']:g}) / ln|lambda_max| = "
+        f"{r['linear_estimate_hops']:.0f} hops (paper: falls after ~{r['paper']['hops']} hops at 1.03)",
+        f"unperturbed (integration error only): {r['hops_unperturbed']} hops ({r['outcome_unperturbed']})",
+    ]
+    if "figure" in r:
+        lines.append(f"wrote {r['figure']}")
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------- Fig. 6b
+def _foot_apexes(model, p, traj):
+    """(distance of the foot at each strike, highest foot height in the flight before)."""
+    from ..models.steinkamp_hopper import sk_foot_centre_flight
+
+    fl = model.mode_index("flight")
+    fc = np.empty(2)
+    heights, dists = [], []
+    current = None
+    for i in range(len(traj.t)):
+        if int(traj.mode[i]) == fl:
+            sk_foot_centre_flight(traj.x[i, :10], p, fc)
+            h = fc[1] - p.r_f
+            current = h if current is None else max(current, h)
+        elif current is not None:
+            heights.append(current)
+            current = None
+            dists.append(float(traj.x[i, 6]))
+    return np.array(dists), np.array(heights)
+
+
+def steinkamp_fig6b(out_dir: Path | None = None, plot: str | None = None, *, perturbation: float = 3e-5,
+                    hops: int = 84) -> dict:
+    """Fig. 6b: foot height against distance from a start slightly off the
+    cycle (along the totter eigenvector), its modulation period in hops from
+    the zero crossings of the apex height less its value on the cycle, and
+    2 pi / arg(lambda_totter) beside it (the paper: about 11 hops)."""
+    from ..analysis import stability
+    from ..simulate import simulate
+
+    rm, fp = fitted_gait()
+    s = stability(rm, fp, method="fd")
+    modes = label_modes(rm.model, rm.params, fp.z, s.jacobian)
+    totter = next(m for m in modes if m["label"] == "totter")
+    lam, V = np.linalg.eig(s.jacobian)
+    k = int(np.argmin(np.abs(lam - totter["eigenvalue"])))
+    v = np.real(V[:, k])
+    v = v / np.max(np.abs(v))
+    x0 = np.concatenate([fp.z + perturbation * v, [0.0]])
+    traj = simulate(rm.model, x0, "stance", rm.params, section="strike", crossings=hops, **SOLVER)
+    ref = simulate(rm.model, np.concatenate([fp.z, [0.0]]), "stance", rm.params, section="strike",
+                   crossings=1, **SOLVER)
+    dists, heights = _foot_apexes(rm.model, rm.p, traj)
+    _, h_star = _foot_apexes(rm.model, rm.p, ref)
+    dev = heights - h_star[0]
+    sign = np.sign(dev)
+    crossings = np.flatnonzero(sign[1:] * sign[:-1] < 0)
+    period = 2.0 * float(np.mean(np.diff(crossings))) if crossings.size >= 3 else math.nan
+    result = {"hops": int(len(heights)), "outcome": str(traj.outcome), "perturbation": perturbation,
+              "totter": {"modulus": totter["modulus"], "argument": totter["argument"]},
+              "totter_period_hops": 2 * math.pi / totter["argument"] if totter["argument"] > 0 else math.inf,
+              "modulation_period_hops": period, "foot_apex_on_cycle_m": float(h_star[0]),
+              "distance_m": dists.tolist(), "foot_apex_m": heights.tolist(),
+              "paper": {"modulation_period_hops": 11, "totter_period_hops": 2 * math.pi / 0.558}}
+    path = plot or (str(Path(out_dir) / "steinkamp_fig6b.png") if out_dir else None)
+    if path:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        t = traj.t
+        from ..models.steinkamp_hopper import sk_foot_centre_flight
+
+        fc = np.empty(2)
+        xs, ys = [], []
+        for i in range(len(t)):
+            m = int(traj.mode[i])
+            if m == rm.model.mode_index("flight"):
+                sk_foot_centre_flight(traj.x[i, :10], rm.p, fc)
+                xs.append(fc[0])
+                ys.append(fc[1] - rm.p.r_f)
+            else:
+                xs.append(traj.x[i, 6] - rm.p.r_f * (traj.x[i, 0] + traj.x[i, 2]))
+                ys.append(0.0)
+        fig, ax = plt.subplots(figsize=(8, 3))
+        ax.plot(xs, np.array(ys) * 1e3, lw=0.5)
+        ax.plot(dists, heights * 1e3, "r.", ms=3, label="highest foot point of each flight")
+        ax.legend(fontsize=7, loc="lower right")
+        ax.set_xlabel("distance along the ramp (m)")
+        ax.set_ylabel("foot height (mm)")
+        ax.set_title(f"Fig. 6b: modulation every {period:.1f} hops; 2 pi/arg(lambda_totter) = "
+                     f"{result['totter_period_hops']:.1f} (paper ~11)", fontsize=9)
+        fig.tight_layout()
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        result["figure"] = path
+    return result
+
+
+def format_fig6b(r: dict) -> str:
+    lines = [
+        "Steinkamp-hopper Fig. 6b: foot height vs distance, started off the cycle along the totter mode",
+        f"{r['hops']} hops ({r['outcome']}); perturbation {r['perturbation']:g}",
+        f"modulation of the foot apex height: every {r['modulation_period_hops']:.1f} hops (paper ~11)",
+        f"2 pi / arg(lambda_totter) = {r['totter_period_hops']:.1f} hops (paper 2 pi / 0.558 = "
+        f"{r['paper']['totter_period_hops']:.1f}); |lambda_totter| = {r['totter']['modulus']:.4f} (paper 0.985)",
+    ]
+    if "figure" in r:
+        lines.append(f"wrote {r['figure']}")
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------- Fig. 10
+FIG10_BOUNDS = {"c2": (0.3, 0.8), "c3": (-1.8, -1.1), "r0x": (-0.03, -0.01)}
+
+
+def steinkamp_fig10(out_dir: Path | None = None, plot: str | None = None, *, trials: int = 40,
+                    seed: int = 1) -> dict:
+    """Fig. 10: a random-descent optimisation of max |lambda| (sec. 5.2) over
+    the least-constrained parameters (c2, c3, r0x, as the paper's authors
+    chose), from the fitted gait; every trial's eigenvalues are kept."""
+    from ..analysis import eigenvalue_descent, stability
+
+    rm, fp = fitted_gait()
+    res = eigenvalue_descent(rm, fp.z, tuple(FIG10_BOUNDS), bounds=FIG10_BOUNDS, delta_f=-3e-3, refresh=10,
+                             max_step=0.05, max_trials=trials, max_rejections=15, seed=seed,
+                             scales={"c2": 0.5, "c3": 0.3, "r0x": 0.02})
+    result = {"start_max_modulus": res.start_objective, "end_max_modulus": res.objective,
+              "start_params": {n: rm.params[n] for n in FIG10_BOUNDS},
+              "end_params": {n: res.params[n] for n in FIG10_BOUNDS}, "stop_reason": res.stop_reason,
+              "trials": len(res.trials), "accepted": len(res.accepted),
+              "no_fixed_point": sum(1 for t in res.trials if t.reason == "no fixed point found"),
+              "end_eigenvalues": [[e.real, e.imag] for e in res.eigenvalues], "seed": seed,
+              "paper": "the speed eigenvalue stays near 1 (> 1) for the entire run; no stable gait near the device"}
+    path = plot or (str(Path(out_dir) / "steinkamp_fig10.png") if out_dir else None)
+    if path:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(5, 5))
+        t = np.linspace(0, 2 * np.pi, 400)
+        ax.plot(np.cos(t), np.sin(t), "k-", lw=0.8)
+        for tr in res.trials:
+            if tr.eigenvalues.size:
+                ax.plot(tr.eigenvalues.real, tr.eigenvalues.imag, "g." if tr.accepted else "r.", ms=3)
+        ax.plot([], [], "g.", label="accepted trials")
+        ax.plot([], [], "r.", label="rejected trials")
+        st = stability(rm, fp).eigenvalues
+        ax.plot(st.real, st.imag, "ks", mfc="none", label="start")
+        ax.plot(res.eigenvalues.real, res.eigenvalues.imag, "bx", ms=9, label="end")
+        ax.set_aspect("equal")
+        ax.legend(fontsize=7, loc="lower left")
+        ax.set_title(f"Fig. 10: max |lambda| {res.start_objective:.4f} -> {res.objective:.4f}", fontsize=9)
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        result["figure"] = path
+    return result
+
+
+def format_fig10(r: dict) -> str:
+    lines = [
+        "Steinkamp-hopper Fig. 10: random-descent optimisation of max |lambda| over c2, c3, r0x",
+        f"max |lambda|: {r['start_max_modulus']:.5f} -> {r['end_max_modulus']:.5f} after {r['trials']} trials "
+        f"({r['accepted']} accepted, {r['no_fixed_point']} without a fixed point; stop: {r['stop_reason']})",
+        "parameters: " + ", ".join(f"{k} {r['start_params'][k]:.5g} -> {r['end_params'][k]:.5g}" for k in r["end_params"]),
+        f"paper: {r['paper']}",
+    ]
+    if "figure" in r:
+        lines.append(f"wrote {r['figure']}")
+    return "\n".join(lines)
