@@ -40,3 +40,22 @@ def test_a_reproduction_writes_into_its_folder_and_leaves_no_scratch(tmp_path):
     assert res.exit_code == 0, res.output
     result = json.loads(res.stdout)
     assert all(Path(f).exists() and Path(f).parent == out for f in result["figures"])
+
+
+def test_the_demo_keeps_its_numbers_when_its_figure_cannot_be_written(tmp_path, monkeypatch):
+    real_copy = shutil.copyfile
+
+    def no_room(src, dst, *args, **kwargs):
+        if str(dst).endswith(".png"):
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real_copy(src, dst, *args, **kwargs)
+
+    monkeypatch.setattr(shutil, "copyfile", no_room)
+    res = CliRunner().invoke(main, ["demo", "--plot", str(tmp_path / "gait.png"), "--json"])
+    assert res.exit_code == 6, res.output
+    result = json.loads(res.stdout)
+    assert abs(result["fixed_point"]["apex_height_m"] - 0.940267144369) < 1e-9
+    assert result["figure"] == str(tmp_path / "gait.png")
+    kept = Path(res.stderr.strip().splitlines()[-1].rsplit("kept in ", 1)[1])
+    assert list(kept.rglob("gait.png"))
+    shutil.rmtree(kept)

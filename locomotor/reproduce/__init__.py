@@ -158,32 +158,43 @@ def run_entry(name: str, out_dir: str | None = "out", plot: str | None = None, a
         raise ModelError(f"unknown result {name!r}; available: {', '.join(ENTRIES)}")
     entry = ENTRIES[name]
     fn = entry.function()
-    kwargs = {"plot": plot} if plot is not None else {}
-    if not out_dir:
-        result = fn(None, **kwargs)
+    if not out_dir and plot is None:
+        result = fn(None)
         _show(entry, result, as_json)
         return result
     # The figures and files are made in a private folder first and moved to
-    # out_dir at the end, so that a folder that fills up or goes away half
-    # way loses nothing: the numbers are printed, and files that could not
-    # be moved stay where they were made, named in the error.
-    final = Path(out_dir)
-    final.mkdir(parents=True, exist_ok=True)
+    # their places at the end, so that a folder that fills up or goes away
+    # half way loses nothing: the numbers are printed, and files that could
+    # not be moved stay where they were made, named in the error.
     work = Path(tempfile.mkdtemp(prefix=f"locomotor-{name}-"))
-    result = fn(work, **kwargs)
+    moves = []                       # (made here, goes there)
+    kwargs = {}
+    if plot is not None:
+        kwargs["plot"] = str(work / "plot" / Path(plot).name)
+        (work / "plot").mkdir()
+    if out_dir:
+        (work / "out").mkdir()
+    result = fn(work / "out" if out_dir else None, **kwargs)
+    if plot is not None:
+        moves.append((Path(kwargs["plot"]), Path(plot)))
+        result = _relocated(result, kwargs["plot"], str(plot))
+    if out_dir:
+        final = Path(out_dir)
+        made = work / "out"
+        moves += [(path, final / path.relative_to(made))
+                  for path in sorted(p for p in made.rglob("*") if p.is_file())]
+        result = _relocated(result, str(made), str(final))
     failed = []
-    for path in sorted(p for p in work.rglob("*") if p.is_file()):
-        target = final / path.relative_to(work)
+    for path, target in moves:
         try:
             target.parent.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(path, target)
         except OSError as exc:
             failed.append((target, exc))
-    result = _relocated(result, str(work), str(final))
     _show(entry, result, as_json)
     if failed:
         target, exc = failed[0]
-        raise OSError(exc.errno, f"{len(failed)} file(s) not written to {final} (first: {target.name}: "
+        raise OSError(exc.errno, f"{len(failed)} file(s) not written (first: {target}: "
                       f"{exc.strerror or exc}); they are kept in {work}")
     shutil.rmtree(work, ignore_errors=True)
     return result
