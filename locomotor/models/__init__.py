@@ -24,6 +24,7 @@ REGISTRY: dict[str, tuple] = {
     "slip-motor": ("locomotor.models.slip_motor", "slip_motor"),
     "bslip": ("locomotor.models.bslip", "bslip"),
     "bar-robot": ("locomotor.models.bar_robot", "bar_robot"),
+    "rhex": ("locomotor.models.rhex", "rhex"),
 }
 
 

@@ -1,0 +1,632 @@
+"""RHex, the compliant hexapod of SimSect: a rigid body in 3D on six massless
+compliant legs, clock-driven alternating-tripod hip control, DC motors
+through a gear, and a battery.
+
+Saranli, Buehler & Koditschek, "RHex: a simple and highly mobile hexapod
+robot", Int. J. Robotics Research 20(7), 2001 (RHex), sec. 2.2 (model), 3
+(controllers), 4.1-4.2 (motor, battery); parameter defaults as SimSect
+shipped them (RHexLib ``SimSect.rc``), cited per parameter as "SimSect.rc".
+
+Frames.  World W: z up, ground z = 0.  Body B: x to the right, y forward
+(the long axis), z up; the centre of mass at the origin.  The orientation is
+a unit quaternion q = (qw, qx, qy, qz), R(q) maps body to world vectors.  R
+is built from q/|q|, so the dynamics are exactly those on SO(3) whatever
+|q|; the flow adds lambda (1 - |q|^2) q, which is zero on the group and
+pulls round-off back to it (harmless: it changes nothing where |q| = 1).
+
+Legs (i = 0..5): 0 front-right, 1 middle-right, 2 rear-right, 3 front-left,
+4 middle-left, 5 rear-left; hips a_i at z = 0 of B.  Tripod A = {3, 1, 5}
+(front-left, middle-right, rear-left), tripod B = {0, 4, 2}.  A leg's
+hip-to-toe vector in B is d = rho u(theta, psi) with
+
+    u = (sin psi, -sin theta cos psi, -cos theta cos psi):
+
+theta the hip (actuated) angle about the body x axis, 0 straight down,
+positive with the toe behind the hip (a forward-running leg turns with
+theta increasing); psi the lateral (unactuated) angle out of the sagittal
+plane.  The leg's generalised forces Q = (F_r, tau_theta, tau_psi) act on
+the body as F = -J^T Q with J = d(rho, theta, psi)/dd (the single-leg
+balance of RHex sec. 2.2.1 in these coordinates: F_r along the leg,
+tau_theta / (rho cos psi) and tau_psi / rho across it), and the torque
+about the centre of mass is (a_i + d) x F (sec. 2.2.1); the sum over stance
+legs with gravity (eq. 1-2) drives
+
+    m dv/dt = m g + R sum F_i,   I dw/dt = sum tau_i - w x I w   (in B).
+
+Radial: F_r = k (rho0 - rho) - c drho/dt; lateral: tau_psi = -k_psi (psi -
+psi0) - c_psi dpsi/dt (psi0 splays the toes outwards); hip: PD on the clock
+reference, tau = kp (theta_ref - theta) + kd (dtheta_ref - dtheta), clipped
+to the motor line through the gear (below).  A leg in flight is massless: it
+sits at rest length, psi0 and the reference angle and costs no torque.
+
+Contacts as states.  Six contact flags (0 flight, 1 stance) and six toe
+positions (fx_i, fy_i) are states with zero derivative, set by the
+touchdown and lift-off transition maps; one flow and twelve thresholds
+cover all 2^6 contact patterns (no mode per pattern).  Touchdown of leg i:
+its flight toe reaches z = 0 going down; the toe is then fixed.  Lift-off:
+the toe would pull on the ground (the ground's normal force crosses zero
+downwards; for a leg with only its radial spring loaded, F_r = 0).  A transition map
+also sets every other leg whose threshold is at zero at that instant
+(simultaneous touchdowns of a level body).
+
+Friction cone (mu).  The ground force on a stance toe is R F_i; the run ends
+(terminal ``slip``) when mu F_n - |F_t| crosses zero for any stance leg, and
+(terminal ``slip-at-touchdown``) when a touchdown starts outside the cone: a
+touchdown map that finds the cone violated arms the state ``slip`` (-1e-9,
+rising at rate 1), whose crossing of zero ends the run an instant later.
+The body touching the ground (a hip at z = 0; the hips are on the body's
+underside) is a fall.
+
+Clock (RHex sec. 3.1, as AKH-clock eq. 7): each tripod's reference advances
+by 2 pi per period t_c, slowly (phi_s in t_s) through the sweep centred on
+phi_o, fast (2 pi - phi_s in t_c - t_s) through the rest; tripod B lags by
+t_c / 2 (``tripod_lag`` 0.5; 0 gives a left-right symmetric pronk).  ``direction`` -1 negates the profile (backward running);
+``turn`` +-1 negates it for the left legs only (turning in place, sec. 3.2);
+``stand`` 1 holds every hip at phi_o.  The reference's rate jumps where a
+tripod enters or leaves its slow phase; those instants are events
+(``phase-A``, ``phase-B``), so no integration step crosses a jump.
+
+Motor (RHex sec. 4.1): hip torque limited by the torque-speed line of the
+Maxon RE118751 through the gear k_g, with motor speed w_m = k_g dtheta/dt:
+tau / k_g in [tau_stall (-1 - w_m / w_nl), tau_stall (1 - w_m / w_nl)].
+Current i = tau / (K_tau k_g) [A], voltage v = i r_a + w_m / K_w [V] (K_w in
+rad/s per V, so back-EMF w_m / K_w; the seed's "K_w w / k_g" with consistent
+units), electrical power v i per motor; ``energy`` integrates sum max(v i, 0)
+(drives dissipate what a motor regenerates).
+
+Battery (RHex sec. 4.2): dC/dt = -1 / f(sum |i_i|), C the fraction left
+(H-bridges: the motor currents add at the battery).  f, the discharge time
+at constant current, is Peukert's law f(I) = H (C_Ah / (I H))^k_peukert
+hours, through the rated point (C_Ah at the H-hour rate) of a 12 V 2.2 Ah
+sealed lead-acid battery (Panasonic LC-R122R2: 2.2 Ah at the 20 h rate).
+The exponent 1.2 is an ASSUMPTION (typical of sealed lead-acid, 1.1-1.3;
+the datasheet curve of RHex Fig. 5b is not available).  Empty battery
+(C = 0) is the terminal event ``battery``.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..model import Event, Mode, Model, ModelError, Param
+from .rhex_slip import rhex_clock_g
+
+__all__ = ["rhex", "STATES", "LEG_NAMES", "rhex_leg_forces", "rhex_energy", "rhex_state"]
+
+LEG_NAMES = ("front-right", "middle-right", "rear-right", "front-left", "middle-left", "rear-left")
+
+STATES = (("x", "y", "z", "qw", "qx", "qy", "qz", "wx", "wy", "wz", "vx", "vy", "vz")
+          + tuple(f"c{i}" for i in range(6))
+          + tuple(n for i in range(6) for n in (f"fx{i}", f"fy{i}"))
+          + ("clock", "energy", "charge", "slip"))
+# state layout: 0-2 position, 3-6 quaternion, 7-9 body angular velocity,
+# 10-12 world velocity, 13-18 contact flags, 19-30 toes, 31 clock, 32 electrical
+# energy [J], 33 battery charge fraction, 34 slip alarm
+N_STATES = len(STATES)
+
+
+# --- helpers (compiled with the model) --------------------------------------
+def rhex_hip(p, i):
+    """(a_x, a_y, k, c, k_psi, c_psi, psi0) of leg i."""
+    side = 1.0 if i < 3 else -1.0
+    g = i % 3
+    if g == 0:
+        return (side * p.hip_x_front, p.hip_y_front, p.k_front, p.c_front, p.kpsi_front, p.cpsi_front,
+                side * p.psi0)
+    if g == 1:
+        return (side * p.hip_x_middle, p.hip_y_middle, p.k_middle, p.c_middle, p.kpsi_middle,
+                p.cpsi_middle, side * p.psi0)
+    return (side * p.hip_x_rear, p.hip_y_rear, p.k_rear, p.c_rear, p.kpsi_rear, p.cpsi_rear,
+            side * p.psi0)
+
+
+def rhex_rotation(x):
+    """R(q/|q|) row by row (body -> world)."""
+    n = math.sqrt(x[3] * x[3] + x[4] * x[4] + x[5] * x[5] + x[6] * x[6])
+    w = x[3] / n
+    a = x[4] / n
+    b = x[5] / n
+    c = x[6] / n
+    return (1.0 - 2.0 * (b * b + c * c), 2.0 * (a * b - w * c), 2.0 * (a * c + w * b),
+            2.0 * (a * b + w * c), 1.0 - 2.0 * (a * a + c * c), 2.0 * (b * c - w * a),
+            2.0 * (a * c - w * b), 2.0 * (b * c + w * a), 1.0 - 2.0 * (a * a + b * b))
+
+
+def rhex_clock_rate(t, t_c, t_s, phi_s):
+    """d/dt of rhex_clock_g: phi_s / t_s in the slow phase, else the fast rate."""
+    r = t - t_c * math.floor((t + 0.5 * t_c) / t_c)
+    if abs(r) <= 0.5 * t_s:
+        return phi_s / t_s
+    return (2.0 * math.pi - phi_s) / (t_c - t_s)
+
+
+def rhex_reference(p, clock, i):
+    """(theta_ref, dtheta_ref/dt) of leg i at clock time ``clock``."""
+    if p.stand > 0.5:
+        return p.phi_o, 0.0
+    lag = 0.0 if (i == 3 or i == 1 or i == 5) else p.tripod_lag * p.t_c
+    sign = p.direction
+    if i >= 3:
+        sign = sign * (1.0 - 2.0 * abs(p.turn))
+    theta = p.phi_o + rhex_clock_g(clock - lag, p.t_c, p.t_s, p.phi_s)
+    rate = rhex_clock_rate(clock - lag, p.t_c, p.t_s, p.phi_s)
+    return sign * theta, sign * rate
+
+
+def rhex_wrap(a):
+    return a - 2.0 * math.pi * math.floor((a + math.pi) / (2.0 * math.pi))
+
+
+def rhex_flight_toe_z(x, p, i):
+    """World height of leg i's toe at rest length, psi0 and the reference angle."""
+    R = rhex_rotation(x)
+    ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
+    th, dth = rhex_reference(p, x[31], i)
+    ux = math.sin(psi0)
+    uy = -math.sin(th) * math.cos(psi0)
+    uz = -math.cos(th) * math.cos(psi0)
+    bx = ax + p.rest_length * ux
+    by = ay + p.rest_length * uy
+    bz = p.rest_length * uz
+    return x[2] + R[6] * bx + R[7] * by + R[8] * bz
+
+
+def rhex_leg(x, p, i, R):
+    """A stance leg: (force on the body in B (3), toe point a + d in B (3),
+    F_r, tau_theta, dtheta/dt (hip rate relative to the body))."""
+    ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
+    rx = x[19 + 2 * i] - x[0]
+    ry = x[20 + 2 * i] - x[1]
+    rz = -x[2]
+    # toe relative to the centre of mass in B: R^T (f - r); d = that - a
+    ex = R[0] * rx + R[3] * ry + R[6] * rz
+    ey = R[1] * rx + R[4] * ry + R[7] * rz
+    ez = R[2] * rx + R[5] * ry + R[8] * rz
+    dx = ex - ax
+    dy = ey - ay
+    dz = ez
+    # d' = -R^T v - w x (a + d), the toe fixed on the ground
+    vbx = R[0] * x[10] + R[3] * x[11] + R[6] * x[12]
+    vby = R[1] * x[10] + R[4] * x[11] + R[7] * x[12]
+    vbz = R[2] * x[10] + R[5] * x[11] + R[8] * x[12]
+    wx = x[7]
+    wy = x[8]
+    wz = x[9]
+    ddx = -vbx - (wy * ez - wz * ey)
+    ddy = -vby - (wz * ex - wx * ez)
+    ddz = -vbz - (wx * ey - wy * ex)
+    rho = math.sqrt(dx * dx + dy * dy + dz * dz)
+    s2 = dy * dy + dz * dz
+    s = math.sqrt(s2)
+    ux = dx / rho
+    uy = dy / rho
+    uz = dz / rho
+    sin_psi = ux
+    cos_psi = s / rho
+    psi = math.asin(max(-1.0, min(1.0, ux)))
+    theta = math.atan2(-dy, -dz)
+    rho_dot = ux * ddx + uy * ddy + uz * ddz
+    theta_dot = (dz * ddy - dy * ddz) / s2
+    psi_dot = (ddx - sin_psi * rho_dot) / s
+    f_r = k * (p.rest_length - rho) - c * rho_dot
+    tau_psi = -kpsi * (psi - psi0) - cpsi * psi_dot
+    th_ref, dth_ref = rhex_reference(p, x[31], i)
+    tau = p.kp * rhex_wrap(th_ref - theta) + p.kd * (dth_ref - theta_dot) - p.k_hip_passive * theta
+    if p.motor_limit > 0.5:
+        w_m = p.gear * theta_dot
+        hi = p.gear * p.stall_torque * (1.0 - w_m / p.no_load_speed)
+        lo = p.gear * p.stall_torque * (-1.0 - w_m / p.no_load_speed)
+        tau = min(hi, max(lo, tau))
+    # G = J^T Q: dtheta/dd = (0, dz, -dy) / s^2, dpsi/dd = (e_x - sin_psi u) / s
+    gx = f_r * ux + tau_psi * (1.0 - sin_psi * ux) / s
+    gy = f_r * uy + tau * dz / s2 - tau_psi * sin_psi * uy / s
+    gz = f_r * uz - tau * dy / s2 - tau_psi * sin_psi * uz / s
+    return -gx, -gy, -gz, ex, ey, ez, f_r, tau, theta_dot
+
+
+def rhex_leg_cone(x, p, i, R):
+    """mu F_n - |F_t| of stance leg i's ground force R F (+1: mu = inf, no check)."""
+    if p.mu > 1e300:
+        return 1.0
+    fx, fy, fz, ex, ey, ez, f_r, tau, thd = rhex_leg(x, p, i, R)
+    gx = R[0] * fx + R[1] * fy + R[2] * fz
+    gy = R[3] * fx + R[4] * fy + R[5] * fz
+    gz = R[6] * fx + R[7] * fy + R[8] * fz
+    return p.mu * gz - math.sqrt(gx * gx + gy * gy)
+
+
+def rhex_peukert_rate(current, p):
+    """1 / f(I) [1/s] for the Peukert discharge time f(I) = H (C / (I H))^k hours."""
+    if current <= 0.0:
+        return 0.0
+    return (current * p.battery_hours / p.battery_ah) ** p.peukert / (3600.0 * p.battery_hours)
+
+
+def rhex_flow(t, x, p, dx):
+    R = rhex_rotation(x)
+    fbx = 0.0
+    fby = 0.0
+    fbz = 0.0
+    tbx = 0.0
+    tby = 0.0
+    tbz = 0.0
+    power = 0.0
+    current = 0.0
+    for i in range(6):
+        if x[13 + i] > 0.5:
+            fx, fy, fz, ex, ey, ez, f_r, tau, thd = rhex_leg(x, p, i, R)
+            fbx += fx
+            fby += fy
+            fbz += fz
+            tbx += ey * fz - ez * fy
+            tby += ez * fx - ex * fz
+            tbz += ex * fy - ey * fx
+            amps = tau / (p.K_tau * p.gear)
+            volts = amps * p.r_a + p.gear * thd / p.K_w
+            power += max(volts * amps, 0.0)
+            current += abs(amps)
+    dx[0] = x[10]
+    dx[1] = x[11]
+    dx[2] = x[12]
+    wx = x[7]
+    wy = x[8]
+    wz = x[9]
+    n2 = x[3] * x[3] + x[4] * x[4] + x[5] * x[5] + x[6] * x[6]
+    pull = p.quat_gain * (1.0 - n2)
+    dx[3] = 0.5 * (-x[4] * wx - x[5] * wy - x[6] * wz) + pull * x[3]
+    dx[4] = 0.5 * (x[3] * wx + x[5] * wz - x[6] * wy) + pull * x[4]
+    dx[5] = 0.5 * (x[3] * wy + x[6] * wx - x[4] * wz) + pull * x[5]
+    dx[6] = 0.5 * (x[3] * wz + x[4] * wy - x[5] * wx) + pull * x[6]
+    # Euler's equations in B with the principal inertia diag(Ixx, Iyy, Izz)
+    dx[7] = (tbx - (wy * wz * (p.Izz - p.Iyy))) / p.Ixx
+    dx[8] = (tby - (wz * wx * (p.Ixx - p.Izz))) / p.Iyy
+    dx[9] = (tbz - (wx * wy * (p.Iyy - p.Ixx))) / p.Izz
+    dx[10] = (R[0] * fbx + R[1] * fby + R[2] * fbz) / p.m
+    dx[11] = (R[3] * fbx + R[4] * fby + R[5] * fbz) / p.m
+    dx[12] = (R[6] * fbx + R[7] * fby + R[8] * fbz) / p.m - p.g
+    for j in range(13, 31):
+        dx[j] = 0.0
+    dx[31] = 1.0
+    dx[32] = power
+    dx[33] = -rhex_peukert_rate(current, p)
+    dx[34] = 1.0 if x[34] < 0.0 else 0.0
+
+
+# touchdown and lift-off of leg i: inert (+1) when the leg is already there
+def rhex_touchdown_height(x, p, i):
+    if x[13 + i] > 0.5:
+        return 1.0
+    return rhex_flight_toe_z(x, p, i)
+
+
+def rhex_normal_force(x, p, i, R):
+    """The ground's normal force on stance leg i's toe (world z of R F)."""
+    fx, fy, fz, ex, ey, ez, f_r, tau, thd = rhex_leg(x, p, i, R)
+    return R[6] * fx + R[7] * fy + R[8] * fz
+
+
+def rhex_radial_force(x, p, i):
+    if x[13 + i] < 0.5:
+        return 1.0
+    return rhex_normal_force(x, p, i, rhex_rotation(x))
+
+
+def rhex_touch(x, p, xn, leg):
+    """Touchdown map: leg ``leg`` (and any flight leg whose toe is at the
+    ground at this instant) takes its toe fixed where it is."""
+    for j in range(35):
+        xn[j] = x[j]
+    R = rhex_rotation(x)
+    for i in range(6):
+        if x[13 + i] < 0.5 and (i == leg or rhex_flight_toe_z(x, p, i) <= 1e-12):
+            ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
+            th, dth = rhex_reference(p, x[31], i)
+            bx = ax + p.rest_length * math.sin(psi0)
+            by = ay - p.rest_length * math.sin(th) * math.cos(psi0)
+            bz = -p.rest_length * math.cos(th) * math.cos(psi0)
+            xn[13 + i] = 1.0
+            xn[19 + 2 * i] = x[0] + R[0] * bx + R[1] * by + R[2] * bz
+            xn[20 + 2 * i] = x[1] + R[3] * bx + R[4] * by + R[5] * bz
+    for i in range(6):
+        if xn[13 + i] > 0.5 and x[13 + i] < 0.5 and xn[34] == 0.0:
+            if rhex_leg_cone(xn, p, i, R) < 0.0:
+                xn[34] = -1e-9
+
+
+def rhex_release(x, p, xn, leg):
+    """Lift-off map: leg ``leg`` (and any stance leg whose normal force is
+    zero at this instant) leaves the ground."""
+    for j in range(35):
+        xn[j] = x[j]
+    R = rhex_rotation(x)
+    for i in range(6):
+        if x[13 + i] > 0.5 and (i == leg or rhex_normal_force(x, p, i, R) <= 1e-12):
+            xn[13 + i] = 0.0
+
+
+def rhex_td0(x, xe, tau, p):
+    return rhex_touchdown_height(x, p, 0)
+
+
+def rhex_td1(x, xe, tau, p):
+    return rhex_touchdown_height(x, p, 1)
+
+
+def rhex_td2(x, xe, tau, p):
+    return rhex_touchdown_height(x, p, 2)
+
+
+def rhex_td3(x, xe, tau, p):
+    return rhex_touchdown_height(x, p, 3)
+
+
+def rhex_td4(x, xe, tau, p):
+    return rhex_touchdown_height(x, p, 4)
+
+
+def rhex_td5(x, xe, tau, p):
+    return rhex_touchdown_height(x, p, 5)
+
+
+def rhex_lo0(x, xe, tau, p):
+    return rhex_radial_force(x, p, 0)
+
+
+def rhex_lo1(x, xe, tau, p):
+    return rhex_radial_force(x, p, 1)
+
+
+def rhex_lo2(x, xe, tau, p):
+    return rhex_radial_force(x, p, 2)
+
+
+def rhex_lo3(x, xe, tau, p):
+    return rhex_radial_force(x, p, 3)
+
+
+def rhex_lo4(x, xe, tau, p):
+    return rhex_radial_force(x, p, 4)
+
+
+def rhex_lo5(x, xe, tau, p):
+    return rhex_radial_force(x, p, 5)
+
+
+def rhex_touch0(x, p, xn):
+    rhex_touch(x, p, xn, 0)
+
+
+def rhex_touch1(x, p, xn):
+    rhex_touch(x, p, xn, 1)
+
+
+def rhex_touch2(x, p, xn):
+    rhex_touch(x, p, xn, 2)
+
+
+def rhex_touch3(x, p, xn):
+    rhex_touch(x, p, xn, 3)
+
+
+def rhex_touch4(x, p, xn):
+    rhex_touch(x, p, xn, 4)
+
+
+def rhex_touch5(x, p, xn):
+    rhex_touch(x, p, xn, 5)
+
+
+def rhex_release0(x, p, xn):
+    rhex_release(x, p, xn, 0)
+
+
+def rhex_release1(x, p, xn):
+    rhex_release(x, p, xn, 1)
+
+
+def rhex_release2(x, p, xn):
+    rhex_release(x, p, xn, 2)
+
+
+def rhex_release3(x, p, xn):
+    rhex_release(x, p, xn, 3)
+
+
+def rhex_release4(x, p, xn):
+    rhex_release(x, p, xn, 4)
+
+
+def rhex_release5(x, p, xn):
+    rhex_release(x, p, xn, 5)
+
+
+def rhex_phase_a(x, xe, tau, p):
+    if p.stand > 0.5:
+        return 1.0
+    return math.cos(2.0 * math.pi * x[31] / p.t_c) - math.cos(math.pi * p.t_s / p.t_c)
+
+
+def rhex_phase_b(x, xe, tau, p):
+    if p.stand > 0.5:
+        return 1.0
+    return math.cos(2.0 * math.pi * (x[31] - p.tripod_lag * p.t_c) / p.t_c) - math.cos(math.pi * p.t_s / p.t_c)
+
+
+def rhex_keep(x, p, xn):
+    for j in range(35):
+        xn[j] = x[j]
+
+
+def rhex_cone_margin(x, xe, tau, p):
+    R = rhex_rotation(x)
+    worst = 1e300
+    for i in range(6):
+        if x[13 + i] > 0.5:
+            worst = min(worst, rhex_leg_cone(x, p, i, R))
+    return worst if worst < 1e300 else 1.0
+
+
+def rhex_slip_alarm(x, xe, tau, p):
+    return x[34]
+
+
+def rhex_lowest_hip(x, xe, tau, p):
+    R = rhex_rotation(x)
+    low = 1e300
+    for i in range(6):
+        ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
+        low = min(low, x[2] + R[6] * ax + R[7] * ay)
+    return low
+
+
+def rhex_charge(x, xe, tau, p):
+    return x[33]
+
+
+# --- Python-side physics ------------------------------------------------------
+def rhex_leg_forces(model: Model, x, params) -> list[dict]:
+    """Per stance leg: force on the body (B), F_r, hip torque and hip rate,
+    evaluated by the model's own functions (for tests and plots)."""
+    p = params if hasattr(params, "_names") else model.param_vector(params)
+    R = rhex_rotation(x)
+    out = []
+    for i in range(6):
+        if x[13 + i] > 0.5:
+            fx, fy, fz, ex, ey, ez, f_r, tau, thd = rhex_leg(x, p, i, R)
+            out.append({"leg": i, "force_body": (fx, fy, fz), "toe_body": (ex, ey, ez), "F_r": f_r,
+                        "tau_hip": tau, "hip_rate": thd})
+    return out
+
+
+def rhex_energy(model: Model, x, params) -> float:
+    """Kinetic + gravitational + the stance legs' radial, lateral and passive
+    hip spring energy [J] (the conserved quantity without damping, hip
+    actuation and friction limits)."""
+    p = params if hasattr(params, "_names") else model.param_vector(params)
+    x = np.asarray(x, dtype=float)
+    R = np.array(rhex_rotation(x)).reshape(3, 3)
+    w = x[7:10]
+    e = 0.5 * p.m * float(x[10:13] @ x[10:13]) + 0.5 * (p.Ixx * w[0] ** 2 + p.Iyy * w[1] ** 2 + p.Izz * w[2] ** 2)
+    e += p.m * p.g * x[2]
+    for i in range(6):
+        if x[13 + i] > 0.5:
+            ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
+            d = R.T @ (np.array([x[19 + 2 * i], x[20 + 2 * i], 0.0]) - x[0:3]) - np.array([ax, ay, 0.0])
+            rho = float(np.linalg.norm(d))
+            psi = math.asin(d[0] / rho)
+            theta = math.atan2(-d[1], -d[2])
+            e += 0.5 * k * (rho - p.rest_length) ** 2 + 0.5 * kpsi * (psi - psi0) ** 2
+            e += 0.5 * p.k_hip_passive * theta ** 2
+    return e
+
+
+def rhex_state(z: float = 0.18, vy: float = 0.0, **values) -> dict:
+    """A start state by name: level body at height z, legs in flight, clock 0,
+    full battery; other entries of ``values`` override (e.g. wz=0.1)."""
+    x = {name: 0.0 for name in STATES}
+    x.update(z=z, qw=1.0, vy=vy, charge=1.0)
+    unknown = [k for k in values if k not in x]
+    if unknown:
+        raise ModelError(f"unknown rhex state {unknown[0]!r}; states: {', '.join(STATES)}")
+    x.update(values)
+    return x
+
+
+# --- the model ----------------------------------------------------------------
+SIMSECT = "SimSect.rc (RHexLib) as the RHex issue lists it"
+
+
+def _params() -> tuple[Param, ...]:
+    def P(name, default, unit, low=0.0, high=math.inf, closed="", doc=""):
+        return Param(name, default, unit, low, high, closed, doc)
+
+    return (
+        P("m", 7.0, "kg", doc=f"body mass; RHex sec. 5 (7 kg robot), {SIMSECT}"),
+        P("Ixx", 0.09917, "kg m^2", doc=f"body inertia about the lateral x axis; {SIMSECT} (box of RHex's body)"),
+        P("Iyy", 0.02917, "kg m^2", doc=f"body inertia about the long y axis; {SIMSECT}"),
+        P("Izz", 0.117, "kg m^2", doc=f"body inertia about the vertical z axis; {SIMSECT}"),
+        P("g", 9.81, "m/s^2", doc="gravity"),
+        P("hip_x_front", 0.10, "m", doc=f"front hips' lateral offset |a_x|; {SIMSECT}"),
+        P("hip_y_front", 0.20, "m", -math.inf, doc=f"front hips' forward offset a_y; {SIMSECT}"),
+        P("hip_x_middle", 0.15, "m", doc=f"middle hips' lateral offset; {SIMSECT}"),
+        P("hip_y_middle", 0.0, "m", -math.inf, doc=f"middle hips' forward offset; {SIMSECT}"),
+        P("hip_x_rear", 0.10, "m", doc=f"rear hips' lateral offset; {SIMSECT}"),
+        P("hip_y_rear", -0.20, "m", -math.inf, doc=f"rear hips' forward offset; {SIMSECT}"),
+        P("rest_length", 0.175, "m", doc=f"leg rest length; RHex sec. 5 (17.5 cm legs), {SIMSECT}"),
+        P("k_front", 1200.0, "N/m", doc=f"front legs' radial stiffness; {SIMSECT}"),
+        P("k_middle", 1600.0, "N/m", doc=f"middle legs' radial stiffness; {SIMSECT}"),
+        P("k_rear", 1200.0, "N/m", doc=f"rear legs' radial stiffness; {SIMSECT}"),
+        P("c_front", 12.0, "N s/m", closed="low", doc=f"front legs' radial damping; {SIMSECT}"),
+        P("c_middle", 16.0, "N s/m", closed="low", doc=f"middle legs' radial damping; {SIMSECT}"),
+        P("c_rear", 12.0, "N s/m", closed="low", doc=f"rear legs' radial damping; {SIMSECT}"),
+        P("kpsi_front", 300.0, "N m/rad", closed="low", doc=f"front legs' lateral torsional stiffness; {SIMSECT}"),
+        P("kpsi_middle", 400.0, "N m/rad", closed="low", doc=f"middle legs' lateral torsional stiffness; {SIMSECT}"),
+        P("kpsi_rear", 300.0, "N m/rad", closed="low", doc=f"rear legs' lateral torsional stiffness; {SIMSECT}"),
+        P("cpsi_front", 0.12, "N m s/rad", closed="low", doc=f"front legs' lateral damping; {SIMSECT}"),
+        P("cpsi_middle", 0.16, "N m s/rad", closed="low", doc=f"middle legs' lateral damping; {SIMSECT}"),
+        P("cpsi_rear", 0.12, "N m s/rad", closed="low", doc=f"rear legs' lateral damping; {SIMSECT}"),
+        P("psi0", 0.05, "rad", -0.5, 0.5, doc=f"lateral rest angle, toes splayed outwards (+-psi0); {SIMSECT}"),
+        P("mu", 0.5, "", 0.0, math.inf, "high", doc=f"ground friction coefficient (cone checked, slip ends the run; inf: not checked); {SIMSECT}"),
+        P("kp", 24.03, "N m/rad", closed="low", doc=f"hip PD stiffness; {SIMSECT}"),
+        P("kd", 0.6727, "N m s/rad", closed="low", doc=f"hip PD damping; {SIMSECT}"),
+        P("k_hip_passive", 0.0, "N m/rad", closed="low",
+          doc="passive hip spring to theta = 0 (not in SimSect; 0 by default, for conservative tests)"),
+        P("t_c", 0.53, "s", doc=f"clock period; RHex sec. 3.1, {SIMSECT} running gait"),
+        P("t_s", 0.53 * 0.6226, "s", doc=f"slow-phase duration (duty 0.6226 of t_c); RHex sec. 3.1, {SIMSECT}"),
+        P("phi_s", 0.698, "rad", 0.0, 2 * math.pi, doc=f"slow-phase sweep; RHex sec. 3.1, {SIMSECT}"),
+        P("phi_o", -0.175, "rad", -math.pi, math.pi, doc=f"sweep offset from the vertical; RHex sec. 3.1, {SIMSECT}"),
+        P("tripod_lag", 0.5, "", 0.0, 1.0, "low",
+          doc="tripod B's lag in periods: 0.5 alternating tripods (RHex sec. 3), 0 pronking (left-right symmetric)"),
+        P("direction", 1.0, "", -1.0, 1.0, "both", doc="+1 forward, -1 backward running (RHex sec. 3.1)"),
+        P("turn", 0.0, "", -1.0, 1.0, "both", doc="0 running, 1 turning in place: left legs negated (RHex sec. 3.2)"),
+        P("stand", 0.0, "", 0.0, 1.0, "both", doc="1: every hip held at phi_o (standing), 0: the clock"),
+        P("motor_limit", 1.0, "", 0.0, 1.0, "both", doc="1: hip torque clipped to the motor line, 0: unlimited"),
+        P("K_tau", 0.0161, "N m/A", doc=f"motor torque constant, Maxon RE118751; RHex sec. 4.1, {SIMSECT}"),
+        P("K_w", 55.37, "rad/s/V", doc=f"motor speed constant; RHex sec. 4.1, {SIMSECT}"),
+        P("r_a", 1.33, "ohm", doc=f"armature resistance; RHex sec. 4.1, {SIMSECT}"),
+        P("no_load_speed", 1047.0, "rad/s", doc=f"motor no-load speed (torque-speed line, RHex Fig. 5a); {SIMSECT}"),
+        P("stall_torque", 0.218, "N m", doc=f"motor stall torque (RHex Fig. 5a); {SIMSECT}"),
+        P("gear", 33.0625, "", doc=f"gear reduction k_g (\"33:1\", RHex sec. 4.1); {SIMSECT}"),
+        P("battery_ah", 2.2, "A h", doc="battery capacity (Panasonic 12 V 2.2 Ah, RHex sec. 4.2 / Fig. 5b)"),
+        P("battery_hours", 20.0, "h", doc="rated discharge time of battery_ah (20 h rate, LC-R122R2 datasheet)"),
+        P("peukert", 1.2, "", 1.0, 2.0, "both", doc="Peukert exponent: an ASSUMPTION (sealed lead-acid, 1.1-1.3)"),
+        P("quat_gain", 10.0, "1/s", closed="low", doc="pull of |q| back to 1 (zero on the group; numerical only)"),
+    )
+
+
+def rhex() -> Model:
+    """The SimSect hexapod (see the module docstring)."""
+    touch = (rhex_touch0, rhex_touch1, rhex_touch2, rhex_touch3, rhex_touch4, rhex_touch5)
+    release = (rhex_release0, rhex_release1, rhex_release2, rhex_release3, rhex_release4, rhex_release5)
+    tds = (rhex_td0, rhex_td1, rhex_td2, rhex_td3, rhex_td4, rhex_td5)
+    los = (rhex_lo0, rhex_lo1, rhex_lo2, rhex_lo3, rhex_lo4, rhex_lo5)
+    events = tuple(Event(f"touchdown-{i}", tds[i], -1, target="run", reset=touch[i],
+                         doc=f"{LEG_NAMES[i]} toe reaches the ground") for i in range(6))
+    events += tuple(Event(f"liftoff-{i}", los[i], -1, target="run", reset=release[i],
+                          doc=f"{LEG_NAMES[i]} toe would pull on the ground (normal force 0)") for i in range(6))
+    events += (
+        Event("phase-A", rhex_phase_a, 0, target="run", reset=rhex_keep,
+              doc="tripod A enters or leaves its slow phase (the reference's rate jumps)"),
+        Event("phase-B", rhex_phase_b, 0, target="run", reset=rhex_keep,
+              doc="tripod B enters or leaves its slow phase"),
+        Event("slip", rhex_cone_margin, -1, terminal="a stance toe left the friction cone (slip)"),
+        Event("slip-at-touchdown", rhex_slip_alarm, 1,
+              terminal="a toe touched down outside the friction cone (slip)"),
+        Event("body-ground", rhex_lowest_hip, -1, terminal="the body touched the ground"),
+        Event("battery", rhex_charge, -1, terminal="the battery is empty"),
+    )
+    mode = Mode("run", STATES, rhex_flow, events=events,
+                doc="one flow for every contact pattern: contact flags and toes are states")
+    return Model(
+        name="rhex",
+        params=_params(),
+        modes=(mode,),
+        initial_mode="run",
+        x0=rhex_state(),
+        helpers=(rhex_hip, rhex_rotation, rhex_clock_g, rhex_clock_rate, rhex_reference, rhex_wrap,
+                 rhex_flight_toe_z, rhex_leg, rhex_leg_cone, rhex_peukert_rate, rhex_touchdown_height,
+                 rhex_normal_force, rhex_radial_force, rhex_touch, rhex_release),
+        doc=__doc__,
+        no_gait_reason="the hexapod's gait is a limit cycle of a 35-state hybrid system; run it from rest with simulate",
+    )
