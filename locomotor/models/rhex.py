@@ -46,10 +46,15 @@ cover all 2^6 contact patterns (no mode per pattern).  Touchdown of leg i:
 its flight toe reaches z = 0 going down; the toe is then fixed.  Lift-off:
 the toe would pull on the ground (the ground's normal force crosses zero
 downwards; for a leg with only its radial spring loaded, F_r = 0).  A transition map
-also sets every other leg whose threshold is at zero at that instant
-(simultaneous touchdowns of a level body).
+also sets every other leg whose threshold is at zero at that instant (within
+1e-8 m or 1e-6 N)
+(simultaneous touchdowns of a level body).  A massless leg gives up all its
+stored spring energy at lift-off; where the torsional springs were loaded
+the radial one is not at rest then, and the released leg, back at rest
+length, may reach below the ground: it stays in flight until its toe comes
+down through z = 0 again (SimSect's massless-leg idealisation).
 
-Friction cone (mu).  The ground force on a stance toe is R F_i; the run ends
+Friction cone (mu; default inf, not checked, see the parameter).  The ground force on a stance toe is R F_i; the run ends
 (terminal ``slip``) when mu F_n - |F_t| crosses zero for any stance leg, and
 (terminal ``slip-at-touchdown``) when a touchdown starts outside the cone: a
 touchdown map that finds the cone violated arms the state ``slip`` (-1e-9,
@@ -89,7 +94,7 @@ import math
 
 import numpy as np
 
-from ..model import Event, Mode, Model, ModelError, Param
+from ..model import Event, Mode, Model, ModelError, Param, Section
 from .rhex_slip import rhex_clock_g
 
 __all__ = ["rhex", "STATES", "LEG_NAMES", "rhex_leg_forces", "rhex_energy", "rhex_state"]
@@ -319,7 +324,7 @@ def rhex_touch(x, p, xn, leg):
         xn[j] = x[j]
     R = rhex_rotation(x)
     for i in range(6):
-        if x[13 + i] < 0.5 and (i == leg or rhex_flight_toe_z(x, p, i) <= 1e-12):
+        if x[13 + i] < 0.5 and (i == leg or abs(rhex_flight_toe_z(x, p, i)) <= 1e-8):
             ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
             th, dth = rhex_reference(p, x[31], i)
             bx = ax + p.rest_length * math.sin(psi0)
@@ -341,7 +346,7 @@ def rhex_release(x, p, xn, leg):
         xn[j] = x[j]
     R = rhex_rotation(x)
     for i in range(6):
-        if x[13 + i] > 0.5 and (i == leg or rhex_normal_force(x, p, i, R) <= 1e-12):
+        if x[13 + i] > 0.5 and (i == leg or abs(rhex_normal_force(x, p, i, R)) <= 1e-6):
             xn[13 + i] = 0.0
 
 
@@ -453,6 +458,24 @@ def rhex_phase_b(x, xe, tau, p):
     return math.cos(2.0 * math.pi * (x[31] - p.tripod_lag * p.t_c) / p.t_c) - math.cos(math.pi * p.t_s / p.t_c)
 
 
+def rhex_stride(x, xe, tau, p):
+    return math.sin(2.0 * math.pi * x[31] / p.t_c)
+
+
+def rhex_restart_lift(z, p, s, x):
+    for j in range(35):
+        x[j] = 0.0
+    x[2] = z[0]
+    x[3] = 1.0
+    x[11] = z[1]
+    x[33] = 1.0
+
+
+def rhex_restart_reduce(x, p, s, z):
+    z[0] = x[2]
+    z[1] = x[11]
+
+
 def rhex_keep(x, p, xn):
     for j in range(35):
         xn[j] = x[j]
@@ -546,7 +569,7 @@ def _params() -> tuple[Param, ...]:
         P("Ixx", 0.09917, "kg m^2", doc=f"body inertia about the lateral x axis; {SIMSECT} (box of RHex's body)"),
         P("Iyy", 0.02917, "kg m^2", doc=f"body inertia about the long y axis; {SIMSECT}"),
         P("Izz", 0.117, "kg m^2", doc=f"body inertia about the vertical z axis; {SIMSECT}"),
-        P("g", 9.81, "m/s^2", doc="gravity"),
+        P("g", 9.81, "m/s^2", closed="low", doc="gravity"),
         P("hip_x_front", 0.10, "m", doc=f"front hips' lateral offset |a_x|; {SIMSECT}"),
         P("hip_y_front", 0.20, "m", -math.inf, doc=f"front hips' forward offset a_y; {SIMSECT}"),
         P("hip_x_middle", 0.15, "m", doc=f"middle hips' lateral offset; {SIMSECT}"),
@@ -567,7 +590,10 @@ def _params() -> tuple[Param, ...]:
         P("cpsi_middle", 0.16, "N m s/rad", closed="low", doc=f"middle legs' lateral damping; {SIMSECT}"),
         P("cpsi_rear", 0.12, "N m s/rad", closed="low", doc=f"rear legs' lateral damping; {SIMSECT}"),
         P("psi0", 0.05, "rad", -0.5, 0.5, doc=f"lateral rest angle, toes splayed outwards (+-psi0); {SIMSECT}"),
-        P("mu", 0.5, "", 0.0, math.inf, "high", doc=f"ground friction coefficient (cone checked, slip ends the run; inf: not checked); {SIMSECT}"),
+        P("mu", math.inf, "", 0.0, math.inf, "high",
+          doc="ground friction coefficient (inf: cone not checked).  SimSect.rc's 0.5 is the preset "
+              "simsect-friction: a massless leg's touchdown starts outside that cone (the PD's derivative "
+              "term pulls sideways at nearly zero normal load), so runs end in slip at the first touchdown"),
         P("kp", 24.03, "N m/rad", closed="low", doc=f"hip PD stiffness; {SIMSECT}"),
         P("kd", 0.6727, "N m s/rad", closed="low", doc=f"hip PD damping; {SIMSECT}"),
         P("k_hip_passive", 0.0, "N m/rad", closed="low",
@@ -610,6 +636,7 @@ def rhex() -> Model:
               doc="tripod A enters or leaves its slow phase (the reference's rate jumps)"),
         Event("phase-B", rhex_phase_b, 0, target="run", reset=rhex_keep,
               doc="tripod B enters or leaves its slow phase"),
+        Event("stride", rhex_stride, 1, doc="the clock completes a period (clock = n t_c)"),
         Event("slip", rhex_cone_margin, -1, terminal="a stance toe left the friction cone (slip)"),
         Event("slip-at-touchdown", rhex_slip_alarm, 1,
               terminal="a toe touched down outside the friction cone (slip)"),
@@ -622,6 +649,10 @@ def rhex() -> Model:
         name="rhex",
         params=_params(),
         modes=(mode,),
+        sections=(Section("restart", "run", "stride", ("z", "vy"), rhex_restart_lift, rhex_restart_reduce,
+                          doc="height and forward speed after one clock period, started level in flight "
+                              "at clock 0 with that height and speed (the first stride from a drop)"),),
+        presets={"simsect-friction": {"mu": 0.5}},
         initial_mode="run",
         x0=rhex_state(),
         helpers=(rhex_hip, rhex_rotation, rhex_clock_g, rhex_clock_rate, rhex_reference, rhex_wrap,

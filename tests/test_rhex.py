@@ -1,0 +1,211 @@
+"""Physics of the rhex hexapod (RHex: Saranli, Buehler & Koditschek, IJRR
+20(7) 2001, sec. 2.2-4.1): conservation laws, statics and symmetry checked
+against closed forms computed here independently of the model's code."""
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+import locomotor as lm
+from locomotor.models.rhex import STATES, rhex, rhex_energy, rhex_leg_forces, rhex_state
+
+INF = float("inf")
+
+
+@pytest.fixture(scope="module")
+def model():
+    return rhex()
+
+
+def idx(name):
+    return STATES.index(name)
+
+
+def rotation(q):
+    w, a, b, c = np.asarray(q) / np.linalg.norm(q)
+    return np.array([[1 - 2 * (b * b + c * c), 2 * (a * b - w * c), 2 * (a * c + w * b)],
+                     [2 * (a * b + w * c), 1 - 2 * (a * a + c * c), 2 * (b * c - w * a)],
+                     [2 * (a * c - w * b), 2 * (b * c + w * a), 1 - 2 * (a * a + b * b)]])
+
+
+def test_free_flight_conserves_momenta_and_unit_quaternion(model):
+    # g = 0, far above the ground: no leg touches; tumbling near the
+    # intermediate axis (Iyy < Ixx < Izz: x is intermediate) is the hard case
+    params = {"g": 0.0}
+    x0 = rhex_state(z=100.0, vx=0.3, vy=-0.2, vz=0.1, wx=2.0, wy=0.05, wz=0.3)
+    tr = lm.simulate(model, x0, "run", params, t_end=2.0)
+    assert tr.outcome.ok and not tr.events_named("touchdown-0")
+    I = np.diag([0.09917, 0.02917, 0.117])
+    x = tr.x[:, :len(STATES)]
+    L = np.array([rotation(r[3:7]) @ (I @ r[7:10]) for r in x])
+    assert np.max(np.abs(L - L[0])) < 1e-9 * np.linalg.norm(L[0])
+    assert np.max(np.abs(x[:, 10:13] - x[0, 10:13])) < 1e-12
+    assert np.allclose(x[-1, 0:3], x[0, 0:3] + 2.0 * x[0, 10:13], atol=1e-10)
+    # the body did tumble: the orientation moved far from the start
+    assert abs(x[-1, idx("qw")]) < 0.9
+    # the orientation used (R of q/|q|) is on SO(3) to rounding; |q| itself
+    # stays within the integrator's tolerance of 1, pulled back by quat_gain
+    for r in x[:: max(1, len(x) // 50)]:
+        R = rotation(r[3:7])
+        assert np.max(np.abs(R.T @ R - np.eye(3))) < 1e-12
+    assert np.max(np.abs(np.linalg.norm(x[:, 3:7], axis=1) - 1.0)) < 1e-9
+
+
+def conservative(**extra):
+    # no damping, no hip actuation, no friction limit
+    base = {"c_front": 0.0, "c_middle": 0.0, "c_rear": 0.0, "cpsi_front": 0.0, "cpsi_middle": 0.0,
+            "cpsi_rear": 0.0, "kp": 0.0, "kd": 0.0, "mu": INF}
+    base.update(extra)
+    return base
+
+
+def released_energy(x, leg, p):
+    """Spring energy (radial, lateral and passive hip) that leg ``leg``
+    holds in state x: what a massless leg gives up when it lifts off."""
+    R = rotation(x[3:7])
+    g = leg % 3
+    side = 1.0 if leg < 3 else -1.0
+    ax = side * (p.hip_x_front, p.hip_x_middle, p.hip_x_rear)[g]
+    ay = (p.hip_y_front, p.hip_y_middle, p.hip_y_rear)[g]
+    kpsi = (p.kpsi_front, p.kpsi_middle, p.kpsi_rear)[g]
+    k = (p.k_front, p.k_middle, p.k_rear)[g]
+    d = R.T @ (np.array([x[19 + 2 * leg], x[20 + 2 * leg], 0.0]) - x[0:3]) - np.array([ax, ay, 0.0])
+    psi = math.asin(d[0] / np.linalg.norm(d))
+    theta = math.atan2(-d[1], -d[2])
+    radial = 0.5 * k * (np.linalg.norm(d) - p.rest_length) ** 2
+    return radial + 0.5 * kpsi * (psi - side * p.psi0) ** 2 + 0.5 * p.k_hip_passive * theta ** 2
+
+
+def test_energy_conserved_over_bouncing_with_touchdowns_and_liftoffs(model):
+    # hip actuation off, hips held by a passive spring: the robot bounces on
+    # its six legs, tilted and spinning, so touchdowns and lift-offs are
+    # staggered.  A touchdown (at rest length) costs nothing; a lift-off
+    # (normal force 0) releases exactly the leaving leg's spring energy,
+    # computed here from its length and angles
+    params = conservative(stand=1.0, phi_o=0.0, k_hip_passive=20.0)
+    x0 = rhex_state(z=0.2, qx=0.02, qy=-0.012, wx=0.3, wy=-0.4, wz=0.5, vy=0.1)
+    tr = lm.simulate(model, x0, "run", params, t_end=2.0)
+    assert tr.outcome.ok, tr.outcome
+    p = model.param_vector(params)
+    n = len(STATES)
+    released = np.zeros(len(tr.t))
+    lifts = [e for e in tr.events if e.name.startswith("liftoff")]
+    for ev in lifts:
+        before = ev.x_before[:n]
+        gone = sum(released_energy(before, i, p) for i in range(6)
+                   if before[13 + i] == 1.0 and ev.x_after[13 + i] == 0.0)
+        released[tr.t > ev.t] += gone
+    # the samples at an event time hold the state before and after it
+    e = np.array([rhex_energy(model, r[:n], p) for r in tr.x])
+    after_each = np.array([rhex_energy(model, ev.x_after[:n], p) for ev in lifts])
+    before_each = np.array([rhex_energy(model, ev.x_before[:n], p) for ev in lifts])
+    assert len(lifts) >= 12 and len(tr.events_named("touchdown-2")) >= 3
+    assert np.max(before_each - after_each) > 1e-6  # lift-offs do release energy
+    drift = [abs(rhex_energy(model, ev.x_after[:n], p) + sum(
+        released_energy(l.x_before[:n], i, p) for l in lifts if l.t <= ev.t for i in range(6)
+        if l.x_before[13 + i] == 1.0 and l.x_after[13 + i] == 0.0) - e[0]) for ev in tr.events]
+    assert max(drift) < 1e-8 * e[0]
+    steady = tr.t < lifts[0].t
+    assert np.max(np.abs(e[steady] - e[0])) < 1e-8 * e[0]
+
+
+def standing_state(model, params, sink):
+    """Every leg in stance with its toe where the rest-length leg at
+    theta = 0 reaches, the body ``sink`` below touchdown height."""
+    p = model.param_vector(params)
+    z_td = p.rest_length * math.cos(p.psi0)
+    x = rhex_state(z=z_td - sink)
+    hips = [(p.hip_x_front, p.hip_y_front), (p.hip_x_middle, p.hip_y_middle), (p.hip_x_rear, p.hip_y_rear)]
+    for i in range(6):
+        side = 1.0 if i < 3 else -1.0
+        ax, ay = hips[i % 3]
+        x[f"c{i}"] = 1.0
+        x[f"fx{i}"] = side * (ax + p.rest_length * math.sin(p.psi0))
+        x[f"fy{i}"] = ay
+    return x
+
+
+def test_energy_conserved_in_stance_with_lateral_and_hip_springs(model):
+    # the torsional terms of the leg force (tau_psi / rho, tau_theta / (rho cos psi))
+    # are conservative only if they are the exact Jacobian transpose
+    params = conservative(stand=1.0, phi_o=0.0, k_hip_passive=20.0)
+    x0 = standing_state(model, params, 0.004)
+    x0.update(wx=0.3, wy=-0.5, wz=0.4, vx=0.02, vy=-0.03)
+    tr = lm.simulate(model, x0, "run", params, t_end=2.0)
+    assert tr.outcome.ok and not [e for e in tr.events if e.name.startswith(("touchdown", "liftoff"))]
+    p = model.param_vector(params)
+    e = np.array([rhex_energy(model, r[:len(STATES)], p) for r in tr.x])
+    assert np.ptp(tr.x[:, idx("qz")]) > 1e-3  # it did rock and yaw
+    assert np.max(np.abs(e - e[0])) < 1e-8 * e[0]
+
+
+def test_standing_height_from_the_spring_stiffnesses(model):
+    # the static height minimises V(z) = m g z + sum k/2 (rho - L0)^2 + k_psi/2 (psi - psi0)^2
+    # with each toe fixed a distance L0 sin(psi0) outside its hip
+    params = {"stand": 1.0, "phi_o": 0.0, "mu": INF}
+    p = model.param_vector(params)
+    h = p.rest_length * math.sin(p.psi0)
+    legs = [(p.k_front, p.kpsi_front), (p.k_middle, p.kpsi_middle), (p.k_rear, p.kpsi_rear)] * 2
+
+    def dV(z):
+        rho = math.hypot(h, z)
+        psi = math.atan2(h, z)
+        total = p.m * p.g
+        for k, kpsi in legs:
+            total += k * (rho - p.rest_length) * z / rho + kpsi * (psi - p.psi0) * (-h / rho ** 2)
+        return total
+
+    z_static = brentq(dV, 0.1, 0.175)
+    tr = lm.simulate(model, rhex_state(z=p.rest_length * math.cos(p.psi0) + 0.003), "run", params, t_end=5.0)
+    assert tr.outcome.ok, tr.outcome
+    assert all(tr.x_final[idx(f"c{i}")] == 1.0 for i in range(6))
+    assert tr.x_final[idx("z")] == pytest.approx(z_static, abs=1e-7)
+    # the stiffnesses alone (vertical legs) would give L0 cos(psi0) - m g / sum k: 8.6 mm of sag
+    assert z_static < p.rest_length - 0.008
+
+
+def test_left_right_symmetric_pronk_has_no_yaw_or_sideways_drift(model):
+    params = {"tripod_lag": 0.0, "t_c": 0.5, "t_s": 0.45, "phi_s": 0.5, "phi_o": -0.1, "mu": INF}
+    tr = lm.simulate(model, rhex_state(z=0.18), "run", params, t_end=3.0)
+    assert tr.outcome.ok, tr.outcome
+    xf = tr.x_final
+    assert xf[idx("y")] > 0.9  # it moved forward
+    for name in ("x", "qy", "qz", "wy", "wz", "vx"):
+        assert abs(xf[idx(name)]) < 1e-9, name
+
+
+def test_hip_torque_never_exceeds_the_motor_line(model):
+    tr = lm.simulate(model, rhex_state(), "run", {"mu": INF}, t_end=2.0)
+    assert tr.outcome.ok, tr.outcome
+    p = model.param_vector({"mu": INF})
+    unlimited = model.param_vector({"mu": INF, "motor_limit": 0.0})
+    worst, over = -INF, 0
+    for r in tr.x:
+        x = r[:len(STATES)]
+        for leg, free in zip(rhex_leg_forces(model, x, p), rhex_leg_forces(model, x, unlimited)):
+            w_m = p.gear * leg["hip_rate"]
+            hi = p.gear * p.stall_torque * (1 - w_m / p.no_load_speed)
+            lo = p.gear * p.stall_torque * (-1 - w_m / p.no_load_speed)
+            worst = max(worst, leg["tau_hip"] - hi, lo - leg["tau_hip"])
+            over += not (lo <= free["tau_hip"] <= hi)
+    assert worst <= 1e-12
+    assert over > 10  # the PD alone would exceed the line: the limit is active
+
+
+def test_default_gait_runs_forward(model):
+    tr = lm.simulate(model, rhex_state(), "run", {"mu": INF}, t_end=5.0, record_every=0)
+    assert tr.outcome.ok
+    speed = tr.x_final[idx("y")] / 5.0
+    assert 0.2 < speed < 0.8
+    assert tr.x_final[idx("charge")] < 1.0 and tr.x_final[idx("energy")] > 0.0
+
+
+def test_friction_cone_ends_the_run_with_slip(model):
+    tr = lm.simulate(model, rhex_state(), "run", preset="simsect-friction", t_end=5.0, record_every=0)
+    assert tr.outcome.status == "fell" and "slip" in tr.outcome.reason
+
+
+def test_bad_parameter_is_a_model_error(model):
+    with pytest.raises(lm.ModelError, match="phi_s"):
+        model.param_vector({"phi_s": 7.0})
