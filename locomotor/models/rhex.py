@@ -44,15 +44,17 @@ positions (fx_i, fy_i) are states with zero derivative, set by the
 touchdown and lift-off transition maps; one flow and twelve thresholds
 cover all 2^6 contact patterns (no mode per pattern).  Touchdown of leg i:
 its flight toe reaches z = 0 going down; the toe is then fixed.  Lift-off:
-the toe would pull on the ground (the ground's normal force crosses zero
-downwards; for a leg with only its radial spring loaded, F_r = 0).  A transition map
+the leg is back at its rest length while extending (rho0 - rho crosses zero
+downwards), as in the damped SLIP: without damping and torsional load that
+is where F_r would start to pull.  Lifting off where F_r = -c drho/dt first
+reaches 0 (still compressed) would leave the massless leg, back at rest
+length, with its toe below the ground for the rest of the stride; the price
+of the rest-length rule is a brief pull of at most c drho/dt near lift-off,
+which the friction check (finite mu) reports as leaving the cone.  A transition map
 also sets every other leg whose threshold is at zero at that instant (within
 1e-8 m or 1e-6 N)
-(simultaneous touchdowns of a level body).  A massless leg gives up all its
-stored spring energy at lift-off; where the torsional springs were loaded
-the radial one is not at rest then, and the released leg, back at rest
-length, may reach below the ground: it stays in flight until its toe comes
-down through z = 0 again (SimSect's massless-leg idealisation).
+(simultaneous touchdowns of a level body).  A massless leg gives up its
+stored torsional energy at lift-off.
 
 Friction cone (mu; default inf, not checked, see the parameter).  The ground force on a stance toe is R F_i; the run ends
 (terminal ``slip``) when mu F_n - |F_t| crosses zero for any stance leg, and
@@ -311,10 +313,22 @@ def rhex_normal_force(x, p, i, R):
     return R[6] * fx + R[7] * fy + R[8] * fz
 
 
+def rhex_leg_length(x, p, i, R):
+    ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
+    rx = x[19 + 2 * i] - x[0]
+    ry = x[20 + 2 * i] - x[1]
+    rz = -x[2]
+    dx = R[0] * rx + R[3] * ry + R[6] * rz - ax
+    dy = R[1] * rx + R[4] * ry + R[7] * rz - ay
+    dz = R[2] * rx + R[5] * ry + R[8] * rz
+    return math.sqrt(dx * dx + dy * dy + dz * dz)
+
+
 def rhex_radial_force(x, p, i):
+    """Compression rho0 - rho of stance leg i (lift-off at rest length)."""
     if x[13 + i] < 0.5:
         return 1.0
-    return rhex_normal_force(x, p, i, rhex_rotation(x))
+    return p.rest_length - rhex_leg_length(x, p, i, rhex_rotation(x))
 
 
 def rhex_touch(x, p, xn, leg):
@@ -340,13 +354,13 @@ def rhex_touch(x, p, xn, leg):
 
 
 def rhex_release(x, p, xn, leg):
-    """Lift-off map: leg ``leg`` (and any stance leg whose normal force is
-    zero at this instant) leaves the ground."""
+    """Lift-off map: leg ``leg`` (and any stance leg at rest length at this
+    instant) leaves the ground."""
     for j in range(35):
         xn[j] = x[j]
     R = rhex_rotation(x)
     for i in range(6):
-        if x[13 + i] > 0.5 and (i == leg or abs(rhex_normal_force(x, p, i, R)) <= 1e-6):
+        if x[13 + i] > 0.5 and (i == leg or abs(p.rest_length - rhex_leg_length(x, p, i, R)) <= 1e-8):
             xn[13 + i] = 0.0
 
 
@@ -630,7 +644,7 @@ def rhex() -> Model:
     events = tuple(Event(f"touchdown-{i}", tds[i], -1, target="run", reset=touch[i],
                          doc=f"{LEG_NAMES[i]} toe reaches the ground") for i in range(6))
     events += tuple(Event(f"liftoff-{i}", los[i], -1, target="run", reset=release[i],
-                          doc=f"{LEG_NAMES[i]} toe would pull on the ground (normal force 0)") for i in range(6))
+                          doc=f"{LEG_NAMES[i]} leg back at rest length while extending") for i in range(6))
     events += (
         Event("phase-A", rhex_phase_a, 0, target="run", reset=rhex_keep,
               doc="tripod A enters or leaves its slow phase (the reference's rate jumps)"),
@@ -657,7 +671,7 @@ def rhex() -> Model:
         x0=rhex_state(),
         helpers=(rhex_hip, rhex_rotation, rhex_clock_g, rhex_clock_rate, rhex_reference, rhex_wrap,
                  rhex_flight_toe_z, rhex_leg, rhex_leg_cone, rhex_peukert_rate, rhex_touchdown_height,
-                 rhex_normal_force, rhex_radial_force, rhex_touch, rhex_release),
+                 rhex_normal_force, rhex_leg_length, rhex_radial_force, rhex_touch, rhex_release),
         doc=__doc__,
         no_gait_reason="the hexapod's gait is a limit cycle of a 35-state hybrid system; run it from rest with simulate",
     )

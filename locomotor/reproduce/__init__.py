@@ -111,6 +111,8 @@ ENTRIES: dict[str, Entry] = {
                         "locomotor.reproduce.akh:akh_table1", _lazy_report("locomotor.reproduce.akh:format_table1")),
     "slip-policy-map": Entry("slip-akh stability map over the recirculation policy (k, omega)",
                              "locomotor.reproduce.akh:slip_policy_map", None),
+    "rhex-fig6": Entry("RHex Fig. 6: hexapod speed and turning rate vs t_c, phi_s (t_s = t_c/2, phi_o = 0)",
+                       "locomotor.reproduce.rhex:rhex_fig6", _lazy_report("locomotor.reproduce.rhex:format_fig6")),
 }
 for _name, (_title, _target, _report) in {
     "dilmac-ch2": ("Dilmac-thesis ch. 2: compass gait from eq. 2.5-2.8, Fig. 2.6-2.7", "ch2", "report_ch2"),
