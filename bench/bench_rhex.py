@@ -1,4 +1,4 @@
-"""Benchmark: RHex running (the ``rhex`` model at its default gait) in
+"""Benchmark: RHex running (the ``rhex`` model at a Fig. 6 gait, GAIT) in
 locomotor vs the same equations in scipy's solve_ivp, and rhex's cold
 compile time.
 
@@ -25,13 +25,16 @@ import locomotor as lm
 from locomotor.models import rhex as R
 
 RTOL = ATOL = 1e-10
+# a Fig. 6 point (t_s = t_c/2, phi_o = 0) that runs steadily at about 0.56 m/s;
+# SimSect.rc's own gait (the model's defaults) falls after about 6.7 s here
+GAIT = {"t_c": 0.5, "t_s": 0.25, "phi_s": 0.8, "phi_o": 0.0}
 WINDOW = 1e-7
 
 
 def reference_run(model, t_end):
     """solve_ivp with every event of the mode; transitions restart it after
     applying the transition map; a terminal event ends it."""
-    p = model.param_vector({})
+    p = model.param_vector(GAIT)
     mode = model.modes[0]
     x = model.state_vector("run", R.rhex_state())
     t = 0.0
@@ -95,11 +98,12 @@ def main(seconds: float = 10.0) -> None:
     print(f"rhex cold compile + first run (empty cache, new process): {cold:.1f} s")
 
     model = R.rhex()
-    lm.simulate(model, R.rhex_state(), "run", t_end=0.1)  # warm
+    lm.simulate(model, R.rhex_state(), "run", GAIT, t_end=0.1)  # warm
     best = np.inf
     for _ in range(3):
         t0 = time.perf_counter()
-        tr = lm.simulate(model, R.rhex_state(), "run", t_end=seconds, record_every=0, rtol=RTOL, atol=ATOL)
+        tr = lm.simulate(model, R.rhex_state(), "run", GAIT, t_end=seconds, record_every=0, rtol=RTOL,
+                         atol=ATOL)
         best = min(best, time.perf_counter() - t0)
     print(f"locomotor: {seconds:g} s of running in {best * 1e3:.1f} ms ({tr.outcome.status}, "
           f"{tr.n_steps} steps, {len(tr.events)} events, forward {tr.x_final[1]:.4f} m)")

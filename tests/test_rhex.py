@@ -209,3 +209,20 @@ def test_friction_cone_ends_the_run_with_slip(model):
 def test_bad_parameter_is_a_model_error(model):
     with pytest.raises(lm.ModelError, match="phi_s"):
         model.param_vector({"phi_s": 7.0})
+
+
+def test_battery_at_constant_current_drains_in_the_peukert_time(model):
+    # standing on tilted legs, each hip holds a constant torque: a constant
+    # battery current I = sum |tau| / (K_tau k_g), so C falls at 1 / f(I)
+    # and the battery event comes C f(I) after the settled state
+    params = {"stand": 1.0, "phi_o": 0.1}
+    p = model.param_vector(params)
+    settled = lm.simulate(model, rhex_state(z=0.176), "run", params, t_end=10.0)
+    x1 = settled.x_final
+    amps = sum(abs(leg["tau_hip"]) / (0.0161 * 33.0625) for leg in rhex_leg_forces(model, x1, p))
+    hours = 20.0 * (2.2 / (amps * 20.0)) ** 1.2  # Peukert: 2.2 Ah at the 20 h rate, exponent 1.2
+    assert 1.0 < amps < 10.0
+    x_start = dict(zip(STATES, x1))
+    empty = lm.simulate(model, x_start, "run", params, t_end=20000.0, record_every=0)
+    assert empty.outcome.status == "fell" and empty.outcome.reason == "the battery is empty"
+    assert empty.t_final == pytest.approx(x1[idx("charge")] * hours * 3600.0, rel=1e-6)

@@ -45,33 +45,37 @@ touchdown and lift-off transition maps; one flow and twelve thresholds
 cover all 2^6 contact patterns (no mode per pattern).  Touchdown of leg i:
 its flight toe reaches z = 0 going down; the toe is then fixed.  Lift-off:
 the leg is back at its rest length while extending (rho0 - rho crosses zero
-downwards), as in the damped SLIP: without damping and torsional load that
-is where F_r would start to pull.  Lifting off where F_r = -c drho/dt first
-reaches 0 (still compressed) would leave the massless leg, back at rest
-length, with its toe below the ground for the rest of the stride; the price
-of the rest-length rule is a brief pull of at most c drho/dt near lift-off,
-which the friction check (finite mu) reports as leaving the cone.  A transition map
-also sets every other leg whose threshold is at zero at that instant (within
-1e-8 m or 1e-6 N)
-(simultaneous touchdowns of a level body).  A massless leg gives up its
-stored torsional energy at lift-off.
+downwards), as in the damped SLIP; without damping and torsional load that
+is where F_r would start to pull.  Lifting off where F_r = k (rho0 - rho) -
+c drho/dt first reaches 0 (still compressed) would leave the massless leg,
+back at rest length, with its toe below the ground for the rest of the
+stride (measured: most t_s = t_c/2 gaits then fall); the price of the
+rest-length rule is a pull of at most c drho/dt just before lift-off, which
+a finite mu reports as leaving the friction cone.  A transition map also
+sets every other leg whose threshold is at zero at that instant (within
+1e-8 m: simultaneous touchdowns of a level body).  A massless leg gives up
+its stored torsional energy at lift-off.
 
-Friction cone (mu; default inf, not checked, see the parameter).  The ground force on a stance toe is R F_i; the run ends
-(terminal ``slip``) when mu F_n - |F_t| crosses zero for any stance leg, and
-(terminal ``slip-at-touchdown``) when a touchdown starts outside the cone: a
-touchdown map that finds the cone violated arms the state ``slip`` (-1e-9,
-rising at rate 1), whose crossing of zero ends the run an instant later.
-The body touching the ground (a hip at z = 0; the hips are on the body's
-underside) is a fall.
+Friction cone (mu; default inf, not checked, see the parameter).  The
+ground force on a stance toe is R F_i; the run ends (terminal ``slip``) when
+mu F_n - |F_t| crosses zero for any stance leg, and (terminal
+``slip-at-touchdown``) when a touchdown starts outside the cone: a touchdown
+map that finds the cone violated arms the state ``slip`` (-1e-9, rising at
+rate 1), whose crossing of zero ends the run an instant later.  The body
+touching the ground (a hip at z = 0; the hips are the body's lowest points
+here, a simplification of the 53 x 20 x 15 cm box) is a fall.
 
 Clock (RHex sec. 3.1, as AKH-clock eq. 7): each tripod's reference advances
 by 2 pi per period t_c, slowly (phi_s in t_s) through the sweep centred on
 phi_o, fast (2 pi - phi_s in t_c - t_s) through the rest; tripod B lags by
-t_c / 2 (``tripod_lag`` 0.5; 0 gives a left-right symmetric pronk).  ``direction`` -1 negates the profile (backward running);
-``turn`` +-1 negates it for the left legs only (turning in place, sec. 3.2);
-``stand`` 1 holds every hip at phi_o.  The reference's rate jumps where a
-tripod enters or leaves its slow phase; those instants are events
-(``phase-A``, ``phase-B``), so no integration step crosses a jump.
+t_c / 2 (``tripod_lag`` 0.5; 0 gives a left-right symmetric pronk).
+``direction`` -1 negates the profile (backward running); ``turn`` 1 negates
+it for the left legs only (turning in place, sec. 3.2); ``stand`` 1 holds
+every hip at phi_o.  The reference's rate jumps where a tripod enters or
+leaves its slow phase; those instants are transitions (``phase-A``,
+``phase-B``, identity maps), so no integration step crosses a jump.
+``stride`` (clock = n t_c) is the stroboscopic event of the ``restart``
+section.
 
 Motor (RHex sec. 4.1): hip torque limited by the torque-speed line of the
 Maxon RE118751 through the gear k_g, with motor speed w_m = k_g dtheta/dt:
@@ -673,5 +677,6 @@ def rhex() -> Model:
                  rhex_flight_toe_z, rhex_leg, rhex_leg_cone, rhex_peukert_rate, rhex_touchdown_height,
                  rhex_normal_force, rhex_leg_length, rhex_radial_force, rhex_touch, rhex_release),
         doc=__doc__,
-        no_gait_reason="the hexapod's gait is a limit cycle of a 35-state hybrid system; run it from rest with simulate",
+        no_gait_reason=("the restart section maps drops, not the 35-state gait's own section; "
+                        "run the gait from rest with simulate"),
     )
