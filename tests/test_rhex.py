@@ -167,7 +167,7 @@ def test_standing_height_from_the_spring_stiffnesses(model):
 
 def test_left_right_symmetric_pronk_has_no_yaw_or_sideways_drift(model):
     params = {"tripod_lag": 0.0, "t_c": 0.5, "t_s": 0.45, "phi_s": 0.5, "phi_o": -0.1, "mu": INF}
-    tr = lm.simulate(model, rhex_state(z=0.18), "run", params, t_end=3.0)
+    tr = lm.simulate(model, rhex_state(z=0.18, params=params), "run", params, t_end=3.0)
     assert tr.outcome.ok, tr.outcome
     xf = tr.x_final
     assert xf[idx("y")] > 0.9  # it moved forward

@@ -52,8 +52,10 @@ back at rest length, with its toe below the ground for the rest of the
 stride (measured: most t_s = t_c/2 gaits then fall); the price of the
 rest-length rule is a pull of at most c drho/dt just before lift-off, which
 a finite mu reports as leaving the friction cone.  A transition map also
-sets every other leg whose threshold is at zero at that instant (within
-1e-8 m: simultaneous touchdowns of a level body).  A massless leg gives up
+sets every other leg whose threshold is that of the leg whose event it is
+(within 1e-8 m: simultaneous touchdowns of a level body; relative, so that
+the finite-difference stencil of the map's Jacobian, which moves the whole
+body, keeps the same set of legs).  A massless leg gives up
 its stored torsional energy at lift-off.
 
 Friction cone (mu; default inf, not checked, see the parameter).  The
@@ -101,7 +103,6 @@ import math
 import numpy as np
 
 from ..model import Event, Mode, Model, ModelError, Param, Section
-from .rhex_slip import rhex_clock_g
 
 __all__ = ["rhex", "STATES", "LEG_NAMES", "rhex_leg_forces", "rhex_energy", "rhex_state"]
 
@@ -110,10 +111,11 @@ LEG_NAMES = ("front-right", "middle-right", "rear-right", "front-left", "middle-
 STATES = (("x", "y", "z", "qw", "qx", "qy", "qz", "wx", "wy", "wz", "vx", "vy", "vz")
           + tuple(f"c{i}" for i in range(6))
           + tuple(n for i in range(6) for n in (f"fx{i}", f"fy{i}"))
-          + ("clock", "energy", "charge", "slip"))
+          + ("clock", "energy", "charge", "slip", "slow_a", "slow_b"))
 # state layout: 0-2 position, 3-6 quaternion, 7-9 body angular velocity,
 # 10-12 world velocity, 13-18 contact flags, 19-30 toes, 31 clock, 32 electrical
-# energy [J], 33 battery charge fraction, 34 slip alarm
+# energy [J], 33 battery charge fraction, 34 slip alarm, 35-36 tripod A/B in
+# its slow phase (1) or fast phase (0), set by the phase events
 N_STATES = len(STATES)
 
 
@@ -144,25 +146,47 @@ def rhex_rotation(x):
             2.0 * (a * c - w * b), 2.0 * (b * c + w * a), 1.0 - 2.0 * (a * a + b * b))
 
 
-def rhex_clock_rate(t, t_c, t_s, phi_s):
-    """d/dt of rhex_clock_g: phi_s / t_s in the slow phase, else the fast rate."""
-    r = t - t_c * math.floor((t + 0.5 * t_c) / t_c)
-    if abs(r) <= 0.5 * t_s:
-        return phi_s / t_s
-    return (2.0 * math.pi - phi_s) / (t_c - t_s)
+def rhex_clock_branch(t, t_c, t_s, phi_s, slow_flag):
+    """rhex_clock_g and its rate, the phase taken from ``slow_flag`` within
+    1e-9 t_c of a phase switch: there the flow before and after a phase
+    event differ, as the saltation of the variational equations needs."""
+    ws = phi_s / t_s
+    wf = (2.0 * math.pi - phi_s) / (t_c - t_s)
+    n = math.floor((t + 0.5 * t_c) / t_c)
+    r = t - n * t_c
+    if abs(abs(r) - 0.5 * t_s) < 1e-9 * t_c:
+        slow = slow_flag > 0.5
+    else:
+        slow = abs(r) <= 0.5 * t_s
+    if slow:
+        return 2.0 * math.pi * n + ws * r, ws
+    if r > 0.0:
+        return 2.0 * math.pi * n + 0.5 * phi_s + wf * (r - 0.5 * t_s), wf
+    return 2.0 * math.pi * n - (0.5 * phi_s + wf * (-r - 0.5 * t_s)), wf
 
 
-def rhex_reference(p, clock, i):
-    """(theta_ref, dtheta_ref/dt) of leg i at clock time ``clock``."""
+def rhex_reference(p, x, i):
+    """(theta_ref, dtheta_ref/dt) of leg i in state x (its clock and phase flags)."""
     if p.stand > 0.5:
         return p.phi_o, 0.0
-    lag = 0.0 if (i == 3 or i == 1 or i == 5) else p.tripod_lag * p.t_c
+    tripod_a = i == 3 or i == 1 or i == 5
+    lag = 0.0 if tripod_a else p.tripod_lag * p.t_c
     sign = p.direction
     if i >= 3:
         sign = sign * (1.0 - 2.0 * abs(p.turn))
-    theta = p.phi_o + rhex_clock_g(clock - lag, p.t_c, p.t_s, p.phi_s)
-    rate = rhex_clock_rate(clock - lag, p.t_c, p.t_s, p.phi_s)
-    return sign * theta, sign * rate
+    g, rate = rhex_clock_branch(x[31] - lag, p.t_c, p.t_s, p.phi_s, x[35] if tripod_a else x[36])
+    return sign * (p.phi_o + g), sign * rate
+
+
+def rhex_phase_set(x, p, xn):
+    """Phase-switch map: a tripod at a switch enters (1) or leaves (0) its slow phase."""
+    for j in range(37):
+        xn[j] = x[j]
+    for k in range(2):
+        t = x[31] - (0.0 if k == 0 else p.tripod_lag * p.t_c)
+        r = t - p.t_c * math.floor((t + 0.5 * p.t_c) / p.t_c)
+        if abs(abs(r) - 0.5 * p.t_s) < 1e-9 * p.t_c:
+            xn[35 + k] = 1.0 if r < 0.0 else 0.0
 
 
 def rhex_wrap(a):
@@ -173,7 +197,7 @@ def rhex_flight_toe_z(x, p, i):
     """World height of leg i's toe at rest length, psi0 and the reference angle."""
     R = rhex_rotation(x)
     ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
-    th, dth = rhex_reference(p, x[31], i)
+    th, dth = rhex_reference(p, x, i)
     ux = math.sin(psi0)
     uy = -math.sin(th) * math.cos(psi0)
     uz = -math.cos(th) * math.cos(psi0)
@@ -222,7 +246,7 @@ def rhex_leg(x, p, i, R):
     psi_dot = (ddx - sin_psi * rho_dot) / s
     f_r = k * (p.rest_length - rho) - c * rho_dot
     tau_psi = -kpsi * (psi - psi0) - cpsi * psi_dot
-    th_ref, dth_ref = rhex_reference(p, x[31], i)
+    th_ref, dth_ref = rhex_reference(p, x, i)
     tau = p.kp * rhex_wrap(th_ref - theta) + p.kd * (dth_ref - theta_dot) - p.k_hip_passive * theta
     if p.motor_limit > 0.5:
         w_m = p.gear * theta_dot
@@ -302,6 +326,8 @@ def rhex_flow(t, x, p, dx):
     dx[32] = power
     dx[33] = -rhex_peukert_rate(current, p)
     dx[34] = 1.0 if x[34] < 0.0 else 0.0
+    dx[35] = 0.0
+    dx[36] = 0.0
 
 
 # touchdown and lift-off of leg i: inert (+1) when the leg is already there
@@ -337,14 +363,17 @@ def rhex_radial_force(x, p, i):
 
 def rhex_touch(x, p, xn, leg):
     """Touchdown map: leg ``leg`` (and any flight leg whose toe is at the
-    ground at this instant) takes its toe fixed where it is."""
-    for j in range(35):
+    same height, within 1e-8 m, at this instant) takes its toe fixed where it is."""
+    for j in range(37):
         xn[j] = x[j]
     R = rhex_rotation(x)
+    # "at the ground" relative to the touching toe, so that a perturbation of
+    # the whole body (the stencil of the map's Jacobian) keeps the set
+    here = rhex_flight_toe_z(x, p, leg)
     for i in range(6):
-        if x[13 + i] < 0.5 and (i == leg or abs(rhex_flight_toe_z(x, p, i)) <= 1e-8):
+        if x[13 + i] < 0.5 and (i == leg or abs(rhex_flight_toe_z(x, p, i) - here) <= 1e-8):
             ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
-            th, dth = rhex_reference(p, x[31], i)
+            th, dth = rhex_reference(p, x, i)
             bx = ax + p.rest_length * math.sin(psi0)
             by = ay - p.rest_length * math.sin(th) * math.cos(psi0)
             bz = -p.rest_length * math.cos(th) * math.cos(psi0)
@@ -358,13 +387,14 @@ def rhex_touch(x, p, xn, leg):
 
 
 def rhex_release(x, p, xn, leg):
-    """Lift-off map: leg ``leg`` (and any stance leg at rest length at this
-    instant) leaves the ground."""
-    for j in range(35):
+    """Lift-off map: leg ``leg`` (and any stance leg of the same length,
+    within 1e-8 m, at this instant) leaves the ground."""
+    for j in range(37):
         xn[j] = x[j]
     R = rhex_rotation(x)
+    here = rhex_leg_length(x, p, leg, R)
     for i in range(6):
-        if x[13 + i] > 0.5 and (i == leg or abs(p.rest_length - rhex_leg_length(x, p, i, R)) <= 1e-8):
+        if x[13 + i] > 0.5 and (i == leg or abs(rhex_leg_length(x, p, i, R) - here) <= 1e-8):
             xn[13 + i] = 0.0
 
 
@@ -481,22 +511,21 @@ def rhex_stride(x, xe, tau, p):
 
 
 def rhex_restart_lift(z, p, s, x):
-    for j in range(35):
+    for j in range(37):
         x[j] = 0.0
     x[2] = z[0]
     x[3] = 1.0
     x[11] = z[1]
     x[33] = 1.0
+    x[35] = 1.0
+    lag = p.tripod_lag * p.t_c
+    r = -lag - p.t_c * math.floor((-lag + 0.5 * p.t_c) / p.t_c)
+    x[36] = 1.0 if abs(r) <= 0.5 * p.t_s else 0.0
 
 
 def rhex_restart_reduce(x, p, s, z):
     z[0] = x[2]
     z[1] = x[11]
-
-
-def rhex_keep(x, p, xn):
-    for j in range(35):
-        xn[j] = x[j]
 
 
 def rhex_cone_margin(x, xe, tau, p):
@@ -562,11 +591,15 @@ def rhex_energy(model: Model, x, params) -> float:
     return e
 
 
-def rhex_state(z: float = 0.18, vy: float = 0.0, **values) -> dict:
+def rhex_state(z: float = 0.18, vy: float = 0.0, params=None, **values) -> dict:
     """A start state by name: level body at height z, legs in flight, clock 0,
-    full battery; other entries of ``values`` override (e.g. wz=0.1)."""
+    full battery, the phase flags of the gait ``params`` (a mapping; default
+    gait: tripod A slow, B fast); other entries of ``values`` override."""
+    q = dict(params or {})
+    t_c, t_s, lag = q.get("t_c", 0.53), q.get("t_s", 0.53 * 0.6226), q.get("tripod_lag", 0.5)
+    r = -lag * t_c - t_c * math.floor((-lag * t_c + 0.5 * t_c) / t_c)
     x = {name: 0.0 for name in STATES}
-    x.update(z=z, qw=1.0, vy=vy, charge=1.0)
+    x.update(z=z, qw=1.0, vy=vy, charge=1.0, slow_a=1.0, slow_b=1.0 if abs(r) <= 0.5 * t_s else 0.0)
     unknown = [k for k in values if k not in x]
     if unknown:
         raise ModelError(f"unknown rhex state {unknown[0]!r}; states: {', '.join(STATES)}")
@@ -650,9 +683,9 @@ def rhex() -> Model:
     events += tuple(Event(f"liftoff-{i}", los[i], -1, target="run", reset=release[i],
                           doc=f"{LEG_NAMES[i]} leg back at rest length while extending") for i in range(6))
     events += (
-        Event("phase-A", rhex_phase_a, 0, target="run", reset=rhex_keep,
+        Event("phase-A", rhex_phase_a, 0, target="run", reset=rhex_phase_set,
               doc="tripod A enters or leaves its slow phase (the reference's rate jumps)"),
-        Event("phase-B", rhex_phase_b, 0, target="run", reset=rhex_keep,
+        Event("phase-B", rhex_phase_b, 0, target="run", reset=rhex_phase_set,
               doc="tripod B enters or leaves its slow phase"),
         Event("stride", rhex_stride, 1, doc="the clock completes a period (clock = n t_c)"),
         Event("slip", rhex_cone_margin, -1, terminal="a stance toe left the friction cone (slip)"),
@@ -673,10 +706,10 @@ def rhex() -> Model:
         presets={"simsect-friction": {"mu": 0.5}},
         initial_mode="run",
         x0=rhex_state(),
-        helpers=(rhex_hip, rhex_rotation, rhex_clock_g, rhex_clock_rate, rhex_reference, rhex_wrap,
+        helpers=(rhex_hip, rhex_rotation, rhex_clock_branch, rhex_reference, rhex_wrap,
                  rhex_flight_toe_z, rhex_leg, rhex_leg_cone, rhex_peukert_rate, rhex_touchdown_height,
                  rhex_normal_force, rhex_leg_length, rhex_radial_force, rhex_touch, rhex_release),
         doc=__doc__,
-        no_gait_reason=("the restart section maps drops, not the 35-state gait's own section; "
+        no_gait_reason=("the restart section maps drops, not the 37-state gait's own section; "
                         "run the gait from rest with simulate"),
     )
