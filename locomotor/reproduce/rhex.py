@@ -119,8 +119,11 @@ def _figure(r, path):
                                     ("(a) mean forward speed", "(b) in-place turning yaw rate",
                                      "specific resistance P/(m g v)"), ("m/s", "rad/s", "")):
         data = np.asarray(r[key], dtype=float)
+        tc, ps = np.asarray(r["t_c"], dtype=float), np.asarray(r["phi_s"], dtype=float)
+        half_tc, half_ps = 0.5 * (tc[1] - tc[0]), 0.5 * (ps[1] - ps[0])
+        # cells centred on the grid points
         im = ax.imshow(data.T, origin="lower", aspect="auto", cmap="viridis",
-                       extent=(r["t_c"][0], r["t_c"][-1], r["phi_s"][0], r["phi_s"][-1]))
+                       extent=(tc[0] - half_tc, tc[-1] + half_tc, ps[0] - half_ps, ps[-1] + half_ps))
         fig.colorbar(im, ax=ax, label=unit)
         ax.set_xlabel("t_c [s]")
         ax.set_ylabel("phi_s [rad]")
