@@ -25,6 +25,7 @@ REGISTRY: dict[str, tuple] = {
     "bslip": ("locomotor.models.bslip", "bslip"),
     "bar-robot": ("locomotor.models.bar_robot", "bar_robot"),
     "steinkamp-hopper": ("locomotor.models.steinkamp_hopper", "steinkamp_hopper"),
+    "rhex": ("locomotor.models.rhex", "rhex"),
 }
 
 

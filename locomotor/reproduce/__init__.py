@@ -113,6 +113,8 @@ ENTRIES: dict[str, Entry] = {
                         "locomotor.reproduce.akh:akh_table1", _lazy_report("locomotor.reproduce.akh:format_table1")),
     "slip-policy-map": Entry("slip-akh stability map over the recirculation policy (k, omega)",
                              "locomotor.reproduce.akh:slip_policy_map", None),
+    "rhex-fig6": Entry("RHex Fig. 6: hexapod speed and turning rate vs t_c, phi_s (t_s = t_c/2, phi_o = 0)",
+                       "locomotor.reproduce.rhex:rhex_fig6", _lazy_report("locomotor.reproduce.rhex:format_fig6")),
 }
 ENTRIES["steinkamp-fig9"] = Entry(
     "Steinkamp-hopper Fig. 9: eigenvalues of the fitted gait with the unit circle, paper's beside",
