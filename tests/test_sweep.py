@@ -340,3 +340,16 @@ def test_plot_of_a_partly_computed_store_leaves_missing_points_blank(tmp_path):
                   executor="serial")
     assert ds.done.values.all()
     assert math.isfinite(float(ds.max_modulus.max()))
+
+
+def test_a_resumed_store_drops_what_a_killed_write_left(tmp_path):
+    # zarr writes each chunk file as NAME.<id>.partial and renames it; a kill
+    # between the two leaves the .partial, which a resume must not keep
+    store = tmp_path / "s.zarr"
+    grid = {"k": K[:2], "alpha": ALPHA[:2]}
+    lm.sweep("slip", grid, guess=GUESS, store=store, executor="serial")
+    stale = store / "done" / "c" / "0" / "0.f96216d4403b4b8da3f0da24ff116260.partial"
+    stale.parent.mkdir(parents=True, exist_ok=True)
+    stale.write_bytes(b"")
+    lm.sweep("slip", grid, guess=GUESS, store=store, executor="serial")
+    assert not list(store.rglob("*.partial"))

@@ -140,6 +140,10 @@ def prepare(path: str | os.PathLike, spec: dict, model: Model, version: str) -> 
         if diff is not None:
             raise ModelError(f"store {os.fspath(path)!r} holds a different sweep ({diff}); "
                              "use another store or delete this one")
+        # zarr writes a chunk as NAME.<id>.partial and renames it: a run killed
+        # in between leaves the .partial behind (the chunk itself is redone)
+        for stale in path.rglob("*.partial"):
+            stale.unlink(missing_ok=True)
         return
     for stale in path.parent.glob(f".{path.name}.template-*"):  # left by a run killed while it made one
         shutil.rmtree(stale, ignore_errors=True)
