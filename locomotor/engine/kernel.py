@@ -121,7 +121,7 @@ def options(fopts, iopts):
                    iopts[IOPT_SPECIALISE] != 0, iopts[IOPT_STEP_BUDGET], iopts[IOPT_RECORD_EVERY])
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def _all_finite(v, n):
     for i in range(n):
         if not math.isfinite(v[i]):
@@ -371,7 +371,7 @@ def _threshold_at(cbs, cf, method, mode, k, tq, t0, h, t_entry, y_old, xe, p, N,
     return call_threshold(cbs[CB_THRESHOLD], mode, k, xs, xe, tq - t_entry, p)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def _sample_thresholds(cbs, source, method, mode, ne, ns, t, h, t_new, t_entry, p, N, W):
     """Every threshold at the step's samples j = 1 .. ns into rows R_GS + j
     (row R_GS holds them at the step start already), then their time
@@ -762,7 +762,7 @@ def _run_start(T, var, x0, mode0, xe0, tau0, t0, record, W, rec):
         S[S_N_REC] = _record_sample(rec, 0, t0, mode0, y, n)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def _enter_mode(T, var, mode, t, t_entry, t_end, h_abs, p, n, n0, N, opts, W):
     """Set up a mode's first step: its thresholds at entry (row R_GS), and
     the flow with the initial step size, or the closed form's sampling step.
@@ -941,7 +941,7 @@ def _scan_step(T, var, cf, mode, ne, t, t_new, h, t_entry, zero_start, p, n, n0,
     return fired, t_star, status, hits, n_events_total, n_ev, section_stop
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def _transition(T, var, mode, k, target, t, p, n, n0, W):
     """Apply event k's transition map to the state at the event (W[R_XS],
     with var its saltation-corrected Phi in W[R_M]) and make it the state

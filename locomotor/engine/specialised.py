@@ -133,14 +133,13 @@ def scan_source(index: int, n: int, thresholds: list[str]) -> str:
             for i in range(n)]
     out.append(
         "    _inv = 1.0 / _n_samples\n    _rate_dt = RATE_STEP * _h\n"
-        "    for _j in range(1, _n_samples + 1):\n"
-        "        if _j == _n_samples:\n            _tb = _t + _h\n"
+        "    for _j in range(1, _n_samples):\n"
+        "        _th = _j * _inv\n        _tau = _t + _h * _th - _t_entry\n"
     )
-    out += [f"            _xs[{i}] = _yn{i}\n" for i in range(n)]
-    out.append("        else:\n            _th = _j * _inv\n            _tb = _t + _h * _th\n")
-    out.append(_hermite("_xs", "_th", n, "            "))
-    out.append("        _tau = _tb - _t_entry\n")
+    out.append(_hermite("_xs", "_th", n, "        "))
     out.append(_sample_values(thresholds, "_xs", "        "))
+    out.append("    _j = _n_samples\n    _tau = _t + _h - _t_entry\n")
+    out.append(_sample_values(thresholds, "_y_new", "    "))
     out += [f"    _xr[{i}] = _yn{i} + _rate_dt * _fn{i}\n" for i in range(n)]
     out.append("    _tau = _t + _h + _rate_dt - _t_entry\n")
     out.append(_end_rates(thresholds, "_xr"))
@@ -155,13 +154,12 @@ def closed_form_scan_source(index: int, closed_form: str, thresholds: list[str])
     return "".join([
         _scan_head(f"_cfscan_mode{index}", "_t, _t_new, _t_entry, _W, _p, _n_samples"),
         "    _h = _t_new - _t\n    _rate_dt = RATE_STEP * _h\n"
-        "    for _j in range(1, _n_samples + 1):\n"
-        "        if _j == _n_samples:\n            _tb = _t_new\n"
-        "            for _i in range(_xs.shape[0]):\n                _xs[_i] = _y_new[_i]\n"
-        "        else:\n            _tb = _t + _h * _j / _n_samples\n"
-        f"            {closed_form}(_tb - _t_entry, _xe, _p, _xs)\n"
-        "        _tau = _tb - _t_entry\n",
+        "    for _j in range(1, _n_samples):\n"
+        "        _tau = _t + _h * _j / _n_samples - _t_entry\n"
+        f"        {closed_form}(_tau, _xe, _p, _xs)\n",
         _sample_values(thresholds, "_xs", "        "),
+        "    _j = _n_samples\n    _tau = _t_new - _t_entry\n",
+        _sample_values(thresholds, "_y_new", "    "),
         f"    {closed_form}(_t_new + _rate_dt - _t_entry, _xe, _p, _xr)\n"
         "    _tau = _t_new + _rate_dt - _t_entry\n",
         _end_rates(thresholds, "_xr"),
