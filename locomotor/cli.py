@@ -285,6 +285,8 @@ _json_opt = click.option("--json", "as_json", is_flag=True, help="One strict JSO
               help="Write the samples as CSV (missing folders are created).")
 @click.option("--plot", type=click.Path(dir_okay=False), default=None,
               help="Write a PNG of the states (missing folders are created).")
+@click.option("--record-every", "record_every", type=int, default=1, show_default=True,
+              help="Keep every N-th step as a sample (0: only the samples at events), for long runs.")
 @_method_opt
 @_rtol_opt
 @_atol_opt
@@ -292,8 +294,8 @@ _json_opt = click.option("--json", "as_json", is_flag=True, help="One strict JSO
 @_max_events_opt
 @_json_opt
 @_friendly
-def simulate_cmd(model, params, preset, x0, mode, initial, strides, section, t_end, out, plot, method, rtol,
-                 atol, max_steps, max_events, as_json):
+def simulate_cmd(model, params, preset, x0, mode, initial, strides, section, t_end, out, plot, record_every,
+                 method, rtol, atol, max_steps, max_events, as_json):
     """Simulate MODEL and report the outcome, events and final state.
 
     Exit status: 0 completed, 3 fell, 4 stopped short (a limit, zeno, section
@@ -308,8 +310,10 @@ def simulate_cmd(model, params, preset, x0, mode, initial, strides, section, t_e
     solver = _solver_settings(method, rtol, atol, max_steps, max_events)
     prepare_output(out, "--out")
     prepare_output(plot, "--plot")
+    record_every = check_integer("--record-every", record_every, 0, INT64_MAX)
     traj = simulate(m, _pairs(x0, "state") or None, mode, _pairs(params, "parameter"), preset=preset,
-                    initial=initial, t_end=t_end, section=section, crossings=strides, **solver)
+                    initial=initial, t_end=t_end, section=section, crossings=strides,
+                    record_every=record_every, **solver)
     names = m.mode(traj.mode_final).states
     message = _cli_message(traj.outcome.message)
     code = OUTCOME_EXIT.get(traj.outcome.status, EXIT_STOPPED)

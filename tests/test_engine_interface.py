@@ -176,3 +176,21 @@ def test_debug_mode_shows_an_unwritten_output_or_a_read_past_the_parameters(monk
     monkeypatch.setenv("LOCOMOTOR_DEBUG", "1")
     traj = lm.simulate(model, t_end=1.0)
     assert traj.outcome.status == "nonfinite" and traj.n_steps <= 2
+
+
+def test_the_command_line_keeps_only_event_samples_when_asked(tmp_path):
+    from click.testing import CliRunner
+
+    from locomotor.cli import main
+
+    runner = CliRunner()
+    full = runner.invoke(main, ["simulate", "slip", "--strides", "20", "--json"])
+    sparse = runner.invoke(main, ["simulate", "slip", "--strides", "20", "--record-every", "0", "--json"])
+    bad = runner.invoke(main, ["simulate", "slip", "--record-every", "-1"])
+    import json as _json
+
+    a, b = _json.loads(full.stdout), _json.loads(sparse.stdout)
+    assert full.exit_code == sparse.exit_code == 0
+    assert a["x_final"] == b["x_final"] and a["events"] == b["events"]
+    assert b["samples"] < a["samples"] / 3
+    assert bad.exit_code == 2 and "--record-every = -1 is out of range" in bad.stderr
