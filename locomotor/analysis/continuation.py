@@ -40,7 +40,6 @@ from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
 import numpy as np
-from scipy.optimize import brentq
 
 from ..engine import status as st
 from ..model import ModelError
@@ -662,6 +661,8 @@ def _locate(evaluate, ra: _Raw, rb: _Raw, kind, index, d, scale, param_xtol, opt
     located = True
     xtol = max(min(param_xtol / scale, 1e-6 * length), 1e-15)
     try:
+        from scipy.optimize import brentq  # here: scipy.optimize costs 0.3 s of every start
+
         s_star = brentq(g, 0.0, length, xtol=xtol, rtol=4 * np.finfo(float).eps, maxiter=100)
         w, ev, t = on_branch(s_star)
     except _LocateError as exc:
