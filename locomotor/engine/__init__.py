@@ -138,10 +138,12 @@ class Engine:
         self.module = compiled_module(model, specialise, self.debug)
         self.kernel = engine_module()
         self.tables: layout.ModelTables = self.module.TABLES
+        # what the compiled entry points take (kernel.named_tables)
+        self._tables = tuple(self.tables)
 
     # ------------------------------------------------------------ buffers
     def workspace(self, var: bool) -> np.ndarray:
-        return np.empty(self.kernel.workspace_shape(self.tables, var))
+        return np.empty(self.kernel.workspace_shape(self._tables, var))
 
     @staticmethod
     def option_arrays(opts: SolverOptions, t_max: float = np.inf, *, step_budget: int = STEP_BUDGET,
@@ -173,7 +175,7 @@ class Engine:
         return p
 
     def padded(self, x, var=False) -> np.ndarray:
-        buf = np.zeros(self.kernel.workspace_shape(self.tables, var)[1])
+        buf = np.zeros(self.kernel.workspace_shape(self._tables, var)[1])
         buf[: len(x)] = x
         return buf
 
@@ -193,12 +195,12 @@ class Engine:
         args = (float(t_end), int(section[0]), int(section[1]), int(crossings), fopts, iopts, W)
         with _DeferredInterrupt() as ctrl_c:
             result = self.kernel.simulate(
-                self.tables, self.padded(x0), int(mode),
+                self._tables, self.padded(x0), int(mode),
                 self.padded(x0 if x_entry is None else x_entry), float(tau0), float(t0), p, *args)
             while result.status == status.RUNNING:
                 if ctrl_c.requested:
                     raise Interrupted(result)
-                result = self.kernel.simulate_resume(self.tables, p, *args, result.records)
+                result = self.kernel.simulate_resume(self._tables, p, *args, result.records)
         return result, W[layout.R_Y].copy()
 
     def run_variational(self, x0, mode: int, p, *, t_end=np.inf, section=(-1, -1), crossings=0,
@@ -210,11 +212,11 @@ class Engine:
         p = self.params(p)
         args = (float(t_end), int(section[0]), int(section[1]), int(crossings), fopts, iopts, W)
         with _DeferredInterrupt() as ctrl_c:
-            result = self.kernel.simulate_variational(self.tables, self.padded(x0, True), int(mode), p, *args)
+            result = self.kernel.simulate_variational(self._tables, self.padded(x0, True), int(mode), p, *args)
             while result.status == status.RUNNING:
                 if ctrl_c.requested:
                     raise Interrupted()
-                result = self.kernel.simulate_variational_resume(self.tables, p, *args)
+                result = self.kernel.simulate_variational_resume(self._tables, p, *args)
         return result, W[layout.R_Y].copy()
 
     # ------------------------------------------------------------ return maps
@@ -224,13 +226,13 @@ class Engine:
         Z = np.ascontiguousarray(Z, dtype=np.float64)
         p = self.params(p)
         if len(Z) <= BATCH_ROWS:
-            return self.kernel.return_map_batch(self.tables, Z, p, s, section, sec_mode, sec_event, fopts, iopts)
+            return self.kernel.return_map_batch(self._tables, Z, p, s, section, sec_mode, sec_event, fopts, iopts)
         parts = []
         with _DeferredInterrupt() as ctrl_c:
             for i in range(0, len(Z), BATCH_ROWS):
                 if ctrl_c.requested:
                     raise Interrupted()
-                parts.append(self.kernel.return_map_batch(self.tables, Z[i:i + BATCH_ROWS], p, s, section,
+                parts.append(self.kernel.return_map_batch(self._tables, Z[i:i + BATCH_ROWS], p, s, section,
                                                           sec_mode, sec_event, fopts, iopts))
         return tuple(np.concatenate([part[c] for part in parts]) for c in range(3))
 
@@ -248,7 +250,7 @@ class Engine:
                 if ctrl_c.requested:
                     raise Interrupted()
                 zs, periods, st, k = self.kernel.return_map_iterate(
-                    self.tables, zs_parts[-1][-1], min(BATCH_ROWS, n - done), p, s, section, sec_mode,
+                    self._tables, zs_parts[-1][-1], min(BATCH_ROWS, n - done), p, s, section, sec_mode,
                     sec_event, fopts, iopts)
                 zs_parts.append(zs[1:k + 1])
                 period_parts.append(periods[:k])
@@ -272,7 +274,7 @@ class Engine:
         if self.debug:
             P = np.hstack([P, np.full((len(P), 64), np.nan)])
         return self.kernel.fixed_point_batch(
-            self.tables, np.ascontiguousarray(G, dtype=np.float64), P, np.ascontiguousarray(S, dtype=np.float64),
+            self._tables, np.ascontiguousarray(G, dtype=np.float64), P, np.ascontiguousarray(S, dtype=np.float64),
             bool(warm), section, sec_mode, sec_event, fopts, iopts, tol, max_iter, fd_step, noise_floor)
 
     # ------------------------------------------------------------ model functions, compiled
@@ -306,11 +308,11 @@ class Engine:
 
     def lift(self, section: int, z, p, s) -> tuple[int, np.ndarray]:
         """(mode index, state padded to the largest dimension) of a reduced point."""
-        return self.kernel.lift_state(self.tables, section, np.asarray(z, dtype=np.float64),
+        return self.kernel.lift_state(self._tables, section, np.asarray(z, dtype=np.float64),
                                       self.params(p), s)
 
     def reduce(self, section: int, x, p, s, dz: int) -> np.ndarray:
-        return self.kernel.reduce_state(self.tables, section, np.asarray(x, dtype=np.float64),
+        return self.kernel.reduce_state(self._tables, section, np.asarray(x, dtype=np.float64),
                                         self.params(p), s, dz)
 
 

@@ -284,7 +284,7 @@ def _chord_point(T, start, J0, p, s, sec, sec_mode, sec_event, fopts, iopts, tol
 
 
 @njit(cache=True)
-def fixed_point_batch(T, G, P, S, warm, sec, sec_mode, sec_event, fopts, iopts, tol, max_iter,
+def fixed_point_batch(tables, G, P, S, warm, sec, sec_mode, sec_event, fopts, iopts, tol, max_iter,
                       fd_step, noise_floor):
     """Fixed points of the return map for every row of G (guesses), P
     (parameter vectors) and S (section constants), in row order.
@@ -293,6 +293,7 @@ def fixed_point_batch(T, G, P, S, warm, sec, sec_mode, sec_event, fopts, iopts, 
     Jacobians at them, residuals, iterations, periods, outcome codes, the
     status of the return that failed (0: none) and whether the point was
     warm-started from an earlier row."""
+    T = named_tables(tables)
     m, d = G.shape
     W, x0, recs = _batch_buffers(T)
     Z = np.full((m, d), np.nan)

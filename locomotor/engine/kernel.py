@@ -56,7 +56,7 @@ from locomotor.engine.layout import (
     R_YNEW, S_CLOSED_FORM, S_ENTERED, S_EVENTS_FIRED, S_FIRST_STEP, S_H, S_HITS, S_MODE, S_N,
     S_N0, S_N_AUG, S_N_EV, S_N_EVENTS, S_N_REC, S_SECTION_STOP, S_SINCE_RECORD, S_STATUS,
     S_STEPS, S_T, S_TERM_EVENT, S_T_ENTRY, S_ZENO_RUN, TARGET_OBSERVER, TARGET_TERMINAL,
-    W_ROWS, Options, Records, RunResult,
+    W_ROWS, ModelTables, Options, Records, RunResult,
 )
 from locomotor.engine.status import (
     MAX_EVENTS, MAX_STEPS, NONFINITE, RUNNING, SECTION, STEP_TOO_SMALL, TERMINAL, TIME, ZENO,
@@ -107,7 +107,17 @@ WRT_TAU = 2
 
 
 @njit(cache=True)
+def named_tables(tables):
+    """The ModelTables of the plain tuple Python passes: numba's dispatcher
+    types a plain tuple on its fast path and a NamedTuple on its slow one
+    (3 us a call), so the name is put on inside compiled code."""
+    return ModelTables(tables[0], tables[1], tables[2], tables[3], tables[4], tables[5], tables[6],
+                       tables[7], tables[8], tables[9])
+
+
+@njit(cache=True)
 def workspace_shape(T, var):
+    T = named_tables(T)
     ntot = T.nmax + T.nmax * T.nmax if var else T.nmax
     return W_ROWS + 2 * T.nmax, max(ntot, 3 * T.maxev + 1, N_SLOTS)
 
@@ -1194,32 +1204,36 @@ def _new_records(nmax, samples, events):
 # can act on Ctrl-C in between.
 
 @njit(cache=True)
-def simulate(T, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross, fopts, iopts, W):
+def simulate(tables, x0, mode0, xe0, tau0, t0, p, t_end, sec_mode, sec_event, n_cross, fopts, iopts, W):
     """Start a recorded run from (t0, x0) in mode0 (entered at t0 - tau0 in
     xe0); stops at t_end, at the n_cross-th occurrence of event sec_event of
     mode sec_mode (n_cross <= 0: never), at a terminal event, on a failure
     status or when its step budget is spent."""
+    T = named_tables(tables)
     rec = _new_records(T.nmax, 64, 16)
     _run_start(T, False, x0, mode0, xe0, tau0, t0, True, W, rec)
     return _resume(T, False, p, t_end, sec_mode, sec_event, n_cross, options(fopts, iopts), True, W, rec)
 
 
 @njit(cache=True)
-def simulate_resume(T, p, t_end, sec_mode, sec_event, n_cross, fopts, iopts, W, rec):
+def simulate_resume(tables, p, t_end, sec_mode, sec_event, n_cross, fopts, iopts, W, rec):
+    T = named_tables(tables)
     return _resume(T, False, p, t_end, sec_mode, sec_event, n_cross, options(fopts, iopts), True, W, rec)
 
 
 @njit(cache=True)
-def simulate_variational(T, x0, mode0, p, t_end, sec_mode, sec_event, n_cross, fopts, iopts, W):
+def simulate_variational(tables, x0, mode0, p, t_end, sec_mode, sec_event, n_cross, fopts, iopts, W):
     """Start a run with the variational equations from x_entry = x0, tau = 0;
     the (augmented) state (x, Phi) is left in W[R_Y]."""
+    T = named_tables(tables)
     rec = _new_records(T.nmax, 1, 1)
     _run_start(T, True, x0, mode0, x0, 0.0, 0.0, False, W, rec)
     return _resume(T, True, p, t_end, sec_mode, sec_event, n_cross, options(fopts, iopts), False, W, rec)
 
 
 @njit(cache=True)
-def simulate_variational_resume(T, p, t_end, sec_mode, sec_event, n_cross, fopts, iopts, W):
+def simulate_variational_resume(tables, p, t_end, sec_mode, sec_event, n_cross, fopts, iopts, W):
+    T = named_tables(tables)
     rec = _new_records(T.nmax, 1, 1)
     return _resume(T, True, p, t_end, sec_mode, sec_event, n_cross, options(fopts, iopts), False, W, rec)
 
@@ -1239,8 +1253,9 @@ def _return_once(T, z, p, s, sec, sec_mode, sec_event, opts, W, x0, z_out, rec):
 
 
 @njit(cache=True)
-def return_map_batch(T, Z, p, s, sec, sec_mode, sec_event, fopts, iopts):
+def return_map_batch(tables, Z, p, s, sec, sec_mode, sec_event, fopts, iopts):
     """The return map at every row of Z: images, periods and statuses."""
+    T = named_tables(tables)
     opts = options(fopts, iopts)
     W = np.empty(workspace_shape(T, False))
     x0 = np.zeros(T.nmax)
@@ -1264,10 +1279,11 @@ def return_map_batch(T, Z, p, s, sec, sec_mode, sec_event, fopts, iopts):
 
 
 @njit(cache=True)
-def return_map_iterate(T, z0, n_iter, p, s, sec, sec_mode, sec_event, fopts, iopts):
+def return_map_iterate(tables, z0, n_iter, p, s, sec, sec_mode, sec_event, fopts, iopts):
     """n_iter returns in compiled code: the iterates (row 0 is z0), periods,
     and the status of the first failed return with its index (0, n_iter when
     all succeeded)."""
+    T = named_tables(tables)
     opts = options(fopts, iopts)
     W = np.empty(workspace_shape(T, False))
     x0 = np.zeros(T.nmax)
@@ -1292,15 +1308,17 @@ def return_map_iterate(T, z0, n_iter, p, s, sec, sec_mode, sec_event, fopts, iop
 
 
 @njit(cache=True)
-def lift_state(T, sec, z, p, s):
+def lift_state(tables, sec, z, p, s):
     """(mode, state) of a reduced point; the state padded to the largest dim."""
+    T = named_tables(tables)
     x = np.zeros(T.nmax)
     mode = call_lift(T.callbacks[CB_LIFT], sec, z, p, s, x)
     return mode, x
 
 
 @njit(cache=True)
-def reduce_state(T, sec, x, p, s, dz):
+def reduce_state(tables, sec, x, p, s, dz):
+    T = named_tables(tables)
     z = np.zeros(dz)
     xx = np.zeros(T.nmax + T.nmax * T.nmax)
     for i in range(x.shape[0]):
