@@ -194,3 +194,18 @@ def test_the_command_line_keeps_only_event_samples_when_asked(tmp_path):
     assert a["x_final"] == b["x_final"] and a["events"] == b["events"]
     assert b["samples"] < a["samples"] / 3
     assert bad.exit_code == 2 and "--record-every = -1 is out of range" in bad.stderr
+
+
+def NP_flow_named_like_the_module(t, x, p, dx):
+    dx[0] = 1.0
+
+
+def test_a_model_function_named_like_a_generated_name_is_refused():
+    def rename(fn, name):
+        fn.__name__ = name
+        return fn
+
+    flow = rename(NP_flow_named_like_the_module, "NP")
+    model = lm.Model("clash-np", (), (lm.Mode("m", ("q",), flow),), initial_mode="m", x0={"q": 0.0})
+    with pytest.raises(lm.ModelError, match="function name 'NP' is reserved"):
+        engine_for(model)

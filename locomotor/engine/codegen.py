@@ -167,7 +167,7 @@ class _Collector:
                 )
             return name
         if (not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name) or name.startswith(("model_", "section_", "_"))
-                or name in _RESERVED):
+                or name in _RESERVED or name in GENERATED_NAMES):
             raise ModelError(f"{role}: function name {name!r} is reserved or invalid")
         self.objects[name] = fn
         src = _function_source(fn, role)
