@@ -5,12 +5,15 @@ import json
 import shutil
 from pathlib import Path
 
+import pytest
 from click.testing import CliRunner
 
 from locomotor.cli import main
 
 
-def test_files_that_cannot_be_written_are_kept_and_the_result_printed(tmp_path, monkeypatch):
+@pytest.fixture
+def no_room_for_figures(monkeypatch):
+    """Every .png that a run moves into place fails as on a full disk."""
     real_copy = shutil.copyfile
 
     def copy_but_figures(src, dst, *args, **kwargs):
@@ -19,6 +22,9 @@ def test_files_that_cannot_be_written_are_kept_and_the_result_printed(tmp_path, 
         return real_copy(src, dst, *args, **kwargs)
 
     monkeypatch.setattr(shutil, "copyfile", copy_but_figures)
+
+
+def test_files_that_cannot_be_written_are_kept_and_the_result_printed(tmp_path, no_room_for_figures):
     out = tmp_path / "out"
     res = CliRunner().invoke(main, ["reproduce", "dilmac-ch2", "--out", str(out), "--json"])
     assert res.exit_code == 6, res.output
@@ -42,15 +48,7 @@ def test_a_reproduction_writes_into_its_folder_and_leaves_no_scratch(tmp_path):
     assert all(Path(f).exists() and Path(f).parent == out for f in result["figures"])
 
 
-def test_the_demo_keeps_its_numbers_when_its_figure_cannot_be_written(tmp_path, monkeypatch):
-    real_copy = shutil.copyfile
-
-    def no_room(src, dst, *args, **kwargs):
-        if str(dst).endswith(".png"):
-            raise OSError(errno.ENOSPC, "No space left on device")
-        return real_copy(src, dst, *args, **kwargs)
-
-    monkeypatch.setattr(shutil, "copyfile", no_room)
+def test_the_demo_keeps_its_numbers_when_its_figure_cannot_be_written(tmp_path, no_room_for_figures):
     res = CliRunner().invoke(main, ["demo", "--plot", str(tmp_path / "gait.png"), "--json"])
     assert res.exit_code == 6, res.output
     result = json.loads(res.stdout)
