@@ -42,15 +42,11 @@ FP_NO_DECREASE = 4
 FP_SINGULAR = 5
 FP_MAX_ITER = 6
 
-_SOURCE = '''
-FP_CONVERGED = 0
-FP_MAP_ACCURACY = 1
-FP_MAP_UNDEFINED = 2
-FP_STENCIL_UNDEFINED = 3
-FP_NO_DECREASE = 4
-FP_SINGULAR = 5
-FP_MAX_ITER = 6
-MAX_CHORD = 10
+_CODES = ("FP_CONVERGED", "FP_MAP_ACCURACY", "FP_MAP_UNDEFINED", "FP_STENCIL_UNDEFINED", "FP_NO_DECREASE",
+          "FP_SINGULAR", "FP_MAX_ITER")
+
+# the compiled code gets the codes above, written once, as its own constants
+_SOURCE = "\n" + "".join(f"{name} = {globals()[name]}\n" for name in _CODES) + '''MAX_CHORD = 10
 
 # The engine's calling convention is known here only: these three names.
 BATCH_SECTION = SECTION

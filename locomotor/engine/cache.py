@@ -146,12 +146,12 @@ def entry_files(folder: Path, stem: str) -> list[Path]:
     return [folder / f"{stem}.py"] + [f for f in found if ".tmp." not in f.name]
 
 
-def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and a rename, mode 0644."""
+def _replace_atomic(path: Path, fill) -> None:
+    """Make ``path`` through a temporary file beside it that ``fill(fd, tmp)``
+    writes, then a rename, mode 0644; nothing is left behind on failure."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
+        fill(fd, tmp)
         os.chmod(tmp, FILE_MODE)
         os.replace(tmp, path)
     except BaseException:
@@ -160,6 +160,15 @@ def write_atomic(path: Path, text: str) -> None:
         except OSError:
             pass
         raise
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and a rename, mode 0644."""
+    def fill(fd, tmp):
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+
+    _replace_atomic(path, fill)
 
 
 def discard_entry(folder: Path, stem: str) -> None:
@@ -172,18 +181,11 @@ def discard_entry(folder: Path, stem: str) -> None:
 
 
 def _copy_atomic(src: Path, dst: Path) -> None:
-    fd, tmp = tempfile.mkstemp(dir=dst.parent, prefix=f".{dst.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
+    def fill(fd, tmp):
+        os.close(fd)
         shutil.copyfile(src, tmp)
-        os.chmod(tmp, FILE_MODE)
-        os.replace(tmp, dst)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+
+    _replace_atomic(dst, fill)
 
 
 def _copy_entry(source_folder: Path, folder: Path, stem: str, text: str) -> None:

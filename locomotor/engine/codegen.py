@@ -21,7 +21,6 @@ import inspect
 import os
 import re
 import sys
-import tempfile
 import textwrap
 from pathlib import Path
 from types import ModuleType
