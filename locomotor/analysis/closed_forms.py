@@ -31,9 +31,8 @@ eq. 14 is its d = 0, pitch-free case, eq. 16 eq. 14 for the family eq. 15
 from __future__ import annotations
 
 import math
-from typing import Callable, Iterable
+from typing import Callable
 
-import numpy as np
 
 from .differences import central_jacobian
 

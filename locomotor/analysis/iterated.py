@@ -8,7 +8,7 @@ import numpy as np
 
 from ..engine import status as st
 from ..model import ModelError
-from .returnmap import Iterates, MapCalls, MapResult, ReturnMap, ReturnMapError, outcome_of_return
+from .returnmap import Iterates, MapCalls, ReturnMap, ReturnMapError
 
 __all__ = ["IteratedMap", "iterated_map"]
 

@@ -22,7 +22,6 @@ state ``reduce`` reads; for an observer event that is the section's mode.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np

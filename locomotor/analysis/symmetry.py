@@ -35,8 +35,7 @@ engine, see :func:`engine_runner`; the default when it is importable).
 """
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable, Mapping, Sequence
 
 import numpy as np

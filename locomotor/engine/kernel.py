@@ -61,11 +61,10 @@ from locomotor.engine.layout import (
 from locomotor.engine.status import (
     MAX_EVENTS, MAX_STEPS, NONFINITE, RUNNING, SECTION, STEP_TOO_SMALL, TERMINAL, TIME, ZENO,
 )
-from locomotor.engine.tableaus import (
-    DOP853_A, DOP853_B, DOP853_C, DOP853_D, DOP853_E3, DOP853_E5,
-    DOPRI5_A, DOPRI5_B, DOPRI5_C, DOPRI5_E, DOPRI5_P,
-    RK4_A, RK4_B, RK4_C,
-)
+# the DOP853 and Dormand-Prince tableaus reach this module as literals, in
+# the steppers unrolled.py appends (_step_dop853, _dense_prepare_dop853,
+# _step_dopri5); RK4 loops over its tableau
+from locomotor.engine.tableaus import RK4_A, RK4_B, RK4_C
 
 SAFETY = 0.9
 MIN_FACTOR = 0.2

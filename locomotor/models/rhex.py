@@ -238,7 +238,6 @@ def rhex_leg(x, p, i, R):
     uy = dy / rho
     uz = dz / rho
     sin_psi = ux
-    cos_psi = s / rho
     psi = math.asin(max(-1.0, min(1.0, ux)))
     theta = math.atan2(-dy, -dz)
     rho_dot = ux * ddx + uy * ddy + uz * ddz

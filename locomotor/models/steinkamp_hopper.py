@@ -75,7 +75,7 @@ import math
 
 import numpy as np
 
-from ..model import Event, Mode, Model, ModelError, Param, Section
+from ..model import Event, Mode, Model, Param, Section
 
 __all__ = [
     "steinkamp_hopper", "PARAMS", "FLIGHT_STATES", "STANCE_STATES", "SECTION_COORDS",

@@ -251,7 +251,6 @@ def akh_table1(out_dir=None, *, backend: str = "auto", grid: dict | None = None,
             for phi_s in g["phi_s"]:
                 for phi_o in g["phi_o"]:
                     clock = {"t_c": t_c, "t_s": duty * t_c, "phi_s": phi_s, "phi_o": phi_o}
-                    p = model.param_vector(clock)
                     for fp in symmetric_fixed_points(model, clock, E, zgrid, runner=runner, cache=cache):
                         a = math.acos(fp.z[0]) + fp.z[1]
                         tlo = cf.clock_time(a, t_c, duty * t_c, phi_s, phi_o)
