@@ -295,6 +295,10 @@ class Model:
     its reduction is a good guess for the first section's fixed point).
     ``symmetric_orbit`` declares what the symmetric-orbit shooting
     (:mod:`locomotor.analysis.symmetric_orbits`) needs; None: not available.
+    ``drawing(mode, x, p) -> list of shapes`` (:mod:`locomotor.viz.shapes`)
+    is how the model looks in a state: a plain Python function (never
+    compiled) reading states by name (``x.y``) and parameters by name
+    (``p.k``); it is all :mod:`locomotor.viz` needs to animate the model.
 
     Model functions read parameters by name, ``p.k``: the generator turns
     ``p.k`` into ``p[i]``, i the entry of ``k`` in the parameter vector, so
@@ -319,6 +323,7 @@ class Model:
     doc: str = ""
     no_gait_reason: str | None = None
     symmetric_orbit: SymmetricOrbitSpec | None = None
+    drawing: Callable | None = None
 
     def __post_init__(self):
         if not self.modes:

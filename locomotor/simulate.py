@@ -133,6 +133,14 @@ class Trajectory:
             modes[j] = out.records.mode[out.n_rec - 1]
         return xs, modes
 
+    def animate(self, fps: float = 30, speed: float = 1.0, views=None):
+        """The run as an animation (frames at uniform times from the dense
+        output, drawn by the model's ``drawing``): a Jupyter notebook plays
+        it inline; ``.save("run.gif")`` writes a file (.gif, .mp4, .html)."""
+        from .viz.render import animate
+
+        return animate(self, fps=fps, speed=speed, views=views)
+
     def to_dataframe(self):
         """Samples as a pandas DataFrame (columns t, mode and every state)."""
         pd = _pandas()

@@ -183,6 +183,34 @@ def slip_apex_state_reduce(x, p, s, z):
     z[1] = x[2]
 
 
+# --- drawing (plain Python, never compiled) -------------------------------
+def slip_flight_foot(policy: str, x, p) -> tuple[float, float]:
+    """Where the foot of the rest-length leg is in flight: at the fixed
+    touchdown angle alpha ahead of the hip, or for a policy at its leg angle
+    phi(tau) (the hip seen from the foot, from the vertical)."""
+    if policy == "fixed":
+        a = math.radians(p.alpha)
+        return x.x + p.L0 * math.cos(a), x.y - p.L0 * math.sin(a)
+    entry = x.entry if x.entry is not None else x
+    angle = slip_retraction_angle if policy == "retraction" else slip_recirculation_angle
+    phi = angle(x.time_in_mode, entry, p)
+    return x.x - p.L0 * math.sin(phi), x.y - p.L0 * math.cos(phi)
+
+
+def slip_drawing(policy: str):
+    """The SLIP's drawing: the ground, the spring leg from the foot to the
+    point mass, the foot fixed on the ground in stance and held at the
+    touchdown angle (at rest length) in flight."""
+    def draw(mode, x, p):
+        from ..viz.shapes import Circle, Ground, Spring
+        foot = (x.xf, 0.0) if mode == "stance" else slip_flight_foot(policy, x, p)
+        return [Ground(),
+                Spring(foot, (x.x, x.y), coils=7, radius=0.05 * p.L0, color="#333333"),
+                Circle(foot, 0.02 * p.L0, color="#333333", fill="#333333"),
+                Circle((x.x, x.y), 0.08 * p.L0, color="#1f3b73", fill="#4a78c2")]
+    return draw
+
+
 def _touchdown_height(params):
     """L0 sin(alpha) with a fixed touchdown angle; a policy's touchdown height
     varies from stride to stride, and only the ground bounds an apex."""
@@ -352,6 +380,7 @@ def slip(flight: str = "closed-form", policy: str = "fixed") -> Model:
         x0=RECIRCULATION_GAIT if policy == "recirculation" else {"x": 0.0, "y": 1.0, "vx": 5.0, "vy": 0.0},
         helpers=helpers,
         doc=POLICY_SUMMARIES[policy] + __doc__,
+        drawing=slip_drawing(policy),
     )
 
 
