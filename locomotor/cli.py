@@ -683,5 +683,72 @@ def plot_sweep_cmd(store, var, x, y, select, out):
     click.echo(f"wrote {out}")
 
 
+@main.command("animate")
+@click.argument("model")
+@_param_opt
+@_preset_opt
+@click.option("--initial", default=None, help="A named initial condition of the model (see `models`).")
+@click.option("--strides", type=int, default=None,
+              help="Animate N crossings of the section (default 3 when the model has a section).")
+@click.option("--section", default=None, help="Section counted by --strides (default: the model's first).")
+@click.option("--time", "t_end", type=float, default=None, help="Animate up to this time instead of --strides.")
+@click.option("--fps", type=float, default=25.0, show_default=True,
+              help="Frames per second of playback (a GIF plays 20, 25 or 50 exactly).")
+@click.option("--speed", type=float, default=1.0, show_default=True,
+              help="Model time units shown per second of playback.")
+@click.option("--out", type=click.Path(dir_okay=False), required=True,
+              help="File to write: .gif, .mp4 (needs ffmpeg) or .html (missing folders are created).")
+@_method_opt
+@_rtol_opt
+@_atol_opt
+@_friendly
+def animate_cmd(model, params, preset, initial, strides, section, t_end, fps, speed, out, method, rtol, atol):
+    """Animate MODEL from its default start (or --initial) into --out.
+
+    Frames are resampled at uniform times from the run's dense output, with
+    the time, the mode and the last event shown.  A run that falls or stops
+    short is animated up to where it ended, and the exit status says so (3
+    fell, 4 stopped short); 2 bad input, 6 the file could not be written."""
+    from .simulate import simulate
+    from .viz.frames import frame_times
+    from .viz.render import check_animation_path, save_animation
+    from .viz import frames as make_frames
+
+    m = get_model(model)
+    if m.drawing is None:
+        raise ModelError(f"model {m.name!r} declares no drawing; it cannot be animated")
+    if strides is not None and t_end is not None:
+        raise ModelError("give --strides or --time, not both")
+    strides = _count("--strides", strides)
+    if t_end is not None:
+        t_end = check_number("--time", t_end, 0.0, math.inf)
+    elif strides is None:
+        if m.sections:
+            strides = 3
+        else:
+            t_end = 5.0
+    fps = check_number("--fps", fps, 0.0, 240.0, "high")
+    speed = check_number("--speed", speed, 0.0, math.inf)
+    if t_end is not None:
+        frame_times(0.0, t_end, fps, speed)  # too many frames is bad input, before the run
+    ext = check_animation_path(out)
+    prepare_output(out, "--out")
+    solver = _solver_settings(method, rtol, atol, None, None)
+    traj = simulate(m, None, None, _pairs(params, "parameter"), preset=preset, initial=initial, t_end=t_end,
+                    section=section if strides is not None else None, crossings=strides, **solver)
+    code = OUTCOME_EXIT.get(traj.outcome.status, EXIT_STOPPED)
+    fr = make_frames(traj, fps=fps, speed=speed)
+    message = _cli_message(traj.outcome.message)
+    if code != EXIT_OK:
+        click.echo(f"{traj.outcome.status}: {message}"
+                   + (f" ({traj.outcome.reason})" if traj.outcome.reason else "")
+                   + f"; animated up to t = {traj.t_final:.6g}", err=True)
+    click.echo(f"{m.name}: {len(fr)} frames, t = {fr.times[0]:.6g} to {fr.times[-1]:.6g}, "
+               f"{fps:g} fps, {speed:g}x real time, {len(traj.events)} events")
+    written = write_or_keep(out, lambda path: save_animation(fr, path, title=f"{m.name}: {traj.outcome.status}"),
+                            ext, False)
+    sys.exit(code if written else EXIT_WRITE)
+
+
 if __name__ == "__main__":  # pragma: no cover
     main()
