@@ -360,6 +360,30 @@ INITIAL_CONDITIONS = {
 }
 
 
+def br_drawing(mode, x, p):
+    """The ground, the bar between its hips (x +- d/2 (cos alpha, sin
+    alpha)) and a spring leg at each: from its pinned foot (xfoot_f,
+    xfoot_r) on the ground, or in the air at rest length along alpha + beta
+    (foot to hip, from +x); front dark, rear red."""
+    from ..viz.shapes import Circle, Ground, Line, Spring
+
+    values = x.as_dict()
+    c, s = math.cos(x.alpha), math.sin(x.alpha)
+    hips = {"f": (x.x + 0.5 * p.d * c, x.y + 0.5 * p.d * s), "r": (x.x - 0.5 * p.d * c, x.y - 0.5 * p.d * s)}
+    shapes = [Ground(), Line([hips["r"], hips["f"]], color="#1f3b73", width=5.0)]
+    for side, color in (("f", "#333333"), ("r", "#b5523b")):
+        hip = hips[side]
+        if f"xfoot_{side}" in values:
+            foot = (values[f"xfoot_{side}"], 0.0)
+        else:
+            angle = x.alpha + values[f"beta_{side}"]
+            foot = (hip[0] - p.l0 * math.cos(angle), hip[1] - p.l0 * math.sin(angle))
+        shapes += [Spring(foot, hip, coils=8, radius=0.04 * p.l0, color=color),
+                   Circle(foot, 0.015 * p.l0, color=color, fill=color)]
+    shapes.append(Circle((x.x, x.y), 0.03 * p.d, color="#1f3b73", fill="#4a78c2"))
+    return shapes
+
+
 def bar_robot() -> Model:
     """The bar-mass robot of Dilmac-thesis ch. 5 (see the module docstring)."""
     ends = (
@@ -427,6 +451,7 @@ def bar_robot() -> Model:
         initial_conditions=INITIAL_CONDITIONS,
         helpers=(br_leg_force, br_body, br_copy_body, br_beta_front, br_beta_rear),
         doc=__doc__,
+        drawing=br_drawing,
         no_gait_reason=("Dilmac-thesis ch. 5 runs the uncontrolled robot from Tables 5.2-5.4 and gives no "
                         "periodic gait (each leg keeps its liftoff angle); run those with --initial table-5.x"),
     )

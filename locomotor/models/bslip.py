@@ -407,6 +407,27 @@ INITIAL_CONDITIONS = {
 _E_TABLE_4_2 = 0.5 * (2.0 ** 2 + 3.0 ** 2) + 9.81 * 0.35 + 0.5 * 750.0 * (0.5 - math.hypot(0.2, 0.35)) ** 2
 
 
+def bs_drawing(mode, x, p):
+    """The ground and both spring legs from their feet to the hip: a leg on
+    the ground from its pinned foot (xf_r, xf_l), a leg in the air at rest
+    length at its angle (th_r, th_l, from +x, foot to hip); right dark,
+    left red."""
+    from ..viz.shapes import Circle, Ground, Spring
+
+    values = x.as_dict()
+    shapes = [Ground()]
+    for side, color in (("r", "#333333"), ("l", "#b5523b")):
+        if f"xf_{side}" in values:
+            foot = (values[f"xf_{side}"], 0.0)
+        else:
+            th = values[f"th_{side}"]
+            foot = (x.x - p.l0 * math.cos(th), x.y - p.l0 * math.sin(th))
+        shapes += [Spring(foot, (x.x, x.y), coils=7, radius=0.05 * p.l0, color=color),
+                   Circle(foot, 0.02 * p.l0, color=color, fill=color)]
+    shapes.append(Circle((x.x, x.y), 0.08 * p.l0, color="#1f3b73", fill="#4a78c2"))
+    return shapes
+
+
 def bslip() -> Model:
     """The bipedal SLIP of Dilmac-thesis ch. 4 (see the module docstring)."""
     ground = Event("ground", bs_ground_h, direction=-1, terminal="body on the ground",
@@ -495,4 +516,5 @@ def bslip() -> Model:
         initial_conditions=INITIAL_CONDITIONS,
         helpers=(bs_motor, bs_single_stance),
         doc=__doc__,
+        drawing=bs_drawing,
     )

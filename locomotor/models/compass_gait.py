@@ -222,6 +222,29 @@ _X0_DRAKE = {
 }
 
 
+def cg_drawing(mode, x, p):
+    """The ramp (downhill in +x), the stance foot ``toe`` along it, the
+    hip at l (sin stance, cos stance) from that foot, the swing foot at
+    -l (sin swing, cos swing) from the hip, and the point masses: mh at the
+    hip, m on each leg at a from its foot."""
+    from ..viz.shapes import Circle, Ground, Line
+
+    l = p.a + p.b
+    foot = (x.toe * math.cos(p.gamma), -x.toe * math.sin(p.gamma))
+    st, sw = (math.sin(x.stance), math.cos(x.stance)), (math.sin(x.swing), math.cos(x.swing))
+    hip = (foot[0] + l * st[0], foot[1] + l * st[1])
+    swing_foot = (hip[0] - l * sw[0], hip[1] - l * sw[1])
+    r = 0.04 * l
+    # each physical leg keeps its colour as the legs swap roles at heelstrike
+    c_st, c_sw = ("#333333", "#b5523b")[:: 1 - 2 * (sum(e.name == "heelstrike" for e in x.events) % 2)]
+    return [Ground(slope=-p.gamma),
+            Line([foot, hip], color=c_st, width=2.5),
+            Line([hip, swing_foot], color=c_sw, width=2.5),
+            Circle((foot[0] + p.a * st[0], foot[1] + p.a * st[1]), r, color=c_st, fill=c_st),
+            Circle((swing_foot[0] + p.a * sw[0], swing_foot[1] + p.a * sw[1]), r, color=c_sw, fill=c_sw),
+            Circle(hip, 1.5 * r, color="#1f3b73", fill="#4a78c2")]
+
+
 def compass_gait() -> Model:
     """The compass-gait walker (see the module docstring)."""
     stance = Mode(
@@ -276,4 +299,5 @@ def compass_gait() -> Model:
         # the thesis's eq. 2.5-2.8, in this model's coordinates (g = l = 1)
         initial_conditions={"dilmac-eq2.5": ("stance", from_simplest(**GARCIA_STATE_DILMAC, gamma=0.004))},
         doc=__doc__,
+        drawing=cg_drawing,
     )

@@ -80,6 +80,26 @@ def closed_form_fixed_point(params: dict) -> tuple[float, float]:
     return mu * omega_minus, mu * mu
 
 
+def wheel_drawing(mode, x, p):
+    """The slope (downhill in +x), the stance spoke's foot at the contact
+    point (each impact moves it 2 l sin(alpha) down the slope), the hub at
+    l (sin theta, cos theta) from it and the other spokes every 2 alpha."""
+    from ..viz.shapes import Circle, Ground, Line
+
+    n = max(2, int(round(p.n)))
+    alpha = math.pi / p.n
+    s0 = 2.0 * p.l * math.sin(alpha) * sum(1 for e in x.events if e.name == "impact")
+    foot = (s0 * math.cos(p.gamma), -s0 * math.sin(p.gamma))
+    hub = (foot[0] + p.l * math.sin(x.theta), foot[1] + p.l * math.cos(x.theta))
+    shapes = [Ground(slope=-p.gamma)]
+    for k in range(n):
+        a = x.theta - 2.0 * alpha * k
+        shapes.append(Line([hub, (hub[0] - p.l * math.sin(a), hub[1] - p.l * math.cos(a))],
+                           color="#333333" if k else "#b5523b", width=2.0))
+    shapes.append(Circle(hub, 0.08 * p.l, color="#1f3b73", fill="#4a78c2"))
+    return shapes
+
+
 def rimless_wheel() -> Model:
     mode = Mode(
         "stance",
@@ -106,4 +126,5 @@ def rimless_wheel() -> Model:
         initial_mode="stance",
         x0={"theta": 0.08 - math.pi / 8, "omega": 1.0},
         doc=__doc__,
+        drawing=wheel_drawing,
     )

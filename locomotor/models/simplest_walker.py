@@ -77,6 +77,38 @@ def _check(z, params, fixed):
         raise ModelError(f"theta = {z['theta']!r} rad is out of range; allowed: (0, pi/2) just after heelstrike")
 
 
+def walker_step_lengths(events) -> float:
+    """How far along the slope the stance foot has moved: each heelstrike
+    at theta- puts the new foot 2 sin(-theta-) ahead (the legs' isosceles
+    triangle)."""
+    return sum(-2.0 * math.sin(e.x_before[0]) for e in events if e.name == "heelstrike")
+
+
+def walker_drawing(mode, x, p):
+    """The slope (downhill in +x), the stance foot at the contact point
+    (advanced by each heelstrike), both legs of length 1 to the hip; theta
+    from the slope normal, the swing leg at theta - phi."""
+    from ..viz.shapes import Circle, Ground, Line
+
+    g = p.gamma
+    down, normal = (math.cos(g), -math.sin(g)), (math.sin(g), math.cos(g))
+
+    def world(s, n):
+        return (s * down[0] + n * normal[0], s * down[1] + n * normal[1])
+
+    s0 = walker_step_lengths(x.events)
+    foot = world(s0, 0.0)
+    hip = world(s0 - math.sin(x.theta), math.cos(x.theta))
+    swing = world(s0 - math.sin(x.theta) + math.sin(x.theta - x.phi),
+                  math.cos(x.theta) - math.cos(x.theta - x.phi))
+    # each physical leg keeps its colour as the legs swap roles at heelstrike
+    colors = ("#333333", "#b5523b")[:: 1 - 2 * (sum(e.name == "heelstrike" for e in x.events) % 2)]
+    return [Ground(slope=-g),
+            Line([foot, hip], color=colors[0], width=2.5),
+            Line([hip, swing], color=colors[1], width=2.5),
+            Circle(hip, 0.06, color="#1f3b73", fill="#4a78c2")]
+
+
 def simplest_walker() -> Model:
     mode = Mode(
         "stance",
@@ -102,4 +134,5 @@ def simplest_walker() -> Model:
         x0={"theta": 0.200310900544287, "theta_dot": -0.199832473004977,
             "phi": 0.400621801088574, "phi_dot": -0.015822999948318},
         doc=__doc__,
+        drawing=walker_drawing,
     )

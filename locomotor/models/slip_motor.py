@@ -289,6 +289,22 @@ INITIAL_CONDITIONS = {
 _E_TABLE_3_3 = 0.5 * (1.5 ** 2 + 1.5 ** 2) + 9.81 * 0.4 + 0.5 * 1000.0 * 0.1 ** 2
 
 
+def sm_drawing(mode, x, p):
+    """The ground, the spring leg from the foot to the hip mass: in stance
+    the foot pinned at (xf, 0), in flight the leg at rest length at the
+    motor angle theta (from +x, foot to hip)."""
+    from ..viz.shapes import Circle, Ground, Spring
+
+    if mode == "stance":
+        foot = (x.xf, 0.0)
+    else:
+        foot = (x.x - p.l0 * math.cos(x.theta), x.y - p.l0 * math.sin(x.theta))
+    return [Ground(),
+            Spring(foot, (x.x, x.y), coils=7, radius=0.05 * p.l0, color="#333333"),
+            Circle(foot, 0.02 * p.l0, color="#333333", fill="#333333"),
+            Circle((x.x, x.y), 0.08 * p.l0, color="#1f3b73", fill="#4a78c2")]
+
+
 def slip_motor() -> Model:
     """SLIP with a PID-controlled DC hip motor (see the module docstring)."""
     stance = Mode(
@@ -346,4 +362,5 @@ def slip_motor() -> Model:
         presets={"dilmac": table, "dilmac-eq3.16": eq316, "dilmac-gains-per-deg": per_deg},
         initial_conditions=INITIAL_CONDITIONS,
         doc=__doc__,
+        drawing=sm_drawing,
     )

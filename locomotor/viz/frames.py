@@ -30,17 +30,22 @@ class StateView:
     """The state of one mode with its entries as attributes by name
     (``x.y``); also ``x[i]``, ``x.time`` (the run's time),
     ``x.time_in_mode`` (time since the mode was entered) and ``x.entry``
-    (a StateView of the state at mode entry), for drawings that depend on
-    them (a leg swung by a clock since liftoff)."""
+    (a StateView of the state at mode entry) and ``x.events`` (the run's
+    :class:`~locomotor.simulate.EventRecord` s up to ``x.time``), for
+    drawings that depend on them: a leg swung by a clock since liftoff, a
+    walker whose contact point advances by a step at each heelstrike
+    though its state does not hold it."""
 
-    __slots__ = ("_names", "_values", "time", "time_in_mode", "entry")
+    __slots__ = ("_names", "_values", "time", "time_in_mode", "entry", "events")
 
-    def __init__(self, names, values, time: float = 0.0, time_in_mode: float = 0.0, entry=None):
+    def __init__(self, names, values, time: float = 0.0, time_in_mode: float = 0.0, entry=None,
+                 events=()):
         object.__setattr__(self, "_names", tuple(names))
         object.__setattr__(self, "_values", np.asarray(values, dtype=float)[: len(names)].copy())
         object.__setattr__(self, "time", float(time))
         object.__setattr__(self, "time_in_mode", float(time_in_mode))
         object.__setattr__(self, "entry", entry)
+        object.__setattr__(self, "events", tuple(events))
 
     def __getattr__(self, name):
         try:
@@ -64,7 +69,8 @@ class StateView:
         return "StateView(" + ", ".join(f"{k}={v:.6g}" for k, v in self.as_dict().items()) + ")"
 
 
-def draw_state(model, mode: str, x, p, *, time: float = 0.0, time_in_mode: float = 0.0, entry=None) -> list:
+def draw_state(model, mode: str, x, p, *, time: float = 0.0, time_in_mode: float = 0.0, entry=None,
+               events=()) -> list:
     """``model.drawing`` of ``x`` (a sequence or mapping of the states of
     ``mode``) with parameters ``p``, checked to be a list of shapes."""
     if model.drawing is None:
@@ -75,7 +81,7 @@ def draw_state(model, mode: str, x, p, *, time: float = 0.0, time_in_mode: float
         x = [x[n] for n in names]
     if entry is not None and not isinstance(entry, StateView):
         entry = StateView(names, entry)
-    view = x if isinstance(x, StateView) else StateView(names, x, time, time_in_mode, entry)
+    view = x if isinstance(x, StateView) else StateView(names, x, time, time_in_mode, entry, events)
     shapes = list(model.drawing(mode, view, model.as_param_vector(p)))
     for s in shapes:
         if not isinstance(s, SHAPE_TYPES):
@@ -179,12 +185,14 @@ def frames(traj, fps: float = 30, speed: float = 1.0, views=None) -> Frames:
     xs, mode_ids = traj.sample(times)
     entries = _entry_times(traj)
     p = model.as_param_vector(traj.params)
+    event_times = np.array([e.t for e in traj.events])
     scenes, states, modes = [], [], []
     for j, tq in enumerate(times):
         i = int(np.searchsorted(traj.t, tq, side="right") - 1)
         mode = model.modes[int(mode_ids[j])]
         t_e, x_e = entries[i]
-        view = StateView(mode.states, xs[j], tq, tq - t_e, StateView(mode.states, x_e, t_e, 0.0))
+        past = traj.events[: int(np.searchsorted(event_times, tq, side="right"))]
+        view = StateView(mode.states, xs[j], tq, tq - t_e, StateView(mode.states, x_e, t_e, 0.0), past)
         scenes.append(draw_state(model, mode.name, view, p))
         states.append(view)
         modes.append(mode.name)
