@@ -43,7 +43,8 @@ from ..model import Model, ModelError, Param
 from .slip_akh import akh_in_touchdown_quadrant
 from .slip_pitch import (
     PITCH_SYMMETRIC_ORBIT,
-    COMMON_PARAMS, with_defaults, liftoff_section, pitch_modes, pitch_stance_rhs, pitch_touchdown_state,
+    COMMON_PARAMS, with_defaults, liftoff_section, pitch_drawing, pitch_modes, pitch_stance_rhs,
+    pitch_touchdown_state,
 )
 
 __all__ = ["rhex_slip", "rhex_clock_g", "rhex_clock_g_inv", "rhex_leg_angle"]
@@ -113,6 +114,11 @@ def rhex_step(xe, p):
     return min(0.02, 0.02 / (wf + abs(xe[5]) + 1e-12))
 
 
+def rhex_flight_leg_angle(x, entry, tau, p):
+    """The clock's inertial flight-leg angle (eq. 12-13) at the current pitch."""
+    return rhex_leg_angle(tau, entry, x.theta, p)
+
+
 def rhex_slip(**defaults) -> Model:
     """The AKH-clock RHex SLIP; ``defaults`` override parameter defaults."""
     params = COMMON_PARAMS[:3] + (
@@ -142,4 +148,5 @@ def rhex_slip(**defaults) -> Model:
                  rhex_clock_g, rhex_clock_g_inv, rhex_leg_angle),
         doc=__doc__,
         symmetric_orbit=PITCH_SYMMETRIC_ORBIT,   # the slip-pitch stance and flight
+        drawing=pitch_drawing(rhex_flight_leg_angle),
     )

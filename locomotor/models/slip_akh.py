@@ -273,6 +273,48 @@ _X0 = {
 }
 
 
+def akh_foothold(events) -> float:
+    """Where the stance foot is along the ground: y is measured from the
+    last foothold, so each touchdown moves it by y- - zeta+ sin(psi+) (the
+    mass's position less its offset from the new foot)."""
+    return sum(e.x_before[0] - e.x_after[0] * math.sin(e.x_after[1]) for e in events if e.name == "touchdown")
+
+
+def akh_flight_leg_angle(policy: str, x, p) -> float:
+    """The policy's leg angle phi(tau) in flight (eq. 15), from the state at
+    flight entry (the liftoff) and the time since."""
+    entry = x.entry if x.entry is not None else x
+    if policy == "fixed":
+        return 2.0 * math.pi - p.beta
+    if policy == "retraction":
+        return akh_leg_angle(x.time_in_mode, entry.z, entry.zdot, 0.0, 1.0, p.alpha_A, p.omega)
+    return akh_leg_angle(x.time_in_mode, entry.z, entry.zdot, p.k, p.l, p.alpha_A, p.omega)
+
+
+def akh_drawing(policy: str):
+    """The dimensionless SLIP's drawing (lengths in leg rest lengths): the
+    ground, the spring leg from the foot to the mass; in stance the foot at
+    the foothold and the mass at zeta (sin psi, cos psi) from it, in flight
+    the leg at rest length at the policy's angle phi (foot = mass - (sin
+    phi, cos phi))."""
+    def draw(mode, x, p):
+        from ..viz.shapes import Circle, Ground, Spring
+
+        foot_y = akh_foothold(x.events)
+        if mode == "stance":
+            foot = (foot_y, 0.0)
+            mass = (foot_y + x.zeta * math.sin(x.psi), x.zeta * math.cos(x.psi))
+        else:
+            phi = akh_flight_leg_angle(policy, x, p)
+            mass = (foot_y + x.y, x.z)
+            foot = (mass[0] - math.sin(phi), mass[1] - math.cos(phi))
+        return [Ground(),
+                Spring(foot, mass, coils=7, radius=0.05, color="#333333"),
+                Circle(foot, 0.02, color="#333333", fill="#333333"),
+                Circle(mass, 0.08, color="#1f3b73", fill="#4a78c2")]
+    return draw
+
+
 def slip_akh(policy: str = "recirculation", **defaults) -> Model:
     """The dimensionless AKH SLIP with leg-placement ``policy``.
 
@@ -355,6 +397,7 @@ def slip_akh(policy: str = "recirculation", **defaults) -> Model:
         helpers=(akh_leg_angle, akh_in_touchdown_quadrant),
         doc=__doc__,
         symmetric_orbit=AKH_SYMMETRIC_ORBIT,
+        drawing=akh_drawing(policy),
     )
 
 

@@ -296,6 +296,55 @@ def with_defaults(params, defaults, what):
                  for q in params)
 
 
+def pitch_foothold(events) -> float:
+    """Where the stance foot is along the ground (y is measured from the
+    last foothold; see :func:`locomotor.models.slip_akh.akh_foothold`)."""
+    return sum(e.x_before[0] - e.x_after[0] * math.sin(e.x_after[1]) for e in events if e.name == "touchdown")
+
+
+def pitch_fixed_leg_angle(x, entry, tau, p):
+    return 2.0 * math.pi - p.beta
+
+
+def pitch_recirculation_leg_angle(x, entry, tau, p):
+    return akh_leg_angle(tau, entry.z + p.d * math.cos(entry.theta), entry.zdot, p.k, p.l, p.alpha_A, p.omega)
+
+
+def pitch_drawing(leg_angle):
+    """The pitching SLIP's drawing (lengths in leg rest lengths): the
+    ground; the body as the uniform bar with its moment of inertia (length
+    sqrt(12 J)) about the COM, pitched by theta; the hip d above the COM
+    along the body's normal, d (-sin theta, cos theta); the spring leg from
+    the foot to the hip: in stance the foot at the foothold and the COM at
+    zeta (sin psi, cos psi) from it, in flight the leg at rest length at
+    ``leg_angle(x, entry, tau, p)`` (foot = hip - (sin phi, cos phi))."""
+    def draw(mode, x, p):
+        from ..viz.shapes import Circle, Ground, Polygon, Spring
+
+        foot_y = pitch_foothold(x.events)
+        if mode == "stance":
+            foot = (foot_y, 0.0)
+            com = (foot_y + x.zeta * math.sin(x.psi), x.zeta * math.cos(x.psi))
+        else:
+            com = (foot_y + x.y, x.z)
+        c, s = math.cos(x.theta), math.sin(x.theta)
+        hip = (com[0] - p.d * s, com[1] + p.d * c)
+        if mode != "stance":
+            entry = x.entry if x.entry is not None else x
+            phi = leg_angle(x, entry, x.time_in_mode, p)
+            foot = (hip[0] - math.sin(phi), hip[1] - math.cos(phi))
+        half, thick = 0.5 * math.sqrt(12.0 * p.J), 0.06
+        corners = [(com[0] + a * half * c - b * thick * s, com[1] + a * half * s + b * thick * c)
+                   for a, b in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+        return [Ground(),
+                Polygon(corners, color="#1f3b73", fill="#9db6e0"),
+                Spring(foot, hip, coils=7, radius=0.05, color="#333333"),
+                Circle(foot, 0.02, color="#333333", fill="#333333"),
+                Circle(hip, 0.025, color="#333333", fill="white"),
+                Circle(com, 0.04, color="#1f3b73", fill="#4a78c2")]
+    return draw
+
+
 def slip_pitch(policy: str = "recirculation", **defaults) -> Model:
     """SLIP with pitch and hip offset; ``policy`` "fixed" or "recirculation"."""
     if policy == "fixed":
@@ -327,6 +376,7 @@ def slip_pitch(policy: str = "recirculation", **defaults) -> Model:
         helpers=(akh_leg_angle, akh_in_touchdown_quadrant, pitch_stance_rhs, pitch_touchdown_state),
         doc=__doc__,
         no_gait_reason=_decoupled_reason(params),
+        drawing=pitch_drawing(pitch_fixed_leg_angle if policy == "fixed" else pitch_recirculation_leg_angle),
         symmetric_orbit=PITCH_SYMMETRIC_ORBIT,
     )
 
