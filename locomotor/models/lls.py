@@ -184,6 +184,44 @@ def lls_transition_5d(state, beta):
     return (v, delta, theta, omega, beta)
 
 
+def lls_foot(events) -> tuple[float, float]:
+    """The stance foot in the plane: each liftoff/touchdown keeps the COM
+    where it is and moves the pole of (zeta, psi) from the old foot to the
+    new one, so the foot moves by zeta- (cos psi-, sin psi-) - zeta+ (cos
+    psi+, sin psi+)."""
+    fx = fy = 0.0
+    for e in events:
+        if e.name == "liftoff":
+            b, a = e.x_before, e.x_after
+            fx += b[0] * math.cos(b[1]) - a[0] * math.cos(a[1])
+            fy += b[0] * math.sin(b[1]) - a[0] * math.sin(a[1])
+    return fx, fy
+
+
+def lls_drawing(mode, x, p):
+    """The horizontal plane seen from above (points (X, Y, 0), X the mean
+    heading): the body as the ellipse of its yaw inertia (length
+    sqrt(12 I/m)) along theta, the centre of pressure d ahead of the COM on
+    the body axis, and the stance leg spring from the COP to the foot (left
+    leg dark, right red)."""
+    from ..viz.shapes import Circle, Polygon, Spring
+
+    fx, fy = lls_foot(x.events)
+    com = (fx + x.zeta * math.cos(x.psi), fy + x.zeta * math.sin(x.psi))
+    c, s = math.cos(x.theta), math.sin(x.theta)
+    cop = (com[0] + p.d * c, com[1] + p.d * s)
+    half = 0.5 * math.sqrt(12.0 * p.I / p.m)
+    outline = [(com[0] + half * math.cos(u) * c - 0.35 * half * math.sin(u) * s,
+                com[1] + half * math.cos(u) * s + 0.35 * half * math.sin(u) * c, 0.0)
+               for u in [2.0 * math.pi * k / 24 for k in range(24)]]
+    color = "#333333" if mode == "left" else "#b5523b"
+    return [Polygon(outline, color="#1f3b73", fill="#9db6e0"),
+            Spring((cop[0], cop[1], 0.0), (fx, fy, 0.0), coils=6, radius=0.06 * p.l0, color=color),
+            Circle((fx, fy, 0.0), 0.04 * p.l0, color=color, fill=color),
+            Circle((cop[0], cop[1], 0.0), 0.05 * p.l0, color="#333333", fill="white"),
+            Circle((com[0], com[1], 0.0), 0.07 * p.l0, color="#1f3b73", fill="#4a78c2")]
+
+
 def lls(**defaults) -> Model:
     """The LLS model with Schmitt-Holmes-like defaults (module docstring)."""
     params = (
@@ -226,4 +264,5 @@ def lls(**defaults) -> Model:
             "zetadot": -9.80076583e-02, "psidot": 19.5857082, "thetadot": -1.09616048},
         helpers=(lls_place_foot, lls_state_from_reduced, lls_reduced_state),
         doc=__doc__,
+        drawing=lls_drawing,
     )

@@ -671,6 +671,49 @@ def _params() -> tuple[Param, ...]:
     )
 
 
+def rhex_drawing(mode, x, p):
+    """RHex in 3D, drawn with x forward and y to the left (the world's y and
+    -x: the body runs along its y axis): the ground; the body as the box
+    through its hips (z = 0 of B) and a lid 0.15 m above; each leg a spring
+    from its hip to its toe, at the toe (fx_i, fy_i, 0) in stance and in
+    flight at rest length, psi0 and the clock's reference angle (tripod A
+    dark, tripod B red)."""
+    from ..viz.shapes import Circle, Ground, Line, Polygon, Spring
+
+    R = rhex_rotation(x)
+
+    def world(b):
+        """A body point: the world point in drawing axes (x fwd, y left, z up)."""
+        wx = x.x + R[0] * b[0] + R[1] * b[1] + R[2] * b[2]
+        wy = x.y + R[3] * b[0] + R[4] * b[1] + R[5] * b[2]
+        wz = x.z + R[6] * b[0] + R[7] * b[1] + R[8] * b[2]
+        return (wy, -wx, wz)
+
+    hips = [rhex_hip(p, i) for i in range(6)]
+    half_x = max(abs(h[0]) for h in hips)
+    front = max(h[1] for h in hips) + 0.05
+    rear = min(h[1] for h in hips) - 0.05
+    shapes = [Ground()]
+    for lid in (0.0, 0.15):
+        shapes.append(Polygon([world((sx * half_x, sy, lid)) for sx, sy in
+                               ((1, rear), (1, front), (-1, front), (-1, rear))],
+                              color="#1f3b73", fill="#9db6e0" if lid else None))
+    for sx, sy in ((1, rear), (1, front), (-1, front), (-1, rear)):
+        shapes.append(Line([world((sx * half_x, sy, 0.0)), world((sx * half_x, sy, 0.15))], color="#1f3b73"))
+    for i, (ax, ay, k, c, kpsi, cpsi, psi0) in enumerate(hips):
+        hip = world((ax, ay, 0.0))
+        if x[13 + i] > 0.5:
+            toe = (x[20 + 2 * i], -x[19 + 2 * i], 0.0)
+        else:
+            th, dth = rhex_reference(p, x, i)
+            u = (math.sin(psi0), -math.sin(th) * math.cos(psi0), -math.cos(th) * math.cos(psi0))
+            toe = world((ax + p.rest_length * u[0], ay + p.rest_length * u[1], p.rest_length * u[2]))
+        color = "#333333" if i in (1, 3, 5) else "#b5523b"
+        shapes += [Spring(hip, toe, coils=5, radius=0.012, color=color),
+                   Circle(toe, 0.008, color=color, fill=color)]
+    return shapes
+
+
 def rhex() -> Model:
     """The SimSect hexapod (see the module docstring)."""
     touch = (rhex_touch0, rhex_touch1, rhex_touch2, rhex_touch3, rhex_touch4, rhex_touch5)
@@ -709,6 +752,7 @@ def rhex() -> Model:
                  rhex_flight_toe_z, rhex_leg, rhex_leg_cone, rhex_peukert_rate, rhex_touchdown_height,
                  rhex_normal_force, rhex_leg_length, rhex_radial_force, rhex_touch, rhex_release),
         doc=__doc__,
+        drawing=rhex_drawing,
         no_gait_reason=("the restart section maps drops, not the 37-state gait's own section; "
                         "run the gait from rest with simulate"),
     )

@@ -594,6 +594,49 @@ FIT = {
 }
 
 
+def sk_drawing(mode, x, p):
+    """The hopper on its ramp (the ramp frame X downhill, Y normal, turned
+    by -gamma into the world): the body (a box about the hinge and the
+    body's COM), the leaf spring from its clamp on the body to the leg's pin
+    (a clamped beam's deflection: the pin d along the slot), the leg from
+    the pin to the round foot (radius r_f, rolling on the ramp in stance)
+    and both COMs."""
+    from ..viz.shapes import Circle, Ground, Line, Polygon
+
+    q = np.array([x[i] for i in range(len(x))])
+    if mode == "stance":
+        flight_state = np.empty(10)
+        sk_liftoff(q, p, flight_state)
+        q = flight_state
+    X0, Y0, phi, d, theta = q[0], q[1], q[2], q[3], q[4]
+    v = np.empty(8)
+    sk_vectors(phi, d, theta, p, v)
+    cg, sg = math.cos(p.gamma), math.sin(p.gamma)
+
+    def world(X, Y):
+        return (X * cg + Y * sg, -X * sg + Y * cg)
+
+    c, s = math.cos(phi), math.sin(phi)
+
+    def body(u, w):
+        """A point of the body given in the hinge frame (x forward, y up the slot)."""
+        return world(X0 + c * (u - p.r0x) - s * (w - p.r0y), Y0 + s * (u - p.r0x) + c * (w - p.r0y))
+
+    pin = (X0 + v[0], Y0 + v[1])
+    foot = (pin[0] + v[4], pin[1] + v[5])
+    leg_com = (pin[0] + v[2], pin[1] + v[3])
+    top = max(p.r0y, 0.0) + 0.03
+    outline = [body(u, w) for u, w in ((-p.L - 0.012, -0.01), (0.012, -0.01), (0.012, top), (-p.L - 0.012, top))]
+    spring = [body(p.L * (t - 1.0), d * (3.0 * t * t - 2.0 * t * t * t)) for t in np.linspace(0.0, 1.0, 9)]
+    return [Ground(slope=-p.gamma),
+            Polygon(outline, color="#1f3b73", fill="#9db6e0"),
+            Line(spring, color="#b5523b", width=2.5),
+            Line([world(*pin), world(*foot)], color="#333333", width=2.5),
+            Circle(world(*foot), p.r_f, color="#333333", fill="#cccccc"),
+            Circle(world(*leg_com), 0.004, color="#333333", fill="#333333"),
+            Circle(world(X0, Y0), 0.007, color="#1f3b73", fill="#4a78c2")]
+
+
 def steinkamp_hopper() -> Model:
     flight = Mode(
         "flight", FLIGHT_STATES, sk_flight_flow,
@@ -634,4 +677,5 @@ def steinkamp_hopper() -> Model:
                  sk_stance_jacobians, sk_stance_accel, sk_foot_centre_flight),
         derived=DERIVED,
         doc=__doc__,
+        drawing=sk_drawing,
     )

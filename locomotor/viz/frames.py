@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..model import ModelError, check_number
-from .shapes import Circle, Ground, Line, Polygon, Spring, dims_of, shape_points
+from .shapes import Circle, Ground, Line, Polygon, Spring, dims_of, point3, shape_points
 
 __all__ = ["Frames", "frames", "StateView", "draw_state", "VIEWS", "MAX_FRAMES"]
 
@@ -198,7 +198,10 @@ def frames(traj, fps: float = 30, speed: float = 1.0, views=None) -> Frames:
         modes.append(mode.name)
     dims = max((dims_of(s) for scene in scenes for s in scene), default=2)
     if views is None:
-        views = ("side", "top") if dims == 3 else ("side",)
+        # a model drawn in the horizontal plane (z = 0 throughout, no ground) is seen from the top only
+        flat = not any(isinstance(s, Ground) or any(point3(q)[2] != 0.0 for q in _anchors(s))
+                       for scene in scenes for s in scene)
+        views = ("side",) if dims == 2 else (("top",) if flat else ("side", "top"))
     views = tuple([views] if isinstance(views, str) else views)
     bad = [v for v in views if v not in VIEWS]
     if bad or not views:
@@ -209,6 +212,17 @@ def frames(traj, fps: float = 30, speed: float = 1.0, views=None) -> Frames:
                   events=[(float(e.t), e.name) for e in traj.events], bounds=bounds, dims=dims,
                   fps=float(fps), speed=float(speed), views=views, window=window, states=states,
                   model=model.name, outcome=str(traj.outcome))
+
+
+def _anchors(shape):
+    """The points that place a shape (a circle's centre, a spring's ends)."""
+    if isinstance(shape, (Line, Polygon)):
+        return shape.points
+    if isinstance(shape, Spring):
+        return (shape.start, shape.end)
+    if isinstance(shape, Circle):
+        return (shape.center,)
+    return ()
 
 
 def scene_bounds(scenes) -> dict[str, list[float]]:
