@@ -133,6 +133,11 @@ class Trajectory:
             modes[j] = out.records.mode[out.n_rec - 1]
         return xs, modes
 
+    def _repr_html_(self) -> str:
+        from .viz.notebook import trajectory_html
+
+        return trajectory_html(self)
+
     def animate(self, fps: float = 30, speed: float = 1.0, views=None):
         """The run as an animation (frames at uniform times from the dense
         output, drawn by the model's ``drawing``): a Jupyter notebook plays

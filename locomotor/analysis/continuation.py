@@ -201,6 +201,11 @@ class ContinuationResult:
             "born_at": None if self.origin is None else self.origin.as_dict(self.coords),
         }
 
+    def _repr_html_(self) -> str:
+        from ..viz.notebook import continuation_html
+
+        return continuation_html(self)
+
     def to_dataframe(self):
         """One row per point (needs pandas)."""
         try:

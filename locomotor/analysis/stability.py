@@ -48,6 +48,11 @@ class FixedPointResult:
     def as_dict(self) -> dict:
         return dict(zip(self.coords, map(float, self.z)))
 
+    def _repr_html_(self) -> str:
+        from ..viz.notebook import fixed_point_html
+
+        return fixed_point_html(self)
+
 
 def find_fixed_point(rmap: ReturnMap, guess, *, tol: float = 1e-11, max_iter: int = 40,
                      fd_step: float = 1e-6, noise_floor: float = 1e-8) -> FixedPointResult:
@@ -214,6 +219,11 @@ class Stability:
     def characteristic_time(self) -> float:
         ln = math.log(self.max_modulus) if self.max_modulus > 0 else -math.inf
         return self.period / ln if ln != 0 else math.inf
+
+    def _repr_html_(self) -> str:
+        from ..viz.notebook import stability_html
+
+        return stability_html(self)
 
     def as_dict(self) -> dict:
         return {

@@ -35,6 +35,9 @@ def _xr():
         import xarray as xr
     except ImportError:  # pragma: no cover - the sweep extra is missing
         raise ModelError("sweeps need xarray, zarr and dask: pip install 'locomotor[sweep]'") from None
+    from ..viz.notebook import register_sweep_accessor
+
+    register_sweep_accessor()   # ds.locomotor: the notebook view of a sweep
     return xr
 
 
