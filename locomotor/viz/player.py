@@ -73,6 +73,15 @@ PLAYER_SCRIPT = r"""
         ctx.moveTo(a[0], a[1]); ctx.lineTo(b[0], b[1]); ctx.lineTo(b[0], H); ctx.lineTo(a[0], H);
         ctx.closePath(); ctx.fillStyle = "#e8e2d8"; ctx.fill();
         ctx.beginPath(); ctx.moveTo(a[0], a[1]); ctx.lineTo(b[0], b[1]); ctx.lineWidth = 2; ctx.stroke();
+        // hatch marks fixed in the world show the motion when the camera follows
+        var raw = (xb - xa) / 10, base = Math.pow(10, Math.floor(Math.log10(raw))), step = base;
+        [1, 2, 5, 10].forEach(function (m) { if (Math.abs(m * base - raw) < Math.abs(step - raw)) { step = m * base; } });
+        ctx.beginPath(); ctx.lineWidth = 1;
+        for (var k = Math.ceil(xa / step); k * step <= xb; k++) {
+          var h0 = px([k * step, sh.offset + k * step * tn]), h1 = px([k * step - 0.4 * step, sh.offset + k * step * tn - 0.4 * step]);
+          ctx.moveTo(h0[0], h0[1]); ctx.lineTo(h1[0], h1[1]);
+        }
+        ctx.stroke();
         return;
       }
       if (sh.kind === "line" || sh.kind === "polygon") {

@@ -47,6 +47,15 @@ def zigzag(a, b, coils: int, radius: float) -> np.ndarray:
     return np.array(pts)
 
 
+def hatch_step(width: float) -> float:
+    """A round spacing (1, 2 or 5 times a power of ten) of about a tenth of
+    ``width``: the ground's hatch marks, fixed in the world, show the motion
+    when the camera follows the model."""
+    raw = max(width, 1e-12) / 10.0
+    base = 10.0 ** math.floor(math.log10(raw))
+    return base * min((1.0, 2.0, 5.0, 10.0), key=lambda m: abs(m * base - raw))
+
+
 def _project(pt, view: str) -> tuple[float, float]:
     h, v = VIEWS[view]
     q = point3(pt)
@@ -73,6 +82,12 @@ def draw_scene(ax, shapes, view: str = "side", x_range=None) -> list:
                                                      closed=True, facecolor=GROUND_FILL, edgecolor="none",
                                                      zorder=1)))
             artists.append(ax.add_line(Line2D([lo, hi], [z_lo, z_hi], color=s.color, lw=2, zorder=2)))
+            step = hatch_step((hi - lo) / 3.0)
+            for k in range(math.ceil(lo / step), math.floor(hi / step) + 1):
+                x0 = k * step
+                z0 = s.offset + x0 * t
+                artists.append(ax.add_line(Line2D([x0, x0 - 0.4 * step], [z0, z0 - 0.4 * step], color=s.color,
+                                                  lw=1, zorder=2)))
         elif isinstance(s, Line):
             xy = np.array([_project(p, view) for p in s.points])
             artists.append(ax.add_line(Line2D(xy[:, 0], xy[:, 1], color=s.color, lw=s.width, zorder=3,
