@@ -744,7 +744,7 @@ def animate_cmd(model, params, preset, initial, strides, section, t_end, fps, sp
                    + (f" ({traj.outcome.reason})" if traj.outcome.reason else "")
                    + f"; animated up to t = {traj.t_final:.6g}", err=True)
     click.echo(f"{m.name}: {len(fr)} frames, t = {fr.times[0]:.6g} to {fr.times[-1]:.6g}, "
-               f"{fps:g} fps, {speed:g}x real time, {len(traj.events)} events")
+               f"{fps:g} fps, {speed:g} model time units per second, {len(traj.events)} events")
     written = write_or_keep(out, lambda path: save_animation(fr, path, title=f"{m.name}: {traj.outcome.status}"),
                             ext, False)
     sys.exit(code if written else EXIT_WRITE)

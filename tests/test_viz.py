@@ -207,3 +207,21 @@ def test_continuation_and_sweep_reprs_show_their_numbers():
     stable = int(np.sum(ds["verdict"].values == 0))
     assert "4 of 4" in page and f"<td style='border: 1px solid #ddd; padding: 2px 8px; text-align: left;'>{stable}</td>" in page
     assert "<svg" in page and not re.search(r"https?://", page)
+
+
+def test_a_run_that_went_non_finite_is_drawn_up_to_its_last_finite_state(slip_run):
+    import dataclasses
+
+    broken = dataclasses.replace(slip_run)
+    real_sample = slip_run.sample
+
+    def sample(times):
+        x, mode = real_sample(times)
+        x[len(times) // 2:] = np.nan
+        return x, mode
+
+    broken.sample = sample
+    fr = viz.frames(broken, fps=40)
+    full = viz.frames(slip_run, fps=40)
+    assert len(fr) == len(full) // 2
+    assert fr.scenes == full.scenes[: len(fr)]

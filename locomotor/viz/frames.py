@@ -183,6 +183,14 @@ def frames(traj, fps: float = 30, speed: float = 1.0, views=None) -> Frames:
                          "it cannot be animated")
     times = frame_times(float(traj.t[0]), float(traj.t[-1]), fps, speed)
     xs, mode_ids = traj.sample(times)
+    # a run that ended non-finite is shown up to its last finite state
+    dims_at = np.array([model.modes[int(m)].dim for m in mode_ids])
+    finite = np.array([np.all(np.isfinite(xs[j, :n])) for j, n in enumerate(dims_at)], dtype=bool)
+    if not finite.all():
+        keep = int(np.argmin(finite))
+        if keep == 0:
+            raise ModelError(f"the run of model {model.name!r} has no finite state to draw")
+        times, xs, mode_ids = times[:keep], xs[:keep], mode_ids[:keep]
     entries = _entry_times(traj)
     p = model.as_param_vector(traj.params)
     event_times = np.array([e.t for e in traj.events])

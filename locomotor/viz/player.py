@@ -137,7 +137,8 @@ def html_player(frames: Frames, element_id: str | None = None, autoplay: bool = 
     payload = json.dumps(frames.to_json(), separators=(",", ":"), allow_nan=False)
     # "</" would end the script element early
     payload = payload.replace("</", "<\\/")
-    title = html.escape(f"{frames.model}: {len(frames)} frames, {frames.speed:g}x real time")
+    title = html.escape(f"{frames.model}: {len(frames)} frames, {frames.speed:g} model time units "
+                        "per second of playback")
     script = PLAYER_SCRIPT.replace("__ROOT_ID__", json.dumps(element_id))
     return (
         f'<div class="lm-player" id="{html.escape(element_id)}" data-frame="0" '

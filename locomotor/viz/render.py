@@ -217,7 +217,7 @@ class Animation:
 
     def __repr__(self) -> str:
         f = self.frames
-        return (f"Animation({f.model}: {len(f)} frames at {f.fps:g} fps, {f.speed:g}x real time, "
+        return (f"Animation({f.model}: {len(f)} frames at {f.fps:g} fps, {f.speed:g} model time units per second, "
                 f"t = {f.times[0]:.4g}..{f.times[-1]:.4g})")
 
 
