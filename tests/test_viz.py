@@ -2,7 +2,6 @@
 output, the HTML player's content, the files the renderer writes, the
 `animate` command's exit codes, and the numbers in the rich reprs."""
 import json
-import math
 import re
 import shutil
 
