@@ -701,8 +701,10 @@ def plot_sweep_cmd(store, var, x, y, select, out):
 @_method_opt
 @_rtol_opt
 @_atol_opt
+@_json_opt
 @_friendly
-def animate_cmd(model, params, preset, initial, strides, section, t_end, fps, speed, out, method, rtol, atol):
+def animate_cmd(model, params, preset, initial, strides, section, t_end, fps, speed, out, method, rtol, atol,
+                as_json):
     """Animate MODEL from its default start (or --initial) into --out.
 
     Frames are resampled at uniform times from the run's dense output, with
@@ -719,6 +721,8 @@ def animate_cmd(model, params, preset, initial, strides, section, t_end, fps, sp
         raise ModelError(f"model {m.name!r} declares no drawing; it cannot be animated")
     if strides is not None and t_end is not None:
         raise ModelError("give --strides or --time, not both")
+    if section is not None and t_end is not None:
+        raise ModelError("--section names the section --strides counts; give --strides with it, not --time")
     strides = _count("--strides", strides)
     if t_end is not None:
         t_end = check_number("--time", t_end, 0.0, math.inf)
@@ -743,10 +747,17 @@ def animate_cmd(model, params, preset, initial, strides, section, t_end, fps, sp
         click.echo(f"{traj.outcome.status}: {message}"
                    + (f" ({traj.outcome.reason})" if traj.outcome.reason else "")
                    + f"; animated up to t = {traj.t_final:.6g}", err=True)
-    click.echo(f"{m.name}: {len(fr)} frames, t = {fr.times[0]:.6g} to {fr.times[-1]:.6g}, "
-               f"{fps:g} fps, {speed:g} model time units per second, {len(traj.events)} events")
     written = write_or_keep(out, lambda path: save_animation(fr, path, title=f"{m.name}: {traj.outcome.status}"),
-                            ext, False)
+                            ext, as_json)
+    if as_json:
+        _emit_json({"model": m.name, "params": m.params_dict(traj.params), "out": out, "written": written,
+                    "frames": len(fr), "fps": fps, "speed": speed, "t_first": fr.times[0], "t_last": fr.times[-1],
+                    "t_final": traj.t_final, "events": len(traj.events), "views": list(fr.views),
+                    "outcome": {"status": traj.outcome.status, "message": message, "reason": traj.outcome.reason},
+                    "exit_code": code if written else EXIT_WRITE})
+    else:
+        click.echo(f"{m.name}: {len(fr)} frames, t = {fr.times[0]:.6g} to {fr.times[-1]:.6g}, "
+                   f"{fps:g} fps, {speed:g} model time units per second, {len(traj.events)} events")
     sys.exit(code if written else EXIT_WRITE)
 
 

@@ -150,11 +150,19 @@ def test_animate_a_fall_animates_what_it_has_and_exits_3(run, tmp_path):
     assert res.exit_code == 3
     assert "fell" in res.output and "animated up to" in res.output
     assert (tmp_path / "fell.html").exists()
+    runner = CliRunner(mix_stderr=False) if "mix_stderr" in CliRunner.__init__.__code__.co_varnames else CliRunner()
+    res = runner.invoke(main, ["animate", "slip", "-p", "alpha=30", "--fps", "20", "--json",
+                               "--out", str(tmp_path / "fell2.html")])
+    out = json.loads(res.stdout)
+    assert res.exit_code == 3 == out["exit_code"] and out["outcome"]["status"] == "fell"
+    traj = lm.simulate("slip", params={"alpha": 30.0}, section="apex", crossings=3)
+    assert out["t_final"] == traj.t_final and out["frames"] == len(viz.frames(traj, fps=20))
 
 
 @pytest.mark.parametrize("args, message", [
     (("--out", "x.txt"), "unknown animation format"),
     (("--strides", "2", "--time", "1", "--out", "x.gif"), "not both"),
+    (("--section", "apex", "--time", "1", "--out", "x.gif"), "--section"),
     (("--fps", "0", "--out", "x.gif"), "--fps"),
     (("-p", "alpha=120", "--out", "x.gif"), "alpha"),
     (("--time", "1e6", "--out", "x.gif"), "at most"),
