@@ -455,11 +455,18 @@ def demo_cmd(plot, as_json):
 @click.option("--list", "list_", is_flag=True, help="List the reproducible results.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), default="out", show_default=True,
               help="Folder for the figures (created if missing).")
+@click.option("--grid-size", default=None, metavar="N,N,...",
+              help="akh-clock-grid: points per parameter (t_c, duty, phi_s, phi_o), default 3,5,11,11.")
+@click.option("--store", default=None, type=click.Path(file_okay=False),
+              help="akh-clock-grid: the resumable sweep store (default OUT/akh_clock_grid.zarr).")
+@click.option("--executor", default=None, type=click.Choice(["local", "serial", "dask"]),
+              help="akh-clock-grid: where the runs go (default local processes).")
+@click.option("--workers", default=None, type=int, help="akh-clock-grid: worker processes.")
 @_json_opt
 @_friendly
-def reproduce_cmd(name, list_, out_dir, as_json):
+def reproduce_cmd(name, list_, out_dir, grid_size, store, executor, workers, as_json):
     """Reproduce a result of the papers (see --list)."""
-    from .reproduce import ENTRIES, run_entry
+    from .reproduce import ENTRIES, entry_options, run_entry
 
     if list_ or name is None:
         if as_json:
@@ -471,8 +478,20 @@ def reproduce_cmd(name, list_, out_dir, as_json):
     if name not in ENTRIES:
         raise ModelError(f"unknown result {name!r}; available: {', '.join(ENTRIES)}")
     prepare_output(out_dir, "--out", folder=True)
+    options = {}
+    if grid_size is not None:
+        try:
+            options["grid_size"] = tuple(int(v) for v in grid_size.split(","))
+        except ValueError:
+            raise ModelError(f"--grid-size {grid_size!r} must be comma-separated integers") from None
+    if executor is not None:
+        options["executor"] = executor
+    if workers is not None:
+        options["workers"] = workers
+    if store is not None or "store" in entry_options(name):
+        options["store"] = store or str(Path(out_dir) / f"{name.replace('-', '_')}.zarr")
     try:
-        run_entry(name, out_dir=out_dir, as_json=as_json)
+        run_entry(name, out_dir=out_dir, as_json=as_json, options=options)
     except OSError as exc:
         click.echo(f"error: writing into {out_dir} failed: {exc.strerror or exc}", err=True)
         sys.exit(EXIT_WRITE)

@@ -5,6 +5,7 @@ Each entry computes its numbers, writes its figures and returns a dict;
 """
 from __future__ import annotations
 
+import functools
 import importlib
 import json
 import math
@@ -128,6 +129,9 @@ ENTRIES["steinkamp-fig10"] = Entry(
 ENTRIES["steinkamp-fall"] = Entry(
     "Steinkamp-hopper sec. 5.2: hops to a fall from a 1e-10 perturbation vs the linear estimate",
     "locomotor.reproduce.steinkamp:steinkamp_fall", _lazy_report("locomotor.reproduce.steinkamp:format_fall"))
+ENTRIES["akh-clock-grid"] = Entry(
+    "AKH-clock sec. 3.2 / App. A: 1815 hexapod runs, criteria A1, rhex-slip fits, fixed points, Fig. 3-5",
+    "locomotor.reproduce.akh_clock:akh_clock_grid", _lazy_report("locomotor.reproduce.akh_clock:format_grid"))
 for _name, (_title, _target, _report) in {
     "dilmac-ch2": ("Dilmac-thesis ch. 2: compass gait from eq. 2.5-2.8, Fig. 2.6-2.7", "ch2", "report_ch2"),
     "dilmac-ch3": ("Dilmac-thesis ch. 3: SLIP with DC-motor hip and PID, Fig. 3.8-3.13", "ch3", "report_ch3"),
@@ -155,11 +159,29 @@ def _clean(o):
     return o
 
 
-def run_entry(name: str, out_dir: str | None = "out", plot: str | None = None, as_json: bool = False) -> dict:
+def entry_options(name: str) -> tuple[str, ...]:
+    """The keyword options an entry takes beyond (out_dir, plot)."""
+    import inspect
+
+    sig = inspect.signature(ENTRIES[name].function())
+    return tuple(k for k, q in sig.parameters.items() if q.kind is q.KEYWORD_ONLY)
+
+
+def run_entry(name: str, out_dir: str | None = "out", plot: str | None = None, as_json: bool = False,
+              options: dict | None = None) -> dict:
+    """Run entry ``name``; ``options`` are keyword options of that entry
+    (:func:`entry_options`)."""
     if name not in ENTRIES:
         raise ModelError(f"unknown result {name!r}; available: {', '.join(ENTRIES)}")
     entry = ENTRIES[name]
     fn = entry.function()
+    options = dict(options or {})
+    unknown = [k for k in options if k not in entry_options(name)]
+    if unknown:
+        raise ModelError(f"{name} has no option {unknown[0]!r}; its options: "
+                         f"{', '.join(entry_options(name)) or 'none'}")
+    if options:
+        fn = functools.partial(fn, **options)
     if not out_dir and plot is None:
         result = fn(None)
         _show(entry, result, as_json)
