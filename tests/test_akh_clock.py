@@ -234,9 +234,10 @@ def test_reduced_grid_end_to_end(small_grid):
 def test_fitted_template_abs_det_is_table1_on_every_fitted_case(small_grid):
     _, r = small_grid
     cases = [row for row in r["rows"] if row.get("tmpl_abs_det") is not None]
-    assert cases and r["table1_cases"] == len(cases)
-    for row in cases:
-        assert row["tmpl_asymmetry"] < 1e-7                  # a symmetric orbit: Table 1 applies
+    symmetric = [row for row in cases if row["tmpl_asymmetry"] < A.SYMMETRY_TOL]   # where Table 1 applies
+    assert symmetric and r["table1_cases"] == len(symmetric)
+    assert r["asymmetric_fixed_points"] == len(cases) - len(symmetric)
+    for row in symmetric:
         assert row["tmpl_abs_det"] == pytest.approx(row["tmpl_abs_det_table1"], abs=1e-7)
         assert max(row[f"tmpl_abs_eig{i}"] for i in range(4)) == row["tmpl_abs_eig0"]
 

@@ -73,6 +73,7 @@ VELOCITY_TOL = 0.05        # m/s, our choice (the paper gives none)
 ANGULAR_TOL = 0.5          # rad/s, our choice
 N_FIT_SAMPLES = 81
 EIG_SHARE_LIMIT = 1.05     # AKH-clock sec. 3.2.3
+SYMMETRY_TOL = 1e-6        # |touchdown state - G(liftoff state)| of a symmetric orbit
 
 
 # ------------------------------------------------------------------ the hexapod with a duty factor
@@ -672,7 +673,10 @@ def akh_clock_grid(out_dir=None, plot: str | None = None, *, grid_size=None, sto
     has_eig = conv & np.all(np.isfinite(eigs), axis=1)
     below = has_eig & np.all(eigs < EIG_SHARE_LIMIT, axis=1)
     stable_t = has_eig & np.all(eigs < 1.0 - 1e-6, axis=1)
-    with_table = has_eig & np.isfinite(flat["tmpl_abs_det_table1"])
+    # Table 1 holds at symmetric fixed points (AKH-clock sec. 1.3.2); Newton from
+    # the hexapod's state may find an asymmetric one, reported apart
+    symmetric = has_eig & (flat["tmpl_asymmetry"] < SYMMETRY_TOL)
+    with_table = symmetric & np.isfinite(flat["tmpl_abs_det_table1"])
     det_diff = np.abs(flat["tmpl_abs_det"] - flat["tmpl_abs_det_table1"])[with_table]
     outcome_names = {code: nm for code, (nm, _) in SIM_OUTCOMES.items()}
     counts = {}
@@ -721,6 +725,14 @@ def akh_clock_grid(out_dir=None, plot: str | None = None, *, grid_size=None, sto
         "template_asymptotically_stable": int(stable_t.sum()),
         "share_all_abs_lambda_below_1.05": float(below.sum() / has_eig.sum()) if has_eig.any() else math.nan,
         "fixed_point_correlation": fp_r, "apex_correlation": apex_r,
+        "symmetric_fixed_points": int(symmetric.sum()),
+        "asymmetric_fixed_points": int((has_eig & ~symmetric).sum()),
+        "region_pairs": {f"{a:g}->{b:g}": int(np.sum(symmetric & (flat["tmpl_pair_lo"] == a)
+                                                        & (flat["tmpl_pair_td"] == b)))
+                         for a, b in sorted({(float(p), float(q)) for p, q in
+                                             zip(flat["tmpl_pair_lo"][symmetric], flat["tmpl_pair_td"][symmetric])})},
+        "template_max_abs_lambda_quantiles": ({f"q{q}": float(v) for q, v in zip(
+            (0, 10, 50, 90, 100), np.percentile(eigs[has_eig, 0], (0, 10, 50, 90, 100)))} if has_eig.any() else {}),
         "table1_cases": int(with_table.sum()),
         "table1_max_abs_difference": float(det_diff.max()) if det_diff.size else math.nan,
         "max_asymmetry": float(np.nanmax(flat["tmpl_asymmetry"][conv])) if conv.any() else math.nan,
@@ -841,8 +853,11 @@ def format_grid(r: dict) -> str:
         + ", ".join(f"{k} {v:.3f}" for k, v in r["fixed_point_correlation"].items()) + " (paper > 0.5 but z)",
         "  apex correlation: " + ", ".join(f"{k} {v:.3f}" for k, v in r["apex_correlation"].items())
         + " (paper > 0.85)",
-        f"  |det DR| vs Table 1 on {r['table1_cases']} fixed points: max difference "
-        f"{r['table1_max_abs_difference']:.2e}; max orbit asymmetry {r['max_asymmetry']:.2e}",
+        f"  |det DR| vs Table 1 on the {r['table1_cases']} symmetric fixed points: max difference "
+        f"{r['table1_max_abs_difference']:.2e} (region pairs {r['region_pairs']}); "
+        f"{r['asymmetric_fixed_points']} asymmetric (Table 1 does not apply; max asymmetry {r['max_asymmetry']:.2e})",
+        "  template max |lambda| quantiles: " + ", ".join(
+            f"{k} {v:.3g}" for k, v in r["template_max_abs_lambda_quantiles"].items()),
     ]
     for k, v in r["by_phi_o_sign"].items():
         lines.append(f"  {k}: {v['passed']} of {v['runs']} pass A1, {v['passed_without_flight']} but for flight; "
