@@ -250,6 +250,20 @@ def test_grid_resumes_from_its_store(small_grid):
     assert again["fit_error_cartesian_pct"][0] == pytest.approx(r["fit_error_cartesian_pct"][0], rel=0, abs=0)
 
 
+def test_grid_on_worker_processes_gives_the_same_numbers(small_grid):
+    # the model variant and the metrics travel to workers (pickled) and back
+    _, r = small_grid
+    local = A.akh_clock_grid(None, grid_size=(1, 2, 2, 1), executor="local", workers=1)
+    keys = ("err_cartesian", "err_pitch", "kappa", "tmpl_abs_det", "velocity_deviation")
+    for a, b in zip(local["rows"], r["rows"]):
+        for k in keys:
+            va, vb = a.get(k), b.get(k)          # vb from JSON: None where va is NaN or absent
+            if vb is None:
+                assert va is None or not math.isfinite(va)
+            else:
+                assert va == vb
+
+
 def test_grid_options_are_checked():
     with pytest.raises(lm.ModelError, match="grid_size"):
         A.grid_values((1, 2, 3))
