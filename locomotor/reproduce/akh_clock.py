@@ -52,7 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model import ModelError, Param, check_integer, check_number
+from ..model import ModelError, Param, check_integer
 
 __all__ = [
     "PAPER", "GRID_RANGES", "GRID_COUNTS", "rhex_akh_clock", "Criteria", "stability_criteria",
@@ -244,7 +244,7 @@ class SagittalData:
     yddot: np.ndarray
     zddot: np.ndarray
     thetaddot: np.ndarray
-    i_ref: int = 0
+    i_ref: int | None = None
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
@@ -530,7 +530,7 @@ def analyse_run(traj, *, criteria_options: dict | None = None, keep_series: bool
     v = math.sqrt(g * L)
     res["hexapod_fixed_point"] = [data.z[-1] / L, data.theta[-1], data.zdot[-1] / v, data.thetadot[-1] * T]
     t, x = _trajectory_rows(traj)
-    a, mi, b = crit.stride
+    _, _, b = crit.stride
     R = _rotation(x[b, _Q])
     heading = math.atan2(-R[0, 1], R[1, 1])
     fwd = np.array([-math.sin(heading), math.cos(heading), 0.0])
@@ -740,6 +740,7 @@ def akh_clock_grid(out_dir=None, plot: str | None = None, *, grid_size=None, sto
         "paper": PAPER,
         "store": str(store) if store is not None else None,
     }
+    result["notes"] = _notes(result)
     cols = ["passed", "passed_without_flight"] + [
         k for k in METRICS if k not in ("completed", "steady", "flight_at_maxima", "tripod_at_minimum", "passed",
                                         "passed_without_flight")]
@@ -765,6 +766,28 @@ def akh_clock_grid(out_dir=None, plot: str | None = None, *, grid_size=None, sto
         (out / "akh_clock_grid.json").write_text(json.dumps(_clean(result), indent=1))
         result["files"].append(str(out / "akh_clock_grid.json"))
     return result
+
+
+def _notes(r: dict) -> list[str]:
+    """Where and why these numbers differ from AKH-clock's, from the numbers themselves."""
+    notes = ["the hexapod's 'fixed point' is its state at the end of the selected stance (rhex-slip's section "
+             "is at liftoff); AKH-clock projects the stance's first point"]
+    if r["criteria_counts"]["flight_at_maxima"] == 0 and r["criteria_counts"]["completed"] > 0:
+        notes.append(
+            f"no run has aerial phases at its selected stride's maxima (A1.3), so none passes A1 (paper: "
+            f"{PAPER['stable']}); the fits are made on the {r['passed_without_flight']} runs passing the rest of "
+            "A1.  Likely cause: the hip torque clipped to the motor's torque-speed line (rhex's SimSect.rc "
+            "defaults; AKH-clock's SimSect was tuned in ways it does not give); see docs/akh_clock.md")
+    share = r["share_all_abs_lambda_below_1.05"]
+    if math.isfinite(share) and share < PAPER["share_all_abs_lambda_below_1.05"] / 2:
+        q = r["template_max_abs_lambda_quantiles"].get("q50", math.nan)
+        notes.append(f"the fitted templates are strongly unstable (median max |lambda| {q:.2f}; "
+                     f"{100 * share:.1f} % with all |lambda| < 1.05, paper 92 %): fitted to stances that end in "
+                     "the other tripod's touchdown, not a flight, their flight maps are extrapolated")
+    if r["asymmetric_fixed_points"]:
+        notes.append(f"{r['asymmetric_fixed_points']} fitted fixed points are asymmetric: Table 1 (symmetric "
+                     "orbits) is not compared there")
+    return notes
 
 
 def _figures(result, coords, flat, conv, model, out: Path) -> list[str]:
@@ -863,6 +886,8 @@ def format_grid(r: dict) -> str:
         lines.append(f"  {k}: {v['passed']} of {v['runs']} pass A1, {v['passed_without_flight']} but for flight; "
                      f"template stable {v['template_stable']}, "
                      f"all |lambda| < 1.05 {v['template_all_below_1.05']}")
+    for note in r.get("notes", []):
+        lines.append(f"  note: {note}")
     for f in r.get("files", []):
         lines.append(f"wrote {f}")
     return "\n".join(lines)
