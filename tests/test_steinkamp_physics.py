@@ -17,9 +17,10 @@ from locomotor.models.steinkamp_hopper import (
 TIGHT = dict(rtol=1e-13, atol=1e-14)
 
 
-@pytest.fixture(scope="module")
-def model():
-    return get_model("steinkamp-hopper")
+@pytest.fixture(scope="module", params=["steinkamp-hopper", "steinkamp-hopper-slot-leg"])
+def model(request):
+    """Both slot variants (the paper's GS and TvO models) obey the same physics."""
+    return get_model(request.param)
 
 
 def _drop_state(p, height=0.002, speed=0.5, theta=0.15):
@@ -83,11 +84,13 @@ def test_strike_conserves_angular_momentum_about_contact_point(model):
         # unchanged: the slot transmits impulse only across itself, no impulsive moment
         R0b, v0b, w0b, *_ = body_positions(e.x_before, p, "flight")
         R0a, v0a, w0a, *_ = body_positions(e.x_after, p, "stance")
-        v = np.empty(8)
+        v = np.empty(10)
         sk_vectors(e.x_before[2], e.x_before[3], e.x_before[4], p, v)
         slot = v[6:8]
         assert abs(p.m0 * (v0a - v0b) @ slot) < 1e-12
-        lever = v[0:2]  # COM -> pin
+        # COM -> where the slot's impulse acts on the body: the leg's pin (slot in the body) or
+        # the body's own hinge point, which slides in the leg's slot (slot in the leg)
+        lever = v[0:2] - p.slot_in_leg * e.x_before[3] * slot
         dH = p.I0 * (w0a - w0b) - p.m0 * (lever[0] * (v0a - v0b)[1] - lever[1] * (v0a - v0b)[0])
         assert abs(dH) < 1e-12
         # impulsive changes bigger than the tolerances above: the checks have teeth (the light

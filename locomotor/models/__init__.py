@@ -25,6 +25,8 @@ REGISTRY: dict[str, tuple] = {
     "bslip": ("locomotor.models.bslip", "bslip"),
     "bar-robot": ("locomotor.models.bar_robot", "bar_robot"),
     "steinkamp-hopper": ("locomotor.models.steinkamp_hopper", "steinkamp_hopper"),
+    "steinkamp-hopper-slot-leg": ("locomotor.models.steinkamp_hopper", "steinkamp_hopper", {"slot": "leg"}),
+    "steinkamp-hopper-held": ("locomotor.models.steinkamp_hopper", "steinkamp_hopper", {"held": True}),
     "rhex": ("locomotor.models.rhex", "rhex"),
 }
 

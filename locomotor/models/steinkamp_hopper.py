@@ -75,7 +75,7 @@ import math
 
 import numpy as np
 
-from ..model import Event, Mode, Model, Param, Section
+from ..model import Event, Mode, Model, ModelError, Param, Section
 
 __all__ = [
     "steinkamp_hopper", "PARAMS", "FLIGHT_STATES", "STANCE_STATES", "SECTION_COORDS",
@@ -144,6 +144,7 @@ DERIVED = {
     "foot_y": lambda q: -(q["l"] - q["r_f"]) * math.cos(q["alpha"]),
     "g_x": lambda q: q["g"] * math.sin(q["gamma"]),
     "g_y": lambda q: -q["g"] * math.cos(q["gamma"]),
+    "slot_in_leg": lambda q: 0.0,
 }
 
 
@@ -232,23 +233,40 @@ def sk_solve(A, rhs, n, out):
 
 
 def sk_vectors(phi, d, theta, p, v):
-    """Body COM -> pin (A), pin -> leg COM (B), pin -> foot centre (F) and the
-    slot direction e, in the ground frame: v = (Ax, Ay, Bx, By, Fx, Fy, ex, ey)."""
+    """Body COM -> pin (A), pin -> leg COM (B), pin -> foot centre (F), the
+    slot direction e and dA/dtheta, in the ground frame:
+    v = (Ax, Ay, Bx, By, Fx, Fy, ex, ey, dAx/dtheta, dAy/dtheta).
+
+    The slot runs along the body's y axis (slot in the body, p.slot_in_leg
+    = 0) or the leg's (slot in the leg, 1): e is at angle phi +
+    slot_in_leg * theta, and only then does A depend on theta."""
     c = math.cos(phi)
     s = math.sin(phi)
     psi = phi + theta
     cp = math.cos(psi)
     sp = math.sin(psi)
-    ax = -p.r0x
-    ay = d - p.r0y
-    v[0] = c * ax - s * ay
-    v[1] = s * ax + c * ay
+    eta = phi + p.slot_in_leg * theta
+    ex = -math.sin(eta)
+    ey = math.cos(eta)
+    v[0] = -c * p.r0x + s * p.r0y + d * ex
+    v[1] = -s * p.r0x - c * p.r0y + d * ey
     v[2] = cp * p.r1x - sp * p.r1y
     v[3] = sp * p.r1x + cp * p.r1y
     v[4] = cp * p.foot_x - sp * p.foot_y
     v[5] = sp * p.foot_x + cp * p.foot_y
-    v[6] = -s
-    v[7] = c
+    v[6] = ex
+    v[7] = ey
+    # d e / d eta = perp(e) = (-ey, ex)
+    v[8] = -p.slot_in_leg * d * ey
+    v[9] = p.slot_in_leg * d * ex
+
+
+def sk_pin_bias(v, w, dd, wslot, d, out):
+    """The velocity-dependent part of A'' (A = R(phi) a0 + d e, e turning at
+    wslot): -w^2 A + (w^2 - wslot^2) d e + 2 wslot d' perp(e)."""
+    k = (w * w - wslot * wslot) * d
+    out[0] = -w * w * v[0] + k * v[6] - 2.0 * wslot * dd * v[7]
+    out[1] = -w * w * v[1] + k * v[7] + 2.0 * wslot * dd * v[6]
 
 
 def sk_spring(d, theta, dd, dtheta, p, f):
@@ -260,7 +278,7 @@ def sk_spring(d, theta, dd, dtheta, p, f):
 def sk_flight_jacobians(x, p, J0, J1, bias1):
     """COM Jacobians (2 x 5) of body and leg in flight, and the leg's
     velocity-dependent acceleration (the body's is zero)."""
-    v = np.empty(8)
+    v = np.empty(10)
     sk_vectors(x[2], x[3], x[4], p, v)
     w = x[7]
     wpsi = x[7] + x[9]
@@ -277,15 +295,23 @@ def sk_flight_jacobians(x, p, J0, J1, bias1):
     J1[1, 2] = v[0] + v[2]
     J1[0, 3] = v[6]
     J1[1, 3] = v[7]
-    J1[0, 4] = -v[3]
-    J1[1, 4] = v[2]
-    # d/dt^2 (A + B) at fixed q'': -w^2 A + 2 w d' perp(e) - psi'^2 B, perp(e) = (-ey, ex)
-    bias1[0] = -w * w * v[0] + 2.0 * w * dd * (-v[7]) - wpsi * wpsi * v[2]
-    bias1[1] = -w * w * v[1] + 2.0 * w * dd * v[6] - wpsi * wpsi * v[3]
+    J1[0, 4] = -v[3] + v[8]
+    J1[1, 4] = v[2] + v[9]
+    # d/dt^2 (A + B) at fixed q'': A's bias less psi'^2 B
+    ab = np.empty(2)
+    sk_pin_bias(v, w, dd, x[7] + p.slot_in_leg * x[9], x[3], ab)
+    bias1[0] = ab[0] - wpsi * wpsi * v[2]
+    bias1[1] = ab[1] - wpsi * wpsi * v[3]
 
 
 def sk_flight_accel(x, p, qdd):
     """q'' in flight: M q'' = sum J^T m (g - a) + Q_spring."""
+    sk_flight_dynamics(x, p, 0.0, 0.0, qdd)
+
+
+def sk_flight_dynamics(x, p, fx, rmy, qdd):
+    """q'' in flight with an external force fx along the ramp (X) on a body
+    point at rmy (Y) from the body COM: M q'' = sum J^T m (g - a) + Q_spring + Q_ext."""
     J0 = np.empty((2, 5))
     J1 = np.empty((2, 5))
     bias1 = np.empty(2)
@@ -307,13 +333,15 @@ def sk_flight_accel(x, p, qdd):
     sk_spring(x[3], x[4], x[8], x[9], p, f)
     rhs[3] += f[0]
     rhs[4] += f[1]
+    rhs[0] += fx
+    rhs[2] -= fx * rmy
     sk_solve(M, rhs, 5, qdd)
 
 
 def sk_stance_jacobians(x, p, J0, J1, bias0, bias1):
     """COM Jacobians (2 x 3) of body and leg in stance on (phi, d, theta),
     and their velocity-dependent accelerations."""
-    v = np.empty(8)
+    v = np.empty(10)
     sk_vectors(x[0], x[1], x[2], p, v)
     w = x[3]
     dd = x[4]
@@ -324,22 +352,32 @@ def sk_stance_jacobians(x, p, J0, J1, bias0, bias1):
     J0[1, 0] = -v[4] - v[0]
     J0[0, 1] = -v[6]
     J0[1, 1] = -v[7]
-    J0[0, 2] = -rf + v[5]
-    J0[1, 2] = -v[4]
+    J0[0, 2] = -rf + v[5] - v[8]
+    J0[1, 2] = -v[4] - v[9]
     J1[0, 0] = -rf + v[5] - v[3]
     J1[1, 0] = -v[4] + v[2]
     J1[0, 1] = 0.0
     J1[1, 1] = 0.0
     J1[0, 2] = J1[0, 0]
     J1[1, 2] = J1[1, 0]
-    bias0[0] = wpsi * wpsi * v[4] + w * w * v[0] - 2.0 * w * dd * (-v[7])
-    bias0[1] = wpsi * wpsi * v[5] + w * w * v[1] - 2.0 * w * dd * v[6]
+    ab = np.empty(2)
+    sk_pin_bias(v, w, dd, x[3] + p.slot_in_leg * x[5], x[1], ab)
+    bias0[0] = wpsi * wpsi * v[4] - ab[0]
+    bias0[1] = wpsi * wpsi * v[5] - ab[1]
     bias1[0] = wpsi * wpsi * (v[4] - v[2])
     bias1[1] = wpsi * wpsi * (v[5] - v[3])
 
 
 def sk_stance_accel(x, p, qdd):
     """q'' in stance; returns the normal contact force (N)."""
+    return sk_stance_dynamics(x, p, 0.0, 0.0, qdd)
+
+
+def sk_stance_dynamics(x, p, fx, rmy, qdd):
+    """q'' in stance with an external force fx along the ramp (X) on a body
+    point at rmy (Y) from the body COM; returns the normal contact force (N)
+    (fx has no normal component, so the normal force is the Y momentum rate
+    less gravity either way)."""
     J0 = np.empty((2, 3))
     J1 = np.empty((2, 3))
     bias0 = np.empty(2)
@@ -361,6 +399,9 @@ def sk_stance_accel(x, p, qdd):
     sk_spring(x[1], x[2], x[4], x[5], p, f)
     rhs[1] += f[0]
     rhs[2] += f[1]
+    for i in range(3):
+        rhs[i] += fx * J0[0, i]
+    rhs[0] -= fx * rmy
     sk_solve(M, rhs, 3, qdd)
     a0y = J0[1, 0] * qdd[0] + J0[1, 1] * qdd[1] + J0[1, 2] * qdd[2] + bias0[1]
     a1y = J1[1, 0] * qdd[0] + J1[1, 2] * qdd[2] + bias1[1]
@@ -369,7 +410,7 @@ def sk_stance_accel(x, p, qdd):
 
 
 def sk_foot_centre_flight(x, p, out):
-    v = np.empty(8)
+    v = np.empty(10)
     sk_vectors(x[2], x[3], x[4], p, v)
     out[0] = x[0] + v[0] + v[4]
     out[1] = x[1] + v[1] + v[5]
@@ -396,11 +437,11 @@ def sk_strike_when(x, xe, tau, p):
     0.1 mm/s): right after lift-off the foot leaves the ramp with zero
     normal velocity and acceleration, and a threshold a rounding error below
     zero must not re-enter stance."""
-    v = np.empty(8)
+    v = np.empty(10)
     sk_vectors(x[2], x[3], x[4], p, v)
     wpsi = x[7] + x[9]
-    # d/dt of Y0 + A_y + F_y: A' = w perp(A) + d' e, F' = psi' perp(F)
-    vy = x[6] + x[7] * v[0] + x[8] * v[7] + wpsi * v[4]
+    # d/dt of Y0 + A_y + F_y: A' = w perp(A) + d' e + theta' dA/dtheta, F' = psi' perp(F)
+    vy = x[6] + x[7] * v[0] + x[8] * v[7] + x[9] * v[9] + wpsi * v[4]
     return vy < -1e-4
 
 
@@ -471,7 +512,7 @@ def sk_stance_fell(x, xe, tau, p):
 
 def sk_liftoff(x, p, xn):
     """Stance -> flight: the state is continuous (sec. 3.1)."""
-    v = np.empty(8)
+    v = np.empty(10)
     sk_vectors(x[0], x[1], x[2], p, v)
     psi = x[0] + x[2]
     fcx = x[6] - p.r_f * psi
@@ -535,7 +576,7 @@ def body_positions(x, p, mode: str):
         xf = np.empty(10)
         sk_liftoff(x, p, xf)
         x = xf
-    v = np.empty(8)
+    v = np.empty(10)
     sk_vectors(x[2], x[3], x[4], p, v)
     J0 = np.empty((2, 5))
     J1 = np.empty((2, 5))
@@ -594,7 +635,141 @@ FIT = {
 }
 
 
-def steinkamp_hopper() -> Model:
+# --------------------------------------------------------------- the hand launch (sec. 6.1)
+# eq. 4: a spring k_l and a parallel damper c_l between the tail point (x_m, y_m) (hinge frame, in
+# units of l) and a hand moving along the ramp at v_l; they act on the separation along the ramp
+# only (the hand's end slides freely normal to the ramp: "a ring sliding up and down on a
+# vertical pole").  The force on the hopper is -(k_l (X_m - h) + c_l (X_m' - v_l)), h the hand's
+# position: eq. 4 gives the force with the opposite sign, the force the hopper exerts on the hand.
+HELD_PARAMS = (
+    Param("k_l", 0.5, "", 0.0, 100.0, doc="eq. 4 launch spring, units m0 g / l (paper Fig. 12: 0.5)"),
+    Param("c_l", 0.5, "", 0.0, 100.0, doc="eq. 4 launch damper, units m0 sqrt(g / l) (paper Fig. 12: 0.5)"),
+    Param("v_l", 0.5, "m/s", 0.0, 5.0, doc="hand speed along the ramp (default: the fitted gait's speed)"),
+    Param("x_m", -0.8, "", -5.0, 5.0, doc="tail point, hinge frame x, units l (paper: -0.8)"),
+    Param("y_m", 1.0, "", -5.0, 5.0, doc="tail point, hinge frame y, units l (paper: 1.0)"),
+)
+HELD_DERIVED = {
+    "k_l_si": lambda q: q["k_l"] * q["m0"] * q["g"] / q["l"],
+    "c_l_si": lambda q: q["c_l"] * q["m0"] * math.sqrt(q["g"] / q["l"]),
+    "tail_bx": lambda q: q["x_m"] * q["l"] - q["r0x"],
+    "tail_by": lambda q: q["y_m"] * q["l"] - q["r0y"],
+}
+
+
+def sk_tail_force(X0, V0x, phi, w, h, p, out):
+    """eq. 4 on the hopper: out = (force along the ramp, tail point's Y offset from the body COM)."""
+    c = math.cos(phi)
+    s = math.sin(phi)
+    rmx = c * p.tail_bx - s * p.tail_by
+    rmy = s * p.tail_bx + c * p.tail_by
+    out[0] = -(p.k_l_si * (X0 + rmx - h) + p.c_l_si * (V0x - w * rmy - p.v_l))
+    out[1] = rmy
+
+
+def sk_stance_body_x(x, p, out):
+    """(X, X') of the body COM in stance."""
+    v = np.empty(10)
+    sk_vectors(x[0], x[1], x[2], p, v)
+    J0 = np.empty((2, 3))
+    J1 = np.empty((2, 3))
+    b0 = np.empty(2)
+    b1 = np.empty(2)
+    sk_stance_jacobians(x, p, J0, J1, b0, b1)
+    out[0] = x[6] - p.r_f * (x[0] + x[2]) - v[4] - v[0]
+    out[1] = J0[0, 0] * x[3] + J0[0, 1] * x[4] + J0[0, 2] * x[5]
+
+
+def sk_held_flight_flow(t, x, p, dx):
+    tf = np.empty(2)
+    sk_tail_force(x[0], x[5], x[2], x[7], x[10], p, tf)
+    qdd = np.empty(5)
+    sk_flight_dynamics(x, p, tf[0], tf[1], qdd)
+    for i in range(5):
+        dx[i] = x[5 + i]
+        dx[5 + i] = qdd[i]
+    dx[10] = p.v_l
+    dx[11] = tf[0]
+
+
+def sk_held_stance_flow(t, x, p, dx):
+    b = np.empty(2)
+    sk_stance_body_x(x, p, b)
+    tf = np.empty(2)
+    sk_tail_force(b[0], b[1], x[0], x[3], x[7], p, tf)
+    qdd = np.empty(3)
+    sk_stance_dynamics(x, p, tf[0], tf[1], qdd)
+    for i in range(3):
+        dx[i] = x[3 + i]
+        dx[3 + i] = qdd[i]
+    dx[6] = 0.0
+    dx[7] = p.v_l
+    dx[8] = tf[0]
+
+
+def sk_held_normal_force(x, xe, tau, p):
+    b = np.empty(2)
+    sk_stance_body_x(x, p, b)
+    tf = np.empty(2)
+    sk_tail_force(b[0], b[1], x[0], x[3], x[7], p, tf)
+    qdd = np.empty(3)
+    return sk_stance_dynamics(x, p, tf[0], tf[1], qdd)
+
+
+def sk_held_strike(x, p, xn):
+    sk_strike(x, p, xn)
+    xn[7] = x[10]
+    xn[8] = x[11]
+
+
+def sk_held_liftoff(x, p, xn):
+    sk_liftoff(x, p, xn)
+    xn[10] = x[7]
+    xn[11] = x[8]
+
+
+def sk_held_lift_strike(z, p, s, x):
+    for i in range(6):
+        x[i] = z[i]
+    x[6] = 0.0
+    x[7] = z[6]
+    x[8] = 0.0
+
+
+def sk_held_reduce_strike(x, p, s, z):
+    for i in range(6):
+        z[i] = x[i]
+    z[6] = x[7] - x[6]
+
+
+def tail_ahead_of_contact(z, p) -> float:
+    """X_m - xc of the tail point at the post-strike state ``z`` (stance,
+    6 coordinates): where a hand exerting no spring force would be."""
+    x = np.concatenate([np.asarray(z, float)[:6], [0.0]])
+    b = np.empty(2)
+    sk_stance_body_x(x, p, b)
+    c, s = math.cos(x[0]), math.sin(x[0])
+    return float(b[0] + c * p.tail_bx - s * p.tail_by)
+
+
+def release(z_held) -> np.ndarray:
+    """The free hopper's post-strike state when the hand lets go at a strike
+    of the held hopper: the same bodies and velocities, the hand forgotten."""
+    return np.asarray(z_held, float)[:6].copy()
+
+
+def steinkamp_hopper(slot: str = "body", held: bool = False) -> Model:
+    """The hopper with the slot fixed in the body (``slot="body"``, the
+    paper's GS model) or in the leg (``"leg"``, TvO); ``held``: with the
+    hand of sec. 6.1 (eq. 4) on the tail, two more states (the hand's
+    position, the impulse it has given) and one more section coordinate
+    (the hand ahead of the contact reference)."""
+    if slot not in ("body", "leg"):
+        raise ModelError(f"slot = {slot!r}; allowed: 'body', 'leg'")
+    if held and slot != "body":
+        raise ModelError("held = True: only with slot = 'body' (the paper's launch model)")
+    extra_helpers = (sk_strike, sk_liftoff, sk_tail_force, sk_stance_body_x) if held else ()
+    if held:
+        return _held_model(extra_helpers)
     flight = Mode(
         "flight", FLIGHT_STATES, sk_flight_flow,
         events=(
@@ -621,7 +796,7 @@ def steinkamp_hopper() -> Model:
     params = tuple(Param(q.name, float(fitted.get(q.name, q.default)), q.unit, q.low, q.high, q.closed, q.doc)
                    for q in PARAMS)
     return Model(
-        name="steinkamp-hopper",
+        name="steinkamp-hopper" if slot == "body" else "steinkamp-hopper-slot-leg",
         params=params,
         modes=(flight, stance),
         sections=(section,),
@@ -630,8 +805,47 @@ def steinkamp_hopper() -> Model:
         x0=dict(zip(STANCE_STATES, (*FIT["z"], 0.0))),
         initial_conditions={"fitted-gait": ("stance", dict(zip(STANCE_STATES, (*FIT["z"], 0.0))))},
         presets={"fitted": dict(FIT["params"]), "initial": dict(INITIAL_GUESS)},
-        helpers=(sk_solve, sk_vectors, sk_spring, sk_flight_jacobians, sk_flight_accel,
-                 sk_stance_jacobians, sk_stance_accel, sk_foot_centre_flight),
-        derived=DERIVED,
-        doc=__doc__,
+        helpers=(sk_solve, sk_vectors, sk_pin_bias, sk_spring, sk_flight_jacobians, sk_flight_accel,
+                 sk_flight_dynamics, sk_stance_jacobians, sk_stance_accel, sk_stance_dynamics,
+                 sk_foot_centre_flight, *extra_helpers),
+        derived=DERIVED if slot == "body" else {**DERIVED, "slot_in_leg": lambda q: 1.0},
+        doc=__doc__ if slot == "body" else "The slot-in-leg variant (the paper's TvO model) of:\n" + __doc__,
     )
+
+
+def _held_model(extra_helpers) -> Model:
+    free = steinkamp_hopper()
+    flight = Mode(
+        "flight", (*FLIGHT_STATES, "hand", "impulse"), sk_held_flight_flow,
+        events=(
+            Event("strike", sk_touchdown, -1, target="stance", reset=sk_held_strike, when=sk_strike_when,
+                  doc="the foot's lowest point reaches the ramp; plastic collision"),
+            Event("fell", sk_flight_fell, +1, terminal="the body pitched past 1 rad in flight"),
+        ),
+        doc="5 DOF as the free hopper, the hand's position and the impulse it has given the hopper",
+    )
+    stance = Mode(
+        "stance", (*STANCE_STATES, "hand", "impulse"), sk_held_stance_flow,
+        events=(
+            Event("liftoff", sk_held_normal_force, -1, target="flight", reset=sk_held_liftoff,
+                  doc="the normal contact force reaches zero"),
+            Event("fell", sk_stance_fell, +1, terminal="the body pitched past 1 rad in stance"),
+        ),
+        doc="3 DOF as the free hopper, the hand's position and impulse",
+    )
+    section = Section(
+        "strike", "flight", "strike", (*SECTION_COORDS, "hand_ahead"), sk_held_lift_strike,
+        sk_held_reduce_strike,
+        doc="just after foot strike (xc = 0, impulse 0); hand_ahead = hand position less xc",
+    )
+    model = Model(
+        name="steinkamp-hopper-held", params=free.params + HELD_PARAMS, modes=(flight, stance),
+        sections=(section,), initial_mode="stance", x0={}, presets=free.presets,
+        helpers=free.helpers + extra_helpers, derived={**DERIVED, **HELD_DERIVED},
+        doc="Steinkamp's hopper held at the tail by the launcher's hand (sec. 6.1, eq. 4; slot in the body):\n"
+        + (sk_tail_force.__doc__ or ""),
+    )
+    hand = tail_ahead_of_contact(FIT["z"], model.param_vector({}))
+    import dataclasses
+
+    return dataclasses.replace(model, x0=dict(zip(stance.states, (*FIT["z"], 0.0, hand, 0.0))))

@@ -125,6 +125,9 @@ ENTRIES["steinkamp-fig6b"] = Entry(
 ENTRIES["steinkamp-fig10"] = Entry(
     "Steinkamp-hopper Fig. 10: random-descent optimisation of max |lambda| over c2, c3, r0x",
     "locomotor.reproduce.steinkamp:steinkamp_fig10", _lazy_report("locomotor.reproduce.steinkamp:format_fig10"))
+ENTRIES["steinkamp-fig8"] = Entry(
+    "Steinkamp-hopper Fig. 8: slot in leg vs slot in body in zero-g flight, Delta/delta vs delta",
+    "locomotor.reproduce.steinkamp:steinkamp_fig8", _lazy_report("locomotor.reproduce.steinkamp:format_fig8"))
 ENTRIES["steinkamp-fall"] = Entry(
     "Steinkamp-hopper sec. 5.2: hops to a fall from a 1e-10 perturbation vs the linear estimate",
     "locomotor.reproduce.steinkamp:steinkamp_fall", _lazy_report("locomotor.reproduce.steinkamp:format_fall"))

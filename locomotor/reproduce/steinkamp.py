@@ -609,3 +609,96 @@ def format_fig10(r: dict) -> str:
     if "figure" in r:
         lines.append(f"wrote {r['figure']}")
     return "\n".join(lines)
+
+
+# --------------------------------------------------------------- Fig. 8
+def _nd_state_scale(p) -> np.ndarray:
+    """Divisors that make a flight state nondimensional (length l, time
+    sqrt(l/g0), g0 = 9.81 m/s^2 as the time scale even where g = 0)."""
+    l, g0 = p.l, 9.81
+    v, w = math.sqrt(g0 * l), math.sqrt(g0 / l)
+    return np.array([l, l, 1.0, l, 1.0, v, v, w, v, w])
+
+
+def steinkamp_fig8(out_dir: Path | None = None, plot: str | None = None, *, deltas=None,
+                   t_end: float = 10.0) -> dict:
+    """Fig. 8: the slot-in-body (GS) and slot-in-leg (TvO) models in zero-g
+    flight, started from the spring-relaxed state q* perturbed by delta (the
+    same nondimensional state in both, along (d/l, theta, d', theta') =
+    (1, 1, 1, 1)/2), integrated ``t_end`` seconds; Delta = |q_f^leg -
+    q_f^body| (nondimensional) divided by delta falls linearly with delta
+    (the models agree to first order) until rounding error dominates.  With
+    g = 0 the damping of eq. 3, whose unit is m0 sqrt(g l), vanishes too: the
+    comparison is of the conservative models."""
+    from ..models import get_model
+    from ..simulate import simulate
+
+    deltas = np.logspace(-1, -7, 13) if deltas is None else np.asarray(deltas, float)
+    models = {slot: get_model("steinkamp-hopper" if slot == "body" else "steinkamp-hopper-slot-leg")
+              for slot in ("body", "leg")}
+    params = {"g": 0.0}
+    p = models["body"].param_vector(params)
+    scale = _nd_state_scale(p)
+    direction = np.zeros(10)
+    direction[[3, 4, 8, 9]] = 0.5
+    rows = []
+    for delta in deltas:
+        x0 = np.zeros(10)
+        x0[1] = 1.0                        # a metre above the ramp: no strike
+        x0 += delta * direction * scale
+        finals = {}
+        for slot, m in models.items():
+            traj = simulate(m, x0, "flight", params, t_end=t_end, record_every=0, rtol=1e-13, atol=1e-15)
+            if not traj.outcome.ok:
+                raise LocomotorRuntimeError(f"fig8: the slot-in-{slot} flight at delta = {delta:g} "
+                                            f"ended {traj.outcome}")
+            finals[slot] = traj.x[-1, :10] / scale
+        diff = float(np.linalg.norm(finals["leg"] - finals["body"]))
+        rows.append({"delta": float(delta), "Delta": diff, "ratio": diff / float(delta)})
+    d = np.array([r["delta"] for r in rows])
+    ratio = np.array([r["ratio"] for r in rows])
+    # the slope of log(Delta/delta) against log(delta) over the smallest perturbations (up to
+    # five): there the second-order kinematic difference dominates; at larger delta the two
+    # models' amplitude-dependent frequencies, different at second order, add a phase
+    # difference growing with time, and Delta/delta falls faster (then saturates)
+    small = np.argsort(d)[:min(5, d.size)]
+    slope = float(np.polyfit(np.log10(d[small]), np.log10(ratio[small]), 1)[0])
+    k_min = int(np.argmin(ratio))
+    result = {"t_end_s": t_end, "rows": rows, "slope_small_delta": slope,
+              "min_ratio": float(ratio[k_min]), "delta_at_min": float(d[k_min]),
+              "paper": {"slope": 1.0, "min_ratio": 1e-5, "delta_at_min": 10 ** -5.5}}
+    path = plot or (str(Path(out_dir) / "steinkamp_fig8.png") if out_dir else None)
+    if path:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(5, 4))
+        ax.loglog(d, ratio, "o-", ms=4, label=f"{t_end:g} s of zero-g flight")
+        ax.loglog(d, d * ratio[small[0]] / d[small[0]], "k--", lw=0.8, label="slope 1 (linear convergence)")
+        ax.set_xlabel("delta = |q_i - q*|")
+        ax.set_ylabel("Delta / delta = |q_f^leg - q_f^body| / delta")
+        ax.set_title("Steinkamp hopper Fig. 8c: slot in leg vs slot in body", fontsize=9)
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        result["figure"] = path
+    return result
+
+
+def format_fig8(r: dict) -> str:
+    lines = ["Steinkamp-hopper Fig. 8: slot in the leg (TvO) vs slot in the body (GS), "
+             f"{r['t_end_s']:g} s of zero-g flight from the relaxed state perturbed by delta",
+             f"{'delta':>10}{'Delta':>12}{'Delta/delta':>13}"]
+    lines += [f"{row['delta']:>10.1e}{row['Delta']:>12.2e}{row['ratio']:>13.2e}" for row in r["rows"]]
+    lines.append(f"slope of log(Delta/delta) vs log(delta) at the smallest delta: {r['slope_small_delta']:.3f} "
+                 f"(paper: linear convergence, slope 1); steeper at larger delta, where the models' "
+                 f"amplitude-dependent frequencies (different at second order) dephase over the run")
+    lines.append(f"smallest Delta/delta {r['min_ratio']:.1e} at delta = {r['delta_at_min']:.1e} "
+                 f"(paper: ~1e-5 at delta ~ 10^-5.5, where round-off takes over)")
+    if "figure" in r:
+        lines.append(f"wrote {r['figure']}")
+    return "\n".join(lines)
