@@ -36,3 +36,108 @@ def test_slot_in_leg_gait_is_near_the_slot_in_body_gait():
     (fb, mb), (fl, ml) = out.values()
     assert fl.iterations >= 2 and fl.period == pytest.approx(fb.period, rel=0.01)
     assert 1.0 < ml < 1.2 and 1.0 < mb < 1.2 and abs(ml - mb) > 1e-3
+
+
+# --------------------------------------------------------------- the hand launch (sec. 6.1)
+@pytest.fixture(scope="module")
+def held():
+    from locomotor.reproduce.steinkamp import held_gait
+
+    rm, fp = held_gait()
+    assert fp.converged and fp.iterations >= 2
+    return rm, fp
+
+
+def test_release_from_the_held_orbit_gives_the_free_hopper(held):
+    """With the hand's spring and damper at zero the held model is the free
+    one: one hop from the held gait's state, released, is the free hop, and
+    the hand has moved on at v_l."""
+    from locomotor.models.steinkamp_hopper import release
+
+    rm, fp = held
+    free = lm.ReturnMap("steinkamp-hopper", "strike", **SOLVER)
+    loose = lm.ReturnMap("steinkamp-hopper-held", "strike", {"k_l": 0.0, "c_l": 0.0}, **SOLVER)
+    a, b = loose.step(fp.z), free.step(release(fp.z))
+    assert np.max(np.abs(a.z[:6] - b.z)) < 1e-10 and a.period == pytest.approx(b.period, rel=1e-10)
+    hop = lm.simulate("steinkamp-hopper", np.concatenate([release(fp.z), [0.0]]), "stance", section="strike",
+                      crossings=1, **SOLVER)
+    step = hop.events_named("strike")[-1].x_after[6]     # the contact point's advance
+    assert a.z[6] == pytest.approx(fp.z[6] + rm.params["v_l"] * a.period - step, abs=1e-12)
+    # held, the hop differs (the hand acts), and the held gait is not the free one
+    assert np.max(np.abs(rm.step(fp.z).z[:6] - b.z)) > 1e-4
+
+
+def test_hand_impulse_balances_momentum_in_flight(held):
+    """Over each flight the hopper's momentum along the ramp changes by
+    gravity's impulse plus the hand's (the impulse state), and its energy
+    (no leaf-spring damping) by the hand's work."""
+    from locomotor.models.steinkamp_hopper import body_positions, energy
+
+    rm, fp = held
+    params = {**rm.params, "c1": 0.0, "c2": 0.0, "k_l": 2.0, "c_l": 0.5}
+    p = rm.model.param_vector(params)
+    mode, x0 = rm.lift(fp.z)
+    traj = lm.simulate(rm.model, x0, mode, params, section="strike", crossings=2, rtol=1e-13, atol=1e-14)
+    lifts, strikes = traj.events_named("liftoff"), traj.events_named("strike")
+    assert len(lifts) == 2
+    mtot = p.m0 + p.m1
+    for lo, st in zip(lifts, strikes):
+        def px(x):
+            _, v0, _, _, v1, _ = body_positions(x[:10], p, "flight")
+            return p.m0 * v0[0] + p.m1 * v1[0]
+
+        xa, xb = lo.x_after, st.x_before
+        gravity = mtot * p.g_x * (st.t - lo.t)
+        hand = xb[11] - xa[11]
+        assert abs(hand) > 1e-4 * abs(gravity)
+        assert px(xb) - px(xa) == pytest.approx(gravity + hand, abs=1e-11)
+        rows = np.flatnonzero((traj.t >= lo.t) & (traj.t <= st.t) & (traj.mode == rm.model.mode_index("flight")))
+        E = np.array([energy(traj.x[i, :10], p, "flight") for i in rows])
+        power = []
+        for i in rows:
+            x = traj.x[i]
+            c, s = math.cos(x[2]), math.sin(x[2])
+            rmx, rmy = c * p.tail_bx - s * p.tail_by, s * p.tail_bx + c * p.tail_by
+            vm = x[5] - x[7] * rmy
+            f = -(p.k_l_si * (x[0] + rmx - x[10]) + p.c_l_si * (vm - p.v_l))
+            power.append(f * vm)
+        t = traj.t[rows]
+        work = np.concatenate([[0.0], np.cumsum(0.5 * (np.array(power[1:]) + power[:-1]) * np.diff(t))])
+        assert np.max(np.abs((E - E[0]) - work)) < 1e-3 * np.max(np.abs(work)) + 1e-9
+
+
+def test_held_hopper_is_stable_over_most_of_the_plane_and_neutral_as_k_goes_to_zero(held):
+    """Fig. 11: the hand stabilises the barely unstable gait over most of
+    (k_l, c_l); without the spring the hand's offset is neutral, so max
+    |lambda| -> 1 as k_l -> 0 (from below where the damper alone holds the
+    other modes, here for c_l >~ 1), with 1 - |lambda| proportional to k_l."""
+    rm, fp = held
+    ds = lm.sweep("steinkamp-hopper-held", {"k_l": [0.5, 1.0, 2.0], "c_l": [0.3, 1.0, 3.0]}, guess=list(fp.z),
+                  section="strike", executor="serial", progress=False, **SOLVER)
+    lam = ds["max_modulus"].values
+    assert np.all(ds["outcome"].values == 0) and np.mean(lam < 1.0) >= 8 / 9
+    free = lm.stability(lm.ReturnMap("steinkamp-hopper", "strike", **SOLVER),
+                        lm.find_fixed_point(lm.ReturnMap("steinkamp-hopper", "strike", **SOLVER), fp.z[:6]).z)
+    assert free.max_modulus > 1.05 and lam.max() < 1.0
+    gaps = []
+    for k in (1e-2, 1e-3):
+        rmk = lm.ReturnMap("steinkamp-hopper-held", "strike", {"k_l": k, "c_l": 3.0}, **SOLVER)
+        fpk = lm.find_fixed_point(rmk, fp.z)
+        assert fpk.converged
+        gaps.append(1.0 - lm.stability(rmk, fpk.z).max_modulus)
+    assert 0 < gaps[1] < gaps[0] < 0.01
+    assert gaps[0] / gaps[1] == pytest.approx(10.0, rel=0.2)
+
+
+def test_launch_force_changes_sign_near_the_free_speed_and_release_there_goes_farthest():
+    """Fig. 12-13: the hand's mean force vanishes near (not at) the free gait's
+    speed, and a launch at that speed hops farther than one 2 % off."""
+    from locomotor.reproduce.steinkamp import format_fig12, steinkamp_fig12
+
+    r = steinkamp_fig12(None, fractions=[0.98, 1.0, 1.02], max_hops=400)
+    force = [row["mean_force_N"] for row in r["rows"]]
+    dist = [row["distance_m"] for row in r["rows"]]
+    assert force[0] * force[2] < 0 and 0.98 < r["force_zero_fraction"] < 1.02
+    assert r["force_zero_fraction"] != pytest.approx(1.0, abs=1e-4)
+    assert dist[1] > max(dist[0], dist[2]) and all(row["outcome"] == "fell" for row in r["rows"])
+    assert "0.544" in format_fig12(r)

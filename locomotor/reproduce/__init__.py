@@ -128,6 +128,12 @@ ENTRIES["steinkamp-fig10"] = Entry(
 ENTRIES["steinkamp-fig8"] = Entry(
     "Steinkamp-hopper Fig. 8: slot in leg vs slot in body in zero-g flight, Delta/delta vs delta",
     "locomotor.reproduce.steinkamp:steinkamp_fig8", _lazy_report("locomotor.reproduce.steinkamp:format_fig8"))
+ENTRIES["steinkamp-fig11"] = Entry(
+    "Steinkamp-hopper Fig. 11: max |lambda| of the hand-held hopper over (k_l, c_l) at the free gait's speed",
+    "locomotor.reproduce.steinkamp:steinkamp_fig11", _lazy_report("locomotor.reproduce.steinkamp:format_fig11"))
+ENTRIES["steinkamp-fig12"] = Entry(
+    "Steinkamp-hopper Fig. 12-13: distance hopped after release and mean launch force vs launch speed",
+    "locomotor.reproduce.steinkamp:steinkamp_fig12", _lazy_report("locomotor.reproduce.steinkamp:format_fig12"))
 ENTRIES["steinkamp-fall"] = Entry(
     "Steinkamp-hopper sec. 5.2: hops to a fall from a 1e-10 perturbation vs the linear estimate",
     "locomotor.reproduce.steinkamp:steinkamp_fall", _lazy_report("locomotor.reproduce.steinkamp:format_fall"))

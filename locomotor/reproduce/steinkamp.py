@@ -702,3 +702,226 @@ def format_fig8(r: dict) -> str:
     if "figure" in r:
         lines.append(f"wrote {r['figure']}")
     return "\n".join(lines)
+
+
+# --------------------------------------------------------------- the hand launch (sec. 6.1)
+# Fig. 12's spring and damper ("k_f = 0.5 and c_f = 0.5", nondimensional) and the paper's launch
+# speeds as fractions of its free gait's speed v* ~ 0.551: more than 4 m for 0.544 < v_l < 0.609
+PAPER_LAUNCH = {"k_l": 0.5, "c_l": 0.5, "v_star": 0.551, "far_low": 0.544, "far_high": 0.609,
+                "far_m": 4.0, "force_N": 0.03}
+
+
+def free_speed() -> float:
+    """The fitted free gait's mean speed (m/s), the hand speed of Fig. 11."""
+    rm, fp = fitted_gait()
+    return gait_metrics(rm.model, rm.params, fp.z).speed_m_s
+
+
+def held_gait(params: dict | None = None, guess=None):
+    """(ReturnMap, FixedPointResult) of the held hopper (``steinkamp-hopper-held``)
+    at ``params`` (k_l, c_l, v_l...), Newton from ``guess`` (default: the
+    free gait with the hand where it pulls with no spring force)."""
+    from ..analysis import ReturnMap, find_fixed_point
+
+    rm = ReturnMap("steinkamp-hopper-held", "strike", params or {}, **SOLVER)
+    fp = find_fixed_point(rm, rm.default_guess() if guess is None else guess)
+    return rm, fp
+
+
+def mean_launch_force(rm, z) -> float:
+    """The hand's mean force on the hopper along the ramp (N) over one hop
+    from ``z``: the impulse it gave (a state of the held model) over the period."""
+    from ..simulate import simulate
+
+    mode, x0 = rm.lift(z)
+    traj = simulate(rm.model, x0, mode, rm.params, section="strike", crossings=1, **SOLVER)
+    strike = traj.events_named("strike")
+    if not traj.outcome.ok or not strike:
+        raise LocomotorRuntimeError(f"the held hop from z = {np.round(z, 6).tolist()} did not complete: "
+                                    f"{traj.outcome}")
+    return float(strike[-1].x_after[rm.model.mode("stance").states.index("impulse")] / strike[-1].t)
+
+
+def distance_after_release(z_held, max_hops: int = 1000) -> dict:
+    """Let go at a strike of the held hopper (``release``: the free hopper's
+    state is the held one, the hand forgotten) and hop until a fall: hops,
+    distance (m, the contact point at the last strike), how it ended."""
+    from ..models import get_model
+    from ..models.steinkamp_hopper import release
+    from ..simulate import simulate
+
+    model = get_model("steinkamp-hopper")
+    traj = simulate(model, np.concatenate([release(z_held), [0.0]]), "stance", section="strike",
+                    crossings=max_hops, record_every=0, **SOLVER)
+    strikes = traj.events_named("strike")
+    return {"hops": len(strikes), "distance_m": float(strikes[-1].x_after[6]) if strikes else 0.0,
+            "outcome": traj.outcome.status}
+
+
+FIG11_GRID = {"k_l": np.round(np.logspace(-2, 1, 13), 6).tolist(),
+              "c_l": np.round(np.logspace(-1.5, 1, 11), 6).tolist()}
+
+
+def steinkamp_fig11(out_dir: Path | None = None, plot: str | None = None, *, grid=None) -> dict:
+    """Fig. 11: max |lambda| of the held hopper's strike-to-strike map over
+    (k_l, c_l) at v_l = the free gait's speed, x_m, y_m = -0.8, 1.0 leg
+    lengths (a :func:`locomotor.sweep` of fixed points, warm-started along
+    the grid).  The along-flow eigenvalue 0 of the section is among them."""
+    from ..sweep import sweep
+
+    grid = FIG11_GRID if grid is None else grid
+    v_star = free_speed()
+    rm, fp = held_gait({"v_l": v_star})
+    if not fp.converged:
+        raise LocomotorRuntimeError(f"no held gait at k_l, c_l = 0.5, 0.5: {fp.message}")
+    ds = sweep("steinkamp-hopper-held", grid, guess=list(fp.z), section="strike", executor="serial",
+               params={"v_l": v_star}, progress=False, **SOLVER)
+    lam = np.asarray(ds["max_modulus"].values, float)
+    converged = np.asarray(ds["outcome"].values) == 0
+    lam = np.where(converged, lam, np.nan)
+    k, c = np.asarray(grid["k_l"], float), np.asarray(grid["c_l"], float)
+    # the eigenvalue that tends to 1 as k_l -> 0 (the hand's offset, neutral without the spring)
+    result = {"v_l": v_star, "k_l": k.tolist(), "c_l": c.tolist(), "max_modulus": lam.tolist(),
+              "converged_share": float(converged.mean()), "stable_share": float(np.mean(lam[converged] < 1.0)),
+              "min_max_modulus": float(np.nanmin(lam)), "smallest_k_row": lam[int(np.argmin(k))].tolist(),
+              "paper": {"v_l": 0.551, "min_max_modulus": 0.8,
+                        "stable": "over the majority of the plane; max |lambda| -> 1 as k_l -> 0 for c_l > ~0.03"}}
+    path = plot or (str(Path(out_dir) / "steinkamp_fig11.png") if out_dir else None)
+    if path:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(6, 4.5))
+        mesh = ax.pcolormesh(k, c, lam.T, shading="nearest", cmap="viridis")
+        fig.colorbar(mesh, ax=ax, label="max |lambda| (held hopper)")
+        ax.contour(k, c, lam.T, levels=[1.0], colors="r")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("k_l (units m0 g / l)")
+        ax.set_ylabel("c_l (units m0 sqrt(g / l))")
+        ax.set_title(f"Fig. 11: held hopper at v_l = {v_star:.3f} m/s (red: |lambda| = 1)", fontsize=9)
+        fig.tight_layout()
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        result["figure"] = path
+    return result
+
+
+def format_fig11(r: dict) -> str:
+    lam = np.array(r["max_modulus"], float)
+    lines = [f"Steinkamp-hopper Fig. 11: max |lambda| of the held hopper at v_l = {r['v_l']:.4f} m/s "
+             f"(the free gait's speed; paper 0.551), (x_m, y_m) = (-0.8, 1.0) l",
+             f"{len(r['k_l'])} x {len(r['c_l'])} grid, k_l {min(r['k_l']):g}..{max(r['k_l']):g}, "
+             f"c_l {min(r['c_l']):g}..{max(r['c_l']):g}: fixed point found at {100 * r['converged_share']:.0f} %, "
+             f"stable at {100 * r['stable_share']:.0f} % of those (paper: the majority of its plane)",
+             f"lowest max |lambda| {r['min_max_modulus']:.3f} (paper: as low as {r['paper']['min_max_modulus']})",
+             "max |lambda| at the smallest k_l, by c_l: " + ", ".join(
+                 f"{c:g}: {m:.4f}" for c, m in zip(r["c_l"], r["smallest_k_row"])),
+             "  (paper: tends to 1 as k_l -> 0 for c_l > ~0.03; here the real eigenvalue of the hand's offset "
+             "tends to 1, and the damper alone holds the totter pair inside only for larger c_l)",
+             "c_l \\ k_l " + "".join(f"{k:>7.3g}" for k in r["k_l"])]
+    for j, c in enumerate(r["c_l"]):
+        lines.append(f"{c:>9.3g} " + "".join(f"{lam[i, j]:>7.3f}" for i in range(len(r["k_l"]))))
+    if "figure" in r:
+        lines.append(f"wrote {r['figure']}")
+    return "\n".join(lines)
+
+
+def steinkamp_fig12(out_dir: Path | None = None, plot: str | None = None, *, fractions=None,
+                    max_hops: int = 1000) -> dict:
+    """Fig. 12 with Fig. 13: for each hand speed v_l (as a fraction of the
+    free gait's speed v*), the held hopper's periodic gait (k_l = c_l = 0.5,
+    as Fig. 12), the hand's mean force on it, and the distance hopped after
+    release from that gait until a fall."""
+    fractions = np.round(np.arange(0.90, 1.121, 0.01), 4) if fractions is None else np.asarray(fractions, float)
+    v_star = free_speed()
+    rows, guess = [], None
+    _, free_fp = fitted_gait()
+    order = np.argsort(np.abs(fractions - 1.0))       # continue outwards from v*
+    found = {}
+    for i in order:
+        v = float(fractions[i] * v_star)
+        near = min(found, key=lambda j: abs(fractions[j] - fractions[i])) if found else None
+        rm, fp = held_gait({"v_l": v, "k_l": PAPER_LAUNCH["k_l"], "c_l": PAPER_LAUNCH["c_l"]},
+                           guess=found[near] if near is not None else None)
+        if not fp.converged:
+            rows.append((i, {"fraction": float(fractions[i]), "v_l": v, "converged": False}))
+            continue
+        found[i] = fp.z
+        rel = distance_after_release(fp.z, max_hops)
+        rows.append((i, {"fraction": float(fractions[i]), "v_l": v, "converged": True,
+                         "mean_force_N": mean_launch_force(rm, fp.z), **rel,
+                         "release_offset": float(np.max(np.abs(fp.z[:6] - free_fp.z)))}))
+    rows = [r for _, r in sorted(rows, key=lambda t: t[0])]
+    ok = [r for r in rows if r["converged"]]
+    f = np.array([r["fraction"] for r in ok])
+    force = np.array([r["mean_force_N"] for r in ok])
+    dist = np.array([r["distance_m"] for r in ok])
+    sign = np.flatnonzero(np.sign(force[1:]) != np.sign(force[:-1]))
+    zero = (float(f[sign[0]] - force[sign[0]] * (f[sign[0] + 1] - f[sign[0]]) / (force[sign[0] + 1] - force[sign[0]]))
+            if sign.size else math.nan)
+    far = f[dist > PAPER_LAUNCH["far_m"]]
+    best = int(np.argmax(dist))
+    result = {"v_star": v_star, "k_l": PAPER_LAUNCH["k_l"], "c_l": PAPER_LAUNCH["c_l"], "rows": rows,
+              "force_zero_fraction": zero, "force_slope_N_per_m_s": float(np.polyfit(f * v_star, force, 1)[0]),
+              "farthest_m": float(dist[best]), "farthest_fraction": float(f[best]),
+              "farthest_hops": int(ok[best]["hops"]),
+              "over_4m_fractions": [float(far.min()), float(far.max())] if far.size else None,
+              "paper": {**PAPER_LAUNCH, "far_fractions": [PAPER_LAUNCH["far_low"] / PAPER_LAUNCH["v_star"],
+                                                          PAPER_LAUNCH["far_high"] / PAPER_LAUNCH["v_star"]]}}
+    path = plot or (str(Path(out_dir) / "steinkamp_fig12.png") if out_dir else None)
+    if path:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=(6, 6), sharex=True)
+        a1.plot(f * v_star, dist, "o-", ms=3)
+        a1.axhline(PAPER_LAUNCH["far_m"], color="grey", lw=0.5)
+        lo, hi = result["paper"]["far_fractions"]
+        a1.axvspan(lo * v_star, hi * v_star, color="orange", alpha=0.2, label="paper: > 4 m (scaled by v*)")
+        a1.set_ylabel("distance hopped after release (m)")
+        a1.legend(fontsize=7)
+        a2.plot(f * v_star, force * 1e3, "o-", ms=3)
+        a2.axhline(0.0, color="k", lw=0.5)
+        a2.axvline(v_star, color="r", lw=0.8, label=f"free gait speed v* = {v_star:.3f} m/s")
+        a2.set_xlabel("hand speed v_l (m/s)")
+        a2.set_ylabel("mean hand force on the hopper (mN)")
+        a2.legend(fontsize=7)
+        a1.set_title(f"Fig. 12-13: launch with k_l = c_l = 0.5; force zero at {zero:.4f} v*", fontsize=9)
+        fig.tight_layout()
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        result["figure"] = path
+    return result
+
+
+def format_fig12(r: dict) -> str:
+    p = r["paper"]
+    lines = [f"Steinkamp-hopper Fig. 12-13: launch from the held gait (k_l = {r['k_l']}, c_l = {r['c_l']}), "
+             f"free gait speed v* = {r['v_star']:.4f} m/s (paper {p['v_star']})",
+             f"{'v_l/v*':>7}{'v_l m/s':>9}{'force mN':>10}{'hops':>6}{'distance m':>12}{'offset':>10}"]
+    for row in r["rows"]:
+        if not row["converged"]:
+            lines.append(f"{row['fraction']:>7.3f}{row['v_l']:>9.4f}   no held gait found")
+            continue
+        lines.append(f"{row['fraction']:>7.3f}{row['v_l']:>9.4f}{row['mean_force_N'] * 1e3:>10.3f}{row['hops']:>6d}"
+                     f"{row['distance_m']:>12.2f}{row['release_offset']:>10.2e}")
+    far = r["over_4m_fractions"]
+    lines.append(f"farthest: {r['farthest_m']:.2f} m ({r['farthest_hops']} hops) at v_l = {r['farthest_fraction']:.3f} v*; "
+                 + (f"more than 4 m for {far[0]:.3f} <= v_l/v* <= {far[1]:.3f}" if far else "never more than 4 m")
+                 + f" (paper: more than 4 m for {p['far_low']} < v_l < {p['far_high']}, i.e. "
+                 f"{p['far_fractions'][0]:.3f} < v_l/v* < {p['far_fractions'][1]:.3f})")
+    lines.append(f"mean force crosses zero at v_l = {r['force_zero_fraction']:.4f} v* (paper: near v*, not at it, "
+                 f"Fig. 13); slope {r['force_slope_N_per_m_s']:+.3f} N per m/s (paper: decreasing, forces ~{p['force_N']} N)")
+    lines.append("  the force on the hopper rises with v_l where the paper's falls; the paper's own argument (its speed mode is unstable: "
+                 "a slow hopper slows further, so the hand pushes) applied to this model's stable speed mode (real eigenvalue "
+                 "~0.72: a slow hopper speeds up, so the hand holds it back) predicts this sign")
+    if "figure" in r:
+        lines.append(f"wrote {r['figure']}")
+    return "\n".join(lines)
