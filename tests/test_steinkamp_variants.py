@@ -141,3 +141,28 @@ def test_launch_force_changes_sign_near_the_free_speed_and_release_there_goes_fa
     assert r["force_zero_fraction"] != pytest.approx(1.0, abs=1e-4)
     assert dist[1] > max(dist[0], dist[2]) and all(row["outcome"] == "fell" for row in r["rows"])
     assert "0.544" in format_fig12(r)
+
+
+def test_self_intersections_finds_the_crossings_of_a_polyline():
+    from locomotor.reproduce.steinkamp import self_intersections
+
+    bowtie = np.array([[0.0, 0.0], [2.0, 2.0], [2.0, 0.0], [0.0, 2.0]])
+    (i, j, point), = self_intersections(bowtie)
+    assert (i, j) == (0, 2) and point == pytest.approx([1.0, 1.0])
+    # a prolate trochoid over t in (pi, 5 pi) has two loops (at 2 pi and 4 pi), one crossing each
+    t = np.linspace(np.pi, 5 * np.pi, 2001)
+    assert len(self_intersections(np.column_stack([t - 2.0 * np.sin(t), -2.0 * np.cos(t)]))) == 2
+    assert self_intersections(np.column_stack([t, np.sin(t)])) == []
+
+
+def test_fig5_foot_path_loops_at_the_strike_and_lift_off():
+    """Fig. 5: the landing path (the retracting foot) and the lift-off path
+    cross a few millimetres above the ramp: a small loop, shorter than a step."""
+    from locomotor.reproduce.steinkamp import format_fig5, steinkamp_fig5
+
+    r = steinkamp_fig5(None, seeds=())
+    (loop,) = r["loops"]
+    assert loop["t_out_s"] < r["period_s"] < loop["t_back_s"]
+    assert 0.0 < loop["height_m"] < 0.005 and 0.0 < loop["width_m"] < 0.5 * 0.0455
+    assert r["theta_min_rad"] < r["theta_at_strike_rad"] < r["theta_max_rad"]
+    assert "small loop" in format_fig5(r)

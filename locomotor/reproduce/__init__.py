@@ -119,6 +119,9 @@ ENTRIES: dict[str, Entry] = {
 ENTRIES["steinkamp-fig9"] = Entry(
     "Steinkamp-hopper Fig. 9: eigenvalues of the fitted gait with the unit circle, paper's beside",
     "locomotor.reproduce.steinkamp:steinkamp_fig9", _lazy_report("locomotor.reproduce.steinkamp:format_fig9"))
+ENTRIES["steinkamp-fig5"] = Entry(
+    "Steinkamp-hopper Fig. 5: foot path (its loop at lift-off), body-leg angle; the short-period gait search",
+    "locomotor.reproduce.steinkamp:steinkamp_fig5", _lazy_report("locomotor.reproduce.steinkamp:format_fig5"))
 ENTRIES["steinkamp-fig6b"] = Entry(
     "Steinkamp-hopper Fig. 6b: foot height vs distance off the cycle, modulation vs 2 pi / arg(lambda_totter)",
     "locomotor.reproduce.steinkamp:steinkamp_fig6b", _lazy_report("locomotor.reproduce.steinkamp:format_fig6b"))

@@ -925,3 +925,174 @@ def format_fig12(r: dict) -> str:
     if "figure" in r:
         lines.append(f"wrote {r['figure']}")
     return "\n".join(lines)
+
+
+# --------------------------------------------------------------- Fig. 5 and the short-period gait
+def foot_path(model, p, traj) -> np.ndarray:
+    """The foot centre (X, Y) in the ramp frame at each sample of ``traj``."""
+    from ..models.steinkamp_hopper import sk_foot_centre_flight
+
+    fl = model.mode_index("flight")
+    fc = np.empty(2)
+    out = np.empty((len(traj.t), 2))
+    for i in range(len(traj.t)):
+        if int(traj.mode[i]) == fl:
+            sk_foot_centre_flight(traj.x[i, :10], p, fc)
+            out[i] = fc
+        else:
+            out[i] = (traj.x[i, 6] - p.r_f * (traj.x[i, 0] + traj.x[i, 2]), p.r_f)
+    return out
+
+
+def self_intersections(path: np.ndarray) -> list[tuple[int, int, np.ndarray]]:
+    """(i, j, point) for every crossing of segment i with a later,
+    non-adjacent segment j of a polyline."""
+    a, b = path[:-1], path[1:]
+    out = []
+    for i in range(len(a) - 2):
+        p0, r = a[i], b[i] - a[i]
+        q0, s = a[i + 2:], b[i + 2:] - a[i + 2:]
+        den = r[0] * s[:, 1] - r[1] * s[:, 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = ((q0[:, 0] - p0[0]) * s[:, 1] - (q0[:, 1] - p0[1]) * s[:, 0]) / den
+            u = ((q0[:, 0] - p0[0]) * r[1] - (q0[:, 1] - p0[1]) * r[0]) / den
+        for k in np.flatnonzero((den != 0) & (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)):
+            out.append((i, i + 2 + int(k), p0 + t[k] * r))
+    return out
+
+
+SHORT_SEEDS = (0.15, 0.25, 0.35, 0.5)
+
+
+def short_period_search(rm, fp, seeds=SHORT_SEEDS) -> list[dict]:
+    """Sec. 4.1's short-period gait: Newton from ballistic seeds, each the
+    strike after a flight from the fitted gait's lift-off state with its
+    vertical speed scaled by a factor in ``seeds`` (shorter flights than the
+    long-period gait's).  One row per seed: what Newton found."""
+    from ..analysis import find_fixed_point, stability
+    from ..simulate import simulate
+
+    traj = simulate(rm.model, np.concatenate([fp.z, [0.0]]), "stance", rm.params, section="strike", crossings=1,
+                    **SOLVER)
+    lift = traj.events_named("liftoff")[0].x_after
+    rows = []
+    for factor in seeds:
+        x = lift.copy()
+        x[6] *= factor
+        hop = simulate(rm.model, x, "flight", rm.params, section="strike", crossings=1, **SOLVER)
+        if not hop.outcome.ok:
+            rows.append({"seed_factor": factor, "found": False, "message": f"seed flight: {hop.outcome}"})
+            continue
+        seed = hop.events_named("strike")[-1]
+        res = find_fixed_point(rm, seed.x_after[:6])
+        row = {"seed_factor": factor, "seed_flight_s": float(seed.t), "found": bool(res.converged),
+               "message": res.message}
+        if res.converged:
+            g = gait_metrics(rm.model, rm.params, res.z)
+            st = stability(rm, res.z)
+            row.update(period_s=g.period_s, stance_s=g.stance_s, swing_rad=g.swing_rad,
+                       leg_rate_at_strike=g.retraction_rad_s, max_modulus=st.max_modulus,
+                       eigenvalues=[[e.real, e.imag] for e in st.eigenvalues],
+                       same_as_fitted=bool(np.max(np.abs(res.z - fp.z)) < 1e-6))
+        rows.append(row)
+    return rows
+
+
+def steinkamp_fig5(out_dir: Path | None = None, plot: str | None = None, *, seeds=SHORT_SEEDS) -> dict:
+    """Fig. 5: the foot centre's path over two hops of the fitted gait (the
+    small loop where the landing path and the lift-off path cross) and the
+    body-leg angle theta over a hop; and the search for the short-period
+    gait of sec. 4.1."""
+    from ..simulate import simulate
+
+    rm, fp = fitted_gait()
+    traj = simulate(rm.model, np.concatenate([fp.z, [0.0]]), "stance", rm.params, section="strike", crossings=2,
+                    **SOLVER)
+    path = foot_path(rm.model, rm.p, traj)
+    strikes, lifts = traj.events_named("strike"), traj.events_named("liftoff")
+    loops = []
+    crossings = self_intersections(path)
+    for e in strikes[:-1]:
+        # a loop around a strike: the landing path crosses the lift-off path; the outermost
+        # crossing bounds it (the path touches itself again at the strike's cusp)
+        around = [(i, j, pt) for i, j, pt in crossings if traj.t[i] < e.t < traj.t[j]]
+        if not around:
+            continue
+        i, j, point = min(around, key=lambda c: c[0] - c[1])
+        span = path[i:j + 2]
+        loops.append({"t_out_s": float(traj.t[i]), "t_back_s": float(traj.t[j]), "x_m": float(point[0]),
+                      "height_m": float(point[1] - rm.p.r_f), "crossings": len(around),
+                      "width_m": float(span[:, 0].max() - span[:, 0].min()),
+                      "rise_m": float(span[:, 1].max() - span[:, 1].min())})
+    fl = rm.model.mode_index("flight")
+    one = traj.t <= strikes[0].t
+    theta = np.where(traj.mode == fl, traj.x[:, 4], traj.x[:, 2])
+    th = theta[one]
+    rows = short_period_search(rm, fp, seeds)
+    others = [r for r in rows if r["found"] and not r["same_as_fitted"]]
+    result = {"loops": loops, "liftoff_s": float(lifts[0].t), "period_s": float(strikes[0].t),
+              "theta_min_rad": float(th.min()), "theta_max_rad": float(th.max()),
+              "theta_at_strike_rad": float(fp.z[2]), "theta_at_liftoff_rad": float(lifts[0].x_before[2]),
+              "short_period_search": rows,
+              "short_period_found": any(r["period_s"] < strikes[0].t for r in others),
+              "paper": {"loop": "a small loop made by the foot as it pivots and lifts off",
+                        "short_period": "always quite unstable, no leg retraction at strike"}}
+    path_png = plot or (str(Path(out_dir) / "steinkamp_fig5.png") if out_dir else None)
+    if path_png:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6))
+        a1.plot(path[:, 0] * 1e3, (path[:, 1] - rm.p.r_f) * 1e3, "-", lw=0.8)
+        for lp in loops:
+            a1.plot(lp["x_m"] * 1e3, lp["height_m"] * 1e3, "ro", mfc="none", ms=10)
+        a1.set_xlabel("foot centre along the ramp (mm)")
+        a1.set_ylabel("foot centre height - r_f (mm)")
+        a1.set_title("Fig. 5c: foot path over two hops (red: where the path crosses itself)", fontsize=9)
+        a2.plot(traj.t[one] * 1e3, th, "-")
+        a2.axvline(lifts[0].t * 1e3, color="grey", lw=0.5)
+        a2.set_xlabel("time since strike (ms); grey: lift-off")
+        a2.set_ylabel("body-leg angle theta (rad)")
+        a2.set_title("Fig. 5d: relative angle over a hop", fontsize=9)
+        fig.tight_layout()
+        Path(path_png).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path_png, dpi=120)
+        plt.close(fig)
+        result["figure"] = path_png
+    return result
+
+
+def format_fig5(r: dict) -> str:
+    lines = ["Steinkamp-hopper Fig. 5: foot path and body-leg angle on the fitted gait "
+             f"(period {r['period_s'] * 1e3:.2f} ms, lift-off at {r['liftoff_s'] * 1e3:.2f} ms)"]
+    if r["loops"]:
+        for lp in r["loops"]:
+            lines.append(f"foot path loop: leaves at {lp['t_out_s'] * 1e3:.1f} ms, back at {lp['t_back_s'] * 1e3:.1f} ms "
+                         f"(across the strike at {r['period_s'] * 1e3:.1f} ms; {lp['crossings']} self-crossings), "
+                         f"outermost {lp['height_m'] * 1e3:.2f} mm above the ramp; loop "
+                         f"{lp['width_m'] * 1e3:.1f} mm long, {lp['rise_m'] * 1e3:.2f} mm high (paper: a small loop as "
+                         "the foot pivots and lifts off)")
+    else:
+        lines.append("no loop in the foot path (paper: a small loop as the foot pivots and lifts off)")
+    lines.append(f"body-leg angle theta over a hop: {r['theta_min_rad']:.3f} .. {r['theta_max_rad']:.3f} rad; "
+                 f"{r['theta_at_strike_rad']:.3f} at strike, {r['theta_at_liftoff_rad']:.3f} at lift-off "
+                 "(paper Fig. 5d: measured and simulated curves, no numbers in the text)")
+    lines.append("short-period gait (sec. 4.1: always quite unstable, no retraction at strike), Newton from "
+                 "ballistic seeds (lift-off vertical speed scaled):")
+    for row in r["short_period_search"]:
+        if not row["found"]:
+            lines.append(f"  seed x{row['seed_factor']:g}: {row['message']}")
+        elif row["same_as_fitted"]:
+            lines.append(f"  seed x{row['seed_factor']:g}: the fitted (long-period) gait")
+        else:
+            lines.append(f"  seed x{row['seed_factor']:g} (flight {row['seed_flight_s'] * 1e3:.0f} ms): a gait of period "
+                         f"{row['period_s'] * 1e3:.1f} ms (stance {row['stance_s'] * 1e3:.1f} ms), "
+                         f"leg swing {row['swing_rad']:.3f} rad, leg rate at strike {row['leg_rate_at_strike']:.2f} "
+                         f"rad/s, max |lambda| {row['max_modulus']:.3f}")
+    lines.append("short-period gait " + ("found" if r["short_period_found"] else
+                                         "not found: no seed converged to a gait shorter than the fitted one"))
+    if "figure" in r:
+        lines.append(f"wrote {r['figure']}")
+    return "\n".join(lines)
