@@ -137,6 +137,9 @@ ENTRIES["steinkamp-fig11"] = Entry(
 ENTRIES["steinkamp-fig12"] = Entry(
     "Steinkamp-hopper Fig. 12-13: distance hopped after release and mean launch force vs launch speed",
     "locomotor.reproduce.steinkamp:steinkamp_fig12", _lazy_report("locomotor.reproduce.steinkamp:format_fig12"))
+ENTRIES["steinkamp-damping"] = Entry(
+    "Steinkamp-hopper sec. 5.1: eigenvalues of the gait refitted at larger swing damping c1, and b = -1",
+    "locomotor.reproduce.steinkamp:steinkamp_damping", _lazy_report("locomotor.reproduce.steinkamp:format_damping"))
 ENTRIES["steinkamp-fall"] = Entry(
     "Steinkamp-hopper sec. 5.2: hops to a fall from a 1e-10 perturbation vs the linear estimate",
     "locomotor.reproduce.steinkamp:steinkamp_fall", _lazy_report("locomotor.reproduce.steinkamp:format_fall"))

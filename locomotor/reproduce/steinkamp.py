@@ -1096,3 +1096,71 @@ def format_fig5(r: dict) -> str:
     if "figure" in r:
         lines.append(f"wrote {r['figure']}")
     return "\n".join(lines)
+
+
+# --------------------------------------------------------------- the eigenvalue disagreement
+C1_STEPS = tuple(float(v) for v in np.geomspace(0.0214, 0.837, 13)[1:])
+
+
+def steinkamp_damping(out_dir: Path | None = None, plot: str | None = None, *, c1_values=C1_STEPS) -> dict:
+    """What moves the eigenvalues towards the paper's (sec. 5.1): the swing
+    damping c1 of eq. 3, stepped from the value of the 6.5 s decay (0.0214)
+    towards 0.837 (the paper's number read as eq. 3's c1), the gait refitted
+    to the observed period, stance and speed at each step (fit_gait on
+    r0x, c2, EI, L, from the previous step); and the sign of b in eq. 2 (the
+    fitted set with b = -1).  A measurement, not a fit to the eigenvalues:
+    the preset stays at the decay's c1."""
+    from ..analysis import ReturnMap, find_fixed_point, stability
+    from ..models.steinkamp_hopper import swing_mode_damping
+
+    rm, fp = fitted_gait()
+    model, params, z = rm.model, dict(rm.params), fp.z.copy()
+    rows, stop = [], None
+    for c1 in c1_values:
+        try:
+            z, params, resid, _ = fit_gait(model, {**params, "c1": float(c1)}, z, stages=2, max_iter=15)
+        except LocomotorRuntimeError as err:
+            stop = {"c1": float(c1), "message": str(err)}
+            break
+        rmc = ReturnMap(model, "strike", params, **SOLVER)
+        st = stability(rmc, z)
+        modes = [m for m in label_modes(model, params, z, st.jacobian) if m["label"] != "along-flow"]
+        g = gait_metrics(model, params, z)
+        rows.append({"c1": float(c1), "fitted": {n: params[n] for n in ("r0x", "c2", "EI", "L")},
+                     "swing_rad": g.swing_rad, "leg_rate_at_strike": g.retraction_rad_s,
+                     "max_modulus": st.max_modulus,
+                     "modes": [{"label": m["label"], "modulus": m["modulus"], "argument": m["argument"]}
+                               for m in modes],
+                     # modal damping (sec. 3.2): c1^2 = 2 m_v / T, so T scales as 1 / c1^2 from the
+                     # c1 of a 6.5 s decay at this stiffness
+                     "decay_time_s": 6.5 * (swing_mode_damping(params, 6.5)[0] / c1) ** 2})
+    b_params = {**rm.params, "b": -1.0}
+    rmb = ReturnMap(model, "strike", b_params, **SOLVER)
+    it = rmb.iterate(fp.z, 50)
+    newton = find_fixed_point(rmb, fp.z)
+    result = {"rows": rows, "stopped": stop, "paper": PAPER_EIGENVALUES,
+              "b_minus_one": {"hops": int(it.completed), "outcome": str(it.outcome),
+                              "newton": newton.message, "converged": bool(newton.converged)}}
+    return result
+
+
+def format_damping(r: dict) -> str:
+    p = r["paper"]
+    lines = ["Steinkamp-hopper sec. 5.1: the refitted gait's eigenvalues as the swing damping c1 grows "
+             f"(paper: speed {p['speed']} real, totter |l| {p['totter_modulus']} at arg {p['totter_arg']})",
+             f"{'c1':>7}{'decay s':>9}{'swing':>7}{'leg rate':>9}   modes (label |lambda| arg)"]
+    for row in r["rows"]:
+        shown = [m for k, m in enumerate(row["modes"])      # one of each complex pair
+                 if k == 0 or (m["label"], round(m["modulus"], 9)) != (row["modes"][k - 1]["label"],
+                                                                     round(row["modes"][k - 1]["modulus"], 9))]
+        modes = ", ".join(f"{m['label']} {m['modulus']:.3f} {m['argument']:.3f}" for m in shown)
+        lines.append(f"{row['c1']:>7.4f}{row['decay_time_s']:>9.3f}{row['swing_rad']:>7.3f}"
+                     f"{row['leg_rate_at_strike']:>9.2f}   {modes}")
+    if r["stopped"]:
+        lines.append(f"no refitted gait at c1 = {r['stopped']['c1']:.4f}: {r['stopped']['message']}")
+    lines.append("  (decay s: the clamped leg's swing decay time that c1 implies at the refitted stiffness, "
+                 "measured 6.5 s; swing: the leg's forward swing in flight, observed ~0.4 rad)")
+    b = r["b_minus_one"]
+    lines.append(f"b = -1 in eq. 2 (the fitted set otherwise): {b['hops']} hops from the fitted gait "
+                 f"({b['outcome']}); Newton from it: {b['newton']}")
+    return "\n".join(lines)
