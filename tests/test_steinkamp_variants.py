@@ -166,3 +166,26 @@ def test_fig5_foot_path_loops_at_the_strike_and_lift_off():
     assert 0.0 < loop["height_m"] < 0.005 and 0.0 < loop["width_m"] < 0.5 * 0.0455
     assert r["theta_min_rad"] < r["theta_at_strike_rad"] < r["theta_max_rad"]
     assert "small loop" in format_fig5(r)
+
+
+def test_fig11_entry_reports_the_held_map_on_a_grid():
+    from locomotor.reproduce.steinkamp import format_fig11, steinkamp_fig11
+
+    r = steinkamp_fig11(None, grid={"k_l": [0.5, 2.0], "c_l": [0.3, 1.0]})
+    assert r["converged_share"] == 1.0 and r["stable_share"] == 1.0
+    assert r["v_l"] == pytest.approx(0.5, abs=1e-9)      # the fitted gait's speed
+    assert 0.9 < r["min_max_modulus"] < 1.0 and "0.551" in format_fig11(r)
+
+
+def test_more_swing_damping_refitted_pulls_the_totter_pair_in():
+    """steinkamp-damping: refitted to the observed gait at each step, a larger
+    swing damping c1 lowers the totter modulus (the fit keeps the targets);
+    b = -1 at the fitted set falls at once."""
+    from locomotor.reproduce.steinkamp import C1_STEPS, format_damping, steinkamp_damping
+
+    r = steinkamp_damping(None, c1_values=C1_STEPS[:2])
+    totter = [next(m["modulus"] for m in row["modes"] if m["label"] == "totter") for row in r["rows"]]
+    assert len(totter) == 2 and 1.0 < totter[1] < totter[0] < 1.093
+    assert r["rows"][1]["decay_time_s"] < r["rows"][0]["decay_time_s"] < 6.5
+    assert r["b_minus_one"]["hops"] == 0 and not r["b_minus_one"]["converged"]
+    assert "0.558" in format_damping(r)

@@ -642,8 +642,8 @@ FIT = {
 # vertical pole").  The force on the hopper is -(k_l (X_m - h) + c_l (X_m' - v_l)), h the hand's
 # position: eq. 4 gives the force with the opposite sign, the force the hopper exerts on the hand.
 HELD_PARAMS = (
-    Param("k_l", 0.5, "", 0.0, 100.0, closed="low", doc="eq. 4 launch spring, units m0 g / l (paper Fig. 12: 0.5)"),
-    Param("c_l", 0.5, "", 0.0, 100.0, closed="low", doc="eq. 4 launch damper, units m0 sqrt(g / l) (paper Fig. 12: 0.5)"),
+    Param("k_l", 0.5, "", 0.0, 100.0, closed="low", doc="eq. 4 launch spring, units m0 g / l (Fig. 12: 0.5)"),
+    Param("c_l", 0.5, "", 0.0, 100.0, closed="low", doc="eq. 4 launch damper, units m0 sqrt(g / l) (Fig. 12: 0.5)"),
     Param("v_l", 0.5, "m/s", 0.0, 5.0, closed="low", doc="hand speed along the ramp (default: the fitted gait's speed)"),
     Param("x_m", -0.8, "", -5.0, 5.0, doc="tail point, hinge frame x, units l (paper: -0.8)"),
     Param("y_m", 1.0, "", -5.0, 5.0, doc="tail point, hinge frame y, units l (paper: 1.0)"),

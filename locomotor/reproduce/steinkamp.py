@@ -865,8 +865,13 @@ def steinkamp_fig12(out_dir: Path | None = None, plot: str | None = None, *, fra
             if sign.size else math.nan)
     far = f[dist > PAPER_LAUNCH["far_m"]]
     best = int(np.argmax(dist))
+    from ..analysis import stability
+
+    lam = stability(fitted_gait()[0], free_fp).eigenvalues
+    real = [e.real for e in lam if abs(e.imag) < 1e-9 and abs(e) > 1e-4]
     result = {"v_star": v_star, "k_l": PAPER_LAUNCH["k_l"], "c_l": PAPER_LAUNCH["c_l"], "rows": rows,
               "force_zero_fraction": zero, "force_slope_N_per_m_s": float(np.polyfit(f * v_star, force, 1)[0]),
+              "free_real_eigenvalue": float(max(real, key=abs)) if real else math.nan,
               "farthest_m": float(dist[best]), "farthest_fraction": float(f[best]),
               "farthest_hops": int(ok[best]["hops"]),
               "over_4m_fractions": [float(far.min()), float(far.max())] if far.size else None,
@@ -913,15 +918,18 @@ def format_fig12(r: dict) -> str:
         lines.append(f"{row['fraction']:>7.3f}{row['v_l']:>9.4f}{row['mean_force_N'] * 1e3:>10.3f}{row['hops']:>6d}"
                      f"{row['distance_m']:>12.2f}{row['release_offset']:>10.2e}")
     far = r["over_4m_fractions"]
-    lines.append(f"farthest: {r['farthest_m']:.2f} m ({r['farthest_hops']} hops) at v_l = {r['farthest_fraction']:.3f} v*; "
+    lines.append(f"farthest: {r['farthest_m']:.2f} m ({r['farthest_hops']} hops) at v_l = "
+                 f"{r['farthest_fraction']:.3f} v*; "
                  + (f"more than 4 m for {far[0]:.3f} <= v_l/v* <= {far[1]:.3f}" if far else "never more than 4 m")
                  + f" (paper: more than 4 m for {p['far_low']} < v_l < {p['far_high']}, i.e. "
                  f"{p['far_fractions'][0]:.3f} < v_l/v* < {p['far_fractions'][1]:.3f})")
     lines.append(f"mean force crosses zero at v_l = {r['force_zero_fraction']:.4f} v* (paper: near v*, not at it, "
-                 f"Fig. 13); slope {r['force_slope_N_per_m_s']:+.3f} N per m/s (paper: decreasing, forces ~{p['force_N']} N)")
-    lines.append("  the force on the hopper rises with v_l where the paper's falls; the paper's own argument (its speed mode is unstable: "
-                 "a slow hopper slows further, so the hand pushes) applied to this model's stable speed mode (real eigenvalue "
-                 "~0.72: a slow hopper speeds up, so the hand holds it back) predicts this sign")
+                 f"Fig. 13); slope {r['force_slope_N_per_m_s']:+.3f} N per m/s "
+                 f"(paper: decreasing, forces ~{p['force_N']} N)")
+    lines.append("  the force on the hopper rises with v_l where the paper's falls; the paper's own argument "
+                 "(its speed mode is unstable: a slow hopper slows further, so the hand pushes) applied to this "
+                 f"model's stable speed mode (real eigenvalue {r['free_real_eigenvalue']:.3f}: a slow hopper speeds "
+                 "up, so the hand holds it back) predicts this sign")
     if "figure" in r:
         lines.append(f"wrote {r['figure']}")
     return "\n".join(lines)
@@ -1069,7 +1077,8 @@ def format_fig5(r: dict) -> str:
              f"(period {r['period_s'] * 1e3:.2f} ms, lift-off at {r['liftoff_s'] * 1e3:.2f} ms)"]
     if r["loops"]:
         for lp in r["loops"]:
-            lines.append(f"foot path loop: leaves at {lp['t_out_s'] * 1e3:.1f} ms, back at {lp['t_back_s'] * 1e3:.1f} ms "
+            lines.append(f"foot path loop: leaves at {lp['t_out_s'] * 1e3:.1f} ms, back at "
+                         f"{lp['t_back_s'] * 1e3:.1f} ms "
                          f"(across the strike at {r['period_s'] * 1e3:.1f} ms; {lp['crossings']} self-crossings), "
                          f"outermost {lp['height_m'] * 1e3:.2f} mm above the ramp; loop "
                          f"{lp['width_m'] * 1e3:.1f} mm long, {lp['rise_m'] * 1e3:.2f} mm high (paper: a small loop as "
@@ -1087,7 +1096,8 @@ def format_fig5(r: dict) -> str:
         elif row["same_as_fitted"]:
             lines.append(f"  seed x{row['seed_factor']:g}: the fitted (long-period) gait")
         else:
-            lines.append(f"  seed x{row['seed_factor']:g} (flight {row['seed_flight_s'] * 1e3:.0f} ms): a gait of period "
+            lines.append(f"  seed x{row['seed_factor']:g} (flight {row['seed_flight_s'] * 1e3:.0f} ms): "
+                         "a gait of period "
                          f"{row['period_s'] * 1e3:.1f} ms (stance {row['stance_s'] * 1e3:.1f} ms), "
                          f"leg swing {row['swing_rad']:.3f} rad, leg rate at strike {row['leg_rate_at_strike']:.2f} "
                          f"rad/s, max |lambda| {row['max_modulus']:.3f}")
