@@ -757,6 +757,32 @@ def release(z_held) -> np.ndarray:
     return np.asarray(z_held, float)[:6].copy()
 
 
+# The slot-in-leg model's gait at the fitted parameters (not refitted: Newton from FIT["z"],
+# residual 1.6e-11), its default start.
+SLOT_LEG_Z = [0.1432461880933822, -0.003256610115712422, -0.19912303035062454, 0.4768805123877495,
+              0.2825529180375226, -4.100163076142534]
+SLOT_LEG_DOC = """Steinkamp's passive hopper with the slot of the inextensibility constraint
+fixed in the leg (Stiesberg, van Oijen & Ruina 2017, sec. 4.2: the TvO model).
+
+The equations, coordinates and parameters are those of ``steinkamp-hopper``
+(the GS model, slot in the body), except that the pin slides along the
+leg's y axis: the two agree to first order in the spring's deflection
+(``locomotor reproduce steinkamp-fig8``).  The defaults are the fitted set
+of the slot-in-body model and x0 this model's gait there (not refitted).
+"""
+HELD_DOC = """Steinkamp's passive hopper held at the tail by the launcher's hand
+(Stiesberg, van Oijen & Ruina 2017, sec. 6.1, eq. 4; slot in the body).
+
+A spring k_l and a parallel damper c_l act along the ramp between the tail
+point (x_m, y_m) (hinge frame, units of the leg length l) and a hand moving
+at v_l; the force on the hopper is -(k_l (X_m - h) + c_l (X_m' - v_l)).
+Two more states, the hand's position and the impulse it has given the
+hopper, and one more section coordinate, hand_ahead (the hand less the
+contact reference xc).  ``release`` maps a held post-strike state to the
+free hopper's.
+"""
+
+
 def steinkamp_hopper(slot: str = "body", held: bool = False) -> Model:
     """The hopper with the slot fixed in the body (``slot="body"``, the
     paper's GS model) or in the leg (``"leg"``, TvO); ``held``: with the
@@ -793,6 +819,7 @@ def steinkamp_hopper(slot: str = "body", held: bool = False) -> Model:
         doc="just after foot strike (stance, xc = 0); 6 coordinates, one eigenvalue 0 along the flow",
     )
     fitted = FIT["params"]
+    gait_z = FIT["z"] if slot == "body" else SLOT_LEG_Z
     params = tuple(Param(q.name, float(fitted.get(q.name, q.default)), q.unit, q.low, q.high, q.closed, q.doc)
                    for q in PARAMS)
     return Model(
@@ -802,14 +829,14 @@ def steinkamp_hopper(slot: str = "body", held: bool = False) -> Model:
         sections=(section,),
         # the defaults are the fitted set, and x0 the state just after a strike on its gait
         initial_mode="stance",
-        x0=dict(zip(STANCE_STATES, (*FIT["z"], 0.0))),
-        initial_conditions={"fitted-gait": ("stance", dict(zip(STANCE_STATES, (*FIT["z"], 0.0))))},
+        x0=dict(zip(STANCE_STATES, (*gait_z, 0.0))),
+        initial_conditions={"fitted-gait": ("stance", dict(zip(STANCE_STATES, (*gait_z, 0.0))))},
         presets={"fitted": dict(FIT["params"]), "initial": dict(INITIAL_GUESS)},
         helpers=(sk_solve, sk_vectors, sk_pin_bias, sk_spring, sk_flight_jacobians, sk_flight_accel,
                  sk_flight_dynamics, sk_stance_jacobians, sk_stance_accel, sk_stance_dynamics,
                  sk_foot_centre_flight, *extra_helpers),
         derived=DERIVED if slot == "body" else {**DERIVED, "slot_in_leg": lambda q: 1.0},
-        doc=__doc__ if slot == "body" else "The slot-in-leg variant (the paper's TvO model) of:\n" + __doc__,
+        doc=__doc__ if slot == "body" else SLOT_LEG_DOC,
     )
 
 
@@ -842,8 +869,7 @@ def _held_model(extra_helpers) -> Model:
         name="steinkamp-hopper-held", params=free.params + HELD_PARAMS, modes=(flight, stance),
         sections=(section,), initial_mode="stance", x0={}, presets=free.presets,
         helpers=free.helpers + extra_helpers, derived={**DERIVED, **HELD_DERIVED},
-        doc="Steinkamp's hopper held at the tail by the launcher's hand (sec. 6.1, eq. 4; slot in the body):\n"
-        + (sk_tail_force.__doc__ or ""),
+        doc=HELD_DOC,
     )
     hand = tail_ahead_of_contact(FIT["z"], model.param_vector({}))
     import dataclasses
