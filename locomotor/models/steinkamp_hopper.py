@@ -2,7 +2,9 @@
 (Stiesberg, van Oijen & Ruina, "Steinkamp's toy can hop 100 times but can't
 stand up", ASME J. Mechanisms Robotics 9(1), 011013, 2017; short name
 Steinkamp-hopper), sec. 3.  The variant here is the paper's GS model: the
-slot of the pin-in-slot inextensibility constraint is fixed in the body.
+slot of the pin-in-slot inextensibility constraint is fixed in the body
+(``steinkamp_hopper(slot="leg")``, the TvO model, reads the same equations
+with the slot along the leg; ``held=True`` adds the hand of sec. 6.1).
 
 Frames (sec. 3.1.1, Fig. 7b).  The ground frame is aligned with the ramp:
 X downhill along the slope, Y normal to it, gravity (g sin gamma, -g cos

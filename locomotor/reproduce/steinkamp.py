@@ -2,8 +2,11 @@
 100 times but can't stand up", ASME J. Mechanisms Robotics 9(1), 2017):
 the gait of the ``steinkamp-hopper`` model, its fit to the observed motion
 (sec. 2, 3.2), its eigenvalues (sec. 5.1, Fig. 9), the period ~11 modulation
-(Fig. 6b), the fall from a tiny perturbation (sec. 5.2) and an eigenvalue
-optimisation run (Fig. 10).
+(Fig. 6b), the fall from a tiny perturbation (sec. 5.2), an eigenvalue
+optimisation run (Fig. 10), the foot path and the short-period gait search
+(Fig. 5, sec. 4.1), the slot-in-leg model against the slot-in-body one
+(Fig. 8), the hand launch (sec. 6.1, Fig. 11-13) and what the swing damping
+does to the eigenvalues (sec. 5.1).
 
 Every number printed beside a paper's number is computed here; none is
 tuned to the paper's eigenvalues (only the observed gait is fitted).
@@ -774,6 +777,11 @@ def steinkamp_fig11(out_dir: Path | None = None, plot: str | None = None, *, gri
     rm, fp = held_gait({"v_l": v_star})
     if not fp.converged:
         raise LocomotorRuntimeError(f"no held gait at k_l, c_l = 0.5, 0.5: {fp.message}")
+    from ..analysis import stability
+
+    held_st = stability(rm, fp)
+    free_rm, free_fp = fitted_gait()
+    free_max = stability(free_rm, free_fp).max_modulus
     ds = sweep("steinkamp-hopper-held", grid, guess=list(fp.z), section="strike", executor="serial",
                params={"v_l": v_star}, progress=False, **SOLVER)
     lam = np.asarray(ds["max_modulus"].values, float)
@@ -782,6 +790,11 @@ def steinkamp_fig11(out_dir: Path | None = None, plot: str | None = None, *, gri
     k, c = np.asarray(grid["k_l"], float), np.asarray(grid["c_l"], float)
     # the eigenvalue that tends to 1 as k_l -> 0 (the hand's offset, neutral without the spring)
     result = {"v_l": v_star, "k_l": k.tolist(), "c_l": c.tolist(), "max_modulus": lam.tolist(),
+              "held_gait": {"k_l": rm.params["k_l"], "c_l": rm.params["c_l"],
+                            "fixed_point": dict(zip(rm.coords, map(float, fp.z))), "period_s": fp.period,
+                            "eigenvalues": [[e.real, e.imag] for e in held_st.eigenvalues],
+                            "max_modulus": held_st.max_modulus},
+              "free_max_modulus": free_max,
               "converged_share": float(converged.mean()), "stable_share": float(np.mean(lam[converged] < 1.0)),
               "min_max_modulus": float(np.nanmin(lam)), "smallest_k_row": lam[int(np.argmin(k))].tolist(),
               "paper": {"v_l": 0.551, "min_max_modulus": 0.8,
@@ -812,12 +825,17 @@ def steinkamp_fig11(out_dir: Path | None = None, plot: str | None = None, *, gri
 
 def format_fig11(r: dict) -> str:
     lam = np.array(r["max_modulus"], float)
+    held = r["held_gait"]
+    held_moduli = sorted((abs(complex(*e)) for e in held["eigenvalues"]), reverse=True)
     lines = [f"Steinkamp-hopper Fig. 11: max |lambda| of the held hopper at v_l = {r['v_l']:.4f} m/s "
              f"(the free gait's speed; paper 0.551), (x_m, y_m) = (-0.8, 1.0) l",
              f"{len(r['k_l'])} x {len(r['c_l'])} grid, k_l {min(r['k_l']):g}..{max(r['k_l']):g}, "
              f"c_l {min(r['c_l']):g}..{max(r['c_l']):g}: fixed point found at {100 * r['converged_share']:.0f} %, "
              f"stable at {100 * r['stable_share']:.0f} % of those (paper: the majority of its plane)",
              f"lowest max |lambda| {r['min_max_modulus']:.3f} (paper: as low as {r['paper']['min_max_modulus']})",
+             f"held gait at k_l = {held['k_l']:g}, c_l = {held['c_l']:g}: period {held['period_s'] * 1e3:.2f} ms, "
+             f"hand {held['fixed_point']['hand_ahead'] * 1e3:+.1f} mm from the contact point at strike, |lambda| = "
+             + ", ".join(f"{m:.4f}" for m in held_moduli) + f" (the free gait's max: {r['free_max_modulus']:.4f})",
              "max |lambda| at the smallest k_l, by c_l: " + ", ".join(
                  f"{c:g}: {m:.4f}" for c, m in zip(r["c_l"], r["smallest_k_row"])),
              "  (paper: tends to 1 as k_l -> 0 for c_l > ~0.03; here the real eigenvalue of the hand's offset "
