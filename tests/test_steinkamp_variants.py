@@ -189,3 +189,66 @@ def test_more_swing_damping_refitted_pulls_the_totter_pair_in():
     assert r["rows"][1]["decay_time_s"] < r["rows"][0]["decay_time_s"] < 6.5
     assert r["b_minus_one"]["hops"] == 0 and not r["b_minus_one"]["converged"]
     assert "0.558" in format_damping(r)
+
+
+@pytest.mark.parametrize("name", ["steinkamp-hopper", "steinkamp-hopper-slot-leg"])
+def test_kinematics_are_the_derivatives_of_the_positions(name):
+    """The slot keeps the pin on the body's y axis (slot in the body) or the
+    body's hinge on the leg's (slot in the leg); the COM Jacobians and the
+    velocity-dependent accelerations of both modes are the first and second
+    time derivatives of the COM positions (central differences along a
+    straight path in the coordinates)."""
+    from locomotor.models import get_model
+    from locomotor.models.steinkamp_hopper import (
+        sk_flight_jacobians, sk_stance_jacobians, sk_vectors,
+    )
+
+    model = get_model(name)
+    p = model.param_vector()
+    rng = np.random.default_rng(3)
+    q = np.array([0.03, -0.01, 0.12, 0.004, 0.25])          # X0, Y0, phi, d, theta
+    u = rng.normal(size=5)
+    v = np.empty(10)
+
+    def flight_positions(q):
+        sk_vectors(q[2], q[3], q[4], p, v)
+        hinge = q[:2] + v[:2] - q[3] * v[6:8]
+        return q[:2].copy(), q[:2] + v[:2] + v[2:4], hinge, q[:2] + v[:2], v[6:8].copy()
+
+    _, _, hinge, pin, e = flight_positions(q)
+    psi = q[2] + q[4]
+    slot_axis = np.array([np.cos(psi), np.sin(psi)]) if p.slot_in_leg else np.array([np.cos(q[2]), np.sin(q[2])])
+    assert abs((pin - hinge) @ slot_axis) < 1e-15 and np.linalg.norm(pin - hinge) == pytest.approx(abs(q[3]))
+
+    x = np.concatenate([q, u])
+    J0, J1, b1 = np.empty((2, 5)), np.empty((2, 5)), np.empty(2)
+    sk_flight_jacobians(x, p, J0, J1, b1)
+    h = 1e-5
+    for j in range(5):
+        dq = np.zeros(5)
+        dq[j] = h
+        d1 = (flight_positions(q + dq)[1] - flight_positions(q - dq)[1]) / (2 * h)
+        assert np.allclose(J1[:, j], d1, atol=1e-9), j
+    acc = (flight_positions(q + h * u)[1] - 2 * flight_positions(q)[1] + flight_positions(q - h * u)[1]) / h ** 2
+    assert np.allclose(b1, acc, atol=1e-5)
+
+    def stance_positions(s):
+        sk_vectors(s[0], s[1], s[2], p, v)
+        foot = np.array([s[3] - p.r_f * (s[0] + s[2]), p.r_f])
+        return foot - v[4:6] - v[:2], foot - v[4:6] + v[2:4]
+
+    s = np.array([0.12, 0.004, 0.25, 0.0])                   # phi, d, theta, xc
+    w = rng.normal(size=3)
+    xs = np.array([*s[:3], *w, s[3]])
+    K0, K1, c0, c1 = np.empty((2, 3)), np.empty((2, 3)), np.empty(2), np.empty(2)
+    sk_stance_jacobians(xs, p, K0, K1, c0, c1)
+    ws = np.array([*w, 0.0])
+    for j in range(3):
+        ds = np.zeros(4)
+        ds[j] = h
+        for k, J in enumerate((K0, K1)):
+            d1 = (stance_positions(s + ds)[k] - stance_positions(s - ds)[k]) / (2 * h)
+            assert np.allclose(J[:, j], d1, atol=1e-9), (k, j)
+    for k, bias in enumerate((c0, c1)):
+        acc = (stance_positions(s + h * ws)[k] - 2 * stance_positions(s)[k] + stance_positions(s - h * ws)[k]) / h ** 2
+        assert np.allclose(bias, acc, atol=1e-5), k
