@@ -247,9 +247,16 @@ def sk_vectors(phi, d, theta, p, v):
     psi = phi + theta
     cp = math.cos(psi)
     sp = math.sin(psi)
-    eta = phi + p.slot_in_leg * theta
-    ex = -math.sin(eta)
-    ey = math.cos(eta)
+    # e at angle phi + slot_in_leg * theta, from the sines already at hand for the two variants
+    if p.slot_in_leg == 0.0:
+        ex = -s
+        ey = c
+    elif p.slot_in_leg == 1.0:
+        ex = -sp
+        ey = cp
+    else:
+        ex = -math.sin(phi + p.slot_in_leg * theta)
+        ey = math.cos(phi + p.slot_in_leg * theta)
     v[0] = -c * p.r0x + s * p.r0y + d * ex
     v[1] = -s * p.r0x - c * p.r0y + d * ey
     v[2] = cp * p.r1x - sp * p.r1y
@@ -263,12 +270,12 @@ def sk_vectors(phi, d, theta, p, v):
     v[9] = p.slot_in_leg * d * ex
 
 
-def sk_pin_bias(v, w, dd, wslot, d, out):
+def sk_pin_bias(v, w, dd, wslot, d):
     """The velocity-dependent part of A'' (A = R(phi) a0 + d e, e turning at
-    wslot): -w^2 A + (w^2 - wslot^2) d e + 2 wslot d' perp(e)."""
+    wslot): -w^2 A + (w^2 - wslot^2) d e + 2 wslot d' perp(e), as (x, y)."""
     k = (w * w - wslot * wslot) * d
-    out[0] = -w * w * v[0] + k * v[6] - 2.0 * wslot * dd * v[7]
-    out[1] = -w * w * v[1] + k * v[7] + 2.0 * wslot * dd * v[6]
+    return (-w * w * v[0] + k * v[6] - 2.0 * wslot * dd * v[7],
+            -w * w * v[1] + k * v[7] + 2.0 * wslot * dd * v[6])
 
 
 def sk_spring(d, theta, dd, dtheta, p, f):
@@ -300,10 +307,9 @@ def sk_flight_jacobians(x, p, J0, J1, bias1):
     J1[0, 4] = -v[3] + v[8]
     J1[1, 4] = v[2] + v[9]
     # d/dt^2 (A + B) at fixed q'': A's bias less psi'^2 B
-    ab = np.empty(2)
-    sk_pin_bias(v, w, dd, x[7] + p.slot_in_leg * x[9], x[3], ab)
-    bias1[0] = ab[0] - wpsi * wpsi * v[2]
-    bias1[1] = ab[1] - wpsi * wpsi * v[3]
+    abx, aby = sk_pin_bias(v, w, dd, x[7] + p.slot_in_leg * x[9], x[3])
+    bias1[0] = abx - wpsi * wpsi * v[2]
+    bias1[1] = aby - wpsi * wpsi * v[3]
 
 
 def sk_flight_accel(x, p, qdd):
@@ -362,10 +368,9 @@ def sk_stance_jacobians(x, p, J0, J1, bias0, bias1):
     J1[1, 1] = 0.0
     J1[0, 2] = J1[0, 0]
     J1[1, 2] = J1[1, 0]
-    ab = np.empty(2)
-    sk_pin_bias(v, w, dd, x[3] + p.slot_in_leg * x[5], x[1], ab)
-    bias0[0] = wpsi * wpsi * v[4] - ab[0]
-    bias0[1] = wpsi * wpsi * v[5] - ab[1]
+    abx, aby = sk_pin_bias(v, w, dd, x[3] + p.slot_in_leg * x[5], x[1])
+    bias0[0] = wpsi * wpsi * v[4] - abx
+    bias0[1] = wpsi * wpsi * v[5] - aby
     bias1[0] = wpsi * wpsi * (v[4] - v[2])
     bias1[1] = wpsi * wpsi * (v[5] - v[3])
 
