@@ -120,12 +120,27 @@ ENTRIES: dict[str, Entry] = {
 ENTRIES["steinkamp-fig9"] = Entry(
     "Steinkamp-hopper Fig. 9: eigenvalues of the fitted gait with the unit circle, paper's beside",
     "locomotor.reproduce.steinkamp:steinkamp_fig9", _lazy_report("locomotor.reproduce.steinkamp:format_fig9"))
+ENTRIES["steinkamp-fig5"] = Entry(
+    "Steinkamp-hopper Fig. 5: foot path (its loop at lift-off), body-leg angle; the short-period gait search",
+    "locomotor.reproduce.steinkamp:steinkamp_fig5", _lazy_report("locomotor.reproduce.steinkamp:format_fig5"))
 ENTRIES["steinkamp-fig6b"] = Entry(
     "Steinkamp-hopper Fig. 6b: foot height vs distance off the cycle, modulation vs 2 pi / arg(lambda_totter)",
     "locomotor.reproduce.steinkamp:steinkamp_fig6b", _lazy_report("locomotor.reproduce.steinkamp:format_fig6b"))
 ENTRIES["steinkamp-fig10"] = Entry(
     "Steinkamp-hopper Fig. 10: random-descent optimisation of max |lambda| over c2, c3, r0x",
     "locomotor.reproduce.steinkamp:steinkamp_fig10", _lazy_report("locomotor.reproduce.steinkamp:format_fig10"))
+ENTRIES["steinkamp-fig8"] = Entry(
+    "Steinkamp-hopper Fig. 8: slot in leg vs slot in body in zero-g flight, Delta/delta vs delta",
+    "locomotor.reproduce.steinkamp:steinkamp_fig8", _lazy_report("locomotor.reproduce.steinkamp:format_fig8"))
+ENTRIES["steinkamp-fig11"] = Entry(
+    "Steinkamp-hopper Fig. 11: max |lambda| of the hand-held hopper over (k_l, c_l) at the free gait's speed",
+    "locomotor.reproduce.steinkamp:steinkamp_fig11", _lazy_report("locomotor.reproduce.steinkamp:format_fig11"))
+ENTRIES["steinkamp-fig12"] = Entry(
+    "Steinkamp-hopper Fig. 12-13: distance hopped after release and mean launch force vs launch speed",
+    "locomotor.reproduce.steinkamp:steinkamp_fig12", _lazy_report("locomotor.reproduce.steinkamp:format_fig12"))
+ENTRIES["steinkamp-damping"] = Entry(
+    "Steinkamp-hopper sec. 5.1: eigenvalues of the gait refitted at larger swing damping c1, and b = -1",
+    "locomotor.reproduce.steinkamp:steinkamp_damping", _lazy_report("locomotor.reproduce.steinkamp:format_damping"))
 ENTRIES["steinkamp-fall"] = Entry(
     "Steinkamp-hopper sec. 5.2: hops to a fall from a 1e-10 perturbation vs the linear estimate",
     "locomotor.reproduce.steinkamp:steinkamp_fall", _lazy_report("locomotor.reproduce.steinkamp:format_fall"))

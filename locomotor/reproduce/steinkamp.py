@@ -2,8 +2,11 @@
 100 times but can't stand up", ASME J. Mechanisms Robotics 9(1), 2017):
 the gait of the ``steinkamp-hopper`` model, its fit to the observed motion
 (sec. 2, 3.2), its eigenvalues (sec. 5.1, Fig. 9), the period ~11 modulation
-(Fig. 6b), the fall from a tiny perturbation (sec. 5.2) and an eigenvalue
-optimisation run (Fig. 10).
+(Fig. 6b), the fall from a tiny perturbation (sec. 5.2), an eigenvalue
+optimisation run (Fig. 10), the foot path and the short-period gait search
+(Fig. 5, sec. 4.1), the slot-in-leg model against the slot-in-body one
+(Fig. 8), the hand launch (sec. 6.1, Fig. 11-13) and what the swing damping
+does to the eigenvalues (sec. 5.1).
 
 Every number printed beside a paper's number is computed here; none is
 tuned to the paper's eigenvalues (only the observed gait is fitted).
@@ -608,4 +611,584 @@ def format_fig10(r: dict) -> str:
     ]
     if "figure" in r:
         lines.append(f"wrote {r['figure']}")
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------- Fig. 8
+def _nd_state_scale(p) -> np.ndarray:
+    """Divisors that make a flight state nondimensional (length l, time
+    sqrt(l/g0), g0 = 9.81 m/s^2 as the time scale even where g = 0)."""
+    l, g0 = p.l, 9.81
+    v, w = math.sqrt(g0 * l), math.sqrt(g0 / l)
+    return np.array([l, l, 1.0, l, 1.0, v, v, w, v, w])
+
+
+def steinkamp_fig8(out_dir: Path | None = None, plot: str | None = None, *, deltas=None,
+                   t_end: float = 10.0) -> dict:
+    """Fig. 8: the slot-in-body (GS) and slot-in-leg (TvO) models in zero-g
+    flight, started from the spring-relaxed state q* perturbed by delta (the
+    same nondimensional state in both, along (d/l, theta, d', theta') =
+    (1, 1, 1, 1)/2), integrated ``t_end`` seconds; Delta = |q_f^leg -
+    q_f^body| (nondimensional) divided by delta falls linearly with delta
+    (the models agree to first order) until rounding error dominates.  With
+    g = 0 the damping of eq. 3, whose unit is m0 sqrt(g l), vanishes too: the
+    comparison is of the conservative models."""
+    from ..models import get_model
+    from ..simulate import simulate
+
+    deltas = np.logspace(-1, -7, 13) if deltas is None else np.asarray(deltas, float)
+    models = {slot: get_model("steinkamp-hopper" if slot == "body" else "steinkamp-hopper-slot-leg")
+              for slot in ("body", "leg")}
+    params = {"g": 0.0}
+    p = models["body"].param_vector(params)
+    scale = _nd_state_scale(p)
+    direction = np.zeros(10)
+    direction[[3, 4, 8, 9]] = 0.5
+    rows = []
+    for delta in deltas:
+        x0 = np.zeros(10)
+        x0[1] = 1.0                        # a metre above the ramp: no strike
+        x0 += delta * direction * scale
+        finals = {}
+        for slot, m in models.items():
+            traj = simulate(m, x0, "flight", params, t_end=t_end, record_every=0, rtol=1e-13, atol=1e-15)
+            if not traj.outcome.ok:
+                raise LocomotorRuntimeError(f"fig8: the slot-in-{slot} flight at delta = {delta:g} "
+                                            f"ended {traj.outcome}")
+            finals[slot] = traj.x[-1, :10] / scale
+        diff = float(np.linalg.norm(finals["leg"] - finals["body"]))
+        rows.append({"delta": float(delta), "Delta": diff, "ratio": diff / float(delta)})
+    d = np.array([r["delta"] for r in rows])
+    ratio = np.array([r["ratio"] for r in rows])
+    # the slope of log(Delta/delta) against log(delta) over the smallest perturbations (up to
+    # five): there the second-order kinematic difference dominates; at larger delta the two
+    # models' amplitude-dependent frequencies, different at second order, add a phase
+    # difference growing with time, and Delta/delta falls faster (then saturates)
+    small = np.argsort(d)[:min(5, d.size)]
+    slope = float(np.polyfit(np.log10(d[small]), np.log10(ratio[small]), 1)[0])
+    k_min = int(np.argmin(ratio))
+    result = {"t_end_s": t_end, "rows": rows, "slope_small_delta": slope,
+              "min_ratio": float(ratio[k_min]), "delta_at_min": float(d[k_min]),
+              "paper": {"slope": 1.0, "min_ratio": 1e-5, "delta_at_min": 10 ** -5.5}}
+    path = plot or (str(Path(out_dir) / "steinkamp_fig8.png") if out_dir else None)
+    if path:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(5, 4))
+        ax.loglog(d, ratio, "o-", ms=4, label=f"{t_end:g} s of zero-g flight")
+        ax.loglog(d, d * ratio[small[0]] / d[small[0]], "k--", lw=0.8, label="slope 1 (linear convergence)")
+        ax.set_xlabel("delta = |q_i - q*|")
+        ax.set_ylabel("Delta / delta = |q_f^leg - q_f^body| / delta")
+        ax.set_title("Steinkamp hopper Fig. 8c: slot in leg vs slot in body", fontsize=9)
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        result["figure"] = path
+    return result
+
+
+def format_fig8(r: dict) -> str:
+    lines = ["Steinkamp-hopper Fig. 8: slot in the leg (TvO) vs slot in the body (GS), "
+             f"{r['t_end_s']:g} s of zero-g flight from the relaxed state perturbed by delta",
+             f"{'delta':>10}{'Delta':>12}{'Delta/delta':>13}"]
+    lines += [f"{row['delta']:>10.1e}{row['Delta']:>12.2e}{row['ratio']:>13.2e}" for row in r["rows"]]
+    lines.append(f"slope of log(Delta/delta) vs log(delta) at the smallest delta: {r['slope_small_delta']:.3f} "
+                 f"(paper: linear convergence, slope 1); steeper at larger delta, where the models' "
+                 f"amplitude-dependent frequencies (different at second order) dephase over the run")
+    lines.append(f"smallest Delta/delta {r['min_ratio']:.1e} at delta = {r['delta_at_min']:.1e} "
+                 f"(paper: ~1e-5 at delta ~ 10^-5.5, where round-off takes over)")
+    if "figure" in r:
+        lines.append(f"wrote {r['figure']}")
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------- the hand launch (sec. 6.1)
+# Fig. 12's spring and damper ("k_f = 0.5 and c_f = 0.5", nondimensional) and the paper's launch
+# speeds as fractions of its free gait's speed v* ~ 0.551: more than 4 m for 0.544 < v_l < 0.609
+PAPER_LAUNCH = {"k_l": 0.5, "c_l": 0.5, "v_star": 0.551, "far_low": 0.544, "far_high": 0.609,
+                "far_m": 4.0, "force_N": 0.03}
+
+
+def free_speed() -> float:
+    """The fitted free gait's mean speed (m/s), the hand speed of Fig. 11."""
+    rm, fp = fitted_gait()
+    return gait_metrics(rm.model, rm.params, fp.z).speed_m_s
+
+
+def held_gait(params: dict | None = None, guess=None):
+    """(ReturnMap, FixedPointResult) of the held hopper (``steinkamp-hopper-held``)
+    at ``params`` (k_l, c_l, v_l...), Newton from ``guess`` (default: the
+    free gait with the hand where it pulls with no spring force)."""
+    from ..analysis import ReturnMap, find_fixed_point
+
+    rm = ReturnMap("steinkamp-hopper-held", "strike", params or {}, **SOLVER)
+    fp = find_fixed_point(rm, rm.default_guess() if guess is None else guess)
+    return rm, fp
+
+
+def mean_launch_force(rm, z) -> float:
+    """The hand's mean force on the hopper along the ramp (N) over one hop
+    from ``z``: the impulse it gave (a state of the held model) over the period."""
+    from ..simulate import simulate
+
+    mode, x0 = rm.lift(z)
+    traj = simulate(rm.model, x0, mode, rm.params, section="strike", crossings=1, **SOLVER)
+    strike = traj.events_named("strike")
+    if not traj.outcome.ok or not strike:
+        raise LocomotorRuntimeError(f"the held hop from z = {np.round(z, 6).tolist()} did not complete: "
+                                    f"{traj.outcome}")
+    return float(strike[-1].x_after[rm.model.mode("stance").states.index("impulse")] / strike[-1].t)
+
+
+def distance_after_release(z_held, max_hops: int = 1000) -> dict:
+    """Let go at a strike of the held hopper (``release``: the free hopper's
+    state is the held one, the hand forgotten) and hop until a fall: hops,
+    distance (m, the contact point at the last strike), how it ended."""
+    from ..models import get_model
+    from ..models.steinkamp_hopper import release
+    from ..simulate import simulate
+
+    model = get_model("steinkamp-hopper")
+    traj = simulate(model, np.concatenate([release(z_held), [0.0]]), "stance", section="strike",
+                    crossings=max_hops, record_every=0, **SOLVER)
+    strikes = traj.events_named("strike")
+    return {"hops": len(strikes), "distance_m": float(strikes[-1].x_after[6]) if strikes else 0.0,
+            "outcome": traj.outcome.status}
+
+
+FIG11_GRID = {"k_l": np.round(np.logspace(-2, 1, 13), 6).tolist(),
+              "c_l": np.round(np.logspace(-1.5, 1, 11), 6).tolist()}
+
+
+def steinkamp_fig11(out_dir: Path | None = None, plot: str | None = None, *, grid=None) -> dict:
+    """Fig. 11: max |lambda| of the held hopper's strike-to-strike map over
+    (k_l, c_l) at v_l = the free gait's speed, x_m, y_m = -0.8, 1.0 leg
+    lengths (a :func:`locomotor.sweep` of fixed points, warm-started along
+    the grid).  The along-flow eigenvalue 0 of the section is among them."""
+    from ..sweep import sweep
+
+    grid = FIG11_GRID if grid is None else grid
+    v_star = free_speed()
+    rm, fp = held_gait({"v_l": v_star})
+    if not fp.converged:
+        raise LocomotorRuntimeError(f"no held gait at k_l, c_l = 0.5, 0.5: {fp.message}")
+    from ..analysis import stability
+
+    held_st = stability(rm, fp)
+    free_rm, free_fp = fitted_gait()
+    free_max = stability(free_rm, free_fp).max_modulus
+    ds = sweep("steinkamp-hopper-held", grid, guess=list(fp.z), section="strike", executor="serial",
+               params={"v_l": v_star}, progress=False, **SOLVER)
+    lam = np.asarray(ds["max_modulus"].values, float)
+    converged = np.asarray(ds["outcome"].values) == 0
+    lam = np.where(converged, lam, np.nan)
+    k, c = np.asarray(grid["k_l"], float), np.asarray(grid["c_l"], float)
+    # the eigenvalue that tends to 1 as k_l -> 0 (the hand's offset, neutral without the spring)
+    result = {"v_l": v_star, "k_l": k.tolist(), "c_l": c.tolist(), "max_modulus": lam.tolist(),
+              "held_gait": {"k_l": rm.params["k_l"], "c_l": rm.params["c_l"],
+                            "fixed_point": dict(zip(rm.coords, map(float, fp.z))), "period_s": fp.period,
+                            "eigenvalues": [[e.real, e.imag] for e in held_st.eigenvalues],
+                            "max_modulus": held_st.max_modulus},
+              "free_max_modulus": free_max,
+              "converged_share": float(converged.mean()), "stable_share": float(np.mean(lam[converged] < 1.0)),
+              "min_max_modulus": float(np.nanmin(lam)), "smallest_k_row": lam[int(np.argmin(k))].tolist(),
+              "paper": {"v_l": 0.551, "min_max_modulus": 0.8,
+                        "stable": "over the majority of the plane; max |lambda| -> 1 as k_l -> 0 for c_l > ~0.03"}}
+    path = plot or (str(Path(out_dir) / "steinkamp_fig11.png") if out_dir else None)
+    if path:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(6, 4.5))
+        mesh = ax.pcolormesh(k, c, lam.T, shading="nearest", cmap="viridis")
+        fig.colorbar(mesh, ax=ax, label="max |lambda| (held hopper)")
+        ax.contour(k, c, lam.T, levels=[1.0], colors="r")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("k_l (units m0 g / l)")
+        ax.set_ylabel("c_l (units m0 sqrt(g / l))")
+        ax.set_title(f"Fig. 11: held hopper at v_l = {v_star:.3f} m/s (red: |lambda| = 1)", fontsize=9)
+        fig.tight_layout()
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        result["figure"] = path
+    return result
+
+
+def format_fig11(r: dict) -> str:
+    lam = np.array(r["max_modulus"], float)
+    held = r["held_gait"]
+    held_moduli = sorted((abs(complex(*e)) for e in held["eigenvalues"]), reverse=True)
+    lines = [f"Steinkamp-hopper Fig. 11: max |lambda| of the held hopper at v_l = {r['v_l']:.4f} m/s "
+             f"(the free gait's speed; paper 0.551), (x_m, y_m) = (-0.8, 1.0) l",
+             f"{len(r['k_l'])} x {len(r['c_l'])} grid, k_l {min(r['k_l']):g}..{max(r['k_l']):g}, "
+             f"c_l {min(r['c_l']):g}..{max(r['c_l']):g}: fixed point found at {100 * r['converged_share']:.0f} %, "
+             f"stable at {100 * r['stable_share']:.0f} % of those (paper: the majority of its plane)",
+             f"lowest max |lambda| {r['min_max_modulus']:.3f} (paper: as low as {r['paper']['min_max_modulus']})",
+             f"held gait at k_l = {held['k_l']:g}, c_l = {held['c_l']:g}: period {held['period_s'] * 1e3:.2f} ms, "
+             f"hand {held['fixed_point']['hand_ahead'] * 1e3:+.1f} mm from the contact point at strike, |lambda| = "
+             + ", ".join(f"{m:.4f}" for m in held_moduli) + f" (the free gait's max: {r['free_max_modulus']:.4f})",
+             "max |lambda| at the smallest k_l, by c_l: " + ", ".join(
+                 f"{c:g}: {m:.4f}" for c, m in zip(r["c_l"], r["smallest_k_row"])),
+             "  (paper: tends to 1 as k_l -> 0 for c_l > ~0.03; here the real eigenvalue of the hand's offset "
+             "tends to 1, and the damper alone holds the totter pair inside only for larger c_l)",
+             "c_l \\ k_l " + "".join(f"{k:>7.3g}" for k in r["k_l"])]
+    for j, c in enumerate(r["c_l"]):
+        lines.append(f"{c:>9.3g} " + "".join(f"{lam[i, j]:>7.3f}" for i in range(len(r["k_l"]))))
+    if "figure" in r:
+        lines.append(f"wrote {r['figure']}")
+    return "\n".join(lines)
+
+
+def steinkamp_fig12(out_dir: Path | None = None, plot: str | None = None, *, fractions=None,
+                    max_hops: int = 1000) -> dict:
+    """Fig. 12 with Fig. 13: for each hand speed v_l (as a fraction of the
+    free gait's speed v*), the held hopper's periodic gait (k_l = c_l = 0.5,
+    as Fig. 12), the hand's mean force on it, and the distance hopped after
+    release from that gait until a fall."""
+    fractions = np.round(np.arange(0.90, 1.121, 0.01), 4) if fractions is None else np.asarray(fractions, float)
+    v_star = free_speed()
+    rows, guess = [], None
+    _, free_fp = fitted_gait()
+    order = np.argsort(np.abs(fractions - 1.0))       # continue outwards from v*
+    found = {}
+    for i in order:
+        v = float(fractions[i] * v_star)
+        near = min(found, key=lambda j: abs(fractions[j] - fractions[i])) if found else None
+        rm, fp = held_gait({"v_l": v, "k_l": PAPER_LAUNCH["k_l"], "c_l": PAPER_LAUNCH["c_l"]},
+                           guess=found[near] if near is not None else None)
+        if not fp.converged:
+            rows.append((i, {"fraction": float(fractions[i]), "v_l": v, "converged": False}))
+            continue
+        found[i] = fp.z
+        rel = distance_after_release(fp.z, max_hops)
+        rows.append((i, {"fraction": float(fractions[i]), "v_l": v, "converged": True,
+                         "mean_force_N": mean_launch_force(rm, fp.z), **rel,
+                         "release_offset": float(np.max(np.abs(fp.z[:6] - free_fp.z)))}))
+    rows = [r for _, r in sorted(rows, key=lambda t: t[0])]
+    ok = [r for r in rows if r["converged"]]
+    f = np.array([r["fraction"] for r in ok])
+    force = np.array([r["mean_force_N"] for r in ok])
+    dist = np.array([r["distance_m"] for r in ok])
+    sign = np.flatnonzero(np.sign(force[1:]) != np.sign(force[:-1]))
+    zero = (float(f[sign[0]] - force[sign[0]] * (f[sign[0] + 1] - f[sign[0]]) / (force[sign[0] + 1] - force[sign[0]]))
+            if sign.size else math.nan)
+    far = f[dist > PAPER_LAUNCH["far_m"]]
+    best = int(np.argmax(dist))
+    from ..analysis import stability
+
+    lam = stability(fitted_gait()[0], free_fp).eigenvalues
+    real = [e.real for e in lam if abs(e.imag) < 1e-9 and abs(e) > 1e-4]
+    result = {"v_star": v_star, "k_l": PAPER_LAUNCH["k_l"], "c_l": PAPER_LAUNCH["c_l"], "rows": rows,
+              "force_zero_fraction": zero, "force_slope_N_per_m_s": float(np.polyfit(f * v_star, force, 1)[0]),
+              "free_real_eigenvalue": float(max(real, key=abs)) if real else math.nan,
+              "farthest_m": float(dist[best]), "farthest_fraction": float(f[best]),
+              "farthest_hops": int(ok[best]["hops"]),
+              "over_4m_fractions": [float(far.min()), float(far.max())] if far.size else None,
+              "paper": {**PAPER_LAUNCH, "far_fractions": [PAPER_LAUNCH["far_low"] / PAPER_LAUNCH["v_star"],
+                                                          PAPER_LAUNCH["far_high"] / PAPER_LAUNCH["v_star"]]}}
+    path = plot or (str(Path(out_dir) / "steinkamp_fig12.png") if out_dir else None)
+    if path:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=(6, 6), sharex=True)
+        a1.plot(f * v_star, dist, "o-", ms=3)
+        a1.axhline(PAPER_LAUNCH["far_m"], color="grey", lw=0.5)
+        lo, hi = result["paper"]["far_fractions"]
+        a1.axvspan(lo * v_star, hi * v_star, color="orange", alpha=0.2, label="paper: > 4 m (scaled by v*)")
+        a1.set_ylabel("distance hopped after release (m)")
+        a1.legend(fontsize=7)
+        a2.plot(f * v_star, force * 1e3, "o-", ms=3)
+        a2.axhline(0.0, color="k", lw=0.5)
+        a2.axvline(v_star, color="r", lw=0.8, label=f"free gait speed v* = {v_star:.3f} m/s")
+        a2.set_xlabel("hand speed v_l (m/s)")
+        a2.set_ylabel("mean hand force on the hopper (mN)")
+        a2.legend(fontsize=7)
+        a1.set_title(f"Fig. 12-13: launch with k_l = c_l = 0.5; force zero at {zero:.4f} v*", fontsize=9)
+        fig.tight_layout()
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        result["figure"] = path
+    return result
+
+
+def format_fig12(r: dict) -> str:
+    p = r["paper"]
+    lines = [f"Steinkamp-hopper Fig. 12-13: launch from the held gait (k_l = {r['k_l']}, c_l = {r['c_l']}), "
+             f"free gait speed v* = {r['v_star']:.4f} m/s (paper {p['v_star']})",
+             f"{'v_l/v*':>7}{'v_l m/s':>9}{'force mN':>10}{'hops':>6}{'distance m':>12}{'offset':>10}"]
+    for row in r["rows"]:
+        if not row["converged"]:
+            lines.append(f"{row['fraction']:>7.3f}{row['v_l']:>9.4f}   no held gait found")
+            continue
+        lines.append(f"{row['fraction']:>7.3f}{row['v_l']:>9.4f}{row['mean_force_N'] * 1e3:>10.3f}{row['hops']:>6d}"
+                     f"{row['distance_m']:>12.2f}{row['release_offset']:>10.2e}")
+    far = r["over_4m_fractions"]
+    lines.append(f"farthest: {r['farthest_m']:.2f} m ({r['farthest_hops']} hops) at v_l = "
+                 f"{r['farthest_fraction']:.3f} v*; "
+                 + (f"more than 4 m for {far[0]:.3f} <= v_l/v* <= {far[1]:.3f}" if far else "never more than 4 m")
+                 + f" (paper: more than 4 m for {p['far_low']} < v_l < {p['far_high']}, i.e. "
+                 f"{p['far_fractions'][0]:.3f} < v_l/v* < {p['far_fractions'][1]:.3f})")
+    lines.append(f"mean force crosses zero at v_l = {r['force_zero_fraction']:.4f} v* (paper: near v*, not at it, "
+                 f"Fig. 13); slope {r['force_slope_N_per_m_s']:+.3f} N per m/s "
+                 f"(paper: decreasing, forces ~{p['force_N']} N)")
+    lines.append("  the force on the hopper rises with v_l where the paper's falls; the paper's own argument "
+                 "(its speed mode is unstable: a slow hopper slows further, so the hand pushes) applied to this "
+                 f"model's stable speed mode (real eigenvalue {r['free_real_eigenvalue']:.3f}: a slow hopper speeds "
+                 "up, so the hand holds it back) predicts this sign")
+    if "figure" in r:
+        lines.append(f"wrote {r['figure']}")
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------- Fig. 5 and the short-period gait
+def foot_path(model, p, traj) -> np.ndarray:
+    """The foot centre (X, Y) in the ramp frame at each sample of ``traj``."""
+    from ..models.steinkamp_hopper import sk_foot_centre_flight
+
+    fl = model.mode_index("flight")
+    fc = np.empty(2)
+    out = np.empty((len(traj.t), 2))
+    for i in range(len(traj.t)):
+        if int(traj.mode[i]) == fl:
+            sk_foot_centre_flight(traj.x[i, :10], p, fc)
+            out[i] = fc
+        else:
+            out[i] = (traj.x[i, 6] - p.r_f * (traj.x[i, 0] + traj.x[i, 2]), p.r_f)
+    return out
+
+
+def self_intersections(path: np.ndarray) -> list[tuple[int, int, np.ndarray]]:
+    """(i, j, point) for every crossing of segment i with a later,
+    non-adjacent segment j of a polyline."""
+    a, b = path[:-1], path[1:]
+    out = []
+    for i in range(len(a) - 2):
+        p0, r = a[i], b[i] - a[i]
+        q0, s = a[i + 2:], b[i + 2:] - a[i + 2:]
+        den = r[0] * s[:, 1] - r[1] * s[:, 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = ((q0[:, 0] - p0[0]) * s[:, 1] - (q0[:, 1] - p0[1]) * s[:, 0]) / den
+            u = ((q0[:, 0] - p0[0]) * r[1] - (q0[:, 1] - p0[1]) * r[0]) / den
+        for k in np.flatnonzero((den != 0) & (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)):
+            out.append((i, i + 2 + int(k), p0 + t[k] * r))
+    return out
+
+
+SHORT_SEEDS = (0.15, 0.25, 0.35, 0.5)
+
+
+def short_period_search(rm, fp, seeds=SHORT_SEEDS) -> list[dict]:
+    """Sec. 4.1's short-period gait: Newton from ballistic seeds, each the
+    strike after a flight from the fitted gait's lift-off state with its
+    vertical speed scaled by a factor in ``seeds`` (shorter flights than the
+    long-period gait's).  One row per seed: what Newton found."""
+    from ..analysis import find_fixed_point, stability
+    from ..simulate import simulate
+
+    traj = simulate(rm.model, np.concatenate([fp.z, [0.0]]), "stance", rm.params, section="strike", crossings=1,
+                    **SOLVER)
+    lift = traj.events_named("liftoff")[0].x_after
+    rows = []
+    for factor in seeds:
+        x = lift.copy()
+        x[6] *= factor
+        hop = simulate(rm.model, x, "flight", rm.params, section="strike", crossings=1, **SOLVER)
+        if not hop.outcome.ok:
+            rows.append({"seed_factor": factor, "found": False, "message": f"seed flight: {hop.outcome}"})
+            continue
+        seed = hop.events_named("strike")[-1]
+        res = find_fixed_point(rm, seed.x_after[:6])
+        row = {"seed_factor": factor, "seed_flight_s": float(seed.t), "found": bool(res.converged),
+               "message": res.message}
+        if res.converged:
+            g = gait_metrics(rm.model, rm.params, res.z)
+            st = stability(rm, res.z)
+            row.update(period_s=g.period_s, stance_s=g.stance_s, swing_rad=g.swing_rad,
+                       leg_rate_at_strike=g.retraction_rad_s, max_modulus=st.max_modulus,
+                       eigenvalues=[[e.real, e.imag] for e in st.eigenvalues],
+                       same_as_fitted=bool(np.max(np.abs(res.z - fp.z)) < 1e-6))
+        rows.append(row)
+    return rows
+
+
+def steinkamp_fig5(out_dir: Path | None = None, plot: str | None = None, *, seeds=SHORT_SEEDS) -> dict:
+    """Fig. 5: the foot centre's path over two hops of the fitted gait (the
+    small loop where the landing path and the lift-off path cross) and the
+    body-leg angle theta over a hop; and the search for the short-period
+    gait of sec. 4.1."""
+    from ..simulate import simulate
+
+    rm, fp = fitted_gait()
+    traj = simulate(rm.model, np.concatenate([fp.z, [0.0]]), "stance", rm.params, section="strike", crossings=2,
+                    **SOLVER)
+    path = foot_path(rm.model, rm.p, traj)
+    strikes, lifts = traj.events_named("strike"), traj.events_named("liftoff")
+    loops = []
+    crossings = self_intersections(path)
+    for e in strikes[:-1]:
+        # a loop around a strike: the landing path crosses the lift-off path; the outermost
+        # crossing bounds it (the path touches itself again at the strike's cusp)
+        around = [(i, j, pt) for i, j, pt in crossings if traj.t[i] < e.t < traj.t[j]]
+        if not around:
+            continue
+        i, j, point = min(around, key=lambda c: c[0] - c[1])
+        span = path[i:j + 2]
+        loops.append({"t_out_s": float(traj.t[i]), "t_back_s": float(traj.t[j]), "x_m": float(point[0]),
+                      "height_m": float(point[1] - rm.p.r_f), "crossings": len(around),
+                      "width_m": float(span[:, 0].max() - span[:, 0].min()),
+                      "rise_m": float(span[:, 1].max() - span[:, 1].min())})
+    fl = rm.model.mode_index("flight")
+    one = traj.t <= strikes[0].t
+    theta = np.where(traj.mode == fl, traj.x[:, 4], traj.x[:, 2])
+    th = theta[one]
+    rows = short_period_search(rm, fp, seeds)
+    others = [r for r in rows if r["found"] and not r["same_as_fitted"]]
+    result = {"loops": loops, "liftoff_s": float(lifts[0].t), "period_s": float(strikes[0].t),
+              "theta_min_rad": float(th.min()), "theta_max_rad": float(th.max()),
+              "theta_at_strike_rad": float(fp.z[2]), "theta_at_liftoff_rad": float(lifts[0].x_before[2]),
+              "short_period_search": rows,
+              "short_period_found": any(r["period_s"] < strikes[0].t for r in others),
+              "paper": {"loop": "a small loop made by the foot as it pivots and lifts off",
+                        "short_period": "always quite unstable, no leg retraction at strike"}}
+    path_png = plot or (str(Path(out_dir) / "steinkamp_fig5.png") if out_dir else None)
+    if path_png:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6))
+        a1.plot(path[:, 0] * 1e3, (path[:, 1] - rm.p.r_f) * 1e3, "-", lw=0.8)
+        for lp in loops:
+            a1.plot(lp["x_m"] * 1e3, lp["height_m"] * 1e3, "ro", mfc="none", ms=10)
+        a1.set_xlabel("foot centre along the ramp (mm)")
+        a1.set_ylabel("foot centre height - r_f (mm)")
+        a1.set_title("Fig. 5c: foot path over two hops (red: where the path crosses itself)", fontsize=9)
+        a2.plot(traj.t[one] * 1e3, th, "-")
+        a2.axvline(lifts[0].t * 1e3, color="grey", lw=0.5)
+        a2.set_xlabel("time since strike (ms); grey: lift-off")
+        a2.set_ylabel("body-leg angle theta (rad)")
+        a2.set_title("Fig. 5d: relative angle over a hop", fontsize=9)
+        fig.tight_layout()
+        Path(path_png).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path_png, dpi=120)
+        plt.close(fig)
+        result["figure"] = path_png
+    return result
+
+
+def format_fig5(r: dict) -> str:
+    lines = ["Steinkamp-hopper Fig. 5: foot path and body-leg angle on the fitted gait "
+             f"(period {r['period_s'] * 1e3:.2f} ms, lift-off at {r['liftoff_s'] * 1e3:.2f} ms)"]
+    if r["loops"]:
+        for lp in r["loops"]:
+            lines.append(f"foot path loop: leaves at {lp['t_out_s'] * 1e3:.1f} ms, back at "
+                         f"{lp['t_back_s'] * 1e3:.1f} ms "
+                         f"(across the strike at {r['period_s'] * 1e3:.1f} ms; {lp['crossings']} self-crossings), "
+                         f"outermost {lp['height_m'] * 1e3:.2f} mm above the ramp; loop "
+                         f"{lp['width_m'] * 1e3:.1f} mm long, {lp['rise_m'] * 1e3:.2f} mm high (paper: a small loop as "
+                         "the foot pivots and lifts off)")
+    else:
+        lines.append("no loop in the foot path (paper: a small loop as the foot pivots and lifts off)")
+    lines.append(f"body-leg angle theta over a hop: {r['theta_min_rad']:.3f} .. {r['theta_max_rad']:.3f} rad; "
+                 f"{r['theta_at_strike_rad']:.3f} at strike, {r['theta_at_liftoff_rad']:.3f} at lift-off "
+                 "(paper Fig. 5d: measured and simulated curves, no numbers in the text)")
+    lines.append("short-period gait (sec. 4.1: always quite unstable, no retraction at strike), Newton from "
+                 "ballistic seeds (lift-off vertical speed scaled):")
+    for row in r["short_period_search"]:
+        if not row["found"]:
+            lines.append(f"  seed x{row['seed_factor']:g}: {row['message']}")
+        elif row["same_as_fitted"]:
+            lines.append(f"  seed x{row['seed_factor']:g}: the fitted (long-period) gait")
+        else:
+            lines.append(f"  seed x{row['seed_factor']:g} (flight {row['seed_flight_s'] * 1e3:.0f} ms): "
+                         "a gait of period "
+                         f"{row['period_s'] * 1e3:.1f} ms (stance {row['stance_s'] * 1e3:.1f} ms), "
+                         f"leg swing {row['swing_rad']:.3f} rad, leg rate at strike {row['leg_rate_at_strike']:.2f} "
+                         f"rad/s, max |lambda| {row['max_modulus']:.3f}")
+    lines.append("short-period gait " + ("found" if r["short_period_found"] else
+                                         "not found: no seed converged to a gait shorter than the fitted one"))
+    if "figure" in r:
+        lines.append(f"wrote {r['figure']}")
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------- the eigenvalue disagreement
+C1_STEPS = tuple(float(v) for v in np.geomspace(0.0214, 0.837, 13)[1:])
+
+
+def steinkamp_damping(out_dir: Path | None = None, plot: str | None = None, *, c1_values=C1_STEPS) -> dict:
+    """What moves the eigenvalues towards the paper's (sec. 5.1): the swing
+    damping c1 of eq. 3, stepped from the value of the 6.5 s decay (0.0214)
+    towards 0.837 (the paper's number read as eq. 3's c1), the gait refitted
+    to the observed period, stance and speed at each step (fit_gait on
+    r0x, c2, EI, L, from the previous step); and the sign of b in eq. 2 (the
+    fitted set with b = -1).  A measurement, not a fit to the eigenvalues:
+    the preset stays at the decay's c1."""
+    from ..analysis import ReturnMap, find_fixed_point, stability
+    from ..models.steinkamp_hopper import swing_mode_damping
+
+    rm, fp = fitted_gait()
+    model, params, z = rm.model, dict(rm.params), fp.z.copy()
+    rows, stop = [], None
+    for c1 in c1_values:
+        try:
+            z, params, resid, _ = fit_gait(model, {**params, "c1": float(c1)}, z, stages=2, max_iter=15)
+        except LocomotorRuntimeError as err:
+            stop = {"c1": float(c1), "message": str(err)}
+            break
+        rmc = ReturnMap(model, "strike", params, **SOLVER)
+        st = stability(rmc, z)
+        modes = [m for m in label_modes(model, params, z, st.jacobian) if m["label"] != "along-flow"]
+        g = gait_metrics(model, params, z)
+        rows.append({"c1": float(c1), "fitted": {n: params[n] for n in ("r0x", "c2", "EI", "L")},
+                     "swing_rad": g.swing_rad, "leg_rate_at_strike": g.retraction_rad_s,
+                     "max_modulus": st.max_modulus,
+                     "modes": [{"label": m["label"], "modulus": m["modulus"], "argument": m["argument"]}
+                               for m in modes],
+                     # modal damping (sec. 3.2): c1^2 = 2 m_v / T, so T scales as 1 / c1^2 from the
+                     # c1 of a 6.5 s decay at this stiffness
+                     "decay_time_s": 6.5 * (swing_mode_damping(params, 6.5)[0] / c1) ** 2})
+    b_params = {**rm.params, "b": -1.0}
+    rmb = ReturnMap(model, "strike", b_params, **SOLVER)
+    it = rmb.iterate(fp.z, 50)
+    newton = find_fixed_point(rmb, fp.z)
+    result = {"rows": rows, "stopped": stop, "paper": PAPER_EIGENVALUES,
+              "b_minus_one": {"hops": int(it.completed), "outcome": str(it.outcome),
+                              "newton": newton.message, "converged": bool(newton.converged)}}
+    return result
+
+
+def format_damping(r: dict) -> str:
+    p = r["paper"]
+    lines = ["Steinkamp-hopper sec. 5.1: the refitted gait's eigenvalues as the swing damping c1 grows "
+             f"(paper: speed {p['speed']} real, totter |l| {p['totter_modulus']} at arg {p['totter_arg']})",
+             f"{'c1':>7}{'decay s':>9}{'swing':>7}{'leg rate':>9}   modes (label |lambda| arg)"]
+    for row in r["rows"]:
+        shown = [m for k, m in enumerate(row["modes"])      # one of each complex pair
+                 if k == 0 or (m["label"], round(m["modulus"], 9)) != (row["modes"][k - 1]["label"],
+                                                                     round(row["modes"][k - 1]["modulus"], 9))]
+        modes = ", ".join(f"{m['label']} {m['modulus']:.3f} {m['argument']:.3f}" for m in shown)
+        lines.append(f"{row['c1']:>7.4f}{row['decay_time_s']:>9.3f}{row['swing_rad']:>7.3f}"
+                     f"{row['leg_rate_at_strike']:>9.2f}   {modes}")
+    if r["stopped"]:
+        lines.append(f"no refitted gait at c1 = {r['stopped']['c1']:.4f}: {r['stopped']['message']}")
+    lines.append("  (decay s: the clamped leg's swing decay time that c1 implies at the refitted stiffness, "
+                 "measured 6.5 s; swing: the leg's forward swing in flight, observed ~0.4 rad)")
+    b = r["b_minus_one"]
+    lines.append(f"b = -1 in eq. 2 (the fitted set otherwise): {b['hops']} hops from the fitted gait "
+                 f"({b['outcome']}); Newton from it: {b['newton']}")
     return "\n".join(lines)
