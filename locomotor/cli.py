@@ -432,7 +432,7 @@ def fixed_point_cmd(model, params, preset, section, fixed, guess, jacobian, as_j
             click.echo(f"period: {fp.period:.12g}")
             click.echo("eigenvalues: " + ", ".join(f"{e.real:.10g}{e.imag:+.10g}j" for e in s.eigenvalues))
             click.echo(f"|det|: {s.abs_det:.12g}")
-            click.echo(f"verdict: {s.verdict} (neutral within {s.tol:g} of |lambda| = 1)")
+            click.echo(f"verdict: {s.verdict} (an |lambda| within {s.tol:g} of 1 counts as neutral)")
             click.echo(f"characteristic time: {s.characteristic_time:.6g}")
     if not fp.converged:
         sys.exit(EXIT_NOT_CONVERGED)
