@@ -44,19 +44,27 @@ positions (fx_i, fy_i) are states with zero derivative, set by the
 touchdown and lift-off transition maps; one flow and twelve thresholds
 cover all 2^6 contact patterns (no mode per pattern).  Touchdown of leg i:
 its flight toe reaches z = 0 going down; the toe is then fixed.  Lift-off:
-the leg is back at its rest length while extending (rho0 - rho crosses zero
-downwards), as in the damped SLIP; without damping and torsional load that
-is where F_r would start to pull.  Lifting off where F_r = k (rho0 - rho) -
-c drho/dt first reaches 0 (still compressed) would leave the massless leg,
-back at rest length, with its toe below the ground for the rest of the
-stride (measured: most t_s = t_c/2 gaits then fall); the price of the
-rest-length rule is a pull of at most c drho/dt just before lift-off, which
-a finite mu reports as leaving the friction cone.  A transition map also
+the ground's normal force on the toe (world z of the leg's force on the
+ground: the radial force and the hip and lateral torques' share) falls to
+zero, provided the leg's flight configuration (rest length, psi0, the
+reference angle) would hold the toe at or above the ground; while the
+reference would drive a massless leg's toe into the ground, its motor
+presses the toe there and the leg stays in stance.  Measured on RHex Fig.
+6's grid (t_s = t_c/2, phi_o = 0, 5 s): lift-off at rest length while
+extending (the first version) completed 7 of 25 running runs and 0 of 25
+turning runs; with that and the flight-toe condition 20 and 7; with the
+normal force and the flight-toe condition (this rule) 20 and 11 (the other
+5 running runs are t_c = 0.8 s, whose 5 s end falls on a phase switch).
+The runs that fell had the landing tripod touch down and lift off at once
+(body rising, leg extending), its legs then swept "through" the ground in
+flight and the body, carried by the other tripod alone at the motor's
+limit, pitched over.  A stance leg may be longer than its rest length
+(the spring pulls) while the hip torque presses the toe down.  A transition map also
 sets every other leg whose threshold is that of the leg whose event it is
 (within 1e-8 m: simultaneous touchdowns of a level body; relative, so that
 the finite-difference stencil of the map's Jacobian, which moves the whole
 body, keeps the same set of legs).  A massless leg gives up
-its stored torsional energy at lift-off.
+the spring energy it holds (radial and torsional) at lift-off.
 
 Friction cone (mu; default inf, not checked, see the parameter).  The
 ground force on a stance toe is R F_i; the run ends (terminal ``slip``) when
@@ -353,11 +361,14 @@ def rhex_leg_length(x, p, i, R):
     return math.sqrt(dx * dx + dy * dy + dz * dz)
 
 
-def rhex_radial_force(x, p, i):
-    """Compression rho0 - rho of stance leg i (lift-off at rest length)."""
+def rhex_liftoff_threshold(x, p, i):
+    """Lift-off threshold of stance leg i: max(N, -k_z z_flight), N the
+    ground's normal force [N] and z_flight the toe height of the leg's
+    flight configuration, scaled by k_z = 1000 N/m only to share a unit;
+    zero when the toe is unloaded and free to leave the ground."""
     if x[13 + i] < 0.5:
         return 1.0
-    return p.rest_length - rhex_leg_length(x, p, i, rhex_rotation(x))
+    return max(rhex_normal_force(x, p, i, rhex_rotation(x)), -1000.0 * rhex_flight_toe_z(x, p, i))
 
 
 def rhex_touch(x, p, xn, leg):
@@ -386,14 +397,13 @@ def rhex_touch(x, p, xn, leg):
 
 
 def rhex_release(x, p, xn, leg):
-    """Lift-off map: leg ``leg`` (and any stance leg of the same length,
-    within 1e-8 m, at this instant) leaves the ground."""
+    """Lift-off map: leg ``leg`` (and any stance leg whose lift-off
+    threshold is that of ``leg`` within 1e-8, at this instant) leaves the ground."""
     for j in range(37):
         xn[j] = x[j]
-    R = rhex_rotation(x)
-    here = rhex_leg_length(x, p, leg, R)
+    here = rhex_liftoff_threshold(x, p, leg)
     for i in range(6):
-        if x[13 + i] > 0.5 and (i == leg or abs(rhex_leg_length(x, p, i, R) - here) <= 1e-8):
+        if x[13 + i] > 0.5 and (i == leg or abs(rhex_liftoff_threshold(x, p, i) - here) <= 1e-8):
             xn[13 + i] = 0.0
 
 
@@ -422,27 +432,27 @@ def rhex_td5(x, xe, tau, p):
 
 
 def rhex_lo0(x, xe, tau, p):
-    return rhex_radial_force(x, p, 0)
+    return rhex_liftoff_threshold(x, p, 0)
 
 
 def rhex_lo1(x, xe, tau, p):
-    return rhex_radial_force(x, p, 1)
+    return rhex_liftoff_threshold(x, p, 1)
 
 
 def rhex_lo2(x, xe, tau, p):
-    return rhex_radial_force(x, p, 2)
+    return rhex_liftoff_threshold(x, p, 2)
 
 
 def rhex_lo3(x, xe, tau, p):
-    return rhex_radial_force(x, p, 3)
+    return rhex_liftoff_threshold(x, p, 3)
 
 
 def rhex_lo4(x, xe, tau, p):
-    return rhex_radial_force(x, p, 4)
+    return rhex_liftoff_threshold(x, p, 4)
 
 
 def rhex_lo5(x, xe, tau, p):
-    return rhex_radial_force(x, p, 5)
+    return rhex_liftoff_threshold(x, p, 5)
 
 
 def rhex_touch0(x, p, xn):
@@ -680,7 +690,7 @@ def rhex() -> Model:
     events = tuple(Event(f"touchdown-{i}", tds[i], -1, target="run", reset=touch[i],
                          doc=f"{LEG_NAMES[i]} toe reaches the ground") for i in range(6))
     events += tuple(Event(f"liftoff-{i}", los[i], -1, target="run", reset=release[i],
-                          doc=f"{LEG_NAMES[i]} leg back at rest length while extending") for i in range(6))
+                          doc=f"{LEG_NAMES[i]} toe unloaded, its flight configuration clear of the ground") for i in range(6))
     events += (
         Event("phase-A", rhex_phase_a, 0, target="run", reset=rhex_phase_set,
               doc="tripod A enters or leaves its slow phase (the reference's rate jumps)"),
@@ -707,7 +717,7 @@ def rhex() -> Model:
         x0=rhex_state(),
         helpers=(rhex_hip, rhex_rotation, rhex_clock_branch, rhex_reference, rhex_wrap,
                  rhex_flight_toe_z, rhex_leg, rhex_leg_cone, rhex_peukert_rate, rhex_touchdown_height,
-                 rhex_normal_force, rhex_leg_length, rhex_radial_force, rhex_touch, rhex_release),
+                 rhex_normal_force, rhex_leg_length, rhex_liftoff_threshold, rhex_touch, rhex_release),
         doc=__doc__,
         no_gait_reason=("the restart section maps drops, not the 37-state gait's own section; "
                         "run the gait from rest with simulate"),

@@ -29,10 +29,16 @@ def _run(model, params, duration):
     try:
         tr = simulate(model, rhex_state(), "run", params, t_end=duration, record_every=0)
     except ZeroDivisionError:
-        # a leg degenerate in its spherical coordinates (rho = 0 or psi = +-pi/2)
-        return {"outcome": "degenerate-leg", "reason": "a leg reached psi = +-pi/2 or zero length",
-                "duration_s": None, "forward_speed_m_s": None, "lateral_drift_m": None,
-                "yaw_rate_rad_s": None, "mean_power_W": None, "battery_used": None}
+        # the compiled run raises this when a transition (a clock phase
+        # switch) falls exactly on t_end, as 5 s does for t_c = 0.8 s, t_s =
+        # t_c/2; a 1e-9 longer run steps past it and changes no mean
+        try:
+            tr = simulate(model, rhex_state(), "run", params, t_end=duration * (1.0 + 1e-9), record_every=0)
+        except ZeroDivisionError:
+            return {"outcome": "degenerate-leg", "reason": "a leg reached psi = +-pi/2 or zero length",
+                    "duration_s": None, "forward_speed_m_s": None, "lateral_drift_m": None,
+                    "net_translation_m": None, "yaw_rate_rad_s": None, "mean_power_W": None,
+                    "battery_used": None}
     n = len(model.modes[0].states)
     xs = tr.x[:, :n]
     yaw = np.unwrap([_yaw(r) for r in xs])
@@ -42,6 +48,7 @@ def _run(model, params, duration):
         "outcome": tr.outcome.status, "reason": tr.outcome.reason, "duration_s": t,
         "forward_speed_m_s": float(xf[1] / t) if t > 0 else None,
         "lateral_drift_m": float(xf[0]),
+        "net_translation_m": float(math.hypot(xf[0], xf[1])),
         "yaw_rate_rad_s": float((yaw[-1] - yaw[0]) / t) if t > 0 else None,
         "mean_power_W": float(xf[32] / t) if t > 0 else None,
         "battery_used": float(1.0 - xf[33]),
