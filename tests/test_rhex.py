@@ -8,6 +8,7 @@ import pytest
 from scipy.optimize import brentq
 
 import locomotor as lm
+from locomotor.analysis.stability import jacobian_fd
 from locomotor.models.rhex import STATES, rhex, rhex_energy, rhex_leg_forces, rhex_state
 
 INF = float("inf")
@@ -247,3 +248,50 @@ def test_turning_in_place_turns_without_translating(model):
     assert ran > 2.0
     assert moved < 0.1 * ran
     assert (yaw[-1] - yaw[0]) / 5.0 > 0.1
+
+
+def test_strobe_fixed_point_of_the_running_gait_and_its_eigenvalues(model):
+    # the gait's stroboscopic map (clock = n t_c), x, y and yaw factored
+    # out.  Guess: the state after 1 s of running from a drop, five strides
+    # of the map on (residual ~2e-3): Newton must do the rest
+    gait = {"t_c": 0.5, "t_s": 0.25, "phi_s": 0.8, "phi_o": 0.0}
+    rm = lm.ReturnMap(model, "strobe", gait)
+    tr = lm.simulate(model, rhex_state(), "run", gait, t_end=1.0, record_every=0)
+    guess = rm.engine.reduce(rm.section_index, tr.x_final[:len(STATES)], rm.p, rm.s, rm.dim)
+    for _ in range(5):
+        guess = rm(guess)
+    assert np.max(np.abs(rm(guess) - guess)) > 1e-3
+    fp = lm.find_fixed_point(rm, guess)
+    assert fp.converged and fp.iterations >= 3, fp
+    assert np.max(np.abs(rm(fp.z) - fp.z)) < 1e-10
+    assert fp.period == pytest.approx(0.5, abs=1e-9)
+    # a forward-running gait: about 0.47 m/s, the stance tripod's toes where
+    # the hips put them (legs 3, 1, 5 on the left, right, left)
+    z = dict(zip(rm.coords, fp.z))
+    assert 0.3 < z["v_fore"] < 0.7 and 0.12 < z["height"] < 0.175
+    assert z["toe_x3"] < 0 < z["toe_x1"] and z["toe_x5"] < 0
+    # x, y and yaw factored out: the lifted fixed point turned by 2 rad and
+    # moved still returns to itself after one period of the full model
+    _, x = rm.engine.lift(rm.section_index, fp.z, rm.p, rm.s)
+    x = np.array(x[:len(STATES)])
+    yaw, shift = 2.0, np.array([0.7, -1.3])
+    turn = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
+    w, a, b, c = x[3:7]
+    qz = (math.cos(yaw / 2), math.sin(yaw / 2))
+    x[3:7] = (qz[0] * w - qz[1] * c, qz[0] * a - qz[1] * b, qz[0] * b + qz[1] * a, qz[0] * c + qz[1] * w)
+    x[10:12] = turn @ x[10:12]
+    for leg in range(6):
+        x[19 + 2 * leg: 21 + 2 * leg] = turn @ x[19 + 2 * leg: 21 + 2 * leg] + shift
+    x[0:2] = shift
+    stride = lm.simulate(model, x, "run", gait, section="strobe", crossings=1, record_every=0)
+    assert stride.outcome.ok, stride.outcome
+    back = rm.engine.reduce(rm.section_index, stride.x_final[:len(STATES)], rm.p, rm.s, rm.dim)
+    assert np.max(np.abs(back - fp.z)) < 1e-9
+    assert np.linalg.norm(stride.x_final[0:2] - shift) > 0.2  # it did run a stride
+    # eigenvalues by central differences at two step ladders agree
+    st = lm.stability(rm, fp)
+    J2, _ = jacobian_fd(rm, fp.z, steps=[3e-6, 1e-6])
+    big = sorted(st.eigenvalues, key=lambda v: -abs(v))[:5]
+    other = sorted(np.linalg.eigvals(J2), key=lambda v: -abs(v))[:5]
+    assert np.max(np.abs(np.array(big) - np.array(other))) < 2e-3
+    assert st.verdict == "stable" and 0.2 < abs(big[0]) < 0.6

@@ -537,6 +537,76 @@ def rhex_restart_reduce(x, p, s, z):
     z[1] = x[11]
 
 
+STROBE_COORDS = ("height", "pitch", "roll", "wx", "wy", "wz", "v_side", "v_fore", "vz",
+                 "toe_x3", "toe_y3", "toe_x1", "toe_y1", "toe_x5", "toe_y5")
+
+
+def rhex_strobe_lift(z, p, s, x):
+    """The state at clock 0 from the strobe coordinates: the body at the
+    origin, heading along y (yaw 0), tilted by pitch (about the heading
+    frame's x axis) then roll (about the body's y axis); tripod A in stance
+    with its toes at the given offsets from the centre of mass (heading
+    frame), tripod B in flight."""
+    for j in range(37):
+        x[j] = 0.0
+    x[2] = z[0]
+    cp = math.cos(0.5 * z[1])
+    sp = math.sin(0.5 * z[1])
+    cr = math.cos(0.5 * z[2])
+    sr = math.sin(0.5 * z[2])
+    # q_x(pitch) * q_y(roll)
+    x[3] = cp * cr
+    x[4] = sp * cr
+    x[5] = cp * sr
+    x[6] = sp * sr
+    x[7] = z[3]
+    x[8] = z[4]
+    x[9] = z[5]
+    x[10] = z[6]
+    x[11] = z[7]
+    x[12] = z[8]
+    for k in range(3):
+        leg = 3 if k == 0 else (1 if k == 1 else 5)
+        x[13 + leg] = 1.0
+        x[19 + 2 * leg] = z[9 + 2 * k]
+        x[20 + 2 * leg] = z[10 + 2 * k]
+    x[33] = 1.0
+    x[35] = 1.0
+    lag = p.tripod_lag * p.t_c
+    r = -lag - p.t_c * math.floor((-lag + 0.5 * p.t_c) / p.t_c)
+    x[36] = 1.0 if abs(r) <= 0.5 * p.t_s else 0.0
+
+
+def rhex_strobe_reduce(x, p, s, z):
+    """Strobe coordinates of x with forward position, lateral position and
+    yaw factored out (all NaN unless tripod A is in stance and B in flight,
+    the contact pattern the coordinates describe)."""
+    pattern = x[16] > 0.5 and x[14] > 0.5 and x[18] > 0.5 and x[13] < 0.5 and x[15] < 0.5 and x[17] < 0.5
+    if not pattern:
+        for j in range(15):
+            z[j] = math.nan
+        return
+    R = rhex_rotation(x)
+    yaw = math.atan2(-R[1], R[4])
+    c = math.cos(yaw)
+    sn = math.sin(yaw)
+    z[0] = x[2]
+    z[1] = math.atan2(R[7], -sn * R[1] + c * R[4])
+    z[2] = math.atan2(c * R[2] + sn * R[5], c * R[0] + sn * R[3])
+    z[3] = x[7]
+    z[4] = x[8]
+    z[5] = x[9]
+    z[6] = c * x[10] + sn * x[11]
+    z[7] = -sn * x[10] + c * x[11]
+    z[8] = x[12]
+    for k in range(3):
+        leg = 3 if k == 0 else (1 if k == 1 else 5)
+        dx = x[19 + 2 * leg] - x[0]
+        dy = x[20 + 2 * leg] - x[1]
+        z[9 + 2 * k] = c * dx + sn * dy
+        z[10 + 2 * k] = -sn * dx + c * dy
+
+
 def rhex_cone_margin(x, xe, tau, p):
     R = rhex_rotation(x)
     worst = 1e300
@@ -711,7 +781,12 @@ def rhex() -> Model:
         modes=(mode,),
         sections=(Section("restart", "run", "stride", ("z", "vy"), rhex_restart_lift, rhex_restart_reduce,
                           doc="height and forward speed after one clock period, started level in flight "
-                              "at clock 0 with that height and speed (the first stride from a drop)"),),
+                              "at clock 0 with that height and speed (the first stride from a drop)"),
+                  Section("strobe", "run", "stride", STROBE_COORDS, rhex_strobe_lift, rhex_strobe_reduce,
+                          doc="the gait's stroboscopic map: the state at each clock period (clock = n t_c: "
+                              "tripod A at mid-stance, B in flight), forward and lateral position and yaw "
+                              "factored out; toe offsets of tripod A (legs 3, 1, 5) from the centre of "
+                              "mass in the heading frame")),
         presets={"simsect-friction": {"mu": 0.5}},
         initial_mode="run",
         x0=rhex_state(),
