@@ -250,7 +250,7 @@ def test_turning_in_place_turns_without_translating(model):
     assert (yaw[-1] - yaw[0]) / 5.0 > 0.1
 
 
-def test_strobe_fixed_point_of_the_running_gait_and_its_eigenvalues(model):
+def test_strobe_and_apex_fixed_points_of_the_running_gait_and_their_eigenvalues(model):
     # the gait's stroboscopic map (clock = n t_c), x, y and yaw factored
     # out.  Guess: the state after 1 s of running from a drop, five strides
     # of the map on (residual ~2e-3): Newton must do the rest
@@ -295,3 +295,23 @@ def test_strobe_fixed_point_of_the_running_gait_and_its_eigenvalues(model):
     other = sorted(np.linalg.eigvals(J2), key=lambda v: -abs(v))[:5]
     assert np.max(np.abs(np.array(big) - np.array(other))) < 2e-3
     assert st.verdict == "stable" and 0.2 < abs(big[0]) < 0.6
+
+    # the apex map (vz = 0 going down; at this gait only the rear-left leg
+    # 5 is down at one apex, leg 2 at the next), every other apex mirrored:
+    # half a period, so its eigenvalues squared are the strobe map's.  Guess:
+    # the last such apex of 3 s of running from a drop
+    ra = lm.ReturnMap(model, "apex", gait, {"stance": 32})
+    tr = lm.simulate(model, rhex_state(), "run", gait, t_end=3.0)
+    apexes = [ra.engine.reduce(ra.section_index, e.x_after[:len(STATES)], ra.p, ra.s, ra.dim)
+              for e in tr.events_named("apex")]
+    guess = [z for z in apexes if np.all(np.isfinite(z))][-1]
+    assert np.max(np.abs(ra(guess) - guess)) > 1e-2
+    fa = lm.find_fixed_point(ra, guess)
+    assert fa.converged and fa.iterations >= 3, fa
+    assert np.max(np.abs(ra(fa.z) - fa.z)) < 1e-10
+    assert fa.period == pytest.approx(0.25, abs=1e-9)
+    apex = dict(zip(ra.coords, fa.z))
+    assert apex["toe_x5"] < 0 and apex["toe_x0"] == apex["toe_x1"] == 0.0
+    sa = lm.stability(ra, fa)
+    squared = sorted(np.asarray(sa.eigenvalues) ** 2, key=lambda v: -abs(v))[:5]
+    assert np.max(np.abs(np.array(squared) - np.array(big))) < 2e-3

@@ -550,15 +550,7 @@ def rhex_strobe_lift(z, p, s, x):
     for j in range(37):
         x[j] = 0.0
     x[2] = z[0]
-    cp = math.cos(0.5 * z[1])
-    sp = math.sin(0.5 * z[1])
-    cr = math.cos(0.5 * z[2])
-    sr = math.sin(0.5 * z[2])
-    # q_x(pitch) * q_y(roll)
-    x[3] = cp * cr
-    x[4] = sp * cr
-    x[5] = cp * sr
-    x[6] = sp * sr
+    rhex_tilt_quaternion(z[1], z[2], x)
     x[7] = z[3]
     x[8] = z[4]
     x[9] = z[5]
@@ -571,10 +563,7 @@ def rhex_strobe_lift(z, p, s, x):
         x[19 + 2 * leg] = z[9 + 2 * k]
         x[20 + 2 * leg] = z[10 + 2 * k]
     x[33] = 1.0
-    x[35] = 1.0
-    lag = p.tripod_lag * p.t_c
-    r = -lag - p.t_c * math.floor((-lag + 0.5 * p.t_c) / p.t_c)
-    x[36] = 1.0 if abs(r) <= 0.5 * p.t_s else 0.0
+    rhex_phase_flags(p, x)
 
 
 def rhex_strobe_reduce(x, p, s, z):
@@ -605,6 +594,127 @@ def rhex_strobe_reduce(x, p, s, z):
         dy = x[20 + 2 * leg] - x[1]
         z[9 + 2 * k] = c * dx + sn * dy
         z[10 + 2 * k] = -sn * dx + c * dy
+
+
+APEX_COORDS = (("height", "pitch", "roll", "wx", "wy", "wz", "v_side", "v_fore", "phase")
+               + tuple(n for i in range(6) for n in (f"toe_x{i}", f"toe_y{i}")))
+
+
+def rhex_apex(x, xe, tau, p):
+    return x[12]
+
+
+def rhex_tilt_quaternion(pitch, roll, q):
+    """q_x(pitch) * q_y(roll) into q[3:7]: yaw 0 (the body's y axis in the y-z plane)."""
+    cp = math.cos(0.5 * pitch)
+    sp = math.sin(0.5 * pitch)
+    cr = math.cos(0.5 * roll)
+    sr = math.sin(0.5 * roll)
+    q[3] = cp * cr
+    q[4] = sp * cr
+    q[5] = cp * sr
+    q[6] = sp * sr
+
+
+def rhex_phase_flags(p, x):
+    """The tripods' slow-phase flags at the clock x[31] (away from a switch)."""
+    for k in range(2):
+        t = x[31] - (0.0 if k == 0 else p.tripod_lag * p.t_c)
+        r = t - p.t_c * math.floor((t + 0.5 * p.t_c) / p.t_c)
+        x[35 + k] = 1.0 if abs(r) <= 0.5 * p.t_s else 0.0
+
+
+def rhex_stance_bit(pattern, i):
+    return math.floor(pattern / 2.0 ** i) % 2.0 > 0.5
+
+
+def rhex_apex_lift(z, p, s, x):
+    """The state at an apex (vz = 0) from the apex coordinates: the body at
+    the origin, heading along y, the legs of the pattern s[0] (bit i: leg i)
+    in stance with their toes at the given offsets (heading frame), the
+    clock at ``phase``."""
+    for j in range(37):
+        x[j] = 0.0
+    x[2] = z[0]
+    rhex_tilt_quaternion(z[1], z[2], x)
+    x[7] = z[3]
+    x[8] = z[4]
+    x[9] = z[5]
+    x[10] = z[6]
+    x[11] = z[7]
+    for i in range(6):
+        if rhex_stance_bit(s[0], i):
+            x[13 + i] = 1.0
+            x[19 + 2 * i] = z[9 + 2 * i]
+            x[20 + 2 * i] = z[10 + 2 * i]
+    x[31] = z[8]
+    x[33] = 1.0
+    rhex_phase_flags(p, x)
+
+
+def rhex_apex_reduce(x, p, s, z):
+    """Apex coordinates of x, forward and lateral position and yaw factored
+    out.  At the apex whose stance legs are the mirror image of the pattern
+    s[0] (left and right exchanged: tripod B for tripod A), the state is
+    mirrored (x -> -x) and its clock taken half a period back: the
+    alternating-tripod gait is symmetric under that mirror and half-period
+    shift, so the map from one apex to the next, mirrored, is the gait's
+    symmetry-factored apex map (its fixed points are mirror-symmetric
+    gaits, two apexes a period).  Any other contact pattern gives NaN."""
+    same = True
+    mirrored = True
+    for i in range(6):
+        on = x[13 + i] > 0.5
+        if on != rhex_stance_bit(s[0], i):
+            same = False
+        if on != rhex_stance_bit(s[0], (i + 3) % 6):
+            mirrored = False
+    if not same and not mirrored:
+        for j in range(21):
+            z[j] = math.nan
+        return
+    R = rhex_rotation(x)
+    yaw = math.atan2(-R[1], R[4])
+    c = math.cos(yaw)
+    sn = math.sin(yaw)
+    pitch = math.atan2(R[7], -sn * R[1] + c * R[4])
+    roll = math.atan2(c * R[2] + sn * R[5], c * R[0] + sn * R[3])
+    v_side = c * x[10] + sn * x[11]
+    v_fore = -sn * x[10] + c * x[11]
+    sign = 1.0
+    shift = 0.0
+    if not same:
+        # the mirror x -> -x: a rotation R -> M R M keeps pitch, negates
+        # roll; body angular velocity (wx, -wy, -wz); leg i <-> leg i + 3
+        sign = -1.0
+        shift = 0.5 * p.t_c
+    z[0] = x[2]
+    z[1] = pitch
+    z[2] = sign * roll
+    z[3] = x[7]
+    z[4] = sign * x[8]
+    z[5] = sign * x[9]
+    z[6] = sign * v_side
+    z[7] = v_fore
+    t = x[31] - shift
+    z[8] = t - p.t_c * math.floor(t / p.t_c)
+    for i in range(6):
+        src = i if same else (i + 3) % 6
+        if x[13 + src] > 0.5:
+            dx = x[19 + 2 * src] - x[0]
+            dy = x[20 + 2 * src] - x[1]
+            z[9 + 2 * i] = sign * (c * dx + sn * dy)
+            z[10 + 2 * i] = -sn * dx + c * dy
+        else:
+            z[9 + 2 * i] = 0.0
+            z[10 + 2 * i] = 0.0
+
+
+def _check_stance_pattern(params, fixed):
+    v = fixed["stance"]
+    if v != math.floor(v) or not 1 <= v <= 63:
+        raise ModelError(f"section constant stance = {v!r} is out of range; allowed: an integer 1..63 "
+                         "(bit i set: leg i in stance at the apex)")
 
 
 def rhex_cone_margin(x, xe, tau, p):
@@ -767,6 +877,7 @@ def rhex() -> Model:
         Event("phase-B", rhex_phase_b, 0, target="run", reset=rhex_phase_set,
               doc="tripod B enters or leaves its slow phase"),
         Event("stride", rhex_stride, 1, doc="the clock completes a period (clock = n t_c)"),
+        Event("apex", rhex_apex, -1, doc="the body's apex: vertical velocity zero going down"),
         Event("slip", rhex_cone_margin, -1, terminal="a stance toe left the friction cone (slip)"),
         Event("slip-at-touchdown", rhex_slip_alarm, 1,
               terminal="a toe touched down outside the friction cone (slip)"),
@@ -786,14 +897,23 @@ def rhex() -> Model:
                           doc="the gait's stroboscopic map: the state at each clock period (clock = n t_c: "
                               "tripod A at mid-stance, B in flight), forward and lateral position and yaw "
                               "factored out; toe offsets of tripod A (legs 3, 1, 5) from the centre of "
-                              "mass in the heading frame")),
+                              "mass in the heading frame"),
+                  Section("apex", "run", "apex", APEX_COORDS, rhex_apex_lift, rhex_apex_reduce,
+                          fixed=(Param("stance", 21.0, "", 1.0, 63.0, "both",
+                                       doc="the legs in stance at the apex, bit i for leg i (21: legs "
+                                           "0, 2, 4, tripod B)"),),
+                          check_fixed=_check_stance_pattern,
+                          doc="the gait's apex map (vz = 0 going down), forward and lateral position "
+                              "and yaw factored out, every other apex mirrored (left for right, half "
+                              "a period back): the symmetry-factored map of the alternating tripods")),
         presets={"simsect-friction": {"mu": 0.5}},
         initial_mode="run",
         x0=rhex_state(),
         helpers=(rhex_hip, rhex_rotation, rhex_clock_branch, rhex_reference, rhex_wrap,
                  rhex_flight_toe_z, rhex_leg, rhex_leg_cone, rhex_peukert_rate, rhex_touchdown_height,
-                 rhex_normal_force, rhex_leg_length, rhex_liftoff_threshold, rhex_touch, rhex_release),
+                 rhex_normal_force, rhex_leg_length, rhex_liftoff_threshold, rhex_tilt_quaternion,
+                 rhex_phase_flags, rhex_stance_bit, rhex_touch, rhex_release),
         doc=__doc__,
-        no_gait_reason=("the restart section maps drops, not the 37-state gait's own section; "
-                        "run the gait from rest with simulate"),
+        no_gait_reason=("the default section (restart) maps drops; the gait's own maps are the sections "
+                        "strobe and apex (e.g. at t_c 0.5, t_s 0.25, phi_s 0.8, phi_o 0)"),
     )
