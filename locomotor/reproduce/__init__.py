@@ -115,6 +115,8 @@ ENTRIES: dict[str, Entry] = {
                              "locomotor.reproduce.akh:slip_policy_map", None),
     "rhex-fig6": Entry("RHex Fig. 6: hexapod speed and turning rate vs t_c, phi_s (t_s = t_c/2, phi_o = 0)",
                        "locomotor.reproduce.rhex:rhex_fig6", _lazy_report("locomotor.reproduce.rhex:format_fig6")),
+    "rhex-fig7": Entry("RHex Fig. 7: hexapod battery lifetime vs t_c (phi_s = 0.15) and vs phi_s (t_c = 0.6 s)",
+                       "locomotor.reproduce.rhex:rhex_fig7", _lazy_report("locomotor.reproduce.rhex:format_fig7")),
 }
 ENTRIES["steinkamp-fig9"] = Entry(
     "Steinkamp-hopper Fig. 9: eigenvalues of the fitted gait with the unit circle, paper's beside",

@@ -164,3 +164,218 @@ def format_fig6(r: dict) -> str:
     if r.get("figure"):
         lines.append(f"  figure: {r['figure']}")
     return "\n".join(lines)
+
+
+# --- Fig. 7: battery lifetime ------------------------------------------------
+PAPER_LIFETIME_MIN = 20.0   # "up to 20 minutes", RHex sec. 4.4 (Fig. 7)
+
+
+def battery_lifetime(model, params, *, transient: float = 5.0, window: float = 5.0) -> dict:
+    """Battery lifetime of a running gait from a steady window.
+
+    The battery law dC/dt = -1/f(I(t)) (RHex sec. 4.2) has a rate that
+    depends on the current alone, not on C, so C(t) = 1 - U(t) with U the
+    integral of the rate, and the lifetime is where U = 1.  The run goes
+    ``transient`` seconds (rounded up to whole clock periods) from a drop,
+    then a ``window`` of n whole periods, which drain dC each on average;
+    the charge C_0 left after the transient lasts floor(C_0 / dC) more
+    periods, and the rest is run from the window's end (the same phase)
+    with the charge then left until the ``battery`` event.  That is exact
+    when the gait is periodic over the window (every later period drains
+    what a window's period did; the window's strobe residual says how
+    periodic it is): it then equals the run to C = 0.  Peukert's f is
+    nonlinear, so a mean current through f would not be exact; the mean
+    rate is.  Should the last period not empty the battery (a gait far from
+    periodic), the mean rate's t_0 + C_0 / rate is used.
+    """
+    from ..models.rhex import rhex_state
+    from ..simulate import simulate
+
+    p = model.param_vector(params)
+    n0 = max(1, math.ceil(transient / p.t_c - 1e-9))
+    n1 = max(1, math.ceil(window / p.t_c - 1e-9))
+    first = simulate(model, rhex_state(), "run", params, section="run.stride", crossings=n0, record_every=0)
+    out = {"outcome": first.outcome.status, "reason": first.outcome.reason, "transient_s": first.t_final,
+           "window_s": None, "lifetime_s": None, "lifetime_min": None, "forward_speed_m_s": None,
+           "mean_power_W": None, "specific_resistance": None, "equivalent_current_A": None,
+           "window_strobe_residual": None}
+    if not first.outcome.ok:
+        return out
+    x0 = first.x_final[:len(model.modes[0].states)]
+    second = simulate(model, x0, "run", params, section="run.stride", crossings=n1, record_every=0)
+    out.update(outcome=second.outcome.status, reason=second.outcome.reason)
+    if not second.outcome.ok:
+        return out
+    x1 = np.array(second.x_final[:len(x0)], dtype=float)
+    t_w = second.t_final
+    rate = (x0[33] - x1[33]) / t_w
+    # whole periods at the window's drain per period, then the last,
+    # partial period run from the window's end with the charge left then
+    per_period = (x0[33] - x1[33]) / n1
+    whole = math.floor(x0[33] / per_period)
+    last = x1.copy()
+    last[33] = x0[33] - whole * per_period
+    tail = simulate(model, last, "run", params, t_end=2.0 * p.t_c, record_every=0)
+    if tail.outcome.reason == "the battery is empty":
+        lifetime = first.t_final + whole * p.t_c + tail.t_final
+    else:   # the gait is not periodic enough for the last period: the mean rate
+        lifetime = first.t_final + x0[33] / rate
+    v = math.hypot(x1[0] - x0[0], x1[1] - x0[1]) / t_w
+    power = (x1[32] - x0[32]) / t_w
+    # the constant current that drains at the window's mean rate (f^-1 of 1/rate)
+    current = p.battery_ah / p.battery_hours * (rate * 3600.0 * p.battery_hours) ** (1.0 / p.peukert)
+    from ..analysis.returnmap import ReturnMap
+
+    rm = ReturnMap(model, "strobe", params)
+    z0 = rm.engine.reduce(rm.section_index, np.asarray(x0, dtype=float), rm.p, rm.s, rm.dim)
+    z1 = rm.engine.reduce(rm.section_index, x1, rm.p, rm.s, rm.dim)
+    out.update(window_s=t_w, lifetime_s=lifetime, lifetime_min=lifetime / 60.0, forward_speed_m_s=v,
+               mean_power_W=power, specific_resistance=power / (p.m * p.g * v) if v > 0 else None,
+               equivalent_current_A=current, window_strobe_residual=float(np.max(np.abs(z1 - z0))))
+    return out
+
+
+def full_run_lifetime(model, params, t_max: float = 1e5) -> dict:
+    """The lifetime by running the gait until the ``battery`` event (C = 0)."""
+    from ..models.rhex import rhex_state
+    from ..simulate import simulate
+
+    tr = simulate(model, rhex_state(), "run", params, t_end=t_max, record_every=0)
+    empty = tr.outcome.reason == "the battery is empty"
+    return {"outcome": tr.outcome.status, "reason": tr.outcome.reason, "time_s": tr.t_final,
+            "lifetime_s": tr.t_final if empty else None}
+
+
+def rhex_fig7(out_dir=None, plot: str | None = None, *, n_tc: int = 9, n_phis: int = 10,
+              t_c_range=(0.4, 0.8), phi_s_range=(0.1, 1.0), phi_s_a: float = 0.15, t_c_b: float = 0.6,
+              transient: float = 10.0, window: float = 20.0, check_full_run: bool = True) -> dict:
+    """RHex Fig. 7: battery lifetime (a) against t_c at phi_s = 0.15 rad and
+    (b) against phi_s at t_c = 0.6 s, t_s = t_c/2 and phi_o = 0 as in Fig. 6
+    (the paper's caption names only the swept and the fixed parameter);
+    lifetime from a steady window (:func:`battery_lifetime`), and one point
+    also run to C = 0 as a check.  A loop, not :func:`locomotor.sweep`:
+    t_s = t_c/2 ties two parameters, which a product grid cannot, and a
+    point costs about 0.1 s."""
+    from ..models.rhex import rhex
+
+    n_tc = check_integer("n_tc", n_tc, 2, 50)
+    n_phis = check_integer("n_phis", n_phis, 2, 50)
+    lo, hi = (check_number("t_c_range", v, 0.05, 5.0, unit="s") for v in t_c_range)
+    plo, phi = (check_number("phi_s_range", v, 0.0, 2 * math.pi, unit="rad") for v in phi_s_range)
+    phi_s_a = check_number("phi_s_a", phi_s_a, 0.0, 2 * math.pi, unit="rad")
+    t_c_b = check_number("t_c_b", t_c_b, 0.05, 5.0, unit="s")
+    transient = check_number("transient", transient, 0.0, 600.0, unit="s")
+    window = check_number("window", window, 0.0, 600.0, unit="s")
+    model = rhex()
+
+    def gait(tc, ps):
+        return {"t_c": float(tc), "t_s": float(tc) / 2, "phi_s": float(ps), "phi_o": 0.0}
+
+    curve_a = [{**gait(tc, phi_s_a), **battery_lifetime(model, gait(tc, phi_s_a), transient=transient,
+                                                         window=window)} for tc in np.linspace(lo, hi, n_tc)]
+    curve_b = [{**gait(t_c_b, ps), **battery_lifetime(model, gait(t_c_b, ps), transient=transient,
+                                                        window=window)} for ps in np.linspace(plo, phi, n_phis)]
+    lifetimes = [r["lifetime_min"] for r in curve_a + curve_b if r["lifetime_min"] is not None]
+    srs = [r["specific_resistance"] for r in curve_a + curve_b if r["specific_resistance"] is not None]
+    result = {
+        "model": "rhex", "battery": "12 V 2.2 Ah sealed lead-acid, Peukert exponent 1.2 (assumed)",
+        "transient_s": transient, "window_s": window, "phi_s_a": phi_s_a, "t_c_b": t_c_b,
+        "vs_t_c": curve_a, "vs_phi_s": curve_b,
+        "computed_lifetime_range_min": [min(lifetimes), max(lifetimes)] if lifetimes else None,
+        "computed_specific_resistance_range": [min(srs), max(srs)] if srs else None,
+        "paper_lifetime_max_min": PAPER_LIFETIME_MIN,
+        "paper_specific_resistance_range": PAPER_SPECIFIC_RESISTANCE,
+        "runs_completed": sum(r["lifetime_s"] is not None for r in curve_a + curve_b),
+        "runs": len(curve_a) + len(curve_b),
+    }
+    if check_full_run:
+        done = [r for r in curve_b if r["lifetime_s"] is not None]
+        if done:
+            pick = done[len(done) // 2]
+            full = full_run_lifetime(model, gait(pick["t_c"], pick["phi_s"]))
+            result["full_run_check"] = {"t_c": pick["t_c"], "phi_s": pick["phi_s"],
+                                        "window_lifetime_s": pick["lifetime_s"], **full,
+                                        "relative_difference": (abs(full["lifetime_s"] - pick["lifetime_s"])
+                                                                / full["lifetime_s"]
+                                                                if full["lifetime_s"] else None)}
+    path = plot or (str(Path(out_dir) / "rhex_fig7.png") if out_dir else None)
+    if path:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        _figure7(result, path)
+        result["figure"] = path
+    if out_dir:
+        import json
+
+        from . import _clean
+
+        result["json"] = str(Path(out_dir) / "rhex_fig7.json")
+        Path(result["json"]).write_text(json.dumps(_clean(result), indent=1))
+    return result
+
+
+def _figure7(r, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex="col")
+    for col, (key, xname, title) in enumerate((("vs_t_c", "t_c", f"(a) phi_s = {r['phi_s_a']:g} rad"),
+                                                ("vs_phi_s", "phi_s", f"(b) t_c = {r['t_c_b']:g} s"))):
+        runs = r[key]
+        xs = np.array([run[xname] for run in runs])
+        life = np.array([np.nan if run["lifetime_min"] is None else run["lifetime_min"] for run in runs])
+        sr = np.array([np.nan if run["specific_resistance"] is None else run["specific_resistance"]
+                       for run in runs])
+        ax = axes[0, col]
+        ax.plot(xs, life, "o-", label="computed (steady window)")
+        ax.axhline(PAPER_LIFETIME_MIN, color="gray", ls="--", label="RHex: up to about 20 min")
+        for x, v in zip(xs, life):
+            if not np.isfinite(v):
+                ax.plot(x, 0.0, "rx")
+        ax.set_ylabel("battery lifetime [min]")
+        ax.set_title(title)
+        ax.legend(fontsize=8)
+        ax = axes[1, col]
+        ax.plot(xs, sr, "s-", color="C1", label="P / (m g v)")
+        ax.axhspan(*PAPER_SPECIFIC_RESISTANCE, color="C1", alpha=0.15, label="RHex experiments")
+        ax.set_ylabel("specific resistance")
+        ax.set_xlabel(f"{xname} [{'s' if xname == 't_c' else 'rad'}]")
+        ax.legend(fontsize=8)
+    fig.suptitle("rhex, RHex Fig. 7: t_s = t_c/2, phi_o = 0 (x: run fell)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def format_fig7(r: dict) -> str:
+    rng = r["computed_lifetime_range_min"]
+    sr = r["computed_specific_resistance_range"]
+    lines = [
+        f"RHex Fig. 7: rhex battery lifetime, t_s = t_c/2, phi_o = 0; {r['runs_completed']} of {r['runs']} "
+        f"gaits ran the transient and window",
+        f"  lifetime: computed {rng[0]:.1f} to {rng[1]:.1f} min; paper: up to about "
+        f"{PAPER_LIFETIME_MIN:g} min" if rng else "  no lifetime computed",
+        f"  specific resistance: computed {sr[0]:.2f} to {sr[1]:.2f}; paper (experiments): "
+        f"{PAPER_SPECIFIC_RESISTANCE[0]}-{PAPER_SPECIFIC_RESISTANCE[1]}" if sr else "  no specific resistance",
+    ]
+    for key, name, unit in (("vs_t_c", "t_c", "s"), ("vs_phi_s", "phi_s", "rad")):
+        other = f"phi_s = {r['phi_s_a']:g} rad" if key == "vs_t_c" else f"t_c = {r['t_c_b']:g} s"
+        lines.append(f"  ({'a' if key == 'vs_t_c' else 'b'}) {other}:  {name} [{unit}]  lifetime [min]  "
+                     "v [m/s]  SR  I_eq [A]")
+        for run in r[key]:
+            if run["lifetime_min"] is None:
+                lines.append(f"      {run[name]:6.3f}  {run['outcome']}: {run['reason']}")
+            else:
+                lines.append(f"      {run[name]:6.3f}  {run['lifetime_min']:8.2f}  {run['forward_speed_m_s']:6.3f}  "
+                             f"{run['specific_resistance']:5.2f}  {run['equivalent_current_A']:5.2f}")
+    check = r.get("full_run_check")
+    if check and check.get("lifetime_s"):
+        lines.append(f"  check at t_c = {check['t_c']:g} s, phi_s = {check['phi_s']:.3f} rad: run to C = 0 "
+                     f"{check['lifetime_s']:.2f} s, steady window {check['window_lifetime_s']:.2f} s "
+                     f"(relative difference {check['relative_difference']:.1e})")
+    elif check:
+        lines.append(f"  check run to C = 0: {check['outcome']} ({check['reason']})")
+    if r.get("figure"):
+        lines.append(f"  figure: {r['figure']}")
+    return "\n".join(lines)
