@@ -52,9 +52,8 @@ reference would drive a massless leg's toe into the ground, its motor
 presses the toe there and the leg stays in stance.  Measured on RHex Fig.
 6's grid (t_s = t_c/2, phi_o = 0, 5 s): lift-off at rest length while
 extending (the first version) completed 7 of 25 running runs and 0 of 25
-turning runs; with that and the flight-toe condition 20 and 7; with the
-normal force and the flight-toe condition (this rule) 20 and 11 (the other
-5 running runs are t_c = 0.8 s, whose 5 s end falls on a phase switch).
+turning runs; with that and the flight-toe condition 25 and 9; with the
+normal force and the flight-toe condition (this rule) 25 and 11.
 The runs that fell had the landing tripod touch down and lift off at once
 (body rising, leg extending), its legs then swept "through" the ground in
 flight and the body, carried by the other tripod alone at the motor's

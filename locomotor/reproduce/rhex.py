@@ -98,6 +98,14 @@ def rhex_fig6(out_dir=None, plot: str | None = None, *, n_tc: int = 5, n_phis: i
         "paper_speed_range_m_s": PAPER_SPEED,
         "paper_specific_resistance_range": PAPER_SPECIFIC_RESISTANCE,
         "runs_completed": int(done.sum()), "runs": runs,
+        "turning_runs_completed": int(np.isfinite(yaw_rate).sum()),
+        "computed_yaw_rate_range_rad_s": ([float(np.nanmin(yaw_rate)), float(np.nanmax(yaw_rate))]
+                                          if np.isfinite(yaw_rate).any() else None),
+        "turning_net_translation_range_m": ([min(r["turning"]["net_translation_m"] for r in runs
+                                                 if r["turning"]["outcome"] == "completed"),
+                                             max(r["turning"]["net_translation_m"] for r in runs
+                                                 if r["turning"]["outcome"] == "completed")]
+                                            if np.isfinite(yaw_rate).any() else None),
         "runs_slipping_at_mu_0.5": sum(r["running_mu_0.5"]["outcome"] != "completed" for r in runs),
     }
     path = plot or (str(Path(out_dir) / "rhex_fig6.png") if out_dir else None)
@@ -156,6 +164,11 @@ def format_fig6(r: dict) -> str:
         f"paper (robot): {PAPER_SPEED[0]}-{PAPER_SPEED[1]} m/s" if lo_hi else "  no run completed",
         f"  specific resistance: computed {sr[0]:.2f} to {sr[1]:.2f}; paper (experiments): "
         f"{PAPER_SPECIFIC_RESISTANCE[0]}-{PAPER_SPECIFIC_RESISTANCE[1]}" if sr else "  no specific resistance",
+        f"  turning in place: {r['turning_runs_completed']} of {len(r['runs'])} runs completed"
+        + (f", yaw rate {r['computed_yaw_rate_range_rad_s'][0]:.3f} to {r['computed_yaw_rate_range_rad_s'][1]:.3f} "
+           f"rad/s, net translation {r['turning_net_translation_range_m'][0]:.2f} to "
+           f"{r['turning_net_translation_range_m'][1]:.2f} m in {r['duration_s']:g} s"
+           if r["computed_yaw_rate_range_rad_s"] else ""),
         f"  at SimSect.rc's friction 0.5, {r['runs_slipping_at_mu_0.5']} of {len(r['runs'])} runs end in slip",
         "  t_c [s] \\ phi_s [rad]: " + " ".join(f"{v:7.3f}" for v in r["phi_s"]),
     ]
