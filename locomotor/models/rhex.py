@@ -364,10 +364,15 @@ def rhex_liftoff_threshold(x, p, i):
     """Lift-off threshold of stance leg i: max(N, -k_z z_flight), N the
     ground's normal force [N] and z_flight the toe height of the leg's
     flight configuration, scaled by k_z = 1000 N/m only to share a unit;
-    zero when the toe is unloaded and free to leave the ground."""
+    zero when the toe is unloaded and free to leave the ground.  While the
+    flight toe is below the ground only -k_z z_flight is computed: it has
+    the max's sign there, and the normal force costs a leg's full force."""
     if x[13 + i] < 0.5:
         return 1.0
-    return max(rhex_normal_force(x, p, i, rhex_rotation(x)), -1000.0 * rhex_flight_toe_z(x, p, i))
+    below = -1000.0 * rhex_flight_toe_z(x, p, i)
+    if below > 0.0:
+        return below
+    return max(rhex_normal_force(x, p, i, rhex_rotation(x)), below)
 
 
 def rhex_touch(x, p, xn, leg):
