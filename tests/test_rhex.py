@@ -9,7 +9,7 @@ from scipy.optimize import brentq
 
 import locomotor as lm
 from locomotor.analysis.stability import jacobian_fd
-from locomotor.models.rhex import STATES, rhex, rhex_energy, rhex_leg_forces, rhex_state
+from locomotor.models.rhex import STATES, rhex, rhex_energy, rhex_gait_guess, rhex_leg_forces, rhex_state
 
 INF = float("inf")
 
@@ -210,6 +210,10 @@ def test_friction_cone_ends_the_run_with_slip(model):
 def test_bad_parameter_is_a_model_error(model):
     with pytest.raises(lm.ModelError, match="phi_s"):
         model.param_vector({"phi_s": 7.0})
+    with pytest.raises(lm.ModelError, match="section"):
+        rhex_gait_guess(model, {}, "restart")
+    with pytest.raises(lm.ModelError, match="stance"):
+        lm.ReturnMap(model, "apex", {}, {"stance": 2.5})
 
 
 def test_battery_at_constant_current_drains_in_the_peukert_time(model):
@@ -252,14 +256,12 @@ def test_turning_in_place_turns_without_translating(model):
 
 def test_strobe_and_apex_fixed_points_of_the_running_gait_and_their_eigenvalues(model):
     # the gait's stroboscopic map (clock = n t_c), x, y and yaw factored
-    # out.  Guess: the state after 1 s of running from a drop, five strides
-    # of the map on (residual ~2e-3): Newton must do the rest
+    # out.  Guess: the state after 7 strides of running from a drop
+    # (residual ~5e-3): Newton must do the rest
     gait = {"t_c": 0.5, "t_s": 0.25, "phi_s": 0.8, "phi_o": 0.0}
     rm = lm.ReturnMap(model, "strobe", gait)
-    tr = lm.simulate(model, rhex_state(), "run", gait, t_end=1.0, record_every=0)
-    guess = rm.engine.reduce(rm.section_index, tr.x_final[:len(STATES)], rm.p, rm.s, rm.dim)
-    for _ in range(5):
-        guess = rm(guess)
+    guess, _ = rhex_gait_guess(model, gait, "strobe", strides=7)
+    guess = rm.point(guess)
     assert np.max(np.abs(rm(guess) - guess)) > 1e-3
     fp = lm.find_fixed_point(rm, guess)
     assert fp.converged and fp.iterations >= 3, fp
@@ -296,22 +298,21 @@ def test_strobe_and_apex_fixed_points_of_the_running_gait_and_their_eigenvalues(
     assert np.max(np.abs(np.array(big) - np.array(other))) < 2e-3
     assert st.verdict == "stable" and 0.2 < abs(big[0]) < 0.6
 
-    # the apex map (vz = 0 going down; at this gait only the rear-left leg
-    # 5 is down at one apex, leg 2 at the next), every other apex mirrored:
+    # the apex map (vz = 0 going down; at this gait only the rear-right leg
+    # 2 is down at one apex, leg 5 at the next), every other apex mirrored:
     # half a period, so its eigenvalues squared are the strobe map's.  Guess:
-    # the last such apex of 3 s of running from a drop
-    ra = lm.ReturnMap(model, "apex", gait, {"stance": 32})
-    tr = lm.simulate(model, rhex_state(), "run", gait, t_end=3.0)
-    apexes = [ra.engine.reduce(ra.section_index, e.x_after[:len(STATES)], ra.p, ra.s, ra.dim)
-              for e in tr.events_named("apex")]
-    guess = [z for z in apexes if np.all(np.isfinite(z))][-1]
+    # the last apex of 3 s of running from a drop
+    guess, fixed = rhex_gait_guess(model, gait, "apex", strides=6)
+    assert fixed == {"stance": 4.0}
+    ra = lm.ReturnMap(model, "apex", gait, fixed)
+    guess = ra.point(guess)
     assert np.max(np.abs(ra(guess) - guess)) > 1e-2
     fa = lm.find_fixed_point(ra, guess)
     assert fa.converged and fa.iterations >= 3, fa
     assert np.max(np.abs(ra(fa.z) - fa.z)) < 1e-10
     assert fa.period == pytest.approx(0.25, abs=1e-9)
     apex = dict(zip(ra.coords, fa.z))
-    assert apex["toe_x5"] < 0 and apex["toe_x0"] == apex["toe_x1"] == 0.0
+    assert apex["toe_x2"] > 0 and all(apex[f"toe_x{i}"] == apex[f"toe_y{i}"] == 0.0 for i in (0, 1, 3, 4, 5))
     sa = lm.stability(ra, fa)
     squared = sorted(np.asarray(sa.eigenvalues) ** 2, key=lambda v: -abs(v))[:5]
     assert np.max(np.abs(np.array(squared) - np.array(big))) < 2e-3
