@@ -84,7 +84,20 @@ every hip at phi_o.  The reference's rate jumps where a tripod enters or
 leaves its slow phase; those instants are transitions (``phase-A``,
 ``phase-B``, identity maps), so no integration step crosses a jump.
 ``stride`` (clock = n t_c) is the stroboscopic event of the ``restart``
+and ``strobe`` sections, ``apex`` (vz = 0 going down) that of the ``apex``
 section.
+
+Return maps.  ``strobe``: the state at each clock period with forward
+position, lateral position and yaw factored out (the body at the origin
+heading along y; tilt as pitch then roll; heading-frame velocity; tripod
+A's toe offsets), defined where tripod A is in stance and B in flight at
+the strobe.  ``apex``: the same factoring at each apex plus the clock phase
+and every leg's toe offset, for the stance pattern ``stance`` (bit i: leg
+i); an apex with the mirror pattern is mirrored (x -> -x, leg i <-> i + 3,
+the clock half a period back), which the alternating tripods' symmetry
+(mirror and half-period shift) makes the same section: the map is the
+symmetry-factored half-period map (AKH-factored sec. 2).  Any other contact
+pattern reduces to NaN.  ``rhex_gait_guess`` gives Newton a start.
 
 Motor (RHex sec. 4.1): hip torque limited by the torque-speed line of the
 Maxon RE118751 through the gear k_g, with motor speed w_m = k_g dtheta/dt:

@@ -1,8 +1,10 @@
-"""RHex Fig. 6 (Saranli, Buehler & Koditschek, "RHex: a simple and highly
-mobile hexapod robot", IJRR 20(7) 2001, sec. 4.4): mean forward speed over
-5 s of running, and mean yaw rate over 5 s of turning in place, against the
-clock period t_c and the slow sweep phi_s with t_s = t_c / 2, phi_o = 0;
-the specific resistance P / (m g v) of each running point."""
+"""RHex Fig. 6 and 7 (Saranli, Buehler & Koditschek, "RHex: a simple and
+highly mobile hexapod robot", IJRR 20(7) 2001, sec. 4.4).  Fig. 6: mean
+forward speed over 5 s of running, and mean yaw rate over 5 s of turning in
+place, against the clock period t_c and the slow sweep phi_s with t_s =
+t_c / 2, phi_o = 0; the specific resistance P / (m g v) of each running
+point.  Fig. 7: the battery lifetime against t_c (phi_s = 0.15 rad) and
+against phi_s (t_c = 0.6 s), with each point's specific resistance."""
 from __future__ import annotations
 
 import math
@@ -183,7 +185,7 @@ def format_fig6(r: dict) -> str:
 PAPER_LIFETIME_MIN = 20.0   # "up to 20 minutes", RHex sec. 4.4 (Fig. 7)
 
 
-def battery_lifetime(model, params, *, transient: float = 5.0, window: float = 5.0) -> dict:
+def battery_lifetime(model, params, *, transient: float = 10.0, window: float = 20.0) -> dict:
     """Battery lifetime of a running gait from a steady window.
 
     The battery law dC/dt = -1/f(I(t)) (RHex sec. 4.2) has a rate that
