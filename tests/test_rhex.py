@@ -8,7 +8,8 @@ import pytest
 from scipy.optimize import brentq
 
 import locomotor as lm
-from locomotor.models.rhex import STATES, rhex, rhex_energy, rhex_leg_forces, rhex_state
+from locomotor.analysis.stability import jacobian_fd
+from locomotor.models.rhex import STATES, rhex, rhex_energy, rhex_gait_guess, rhex_leg_forces, rhex_state
 
 INF = float("inf")
 
@@ -170,7 +171,7 @@ def test_left_right_symmetric_pronk_has_no_yaw_or_sideways_drift(model):
     tr = lm.simulate(model, rhex_state(z=0.18, params=params), "run", params, t_end=3.0)
     assert tr.outcome.ok, tr.outcome
     xf = tr.x_final
-    assert xf[idx("y")] > 0.9  # it moved forward
+    assert xf[idx("y")] > 0.5  # it moved forward
     for name in ("x", "qy", "qz", "wy", "wz", "vx"):
         assert abs(xf[idx(name)]) < 1e-9, name
 
@@ -209,6 +210,10 @@ def test_friction_cone_ends_the_run_with_slip(model):
 def test_bad_parameter_is_a_model_error(model):
     with pytest.raises(lm.ModelError, match="phi_s"):
         model.param_vector({"phi_s": 7.0})
+    with pytest.raises(lm.ModelError, match="section"):
+        rhex_gait_guess(model, {}, "restart")
+    with pytest.raises(lm.ModelError, match="stance"):
+        lm.ReturnMap(model, "apex", {}, {"stance": 2.5})
 
 
 def test_battery_at_constant_current_drains_in_the_peukert_time(model):
@@ -226,3 +231,88 @@ def test_battery_at_constant_current_drains_in_the_peukert_time(model):
     empty = lm.simulate(model, x_start, "run", params, t_end=20000.0, record_every=0)
     assert empty.outcome.status == "fell" and empty.outcome.reason == "the battery is empty"
     assert empty.t_final == pytest.approx(x1[idx("charge")] * hours * 3600.0, rel=1e-6)
+
+
+def yaw_of(x):
+    w, a, b, c = np.asarray(x[3:7]) / np.linalg.norm(x[3:7])
+    return math.atan2(-2.0 * (a * b - w * c), 1.0 - 2.0 * (a * a + c * c))
+
+
+def test_turning_in_place_turns_without_translating(model):
+    # RHex sec. 3.2: the left legs run the clock backwards.  Running at the
+    # same (t_c, phi_s) covers 2.7 m in 5 s; turning must yaw steadily (the
+    # running gait's own yaw drift is below 0.03 rad/s) and stay near home
+    gait = {"t_c": 0.4, "t_s": 0.2, "phi_s": 0.2, "phi_o": 0.0}
+    run = lm.simulate(model, rhex_state(), "run", gait, t_end=5.0, record_every=0)
+    turn = lm.simulate(model, rhex_state(), "run", {**gait, "turn": 1.0}, t_end=5.0)
+    assert run.outcome.ok and turn.outcome.ok, (run.outcome, turn.outcome)
+    ran = math.hypot(run.x_final[idx("x")], run.x_final[idx("y")])
+    moved = math.hypot(turn.x_final[idx("x")], turn.x_final[idx("y")])
+    yaw = np.unwrap([yaw_of(r) for r in turn.x])
+    assert ran > 2.0
+    assert moved < 0.1 * ran
+    assert (yaw[-1] - yaw[0]) / 5.0 > 0.1
+
+
+def test_strobe_and_apex_fixed_points_of_the_running_gait_and_their_eigenvalues(model):
+    # the gait's stroboscopic map (clock = n t_c), x, y and yaw factored
+    # out.  Guess: the state after 7 strides of running from a drop
+    # (residual ~5e-3): Newton must do the rest
+    gait = {"t_c": 0.5, "t_s": 0.25, "phi_s": 0.8, "phi_o": 0.0}
+    rm = lm.ReturnMap(model, "strobe", gait)
+    guess, _ = rhex_gait_guess(model, gait, "strobe", strides=7)
+    guess = rm.point(guess)
+    assert np.max(np.abs(rm(guess) - guess)) > 1e-3
+    fp = lm.find_fixed_point(rm, guess)
+    assert fp.converged and fp.iterations >= 3, fp
+    assert np.max(np.abs(rm(fp.z) - fp.z)) < 1e-10
+    assert fp.period == pytest.approx(0.5, abs=1e-9)
+    # a forward-running gait: about 0.47 m/s, the stance tripod's toes where
+    # the hips put them (legs 3, 1, 5 on the left, right, left)
+    z = dict(zip(rm.coords, fp.z))
+    assert 0.3 < z["v_fore"] < 0.7 and 0.12 < z["height"] < 0.175
+    assert z["toe_x3"] < 0 < z["toe_x1"] and z["toe_x5"] < 0
+    # x, y and yaw factored out: the lifted fixed point turned by 2 rad and
+    # moved still returns to itself after one period of the full model
+    _, x = rm.engine.lift(rm.section_index, fp.z, rm.p, rm.s)
+    x = np.array(x[:len(STATES)])
+    yaw, shift = 2.0, np.array([0.7, -1.3])
+    turn = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
+    w, a, b, c = x[3:7]
+    qz = (math.cos(yaw / 2), math.sin(yaw / 2))
+    x[3:7] = (qz[0] * w - qz[1] * c, qz[0] * a - qz[1] * b, qz[0] * b + qz[1] * a, qz[0] * c + qz[1] * w)
+    x[10:12] = turn @ x[10:12]
+    for leg in range(6):
+        x[19 + 2 * leg: 21 + 2 * leg] = turn @ x[19 + 2 * leg: 21 + 2 * leg] + shift
+    x[0:2] = shift
+    stride = lm.simulate(model, x, "run", gait, section="strobe", crossings=1, record_every=0)
+    assert stride.outcome.ok, stride.outcome
+    back = rm.engine.reduce(rm.section_index, stride.x_final[:len(STATES)], rm.p, rm.s, rm.dim)
+    assert np.max(np.abs(back - fp.z)) < 1e-9
+    assert np.linalg.norm(stride.x_final[0:2] - shift) > 0.2  # it did run a stride
+    # eigenvalues by central differences at two step ladders agree
+    st = lm.stability(rm, fp)
+    J2, _ = jacobian_fd(rm, fp.z, steps=[3e-6, 1e-6])
+    big = sorted(st.eigenvalues, key=lambda v: -abs(v))[:5]
+    other = sorted(np.linalg.eigvals(J2), key=lambda v: -abs(v))[:5]
+    assert np.max(np.abs(np.array(big) - np.array(other))) < 2e-3
+    assert st.verdict == "stable" and 0.2 < abs(big[0]) < 0.6
+
+    # the apex map (vz = 0 going down; at this gait only the rear-right leg
+    # 2 is down at one apex, leg 5 at the next), every other apex mirrored:
+    # half a period, so its eigenvalues squared are the strobe map's.  Guess:
+    # the last apex of 3 s of running from a drop
+    guess, fixed = rhex_gait_guess(model, gait, "apex", strides=6)
+    assert fixed == {"stance": 4.0}
+    ra = lm.ReturnMap(model, "apex", gait, fixed)
+    guess = ra.point(guess)
+    assert np.max(np.abs(ra(guess) - guess)) > 1e-2
+    fa = lm.find_fixed_point(ra, guess)
+    assert fa.converged and fa.iterations >= 3, fa
+    assert np.max(np.abs(ra(fa.z) - fa.z)) < 1e-10
+    assert fa.period == pytest.approx(0.25, abs=1e-9)
+    apex = dict(zip(ra.coords, fa.z))
+    assert apex["toe_x2"] > 0 and all(apex[f"toe_x{i}"] == apex[f"toe_y{i}"] == 0.0 for i in (0, 1, 3, 4, 5))
+    sa = lm.stability(ra, fa)
+    squared = sorted(np.asarray(sa.eigenvalues) ** 2, key=lambda v: -abs(v))[:5]
+    assert np.max(np.abs(np.array(squared) - np.array(big))) < 2e-3

@@ -44,19 +44,26 @@ positions (fx_i, fy_i) are states with zero derivative, set by the
 touchdown and lift-off transition maps; one flow and twelve thresholds
 cover all 2^6 contact patterns (no mode per pattern).  Touchdown of leg i:
 its flight toe reaches z = 0 going down; the toe is then fixed.  Lift-off:
-the leg is back at its rest length while extending (rho0 - rho crosses zero
-downwards), as in the damped SLIP; without damping and torsional load that
-is where F_r would start to pull.  Lifting off where F_r = k (rho0 - rho) -
-c drho/dt first reaches 0 (still compressed) would leave the massless leg,
-back at rest length, with its toe below the ground for the rest of the
-stride (measured: most t_s = t_c/2 gaits then fall); the price of the
-rest-length rule is a pull of at most c drho/dt just before lift-off, which
-a finite mu reports as leaving the friction cone.  A transition map also
+the ground's normal force on the toe (world z of the leg's force on the
+ground: the radial force and the hip and lateral torques' share) falls to
+zero, provided the leg's flight configuration (rest length, psi0, the
+reference angle) would hold the toe at or above the ground; while the
+reference would drive a massless leg's toe into the ground, its motor
+presses the toe there and the leg stays in stance.  Measured on RHex Fig.
+6's grid (t_s = t_c/2, phi_o = 0, 5 s): lift-off at rest length while
+extending (the first version) completed 7 of 25 running runs and 0 of 25
+turning runs; with that and the flight-toe condition 25 and 9; with the
+normal force and the flight-toe condition (this rule) 25 and 11.
+The runs that fell had the landing tripod touch down and lift off at once
+(body rising, leg extending), its legs then swept "through" the ground in
+flight and the body, carried by the other tripod alone at the motor's
+limit, pitched over.  A stance leg may be longer than its rest length
+(the spring pulls) while the hip torque presses the toe down.  A transition map also
 sets every other leg whose threshold is that of the leg whose event it is
 (within 1e-8 m: simultaneous touchdowns of a level body; relative, so that
 the finite-difference stencil of the map's Jacobian, which moves the whole
 body, keeps the same set of legs).  A massless leg gives up
-its stored torsional energy at lift-off.
+the spring energy it holds (radial and torsional) at lift-off.
 
 Friction cone (mu; default inf, not checked, see the parameter).  The
 ground force on a stance toe is R F_i; the run ends (terminal ``slip``) when
@@ -77,7 +84,20 @@ every hip at phi_o.  The reference's rate jumps where a tripod enters or
 leaves its slow phase; those instants are transitions (``phase-A``,
 ``phase-B``, identity maps), so no integration step crosses a jump.
 ``stride`` (clock = n t_c) is the stroboscopic event of the ``restart``
+and ``strobe`` sections, ``apex`` (vz = 0 going down) that of the ``apex``
 section.
+
+Return maps.  ``strobe``: the state at each clock period with forward
+position, lateral position and yaw factored out (the body at the origin
+heading along y; tilt as pitch then roll; heading-frame velocity; tripod
+A's toe offsets), defined where tripod A is in stance and B in flight at
+the strobe.  ``apex``: the same factoring at each apex plus the clock phase
+and every leg's toe offset, for the stance pattern ``stance`` (bit i: leg
+i); an apex with the mirror pattern is mirrored (x -> -x, leg i <-> i + 3,
+the clock half a period back), which the alternating tripods' symmetry
+(mirror and half-period shift) makes the same section: the map is the
+symmetry-factored half-period map (AKH-factored sec. 2).  Any other contact
+pattern reduces to NaN.  ``rhex_gait_guess`` gives Newton a start.
 
 Motor (RHex sec. 4.1): hip torque limited by the torque-speed line of the
 Maxon RE118751 through the gear k_g, with motor speed w_m = k_g dtheta/dt:
@@ -104,7 +124,7 @@ import numpy as np
 
 from ..model import Event, Mode, Model, ModelError, Param, Section
 
-__all__ = ["rhex", "STATES", "LEG_NAMES", "rhex_leg_forces", "rhex_energy", "rhex_state"]
+__all__ = ["rhex", "STATES", "LEG_NAMES", "rhex_leg_forces", "rhex_energy", "rhex_state", "rhex_gait_guess"]
 
 LEG_NAMES = ("front-right", "middle-right", "rear-right", "front-left", "middle-left", "rear-left")
 
@@ -353,11 +373,19 @@ def rhex_leg_length(x, p, i, R):
     return math.sqrt(dx * dx + dy * dy + dz * dz)
 
 
-def rhex_radial_force(x, p, i):
-    """Compression rho0 - rho of stance leg i (lift-off at rest length)."""
+def rhex_liftoff_threshold(x, p, i):
+    """Lift-off threshold of stance leg i: max(N, -k_z z_flight), N the
+    ground's normal force [N] and z_flight the toe height of the leg's
+    flight configuration, scaled by k_z = 1000 N/m only to share a unit;
+    zero when the toe is unloaded and free to leave the ground.  While the
+    flight toe is below the ground only -k_z z_flight is computed: it has
+    the max's sign there, and the normal force costs a leg's full force."""
     if x[13 + i] < 0.5:
         return 1.0
-    return p.rest_length - rhex_leg_length(x, p, i, rhex_rotation(x))
+    below = -1000.0 * rhex_flight_toe_z(x, p, i)
+    if below > 0.0:
+        return below
+    return max(rhex_normal_force(x, p, i, rhex_rotation(x)), below)
 
 
 def rhex_touch(x, p, xn, leg):
@@ -386,14 +414,13 @@ def rhex_touch(x, p, xn, leg):
 
 
 def rhex_release(x, p, xn, leg):
-    """Lift-off map: leg ``leg`` (and any stance leg of the same length,
-    within 1e-8 m, at this instant) leaves the ground."""
+    """Lift-off map: leg ``leg`` (and any stance leg whose lift-off
+    threshold is that of ``leg`` within 1e-8, at this instant) leaves the ground."""
     for j in range(37):
         xn[j] = x[j]
-    R = rhex_rotation(x)
-    here = rhex_leg_length(x, p, leg, R)
+    here = rhex_liftoff_threshold(x, p, leg)
     for i in range(6):
-        if x[13 + i] > 0.5 and (i == leg or abs(rhex_leg_length(x, p, i, R) - here) <= 1e-8):
+        if x[13 + i] > 0.5 and (i == leg or abs(rhex_liftoff_threshold(x, p, i) - here) <= 1e-8):
             xn[13 + i] = 0.0
 
 
@@ -422,27 +449,27 @@ def rhex_td5(x, xe, tau, p):
 
 
 def rhex_lo0(x, xe, tau, p):
-    return rhex_radial_force(x, p, 0)
+    return rhex_liftoff_threshold(x, p, 0)
 
 
 def rhex_lo1(x, xe, tau, p):
-    return rhex_radial_force(x, p, 1)
+    return rhex_liftoff_threshold(x, p, 1)
 
 
 def rhex_lo2(x, xe, tau, p):
-    return rhex_radial_force(x, p, 2)
+    return rhex_liftoff_threshold(x, p, 2)
 
 
 def rhex_lo3(x, xe, tau, p):
-    return rhex_radial_force(x, p, 3)
+    return rhex_liftoff_threshold(x, p, 3)
 
 
 def rhex_lo4(x, xe, tau, p):
-    return rhex_radial_force(x, p, 4)
+    return rhex_liftoff_threshold(x, p, 4)
 
 
 def rhex_lo5(x, xe, tau, p):
-    return rhex_radial_force(x, p, 5)
+    return rhex_liftoff_threshold(x, p, 5)
 
 
 def rhex_touch0(x, p, xn):
@@ -527,6 +554,186 @@ def rhex_restart_reduce(x, p, s, z):
     z[1] = x[11]
 
 
+STROBE_COORDS = ("height", "pitch", "roll", "wx", "wy", "wz", "v_side", "v_fore", "vz",
+                 "toe_x3", "toe_y3", "toe_x1", "toe_y1", "toe_x5", "toe_y5")
+
+
+def rhex_strobe_lift(z, p, s, x):
+    """The state at clock 0 from the strobe coordinates: the body at the
+    origin, heading along y (yaw 0), tilted by pitch (about the heading
+    frame's x axis) then roll (about the body's y axis); tripod A in stance
+    with its toes at the given offsets from the centre of mass (heading
+    frame), tripod B in flight."""
+    for j in range(37):
+        x[j] = 0.0
+    x[2] = z[0]
+    rhex_tilt_quaternion(z[1], z[2], x)
+    x[7] = z[3]
+    x[8] = z[4]
+    x[9] = z[5]
+    x[10] = z[6]
+    x[11] = z[7]
+    x[12] = z[8]
+    for k in range(3):
+        leg = 3 if k == 0 else (1 if k == 1 else 5)
+        x[13 + leg] = 1.0
+        x[19 + 2 * leg] = z[9 + 2 * k]
+        x[20 + 2 * leg] = z[10 + 2 * k]
+    x[33] = 1.0
+    rhex_phase_flags(p, x)
+
+
+def rhex_strobe_reduce(x, p, s, z):
+    """Strobe coordinates of x with forward position, lateral position and
+    yaw factored out (all NaN unless tripod A is in stance and B in flight,
+    the contact pattern the coordinates describe)."""
+    pattern = x[16] > 0.5 and x[14] > 0.5 and x[18] > 0.5 and x[13] < 0.5 and x[15] < 0.5 and x[17] < 0.5
+    if not pattern:
+        for j in range(15):
+            z[j] = math.nan
+        return
+    R = rhex_rotation(x)
+    yaw = math.atan2(-R[1], R[4])
+    c = math.cos(yaw)
+    sn = math.sin(yaw)
+    z[0] = x[2]
+    z[1] = math.atan2(R[7], -sn * R[1] + c * R[4])
+    z[2] = math.atan2(c * R[2] + sn * R[5], c * R[0] + sn * R[3])
+    z[3] = x[7]
+    z[4] = x[8]
+    z[5] = x[9]
+    z[6] = c * x[10] + sn * x[11]
+    z[7] = -sn * x[10] + c * x[11]
+    z[8] = x[12]
+    for k in range(3):
+        leg = 3 if k == 0 else (1 if k == 1 else 5)
+        dx = x[19 + 2 * leg] - x[0]
+        dy = x[20 + 2 * leg] - x[1]
+        z[9 + 2 * k] = c * dx + sn * dy
+        z[10 + 2 * k] = -sn * dx + c * dy
+
+
+APEX_COORDS = (("height", "pitch", "roll", "wx", "wy", "wz", "v_side", "v_fore", "phase")
+               + tuple(n for i in range(6) for n in (f"toe_x{i}", f"toe_y{i}")))
+
+
+def rhex_apex(x, xe, tau, p):
+    return x[12]
+
+
+def rhex_tilt_quaternion(pitch, roll, q):
+    """q_x(pitch) * q_y(roll) into q[3:7]: yaw 0 (the body's y axis in the y-z plane)."""
+    cp = math.cos(0.5 * pitch)
+    sp = math.sin(0.5 * pitch)
+    cr = math.cos(0.5 * roll)
+    sr = math.sin(0.5 * roll)
+    q[3] = cp * cr
+    q[4] = sp * cr
+    q[5] = cp * sr
+    q[6] = sp * sr
+
+
+def rhex_phase_flags(p, x):
+    """The tripods' slow-phase flags at the clock x[31] (away from a switch)."""
+    for k in range(2):
+        t = x[31] - (0.0 if k == 0 else p.tripod_lag * p.t_c)
+        r = t - p.t_c * math.floor((t + 0.5 * p.t_c) / p.t_c)
+        x[35 + k] = 1.0 if abs(r) <= 0.5 * p.t_s else 0.0
+
+
+def rhex_stance_bit(pattern, i):
+    return math.floor(pattern / 2.0 ** i) % 2.0 > 0.5
+
+
+def rhex_apex_lift(z, p, s, x):
+    """The state at an apex (vz = 0) from the apex coordinates: the body at
+    the origin, heading along y, the legs of the pattern s[0] (bit i: leg i)
+    in stance with their toes at the given offsets (heading frame), the
+    clock at ``phase``."""
+    for j in range(37):
+        x[j] = 0.0
+    x[2] = z[0]
+    rhex_tilt_quaternion(z[1], z[2], x)
+    x[7] = z[3]
+    x[8] = z[4]
+    x[9] = z[5]
+    x[10] = z[6]
+    x[11] = z[7]
+    for i in range(6):
+        if rhex_stance_bit(s[0], i):
+            x[13 + i] = 1.0
+            x[19 + 2 * i] = z[9 + 2 * i]
+            x[20 + 2 * i] = z[10 + 2 * i]
+    x[31] = z[8]
+    x[33] = 1.0
+    rhex_phase_flags(p, x)
+
+
+def rhex_apex_reduce(x, p, s, z):
+    """Apex coordinates of x, forward and lateral position and yaw factored
+    out.  At the apex whose stance legs are the mirror image of the pattern
+    s[0] (left and right exchanged: tripod B for tripod A), the state is
+    mirrored (x -> -x) and its clock taken half a period back: the
+    alternating-tripod gait is symmetric under that mirror and half-period
+    shift, so the map from one apex to the next, mirrored, is the gait's
+    symmetry-factored apex map (its fixed points are mirror-symmetric
+    gaits, two apexes a period).  Any other contact pattern gives NaN."""
+    same = True
+    mirrored = True
+    for i in range(6):
+        on = x[13 + i] > 0.5
+        if on != rhex_stance_bit(s[0], i):
+            same = False
+        if on != rhex_stance_bit(s[0], (i + 3) % 6):
+            mirrored = False
+    if not same and not mirrored:
+        for j in range(21):
+            z[j] = math.nan
+        return
+    R = rhex_rotation(x)
+    yaw = math.atan2(-R[1], R[4])
+    c = math.cos(yaw)
+    sn = math.sin(yaw)
+    pitch = math.atan2(R[7], -sn * R[1] + c * R[4])
+    roll = math.atan2(c * R[2] + sn * R[5], c * R[0] + sn * R[3])
+    v_side = c * x[10] + sn * x[11]
+    v_fore = -sn * x[10] + c * x[11]
+    sign = 1.0
+    shift = 0.0
+    if not same:
+        # the mirror x -> -x: a rotation R -> M R M keeps pitch, negates
+        # roll; body angular velocity (wx, -wy, -wz); leg i <-> leg i + 3
+        sign = -1.0
+        shift = 0.5 * p.t_c
+    z[0] = x[2]
+    z[1] = pitch
+    z[2] = sign * roll
+    z[3] = x[7]
+    z[4] = sign * x[8]
+    z[5] = sign * x[9]
+    z[6] = sign * v_side
+    z[7] = v_fore
+    t = x[31] - shift
+    z[8] = t - p.t_c * math.floor(t / p.t_c)
+    for i in range(6):
+        src = i if same else (i + 3) % 6
+        if x[13 + src] > 0.5:
+            dx = x[19 + 2 * src] - x[0]
+            dy = x[20 + 2 * src] - x[1]
+            z[9 + 2 * i] = sign * (c * dx + sn * dy)
+            z[10 + 2 * i] = -sn * dx + c * dy
+        else:
+            z[9 + 2 * i] = 0.0
+            z[10 + 2 * i] = 0.0
+
+
+def _check_stance_pattern(params, fixed):
+    v = fixed["stance"]
+    if v != math.floor(v) or not 1 <= v <= 63:
+        raise ModelError(f"section constant stance = {v!r} is out of range; allowed: an integer 1..63 "
+                         "(bit i set: leg i in stance at the apex)")
+
+
 def rhex_cone_margin(x, xe, tau, p):
     R = rhex_rotation(x)
     worst = 1e300
@@ -604,6 +811,43 @@ def rhex_state(z: float = 0.18, vy: float = 0.0, params=None, **values) -> dict:
         raise ModelError(f"unknown rhex state {unknown[0]!r}; states: {', '.join(STATES)}")
     x.update(values)
     return x
+
+
+def rhex_gait_guess(model: Model, params=None, section: str = "strobe", strides: int = 10):
+    """A start for Newton on the gait's ``strobe`` or ``apex`` map: the
+    reduced state after ``strides`` clock periods of running from a level
+    drop (``apex``: the last apex by then, whose contact pattern becomes the
+    section constant ``stance``).  Returns (guess by coordinate name,
+    section constants)."""
+    from ..analysis.returnmap import ReturnMap
+    from ..model import check_integer
+    from ..simulate import simulate
+
+    strides = check_integer("strides", strides, 1, 100000)
+    if section not in ("strobe", "apex"):
+        raise ModelError(f"section = {section!r}; allowed: 'strobe', 'apex'")
+    params = dict(params or {})
+    tr = simulate(model, rhex_state(params=params), "run", params, section="run.stride", crossings=strides,
+                  record_every=0)
+    if not tr.outcome.ok:
+        raise ModelError(f"no guess: the gait did not run {strides} strides from a drop ({tr.outcome})")
+    n = len(STATES)
+    fixed = {}
+    x = tr.x_final[:n]
+    if section == "apex":
+        apexes = tr.events_named("apex")
+        if not apexes:
+            raise ModelError(f"no guess: no apex in {strides} strides")
+        x = apexes[-1].x_after[:n]
+        fixed = {"stance": float(sum(2 ** i for i in range(6) if x[13 + i] > 0.5))}
+        if fixed["stance"] == 0.0:
+            raise ModelError("no guess: the last apex is in flight (no leg down)")
+    rm = ReturnMap(model, section, params, fixed)
+    z = rm.engine.reduce(rm.section_index, np.asarray(x, dtype=float), rm.p, rm.s, rm.dim)
+    if not np.all(np.isfinite(z)):
+        raise ModelError(f"no guess: at the strobe after {strides} strides the contact pattern is not "
+                         "tripod A in stance, B in flight")
+    return dict(zip(rm.coords, (float(v) for v in z))), fixed
 
 
 # --- the model ----------------------------------------------------------------
@@ -723,13 +967,14 @@ def rhex() -> Model:
     events = tuple(Event(f"touchdown-{i}", tds[i], -1, target="run", reset=touch[i],
                          doc=f"{LEG_NAMES[i]} toe reaches the ground") for i in range(6))
     events += tuple(Event(f"liftoff-{i}", los[i], -1, target="run", reset=release[i],
-                          doc=f"{LEG_NAMES[i]} leg back at rest length while extending") for i in range(6))
+                          doc=f"{LEG_NAMES[i]} toe unloaded, its flight configuration clear of the ground") for i in range(6))
     events += (
         Event("phase-A", rhex_phase_a, 0, target="run", reset=rhex_phase_set,
               doc="tripod A enters or leaves its slow phase (the reference's rate jumps)"),
         Event("phase-B", rhex_phase_b, 0, target="run", reset=rhex_phase_set,
               doc="tripod B enters or leaves its slow phase"),
         Event("stride", rhex_stride, 1, doc="the clock completes a period (clock = n t_c)"),
+        Event("apex", rhex_apex, -1, doc="the body's apex: vertical velocity zero going down"),
         Event("slip", rhex_cone_margin, -1, terminal="a stance toe left the friction cone (slip)"),
         Event("slip-at-touchdown", rhex_slip_alarm, 1,
               terminal="a toe touched down outside the friction cone (slip)"),
@@ -744,15 +989,29 @@ def rhex() -> Model:
         modes=(mode,),
         sections=(Section("restart", "run", "stride", ("z", "vy"), rhex_restart_lift, rhex_restart_reduce,
                           doc="height and forward speed after one clock period, started level in flight "
-                              "at clock 0 with that height and speed (the first stride from a drop)"),),
+                              "at clock 0 with that height and speed (the first stride from a drop)"),
+                  Section("strobe", "run", "stride", STROBE_COORDS, rhex_strobe_lift, rhex_strobe_reduce,
+                          doc="the gait's stroboscopic map: the state at each clock period (clock = n t_c: "
+                              "tripod A at mid-stance, B in flight), forward and lateral position and yaw "
+                              "factored out; toe offsets of tripod A (legs 3, 1, 5) from the centre of "
+                              "mass in the heading frame"),
+                  Section("apex", "run", "apex", APEX_COORDS, rhex_apex_lift, rhex_apex_reduce,
+                          fixed=(Param("stance", 21.0, "", 1.0, 63.0, "both",
+                                       doc="the legs in stance at the apex, bit i for leg i (21: legs "
+                                           "0, 2, 4, tripod B)"),),
+                          check_fixed=_check_stance_pattern,
+                          doc="the gait's apex map (vz = 0 going down), forward and lateral position "
+                              "and yaw factored out, every other apex mirrored (left for right, half "
+                              "a period back): the symmetry-factored map of the alternating tripods")),
         presets={"simsect-friction": {"mu": 0.5}},
         initial_mode="run",
         x0=rhex_state(),
         helpers=(rhex_hip, rhex_rotation, rhex_clock_branch, rhex_reference, rhex_wrap,
                  rhex_flight_toe_z, rhex_leg, rhex_leg_cone, rhex_peukert_rate, rhex_touchdown_height,
-                 rhex_normal_force, rhex_leg_length, rhex_radial_force, rhex_touch, rhex_release),
+                 rhex_normal_force, rhex_leg_length, rhex_liftoff_threshold, rhex_tilt_quaternion,
+                 rhex_phase_flags, rhex_stance_bit, rhex_touch, rhex_release),
         doc=__doc__,
         drawing=rhex_drawing,
-        no_gait_reason=("the restart section maps drops, not the 37-state gait's own section; "
-                        "run the gait from rest with simulate"),
+        no_gait_reason=("the default section (restart) maps drops; the gait's own maps are the sections "
+                        "strobe and apex (e.g. at t_c 0.5, t_s 0.25, phi_s 0.8, phi_o 0)"),
     )
