@@ -143,3 +143,23 @@ def test_methods_agree_on_a_slip_stride():
     rk4 = lm.ReturnMap("slip", "apex-state", method="rk4", h=1e-3)([1.0, 5.0])
     np.testing.assert_allclose(dopri, ref, rtol=1e-8)
     np.testing.assert_allclose(rk4, ref, rtol=1e-7)
+
+
+def test_transition_exactly_at_t_end_ends_the_run_there():
+    # a clock whose tick (tau = 0.25 after each entry) falls exactly on t_end:
+    # the run stops at t_end in the entered mode, with no first step to size
+    def flow(t, x, p, dx):
+        dx[0] = 1.0
+
+    def tick(x, xe, tau, p):
+        return tau - 0.25
+
+    def keep(x, p, xn):
+        xn[0] = x[0]
+
+    model = lm.Model("clock", (), (lm.Mode("m", ("s",), flow, events=(
+        lm.Event("tick", tick, +1, target="m", reset=keep),)),), initial_mode="m", x0={"s": 0.0})
+    traj = lm.simulate(model, t_end=0.5)
+    assert traj.outcome.status == "completed"
+    assert [e.t for e in traj.events] == [0.25, 0.5]
+    assert traj.t_final == 0.5 and traj.x_final[0] == pytest.approx(0.5, abs=1e-12)

@@ -1040,13 +1040,15 @@ def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, opts, budget, reco
         if budget > 0 and n_steps - steps_at_call >= budget:
             code = CORE_BUDGET
             break
+        if t >= t_end:
+            # before a mode is entered: a transition exactly at t_end leaves
+            # no interval to size a first step in
+            status = TIME
+            break
         if entered:
             entered = False
             first_step = True
             cf, cf_dt, ne, h_abs = _enter_mode(T, var, mode, t, t_entry, t_end, h_abs, p, n, n0, N, opts, W)
-        if t >= t_end:
-            status = TIME
-            break
         if n_steps >= opts.max_steps:
             status = MAX_STEPS
             break
