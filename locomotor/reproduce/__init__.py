@@ -19,7 +19,7 @@ import numpy as np
 
 from ..model import ModelError
 
-__all__ = ["ENTRIES", "Entry", "run_entry", "slip_seyfarth"]
+__all__ = ["ENTRIES", "Entry", "run_entry", "slip_seyfarth", "with_comparisons"]
 
 
 @dataclass(frozen=True)
@@ -161,7 +161,7 @@ def run_entry(name: str, out_dir: str | None = "out", plot: str | None = None, a
     entry = ENTRIES[name]
     fn = entry.function()
     if not out_dir and plot is None:
-        result = fn(None)
+        result = with_comparisons(name, fn(None))
         _show(entry, result, as_json)
         return result
     # The figures and files are made in a private folder first and moved to
@@ -176,7 +176,7 @@ def run_entry(name: str, out_dir: str | None = "out", plot: str | None = None, a
         (work / "plot").mkdir()
     if out_dir:
         (work / "out").mkdir()
-    result = fn(work / "out" if out_dir else None, **kwargs)
+    result = with_comparisons(name, fn(work / "out" if out_dir else None, **kwargs))
     if plot is not None:
         moves.append((Path(kwargs["plot"]), Path(plot)))
         result = _relocated(result, kwargs["plot"], str(plot))
@@ -200,6 +200,13 @@ def run_entry(name: str, out_dir: str | None = "out", plot: str | None = None, a
                       f"{exc.strerror or exc}); they are kept in {work}")
     shutil.rmtree(work, ignore_errors=True)
     return result
+
+
+def with_comparisons(name: str, result: dict) -> dict:
+    """``result`` with its paper-vs-computed comparisons (:mod:`.comparisons`) under ``"comparisons"``."""
+    from .comparisons import comparisons_of
+
+    return {**result, "comparisons": [c.as_dict() for c in comparisons_of(name, result)]}
 
 
 def _show(entry, result, as_json: bool) -> None:
