@@ -1,0 +1,310 @@
+"""The model report: summary, gait, eigenvalues, cobweb, mode timeline, animation.
+
+Nothing here is model-specific: every model gets the same page from its
+declaration (its Param docs say where each default comes from) and from
+the analysis layer.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..model import ModelError, check_integer
+from .page import Markup, esc, fmt, page, section, svg_of_figure, table
+
+__all__ = ["ModelReport", "model_report", "SECTIONS"]
+
+# the page's parts, in order; --section picks the Poincare section, not these
+SECTIONS = ("summary", "gait", "stability", "cobweb", "timeline", "animation")
+
+MODE_COLOURS = ("#4e79a7", "#f28e2b", "#59a14f", "#b07aa1", "#edc948", "#76b7b2", "#e15759", "#9c755f")
+
+
+@dataclass
+class ModelReport:
+    """What the page shows, as numbers (the tests read them), and the page."""
+
+    model: object
+    params: dict
+    section: str | None = None
+    fixed_point: dict | None = None
+    converged: bool = False
+    message: str = ""
+    eigenvalues: list = field(default_factory=list)
+    verdict: str | None = None
+    characteristic_time: float | None = None
+    period: float | None = None
+    outcome: str = ""
+    html: str = ""
+
+
+# ------------------------------------------------------------------ summary
+def _summary(model, params: dict, rm) -> str:
+    doc = (model.doc or "").strip()
+    modes = []
+    for m in model.modes:
+        events = "; ".join(f"{e.name} ({e.kind}" + (f" to {e.target}" if e.target else "")
+                           + (f": {e.terminal}" if e.terminal else "") + ")" for e in m.events)
+        modes.append([m.name, ", ".join(m.states), events or "—"])
+    prows, classes = [], []
+    for q in model.params:
+        value = params[q.name]
+        changed = value != q.default
+        prows.append([q.name, Markup(esc(fmt(value, 10)) + (" (set)" if changed else ""), ' class="num"'),
+                      fmt(q.default, 10), q.unit or "—", q.range_text(), q.doc or "—"])
+        classes.append("changed" if changed else "")
+    sections = [[s.name, s.mode, s.event, ", ".join(s.coords),
+                 ", ".join(f"{f.name} = {fmt(rm.fixed.get(f.name) if rm and rm.section is s else f.default, 10)}"
+                           f"{' ' + f.unit if f.unit else ''}" for f in s.fixed) or "—",
+                 (s.doc or "").strip() or "—"] for s in model.sections]
+    body = (f"<p>{esc(doc)}</p>" if doc else "") + "<h3>Modes</h3>" + table(["mode", "states", "events"], modes)
+    body += "<h3>Parameters</h3>" + table(["name", "value", "default", "unit", "allowed", "where the default comes from"],
+                                          prows, row_classes=classes, numeric=(2,))
+    if sections:
+        body += "<h3>Poincaré sections</h3>" + table(
+            ["section", "mode", "event", "coordinates", "constants", ""], sections)
+    return section(f"Model {model.name}", body, "summary")
+
+
+# ------------------------------------------------------------------ gait and stability
+def _eigen_figure(eigenvalues, title: str) -> str:
+    from ..plots import pyplot
+
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(3.8, 3.8))
+    t = np.linspace(0.0, 2.0 * np.pi, 361)
+    ax.plot(np.cos(t), np.sin(t), color="#888", lw=1.0, label="unit circle")
+    ev = np.asarray(eigenvalues, complex)
+    ax.plot(ev.real, ev.imag, "x", color="#c33", ms=9, mew=2, label="eigenvalues")
+    r = max(1.15, float(np.max(np.abs(ev))) * 1.1 if ev.size else 1.15)
+    ax.set_xlim(-r, r)
+    ax.set_ylim(-r, r)
+    ax.set_aspect("equal")
+    ax.axhline(0, color="#ddd", lw=0.6, zorder=0)
+    ax.axvline(0, color="#ddd", lw=0.6, zorder=0)
+    ax.set_xlabel("Re λ")
+    ax.set_ylabel("Im λ")
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=7, loc="lower left")
+    fig.tight_layout()
+    return f'<div class="figure" data-figure="eigenvalues">{svg_of_figure(fig)}</div>'
+
+
+def _cobweb(rm, fp_z, returns: int) -> tuple[str, str]:
+    """The cobweb figure (inline SVG) and what it shows, in words."""
+    from ..plots import plot_iterates, pyplot
+
+    scale = max(abs(float(fp_z[0])), 0.05)
+    it = None
+    for fraction in (0.02, 0.005, 0.001):
+        start = np.array(fp_z, float)
+        start[0] += fraction * scale
+        try:
+            it = rm.iterate(start, returns)
+        except ModelError:
+            continue
+        if it.completed >= 2:
+            break
+    if it is None or it.completed < 1:
+        return "", "No return from a point near the fixed point completed, so there is no cobweb."
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(4.6, 4.4))
+    coord = rm.coords[0]
+    if rm.dim == 1:
+        plot_iterates(it, rm.coords, ax=ax, fixed_point=fp_z, rmap=rm)
+        words = (f"The return map R({coord}) (black) over the range of the iterates, the identity (grey) and "
+                 f"{it.completed} returns from {coord} = {fmt(it.z[0, 0], 8)}.")
+    else:
+        z = it.z[:, 0]
+        lo, hi = float(np.nanmin(z)), float(np.nanmax(z))
+        pad = 0.15 * (hi - lo + 1e-9 * max(1.0, abs(hi)))
+        grid = np.linspace(lo - pad, hi + pad, 120)
+        Z = np.tile(np.asarray(fp_z, float), (grid.size, 1))
+        Z[:, 0] = grid
+        images, _, statuses = rm.batch(Z)
+        from ..engine import status as st
+
+        curve = np.where(statuses == st.SECTION, images[:, 0], np.nan)
+        ax.plot([grid[0], grid[-1]], [grid[0], grid[-1]], color="#999", lw=0.8, label="identity")
+        ax.plot(grid, curve, color="k", lw=1.2, label=f"R({coord}), others at z*")
+        xs, ys = [z[0]], [z[0]]
+        for k in range(len(z) - 1):
+            xs += [z[k], z[k + 1]]
+            ys += [z[k + 1], z[k + 1]]
+        ax.plot(xs, ys, color="#36c", lw=1, label="iterates")
+        ax.plot(z[:-1], z[1:], "o", ms=3, color="#36c")
+        ax.plot(fp_z[0], fp_z[0], "*", color="#c33", ms=10)
+        ax.set_xlabel(f"{coord}$_k$")
+        ax.set_ylabel(f"{coord}$_{{k+1}}$")
+        ax.legend(fontsize=7, loc="best")
+        ax.set_title(f"{it.completed} returns", fontsize=9)
+        others = ", ".join(rm.coords[1:])
+        words = (f"The section has {rm.dim} coordinates: the curve is the map of {coord} with the others "
+                 f"({others}) held on the fixed point; the cobweb follows the first coordinate of "
+                 f"{it.completed} true returns from a start off the fixed point in {coord}, whose other "
+                 "coordinates move too, so its steps need not land on the curve.")
+    if it.outcome.status != "completed":
+        words += f" The iteration stopped early: {it.outcome}."
+    fig.tight_layout()
+    return f'<div class="figure" data-figure="cobweb">{svg_of_figure(fig)}</div>', words
+
+
+# ------------------------------------------------------------------ timeline
+def timeline_svg(traj, width: int = 1000, height: int = 96) -> str:
+    """The mode timeline: a band per visit of a mode, ticks at the events;
+    hover or click a band or tick for its numbers."""
+    t0, t1 = float(traj.t[0]), float(traj.t[-1])
+    span = (t1 - t0) or 1.0
+    left, right, top, band = 10, 10, 22, 28
+
+    def x(t):
+        return left + (width - left - right) * (t - t0) / span
+
+    parts = [f'<svg viewBox="0 0 {width} {height}" width="{width}" height="{height}" role="img" '
+             f'aria-label="mode timeline">']
+    visits = []
+    start = 0
+    for i in range(1, len(traj.t) + 1):
+        if i == len(traj.t) or traj.mode[i] != traj.mode[start]:
+            visits.append((int(traj.mode[start]), float(traj.t[start]), float(traj.t[i - 1])))
+            start = i
+    merged = []
+    for m, a, b in visits:   # samples at an event appear in both modes: join touching visits of one mode
+        if merged and merged[-1][0] == m and a <= merged[-1][2]:
+            merged[-1] = (m, merged[-1][1], b)
+        else:
+            merged.append((m, a, b))
+    for m, a, b in merged:
+        name = traj.mode_names[m]
+        info = f"mode {name}\nfrom t = {a:.6g}\nto   t = {b:.6g}\nlasting {b - a:.6g}"
+        parts.append(f'<rect class="lm-mode" x="{x(a):.2f}" y="{top}" width="{max(x(b) - x(a), 0.5):.2f}" '
+                     f'height="{band}" fill="{MODE_COLOURS[m % len(MODE_COLOURS)]}" data-info="{esc(info)}"/>')
+    for e in traj.events:
+        info = f"event {e.name} at t = {e.t:.9g}\n{e.from_mode} -> {e.to_mode or '(end)'}"
+        parts.append(f'<line class="lm-event" x1="{x(e.t):.2f}" x2="{x(e.t):.2f}" y1="{top - 6}" '
+                     f'y2="{top + band + 6}" stroke="#222" stroke-width="1.5" data-info="{esc(info)}"/>')
+    lx = left
+    for m, name in enumerate(traj.mode_names):
+        if not any(v[0] == m for v in merged):
+            continue
+        parts.append(f'<rect x="{lx}" y="4" width="10" height="10" fill="{MODE_COLOURS[m % len(MODE_COLOURS)]}"/>'
+                     f'<text x="{lx + 14}" y="13" font-size="11">{esc(name)}</text>')
+        lx += 24 + 7 * len(name)
+    ticks = np.linspace(t0, t1, 6)
+    for t in ticks:
+        parts.append(f'<text x="{x(t):.1f}" y="{top + band + 22}" font-size="11" text-anchor="middle">'
+                     f"{t:.4g}</text>")
+    parts.append("</svg>")
+    return "".join(parts)
+
+
+def _timeline(traj, what: str) -> str:
+    seq = traj.mode_sequence()
+    body = (f'<div class="figure" data-figure="timeline" data-pin="pin-timeline">{timeline_svg(traj)}</div>'
+            f'<div class="lm-pinned" id="pin-timeline">click a mode or an event for its numbers</div>'
+            f"<p class=\"note\">{esc(what)}: {len(traj.events)} events to t = {traj.t_final:.6g}, outcome "
+            f"<b>{esc(traj.outcome.status)}</b> ({esc(traj.outcome.message)}); modes "
+            f"{esc(' > '.join(seq[:14]))}{' ...' if len(seq) > 14 else ''}.</p>")
+    return section("Mode timeline", body, "timeline")
+
+
+def _animation(traj) -> str:
+    from .. import viz
+
+    frames = viz.frames(traj)
+    body = viz.html_player(frames, element_id="lm-player-main")
+    return section("Animation", f'<div data-figure="animation">{body}</div>', "animation")
+
+
+# ------------------------------------------------------------------ the page
+def model_report(model, params: dict | None = None, *, section_name: str | None = None, preset: str | None = None,
+                 fixed: dict | None = None, returns: int = 12, strides: int = 3, time: float | None = None,
+                 animation: bool = True) -> ModelReport:
+    """Analyse ``model`` at ``params`` and build its report page.
+
+    With a gait (the model's defaults have one, or parameters or a section
+    are given): the fixed point from the model's default guess, its
+    stability (finite-difference Jacobian), the cobweb of ``returns``
+    returns, and ``strides`` strides from the fixed point for the timeline
+    and the animation.  Without one (``Model.no_gait_reason``, or Newton
+    does not converge) the page says why and shows a simulation of the
+    defaults (``time``, default 10 time units).
+    """
+    from ..analysis import ReturnMap, find_fixed_point, stability
+    from ..models import get_model
+    from ..simulate import simulate
+
+    m = get_model(model)
+    returns = check_integer("returns", returns, 1, 10_000)
+    strides = check_integer("strides", strides, 1, 1_000)
+    params = dict(params or {})
+    p = m.params_dict(m.param_vector(params, preset))
+    rep = ModelReport(m, p, section_name)
+    parts = []
+    no_gait = m.no_gait_reason if not (params or preset or section_name or fixed) else None
+    rm = None
+    if m.sections and no_gait is None:
+        rm = ReturnMap(m, section_name, params, fixed, preset=preset)
+        rep.section = rm.section.name
+    parts.append(_summary(m, p, rm))
+    traj = None
+    if rm is not None:
+        fp = find_fixed_point(rm, rm.default_guess())
+        rep.converged, rep.message = fp.converged, fp.message
+        if fp.converged:
+            st = stability(rm, fp.z)
+            rep.fixed_point = fp.as_dict()
+            rep.eigenvalues = [complex(e) for e in st.eigenvalues]
+            rep.verdict, rep.period = st.verdict, float(fp.period)
+            rep.characteristic_time = float(st.characteristic_time)
+            rows = [[c, Markup(fmt(v, 12), ' class="num"')] for c, v in zip(rm.coords, fp.z)]
+            fixed_text = ", ".join(f"{k} = {fmt(v, 10)}" for k, v in rm.fixed.items())
+            body = (f"<p>Section <b>{esc(rm.section.name)}</b>"
+                    + (f" at {esc(fixed_text)}" if fixed_text else "")
+                    + f": Newton converged in {fp.iterations} iterations from the model's default guess, "
+                    f"residual {fmt(fp.residual, 3)}; return time (period) "
+                    f"<span class=\"num\">{fmt(fp.period, 10)}</span>.</p>"
+                    + table(["coordinate", "fixed point z*"], rows))
+            parts.append(section("The gait's fixed point", body, "gait"))
+            erows = [[Markup(fmt(complex(e), 10), ' class="num"'), Markup(fmt(abs(e), 10), ' class="num"'),
+                      Markup(fmt(math.atan2(e.imag, e.real), 6), ' class="num"')] for e in st.eigenvalues]
+            ct = st.characteristic_time
+            ct_words = ("the worst mode grows by e in" if ct > 0 else "the slowest mode decays by e in")
+            body = (_eigen_figure(st.eigenvalues, f"{m.name}: eigenvalues of DR at z*")
+                    + '<div class="figure">'
+                    + table(["eigenvalue λ", "|λ|", "arg λ [rad]"], erows)
+                    + f"<p>Verdict: <span class=\"verdict\" data-verdict=\"{esc(st.verdict)}\">{esc(st.verdict)}"
+                    f"</span> (max |λ| = {fmt(st.max_modulus, 10)}; neutral within {st.tol:g} of 1); "
+                    f"|det DR| = {fmt(st.abs_det, 10)}.</p>"
+                    f"<p>Characteristic time period / ln max|λ| = <span class=\"num\">{fmt(ct, 6)}</span>: "
+                    f"{ct_words} {fmt(abs(ct), 6)} time units.</p>"
+                    f"<p class=\"note\">Jacobian by central differences (error estimate {fmt(st.jacobian_error, 2)}).</p>"
+                    "</div>")
+            parts.append(section("Stability", body, "stability"))
+            fig, words = _cobweb(rm, fp.z, returns)
+            parts.append(section("Return-map cobweb", fig + f'<p class="note">{esc(words)}</p>', "cobweb"))
+            mode, x0 = rm.lift(fp.z)
+            traj = simulate(m, x0, mode, rm.params, section=rm.section.name, crossings=strides)
+            what = f"{strides} returns to section {rm.section.name} from the fixed point"
+        else:
+            parts.append(section("The gait's fixed point",
+                                 f"<p>No fixed point found from the model's default guess: {esc(fp.message)}. "
+                                 "The simulation of the defaults follows.</p>", "gait"))
+    else:
+        reason = no_gait or "the model declares no Poincaré section"
+        parts.append(section("No gait at the defaults",
+                             f"<p class=\"no-gait\">{esc(m.name)} has no default gait: {esc(reason)}. "
+                             "The page shows the simulation of its defaults instead.</p>", "gait"))
+    if traj is None:
+        traj = simulate(m, None, None, params, preset=preset, t_end=time if time is not None else 10.0)
+        what = f"the simulation of the defaults (start mode {traj.mode_names[int(traj.mode[0])]})"
+    rep.outcome = traj.outcome.status
+    parts.append(_timeline(traj, what))
+    if animation:
+        parts.append(_animation(traj))
+    subtitle = (f"section {rep.section}: {rep.verdict}" if rep.verdict else
+                "no gait: simulation of the defaults" if not rep.converged else "")
+    rep.html = page(f"locomotor report: {m.name}", subtitle, parts, "model")
+    return rep
