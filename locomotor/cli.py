@@ -455,9 +455,11 @@ def demo_cmd(plot, as_json):
 @click.option("--list", "list_", is_flag=True, help="List the reproducible results.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), default="out", show_default=True,
               help="Folder for the figures (created if missing).")
+@click.option("--html", "html_out", type=click.Path(dir_okay=False), default=None,
+              help="Also write the report page: paper vs computed, the figures (self-contained HTML).")
 @_json_opt
 @_friendly
-def reproduce_cmd(name, list_, out_dir, as_json):
+def reproduce_cmd(name, list_, out_dir, as_json, html_out=None):
     """Reproduce a result of the papers (see --list)."""
     from .reproduce import ENTRIES, run_entry
 
@@ -471,11 +473,14 @@ def reproduce_cmd(name, list_, out_dir, as_json):
     if name not in ENTRIES:
         raise ModelError(f"unknown result {name!r}; available: {', '.join(ENTRIES)}")
     prepare_output(out_dir, "--out", folder=True)
+    prepare_output(html_out, "--html")
     try:
-        run_entry(name, out_dir=out_dir, as_json=as_json)
+        result = run_entry(name, out_dir=out_dir, as_json=as_json)
     except OSError as exc:
         click.echo(f"error: writing into {out_dir} failed: {exc.strerror or exc}", err=True)
         sys.exit(EXIT_WRITE)
+    if html_out:
+        _write_reproduce_page(name, result, html_out, as_json)
 
 
 @main.command("continue")
@@ -501,11 +506,13 @@ def reproduce_cmd(name, list_, out_dir, as_json):
 @click.option("--coord", default=None, help="Coordinate on the figure's vertical axis (or max_modulus).")
 @click.option("--json", "as_json", is_flag=True, help="Every point and special point as one strict JSON object.")
 @click.option("--plot", type=click.Path(dir_okay=False), default=None, help="Write the bifurcation diagram (PNG).")
+@click.option("--html", "html_out", type=click.Path(dir_okay=False), default=None,
+              help="Write the bifurcation diagram as a page, every point's numbers on hover or click.")
 @_method_opt
 @_rtol_opt
 @_friendly
 def continue_cmd(model, param, start, stop, at, params, preset, section, fixed, guess, directions, ds, ds_max,
-                 max_points, cascade, coord, as_json, plot, method, rtol):
+                 max_points, cascade, coord, as_json, plot, method, rtol, html_out=None):
     """Follow the branch of fixed points of MODEL's return map in PARAM
     (pseudo-arclength), with its folds, period doublings, Neimark-Sacker
     points, branch points and complex-real transitions."""
@@ -513,6 +520,7 @@ def continue_cmd(model, param, start, stop, at, params, preset, section, fixed, 
 
     if cascade < 0:
         raise ModelError(f"--cascade {cascade} must be >= 0")
+    prepare_output(html_out, "--html")
     rm = ReturnMap(model, section, _pairs(params, "parameter"), _pairs(fixed, "section constant"),
                    preset=preset, method=method, rtol=rtol, atol=rtol)
     if param not in rm.model.param_names:
@@ -555,8 +563,16 @@ def continue_cmd(model, param, start, stop, at, params, preset, section, fixed, 
         pyplot()
         if not as_json:
             click.echo(f"wrote {plot}")
+    written = True
+    if html_out and branches[0].points:
+        from .report import continuation_report, write_page
+
+        html = continuation_report(branches, coord=coord)
+        written = write_or_keep(html_out, lambda path: write_page(html, path), ".html", as_json)
     if not branches[0].points:
         sys.exit(1)
+    if not written:
+        sys.exit(EXIT_WRITE)
 
 
 
@@ -748,6 +764,80 @@ def animate_cmd(model, params, preset, initial, strides, section, t_end, fps, sp
     written = write_or_keep(out, lambda path: save_animation(fr, path, title=f"{m.name}: {traj.outcome.status}"),
                             ext, False)
     sys.exit(code if written else EXIT_WRITE)
+
+
+def _write_reproduce_page(name, result, html_out, as_json):
+    from .report import reproduce_report, write_page
+    from .reproduce import ENTRIES
+
+    entry = ENTRIES[name]
+    text = entry.report(result) if entry.report is not None else None
+    html = reproduce_report(name, entry.title, result, text)
+    if not write_or_keep(html_out, lambda path: write_page(html, path), ".html", as_json):
+        sys.exit(EXIT_WRITE)
+
+
+@main.command("report")
+@click.argument("model")
+@_param_opt
+@_preset_opt
+@click.option("--section", default=None, help="Poincare section of the gait (default: the model's first).")
+@click.option("--fixed", "fixed", multiple=True, metavar="NAME=VALUE", help="Section constant (e.g. E for the SLIP apex).")
+@click.option("--returns", type=int, default=12, show_default=True, help="Returns drawn in the cobweb.")
+@click.option("--strides", type=int, default=3, show_default=True,
+              help="Returns simulated from the fixed point for the timeline and the animation.")
+@click.option("--time", "t_end", type=float, default=None,
+              help="Length of the simulation shown when there is no gait (default 10).")
+@click.option("--out", type=click.Path(dir_okay=False), required=True, help="The HTML page to write.")
+@_json_opt
+@_friendly
+def report_cmd(model, params, preset, section, fixed, returns, strides, t_end, out, as_json):
+    """Write MODEL's report page: its summary, the gait's fixed point, the
+    eigenvalues on the unit circle, the cobweb, the mode timeline and the
+    animation, in one self-contained HTML file.
+
+    Exit status: 0 written, 5 no fixed point found (the page says so and
+    shows the simulation), 2 bad input, 6 the page could not be written."""
+    from .report import model_report, write_page
+
+    m = get_model(model)
+    returns = check_integer("--returns", returns, 1, 10_000)
+    strides = check_integer("--strides", strides, 1, 1_000)
+    if t_end is not None:
+        t_end = check_number("--time", t_end, 0.0, math.inf, "high")
+    prepare_output(out, "--out")
+    rep = model_report(m, _pairs(params, "parameter"), section_name=section, preset=preset,
+                       fixed=_pairs(fixed, "section constant") or None, returns=returns, strides=strides, time=t_end)
+    written = write_or_keep(out, lambda path: write_page(rep.html, path), ".html", as_json)
+    if as_json:
+        _emit_json({"model": m.name, "section": rep.section, "converged": rep.converged,
+                    "fixed_point": rep.fixed_point, "verdict": rep.verdict,
+                    "eigenvalues": [[e.real, e.imag] for e in rep.eigenvalues],
+                    "characteristic_time": _finite(rep.characteristic_time) if rep.characteristic_time is not None
+                    else None, "outcome": rep.outcome, "out": out, "written": written})
+    gait_expected = rep.section is not None
+    if not written:
+        sys.exit(EXIT_WRITE)
+    if gait_expected and not rep.converged:
+        sys.exit(EXIT_NOT_CONVERGED)
+
+
+@main.command("report-sweep")
+@click.argument("store", type=click.Path(exists=True, file_okay=False))
+@click.option("--x", "x", default=None, help="Swept dim along x (default: the last).")
+@click.option("--y", "y", default=None, help="Swept dim along y (default: the one before).")
+@click.option("--select", "select", multiple=True, metavar="NAME=VALUE", help="Value of another swept dim.")
+@click.option("--out", type=click.Path(dir_okay=False), required=True, help="The HTML page to write.")
+@_friendly
+def report_sweep_cmd(store, x, y, select, out):
+    """Write the page of a sweep STORE (complete or not): heat maps of the
+    verdict and of max |lambda|, every point's numbers on hover or click."""
+    from .report import sweep_report, write_page
+
+    prepare_output(out, "--out")
+    html = sweep_report(store, x=x, y=y, select=_pairs(select, "select"))
+    if not write_or_keep(out, lambda path: write_page(html, path), ".html", False):
+        sys.exit(EXIT_WRITE)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -213,7 +213,10 @@ def _timeline(traj, what: str) -> str:
 def _animation(traj) -> str:
     from .. import viz
 
-    frames = viz.frames(traj)
+    try:
+        frames = viz.frames(traj)
+    except ModelError as exc:   # the model declares no drawing
+        return section("Animation", f'<p class="note no-animation">No animation: {esc(str(exc))}</p>', "animation")
     body = viz.html_player(frames, element_id="lm-player-main")
     return section("Animation", f'<div data-figure="animation">{body}</div>', "animation")
 

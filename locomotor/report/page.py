@@ -152,23 +152,18 @@ def page(title: str, subtitle: str, sections: list[str], kind: str) -> str:
 
 
 def write_page(text: str, path) -> Path:
-    """Write ``text`` to ``path`` atomically: a temporary file beside it, then a rename,
-    so an existing page is never left half-written.  An OSError leaves the
-    temporary file in the system's temporary folder, named in the error."""
+    """Write ``text`` to ``path`` atomically (a temporary file beside it,
+    then a rename), so an existing page is never left half-written; on an
+    OSError the temporary file is removed and the error raised."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = None
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
-        return path
-    except OSError as exc:
-        if tmp is not None:
-            Path(tmp).unlink(missing_ok=True)
-        fd, keep = tempfile.mkstemp(prefix="locomotor-report-", suffix=".html")
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        raise OSError(exc.errno, f"{exc.strerror or exc}; the page is kept in {keep}", str(path)) from None
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path

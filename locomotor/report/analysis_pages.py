@@ -1,0 +1,325 @@
+"""Pages of a sweep store (heat maps) and of continuation results
+(the bifurcation diagram), drawn as SVG elements that carry their numbers
+(``data-info``: hover shows them, click pins them under the figure)."""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+
+from ..model import ModelError
+from .page import Markup, esc, fmt, page, section, table
+
+__all__ = ["sweep_report", "continuation_report"]
+
+VERDICT_NAMES = {0: "stable", 1: "unstable", 2: "neutral", -1: "no fixed point"}
+VERDICT_COLOURS = {0: "#4c9a5b", 1: "#d0603f", 2: "#e8c547", -1: "#9a9a9a"}
+# viridis at 9 stops, interpolated linearly
+_VIRIDIS = ((68, 1, 84), (71, 44, 122), (59, 81, 139), (44, 113, 142), (33, 144, 141), (39, 173, 129),
+            (92, 200, 99), (170, 220, 50), (253, 231, 37))
+
+
+def _viridis(u: float) -> str:
+    u = min(1.0, max(0.0, u)) * (len(_VIRIDIS) - 1)
+    i = min(int(u), len(_VIRIDIS) - 2)
+    f = u - i
+    c = [round(a + (b - a) * f) for a, b in zip(_VIRIDIS[i], _VIRIDIS[i + 1])]
+    return "#%02x%02x%02x" % tuple(c)
+
+
+def _ticks(lo: float, hi: float, n: int = 6) -> list[float]:
+    from matplotlib.ticker import MaxNLocator
+
+    if not (math.isfinite(lo) and math.isfinite(hi)) or lo == hi:
+        return [lo]
+    return [t for t in MaxNLocator(n).tick_values(lo, hi) if lo - 1e-12 * abs(hi - lo) <= t <= hi + 1e-12 * abs(hi - lo)]
+
+
+class _Axes:
+    """Linear data-to-pixel maps and the axes' SVG (frame, ticks, labels)."""
+
+    def __init__(self, xlim, ylim, width=720, height=440, left=70, right=20, top=20, bottom=50):
+        self.xlim, self.ylim = xlim, ylim
+        self.width, self.height = width, height
+        self.box = (left, top, width - right, height - bottom)
+
+    def x(self, v):
+        a, _, b, _ = self.box
+        lo, hi = self.xlim
+        return a + (b - a) * (v - lo) / ((hi - lo) or 1.0)
+
+    def y(self, v):
+        _, a, _, b = self.box
+        lo, hi = self.ylim
+        return b - (b - a) * (v - lo) / ((hi - lo) or 1.0)
+
+    def frame(self, xlabel: str, ylabel: str) -> str:
+        l, t, r, b = self.box
+        out = [f'<rect x="{l}" y="{t}" width="{r - l}" height="{b - t}" fill="none" stroke="#333"/>']
+        for v in _ticks(*self.xlim):
+            x = self.x(v)
+            out.append(f'<line x1="{x:.1f}" x2="{x:.1f}" y1="{b}" y2="{b + 5}" stroke="#333"/>'
+                       f'<text x="{x:.1f}" y="{b + 18}" font-size="11" text-anchor="middle">{v:.6g}</text>')
+        for v in _ticks(*self.ylim):
+            y = self.y(v)
+            out.append(f'<line x1="{l - 5}" x2="{l}" y1="{y:.1f}" y2="{y:.1f}" stroke="#333"/>'
+                       f'<text x="{l - 8}" y="{y + 4:.1f}" font-size="11" text-anchor="end">{v:.6g}</text>')
+        out.append(f'<text x="{(l + r) / 2}" y="{self.height - 10}" font-size="12" text-anchor="middle">'
+                   f"{esc(xlabel)}</text>")
+        out.append(f'<text x="14" y="{(t + b) / 2}" font-size="12" text-anchor="middle" '
+                   f'transform="rotate(-90 14 {(t + b) / 2})">{esc(ylabel)}</text>')
+        return "".join(out)
+
+    def svg(self, body: str, label: str) -> str:
+        return (f'<svg viewBox="0 0 {self.width} {self.height}" width="{self.width}" height="{self.height}" '
+                f'role="img" aria-label="{esc(label)}">{body}</svg>')
+
+
+def _edges(v: np.ndarray) -> np.ndarray:
+    """Cell edges around grid values (half way between neighbours)."""
+    v = np.asarray(v, float)
+    if v.size == 1:
+        return np.array([v[0] - 0.5, v[0] + 0.5])
+    mid = (v[1:] + v[:-1]) / 2
+    return np.concatenate([[v[0] - (mid[0] - v[0])], mid, [v[-1] + (v[-1] - mid[-1])]])
+
+
+# ------------------------------------------------------------------ sweeps
+def sweep_report(store, *, x: str | None = None, y: str | None = None, select: dict | None = None) -> str:
+    """The page of a sweep store (complete or not): heat maps of the
+    verdict and of max |lambda| over two swept dims (others at ``select``,
+    default their first value), each cell's numbers on hover or click."""
+    from ..sweep import messages, open_sweep
+
+    ds = store if hasattr(store, "data_vars") else open_sweep(store)
+    spec = json.loads(ds.attrs["sweep_spec"])
+    grid = [d["name"] for d in spec["grid"]]
+    units = {d["name"]: d.get("unit", "") for d in spec["grid"]}
+    x = x or grid[-1]
+    y = y if y is not None else next((g for g in reversed(grid) if g != x), None)
+    for dim in (x, y):
+        if dim is not None and dim not in grid:
+            raise ModelError(f"dimension {dim!r} is not swept; swept: {', '.join(grid)}")
+    select = dict(select or {})
+    for name in select:
+        if name not in grid:
+            raise ModelError(f"select {name!r} is not swept; swept: {', '.join(grid)}")
+    fixed_dims = {}
+    cut = {}
+    for dim in grid:
+        if dim in (x, y):
+            continue
+        values = ds[dim].values
+        i = int(np.argmin(np.abs(values - select[dim]))) if dim in select else 0
+        cut[dim] = i
+        fixed_dims[dim] = float(values[i])
+    sub = ds.isel(cut) if cut else ds
+    order = [d for d in (y, x) if d is not None]
+    done = sub["done"].transpose(*order).values.astype(bool)
+    if y is None:
+        done = done[None, :]
+    names = list(ds.attrs.get("coordinate_names", []))
+
+    def field(name, *extra):
+        if name not in sub.data_vars:
+            return None
+        da = sub[name]
+        da = da.transpose(*order, *[d for d in da.dims if d not in order])
+        v = da.values
+        return v[None, ...] if y is None else v
+
+    verdict = field("verdict")
+    maxmod = field("max_modulus")
+    fixed_point = field("fixed_point")
+    eig = field("eigenvalues")
+    period = field("period")
+    try:
+        msg = messages(sub)
+        msg = np.asarray(msg).transpose([list(sub["done"].dims).index(d) for d in order])
+        msg = msg[None, :] if y is None else msg
+    except Exception:   # a store without the message variables: the cells show the numbers only
+        msg = None
+    xs = ds[x].values
+    ys = ds[y].values if y is not None else np.array([0.0])
+
+    def info(i, j):
+        lines = [f"{x} = {xs[j]:.8g}" + (f" {units[x]}" if units[x] else "")]
+        if y is not None:
+            lines.append(f"{y} = {ys[i]:.8g}" + (f" {units[y]}" if units[y] else ""))
+        if not done[i, j]:
+            return "\n".join(lines + ["not computed yet"])
+        if verdict is not None:
+            lines.append(f"verdict: {VERDICT_NAMES.get(int(verdict[i, j]), int(verdict[i, j]))}")
+        if maxmod is not None and np.isfinite(maxmod[i, j]):
+            lines.append(f"max |lambda| = {maxmod[i, j]:.8g}")
+        if fixed_point is not None:
+            for k, c in enumerate(names or range(fixed_point.shape[-1])):
+                if np.isfinite(fixed_point[i, j, k]):
+                    lines.append(f"{c} = {fixed_point[i, j, k]:.10g}")
+        if eig is not None:
+            ev = [e for e in eig[i, j] if np.isfinite(e)]
+            if ev:
+                lines.append("eigenvalues: " + ", ".join(fmt(complex(e), 6) for e in ev))
+        if period is not None and np.isfinite(period[i, j]):
+            lines.append(f"period = {period[i, j]:.8g}")
+        if msg is not None:
+            lines.append(str(msg[i, j]))
+        return "\n".join(lines)
+
+    xe, ye = _edges(xs), _edges(ys)
+
+    def heat(colour_of, label, figure):
+        ax = _Axes((xe[0], xe[-1]), (ye[0], ye[-1]) if y is not None else (0, 1), height=440 if y else 160)
+        cells = []
+        for i in range(len(ys)):
+            for j in range(len(xs)):
+                x0, x1 = ax.x(xe[j]), ax.x(xe[j + 1])
+                y0, y1 = (ax.y(ye[i + 1]), ax.y(ye[i])) if y is not None else (ax.y(1), ax.y(0))
+                fill = colour_of(i, j) if done[i, j] else "#ffffff"
+                cells.append(f'<rect class="lm-cell" x="{x0:.2f}" y="{y0:.2f}" width="{x1 - x0 + 0.3:.2f}" '
+                             f'height="{y1 - y0 + 0.3:.2f}" fill="{fill}" data-info="{esc(info(i, j))}"/>')
+        ylabel = (f"{y} [{units[y]}]" if units[y] else y) if y is not None else ""
+        xlabel = f"{x} [{units[x]}]" if units[x] else x
+        svg = ax.svg("".join(cells) + ax.frame(xlabel, ylabel), label)
+        pin = f"pin-{figure}"
+        return (f'<div class="figure" data-figure="{figure}" data-pin="{pin}">{svg}</div>'
+                f'<div class="lm-pinned" id="{pin}">click a cell for its numbers</div>')
+
+    parts = []
+    n_done, n_all = int(np.sum(ds["done"].values)), int(ds["done"].size)
+    meta = [["model", ds.attrs.get("model", "")], ["job", ds.attrs.get("job", "")],
+            ["section", ds.attrs.get("section", "")],
+            ["section constants", ", ".join(f"{k} = {fmt(v, 10)}" for k, v in
+                                            _as_dict(ds.attrs.get("section_constants")).items()) or "—"],
+            ["swept", "; ".join(f"{d['name']}: {len(ds[d['name']])} values from {fmt(float(ds[d['name']].min()), 8)} "
+                                f"to {fmt(float(ds[d['name']].max()), 8)}" for d in spec["grid"])],
+            ["points computed", f"{n_done} of {n_all}"]]
+    if fixed_dims:
+        meta.append(["drawn at", ", ".join(f"{k} = {fmt(v, 8)}" for k, v in fixed_dims.items())])
+    parts.append(section("Sweep", table(["", ""], meta), "summary"))
+    if verdict is not None:
+        counts = {VERDICT_NAMES.get(c, str(c)): int(np.sum((verdict == c) & done)) for c in (0, 1, 2, -1)}
+        legend = " ".join(f'<span style="display:inline-block;width:12px;height:12px;background:{VERDICT_COLOURS[c]};'
+                          f'vertical-align:middle"></span> {esc(VERDICT_NAMES[c])} ({counts[VERDICT_NAMES[c]]})'
+                          for c in (0, 1, 2, -1))
+        parts.append(section("Stability verdict", heat(lambda i, j: VERDICT_COLOURS.get(int(verdict[i, j]), "#000"),
+                                                       "verdict heat map", "verdict") + f"<p>{legend}</p>",
+                             "verdict"))
+    if maxmod is not None:
+        finite = maxmod[done & np.isfinite(maxmod)]
+        lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+
+        def colour(i, j):
+            v = maxmod[i, j]
+            return _viridis((v - lo) / ((hi - lo) or 1.0)) if np.isfinite(v) else "#d8d8d8"
+
+        scale = (f'<p>max |λ| from {fmt(lo, 6)} (<span style="color:{_viridis(0)}">■</span>) to {fmt(hi, 6)} '
+                 f'(<span style="color:{_viridis(1)}">■</span>); grey: no fixed point.</p>')
+        parts.append(section("Largest eigenvalue modulus", heat(colour, "max modulus heat map", "max_modulus") + scale,
+                             "max_modulus"))
+    title = f"locomotor sweep: {ds.attrs.get('model', '')}"
+    return page(title, f"{n_done} of {n_all} points computed", parts, "sweep")
+
+
+def _as_dict(v) -> dict:
+    if isinstance(v, dict):
+        return v
+    if isinstance(v, str):
+        try:
+            return json.loads(v)
+        except ValueError:
+            return {}
+    return {}
+
+
+# ------------------------------------------------------------------ continuation
+SPECIAL_COLOURS = {"fold": "#c33", "period-doubling": "#36c", "neimark-sacker": "#393", "branch-point": "#939",
+                   "complex-real": "#777"}
+BRANCH_COLOURS = ("#111", "#36c", "#c63", "#393", "#939")
+
+
+def continuation_report(results, coord: str | None = None) -> str:
+    """The page of one or more continuation results (a branch and the
+    period-doubled ones switched to from it): the bifurcation diagram
+    (``coord`` of the fixed point, or ``max_modulus``, against the
+    parameter; stable solid, unstable dashed), every point's numbers on
+    hover or click, and the special points in a table."""
+    results = list(results) if isinstance(results, (list, tuple)) else [results]
+    results = [r for r in results if r.points]
+    if not results:
+        raise ModelError("no continuation points to draw")
+    first = results[0]
+    c = coord or first.coords[0]
+    if c != "max_modulus" and c not in first.coords:
+        raise ModelError(f"coord = {c!r}; allowed: {', '.join(first.coords)}, max_modulus")
+
+    def value(p):
+        return p.max_modulus if c == "max_modulus" else p.z[first.coords.index(c)]
+
+    def sp_value(sp):
+        return float(np.max(np.abs(sp.eigenvalues))) if c == "max_modulus" else sp.z[first.coords.index(c)]
+
+    xs = np.concatenate([r.params for r in results])
+    ys = np.array([value(p) for r in results for p in r.points], float)
+    xlo, xhi = float(np.nanmin(xs)), float(np.nanmax(xs))
+    ylo, yhi = float(np.nanmin(ys)), float(np.nanmax(ys))
+    xpad, ypad = 0.04 * ((xhi - xlo) or 1.0), 0.08 * ((yhi - ylo) or 1.0)
+    ax = _Axes((xlo - xpad, xhi + xpad), (ylo - ypad, yhi + ypad))
+    body = []
+    param = first.param
+    unit = next((q.unit for q in first.rmap.model.params if q.name == param), "")
+    for b, res in enumerate(results):
+        colour = BRANCH_COLOURS[b % len(BRANCH_COLOURS)]
+        pts = res.points
+        start = 0
+        for i in range(1, len(pts) + 1):
+            if i == len(pts) or pts[i].stable != pts[start].stable:
+                seg = pts[start:min(i + 1, len(pts))]
+                d = " ".join(f"{ax.x(p.param):.2f},{ax.y(value(p)):.2f}" for p in seg)
+                dash = "" if pts[start].stable else ' stroke-dasharray="6 4"'
+                body.append(f'<polyline points="{d}" fill="none" stroke="{colour}" '
+                            f'stroke-width="{1.8 if pts[start].stable else 1.2}"{dash}/>')
+                start = i
+        for p in pts:
+            info = (f"period-{res.period} branch\n{param} = {p.param:.10g}\n"
+                    + "\n".join(f"{k} = {v:.10g}" for k, v in zip(res.coords, p.z))
+                    + f"\nmax |lambda| = {p.max_modulus:.8g}\nverdict: {p.verdict}\neigenvalues: "
+                    + ", ".join(fmt(complex(e), 6) for e in p.eigenvalues) + f"\nresidual {p.residual:.2e}")
+            body.append(f'<circle class="lm-point" cx="{ax.x(p.param):.2f}" cy="{ax.y(value(p)):.2f}" r="3.2" '
+                        f'fill="{colour}" fill-opacity="0.55" data-info="{esc(info)}"/>')
+        for sp in res.special_points:
+            colour_sp = SPECIAL_COLOURS.get(sp.kind, "#000")
+            px, py = ax.x(sp.param), ax.y(sp_value(sp))
+            info = (f"{sp.label}: {sp.kind}\n{param} = {sp.param:.12g}\n"
+                    + "\n".join(f"{k} = {v:.10g}" for k, v in zip(res.coords, sp.z))
+                    + "\neigenvalues: " + ", ".join(fmt(complex(e), 6) for e in sp.eigenvalues))
+            body.append(f'<rect class="lm-special" x="{px - 6:.2f}" y="{py - 6:.2f}" width="12" height="12" '
+                        f'fill="none" stroke="{colour_sp}" stroke-width="2.2" data-info="{esc(info)}"/>'
+                        f'<text x="{px + 8:.2f}" y="{py - 8:.2f}" font-size="12" fill="{colour_sp}">{esc(sp.label)}</text>')
+    ylabel = "max |λ|" if c == "max_modulus" else c
+    svg = ax.svg("".join(body) + ax.frame(f"{param} [{unit}]" if unit else param, ylabel), "bifurcation diagram")
+    legend = " ".join(f'<span style="color:{BRANCH_COLOURS[b % len(BRANCH_COLOURS)]}">━</span> period {r.period}'
+                      for b, r in enumerate(results)) + " — solid: stable, dashed: unstable; squares: special points"
+    fig = (f'<div class="figure" data-figure="bifurcation" data-pin="pin-bifurcation">{svg}</div>'
+           f'<div class="lm-pinned" id="pin-bifurcation">click a point for its numbers</div><p>{legend}</p>')
+    rows = []
+    for res in results:
+        for sp in res.special_points:
+            rows.append([f"period {res.period}", sp.label, sp.kind, Markup(fmt(sp.param, 12), ' class="num"'),
+                         Markup(esc(", ".join(f"{k} = {v:.10g}" for k, v in zip(res.coords, sp.z))), ' class="num"'),
+                         Markup(esc(", ".join(fmt(complex(e), 6) for e in sp.eigenvalues)), ' class="num"'),
+                         "located" if sp.located else sp.message])
+    special = table(["branch", "label", "kind", param, "fixed point", "eigenvalues", ""], rows) if rows else \
+        "<p>No special point on these branches.</p>"
+    summary = table(["branch", "points", f"{param} range", "stable points", "messages"],
+                    [[f"period {r.period}", len(r.points), f"{fmt(float(np.min(r.params)), 8)} to "
+                      f"{fmt(float(np.max(r.params)), 8)}", int(np.sum(r.stable)),
+                      "; ".join(f"{k}: {v}" for k, v in r.messages.items())] for r in results])
+    parts = [section("Branches", f"<p>{esc(first.rmap.model.name)}, section {esc(first.rmap.section.name)}, "
+                                 f"continued in {esc(param)} by pseudo-arclength.</p>" + summary, "summary"),
+             section("Bifurcation diagram", fig, "bifurcation"),
+             section("Special points", special, "special")]
+    return page(f"locomotor continuation: {first.rmap.model.name} in {param}",
+                f"{sum(len(r.points) for r in results)} points, "
+                f"{sum(len(r.special_points) for r in results)} special points", parts, "continuation")
