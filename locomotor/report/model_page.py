@@ -193,8 +193,9 @@ def timeline_svg(traj, width: int = 1000, height: int = 96) -> str:
                      f'<text x="{lx + 14}" y="13" font-size="11">{esc(name)}</text>')
         lx += 24 + 7 * len(name)
     ticks = np.linspace(t0, t1, 6)
-    for t in ticks:
-        parts.append(f'<text x="{x(t):.1f}" y="{top + band + 22}" font-size="11" text-anchor="middle">'
+    for k, t in enumerate(ticks):
+        anchor = "start" if k == 0 else "end" if k == len(ticks) - 1 else "middle"
+        parts.append(f'<text x="{x(t):.1f}" y="{top + band + 22}" font-size="11" text-anchor="{anchor}">'
                      f"{t:.4g}</text>")
     parts.append("</svg>")
     return "".join(parts)

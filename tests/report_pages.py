@@ -1,0 +1,91 @@
+"""The report pages the report tests look at, built once per test session
+(the browser tests and the tests without a browser share them)."""
+from __future__ import annotations
+
+import functools
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+# a small SLIP map with stable, unstable and failed points (k x alpha)
+SWEEP_GRID = {"k": np.linspace(15e3, 35e3, 4), "alpha": np.linspace(64.0, 74.0, 4)}
+
+
+@functools.lru_cache(maxsize=None)
+def folder() -> Path:
+    return Path(tempfile.mkdtemp(prefix="locomotor-report-tests-"))
+
+
+@functools.lru_cache(maxsize=None)
+def model_page():
+    from locomotor.report import model_report, write_page
+
+    rep = model_report("slip")
+    return rep, write_page(rep.html, folder() / "model_slip.html")
+
+
+@functools.lru_cache(maxsize=None)
+def walker_page():
+    from locomotor.report import model_report, write_page
+
+    rep = model_report("simplest-walker", {"gamma": 0.01}, animation=False)
+    return rep, write_page(rep.html, folder() / "model_walker.html")
+
+
+@functools.lru_cache(maxsize=None)
+def no_gait_page():
+    from locomotor.report import model_report, write_page
+
+    rep = model_report("bar-robot", time=6.0)
+    return rep, write_page(rep.html, folder() / "model_bar_robot.html")
+
+
+@functools.lru_cache(maxsize=None)
+def sweep_store():
+    import locomotor as lm
+
+    store = folder() / "slip_map.zarr"
+    ds = lm.sweep("slip", SWEEP_GRID, guess=[0.97], t_max=5.0, store=str(store), workers=1, progress=False,
+                  warm_start=False)
+    return ds, store
+
+
+@functools.lru_cache(maxsize=None)
+def sweep_page():
+    from locomotor.report import sweep_report, write_page
+
+    ds, store = sweep_store()
+    return ds, write_page(sweep_report(str(store)), folder() / "sweep.html")
+
+
+@functools.lru_cache(maxsize=None)
+def continuation_branches():
+    import locomotor as lm
+
+    rm = lm.ReturnMap("simplest-walker", params={"gamma": 0.012})
+    res = lm.continuation(rm, "gamma", 0.012, 0.0165, [0.22, -0.22], max_points=60)
+    return [res, lm.switch_at_period_doubling(res, max_points=30)]
+
+
+@functools.lru_cache(maxsize=None)
+def continuation_page():
+    from locomotor.report import continuation_report, write_page
+
+    branches = continuation_branches()
+    return branches, write_page(continuation_report(branches), folder() / "continuation.html")
+
+
+@functools.lru_cache(maxsize=None)
+def reproduce_page():
+    """``locomotor reproduce slip-seyfarth --html``: the page, its result and the exit status."""
+    import json
+
+    from click.testing import CliRunner
+
+    from locomotor.cli import main
+
+    path = folder() / "reproduce_slip_seyfarth.html"
+    res = CliRunner().invoke(main, ["reproduce", "slip-seyfarth", "--out", str(folder() / "out"),
+                                    "--html", str(path), "--json"])
+    return json.loads(res.stdout), path, res.exit_code
