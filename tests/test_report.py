@@ -173,6 +173,8 @@ def test_the_sweep_page_has_a_cell_per_point_with_its_numbers():
     cell = next(s for s in infos if f"k = {k[i]:.8g}" in s and f"alpha = {alpha[j]:.8g}" in s)
     assert "verdict: stable" in cell and f"y = {fp[i, j]:.10g}" in cell
     assert f"max |lambda| = {ds['max_modulus'].values[i, j]:.8g}" in cell
+    failed = next(s for s in infos if "verdict: no fixed point" in s)
+    assert "y = " not in failed and "max |lambda|" not in failed     # Newton's last iterate is not shown
     assert_self_contained(text)
 
 

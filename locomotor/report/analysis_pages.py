@@ -151,6 +151,8 @@ def sweep_report(store, *, x: str | None = None, y: str | None = None, select: d
             return "\n".join(lines + ["not computed yet"])
         if verdict is not None:
             lines.append(f"verdict: {VERDICT_NAMES.get(int(verdict[i, j]), int(verdict[i, j]))}")
+        if verdict is not None and int(verdict[i, j]) < 0:   # Newton's last iterate is no fixed point
+            return "\n".join(lines + ([str(msg[i, j])] if msg is not None else []))
         if maxmod is not None and np.isfinite(maxmod[i, j]):
             lines.append(f"max |lambda| = {maxmod[i, j]:.8g}")
         if fixed_point is not None:
