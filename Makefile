@@ -16,8 +16,18 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/locomotor demo --plot slip_gait.png
 
-test: $(STAMP)
-	$(BIN)/python -m pytest
+# The browser tests of the report pages need Chromium: Debian's package,
+# installed once when missing (as root, or through sudo).
+CHROMIUM := /usr/bin/chromium
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+
+$(CHROMIUM):
+	@echo "installing chromium for the browser tests (apt-get)"
+	@$(SUDO) apt-get update -qq >/dev/null
+	@$(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null
+
+test: $(STAMP) $(CHROMIUM)
+	LOCOMOTOR_BROWSER_TESTS=required $(BIN)/python -m pytest
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench_stride.py

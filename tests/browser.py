@@ -241,3 +241,15 @@ class Chromium:
 
     def __exit__(self, *exc):
         self.close()
+
+
+if __name__ == "__main__":   # python tests/browser.py PAGE.html OUT.png [MAX_HEIGHT]: the README's picture
+    import sys
+
+    page_path, png, *rest = sys.argv[1:]
+    with Chromium() as chromium:
+        tab = chromium.new_page()
+        tab.open(page_path)
+        if tab.errors:
+            raise SystemExit(f"{page_path}: {tab.errors}")
+        tab.screenshot(png, max_height=int(rest[0]) if rest else 6000)

@@ -7,6 +7,7 @@ the analysis layer.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -59,7 +60,18 @@ def _summary(model, params: dict, rm) -> str:
                  ", ".join(f"{f.name} = {fmt(rm.fixed.get(f.name) if rm and rm.section is s else f.default, 10)}"
                            f"{' ' + f.unit if f.unit else ''}" for f in s.fixed) or "—",
                  (s.doc or "").strip() or "—"] for s in model.sections]
-    body = (f"<p>{esc(doc)}</p>" if doc else "") + "<h3>Modes</h3>" + table(["mode", "states", "events"], modes)
+    # the first sentence: a full stop after a word, before a capital, outside parentheses ("(J. Biomech. 1998)")
+    first, rest = doc.split("\n\n", 1) if "\n\n" in doc else (doc, "")
+    for stop in re.finditer(r"(?<=[a-z0-9)]{3})\.\s+(?=[A-Z])", doc):
+        head = doc[:stop.start()]
+        if len(head) < len(first) and head.count("(") == head.count(")"):
+            first, rest = head, doc[stop.end():]
+            break
+    body = ""
+    if doc:   # the first sentence, the rest (often long: equations, readings of the paper) folded
+        body = (f"<p>{esc(first if first.endswith('.') or not rest else first + '.')}</p>" + (f"<details><summary>the model's description"
+                f"</summary><p>{esc(rest)}</p></details>" if rest else ""))
+    body += "<h3>Modes</h3>" + table(["mode", "states", "events"], modes)
     body += "<h3>Parameters</h3>" + table(["name", "value", "default", "unit", "allowed", "where the default comes from"],
                                           prows, row_classes=classes, numeric=(2,))
     if sections:
