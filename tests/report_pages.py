@@ -78,14 +78,15 @@ def continuation_page():
 
 @functools.lru_cache(maxsize=None)
 def reproduce_page():
-    """``locomotor reproduce slip-seyfarth --html``: the page, its result and the exit status."""
+    """``locomotor reproduce dilmac-ch2 --html``: its result, the page and the exit status
+    (an entry with figures and comparisons that agree and one that does not)."""
     import json
 
     from click.testing import CliRunner
 
     from locomotor.cli import main
 
-    path = folder() / "reproduce_slip_seyfarth.html"
-    res = CliRunner().invoke(main, ["reproduce", "slip-seyfarth", "--out", str(folder() / "out"),
+    path = folder() / "reproduce_dilmac_ch2.html"
+    res = CliRunner().invoke(main, ["reproduce", "dilmac-ch2", "--out", str(folder() / "out"),
                                     "--html", str(path), "--json"])
     return json.loads(res.stdout), path, res.exit_code

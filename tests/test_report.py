@@ -137,9 +137,11 @@ def test_every_reproduction_declares_its_comparisons():
     assert set(COMPARISONS) == set(ENTRIES)
 
 
-def test_the_comparisons_of_a_reproduction_come_from_its_own_numbers(tmp_path):
-    result = ENTRIES["dilmac-ch2"].function()(None)
+def test_the_comparisons_of_a_reproduction_come_from_its_own_numbers():
+    result, _, code = pages.reproduce_page()
+    assert code == 0
     by_name = {c.name: c for c in comparisons_of("dilmac-ch2", result)}
+    assert [c["name"] for c in result["comparisons"]] == list(by_name)
     theta = by_name["theta at slope 0.004"]
     assert theta.paper == 0.1534 and theta.computed == result["fixed_point"]["theta"] and theta.ok
     # the thesis's phi = 0.33 is not 2 theta: red, with the reason
@@ -147,14 +149,35 @@ def test_the_comparisons_of_a_reproduction_come_from_its_own_numbers(tmp_path):
     assert not phi.ok and abs(phi.computed - 2 * result["fixed_point"]["theta"]) < 1e-12 and "2 theta" in phi.note
 
 
+def test_the_akh_comparisons_hold_on_a_small_grid():
+    from locomotor.reproduce.akh import akh_table1, slip_policy_map
+
+    table = akh_table1(None, backend="reference", grid={"t_c": (2.0,), "duty": (0.45,), "phi_s": (0.3, 1.0),
+                                                        "phi_o": (-0.4, -0.1, 0.0, 0.4)},
+                       zeta_grid=[0.82, 0.85, 0.875], plots=False)
+    c = {x.name: x for x in comparisons_of("akh-table1", table)}
+    assert c["max | |det DR| - Table 1 |"].computed == table["max_abs_difference"] < 1e-7
+    assert c["max | |det DR| - Table 1 |"].ok and c["pairs Table 2 disallows never occur"].ok
+    policy = slip_policy_map(None, ks=(0.5, 2.0), omegas=(14.0,))
+    assert all(x.ok for x in comparisons_of("slip-policy-map", policy))
+
+
+def test_the_bar_robot_comparisons_read_table_5_3():
+    result = ENTRIES["dilmac-ch5"].function()(None)
+    c = {x.name: x for x in comparisons_of("dilmac-ch5", result)}
+    beta = c["initial beta_f [deg]"]
+    assert beta.paper == 151.97 and beta.computed == result["runs"]["table-5.3"]["beta_f0_deg"] and beta.ok
+
+
 def test_reproduce_html_writes_the_table_and_the_figures():
     result, path, code = pages.reproduce_page()
-    assert code == 0
     text = path.read_text()
-    assert result["comparisons"] and result["comparisons"][0]["agrees"]
-    assert 'class="agree"' in text and "self-stable running" in text
-    assert re.search(r'<img alt="slip_seyfarth.png" src="data:image/png;base64,[A-Za-z0-9+/=]{1000,}"', text)
-    assert f"{result['fixed_point']['apex_height_m']:.12f}" in text
+    rows = {cells[0]: cls for cls, cells in parsed(text).rows if cells}
+    assert rows["theta at slope 0.004"] == "agree" and rows["phi at slope 0.004"] == "disagree"
+    assert len(rows) == len(result["comparisons"])
+    for name in ("fig2.6_theta.png", "fig2.7_phi.png"):
+        assert re.search(rf'<img alt="{re.escape(name)}" src="data:image/png;base64,[A-Za-z0-9+/=]{{1000,}}"', text)
+    assert f"{result['fixed_point']['theta_dot']:.10g}" in text
     assert_self_contained(text)
 
 

@@ -93,15 +93,16 @@ def test_the_model_page_draws_its_figures_and_plays_the_gait(tab):
     assert tab.errors == []
 
 
-def test_the_reproduce_page_shows_its_table_and_figures(tab):
+def test_the_reproduce_page_shows_its_table_green_and_red_and_its_figures(tab):
     _, path, code = pages.reproduce_page()
     assert code == 0
-    opened(tab, path, "reproduce_slip_seyfarth")
-    colours = tab.evaluate("""Array.from(document.querySelectorAll('tr.agree td.status, tr.disagree td.status'))
-        .map(td => getComputedStyle(td).backgroundColor)""")
-    assert colours and all(c == "rgb(217, 242, 221)" for c in colours)     # green: every row agrees
+    opened(tab, path, "reproduce_dilmac_ch2")
+    colours = tab.evaluate("""Object.fromEntries(Array.from(document.querySelectorAll('tr.agree, tr.disagree'))
+        .map(tr => [tr.cells[0].textContent, getComputedStyle(tr.querySelector('td.status')).backgroundColor]))""")
+    assert colours["theta at slope 0.004"] == "rgb(217, 242, 221)"      # green
+    assert colours["phi at slope 0.004"] == "rgb(251, 220, 220)"        # red
     assert tab.evaluate("""Array.from(document.querySelectorAll('[data-figure] img'))
-        .filter(i => i.complete && i.naturalWidth > 500).length""") >= 1
+        .filter(i => i.complete && i.naturalWidth > 300).length""") == 2
 
 
 def test_the_sweep_page_draws_its_heat_maps_and_shows_a_cell_on_click(tab):

@@ -221,8 +221,13 @@ def _qualitative_claims(r: dict) -> list[Comparison]:
 def _dilmac_ch3(r: dict) -> list[Comparison]:
     thesis = r["transfer_function_eq3.15"]["thesis_eq3.16_den"]
     den = r["transfer_function_eq3.15"]["den"]
-    out = [Comparison(f"eq. 3.16 denominator, s^{3 - i}", thesis[i], den[i], 0.005 * abs(thesis[i]),
-                      note="Dilmac-thesis eq. 3.16 from Table 3.1 (0.5%: its 3-4 printed digits)") for i in range(3)]
+    why = ("Dilmac-thesis eq. 3.16 against eq. 3.15 with Table 3.1 (0.5%: its 3-4 printed digits); the "
+           "thesis's s^3 and s^2 coefficients are those of L = 0.015 H, ten times Table 3.1's inductance, "
+           "which the model keeps (preset dilmac-eq3.16 has L = 0.015 H)")
+    out = [Comparison(f"eq. 3.16 denominator, s^{3 - i}", thesis[i], den[i], 0.005 * abs(thesis[i]), note=why)
+           for i in range(3)]
+    out.append(Comparison("eq. 3.16 numerator", 0.005, r["transfer_function_eq3.15"]["num"][0], 0.000025,
+                          note="eq. 3.15's numerator is k_m = 0.05 (Table 3.1); the thesis prints a tenth of it"))
     return out + _qualitative_claims(r)
 
 
