@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..model import ModelError, check_number
-from .shapes import Circle, Ground, Line, Polygon, Spring, dims_of, shape_points
+from .shapes import Circle, Ground, Line, Polygon, Spring, dims_of, point3, shape_points
 
 __all__ = ["Frames", "frames", "StateView", "draw_state", "VIEWS", "MAX_FRAMES"]
 
@@ -30,17 +30,22 @@ class StateView:
     """The state of one mode with its entries as attributes by name
     (``x.y``); also ``x[i]``, ``x.time`` (the run's time),
     ``x.time_in_mode`` (time since the mode was entered) and ``x.entry``
-    (a StateView of the state at mode entry), for drawings that depend on
-    them (a leg swung by a clock since liftoff)."""
+    (a StateView of the state at mode entry) and ``x.events`` (the run's
+    :class:`~locomotor.simulate.EventRecord` s up to ``x.time``), for
+    drawings that depend on them: a leg swung by a clock since liftoff, a
+    walker whose contact point advances by a step at each heelstrike
+    though its state does not hold it."""
 
-    __slots__ = ("_names", "_values", "time", "time_in_mode", "entry")
+    __slots__ = ("_names", "_values", "time", "time_in_mode", "entry", "events")
 
-    def __init__(self, names, values, time: float = 0.0, time_in_mode: float = 0.0, entry=None):
+    def __init__(self, names, values, time: float = 0.0, time_in_mode: float = 0.0, entry=None,
+                 events=()):
         object.__setattr__(self, "_names", tuple(names))
         object.__setattr__(self, "_values", np.asarray(values, dtype=float)[: len(names)].copy())
         object.__setattr__(self, "time", float(time))
         object.__setattr__(self, "time_in_mode", float(time_in_mode))
         object.__setattr__(self, "entry", entry)
+        object.__setattr__(self, "events", tuple(events))
 
     def __getattr__(self, name):
         try:
@@ -64,7 +69,8 @@ class StateView:
         return "StateView(" + ", ".join(f"{k}={v:.6g}" for k, v in self.as_dict().items()) + ")"
 
 
-def draw_state(model, mode: str, x, p, *, time: float = 0.0, time_in_mode: float = 0.0, entry=None) -> list:
+def draw_state(model, mode: str, x, p, *, time: float = 0.0, time_in_mode: float = 0.0, entry=None,
+               events=()) -> list:
     """``model.drawing`` of ``x`` (a sequence or mapping of the states of
     ``mode``) with parameters ``p``, checked to be a list of shapes."""
     if model.drawing is None:
@@ -75,7 +81,7 @@ def draw_state(model, mode: str, x, p, *, time: float = 0.0, time_in_mode: float
         x = [x[n] for n in names]
     if entry is not None and not isinstance(entry, StateView):
         entry = StateView(names, entry)
-    view = x if isinstance(x, StateView) else StateView(names, x, time, time_in_mode, entry)
+    view = x if isinstance(x, StateView) else StateView(names, x, time, time_in_mode, entry, events)
     shapes = list(model.drawing(mode, view, model.as_param_vector(p)))
     for s in shapes:
         if not isinstance(s, SHAPE_TYPES):
@@ -177,20 +183,33 @@ def frames(traj, fps: float = 30, speed: float = 1.0, views=None) -> Frames:
                          "it cannot be animated")
     times = frame_times(float(traj.t[0]), float(traj.t[-1]), fps, speed)
     xs, mode_ids = traj.sample(times)
+    # a run that ended non-finite is shown up to its last finite state
+    dims_at = np.array([model.modes[int(m)].dim for m in mode_ids])
+    finite = np.array([np.all(np.isfinite(xs[j, :n])) for j, n in enumerate(dims_at)], dtype=bool)
+    if not finite.all():
+        keep = int(np.argmin(finite))
+        if keep == 0:
+            raise ModelError(f"the run of model {model.name!r} has no finite state to draw")
+        times, xs, mode_ids = times[:keep], xs[:keep], mode_ids[:keep]
     entries = _entry_times(traj)
     p = model.as_param_vector(traj.params)
+    event_times = np.array([e.t for e in traj.events])
     scenes, states, modes = [], [], []
     for j, tq in enumerate(times):
         i = int(np.searchsorted(traj.t, tq, side="right") - 1)
         mode = model.modes[int(mode_ids[j])]
         t_e, x_e = entries[i]
-        view = StateView(mode.states, xs[j], tq, tq - t_e, StateView(mode.states, x_e, t_e, 0.0))
+        past = traj.events[: int(np.searchsorted(event_times, tq, side="right"))]
+        view = StateView(mode.states, xs[j], tq, tq - t_e, StateView(mode.states, x_e, t_e, 0.0), past)
         scenes.append(draw_state(model, mode.name, view, p))
         states.append(view)
         modes.append(mode.name)
     dims = max((dims_of(s) for scene in scenes for s in scene), default=2)
     if views is None:
-        views = ("side", "top") if dims == 3 else ("side",)
+        # a model drawn in the horizontal plane (z = 0 throughout, no ground) is seen from the top only
+        flat = not any(isinstance(s, Ground) or any(point3(q)[2] != 0.0 for q in _anchors(s))
+                       for scene in scenes for s in scene)
+        views = ("side",) if dims == 2 else (("top",) if flat else ("side", "top"))
     views = tuple([views] if isinstance(views, str) else views)
     bad = [v for v in views if v not in VIEWS]
     if bad or not views:
@@ -201,6 +220,17 @@ def frames(traj, fps: float = 30, speed: float = 1.0, views=None) -> Frames:
                   events=[(float(e.t), e.name) for e in traj.events], bounds=bounds, dims=dims,
                   fps=float(fps), speed=float(speed), views=views, window=window, states=states,
                   model=model.name, outcome=str(traj.outcome))
+
+
+def _anchors(shape):
+    """The points that place a shape (a circle's centre, a spring's ends)."""
+    if isinstance(shape, (Line, Polygon)):
+        return shape.points
+    if isinstance(shape, Spring):
+        return (shape.start, shape.end)
+    if isinstance(shape, Circle):
+        return (shape.center,)
+    return ()
 
 
 def scene_bounds(scenes) -> dict[str, list[float]]:
