@@ -128,6 +128,9 @@ def test_a_page_without_a_gait_opens_cleanly_too(tab):
     opened(tab, path, "model_bar_robot")
     assert drawn(tab, '[data-figure="timeline"]') == 1
     assert tab.evaluate("document.querySelector('.no-gait').textContent").startswith("bar-robot has no default gait")
+    first = tab.evaluate("document.querySelector('.lm-player').dataset.frame")
+    assert tab.evaluate("""new Promise(r => setTimeout(
+        () => r(document.querySelector('.lm-player').dataset.frame), 400))""") != first
 
 
 def test_the_harness_sees_console_errors_exceptions_and_requests(tab, tmp_path):
