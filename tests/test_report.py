@@ -226,6 +226,15 @@ def test_report_cli_writes_the_page_and_exits_0(tmp_path):
     assert oct(out.stat().st_mode & 0o777) == "0o644"
 
 
+def test_no_fixed_point_still_writes_the_page_and_exits_5(tmp_path):
+    out = tmp_path / "steep.html"
+    res = CliRunner().invoke(main, ["report", "slip", "-p", "alpha=85", "--out", str(out)])
+    assert res.exit_code == 5, res.output
+    text = out.read_text()
+    assert "No fixed point found from the model's default guess" in text and 'data-figure="timeline"' in text
+    assert "data-verdict" not in text
+
+
 @pytest.mark.parametrize("args, message", [
     (["report", "slip", "-p", "k=-1"], "'k' = -1.0 is out of range"),
     (["report", "nothing"], "unknown model"),
