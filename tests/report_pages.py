@@ -2,7 +2,9 @@
 (the browser tests and the tests without a browser share them)."""
 from __future__ import annotations
 
+import atexit
 import functools
+import shutil
 import tempfile
 from pathlib import Path
 
@@ -14,7 +16,9 @@ SWEEP_GRID = {"k": np.linspace(15e3, 35e3, 4), "alpha": np.linspace(64.0, 74.0, 
 
 @functools.lru_cache(maxsize=None)
 def folder() -> Path:
-    return Path(tempfile.mkdtemp(prefix="locomotor-report-tests-"))
+    path = tempfile.mkdtemp(prefix="locomotor-report-tests-")
+    atexit.register(shutil.rmtree, path, ignore_errors=True)
+    return Path(path)
 
 
 @functools.lru_cache(maxsize=None)
@@ -90,3 +94,15 @@ def reproduce_page():
     res = CliRunner().invoke(main, ["reproduce", "dilmac-ch2", "--out", str(folder() / "out"),
                                     "--html", str(path), "--json"])
     return json.loads(res.stdout), path, res.exit_code
+
+
+@functools.lru_cache(maxsize=None)
+def simulation_sweep_page():
+    """A 1-D sweep of simulations (no fixed points): the page maps its outcome and its time."""
+    import locomotor as lm
+    from locomotor.report import sweep_report, write_page
+
+    store = folder() / "slip_runs.zarr"
+    ds = lm.sweep("slip", {"alpha": np.array([50.0, 68.0, 80.0])}, job="simulate", t_end=1.0, store=str(store),
+                  workers=1, progress=False)
+    return ds, write_page(sweep_report(str(store)), folder() / "sweep_runs.html")

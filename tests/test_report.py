@@ -186,7 +186,8 @@ def test_the_sweep_page_has_a_cell_per_point_with_its_numbers():
     ds, path = pages.sweep_page()
     text = path.read_text()
     infos = [a["data-info"] for tag, a in parsed(text).infos if a.get("class") == "lm-cell"]
-    assert len(infos) == 2 * ds["done"].size            # the verdict map and the max |lambda| map
+    maps = re.findall(r'data-figure="([a-z_]+)" data-pin', text)
+    assert maps[:2] == ["verdict", "max_modulus"] and len(infos) == len(maps) * ds["done"].size
     k, alpha = ds["k"].values, ds["alpha"].values
     fp = ds["fixed_point"].values[..., 0]
     verdict = ds["verdict"].values
@@ -196,9 +197,23 @@ def test_the_sweep_page_has_a_cell_per_point_with_its_numbers():
     cell = next(s for s in infos if f"k = {k[i]:.8g}" in s and f"alpha = {alpha[j]:.8g}" in s)
     assert "verdict: stable" in cell and f"y = {fp[i, j]:.10g}" in cell
     assert f"max |lambda| = {ds['max_modulus'].values[i, j]:.8g}" in cell
+    assert f"abs_det = {ds['abs_det'].values[i, j]:.8g}" in cell and "outcome" not in maps
     failed = next(s for s in infos if "verdict: no fixed point" in s)
     assert "y = " not in failed and "max |lambda|" not in failed     # Newton's last iterate is not shown
     assert_self_contained(text)
+
+
+def test_a_sweep_of_simulations_maps_their_outcomes_and_times():
+    ds, path = pages.simulation_sweep_page()
+    text = path.read_text()
+    assert sorted(re.findall(r'data-figure="([a-z_]+)" data-pin', text)) == ["sim_outcome", "sim_time"]
+    infos = [a["data-info"] for tag, a in parsed(text).infos if a.get("class") == "lm-cell"]
+    meanings = dict(zip(ds["sim_outcome"].attrs["flag_values"], ds["sim_outcome"].attrs["flag_meanings"].split()))
+    for j, alpha in enumerate(ds["alpha"].values):
+        cell = next(s for s in infos if s.startswith(f"alpha = {alpha:.8g}"))
+        assert f"sim_outcome: {meanings[int(ds['sim_outcome'].values[j])]}" in cell
+        assert f"sim_time = {ds['sim_time'].values[j]:.8g}" in cell
+    assert len(set(ds["sim_outcome"].values.tolist())) > 1       # some fall, some run on
 
 
 def test_the_continuation_page_marks_the_period_doubling_with_its_numbers():

@@ -112,6 +112,9 @@ def test_the_sweep_page_draws_its_heat_maps_and_shows_a_cell_on_click(tab):
     assert tab.evaluate("document.querySelectorAll('[data-figure=\"verdict\"] .lm-cell').length") == ds["done"].size
     info, pinned, hover = click_shows(tab, '[data-figure="verdict"] .lm-cell', "pin-verdict")
     assert info.startswith("alpha = ") and "\nk = " in info and pinned == info == hover
+    _, runs = pages.simulation_sweep_page()
+    opened(tab, runs, "sweep_simulations")
+    assert drawn(tab, '[data-figure="sim_outcome"], [data-figure="sim_time"]') == 2
 
 
 def test_the_continuation_page_draws_the_diagram_and_shows_a_point_on_click(tab):

@@ -133,13 +133,19 @@ def sweep_report(store, *, x: str | None = None, y: str | None = None, select: d
     maxmod = field("max_modulus")
     fixed_point = field("fixed_point")
     eig = field("eigenvalues")
-    period = field("period")
     try:
         msg = messages(sub)
         msg = np.asarray(msg).transpose([list(sub["done"].dims).index(d) for d in order])
         msg = msg[None, :] if y is None else msg
-    except Exception:   # a store without the message variables: the cells show the numbers only
+    except KeyError:   # a simulate job has no fixed-point outcome
         msg = None
+    # every other variable of one value per point: numbers (metrics, sim_time...) and coded outcomes
+    skip = {"done", "warm_start", "verdict", "outcome", "map_status", "max_modulus", "fixed_point", "eigenvalues",
+            "jacobian"}
+    scalars = {name: field(name) for name, da in sub.data_vars.items()
+               if name not in skip and set(da.dims) <= set(order)}
+    coded = {name: dict(zip(sub[name].attrs["flag_values"], sub[name].attrs["flag_meanings"].split()))
+             for name in scalars if "flag_values" in sub[name].attrs}
     xs = ds[x].values
     ys = ds[y].values if y is not None else np.array([0.0])
 
@@ -149,22 +155,27 @@ def sweep_report(store, *, x: str | None = None, y: str | None = None, select: d
             lines.append(f"{y} = {ys[i]:.8g}" + (f" {units[y]}" if units[y] else ""))
         if not done[i, j]:
             return "\n".join(lines + ["not computed yet"])
+        solved = verdict is None or int(verdict[i, j]) >= 0   # else Newton's last iterate is no fixed point
         if verdict is not None:
             lines.append(f"verdict: {VERDICT_NAMES.get(int(verdict[i, j]), int(verdict[i, j]))}")
-        if verdict is not None and int(verdict[i, j]) < 0:   # Newton's last iterate is no fixed point
-            return "\n".join(lines + ([str(msg[i, j])] if msg is not None else []))
-        if maxmod is not None and np.isfinite(maxmod[i, j]):
+        if solved and maxmod is not None and np.isfinite(maxmod[i, j]):
             lines.append(f"max |lambda| = {maxmod[i, j]:.8g}")
-        if fixed_point is not None:
+        if solved and fixed_point is not None:
             for k, c in enumerate(names or range(fixed_point.shape[-1])):
                 if np.isfinite(fixed_point[i, j, k]):
                     lines.append(f"{c} = {fixed_point[i, j, k]:.10g}")
-        if eig is not None:
+        if solved and eig is not None:
             ev = [e for e in eig[i, j] if np.isfinite(e)]
             if ev:
                 lines.append("eigenvalues: " + ", ".join(fmt(complex(e), 6) for e in ev))
-        if period is not None and np.isfinite(period[i, j]):
-            lines.append(f"period = {period[i, j]:.8g}")
+        for name, v in scalars.items():
+            value = v[i, j]
+            if name in coded:
+                lines.append(f"{name}: {coded[name].get(int(value), int(value))}")
+            elif name == "period" and not solved:
+                continue
+            elif np.issubdtype(np.asarray(value).dtype, np.number) and np.isfinite(value):
+                lines.append(f"{name} = {value:.8g}")
         if msg is not None:
             lines.append(str(msg[i, j]))
         return "\n".join(lines)
@@ -188,6 +199,28 @@ def sweep_report(store, *, x: str | None = None, y: str | None = None, select: d
         return (f'<div class="figure" data-figure="{figure}" data-pin="{pin}">{svg}</div>'
                 f'<div class="lm-pinned" id="{pin}">click a cell for its numbers</div>')
 
+    def continuous(values, what, figure, title, missing="no value"):
+        finite = values[done & np.isfinite(values)]
+        lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+
+        def colour(i, j):
+            v = values[i, j]
+            return _viridis((v - lo) / ((hi - lo) or 1.0)) if np.isfinite(v) else "#d8d8d8"
+
+        scale = (f'<p>{esc(what)} from {fmt(lo, 6)} (<span style="color:{_viridis(0)}">■</span>) to {fmt(hi, 6)} '
+                 f'(<span style="color:{_viridis(1)}">■</span>); grey: {esc(missing)}.</p>')
+        return section(title, heat(colour, f"{what} heat map", figure) + scale, figure)
+
+    def categorical(values, meanings, figure, title):
+        palette = dict(zip(sorted(meanings), ("#4c9a5b", "#d0603f", "#e8c547", "#9a9a9a", "#4e79a7", "#b07aa1",
+                                              "#76b7b2", "#9c755f", "#edc948", "#e15759")))
+        counts = {c: int(np.sum((values == c) & done)) for c in meanings}
+        legend = " ".join(f'<span style="display:inline-block;width:12px;height:12px;background:{palette[c]};'
+                          f'vertical-align:middle"></span> {esc(m)} ({counts[c]})' for c, m in meanings.items()
+                          if counts[c])
+        body = heat(lambda i, j: palette.get(int(values[i, j]), "#000"), f"{title} heat map", figure)
+        return section(title, body + f"<p>{legend}</p>", figure)
+
     parts = []
     n_done, n_all = int(np.sum(ds["done"].values)), int(ds["done"].size)
     meta = [["model", ds.attrs.get("model", "")], ["job", ds.attrs.get("job", "")],
@@ -209,17 +242,12 @@ def sweep_report(store, *, x: str | None = None, y: str | None = None, select: d
                                                        "verdict heat map", "verdict") + f"<p>{legend}</p>",
                              "verdict"))
     if maxmod is not None:
-        finite = maxmod[done & np.isfinite(maxmod)]
-        lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
-
-        def colour(i, j):
-            v = maxmod[i, j]
-            return _viridis((v - lo) / ((hi - lo) or 1.0)) if np.isfinite(v) else "#d8d8d8"
-
-        scale = (f'<p>max |λ| from {fmt(lo, 6)} (<span style="color:{_viridis(0)}">■</span>) to {fmt(hi, 6)} '
-                 f'(<span style="color:{_viridis(1)}">■</span>); grey: no fixed point.</p>')
-        parts.append(section("Largest eigenvalue modulus", heat(colour, "max modulus heat map", "max_modulus") + scale,
-                             "max_modulus"))
+        parts.append(continuous(maxmod, "max |λ|", "max_modulus", "Largest eigenvalue modulus", "no fixed point"))
+    for name, values in scalars.items():
+        if name in coded and name.startswith("sim_"):
+            parts.append(categorical(values, coded[name], name, f"Simulation outcome ({name})"))
+        elif name not in coded and name not in ("iterations", "residual", "period"):
+            parts.append(continuous(values.astype(float), name, name, f"{name}"))
     title = f"locomotor sweep: {ds.attrs.get('model', '')}"
     return page(title, f"{n_done} of {n_all} points computed", parts, "sweep")
 
