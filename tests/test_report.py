@@ -250,6 +250,19 @@ def test_no_fixed_point_still_writes_the_page_and_exits_5(tmp_path):
     assert "data-verdict" not in text
 
 
+def test_continue_and_report_sweep_write_their_pages(tmp_path):
+    out = tmp_path / "walker.html"
+    res = CliRunner().invoke(main, ["continue", "simplest-walker", "gamma", "--from", "0.012", "--to", "0.0155",
+                                    "--guess", "theta=0.22", "--guess", "theta_dot=-0.22", "--html", str(out), "--json"])
+    assert res.exit_code == 0, res.output
+    text = out.read_text()
+    assert "PD: period-doubling" in text and 'data-figure="bifurcation"' in text
+    _, store = pages.sweep_store()
+    res = CliRunner().invoke(main, ["report-sweep", str(store), "--x", "k", "--out", str(tmp_path / "map.html")])
+    assert res.exit_code == 0, res.output
+    assert "k [N/m]" in (tmp_path / "map.html").read_text()
+
+
 @pytest.mark.parametrize("args, message", [
     (["report", "slip", "-p", "k=-1"], "'k' = -1.0 is out of range"),
     (["report", "nothing"], "unknown model"),

@@ -61,7 +61,7 @@ class _Axes:
             x = self.x(v)
             out.append(f'<line x1="{x:.1f}" x2="{x:.1f}" y1="{b}" y2="{b + 5}" stroke="#333"/>'
                        f'<text x="{x:.1f}" y="{b + 18}" font-size="11" text-anchor="middle">{v:.6g}</text>')
-        for v in _ticks(*self.ylim):
+        for v in (_ticks(*self.ylim) if ylabel else ()):   # a 1-D sweep's band has no vertical scale
             y = self.y(v)
             out.append(f'<line x1="{l - 5}" x2="{l}" y1="{y:.1f}" y2="{y:.1f}" stroke="#333"/>'
                        f'<text x="{l - 8}" y="{y + 4:.1f}" font-size="11" text-anchor="end">{v:.6g}</text>')
@@ -212,8 +212,9 @@ def sweep_report(store, *, x: str | None = None, y: str | None = None, select: d
         return section(title, heat(colour, f"{what} heat map", figure) + scale, figure)
 
     def categorical(values, meanings, figure, title):
-        palette = dict(zip(sorted(meanings), ("#4c9a5b", "#d0603f", "#e8c547", "#9a9a9a", "#4e79a7", "#b07aa1",
-                                              "#76b7b2", "#9c755f", "#edc948", "#e15759")))
+        named = {"completed": "#4c9a5b", "converged": "#4c9a5b", "fell": "#d0603f"}
+        others = iter(("#e8c547", "#4e79a7", "#b07aa1", "#76b7b2", "#9c755f", "#9a9a9a", "#e15759", "#edc948"))
+        palette = {c: named.get(m) or next(others, "#000") for c, m in sorted(meanings.items())}
         counts = {c: int(np.sum((values == c) & done)) for c in meanings}
         legend = " ".join(f'<span style="display:inline-block;width:12px;height:12px;background:{palette[c]};'
                           f'vertical-align:middle"></span> {esc(m)} ({counts[c]})' for c, m in meanings.items()
@@ -224,7 +225,7 @@ def sweep_report(store, *, x: str | None = None, y: str | None = None, select: d
     parts = []
     n_done, n_all = int(np.sum(ds["done"].values)), int(ds["done"].size)
     meta = [["model", ds.attrs.get("model", "")], ["job", ds.attrs.get("job", "")],
-            ["section", ds.attrs.get("section", "")],
+            ["section", ds.attrs.get("section") or "—"],
             ["section constants", ", ".join(f"{k} = {fmt(v, 10)}" for k, v in
                                             _as_dict(ds.attrs.get("section_constants")).items()) or "—"],
             ["swept", "; ".join(f"{d['name']}: {len(ds[d['name']])} values from {fmt(float(ds[d['name']].min()), 8)} "
