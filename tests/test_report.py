@@ -158,7 +158,7 @@ def test_the_akh_comparisons_hold_on_a_small_grid():
     c = {x.name: x for x in comparisons_of("akh-table1", table)}
     assert c["max | |det DR| - Table 1 |"].computed == table["max_abs_difference"] < 1e-7
     assert c["max | |det DR| - Table 1 |"].ok and c["pairs Table 2 disallows never occur"].ok
-    policy = slip_policy_map(None, ks=(0.5, 2.0), omegas=(14.0,))
+    policy = slip_policy_map(None, ks=(0.5, 2.0), omegas=(14.0,), backend="reference")   # scipy: nothing to compile
     assert all(x.ok for x in comparisons_of("slip-policy-map", policy))
 
 
