@@ -15,7 +15,7 @@ import report_pages as pages
 import locomotor as lm
 from locomotor.cli import main
 from locomotor.report import comparison_table, write_page
-from locomotor.report.page import fmt
+from locomotor.report.page import CSS, fmt
 from locomotor.reproduce import ENTRIES
 from locomotor.reproduce.comparisons import COMPARISONS, QUALITATIVE, Comparison, comparisons_of
 
@@ -123,14 +123,8 @@ def test_the_reproduce_table_marks_a_value_outside_its_tolerance_red():
                       "not computed": ("disagree", "differs")}
     assert made_up[3].difference == pytest.approx(0.05) and made_up[2].difference == 0.0
     assert made_up[1].difference == pytest.approx(0.01)
-    css = re.search(r"tr\.disagree td\.status\{([^}]*)\}", comparison_table([]) + pages_css())
-    assert css and "#fbdcdc" in css.group(1)          # red
-
-
-def pages_css():
-    from locomotor.report.page import CSS
-
-    return CSS
+    red = re.search(r"tr\.disagree td\.status\{([^}]*)\}", CSS)
+    assert red and "#fbdcdc" in red.group(1)
 
 
 def test_every_reproduction_declares_its_comparisons():
@@ -217,7 +211,7 @@ def test_a_sweep_of_simulations_maps_their_outcomes_and_times():
 
 
 def test_the_continuation_page_marks_the_period_doubling_with_its_numbers():
-    branches, path = continuation_page_parts()
+    branches, path = pages.continuation_page()
     text = path.read_text()
     pd = branches[0].special("period-doubling")[0]
     assert abs(pd.param - 0.0150884) < 1e-6      # Garcia et al. 1998: 0.0151
@@ -226,10 +220,6 @@ def test_the_continuation_page_marks_the_period_doubling_with_its_numbers():
     assert sum(1 for s in infos if s.startswith("period-")) == sum(len(b.points) for b in branches)
     assert any(s.startswith("PD: period-doubling") and f"gamma = {pd.param:.12g}" in s for s in infos)
     assert_self_contained(text)
-
-
-def continuation_page_parts():
-    return pages.continuation_page()
 
 
 # ------------------------------------------------------------------ the command line

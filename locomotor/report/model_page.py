@@ -15,10 +15,7 @@ import numpy as np
 from ..model import ModelError, check_integer
 from .page import Markup, esc, fmt, page, section, svg_of_figure, table
 
-__all__ = ["ModelReport", "model_report", "SECTIONS"]
-
-# the page's parts, in order; --section picks the Poincare section, not these
-SECTIONS = ("summary", "gait", "stability", "cobweb", "timeline", "animation")
+__all__ = ["ModelReport", "model_report", "timeline_svg"]
 
 MODE_COLOURS = ("#4e79a7", "#f28e2b", "#59a14f", "#b07aa1", "#edc948", "#76b7b2", "#e15759", "#9c755f")
 
