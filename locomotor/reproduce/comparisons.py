@@ -159,8 +159,12 @@ def _steinkamp_fig9(r: dict) -> list[Comparison]:
                    note="sec. 5.1: 0.558 rad, 'about 11 hops a cycle' (0.05 rad: one hop in 11)"),
         Comparison("characteristic time [s]", 3.0, r["characteristic_time_s"], 0.5,
                    note="sec. 5.1: 'about 3 s'"),
-        Comparison("verdict", "unstable (speed mode > 1)", r["verdict"], QUALITATIVE, r["verdict"] == "unstable"),
     ]
+    worst = max(modes.values(), key=lambda m: m["modulus"], default=None)
+    out.append(Comparison("verdict", "unstable, by its speed mode (> 1)", r["verdict"]
+                          + (f", by its {worst['label']} mode (|lambda| = {worst['modulus']:.5f})" if worst else ""),
+                          QUALITATIVE, r["verdict"] == "unstable" and worst is not None and worst["label"] == "speed",
+                          "Steinkamp-hopper sec. 5.1"))
     return out
 
 
