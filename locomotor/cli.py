@@ -478,6 +478,8 @@ def reproduce_cmd(name, list_, out_dir, as_json, html_out=None):
         result = run_entry(name, out_dir=out_dir, as_json=as_json)
     except OSError as exc:
         click.echo(f"error: writing into {out_dir} failed: {exc.strerror or exc}", err=True)
+        if html_out and getattr(exc, "result", None) is not None:   # the page still shows the numbers
+            _write_reproduce_page(name, exc.result, html_out, as_json)
         sys.exit(EXIT_WRITE)
     if html_out:
         _write_reproduce_page(name, result, html_out, as_json)

@@ -4,6 +4,7 @@ outside its tolerance red, the CLI's exit codes and atomic writes."""
 import math
 import os
 import re
+from pathlib import Path
 from html.parser import HTMLParser
 
 import numpy as np
@@ -290,6 +291,28 @@ def test_a_page_that_cannot_be_written_is_kept_and_the_exit_is_6(tmp_path, monke
     kept = res.stderr.rsplit("kept the output in ", 1)[1].strip()
     assert "locomotor report: simplest-walker" in open(kept).read()
     os.unlink(kept)
+
+
+def test_reproduce_html_is_written_when_the_figures_cannot_be(tmp_path, monkeypatch):
+    import shutil
+
+    real_copy = shutil.copyfile
+
+    def no_room_for_figures(src, dst, *args, **kwargs):
+        if str(dst).endswith(".png"):
+            raise OSError(28, "No space left on device")
+        return real_copy(src, dst, *args, **kwargs)
+
+    monkeypatch.setattr(shutil, "copyfile", no_room_for_figures)
+    page_path = tmp_path / "ch2.html"
+    res = CliRunner().invoke(main, ["reproduce", "dilmac-ch2", "--out", str(tmp_path / "out"), "--html",
+                                    str(page_path)])
+    assert res.exit_code == 6, res.output
+    kept = Path(res.stderr.split("kept in ", 1)[1].split()[0].rstrip(";"))
+    text = page_path.read_text()
+    assert 'class="disagree"' in text and "phi at slope 0.004" in text   # the numbers are on the page
+    assert sorted(p.name for p in kept.rglob("*.png")) == ["fig2.6_theta.png", "fig2.7_phi.png"]
+    shutil.rmtree(kept)
 
 
 def test_write_page_replaces_atomically_and_leaves_nothing_behind(tmp_path, monkeypatch):

@@ -196,8 +196,10 @@ def run_entry(name: str, out_dir: str | None = "out", plot: str | None = None, a
     _show(entry, result, as_json)
     if failed:
         target, exc = failed[0]
-        raise OSError(exc.errno, f"{len(failed)} file(s) not written (first: {target}: "
-                      f"{exc.strerror or exc}); they are kept in {work}")
+        error = OSError(exc.errno, f"{len(failed)} file(s) not written (first: {target}: "
+                        f"{exc.strerror or exc}); they are kept in {work}")
+        error.result = result   # what was computed, for a caller that writes it elsewhere (reproduce --html)
+        raise error
     shutil.rmtree(work, ignore_errors=True)
     return result
 
