@@ -20,7 +20,7 @@ import numpy as np
 
 from ..model import ModelError
 
-__all__ = ["ENTRIES", "Entry", "run_entry", "slip_seyfarth"]
+__all__ = ["ENTRIES", "Entry", "run_entry", "slip_seyfarth", "with_comparisons"]
 
 
 @dataclass(frozen=True)
@@ -200,7 +200,7 @@ def run_entry(name: str, out_dir: str | None = "out", plot: str | None = None, a
     if options:
         fn = functools.partial(fn, **options)
     if not out_dir and plot is None:
-        result = fn(None)
+        result = with_comparisons(name, fn(None))
         _show(entry, result, as_json)
         return result
     # The figures and files are made in a private folder first and moved to
@@ -215,7 +215,7 @@ def run_entry(name: str, out_dir: str | None = "out", plot: str | None = None, a
         (work / "plot").mkdir()
     if out_dir:
         (work / "out").mkdir()
-    result = fn(work / "out" if out_dir else None, **kwargs)
+    result = with_comparisons(name, fn(work / "out" if out_dir else None, **kwargs))
     if plot is not None:
         moves.append((Path(kwargs["plot"]), Path(plot)))
         result = _relocated(result, kwargs["plot"], str(plot))
@@ -235,10 +235,19 @@ def run_entry(name: str, out_dir: str | None = "out", plot: str | None = None, a
     _show(entry, result, as_json)
     if failed:
         target, exc = failed[0]
-        raise OSError(exc.errno, f"{len(failed)} file(s) not written (first: {target}: "
-                      f"{exc.strerror or exc}); they are kept in {work}")
+        error = OSError(exc.errno, f"{len(failed)} file(s) not written (first: {target}: "
+                        f"{exc.strerror or exc}); they are kept in {work}")
+        error.result = result   # what was computed, for a caller that writes it elsewhere (reproduce --html)
+        raise error
     shutil.rmtree(work, ignore_errors=True)
     return result
+
+
+def with_comparisons(name: str, result: dict) -> dict:
+    """``result`` with its paper-vs-computed comparisons (:mod:`.comparisons`) under ``"comparisons"``."""
+    from .comparisons import comparisons_of
+
+    return {**result, "comparisons": [c.as_dict() for c in comparisons_of(name, result)]}
 
 
 def _show(entry, result, as_json: bool) -> None:
