@@ -22,6 +22,22 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python bench/bench_stride.py
 
+# The documentation site (docs/_build/html), warnings as errors; its model
+# pages and gallery are cached in docs/_build/cache between builds.
+DOCS_STAMP := $(VENV)/.docs-installed
+.PHONY: docs docs-check
+
+$(DOCS_STAMP): $(STAMP)
+	$(BIN)/pip install --quiet -e '.[test,sweep,docs]'
+	touch $(DOCS_STAMP)
+
+docs: $(DOCS_STAMP)
+	$(BIN)/python -m sphinx -b html -W --keep-going -d docs/_build/doctrees docs docs/_build/html
+
+# internal links of the built site, then every page in headless Chromium
+docs-check: docs
+	$(BIN)/python docs/check_site.py docs/_build/html
+
 bench-sweep: $(STAMP)
 	$(BIN)/python bench/bench_sweep.py
 

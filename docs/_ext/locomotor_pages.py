@@ -1,0 +1,514 @@
+"""Pages generated from the package at build time: one per registered model,
+one per ``reproduce`` entry (the gallery) and the API reference.
+
+Everything is listed from the code (``locomotor.models.REGISTRY``,
+``locomotor.reproduce.ENTRIES``, ``locomotor.__all__``), so a new model,
+entry or public name appears without editing the docs.  What takes time (a
+model's fixed point and figure, an entry's run) is cached under
+``docs/_build/cache/<key>/``, the key a hash of the package's code with its
+docstrings and comments left out (``source_key``): a docstring edit rebuilds
+only the pages, a code change recomputes everything.
+
+Run as a script (``python docs/_ext/locomotor_pages.py``) it fills the cache
+without Sphinx and prints each item's time.
+"""
+from __future__ import annotations
+
+import ast
+import hashlib
+import json
+import math
+import os
+import shutil
+import sys
+import tempfile
+import time
+import traceback
+from pathlib import Path
+
+DOCS = Path(__file__).resolve().parent.parent
+ROOT = DOCS.parent
+PACKAGE = ROOT / "locomotor"
+GENERATED = DOCS / "generated"
+CACHE = Path(os.environ.get("LOCOMOTOR_DOCS_CACHE", DOCS / "_build" / "cache"))
+
+
+# -- the cache key ------------------------------------------------------------
+def _without_docstrings(tree: ast.AST) -> ast.AST:
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):
+            body = node.body
+            if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant) \
+                    and isinstance(body[0].value.value, str):
+                node.body = body[1:] or [ast.Pass()]
+    return tree
+
+
+def source_key() -> str:
+    """A hash of what the package computes: every module's syntax tree without
+    docstrings (comments are not in the tree), plus the source of this file's
+    functions that compute (not of those that only write pages)."""
+    import inspect
+
+    h = hashlib.sha256()
+    for path in sorted(PACKAGE.rglob("*.py")):
+        h.update(str(path.relative_to(ROOT)).encode())
+        h.update(ast.dump(_without_docstrings(ast.parse(path.read_text()))).encode())
+    for fn in (_diagram, _model_record, _entry_record):
+        h.update(inspect.getsource(fn).encode())
+    return h.hexdigest()[:16]
+
+
+def _cached(kind: str, name: str, compute) -> tuple[dict, Path]:
+    """(record, folder) of ``compute(folder)``, computed once per source key.
+    A record is written last, so a build killed half way recomputes the item."""
+    folder = CACHE / source_key() / kind / name
+    record = folder / "record.json"
+    if record.is_file():
+        return json.loads(record.read_text()), folder
+    work = Path(tempfile.mkdtemp(prefix=f"locomotor-docs-{name}-"))
+    start = time.perf_counter()
+    try:
+        result = compute(work)
+        result["ok"] = True
+    except Exception as exc:  # the page then says what failed; the build warns
+        result = {"ok": False, "error": f"{type(exc).__name__}: {exc}",
+                  "traceback": traceback.format_exc()}
+    result["seconds"] = round(time.perf_counter() - start, 2)
+    if folder.exists():
+        shutil.rmtree(folder)
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    shutil.move(str(work), folder)
+    if result["ok"]:
+        (folder / "record.json").write_text(json.dumps(_clean(result), indent=1))
+    return _clean(result), folder
+
+
+def _clean(o):
+    from locomotor.reproduce import _clean as clean
+
+    return clean(o)
+
+
+# -- models -------------------------------------------------------------------
+def _diagram(model, path: Path) -> None:
+    """Modes as boxes on a circle, transitions as labelled arrows (self-loops
+    as arcs), terminal events as arrows to an end node: an SVG drawn by
+    matplotlib, so it renders offline with no graph tool."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import FancyArrowPatch
+
+    matplotlib.rcParams["svg.hashsalt"] = model.name
+    modes = [m.name for m in model.modes]
+    terminals = [(m.name, e) for m in model.modes for e in m.events if e.kind == "terminal"]
+    n = len(modes)
+    radius = 0.0 if n == 1 else 1.6
+    pos = {name: (radius * math.cos(math.pi / 2 - 2 * math.pi * i / n),
+                  radius * math.sin(math.pi / 2 - 2 * math.pi * i / n)) for i, name in enumerate(modes)}
+    end = (radius + 1.9, -radius - 1.0)
+    fig, ax = plt.subplots(figsize=(6.4, 5.0))
+    for mode in model.modes:
+        x, y = pos[mode.name]
+        observers = [e.name for e in mode.events if e.kind == "observer"]
+        label = f"{mode.name}\n({mode.dim} states)"
+        if observers:
+            label += "\nobserves: " + ", ".join(observers)
+        ax.text(x, y, label, ha="center", va="center", fontsize=9, zorder=3,
+                bbox=dict(boxstyle="round,pad=0.5", fc="#e8f0fb", ec="#2c5aa0"))
+    pair_count: dict = {}
+    for mode in model.modes:
+        for ev in mode.events:
+            if ev.kind == "transition":
+                a, b = pos[mode.name], pos[ev.target]
+                k = pair_count[(mode.name, ev.target)] = pair_count.get((mode.name, ev.target), 0) + 1
+                if mode.name == ev.target:
+                    loop = 0.55 + 0.25 * (k - 1)
+                    # a self-loop leaves the box outwards from the circle's centre
+                    ux, uy = (a[0] / radius, a[1] / radius) if radius else (0.0, 1.0)
+                    px, py = -uy, ux
+                    s = (a[0] + 0.35 * ux + 0.3 * px, a[1] + 0.35 * uy + 0.3 * py)
+                    t = (a[0] + 0.35 * ux - 0.3 * px, a[1] + 0.35 * uy - 0.3 * py)
+                    arrow = FancyArrowPatch(s, t, connectionstyle=f"arc3,rad={-2.2 - 0.4 * (k - 1)}",
+                                            arrowstyle="-|>", mutation_scale=12, color="#2c5aa0")
+                    lx, ly = a[0] + (0.35 + loop + 0.2) * ux, a[1] + (0.35 + loop + 0.2) * uy
+                else:
+                    rad = 0.25 + 0.15 * (k - 1)
+                    arrow = FancyArrowPatch(a, b, connectionstyle=f"arc3,rad={rad}", arrowstyle="-|>",
+                                            mutation_scale=12, shrinkA=28, shrinkB=28, color="#2c5aa0")
+                    mx, my = (a[0] + b[0]) / 2, (a[1] + b[1]) / 2
+                    dx, dy = b[0] - a[0], b[1] - a[1]
+                    lx, ly = mx + rad * dy * 0.5, my - rad * dx * 0.5
+                ax.add_patch(arrow)
+                ax.text(lx, ly, ev.name, ha="center", va="center", fontsize=8, color="#1a3a6e",
+                        bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.85))
+    if terminals:
+        # one dashed arrow per mode to a node outside the circle, naming its terminal events
+        ax.text(*end, "end of run:\nfell", ha="center", va="center", fontsize=9, zorder=3,
+                bbox=dict(boxstyle="round,pad=0.4", fc="#fbe8e8", ec="#a02c2c"))
+        by_mode: dict = {}
+        for mode_name, ev in terminals:
+            by_mode.setdefault(mode_name, []).append(ev.name)
+        for mode_name, names in by_mode.items():
+            a = pos[mode_name]
+            ax.add_patch(FancyArrowPatch(a, end, connectionstyle="arc3,rad=-0.15", arrowstyle="-|>",
+                                         mutation_scale=10, shrinkA=30, shrinkB=22, color="#a02c2c",
+                                         linestyle="--", alpha=0.8))
+            ax.text(0.35 * a[0] + 0.65 * end[0], 0.35 * a[1] + 0.65 * end[1], ", ".join(names), fontsize=7,
+                    color="#7a1f1f", ha="center", va="center",
+                    bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.85))
+    span = max(radius, 0.5) + 1.3
+    ax.set_xlim(-span, max(span, end[0] + 0.7))
+    ax.set_ylim(min(end[1] - 0.6, -span), span)
+    ax.set_aspect("equal")
+    ax.axis("off")
+    fig.tight_layout()
+    fig.savefig(path, format="svg")
+    plt.close(fig)
+
+
+def _model_record(name: str, folder: Path) -> dict:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import numpy as np
+
+    import locomotor as lm
+    from locomotor.plots import plot_trajectory, pyplot
+
+    model = lm.get_model(name)
+    _diagram(model, folder / "modes.svg")
+    record: dict = {"model": name}
+    if model.no_gait_reason or not model.sections:
+        record["no_gait_reason"] = model.no_gait_reason or "the model declares no Poincare section"
+        traj = lm.simulate(model, t_end=None if model.no_gait_reason is None else 3.0)
+    else:
+        rm = lm.ReturnMap(name)
+        start = time.perf_counter()
+        fp = lm.find_fixed_point(rm, rm.default_guess())
+        record["fixed_point"] = {"section": rm.section.name, "coords": list(rm.coords),
+                                 "guess": rm.default_guess().tolist(), "converged": fp.converged,
+                                 "message": fp.message, "z": fp.z.tolist(), "residual": fp.residual,
+                                 "iterations": fp.iterations, "period": fp.period,
+                                 "fixed": dict(rm.fixed)}
+        traj = None
+        if fp.converged:
+            st = lm.stability(rm, fp.z)
+            record["stability"] = {"eigenvalues": [[e.real, e.imag] for e in st.eigenvalues],
+                                   "abs_det": st.abs_det, "verdict": st.verdict,
+                                   "characteristic_time": st.characteristic_time}
+            record["fixed_point_seconds"] = round(time.perf_counter() - start, 2)
+            mode, x0 = rm.lift(fp.z)
+            traj = lm.simulate(model, x0, mode, rm.params, section=rm.section.name, crossings=2)
+        if traj is None:
+            traj = lm.simulate(model, t_end=3.0)
+    record["trajectory"] = {"outcome": traj.outcome.status, "message": traj.outcome.message,
+                            "t_final": traj.t_final, "events": len(traj.events)}
+    states = list(dict.fromkeys(s for md in model.modes for s in md.states))[:6]
+    axes = plot_trajectory(traj, states=states, dense=600)
+    fig = axes[0].figure
+    fig.set_size_inches(7.0, 1.4 * len(axes) + 0.6)
+    fig.tight_layout()
+    fig.savefig(folder / "trajectory.png", dpi=90)
+    pyplot().close(fig)
+    record["trajectory"]["states_drawn"] = states
+    del np
+    return record
+
+
+def _handwritten_model_pages() -> dict[str, Path]:
+    """docs/models/*.md by the model they describe: the file's name, or the
+    name in backticks that opens its first heading (``# `rhex`: ...``)."""
+    pages = {}
+    for path in sorted((DOCS / "models").glob("*.md")):
+        first = path.read_text().lstrip().splitlines()[0]
+        named = first.split("`")[1] if first.startswith("#") and first.count("`") >= 2 else path.stem
+        pages[named] = path
+    return pages
+
+
+def _md_escape(text: str) -> str:
+    return text.replace("|", "\\|").replace("*", "\\*").replace("_", "\\_").replace("<", "&lt;")
+
+
+def _num(v, fmt=".10g") -> str:
+    return "-" if v is None else format(v, fmt)
+
+
+def _model_page(name: str, record: dict, folder: Path, handwritten: Path | None) -> str:
+    import inspect
+
+    import locomotor as lm
+    from locomotor.models import REGISTRY
+
+    model = lm.get_model(name)
+    module, factory, *options = REGISTRY[name]
+    mod = sys.modules[module]
+    summary = " ".join((model.doc or "").split("\n\n")[0].split())
+    lines = [f"(model-{name})=", f"# `{name}`", "", _md_escape(summary) if summary else "", ""]
+    lines += [f"Declared by `{module}.{factory}`"
+              + (f" with options `{options[0]}`" if options else "") + "; "
+              f"`locomotor models --json` lists the same declaration.", ""]
+    rest = "\n\n".join((model.doc or "").split("\n\n")[1:]).strip()
+    if rest:
+        lines += ["```text", rest, "```", ""]
+    lines += ["## Modes and events", "",
+              f"![Modes of {name}]({name}/modes.svg)", "",
+              "| mode | states | event | kind | direction | goes to | doc |", "|---|---|---|---|---|---|---|"]
+    for md in model.modes:
+        for i, ev in enumerate(md.events or [None]):
+            head = f"`{md.name}` | {', '.join(md.states)}" if i == 0 else " | "
+            if ev is None:
+                lines.append(f"| {head} | | | | | {_md_escape(md.doc)} |")
+                continue
+            goes = ev.target or (f"fell: {ev.terminal}" if ev.terminal else "")
+            extra = " (guarded: `when`)" if ev.when is not None else ""
+            lines.append(f"| {head} | `{ev.name}` | {ev.kind}{extra} | {ev.direction:+d} | {_md_escape(goes)} "
+                         f"| {_md_escape(ev.doc)} |")
+    lines.append("")
+    features = [f"`{md.name}`: closed-form flow" for md in model.modes if md.closed_form is not None]
+    features += [f"`{md.name}`: time-reversal symmetry {tuple(md.symmetry)}" for md in model.modes
+                 if md.symmetry is not None]
+    if features:
+        lines += ["Declared structure: " + "; ".join(features) + ".", ""]
+    if model.sections:
+        lines += ["## Poincare sections", "", "| section | at | coordinates | constants | doc |",
+                  "|---|---|---|---|---|"]
+        for s in model.sections:
+            fixed = ", ".join(f"{q.name} = {q.default:g} {q.unit}".strip() for q in s.fixed) or "-"
+            lines.append(f"| `{s.name}` | `{s.mode}.{s.event}` | {', '.join(s.coords)} | {_md_escape(fixed)} "
+                         f"| {_md_escape(s.doc)} |")
+        lines.append("")
+    lines += ["## Parameters", "", "| name | default | unit | allowed | doc |", "|---|---|---|---|---|"]
+    for p in model.params:
+        lines.append(f"| `{p.name}` | {p.default:.8g} | {_md_escape(p.unit) or '-'} | {_md_escape(p.range_text())} "
+                     f"| {_md_escape(p.doc)} |")
+    lines.append("")
+    if model.derived:
+        lines += ["Derived parameters (computed once per parameter set, read as `p.NAME`): "
+                  + ", ".join(f"`{k}`" for k in model.derived) + ".", ""]
+    if model.presets:
+        lines += ["## Presets", "", "| preset | overrides |", "|---|---|"]
+        for key, over in model.presets.items():
+            lines.append(f"| `{key}` | {', '.join(f'{k} = {v:.8g}' for k, v in over.items())} |")
+        lines.append("")
+    if model.initial_conditions:
+        lines += ["## Initial conditions", "", "| name | mode | state |", "|---|---|---|"]
+        for key, (md, vals) in model.initial_conditions.items():
+            lines.append(f"| `{key}` | `{md}` | {', '.join(f'{k} = {v:.6g}' for k, v in vals.items())} |")
+        lines.append("")
+    lines += ["## Gait (computed when the docs were built)", ""]
+    if not record.get("ok"):
+        lines += [f"The computation failed: `{record.get('error')}`.", ""]
+    elif "no_gait_reason" in record:
+        lines += [f"No gait is computed: {_md_escape(record['no_gait_reason'])}", ""]
+    else:
+        fp = record["fixed_point"]
+        guess = ", ".join(f"{c} = {v:.6g}" for c, v in zip(fp["coords"], fp["guess"]))
+        fixed = "".join(f", {k} = {v:.8g}" for k, v in fp["fixed"].items())
+        lines += [f"`lm.find_fixed_point(lm.ReturnMap({name!r}), rm.default_guess())` on section "
+                  f"`{fp['section']}` (defaults{fixed}), from {guess}: "
+                  + ("converged" if fp["converged"] else f"**not converged** ({_md_escape(str(fp['message']))})")
+                  + f" after {fp['iterations']} iterations, residual {_num(fp['residual'], '.3g')}.", ""]
+        if fp["converged"]:
+            st = record["stability"]
+            lines += ["| coordinate | fixed point |", "|---|---|"]
+            lines += [f"| `{c}` | {v:.12g} |" for c, v in zip(fp["coords"], fp["z"])]
+            lines += ["", "| eigenvalue | modulus |", "|---|---|"]
+            lines += [f"| {re:.10g} {im:+.10g}j | {math.hypot(re, im):.10g} |" for re, im in st["eigenvalues"]]
+            lines += ["", f"Period {_num(fp['period'], '.10g')}, |det| {_num(st['abs_det'], '.6g')}, "
+                      f"verdict **{st['verdict']}** (finite-difference Jacobian), characteristic time "
+                      f"{_num(st['characteristic_time'], '.6g')}; computed in {record.get('fixed_point_seconds')} s.", ""]
+    tr = record.get("trajectory")
+    if tr:
+        what = "two returns from the fixed point" if record.get("stability") else "a run from the defaults"
+        lines += ["## Figure", "",
+                  f"![{name}: {what}]({name}/trajectory.png)", "",
+                  f"The states ({', '.join(tr['states_drawn'])}) over {what}: outcome `{tr['outcome']}`, "
+                  f"t = {tr['t_final']:.6g}, {tr['events']} events.", ""]
+    if mod.__doc__:
+        lines += ["## The model file", "", f"The docstring of `{module}` (the equations as the file cites them):",
+                  "", "```text", inspect.cleandoc(mod.__doc__), "```", ""]
+    if handwritten is not None:
+        rel = os.path.relpath(handwritten, GENERATED / "models")
+        lines += ["## Notes", "", f"```{{include}} {rel}", ":heading-offset: 2", "```", ""]
+    return "\n".join(lines)
+
+
+# -- the gallery --------------------------------------------------------------
+def _entry_record(name: str, folder: Path) -> dict:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from locomotor.reproduce import ENTRIES
+
+    entry = ENTRIES[name]
+    out = folder / "out"
+    out.mkdir()
+    result = entry.function()(out)
+    report = entry.report(result) if entry.report is not None else json.dumps(_clean(result), indent=1)
+    figures = sorted(str(p.relative_to(out)) for p in out.rglob("*") if p.suffix in (".png", ".svg", ".gif"))
+    return {"entry": name, "title": entry.title, "report": report, "figures": figures,
+            "result": _clean(_relative_paths(result, str(out)))}
+
+
+def _relative_paths(value, base: str):
+    if isinstance(value, str) and value.startswith(base):
+        return value[len(base) + 1:]
+    if isinstance(value, dict):
+        return {k: _relative_paths(v, base) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_relative_paths(v, base) for v in value]
+    return value
+
+
+def _entry_page(name: str, record: dict) -> str:
+    from locomotor.reproduce import ENTRIES
+
+    entry = ENTRIES[name]
+    lines = [f"(gallery-{name})=", f"# {name}", "", _md_escape(entry.title), "",
+             f"`locomotor reproduce {name} --out out/` (or `--json`); this page ran it at build time "
+             f"in {record['seconds']} s.", ""]
+    if not record.get("ok"):
+        lines += [f"The run failed: `{record.get('error')}`", ""]
+        return "\n".join(lines)
+    for fig in record["figures"]:
+        lines += [f"![{name}: {fig}]({name}/{fig})", ""]
+    lines += ["## Paper vs computed", "", "```text", record["report"].rstrip(), "```", ""]
+    return "\n".join(lines)
+
+
+# -- the API reference --------------------------------------------------------
+def _api_page() -> str:
+    import importlib
+    import pkgutil
+
+    import locomotor
+
+    lines = ["# API reference", "",
+             "Every name in `locomotor.__all__` (`import locomotor as lm`), then the public "
+             "submodules that declare their own `__all__`. Generated from the docstrings.", "",
+             "```{eval-rst}", ".. currentmodule:: locomotor", "", ".. autosummary::", "   :toctree: api",
+             "   :nosignatures:", ""]
+    lines += [f"   {n}" for n in locomotor.__all__]
+    lines += ["```", ""]
+    for info in pkgutil.iter_modules(locomotor.__path__):
+        if info.name.startswith("_") or info.name in ("engine", "cli"):
+            continue
+        mod = importlib.import_module(f"locomotor.{info.name}")
+        names = [n for n in getattr(mod, "__all__", []) if n not in locomotor.__all__]
+        if not names:
+            continue
+        summary = " ".join((mod.__doc__ or "").strip().split("\n\n")[0].split())
+        lines += [f"## `locomotor.{info.name}`", "", _md_escape(summary), "", "```{eval-rst}",
+                  f".. currentmodule:: locomotor.{info.name}", "",
+                  ".. autosummary::", "   :toctree: api", "   :nosignatures:", ""]
+        lines += [f"   {n}" for n in names]
+        lines += ["```", ""]
+    return "\n".join(lines)
+
+
+# -- writing ------------------------------------------------------------------
+def _write(path: Path, text: str) -> None:
+    """Write only a changed page, so that Sphinx rebuilds only what changed."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if not path.is_file() or path.read_text() != text:
+        path.write_text(text)
+
+
+def _copy_assets(src: Path, dest: Path, names) -> None:
+    for n in names:
+        target = dest / n
+        target.parent.mkdir(parents=True, exist_ok=True)
+        if not target.is_file() or target.read_bytes() != (src / n).read_bytes():
+            shutil.copyfile(src / n, target)
+
+
+def generate(warn=print, progress=lambda item, seconds: None) -> dict[str, float]:
+    """Write docs/generated/ and docs/_static/{models,gallery}; returns each
+    computed item's seconds (from the cache where it was cached)."""
+    from locomotor.models import REGISTRY
+    from locomotor.reproduce import ENTRIES
+
+    timings = {}
+    handwritten = _handwritten_model_pages()
+    for name in handwritten:
+        if name not in REGISTRY:
+            warn(f"docs/models: {handwritten[name].name} describes {name!r}, which is not a registered model")
+    model_rows = []
+    for name in REGISTRY:
+        record, folder = _cached("models", name, lambda f, n=name: _model_record(n, f))
+        timings[f"model {name}"] = record["seconds"]
+        progress(f"model {name}", record["seconds"])
+        if not record.get("ok"):
+            warn(f"model page {name}: {record['error']}\n{record.get('traceback', '')}")
+        _copy_assets(folder, GENERATED / "models" / name, [p.name for p in folder.iterdir() if p.suffix in (".svg", ".png")])
+        _write(GENERATED / "models" / f"{name}.md", _model_page(name, record, folder, handwritten.get(name)))
+        import locomotor as lm
+
+        doc = " ".join((lm.get_model(name).doc or "").split("\n\n")[0].split())
+        verdict = record.get("stability", {}).get("verdict") or ("no gait" if "no_gait_reason" in record else "-")
+        model_rows.append(f"| [`{name}`]({name}.md) | {_md_escape(doc)} | {verdict} |")
+    _write(GENERATED / "models" / "index.md", "\n".join(
+        ["# Models", "", "One page per registered model (`locomotor models`), generated from its declaration; "
+         "the verdict is that of the default gait, computed when these pages were built.", "",
+         "| model | description | default gait |", "|---|---|---|", *model_rows, "", "```{toctree}", ":hidden:", "",
+         *REGISTRY, "```", ""]))
+    cards = []
+    for name in ENTRIES:
+        record, folder = _cached("gallery", name, lambda f, n=name: _entry_record(n, f))
+        timings[f"reproduce {name}"] = record["seconds"]
+        progress(f"reproduce {name}", record["seconds"])
+        if not record.get("ok"):
+            warn(f"gallery entry {name}: {record['error']}\n{record.get('traceback', '')}")
+        else:
+            _copy_assets(folder / "out", GENERATED / "gallery" / name, record["figures"])
+        _write(GENERATED / "gallery" / f"{name}.md", _entry_page(name, record))
+        thumb = (f"![{name}]({name}/{record['figures'][0]})"
+                 if record.get("ok") and record["figures"] else "")
+        cards.append(f"| [{name}]({name}.md) | {_md_escape(ENTRIES[name].title)} | {record['seconds']} | {thumb} |")
+    _write(GENERATED / "gallery" / "index.md", "\n".join(
+        ["# Gallery: the papers' results", "",
+         "Each `locomotor reproduce` entry, run when these pages were built: its figures and its "
+         "paper-vs-computed report. The time is that entry's run on the build machine "
+         "(cached between builds until the package's code changes).", "",
+         "| entry | result | seconds | figure |", "|---|---|---|---|", *cards, "",
+         "```{toctree}", ":hidden:", "", *ENTRIES, "```", ""]))
+    _write(GENERATED / "api.md", _api_page())
+    return timings
+
+
+def _escape_bars(app, what, name, obj, options, lines):
+    """Docstrings write moduli as |lambda| and residuals as |R(z) - z|; reST
+    would read those as substitutions.  Bars outside inline literals are
+    escaped (docstrings here use no reST tables)."""
+    for i, line in enumerate(lines):
+        parts = line.split("``")
+        lines[i] = "``".join(p if k % 2 else p.replace("|", "\\|") for k, p in enumerate(parts))
+
+
+def setup(app):
+    from sphinx.util import logging
+
+    app.connect("autodoc-process-docstring", _escape_bars, priority=100)
+
+    logger = logging.getLogger(__name__)
+
+    def on_init(app, config):
+        timings = generate(warn=logger.warning)
+        total = sum(timings.values())
+        logger.info(f"locomotor pages: {len(timings)} items, {total:.1f} s of computation (cached: see "
+                    f"{CACHE})")
+
+    # before Sphinx lists the source files, so that autosummary finds the API page
+    app.connect("config-inited", on_init)
+    return {"parallel_read_safe": True, "parallel_write_safe": True}
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(ROOT))
+    start = time.perf_counter()
+    timings = generate(progress=lambda item, seconds: print(f"{seconds:8.1f} s  {item}", flush=True))
+    print(f"{sum(timings.values()):8.1f} s  computed ({time.perf_counter() - start:.1f} s wall)")
