@@ -50,5 +50,7 @@ html_theme_options = {
     "footer_end": ["sphinx-version"],
     "secondary_sidebar_items": ["page-toc"],
 }
+# without a default the theme's script logs "invalid theme mode" on a first visit
+html_context = {"default_mode": "auto"}
 html_show_sourcelink = False
 html_copy_source = False

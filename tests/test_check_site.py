@@ -1,0 +1,73 @@
+"""The documentation site's checker (docs/check_site.py) on small sites made
+here: it must find a broken link, a missing fragment and a console error,
+and pass a clean site."""
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+spec = importlib.util.spec_from_file_location("check_site", ROOT / "docs" / "check_site.py")
+check_site = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(check_site)
+
+
+def make_site(folder: Path, pages: dict[str, str]) -> Path:
+    for name, body in pages.items():
+        path = folder / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(f"<!doctype html><html><head><title>{name}</title></head><body>{body}</body></html>")
+    return folder
+
+
+def test_links_clean_site_passes(tmp_path):
+    site = make_site(tmp_path, {
+        "index.html": '<a href="guide/a.html#part">a</a> <a href="https://example.org/x">out</a> '
+                      '<a href="#top" id="top">top</a> <img src="img/x.png"> <a href="guide/">guide</a>',
+        "guide/a.html": '<h2 id="part">part</h2><a href="../index.html">home</a>',
+        "guide/index.html": "guide",
+    })
+    (tmp_path / "img").mkdir()
+    (tmp_path / "img" / "x.png").write_bytes(b"\x89PNG")
+    assert check_site.broken_links(site) == []
+
+
+def test_links_broken_file_fragment_and_escape_are_found(tmp_path):
+    site = make_site(tmp_path / "site", {
+        "index.html": '<a href="missing.html">m</a> <a href="b.html#nowhere">f</a> '
+                      '<img src="../outside.png"> <a href="b.html#here">ok</a>',
+        "b.html": '<p id="here">here</p>',
+    })
+    (tmp_path / "outside.png").write_bytes(b"")
+    problems = check_site.broken_links(site)
+    assert len(problems) == 3
+    assert any("no file missing.html" in p for p in problems)
+    assert any("has no id 'nowhere'" in p for p in problems)
+    assert any("leaves the site" in p for p in problems)
+
+
+def test_theme_templates_in_static_are_not_pages(tmp_path):
+    site = make_site(tmp_path, {"index.html": "ok", "_static/macros.html": '<a href="{{ pathto(x) }}">t</a>'})
+    assert [p.name for p in check_site.site_pages(site)] == ["index.html"]
+    assert check_site.broken_links(site) == []
+
+
+def test_browser_reports_console_errors_exceptions_and_failed_loads(tmp_path):
+    chromium = check_site.find_chromium()
+    if chromium is None:
+        pytest.skip("no Chromium on this machine (apt-get install chromium); `make docs-check` needs it too")
+    site = make_site(tmp_path, {
+        "index.html": "<p>clean</p><script>console.log('fine'); console.warn('also fine')</script>",
+        "bad.html": "<script>console.error('broken page')</script>",
+        "throws.html": "<script>undefinedFunction()</script>",
+        "missing.html": '<img src="nothere.png">',
+    })
+    problems = check_site.console_errors(site, chromium)
+    by_page = {name: [p for p in problems if p.startswith(name + ":")] for name in
+               ("index.html", "bad.html", "throws.html", "missing.html")}
+    assert by_page["index.html"] == []
+    assert any("console.error: broken page" in p for p in by_page["bad.html"])
+    assert any("undefinedFunction" in p for p in by_page["throws.html"])
+    assert any("nothere.png" in p for p in by_page["missing.html"])
