@@ -22,7 +22,8 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python bench/bench_stride.py
 
-# The documentation site (docs/_build/html), warnings as errors; its model
+# The documentation site (docs/_build/html), warnings as errors, every page
+# read afresh (-E: an edited extension or docstring is never missed); its model
 # pages and gallery are cached in docs/_build/cache between builds.
 DOCS_STAMP := $(VENV)/.docs-installed
 .PHONY: docs docs-check
@@ -32,7 +33,7 @@ $(DOCS_STAMP): $(STAMP)
 	touch $(DOCS_STAMP)
 
 docs: $(DOCS_STAMP)
-	$(BIN)/python -m sphinx -b html -W --keep-going -d docs/_build/doctrees docs docs/_build/html
+	$(BIN)/python -m sphinx -b html -E -W --keep-going -d docs/_build/doctrees docs docs/_build/html
 
 # internal links of the built site, then every page in headless Chromium
 docs-check: docs

@@ -250,7 +250,8 @@ def _model_page(name: str, record: dict, folder: Path, handwritten: Path | None)
     lines = [f"(model-{name})=", f"# `{name}`", "", _md_escape(summary) if summary else "", ""]
     lines += [f"Declared by `{module}.{factory}`"
               + (f" with options `{options[0]}`" if options else "") + "; "
-              f"`locomotor models --json` lists the same declaration.", ""]
+              f"`locomotor models --json` lists the same declaration; the papers it cites by short name "
+              f"are in the [references](../../references.md).", ""]
     rest = "\n\n".join((model.doc or "").split("\n\n")[1:]).strip()
     if rest:
         lines += ["```text", rest, "```", ""]
@@ -489,10 +490,27 @@ def _escape_bars(app, what, name, obj, options, lines):
         lines[i] = "``".join(p if k % 2 else p.replace("|", "\\|") for k, p in enumerate(parts))
 
 
+def _escape_bars_in_help(app, ctx, lines):
+    """The same for the command line's help texts (sphinx-click)."""
+    _escape_bars(app, None, None, None, None, lines)
+
+
+def _escape_bars_in_option_help(app, ctx, lines):
+    """Only in an option's help (indented), not in its signature."""
+    for i, line in enumerate(lines):
+        if line.startswith(" "):
+            lines[i] = "``".join(p if k % 2 else p.replace("|", "\\|") for k, p in enumerate(line.split("``")))
+
+
 def setup(app):
     from sphinx.util import logging
 
     app.connect("autodoc-process-docstring", _escape_bars, priority=100)
+    if "sphinx_click" in app.extensions or "sphinx_click" in app.config.extensions:
+        for part in ("description", "epilog"):
+            app.connect(f"sphinx-click-process-{part}", _escape_bars_in_help)
+        for part in ("options", "arguments"):
+            app.connect(f"sphinx-click-process-{part}", _escape_bars_in_option_help)
 
     logger = logging.getLogger(__name__)
 
