@@ -28,7 +28,7 @@ root_doc = "index"
 exclude_patterns = ["_build", "models/*.md", "Thumbs.db", ".DS_Store"]
 suppress_warnings = ["myst.header"]
 
-myst_enable_extensions = ["colon_fence", "deflist"]
+myst_enable_extensions = ["colon_fence", "deflist", "attrs_inline"]
 myst_heading_anchors = 3
 
 autosummary_generate = True

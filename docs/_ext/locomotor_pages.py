@@ -229,6 +229,29 @@ def _handwritten_model_pages() -> dict[str, Path]:
     return pages
 
 
+def _references() -> list[tuple[str, str]]:
+    """(short name, full citation) of every row of docs/references.md's tables."""
+    rows = []
+    for line in (DOCS / "references.md").read_text().splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if line.startswith("|") and len(cells) >= 2 and not set(cells[0]) <= set("-: ") \
+                and cells[0] not in ("short name", "cited as"):
+            rows.append((cells[0], cells[1]))
+    return rows
+
+
+def _cited(text: str) -> list[tuple[str, str]]:
+    """The references a model's text cites: by short name (AKH-factored), or
+    by the first author's name and the year (Seyfarth ... 2002)."""
+    found = []
+    for short, citation in _references():
+        words = short.replace("&", " ").split()
+        year = words[-1] if words[-1].isdigit() else None
+        if short in text or (year and words[0] in text and year in text):
+            found.append((short, citation))
+    return found
+
+
 def _md_escape(text: str) -> str:
     return text.replace("|", "\\|").replace("*", "\\*").replace("_", "\\_").replace("<", "&lt;")
 
@@ -252,6 +275,11 @@ def _model_page(name: str, record: dict, folder: Path, handwritten: Path | None)
               + (f" with options `{options[0]}`" if options else "") + "; "
               f"`locomotor models --json` lists the same declaration; the papers it cites by short name "
               f"are in the [references](../../references.md).", ""]
+    cited = _cited((model.doc or "") + "\n" + (mod.__doc__ or ""))
+    if cited:
+        lines += ["**Sources** (from the model's and its file's docstrings):", ""]
+        lines += [f"- {short}: {citation}" for short, citation in cited]
+        lines.append("")
     rest = "\n\n".join((model.doc or "").split("\n\n")[1:]).strip()
     if rest:
         lines += ["```text", rest, "```", ""]
@@ -467,7 +495,7 @@ def generate(warn=print, progress=lambda item, seconds: None) -> dict[str, float
         else:
             _copy_assets(folder / "out", GENERATED / "gallery" / name, record["figures"])
         _write(GENERATED / "gallery" / f"{name}.md", _entry_page(name, record))
-        thumb = (f"![{name}]({name}/{record['figures'][0]})"
+        thumb = (f"![{name}]({name}/{record['figures'][0]}){{width=260px}}"
                  if record.get("ok") and record["figures"] else "")
         cards.append(f"| [{name}]({name}.md) | {_md_escape(ENTRIES[name].title)} | {record['seconds']} | {thumb} |")
     _write(GENERATED / "gallery" / "index.md", "\n".join(
@@ -515,10 +543,11 @@ def setup(app):
     logger = logging.getLogger(__name__)
 
     def on_init(app, config):
+        start = time.perf_counter()
         timings = generate(warn=logger.warning)
-        total = sum(timings.values())
-        logger.info(f"locomotor pages: {len(timings)} items, {total:.1f} s of computation (cached: see "
-                    f"{CACHE})")
+        logger.info(f"locomotor pages: {len(timings)} model pages and gallery entries in "
+                    f"{time.perf_counter() - start:.1f} s (first computed in {sum(timings.values()):.1f} s; "
+                    f"cache {CACHE / source_key()})")
 
     # before Sphinx lists the source files, so that autosummary finds the API page
     app.connect("config-inited", on_init)
