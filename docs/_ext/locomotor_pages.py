@@ -183,7 +183,7 @@ def _model_record(name: str, folder: Path) -> dict:
     record: dict = {"model": name}
     if model.no_gait_reason or not model.sections:
         record["no_gait_reason"] = model.no_gait_reason or "the model declares no Poincare section"
-        traj = lm.simulate(model, t_end=None if model.no_gait_reason is None else 3.0)
+        traj = lm.simulate(model, t_end=3.0)
     else:
         rm = lm.ReturnMap(name)
         start = time.perf_counter()
@@ -403,9 +403,11 @@ def _entry_page(name: str, record: dict) -> str:
     if not record.get("ok"):
         lines += [f"The run failed: `{record.get('error')}`", ""]
         return "\n".join(lines)
+    lines += ["## Paper vs computed", "", "```text", record["report"].rstrip(), "```", ""]
+    if record["figures"]:
+        lines += ["## Figures", ""]
     for fig in record["figures"]:
         lines += [f"![{name}: {fig}]({name}/{fig})", ""]
-    lines += ["## Paper vs computed", "", "```text", record["report"].rstrip(), "```", ""]
     return "\n".join(lines)
 
 

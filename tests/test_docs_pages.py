@@ -1,0 +1,67 @@
+"""The documentation's generated pages (docs/_ext/locomotor_pages.py): the
+cache key, the citations and a model page built from a computed record."""
+from __future__ import annotations
+
+import ast
+import importlib.util
+import json
+import math
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+spec = importlib.util.spec_from_file_location("locomotor_pages", ROOT / "docs" / "_ext" / "locomotor_pages.py")
+pages = importlib.util.module_from_spec(spec)
+sys.modules["locomotor_pages"] = pages
+spec.loader.exec_module(pages)
+
+
+def _key(source: str) -> str:
+    return ast.dump(pages._without_docstrings(ast.parse(source)))
+
+
+def test_cache_key_ignores_docstrings_and_comments_but_not_code():
+    base = 'def f(x):\n    """Doc."""\n    return x + 1\n'
+    assert _key(base) == _key('def f(x):\n    """Other words |lambda|."""\n    # a comment\n    return x + 1\n')
+    assert _key(base) == _key("def f(x):\n    return x + 1\n")
+    assert _key(base) != _key('def f(x):\n    """Doc."""\n    return x + 2\n')
+    assert _key('class A:\n    """Doc."""\n') == _key("class A:\n    pass\n")
+
+
+def test_citations_by_short_name_and_by_author_and_year():
+    refs = dict(pages._references())
+    assert {"AKH-factored", "AKH-clock", "Dilmac-thesis", "RHex", "Steinkamp-hopper"} <= set(refs)
+    cited = [short for short, _ in pages._cited("Seyfarth, Geyer, Guenther & Blickhan (J. Biomech. 2002); "
+                                                 "AKH-factored sec. 3")]
+    assert cited == ["AKH-factored", "Seyfarth et al. 2002"]
+    assert pages._cited("Seyfarth 1999") == []
+
+
+def test_model_page_from_a_computed_record(tmp_path):
+    import locomotor as lm
+
+    record = json.loads(json.dumps(pages._clean({**pages._model_record("rimless-wheel", tmp_path), "ok": True})))
+    assert (tmp_path / "modes.svg").read_text().lstrip().startswith("<?xml")
+    assert (tmp_path / "trajectory.png").stat().st_size > 1000
+    rm = lm.ReturnMap("rimless-wheel")
+    fp = lm.find_fixed_point(rm, rm.default_guess())
+    assert record["fixed_point"]["converged"]
+    assert math.isclose(record["fixed_point"]["z"][0], fp.z[0], rel_tol=1e-12)
+    text = pages._model_page("rimless-wheel", record, tmp_path, None)
+    model = lm.get_model("rimless-wheel")
+    for p in model.params:                             # every parameter with its unit and range
+        assert f"| `{p.name}` | {p.default:.8g} |" in text and pages._md_escape(p.range_text()) in text
+    eig = record["stability"]["eigenvalues"][0]
+    assert f"{eig[0]:.10g} {eig[1]:+.10g}j" in text
+    assert f"verdict **{record['stability']['verdict']}**" in text
+    assert "McGeer 1990" in text                       # its sources, from references.md
+
+
+def test_model_without_a_gait_states_its_reason(tmp_path):
+    import locomotor as lm
+
+    model = lm.get_model("rhex")
+    record = {"model": "rhex", "ok": True, "no_gait_reason": model.no_gait_reason}
+    text = pages._model_page("rhex", record, tmp_path, pages._handwritten_model_pages().get("rhex"))
+    assert "No gait is computed: " in text and "Fixed point" not in text
+    assert "```{include} ../../models/rhex.md" in text  # the hand-written page merged in
