@@ -15,6 +15,7 @@ without Sphinx and prints each item's time.
 from __future__ import annotations
 
 import ast
+import functools
 import hashlib
 import json
 import math
@@ -44,6 +45,7 @@ def _without_docstrings(tree: ast.AST) -> ast.AST:
     return tree
 
 
+@functools.lru_cache(maxsize=1)
 def source_key() -> str:
     """A hash of what the package computes: every module's syntax tree without
     docstrings (comments are not in the tree), plus the source of this file's
