@@ -43,4 +43,4 @@ bench-sweep: $(STAMP)
 	$(BIN)/python bench/bench_sweep.py
 
 clean:
-	rm -rf $(VENV) out slip_gait.png
+	rm -rf $(VENV) out slip_gait.png docs/_build docs/generated

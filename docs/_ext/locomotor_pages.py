@@ -175,7 +175,6 @@ def _model_record(name: str, folder: Path) -> dict:
     import matplotlib
 
     matplotlib.use("Agg")
-    import numpy as np
 
     import locomotor as lm
     from locomotor.plots import plot_trajectory, pyplot
@@ -216,7 +215,6 @@ def _model_record(name: str, folder: Path) -> dict:
     fig.savefig(folder / "trajectory.png", dpi=90)
     pyplot().close(fig)
     record["trajectory"]["states_drawn"] = states
-    del np
     return record
 
 
@@ -275,8 +273,8 @@ def _model_page(name: str, record: dict, folder: Path, handwritten: Path | None)
     lines = [f"(model-{name})=", f"# `{name}`", "", _md_escape(summary) if summary else "", ""]
     lines += [f"Declared by `{module}.{factory}`"
               + (f" with options `{options[0]}`" if options else "") + "; "
-              f"`locomotor models --json` lists the same declaration; the papers it cites by short name "
-              f"are in the [references](../../references.md).", ""]
+              "`locomotor models --json` lists the same declaration; the papers it cites by short name "
+              "are in the [references](../../references.md).", ""]
     cited = _cited((model.doc or "") + "\n" + (mod.__doc__ or ""))
     if cited:
         lines += ["**Sources** (from the model's and its file's docstrings):", ""]
@@ -510,6 +508,9 @@ def generate(warn=print, progress=lambda item, seconds: None) -> dict[str, float
          "| entry | result | seconds | figure |", "|---|---|---|---|", *cards, "",
          "```{toctree}", ":hidden:", "", *ENTRIES, "```", ""]))
     _write(GENERATED / "api.md", _api_page())
+    for stale in CACHE.iterdir():     # the results of code that no longer exists
+        if stale.is_dir() and stale.name != source_key():
+            shutil.rmtree(stale, ignore_errors=True)
     return timings
 
 
