@@ -28,7 +28,7 @@ bench: $(STAMP)
 DOCS_STAMP := $(VENV)/.docs-installed
 .PHONY: docs docs-check
 
-$(DOCS_STAMP): $(STAMP)
+$(DOCS_STAMP): $(STAMP) pyproject.toml
 	$(BIN)/pip install --quiet -e '.[test,sweep,docs]'
 	touch $(DOCS_STAMP)
 
