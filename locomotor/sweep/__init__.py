@@ -26,7 +26,7 @@ from typing import Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 
-from ..model import ModelError
+from ..model import LocomotorRuntimeError, ModelError
 from .compute import MAP_STATUSES, OUTCOMES, SIM_OUTCOMES, VERDICTS, compute_chunk
 from .spec import build_spec, chunk_slices, n_chunks, spec_json
 from .store import done_chunks, in_memory, open_sweep, prepare, write_chunk
@@ -122,7 +122,10 @@ def _run_local(spec, model_arg, metrics, pending, workers, retries) -> Iterator[
                         result = fut.result()
                     except BrokenProcessPool:
                         if attempt == retries:
-                            raise ModelError(f"sweep workers died {retries + 1} times; giving up") from None
+                            raise LocomotorRuntimeError(
+                                f"sweep workers died {retries + 1} times; giving up (a script that calls "
+                                "lm.sweep with process executors must call it under "
+                                "`if __name__ == \"__main__\":`; executor=\"serial\" needs no guard)") from None
                         continue
                     todo.remove(futures[fut])
                     yield futures[fut], result
