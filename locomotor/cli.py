@@ -734,7 +734,7 @@ def plot_sweep_cmd(store, var, x, y, select, out):
 @click.option("--speed", type=float, default=1.0, show_default=True,
               help="Model time units shown per second of playback.")
 @click.option("--out", type=click.Path(dir_okay=False), required=True,
-              help="File to write: .gif, .mp4 (needs ffmpeg) or .html (missing folders are created).")
+              help="File to write: .gif, .mp4 (needs ffmpeg), .html, or .png (every frame overlaid in one still; missing folders are created).")
 @_method_opt
 @_rtol_opt
 @_atol_opt

@@ -232,3 +232,26 @@ def test_a_run_that_went_non_finite_is_drawn_up_to_its_last_finite_state(slip_ru
     full = viz.frames(slip_run, fps=40)
     assert len(fr) == len(full) // 2
     assert fr.scenes == full.scenes[: len(fr)]
+
+
+def test_png_overlays_every_frame_fainter_first_and_the_ground_once(tmp_path, slip_run):
+    from matplotlib.patches import Circle as CirclePatch
+
+    from locomotor.viz.render import snapshot_figure
+
+    fr = viz.frames(slip_run, fps=10, speed=1.0)
+    fig = snapshot_figure(fr, dpi=40)
+    ax = fig.axes[0]
+    bodies = [a for a in ax.patches if isinstance(a, CirclePatch) and a.get_facecolor()[:3] ==
+              pytest.approx((0x4a / 255, 0x78 / 255, 0xc2 / 255))]
+    assert len(bodies) == len(fr) > 2
+    alphas = [b.get_alpha() for b in bodies]
+    assert alphas[0] == pytest.approx(0.2) and alphas[-1] == pytest.approx(1.0)
+    assert np.all(np.diff(alphas) > 0)
+    centres = np.array([b.center for b in bodies])
+    assert centres[:, 0] == pytest.approx([body_center(s)[0] for s in fr.scenes])
+    ground_lines = [a for a in ax.lines if a.get_zorder() == 2 and len(a.get_xdata()) == 2 and a.get_linewidth() == 2]
+    assert len(ground_lines) == 1
+    path = viz.save_animation(fr, str(tmp_path / "slip.png"))
+    with open(path, "rb") as fh:
+        assert fh.read(8) == b"\x89PNG\r\n\x1a\n"

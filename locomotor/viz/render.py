@@ -1,6 +1,7 @@
 """The file renderer: frames drawn with matplotlib into .gif (pillow),
-.mp4 (ffmpeg) or .html (the page player), and the notebook object that
-:meth:`Trajectory.animate` returns.
+.mp4 (ffmpeg) or .html (the page player), or all of them overlaid in one
+still .png (a stride at a glance, earlier frames fainter), and the
+notebook object that :meth:`Trajectory.animate` returns.
 
 Every model is drawn by the same code from its shapes.  Playback is time
 accurate: frame k is the state at t0 + k * speed / fps and the file shows
@@ -21,9 +22,9 @@ from .frames import VIEWS, Frames, frames as make_frames
 from .player import html_page, html_player
 from .shapes import Circle, Ground, Line, Polygon, Spring, point3
 
-__all__ = ["Animation", "animate", "save_animation", "draw_scene", "zigzag", "FORMATS", "check_animation_path"]
+__all__ = ["Animation", "animate", "save_animation", "save_snapshots", "snapshot_figure", "draw_scene", "zigzag", "FORMATS", "check_animation_path"]
 
-FORMATS = (".gif", ".mp4", ".html")
+FORMATS = (".gif", ".mp4", ".html", ".png")
 GROUND_FILL = "#e8e2d8"
 
 
@@ -167,17 +168,20 @@ def check_animation_path(path: str) -> str:
                          f"allowed: {', '.join(FORMATS)}")
     if ext == ".mp4" and shutil.which("ffmpeg") is None:
         raise ModelError(f"--out {path}: writing .mp4 needs ffmpeg on PATH, which was not found; "
-                         "allowed here: .gif, .html")
+                         "allowed here: .gif, .html, .png")
     return ext
 
 
 def save_animation(fr: Frames, path: str, dpi: int = 80, title: str | None = None) -> str:
-    """Write ``fr`` to ``path`` (.gif, .mp4 or .html, from its suffix)."""
+    """Write ``fr`` to ``path`` (.gif, .mp4, .html or the overlaid still
+    .png, from its suffix)."""
     ext = check_animation_path(path)
     if ext == ".html":
         with open(path, "w", encoding="utf-8") as fh:
             fh.write(html_page(fr, title or f"{fr.model}: animation"))
         return path
+    if ext == ".png":
+        return save_snapshots(fr, path, dpi=max(dpi, 120))
     from matplotlib.animation import FFMpegWriter, PillowWriter
 
     from ..plots import pyplot
@@ -191,6 +195,43 @@ def save_animation(fr: Frames, path: str, dpi: int = 80, title: str | None = Non
             for k in range(len(fr)):
                 artists = render_frame(fr, k, axes, text, artists)
                 writer.grab_frame()
+    finally:
+        pyplot().close(fig)
+    return path
+
+
+def snapshot_figure(fr: Frames, dpi: int = 120):
+    """Every frame of ``fr`` overlaid in one figure, in each view over the
+    whole run's extent; the ground once, earlier frames fainter (alpha
+    from 0.2 to 1), so the motion over a stride reads at a glance."""
+    fig, axes, text = figure_for(fr, dpi=dpi)
+    n = len(fr)
+    for ax, view in zip(axes, fr.views):
+        h, v = VIEWS[view]
+        hr, vr = fr.bounds["xyz"[h]], fr.bounds["xyz"[v]]
+        pad = 0.05 * max(hr[1] - hr[0], vr[1] - vr[0])
+        ax.set_xlim(hr[0] - pad, hr[1] + pad)
+        ax.set_ylim(vr[0] - pad, vr[1] + pad)
+        span = (hr[0] - pad, hr[1] + pad)
+        for k in range(n):
+            shapes = [s for s in fr.scenes[k] if k == 0 or not isinstance(s, Ground)]
+            alpha = 1.0 if n == 1 else min(1.0, 0.2 + 0.8 * k / (n - 1))
+            for artist in draw_scene(ax, shapes, view, x_range=span):
+                if artist.get_zorder() > 2:      # the ground (zorder 1-2) stays opaque
+                    artist.set_alpha(alpha)
+    step = (fr.times[1] - fr.times[0]) if n > 1 else 0.0
+    text.set_text(f"{fr.model}: {n} frames, t = {fr.times[0]:.3f} .. {fr.times[-1]:.3f}"
+                  + (f", every {step:.3g}" if n > 1 else ""))
+    return fig
+
+
+def save_snapshots(fr: Frames, path: str, dpi: int = 120) -> str:
+    """:func:`snapshot_figure` written to ``path`` (a .png)."""
+    from ..plots import pyplot
+
+    fig = snapshot_figure(fr, dpi)
+    try:
+        fig.savefig(path, dpi=dpi)
     finally:
         pyplot().close(fig)
     return path
