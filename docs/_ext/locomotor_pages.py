@@ -362,7 +362,7 @@ def _model_page(name: str, record: dict, folder: Path, handwritten: Path | None)
                   "", "```text", inspect.cleandoc(mod.__doc__), "```", ""]
     if handwritten is not None:
         rel = os.path.relpath(handwritten, GENERATED / "models")
-        lines += ["## Notes", "", f"```{{include}} {rel}", ":heading-offset: 2", "```", ""]
+        lines += ["## Notes", "", f"```{{include}} {rel}", ":heading-offset: 2", ":relative-images:", "```", ""]
     return "\n".join(lines)
 
 
