@@ -109,6 +109,48 @@ def test_criterion_3_no_aerial_phase_at_the_selected_strides_maxima():
     assert not c.flight_at_maxima and c.tripod_at_minimum and c.steady
 
 
+def test_criterion_3_judges_the_apex_not_the_samples_beside_it():
+    # a leg touching down one sample after the maximum leaves the apex (where
+    # vz changes sign) airborne: the samples beside a maximum are often the
+    # events that bound the flight
+    t, x = _gait()
+    base = _criteria(t, x)
+    assert base.values["aerial_share"] == pytest.approx(0.4, abs=0.01)     # legs down 60 % of each stride
+    assert base.values["aerial_phases"] == A.N_STRIDES and base.values["aerial_offset_s"] == 0.0
+    a, m, b = base.stride
+    late_touchdown = x.copy()
+    late_touchdown[b + 1:b + 20, COL["c0"]] = 1.0
+    c = _criteria(t, late_touchdown)
+    assert c.flight_at_maxima and c.passed and c.values["aerial_offset_s"] == 0.0
+    # the stance tripod still down at the apex, airborne one sample after it
+    late_liftoff = x.copy()
+    late_liftoff[b - 10:b + 1, COL["c0"]] = 1.0
+    c = _criteria(t, late_liftoff)
+    assert not c.flight_at_maxima and c.steady and c.tripod_at_minimum
+    assert 0.0 < c.values["aerial_offset_s"] <= 2 * (t[1] - t[0])
+
+
+def test_stance_leg_length_is_hip_to_toe():
+    # the body yawed by 90 degrees (body x -> world y, body y -> world -x), 0.16 m up
+    pv = A.rhex_akh_clock().param_vector({})
+    row = np.zeros(len(STATES))
+    row[COL["x"]], row[COL["z"]] = 0.4, 0.16
+    row[COL["qw"]] = row[COL["qz"]] = math.sqrt(0.5)
+    row[COL["c1"]] = row[COL["c3"]] = 1.0
+    # middle-right toe 3 cm ahead of its hip (body y), front-left toe under its hip
+    for leg, (bx, by) in ((1, (pv.hip_x_middle, 0.03)), (3, (-pv.hip_x_front, pv.hip_y_front))):
+        row[COL[f"fx{leg}"]], row[COL[f"fy{leg}"]] = 0.4 - by, bx
+    np.testing.assert_allclose(A._stance_leg_lengths(row, pv), [math.hypot(0.16, 0.03), 0.16], rtol=1e-12)
+
+
+def test_fit_set_is_the_a1_set_where_any_run_passes():
+    passed, relaxed = np.array([0, 1, 0, 0], bool), np.array([1, 1, 1, 0], bool)
+    sel, label = A.fit_set(passed, relaxed)
+    assert sel.tolist() == passed.tolist() and "(AKH-clock Appendix A1)" in label
+    sel, label = A.fit_set(np.zeros(4, bool), relaxed)
+    assert sel.tolist() == relaxed.tolist() and "none passes A1" in label
+
+
 def test_criterion_3_tripod_pattern_at_the_minimum():
     t, x = _gait()
     a, m, b = _criteria(t, x).stride
@@ -225,7 +267,9 @@ def test_reduced_grid_end_to_end(small_grid):
     assert r["passed"] == sum(row["completed"] and row["steady"] and row["flight_at_maxima"]
                               and row["tripod_at_minimum"] for row in rows)
     assert r["fitted"] >= 1, "the reduced grid should have a steady run to fit"
-    fitted = [row for row in rows if row.get("err_cartesian") is not None]
+    in_set = "passed" if r["passed"] else "passed_without_flight"        # the A1 set where it is not empty
+    fitted = [row for row in rows if row.get(in_set) and row.get("err_cartesian") is not None]
+    assert len(fitted) == r["fitted"]
     assert r["fit_error_cartesian_pct"][0] == pytest.approx(np.mean([row["err_cartesian"] for row in fitted]))
     for row in fitted:
         assert row["kappa"] > 0 and 0 < row["err_cartesian"] < 50
@@ -235,9 +279,11 @@ def test_fitted_template_abs_det_is_table1_on_every_fitted_case(small_grid):
     _, r = small_grid
     cases = [row for row in r["rows"] if row.get("tmpl_abs_det") is not None]
     symmetric = [row for row in cases if row["tmpl_asymmetry"] < A.SYMMETRY_TOL]   # where Table 1 applies
-    assert symmetric and r["table1_cases"] == len(symmetric)
-    assert r["asymmetric_fixed_points"] == len(cases) - len(symmetric)
-    for row in symmetric:
+    in_set = "passed" if r["passed"] else "passed_without_flight"         # the counts are the fit set's
+    assert r["table1_cases"] == sum(1 for row in symmetric if row[in_set])
+    assert r["asymmetric_fixed_points"] == sum(1 for row in cases if row[in_set]) - r["table1_cases"]
+    assert symmetric
+    for row in symmetric:          # every fitted run's, in the fit set or not
         assert row["tmpl_abs_det"] == pytest.approx(row["tmpl_abs_det_table1"], abs=1e-7)
         assert max(row[f"tmpl_abs_eig{i}"] for i in range(4)) == row["tmpl_abs_eig0"]
 

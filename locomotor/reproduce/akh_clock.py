@@ -27,6 +27,11 @@ What the paper leaves open, and what is chosen here (each is reported):
   ``angular_tol`` (0.5 rad/s) of its 20-stride mean.  The measured
   deviations are kept, and the pass count at half and twice the tolerances
   is reported.
+* A1.3's aerial phase "at" a maximum: the COM's apex (vz changing sign
+  between two samples, contact flags being constant between samples) lies
+  in an interval with all six legs up, so none touches the ground over a
+  finite time around it.  The samples beside a maximum are not used: they
+  are often the lift-off and touchdown events that bound a short flight.
 * The fit's data are the selected stance (A1.3: at least one leg of the
   stance tripod down, all three of the flight tripod up) sampled at 81
   equally spaced instants; the sagittal plane is the body's heading at the
@@ -199,8 +204,13 @@ def stability_criteria(t, x, *, completed: bool, t_c: float, duration: float = D
     a, b = int(maxima[-3]), int(maxima[-2])
     m = a + int(np.argmin(z[a:b + 1]))
     crit.stride = (a, m, b)
-    flight = all(np.all(x[max(j - 1, 0):j + 2, _C] < 0.5) for j in (a, b))
-    crit.flight_at_maxima = bool(flight)
+    apexes = [_apex_interval(t, x, j) for j in (a, b)]
+    values.update(_aerial_phases(t, x, maxima[-n_strides - 1:], [tk for _, tk in apexes], 0.25 * t_c))
+    # airborne at both maxima: the COM's apex (vz = 0 between samples) lies
+    # inside an interval with all six legs up, so none touches the ground over
+    # a finite time around it; the samples next to a maximum are often the
+    # lift-off and touchdown events that bound the flight and hold a leg down
+    crit.flight_at_maxima = bool(all(np.all(x[i, _C] < 0.5) for i, _ in apexes))
     tri = _stance_tripod(x[m])
     crit.stance_tripod = tri
     if tri >= 0:
@@ -210,6 +220,60 @@ def stability_criteria(t, x, *, completed: bool, t_c: float, duration: float = D
     values["legs_down_at_minimum"] = [int(v > 0.5) for v in x[m, _C]]
     values["stance_tripod"] = "AB"[tri] if tri >= 0 else "none"
     return crit
+
+
+def _apex_interval(t, x, j) -> tuple[int, float]:
+    """The sample interval [t_i, t_i+1] in which the COM's vertical velocity
+    changes sign from + to - at the sampled maximum j, and the apex time in
+    it (linear in vz)."""
+    vz = x[:, 12]
+    i = min(max(j if vz[j] > 0 else j - 1, 0), len(t) - 2)
+    v0, v1 = vz[i], vz[i + 1]
+    frac = v0 / (v0 - v1) if v0 > 0 >= v1 else (1.0 if v0 > 0 else 0.0)
+    return i, float(t[i] + frac * (t[i + 1] - t[i]))
+
+
+def _aerial_phases(t, x, maxima, apex_times, half_window) -> dict:
+    """Where the run is airborne (all six legs up), for A1.3's diagnosis:
+    the share of the time between the first and last of ``maxima`` with
+    every leg up, the number of aerial phases beginning there, and for the selected
+    stride's two apexes (``apex_times``) the signed time from an apex to the
+    nearest aerial instant (0: airborne at the apex; positive: after it),
+    the larger in magnitude of the two (NaN: none within ``half_window``).
+    Contact flags are constant between samples and a sample at an event
+    holds the state after it, so interval [t_i, t_i+1) has sample i's flags."""
+    up = np.all(x[:, _C] < 0.5, axis=1)
+    lo, hi = int(maxima[0]), int(maxima[-1])
+    span = t[hi] - t[lo]
+    seg = up[lo:hi]
+    share = float(np.diff(t[lo:hi + 1])[seg].sum() / span) if span > 0 else 0.0
+    starts = int(np.sum(seg[1:] & ~seg[:-1]))        # phases that begin inside the window
+    offsets = []
+    for tj in apex_times:
+        near = np.flatnonzero(up[:-1] & (t[1:] >= tj - half_window) & (t[:-1] <= tj + half_window))
+        if near.size == 0:
+            offsets.append(math.nan)
+            continue
+        t0, t1 = t[near], t[near + 1]
+        d = np.where(tj < t0, t0 - tj, np.where(tj > t1, t1 - tj, 0.0))
+        offsets.append(float(d[np.argmin(np.abs(d))]))
+    worst = max(offsets, key=lambda v: math.inf if math.isnan(v) else abs(v))
+    return {"aerial_share": share, "aerial_phases": starts, "aerial_offset_s": worst}
+
+
+def _stance_leg_lengths(row, pv) -> list[float]:
+    """Hip-to-toe lengths [m] of the legs in contact in one rhex state row
+    (the lift-off rule lets a stance leg be longer than its rest length)."""
+    from ..models.rhex import rhex_hip
+
+    R = _rotation(row[_Q])
+    out = []
+    for i in range(6):
+        if row[_C][i] > 0.5:
+            ax, ay = rhex_hip(pv, i)[:2]
+            toe = np.array([row[19 + 2 * i], row[20 + 2 * i], 0.0])
+            out.append(float(np.linalg.norm(R.T @ (toe - row[0:3]) - np.array([ax, ay, 0.0]))))
+    return out
 
 
 def _trajectory_rows(traj):
@@ -506,11 +570,16 @@ def analyse_run(traj, *, criteria_options: dict | None = None, keep_series: bool
                 require_flight: bool = False) -> dict:
     """Everything the grid records for one hexapod run: the A1 criteria and,
     for a run that passes them (``require_flight`` False: all but the aerial
-    phases of A1.3, which the hexapod's gaits on this grid lack), the fit, its fitting errors, the hexapod's and the
+    phases of A1.3, a superset of the A1 runs), the fit, its fitting errors, the hexapod's and the
     fitted template's fixed points (dimensionless, at liftoff), apexes
     (m, m/s) and the template's eigenvalues and |det| against Table 1."""
     crit = trajectory_criteria(traj, **(criteria_options or {}))
     res: dict = {"criteria": crit.as_dict()}
+    if crit.stride is not None:
+        t, x = _trajectory_rows(traj)
+        pv = traj.model.param_vector(traj.model.params_dict(traj.params))
+        lengths = [v for j in (crit.stride[0], crit.stride[2]) for v in _stance_leg_lengths(x[j], pv)]
+        res["criteria"]["max_leg_length_at_maxima"] = max(lengths) / pv.rest_length if lengths else math.nan
     if not (crit.passed if require_flight else crit.passed_without_flight):
         return res
     p = traj.model.params_dict(traj.params)
@@ -553,7 +622,7 @@ _memo: dict = {"traj": None, "result": None}
 METRICS = (
     "completed", "steady", "flight_at_maxima", "tripod_at_minimum", "passed", "passed_without_flight",
     "velocity_deviation",
-    "angular_deviation", "n_maxima",
+    "angular_deviation", "n_maxima", "aerial_share", "aerial_phases", "aerial_offset", "max_leg_length_at_maxima",
     "kappa", "c_tt", "c_tp", "c_pp", "dy", "E_fit", "fit_cost", "fit_nfev", "fit_success",
     "err_cartesian", "err_pitch", "err_y", "err_ydot", "err_z", "err_zdot", "err_theta", "err_thetadot",
     "hex_z", "hex_theta", "hex_zdot", "hex_thetadot", "hex_apex_z", "hex_apex_ydot",
@@ -574,7 +643,9 @@ def _run_metric(name: str, traj) -> float:
               "tripod_at_minimum": c["tripod_at_minimum"], "passed": c["passed"],
               "passed_without_flight": c["passed_without_flight"],
               "velocity_deviation": c.get("velocity_deviation_m_s"),
-              "angular_deviation": c.get("angular_deviation_rad_s"), "n_maxima": c.get("n_maxima")}
+              "angular_deviation": c.get("angular_deviation_rad_s"), "n_maxima": c.get("n_maxima"),
+              "aerial_share": c.get("aerial_share"), "aerial_phases": c.get("aerial_phases"),
+              "aerial_offset": c.get("aerial_offset_s"), "max_leg_length_at_maxima": c.get("max_leg_length_at_maxima")}
     if name in simple:
         v = simple[name]
         return math.nan if v is None else float(v)
@@ -664,10 +735,11 @@ def akh_clock_grid(out_dir=None, plot: str | None = None, *, grid_size=None, sto
     n = len(sim_outcome)
     passed = flat["passed"] > 0.5
     n_pass = int(passed.sum())
-    # the fits are made on runs passing A1 but for the aerial phases of A1.3
-    # (which includes every A1 run): on this grid the hexapod has none
+    # every run passing A1 but for the aerial phases of A1.3 is fitted (a
+    # superset of the A1 runs); the statistics are those of fit_set's runs
     relaxed = flat["passed_without_flight"] > 0.5
-    fitted = relaxed & np.isfinite(flat["err_cartesian"])
+    fit_sel, fit_label = fit_set(passed, relaxed)
+    fitted = fit_sel & np.isfinite(flat["err_cartesian"])
     conv = fitted & (flat["tmpl_converged"] > 0.5)
     eigs = np.column_stack([flat[f"tmpl_abs_eig{i}"] for i in range(4)])
     has_eig = conv & np.all(np.isfinite(eigs), axis=1)
@@ -710,7 +782,8 @@ def akh_clock_grid(out_dir=None, plot: str | None = None, *, grid_size=None, sto
         "passed": n_pass, "passed_fraction": n_pass / n if n else math.nan,
         "passed_without_flight": int(relaxed.sum()),
         "passed_without_flight_fraction": float(relaxed.sum() / n) if n else math.nan,
-        "fit_set": "runs passing A1 but for the aerial phases of A1.3 (a superset of the A1 runs)",
+        "fit_set": fit_label,
+        "aerial": _aerial_summary(flat),
         "fitted_A1_runs": int((fitted & passed).sum()),
         "passed_at_tolerance_factor": sens,
         "criteria_tolerances": {"velocity_m_s": VELOCITY_TOL, "angular_rad_s": ANGULAR_TOL,
@@ -735,11 +808,22 @@ def akh_clock_grid(out_dir=None, plot: str | None = None, *, grid_size=None, sto
             (0, 10, 50, 90, 100), np.percentile(eigs[has_eig, 0], (0, 10, 50, 90, 100)))} if has_eig.any() else {}),
         "table1_cases": int(with_table.sum()),
         "table1_max_abs_difference": float(det_diff.max()) if det_diff.size else math.nan,
+        "table1_abs_difference_q99": float(np.percentile(det_diff, 99)) if det_diff.size else math.nan,
         "max_asymmetry": float(np.nanmax(flat["tmpl_asymmetry"][conv])) if conv.any() else math.nan,
         "by_phi_o_sign": by_sign,
         "paper": PAPER,
         "store": str(store) if store is not None else None,
     }
+    if n_pass and (relaxed & ~passed).any():
+        other = relaxed & np.isfinite(flat["err_cartesian"])
+        o_eig = other & (flat["tmpl_converged"] > 0.5) & np.all(np.isfinite(eigs), axis=1)
+        result["without_flight_set"] = {
+            "fitted": int(other.sum()),
+            "fit_error_cartesian_pct": _mean_sd(flat["err_cartesian"][other]),
+            "fit_error_pitch_pct": _mean_sd(flat["err_pitch"][other]),
+            "template_with_eigenvalues": int(o_eig.sum()),
+            "share_all_abs_lambda_below_1.05": float(np.sum(o_eig & np.all(eigs < EIG_SHARE_LIMIT, axis=1))
+                                                     / o_eig.sum()) if o_eig.any() else math.nan}
     result["notes"] = _notes(result)
     cols = ["passed", "passed_without_flight"] + [
         k for k in METRICS if k not in ("completed", "steady", "flight_at_maxima", "tripod_at_minimum", "passed",
@@ -753,7 +837,8 @@ def akh_clock_grid(out_dir=None, plot: str | None = None, *, grid_size=None, sto
         if relaxed[i]:
             row.update({k: flat[k][i] for k in cols})
         else:
-            row.update({k: flat[k][i] for k in ("velocity_deviation", "angular_deviation", "n_maxima")})
+            row.update({k: flat[k][i] for k in ("velocity_deviation", "angular_deviation", "n_maxima", "aerial_share",
+                                                "aerial_phases", "aerial_offset", "max_leg_length_at_maxima")})
         rows.append(row)
     result["rows"] = rows
     if out_dir is not None:
@@ -768,22 +853,58 @@ def akh_clock_grid(out_dir=None, plot: str | None = None, *, grid_size=None, sto
     return result
 
 
+def fit_set(passed, without_flight) -> tuple[np.ndarray, str]:
+    """The runs whose fits the grid's statistics describe, and their name:
+    AKH-clock's A1 set; where no run passes A1, the runs passing all of it
+    but the aerial phases of A1.3."""
+    passed = np.asarray(passed, bool)
+    if passed.any():
+        return passed, "runs passing A1 (AKH-clock Appendix A1)"
+    return np.asarray(without_flight, bool), "runs passing A1 but for the aerial phases of A1.3 (none passes A1)"
+
+
+def _quantiles(v) -> dict:
+    v = np.asarray(v, float)
+    v = v[np.isfinite(v)]
+    return {f"q{q}": float(x) for q, x in zip((0, 10, 50, 90, 100), np.percentile(v, (0, 10, 50, 90, 100)))} \
+        if v.size else {}
+
+
+def _aerial_summary(flat) -> dict:
+    """Where the completed runs are airborne (A1.3's diagnosis)."""
+    done = flat["completed"] > 0.5
+    late = done & ~(flat["flight_at_maxima"] > 0.5)
+    return {"completed": int(done.sum()),
+            "with_aerial_phases": int(np.sum(done & (flat["aerial_share"] > 0))),
+            "airborne_at_both_apexes": int(np.sum(done & (flat["flight_at_maxima"] > 0.5))),
+            "aerial_share_quantiles": _quantiles(flat["aerial_share"][done]),
+            "aerial_phases_per_20_strides_quantiles": _quantiles(flat["aerial_phases"][done]),
+            "apex_to_aerial_ms_quantiles_where_not_airborne": _quantiles(1e3 * flat["aerial_offset"][late]),
+            "stance_leg_length_at_apex_sample_quantiles": _quantiles(flat["max_leg_length_at_maxima"][late])}
+
+
 def _notes(r: dict) -> list[str]:
     """Where and why these numbers differ from AKH-clock's, from the numbers themselves."""
     notes = ["the hexapod's 'fixed point' is its state at the end of the selected stance (rhex-slip's section "
              "is at liftoff); AKH-clock projects the stance's first point"]
-    if r["criteria_counts"]["flight_at_maxima"] == 0 and r["criteria_counts"]["completed"] > 0:
+    a = r["aerial"]
+    late = a["completed"] - a["airborne_at_both_apexes"]
+    lag = a["apex_to_aerial_ms_quantiles_where_not_airborne"]
+    if late and r["passed"] < PAPER["stable_fraction"] * r["runs"] / 2:
         notes.append(
-            f"no run has aerial phases at its selected stride's maxima (A1.3), so none passes A1 (paper: "
-            f"{PAPER['stable']}); the fits are made on the {r['passed_without_flight']} runs passing the rest of "
-            "A1.  Likely cause: the hip torque clipped to the motor's torque-speed line (rhex's SimSect.rc "
-            "defaults; AKH-clock's SimSect was tuned in ways it does not give); see docs/akh_clock.md")
+            f"{r['passed']} runs pass A1 (paper: {PAPER['stable']}): {a['with_aerial_phases']} of the "
+            f"{a['completed']} completed runs have aerial phases, but in {late} the stance tripod is still down at "
+            f"an apex of the selected stride and the flight follows it (median {lag.get('q50', math.nan):.1f} ms "
+            "later), so A1.3 fails there; see docs/akh_clock.md")
+    if not r["passed"] and r["passed_without_flight"]:
+        notes.append(f"the fits are made on the {r['passed_without_flight']} runs passing A1 but for its aerial "
+                     "phases, which the paper does not have")
     share = r["share_all_abs_lambda_below_1.05"]
     if math.isfinite(share) and share < PAPER["share_all_abs_lambda_below_1.05"] / 2:
         q = r["template_max_abs_lambda_quantiles"].get("q50", math.nan)
         notes.append(f"the fitted templates are strongly unstable (median max |lambda| {q:.2f}; "
-                     f"{100 * share:.1f} % with all |lambda| < 1.05, paper 92 %): fitted to stances that end in "
-                     "the other tripod's touchdown, not a flight, their flight maps are extrapolated")
+                     f"{100 * share:.1f} % with all |lambda| < 1.05, paper 92 %); their pitch terms are large "
+                     "(docs/akh_clock.md measures how the eigenvalues fall with them)")
     if r["asymmetric_fixed_points"]:
         notes.append(f"{r['asymmetric_fixed_points']} fitted fixed points are asymmetric: Table 1 (symmetric "
                      "orbits) is not compared there")
@@ -852,6 +973,18 @@ def _figures(result, coords, flat, conv, model, out: Path) -> list[str]:
     return files
 
 
+def _aerial_line(a: dict) -> str:
+    share = a["aerial_share_quantiles"]
+    lag = a["apex_to_aerial_ms_quantiles_where_not_airborne"]
+    line = (f"  aerial phases: {a['with_aerial_phases']} of {a['completed']} completed runs"
+            + (f" (median {100 * share['q50']:.1f} % of the time)" if share else "")
+            + f"; airborne at both apexes of the selected stride: {a['airborne_at_both_apexes']}")
+    if lag:
+        line += (f"; elsewhere the first aerial instant follows the apex by {lag['q50']:.2f} ms "
+                 f"(10-90 %: {lag['q10']:.2f}-{lag['q90']:.2f})")
+    return line
+
+
 def format_grid(r: dict) -> str:
     """The grid's summary with the paper's numbers beside (``locomotor reproduce akh-clock-grid``)."""
     P = r["paper"]
@@ -866,7 +999,9 @@ def format_grid(r: dict) -> str:
         f"  A1 but for the aerial phases of A1.3: {r['passed_without_flight']} "
         f"({100 * r['passed_without_flight_fraction']:.1f} %; at 0.5x / 2x the tolerances "
         f"{r['passed_at_tolerance_factor']['x0.5']['without_flight']} / "
-        f"{r['passed_at_tolerance_factor']['x2']['without_flight']}): the fit set below",
+        f"{r['passed_at_tolerance_factor']['x2']['without_flight']})",
+        _aerial_line(r["aerial"]),
+        f"  fit set: {r['fit_set']}",
         f"  fitting errors ({r['fitted']} fits): Cartesian {fc[0]:.2f} +- {fc[1]:.2f} % (paper 3.82 +- 0.42), "
         f"pitch {fp[0]:.2f} +- {fp[1]:.2f} % (paper 93.65 +- 25.76)",
         f"  fitted template fixed points: {r['template_fixed_points']}, asymptotically stable "
@@ -882,6 +1017,12 @@ def format_grid(r: dict) -> str:
         "  template max |lambda| quantiles: " + ", ".join(
             f"{k} {v:.3g}" for k, v in r["template_max_abs_lambda_quantiles"].items()),
     ]
+    if "without_flight_set" in r:
+        w = r["without_flight_set"]
+        lines.append(f"  all {w['fitted']} fits of runs passing A1 but for its aerial phases: Cartesian "
+                     f"{w['fit_error_cartesian_pct'][0]:.2f} +- {w['fit_error_cartesian_pct'][1]:.2f} %, pitch "
+                     f"{w['fit_error_pitch_pct'][0]:.2f} +- {w['fit_error_pitch_pct'][1]:.2f} %, all |lambda| < 1.05: "
+                     f"{100 * w['share_all_abs_lambda_below_1.05']:.1f} %")
     for k, v in r["by_phi_o_sign"].items():
         lines.append(f"  {k}: {v['passed']} of {v['runs']} pass A1, {v['passed_without_flight']} but for flight; "
                      f"template stable {v['template_stable']}, "
