@@ -49,6 +49,16 @@ class GaitMetrics:
         return dict(self.__dict__)
 
 
+def _save_figure(fig, path) -> str:
+    """Write ``fig`` to ``path`` (its folder made if missing) and close it."""
+    import matplotlib.pyplot as plt
+
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
 def gait_metrics(model, params, z) -> GaitMetrics:
     """One cycle from the post-strike point ``z``: its period, stance time,
     step length (the foot's advance), leg swing and retraction."""
@@ -341,10 +351,7 @@ def steinkamp_fig9(out_dir: Path | None = None, plot: str | None = None) -> dict
         ax.set_ylabel("Im lambda")
         ax.set_title("Steinkamp hopper, strike-to-strike map (Fig. 9)")
         ax.legend(fontsize=7, loc="lower left")
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-        result["figure"] = path
+        result["figure"] = _save_figure(fig, path)
     return result
 
 
@@ -425,10 +432,7 @@ def steinkamp_fall(out_dir: Path | None = None, plot: str | None = None, *, pert
         ax.set_xlabel("hop")
         ax.set_ylabel("max |z_n - z*|")
         ax.legend(fontsize=7)
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-        result["figure"] = path
+        result["figure"] = _save_figure(fig, path)
     return result
 
 
@@ -531,10 +535,7 @@ def steinkamp_fig6b(out_dir: Path | None = None, plot: str | None = None, *, per
         ax.set_title(f"Fig. 6b: modulation every {period:.1f} hops; 2 pi/arg(lambda_totter) = "
                      f"{result['totter_period_hops']:.1f} (paper ~11)", fontsize=9)
         fig.tight_layout()
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-        result["figure"] = path
+        result["figure"] = _save_figure(fig, path)
     return result
 
 
@@ -594,10 +595,7 @@ def steinkamp_fig10(out_dir: Path | None = None, plot: str | None = None, *, tri
         ax.set_aspect("equal")
         ax.legend(fontsize=7, loc="lower left")
         ax.set_title(f"Fig. 10: max |lambda| {res.start_objective:.4f} -> {res.objective:.4f}", fontsize=9)
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-        result["figure"] = path
+        result["figure"] = _save_figure(fig, path)
     return result
 
 
@@ -685,10 +683,7 @@ def steinkamp_fig8(out_dir: Path | None = None, plot: str | None = None, *, delt
         ax.set_title("Steinkamp hopper Fig. 8c: slot in leg vs slot in body", fontsize=9)
         ax.legend(fontsize=7)
         fig.tight_layout()
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-        result["figure"] = path
+        result["figure"] = _save_figure(fig, path)
     return result
 
 
@@ -816,10 +811,7 @@ def steinkamp_fig11(out_dir: Path | None = None, plot: str | None = None, *, gri
         ax.set_ylabel("c_l (units m0 sqrt(g / l))")
         ax.set_title(f"Fig. 11: held hopper at v_l = {v_star:.3f} m/s (red: |lambda| = 1)", fontsize=9)
         fig.tight_layout()
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-        result["figure"] = path
+        result["figure"] = _save_figure(fig, path)
     return result
 
 
@@ -856,7 +848,7 @@ def steinkamp_fig12(out_dir: Path | None = None, plot: str | None = None, *, fra
     release from that gait until a fall."""
     fractions = np.round(np.arange(0.90, 1.121, 0.01), 4) if fractions is None else np.asarray(fractions, float)
     v_star = free_speed()
-    rows, guess = [], None
+    rows = []
     _, free_fp = fitted_gait()
     order = np.argsort(np.abs(fractions - 1.0))       # continue outwards from v*
     found = {}
@@ -917,10 +909,7 @@ def steinkamp_fig12(out_dir: Path | None = None, plot: str | None = None, *, fra
         a2.legend(fontsize=7)
         a1.set_title(f"Fig. 12-13: launch with k_l = c_l = 0.5; force zero at {zero:.4f} v*", fontsize=9)
         fig.tight_layout()
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-        result["figure"] = path
+        result["figure"] = _save_figure(fig, path)
     return result
 
 
@@ -1083,10 +1072,7 @@ def steinkamp_fig5(out_dir: Path | None = None, plot: str | None = None, *, seed
         a2.set_ylabel("body-leg angle theta (rad)")
         a2.set_title("Fig. 5d: relative angle over a hop", fontsize=9)
         fig.tight_layout()
-        Path(path_png).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path_png, dpi=120)
-        plt.close(fig)
-        result["figure"] = path_png
+        result["figure"] = _save_figure(fig, path_png)
     return result
 
 
