@@ -111,7 +111,6 @@ def main(seconds: float = 10.0) -> None:
     x_ref, t_ref, n_ref = reference_run(model, seconds)
     ref = time.perf_counter() - t0
     print(f"solve_ivp: {t_ref:g} s of running in {ref:.2f} s ({n_ref} transitions, forward {x_ref[1]:.4f} m)")
-    n = len(model.modes[0].states)
     print(f"final states agree to {np.max(np.abs(x_ref[:13] - tr.x_final[:13])):.2e} (position, orientation, velocities)")
     print(f"ratio solve_ivp / locomotor: {ref / best:.0f}x")
 

@@ -1,7 +1,6 @@
 """locomotor reproduce rhex-fig6 on a small grid: every run recorded, the
 specific resistance from the run's own energy and distance."""
 import json
-import math
 
 import numpy as np
 import pytest

@@ -2,7 +2,6 @@
 energy between collisions without damping, angular momentum about the
 contact point through the plastic strike, the normal force at lift-off,
 and the kinematic consistency of the strike and lift-off maps."""
-import math
 
 import numpy as np
 import pytest

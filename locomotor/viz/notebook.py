@@ -129,7 +129,7 @@ def stability_html(st) -> str:
 def trajectory_html(traj, dense: int = 300) -> str:
     """A run: model, outcome, time, steps, events by name, the final state,
     and its states against time (resampled from the dense output)."""
-    from ..plots import plot_trajectory, pyplot
+    from ..plots import plot_trajectory
 
     counts: dict[str, int] = {}
     for e in traj.events:
