@@ -60,7 +60,7 @@ class Comparison:
         if self.qualitative:
             return bool(self.agrees)
         d = self.difference
-        return d is not None and abs(d) <= float(self.tolerance)
+        return bool(d is not None and abs(d) <= float(self.tolerance))
 
     def as_dict(self) -> dict:
         return {"name": self.name, "paper": list(self.paper) if isinstance(self.paper, tuple) else self.paper,
@@ -248,6 +248,210 @@ def _dilmac_ch5(r: dict) -> list[Comparison]:
     ]
 
 
+def _rhex_fig7(r: dict) -> list[Comparison]:
+    rng = r.get("computed_lifetime_range_min")
+    sr = r.get("computed_specific_resistance_range")
+    runs = [run for run in r["vs_t_c"] + r["vs_phi_s"] if run.get("lifetime_min") is not None]
+    # "different controller parameters yielding the same speed result in different battery
+    # lifetimes": among pairs of gaits whose speeds differ by less than 2 %, the largest lifetime ratio
+    pair, ratio = None, 1.0
+    for i, a in enumerate(runs):
+        for b in runs[i + 1:]:
+            va, vb = a["forward_speed_m_s"], b["forward_speed_m_s"]
+            if abs(va - vb) <= 0.02 * max(va, vb):
+                q = max(a["lifetime_min"], b["lifetime_min"]) / min(a["lifetime_min"], b["lifetime_min"])
+                if q > ratio:
+                    pair, ratio = (a, b), q
+    found = ("no two gaits within 2 % of each other's speed" if pair is None else
+             "; ".join(f"t_c = {g['t_c']:.3g} s, phi_s = {g['phi_s']:.3g} rad: {g['forward_speed_m_s']:.3f} m/s, "
+                       f"{g['lifetime_min']:.2f} min" for g in pair) + f" (x{ratio:.2f})")
+    return [
+        Comparison("longest battery lifetime on the two curves [min]", r["paper_lifetime_max_min"],
+                   rng[1] if rng else None, 5.0,
+                   note="RHex sec. 4.4: 'up to 20 minutes', a round figure (one significant digit: 5 min). The "
+                        "drain is the hips' summed motor currents, as the paper's battery law has it; a PWM "
+                        "drive's battery current or another Peukert exponent (1.2 assumed) would lengthen it "
+                        "(docs/models/rhex.md)"),
+        Comparison("same speed, different lifetimes", "RHex sec. 4.4: controller parameters giving the same "
+                   "speed give different battery lifetimes", found, QUALITATIVE, pair is not None and ratio > 1.1,
+                   "agrees when two gaits within 2 % in speed differ by more than 10 % in lifetime"),
+        Comparison("lowest specific resistance on the curves", tuple(r["paper_specific_resistance_range"]),
+                   sr[0] if sr else None, 0.0, note="RHex sec. 5.2 experiments (the robot's, not its "
+                                                    "simulation's); agrees when inside their range"),
+    ]
+
+
+def _steinkamp_fig5(r: dict) -> list[Comparison]:
+    loops = r["loops"]
+    loop_text = (", ".join(f"{lp['width_m'] * 1e3:.1f} mm long, {lp['rise_m'] * 1e3:.2f} mm high, the landing path "
+                           f"crossing the lift-off path {lp['crossings']} times" for lp in loops)
+                 if loops else "no self-crossing of the foot path")
+    others = [row for row in r["short_period_search"] if row["found"] and not row["same_as_fitted"]]
+    found = ("; ".join(f"seed x{row['seed_factor']:g}: period {row['period_s'] * 1e3:.1f} ms, max |lambda| "
+                       f"{row['max_modulus']:.3f}" for row in others) or "Newton converged from no seed")
+    return [
+        Comparison("a small loop in the foot path", r["paper"]["loop"], loop_text, QUALITATIVE, bool(loops),
+                   "Steinkamp-hopper Fig. 5a, c; the path over two hops of the fitted gait"),
+        Comparison("a short-period gait besides the long-period one",
+                   "Steinkamp-hopper sec. 4.1: most often two periodic motions, the short one always quite "
+                   "unstable, without leg retraction at strike",
+                   f"period of the fitted gait {r['period_s'] * 1e3:.1f} ms; other gaits found: {found}",
+                   QUALITATIVE, bool(r["short_period_found"]),
+                   "Newton from ballistic seeds (the fitted lift-off's vertical speed scaled down); a gait "
+                   "longer than the fitted one is not the paper's short-period solution"),
+    ]
+
+
+def _steinkamp_fig8(r: dict) -> list[Comparison]:
+    slope = r["slope_small_delta"]
+    smallest = min(row["delta"] for row in r["rows"])
+    return [
+        Comparison("linear convergence of Delta/delta as delta -> 0",
+                   "Steinkamp-hopper Fig. 8c: the models agree to first order (Delta/delta proportional to delta)",
+                   f"slope of log(Delta/delta) against log(delta) {slope:.4f} at the smallest delta",
+                   QUALITATIVE, abs(slope - 1.0) < 0.5,
+                   "agrees when the slope is nearer 1 (first order) than 0 or 2"),
+        Comparison("round-off floor of Delta/delta", "Fig. 8c: Delta/delta ~ 1e-5 at delta ~ 10^-5.5, where "
+                   "round-off takes over",
+                   f"smallest Delta/delta {r['min_ratio']:.1e} at delta = {r['delta_at_min']:.1e}",
+                   QUALITATIVE, r["delta_at_min"] > smallest,
+                   "where the floor lies is the integrator's accuracy, not the models': here (rtol 1e-13) "
+                   f"Delta/delta still falls at the smallest delta tried ({smallest:.0e}), so no floor is seen"),
+    ]
+
+
+def _steinkamp_damping(r: dict) -> list[Comparison]:
+    p, rows = r["paper"], r["rows"]
+
+    def distance(row):          # in units of Fig. 9's tolerances
+        m = {x["label"]: x for x in row["modes"]}
+        if "speed" not in m or "totter" not in m:
+            return math.inf
+        return max(abs(m["speed"]["modulus"] - p["speed"]) / 0.005,
+                   abs(m["totter"]["modulus"] - p["totter_modulus"]) / 0.005,
+                   abs(m["totter"]["argument"] - p["totter_arg"]) / 0.05)
+
+    best = min(rows, key=distance, default=None)
+    modes = {x["label"]: x for x in best["modes"]} if best and math.isfinite(distance(best)) else {}
+    where = f"the refit nearest the paper's eigenvalues, c1 = {best['c1']:.4f}" if best else "no refit"
+    out = [
+        Comparison(f"speed eigenvalue ({where})", p["speed"],
+                   modes["speed"]["modulus"] if modes else None, 0.005,
+                   note="Steinkamp-hopper sec. 5.1 (as steinkamp-fig9); nearest: the largest of the three "
+                        "differences in units of their tolerances is smallest"),
+        Comparison("|lambda_totter| (same refit)", p["totter_modulus"],
+                   modes["totter"]["modulus"] if modes else None, 0.005, note="sec. 5.1"),
+        Comparison("arg lambda_totter [rad] (same refit)", p["totter_arg"],
+                   modes["totter"]["argument"] if modes else None, 0.05, note="sec. 5.1"),
+    ]
+    if rows:
+        # modal damping c1^2 = 2 m_v / T: each row's decay time gives the c1 of the measured 6.5 s
+        c1_measured = rows[0]["c1"] * math.sqrt(rows[0]["decay_time_s"] / 6.5)
+        out.append(Comparison("c1 of the measured 6.5 s swing decay (eq. 3)", 0.837, c1_measured, 0.0005,
+                              note="sec. 3.2: 'about 6.5 s corresponding to a dimensionless modal damping of "
+                                   "c1 = 0.837'; eq. 3's C = R^T diag(c1^2, c2^2) R with the clamped leg's "
+                                   "modal mass gives this c1; refits towards 0.837 "
+                                   + (f"stop at c1 = {r['stopped']['c1']:.4f}" if r["stopped"] else "all converge")))
+    return out
+
+
+def _akh_clock_grid(r: dict) -> list[Comparison]:
+    P = r["paper"]
+    fc, fp = r["fit_error_cartesian_pct"], r["fit_error_pitch_pct"]
+    fpr, apr = r["fixed_point_correlation"], r["apex_correlation"]
+    grid = f"on {r['runs']} runs" + ("" if r["runs"] == P["runs"] else f" (the paper's grid: {P['runs']})")
+    not_z = {k: v for k, v in fpr.items() if k != "z"}
+    return [
+        Comparison("share of runs passing A1", P["stable"] / P["runs"], r["passed_fraction"], 0.005,
+                   note=f"AKH-clock sec. 3.2: {P['stable']} of {P['runs']} (29 %: half a unit in 1 %); "
+                        f"computed {grid}" + "".join(f"; {n}" for n in r.get("notes", []) if "A1.3" in n)),
+        Comparison("Cartesian fitting error, mean [%]", P["fit_error_cartesian_pct"][0], fc[0], 0.005,
+                   note=f"AKH-clock eq. 18, {fc[2]} fits (runs passing A1 but for its aerial phases)"),
+        Comparison("Cartesian fitting error, standard deviation [%]", P["fit_error_cartesian_pct"][1], fc[1], 0.005),
+        Comparison("pitch fitting error, mean [%]", P["fit_error_pitch_pct"][0], fp[0], 0.005),
+        Comparison("pitch fitting error, standard deviation [%]", P["fit_error_pitch_pct"][1], fp[1], 0.005),
+        Comparison("fitted fixed points with all |lambda| < 1.05", P["share_all_abs_lambda_below_1.05"],
+                   r["share_all_abs_lambda_below_1.05"], 0.005, note="AKH-clock sec. 3.2.3: 92 %"),
+        Comparison("fixed-point correlation hexapod vs template above 0.5 (but z)",
+                   f"AKH-clock Fig. 4: r > {P['fixed_point_correlation_min']} for theta, zdot, thetadot",
+                   ", ".join(f"{k} {v:.3f}" for k, v in fpr.items()), QUALITATIVE,
+                   bool(not_z) and all(v > P["fixed_point_correlation_min"] for v in not_z.values())),
+        Comparison("apex correlation above 0.85",
+                   f"AKH-clock Fig. 5: r > {P['apex_correlation_min']} for apex height and forward speed",
+                   ", ".join(f"{k} {v:.3f}" for k, v in apr.items()), QUALITATIVE,
+                   bool(apr) and all(v > P["apex_correlation_min"] for v in apr.values())),
+        Comparison("max | |det DR| - Table 1 | on the symmetric fitted fixed points", 0.0,
+                   r["table1_max_abs_difference"], 1e-7,
+                   note=f"AKH-clock Table 1 on {r['table1_cases']} symmetric fixed points"),
+    ]
+
+
+def _free_speed_note(v: float) -> str:
+    return ("Steinkamp-hopper Fig. 11-12: 'v* ~ 0.551'; here the speed of the fitted gait, whose fit targets the "
+            f"observed ~0.5 m/s (steinkamp-fig9), {v:.4f} m/s; the launch speeds are compared as fractions of v*")
+
+
+def _steinkamp_fig11(r: dict) -> list[Comparison]:
+    p = r["paper"]
+    k, c = r["k_l"], r["c_l"]
+    i_small = min(range(len(k)), key=lambda i: k[i])
+    edge = [(cl, m) for cl, m in zip(c, r["smallest_k_row"]) if cl > 0.03 and m is not None and math.isfinite(m)]
+    return [
+        Comparison("v_l = the free gait's speed [m/s]", p["v_l"], r["v_l"], 0.0005, note=_free_speed_note(r["v_l"])),
+        Comparison("held hopper stable over most of the (k_l, c_l) plane", "Steinkamp-hopper Fig. 11: a stable "
+                   "fixed point over the majority of the parameter space shown",
+                   f"stable at {100 * r['stable_share']:.0f} % of the {100 * r['converged_share']:.0f} % of the grid "
+                   "with a fixed point", QUALITATIVE, r["stable_share"] * r["converged_share"] > 0.5,
+                   "agrees when more than half of the grid points have a stable fixed point"),
+        Comparison("lowest max |lambda| over the plane", p["min_max_modulus"], r["min_max_modulus"], 0.05,
+                   note="sec. 6.1: 'a maximum eigenvalue as low as 0.8' (half a unit in its last digit)"),
+        Comparison("max |lambda| -> 1 as k_l -> 0 for c_l > ~0.03", "Fig. 11: the |lambda| = 1 contour meets "
+                   "k_l -> 0 for c_l > ~0.03, max |lambda| approaching exactly 1",
+                   f"at k_l = {k[i_small]:g}: max |lambda| " + ", ".join(f"{m:.4f}" for _, m in edge)
+                   + f" for c_l = {edge[0][0]:g}..{edge[-1][0]:g}" if edge else "no fixed point at the smallest k_l",
+                   QUALITATIVE, bool(edge) and all(abs(m - 1.0) < 0.05 for _, m in edge),
+                   "agrees when every max |lambda| at the smallest k_l of the grid is within 0.05 of 1; the entry's "
+                   "report says which eigenvalue tends to 1"),
+    ]
+
+
+def _steinkamp_fig12(r: dict) -> list[Comparison]:
+    p = r["paper"]
+    lo, hi = p["far_fractions"]
+    rows = [row for row in r["rows"] if row["converged"]]
+    in_range = [abs(row["mean_force_N"]) for row in rows if lo <= row["fraction"] <= hi]
+    far = r["over_4m_fractions"]
+    zero = r["force_zero_fraction"]
+    return [
+        Comparison("free gait speed v* [m/s]", p["v_star"], r["v_star"], 0.0005, note=_free_speed_note(r["v_star"])),
+        Comparison("more than 4 m hopped for a range of launch speeds",
+                   f"Fig. 12: more than {p['far_m']:g} m for {p['far_low']} < v_l < {p['far_high']} "
+                   f"({lo:.3f} < v_l/v* < {hi:.3f})",
+                   (f"more than {p['far_m']:g} m for {far[0]:.3f} <= v_l/v* <= {far[1]:.3f}" if far else
+                    f"never: at most {r['farthest_m']:.2f} m ({r['farthest_hops']} hops) at v_l = "
+                    f"{r['farthest_fraction']:.3f} v*"),
+                   QUALITATIVE, bool(far) and far[0] <= 1.0 <= far[1],
+                   "the release's offset from the free gait grows with |v_l - v*|; the free gait's max |lambda| "
+                   "sets how many hops an offset lasts (steinkamp-fig9)"),
+        Comparison("mean launch force decreasing in v_l", "Fig. 12: smooth, monotonically decreasing",
+                   f"slope {r['force_slope_N_per_m_s']:+.3f} N per m/s", QUALITATIVE,
+                   r["force_slope_N_per_m_s"] < 0.0,
+                   "the paper's argument (an unstable speed mode: a slow hopper slows further, so the hand "
+                   "pushes) applied to this model's stable speed mode (real eigenvalue "
+                   f"{r['free_real_eigenvalue']:.3f}) predicts the rising force"),
+        Comparison("mean force crosses zero near v*, not at it", "Fig. 13: crosses zero very near v*, "
+                   "does not vanish at v*", f"crosses zero at v_l = {zero:.4f} v*", QUALITATIVE,
+                   math.isfinite(zero) and 0.0 < abs(zero - 1.0) <= 0.01,
+                   "agrees when the crossing (interpolated between the grid's speeds) is off v* by at most the "
+                   "grid's step, 0.01 v*"),
+        Comparison("size of the launch force", f"Fig. 12: 'about {p['force_N']} N', a penny on a finger",
+                   f"largest |mean force| {max(in_range):.4f} N for {lo:.3f} <= v_l/v* <= {hi:.3f}"
+                   if in_range else "no held gait in the paper's speed range", QUALITATIVE,
+                   bool(in_range) and p["force_N"] / 10 ** 0.5 <= max(in_range) <= p["force_N"] * 10 ** 0.5,
+                   "an order of magnitude: agrees within half a decade"),
+    ]
+
+
 COMPARISONS: dict[str, Callable[[dict], list[Comparison]]] = {
     "slip-seyfarth": _slip_seyfarth,
     "akh-fig2": _akh_fig2,
@@ -262,6 +466,13 @@ COMPARISONS: dict[str, Callable[[dict], list[Comparison]]] = {
     "dilmac-ch3": _dilmac_ch3,
     "dilmac-ch4": _dilmac_ch4,
     "dilmac-ch5": _dilmac_ch5,
+    "rhex-fig7": _rhex_fig7,
+    "steinkamp-fig5": _steinkamp_fig5,
+    "steinkamp-fig8": _steinkamp_fig8,
+    "steinkamp-fig11": _steinkamp_fig11,
+    "steinkamp-fig12": _steinkamp_fig12,
+    "steinkamp-damping": _steinkamp_damping,
+    "akh-clock-grid": _akh_clock_grid,
 }
 
 
