@@ -89,11 +89,14 @@ def broken_links(site: Path) -> list[str]:
     return problems
 
 
-class Browser:
-    """Headless Chromium driven over the DevTools protocol on a pipe."""
+class DevTools:
+    """Headless Chromium driven over the DevTools protocol on a pipe: ``call``
+    a method (of a ``session``, for a tab), read ``events`` (a queue of every
+    event of every session).  The one DevTools client of the project: the
+    report pages' browser tests (tests/browser.py) drive their tabs with it."""
 
-    def __init__(self, executable: str):
-        self.profile = tempfile.mkdtemp(prefix="locomotor-site-check-")
+    def __init__(self, executable: str, flags=BROWSER_FLAGS):
+        self.profile = tempfile.mkdtemp(prefix="locomotor-chromium-")
         to_browser_r, self._to_browser = os.pipe()
         self._from_browser, from_browser_w = os.pipe()
 
@@ -105,7 +108,7 @@ class Browser:
             os.dup2(high_w, 4)
 
         self.proc = subprocess.Popen(
-            [executable, *BROWSER_FLAGS, "--remote-debugging-pipe", f"--user-data-dir={self.profile}",
+            [executable, *flags, "--remote-debugging-pipe", f"--user-data-dir={self.profile}",
              "about:blank"],
             # subprocess closes other descriptors after preexec_fn: 3 and 4 are kept
             pass_fds=(3, 4, to_browser_r, from_browser_w), preexec_fn=fds,
@@ -117,10 +120,6 @@ class Browser:
         self.events: queue.Queue = queue.Queue()
         self._lock = threading.Condition()
         threading.Thread(target=self._read, daemon=True).start()
-        target = self.call("Target.createTarget", url="about:blank")["targetId"]
-        self.session = self.call("Target.attachToTarget", targetId=target, flatten=True)["sessionId"]
-        for domain in ("Runtime", "Log", "Page"):
-            self.call(f"{domain}.enable", session=self.session)
 
     def _read(self):
         buffer = b""
@@ -152,6 +151,30 @@ class Browser:
             raise RuntimeError(f"{method}: {reply['error'].get('message')}")
         return reply.get("result", {})
 
+    def close(self):
+        try:
+            self.call("Browser.close", timeout=5)
+        except Exception:
+            pass
+        try:
+            self.proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+        os.close(self._to_browser)
+        shutil.rmtree(self.profile, ignore_errors=True)
+
+
+class Browser(DevTools):
+    """One tab that loads page after page and says what went wrong on each."""
+
+    def __init__(self, executable: str):
+        super().__init__(executable)
+        target = self.call("Target.createTarget", url="about:blank")["targetId"]
+        self.session = self.call("Target.attachToTarget", targetId=target, flatten=True)["sessionId"]
+        for domain in ("Runtime", "Log", "Page"):
+            self.call(f"{domain}.enable", session=self.session)
+
     def errors_of(self, url: str, timeout: float = 30.0, settle: float = 0.3) -> list[str]:
         """Load ``url``; the console errors, exceptions and failed loads it caused."""
         while not self.events.empty():
@@ -179,19 +202,6 @@ class Browser:
                 entry = params["entry"]
                 errors.append(f"{entry.get('source')}: {entry.get('text')} {entry.get('url', '')}".strip())
         return errors + [f"did not finish loading in {timeout:g} s"]
-
-    def close(self):
-        try:
-            self.call("Browser.close", timeout=5)
-        except Exception:
-            pass
-        try:
-            self.proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait()
-        os.close(self._to_browser)
-        shutil.rmtree(self.profile, ignore_errors=True)
 
 
 def console_errors(site: Path, executable: str) -> list[str]:

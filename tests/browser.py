@@ -2,99 +2,29 @@
 browser tests of the report pages (tests/test_report_browser.py) and the
 README's picture of a page.
 
-No new dependency: the protocol's websocket is spoken here, over a plain
-socket (RFC 6455 client frames: masked text out; text, continuation, ping
-and close in), and one Chromium serves every page of a test session.
+The protocol is spoken by the site checker's client (docs/check_site.py,
+``DevTools``: a pipe, the standard library only), so the project has one
+DevTools client; here it gets tabs (``Page``), one Chromium serving every
+page of a test session.
 """
 from __future__ import annotations
 
 import base64
-import json
-import os
-import shutil
-import socket
-import struct
-import subprocess
-import tempfile
+import importlib.util
+import queue
 import time
 from pathlib import Path
 
-CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                  "--hide-scrollbars", "--window-size=1200,900")
+_spec = importlib.util.spec_from_file_location(
+    "check_site", Path(__file__).resolve().parent.parent / "docs" / "check_site.py")
+check_site = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(check_site)
+
+CHROMIUM_FLAGS = (*check_site.BROWSER_FLAGS, "--hide-scrollbars", "--window-size=1200,900")
 
 
 def chromium_path() -> str | None:
-    return shutil.which("chromium") or (shutil.which("chromium-browser")) or \
-        ("/usr/bin/chromium" if os.path.exists("/usr/bin/chromium") else None)
-
-
-class _WebSocket:
-    def __init__(self, port: int, path: str, timeout: float = 30.0):
-        self.sock = socket.create_connection(("127.0.0.1", port), timeout=timeout)
-        key = base64.b64encode(os.urandom(16)).decode()
-        self.sock.sendall((f"GET {path} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nUpgrade: websocket\r\n"
-                           f"Connection: Upgrade\r\nSec-WebSocket-Key: {key}\r\n"
-                           "Sec-WebSocket-Version: 13\r\n\r\n").encode())
-        head = b""
-        while b"\r\n\r\n" not in head:
-            chunk = self.sock.recv(4096)
-            if not chunk:
-                raise ConnectionError("Chromium closed the DevTools connection during the handshake")
-            head += chunk
-        if b" 101 " not in head.split(b"\r\n", 1)[0]:
-            raise ConnectionError(f"DevTools handshake refused: {head.splitlines()[0]!r}")
-        self.buffer = head.split(b"\r\n\r\n", 1)[1]
-
-    def _read(self, n: int) -> bytes:
-        while len(self.buffer) < n:
-            chunk = self.sock.recv(1 << 16)
-            if not chunk:
-                raise ConnectionError("Chromium closed the DevTools connection")
-            self.buffer += chunk
-        out, self.buffer = self.buffer[:n], self.buffer[n:]
-        return out
-
-    def _frame(self, opcode: int, payload: bytes) -> None:
-        mask = os.urandom(4)
-        n = len(payload)
-        head = bytes([0x80 | opcode])
-        if n < 126:
-            head += bytes([0x80 | n])
-        elif n < 1 << 16:
-            head += bytes([0x80 | 126]) + struct.pack(">H", n)
-        else:
-            head += bytes([0x80 | 127]) + struct.pack(">Q", n)
-        masked = bytes(b ^ mask[i % 4] for i, b in enumerate(payload))
-        self.sock.sendall(head + mask + masked)
-
-    def send(self, text: str) -> None:
-        self._frame(0x1, text.encode())
-
-    def recv(self) -> str:
-        message = b""
-        while True:
-            b0, b1 = self._read(2)
-            opcode, n = b0 & 0x0F, b1 & 0x7F
-            if n == 126:
-                n = struct.unpack(">H", self._read(2))[0]
-            elif n == 127:
-                n = struct.unpack(">Q", self._read(8))[0]
-            payload = self._read(n)
-            if opcode == 0x9:
-                self._frame(0xA, payload)
-                continue
-            if opcode == 0x8:
-                raise ConnectionError("Chromium closed the DevTools connection")
-            message += payload
-            if b0 & 0x80:
-                return message.decode()
-
-    def close(self) -> None:
-        try:
-            self.sock.close()
-        except OSError:
-            pass
+    return check_site.find_chromium()
 
 
 class Page:
@@ -159,56 +89,29 @@ class Page:
         return path
 
 
-class Chromium:
+
+class Chromium(check_site.DevTools):
     """A headless Chromium with a fresh profile; ``new_page()`` opens a tab."""
 
-    def __init__(self, binary: str | None = None, timeout: float = 30.0):
+    def __init__(self, binary: str | None = None):
         binary = binary or chromium_path()
         if binary is None:
             raise FileNotFoundError("chromium not found (make test installs Debian's package)")
-        self.profile = tempfile.mkdtemp(prefix="locomotor-chromium-")
-        self.proc = subprocess.Popen([binary, *CHROMIUM_FLAGS, f"--user-data-dir={self.profile}",
-                                      "--remote-debugging-port=0", "about:blank"],
-                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        port_file = Path(self.profile) / "DevToolsActivePort"
-        end = time.monotonic() + timeout
-        while not (port_file.exists() and len(port_file.read_text().split()) >= 2):
-            if self.proc.poll() is not None or time.monotonic() > end:
-                self.close()
-                raise RuntimeError("chromium did not open its DevTools port")
-            time.sleep(0.05)
-        port, path = port_file.read_text().split()[:2]
-        self.ws = _WebSocket(int(port), path)
-        self.next_id = 0
+        super().__init__(binary, flags=CHROMIUM_FLAGS)
         self.pages: dict[str, Page] = {}
-        self.replies: dict[int, dict] = {}
 
     def pump(self, timeout: float) -> None:
-        """Read one message (a reply or an event) from Chromium."""
-        self.ws.sock.settimeout(max(0.01, timeout))
-        msg = json.loads(self.ws.recv())
-        if "id" in msg:
-            self.replies[msg["id"]] = msg
-        elif msg.get("sessionId") in self.pages:
+        """Hand the next event (if one comes within ``timeout``) to its tab."""
+        try:
+            msg = self.events.get(timeout=max(0.01, timeout))
+        except queue.Empty:
+            return
+        if msg.get("sessionId") in self.pages:
             self.pages[msg["sessionId"]]._event(msg["method"], msg.get("params", {}))
 
     def call(self, method: str, params: dict | None = None, session: str | None = None,
              timeout: float = 30.0) -> dict:
-        self.next_id += 1
-        mid = self.next_id
-        msg = {"id": mid, "method": method, "params": params or {}}
-        if session:
-            msg["sessionId"] = session
-        self.ws.send(json.dumps(msg))
-        end = time.monotonic() + timeout
-        while mid not in self.replies:
-            if time.monotonic() > end:
-                raise TimeoutError(f"no reply to {method} in {timeout} s")
-            self.pump(end - time.monotonic())
-        reply = self.replies.pop(mid)
-        if "error" in reply:
-            raise RuntimeError(f"{method}: {reply['error'].get('message')}")
-        return reply.get("result", {})
+        return super().call(method, session=session, timeout=timeout, **(params or {}))
 
     def new_page(self) -> Page:
         target = self.call("Target.createTarget", {"url": "about:blank"})["targetId"]
@@ -220,21 +123,6 @@ class Chromium:
         page.send("Emulation.setDeviceMetricsOverride", {"width": 1200, "height": 900, "deviceScaleFactor": 1,
                                                          "mobile": False})
         return page
-
-    def close(self) -> None:
-        ws = getattr(self, "ws", None)
-        if ws is not None:
-            try:
-                self.call("Browser.close", timeout=5)
-            except (OSError, RuntimeError, TimeoutError, ConnectionError):
-                pass
-            ws.close()
-        try:
-            self.proc.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait()
-        shutil.rmtree(self.profile, ignore_errors=True)
 
     def __enter__(self):
         return self

@@ -55,6 +55,23 @@ def test_model_page_from_a_computed_record(tmp_path):
     assert f"{eig[0]:.10g} {eig[1]:+.10g}j" in text
     assert f"verdict **{record['stability']['verdict']}**" in text
     assert "McGeer 1990" in text                       # its sources, from references.md
+    # the run drawn by locomotor.viz, inline (the site stays self-contained)
+    n = record["animation"]["frames"]
+    assert n > 10 and f'data-frames="{n}"' in text and '<script type="application/json" class="lm-frames">' in text
+    assert text.index("## Animation") > text.index("## Figure") and "```{raw} html" in text
+
+
+def test_gallery_page_says_a_reduced_run_and_shows_the_comparisons():
+    from locomotor.reproduce.comparisons import QUALITATIVE, Comparison
+
+    rows = [Comparison("share of runs passing A1", 0.2876, 0.0, 0.005, note="a|b").as_dict(),
+            Comparison("apex correlation above 0.85", "r > 0.85", "z 0.919", QUALITATIVE, True).as_dict()]
+    record = {"ok": True, "seconds": 4.1, "report": "the report", "figures": [], "result": {"comparisons": rows}}
+    text = pages._entry_page("akh-clock-grid", record)
+    assert "**A reduced configuration** (`grid_size=(1, 2, 3, 3)`" in text and "(../../akh_clock.md)" in text
+    assert "| share of runs passing A1 | 0.2876 | 0 | 0.005 | **no** | a\\|b |" in text
+    assert "| apex correlation above 0.85 | r > 0.85 | z 0.919 | qualitative | yes |  |" in text
+    assert "A reduced configuration" not in pages._entry_page("dilmac-ch2", record)
 
 
 def test_model_without_a_gait_states_its_reason(tmp_path):

@@ -215,6 +215,15 @@ def _model_record(name: str, folder: Path) -> dict:
     fig.savefig(folder / "trajectory.png", dpi=90)
     pyplot().close(fig)
     record["trajectory"]["states_drawn"] = states
+    if model.drawing is not None:
+        from locomotor.viz import frames, html_player
+
+        # slowed so that a short run (two hops of a few hundredths of a second) plays over 4 s
+        duration = float(traj.t[-1] - traj.t[0])
+        movie = frames(traj, fps=25, speed=min(1.0, duration / 4.0) if duration > 0 else 1.0)
+        (folder / "animation.html").write_text(html_player(movie, element_id=f"lm-player-{name}",
+                                                           autoplay=False))
+        record["animation"] = {"frames": len(movie), "speed": movie.speed}
     return record
 
 
@@ -357,26 +366,44 @@ def _model_page(name: str, record: dict, folder: Path, handwritten: Path | None)
                   f"![{name}: {what}]({name}/trajectory.png)", "",
                   f"The states ({', '.join(tr['states_drawn'])}) over {what}: outcome `{tr['outcome']}`, "
                   f"t = {tr['t_final']:.6g}, {tr['events']} events.", ""]
+    if record.get("animation") and (folder / "animation.html").is_file():
+        movie = record["animation"]
+        lines += ["## Animation", "",
+                  f"The same run drawn by `locomotor.viz` (`frames` + `html_player`, as `locomotor animate` "
+                  f"writes it): {movie['frames']} frames, {movie['speed']:.3g} model time units per second of "
+                  "playback; press play or drag the slider.", "",
+                  "```{raw} html", (folder / "animation.html").read_text(), "```", ""]
     if mod.__doc__:
         lines += ["## The model file", "", f"The docstring of `{module}` (the equations as the file cites them):",
                   "", "```text", inspect.cleandoc(mod.__doc__), "```", ""]
     if handwritten is not None:
         rel = os.path.relpath(handwritten, GENERATED / "models")
-        lines += ["## Notes", "", f"```{{include}} {rel}", ":heading-offset: 2", "```", ""]
+        lines += ["## Notes", "", f"```{{include}} {rel}", ":heading-offset: 2", ":relative-docs: ../", "```", ""]
     return "\n".join(lines)
 
 
 # -- the gallery --------------------------------------------------------------
+# Entries too heavy for a docs build run a reduced configuration here, said on
+# their page: (the entry's options, why, where the full numbers are).
+REDUCED = {
+    "akh-clock-grid": ({"grid_size": (1, 2, 3, 3), "executor": "serial"},
+                       "the full grid is 1815 hexapod runs of 10 s (about 16 min on 2 cores); this page runs "
+                       "18 of them (t_c 0.24 s; d_f 0.52, 0.60; phi_s 0.84, 0.94, 1.04; phi_o -0.16, -0.06, 0.04)",
+                       "[the full grid's numbers](../../akh_clock.md)"),
+}
+
+
 def _entry_record(name: str, folder: Path) -> dict:
     import matplotlib
 
     matplotlib.use("Agg")
-    from locomotor.reproduce import ENTRIES
+    from locomotor.reproduce import ENTRIES, with_comparisons
 
     entry = ENTRIES[name]
     out = folder / "out"
     out.mkdir()
-    result = entry.function()(out)
+    options = REDUCED.get(name, ({},))[0]
+    result = with_comparisons(name, entry.function()(out, **options))
     report = entry.report(result) if entry.report is not None else json.dumps(_clean(result), indent=1)
     figures = sorted(str(p.relative_to(out)) for p in out.rglob("*") if p.suffix in (".png", ".svg", ".gif"))
     return {"entry": name, "title": entry.title, "report": report, "figures": figures,
@@ -400,15 +427,37 @@ def _entry_page(name: str, record: dict) -> str:
     lines = [f"(gallery-{name})=", f"# {name}", "", _md_escape(entry.title), "",
              f"`locomotor reproduce {name} --out out/` (or `--json`); this page ran it at build time "
              f"in {record['seconds']} s.", ""]
+    if name in REDUCED:
+        options, why, full = REDUCED[name]
+        lines += [f"**A reduced configuration** ({', '.join(f'`{k}={v}`' for k, v in options.items())}): {why}. "
+                  f"See {full}.", ""]
     if not record.get("ok"):
         lines += [f"The run failed: `{record.get('error')}`", ""]
         return "\n".join(lines)
-    lines += ["## Paper vs computed", "", "```text", record["report"].rstrip(), "```", ""]
+    comparisons = record["result"].get("comparisons", [])
+    if comparisons:
+        lines += ["## Paper vs computed", "", "| | paper | computed | tolerance | agrees | note |",
+                  "|---|---|---|---|---|---|"]
+        for c in comparisons:
+            cells = [_md_escape(x) for x in (c["name"], _cell(c["paper"]), _cell(c["computed"]),
+                                             _cell(c["tolerance"]))]
+            cells += ["yes" if c["agrees"] else "**no**", _md_escape(c["note"])]
+            lines.append("| " + " | ".join(cells) + " |")
+        lines.append("")
+    lines += ["## Report", "", "```text", record["report"].rstrip(), "```", ""]
     if record["figures"]:
         lines += ["## Figures", ""]
     for fig in record["figures"]:
         lines += [f"![{name}: {fig}]({name}/{fig})", ""]
     return "\n".join(lines)
+
+
+def _cell(value) -> str:
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    if isinstance(value, list):
+        return " to ".join(_cell(v) for v in value)
+    return "-" if value is None else str(value)
 
 
 # -- the API reference --------------------------------------------------------
