@@ -110,17 +110,23 @@ def rhex_fig6(out_dir=None, plot: str | None = None, *, n_tc: int = 5, n_phis: i
                                             if np.isfinite(yaw_rate).any() else None),
         "runs_slipping_at_mu_0.5": sum(r["running_mu_0.5"]["outcome"] != "completed" for r in runs),
     }
-    path = plot or (str(Path(out_dir) / "rhex_fig6.png") if out_dir else None)
+    return _written(result, _figure, "rhex_fig6", out_dir, plot)
+
+
+def _written(result: dict, figure, stem: str, out_dir, plot) -> dict:
+    """``result`` with its figure drawn by ``figure`` (to ``plot``, or
+    out_dir/STEM.png) and, with an ``out_dir``, itself as out_dir/STEM.json."""
+    path = plot or (str(Path(out_dir) / f"{stem}.png") if out_dir else None)
     if path:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
-        _figure(result, path)
+        figure(result, path)
         result["figure"] = path
     if out_dir:
         import json
 
         from . import _clean
 
-        result["json"] = str(Path(out_dir) / "rhex_fig6.json")
+        result["json"] = str(Path(out_dir) / f"{stem}.json")
         Path(result["json"]).write_text(json.dumps(_clean(result), indent=1))
     return result
 
@@ -313,19 +319,7 @@ def rhex_fig7(out_dir=None, plot: str | None = None, *, n_tc: int = 9, n_phis: i
                                         "relative_difference": (abs(full["lifetime_s"] - pick["lifetime_s"])
                                                                 / full["lifetime_s"]
                                                                 if full["lifetime_s"] else None)}
-    path = plot or (str(Path(out_dir) / "rhex_fig7.png") if out_dir else None)
-    if path:
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        _figure7(result, path)
-        result["figure"] = path
-    if out_dir:
-        import json
-
-        from . import _clean
-
-        result["json"] = str(Path(out_dir) / "rhex_fig7.json")
-        Path(result["json"]).write_text(json.dumps(_clean(result), indent=1))
-    return result
+    return _written(result, _figure7, "rhex_fig7", out_dir, plot)
 
 
 def _figure7(r, path):

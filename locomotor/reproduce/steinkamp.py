@@ -49,6 +49,17 @@ class GaitMetrics:
         return dict(self.__dict__)
 
 
+def save_figure(fig, path, tight: bool = True) -> None:
+    """Lay ``fig`` out (``tight``), write it to ``path`` (its folder made) and close it."""
+    if tight:
+        fig.tight_layout()
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    from ..plots import pyplot
+
+    pyplot().close(fig)
+
+
 def gait_metrics(model, params, z) -> GaitMetrics:
     """One cycle from the post-strike point ``z``: its period, stance time,
     step length (the foot's advance), leg swing and retraction."""
@@ -319,10 +330,9 @@ def steinkamp_fig9(out_dir: Path | None = None, plot: str | None = None) -> dict
     }
     path = plot or (str(Path(out_dir) / "steinkamp_fig9.png") if out_dir else None)
     if path:
-        import matplotlib
+        from ..plots import pyplot
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        plt = pyplot()
 
         fig, ax = plt.subplots(figsize=(5, 5))
         t = np.linspace(0, 2 * np.pi, 400)
@@ -341,9 +351,7 @@ def steinkamp_fig9(out_dir: Path | None = None, plot: str | None = None) -> dict
         ax.set_ylabel("Im lambda")
         ax.set_title("Steinkamp hopper, strike-to-strike map (Fig. 9)")
         ax.legend(fontsize=7, loc="lower left")
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
+        save_figure(fig, path, tight=False)
         result["figure"] = path
     return result
 
@@ -410,10 +418,9 @@ def steinkamp_fall(out_dir: Path | None = None, plot: str | None = None, *, pert
               "paper": {"hops": 700, "max_modulus": 1.03}}
     path = plot or (str(Path(out_dir) / "steinkamp_fall.png") if out_dir else None)
     if path:
-        import matplotlib
+        from ..plots import pyplot
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        plt = pyplot()
 
         fig, ax = plt.subplots(figsize=(6, 4))
         for name, r in runs.items():
@@ -425,9 +432,7 @@ def steinkamp_fall(out_dir: Path | None = None, plot: str | None = None, *, pert
         ax.set_xlabel("hop")
         ax.set_ylabel("max |z_n - z*|")
         ax.legend(fontsize=7)
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
+        save_figure(fig, path, tight=False)
         result["figure"] = path
     return result
 
@@ -503,10 +508,9 @@ def steinkamp_fig6b(out_dir: Path | None = None, plot: str | None = None, *, per
               "paper": {"modulation_period_hops": 11, "totter_period_hops": 2 * math.pi / 0.558}}
     path = plot or (str(Path(out_dir) / "steinkamp_fig6b.png") if out_dir else None)
     if path:
-        import matplotlib
+        from ..plots import pyplot
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        plt = pyplot()
 
         t = traj.t
         from ..models.steinkamp_hopper import sk_foot_centre_flight
@@ -530,10 +534,7 @@ def steinkamp_fig6b(out_dir: Path | None = None, plot: str | None = None, *, per
         ax.set_ylabel("foot height (mm)")
         ax.set_title(f"Fig. 6b: modulation every {period:.1f} hops; 2 pi/arg(lambda_totter) = "
                      f"{result['totter_period_hops']:.1f} (paper ~11)", fontsize=9)
-        fig.tight_layout()
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
+        save_figure(fig, path)
         result["figure"] = path
     return result
 
@@ -575,10 +576,9 @@ def steinkamp_fig10(out_dir: Path | None = None, plot: str | None = None, *, tri
               "paper": "the speed eigenvalue stays near 1 (> 1) for the entire run; no stable gait near the device"}
     path = plot or (str(Path(out_dir) / "steinkamp_fig10.png") if out_dir else None)
     if path:
-        import matplotlib
+        from ..plots import pyplot
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        plt = pyplot()
 
         fig, ax = plt.subplots(figsize=(5, 5))
         t = np.linspace(0, 2 * np.pi, 400)
@@ -594,9 +594,7 @@ def steinkamp_fig10(out_dir: Path | None = None, plot: str | None = None, *, tri
         ax.set_aspect("equal")
         ax.legend(fontsize=7, loc="lower left")
         ax.set_title(f"Fig. 10: max |lambda| {res.start_objective:.4f} -> {res.objective:.4f}", fontsize=9)
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
+        save_figure(fig, path, tight=False)
         result["figure"] = path
     return result
 
@@ -672,10 +670,9 @@ def steinkamp_fig8(out_dir: Path | None = None, plot: str | None = None, *, delt
               "paper": {"slope": 1.0, "min_ratio": 1e-5, "delta_at_min": 10 ** -5.5}}
     path = plot or (str(Path(out_dir) / "steinkamp_fig8.png") if out_dir else None)
     if path:
-        import matplotlib
+        from ..plots import pyplot
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        plt = pyplot()
 
         fig, ax = plt.subplots(figsize=(5, 4))
         ax.loglog(d, ratio, "o-", ms=4, label=f"{t_end:g} s of zero-g flight")
@@ -684,10 +681,7 @@ def steinkamp_fig8(out_dir: Path | None = None, plot: str | None = None, *, delt
         ax.set_ylabel("Delta / delta = |q_f^leg - q_f^body| / delta")
         ax.set_title("Steinkamp hopper Fig. 8c: slot in leg vs slot in body", fontsize=9)
         ax.legend(fontsize=7)
-        fig.tight_layout()
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
+        save_figure(fig, path)
         result["figure"] = path
     return result
 
@@ -801,10 +795,9 @@ def steinkamp_fig11(out_dir: Path | None = None, plot: str | None = None, *, gri
                         "stable": "over the majority of the plane; max |lambda| -> 1 as k_l -> 0 for c_l > ~0.03"}}
     path = plot or (str(Path(out_dir) / "steinkamp_fig11.png") if out_dir else None)
     if path:
-        import matplotlib
+        from ..plots import pyplot
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        plt = pyplot()
 
         fig, ax = plt.subplots(figsize=(6, 4.5))
         mesh = ax.pcolormesh(k, c, lam.T, shading="nearest", cmap="viridis")
@@ -815,10 +808,7 @@ def steinkamp_fig11(out_dir: Path | None = None, plot: str | None = None, *, gri
         ax.set_xlabel("k_l (units m0 g / l)")
         ax.set_ylabel("c_l (units m0 sqrt(g / l))")
         ax.set_title(f"Fig. 11: held hopper at v_l = {v_star:.3f} m/s (red: |lambda| = 1)", fontsize=9)
-        fig.tight_layout()
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
+        save_figure(fig, path)
         result["figure"] = path
     return result
 
@@ -897,10 +887,9 @@ def steinkamp_fig12(out_dir: Path | None = None, plot: str | None = None, *, fra
                                                           PAPER_LAUNCH["far_high"] / PAPER_LAUNCH["v_star"]]}}
     path = plot or (str(Path(out_dir) / "steinkamp_fig12.png") if out_dir else None)
     if path:
-        import matplotlib
+        from ..plots import pyplot
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        plt = pyplot()
 
         fig, (a1, a2) = plt.subplots(2, 1, figsize=(6, 6), sharex=True)
         a1.plot(f * v_star, dist, "o-", ms=3)
@@ -916,10 +905,7 @@ def steinkamp_fig12(out_dir: Path | None = None, plot: str | None = None, *, fra
         a2.set_ylabel("mean hand force on the hopper (mN)")
         a2.legend(fontsize=7)
         a1.set_title(f"Fig. 12-13: launch with k_l = c_l = 0.5; force zero at {zero:.4f} v*", fontsize=9)
-        fig.tight_layout()
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
+        save_figure(fig, path)
         result["figure"] = path
     return result
 
@@ -1065,10 +1051,9 @@ def steinkamp_fig5(out_dir: Path | None = None, plot: str | None = None, *, seed
                         "short_period": "always quite unstable, no leg retraction at strike"}}
     path_png = plot or (str(Path(out_dir) / "steinkamp_fig5.png") if out_dir else None)
     if path_png:
-        import matplotlib
+        from ..plots import pyplot
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        plt = pyplot()
 
         fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6))
         a1.plot(path[:, 0] * 1e3, (path[:, 1] - rm.p.r_f) * 1e3, "-", lw=0.8)
@@ -1082,10 +1067,7 @@ def steinkamp_fig5(out_dir: Path | None = None, plot: str | None = None, *, seed
         a2.set_xlabel("time since strike (ms); grey: lift-off")
         a2.set_ylabel("body-leg angle theta (rad)")
         a2.set_title("Fig. 5d: relative angle over a hop", fontsize=9)
-        fig.tight_layout()
-        Path(path_png).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path_png, dpi=120)
-        plt.close(fig)
+        save_figure(fig, path_png)
         result["figure"] = path_png
     return result
 
