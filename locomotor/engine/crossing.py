@@ -46,7 +46,7 @@ RATE_STEP = 2.0 ** -24
 TANGENT = 1e-5
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def crosses(ga, gb, direction):
     """The half-open rule on (t_a, t_b]: a threshold zero at t_a does not fire."""
     if direction >= 0 and ga < 0.0 and gb >= 0.0:
@@ -56,7 +56,7 @@ def crosses(ga, gb, direction):
     return False
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def zero_start_fires(ga, da, gb, dt, direction):
     """A threshold zero at mode entry that leaves tangentially (zero rate)
     towards the side its crossing leads to."""
@@ -67,7 +67,7 @@ def zero_start_fires(ga, da, gb, dt, direction):
     return gb < 0.0 if direction < 0 else gb > 0.0
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def cubic(ga, da, gb, db, dt, s):
     """The cubic Hermite model of h at s in [0, 1] of the sub-interval."""
     s2 = s * s
@@ -76,7 +76,7 @@ def cubic(ga, da, gb, db, dt, s):
             + (3.0 * s2 - 2.0 * s3) * gb + (s3 - s2) * dt * db)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def critical_points(ga, da, gb, db, dt):
     """(count, s1, s2): where the cubic's derivative vanishes inside (0, 1),
     in increasing order."""
@@ -116,14 +116,14 @@ def critical_points(ga, da, gb, db, dt):
     return n, s1, s2
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def curvature(ga, da, gb, db, dt, s):
     """The cubic's second derivative (in s) at s."""
     return ((12.0 * s - 6.0) * ga + (6.0 * s - 4.0) * dt * da + (6.0 - 12.0 * s) * gb
             + (6.0 * s - 2.0) * dt * db)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def side(ga, gb):
     """+1 or -1 if neither end is beyond zero from the other (one may be
     zero), 0 if the ends lie on opposite sides."""
@@ -134,7 +134,7 @@ def side(ga, gb):
     return 0.0
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def may_hide_crossings(ga, da, gb, db, dt):
     """Whether the cubic's turns may hide crossings that its ends do not
     show.  With the ends on opposite sides only a cubic with three roots
@@ -172,7 +172,7 @@ def may_hide_crossings(ga, da, gb, db, dt):
     return False
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def suspect(ga, da, gb, db, dt, direction, zero_start):
     """True if the sub-interval may hold a crossing: a sign change by the
     half-open rule, a firing zero start, or turns of the cubic that may hide
