@@ -319,36 +319,15 @@ def plot_sweep(store, var: str | None = None, *, x: str | None = None, y: str | 
     from matplotlib.colors import BoundaryNorm, ListedColormap
     from matplotlib.patches import Patch
 
-    import json
-
-    from .model import ModelError
     from .sweep import open_sweep
+    from .sweep.store import SweepPlane
 
     ds = store if hasattr(store, "data_vars") else open_sweep(store)
-    spec = json.loads(ds.attrs["sweep_spec"])
-    grid = [d["name"] for d in spec["grid"]]
-    units = {d["name"]: d["unit"] for d in spec["grid"]}
-    if len(grid) < 2 and (x is None or y is None):
-        x, y = grid[0], None
-    else:
-        x = x or grid[-1]
-        y = y or next(g for g in reversed(grid) if g != x)
-    for dim in (x, y):
-        if dim is not None and dim not in grid:
-            raise ModelError(f"dimension {dim!r} is not swept; swept: {', '.join(grid)}")
-    select = dict(select or {})
-    for name in select:
-        if name not in grid:
-            raise ModelError(f"select {name!r} is not swept; swept: {', '.join(grid)}")
+    plane = SweepPlane(ds, x, y, select)
+    x, y, units = plane.x, plane.y, plane.units
     has_verdict = "verdict" in ds.data_vars
     var = var or ("verdict" if has_verdict else next(v for v in ds.data_vars if v != "done"))
-
-    def cut(da):
-        for dim in grid:
-            if dim in (x, y) or dim not in da.dims:
-                continue
-            da = da.sel({dim: select[dim]}, method="nearest") if dim in select else da.isel({dim: 0})
-        return da.transpose(*[d for d in (y, x) if d is not None])
+    cut = plane.cut
 
     done = cut(ds["done"]).values.astype(bool)
     field = cut(_sweep_variable(ds, var)).values

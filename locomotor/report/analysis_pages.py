@@ -91,31 +91,13 @@ def sweep_report(store, *, x: str | None = None, y: str | None = None, select: d
     verdict and of max |lambda| over two swept dims (others at ``select``,
     default their first value), each cell's numbers on hover or click."""
     from ..sweep import messages, open_sweep
+    from ..sweep.store import SweepPlane
 
     ds = store if hasattr(store, "data_vars") else open_sweep(store)
-    spec = json.loads(ds.attrs["sweep_spec"])
-    grid = [d["name"] for d in spec["grid"]]
-    units = {d["name"]: d.get("unit", "") for d in spec["grid"]}
-    x = x or grid[-1]
-    y = y if y is not None else next((g for g in reversed(grid) if g != x), None)
-    for dim in (x, y):
-        if dim is not None and dim not in grid:
-            raise ModelError(f"dimension {dim!r} is not swept; swept: {', '.join(grid)}")
-    select = dict(select or {})
-    for name in select:
-        if name not in grid:
-            raise ModelError(f"select {name!r} is not swept; swept: {', '.join(grid)}")
-    fixed_dims = {}
-    cut = {}
-    for dim in grid:
-        if dim in (x, y):
-            continue
-        values = ds[dim].values
-        i = int(np.argmin(np.abs(values - select[dim]))) if dim in select else 0
-        cut[dim] = i
-        fixed_dims[dim] = float(values[i])
-    sub = ds.isel(cut) if cut else ds
-    order = [d for d in (y, x) if d is not None]
+    plane = SweepPlane(ds, x, y, select)
+    x, y, grid, units, fixed_dims = plane.x, plane.y, plane.grid, plane.units, plane.fixed
+    sub = ds.isel(plane.index) if plane.index else ds
+    order = plane.order
     done = sub["done"].transpose(*order).values.astype(bool)
     if y is None:
         done = done[None, :]
@@ -228,8 +210,8 @@ def sweep_report(store, *, x: str | None = None, y: str | None = None, select: d
             ["section", ds.attrs.get("section") or "—"],
             ["section constants", ", ".join(f"{k} = {fmt(v, 10)}" for k, v in
                                             _as_dict(ds.attrs.get("section_constants")).items()) or "—"],
-            ["swept", "; ".join(f"{d['name']}: {len(ds[d['name']])} values from {fmt(float(ds[d['name']].min()), 8)} "
-                                f"to {fmt(float(ds[d['name']].max()), 8)}" for d in spec["grid"])],
+            ["swept", "; ".join(f"{d}: {len(ds[d])} values from {fmt(float(ds[d].min()), 8)} "
+                                f"to {fmt(float(ds[d].max()), 8)}" for d in grid)],
             ["points computed", f"{n_done} of {n_all}"]]
     if fixed_dims:
         meta.append(["drawn at", ", ".join(f"{k} = {fmt(v, 8)}" for k, v in fixed_dims.items())])

@@ -232,4 +232,48 @@ def open_sweep(path: str | os.PathLike):
         ctx.__exit__(None, None, None)
 
 
-__all__ = ["prepare", "done_chunks", "write_chunk", "open_sweep", "template", "chunk_grid"]
+class SweepPlane:
+    """Two swept dims of a sweep dataset (``y`` None for one), the others
+    fixed at ``select`` ({name: value}, the nearest grid value) or at their
+    first value: what a heat map or a page of the sweep shows.  ``x``
+    defaults to the last swept dim and ``y`` to the one before it."""
+
+    def __init__(self, ds, x: str | None = None, y: str | None = None, select: dict | None = None):
+        spec = json.loads(ds.attrs["sweep_spec"])
+        self.grid = [d["name"] for d in spec["grid"]]
+        self.units = {d["name"]: d.get("unit", "") for d in spec["grid"]}
+        if len(self.grid) < 2 and (x is None or y is None):
+            x, y = self.grid[0], None
+        else:
+            x = x or self.grid[-1]
+            y = y if y is not None else next(g for g in reversed(self.grid) if g != x)
+        for dim in (x, y):
+            if dim is not None and dim not in self.grid:
+                raise ModelError(f"dimension {dim!r} is not swept; swept: {', '.join(self.grid)}")
+        select = dict(select or {})
+        for name in select:
+            if name not in self.grid:
+                raise ModelError(f"select {name!r} is not swept; swept: {', '.join(self.grid)}")
+        self.x, self.y = x, y
+        self.index: dict[str, int] = {}       # the fixed dims' grid indices
+        self.fixed: dict[str, float] = {}     # and values
+        for dim in self.grid:
+            if dim in (x, y):
+                continue
+            values = ds[dim].values
+            i = int(np.argmin(np.abs(values - select[dim]))) if dim in select else 0
+            self.index[dim] = i
+            self.fixed[dim] = float(values[i])
+
+    @property
+    def order(self) -> list[str]:
+        """The plane's dims as an array's leading axes: (y, x), or (x,)."""
+        return [d for d in (self.y, self.x) if d is not None]
+
+    def cut(self, da):
+        """``da`` on the plane: the fixed dims taken out, (y, x) first."""
+        da = da.isel({d: i for d, i in self.index.items() if d in da.dims})
+        return da.transpose(*self.order, *[d for d in da.dims if d not in self.order])
+
+
+__all__ = ["prepare", "done_chunks", "write_chunk", "open_sweep", "template", "chunk_grid", "SweepPlane"]
