@@ -380,6 +380,20 @@ def sk_stance_accel(x, p, qdd):
     return sk_stance_dynamics(x, p, 0.0, 0.0, qdd)
 
 
+def sk_stance_mass(J0, J1, p, M):
+    """The stance mass matrix on (phi, d, theta): J0^T m0 J0 + J1^T m1 J1
+    (the COMs' velocity Jacobians) plus the bodies' inertias, I0 on phi and
+    I1 on the leg's absolute angle phi + theta."""
+    for i in range(3):
+        for j in range(3):
+            M[i, j] = p.m0 * (J0[0, i] * J0[0, j] + J0[1, i] * J0[1, j]) \
+                + p.m1 * (J1[0, i] * J1[0, j] + J1[1, i] * J1[1, j])
+    M[0, 0] += p.I0 + p.I1
+    M[0, 2] += p.I1
+    M[2, 0] += p.I1
+    M[2, 2] += p.I1
+
+
 def sk_stance_dynamics(x, p, fx, rmy, qdd):
     """q'' in stance with an external force fx along the ramp (X) on a body
     point at rmy (Y) from the body COM; returns the normal contact force (N)
@@ -390,18 +404,12 @@ def sk_stance_dynamics(x, p, fx, rmy, qdd):
     bias0 = np.empty(2)
     bias1 = np.empty(2)
     sk_stance_jacobians(x, p, J0, J1, bias0, bias1)
-    M = np.zeros((3, 3))
+    M = np.empty((3, 3))
+    sk_stance_mass(J0, J1, p, M)
     rhs = np.zeros(3)
     for i in range(3):
-        for j in range(3):
-            M[i, j] = p.m0 * (J0[0, i] * J0[0, j] + J0[1, i] * J0[1, j]) \
-                + p.m1 * (J1[0, i] * J1[0, j] + J1[1, i] * J1[1, j])
         rhs[i] = p.m0 * (J0[0, i] * (p.g_x - bias0[0]) + J0[1, i] * (p.g_y - bias0[1])) \
             + p.m1 * (J1[0, i] * (p.g_x - bias1[0]) + J1[1, i] * (p.g_y - bias1[1]))
-    M[0, 0] += p.I0 + p.I1
-    M[0, 2] += p.I1
-    M[2, 0] += p.I1
-    M[2, 2] += p.I1
     f = np.empty(2)
     sk_spring(x[1], x[2], x[4], x[5], p, f)
     rhs[1] += f[0]
@@ -478,17 +486,11 @@ def sk_strike(x, p, xn):
     b0 = np.empty(2)
     b1 = np.empty(2)
     sk_stance_jacobians(xn, p, J0, J1, b0, b1)
-    M = np.zeros((3, 3))
+    M = np.empty((3, 3))
+    sk_stance_mass(J0, J1, p, M)
     rhs = np.zeros(3)
     for i in range(3):
-        for j in range(3):
-            M[i, j] = p.m0 * (J0[0, i] * J0[0, j] + J0[1, i] * J0[1, j]) \
-                + p.m1 * (J1[0, i] * J1[0, j] + J1[1, i] * J1[1, j])
         rhs[i] = p.m0 * (J0[0, i] * x[5] + J0[1, i] * x[6]) + p.m1 * (J1[0, i] * v1x + J1[1, i] * v1y)
-    M[0, 0] += p.I0 + p.I1
-    M[0, 2] += p.I1
-    M[2, 0] += p.I1
-    M[2, 2] += p.I1
     rhs[0] += p.I0 * x[7] + p.I1 * (x[7] + x[9])
     rhs[2] += p.I1 * (x[7] + x[9])
     u = np.empty(3)
@@ -883,7 +885,7 @@ def steinkamp_hopper(slot: str = "body", held: bool = False) -> Model:
         initial_conditions={"fitted-gait": ("stance", dict(zip(STANCE_STATES, (*gait_z, 0.0))))},
         presets={"fitted": dict(FIT["params"]), "initial": dict(INITIAL_GUESS)},
         helpers=(sk_solve, sk_vectors, sk_pin_bias, sk_spring, sk_flight_jacobians, sk_flight_accel,
-                 sk_flight_dynamics, sk_stance_jacobians, sk_stance_accel, sk_stance_dynamics,
+                 sk_flight_dynamics, sk_stance_jacobians, sk_stance_mass, sk_stance_accel, sk_stance_dynamics,
                  sk_foot_centre_flight, *extra_helpers),
         derived=DERIVED if slot == "body" else {**DERIVED, "slot_in_leg": lambda q: 1.0},
         doc=__doc__ if slot == "body" else SLOT_LEG_DOC,
