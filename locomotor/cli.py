@@ -37,7 +37,7 @@ EXIT_CODES = {
     EXIT_FELL: "simulate: the model fell (a terminal event)",
     EXIT_STOPPED: "simulate: stopped short (step or event limit, zeno, section not reached, "
                   "step too small, non-finite state)",
-    EXIT_NOT_CONVERGED: "fixed-point: no fixed point found",
+    EXIT_NOT_CONVERGED: "fixed-point, report: no fixed point found; continue: no first point",
     EXIT_WRITE: "an output could not be written (the result is kept, see stderr)",
     EXIT_INTERRUPTED: "interrupted (Ctrl-C)",
 }
@@ -564,6 +564,8 @@ def continue_cmd(model, param, start, stop, at, params, preset, section, fixed, 
         for b in branches:
             click.echo(f"{rm.model.name}, section {rm.section.name}, period {b.period}: {len(b.points)} points in "
                        f"{param}; " + "; ".join(f"{k}: {v}" for k, v in b.messages.items()))
+            if not b.points:
+                continue
             width = max(10, max((len(c) for c in b.coords), default=0))
             click.echo(f"  {param:>14s}  " + "  ".join(f"{c:>{width}s}" for c in b.coords)
                        + "    max|lambda|  verdict")
@@ -591,7 +593,7 @@ def continue_cmd(model, param, start, stop, at, params, preset, section, fixed, 
         html = continuation_report(branches, coord=coord)
         written = write_or_keep(html_out, lambda path: write_page(html, path), ".html", as_json)
     if not branches[0].points:
-        sys.exit(1)
+        sys.exit(EXIT_NOT_CONVERGED)
     if not written:
         sys.exit(EXIT_WRITE)
 

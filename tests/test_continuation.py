@@ -261,3 +261,11 @@ def test_directions_from_a_range_end_and_from_inside():
     both = lm.continuation(rm, "gamma", 0.1, 0.3, [1.2 * omega0], at=0.2, directions="both")
     assert both.params[0] == 0.1 and both.params[-1] == 0.3 and np.all(np.diff(both.params) > 0)
     assert {"forward", "backward"} == set(both.messages) and not both.failures
+
+
+def test_cli_continue_without_a_first_fixed_point_exits_5_and_says_why():
+    out = CliRunner().invoke(main, ["continue", "simplest-walker", "gamma", "--from", "0.009", "--to", "0.012",
+                                    "--guess", "theta=0.9", "--guess", "theta_dot=0.9"])
+    assert out.exit_code == 5, out.output
+    assert "0 points" in out.output and "no fixed point at gamma = 0.009" in out.output
+    assert "max|lambda|" not in out.output
