@@ -144,9 +144,17 @@ def flagship_figure(traj: Trajectory, it: Iterates, coords, fixed_point, path: s
     save(fig, path)
 
 
-def save(fig, path: str):
-    fig.savefig(path, dpi=110)
+def save(fig, path, dpi: int = 110, tight: bool = False) -> str:
+    """Write ``fig`` to ``path`` (its folder made if missing) and close it;
+    ``tight``: lay it out first."""
+    from pathlib import Path
+
+    if tight:
+        fig.tight_layout()
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
     pyplot().close(fig)
+    return str(path)
 
 
 # ---------------------------------------------------------------- continuation

@@ -912,7 +912,7 @@ def _notes(r: dict) -> list[str]:
 
 
 def _figures(result, coords, flat, conv, model, out: Path) -> list[str]:
-    from ..plots import pyplot
+    from ..plots import pyplot, save
     from ..simulate import simulate
     from ..models.rhex import rhex_state
 
@@ -942,11 +942,8 @@ def _figures(result, coords, flat, conv, model, out: Path) -> list[str]:
             fig.suptitle(f"AKH-clock Fig. 3 analogue: t_c={params['t_c']:.3f}, d_f={params['duty']:.2f}, "
                          f"phi_s={params['phi_s']:.2f}, phi_o={params['phi_o']:.2f}; "
                          f"errors {e['cartesian_pct']:.2f} % (Cartesian), {e['pitch_pct']:.1f} % (pitch)", fontsize=9)
-            fig.tight_layout()
-            name = out / "akh_clock_fig3.png"
-            fig.savefig(name, dpi=110)
-            plt.close(fig)
-            files.append(str(name))
+            name = save(fig, out / "akh_clock_fig3.png", tight=True)
+            files.append(name)
     for fig_name, keys, labels, rs in (
             ("akh_clock_fig4.png", ("z", "theta", "zdot", "thetadot"),
              ("z / eta0", "theta", "zdot / sqrt(g eta0)", "thetadot sqrt(eta0/g)"), result["fixed_point_correlation"]),
@@ -966,10 +963,7 @@ def _figures(result, coords, flat, conv, model, out: Path) -> list[str]:
             ax.set_ylabel("fitted rhex-slip fixed point")
         fig.suptitle(f"AKH-clock Fig. {4 if '4' in fig_name else 5} analogue ({int(conv.sum())} fitted runs)",
                      fontsize=10)
-        fig.tight_layout()
-        fig.savefig(out / fig_name, dpi=110)
-        plt.close(fig)
-        files.append(str(out / fig_name))
+        files.append(save(fig, out / fig_name, tight=True))
     return files
 
 

@@ -132,10 +132,9 @@ def _written(result: dict, figure, stem: str, out_dir, plot) -> dict:
 
 
 def _figure(r, path):
-    import matplotlib
+    from ..plots import pyplot, save
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, axes = plt.subplots(1, 3, figsize=(14, 4.2))
     for ax, key, title, unit in zip(axes, ("forward_speed_m_s", "yaw_rate_rad_s", "specific_resistance"),
@@ -157,9 +156,7 @@ def _figure(r, path):
                     ax.plot(tc, ps, "rx")
     fig.suptitle(f"rhex, t_s = t_c/2, phi_o = 0, {r['duration_s']:g} s per run (x: run ended early); "
                  f"RHex reports {PAPER_SPEED[0]}-{PAPER_SPEED[1]} m/s")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, path, tight=True)
 
 
 def format_fig6(r: dict) -> str:
@@ -323,10 +320,9 @@ def rhex_fig7(out_dir=None, plot: str | None = None, *, n_tc: int = 9, n_phis: i
 
 
 def _figure7(r, path):
-    import matplotlib
+    from ..plots import pyplot, save
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex="col")
     for col, (key, xname, title) in enumerate((("vs_t_c", "t_c", f"(a) phi_s = {r['phi_s_a']:g} rad"),
@@ -352,9 +348,7 @@ def _figure7(r, path):
         ax.set_xlabel(f"{xname} [{'s' if xname == 't_c' else 'rad'}]")
         ax.legend(fontsize=8)
     fig.suptitle("rhex, RHex Fig. 7: t_s = t_c/2, phi_o = 0 (x: run fell)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, path, tight=True)
 
 
 def format_fig7(r: dict) -> str:
