@@ -341,8 +341,7 @@ def steinkamp_fig9(out_dir: Path | None = None, plot: str | None = None) -> dict
         ax.set_ylabel("Im lambda")
         ax.set_title("Steinkamp hopper, strike-to-strike map (Fig. 9)")
         ax.legend(fontsize=7, loc="lower left")
-        save(fig, path, dpi=120)
-        result["figure"] = path
+        result["figure"] = save(fig, path, dpi=120)
     return result
 
 
@@ -422,8 +421,7 @@ def steinkamp_fall(out_dir: Path | None = None, plot: str | None = None, *, pert
         ax.set_xlabel("hop")
         ax.set_ylabel("max |z_n - z*|")
         ax.legend(fontsize=7)
-        save(fig, path, dpi=120)
-        result["figure"] = path
+        result["figure"] = save(fig, path, dpi=120)
     return result
 
 
@@ -524,8 +522,7 @@ def steinkamp_fig6b(out_dir: Path | None = None, plot: str | None = None, *, per
         ax.set_ylabel("foot height (mm)")
         ax.set_title(f"Fig. 6b: modulation every {period:.1f} hops; 2 pi/arg(lambda_totter) = "
                      f"{result['totter_period_hops']:.1f} (paper ~11)", fontsize=9)
-        save(fig, path, dpi=120, tight=True)
-        result["figure"] = path
+        result["figure"] = save(fig, path, dpi=120, tight=True)
     return result
 
 
@@ -584,8 +581,7 @@ def steinkamp_fig10(out_dir: Path | None = None, plot: str | None = None, *, tri
         ax.set_aspect("equal")
         ax.legend(fontsize=7, loc="lower left")
         ax.set_title(f"Fig. 10: max |lambda| {res.start_objective:.4f} -> {res.objective:.4f}", fontsize=9)
-        save(fig, path, dpi=120)
-        result["figure"] = path
+        result["figure"] = save(fig, path, dpi=120)
     return result
 
 
@@ -671,8 +667,7 @@ def steinkamp_fig8(out_dir: Path | None = None, plot: str | None = None, *, delt
         ax.set_ylabel("Delta / delta = |q_f^leg - q_f^body| / delta")
         ax.set_title("Steinkamp hopper Fig. 8c: slot in leg vs slot in body", fontsize=9)
         ax.legend(fontsize=7)
-        save(fig, path, dpi=120, tight=True)
-        result["figure"] = path
+        result["figure"] = save(fig, path, dpi=120, tight=True)
     return result
 
 
@@ -798,8 +793,7 @@ def steinkamp_fig11(out_dir: Path | None = None, plot: str | None = None, *, gri
         ax.set_xlabel("k_l (units m0 g / l)")
         ax.set_ylabel("c_l (units m0 sqrt(g / l))")
         ax.set_title(f"Fig. 11: held hopper at v_l = {v_star:.3f} m/s (red: |lambda| = 1)", fontsize=9)
-        save(fig, path, dpi=120, tight=True)
-        result["figure"] = path
+        result["figure"] = save(fig, path, dpi=120, tight=True)
     return result
 
 
@@ -895,8 +889,7 @@ def steinkamp_fig12(out_dir: Path | None = None, plot: str | None = None, *, fra
         a2.set_ylabel("mean hand force on the hopper (mN)")
         a2.legend(fontsize=7)
         a1.set_title(f"Fig. 12-13: launch with k_l = c_l = 0.5; force zero at {zero:.4f} v*", fontsize=9)
-        save(fig, path, dpi=120, tight=True)
-        result["figure"] = path
+        result["figure"] = save(fig, path, dpi=120, tight=True)
     return result
 
 
@@ -1057,8 +1050,7 @@ def steinkamp_fig5(out_dir: Path | None = None, plot: str | None = None, *, seed
         a2.set_xlabel("time since strike (ms); grey: lift-off")
         a2.set_ylabel("body-leg angle theta (rad)")
         a2.set_title("Fig. 5d: relative angle over a hop", fontsize=9)
-        save(fig, path_png, dpi=120, tight=True)
-        result["figure"] = path_png
+        result["figure"] = save(fig, path_png, dpi=120, tight=True)
     return result
 
 
