@@ -514,17 +514,24 @@ def generate(warn=print, progress=lambda item, seconds: None) -> dict[str, float
     from locomotor.reproduce import ENTRIES
 
     timings = {}
+
+    def built(kind, label, name, make):
+        """A model page's or gallery entry's record from the cache (made on a
+        miss), its time noted and shown, a warning (so the build fails) if it failed."""
+        record, folder = _cached(kind, name, make)
+        timings[f"{label} {name}"] = record["seconds"]
+        progress(f"{label} {name}", record["seconds"])
+        if not record.get("ok"):
+            warn(f"{label} {name}: {record['error']}\n{record.get('traceback', '')}")
+        return record, folder
+
     handwritten = _handwritten_model_pages()
     for name in handwritten:
         if name not in REGISTRY:
             warn(f"docs/models: {handwritten[name].name} describes {name!r}, which is not a registered model")
     model_rows = []
     for name in REGISTRY:
-        record, folder = _cached("models", name, lambda f, n=name: _model_record(n, f))
-        timings[f"model {name}"] = record["seconds"]
-        progress(f"model {name}", record["seconds"])
-        if not record.get("ok"):
-            warn(f"model page {name}: {record['error']}\n{record.get('traceback', '')}")
+        record, folder = built("models", "model", name, lambda f, n=name: _model_record(n, f))
         _copy_assets(folder, GENERATED / "models" / name, [p.name for p in folder.iterdir() if p.suffix in (".svg", ".png")])
         _write(GENERATED / "models" / f"{name}.md", _model_page(name, record, folder, handwritten.get(name)))
         import locomotor as lm
@@ -539,12 +546,8 @@ def generate(warn=print, progress=lambda item, seconds: None) -> dict[str, float
          *REGISTRY, "```", ""]))
     cards = []
     for name in ENTRIES:
-        record, folder = _cached("gallery", name, lambda f, n=name: _entry_record(n, f))
-        timings[f"reproduce {name}"] = record["seconds"]
-        progress(f"reproduce {name}", record["seconds"])
-        if not record.get("ok"):
-            warn(f"gallery entry {name}: {record['error']}\n{record.get('traceback', '')}")
-        else:
+        record, folder = built("gallery", "reproduce", name, lambda f, n=name: _entry_record(n, f))
+        if record.get("ok"):
             _copy_assets(folder / "out", GENERATED / "gallery" / name, record["figures"])
         _write(GENERATED / "gallery" / f"{name}.md", _entry_page(name, record))
         thumb = (f"![{name}]({name}/{record['figures'][0]}){{width=260px}}"
