@@ -184,3 +184,35 @@ def test_event_samples_is_a_tuning_knob_not_the_safety_net():
     model = _observers(throw_flow, 0, {"q": 0.0, "v": 1.0}, 0.5 * (1 - 1e-6))
     for samples in (1, 2, 4, 16):
         assert len(lm.simulate(model, t_end=2.0, event_samples=samples).events) == 2
+
+
+# ---------------------------------------------------------------- the monotone shortcut
+@settings(max_examples=300, deadline=None, derandomize=True)
+@given(ga=st.floats(-10.0, 10.0), da=st.floats(-10.0, 10.0), gb=st.floats(-10.0, 10.0),
+       db=st.floats(-10.0, 10.0), dt=st.floats(1e-3, 1.0))
+def test_the_monotone_shortcut_agrees_with_the_cubic(ga, da, gb, db, dt):
+    # crossing.may_hide_crossings answers "no turn" for a cubic whose
+    # derivative's Bernstein coefficients share a sign, without the vertex
+    # and root computations; such a cubic is monotone on a fine grid, and
+    # the full test (turns_may_hide) finds no turn that may hide a crossing
+    from locomotor.engine import crossing
+    if not crossing.monotone(ga, da, gb, db, dt):
+        return
+    s = np.linspace(0.0, 1.0, 2001)
+    g = np.array([crossing.cubic(ga, da, gb, db, dt, v) for v in s])
+    steps = np.diff(g)
+    tol = 1e-12 * (abs(ga) + abs(gb) + dt * (abs(da) + abs(db)))
+    assert np.all(steps >= -tol) or np.all(steps <= tol)
+    assert not crossing.turns_may_hide(ga, da, gb, db, dt)
+
+
+def test_the_monotone_shortcut_leaves_turns_to_the_full_test():
+    from locomotor.engine import crossing
+    # a parabola grazing zero from above inside the sub-interval: a turn
+    # towards zero, which only the full test examines
+    ga, gb, dt = 0.1, 0.1, 1.0
+    da, db = -0.5, 0.5
+    assert not crossing.monotone(ga, da, gb, db, dt)
+    assert crossing.may_hide_crossings(ga, da, gb, db, dt)
+    # the same parabola upside down turns away from zero: no examination
+    assert not crossing.may_hide_crossings(ga, -da, gb, -db, dt)

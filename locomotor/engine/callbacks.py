@@ -87,13 +87,13 @@ def call_step(typingctx, addr, mode, t, h, W, ncols, p, atol, rtol):
 
 
 @intrinsic
-def call_scan(typingctx, addr, mode, t, h, t_entry, W, ncols, p, n_samples):
-    return _sig("i", addr, mode, t, h, t_entry, W, ncols, p, n_samples), _caller("i", "ifffaiai")
+def call_scan(typingctx, addr, mode, t, h, t_entry, W, ncols, p, n_samples, zero_start):
+    return _sig("i", addr, mode, t, h, t_entry, W, ncols, p, n_samples, zero_start), _caller("i", "ifffaiaii")
 
 
 @intrinsic
-def call_cfscan(typingctx, addr, mode, t, t_new, t_entry, W, ncols, p, n_samples):
-    return _sig("i", addr, mode, t, t_new, t_entry, W, ncols, p, n_samples), _caller("i", "ifffaiai")
+def call_cfscan(typingctx, addr, mode, t, t_new, t_entry, W, ncols, p, n_samples, zero_start):
+    return _sig("i", addr, mode, t, t_new, t_entry, W, ncols, p, n_samples, zero_start), _caller("i", "ifffaiaii")
 
 
 # C signatures of the callbacks, for numba.cfunc in the generated modules
@@ -112,8 +112,8 @@ CALLBACK_SIGNATURES = {
     "step": types.float64(types.int64, types.float64, types.float64, _P, types.int64, _P,
                           types.float64, types.float64),
     "scan": types.int64(types.int64, types.float64, types.float64, types.float64, _P, types.int64,
-                        _P, types.int64),
+                        _P, types.int64, types.int64),
     "cfscan": types.int64(types.int64, types.float64, types.float64, types.float64, _P, types.int64,
-                          _P, types.int64),
+                          _P, types.int64, types.int64),
 }
 CALLBACK_ORDER = tuple(CALLBACK_SIGNATURES)

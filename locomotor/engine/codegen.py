@@ -308,7 +308,7 @@ def generate_source(model: Model, specialise: bool = True, debug: bool = False) 
         "# the file name hashes its content, a changed model gets a new file.\n",
         "import math\n\nimport numpy as np\nfrom numba import carray, cfunc, njit\n\n"
         "from locomotor.engine.callbacks import CALLBACK_SIGNATURES as SIG\n"
-        "from locomotor.engine.crossing import RATE_STEP\n"
+        "from locomotor.engine.crossing import RATE_STEP, suspect\n"
         "from locomotor.engine.layout import ModelTables\n\n",
         f"NX = {nx}\nNP = {npar}\nNZ = {nz}\nNS = {ns}\n",
     ]
@@ -360,10 +360,11 @@ def generate_source(model: Model, specialise: bool = True, debug: bool = False) 
     for i in specialised:
         m = modes[i]
         thresholds = [col.name_of(ev.threshold) for ev in m.events]
+        directions = [int(ev.direction) for ev in m.events]
         parts.append(step_source(i, col.name_of(m.flow), m.dim))
-        parts.append(scan_source(i, m.dim, thresholds))
+        parts.append(scan_source(i, m.dim, thresholds, directions))
         if i in closed:
-            parts.append(closed_form_scan_source(i, col.name_of(m.closed_form), thresholds))
+            parts.append(closed_form_scan_source(i, col.name_of(m.closed_form), thresholds, directions))
     parts.append(dispatch_source(specialised, closed))
     parts.append(
         f"SPECIALISED = np.array({[int(i in specialised) for i in range(n_modes)]!r}, dtype=np.int64)\n"

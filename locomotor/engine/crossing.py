@@ -135,15 +135,38 @@ def side(ga, gb):
 
 
 @njit(cache=True, _nrt=False, inline="always")
+def monotone(ga, da, gb, db, dt):
+    """True if the cubic is strictly monotone on the sub-interval because
+    its derivative's Bernstein coefficients, G'(0), 3 (G(1) - G(0)) - G'(0)
+    - G'(1) and G'(1), share one strict sign (the derivative lies in their
+    convex hull).  Sufficient, not necessary; it is most sub-intervals of
+    most steps, and takes no division."""
+    c0 = dt * da
+    c2 = dt * db
+    cm = 3.0 * (gb - ga) - (c0 + c2)
+    return (c0 > 0.0 and cm > 0.0 and c2 > 0.0) or (c0 < 0.0 and cm < 0.0 and c2 < 0.0)
+
+
+@njit(cache=True, _nrt=False, inline="always")
 def may_hide_crossings(ga, da, gb, db, dt):
     """Whether the cubic's turns may hide crossings that its ends do not
     show.  With the ends on opposite sides only a cubic with three roots
     can; otherwise any turn towards zero can (a minimum of |h| inside),
     however deep the cubic places it: the cheap look samples a cruder
     interpolant than the dense output, and the engine examines such a turn
-    on the dense output (kernel._crossings_in).  The signs of the cubic's
-    derivative at the ends and at its vertex decide most cases without a
-    square root, so the look at every sub-interval stays cheap."""
+    on the dense output (kernel._crossings_in).  A monotone cubic has no
+    turn (the test of every sub-interval, inlined); the rest are decided
+    by :func:`turns_may_hide`."""
+    if monotone(ga, da, gb, db, dt):
+        return False
+    return turns_may_hide(ga, da, gb, db, dt)
+
+
+@njit(cache=True, _nrt=False)
+def turns_may_hide(ga, da, gb, db, dt):
+    """:func:`may_hide_crossings` for a cubic that may turn.  The signs of
+    its derivative at the ends and at its vertex decide most cases without
+    a square root."""
     sgn = side(ga, gb)
     a2 = 6.0 * (ga - gb) + 3.0 * dt * (da + db)
     a1 = 6.0 * (gb - ga) - dt * (4.0 * da + 2.0 * db)
@@ -172,7 +195,10 @@ def may_hide_crossings(ga, da, gb, db, dt):
     return False
 
 
-@njit(cache=True, _nrt=False, inline="always")
+# not inlined at numba's level: the models' scans call it at every sample
+# and numba's inlining doubled their compile time; LLVM inlines it anyway
+# (the same instructions per stride)
+@njit(cache=True, _nrt=False)
 def suspect(ga, da, gb, db, dt, direction, zero_start):
     """True if the sub-interval may hold a crossing: a sign change by the
     half-open rule, a firing zero start, or turns of the cubic that may hide

@@ -880,22 +880,24 @@ def _scan_step(T, var, cf, mode, ne, t, t_new, h, t_entry, zero_start, p, n, n0,
     y_old = W[R_XOLD]
     xe = W[R_XE]
     xs = W[R_XS]
+    # the model's own scan applies the crossing rule itself, values in registers
+    own_zero_start = 1 if zero_start else 0
     if cf:
         if own:
-            call_cfscan(cbs[CB_CFSCAN], mode, t, t_new, t_entry, W, ncols, p, ns)
-            _interior_rates(ne, ns, h, W)
+            may_cross = call_cfscan(cbs[CB_CFSCAN], mode, t, t_new, t_entry, W, ncols, p, ns, own_zero_start) != 0
         else:
             _sample_thresholds(cbs, SOURCE_CLOSED_FORM, method, mode, ne, ns, t, h, t_new, t_entry, p, N, W)
-        if not _step_suspect(T, mode, ne, ns, h, zero_start, W):
+            may_cross = _step_suspect(T, mode, ne, ns, h, zero_start, W)
+        if not may_cross:
             return fired, t_star, status, hits, n_events_total, n_ev, section_stop
     else:
         if method == METHOD_DOP853:
             if own:
-                call_scan(cbs[CB_SCAN], mode, t, h, t_entry, W, ncols, p, ns)
-                _interior_rates(ne, ns, h, W)
+                may_cross = call_scan(cbs[CB_SCAN], mode, t, h, t_entry, W, ncols, p, ns, own_zero_start) != 0
             else:
                 _sample_thresholds(cbs, SOURCE_HERMITE, method, mode, ne, ns, t, h, t_new, t_entry, p, N, W)
-            if not _step_suspect(T, mode, ne, ns, h, zero_start, W):
+                may_cross = _step_suspect(T, mode, ne, ns, h, zero_start, W)
+            if not may_cross:
                 return fired, t_star, status, hits, n_events_total, n_ev, section_stop
             _dense_prepare_dop853(cbs, var, mode, t, y_old, W[R_F], h, p, n, n0, N, W)
         _sample_thresholds(cbs, SOURCE_DENSE, method, mode, ne, ns, t, h, t_new, t_entry, p, N, W)

@@ -25,12 +25,16 @@ Generated per mode (``i`` its index):
 ``_step_mode{i}(t, h, W, p, atol, rtol)``
     one DOP853 step from W[R_Y], W[R_F]: y_new, f_new and the 13 stage rows
     into W, returns the error norm (engine: ``_step_dop853``);
-``_scan_mode{i}(t, h, t_entry, W, p, n_samples)``
+``_scan_mode{i}(t, h, t_entry, W, p, n_samples, zero_start)``
     the thresholds at the sample points of the step on the cubic Hermite
     interpolant and their rates, into the rows R_GS + j and R_DS + j
-    (engine: ``_sample_thresholds``); the engine then applies the crossing
-    rule (crossing.py) to them, the one rule for every path;
-``_cfscan_mode{i}(t, t_new, t_entry, W, p, n_samples)``
+    (engine: ``_sample_thresholds``), and the crossing rule on every
+    sub-interval as each one's values are known (``crossing.suspect``, the
+    one rule for every path; engine: ``_step_suspect``): returns 1 if some
+    sub-interval may hold a crossing.  The values stay in registers and the
+    event directions are literals, where the engine reads both back from W
+    and the tables;
+``_cfscan_mode{i}(t, t_new, t_entry, W, p, n_samples, zero_start)``
     for a mode with a closed-form flow, the same on the closed form, at the
     times and states of the engine's own scan.
 """
@@ -90,9 +94,63 @@ def step_source(index: int, flow: str, n: int) -> str:
     return "".join(out)
 
 
-def _sample_values(thresholds: list[str], state: str, pad: str) -> str:
-    return "".join(f"{pad}_W[{L.R_GS} + _j, {k}] = float({name}({state}, _xe, _tau, _p))\n"
-                   for k, name in enumerate(thresholds))
+def _scan_head(name: str, args: str, thresholds: list[str], step: str = "") -> str:
+    """The views, the sample spacing, and each threshold's window of the
+    last two samples: value and rate at the left end of the sub-interval
+    being completed (``_gl``, ``_dl``) and value at its right end (``_gm``),
+    starting from the step start's, row R_GS / R_DS (``step``: code that
+    sets ``_h``, where it is not an argument)."""
+    out = [
+        "@njit(cache=True, _nrt=False)\n"
+        f"def {name}({args}):\n"
+        f"    _y_new = _W[{L.R_YNEW}]\n    _xe = _W[{L.R_XE}]\n    _xs = _W[{L.R_XS}]\n"
+        f"    _xr = _W[{L.R_XR}]\n{step}"
+        "    _dt = _h / _n_samples\n    _span = 2.0 * _h / _n_samples\n    _rate_dt = RATE_STEP * _h\n"
+        "    _suspect = False\n"
+    ]
+    out += [f"    _gl{k} = _W[{L.R_GS}, {k}]\n    _dl{k} = _W[{L.R_DS}, {k}]\n    _gm{k} = _gl{k}\n"
+            for k in range(len(thresholds))]
+    return "".join(out)
+
+
+def _sample(thresholds: list[str], directions: list[int], state: str, pad: str) -> str:
+    """Sample j: every threshold's value into row R_GS + j; from j = 2 on,
+    the rate at sample j - 1 by central differences (as the engine's
+    _interior_rates) into row R_DS + j - 1, and the crossing rule on
+    sub-interval j - 1 (crossing.suspect) while the values are in
+    registers."""
+    out = []
+    for k, (name, direction) in enumerate(zip(thresholds, directions)):
+        out.append(
+            f"{pad}_gn = float({name}({state}, _xe, _tau, _p))\n"
+            f"{pad}_W[{L.R_GS} + _j, {k}] = _gn\n"
+            f"{pad}if _j >= 2:\n"
+            f"{pad}    _dc = (_gn - _gl{k}) / _span\n"
+            f"{pad}    _W[{L.R_DS} + _j - 1, {k}] = _dc\n"
+            f"{pad}    if not _suspect:\n"
+            f"{pad}        _suspect = suspect(_gl{k}, _dl{k}, _gm{k}, _dc, _dt, {direction}, _zero_start != 0 and _j == 2)\n"
+            f"{pad}    _gl{k} = _gm{k}\n"
+            f"{pad}    _dl{k} = _dc\n"
+            f"{pad}_gm{k} = _gn\n"
+        )
+    return "".join(out)
+
+
+def _scan_tail(thresholds: list[str], directions: list[int]) -> str:
+    """The rates at the step end (the engine's _rates_at: a forward
+    difference along the flow from the state in _xr) and the rule on the
+    last sub-interval; returns 1 if some sub-interval may hold a crossing."""
+    out = []
+    for k, (name, direction) in enumerate(zip(thresholds, directions)):
+        out.append(
+            f"    _dc = (float({name}(_xr, _xe, _tau, _p)) - _gm{k}) / _rate_dt\n"
+            f"    _W[{L.R_DS} + _n_samples, {k}] = _dc\n"
+            "    if not _suspect:\n"
+            f"        _suspect = suspect(_gl{k}, _dl{k}, _gm{k}, _dc, _dt, {direction}, "
+            "_zero_start != 0 and _n_samples == 1)\n"
+        )
+    out.append("    return 1 if _suspect else 0\n\n\n")
+    return "".join(out)
 
 
 def _hermite(target: str, theta: str, n: int, pad: str) -> str:
@@ -104,66 +162,47 @@ def _hermite(target: str, theta: str, n: int, pad: str) -> str:
     return "".join(out)
 
 
-def _scan_head(name: str, args: str) -> str:
-    return (
-        "@njit(cache=True, _nrt=False)\n"
-        f"def {name}({args}):\n"
-        f"    _y_new = _W[{L.R_YNEW}]\n    _xe = _W[{L.R_XE}]\n    _xs = _W[{L.R_XS}]\n"
-        f"    _xr = _W[{L.R_XR}]\n"
-    )
-
-
-def _end_rates(thresholds: list[str], state: str) -> str:
-    """The thresholds' rates at the step end, as the engine's _rates_at."""
-    return "".join(
-        f"    _W[{L.R_DS} + _n_samples, {k}] = (float({name}({state}, _xe, _tau, _p)) "
-        f"- _W[{L.R_GS} + _n_samples, {k}]) / _rate_dt\n"
-        for k, name in enumerate(thresholds))
-
-
-def scan_source(index: int, n: int, thresholds: list[str]) -> str:
+def scan_source(index: int, n: int, thresholds: list[str], directions: list[int]) -> str:
     """The thresholds at the step's samples on the cubic Hermite
-    interpolant and their rate at the step end, as the engine's
-    _sample_thresholds writes them (the engine adds the inner rates)."""
+    interpolant, their rates, and the crossing rule on every sub-interval,
+    as the engine's _sample_thresholds and _step_suspect do them."""
     out = [
-        _scan_head(f"_scan_mode{index}", "_t, _h, _t_entry, _W, _p, _n_samples"),
+        _scan_head(f"_scan_mode{index}", "_t, _h, _t_entry, _W, _p, _n_samples, _zero_start", thresholds),
         f"    _y = _W[{L.R_XOLD}]\n    _f = _W[{L.R_F}]\n    _f_new = _W[{L.R_FNEW}]\n",
     ]
     out += [f"    _y{i} = _y[{i}]\n    _f{i} = _f[{i}]\n    _yn{i} = _y_new[{i}]\n    _fn{i} = _f_new[{i}]\n"
             for i in range(n)]
     out.append(
-        "    _inv = 1.0 / _n_samples\n    _rate_dt = RATE_STEP * _h\n"
+        "    _inv = 1.0 / _n_samples\n"
         "    for _j in range(1, _n_samples):\n"
         "        _th = _j * _inv\n        _tau = _t + _h * _th - _t_entry\n"
     )
     out.append(_hermite("_xs", "_th", n, "        "))
-    out.append(_sample_values(thresholds, "_xs", "        "))
+    out.append(_sample(thresholds, directions, "_xs", "        "))
     out.append("    _j = _n_samples\n    _tau = _t + _h - _t_entry\n")
-    out.append(_sample_values(thresholds, "_y_new", "    "))
+    out.append(_sample(thresholds, directions, "_y_new", "    "))
     out += [f"    _xr[{i}] = _yn{i} + _rate_dt * _fn{i}\n" for i in range(n)]
     out.append("    _tau = _t + _h + _rate_dt - _t_entry\n")
-    out.append(_end_rates(thresholds, "_xr"))
-    out.append("    return 0\n\n\n")
+    out.append(_scan_tail(thresholds, directions))
     return "".join(out)
 
 
-def closed_form_scan_source(index: int, closed_form: str, thresholds: list[str]) -> str:
-    """For a mode with a closed-form flow: the thresholds at the step's
-    samples and their rate at its end on the closed form, at the times of
-    the engine's own scan (so the same values, which the engine then uses)."""
+def closed_form_scan_source(index: int, closed_form: str, thresholds: list[str], directions: list[int]) -> str:
+    """For a mode with a closed-form flow: the same on the closed form, at
+    the times of the engine's own scan (so the same values, which the
+    engine then uses)."""
     return "".join([
-        _scan_head(f"_cfscan_mode{index}", "_t, _t_new, _t_entry, _W, _p, _n_samples"),
-        "    _h = _t_new - _t\n    _rate_dt = RATE_STEP * _h\n"
+        _scan_head(f"_cfscan_mode{index}", "_t, _t_new, _t_entry, _W, _p, _n_samples, _zero_start",
+                   thresholds, step="    _h = _t_new - _t\n"),
         "    for _j in range(1, _n_samples):\n"
         "        _tau = _t + _h * _j / _n_samples - _t_entry\n"
         f"        {closed_form}(_tau, _xe, _p, _xs)\n",
-        _sample_values(thresholds, "_xs", "        "),
+        _sample(thresholds, directions, "_xs", "        "),
         "    _j = _n_samples\n    _tau = _t_new - _t_entry\n",
-        _sample_values(thresholds, "_y_new", "    "),
+        _sample(thresholds, directions, "_y_new", "    "),
         f"    {closed_form}(_t_new + _rate_dt - _t_entry, _xe, _p, _xr)\n"
         "    _tau = _t_new + _rate_dt - _t_entry\n",
-        _end_rates(thresholds, "_xr"),
-        "    return 0\n\n\n",
+        _scan_tail(thresholds, directions),
     ])
 
 
@@ -174,10 +213,10 @@ def dispatch_source(specialised: list[int], closed_form: list[int]) -> str:
             f"        return _step_mode{i}(t, h, W, p, atol, rtol)\n"
             for j, i in enumerate(specialised)]
     scan = [f"    {'if' if j == 0 else 'elif'} mode == {i}:\n"
-            f"        return _scan_mode{i}(t, h, t_entry, W, p, n_samples)\n"
+            f"        return _scan_mode{i}(t, h, t_entry, W, p, n_samples, zero_start)\n"
             for j, i in enumerate(specialised)]
     cfscan = [f"    {'if' if j == 0 else 'elif'} mode == {i}:\n"
-              f"        return _cfscan_mode{i}(t, t_new, t_entry, W, p, n_samples)\n"
+              f"        return _cfscan_mode{i}(t, t_new, t_entry, W, p, n_samples, zero_start)\n"
               for j, i in enumerate(closed_form)]
     views = f"    W = carray(Wp, ({L.W_ROWS}, ncols))\n    p = carray(pp, NP)\n"
     return (
@@ -185,9 +224,9 @@ def dispatch_source(specialised: list[int], closed_form: list[int]) -> str:
         "def model_step(mode, t, h, Wp, ncols, pp, atol, rtol):\n" + views + "".join(step)
         + "    return -1.0\n\n\n"
         "@cfunc(SIG['scan'], cache=True)\n"
-        "def model_scan(mode, t, h, t_entry, Wp, ncols, pp, n_samples):\n" + views + "".join(scan)
+        "def model_scan(mode, t, h, t_entry, Wp, ncols, pp, n_samples, zero_start):\n" + views + "".join(scan)
         + "    return -1\n\n\n"
         "@cfunc(SIG['cfscan'], cache=True)\n"
-        "def model_cfscan(mode, t, t_new, t_entry, Wp, ncols, pp, n_samples):\n" + views + "".join(cfscan)
+        "def model_cfscan(mode, t, t_new, t_entry, Wp, ncols, pp, n_samples, zero_start):\n" + views + "".join(cfscan)
         + "    return -1\n\n\n"
     )
