@@ -113,12 +113,19 @@ def _scan_head(name: str, args: str, thresholds: list[str], step: str = "") -> s
     return "".join(out)
 
 
+def _rule(k: int, direction: int, first: str, pad: str) -> str:
+    """crossing.suspect on threshold k's sub-interval (_gl, _dl) .. (_gm, _dc);
+    ``first``: the condition that it is the step's first sub-interval."""
+    return (f"{pad}if not _suspect:\n"
+            f"{pad}    _suspect = suspect(_gl{k}, _dl{k}, _gm{k}, _dc, _dt, {direction}, "
+            f"_zero_start != 0 and {first})\n")
+
+
 def _sample(thresholds: list[str], directions: list[int], state: str, pad: str) -> str:
     """Sample j: every threshold's value into row R_GS + j; from j = 2 on,
     the rate at sample j - 1 by central differences (as the engine's
     _interior_rates) into row R_DS + j - 1, and the crossing rule on
-    sub-interval j - 1 (crossing.suspect) while the values are in
-    registers."""
+    sub-interval j - 1 while the values are in registers."""
     out = []
     for k, (name, direction) in enumerate(zip(thresholds, directions)):
         out.append(
@@ -127,8 +134,7 @@ def _sample(thresholds: list[str], directions: list[int], state: str, pad: str) 
             f"{pad}if _j >= 2:\n"
             f"{pad}    _dc = (_gn - _gl{k}) / _span\n"
             f"{pad}    _W[{L.R_DS} + _j - 1, {k}] = _dc\n"
-            f"{pad}    if not _suspect:\n"
-            f"{pad}        _suspect = suspect(_gl{k}, _dl{k}, _gm{k}, _dc, _dt, {direction}, _zero_start != 0 and _j == 2)\n"
+            + _rule(k, direction, "_j == 2", pad + "    ") +
             f"{pad}    _gl{k} = _gm{k}\n"
             f"{pad}    _dl{k} = _dc\n"
             f"{pad}_gm{k} = _gn\n"
@@ -145,9 +151,7 @@ def _scan_tail(thresholds: list[str], directions: list[int]) -> str:
         out.append(
             f"    _dc = (float({name}(_xr, _xe, _tau, _p)) - _gm{k}) / _rate_dt\n"
             f"    _W[{L.R_DS} + _n_samples, {k}] = _dc\n"
-            "    if not _suspect:\n"
-            f"        _suspect = suspect(_gl{k}, _dl{k}, _gm{k}, _dc, _dt, {direction}, "
-            "_zero_start != 0 and _n_samples == 1)\n"
+            + _rule(k, direction, "_n_samples == 1", "    ")
         )
     out.append("    return 1 if _suspect else 0\n\n\n")
     return "".join(out)
