@@ -16,11 +16,16 @@ numba engine of locomotor:
 
 * :func:`build_c` / :func:`time_c`: ``bench/c/slip_dop853.c``, a C (-O3)
   transcription of scipy's DOP853 (steps, error norm, step control, initial
-  step and dense output) with the benchmark's event rule (4 samples per
-  step, first on the cubic Hermite interpolant, then, on a step with a sign
-  change there, on the dense output, and Brent refinement), i.e. the same
-  algorithm the numba engine runs.
-  It is the "how fast can this algorithm go" reference.
+  step and dense output) with the benchmark's event rule: 4 samples per
+  step, first on the cubic Hermite interpolant, then, on a step the rule
+  suspects, on the dense output, and Brent refinement.  Built with
+  ``crossing_rule=True`` (``-DCROSSING_RULE=1``) the rule is locomotor's
+  (``locomotor/engine/crossing.py``: the thresholds' rates, the cubic model
+  of every sub-interval, a turn towards zero decided on the dense output),
+  i.e. the same algorithm the numba engine runs, the "how fast can this
+  algorithm go" reference; built without, it is the sign test alone, the
+  algorithm of the engine before its event guarantee, which misses a
+  crossing between two samples.
 * :func:`time_solve_ivp`: the stride as a researcher writes it today, three
   ``scipy.integrate.solve_ivp(method='DOP853')`` calls with terminal events.
   Its steps are the same DOP853 steps; only the event detection differs
@@ -69,11 +74,14 @@ RTOL = ATOL = 1e-10
 
 # ---------------------------------------------------------------- C ------
 
-def build_c(tmpdir, compiler: str = "cc", extra_flags: tuple[str, ...] = ()) -> Path:
+def build_c(tmpdir, compiler: str = "cc", extra_flags: tuple[str, ...] = (),
+            crossing_rule: bool = True) -> Path:
     """Compile ``bench/c/slip_dop853.c`` into ``tmpdir``; return the executable.
 
-    The command is ``cc -O3 -march=native [extra_flags] -o <tmpdir>/slip_dop853
-    slip_dop853.c -lm``.  ``extra_flags`` is for experiments, e.g.
+    The command is ``cc -O3 -march=native -DCROSSING_RULE=1|0 [extra_flags]
+    -o <tmpdir>/slip_dop853[_sign_test] slip_dop853.c -lm``: with
+    ``crossing_rule`` locomotor's crossing rule, else the sign test alone
+    (module docstring).  ``extra_flags`` is for experiments, e.g.
     ``("-ffp-contract=off",)``: GCC fuses multiply-adds under -march=native,
     which changes the last bits of the result (not the step count); without
     fusing, the C stride is bit-for-bit the spec's arithmetic.
@@ -86,9 +94,9 @@ def build_c(tmpdir, compiler: str = "cc", extra_flags: tuple[str, ...] = ()) -> 
             f"no C compiler {compiler!r} on PATH: the C baseline needs one "
             "(install gcc or clang, or pass compiler=...)"
         )
-    executable = Path(tmpdir) / "slip_dop853"
-    command = [compiler_path, *C_FLAGS, *extra_flags, "-o", str(executable),
-               str(C_SOURCE), "-lm"]
+    executable = Path(tmpdir) / ("slip_dop853" if crossing_rule else "slip_dop853_sign_test")
+    command = [compiler_path, *C_FLAGS, f"-DCROSSING_RULE={int(crossing_rule)}", *extra_flags,
+               "-o", str(executable), str(C_SOURCE), "-lm"]
     done = subprocess.run(command, capture_output=True, text=True)
     if done.returncode != 0:
         raise RuntimeError(
@@ -129,7 +137,8 @@ def run_c(executable, reps: int, y0: float | None = None, vx0: float | None = No
     )
 
 
-def time_c(reps: int = 20000, executable=None, extra_flags: tuple[str, ...] = ()) -> dict:
+def time_c(reps: int = 20000, executable=None, extra_flags: tuple[str, ...] = (),
+           crossing_rule: bool = True) -> dict:
     """Time the C stride (built into a temporary directory unless given).
 
     ``reps`` strides are run back to back per timing repeat; the best of 7
@@ -141,13 +150,13 @@ def time_c(reps: int = 20000, executable=None, extra_flags: tuple[str, ...] = ()
     * ``apex_state``: the next apex (x, y, vx, vy);
     * ``steps``: accepted DOP853 steps of the stride (all three phases);
     * ``rejected_steps``, ``rhs_evaluations`` (f calls, including the 3
-      dense-output stages the event rule needs at every step);
+      dense-output stages of every step the event rule examines);
     * ``stride_time``: apex-to-apex duration in s; ``repetitions``.
     """
     if executable is not None:
         return run_c(executable, reps)
     with tempfile.TemporaryDirectory(prefix="slip_c_") as tmpdir:
-        return run_c(build_c(tmpdir, extra_flags=extra_flags), reps)
+        return run_c(build_c(tmpdir, extra_flags=extra_flags, crossing_rule=crossing_rule), reps)
 
 
 # ------------------------------------------------------------ solve_ivp ---
@@ -250,8 +259,9 @@ def time_solve_ivp(reps: int = 200, repeats: int = 5) -> dict:
 
 if __name__ == "__main__":
     c = time_c()
+    c_sign = time_c(crossing_rule=False)
     ivp = time_solve_ivp()
-    for name, r in (("C DOP853", c), ("solve_ivp DOP853", ivp)):
+    for name, r in (("C DOP853", c), ("C, sign test", c_sign), ("solve_ivp DOP853", ivp)):
         print(f"{name:>17}: {r['us_per_stride']:10.2f} us/stride, {r['steps']} steps, "
               f"{r['rhs_evaluations']} f evals, apex y = {r['apex_state'][1]:.15f}, "
               f"vx = {r['apex_state'][2]:.15f}")

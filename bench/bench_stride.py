@@ -9,13 +9,17 @@ in alternating rounds (``BENCH_ROUNDS``, default 3).
 1. One stride (DOP853, rtol = atol = 1e-10, touchdown / liftoff / apex
    events located on the dense output) in locomotor's compiled engine,
    against the same stride in ``scipy.integrate.solve_ivp`` (three calls with
-   terminal events) and in C -O3 (``bench/c/slip_dop853.c``, the same
-   algorithm), built by this script.  Flight is integrated in all three.
+   terminal events) and in C -O3 (``bench/c/slip_dop853.c``, built by this
+   script twice: with locomotor's crossing rule, the same algorithm, and
+   with the sign test alone, the algorithm of the engine before its event
+   guarantee, which can miss a crossing between samples; their ratio is
+   what the guarantee costs in C).  Flight is integrated in all of them.
 2. The SLIP fixed point with its eigenvalue, the simplest walker's fixed
    point with its eigenvalues.
 3. ``locomotor fixed-point slip`` wall time from a warm cache (new process).
 
-Targets (issue 2): >= 300x faster than solve_ivp; <= 1.5x the C time;
+Targets (issue 2): >= 300x faster than solve_ivp; <= 1.5x the C time
+(the same algorithm's);
 SLIP fixed point + eigenvalues < 1 ms; walker < 5 ms; CLI < 3 s.
 """
 from __future__ import annotations
@@ -95,17 +99,19 @@ def main():
     # code, so the three implementations are timed in alternating rounds
     # and each keeps its best round: a slow phase then hits all of them.
     ours = None
-    c = scipy_ = None
+    c = c_sign = scipy_ = None
+
+    def faster(best, new):
+        return new if best is None or new["us_per_stride"] < best["us_per_stride"] else best
+
     with tempfile.TemporaryDirectory() as tmp:
         exe = baselines.build_c(tmp)
+        exe_sign = baselines.build_c(tmp, crossing_rule=False)
         for _ in range(rounds):
-            c_round = baselines.run_c(exe, reps)
+            c = faster(c, baselines.run_c(exe, reps))
+            c_sign = faster(c_sign, baselines.run_c(exe_sign, reps))
             ours_round = stride_benchmark(reps)
-            scipy_round = baselines.time_solve_ivp(reps=100, repeats=3)
-            if c is None or c_round["us_per_stride"] < c["us_per_stride"]:
-                c = c_round
-            if scipy_ is None or scipy_round["us_per_stride"] < scipy_["us_per_stride"]:
-                scipy_ = scipy_round
+            scipy_ = faster(scipy_, baselines.time_solve_ivp(reps=100, repeats=3))
             if ours is None:
                 ours = ours_round
             else:
@@ -119,10 +125,13 @@ def main():
         "locomotor_closed_form_flight_us_per_stride": ours["us_per_stride_closed_form_flight"],
         "locomotor_us_per_call_from_python": ours["us_per_call_from_python"],
         "c_us_per_stride": c["us_per_stride"],
+        "c_sign_test_us_per_stride": c_sign["us_per_stride"],
         "solve_ivp_us_per_stride": scipy_["us_per_stride"],
         "speedup_vs_solve_ivp": scipy_["us_per_stride"] / ours["us_per_stride"],
         "speedup_vs_solve_ivp_closed_form_flight": scipy_["us_per_stride"] / ours["us_per_stride_closed_form_flight"],
         "ratio_to_c": ours["us_per_stride"] / c["us_per_stride"],
+        "ratio_to_c_sign_test": ours["us_per_stride"] / c_sign["us_per_stride"],
+        "c_crossing_rule_cost": c["us_per_stride"] / c_sign["us_per_stride"],
         "next_apex_difference_vs_c": apex_diff,
         **fps,
         "cli_fixed_point_slip_s": cli,
@@ -132,10 +141,13 @@ def main():
     print(f"  locomotor, closed-form flight {rows['locomotor_closed_form_flight_us_per_stride']:9.2f} us")
     print(f"  locomotor, one call from Python {rows['locomotor_us_per_call_from_python']:7.2f} us")
     print(f"  C -O3 (same algorithm)        {rows['c_us_per_stride']:9.2f} us")
+    print(f"  C -O3, sign test only         {rows['c_sign_test_us_per_stride']:9.2f} us"
+          f"  (the crossing rule costs C {rows['c_crossing_rule_cost']:.2f}x)")
     print(f"  scipy solve_ivp               {rows['solve_ivp_us_per_stride']:9.2f} us")
     print(f"  speed-up vs solve_ivp: {rows['speedup_vs_solve_ivp']:.0f}x (target >= 300x); "
           f"with closed-form flight {rows['speedup_vs_solve_ivp_closed_form_flight']:.0f}x")
-    print(f"  time ratio to C:       {rows['ratio_to_c']:.2f} (target <= 1.5)")
+    print(f"  time ratio to C:       {rows['ratio_to_c']:.2f} (target <= 1.5); "
+          f"to the sign-test C {rows['ratio_to_c_sign_test']:.2f}")
     print(f"  next apex vs C: max difference {apex_diff:.1e}")
     print(f"SLIP fixed point + eigenvalue:     {fps['slip_fixed_point_ms']:.3f} ms (target < 1 ms)")
     print(f"walker fixed point + eigenvalues:  {fps['walker_fixed_point_ms']:.3f} ms (target < 5 ms)")

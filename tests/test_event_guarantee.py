@@ -216,3 +216,49 @@ def test_the_monotone_shortcut_leaves_turns_to_the_full_test():
     assert crossing.may_hide_crossings(ga, da, gb, db, dt)
     # the same parabola upside down turns away from zero: no examination
     assert not crossing.may_hide_crossings(ga, -da, gb, -db, dt)
+
+
+# ---------------------------------------------------------------- a turn, decided at the turn
+@settings(max_examples=300, deadline=None, derandomize=True)
+@given(ga=st.floats(-10.0, 10.0), da=st.floats(-10.0, 10.0), gb=st.floats(-10.0, 10.0),
+       db=st.floats(-10.0, 10.0), dt=st.floats(1e-3, 1.0))
+def test_a_turn_verdict_points_at_a_minimum_of_the_cubics_magnitude(ga, da, gb, db, dt):
+    # crossing.rule says TURN only for ends on one side of zero and a cubic
+    # that turns towards zero between them; turn_toward_zero names that turn:
+    # a local minimum of |G| inside the sub-interval, which the engine then
+    # evaluates on the dense output
+    from locomotor.engine import crossing
+    if crossing.rule(ga, da, gb, db, dt, 0, False) != crossing.TURN:
+        return
+    sign = crossing.side(ga, gb)
+    assert sign != 0.0
+    s = crossing.turn_toward_zero(ga, da, gb, db, dt)
+    assert 0.0 < s < 1.0
+    def G(v):
+        return crossing.cubic(ga, da, gb, db, dt, v)
+    scale = abs(ga) + abs(gb) + dt * (abs(da) + abs(db))
+    # G' vanishes there (a central difference, exact for a cubic but for
+    # round-off) ...
+    e = 1e-6 * min(s, 1.0 - s)
+    assert abs(G(s + e) - G(s - e)) / (2 * e) <= 1e-6 * scale / min(s, 1.0 - s)
+    # ... and |G| is least there: the second difference, exact for a cubic
+    e = 0.1 * min(s, 1.0 - s)
+    second = G(s + e) + G(s - e) - 2.0 * G(s)
+    if abs(second) > 1e-12 * scale:
+        assert sign * second > 0.0
+
+
+def test_a_turn_is_clear_only_beyond_the_margin_of_the_cubics_own_error():
+    from locomotor.engine import crossing
+    margin = crossing.TURN_MARGIN
+    # the dense output at the turn 0.5 above zero, the cubic off by 0.1 there
+    assert crossing.turn_is_clear(0.5, 0.6, 1.0)
+    # off by more than a quarter of the distance to zero: the true extremum
+    # may lie beyond, so the turn is searched
+    assert not crossing.turn_is_clear(0.5, 0.5 + 0.5 / margin * 1.01, 1.0)
+    # on the other side of zero, or at zero: a crossing, never clear
+    assert not crossing.turn_is_clear(-0.5, -0.5, 1.0)
+    assert not crossing.turn_is_clear(0.0, 0.0, 1.0)
+    # the same below zero
+    assert crossing.turn_is_clear(-0.5, -0.6, -1.0)
+    assert not crossing.turn_is_clear(0.5, 0.5, -1.0)

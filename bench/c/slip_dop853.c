@@ -8,12 +8,22 @@
  *   - steps, error norm and step-size control of scipy's DOP853;
  *   - scipy's select_initial_step (order 7, t_bound = +inf) on entering
  *     every phase, with a fresh f (no FSAL reuse across an event);
- *   - after every accepted step [t0, t1] the thresholds are sampled on the
- *     dense output at theta = j/N_SAMPLES, j = 1..N_SAMPLES (a step
- *     whose thresholds show no sign change at those points on the cubic
- *     Hermite interpolant is not scanned further); the first
- *     subinterval with a (half-open) crossing is refined by scipy's brentq
- *     algorithm on g(dense(t)); the event state is dense(t*).
+ *   - in stance the step control's norms count the foot position as a
+ *     fifth state, constant, as locomotor's SLIP carries it;
+ *   - after every accepted step [t0, t1] the thresholds are sampled at
+ *     theta = j/N_SAMPLES, j = 1..N_SAMPLES, on the cubic Hermite
+ *     interpolant; a step that the event rule does not suspect is not
+ *     scanned further; a suspect one is sampled again on the dense output,
+ *     and the first subinterval with a (half-open) crossing is refined by
+ *     scipy's brentq algorithm on g(dense(t)); the event state is
+ *     dense(t*);
+ *   - the event rule (CROSSING_RULE=1, as bench/baselines.py builds it for
+ *     "the same algorithm") is locomotor's (locomotor/engine/crossing.py):
+ *     the thresholds' rates at the samples, the cubic model of each
+ *     sub-interval, a turn towards zero decided by the dense output there;
+ *     with CROSSING_RULE=0 it is the sign test alone, which misses a
+ *     crossing and its return between two samples (the engine's algorithm
+ *     before its event guarantee).
  *
  * Sums run over the stages in increasing order, one state component at a
  * time, as a plain reading of the numpy expressions in rk.py does; products
@@ -23,7 +33,7 @@
  * (Hairer, Norsett & Wanner; BSD licence), with the same decimal literals,
  * so the doubles are identical.
  *
- * Build:  cc -O3 -march=native -o slip_dop853 slip_dop853.c -lm
+ * Build:  cc -O3 -march=native -DCROSSING_RULE=1 -o slip_dop853 slip_dop853.c -lm
  *         GCC fuses a*b + c into FMAs under -march=native, which moves the
  *         apex in the last bits (~1e-13, not the step count); add
  *         -ffp-contract=off for the spec's unfused arithmetic bit for bit.
@@ -42,6 +52,9 @@
 #define INTERPOLATOR_POWER 7
 #define N_SAMPLES 4           /* threshold samples per accepted step */
 #define N_THRESHOLDS 2        /* per phase: the phase's own event, then "fell" */
+#ifndef CROSSING_RULE
+#define CROSSING_RULE 0       /* 1: locomotor's crossing rule, not the sign test */
+#endif
 
 /* Fully unrolled kernel loops turn the tests for zero tableau entries into
  * compile-time constants, so the skipped products cost nothing (about 1.5x
@@ -290,13 +303,23 @@ static double slip_threshold(enum phase phase, int which,
 
 /* ---- DOP853 (scipy rk.py) ---------------------------------------------- */
 
-/* scipy common.norm: RMS norm */
-static double rms_norm(const double *v)
+/* locomotor's SLIP carries the foot position as a fifth state of stance
+ * (constant, rate zero), so the step control's RMS norms count five
+ * components there: the foot adds its own term to the initial step's
+ * norm of y and zeros to the others. */
+static int norm_size(enum phase phase)
+{
+    return phase == STANCE ? N_STATES + 1 : N_STATES;
+}
+
+/* scipy common.norm: RMS norm of v (N_STATES components) and of the
+ * components whose squares sum to extra_sq, n in all */
+static double rms_norm(const double *v, double extra_sq, int n)
 {
     double sum = 0.0;
     for (int i = 0; i < N_STATES; i++)
         sum += v[i] * v[i];
-    return sqrt(sum) / sqrt((double)N_STATES);
+    return sqrt(sum + extra_sq) / sqrt((double)n);
 }
 
 /* scipy common.select_initial_step with t_bound = +inf, max_step = inf,
@@ -309,10 +332,16 @@ static double select_initial_step(enum phase phase, const slip_context *ctx,
         scale[i] = ATOL + fabs(y0[i]) * RTOL;
     for (int i = 0; i < N_STATES; i++)
         tmp[i] = y0[i] / scale[i];
-    double d0 = rms_norm(tmp);
+    int n = norm_size(phase);
+    double foot_sq = 0.0;
+    if (phase == STANCE) {
+        double foot = ctx->foot_x / (ATOL + fabs(ctx->foot_x) * RTOL);
+        foot_sq = foot * foot;
+    }
+    double d0 = rms_norm(tmp, foot_sq, n);
     for (int i = 0; i < N_STATES; i++)
         tmp[i] = f0[i] / scale[i];
-    double d1 = rms_norm(tmp);
+    double d1 = rms_norm(tmp, 0.0, n);
     double h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
     /* h0 = min(h0, interval_length) is a no-op for an infinite interval */
     for (int i = 0; i < N_STATES; i++)
@@ -320,7 +349,7 @@ static double select_initial_step(enum phase phase, const slip_context *ctx,
     slip_rhs(phase, ctx, y1, f1);
     for (int i = 0; i < N_STATES; i++)
         tmp[i] = (f1[i] - f0[i]) / scale[i];
-    double d2 = rms_norm(tmp) / h0;
+    double d2 = rms_norm(tmp, 0.0, n) / h0;
     double h1;
     if (d1 <= 1e-15 && d2 <= 1e-15)
         h1 = fmax(1e-6, h0 * 1e-3);
@@ -344,7 +373,7 @@ static void stage_state(const double *y, double h, const double *coef,
 }
 
 /* scipy DOP853._estimate_error_norm; K holds the 13 stages incl. FSAL */
-static double error_norm(double K[][N_STATES], double h, const double *scale)
+static double error_norm(double K[][N_STATES], double h, const double *scale, int n)
 {
     double err5_sq = 0.0, err3_sq = 0.0;
     UNROLL for (int i = 0; i < N_STATES; i++) {
@@ -366,7 +395,7 @@ static double error_norm(double K[][N_STATES], double h, const double *scale)
     double err5_norm_2 = sqrt(err5_sq) * sqrt(err5_sq);
     double err3_norm_2 = sqrt(err3_sq) * sqrt(err3_sq);
     double denom = err5_norm_2 + 0.01 * err3_norm_2;
-    return fabs(h) * err5_norm_2 / sqrt(denom * N_STATES);
+    return fabs(h) * err5_norm_2 / sqrt(denom * n);
 }
 
 typedef struct {
@@ -467,9 +496,325 @@ static int crossed(int direction, double g_before, double g_after)
     return g_before < 0.0 && g_after >= 0.0;
 }
 
+#if CROSSING_RULE
+/* ---- locomotor's crossing rule (locomotor/engine/crossing.py) ----------
+ * Over each sub-interval a threshold is modelled by the cubic Hermite
+ * interpolant of its values and rates; a step is searched on the dense
+ * output when some sub-interval shows a sign change, a firing zero start,
+ * a cubic with three roots, or a turn of the cubic towards zero that the
+ * dense output at the turn does not clear by TURN_MARGIN times the cubic's
+ * own error.  The functions are those of crossing.py, line for line. */
+#define RATE_STEP (1.0 / 16777216.0)  /* 2^-24 of the step: rates along the flow */
+#define TANGENT 1e-5
+#define TURN_MARGIN 4.0
+enum verdict { CLEAR, SUSPECT, TURN };
+
+static int zero_start_fires(double ga, double da, double gb, double dt, int direction)
+{
+    if (ga != 0.0 || direction == 0)
+        return 0;
+    if (fabs(da) * dt > TANGENT * fabs(gb))
+        return 0;
+    return direction < 0 ? gb < 0.0 : gb > 0.0;
+}
+
+static double cubic(double ga, double da, double gb, double db, double dt, double s)
+{
+    double s2 = s * s, s3 = s2 * s;
+    return (2.0 * s3 - 3.0 * s2 + 1.0) * ga + (s3 - 2.0 * s2 + s) * dt * da
+           + (3.0 * s2 - 2.0 * s3) * gb + (s3 - s2) * dt * db;
+}
+
+static double curvature(double ga, double da, double gb, double db, double dt, double s)
+{
+    return (12.0 * s - 6.0) * ga + (6.0 * s - 4.0) * dt * da + (6.0 - 12.0 * s) * gb
+           + (6.0 * s - 2.0) * dt * db;
+}
+
+/* where the cubic's derivative vanishes inside (0, 1), increasing; count */
+static int critical_points(double ga, double da, double gb, double db, double dt,
+                           double *s1, double *s2)
+{
+    double a2 = 6.0 * (ga - gb) + 3.0 * dt * (da + db);
+    double a1 = 6.0 * (gb - ga) - dt * (4.0 * da + 2.0 * db);
+    double a0 = dt * da;
+    double r1 = -1.0, r2 = -1.0;
+    double scale = fabs(a2) + fabs(a1) + fabs(a0);
+    *s1 = *s2 = 0.0;
+    if (scale == 0.0 || !isfinite(scale))
+        return 0;
+    if (fabs(a2) <= 1e-14 * scale) {
+        if (a1 != 0.0)
+            r1 = -a0 / a1;
+    } else {
+        double disc = a1 * a1 - 4.0 * a2 * a0;
+        if (disc < 0.0)
+            return 0;
+        double q = -0.5 * (a1 + copysign(sqrt(disc), a1));
+        if (q != 0.0) {
+            r1 = q / a2;
+            r2 = a0 / q;
+        } else {
+            r1 = 0.0;
+        }
+    }
+    if (r2 < r1) {
+        double swap = r1; r1 = r2; r2 = swap;
+    }
+    int n = 0;
+    double roots[2] = {r1, r2};
+    for (int r = 0; r < 2; r++) {
+        if (0.0 < roots[r] && roots[r] < 1.0) {
+            if (n == 0)
+                *s1 = roots[r];
+            else
+                *s2 = roots[r];
+            n++;
+        }
+    }
+    return n;
+}
+
+static double side(double ga, double gb)
+{
+    if (ga >= 0.0 && gb >= 0.0)
+        return ga > 0.0 || gb > 0.0 ? 1.0 : 0.0;
+    if (ga <= 0.0 && gb <= 0.0)
+        return -1.0;
+    return 0.0;
+}
+
+static int monotone(double ga, double da, double gb, double db, double dt)
+{
+    double c0 = dt * da, c2 = dt * db;
+    double cm = 3.0 * (gb - ga) - (c0 + c2);
+    return (c0 > 0.0 && cm > 0.0 && c2 > 0.0) || (c0 < 0.0 && cm < 0.0 && c2 < 0.0);
+}
+
+static enum verdict turns_may_hide(double ga, double da, double gb, double db, double dt)
+{
+    double sgn = side(ga, gb);
+    double a2 = 6.0 * (ga - gb) + 3.0 * dt * (da + db);
+    double a1 = 6.0 * (gb - ga) - dt * (4.0 * da + 2.0 * db);
+    double d0 = dt * da, d1 = a2 + a1 + d0;
+    if (sgn != 0.0 && sgn * d0 >= 0.0 && sgn * d1 < 0.0)
+        return CLEAR;
+    if (!(sgn != 0.0 && sgn * d0 <= 0.0 && sgn * d1 > 0.0)) {
+        if (a2 == 0.0)
+            return CLEAR;
+        double s = -a1 / (2.0 * a2);
+        if (!(0.0 < s && s < 1.0) || !((d0 - a1 * a1 / (4.0 * a2)) * d0 < 0.0))
+            return CLEAR;
+    }
+    double s1, s2;
+    int n = critical_points(ga, da, gb, db, dt, &s1, &s2);
+    if (sgn == 0.0) {
+        if (n < 2)
+            return CLEAR;
+        double g1 = cubic(ga, da, gb, db, dt, s1), g2 = cubic(ga, da, gb, db, dt, s2);
+        if ((g1 > 0.0) == (gb > 0.0) && (g2 > 0.0) == (ga > 0.0) && g1 != 0.0 && g2 != 0.0)
+            return SUSPECT;
+        return CLEAR;
+    }
+    for (int c = 0; c < n; c++)
+        if (sgn * curvature(ga, da, gb, db, dt, c == 0 ? s1 : s2) > 0.0)
+            return TURN;
+    return CLEAR;
+}
+
+static int may_hide_crossings(double ga, double da, double gb, double db, double dt)
+{
+    if (monotone(ga, da, gb, db, dt))
+        return 0;
+    return turns_may_hide(ga, da, gb, db, dt) != CLEAR;
+}
+
+static enum verdict rule(double ga, double da, double gb, double db, double dt,
+                         int direction, int zero_start)
+{
+    if (direction == 0 ? (ga < 0.0 && gb >= 0.0) || (ga > 0.0 && gb <= 0.0)
+                       : crossed(direction, ga, gb))
+        return SUSPECT;
+    if (zero_start && zero_start_fires(ga, da, gb, dt, direction))
+        return SUSPECT;
+    if (monotone(ga, da, gb, db, dt))
+        return CLEAR;
+    return turns_may_hide(ga, da, gb, db, dt);
+}
+
+static double turn_toward_zero(double ga, double da, double gb, double db, double dt)
+{
+    double sgn = side(ga, gb), s1, s2;
+    int n = critical_points(ga, da, gb, db, dt, &s1, &s2);
+    for (int c = 0; c < n; c++) {
+        double s = c == 0 ? s1 : s2;
+        if (sgn * curvature(ga, da, gb, db, dt, s) > 0.0)
+            return s;
+    }
+    return -1.0;
+}
+
+static int turn_is_clear(double g_dense, double g_model, double sign)
+{
+    return sign * g_dense > TURN_MARGIN * fabs(g_dense - g_model);
+}
+
+/* kernel._refine_turn: the threshold's extremum towards zero in (a, b) by
+ * golden-section search on the dense output; stops once it reaches zero. */
+static double refine_turn(const threshold_on_dense *g, double a, double b, double sign,
+                          double *g_out)
+{
+    const double inv_phi = 0.6180339887498949;
+    double c = b - inv_phi * (b - a), d = a + inv_phi * (b - a);
+    double fc = sign * threshold_at_time(g, c), fd = sign * threshold_at_time(g, d);
+    for (int i = 0; i < 200; i++) {
+        if (fc <= 0.0) {
+            *g_out = sign * fc;
+            return c;
+        }
+        if (fd <= 0.0) {
+            *g_out = sign * fd;
+            return d;
+        }
+        if (b - a <= 1e-13 * (1.0 + fabs(a)))
+            break;
+        if (fc < fd) {
+            b = d; d = c; fd = fc;
+            c = b - inv_phi * (b - a);
+            fc = sign * threshold_at_time(g, c);
+        } else {
+            a = c; c = d; fc = fd;
+            d = a + inv_phi * (b - a);
+            fd = sign * threshold_at_time(g, d);
+        }
+    }
+    *g_out = fc < fd ? sign * fc : sign * fd;
+    return fc < fd ? c : d;
+}
+#endif
+
 typedef struct {
     int accepted_steps, rejected_steps, rhs_evaluations;
 } stride_stats;
+
+/* scipy DOP853._dense_output_impl: the 3 extra stages and the interpolant */
+static inline void build_dense(enum phase phase, const slip_context *ctx, double t, double h,
+                               const double *y, const double *y_new,
+                               double K[N_STAGES_EXTENDED][N_STATES], dense_output *dense,
+                               stride_stats *stats)
+{
+    double stage[N_STATES];
+    UNROLL for (int s = N_STAGES + 1; s < N_STAGES_EXTENDED; s++) {
+        stage_state(y, h, A[s], s, K, stage);
+        slip_rhs(phase, ctx, stage, K[s]);
+    }
+    stats->rhs_evaluations += N_STAGES_EXTENDED - N_STAGES - 1;
+    dense->t_old = t;
+    dense->h = h;
+    UNROLL for (int i = 0; i < N_STATES; i++) {
+        double f_old = K[0][i], f_new = K[N_STAGES][i];
+        double delta_y = y_new[i] - y[i];
+        dense->y_old[i] = y[i];
+        dense->F[0][i] = delta_y;
+        dense->F[1][i] = h * f_old - delta_y;
+        dense->F[2][i] = 2 * delta_y - h * (f_new + f_old);
+        UNROLL for (int r = 0; r < INTERPOLATOR_POWER - 3; r++) {
+            double sum = 0.0;
+            UNROLL for (int j = 0; j < N_STAGES_EXTENDED; j++)
+                if (D[r][j] != 0.0)
+                    sum += D[r][j] * K[j][i];
+            dense->F[3 + r][i] = h * sum;
+        }
+    }
+}
+
+#if CROSSING_RULE
+/* d/dt of the thresholds at x: a forward difference over rate_dt along the
+ * flow f (kernel._rates_at) */
+static void threshold_rates(enum phase phase, const slip_context *ctx, const double *x,
+                            const double *f, double rate_dt, const double *g, double *rate)
+{
+    double xr[N_STATES];
+    for (int i = 0; i < N_STATES; i++)
+        xr[i] = x[i] + rate_dt * f[i];
+    for (int e = 0; e < N_THRESHOLDS; e++)
+        rate[e] = (slip_threshold(phase, e, ctx, xr) - g[e]) / rate_dt;
+}
+
+/* inside a step, central differences of the neighbouring samples
+ * (kernel._interior_rates) */
+static void interior_rates(double GS[N_SAMPLES + 1][N_THRESHOLDS],
+                           double DS[N_SAMPLES + 1][N_THRESHOLDS], double h)
+{
+    double span = 2.0 * h / N_SAMPLES;
+    for (int j = 1; j < N_SAMPLES; j++)
+        for (int e = 0; e < N_THRESHOLDS; e++)
+            DS[j][e] = (GS[j + 1][e] - GS[j - 1][e]) / span;
+}
+
+/* The crossings of threshold e in the j-th sub-interval (ta, tb] of a step
+ * with its dense output built (kernel._crossings_in): the earliest into
+ * (*fired, *t_fired) unless an earlier one is there already. */
+static void crossings_in(const threshold_on_dense *g, double GS[N_SAMPLES + 1][N_THRESHOLDS],
+                         double DS[N_SAMPLES + 1][N_THRESHOLDS], int j, double ta, double tb,
+                         int zero_start, double xtol, int *fired, double *t_fired)
+{
+    int e = g->which, direction = threshold_direction[g->phase][e];
+    double ga = GS[j - 1][e], da = DS[j - 1][e], gb = GS[j][e], db = DS[j][e];
+    double dt = tb - ta;
+    if (zero_start && j == 1 && zero_start_fires(ga, da, gb, dt, direction)) {
+        if (*fired < 0 || ta < *t_fired) {
+            *fired = e;
+            *t_fired = ta;
+        }
+        return;
+    }
+    if (!may_hide_crossings(ga, da, gb, db, dt)) {
+        if (crossed(direction, ga, gb)) {
+            double t_root = brentq_threshold(g, ta, tb, ga, gb, xtol);
+            if (*fired < 0 || t_root < *t_fired) {
+                *fired = e;
+                *t_fired = t_root;
+            }
+        }
+        return;
+    }
+    /* the pieces between the turns of the cubic, each searched on its own;
+     * a turn towards zero that the dense output does not clear is refined
+     * to the true extremum */
+    double s1, s2;
+    int n_turns = critical_points(ga, da, gb, db, dt, &s1, &s2);
+    double tl = ta, gl = ga;
+    for (int c = 0; c <= n_turns; c++) {
+        double tr = tb, gr = gb;
+        if (c < n_turns) {
+            double s = c == 0 ? s1 : s2;
+            tr = ta + s * dt;
+            gr = threshold_at_time(g, tr);
+            double sign = gr > 0.0 ? 1.0 : -1.0;
+            int crosses_zero = (gl < 0.0 && gr >= 0.0) || (gl > 0.0 && gr <= 0.0);
+            if (gr != 0.0 && sign * curvature(ga, da, gb, db, dt, s) > 0.0 && !crosses_zero
+                    && !turn_is_clear(gr, cubic(ga, da, gb, db, dt, s), sign)) {
+                double t_next = c == 0 && n_turns == 2 ? ta + s2 * dt : tb, gm;
+                double tm = refine_turn(g, tl, t_next, sign, &gm);
+                if (sign * gm < sign * gr) {
+                    tr = tm;
+                    gr = gm;
+                }
+            }
+        }
+        if (crossed(direction, gl, gr)) {
+            double t_root = brentq_threshold(g, tl, tr, gl, gr, xtol);
+            if (*fired < 0 || t_root < *t_fired) {
+                *fired = e;
+                *t_fired = t_root;
+            }
+        }
+        tl = tr;
+        gl = gr;
+    }
+}
+#endif
 
 /* Integrate one phase from (t, s) until one of its thresholds crosses.
  * On return t and s hold the event time and state; the return value is the
@@ -491,6 +836,16 @@ static int integrate_phase(enum phase phase, const slip_context *ctx,
     stats->rhs_evaluations++;
     for (int e = 0; e < N_THRESHOLDS; e++)
         g_before[e] = slip_threshold(phase, e, ctx, y);
+#if CROSSING_RULE
+    /* the thresholds (GS) and their rates (DS) at a step's samples, row 0
+     * its start: at the phase's entry, the rates along the flow */
+    double GS[N_SAMPLES + 1][N_THRESHOLDS], DS[N_SAMPLES + 1][N_THRESHOLDS];
+    int first_step = 1;
+    for (int e = 0; e < N_THRESHOLDS; e++)
+        GS[0][e] = g_before[e];
+    threshold_rates(phase, ctx, y, f, RATE_STEP * h_abs, GS[0], DS[0]);
+    (void)g_sample;
+#endif
 
     for (;;) {
         /* ---- one accepted step (scipy RungeKutta._step_impl) ---- */
@@ -524,7 +879,7 @@ static int integrate_phase(enum phase phase, const slip_context *ctx,
 
             for (int i = 0; i < N_STATES; i++)
                 scale[i] = ATOL + fmax(fabs(y[i]), fabs(y_new[i])) * RTOL;
-            double err = error_norm(K, h, scale);
+            double err = error_norm(K, h, scale, norm_size(phase));
             if (err < 1.0) {
                 double factor = err == 0.0
                     ? MAX_FACTOR
@@ -540,6 +895,97 @@ static int integrate_phase(enum phase phase, const slip_context *ctx,
         }
         stats->accepted_steps++;
 
+#if CROSSING_RULE
+        /* ---- events by locomotor's crossing rule: the thresholds and their
+         * rates at the sample points on the cubic Hermite interpolant of
+         * (y, f, y_new, f_new), the rule on every sub-interval; a turn towards
+         * zero is decided by the dense output at the turn, built on first
+         * need; a step the rule suspects is searched on the dense output
+         * (as locomotor's engine does) ---- */
+        double dt = h / N_SAMPLES;
+        for (int j = 1; j <= N_SAMPLES; j++) {
+            double sample[N_STATES];
+            if (j == N_SAMPLES) {
+                for (int i = 0; i < N_STATES; i++)
+                    sample[i] = y_new[i];
+            } else {
+                double th = (double)j / N_SAMPLES, t2 = th * th, t3 = t2 * th;
+                double h00 = 2 * t3 - 3 * t2 + 1, h10 = (t3 - 2 * t2 + th) * h;
+                double h01 = -2 * t3 + 3 * t2, h11 = (t3 - t2) * h;
+                for (int i = 0; i < N_STATES; i++)
+                    sample[i] = h00 * y[i] + h10 * K[0][i] + h01 * y_new[i]
+                                + h11 * K[N_STAGES][i];
+            }
+            for (int e = 0; e < N_THRESHOLDS; e++)
+                GS[j][e] = slip_threshold(phase, e, ctx, sample);
+        }
+        threshold_rates(phase, ctx, y_new, K[N_STAGES], RATE_STEP * h, GS[N_SAMPLES],
+                        DS[N_SAMPLES]);
+        interior_rates(GS, DS, h);
+        int suspect = 0, dense_built = 0;
+        for (int j = 1; j <= N_SAMPLES && !suspect; j++) {
+            for (int e = 0; e < N_THRESHOLDS; e++) {
+                double ga = GS[j - 1][e], da = DS[j - 1][e], gb = GS[j][e], db = DS[j][e];
+                enum verdict v = rule(ga, da, gb, db, dt, threshold_direction[phase][e],
+                                      first_step && j == 1);
+                if (v == CLEAR)
+                    continue;
+                if (v == TURN) {
+                    double s = turn_toward_zero(ga, da, gb, db, dt);
+                    if (s >= 0.0) {
+                        if (!dense_built) {
+                            build_dense(phase, ctx, t, h, y, y_new, K, &dense, stats);
+                            dense_built = 1;
+                        }
+                        threshold_on_dense g = {phase, ctx, &dense, e};
+                        double g_turn = threshold_at_time(&g, t + h * (j - 1) / N_SAMPLES + s * dt);
+                        if (turn_is_clear(g_turn, cubic(ga, da, gb, db, dt, s), side(ga, gb)))
+                            continue;
+                    }
+                }
+                suspect = 1;
+                break;
+            }
+        }
+        if (suspect) {
+            if (!dense_built)
+                build_dense(phase, ctx, t, h, y, y_new, K, &dense, stats);
+            /* the inner samples again on the dense output (the end is y_new) */
+            for (int j = 1; j < N_SAMPLES; j++) {
+                double sample[N_STATES];
+                dense_eval(&dense, (double)j / N_SAMPLES, sample);
+                for (int e = 0; e < N_THRESHOLDS; e++)
+                    GS[j][e] = slip_threshold(phase, e, ctx, sample);
+            }
+            interior_rates(GS, DS, h);
+            double xtol = BRENT_XTOL_FACTOR * (1.0 + fabs(t));
+            for (int j = 1; j <= N_SAMPLES; j++) {
+                double ta = t + h * (j - 1) / N_SAMPLES;
+                double tb = j == N_SAMPLES ? t_new : t + h * j / N_SAMPLES;
+                int fired = -1;
+                double t_fired = 0.0;
+                for (int e = 0; e < N_THRESHOLDS; e++) {
+                    threshold_on_dense g = {phase, ctx, &dense, e};
+                    crossings_in(&g, GS, DS, j, ta, tb, first_step, xtol, &fired, &t_fired);
+                }
+                if (fired >= 0) {
+                    dense_eval(&dense, (t_fired - t) / h, s_io);
+                    *t_io = t_fired;
+                    return fired;
+                }
+            }
+        }
+        for (int e = 0; e < N_THRESHOLDS; e++) {
+            GS[0][e] = GS[N_SAMPLES][e];
+            DS[0][e] = DS[N_SAMPLES][e];
+        }
+        first_step = 0;
+        t = t_new;
+        for (int i = 0; i < N_STATES; i++) {
+            y[i] = y_new[i];
+            f[i] = K[N_STAGES][i];
+        }
+#else
         /* ---- events, a cheap look first: the thresholds at the same sample
          * points on the cubic Hermite interpolant of (y, f, y_new, f_new);
          * only a step with a sign change there builds the dense output and
@@ -582,28 +1028,7 @@ static int integrate_phase(enum phase phase, const slip_context *ctx,
         }
 
         /* ---- dense output (scipy DOP853._dense_output_impl) ---- */
-        UNROLL for (int s = N_STAGES + 1; s < N_STAGES_EXTENDED; s++) {
-            stage_state(y, h, A[s], s, K, stage);
-            slip_rhs(phase, ctx, stage, K[s]);
-        }
-        stats->rhs_evaluations += N_STAGES_EXTENDED - N_STAGES - 1;
-        dense.t_old = t;
-        dense.h = h;
-        UNROLL for (int i = 0; i < N_STATES; i++) {
-            double f_old = K[0][i], f_new = K[N_STAGES][i];
-            double delta_y = y_new[i] - y[i];
-            dense.y_old[i] = y[i];
-            dense.F[0][i] = delta_y;
-            dense.F[1][i] = h * f_old - delta_y;
-            dense.F[2][i] = 2 * delta_y - h * (f_new + f_old);
-            UNROLL for (int r = 0; r < INTERPOLATOR_POWER - 3; r++) {
-                double sum = 0.0;
-                UNROLL for (int j = 0; j < N_STAGES_EXTENDED; j++)
-                    if (D[r][j] != 0.0)
-                        sum += D[r][j] * K[j][i];
-                dense.F[3 + r][i] = h * sum;
-            }
-        }
+        build_dense(phase, ctx, t, h, y, y_new, K, &dense, stats);
 
         /* ---- events: sample, then refine the first crossing ---- */
         for (int j = 1; j <= N_SAMPLES; j++) {
@@ -643,6 +1068,7 @@ static int integrate_phase(enum phase phase, const slip_context *ctx,
             y[i] = y_new[i];
             f[i] = K[N_STAGES][i];
         }
+#endif
     }
 }
 

@@ -96,6 +96,11 @@ def call_cfscan(typingctx, addr, mode, t, t_new, t_entry, W, ncols, p, n_samples
     return _sig("i", addr, mode, t, t_new, t_entry, W, ncols, p, n_samples, zero_start), _caller("i", "ifffaiaii")
 
 
+@intrinsic
+def call_dense(typingctx, addr, mode, t, h, W, ncols, p):
+    return _sig("v", addr, mode, t, h, W, ncols, p), _caller("v", "iffaia")
+
+
 # C signatures of the callbacks, for numba.cfunc in the generated modules
 _P = types.CPointer(types.float64)
 CALLBACK_SIGNATURES = {
@@ -115,5 +120,6 @@ CALLBACK_SIGNATURES = {
                         _P, types.int64, types.int64),
     "cfscan": types.int64(types.int64, types.float64, types.float64, types.float64, _P, types.int64,
                           _P, types.int64, types.int64),
+    "dense": types.void(types.int64, types.float64, types.float64, _P, types.int64, _P),
 }
 CALLBACK_ORDER = tuple(CALLBACK_SIGNATURES)

@@ -32,7 +32,8 @@ from ..model import Model, ModelError
 from .layout import TARGET_OBSERVER, TARGET_TERMINAL
 from . import cache
 from .specialised import (
-    MAX_SPECIALISED_DIM, closed_form_scan_source, dispatch_source, scan_source, step_source,
+    MAX_SPECIALISED_DIM, closed_form_scan_source, closed_form_turn_source, dense_source, dispatch_source,
+    scan_source, step_source, turn_source,
 )
 from .specialised import enabled as specialisation_enabled
 
@@ -308,7 +309,9 @@ def generate_source(model: Model, specialise: bool = True, debug: bool = False) 
         "# the file name hashes its content, a changed model gets a new file.\n",
         "import math\n\nimport numpy as np\nfrom numba import carray, cfunc, njit\n\n"
         "from locomotor.engine.callbacks import CALLBACK_SIGNATURES as SIG\n"
-        "from locomotor.engine.crossing import RATE_STEP, suspect\n"
+        "from locomotor.engine.crossing import RATE_STEP\n"
+        "from locomotor.engine.crossing import cubic as _cubic, rule as _crossing_rule, side as _side\n"
+        "from locomotor.engine.crossing import turn_is_clear as _turn_is_clear, turn_toward_zero as _turn_toward_zero\n"
         "from locomotor.engine.layout import ModelTables\n\n",
         f"NX = {nx}\nNP = {npar}\nNZ = {nz}\nNS = {ns}\n",
     ]
@@ -362,8 +365,11 @@ def generate_source(model: Model, specialise: bool = True, debug: bool = False) 
         thresholds = [col.name_of(ev.threshold) for ev in m.events]
         directions = [int(ev.direction) for ev in m.events]
         parts.append(step_source(i, col.name_of(m.flow), m.dim))
+        parts.append(dense_source(i, col.name_of(m.flow), m.dim))
+        parts.append(turn_source(i, m.dim, thresholds))
         parts.append(scan_source(i, m.dim, thresholds, directions))
         if i in closed:
+            parts.append(closed_form_turn_source(i, col.name_of(m.closed_form), thresholds))
             parts.append(closed_form_scan_source(i, col.name_of(m.closed_form), thresholds, directions))
     parts.append(dispatch_source(specialised, closed))
     parts.append(
@@ -372,7 +378,7 @@ def generate_source(model: Model, specialise: bool = True, debug: bool = False) 
         "                      model_reset.address, model_closed_form.address,\n"
         "                      model_closed_form_step.address, model_lift.address,\n"
         "                      model_reduce.address, model_step.address, model_scan.address,\n"
-        "                      model_cfscan.address],\n"
+        "                      model_cfscan.address, model_dense.address],\n"
         "                     dtype=np.int64)\n"
         "TABLES = ModelTables(CALLBACKS, MODE_DIM, N_EVENTS, EV_DIRECTION, EV_TARGET, EV_HAS_WHEN,\n"
         "                     HAS_CLOSED_FORM, NMAX, MAXEV, SPECIALISED)\n"

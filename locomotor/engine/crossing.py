@@ -24,13 +24,16 @@ The rule
   interpolant of its values and rates (at a step's ends the rate along the
   flow itself, inside the step central differences of the neighbouring
   samples), and every turn of that cubic towards zero inside the
-  sub-interval is examined on the integrator's dense output, and refined to
-  the true extremum when the dense output does not cross there by more than
-  the cubic's own error.  The model is exact for a threshold that is
-  quadratic in time along the flow (a height in ballistic flight, however
-  long the step); otherwise its error over a sub-interval of length dt is
-  of order dt^4 max|h^(4)|, and a crossing is missed only if its excursion
-  beyond zero is below that *and* the cubic shows no turn there.
+  sub-interval is examined on the integrator's dense output (or closed
+  form): the threshold there decides at once if it stays on its side by
+  more than TURN_MARGIN times the cubic's own error (:func:`turn_is_clear`;
+  the body height at a SLIP's mid-stance, far above the ground); otherwise
+  the step is searched and the turn refined to the true extremum.  The
+  model is exact for a threshold that is quadratic in time along the flow
+  (a height in ballistic flight, however long the step); otherwise its
+  error over a sub-interval of length dt is of order dt^4 max|h^(4)|, and a
+  crossing is missed only if its excursion beyond zero is below that *and*
+  the cubic shows no turn there.
   ``event_samples`` sets how many sub-intervals a step has: it shrinks dt,
   and so the bound, by its fourth power; it is no longer the safety net.
 """
@@ -44,6 +47,16 @@ RATE_STEP = 2.0 ** -24
 # a zero-start departure is tangent when its initial rate moves the
 # threshold by less than this fraction of its change over the sub-interval
 TANGENT = 1e-5
+# a turn of the cubic towards zero is clear when the threshold at the turn,
+# on the dense output, stays on its side by more than this many times the
+# cubic's own error there; otherwise the true extremum is searched
+TURN_MARGIN = 4.0
+
+# what the rule says of a sub-interval (rule)
+CLEAR = 0      # no crossing
+SUSPECT = 1    # it may hold one: search it on the dense output
+TURN = 2       # only a turn of the cubic towards zero may hide one: the
+               # threshold there, on the dense output, decides (turn_is_clear)
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -154,57 +167,85 @@ def may_hide_crossings(ga, da, gb, db, dt):
     can; otherwise any turn towards zero can (a minimum of |h| inside),
     however deep the cubic places it: the cheap look samples a cruder
     interpolant than the dense output, and the engine examines such a turn
-    on the dense output (kernel._crossings_in).  A monotone cubic has no
-    turn (the test of every sub-interval, inlined); the rest are decided
-    by :func:`turns_may_hide`."""
+    on the dense output (:func:`turn_is_clear`, kernel._crossings_in).  A
+    monotone cubic has no turn (the test of every sub-interval, inlined);
+    the rest are decided by :func:`turns_may_hide`."""
     if monotone(ga, da, gb, db, dt):
         return False
-    return turns_may_hide(ga, da, gb, db, dt)
+    return turns_may_hide(ga, da, gb, db, dt) != CLEAR
 
 
 @njit(cache=True, _nrt=False)
 def turns_may_hide(ga, da, gb, db, dt):
-    """:func:`may_hide_crossings` for a cubic that may turn.  The signs of
-    its derivative at the ends and at its vertex decide most cases without
-    a square root."""
+    """:func:`may_hide_crossings` for a cubic that may turn: CLEAR, SUSPECT
+    (ends on opposite sides, three roots) or TURN (a turn towards zero).
+    The signs of its derivative at the ends and at its vertex decide most
+    cases without a square root."""
     sgn = side(ga, gb)
     a2 = 6.0 * (ga - gb) + 3.0 * dt * (da + db)
     a1 = 6.0 * (gb - ga) - dt * (4.0 * da + 2.0 * db)
     d0 = dt * da                  # G'(0)
     d1 = a2 + a1 + d0             # G'(1)
     if sgn != 0.0 and sgn * d0 >= 0.0 and sgn * d1 < 0.0:
-        return False              # one turn, a maximum of |G|
+        return CLEAR              # one turn, a maximum of |G|
     if not (sgn != 0.0 and sgn * d0 <= 0.0 and sgn * d1 > 0.0):
         # G' has one sign at both ends: two turns or none
         if a2 == 0.0:
-            return False
+            return CLEAR
         s = -a1 / (2.0 * a2)
         if not 0.0 < s < 1.0 or not (d0 - a1 * a1 / (4.0 * a2)) * d0 < 0.0:
-            return False
+            return CLEAR
     n, s1, s2 = critical_points(ga, da, gb, db, dt)
     if sgn == 0.0:
         if n < 2:
-            return False
+            return CLEAR
         g1 = cubic(ga, da, gb, db, dt, s1)
         g2 = cubic(ga, da, gb, db, dt, s2)
-        return (g1 > 0.0) == (gb > 0.0) and (g2 > 0.0) == (ga > 0.0) and g1 != 0.0 and g2 != 0.0
+        if (g1 > 0.0) == (gb > 0.0) and (g2 > 0.0) == (ga > 0.0) and g1 != 0.0 and g2 != 0.0:
+            return SUSPECT
+        return CLEAR
     for c in range(n):
         s = s1 if c == 0 else s2
         if sgn * curvature(ga, da, gb, db, dt, s) > 0.0:
-            return True
-    return False
+            return TURN
+    return CLEAR
 
 
 # not inlined at numba's level: the models' scans call it at every sample
 # and numba's inlining doubled their compile time; LLVM inlines it anyway
 # (the same instructions per stride)
 @njit(cache=True, _nrt=False)
-def suspect(ga, da, gb, db, dt, direction, zero_start):
-    """True if the sub-interval may hold a crossing: a sign change by the
-    half-open rule, a firing zero start, or turns of the cubic that may hide
-    crossings."""
+def rule(ga, da, gb, db, dt, direction, zero_start):
+    """CLEAR, SUSPECT (a sign change by the half-open rule, a firing zero
+    start, or a cubic with three roots between ends on opposite sides) or
+    TURN (only a turn of the cubic towards zero may hide crossings)."""
     if crosses(ga, gb, direction):
-        return True
+        return SUSPECT
     if zero_start and zero_start_fires(ga, da, gb, dt, direction):
-        return True
-    return may_hide_crossings(ga, da, gb, db, dt)
+        return SUSPECT
+    if monotone(ga, da, gb, db, dt):
+        return CLEAR
+    return turns_may_hide(ga, da, gb, db, dt)
+
+
+@njit(cache=True, _nrt=False)
+def turn_toward_zero(ga, da, gb, db, dt):
+    """Where (s in (0, 1)) the cubic of a sub-interval whose ends lie on one
+    side of zero turns towards zero (a minimum of |G|; a cubic has at most
+    one), or -1.0."""
+    sgn = side(ga, gb)
+    n, s1, s2 = critical_points(ga, da, gb, db, dt)
+    for c in range(n):
+        s = s1 if c == 0 else s2
+        if sgn * curvature(ga, da, gb, db, dt, s) > 0.0:
+            return s
+    return -1.0
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def turn_is_clear(g_dense, g_model, sign):
+    """A turn of the cubic towards zero, on the side ``sign`` (+1 / -1) of
+    zero, hides no crossing when the threshold there on the dense output
+    (``g_dense``) stays on that side by more than TURN_MARGIN times the
+    cubic's own error (|g_dense - g_model|)."""
+    return sign * g_dense > TURN_MARGIN * abs(g_dense - g_model)

@@ -40,14 +40,15 @@ import numpy as np
 from numba import njit
 
 from locomotor.engine.callbacks import (
-    call_cfscan, call_closed_form, call_closed_form_step, call_flow, call_lift, call_reduce,
+    call_cfscan, call_closed_form, call_closed_form_step, call_dense, call_flow, call_lift, call_reduce,
     call_reset, call_scan, call_step, call_threshold, call_when,
 )
 from locomotor.engine.crossing import (
-    RATE_STEP, critical_points, crosses, cubic, curvature, may_hide_crossings, suspect, zero_start_fires,
+    CLEAR, RATE_STEP, SUSPECT, critical_points, crosses, cubic, curvature, may_hide_crossings, rule, side,
+    turn_is_clear, turn_toward_zero, zero_start_fires,
 )
 from locomotor.engine.layout import (
-    CB_CFSCAN, CB_CLOSED_FORM, CB_CLOSED_FORM_STEP, CB_FLOW, CB_LIFT, CB_REDUCE, CB_RESET,
+    CB_CFSCAN, CB_CLOSED_FORM, CB_CLOSED_FORM_STEP, CB_DENSE, CB_FLOW, CB_LIFT, CB_REDUCE, CB_RESET,
     CB_SCAN, CB_STEP, CB_THRESHOLD, CB_WHEN, FOPT_ATOL, FOPT_H, FOPT_RTOL, FOPT_T_MAX,
     FOPT_ZENO_DWELL, IOPT_EVENT_SAMPLES, IOPT_MAX_EVENTS, IOPT_MAX_STEPS, IOPT_METHOD,
     IOPT_RECORD_EVERY, IOPT_SPECIALISE, IOPT_STEP_BUDGET, IOPT_ZENO_COUNT, METHOD_DOP853,
@@ -451,15 +452,47 @@ def _step_rates(cbs, cf, mode, ne, ns, t_new, h, t_entry, p, N, W):
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def _step_suspect(T, mode, ne, ns, h, zero_start, W):
-    """True if some sub-interval of the step may hold a crossing (crossing.py)."""
+def _prepare_dense(T, var, mode, t, h, p, n, n0, N, opts, W):
+    """DOP853's dense output for the step [t, t + h]: the model's own (its
+    stages left in W by its own step) or the engine's."""
+    if opts.specialise and not var and T.own_code[mode] != 0:
+        call_dense(T.callbacks[CB_DENSE], mode, t, h, W, W.shape[1], p)
+    else:
+        _dense_prepare_dop853(T.callbacks, var, mode, t, W[R_XOLD], W[R_F], h, p, n, n0, N, W)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _step_suspect(T, var, cf, method, mode, ne, ns, t, h, t_entry, zero_start, p, n, n0, N, opts, W):
+    """(whether some sub-interval of the step may hold a crossing, whether
+    the dense output is built): crossing.rule on every sub-interval, and a
+    turn of the cubic towards zero decided at once by the threshold at the
+    turn on the dense output (built on first need) or closed form
+    (crossing.turn_is_clear).  The models' own scans do the same
+    (specialised.py)."""
     dt = h / ns
+    dense = False
     for j in range(1, ns + 1):
         for k in range(ne):
-            if suspect(W[R_GS + j - 1, k], W[R_DS + j - 1, k], W[R_GS + j, k], W[R_DS + j, k], dt,
-                       T.ev_direction[mode, k], zero_start and j == 1):
-                return True
-    return False
+            ga = W[R_GS + j - 1, k]
+            da = W[R_DS + j - 1, k]
+            gb = W[R_GS + j, k]
+            db = W[R_DS + j, k]
+            verdict = rule(ga, da, gb, db, dt, T.ev_direction[mode, k], zero_start and j == 1)
+            if verdict == CLEAR:
+                continue
+            if verdict == SUSPECT:
+                return True, dense
+            s = turn_toward_zero(ga, da, gb, db, dt)
+            if s < 0.0:
+                return True, dense
+            if not cf and not dense:
+                _prepare_dense(T, var, mode, t, h, p, n, n0, N, opts, W)
+                dense = True
+            tq = t + h * (j - 1) / ns + s * dt
+            g = _threshold_at(T.callbacks, cf, method, mode, k, tq, t, h, t_entry, W[R_XOLD], W[R_XE], p, N, W)
+            if not turn_is_clear(g, cubic(ga, da, gb, db, dt, s), side(ga, gb)):
+                return True, dense
+    return False, dense
 
 
 @njit(cache=True, _nrt=False)
@@ -626,9 +659,8 @@ def _crossings_in(T, cf, method, mode, ne, j, ta, tb, t0, h, t_entry, zero_start
                 tr = ta + s * dt
                 gr = _threshold_at(cbs, cf, method, mode, k, tr, t0, h, t_entry, y_old, xe, p, N, W)
                 sign = 1.0 if gr > 0.0 else -1.0
-                model_error = abs(gr - cubic(ga, da, gb, db, dt, s))
                 if (gr != 0.0 and sign * curvature(ga, da, gb, db, dt, s) > 0.0 and not crosses(gl, gr, 0)
-                        and sign * gr <= 4.0 * model_error):
+                        and not turn_is_clear(gr, cubic(ga, da, gb, db, dt, s), sign)):
                     # a turn towards zero that the dense output does not
                     # show beyond it, by less than the cubic's own error
                     # there: the true extremum may be
@@ -860,8 +892,9 @@ def _scan_step(T, var, cf, mode, ne, t, t_new, h, t_entry, zero_start, p, n, n0,
     row R_GS) and log the observers among them.  A cheap look comes first:
     on the cubic Hermite interpolant of (y, f, y_new, f_new), which spares
     DOP853's dense output (3 more stages), or on a closed form at the scan's
-    own times; only a step that may hold a crossing (crossing.suspect) is
-    searched on the dense output.
+    own times; only a step that may hold a crossing (crossing.rule, a turn
+    towards zero decided by the dense output at the turn) is searched on
+    the dense output.
 
     Returns (index of the transition or terminal event that ends the step or
     -1, its time, status, section hits, events fired, events logged,
@@ -887,19 +920,26 @@ def _scan_step(T, var, cf, mode, ne, t, t_new, h, t_entry, zero_start, p, n, n0,
             may_cross = call_cfscan(cbs[CB_CFSCAN], mode, t, t_new, t_entry, W, ncols, p, ns, own_zero_start) != 0
         else:
             _sample_thresholds(cbs, SOURCE_CLOSED_FORM, method, mode, ne, ns, t, h, t_new, t_entry, p, N, W)
-            may_cross = _step_suspect(T, mode, ne, ns, h, zero_start, W)
+            may_cross, _ = _step_suspect(T, var, cf, method, mode, ne, ns, t, h, t_entry, zero_start, p, n, n0,
+                                         N, opts, W)
         if not may_cross:
             return fired, t_star, status, hits, n_events_total, n_ev, section_stop
     else:
         if method == METHOD_DOP853:
             if own:
-                may_cross = call_scan(cbs[CB_SCAN], mode, t, h, t_entry, W, ncols, p, ns, own_zero_start) != 0
+                # 2: suspect, with the dense output built (the model's own,
+                # which a variational run does not use)
+                verdict = call_scan(cbs[CB_SCAN], mode, t, h, t_entry, W, ncols, p, ns, own_zero_start)
+                may_cross = verdict != 0
+                dense = verdict == 2 and not var
             else:
                 _sample_thresholds(cbs, SOURCE_HERMITE, method, mode, ne, ns, t, h, t_new, t_entry, p, N, W)
-                may_cross = _step_suspect(T, mode, ne, ns, h, zero_start, W)
+                may_cross, dense = _step_suspect(T, var, cf, method, mode, ne, ns, t, h, t_entry, zero_start,
+                                                 p, n, n0, N, opts, W)
             if not may_cross:
                 return fired, t_star, status, hits, n_events_total, n_ev, section_stop
-            _dense_prepare_dop853(cbs, var, mode, t, y_old, W[R_F], h, p, n, n0, N, W)
+            if not dense:
+                _prepare_dense(T, var, mode, t, h, p, n, n0, N, opts, W)
         _sample_thresholds(cbs, SOURCE_DENSE, method, mode, ne, ns, t, h, t_new, t_entry, p, N, W)
     maxev = T.maxev
     nmax = T.nmax

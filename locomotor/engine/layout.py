@@ -65,7 +65,8 @@ CB_REDUCE = 7
 CB_STEP = 8      # the model's own DOP853 step (specialised.py)
 CB_SCAN = 9      # its threshold samples on the Hermite interpolant
 CB_CFSCAN = 10   # its threshold samples on a closed form
-N_CALLBACKS = 11
+CB_DENSE = 11    # its DOP853 dense output
+N_CALLBACKS = 12
 
 
 # ---------------------------------------------------------------- options

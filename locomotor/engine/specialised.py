@@ -25,18 +25,23 @@ Generated per mode (``i`` its index):
 ``_step_mode{i}(t, h, W, p, atol, rtol)``
     one DOP853 step from W[R_Y], W[R_F]: y_new, f_new and the 13 stage rows
     into W, returns the error norm (engine: ``_step_dop853``);
+``_dense_mode{i}(t, h, W, p)``
+    DOP853's 3 extra stages and dense-output rows into W (engine:
+    ``_dense_prepare_dop853``), the ``dense`` callback;
 ``_scan_mode{i}(t, h, t_entry, W, p, n_samples, zero_start)``
     the thresholds at the sample points of the step on the cubic Hermite
     interpolant and their rates, into the rows R_GS + j and R_DS + j
     (engine: ``_sample_thresholds``), and the crossing rule on every
-    sub-interval as each one's values are known (``crossing.suspect``, the
-    one rule for every path; engine: ``_step_suspect``): returns 1 if some
-    sub-interval may hold a crossing.  The values stay in registers and the
-    event directions are literals, where the engine reads both back from W
-    and the tables;
+    sub-interval as each one's values are known (``crossing.rule``, the
+    one rule for every path; engine: ``_step_suspect``).  A turn towards
+    zero is decided at once at the turn on the dense output, built on first
+    need (``_turn_mode{i}``, ``crossing.turn_is_clear``).  Returns 0 if no
+    sub-interval may hold a crossing, else 1, or 2 where the dense output is
+    built already.  The values stay in registers and the event directions
+    are literals, where the engine reads both back from W and the tables;
 ``_cfscan_mode{i}(t, t_new, t_entry, W, p, n_samples, zero_start)``
     for a mode with a closed-form flow, the same on the closed form, at the
-    times and states of the engine's own scan.
+    times and states of the engine's own scan (turns: ``_cfturn_mode{i}``).
 """
 from __future__ import annotations
 
@@ -44,6 +49,7 @@ import os
 
 from . import layout as L
 from . import tableaus as tb
+from .crossing import CLEAR, SUSPECT, TURN
 
 # Larger modes take the engine's generic stepper: the generated code grows
 # with the dimension and so does numba's compile time (~0.8 s per state).
@@ -99,29 +105,45 @@ def _scan_head(name: str, args: str, thresholds: list[str], step: str = "") -> s
     last two samples: value and rate at the left end of the sub-interval
     being completed (``_gl``, ``_dl``) and value at its right end (``_gm``),
     starting from the step start's, row R_GS / R_DS (``step``: code that
-    sets ``_h``, where it is not an argument)."""
+    sets ``_h``, where it is not an argument); ``_dense``: whether the
+    step's dense output has been built (for a turn, _rule)."""
     out = [
         "@njit(cache=True, _nrt=False)\n"
         f"def {name}({args}):\n"
         f"    _y_new = _W[{L.R_YNEW}]\n    _xe = _W[{L.R_XE}]\n    _xs = _W[{L.R_XS}]\n"
         f"    _xr = _W[{L.R_XR}]\n{step}"
         "    _dt = _h / _n_samples\n    _span = 2.0 * _h / _n_samples\n    _rate_dt = RATE_STEP * _h\n"
-        "    _suspect = False\n"
+        "    _suspect = False\n    _dense = 0\n"
     ]
     out += [f"    _gl{k} = _W[{L.R_GS}, {k}]\n    _dl{k} = _W[{L.R_DS}, {k}]\n    _gm{k} = _gl{k}\n"
             for k in range(len(thresholds))]
     return "".join(out)
 
 
-def _rule(k: int, direction: int, first: str, pad: str) -> str:
-    """crossing.suspect on threshold k's sub-interval (_gl, _dl) .. (_gm, _dc);
-    ``first``: the condition that it is the step's first sub-interval."""
+def _rule(index: int, k: int, direction: int, first: str, start: str, closed_form: bool, pad: str) -> str:
+    """crossing.rule on threshold k's sub-interval (_gl, _dl) .. (_gm, _dc)
+    of mode ``index``, which starts at time ``start``; ``first``: the
+    condition that it is the step's first sub-interval.  A turn towards
+    zero is decided at once by the threshold at the turn on the dense
+    output, built on first need (_turn_mode), or on the closed form."""
+    if closed_form:
+        turn = (f"{pad}        _verdict = _cfturn_mode{index}({k}, _gl{k}, _dl{k}, _gm{k}, _dc, _dt, {start}, "
+                "_t_entry, _W, _p)\n")
+    else:
+        turn = (f"{pad}        if _dense == 0:\n"
+                f"{pad}            _dense_mode{index}(_t, _h, _W, _p)\n"
+                f"{pad}            _dense = 1\n"
+                f"{pad}        _verdict = _turn_mode{index}({k}, _gl{k}, _dl{k}, _gm{k}, _dc, _dt, {start}, _t, _h, "
+                "_t_entry, _W, _p)\n")
     return (f"{pad}if not _suspect:\n"
-            f"{pad}    _suspect = suspect(_gl{k}, _dl{k}, _gm{k}, _dc, _dt, {direction}, "
-            f"_zero_start != 0 and {first})\n")
+            f"{pad}    _verdict = _crossing_rule(_gl{k}, _dl{k}, _gm{k}, _dc, _dt, {direction}, "
+            f"_zero_start != 0 and {first})\n"
+            f"{pad}    if _verdict == {TURN}:\n" + turn +
+            f"{pad}    _suspect = _verdict != {CLEAR}\n")
 
 
-def _sample(thresholds: list[str], directions: list[int], state: str, pad: str) -> str:
+def _sample(index: int, thresholds: list[str], directions: list[int], closed_form: bool, state: str,
+            pad: str) -> str:
     """Sample j: every threshold's value into row R_GS + j; from j = 2 on,
     the rate at sample j - 1 by central differences (as the engine's
     _interior_rates) into row R_DS + j - 1, and the crossing rule on
@@ -134,7 +156,8 @@ def _sample(thresholds: list[str], directions: list[int], state: str, pad: str) 
             f"{pad}if _j >= 2:\n"
             f"{pad}    _dc = (_gn - _gl{k}) / _span\n"
             f"{pad}    _W[{L.R_DS} + _j - 1, {k}] = _dc\n"
-            + _rule(k, direction, "_j == 2", pad + "    ") +
+            + _rule(index, k, direction, "_j == 2", "_t + _h * (_j - 2) / _n_samples", closed_form,
+                    pad + "    ") +
             f"{pad}    _gl{k} = _gm{k}\n"
             f"{pad}    _dl{k} = _dc\n"
             f"{pad}_gm{k} = _gn\n"
@@ -142,18 +165,20 @@ def _sample(thresholds: list[str], directions: list[int], state: str, pad: str) 
     return "".join(out)
 
 
-def _scan_tail(thresholds: list[str], directions: list[int]) -> str:
+def _scan_tail(index: int, thresholds: list[str], directions: list[int], closed_form: bool) -> str:
     """The rates at the step end (the engine's _rates_at: a forward
     difference along the flow from the state in _xr) and the rule on the
-    last sub-interval; returns 1 if some sub-interval may hold a crossing."""
+    last sub-interval; returns 0 if no sub-interval may hold a crossing,
+    else 1, or 2 where the dense output is built already."""
     out = []
     for k, (name, direction) in enumerate(zip(thresholds, directions)):
         out.append(
             f"    _dc = (float({name}(_xr, _xe, _tau, _p)) - _gm{k}) / _rate_dt\n"
             f"    _W[{L.R_DS} + _n_samples, {k}] = _dc\n"
-            + _rule(k, direction, "_n_samples == 1", "    ")
+            + _rule(index, k, direction, "_n_samples == 1", "_t + _h * (_n_samples - 1) / _n_samples",
+                    closed_form, "    ")
         )
-    out.append("    return 1 if _suspect else 0\n\n\n")
+    out.append("    if not _suspect:\n        return 0\n    return 2 if _dense != 0 else 1\n\n\n")
     return "".join(out)
 
 
@@ -182,12 +207,12 @@ def scan_source(index: int, n: int, thresholds: list[str], directions: list[int]
         "        _th = _j * _inv\n        _tau = _t + _h * _th - _t_entry\n"
     )
     out.append(_hermite("_xs", "_th", n, "        "))
-    out.append(_sample(thresholds, directions, "_xs", "        "))
+    out.append(_sample(index, thresholds, directions, False, "_xs", "        "))
     out.append("    _j = _n_samples\n    _tau = _t + _h - _t_entry\n")
-    out.append(_sample(thresholds, directions, "_y_new", "    "))
+    out.append(_sample(index, thresholds, directions, False, "_y_new", "    "))
     out += [f"    _xr[{i}] = _yn{i} + _rate_dt * _fn{i}\n" for i in range(n)]
     out.append("    _tau = _t + _h + _rate_dt - _t_entry\n")
-    out.append(_scan_tail(thresholds, directions))
+    out.append(_scan_tail(index, thresholds, directions, False))
     return "".join(out)
 
 
@@ -201,18 +226,88 @@ def closed_form_scan_source(index: int, closed_form: str, thresholds: list[str],
         "    for _j in range(1, _n_samples):\n"
         "        _tau = _t + _h * _j / _n_samples - _t_entry\n"
         f"        {closed_form}(_tau, _xe, _p, _xs)\n",
-        _sample(thresholds, directions, "_xs", "        "),
+        _sample(index, thresholds, directions, True, "_xs", "        "),
         "    _j = _n_samples\n    _tau = _t_new - _t_entry\n",
-        _sample(thresholds, directions, "_y_new", "    "),
+        _sample(index, thresholds, directions, True, "_y_new", "    "),
         f"    {closed_form}(_t_new + _rate_dt - _t_entry, _xe, _p, _xr)\n"
         "    _tau = _t_new + _rate_dt - _t_entry\n",
-        _scan_tail(thresholds, directions),
+        _scan_tail(index, thresholds, directions, True),
     ])
 
 
+def dense_source(index: int, flow: str, n: int) -> str:
+    """DOP853's 3 extra stages and the 7 rows of its dense output, into W
+    (engine: ``_dense_prepare_dop853``, the same arithmetic term for term),
+    from the stages the model's own step left there."""
+    out = [
+        "@njit(cache=True, _nrt=False)\n"
+        f"def _dense_mode{index}(_t, _h, _W, _p):\n"
+        f"    _y = _W[{L.R_XOLD}]\n    _f = _W[{L.R_F}]\n    _ys = _W[{L.R_TMP2}]\n"
+        f"    _y_new = _W[{L.R_YNEW}]\n    _f_new = _W[{L.R_FNEW}]\n",
+    ]
+    out += [f"    _y{i} = _y[{i}]\n" for i in range(n)]
+    out += [f"    _k{j}_{i} = _W[{L.R_K + j}, {i}]\n" for j in range(13) for i in range(n)]
+    for s, c, a in tb.dop853_stages(13, 16):
+        out += [f"    _ys[{i}] = _y{i} + _h * ({_combo(a, range(s), i)})\n" for i in range(n)]
+        out.append(f"    _k{s} = _W[{L.R_K + s}]\n    {flow}(_t + {c!r} * _h, _ys, _p, _k{s})\n")
+        out += [f"    _k{s}_{i} = _k{s}[{i}]\n" for i in range(n)]
+    for i in range(n):
+        out.append(
+            f"    _dy = _y_new[{i}] - _y{i}\n    _W[{L.R_D}, {i}] = _dy\n"
+            f"    _W[{L.R_D + 1}, {i}] = _h * _f[{i}] - _dy\n"
+            f"    _W[{L.R_D + 2}, {i}] = 2.0 * _dy - _h * (_f_new[{i}] + _f[{i}])\n"
+        )
+        out += [f"    _W[{L.R_D + 3 + r}, {i}] = _h * ({_combo(tb.DOP853_D[r], range(16), i)})\n"
+                for r in range(4)]
+    out.append("\n\n")
+    return "".join(out)
+
+
+def _turn_source(name: str, args: str, state: str, thresholds: list[str]) -> str:
+    """The threshold at the turn of the cubic towards zero, on the state
+    that ``state`` puts in _x, against crossing.turn_is_clear: CLEAR or
+    SUSPECT (kernel: the same in _step_suspect)."""
+    out = [
+        "@njit(cache=True, _nrt=False)\n"
+        f"def {name}({args}):\n"
+        "    _s = _turn_toward_zero(_ga, _da, _gb, _db, _dt)\n"
+        f"    if _s < 0.0:\n        return {SUSPECT}\n"
+        f"    _tq = _ta + _s * _dt\n    _tau = _tq - _t_entry\n    _x = _W[{L.R_TMP}]\n    _xe = _W[{L.R_XE}]\n",
+        state,
+    ]
+    out += [f"    {'if' if k == 0 else 'elif'} _k == {k}:\n        _g = float({name_k}(_x, _xe, _tau, _p))\n"
+            for k, name_k in enumerate(thresholds)]
+    out.append(
+        f"    else:\n        return {SUSPECT}\n"
+        "    if _turn_is_clear(_g, _cubic(_ga, _da, _gb, _db, _dt, _s), _side(_ga, _gb)):\n"
+        f"        return {CLEAR}\n    return {SUSPECT}\n\n\n"
+    )
+    return "".join(out)
+
+
+def turn_source(index: int, n: int, thresholds: list[str]) -> str:
+    """A turn towards zero on the step's DOP853 dense output (built by
+    _dense_mode; engine: _dense_eval)."""
+    state = ["    _th = (_tq - _t) / _h\n    _om = 1.0 - _th\n"]
+    for i in range(n):
+        state.append(f"    _acc = _W[{L.R_D + 6}, {i}] * _th\n")
+        for r, factor in zip((5, 4, 3, 2, 1, 0), ("_om", "_th", "_om", "_th", "_om", "_th")):
+            state.append(f"    _acc = (_acc + _W[{L.R_D + r}, {i}]) * {factor}\n")
+        state.append(f"    _x[{i}] = _W[{L.R_XOLD}, {i}] + _acc\n")
+    return _turn_source(f"_turn_mode{index}", "_k, _ga, _da, _gb, _db, _dt, _ta, _t, _h, _t_entry, _W, _p",
+                        "".join(state), thresholds)
+
+
+def closed_form_turn_source(index: int, closed_form: str, thresholds: list[str]) -> str:
+    """A turn towards zero on the mode's closed form."""
+    return _turn_source(f"_cfturn_mode{index}", "_k, _ga, _da, _gb, _db, _dt, _ta, _t_entry, _W, _p",
+                        f"    {closed_form}(_tau, _xe, _p, _x)\n", thresholds)
+
+
 def dispatch_source(specialised: list[int], closed_form: list[int]) -> str:
-    """The three callbacks over the specialised modes (the others: -1.0 /
-    -1; the engine only calls them for modes flagged in ``own_code``)."""
+    """The four callbacks over the specialised modes (the others: -1.0 /
+    -1 / nothing; the engine only calls them for modes flagged in
+    ``own_code``)."""
     step = [f"    {'if' if j == 0 else 'elif'} mode == {i}:\n"
             f"        return _step_mode{i}(t, h, W, p, atol, rtol)\n"
             for j, i in enumerate(specialised)]
@@ -222,6 +317,9 @@ def dispatch_source(specialised: list[int], closed_form: list[int]) -> str:
     cfscan = [f"    {'if' if j == 0 else 'elif'} mode == {i}:\n"
               f"        return _cfscan_mode{i}(t, t_new, t_entry, W, p, n_samples, zero_start)\n"
               for j, i in enumerate(closed_form)]
+    dense = [f"    {'if' if j == 0 else 'elif'} mode == {i}:\n"
+             f"        _dense_mode{i}(t, h, W, p)\n"
+             for j, i in enumerate(specialised)]
     views = f"    W = carray(Wp, ({L.W_ROWS}, ncols))\n    p = carray(pp, NP)\n"
     return (
         "@cfunc(SIG['step'], cache=True)\n"
@@ -233,4 +331,7 @@ def dispatch_source(specialised: list[int], closed_form: list[int]) -> str:
         "@cfunc(SIG['cfscan'], cache=True)\n"
         "def model_cfscan(mode, t, t_new, t_entry, Wp, ncols, pp, n_samples, zero_start):\n" + views + "".join(cfscan)
         + "    return -1\n\n\n"
+        "@cfunc(SIG['dense'], cache=True)\n"
+        "def model_dense(mode, t, h, Wp, ncols, pp):\n" + views + "".join(dense)
+        + "    return\n\n\n"
     )
