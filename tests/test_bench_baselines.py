@@ -2,12 +2,12 @@
 
 Built with locomotor's crossing rule the C is the benchmark's "same
 algorithm": it must take the engine's path, to the same next apex up to the
-last bits that GCC's fused multiply-adds move (1e-15 here; a C whose step
-control left out the foot position, the fifth state of locomotor's stance,
-was 1.8e-10 off).  Against the sign-test build
-it takes the same steps to the same bits and examines one step more on the
-dense output (3 more stages): the step holding the body height's minimum at
-mid-stance, a turn of the cubic towards zero that the dense output clears.
+last bits (1e-15 here; a C whose step control left out the foot position,
+the fifth state of locomotor's stance, was 1.8e-10 off).  Against the
+sign-test build it takes the same steps to the same bits (both built
+without fused multiply-adds) and examines one step more on the dense output
+(3 more stages): the step holding the body height's minimum at mid-stance,
+a turn of the cubic towards zero that the dense output clears.
 """
 import shutil
 import sys
@@ -29,7 +29,11 @@ pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="the C baseli
 @pytest.fixture(scope="module")
 def c_strides(tmp_path_factory):
     folder = tmp_path_factory.mktemp("c_baselines")
-    return {rule: baselines.run_c(baselines.build_c(folder, crossing_rule=rule), 10) for rule in (True, False)}
+    # unfused multiply-adds: where GCC fuses depends on the code around, so
+    # that only unfused builds compare bit for bit
+    unfused = ("-ffp-contract=off",)
+    return {rule: baselines.run_c(baselines.build_c(folder, extra_flags=unfused, crossing_rule=rule), 10)
+            for rule in (True, False)}
 
 
 def test_the_same_algorithm_in_c_reaches_the_engines_next_apex(c_strides):

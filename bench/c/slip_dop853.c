@@ -697,6 +697,23 @@ typedef struct {
     int accepted_steps, rejected_steps, rhs_evaluations;
 } stride_stats;
 
+/* The state at sample j of a step (theta = j / N_SAMPLES) on the cubic
+ * Hermite interpolant of (y, f, y_new, f_new); the last sample is y_new. */
+static inline void hermite_sample(int j, double h, const double *y, const double *f,
+                                  const double *y_new, const double *f_new, double *sample)
+{
+    if (j == N_SAMPLES) {
+        for (int i = 0; i < N_STATES; i++)
+            sample[i] = y_new[i];
+        return;
+    }
+    double th = (double)j / N_SAMPLES, t2 = th * th, t3 = t2 * th;
+    double h00 = 2 * t3 - 3 * t2 + 1, h10 = (t3 - 2 * t2 + th) * h;
+    double h01 = -2 * t3 + 3 * t2, h11 = (t3 - t2) * h;
+    for (int i = 0; i < N_STATES; i++)
+        sample[i] = h00 * y[i] + h10 * f[i] + h01 * y_new[i] + h11 * f_new[i];
+}
+
 /* scipy DOP853._dense_output_impl: the 3 extra stages and the interpolant */
 static inline void build_dense(enum phase phase, const slip_context *ctx, double t, double h,
                                const double *y, const double *y_new,
@@ -905,17 +922,7 @@ static int integrate_phase(enum phase phase, const slip_context *ctx,
         double dt = h / N_SAMPLES;
         for (int j = 1; j <= N_SAMPLES; j++) {
             double sample[N_STATES];
-            if (j == N_SAMPLES) {
-                for (int i = 0; i < N_STATES; i++)
-                    sample[i] = y_new[i];
-            } else {
-                double th = (double)j / N_SAMPLES, t2 = th * th, t3 = t2 * th;
-                double h00 = 2 * t3 - 3 * t2 + 1, h10 = (t3 - 2 * t2 + th) * h;
-                double h01 = -2 * t3 + 3 * t2, h11 = (t3 - t2) * h;
-                for (int i = 0; i < N_STATES; i++)
-                    sample[i] = h00 * y[i] + h10 * K[0][i] + h01 * y_new[i]
-                                + h11 * K[N_STAGES][i];
-            }
+            hermite_sample(j, h, y, K[0], y_new, K[N_STAGES], sample);
             for (int e = 0; e < N_THRESHOLDS; e++)
                 GS[j][e] = slip_threshold(phase, e, ctx, sample);
         }
@@ -997,17 +1004,7 @@ static int integrate_phase(enum phase phase, const slip_context *ctx,
                 g_h[e] = g_before[e];
             for (int j = 1; j <= N_SAMPLES; j++) {
                 double sample[N_STATES];
-                if (j == N_SAMPLES) {
-                    for (int i = 0; i < N_STATES; i++)
-                        sample[i] = y_new[i];
-                } else {
-                    double th = (double)j / N_SAMPLES, t2 = th * th, t3 = t2 * th;
-                    double h00 = 2 * t3 - 3 * t2 + 1, h10 = (t3 - 2 * t2 + th) * h;
-                    double h01 = -2 * t3 + 3 * t2, h11 = (t3 - t2) * h;
-                    for (int i = 0; i < N_STATES; i++)
-                        sample[i] = h00 * y[i] + h10 * K[0][i] + h01 * y_new[i]
-                                    + h11 * K[N_STAGES][i];
-                }
+                hermite_sample(j, h, y, K[0], y_new, K[N_STAGES], sample);
                 for (int e = 0; e < N_THRESHOLDS; e++) {
                     double g = slip_threshold(phase, e, ctx, sample);
                     if (crossed(threshold_direction[phase][e], g_h[e], g))

@@ -65,17 +65,23 @@ def _combo(coefs, rows, i) -> str:
     return tb.combination(coefs, rows, lambda j: f"_k{j}_{i}")
 
 
+def _stages_head(signature: str, y_row: int, n: int) -> list[str]:
+    """The head of a function of DOP853 stages: its views of W (the step's
+    start state from row ``y_row``) and the start state's components."""
+    out = [
+        "@njit(cache=True, _nrt=False)\n"
+        f"def {signature}:\n"
+        f"    _y = _W[{y_row}]\n    _f = _W[{L.R_F}]\n    _ys = _W[{L.R_TMP2}]\n"
+        f"    _y_new = _W[{L.R_YNEW}]\n    _f_new = _W[{L.R_FNEW}]\n",
+    ]
+    return out + [f"    _y{i} = _y[{i}]\n" for i in range(n)]
+
+
 # Every local name of the generated code starts with "_": model functions,
 # which the generated module calls by their own names, may not (codegen).
 def step_source(index: int, flow: str, n: int) -> str:
     B = tb.DOP853_B
-    out = [
-        "@njit(cache=True, _nrt=False)\n"
-        f"def _step_mode{index}(_t, _h, _W, _p, _atol, _rtol):\n"
-        f"    _y = _W[{L.R_Y}]\n    _f = _W[{L.R_F}]\n    _ys = _W[{L.R_TMP2}]\n"
-        f"    _y_new = _W[{L.R_YNEW}]\n    _f_new = _W[{L.R_FNEW}]\n",
-    ]
-    out += [f"    _y{i} = _y[{i}]\n" for i in range(n)]
+    out = _stages_head(f"_step_mode{index}(_t, _h, _W, _p, _atol, _rtol)", L.R_Y, n)
     out += [f"    _k0_{i} = _f[{i}]\n    _W[{L.R_K}, {i}] = _k0_{i}\n" for i in range(n)]
     for s, c, a in tb.dop853_stages(1, 12):
         out += [f"    _ys[{i}] = _y{i} + _h * ({_combo(a, range(s), i)})\n" for i in range(n)]
@@ -239,13 +245,7 @@ def dense_source(index: int, flow: str, n: int) -> str:
     """DOP853's 3 extra stages and the 7 rows of its dense output, into W
     (engine: ``_dense_prepare_dop853``, the same arithmetic term for term),
     from the stages the model's own step left there."""
-    out = [
-        "@njit(cache=True, _nrt=False)\n"
-        f"def _dense_mode{index}(_t, _h, _W, _p):\n"
-        f"    _y = _W[{L.R_XOLD}]\n    _f = _W[{L.R_F}]\n    _ys = _W[{L.R_TMP2}]\n"
-        f"    _y_new = _W[{L.R_YNEW}]\n    _f_new = _W[{L.R_FNEW}]\n",
-    ]
-    out += [f"    _y{i} = _y[{i}]\n" for i in range(n)]
+    out = _stages_head(f"_dense_mode{index}(_t, _h, _W, _p)", L.R_XOLD, n)
     out += [f"    _k{j}_{i} = _W[{L.R_K + j}, {i}]\n" for j in range(13) for i in range(n)]
     for s, c, a in tb.dop853_stages(13, 16):
         out += [f"    _ys[{i}] = _y{i} + _h * ({_combo(a, range(s), i)})\n" for i in range(n)]
