@@ -489,11 +489,23 @@ static double brentq_threshold(const threshold_on_dense *g, double xa,
     return xcur;  /* not converged in BRENT_MAXITER: keep the last estimate */
 }
 
+/* the half-open rule on (t_before, t_after] in the event's direction
+ * (0: either), as locomotor's crossing.crosses */
 static int crossed(int direction, double g_before, double g_after)
 {
-    if (direction < 0)
-        return g_before > 0.0 && g_after <= 0.0;
-    return g_before < 0.0 && g_after >= 0.0;
+    if (direction >= 0 && g_before < 0.0 && g_after >= 0.0)
+        return 1;
+    return direction <= 0 && g_before > 0.0 && g_after <= 0.0;
+}
+
+/* the earliest crossing so far in (*fired, *t_fired); ties keep the first
+ * threshold, as the engine's candidates do */
+static void keep_earliest(int e, double t_e, int *fired, double *t_fired)
+{
+    if (*fired < 0 || t_e < *t_fired) {
+        *fired = e;
+        *t_fired = t_e;
+    }
 }
 
 #if CROSSING_RULE
@@ -632,8 +644,7 @@ static int may_hide_crossings(double ga, double da, double gb, double db, double
 static enum verdict rule(double ga, double da, double gb, double db, double dt,
                          int direction, int zero_start)
 {
-    if (direction == 0 ? (ga < 0.0 && gb >= 0.0) || (ga > 0.0 && gb <= 0.0)
-                       : crossed(direction, ga, gb))
+    if (crossed(direction, ga, gb))
         return SUSPECT;
     if (zero_start && zero_start_fires(ga, da, gb, dt, direction))
         return SUSPECT;
@@ -780,20 +791,12 @@ static void crossings_in(const threshold_on_dense *g, double GS[N_SAMPLES + 1][N
     double ga = GS[j - 1][e], da = DS[j - 1][e], gb = GS[j][e], db = DS[j][e];
     double dt = tb - ta;
     if (zero_start && j == 1 && zero_start_fires(ga, da, gb, dt, direction)) {
-        if (*fired < 0 || ta < *t_fired) {
-            *fired = e;
-            *t_fired = ta;
-        }
+        keep_earliest(e, ta, fired, t_fired);
         return;
     }
     if (!may_hide_crossings(ga, da, gb, db, dt)) {
-        if (crossed(direction, ga, gb)) {
-            double t_root = brentq_threshold(g, ta, tb, ga, gb, xtol);
-            if (*fired < 0 || t_root < *t_fired) {
-                *fired = e;
-                *t_fired = t_root;
-            }
-        }
+        if (crossed(direction, ga, gb))
+            keep_earliest(e, brentq_threshold(g, ta, tb, ga, gb, xtol), fired, t_fired);
         return;
     }
     /* the pieces between the turns of the cubic, each searched on its own;
@@ -809,8 +812,7 @@ static void crossings_in(const threshold_on_dense *g, double GS[N_SAMPLES + 1][N
             tr = ta + s * dt;
             gr = threshold_at_time(g, tr);
             double sign = gr > 0.0 ? 1.0 : -1.0;
-            int crosses_zero = (gl < 0.0 && gr >= 0.0) || (gl > 0.0 && gr <= 0.0);
-            if (gr != 0.0 && sign * curvature(ga, da, gb, db, dt, s) > 0.0 && !crosses_zero
+            if (gr != 0.0 && sign * curvature(ga, da, gb, db, dt, s) > 0.0 && !crossed(0, gl, gr)
                     && !turn_is_clear(gr, cubic(ga, da, gb, db, dt, s), sign)) {
                 double t_next = c == 0 && n_turns == 2 ? ta + s2 * dt : tb, gm;
                 double tm = refine_turn(g, tl, t_next, sign, &gm);
@@ -820,13 +822,8 @@ static void crossings_in(const threshold_on_dense *g, double GS[N_SAMPLES + 1][N
                 }
             }
         }
-        if (crossed(direction, gl, gr)) {
-            double t_root = brentq_threshold(g, tl, tr, gl, gr, xtol);
-            if (*fired < 0 || t_root < *t_fired) {
-                *fired = e;
-                *t_fired = t_root;
-            }
-        }
+        if (crossed(direction, gl, gr))
+            keep_earliest(e, brentq_threshold(g, tl, tr, gl, gr, xtol), fired, t_fired);
         tl = tr;
         gl = gr;
     }
@@ -842,7 +839,7 @@ static int integrate_phase(enum phase phase, const slip_context *ctx,
     double K[N_STAGES_EXTENDED][N_STATES];
     double t = *t_io, y[N_STATES], f[N_STATES];
     double y_new[N_STATES], stage[N_STATES], scale[N_STATES];
-    double g_before[N_THRESHOLDS], g_sample[N_THRESHOLDS];
+    double g_before[N_THRESHOLDS];
     dense_output dense;
 
     for (int i = 0; i < N_STATES; i++)
@@ -861,7 +858,6 @@ static int integrate_phase(enum phase phase, const slip_context *ctx,
     for (int e = 0; e < N_THRESHOLDS; e++)
         GS[0][e] = g_before[e];
     threshold_rates(phase, ctx, y, f, RATE_STEP * h_abs, GS[0], DS[0]);
-    (void)g_sample;
 #endif
 
     for (;;) {
@@ -1032,6 +1028,7 @@ static int integrate_phase(enum phase phase, const slip_context *ctx,
             double theta = (double)j / N_SAMPLES;
             double sample[N_STATES];
             dense_eval(&dense, theta, sample);
+            double g_sample[N_THRESHOLDS];
             int fired = -1;
             double t_fired = 0.0;
             for (int e = 0; e < N_THRESHOLDS; e++) {
@@ -1042,14 +1039,10 @@ static int integrate_phase(enum phase phase, const slip_context *ctx,
                 threshold_on_dense g = {phase, ctx, &dense, e};
                 double t_a = t + (double)(j - 1) / N_SAMPLES * h;
                 double t_b = t + theta * h;
-                double t_root = brentq_threshold(
-                    &g, t_a, t_b, g_before[e], g_sample[e],
-                    BRENT_XTOL_FACTOR * (1.0 + fabs(t)));
                 /* several in one subinterval: the earliest root wins */
-                if (fired < 0 || t_root < t_fired) {
-                    fired = e;
-                    t_fired = t_root;
-                }
+                keep_earliest(e, brentq_threshold(&g, t_a, t_b, g_before[e], g_sample[e],
+                                                  BRENT_XTOL_FACTOR * (1.0 + fabs(t))),
+                              &fired, &t_fired);
             }
             if (fired >= 0) {
                 dense_eval(&dense, (t_fired - t) / h, s_io);
