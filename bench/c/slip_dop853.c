@@ -603,6 +603,19 @@ static int monotone(double ga, double da, double gb, double db, double dt)
     return (c0 > 0.0 && cm > 0.0 && c2 > 0.0) || (c0 < 0.0 && cm < 0.0 && c2 < 0.0);
 }
 
+/* which of the n critical points s1, s2 turns the cubic towards zero on
+ * the side sgn, or -1 */
+static double turn_toward_zero_among(double ga, double da, double gb, double db, double dt,
+                                     double sgn, int n, double s1, double s2)
+{
+    for (int c = 0; c < n; c++) {
+        double s = c == 0 ? s1 : s2;
+        if (sgn * curvature(ga, da, gb, db, dt, s) > 0.0)
+            return s;
+    }
+    return -1.0;
+}
+
 static enum verdict turns_may_hide(double ga, double da, double gb, double db, double dt)
 {
     double sgn = side(ga, gb);
@@ -628,10 +641,7 @@ static enum verdict turns_may_hide(double ga, double da, double gb, double db, d
             return SUSPECT;
         return CLEAR;
     }
-    for (int c = 0; c < n; c++)
-        if (sgn * curvature(ga, da, gb, db, dt, c == 0 ? s1 : s2) > 0.0)
-            return TURN;
-    return CLEAR;
+    return turn_toward_zero_among(ga, da, gb, db, dt, sgn, n, s1, s2) >= 0.0 ? TURN : CLEAR;
 }
 
 static int may_hide_crossings(double ga, double da, double gb, double db, double dt)
@@ -655,14 +665,9 @@ static enum verdict rule(double ga, double da, double gb, double db, double dt,
 
 static double turn_toward_zero(double ga, double da, double gb, double db, double dt)
 {
-    double sgn = side(ga, gb), s1, s2;
+    double s1, s2;
     int n = critical_points(ga, da, gb, db, dt, &s1, &s2);
-    for (int c = 0; c < n; c++) {
-        double s = c == 0 ? s1 : s2;
-        if (sgn * curvature(ga, da, gb, db, dt, s) > 0.0)
-            return s;
-    }
-    return -1.0;
+    return turn_toward_zero_among(ga, da, gb, db, dt, side(ga, gb), n, s1, s2);
 }
 
 static int turn_is_clear(double g_dense, double g_model, double sign)

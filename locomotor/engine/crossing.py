@@ -175,6 +175,17 @@ def may_hide_crossings(ga, da, gb, db, dt):
     return turns_may_hide(ga, da, gb, db, dt) != CLEAR
 
 
+@njit(cache=True, _nrt=False, inline="always")
+def _turn_toward_zero_among(ga, da, gb, db, dt, sgn, n, s1, s2):
+    """Which of the cubic's n critical points s1, s2 turns it towards zero
+    on the side sgn (its curvature pointing away from zero), or -1.0."""
+    for c in range(n):
+        s = s1 if c == 0 else s2
+        if sgn * curvature(ga, da, gb, db, dt, s) > 0.0:
+            return s
+    return -1.0
+
+
 @njit(cache=True, _nrt=False)
 def turns_may_hide(ga, da, gb, db, dt):
     """:func:`may_hide_crossings` for a cubic that may turn: CLEAR, SUSPECT
@@ -204,11 +215,7 @@ def turns_may_hide(ga, da, gb, db, dt):
         if (g1 > 0.0) == (gb > 0.0) and (g2 > 0.0) == (ga > 0.0) and g1 != 0.0 and g2 != 0.0:
             return SUSPECT
         return CLEAR
-    for c in range(n):
-        s = s1 if c == 0 else s2
-        if sgn * curvature(ga, da, gb, db, dt, s) > 0.0:
-            return TURN
-    return CLEAR
+    return TURN if _turn_toward_zero_among(ga, da, gb, db, dt, sgn, n, s1, s2) >= 0.0 else CLEAR
 
 
 # not inlined at numba's level: the models' scans call it at every sample
@@ -233,13 +240,8 @@ def turn_toward_zero(ga, da, gb, db, dt):
     """Where (s in (0, 1)) the cubic of a sub-interval whose ends lie on one
     side of zero turns towards zero (a minimum of |G|; a cubic has at most
     one), or -1.0."""
-    sgn = side(ga, gb)
     n, s1, s2 = critical_points(ga, da, gb, db, dt)
-    for c in range(n):
-        s = s1 if c == 0 else s2
-        if sgn * curvature(ga, da, gb, db, dt, s) > 0.0:
-            return s
-    return -1.0
+    return _turn_toward_zero_among(ga, da, gb, db, dt, side(ga, gb), n, s1, s2)
 
 
 @njit(cache=True, _nrt=False, inline="always")
