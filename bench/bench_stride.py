@@ -4,7 +4,8 @@ Run with ``make bench`` (or ``.venv/bin/python bench/bench_stride.py``).
 Everything is measured in this run, against baselines in this run, and
 printed as ratios; the machines are shared and noisy, so each figure is the
 best of several repeats, and the stride's three implementations are timed
-in alternating rounds (``BENCH_ROUNDS``, default 3).
+in alternating rounds (``BENCH_ROUNDS``, default 5), locomotor's each in a
+new process.
 
 1. One stride (DOP853, rtol = atol = 1e-10, touchdown / liftoff / apex
    events located on the dense output) in locomotor's compiled engine,
@@ -69,6 +70,17 @@ def stride_benchmark(reps: int) -> dict:
             "us_per_call_from_python": t_call, "next_apex": nxt.tolist()}
 
 
+def stride_in_fresh_process(reps: int) -> dict:
+    """:func:`stride_benchmark` in a new Python process.  Where a process's
+    compiled code and data land in memory sets its speed, by up to 10 % on
+    these machines, for its whole life, and no number of repeats inside one
+    process averages that out; the C baselines are new processes each run
+    too."""
+    out = subprocess.run([sys.executable, __file__, "--stride-only", str(reps)], check=True,
+                         capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
 def fixed_point_benchmark() -> dict:
     rm = lm.ReturnMap("slip", "apex")
     rw = lm.ReturnMap("simplest-walker", params={"gamma": 0.009})
@@ -94,7 +106,7 @@ def cli_benchmark() -> float:
 
 def main():
     reps = int(os.environ.get("BENCH_REPS", "20000"))
-    rounds = int(os.environ.get("BENCH_ROUNDS", "3"))
+    rounds = int(os.environ.get("BENCH_ROUNDS", "5"))
     # The VM's speed drifts over minutes, and not equally for every kind of
     # code, so the three implementations are timed in alternating rounds
     # and each keeps its best round: a slow phase then hits all of them.
@@ -110,7 +122,7 @@ def main():
         for _ in range(rounds):
             c = faster(c, baselines.run_c(exe, reps))
             c_sign = faster(c_sign, baselines.run_c(exe_sign, reps))
-            ours_round = stride_benchmark(reps)
+            ours_round = stride_in_fresh_process(reps)
             scipy_ = faster(scipy_, baselines.time_solve_ivp(reps=100, repeats=3))
             if ours is None:
                 ours = ours_round
@@ -136,7 +148,8 @@ def main():
         **fps,
         "cli_fixed_point_slip_s": cli,
     }
-    print(f"SLIP stride, DOP853 rtol=atol=1e-10, {reps} strides, best of {rounds} alternating rounds:")
+    print(f"SLIP stride, DOP853 rtol=atol=1e-10, {reps} strides, best of {rounds} alternating rounds"
+          " (each in a new process):")
     print(f"  locomotor (compiled loop)     {rows['locomotor_us_per_stride']:9.2f} us")
     print(f"  locomotor, closed-form flight {rows['locomotor_closed_form_flight_us_per_stride']:9.2f} us")
     print(f"  locomotor, one call from Python {rows['locomotor_us_per_call_from_python']:7.2f} us")
@@ -156,4 +169,7 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    if sys.argv[1:2] == ["--stride-only"]:
+        print(json.dumps(stride_benchmark(int(sys.argv[2]))))
+    else:
+        main()

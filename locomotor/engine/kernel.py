@@ -382,12 +382,16 @@ def _threshold_at(cbs, cf, method, mode, k, tq, t0, h, t_entry, y_old, xe, p, N,
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def _sample_thresholds(cbs, source, method, mode, ne, ns, t, h, t_new, t_entry, p, N, W):
+def _sample_thresholds(cbs, source, method, mode, ne, ns, t, h, t_new, t_entry, p, N, W, ends_known):
     """Every threshold at the step's samples j = 1 .. ns into rows R_GS + j
     (row R_GS holds them at the step start already), then their time
     derivatives (_step_rates).  The samples are where the engine's scan has
     always looked: j h / ns on the dense output or closed form, j (1 / ns)
-    on the Hermite interpolant; the last one is the step end, y_new."""
+    on the Hermite interpolant; the last one is the step end, y_new.
+    ``ends_known``: the step's cheap look has put the values and rates at
+    its end in place already (they are the same on every source: y_new and
+    the flow there), so the dense re-sample of a suspect step skips them:
+    2 ne threshold calls of each event's step."""
     y_old = W[R_XOLD]
     f_old = W[R_F]
     y_new = W[R_YNEW]
@@ -396,7 +400,7 @@ def _sample_thresholds(cbs, source, method, mode, ne, ns, t, h, t_new, t_entry, 
     xs = W[R_XS]
     cb = cbs[CB_THRESHOLD]
     inv = 1.0 / ns
-    for j in range(1, ns + 1):
+    for j in range(1, ns if ends_known else ns + 1):
         if j == ns:
             tb = t_new
             for i in range(N):
@@ -411,7 +415,10 @@ def _sample_thresholds(cbs, source, method, mode, ne, ns, t, h, t_new, t_entry, 
                       p, N, W, xs)
         for k in range(ne):
             W[R_GS + j, k] = call_threshold(cb, mode, k, xs, xe, tb - t_entry, p)
-    _step_rates(cbs, source == SOURCE_CLOSED_FORM, mode, ne, ns, t_new, h, t_entry, p, N, W)
+    if ends_known:
+        _interior_rates(ne, ns, h, W)
+    else:
+        _step_rates(cbs, source == SOURCE_CLOSED_FORM, mode, ne, ns, t_new, h, t_entry, p, N, W)
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -913,13 +920,13 @@ def _scan_step(T, var, cf, mode, ne, t, t_new, h, t_entry, zero_start, p, n, n0,
     y_old = W[R_XOLD]
     xe = W[R_XE]
     xs = W[R_XS]
-    # the model's own scan applies the crossing rule itself, values in registers
+    # the model's own scan applies the crossing rule itself, on its own samples
     own_zero_start = 1 if zero_start else 0
     if cf:
         if own:
             may_cross = call_cfscan(cbs[CB_CFSCAN], mode, t, t_new, t_entry, W, ncols, p, ns, own_zero_start) != 0
         else:
-            _sample_thresholds(cbs, SOURCE_CLOSED_FORM, method, mode, ne, ns, t, h, t_new, t_entry, p, N, W)
+            _sample_thresholds(cbs, SOURCE_CLOSED_FORM, method, mode, ne, ns, t, h, t_new, t_entry, p, N, W, False)
             may_cross, _ = _step_suspect(T, var, cf, method, mode, ne, ns, t, h, t_entry, zero_start, p, n, n0,
                                          N, opts, W)
         if not may_cross:
@@ -933,14 +940,16 @@ def _scan_step(T, var, cf, mode, ne, t, t_new, h, t_entry, zero_start, p, n, n0,
                 may_cross = verdict != 0
                 dense = verdict == 2 and not var
             else:
-                _sample_thresholds(cbs, SOURCE_HERMITE, method, mode, ne, ns, t, h, t_new, t_entry, p, N, W)
+                _sample_thresholds(cbs, SOURCE_HERMITE, method, mode, ne, ns, t, h, t_new, t_entry, p, N, W, False)
                 may_cross, dense = _step_suspect(T, var, cf, method, mode, ne, ns, t, h, t_entry, zero_start,
                                                  p, n, n0, N, opts, W)
             if not may_cross:
                 return fired, t_star, status, hits, n_events_total, n_ev, section_stop
             if not dense:
                 _prepare_dense(T, var, mode, t, h, p, n, n0, N, opts, W)
-        _sample_thresholds(cbs, SOURCE_DENSE, method, mode, ne, ns, t, h, t_new, t_entry, p, N, W)
+        # after DOP853's cheap look the step end's values and rates are in place
+        _sample_thresholds(cbs, SOURCE_DENSE, method, mode, ne, ns, t, h, t_new, t_entry, p, N, W,
+                           method == METHOD_DOP853)
     maxev = T.maxev
     nmax = T.nmax
     cand_t = W[R_CT]

@@ -31,14 +31,18 @@ Generated per mode (``i`` its index):
 ``_scan_mode{i}(t, h, t_entry, W, p, n_samples, zero_start)``
     the thresholds at the sample points of the step on the cubic Hermite
     interpolant and their rates, into the rows R_GS + j and R_DS + j
-    (engine: ``_sample_thresholds``), and the crossing rule on every
-    sub-interval as each one's values are known (``crossing.rule``, the
-    one rule for every path; engine: ``_step_suspect``).  A turn towards
-    zero is decided at once at the turn on the dense output, built on first
-    need (``_turn_mode{i}``, ``crossing.turn_is_clear``).  Returns 0 if no
+    (engine: ``_sample_thresholds``), then the crossing rule on every
+    sub-interval (``crossing.rule``, the one rule for every path) in the
+    engine's order and loop (``_step_suspect``).  A turn towards zero is
+    decided at once at the turn on the dense output, built on first need
+    (``_turn_mode{i}``, ``crossing.turn_is_clear``).  Returns 0 if no
     sub-interval may hold a crossing, else 1, or 2 where the dense output is
-    built already.  The values stay in registers and the event directions
-    are literals, where the engine reads both back from W and the tables;
+    built already.  The rule is written once, in a loop over the
+    sub-intervals and thresholds, not after each sample: LLVM inlines it
+    at every call site, and six inlined copies (two thresholds, three
+    places) made the SLIP stance scan 9.7 kB of machine code against 4.1 kB
+    now, which the instruction cache felt: the SLIP stride ran 9-11 %
+    faster with one (same bits);
 ``_cfscan_mode{i}(t, t_new, t_entry, W, p, n_samples, zero_start)``
     for a mode with a closed-form flow, the same on the closed form, at the
     times and states of the engine's own scan (turns: ``_cfturn_mode{i}``).
@@ -108,83 +112,69 @@ def step_source(index: int, flow: str, n: int) -> str:
 
 def _scan_head(name: str, args: str, thresholds: list[str], step: str = "") -> str:
     """The views, the sample spacing, and each threshold's window of the
-    last two samples: value and rate at the left end of the sub-interval
-    being completed (``_gl``, ``_dl``) and value at its right end (``_gm``),
-    starting from the step start's, row R_GS / R_DS (``step``: code that
-    sets ``_h``, where it is not an argument); ``_dense``: whether the
-    step's dense output has been built (for a turn, _rule)."""
+    last two samples, for the central differences: the value two samples
+    back (``_gl``) and one back (``_gm``), starting from the step start's,
+    row R_GS (``step``: code that sets ``_h``, where it is not an
+    argument)."""
     out = [
         "@njit(cache=True, _nrt=False)\n"
         f"def {name}({args}):\n"
         f"    _y_new = _W[{L.R_YNEW}]\n    _xe = _W[{L.R_XE}]\n    _xs = _W[{L.R_XS}]\n"
         f"    _xr = _W[{L.R_XR}]\n{step}"
         "    _dt = _h / _n_samples\n    _span = 2.0 * _h / _n_samples\n    _rate_dt = RATE_STEP * _h\n"
-        "    _suspect = False\n    _dense = 0\n"
     ]
-    out += [f"    _gl{k} = _W[{L.R_GS}, {k}]\n    _dl{k} = _W[{L.R_DS}, {k}]\n    _gm{k} = _gl{k}\n"
-            for k in range(len(thresholds))]
+    out += [f"    _gl{k} = _W[{L.R_GS}, {k}]\n    _gm{k} = _gl{k}\n" for k in range(len(thresholds))]
     return "".join(out)
 
 
-def _rule(index: int, k: int, direction: int, first: str, start: str, closed_form: bool, pad: str) -> str:
-    """crossing.rule on threshold k's sub-interval (_gl, _dl) .. (_gm, _dc)
-    of mode ``index``, which starts at time ``start``; ``first``: the
-    condition that it is the step's first sub-interval.  A turn towards
-    zero is decided at once by the threshold at the turn on the dense
-    output, built on first need (_turn_mode), or on the closed form."""
-    if closed_form:
-        turn = (f"{pad}        _verdict = _cfturn_mode{index}({k}, _gl{k}, _dl{k}, _gm{k}, _dc, _dt, {start}, "
-                "_t_entry, _W, _p)\n")
-    else:
-        turn = (f"{pad}        if _dense == 0:\n"
-                f"{pad}            _dense_mode{index}(_t, _h, _W, _p)\n"
-                f"{pad}            _dense = 1\n"
-                f"{pad}        _verdict = _turn_mode{index}({k}, _gl{k}, _dl{k}, _gm{k}, _dc, _dt, {start}, _t, _h, "
-                "_t_entry, _W, _p)\n")
-    return (f"{pad}if not _suspect:\n"
-            f"{pad}    _verdict = _crossing_rule(_gl{k}, _dl{k}, _gm{k}, _dc, _dt, {direction}, "
-            f"_zero_start != 0 and {first})\n"
-            f"{pad}    if _verdict == {TURN}:\n" + turn +
-            f"{pad}    _suspect = _verdict != {CLEAR}\n")
-
-
-def _sample(index: int, thresholds: list[str], directions: list[int], closed_form: bool, state: str,
-            pad: str) -> str:
-    """Sample j: every threshold's value into row R_GS + j; from j = 2 on,
-    the rate at sample j - 1 by central differences (as the engine's
-    _interior_rates) into row R_DS + j - 1, and the crossing rule on
-    sub-interval j - 1 while the values are in registers."""
-    out = []
-    for k, (name, direction) in enumerate(zip(thresholds, directions)):
-        out.append(
-            f"{pad}_gn = float({name}({state}, _xe, _tau, _p))\n"
-            f"{pad}_W[{L.R_GS} + _j, {k}] = _gn\n"
-            f"{pad}if _j >= 2:\n"
-            f"{pad}    _dc = (_gn - _gl{k}) / _span\n"
-            f"{pad}    _W[{L.R_DS} + _j - 1, {k}] = _dc\n"
-            + _rule(index, k, direction, "_j == 2", "_t + _h * (_j - 2) / _n_samples", closed_form,
-                    pad + "    ") +
-            f"{pad}    _gl{k} = _gm{k}\n"
-            f"{pad}    _dl{k} = _dc\n"
-            f"{pad}_gm{k} = _gn\n"
-        )
-    return "".join(out)
+def _sample(thresholds: list[str], state: str, pad: str) -> str:
+    """Sample j: every threshold's value into row R_GS + j and, from j = 2
+    on, the rate at sample j - 1 by central differences (as the engine's
+    _interior_rates) into row R_DS + j - 1."""
+    return "".join(
+        f"{pad}_gn = float({name}({state}, _xe, _tau, _p))\n"
+        f"{pad}_W[{L.R_GS} + _j, {k}] = _gn\n"
+        f"{pad}if _j >= 2:\n"
+        f"{pad}    _W[{L.R_DS} + _j - 1, {k}] = (_gn - _gl{k}) / _span\n"
+        f"{pad}_gl{k} = _gm{k}\n"
+        f"{pad}_gm{k} = _gn\n"
+        for k, name in enumerate(thresholds))
 
 
 def _scan_tail(index: int, thresholds: list[str], directions: list[int], closed_form: bool) -> str:
     """The rates at the step end (the engine's _rates_at: a forward
-    difference along the flow from the state in _xr) and the rule on the
-    last sub-interval; returns 0 if no sub-interval may hold a crossing,
-    else 1, or 2 where the dense output is built already."""
-    out = []
-    for k, (name, direction) in enumerate(zip(thresholds, directions)):
-        out.append(
-            f"    _dc = (float({name}(_xr, _xe, _tau, _p)) - _gm{k}) / _rate_dt\n"
-            f"    _W[{L.R_DS} + _n_samples, {k}] = _dc\n"
-            + _rule(index, k, direction, "_n_samples == 1", "_t + _h * (_n_samples - 1) / _n_samples",
-                    closed_form, "    ")
-        )
-    out.append("    if not _suspect:\n        return 0\n    return 2 if _dense != 0 else 1\n\n\n")
+    difference along the flow from the state in _xr), then crossing.rule
+    on every sub-interval in the engine's order (_step_suspect's loop,
+    written once, so LLVM inlines the rule once).  A turn towards zero is
+    decided at once by the threshold at the turn on the dense output,
+    built on first need (_turn_mode), or on the closed form.  Returns 0 if
+    no sub-interval may hold a crossing, else 1, or 2 where the dense
+    output is built already."""
+    out = [f"    _W[{L.R_DS} + _n_samples, {k}] = (float({name}(_xr, _xe, _tau, _p)) - _gm{k}) / _rate_dt\n"
+           for k, name in enumerate(thresholds)]
+    if closed_form:
+        turn = (f"                _verdict = _cfturn_mode{index}(_k, _ga, _da, _gb, _db, _dt, _ta, "
+                "_t_entry, _W, _p)\n")
+    else:
+        turn = ("                if _dense == 0:\n"
+                f"                    _dense_mode{index}(_t, _h, _W, _p)\n"
+                "                    _dense = 1\n"
+                f"                _verdict = _turn_mode{index}(_k, _ga, _da, _gb, _db, _dt, _ta, _t, _h, "
+                "_t_entry, _W, _p)\n")
+    out.append(
+        f"    _directions = ({''.join(f'{d}, ' for d in directions)})\n"
+        "    _dense = 0\n"
+        "    for _i in range(_n_samples):\n"
+        "        _ta = _t + _h * _i / _n_samples\n"
+        f"        for _k in range({len(thresholds)}):\n"
+        f"            _ga = _W[{L.R_GS} + _i, _k]\n            _da = _W[{L.R_DS} + _i, _k]\n"
+        f"            _gb = _W[{L.R_GS} + _i + 1, _k]\n            _db = _W[{L.R_DS} + _i + 1, _k]\n"
+        "            _verdict = _crossing_rule(_ga, _da, _gb, _db, _dt, _directions[_k], "
+        "_zero_start != 0 and _i == 0)\n"
+        f"            if _verdict == {TURN}:\n" + turn +
+        f"            if _verdict != {CLEAR}:\n"
+        "                return 2 if _dense != 0 else 1\n"
+        "    return 0\n\n\n")
     return "".join(out)
 
 
@@ -213,9 +203,9 @@ def scan_source(index: int, n: int, thresholds: list[str], directions: list[int]
         "        _th = _j * _inv\n        _tau = _t + _h * _th - _t_entry\n"
     )
     out.append(_hermite("_xs", "_th", n, "        "))
-    out.append(_sample(index, thresholds, directions, False, "_xs", "        "))
+    out.append(_sample(thresholds, "_xs", "        "))
     out.append("    _j = _n_samples\n    _tau = _t + _h - _t_entry\n")
-    out.append(_sample(index, thresholds, directions, False, "_y_new", "    "))
+    out.append(_sample(thresholds, "_y_new", "    "))
     out += [f"    _xr[{i}] = _yn{i} + _rate_dt * _fn{i}\n" for i in range(n)]
     out.append("    _tau = _t + _h + _rate_dt - _t_entry\n")
     out.append(_scan_tail(index, thresholds, directions, False))
@@ -232,9 +222,9 @@ def closed_form_scan_source(index: int, closed_form: str, thresholds: list[str],
         "    for _j in range(1, _n_samples):\n"
         "        _tau = _t + _h * _j / _n_samples - _t_entry\n"
         f"        {closed_form}(_tau, _xe, _p, _xs)\n",
-        _sample(index, thresholds, directions, True, "_xs", "        "),
+        _sample(thresholds, "_xs", "        "),
         "    _j = _n_samples\n    _tau = _t_new - _t_entry\n",
-        _sample(index, thresholds, directions, True, "_y_new", "    "),
+        _sample(thresholds, "_y_new", "    "),
         f"    {closed_form}(_t_new + _rate_dt - _t_entry, _xe, _p, _xr)\n"
         "    _tau = _t_new + _rate_dt - _t_entry\n",
         _scan_tail(index, thresholds, directions, True),
