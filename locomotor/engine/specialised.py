@@ -41,7 +41,7 @@ Generated per mode (``i`` its index):
     sub-intervals and thresholds, not after each sample: LLVM inlines it
     at every call site, and six inlined copies (two thresholds, three
     places) made the SLIP stance scan 9.7 kB of machine code against 4.1 kB
-    now, which the instruction cache felt: the SLIP stride ran 9-11 %
+    now, which the instruction cache felt: the SLIP stride ran 5-11 %
     faster with one (same bits);
 ``_cfscan_mode{i}(t, t_new, t_entry, W, p, n_samples, zero_start)``
     for a mode with a closed-form flow, the same on the closed form, at the
@@ -152,20 +152,21 @@ def _scan_tail(index: int, thresholds: list[str], directions: list[int], closed_
     output is built already."""
     out = [f"    _W[{L.R_DS} + _n_samples, {k}] = (float({name}(_xr, _xe, _tau, _p)) - _gm{k}) / _rate_dt\n"
            for k, name in enumerate(thresholds)]
+    # the sub-interval's start time, only for a turn (off the hot path)
+    start = "_t + _h * _i / _n_samples"
     if closed_form:
-        turn = (f"                _verdict = _cfturn_mode{index}(_k, _ga, _da, _gb, _db, _dt, _ta, "
+        turn = (f"                _verdict = _cfturn_mode{index}(_k, _ga, _da, _gb, _db, _dt, {start}, "
                 "_t_entry, _W, _p)\n")
     else:
         turn = ("                if _dense == 0:\n"
                 f"                    _dense_mode{index}(_t, _h, _W, _p)\n"
                 "                    _dense = 1\n"
-                f"                _verdict = _turn_mode{index}(_k, _ga, _da, _gb, _db, _dt, _ta, _t, _h, "
+                f"                _verdict = _turn_mode{index}(_k, _ga, _da, _gb, _db, _dt, {start}, _t, _h, "
                 "_t_entry, _W, _p)\n")
     out.append(
-        f"    _directions = ({''.join(f'{d}, ' for d in directions)})\n"
+        f"    _directions = ({', '.join(map(str, directions))}{',' if len(directions) == 1 else ''})\n"
         "    _dense = 0\n"
         "    for _i in range(_n_samples):\n"
-        "        _ta = _t + _h * _i / _n_samples\n"
         f"        for _k in range({len(thresholds)}):\n"
         f"            _ga = _W[{L.R_GS} + _i, _k]\n            _da = _W[{L.R_DS} + _i, _k]\n"
         f"            _gb = _W[{L.R_GS} + _i + 1, _k]\n            _db = _W[{L.R_DS} + _i + 1, _k]\n"
