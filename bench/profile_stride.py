@@ -83,25 +83,31 @@ def _object_files(nbc: Path) -> list[bytes]:
     return out
 
 
-def jit_functions() -> dict[str, int]:
-    """name -> size of every function in the object code of the generated
-    modules this process has loaded (the engine and each model's)."""
+def loaded_objects(prefix: str = "locomotor_generated_"):
+    """The ELF objects in numba's cache of every loaded generated module
+    whose name starts with ``prefix`` (the engine's and each model's)."""
     from locomotor.engine.cache import numba_cache_path
 
-    found: dict[str, int] = {}
     for name, module in list(sys.modules.items()):
         path = getattr(module, "__file__", None)
-        if not name.startswith("locomotor_generated_") or not path:
+        if not name.startswith(prefix) or not path:
             continue
         path = Path(path)
-        for nbc in numba_cache_path(path).glob(f"{path.stem}.*.nbc"):
-            for blob in _object_files(nbc):
-                try:
-                    symbols = elf_function_symbols(blob)
-                except (ValueError, struct.error, IndexError):
-                    continue
-                for symbol, size in symbols:
-                    found[symbol] = max(size, found.get(symbol, 0))
+        for nbc in sorted(numba_cache_path(path).glob(f"{path.stem}.*.nbc")):
+            yield from _object_files(nbc)
+
+
+def jit_functions() -> dict[str, int]:
+    """name -> size of every function in the object code of the generated
+    modules this process has loaded."""
+    found: dict[str, int] = {}
+    for blob in loaded_objects():
+        try:
+            symbols = elf_function_symbols(blob)
+        except (ValueError, struct.error, IndexError):
+            continue
+        for symbol, size in symbols:
+            found[symbol] = max(size, found.get(symbol, 0))
     return found
 
 
@@ -162,7 +168,11 @@ def main(argv=None) -> int:
     rm = lm.ReturnMap(model, "apex-state")
     rm.iterate(start, 100)
     map_path, count = write_perf_map()
-    data = args.data or tempfile.mkstemp(suffix=".perf.data")[1]
+    if args.data:
+        data = args.data
+    else:
+        fd, data = tempfile.mkstemp(suffix=".perf.data")
+        os.close(fd)
     record = subprocess.Popen([perf, "record", "-F", "4000", "-p", str(os.getpid()), "-o", data,
                                "--", "sleep", str(args.seconds)],
                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)

@@ -25,20 +25,11 @@ def loaded():
     return rm
 
 
-def _engine_objects():
-    from locomotor.engine.cache import numba_cache_path
-    for name, module in list(sys.modules.items()):
-        if name.startswith("locomotor_generated_engine"):
-            path = Path(module.__file__)
-            for nbc in sorted(numba_cache_path(path).glob(f"{path.stem}.*.nbc")):
-                yield from profile_stride._object_files(nbc)
-
-
 def test_symbol_reader_agrees_with_nm(loaded, tmp_path):
     nm = shutil.which("nm")
     if nm is None:
         pytest.skip("binutils' nm is not installed")
-    blob = next(_engine_objects())
+    blob = next(profile_stride.loaded_objects("locomotor_generated_engine"))
     obj = tmp_path / "engine.o"
     obj.write_bytes(blob)
     listed = subprocess.run([nm, "--defined-only", "-S", str(obj)], capture_output=True, text=True,
