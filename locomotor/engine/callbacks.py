@@ -101,6 +101,16 @@ def call_dense(typingctx, addr, mode, t, h, W, ncols, p):
     return _sig("v", addr, mode, t, h, W, ncols, p), _caller("v", "iffaia")
 
 
+@intrinsic
+def call_dense_threshold(typingctx, addr, mode, k, tq, t, h, t_entry, W, ncols, p):
+    return _sig("f", addr, mode, k, tq, t, h, t_entry, W, ncols, p), _caller("f", "iiffffaia")
+
+
+@intrinsic
+def call_dense_sample(typingctx, addr, mode, t, h, t_entry, W, ncols, p, n_samples):
+    return _sig("v", addr, mode, t, h, t_entry, W, ncols, p, n_samples), _caller("v", "ifffaiai")
+
+
 # C signatures of the callbacks, for numba.cfunc in the generated modules
 _P = types.CPointer(types.float64)
 CALLBACK_SIGNATURES = {
@@ -121,5 +131,10 @@ CALLBACK_SIGNATURES = {
     "cfscan": types.int64(types.int64, types.float64, types.float64, types.float64, _P, types.int64,
                           _P, types.int64, types.int64),
     "dense": types.void(types.int64, types.float64, types.float64, _P, types.int64, _P),
+    # a threshold on that dense output, and the thresholds at a step's inner samples on it
+    "dense_threshold": types.float64(types.int64, types.int64, types.float64, types.float64, types.float64,
+                                     types.float64, _P, types.int64, _P),
+    "dense_sample": types.void(types.int64, types.float64, types.float64, types.float64, _P, types.int64, _P,
+                               types.int64),
 }
 CALLBACK_ORDER = tuple(CALLBACK_SIGNATURES)

@@ -32,8 +32,8 @@ from ..model import Model, ModelError
 from .layout import TARGET_OBSERVER, TARGET_TERMINAL
 from . import cache
 from .specialised import (
-    MAX_SPECIALISED_DIM, closed_form_scan_source, closed_form_turn_source, dense_source, dispatch_source,
-    scan_source, step_source, turn_source,
+    MAX_SPECIALISED_DIM, closed_form_scan_source, closed_form_turn_source,
+    dense_source, dense_threshold_source, dispatch_source, scan_source, step_source, turn_source,
 )
 from .specialised import enabled as specialisation_enabled
 
@@ -367,6 +367,7 @@ def generate_source(model: Model, specialise: bool = True, debug: bool = False) 
         parts.append(step_source(i, col.name_of(m.flow), m.dim))
         parts.append(dense_source(i, col.name_of(m.flow), m.dim))
         parts.append(turn_source(i, m.dim, thresholds))
+        parts.append(dense_threshold_source(i, m.dim, thresholds))
         parts.append(scan_source(i, m.dim, thresholds, directions))
         if i in closed:
             parts.append(closed_form_turn_source(i, col.name_of(m.closed_form), thresholds))
@@ -378,7 +379,8 @@ def generate_source(model: Model, specialise: bool = True, debug: bool = False) 
         "                      model_reset.address, model_closed_form.address,\n"
         "                      model_closed_form_step.address, model_lift.address,\n"
         "                      model_reduce.address, model_step.address, model_scan.address,\n"
-        "                      model_cfscan.address, model_dense.address],\n"
+        "                      model_cfscan.address, model_dense.address,\n"
+        "                      model_dense_threshold.address, model_dense_sample.address],\n"
         "                     dtype=np.int64)\n"
         "TABLES = ModelTables(CALLBACKS, MODE_DIM, N_EVENTS, EV_DIRECTION, EV_TARGET, EV_HAS_WHEN,\n"
         "                     HAS_CLOSED_FORM, NMAX, MAXEV, SPECIALISED)\n"

@@ -40,17 +40,17 @@ import numpy as np
 from numba import njit
 
 from locomotor.engine.callbacks import (
-    call_cfscan, call_closed_form, call_closed_form_step, call_dense, call_flow, call_lift, call_reduce,
-    call_reset, call_scan, call_step, call_threshold, call_when,
+    call_cfscan, call_closed_form, call_closed_form_step, call_dense, call_dense_sample, call_dense_threshold,
+    call_flow, call_lift, call_reduce, call_reset, call_scan, call_step, call_threshold, call_when,
 )
 from locomotor.engine.crossing import (
     CLEAR, RATE_STEP, SUSPECT, critical_points, crosses, cubic, curvature, may_hide_crossings, rule, side,
     turn_is_clear, turn_toward_zero, zero_start_fires,
 )
 from locomotor.engine.layout import (
-    CB_CFSCAN, CB_CLOSED_FORM, CB_CLOSED_FORM_STEP, CB_DENSE, CB_FLOW, CB_LIFT, CB_REDUCE, CB_RESET,
-    CB_SCAN, CB_STEP, CB_THRESHOLD, CB_WHEN, FOPT_ATOL, FOPT_H, FOPT_RTOL, FOPT_T_MAX,
-    FOPT_ZENO_DWELL, IOPT_EVENT_SAMPLES, IOPT_MAX_EVENTS, IOPT_MAX_STEPS, IOPT_METHOD,
+    CB_CFSCAN, CB_CLOSED_FORM, CB_CLOSED_FORM_STEP, CB_DENSE, CB_DENSE_SAMPLE, CB_DENSE_THRESHOLD, CB_FLOW,
+    CB_LIFT, CB_REDUCE, CB_RESET, CB_SCAN, CB_STEP, CB_THRESHOLD, CB_WHEN, FOPT_ATOL, FOPT_H, FOPT_RTOL,
+    FOPT_T_MAX, FOPT_ZENO_DWELL, IOPT_EVENT_SAMPLES, IOPT_MAX_EVENTS, IOPT_MAX_STEPS, IOPT_METHOD,
     IOPT_RECORD_EVERY, IOPT_SPECIALISE, IOPT_STEP_BUDGET, IOPT_ZENO_COUNT, METHOD_DOP853,
     METHOD_DOPRI5, METHOD_ERROR_ORDER, METHOD_RK4, N_SLOTS, R_AUX, R_AUX2, R_CK, R_CT, R_D,
     R_DS, R_E, R_F, R_FNEW, R_GS, R_K, R_M, R_S, R_TMP, R_TMP2, R_XE, R_XOLD, R_XR, R_XS, R_Y,
@@ -374,8 +374,13 @@ def _state_at(cbs, cf, method, mode, t, t0, h, t_entry, y_old, xe, p, N, W, out)
 
 
 @njit(cache=True, _nrt=False)
-def _threshold_at(cbs, cf, method, mode, k, tq, t0, h, t_entry, y_old, xe, p, N, W):
-    """Threshold k at time tq of the step, on its dense output (state in W[R_XS])."""
+def _threshold_at(cbs, cf, own, method, mode, k, tq, t0, h, t_entry, y_old, xe, p, N, W):
+    """Threshold k at time tq of the step, on its dense output or closed
+    form (state in W[R_XS]).  ``own``: the step's dense output is the
+    model's own, and its dense_threshold callback evaluates state and
+    threshold in one call, the same arithmetic."""
+    if own:
+        return call_dense_threshold(cbs[CB_DENSE_THRESHOLD], mode, k, tq, t0, h, t_entry, W, W.shape[1], p)
     xs = W[R_XS]
     _state_at(cbs, cf, method, mode, tq, t0, h, t_entry, y_old, xe, p, N, W, xs)
     return call_threshold(cbs[CB_THRESHOLD], mode, k, xs, xe, tq - t_entry, p)
@@ -496,16 +501,17 @@ def _step_suspect(T, var, cf, method, mode, ne, ns, t, h, t_entry, zero_start, p
                 _prepare_dense(T, var, mode, t, h, p, n, n0, N, opts, W)
                 dense = True
             tq = t + h * (j - 1) / ns + s * dt
-            g = _threshold_at(T.callbacks, cf, method, mode, k, tq, t, h, t_entry, W[R_XOLD], W[R_XE], p, N, W)
+            g = _threshold_at(T.callbacks, cf, False, method, mode, k, tq, t, h, t_entry, W[R_XOLD], W[R_XE],
+                              p, N, W)
             if not turn_is_clear(g, cubic(ga, da, gb, db, dt, s), side(ga, gb)):
                 return True, dense
     return False, dense
 
 
 @njit(cache=True, _nrt=False)
-def _locate(cbs, cf, method, mode, k, ta, tb, ga, gb, t0, h, t_entry, y_old, xe, p, N, W):
-    """Brent's method (scipy's brentq) for the threshold along the step."""
-    xs = W[R_XS]
+def _locate(cbs, cf, own, method, mode, k, ta, tb, ga, gb, t0, h, t_entry, y_old, xe, p, N, W):
+    """Brent's method (scipy's brentq) for the threshold along the step
+    (``own``: as _threshold_at)."""
     xtol = 1e-12 * (1.0 + abs(ta)) * 0.5
     rtol = 4.0 * 2.220446049250313e-16
     xpre = ta
@@ -560,8 +566,7 @@ def _locate(cbs, cf, method, mode, k, ta, tb, ga, gb, t0, h, t_entry, y_old, xe,
             xcur += delta
         else:
             xcur -= delta
-        _state_at(cbs, cf, method, mode, xcur, t0, h, t_entry, y_old, xe, p, N, W, xs)
-        fcur = call_threshold(cbs[CB_THRESHOLD], mode, k, xs, xe, xcur - t_entry, p)
+        fcur = _threshold_at(cbs, cf, own, method, mode, k, xcur, t0, h, t_entry, y_old, xe, p, N, W)
     # of the two bracket ends within tolerance, take the one past the
     # crossing, so that the state handed to the transition map is past the
     # threshold
@@ -571,7 +576,7 @@ def _locate(cbs, cf, method, mode, k, ta, tb, ga, gb, t0, h, t_entry, y_old, xe,
 
 
 @njit(cache=True, _nrt=False)
-def _refine_turn(cbs, cf, method, mode, k, a, b, sign, t0, h, t_entry, y_old, xe, p, N, W):
+def _refine_turn(cbs, cf, own, method, mode, k, a, b, sign, t0, h, t_entry, y_old, xe, p, N, W):
     """The threshold's extremum towards zero in (a, b) (sign: +1 where it is
     positive, -1 where negative), by golden-section search on the dense
     output; stops as soon as the threshold reaches zero or beyond.
@@ -579,8 +584,8 @@ def _refine_turn(cbs, cf, method, mode, k, a, b, sign, t0, h, t_entry, y_old, xe
     inv_phi = 0.6180339887498949
     c = b - inv_phi * (b - a)
     d = a + inv_phi * (b - a)
-    fc = sign * _threshold_at(cbs, cf, method, mode, k, c, t0, h, t_entry, y_old, xe, p, N, W)
-    fd = sign * _threshold_at(cbs, cf, method, mode, k, d, t0, h, t_entry, y_old, xe, p, N, W)
+    fc = sign * _threshold_at(cbs, cf, own, method, mode, k, c, t0, h, t_entry, y_old, xe, p, N, W)
+    fd = sign * _threshold_at(cbs, cf, own, method, mode, k, d, t0, h, t_entry, y_old, xe, p, N, W)
     for _ in range(200):
         if fc <= 0.0:
             return c, sign * fc
@@ -593,13 +598,13 @@ def _refine_turn(cbs, cf, method, mode, k, a, b, sign, t0, h, t_entry, y_old, xe
             d = c
             fd = fc
             c = b - inv_phi * (b - a)
-            fc = sign * _threshold_at(cbs, cf, method, mode, k, c, t0, h, t_entry, y_old, xe, p, N, W)
+            fc = sign * _threshold_at(cbs, cf, own, method, mode, k, c, t0, h, t_entry, y_old, xe, p, N, W)
         else:
             a = c
             c = d
             fc = fd
             d = a + inv_phi * (b - a)
-            fd = sign * _threshold_at(cbs, cf, method, mode, k, d, t0, h, t_entry, y_old, xe, p, N, W)
+            fd = sign * _threshold_at(cbs, cf, own, method, mode, k, d, t0, h, t_entry, y_old, xe, p, N, W)
     if fc < fd:
         return c, sign * fc
     return d, sign * fd
@@ -628,7 +633,7 @@ def _add_candidate(T, cf, method, mode, k, tk, t0, h, t_entry, y_old, xe, p, N, 
 
 
 @njit(cache=True, _nrt=False)
-def _crossings_in(T, cf, method, mode, ne, j, ta, tb, t0, h, t_entry, zero_start, p, N, W):
+def _crossings_in(T, cf, own, method, mode, ne, j, ta, tb, t0, h, t_entry, zero_start, p, N, W):
     """The crossings of every threshold in the sub-interval (ta, tb], the
     j-th of the step, into the candidate rows; returns their count.
 
@@ -653,7 +658,7 @@ def _crossings_in(T, cf, method, mode, ne, j, ta, tb, t0, h, t_entry, zero_start
             continue
         if not may_hide_crossings(ga, da, gb, db, dt):
             if crosses(ga, gb, direction):
-                tk = _locate(cbs, cf, method, mode, k, ta, tb, ga, gb, t0, h, t_entry, y_old, xe, p, N, W)
+                tk = _locate(cbs, cf, own, method, mode, k, ta, tb, ga, gb, t0, h, t_entry, y_old, xe, p, N, W)
                 nc = _add_candidate(T, cf, method, mode, k, tk, t0, h, t_entry, y_old, xe, p, N, W, nc)
             continue
         # the pieces between the turns, each monotone in the cubic model
@@ -664,7 +669,7 @@ def _crossings_in(T, cf, method, mode, ne, j, ta, tb, t0, h, t_entry, zero_start
             if c < n_turns:
                 s = s1 if c == 0 else s2
                 tr = ta + s * dt
-                gr = _threshold_at(cbs, cf, method, mode, k, tr, t0, h, t_entry, y_old, xe, p, N, W)
+                gr = _threshold_at(cbs, cf, own, method, mode, k, tr, t0, h, t_entry, y_old, xe, p, N, W)
                 sign = 1.0 if gr > 0.0 else -1.0
                 if (gr != 0.0 and sign * curvature(ga, da, gb, db, dt, s) > 0.0 and not crosses(gl, gr, 0)
                         and not turn_is_clear(gr, cubic(ga, da, gb, db, dt, s), sign)):
@@ -672,7 +677,7 @@ def _crossings_in(T, cf, method, mode, ne, j, ta, tb, t0, h, t_entry, zero_start
                     # show beyond it, by less than the cubic's own error
                     # there: the true extremum may be
                     t_next = ta + s2 * dt if c == 0 and n_turns == 2 else tb
-                    tm, gm = _refine_turn(cbs, cf, method, mode, k, tl, t_next, sign, t0, h, t_entry,
+                    tm, gm = _refine_turn(cbs, cf, own, method, mode, k, tl, t_next, sign, t0, h, t_entry,
                                           y_old, xe, p, N, W)
                     if sign * gm < sign * gr:
                         tr = tm
@@ -681,7 +686,7 @@ def _crossings_in(T, cf, method, mode, ne, j, ta, tb, t0, h, t_entry, zero_start
                 tr = tb
                 gr = gb
             if crosses(gl, gr, direction):
-                tk = _locate(cbs, cf, method, mode, k, tl, tr, gl, gr, t0, h, t_entry, y_old, xe, p, N, W)
+                tk = _locate(cbs, cf, own, method, mode, k, tl, tr, gl, gr, t0, h, t_entry, y_old, xe, p, N, W)
                 nc = _add_candidate(T, cf, method, mode, k, tk, t0, h, t_entry, y_old, xe, p, N, W, nc)
             tl = tr
             gl = gr
@@ -917,6 +922,9 @@ def _scan_step(T, var, cf, mode, ne, t, t_new, h, t_entry, zero_start, p, n, n0,
     ns = opts.n_samples
     ncols = W.shape[1]
     own = opts.specialise and T.own_code[mode] != 0
+    # the dense output is the model's own (_prepare_dense), and so are the
+    # thresholds evaluated on it
+    own_dense = own and not cf and not var and method == METHOD_DOP853
     y_old = W[R_XOLD]
     xe = W[R_XE]
     xs = W[R_XS]
@@ -948,8 +956,12 @@ def _scan_step(T, var, cf, mode, ne, t, t_new, h, t_entry, zero_start, p, n, n0,
             if not dense:
                 _prepare_dense(T, var, mode, t, h, p, n, n0, N, opts, W)
         # after DOP853's cheap look the step end's values and rates are in place
-        _sample_thresholds(cbs, SOURCE_DENSE, method, mode, ne, ns, t, h, t_new, t_entry, p, N, W,
-                           method == METHOD_DOP853)
+        if own_dense:
+            call_dense_sample(cbs[CB_DENSE_SAMPLE], mode, t, h, t_entry, W, ncols, p, ns)
+            _interior_rates(ne, ns, h, W)
+        else:
+            _sample_thresholds(cbs, SOURCE_DENSE, method, mode, ne, ns, t, h, t_new, t_entry, p, N, W,
+                               method == METHOD_DOP853)
     maxev = T.maxev
     nmax = T.nmax
     cand_t = W[R_CT]
@@ -957,7 +969,7 @@ def _scan_step(T, var, cf, mode, ne, t, t_new, h, t_entry, zero_start, p, n, n0,
     ta = t
     for j in range(1, ns + 1):
         tb = t_new if j == ns else t + h * j / ns
-        nc = _crossings_in(T, cf, method, mode, ne, j, ta, tb, t, h, t_entry, zero_start, p, N, W)
+        nc = _crossings_in(T, cf, own_dense, method, mode, ne, j, ta, tb, t, h, t_entry, zero_start, p, N, W)
         # in time order: observers are logged and the search goes on; the
         # first transition or terminal event ends it
         for c in range(nc):

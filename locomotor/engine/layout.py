@@ -66,7 +66,9 @@ CB_STEP = 8      # the model's own DOP853 step (specialised.py)
 CB_SCAN = 9      # its threshold samples on the Hermite interpolant
 CB_CFSCAN = 10   # its threshold samples on a closed form
 CB_DENSE = 11    # its DOP853 dense output
-N_CALLBACKS = 12
+CB_DENSE_THRESHOLD = 12  # a threshold on that dense output
+CB_DENSE_SAMPLE = 13     # the thresholds at a step's inner samples on it
+N_CALLBACKS = 14
 
 
 # ---------------------------------------------------------------- options

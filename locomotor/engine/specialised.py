@@ -27,7 +27,17 @@ Generated per mode (``i`` its index):
     into W, returns the error norm (engine: ``_step_dop853``);
 ``_dense_mode{i}(t, h, W, p)``
     DOP853's 3 extra stages and dense-output rows into W (engine:
-    ``_dense_prepare_dop853``), the ``dense`` callback;
+    ``_dense_prepare_dop853``), the ``dense`` callback; loops over the
+    state, not unrolled as the step is: it runs on a few steps a stride,
+    and unrolled it was nearly twice the machine code (SLIP stance: 9.3 kB
+    against 5.1 kB), which the stride paid for in instruction-cache misses;
+``_dthreshold_mode{i}(k, tq, t, h, t_entry, W, p)``, ``_dsample_mode{i}(t, h, t_entry, W, p, n_samples)``
+    threshold k at time tq on that dense output, and every threshold at
+    the step's inner samples into the rows R_GS + j (engine:
+    ``_threshold_at``, the dense re-sample of ``_sample_thresholds``), the
+    ``dense_threshold`` and ``dense_sample`` callbacks: what the search of
+    an event's step evaluates, one call each instead of a dense-output
+    evaluation and a threshold callback;
 ``_scan_mode{i}(t, h, t_entry, W, p, n_samples, zero_start)``
     the thresholds at the sample points of the step on the cubic Hermite
     interpolant and their rates, into the rows R_GS + j and R_DS + j
@@ -235,21 +245,28 @@ def closed_form_scan_source(index: int, closed_form: str, thresholds: list[str],
 def dense_source(index: int, flow: str, n: int) -> str:
     """DOP853's 3 extra stages and the 7 rows of its dense output, into W
     (engine: ``_dense_prepare_dop853``, the same arithmetic term for term),
-    from the stages the model's own step left there."""
-    out = _stages_head(f"_dense_mode{index}(_t, _h, _W, _p)", L.R_XOLD, n)
-    out += [f"    _k{j}_{i} = _W[{L.R_K + j}, {i}]\n" for j in range(13) for i in range(n)]
+    from the stages the model's own step left there; loops over the state
+    (the module's notes say why)."""
+    out = [
+        "@njit(cache=True, _nrt=False)\n"
+        f"def _dense_mode{index}(_t, _h, _W, _p):\n"
+        f"    _y = _W[{L.R_XOLD}]\n    _f = _W[{L.R_F}]\n    _ys = _W[{L.R_TMP2}]\n"
+        f"    _y_new = _W[{L.R_YNEW}]\n    _f_new = _W[{L.R_FNEW}]\n",
+    ]
+    out += [f"    _k{j} = _W[{L.R_K + j}]\n" for j in range(16)]
+    term = "_k{}[_i]".format
     for s, c, a in tb.dop853_stages(13, 16):
-        out += [f"    _ys[{i}] = _y{i} + _h * ({_combo(a, range(s), i)})\n" for i in range(n)]
-        out.append(f"    _k{s} = _W[{L.R_K + s}]\n    {flow}(_t + {c!r} * _h, _ys, _p, _k{s})\n")
-        out += [f"    _k{s}_{i} = _k{s}[{i}]\n" for i in range(n)]
-    for i in range(n):
-        out.append(
-            f"    _dy = _y_new[{i}] - _y{i}\n    _W[{L.R_D}, {i}] = _dy\n"
-            f"    _W[{L.R_D + 1}, {i}] = _h * _f[{i}] - _dy\n"
-            f"    _W[{L.R_D + 2}, {i}] = 2.0 * _dy - _h * (_f_new[{i}] + _f[{i}])\n"
-        )
-        out += [f"    _W[{L.R_D + 3 + r}, {i}] = _h * ({_combo(tb.DOP853_D[r], range(16), i)})\n"
-                for r in range(4)]
+        out.append(f"    for _i in range({n}):\n"
+                   f"        _ys[_i] = _y[_i] + _h * ({tb.combination(a, range(s), term)})\n"
+                   f"    {flow}(_t + {c!r} * _h, _ys, _p, _k{s})\n")
+    out.append(
+        f"    for _i in range({n}):\n"
+        f"        _dy = _y_new[_i] - _y[_i]\n        _W[{L.R_D}, _i] = _dy\n"
+        f"        _W[{L.R_D + 1}, _i] = _h * _f[_i] - _dy\n"
+        f"        _W[{L.R_D + 2}, _i] = 2.0 * _dy - _h * (_f_new[_i] + _f[_i])\n"
+    )
+    out += [f"        _W[{L.R_D + 3 + r}, _i] = _h * ({tb.combination(tb.DOP853_D[r], range(16), term)})\n"
+            for r in range(4)]
     out.append("\n\n")
     return "".join(out)
 
@@ -276,17 +293,55 @@ def _turn_source(name: str, args: str, state: str, thresholds: list[str]) -> str
     return "".join(out)
 
 
+def _dense_state(n: int, target: str, pad: str) -> str:
+    """The state at _th (and _om = 1 - _th) of the step on its DOP853 dense
+    output into ``target``: the engine's _dense_eval, term for term."""
+    out = []
+    for i in range(n):
+        out.append(f"{pad}_acc = _W[{L.R_D + 6}, {i}] * _th\n")
+        for r, factor in zip((5, 4, 3, 2, 1, 0), ("_om", "_th", "_om", "_th", "_om", "_th")):
+            out.append(f"{pad}_acc = (_acc + _W[{L.R_D + r}, {i}]) * {factor}\n")
+        out.append(f"{pad}{target}[{i}] = _W[{L.R_XOLD}, {i}] + _acc\n")
+    return "".join(out)
+
+
 def turn_source(index: int, n: int, thresholds: list[str]) -> str:
     """A turn towards zero on the step's DOP853 dense output (built by
     _dense_mode; engine: _dense_eval)."""
-    state = ["    _th = (_tq - _t) / _h\n    _om = 1.0 - _th\n"]
-    for i in range(n):
-        state.append(f"    _acc = _W[{L.R_D + 6}, {i}] * _th\n")
-        for r, factor in zip((5, 4, 3, 2, 1, 0), ("_om", "_th", "_om", "_th", "_om", "_th")):
-            state.append(f"    _acc = (_acc + _W[{L.R_D + r}, {i}]) * {factor}\n")
-        state.append(f"    _x[{i}] = _W[{L.R_XOLD}, {i}] + _acc\n")
+    state = "    _th = (_tq - _t) / _h\n    _om = 1.0 - _th\n" + _dense_state(n, "_x", "    ")
     return _turn_source(f"_turn_mode{index}", "_k, _ga, _da, _gb, _db, _dt, _ta, _t, _h, _t_entry, _W, _p",
-                        "".join(state), thresholds)
+                        state, thresholds)
+
+
+def dense_threshold_source(index: int, n: int, thresholds: list[str]) -> str:
+    """Threshold _k at time _tq of the step on its DOP853 dense output, the
+    state there into W[R_XS] (engine: _threshold_at, what Brent's search
+    and the turns of _crossings_in evaluate); and the thresholds at the
+    step's inner samples j h / ns, j = 1 .. ns - 1, into the rows R_GS + j
+    (engine: the dense re-sample of _sample_thresholds, whose step end is
+    known)."""
+    head = f"    _x = _W[{L.R_XS}]\n    _xe = _W[{L.R_XE}]\n"
+    out = [
+        "@njit(cache=True, _nrt=False)\n"
+        f"def _dthreshold_mode{index}(_k, _tq, _t, _h, _t_entry, _W, _p):\n" + head,
+        "    _th = (_tq - _t) / _h\n    _om = 1.0 - _th\n", _dense_state(n, "_x", "    "),
+        "    _tau = _tq - _t_entry\n",
+    ]
+    out += [f"    {'if' if k == 0 else 'elif'} _k == {k}:\n        return float({name}(_x, _xe, _tau, _p))\n"
+            for k, name in enumerate(thresholds)]
+    out.append("    return np.nan\n\n\n")
+    out += [
+        "@njit(cache=True, _nrt=False)\n"
+        f"def _dsample_mode{index}(_t, _h, _t_entry, _W, _p, _n_samples):\n" + head,
+        "    for _j in range(1, _n_samples):\n"
+        "        _tb = _t + _h * _j / _n_samples\n        _th = (_tb - _t) / _h\n        _om = 1.0 - _th\n",
+        _dense_state(n, "_x", "        "),
+        "        _tau = _tb - _t_entry\n",
+    ]
+    out += [f"        _W[{L.R_GS} + _j, {k}] = float({name}(_x, _xe, _tau, _p))\n"
+            for k, name in enumerate(thresholds)]
+    out.append("\n\n")
+    return "".join(out)
 
 
 def closed_form_turn_source(index: int, closed_form: str, thresholds: list[str]) -> str:
@@ -311,6 +366,12 @@ def dispatch_source(specialised: list[int], closed_form: list[int]) -> str:
     dense = [f"    {'if' if j == 0 else 'elif'} mode == {i}:\n"
              f"        _dense_mode{i}(t, h, W, p)\n"
              for j, i in enumerate(specialised)]
+    dthreshold = [f"    {'if' if j == 0 else 'elif'} mode == {i}:\n"
+                  f"        return _dthreshold_mode{i}(k, tq, t, h, t_entry, W, p)\n"
+                  for j, i in enumerate(specialised)]
+    dsample = [f"    {'if' if j == 0 else 'elif'} mode == {i}:\n"
+               f"        _dsample_mode{i}(t, h, t_entry, W, p, n_samples)\n"
+               for j, i in enumerate(specialised)]
     views = f"    W = carray(Wp, ({L.W_ROWS}, ncols))\n    p = carray(pp, NP)\n"
     return (
         "@cfunc(SIG['step'], cache=True)\n"
@@ -324,5 +385,11 @@ def dispatch_source(specialised: list[int], closed_form: list[int]) -> str:
         + "    return -1\n\n\n"
         "@cfunc(SIG['dense'], cache=True)\n"
         "def model_dense(mode, t, h, Wp, ncols, pp):\n" + views + "".join(dense)
+        + "    return\n\n\n"
+        "@cfunc(SIG['dense_threshold'], cache=True)\n"
+        "def model_dense_threshold(mode, k, tq, t, h, t_entry, Wp, ncols, pp):\n" + views + "".join(dthreshold)
+        + "    return np.nan\n\n\n"
+        "@cfunc(SIG['dense_sample'], cache=True)\n"
+        "def model_dense_sample(mode, t, h, t_entry, Wp, ncols, pp, n_samples):\n" + views + "".join(dsample)
         + "    return\n\n\n"
     )
