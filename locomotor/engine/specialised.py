@@ -351,45 +351,27 @@ def closed_form_turn_source(index: int, closed_form: str, thresholds: list[str])
 
 
 def dispatch_source(specialised: list[int], closed_form: list[int]) -> str:
-    """The four callbacks over the specialised modes (the others: -1.0 /
-    -1 / nothing; the engine only calls them for modes flagged in
+    """The callbacks over the specialised modes (the others: -1.0 / -1 /
+    NaN / nothing; the engine only calls them for modes flagged in
     ``own_code``)."""
-    step = [f"    {'if' if j == 0 else 'elif'} mode == {i}:\n"
-            f"        return _step_mode{i}(t, h, W, p, atol, rtol)\n"
-            for j, i in enumerate(specialised)]
-    scan = [f"    {'if' if j == 0 else 'elif'} mode == {i}:\n"
-            f"        return _scan_mode{i}(t, h, t_entry, W, p, n_samples, zero_start)\n"
-            for j, i in enumerate(specialised)]
-    cfscan = [f"    {'if' if j == 0 else 'elif'} mode == {i}:\n"
-              f"        return _cfscan_mode{i}(t, t_new, t_entry, W, p, n_samples, zero_start)\n"
-              for j, i in enumerate(closed_form)]
-    dense = [f"    {'if' if j == 0 else 'elif'} mode == {i}:\n"
-             f"        _dense_mode{i}(t, h, W, p)\n"
-             for j, i in enumerate(specialised)]
-    dthreshold = [f"    {'if' if j == 0 else 'elif'} mode == {i}:\n"
-                  f"        return _dthreshold_mode{i}(k, tq, t, h, t_entry, W, p)\n"
-                  for j, i in enumerate(specialised)]
-    dsample = [f"    {'if' if j == 0 else 'elif'} mode == {i}:\n"
-               f"        _dsample_mode{i}(t, h, t_entry, W, p, n_samples)\n"
-               for j, i in enumerate(specialised)]
     views = f"    W = carray(Wp, ({L.W_ROWS}, ncols))\n    p = carray(pp, NP)\n"
-    return (
-        "@cfunc(SIG['step'], cache=True)\n"
-        "def model_step(mode, t, h, Wp, ncols, pp, atol, rtol):\n" + views + "".join(step)
-        + "    return -1.0\n\n\n"
-        "@cfunc(SIG['scan'], cache=True)\n"
-        "def model_scan(mode, t, h, t_entry, Wp, ncols, pp, n_samples, zero_start):\n" + views + "".join(scan)
-        + "    return -1\n\n\n"
-        "@cfunc(SIG['cfscan'], cache=True)\n"
-        "def model_cfscan(mode, t, t_new, t_entry, Wp, ncols, pp, n_samples, zero_start):\n" + views + "".join(cfscan)
-        + "    return -1\n\n\n"
-        "@cfunc(SIG['dense'], cache=True)\n"
-        "def model_dense(mode, t, h, Wp, ncols, pp):\n" + views + "".join(dense)
-        + "    return\n\n\n"
-        "@cfunc(SIG['dense_threshold'], cache=True)\n"
-        "def model_dense_threshold(mode, k, tq, t, h, t_entry, Wp, ncols, pp):\n" + views + "".join(dthreshold)
-        + "    return np.nan\n\n\n"
-        "@cfunc(SIG['dense_sample'], cache=True)\n"
-        "def model_dense_sample(mode, t, h, t_entry, Wp, ncols, pp, n_samples):\n" + views + "".join(dsample)
-        + "    return\n\n\n"
-    )
+
+    def callback(role, args, modes, call, fallback):
+        chain = "".join(f"    {'if' if j == 0 else 'elif'} mode == {i}:\n        {call.format(i=i)}\n"
+                        for j, i in enumerate(modes))
+        return (f"@cfunc(SIG[{role!r}], cache=True)\ndef model_{role}({args}):\n" + views + chain
+                + f"    {fallback}\n\n\n")
+
+    return "".join([
+        callback("step", "mode, t, h, Wp, ncols, pp, atol, rtol", specialised,
+                 "return _step_mode{i}(t, h, W, p, atol, rtol)", "return -1.0"),
+        callback("scan", "mode, t, h, t_entry, Wp, ncols, pp, n_samples, zero_start", specialised,
+                 "return _scan_mode{i}(t, h, t_entry, W, p, n_samples, zero_start)", "return -1"),
+        callback("cfscan", "mode, t, t_new, t_entry, Wp, ncols, pp, n_samples, zero_start", closed_form,
+                 "return _cfscan_mode{i}(t, t_new, t_entry, W, p, n_samples, zero_start)", "return -1"),
+        callback("dense", "mode, t, h, Wp, ncols, pp", specialised, "_dense_mode{i}(t, h, W, p)", "return"),
+        callback("dense_threshold", "mode, k, tq, t, h, t_entry, Wp, ncols, pp", specialised,
+                 "return _dthreshold_mode{i}(k, tq, t, h, t_entry, W, p)", "return np.nan"),
+        callback("dense_sample", "mode, t, h, t_entry, Wp, ncols, pp, n_samples", specialised,
+                 "_dsample_mode{i}(t, h, t_entry, W, p, n_samples)", "return"),
+    ])
