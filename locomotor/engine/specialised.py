@@ -79,16 +79,18 @@ def _combo(coefs, rows, i) -> str:
     return tb.combination(coefs, rows, lambda j: f"_k{j}_{i}")
 
 
-def _stages_head(signature: str, y_row: int, n: int) -> list[str]:
+def _stages_views(signature: str, y_row: int) -> str:
     """The head of a function of DOP853 stages: its views of W (the step's
-    start state from row ``y_row``) and the start state's components."""
-    out = [
-        "@njit(cache=True, _nrt=False)\n"
-        f"def {signature}:\n"
-        f"    _y = _W[{y_row}]\n    _f = _W[{L.R_F}]\n    _ys = _W[{L.R_TMP2}]\n"
-        f"    _y_new = _W[{L.R_YNEW}]\n    _f_new = _W[{L.R_FNEW}]\n",
-    ]
-    return out + [f"    _y{i} = _y[{i}]\n" for i in range(n)]
+    start state from row ``y_row``)."""
+    return ("@njit(cache=True, _nrt=False)\n"
+            f"def {signature}:\n"
+            f"    _y = _W[{y_row}]\n    _f = _W[{L.R_F}]\n    _ys = _W[{L.R_TMP2}]\n"
+            f"    _y_new = _W[{L.R_YNEW}]\n    _f_new = _W[{L.R_FNEW}]\n")
+
+
+def _stages_head(signature: str, y_row: int, n: int) -> list[str]:
+    """The views, and the start state's components as locals (unrolled code)."""
+    return [_stages_views(signature, y_row)] + [f"    _y{i} = _y[{i}]\n" for i in range(n)]
 
 
 # Every local name of the generated code starts with "_": model functions,
@@ -247,12 +249,7 @@ def dense_source(index: int, flow: str, n: int) -> str:
     (engine: ``_dense_prepare_dop853``, the same arithmetic term for term),
     from the stages the model's own step left there; loops over the state
     (the module's notes say why)."""
-    out = [
-        "@njit(cache=True, _nrt=False)\n"
-        f"def _dense_mode{index}(_t, _h, _W, _p):\n"
-        f"    _y = _W[{L.R_XOLD}]\n    _f = _W[{L.R_F}]\n    _ys = _W[{L.R_TMP2}]\n"
-        f"    _y_new = _W[{L.R_YNEW}]\n    _f_new = _W[{L.R_FNEW}]\n",
-    ]
+    out = [_stages_views(f"_dense_mode{index}(_t, _h, _W, _p)", L.R_XOLD)]
     out += [f"    _k{j} = _W[{L.R_K + j}]\n" for j in range(16)]
     term = "_k{}[_i]".format
     for s, c, a in tb.dop853_stages(13, 16):
@@ -271,6 +268,14 @@ def dense_source(index: int, flow: str, n: int) -> str:
     return "".join(out)
 
 
+def _by_threshold(thresholds: list[str], statement: str, pad: str = "    ") -> str:
+    """``statement`` (with ``{g}``: threshold _k at (_x, _xe, _tau)) for the
+    _k-th threshold, as an if/elif chain."""
+    return "".join(f"{pad}{'if' if k == 0 else 'elif'} _k == {k}:\n"
+                   f"{pad}    {statement.format(g=f'float({name}(_x, _xe, _tau, _p))')}\n"
+                   for k, name in enumerate(thresholds))
+
+
 def _turn_source(name: str, args: str, state: str, thresholds: list[str]) -> str:
     """The threshold at the turn of the cubic towards zero, on the state
     that ``state`` puts in _x, against crossing.turn_is_clear: CLEAR or
@@ -283,8 +288,7 @@ def _turn_source(name: str, args: str, state: str, thresholds: list[str]) -> str
         f"    _tq = _ta + _s * _dt\n    _tau = _tq - _t_entry\n    _x = _W[{L.R_TMP}]\n    _xe = _W[{L.R_XE}]\n",
         state,
     ]
-    out += [f"    {'if' if k == 0 else 'elif'} _k == {k}:\n        _g = float({name_k}(_x, _xe, _tau, _p))\n"
-            for k, name_k in enumerate(thresholds)]
+    out.append(_by_threshold(thresholds, "_g = {g}"))
     out.append(
         f"    else:\n        return {SUSPECT}\n"
         "    if _turn_is_clear(_g, _cubic(_ga, _da, _gb, _db, _dt, _s), _side(_ga, _gb)):\n"
@@ -293,10 +297,11 @@ def _turn_source(name: str, args: str, state: str, thresholds: list[str]) -> str
     return "".join(out)
 
 
-def _dense_state(n: int, target: str, pad: str) -> str:
-    """The state at _th (and _om = 1 - _th) of the step on its DOP853 dense
-    output into ``target``: the engine's _dense_eval, term for term."""
-    out = []
+def _dense_state(n: int, time: str, target: str, pad: str) -> str:
+    """The state at ``time`` of the step [_t, _t + _h] on its DOP853 dense
+    output into ``target``: the engine's _state_at and _dense_eval, term
+    for term."""
+    out = [f"{pad}_th = ({time} - _t) / _h\n{pad}_om = 1.0 - _th\n"]
     for i in range(n):
         out.append(f"{pad}_acc = _W[{L.R_D + 6}, {i}] * _th\n")
         for r, factor in zip((5, 4, 3, 2, 1, 0), ("_om", "_th", "_om", "_th", "_om", "_th")):
@@ -308,9 +313,8 @@ def _dense_state(n: int, target: str, pad: str) -> str:
 def turn_source(index: int, n: int, thresholds: list[str]) -> str:
     """A turn towards zero on the step's DOP853 dense output (built by
     _dense_mode; engine: _dense_eval)."""
-    state = "    _th = (_tq - _t) / _h\n    _om = 1.0 - _th\n" + _dense_state(n, "_x", "    ")
     return _turn_source(f"_turn_mode{index}", "_k, _ga, _da, _gb, _db, _dt, _ta, _t, _h, _t_entry, _W, _p",
-                        state, thresholds)
+                        _dense_state(n, "_tq", "_x", "    "), thresholds)
 
 
 def dense_threshold_source(index: int, n: int, thresholds: list[str]) -> str:
@@ -324,18 +328,17 @@ def dense_threshold_source(index: int, n: int, thresholds: list[str]) -> str:
     out = [
         "@njit(cache=True, _nrt=False)\n"
         f"def _dthreshold_mode{index}(_k, _tq, _t, _h, _t_entry, _W, _p):\n" + head,
-        "    _th = (_tq - _t) / _h\n    _om = 1.0 - _th\n", _dense_state(n, "_x", "    "),
+        _dense_state(n, "_tq", "_x", "    "),
         "    _tau = _tq - _t_entry\n",
     ]
-    out += [f"    {'if' if k == 0 else 'elif'} _k == {k}:\n        return float({name}(_x, _xe, _tau, _p))\n"
-            for k, name in enumerate(thresholds)]
+    out.append(_by_threshold(thresholds, "return {g}"))
     out.append("    return np.nan\n\n\n")
     out += [
         "@njit(cache=True, _nrt=False)\n"
         f"def _dsample_mode{index}(_t, _h, _t_entry, _W, _p, _n_samples):\n" + head,
         "    for _j in range(1, _n_samples):\n"
-        "        _tb = _t + _h * _j / _n_samples\n        _th = (_tb - _t) / _h\n        _om = 1.0 - _th\n",
-        _dense_state(n, "_x", "        "),
+        "        _tb = _t + _h * _j / _n_samples\n",
+        _dense_state(n, "_tb", "_x", "        "),
         "        _tau = _tb - _t_entry\n",
     ]
     out += [f"        _W[{L.R_GS} + _j, {k}] = float({name}(_x, _xe, _tau, _p))\n"
