@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench bench-sweep clean
+.PHONY: demo test bench bench-sweep bench-loop clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -51,6 +51,10 @@ docs-check: docs
 
 bench-sweep: $(STAMP)
 	$(BIN)/python bench/bench_sweep.py
+
+# the Python loop over parameter sets a user writes first, beside its parts and the sweep
+bench-loop: $(STAMP)
+	$(BIN)/python bench/bench_loop.py
 
 clean:
 	rm -rf $(VENV) out slip_gait.png docs/_build docs/generated

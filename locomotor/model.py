@@ -44,6 +44,7 @@ transition does not re-fire.
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Callable, Mapping, Sequence
@@ -416,7 +417,7 @@ class Model:
             f"{', '.join(s.name for s in self.sections)}"
         )
 
-    @property
+    @functools.cached_property
     def param_names(self) -> tuple[str, ...]:
         return tuple(p.name for p in self.params)
 
@@ -454,7 +455,8 @@ class Model:
                 )
             merged.update(self.presets[preset])
         merged.update(values or {})
-        unknown = [k for k in merged if k not in self.param_names]
+        names = self.param_names
+        unknown = [k for k in merged if k not in names]
         if unknown:
             raise ModelError(
                 f"unknown parameter {unknown[0]!r} for model {self.name!r}; "
@@ -462,7 +464,7 @@ class Model:
             )
         return self.with_derived([p.check(merged.get(p.name, p.default)) for p in self.params])
 
-    @property
+    @functools.cached_property
     def bound_names(self) -> tuple[str, ...]:
         """The names model functions may read from ``p``, in their order there."""
         return self.param_names + tuple(self.derived)

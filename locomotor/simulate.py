@@ -192,8 +192,11 @@ def _entry_times(traj: Trajectory) -> list[tuple[float, np.ndarray]]:
     return out
 
 
+_DEFAULT_OPTIONS = SolverOptions()
+
+
 def resolve_options(opts: SolverOptions | None, **overrides) -> SolverOptions:
-    base = opts or SolverOptions()
+    base = opts or _DEFAULT_OPTIONS
     if not overrides:
         return base
     merged = {**base.__dict__, **{k: v for k, v in overrides.items() if v is not None}}

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..model import Model, ModelError
 from . import layout, status
-from .codegen import compiled_module, debug_enabled, engine_module, specialisation_enabled
+from .codegen import compiled_module, debug_enabled, engine_module, specialisation_enabled, structure_key
 from .layout import MAX_EVENT_SAMPLES, METHOD_NAMES, RunResult
 
 METHODS = {name: code for code, name in enumerate(METHOD_NAMES)}
@@ -316,15 +316,19 @@ class Engine:
                                         self.params(p), s, dz)
 
 
-_engines: dict[tuple[int, bool, bool], Engine] = {}
+_engines: dict[tuple, Engine] = {}
 
 
 def engine_for(model: Model) -> Engine:
-    """One Engine per model object and LOCOMOTOR_SPECIALISE and
-    LOCOMOTOR_DEBUG setting (the module cache is keyed by content)."""
-    key = (id(model), specialisation_enabled(), debug_enabled())
+    """One Engine per model structure (:func:`codegen.structure_key`: all
+    parameter sets of a model share it) and LOCOMOTOR_SPECIALISE and
+    LOCOMOTOR_DEBUG setting; per model object where the structure cannot
+    be keyed."""
+    token = structure_key(model)
+    key = ("structure" if token is not None else "object", token if token is not None else id(model),
+           specialisation_enabled(), debug_enabled())
     eng = _engines.get(key)
-    if eng is None or eng.model is not model:
-        eng = Engine(model, key[1], key[2])
+    if eng is None or (token is None and eng.model is not model):
+        eng = Engine(model, key[2], key[3])
         _engines[key] = eng
     return eng

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import ast
 import builtins
+import dataclasses
 import hashlib
 import importlib.util
 import inspect
@@ -24,7 +25,7 @@ import sys
 import textwrap
 from pathlib import Path
 from types import ModuleType
-from typing import Callable
+from typing import Callable, Mapping
 
 import numba
 
@@ -443,12 +444,80 @@ def engine_module() -> ModuleType:
                  + "\n\n" + batch_source())
 
 
+# Fields the generated module never reads: Python-side validation, drawing,
+# defaults and text.  Every other field (a new one too) is part of a model's
+# structure, so leaving one out here can only cost a regeneration.
+_PYTHON_ONLY = {
+    "Model": {"x0", "presets", "initial_conditions", "doc", "no_gait_reason", "symmetric_orbit", "drawing"},
+    "Section": {"check", "check_fixed", "doc"},
+    "Mode": {"doc", "symmetry"},
+    "Event": {"doc"},
+    "Param": {"default", "unit", "low", "high", "closed", "doc"},
+}
+
+
+def _frozen(value):
+    """``value`` as a hashable tree: dataclasses by the fields the generator
+    reads, mappings by their sorted items (``derived`` parameters by name:
+    they are computed in Python), sequences as tuples; functions stay
+    themselves (by identity: a redefined function is a new key).  TypeError
+    where some leaf cannot be hashed."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        skip = _PYTHON_ONLY.get(type(value).__name__, ())
+        return (type(value), tuple(
+            (f.name, tuple(getattr(value, f.name)) if f.name == "derived" else _frozen(getattr(value, f.name)))
+            for f in dataclasses.fields(value) if f.name not in skip))
+    if isinstance(value, Mapping):
+        return tuple(sorted(((k, _frozen(v)) for k, v in value.items()), key=lambda kv: repr(kv[0])))
+    if isinstance(value, (tuple, list)):
+        return tuple(_frozen(v) for v in value)
+    hash(value)
+    return value
+
+
+# structure (as _frozen makes it) -> a small token: dict look-ups by token
+# cost nothing, while hashing a hexapod's whole tree again would not
+_structure_tokens: dict[tuple, int] = {}
+
+
+def structure_key(model: Model) -> int | None:
+    """A token equal for models that generate the same module: equal in
+    every declared field (parameter *values* are never part of a Model, so
+    all parameter sets of one model share it), or None where a field cannot
+    be hashed (such a model is generated afresh each time).  Kept on the
+    model object, so it is computed once per model."""
+    try:
+        return model.__dict__["_structure_key"]
+    except KeyError:
+        pass
+    try:
+        token = _structure_tokens.setdefault(_frozen(model), len(_structure_tokens))
+    except TypeError:
+        token = None
+    object.__setattr__(model, "_structure_key", token)
+    return token
+
+
+# (structure token, specialise, debug) -> module: the generated source
+# depends only on the model's structure, so a new parameter set, options or
+# section constants never generate or hash the source again
+_modules: dict[tuple, ModuleType] = {}
+
+
 def compiled_module(model: Model, specialise: bool | None = None, debug: bool | None = None) -> ModuleType:
     """The generated, imported module of ``model``'s callbacks and tables
     (``specialise=None``: unless ``LOCOMOTOR_SPECIALISE=0``; ``debug=None``:
-    ``LOCOMOTOR_DEBUG``; a debug module has no own stages)."""
+    ``LOCOMOTOR_DEBUG``; a debug module has no own stages).  Generated once
+    per model structure and process (:func:`structure_key`)."""
     if debug is None:
         debug = debug_enabled()
     if specialise is None:
         specialise = specialisation_enabled()
-    return _load(f"model_{model.name}", generate_source(model, specialise and not debug, debug))
+    key = structure_key(model)
+    memo = None if key is None else (key, bool(specialise), bool(debug))
+    if memo is not None and memo in _modules:
+        return _modules[memo]
+    module = _load(f"model_{model.name}", generate_source(model, specialise and not debug, debug))
+    if memo is not None:
+        _modules[memo] = module
+    return module

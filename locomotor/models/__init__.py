@@ -35,11 +35,26 @@ def model_names() -> list[str]:
     return sorted(REGISTRY)
 
 
+# (name, options) -> the registered model built with them: a model is
+# immutable declaration, so each is built (and validated) once per process
+_built: dict[tuple, Model] = {}
+
+
 def get_model(name: str | Model, **options) -> Model:
     """The model called ``name`` (or ``name`` itself if it is a Model)."""
     if isinstance(name, Model):
         return name
     if name not in REGISTRY:
         raise ModelError(f"unknown model {name!r}; available: {', '.join(model_names())}")
+    try:
+        key = (name, tuple(sorted(options.items())))
+        hash(key)
+    except TypeError:
+        key = None
+    if key is not None and key in _built:
+        return _built[key]
     module, factory, *fixed = REGISTRY[name]
-    return getattr(importlib.import_module(module), factory)(**{**(fixed[0] if fixed else {}), **options})
+    model = getattr(importlib.import_module(module), factory)(**{**(fixed[0] if fixed else {}), **options})
+    if key is not None:
+        _built[key] = model
+    return model
