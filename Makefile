@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench bench-sweep bench-loop clean
+.PHONY: demo test chromium bench bench-sweep bench-loop clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -14,20 +14,26 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/locomotor demo --plot slip_gait.png
+	$(BIN)/locomotor demo --plot out/slip_gait.png
 
-# The browser tests of the report pages need Chromium: Debian's package,
-# installed once when missing (as root, or through sudo).
+# The browser tests of the report pages need Chromium (Debian's package).
+# As root, `make test` installs it when missing; anyone else is told how
+# (`sudo make chromium`), and the browser tests are skipped, never sudo'd.
 CHROMIUM := /usr/bin/chromium
-SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-$(CHROMIUM):
+chromium:
 	@echo "installing chromium for the browser tests (apt-get)"
-	@$(SUDO) apt-get update -qq >/dev/null
-	@$(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null
+	@apt-get update -qq >/dev/null
+	@env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null
 
-test: $(STAMP) $(CHROMIUM)
-	LOCOMOTOR_BROWSER_TESTS=required $(BIN)/python -m pytest
+test: $(STAMP)
+	@if [ ! -x $(CHROMIUM) ] && [ "$$(id -u)" = 0 ]; then $(MAKE) --no-print-directory chromium; fi
+	@if [ -x $(CHROMIUM) ]; then \
+		LOCOMOTOR_BROWSER_TESTS=required $(BIN)/python -m pytest; \
+	else \
+		echo "chromium is not installed: the browser tests are skipped (sudo make chromium installs it)"; \
+		$(BIN)/python -m pytest; \
+	fi
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench_stride.py
@@ -57,4 +63,4 @@ bench-loop: $(STAMP)
 	$(BIN)/python bench/bench_loop.py
 
 clean:
-	rm -rf $(VENV) out slip_gait.png docs/_build docs/generated
+	rm -rf $(VENV) out docs/_build docs/generated
