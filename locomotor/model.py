@@ -45,13 +45,16 @@ transition does not re-fire.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
 __all__ = ["Param", "Event", "Mode", "Section", "Model", "ModelError", "LocomotorRuntimeError", "ParamVector",
-           "SymmetricOrbitSpec", "check_integer", "check_number", "INT64_MAX"]
+           "StateLayout", "StateVector", "Helper", "SymmetricOrbitSpec", "check_integer", "check_number",
+           "INT64_MAX"]
 
 INT64_MAX = 2 ** 63 - 1
 
@@ -127,6 +130,127 @@ class ParamVector(np.ndarray):
 
 
 @dataclass(frozen=True)
+class StateLayout:
+    """Where each state of a mode sits in its state vector: ``index`` by
+    name, and ``families`` (name -> (first entry, stride, count)) for
+    indexed states such as a hexapod's six legs, read ``x.fx[i]`` and
+    compiled as ``x[first + stride * i]``.  A family is either declared
+    (:attr:`Mode.families`) or implied by numbered names: states ``fx0``,
+    ``fx1``, ... ``fx5`` (numbered from 0, evenly spaced in the vector, no
+    state called ``fx``) form the family ``fx``."""
+
+    mode: str
+    names: tuple[str, ...]
+    families: Mapping[str, tuple[int, int, int]]
+
+    @cached_property
+    def index(self) -> dict[str, int]:
+        return {n: i for i, n in enumerate(self.names)}
+
+    @classmethod
+    def of(cls, mode: str, names: tuple[str, ...], declared: Mapping[str, Sequence[str]] = ()) -> "StateLayout":
+        index = {n: i for i, n in enumerate(names)}
+        families: dict[str, tuple[int, int, int]] = {}
+        numbered: dict[str, dict[int, int]] = {}
+        for i, n in enumerate(names):
+            m = re.fullmatch(r"([A-Za-z_][A-Za-z0-9_]*?)(0|[1-9][0-9]*)", n)
+            if m and m.group(1) not in index:
+                numbered.setdefault(m.group(1), {})[int(m.group(2))] = i
+        for fam, members in numbered.items():
+            entries = [members.get(k) for k in range(len(members))]
+            if len(entries) >= 2 and None not in entries:
+                stride = entries[1] - entries[0]
+                if stride > 0 and all(b - a == stride for a, b in zip(entries, entries[1:])):
+                    families[fam] = (entries[0], stride, len(entries))
+        for fam, members in dict(declared).items():
+            members = tuple(members)
+            where = f"mode {mode!r}: family {fam!r}"
+            if fam in index:
+                raise ModelError(f"{where} has the name of a state; name the family differently")
+            unknown = [n for n in members if n not in index]
+            if unknown:
+                raise ModelError(f"{where} names {unknown[0]!r}, not a state; states: {', '.join(names)}")
+            entries = [index[n] for n in members]
+            stride = entries[1] - entries[0] if len(entries) >= 2 else 1
+            if len(entries) < 2 or stride <= 0 or any(b - a != stride for a, b in zip(entries, entries[1:])):
+                raise ModelError(f"{where} = {members}: allowed: two or more states evenly spaced in "
+                                 "the mode's state order, first to last")
+            families[fam] = (entries[0], stride, len(entries))
+        return cls(mode, tuple(names), families)
+
+    def describe(self) -> str:
+        """The states and families, for error messages."""
+        fams = ", ".join(f"{f}[0..{n - 1}]" for f, (_, _, n) in self.families.items())
+        return ", ".join(self.names) + (f"; families: {fams}" if fams else "")
+
+
+class StateVector(np.ndarray):
+    """A view of a mode's state vector whose entries are also attributes by
+    name (``x.z``, ``dx.zdot = ...``, ``x.fx[i]``), as model functions read
+    and write them: in compiled code the generator turns ``x.z`` into
+    ``x[i]``; called from Python (a reference executor, a test), a model
+    function gets this view of the same memory (:meth:`Mode.named`)."""
+
+    def __new__(cls, values, layout: StateLayout):
+        obj = np.asarray(values, dtype=np.float64).view(cls)
+        object.__setattr__(obj, "_layout", layout)
+        return obj
+
+    def __array_finalize__(self, obj):
+        object.__setattr__(self, "_layout", getattr(obj, "_layout", None))
+
+    def _where(self, name: str):
+        layout = self.__dict__.get("_layout")
+        if layout is not None:
+            if name in layout.index:
+                return layout.index[name]
+            if name in layout.families:
+                return layout.families[name]
+        return None
+
+    def __getattr__(self, name: str):
+        where = self._where(name)
+        if where is None:
+            layout = self.__dict__.get("_layout")
+            raise AttributeError(f"no state {name!r}" + (f" in mode {layout.mode!r}; states: {layout.describe()}"
+                                                       if layout is not None else ""))
+        if isinstance(where, tuple):
+            first, stride, count = where
+            return np.asarray(self)[first: first + stride * count: stride]
+        return float(np.asarray(self)[where])
+
+    def __setattr__(self, name: str, value) -> None:
+        where = self._where(name)
+        if where is None or isinstance(where, tuple):
+            object.__setattr__(self, name, value)
+        else:
+            np.asarray(self)[where] = value
+
+    def __reduce__(self):
+        return (StateVector, (np.asarray(self), self._layout))
+
+
+@dataclass(frozen=True)
+class Helper:
+    """A model helper whose arguments include states: ``states`` maps an
+    argument name to the mode whose layout it has, so that the helper reads
+    ``x.z`` (``Helper(leg_force, x="stance")``).  Plain functions in
+    ``Model.helpers`` bind no states (they may still take states and index
+    them by position, or take numbers)."""
+
+    fn: Callable
+    states: Mapping[str, str] = field(default_factory=dict)
+
+    def __init__(self, fn: Callable, **states: str):
+        object.__setattr__(self, "fn", fn)
+        object.__setattr__(self, "states", dict(states))
+
+    @property
+    def __name__(self) -> str:
+        return self.fn.__name__
+
+
+@dataclass(frozen=True)
 class Param:
     """A named scalar parameter with unit, default and valid range.
 
@@ -175,6 +299,12 @@ class Event:
 
     ``when`` (optional) rejects crossings where it is false, e.g. the
     simplest walker's scuffing near theta = 0.
+
+    ``args`` (literal numbers) follow the usual arguments of the event's
+    threshold, condition and transition map: ``Event("touchdown-2",
+    touchdown, -1, reset=touch, args=(2,))`` calls ``touchdown(x, x_entry,
+    tau, p, 2)`` and ``touch(x, p, x_new, 2)``, so that one function serves
+    every leg (the literal is written into the generated call).
     """
 
     name: str
@@ -185,6 +315,14 @@ class Event:
     terminal: str | None = None
     when: Callable | None = None
     doc: str = ""
+    args: tuple = ()
+
+    def __post_init__(self):
+        if not isinstance(self.args, tuple) or any(
+                isinstance(a, (bool, np.bool_)) or not isinstance(a, (int, float, np.integer, np.floating))
+                or not math.isfinite(a) for a in self.args):
+            raise ModelError(f"event {self.name!r}: args = {self.args!r}; allowed: a tuple of finite "
+                             "int or float literals")
 
     @property
     def kind(self) -> str:
@@ -201,7 +339,10 @@ class Mode:
     engine samples thresholds along it) replaces integration, e.g. ballistic
     flight.  ``symmetry`` is an optional time-reversal involution given as a
     sequence of +-1 signs on the states (AKH-factored eq. 7, 9: S x with
-    -S f(S x) = f(x)).
+    -S f(S x) = f(x)).  ``families`` (name -> member states, evenly spaced in
+    ``states``) declares indexed states beyond the numbered ones
+    (:class:`StateLayout`): ``{"slow": ("slow_a", "slow_b")}`` reads
+    ``x.slow[k]``.
     """
 
     name: str
@@ -212,10 +353,22 @@ class Mode:
     closed_form_step: Callable | None = None
     symmetry: tuple[float, ...] | None = None
     doc: str = ""
+    families: Mapping[str, tuple[str, ...]] = field(default_factory=dict, hash=False)
 
     @property
     def dim(self) -> int:
         return len(self.states)
+
+    @cached_property
+    def layout(self) -> StateLayout:
+        """Where the states sit in the vector (names and families)."""
+        return StateLayout.of(self.name, tuple(self.states), self.families)
+
+    def named(self, x) -> StateVector:
+        """``x`` (this mode's state, or a longer buffer led by it) as a view
+        whose states read and write by name, for calling the model's
+        functions from Python."""
+        return StateVector(x, self.layout)
 
 
 @dataclass(frozen=True)
@@ -307,6 +460,22 @@ class Model:
     name, e.g. the sine of a touchdown angle) are computed once per
     parameter set and read the same way (``p.sin_alpha``); they follow the
     declared parameters in ``p``.
+
+    States are read and written by name the same way: ``x.z``, ``dx.z =
+    ...``, ``x_new.theta = ...`` compile as ``x[i]``, i the state's place in
+    the layout of the mode that argument belongs to, and a family of
+    indexed states (:class:`StateLayout`) as ``x.fx[i]`` -> ``x[19 + 2 *
+    i]``.  Which layout an argument has follows from its place in the
+    function's role (not its name): the mode's own for ``x``, ``x_entry``
+    and ``dx`` of flows, thresholds, conditions and closed forms; the
+    *target* mode's for a transition map's ``x_new`` (its ``x`` is the
+    source mode's); the section's start mode (:meth:`section_start_mode`)
+    for the state of a lift or reduce.  A helper that reads states by name
+    declares, per argument, the mode whose layout it has:
+    ``helpers=(Helper(leg_force, x="stance"), plain_helper)``.  A state the
+    mode does not have is a :class:`ModelError` naming the function, the
+    state and the mode's states.  Positional subscripts (``x[2]``) still
+    compile unchanged.
     """
 
     name: str
@@ -317,7 +486,7 @@ class Model:
     x0: Mapping[str, float] = field(default_factory=dict)
     presets: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
     initial_conditions: Mapping[str, tuple[str, Mapping[str, float]]] = field(default_factory=dict)
-    helpers: tuple[Callable, ...] = ()
+    helpers: tuple[Callable | Helper, ...] = ()
     constants: Mapping[str, float] = field(default_factory=dict)
     derived: Mapping[str, Callable[[Mapping[str, float]], float]] = field(default_factory=dict)
     doc: str = ""
@@ -363,6 +532,14 @@ class Model:
                 raise ModelError(f"mode {mode.name!r}: closed_form needs closed_form_step")
             if mode.symmetry is not None and len(mode.symmetry) != mode.dim:
                 raise ModelError(f"mode {mode.name!r}: symmetry needs {mode.dim} signs")
+        for mode in self.modes:
+            mode.layout  # a bad family declaration fails here, not at compile time
+        for h in self.helpers:
+            if isinstance(h, Helper):
+                for arg, mode_name in h.states.items():
+                    if mode_name not in names:
+                        raise ModelError(f"helper {h.__name__!r}: argument {arg!r} has the states of mode "
+                                         f"{mode_name!r}, not a mode; modes: {', '.join(names)}")
         for sec in self.sections:
             m = self.mode(sec.mode)
             if sec.event not in [e.name for e in m.events]:

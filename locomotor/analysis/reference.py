@@ -58,7 +58,7 @@ def _flow_fn(mode, p):
 
     def f(t, x):
         dx = np.empty(n)
-        mode.flow(t, np.asarray(x, dtype=float), p, dx)
+        mode.flow(t, mode.named(np.asarray(x, dtype=float)), p, mode.named(dx))
         return dx
 
     return f
@@ -87,23 +87,23 @@ def run_chart(model: Model, mode_name: str, x_entry, p, *, var: bool = False, t_
     evs = mode.events
 
     def H(k, x, tau):
-        return float(evs[k].threshold(x, xe, tau, p))
+        return float(evs[k].threshold(mode.named(x), mode.named(xe), tau, p, *evs[k].args))
 
     def accept(k, x, tk):
         ev = evs[k]
         if ev.kind == "observer" and not observers:
             return False
-        return ev.when is None or bool(ev.when(x, xe, tk, p))
+        return ev.when is None or bool(ev.when(mode.named(x), mode.named(xe), tk, p, *ev.args))
 
     found = None
     Phi = None
     if mode.closed_form is not None:
         def state(tau):
             x = np.empty(n)
-            mode.closed_form(tau, xe, p, x)
+            mode.closed_form(tau, mode.named(xe), p, mode.named(x))
             return x
 
-        dt = float(mode.closed_form_step(xe, p)) / samples
+        dt = float(mode.closed_form_step(mode.named(xe), p)) / samples
         ta = 0.0
         ga = [H(k, xe, 0.0) for k in range(len(evs))]
         while found is None:
@@ -173,7 +173,8 @@ def run_chart(model: Model, mode_name: str, x_entry, p, *, var: bool = False, t_
         fx = f(0.0, xk)
         eps = 1e-7
         hx = central_jacobian(lambda xx: H(k, xx, tk), xk, eps, relative=False)[0]
-        he = central_jacobian(lambda ee: float(ev.threshold(xk, ee, tk, p)), xe, eps, relative=False)[0]
+        he = central_jacobian(lambda ee: float(ev.threshold(mode.named(xk), mode.named(ee), tk, p, *ev.args)), xe,
+                              eps, relative=False)[0]
         ht = float(central_jacobian(lambda tt: H(k, xk, float(tt[0])), [tk], eps, relative=False)[0, 0])
         dtau = -(hx @ Phi + he) / (hx @ fx + ht)
         run.Phi, run.dtau = Phi, dtau
@@ -193,7 +194,7 @@ def apply_transition(model: Model, mode_name: str, k: int, x, p, *, var: bool = 
         if ev.reset is None:
             out[:] = xx[: tgt.dim]
         else:
-            ev.reset(xx, p, out)
+            ev.reset(model.mode(mode_name).named(xx), p, tgt.named(out), *ev.args)
         return out
 
     xn = T(x)
@@ -208,8 +209,9 @@ def section_mode(model: Model, section) -> str:
 
 
 def lift_state(model: Model, section, z, p, s) -> np.ndarray:
-    x = np.empty(model.mode(section_mode(model, section)).dim)
-    section.lift(np.asarray(z, dtype=float), model.as_param_vector(p), np.asarray(s, dtype=float), x)
+    mode = model.mode(section_mode(model, section))
+    x = np.empty(mode.dim)
+    section.lift(np.asarray(z, dtype=float), model.as_param_vector(p), np.asarray(s, dtype=float), mode.named(x))
     return x
 
 
@@ -258,7 +260,7 @@ def reference_return_map(model: Model, z, params=None, section: str | None = Non
 
     def red(xx):
         out = np.empty(dz)
-        sec.reduce(xx, p, s, out)
+        sec.reduce(model.section_start_mode(sec).named(xx), p, s, out)
         return out
 
     orbit.z_next = red(x)

@@ -97,8 +97,8 @@ def _touchdown_residual(model, spec, slots, p, xf):
     k, ev = _td_event(model, spec)
     T = 2.0 * xf[slots[1]]
     x = np.empty(fl.dim)
-    fl.closed_form(T, xf, p, x)
-    return float(ev.threshold(x, xf, T, p)), T, x
+    fl.closed_form(T, fl.named(xf), p, fl.named(x))
+    return float(ev.threshold(fl.named(x), fl.named(xf), T, p, *ev.args)), T, x
 
 
 def _pitch_apex(slots, xf):
@@ -175,7 +175,8 @@ def symmetric_fixed_points(model: Model, params=None, E: float = 2.1, zeta_grid=
             continue
         xf, ts = br[0], br[1]
         h, T, xT = _touchdown_residual(model, spec, slots, p, xf)
-        if abs(h) > 1e-10 or (ev.when is not None and not ev.when(xT, xf, T, p)):
+        if abs(h) > 1e-10 or (ev.when is not None and not ev.when(model.mode(spec.flight).named(xT), model.mode(spec.flight).named(xf), T, p,
+                                                                  *ev.args)):
             continue
         try:
             fl = run_chart(model, spec.flight, xf, p)

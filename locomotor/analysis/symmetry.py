@@ -243,7 +243,7 @@ def boundary_coordinates(model: Model, section: str | None = None) -> dict[str, 
 
     def red(x, p, s):
         z = np.empty(dz)
-        sec.reduce(np.asarray(x, float), p, s, z)
+        sec.reduce(model.mode(smode).named(np.asarray(x, float)), p, s, z)
         return z
 
     out[smode] = red
@@ -322,7 +322,8 @@ def threshold_defect(model: Model, mode: str, entries, delta: float, params=None
     for x0 in entries:
         run = runner.run_chart(model, mode, x0, p, False)
         ev = m.events[run.event_index]
-        worst = max(worst, abs(float(ev.threshold(S * np.asarray(x0, float)[: m.dim], S * run.exit, run.tau, p))))
+        worst = max(worst, abs(float(ev.threshold(m.named(S * np.asarray(x0, float)[: m.dim]), m.named(S * run.exit),
+                                                   run.tau, p, *ev.args))))
     return worst / delta
 
 
@@ -461,7 +462,7 @@ def factorise(model: Model, z, params=None, section: str | None = None, fixed=No
                 f.symmetry.threshold_defect = threshold_defect(
                     model, f.mode, [e[1] for e in ents], delta, p, backend=runner.name)
     zn = np.empty(dz)
-    sec.reduce(x, p, s, zn)
+    sec.reduce(model.section_start_mode(sec).named(x), p, s, zn)
     J = np.eye(dz)
     for f in factors:
         J = f.jacobian @ J

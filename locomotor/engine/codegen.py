@@ -27,8 +27,9 @@ from types import ModuleType
 from typing import Callable
 
 import numba
+import numpy as np
 
-from ..model import Model, ModelError
+from ..model import Helper, Model, ModelError, StateLayout
 from .layout import TARGET_OBSERVER, TARGET_TERMINAL
 from . import cache
 from .specialised import (
@@ -135,6 +136,101 @@ def _bind_parameter_names(src: str, names: tuple[str, ...], role: str, model_nam
     return ast.unparse(ast.fix_missing_locations(tree)) + "\n"
 
 
+def _line_starts(raw: bytes) -> list[int]:
+    starts = [0]
+    for i, b in enumerate(raw):
+        if b == 0x0A:
+            starts.append(i + 1)
+    return starts
+
+
+def _splice(src: str, edits: list[tuple[ast.AST, str]]) -> str:
+    """``src`` with each node's text replaced (the nodes do not overlap);
+    everything else, comments and layout included, kept as written."""
+    raw = src.encode()
+    starts = _line_starts(raw)
+    spans = sorted(((starts[n.lineno - 1] + n.col_offset, starts[n.end_lineno - 1] + n.end_col_offset, text)
+                    for n, text in edits), reverse=True)
+    for a, b, text in spans:
+        raw = raw[:a] + text.encode() + raw[b:]
+    return raw.decode()
+
+
+def _family_index(first: int, stride: int, count: int, index: ast.AST, src: str, where: str) -> str:
+    """The subscript ``first + stride * index`` of a family's entry, written
+    as a hand-indexed model writes it (``19 + 2 * i``; a literal folded)."""
+    if isinstance(index, ast.Slice):
+        raise ModelError(f"{where}: a family takes one index, not a slice")
+    text = ast.get_source_segment(src, index)
+    try:
+        k = ast.literal_eval(index)
+    except ValueError:
+        k = None
+    if k is not None:
+        if isinstance(k, bool) or not isinstance(k, int) or not 0 <= k < count:
+            raise ModelError(f"{where}: index {text} is out of range; allowed: integers in [0, {count - 1}]")
+        return str(first + stride * k)
+    if not isinstance(index, (ast.Name, ast.Call, ast.Attribute, ast.Subscript)):
+        text = f"({text})"
+    scaled = text if stride == 1 else f"{stride} * {text}"
+    return scaled if first == 0 else f"{first} + {scaled}"
+
+
+def _bind_state_names(src: str, layouts: dict[str, StateLayout], role: str) -> str:
+    """``x.name`` -> ``x[i]`` and ``x.family[e]`` -> ``x[first + stride * e]``
+    for each argument of ``layouts`` (argument name -> the layout of the
+    mode it holds), spliced into the source as written, so that a function
+    converted from positional subscripts compiles from the very text it had."""
+    if not layouts or not any(f"{a}." in src for a in layouts):
+        return src
+    fname = ast.parse(src).body[0].name
+
+    def where(arg, attr):
+        return f"{role}: {fname}() reads {arg}.{attr}"
+
+    def bound(node):
+        return (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
+                and node.value.id in layouts)
+
+    # first the states (those inside a family's index too), then the families
+    tree = ast.parse(src)
+    family_values = {id(n.value) for n in ast.walk(tree) if isinstance(n, ast.Subscript) and bound(n.value)}
+    edits = []
+    for node in ast.walk(tree):
+        if not bound(node):
+            continue
+        arg, attr, layout = node.value.id, node.attr, layouts[node.value.id]
+        if attr in layout.index:
+            edits.append((node, f"{arg}[{layout.index[attr]}]"))
+        elif attr in layout.families:
+            if id(node) not in family_values:
+                n = layout.families[attr][2]
+                raise ModelError(f"{where(arg, attr)}, a family of {n} states of mode {layout.mode!r}; "
+                                 f"index it: {arg}.{attr}[i], i in [0, {n - 1}]")
+        else:
+            raise ModelError(f"{where(arg, attr)}, but mode {layout.mode!r} has no state {attr!r}; "
+                             f"states: {layout.describe()}")
+    src = _splice(src, edits)
+    tree = ast.parse(src)
+    edits = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Subscript) and bound(node.value):
+            arg, attr = node.value.value.id, node.value.attr
+            first, stride, count = layouts[arg].families[attr]
+            index = _family_index(first, stride, count, node.slice, src, where(arg, attr))
+            edits.append((node, f"{arg}[{index}]"))
+    return _splice(src, edits)
+
+
+def _argument_names(src: str) -> list[str]:
+    return [a.arg for a in ast.parse(src).body[0].args.args]
+
+
+def _literal(value) -> str:
+    """An event argument as a literal of the generated call."""
+    return repr(int(value)) if isinstance(value, (int, np.integer)) else repr(float(value))
+
+
 def _free_names(src: str) -> tuple[str, set[str]]:
     """(function name, the global names it reads) of a function's source."""
     fdef = ast.parse(src).body[0]
@@ -158,22 +254,44 @@ class _Collector:
         self.roles: dict[str, str] = {}
         self.model = model
 
-    def add(self, fn: Callable, role: str) -> str:
+    def add(self, fn: Callable, role: str, states: dict[int | str, StateLayout] | None = None) -> str:
+        """Add ``fn`` (its source with states and parameters bound by name);
+        ``states``: the layout of each state argument, by position in the
+        role's signature or (helpers) by argument name."""
         name = fn.__name__
-        if name in self.objects:
-            if self.objects[name] is not fn and _function_source(self.objects[name], role) != _function_source(fn, role):
-                raise ModelError(
-                    f"{role}: two different functions are both named {name!r}; rename one"
-                )
-            return name
-        if (not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name) or name.startswith(("model_", "section_", "_"))
-                or name in _RESERVED or name in GENERATED_NAMES):
+        known = name in self.objects
+        if known and self.objects[name] is not fn and _function_source(self.objects[name], role) != _function_source(fn, role):
+            raise ModelError(
+                f"{role}: two different functions are both named {name!r}; rename one"
+            )
+        if not known and (not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name)
+                          or name.startswith(("model_", "section_", "_")) or name in _RESERVED
+                          or name in GENERATED_NAMES):
             raise ModelError(f"{role}: function name {name!r} is reserved or invalid")
-        self.objects[name] = fn
         src = _function_source(fn, role)
-        self.roles[name] = role
+        args = _argument_names(src)
+        layouts = {}
+        for key, layout in (states or {}).items():
+            if isinstance(key, int):
+                if key < len(args):
+                    layouts[args[key]] = layout
+            elif key in args:
+                layouts[key] = layout
+            else:
+                raise ModelError(f"{role}: {name}() has no argument {key!r} to give the states of mode "
+                                 f"{layout.mode!r}; arguments: {', '.join(args)}")
+        src = _bind_state_names(src, layouts, role)
         if self.model is not None:
             src = _bind_parameter_names(src, self.model.bound_names, role, self.model.name)
+        if known:
+            if src != self.sources[name]:
+                raise ModelError(
+                    f"{role}: {name}() is also the {self.roles[name]}, where its state arguments have "
+                    "another mode's layout (or none); give each use its own function"
+                )
+            return name
+        self.objects[name] = fn
+        self.roles[name] = role
         self.sources[name] = src
         return name
 
@@ -224,7 +342,11 @@ def generate_source(model: Model, specialise: bool = True, debug: bool = False) 
     with ``debug``, outputs are filled with NaN before each call (debug_enabled)."""
     col = _Collector(model)
     for h in model.helpers:
-        col.add(h, f"model {model.name!r} helper")
+        if isinstance(h, Helper):
+            col.add(h.fn, f"model {model.name!r} helper",
+                    {arg: model.mode(mode).layout for arg, mode in h.states.items()})
+        else:
+            col.add(h, f"model {model.name!r} helper")
     modes = model.modes
     n_modes = len(modes)
     maxev = model.max_events
@@ -234,19 +356,26 @@ def generate_source(model: Model, specialise: bool = True, debug: bool = False) 
 
     flow_calls, thr_calls, when_calls, reset_calls, cf_calls, cfs_calls = [], [], [], [], [], []
     directions, targets, has_when, has_cf = [], [], [], []
+    event_wrappers = []
     for i, m in enumerate(modes):
         kw = "if" if i == 0 else "elif"
-        fname = col.add(m.flow, f"mode {m.name!r} flow")
+        own = m.layout
+        fname = col.add(m.flow, f"mode {m.name!r} flow", {1: own, 3: own})
         flow_calls.append(f"    {kw} mode == {i}:\n        {fname}(t, x, p, dx)")
         drow, trow, wrow = [], [], []
         tb, wb, rb = [], [], []
         for k, ev in enumerate(m.events):
             role = f"event {ev.name!r} of mode {m.name!r}"
-            tname = col.add(ev.threshold, role + " threshold")
-            tb.append(f"        {'elif' if tb else 'if'} k == {k}:\n            return float({tname}(x, xe, tau, p))")
+            extra = "".join(f", {_literal(a)}" for a in ev.args)
+            tname = col.add(ev.threshold, role + " threshold", {0: own, 1: own})
+            tb.append(f"        {'elif' if tb else 'if'} k == {k}:\n            return float({tname}(x, xe, tau, p{extra}))")
+            if ev.args and specialise and m.dim <= MAX_SPECIALISED_DIM:
+                # the mode's own stages call thresholds as h(x, xe, tau, p)
+                event_wrappers.append(f"@njit(cache=True)\ndef _threshold_m{i}_e{k}(x, xe, tau, p):\n"
+                                      f"    return {tname}(x, xe, tau, p{extra})\n\n\n")
             if ev.when is not None:
-                wname = col.add(ev.when, role + " condition")
-                wb.append(f"        {'elif' if wb else 'if'} k == {k}:\n            return bool({wname}(x, xe, tau, p))")
+                wname = col.add(ev.when, role + " condition", {0: own, 1: own})
+                wb.append(f"        {'elif' if wb else 'if'} k == {k}:\n            return bool({wname}(x, xe, tau, p{extra}))")
             drow.append(ev.direction)
             if ev.terminal is not None:
                 trow.append(TARGET_TERMINAL)
@@ -256,8 +385,9 @@ def generate_source(model: Model, specialise: bool = True, debug: bool = False) 
                 trow.append(idx[ev.target])
             wrow.append(ev.when is not None)
             if ev.reset is not None:
-                rname = col.add(ev.reset, role + " transition map")
-                rb.append(f"        {'elif' if rb else 'if'} k == {k}:\n            {rname}(x, p, xn)\n            return")
+                target = model.mode(ev.target).layout if ev.target is not None else own
+                rname = col.add(ev.reset, role + " transition map", {0: own, 2: target})
+                rb.append(f"        {'elif' if rb else 'if'} k == {k}:\n            {rname}(x, p, xn{extra})\n            return")
         drow += [0] * (maxev - len(drow))
         trow += [TARGET_OBSERVER] * (maxev - len(trow))
         wrow += [False] * (maxev - len(wrow))
@@ -272,16 +402,17 @@ def generate_source(model: Model, specialise: bool = True, debug: bool = False) 
             reset_calls.append(f"    {kw} mode == {i}:\n" + "\n".join(rb))
         has_cf.append(m.closed_form is not None)
         if m.closed_form is not None:
-            cname = col.add(m.closed_form, f"mode {m.name!r} closed form")
-            sname = col.add(m.closed_form_step, f"mode {m.name!r} closed-form step")
+            cname = col.add(m.closed_form, f"mode {m.name!r} closed form", {1: own, 3: own})
+            sname = col.add(m.closed_form_step, f"mode {m.name!r} closed-form step", {0: own})
             cf_calls.append(f"    {kw} mode == {i}:\n        {cname}(tau, xe, p, x)")
             cfs_calls.append(f"    {kw} mode == {i}:\n        return float({sname}(xe, p))")
 
     lift_calls, reduce_calls = [], []
     for j, sec in enumerate(model.sections):
         kw = "if" if j == 0 else "elif"
-        lname = col.add(sec.lift, f"section {sec.name!r} lift")
-        rname = col.add(sec.reduce, f"section {sec.name!r} reduce")
+        start_layout = model.section_start_mode(sec).layout
+        lname = col.add(sec.lift, f"section {sec.name!r} lift", {3: start_layout})
+        rname = col.add(sec.reduce, f"section {sec.name!r} reduce", {0: start_layout})
         start = idx[model.section_start_mode(sec).name]
         lift_calls.append(f"    {kw} sec == {j}:\n        {lname}(z, p, s, x)\n        return {start}")
         reduce_calls.append(f"    {kw} sec == {j}:\n        {rname}(x, p, s, z)")
@@ -320,6 +451,7 @@ def generate_source(model: Model, specialise: bool = True, debug: bool = False) 
     parts.append("\n")
     for name, src in col.sources.items():
         parts.append("@njit(cache=True)\n" + src + "\n\n")
+    parts.extend(event_wrappers)
     parts.append(
         f"MODE_DIM = np.array({dims!r}, dtype=np.int64)\n"
         f"N_EVENTS = np.array({[len(m.events) for m in modes]!r}, dtype=np.int64)\n"
@@ -362,7 +494,8 @@ def generate_source(model: Model, specialise: bool = True, debug: bool = False) 
     closed = [i for i in specialised if modes[i].closed_form is not None]
     for i in specialised:
         m = modes[i]
-        thresholds = [col.name_of(ev.threshold) for ev in m.events]
+        thresholds = [f"_threshold_m{i}_e{k}" if ev.args else col.name_of(ev.threshold)
+                      for k, ev in enumerate(m.events)]
         directions = [int(ev.direction) for ev in m.events]
         parts.append(step_source(i, col.name_of(m.flow), m.dim))
         parts.append(dense_source(i, col.name_of(m.flow), m.dim))
