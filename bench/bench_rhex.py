@@ -42,7 +42,7 @@ def reference_run(model, t_end):
 
     def flow(tt, y):
         dy = np.zeros_like(y)
-        R.rhex_flow(tt, y, p, dy)
+        R.rhex_flow(tt, mode.named(y), p, mode.named(dy))
         return dy
 
     def make(ev, t0, x0):
@@ -51,16 +51,16 @@ def reference_run(model, t_end):
         # for WINDOW seconds, the sign it takes WINDOW later (Euler predictor)
         # an exact zero counts as already on the firing side (half-open rule)
         resting = float(ev.direction) if ev.direction != 0 else 1.0
-        near = abs(ev.threshold(x0, x0, 0.0, p)) < 1e-9
+        near = abs(ev.threshold(mode.named(x0), mode.named(x0), 0.0, p, *ev.args)) < 1e-9
         if near:
             ahead = x0 + WINDOW * flow(t0, x0)
-            ahead_value = ev.threshold(ahead, x0, WINDOW, p)
+            ahead_value = ev.threshold(mode.named(ahead), mode.named(x0), WINDOW, p, *ev.args)
             sign = math.copysign(1.0, ahead_value) if ahead_value != 0.0 else resting
 
         def h(tt, y):
             if near and tt < t0 + WINDOW:
                 return sign
-            v = ev.threshold(y, x0, tt - t0, p)
+            v = ev.threshold(mode.named(y), mode.named(x0), tt - t0, p, *ev.args)
             return v if v != 0.0 else resting * 1e-300
         h.direction = ev.direction
         h.terminal = ev.target is not None or ev.terminal is not None
@@ -84,7 +84,7 @@ def reference_run(model, t_end):
             print(f"  reference ended at t = {t_hit:.6g} s by event {ev.name!r}")
             return y_hit, t_hit, n_events
         xn = np.zeros_like(y_hit)
-        ev.reset(y_hit, p, xn)
+        ev.reset(mode.named(y_hit), p, mode.named(xn), *ev.args)
         x, t = xn, t_hit
     return x, t, n_events
 

@@ -219,14 +219,14 @@ def test_rhex_toes_on_the_ground_in_stance_and_at_the_models_toe_height_in_fligh
 
     m = get_model("rhex")
     traj = lm.simulate("rhex", t_end=0.35)
-    x = traj.x_final
+    x = m.mode("run").named(traj.x_final)
     p = m.as_param_vector(traj.params)
-    assert 0 < x[13:19].sum() < 6       # some legs down, some in the air
+    assert 0 < x.c.sum() < 6       # some legs down, some in the air
     springs = shapes_of(draw_state(m, "run", x, p), Spring)
     R = rhex_rotation(x)
     for i, leg in enumerate(springs):
-        if x[13 + i] > 0.5:
-            assert leg.end == (x[20 + 2 * i], -x[19 + 2 * i], 0.0)
+        if x.c[i] > 0.5:
+            assert leg.end == (x.fy[i], -x.fx[i], 0.0)
             assert leg.length == pytest.approx(rhex_leg_length(x, p, i, R), rel=1e-12)
         else:
             assert leg.end[2] == pytest.approx(rhex_flight_toe_z(x, p, i), abs=1e-12)

@@ -122,7 +122,7 @@ import math
 
 import numpy as np
 
-from ..model import Event, Mode, Model, ModelError, Param, Section
+from ..model import Event, Helper, Mode, Model, ModelError, Param, Section
 
 __all__ = ["rhex", "STATES", "LEG_NAMES", "rhex_leg_forces", "rhex_energy", "rhex_state", "rhex_gait_guess"]
 
@@ -156,11 +156,11 @@ def rhex_hip(p, i):
 
 def rhex_rotation(x):
     """R(q/|q|) row by row (body -> world)."""
-    n = math.sqrt(x[3] * x[3] + x[4] * x[4] + x[5] * x[5] + x[6] * x[6])
-    w = x[3] / n
-    a = x[4] / n
-    b = x[5] / n
-    c = x[6] / n
+    n = math.sqrt(x.qw * x.qw + x.qx * x.qx + x.qy * x.qy + x.qz * x.qz)
+    w = x.qw / n
+    a = x.qx / n
+    b = x.qy / n
+    c = x.qz / n
     return (1.0 - 2.0 * (b * b + c * c), 2.0 * (a * b - w * c), 2.0 * (a * c + w * b),
             2.0 * (a * b + w * c), 1.0 - 2.0 * (a * a + c * c), 2.0 * (b * c - w * a),
             2.0 * (a * c - w * b), 2.0 * (b * c + w * a), 1.0 - 2.0 * (a * a + b * b))
@@ -194,7 +194,7 @@ def rhex_reference(p, x, i):
     sign = p.direction
     if i >= 3:
         sign = sign * (1.0 - 2.0 * abs(p.turn))
-    g, rate = rhex_clock_branch(x[31] - lag, p.t_c, p.t_s, p.phi_s, x[35] if tripod_a else x[36])
+    g, rate = rhex_clock_branch(x.clock - lag, p.t_c, p.t_s, p.phi_s, x.slow_a if tripod_a else x.slow_b)
     return sign * (p.phi_o + g), sign * rate
 
 
@@ -203,10 +203,10 @@ def rhex_phase_set(x, p, xn):
     for j in range(37):
         xn[j] = x[j]
     for k in range(2):
-        t = x[31] - (0.0 if k == 0 else p.tripod_lag * p.t_c)
+        t = x.clock - (0.0 if k == 0 else p.tripod_lag * p.t_c)
         r = t - p.t_c * math.floor((t + 0.5 * p.t_c) / p.t_c)
         if abs(abs(r) - 0.5 * p.t_s) < 1e-9 * p.t_c:
-            xn[35 + k] = 1.0 if r < 0.0 else 0.0
+            xn.slow[k] = 1.0 if r < 0.0 else 0.0
 
 
 def rhex_wrap(a):
@@ -224,16 +224,16 @@ def rhex_flight_toe_z(x, p, i):
     bx = ax + p.rest_length * ux
     by = ay + p.rest_length * uy
     bz = p.rest_length * uz
-    return x[2] + R[6] * bx + R[7] * by + R[8] * bz
+    return x.z + R[6] * bx + R[7] * by + R[8] * bz
 
 
 def rhex_leg(x, p, i, R):
     """A stance leg: (force on the body in B (3), toe point a + d in B (3),
     F_r, tau_theta, dtheta/dt (hip rate relative to the body))."""
     ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
-    rx = x[19 + 2 * i] - x[0]
-    ry = x[20 + 2 * i] - x[1]
-    rz = -x[2]
+    rx = x.fx[i] - x.x
+    ry = x.fy[i] - x.y
+    rz = -x.z
     # toe relative to the centre of mass in B: R^T (f - r); d = that - a
     ex = R[0] * rx + R[3] * ry + R[6] * rz
     ey = R[1] * rx + R[4] * ry + R[7] * rz
@@ -242,12 +242,12 @@ def rhex_leg(x, p, i, R):
     dy = ey - ay
     dz = ez
     # d' = -R^T v - w x (a + d), the toe fixed on the ground
-    vbx = R[0] * x[10] + R[3] * x[11] + R[6] * x[12]
-    vby = R[1] * x[10] + R[4] * x[11] + R[7] * x[12]
-    vbz = R[2] * x[10] + R[5] * x[11] + R[8] * x[12]
-    wx = x[7]
-    wy = x[8]
-    wz = x[9]
+    vbx = R[0] * x.vx + R[3] * x.vy + R[6] * x.vz
+    vby = R[1] * x.vx + R[4] * x.vy + R[7] * x.vz
+    vbz = R[2] * x.vx + R[5] * x.vy + R[8] * x.vz
+    wx = x.wx
+    wy = x.wy
+    wz = x.wz
     ddx = -vbx - (wy * ez - wz * ey)
     ddy = -vby - (wz * ex - wx * ez)
     ddz = -vbz - (wx * ey - wy * ex)
@@ -308,7 +308,7 @@ def rhex_flow(t, x, p, dx):
     power = 0.0
     current = 0.0
     for i in range(6):
-        if x[13 + i] > 0.5:
+        if x.c[i] > 0.5:
             fx, fy, fz, ex, ey, ez, f_r, tau, thd = rhex_leg(x, p, i, R)
             fbx += fx
             fby += fy
@@ -320,38 +320,39 @@ def rhex_flow(t, x, p, dx):
             volts = amps * p.r_a + p.gear * thd / p.K_w
             power += max(volts * amps, 0.0)
             current += abs(amps)
-    dx[0] = x[10]
-    dx[1] = x[11]
-    dx[2] = x[12]
-    wx = x[7]
-    wy = x[8]
-    wz = x[9]
-    n2 = x[3] * x[3] + x[4] * x[4] + x[5] * x[5] + x[6] * x[6]
+    dx.x = x.vx
+    dx.y = x.vy
+    dx.z = x.vz
+    wx = x.wx
+    wy = x.wy
+    wz = x.wz
+    n2 = x.qw * x.qw + x.qx * x.qx + x.qy * x.qy + x.qz * x.qz
     pull = p.quat_gain * (1.0 - n2)
-    dx[3] = 0.5 * (-x[4] * wx - x[5] * wy - x[6] * wz) + pull * x[3]
-    dx[4] = 0.5 * (x[3] * wx + x[5] * wz - x[6] * wy) + pull * x[4]
-    dx[5] = 0.5 * (x[3] * wy + x[6] * wx - x[4] * wz) + pull * x[5]
-    dx[6] = 0.5 * (x[3] * wz + x[4] * wy - x[5] * wx) + pull * x[6]
+    dx.qw = 0.5 * (-x.qx * wx - x.qy * wy - x.qz * wz) + pull * x.qw
+    dx.qx = 0.5 * (x.qw * wx + x.qy * wz - x.qz * wy) + pull * x.qx
+    dx.qy = 0.5 * (x.qw * wy + x.qz * wx - x.qx * wz) + pull * x.qy
+    dx.qz = 0.5 * (x.qw * wz + x.qx * wy - x.qy * wx) + pull * x.qz
     # Euler's equations in B with the principal inertia diag(Ixx, Iyy, Izz)
-    dx[7] = (tbx - (wy * wz * (p.Izz - p.Iyy))) / p.Ixx
-    dx[8] = (tby - (wz * wx * (p.Ixx - p.Izz))) / p.Iyy
-    dx[9] = (tbz - (wx * wy * (p.Iyy - p.Ixx))) / p.Izz
-    dx[10] = (R[0] * fbx + R[1] * fby + R[2] * fbz) / p.m
-    dx[11] = (R[3] * fbx + R[4] * fby + R[5] * fbz) / p.m
-    dx[12] = (R[6] * fbx + R[7] * fby + R[8] * fbz) / p.m - p.g
+    dx.wx = (tbx - (wy * wz * (p.Izz - p.Iyy))) / p.Ixx
+    dx.wy = (tby - (wz * wx * (p.Ixx - p.Izz))) / p.Iyy
+    dx.wz = (tbz - (wx * wy * (p.Iyy - p.Ixx))) / p.Izz
+    dx.vx = (R[0] * fbx + R[1] * fby + R[2] * fbz) / p.m
+    dx.vy = (R[3] * fbx + R[4] * fby + R[5] * fbz) / p.m
+    dx.vz = (R[6] * fbx + R[7] * fby + R[8] * fbz) / p.m - p.g
     for j in range(13, 31):
         dx[j] = 0.0
-    dx[31] = 1.0
-    dx[32] = power
-    dx[33] = -rhex_peukert_rate(current, p)
-    dx[34] = 1.0 if x[34] < 0.0 else 0.0
-    dx[35] = 0.0
-    dx[36] = 0.0
+    dx.clock = 1.0
+    dx.energy = power
+    dx.charge = -rhex_peukert_rate(current, p)
+    dx.slip = 1.0 if x.slip < 0.0 else 0.0
+    dx.slow_a = 0.0
+    dx.slow_b = 0.0
 
 
-# touchdown and lift-off of leg i: inert (+1) when the leg is already there
-def rhex_touchdown_height(x, p, i):
-    if x[13 + i] > 0.5:
+# touchdown and lift-off of leg i (the event's argument): inert (+1) when
+# the leg is already there
+def rhex_touchdown_height(x, xe, tau, p, i):
+    if x.c[i] > 0.5:
         return 1.0
     return rhex_flight_toe_z(x, p, i)
 
@@ -364,23 +365,23 @@ def rhex_normal_force(x, p, i, R):
 
 def rhex_leg_length(x, p, i, R):
     ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
-    rx = x[19 + 2 * i] - x[0]
-    ry = x[20 + 2 * i] - x[1]
-    rz = -x[2]
+    rx = x.fx[i] - x.x
+    ry = x.fy[i] - x.y
+    rz = -x.z
     dx = R[0] * rx + R[3] * ry + R[6] * rz - ax
     dy = R[1] * rx + R[4] * ry + R[7] * rz - ay
     dz = R[2] * rx + R[5] * ry + R[8] * rz
     return math.sqrt(dx * dx + dy * dy + dz * dz)
 
 
-def rhex_liftoff_threshold(x, p, i):
+def rhex_liftoff_threshold(x, xe, tau, p, i):
     """Lift-off threshold of stance leg i: max(N, -k_z z_flight), N the
     ground's normal force [N] and z_flight the toe height of the leg's
     flight configuration, scaled by k_z = 1000 N/m only to share a unit;
     zero when the toe is unloaded and free to leave the ground.  While the
     flight toe is below the ground only -k_z z_flight is computed: it has
     the max's sign there, and the normal force costs a leg's full force."""
-    if x[13 + i] < 0.5:
+    if x.c[i] < 0.5:
         return 1.0
     below = -1000.0 * rhex_flight_toe_z(x, p, i)
     if below > 0.0:
@@ -398,19 +399,19 @@ def rhex_touch(x, p, xn, leg):
     # the whole body (the stencil of the map's Jacobian) keeps the set
     here = rhex_flight_toe_z(x, p, leg)
     for i in range(6):
-        if x[13 + i] < 0.5 and (i == leg or abs(rhex_flight_toe_z(x, p, i) - here) <= 1e-8):
+        if x.c[i] < 0.5 and (i == leg or abs(rhex_flight_toe_z(x, p, i) - here) <= 1e-8):
             ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
             th, dth = rhex_reference(p, x, i)
             bx = ax + p.rest_length * math.sin(psi0)
             by = ay - p.rest_length * math.sin(th) * math.cos(psi0)
             bz = -p.rest_length * math.cos(th) * math.cos(psi0)
-            xn[13 + i] = 1.0
-            xn[19 + 2 * i] = x[0] + R[0] * bx + R[1] * by + R[2] * bz
-            xn[20 + 2 * i] = x[1] + R[3] * bx + R[4] * by + R[5] * bz
+            xn.c[i] = 1.0
+            xn.fx[i] = x.x + R[0] * bx + R[1] * by + R[2] * bz
+            xn.fy[i] = x.y + R[3] * bx + R[4] * by + R[5] * bz
     for i in range(6):
-        if xn[13 + i] > 0.5 and x[13 + i] < 0.5 and xn[34] == 0.0:
+        if xn.c[i] > 0.5 and x.c[i] < 0.5 and xn.slip == 0.0:
             if rhex_leg_cone(xn, p, i, R) < 0.0:
-                xn[34] = -1e-9
+                xn.slip = -1e-9
 
 
 def rhex_release(x, p, xn, leg):
@@ -418,140 +419,44 @@ def rhex_release(x, p, xn, leg):
     threshold is that of ``leg`` within 1e-8, at this instant) leaves the ground."""
     for j in range(37):
         xn[j] = x[j]
-    here = rhex_liftoff_threshold(x, p, leg)
+    here = rhex_liftoff_threshold(x, x, 0.0, p, leg)
     for i in range(6):
-        if x[13 + i] > 0.5 and (i == leg or abs(rhex_liftoff_threshold(x, p, i) - here) <= 1e-8):
-            xn[13 + i] = 0.0
-
-
-def rhex_td0(x, xe, tau, p):
-    return rhex_touchdown_height(x, p, 0)
-
-
-def rhex_td1(x, xe, tau, p):
-    return rhex_touchdown_height(x, p, 1)
-
-
-def rhex_td2(x, xe, tau, p):
-    return rhex_touchdown_height(x, p, 2)
-
-
-def rhex_td3(x, xe, tau, p):
-    return rhex_touchdown_height(x, p, 3)
-
-
-def rhex_td4(x, xe, tau, p):
-    return rhex_touchdown_height(x, p, 4)
-
-
-def rhex_td5(x, xe, tau, p):
-    return rhex_touchdown_height(x, p, 5)
-
-
-def rhex_lo0(x, xe, tau, p):
-    return rhex_liftoff_threshold(x, p, 0)
-
-
-def rhex_lo1(x, xe, tau, p):
-    return rhex_liftoff_threshold(x, p, 1)
-
-
-def rhex_lo2(x, xe, tau, p):
-    return rhex_liftoff_threshold(x, p, 2)
-
-
-def rhex_lo3(x, xe, tau, p):
-    return rhex_liftoff_threshold(x, p, 3)
-
-
-def rhex_lo4(x, xe, tau, p):
-    return rhex_liftoff_threshold(x, p, 4)
-
-
-def rhex_lo5(x, xe, tau, p):
-    return rhex_liftoff_threshold(x, p, 5)
-
-
-def rhex_touch0(x, p, xn):
-    rhex_touch(x, p, xn, 0)
-
-
-def rhex_touch1(x, p, xn):
-    rhex_touch(x, p, xn, 1)
-
-
-def rhex_touch2(x, p, xn):
-    rhex_touch(x, p, xn, 2)
-
-
-def rhex_touch3(x, p, xn):
-    rhex_touch(x, p, xn, 3)
-
-
-def rhex_touch4(x, p, xn):
-    rhex_touch(x, p, xn, 4)
-
-
-def rhex_touch5(x, p, xn):
-    rhex_touch(x, p, xn, 5)
-
-
-def rhex_release0(x, p, xn):
-    rhex_release(x, p, xn, 0)
-
-
-def rhex_release1(x, p, xn):
-    rhex_release(x, p, xn, 1)
-
-
-def rhex_release2(x, p, xn):
-    rhex_release(x, p, xn, 2)
-
-
-def rhex_release3(x, p, xn):
-    rhex_release(x, p, xn, 3)
-
-
-def rhex_release4(x, p, xn):
-    rhex_release(x, p, xn, 4)
-
-
-def rhex_release5(x, p, xn):
-    rhex_release(x, p, xn, 5)
+        if x.c[i] > 0.5 and (i == leg or abs(rhex_liftoff_threshold(x, x, 0.0, p, i) - here) <= 1e-8):
+            xn.c[i] = 0.0
 
 
 def rhex_phase_a(x, xe, tau, p):
     if p.stand > 0.5:
         return 1.0
-    return math.cos(2.0 * math.pi * x[31] / p.t_c) - math.cos(math.pi * p.t_s / p.t_c)
+    return math.cos(2.0 * math.pi * x.clock / p.t_c) - math.cos(math.pi * p.t_s / p.t_c)
 
 
 def rhex_phase_b(x, xe, tau, p):
     if p.stand > 0.5:
         return 1.0
-    return math.cos(2.0 * math.pi * (x[31] - p.tripod_lag * p.t_c) / p.t_c) - math.cos(math.pi * p.t_s / p.t_c)
+    return math.cos(2.0 * math.pi * (x.clock - p.tripod_lag * p.t_c) / p.t_c) - math.cos(math.pi * p.t_s / p.t_c)
 
 
 def rhex_stride(x, xe, tau, p):
-    return math.sin(2.0 * math.pi * x[31] / p.t_c)
+    return math.sin(2.0 * math.pi * x.clock / p.t_c)
 
 
 def rhex_restart_lift(z, p, s, x):
     for j in range(37):
         x[j] = 0.0
-    x[2] = z[0]
-    x[3] = 1.0
-    x[11] = z[1]
-    x[33] = 1.0
-    x[35] = 1.0
+    x.z = z[0]
+    x.qw = 1.0
+    x.vy = z[1]
+    x.charge = 1.0
+    x.slow_a = 1.0
     lag = p.tripod_lag * p.t_c
     r = -lag - p.t_c * math.floor((-lag + 0.5 * p.t_c) / p.t_c)
-    x[36] = 1.0 if abs(r) <= 0.5 * p.t_s else 0.0
+    x.slow_b = 1.0 if abs(r) <= 0.5 * p.t_s else 0.0
 
 
 def rhex_restart_reduce(x, p, s, z):
-    z[0] = x[2]
-    z[1] = x[11]
+    z[0] = x.z
+    z[1] = x.vy
 
 
 STROBE_COORDS = ("height", "pitch", "roll", "wx", "wy", "wz", "v_side", "v_fore", "vz",
@@ -566,20 +471,20 @@ def rhex_strobe_lift(z, p, s, x):
     frame), tripod B in flight."""
     for j in range(37):
         x[j] = 0.0
-    x[2] = z[0]
+    x.z = z[0]
     rhex_tilt_quaternion(z[1], z[2], x)
-    x[7] = z[3]
-    x[8] = z[4]
-    x[9] = z[5]
-    x[10] = z[6]
-    x[11] = z[7]
-    x[12] = z[8]
+    x.wx = z[3]
+    x.wy = z[4]
+    x.wz = z[5]
+    x.vx = z[6]
+    x.vy = z[7]
+    x.vz = z[8]
     for k in range(3):
         leg = 3 if k == 0 else (1 if k == 1 else 5)
-        x[13 + leg] = 1.0
-        x[19 + 2 * leg] = z[9 + 2 * k]
-        x[20 + 2 * leg] = z[10 + 2 * k]
-    x[33] = 1.0
+        x.c[leg] = 1.0
+        x.fx[leg] = z[9 + 2 * k]
+        x.fy[leg] = z[10 + 2 * k]
+    x.charge = 1.0
     rhex_phase_flags(p, x)
 
 
@@ -587,7 +492,7 @@ def rhex_strobe_reduce(x, p, s, z):
     """Strobe coordinates of x with forward position, lateral position and
     yaw factored out (all NaN unless tripod A is in stance and B in flight,
     the contact pattern the coordinates describe)."""
-    pattern = x[16] > 0.5 and x[14] > 0.5 and x[18] > 0.5 and x[13] < 0.5 and x[15] < 0.5 and x[17] < 0.5
+    pattern = x.c3 > 0.5 and x.c1 > 0.5 and x.c5 > 0.5 and x.c0 < 0.5 and x.c2 < 0.5 and x.c4 < 0.5
     if not pattern:
         for j in range(15):
             z[j] = math.nan
@@ -596,19 +501,19 @@ def rhex_strobe_reduce(x, p, s, z):
     yaw = math.atan2(-R[1], R[4])
     c = math.cos(yaw)
     sn = math.sin(yaw)
-    z[0] = x[2]
+    z[0] = x.z
     z[1] = math.atan2(R[7], -sn * R[1] + c * R[4])
     z[2] = math.atan2(c * R[2] + sn * R[5], c * R[0] + sn * R[3])
-    z[3] = x[7]
-    z[4] = x[8]
-    z[5] = x[9]
-    z[6] = c * x[10] + sn * x[11]
-    z[7] = -sn * x[10] + c * x[11]
-    z[8] = x[12]
+    z[3] = x.wx
+    z[4] = x.wy
+    z[5] = x.wz
+    z[6] = c * x.vx + sn * x.vy
+    z[7] = -sn * x.vx + c * x.vy
+    z[8] = x.vz
     for k in range(3):
         leg = 3 if k == 0 else (1 if k == 1 else 5)
-        dx = x[19 + 2 * leg] - x[0]
-        dy = x[20 + 2 * leg] - x[1]
+        dx = x.fx[leg] - x.x
+        dy = x.fy[leg] - x.y
         z[9 + 2 * k] = c * dx + sn * dy
         z[10 + 2 * k] = -sn * dx + c * dy
 
@@ -618,27 +523,27 @@ APEX_COORDS = (("height", "pitch", "roll", "wx", "wy", "wz", "v_side", "v_fore",
 
 
 def rhex_apex(x, xe, tau, p):
-    return x[12]
+    return x.vz
 
 
 def rhex_tilt_quaternion(pitch, roll, q):
-    """q_x(pitch) * q_y(roll) into q[3:7]: yaw 0 (the body's y axis in the y-z plane)."""
+    """q_x(pitch) * q_y(roll) into the quaternion of the state q: yaw 0 (the body's y axis in the y-z plane)."""
     cp = math.cos(0.5 * pitch)
     sp = math.sin(0.5 * pitch)
     cr = math.cos(0.5 * roll)
     sr = math.sin(0.5 * roll)
-    q[3] = cp * cr
-    q[4] = sp * cr
-    q[5] = cp * sr
-    q[6] = sp * sr
+    q.qw = cp * cr
+    q.qx = sp * cr
+    q.qy = cp * sr
+    q.qz = sp * sr
 
 
 def rhex_phase_flags(p, x):
-    """The tripods' slow-phase flags at the clock x[31] (away from a switch)."""
+    """The tripods' slow-phase flags at the clock (away from a switch)."""
     for k in range(2):
-        t = x[31] - (0.0 if k == 0 else p.tripod_lag * p.t_c)
+        t = x.clock - (0.0 if k == 0 else p.tripod_lag * p.t_c)
         r = t - p.t_c * math.floor((t + 0.5 * p.t_c) / p.t_c)
-        x[35 + k] = 1.0 if abs(r) <= 0.5 * p.t_s else 0.0
+        x.slow[k] = 1.0 if abs(r) <= 0.5 * p.t_s else 0.0
 
 
 def rhex_stance_bit(pattern, i):
@@ -652,20 +557,20 @@ def rhex_apex_lift(z, p, s, x):
     clock at ``phase``."""
     for j in range(37):
         x[j] = 0.0
-    x[2] = z[0]
+    x.z = z[0]
     rhex_tilt_quaternion(z[1], z[2], x)
-    x[7] = z[3]
-    x[8] = z[4]
-    x[9] = z[5]
-    x[10] = z[6]
-    x[11] = z[7]
+    x.wx = z[3]
+    x.wy = z[4]
+    x.wz = z[5]
+    x.vx = z[6]
+    x.vy = z[7]
     for i in range(6):
         if rhex_stance_bit(s[0], i):
-            x[13 + i] = 1.0
-            x[19 + 2 * i] = z[9 + 2 * i]
-            x[20 + 2 * i] = z[10 + 2 * i]
-    x[31] = z[8]
-    x[33] = 1.0
+            x.c[i] = 1.0
+            x.fx[i] = z[9 + 2 * i]
+            x.fy[i] = z[10 + 2 * i]
+    x.clock = z[8]
+    x.charge = 1.0
     rhex_phase_flags(p, x)
 
 
@@ -681,7 +586,7 @@ def rhex_apex_reduce(x, p, s, z):
     same = True
     mirrored = True
     for i in range(6):
-        on = x[13 + i] > 0.5
+        on = x.c[i] > 0.5
         if on != rhex_stance_bit(s[0], i):
             same = False
         if on != rhex_stance_bit(s[0], (i + 3) % 6):
@@ -696,8 +601,8 @@ def rhex_apex_reduce(x, p, s, z):
     sn = math.sin(yaw)
     pitch = math.atan2(R[7], -sn * R[1] + c * R[4])
     roll = math.atan2(c * R[2] + sn * R[5], c * R[0] + sn * R[3])
-    v_side = c * x[10] + sn * x[11]
-    v_fore = -sn * x[10] + c * x[11]
+    v_side = c * x.vx + sn * x.vy
+    v_fore = -sn * x.vx + c * x.vy
     sign = 1.0
     shift = 0.0
     if not same:
@@ -705,21 +610,21 @@ def rhex_apex_reduce(x, p, s, z):
         # roll; body angular velocity (wx, -wy, -wz); leg i <-> leg i + 3
         sign = -1.0
         shift = 0.5 * p.t_c
-    z[0] = x[2]
+    z[0] = x.z
     z[1] = pitch
     z[2] = sign * roll
-    z[3] = x[7]
-    z[4] = sign * x[8]
-    z[5] = sign * x[9]
+    z[3] = x.wx
+    z[4] = sign * x.wy
+    z[5] = sign * x.wz
     z[6] = sign * v_side
     z[7] = v_fore
-    t = x[31] - shift
+    t = x.clock - shift
     z[8] = t - p.t_c * math.floor(t / p.t_c)
     for i in range(6):
         src = i if same else (i + 3) % 6
-        if x[13 + src] > 0.5:
-            dx = x[19 + 2 * src] - x[0]
-            dy = x[20 + 2 * src] - x[1]
+        if x.c[src] > 0.5:
+            dx = x.fx[src] - x.x
+            dy = x.fy[src] - x.y
             z[9 + 2 * i] = sign * (c * dx + sn * dy)
             z[10 + 2 * i] = -sn * dx + c * dy
         else:
@@ -738,13 +643,13 @@ def rhex_cone_margin(x, xe, tau, p):
     R = rhex_rotation(x)
     worst = 1e300
     for i in range(6):
-        if x[13 + i] > 0.5:
+        if x.c[i] > 0.5:
             worst = min(worst, rhex_leg_cone(x, p, i, R))
     return worst if worst < 1e300 else 1.0
 
 
 def rhex_slip_alarm(x, xe, tau, p):
-    return x[34]
+    return x.slip
 
 
 def rhex_lowest_hip(x, xe, tau, p):
@@ -752,12 +657,12 @@ def rhex_lowest_hip(x, xe, tau, p):
     low = 1e300
     for i in range(6):
         ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
-        low = min(low, x[2] + R[6] * ax + R[7] * ay)
+        low = min(low, x.z + R[6] * ax + R[7] * ay)
     return low
 
 
 def rhex_charge(x, xe, tau, p):
-    return x[33]
+    return x.charge
 
 
 # --- Python-side physics ------------------------------------------------------
@@ -765,10 +670,11 @@ def rhex_leg_forces(model: Model, x, params) -> list[dict]:
     """Per stance leg: force on the body (B), F_r, hip torque and hip rate,
     evaluated by the model's own functions (for tests and plots)."""
     p = params if hasattr(params, "_names") else model.param_vector(params)
+    x = model.mode("run").named(np.asarray(x, dtype=float))
     R = rhex_rotation(x)
     out = []
     for i in range(6):
-        if x[13 + i] > 0.5:
+        if x.c[i] > 0.5:
             fx, fy, fz, ex, ey, ez, f_r, tau, thd = rhex_leg(x, p, i, R)
             out.append({"leg": i, "force_body": (fx, fy, fz), "toe_body": (ex, ey, ez), "F_r": f_r,
                         "tau_hip": tau, "hip_rate": thd})
@@ -780,15 +686,15 @@ def rhex_energy(model: Model, x, params) -> float:
     hip spring energy [J] (the conserved quantity without damping, hip
     actuation and friction limits)."""
     p = params if hasattr(params, "_names") else model.param_vector(params)
-    x = np.asarray(x, dtype=float)
+    x = model.mode("run").named(np.asarray(x, dtype=float))
     R = np.array(rhex_rotation(x)).reshape(3, 3)
-    w = x[7:10]
-    e = 0.5 * p.m * float(x[10:13] @ x[10:13]) + 0.5 * (p.Ixx * w[0] ** 2 + p.Iyy * w[1] ** 2 + p.Izz * w[2] ** 2)
-    e += p.m * p.g * x[2]
+    v = np.array([x.vx, x.vy, x.vz])
+    e = 0.5 * p.m * float(v @ v) + 0.5 * (p.Ixx * x.wx ** 2 + p.Iyy * x.wy ** 2 + p.Izz * x.wz ** 2)
+    e += p.m * p.g * x.z
     for i in range(6):
-        if x[13 + i] > 0.5:
+        if x.c[i] > 0.5:
             ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
-            d = R.T @ (np.array([x[19 + 2 * i], x[20 + 2 * i], 0.0]) - x[0:3]) - np.array([ax, ay, 0.0])
+            d = R.T @ np.array([x.fx[i] - x.x, x.fy[i] - x.y, -x.z]) - np.array([ax, ay, 0.0])
             rho = float(np.linalg.norm(d))
             psi = math.asin(d[0] / rho)
             theta = math.atan2(-d[1], -d[2])
@@ -839,7 +745,7 @@ def rhex_gait_guess(model: Model, params=None, section: str = "strobe", strides:
         if not apexes:
             raise ModelError(f"no guess: no apex in {strides} strides")
         x = apexes[-1].x_after[:n]
-        fixed = {"stance": float(sum(2 ** i for i in range(6) if x[13 + i] > 0.5))}
+        fixed = {"stance": float(sum(2 ** i for i in range(6) if model.mode("run").named(x).c[i] > 0.5))}
         if fixed["stance"] == 0.0:
             raise ModelError("no guess: the last apex is in flight (no leg down)")
     rm = ReturnMap(model, section, params, fixed)
@@ -946,8 +852,9 @@ def rhex_drawing(mode, x, p):
         shapes.append(Line([world((sx * half_x, sy, 0.0)), world((sx * half_x, sy, 0.15))], color="#1f3b73"))
     for i, (ax, ay, k, c, kpsi, cpsi, psi0) in enumerate(hips):
         hip = world((ax, ay, 0.0))
-        if x[13 + i] > 0.5:
-            toe = (x[20 + 2 * i], -x[19 + 2 * i], 0.0)
+        # x is the drawing's StateView (names, no families)
+        if getattr(x, f"c{i}") > 0.5:
+            toe = (getattr(x, f"fy{i}"), -getattr(x, f"fx{i}"), 0.0)
         else:
             th, dth = rhex_reference(p, x, i)
             u = (math.sin(psi0), -math.sin(th) * math.cos(psi0), -math.cos(th) * math.cos(psi0))
@@ -960,14 +867,11 @@ def rhex_drawing(mode, x, p):
 
 def rhex() -> Model:
     """The SimSect hexapod (see the module docstring)."""
-    touch = (rhex_touch0, rhex_touch1, rhex_touch2, rhex_touch3, rhex_touch4, rhex_touch5)
-    release = (rhex_release0, rhex_release1, rhex_release2, rhex_release3, rhex_release4, rhex_release5)
-    tds = (rhex_td0, rhex_td1, rhex_td2, rhex_td3, rhex_td4, rhex_td5)
-    los = (rhex_lo0, rhex_lo1, rhex_lo2, rhex_lo3, rhex_lo4, rhex_lo5)
-    events = tuple(Event(f"touchdown-{i}", tds[i], -1, target="run", reset=touch[i],
+    events = tuple(Event(f"touchdown-{i}", rhex_touchdown_height, -1, target="run", reset=rhex_touch, args=(i,),
                          doc=f"{LEG_NAMES[i]} toe reaches the ground") for i in range(6))
-    events += tuple(Event(f"liftoff-{i}", los[i], -1, target="run", reset=release[i],
-                          doc=f"{LEG_NAMES[i]} toe unloaded, its flight configuration clear of the ground") for i in range(6))
+    events += tuple(Event(f"liftoff-{i}", rhex_liftoff_threshold, -1, target="run", reset=rhex_release, args=(i,),
+                          doc=f"{LEG_NAMES[i]} toe unloaded, its flight configuration clear of the ground")
+                    for i in range(6))
     events += (
         Event("phase-A", rhex_phase_a, 0, target="run", reset=rhex_phase_set,
               doc="tripod A enters or leaves its slow phase (the reference's rate jumps)"),
@@ -981,7 +885,7 @@ def rhex() -> Model:
         Event("body-ground", rhex_lowest_hip, -1, terminal="the body touched the ground"),
         Event("battery", rhex_charge, -1, terminal="the battery is empty"),
     )
-    mode = Mode("run", STATES, rhex_flow, events=events,
+    mode = Mode("run", STATES, rhex_flow, events=events, families={"slow": ("slow_a", "slow_b")},
                 doc="one flow for every contact pattern: contact flags and toes are states")
     return Model(
         name="rhex",
@@ -1006,10 +910,11 @@ def rhex() -> Model:
         presets={"simsect-friction": {"mu": 0.5}},
         initial_mode="run",
         x0=rhex_state(),
-        helpers=(rhex_hip, rhex_rotation, rhex_clock_branch, rhex_reference, rhex_wrap,
-                 rhex_flight_toe_z, rhex_leg, rhex_leg_cone, rhex_peukert_rate, rhex_touchdown_height,
-                 rhex_normal_force, rhex_leg_length, rhex_liftoff_threshold, rhex_tilt_quaternion,
-                 rhex_phase_flags, rhex_stance_bit, rhex_touch, rhex_release),
+        helpers=(rhex_hip, Helper(rhex_rotation, x="run"), rhex_clock_branch, Helper(rhex_reference, x="run"),
+                 rhex_wrap, Helper(rhex_flight_toe_z, x="run"), Helper(rhex_leg, x="run"),
+                 Helper(rhex_leg_cone, x="run"), rhex_peukert_rate, Helper(rhex_normal_force, x="run"),
+                 Helper(rhex_leg_length, x="run"), Helper(rhex_tilt_quaternion, q="run"),
+                 Helper(rhex_phase_flags, x="run"), rhex_stance_bit),
         doc=__doc__,
         drawing=rhex_drawing,
         no_gait_reason=("the default section (restart) maps drops; the gait's own maps are the sections "
