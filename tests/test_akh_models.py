@@ -168,7 +168,8 @@ def test_lls_fixed_point_and_rank_four():
         run = ref.run_chart(m, "left", x, p)
         xn, _ = ref.apply_transition(m, "left", run.event_index, run.exit, p)
         zz = np.empty(4)
-        m.section("touchdown").reduce(xn, p, np.array([]), zz)
+        sec = m.section("touchdown")
+        sec.reduce(m.section_start_mode(sec).named(xn), p, np.array([]), zz)
         return [zz[1] + q[0], zz[2] + q[1], zz[3] + q[2]]   # left-right mirror image
 
     z[1:] = root(half, z[1:], tol=1e-13).x

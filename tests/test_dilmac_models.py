@@ -28,7 +28,7 @@ RNG = np.random.default_rng(4)
 def flow(mode, p):
     def f(t, y):
         dx = np.zeros(mode.dim)
-        mode.flow(t, y, p, dx)
+        mode.flow(t, mode.named(y), p, mode.named(dx))
         return dx
 
     return f
@@ -37,7 +37,7 @@ def flow(mode, p):
 def reset(model, mode, event_name, x, p):
     ev = next(e for e in model.mode(mode).events if e.name == event_name)
     xn = np.full(model.mode(ev.target).dim, np.nan)
-    ev.reset(np.asarray(x, float), p, xn)
+    ev.reset(model.mode(mode).named(np.asarray(x, float)), p, model.mode(ev.target).named(xn))
     assert np.all(np.isfinite(xn)), "transition map left entries unset"
     return xn
 
@@ -143,7 +143,8 @@ def test_compass_gait_heelstrike(preset):
     for _ in range(5):
         x = cg_collision_state(p)
         ev = model.mode("stance").events[0]
-        assert abs(ev.threshold(x, x, 0.0, p)) < 1e-14 and ev.when(x, x, 0.0, p)
+        st = model.mode("stance").named
+        assert abs(ev.threshold(st(x), st(x), 0.0, p)) < 1e-14 and ev.when(st(x), st(x), 0.0, p)
         xn = reset(model, "stance", "heelstrike", x, p)
         np.testing.assert_allclose(xn[:4], drake_collision(x, p), rtol=1e-12, atol=1e-12)
         # angular momentum of the walker about the new stance foot ...
@@ -155,7 +156,7 @@ def test_compass_gait_heelstrike(preset):
         hip = pre[1][1]
         assert ang_mom(pre[:1], hip) == pytest.approx(ang_mom(post[2:], hip), rel=1e-12, abs=1e-14)
         assert xn[4] == pytest.approx(2 * l * math.sin(0.5 * (x[0] - x[1])))
-        assert abs(ev.threshold(xn, xn, 0.0, p)) < 1e-14 and not ev.when(xn, xn, 0.0, p)
+        assert abs(ev.threshold(st(xn), st(xn), 0.0, p)) < 1e-14 and not ev.when(st(xn), st(xn), 0.0, p)
 
 
 def garcia_rhs(theta, theta_dot, phi, phi_dot, gamma):
@@ -177,7 +178,8 @@ def test_compass_gait_reduces_to_simplest_walker():
             th, thd, ph, phd = RNG.uniform(-0.4, 0.4), RNG.uniform(-1, 1), RNG.uniform(-0.8, 0.8), RNG.uniform(-1, 1)
             x = np.array(list(CG.from_simplest(th, thd, ph, phd, gamma).values()))
             dx = np.zeros(5)
-            model.mode("stance").flow(0.0, x, p, dx)
+            stance = model.mode("stance")
+            stance.flow(0.0, stance.named(x), p, stance.named(dx))
             # stance = gamma - theta, swing = gamma - theta + phi
             thdd, phdd = -dx[2], dx[3] - dx[2]
             g_thdd, g_phdd = garcia_rhs(th, thd, ph, phd, gamma)
@@ -231,8 +233,8 @@ def test_pid_loop_poles(preset, expect):
         xp[4 + j] += h
         xm[4 + j] -= h
         dp, dm = np.zeros(8), np.zeros(8)
-        mode.flow(0, xp, p, dp)
-        mode.flow(0, xm, p, dm)
+        mode.flow(0, mode.named(xp), p, mode.named(dp))
+        mode.flow(0, mode.named(xm), p, mode.named(dm))
         A[:, j] = (dp[4:] - dm[4:]) / (2 * h)
     ev = np.sort_complex(np.linalg.eigvals(A))
     np.testing.assert_allclose(ev, np.sort_complex(np.array(expect)), rtol=1e-4)
@@ -244,12 +246,14 @@ def test_slip_motor_flows():
     for _ in range(10):
         x = RNG.normal(size=8)
         dx = np.zeros(8)
-        model.mode("flight").flow(0.0, x, p, dx)
+        flight = model.mode("flight")
+        flight.flow(0.0, flight.named(x), p, flight.named(dx))
         # body ballistic whatever the motor and controller do
         np.testing.assert_array_equal(dx[:4], [x[2], x[3], 0.0, -p[3]])
         xs = np.array([0.1, 0.45, 1.0, -1.0, 0.05])
         ds = np.zeros(5)
-        model.mode("stance").flow(0.0, xs, p, ds)
+        stance = model.mode("stance")
+        stance.flow(0.0, stance.named(xs), p, stance.named(ds))
         assert ds[4] == 0.0  # the foot does not move
 
 
@@ -297,10 +301,11 @@ def test_bslip_double_stance_is_the_sum_of_two_legs():
     p = model.param_vector(preset="dilmac")
     xd = np.array([0.1, 0.42, 1.0, -0.5, 0.3, -0.15])
     dd = np.zeros(6)
-    model.mode("double_stance").flow(0, xd, p, dd)
+    ds, rs, ls = (model.mode(m) for m in ("double_stance", "right_stance", "left_stance"))
+    ds.flow(0, ds.named(xd), p, ds.named(dd))
     d1, d2 = np.zeros(8), np.zeros(8)
-    model.mode("right_stance").flow(0, np.r_[xd[:5], 0, 0, 0], p, d1)
-    model.mode("left_stance").flow(0, np.r_[xd[:4], xd[5], 0, 0, 0], p, d2)
+    rs.flow(0, rs.named(np.r_[xd[:5], 0, 0, 0]), p, rs.named(d1))
+    ls.flow(0, ls.named(np.r_[xd[:4], xd[5], 0, 0, 0]), p, ls.named(d2))
     np.testing.assert_allclose(dd[2:4], d1[2:4] + d2[2:4] + [0, p[3]], rtol=1e-13)
     assert dd[4] == dd[5] == 0.0
 
@@ -316,12 +321,12 @@ def test_bslip_references_and_transitions():
         x[1] = 1.0
         x[i], x[j] = ref_i, ref_j
         dx = np.zeros(10)
-        model.mode(mode).flow(0, x, p, dx)
+        model.mode(mode).flow(0, model.mode(mode).named(x), p, model.mode(mode).named(dx))
         np.testing.assert_allclose(dx[4:], 0.0, atol=1e-12)
     for mode in ("right_stance", "left_stance"):
         x = np.array([0, 0.45, 1, 0, 0.05, td, 0, 0])
         dx = np.zeros(8)
-        model.mode(mode).flow(0, x, p, dx)
+        model.mode(mode).flow(0, model.mode(mode).named(x), p, model.mode(mode).named(dx))
         np.testing.assert_allclose(dx[5:], 0.0, atol=1e-12)
     # LS -> right touchdown -> DS -> left liftoff -> RS keeps the feet
     th = p[10]
@@ -340,8 +345,9 @@ def test_bar_robot_table_5_3_matches_the_thesis():
     p = model.param_vector(preset="table-5.3")
     mode, values = BR.INITIAL_CONDITIONS["table-5.3"]
     x = model.state_vector(mode, values)
-    assert math.degrees(BR.br_beta_front(x, x[6], p)) == pytest.approx(151.97, abs=0.005)
-    assert p[2] + BR.br_len_f6_h(x, x, 0.0, p) == pytest.approx(3.01, abs=0.005)
+    ds = model.mode("double_stance").named
+    assert math.degrees(BR.br_beta_front(ds(x), x[6], p)) == pytest.approx(151.97, abs=0.005)
+    assert p[2] + BR.br_len_f6_h(ds(x), ds(x), 0.0, p) == pytest.approx(3.01, abs=0.005)
 
 
 @pytest.mark.parametrize("key", ["table-5.2", "table-5.3"])
@@ -362,7 +368,8 @@ def test_bar_robot_torque_sign():
     p = model.param_vector(preset="dilmac")
     x = np.array([0, 4.0, 0, 0, 0, 0, 3.0, math.pi / 2])  # front foot under the front hip
     dx = np.zeros(8)
-    model.mode("front_stance").flow(0, x, p, dx)
+    fs = model.mode("front_stance")
+    fs.flow(0, fs.named(x), p, fs.named(dx))
     assert dx[5] > 0 and dx[4] > -p[3] and dx[3] == pytest.approx(0, abs=1e-12)
     # (d/2) k (l0 - l) / (m d^2 / 12)
     assert dx[5] == pytest.approx(3.0 * 50 * 1.0 / (10 * 36 / 12))
@@ -374,8 +381,10 @@ def test_bar_robot_transitions_round_trip():
     # flight with the front foot exactly at the ground -> front stance: foot at rest length
     fl = np.array([0.0, 5.0, -0.2, 1.0, -2.0, 0.1, math.pi / 4, 0.0])
     fl[7] = math.asin((fl[1] + 3 * math.sin(fl[2])) / p[2]) - fl[2]
-    assert BR.br_td_f7_h(fl, fl, 0, p) == pytest.approx(0, abs=1e-12)
+    named = model.mode("flight").named
+    assert BR.br_td_f7_h(named(fl), named(fl), 0, p) == pytest.approx(0, abs=1e-12)
     fs = reset(model, "flight", "touchdown_f", fl, p)
-    assert BR.br_len_f6_h(fs, fs, 0, p) == pytest.approx(0, abs=1e-12)
+    named = model.mode("front_stance").named
+    assert BR.br_len_f6_h(named(fs), named(fs), 0, p) == pytest.approx(0, abs=1e-12)
     back = reset(model, "front_stance", "liftoff_f", fs, p)
     np.testing.assert_allclose(back, fl, atol=1e-12)

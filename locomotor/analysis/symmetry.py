@@ -111,7 +111,8 @@ def check_time_reversal(model: Model, mode: str, params: Mapping | np.ndarray | 
         def fn(tt, x, pp, dx):
             dx[:] = eng.flow(mi, tt, x, pp)
     else:
-        fn = m.flow
+        def fn(tt, x, pp, dx):
+            m.flow(tt, m.named(x), pp, m.named(dx))
     if states is None:
         rng = np.random.default_rng(seed)
         lo = np.broadcast_to(np.asarray(-1.0 if low is None else low, dtype=float), (m.dim,))

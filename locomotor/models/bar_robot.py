@@ -72,7 +72,7 @@ from __future__ import annotations
 
 import math
 
-from ..model import Event, Mode, Model, Param, Section
+from ..model import Event, Helper, Mode, Model, Param, Section
 
 __all__ = ["bar_robot", "INITIAL_CONDITIONS", "body_energy"]
 
@@ -105,129 +105,129 @@ def br_body(x, p, dx, ffx, ffy, frx, fry):
     m = p.m
     g = p.g
     d = p.d
-    ca = math.cos(x[2])
-    sa = math.sin(x[2])
-    dx[0] = x[3]
-    dx[1] = x[4]
-    dx[2] = x[5]
-    dx[3] = (ffx + frx) / m
-    dx[4] = (ffy + fry) / m - g
+    ca = math.cos(x.alpha)
+    sa = math.sin(x.alpha)
+    dx.x = x.vx
+    dx.y = x.vy
+    dx.alpha = x.valpha
+    dx.vx = (ffx + frx) / m
+    dx.vy = (ffy + fry) / m - g
     tau = 0.5 * d * ((ca * ffy - sa * ffx) - (ca * fry - sa * frx))
-    dx[5] = tau / (m * d * d / 12.0)
+    dx.valpha = tau / (m * d * d / 12.0)
 
 
 def br_ds_flow(t, x, p, dx):
     k = p.k
     l0 = p.l0
     h = 0.5 * p.d
-    ca = math.cos(x[2])
-    sa = math.sin(x[2])
-    ffx, ffy = br_leg_force(x[0] + h * ca, x[1] + h * sa, x[6], k, l0)
-    frx, fry = br_leg_force(x[0] - h * ca, x[1] - h * sa, x[7], k, l0)
+    ca = math.cos(x.alpha)
+    sa = math.sin(x.alpha)
+    ffx, ffy = br_leg_force(x.x + h * ca, x.y + h * sa, x.xfoot_f, k, l0)
+    frx, fry = br_leg_force(x.x - h * ca, x.y - h * sa, x.xfoot_r, k, l0)
     br_body(x, p, dx, ffx, ffy, frx, fry)
-    dx[6] = 0.0
-    dx[7] = 0.0
+    dx.xfoot_f = 0.0
+    dx.xfoot_r = 0.0
 
 
 def br_fs_flow(t, x, p, dx):
     h = 0.5 * p.d
-    ffx, ffy = br_leg_force(x[0] + h * math.cos(x[2]), x[1] + h * math.sin(x[2]), x[6], p.k, p.l0)
+    ffx, ffy = br_leg_force(x.x + h * math.cos(x.alpha), x.y + h * math.sin(x.alpha), x.xfoot_f, p.k, p.l0)
     br_body(x, p, dx, ffx, ffy, 0.0, 0.0)
-    dx[6] = 0.0
-    dx[7] = 0.0
+    dx.xfoot_f = 0.0
+    dx.beta_r = 0.0
 
 
 def br_rs_flow(t, x, p, dx):
     h = 0.5 * p.d
-    frx, fry = br_leg_force(x[0] - h * math.cos(x[2]), x[1] - h * math.sin(x[2]), x[6], p.k, p.l0)
+    frx, fry = br_leg_force(x.x - h * math.cos(x.alpha), x.y - h * math.sin(x.alpha), x.xfoot_r, p.k, p.l0)
     br_body(x, p, dx, 0.0, 0.0, frx, fry)
-    dx[6] = 0.0
-    dx[7] = 0.0
+    dx.xfoot_r = 0.0
+    dx.beta_f = 0.0
 
 
 def br_fl_flow(t, x, p, dx):
     br_body(x, p, dx, 0.0, 0.0, 0.0, 0.0)
-    dx[6] = 0.0
-    dx[7] = 0.0
+    dx.beta_r = 0.0
+    dx.beta_f = 0.0
 
 
 # -- thresholds ------------------------------------------------------------
 def br_len_f6_h(x, x_entry, tau, p):
     """Front leg length - l0, front foot at x[6] (double and front stance)."""
     h = 0.5 * p.d
-    rx = x[0] + h * math.cos(x[2]) - x[6]
-    ry = x[1] + h * math.sin(x[2])
+    rx = x.x + h * math.cos(x.alpha) - x.xfoot_f
+    ry = x.y + h * math.sin(x.alpha)
     return math.sqrt(rx * rx + ry * ry) - p.l0
 
 
 def br_len_r7_h(x, x_entry, tau, p):
     """Rear leg length - l0, rear foot at x[7] (double stance)."""
     h = 0.5 * p.d
-    rx = x[0] - h * math.cos(x[2]) - x[7]
-    ry = x[1] - h * math.sin(x[2])
+    rx = x.x - h * math.cos(x.alpha) - x.xfoot_r
+    ry = x.y - h * math.sin(x.alpha)
     return math.sqrt(rx * rx + ry * ry) - p.l0
 
 
 def br_len_r6_h(x, x_entry, tau, p):
     """Rear leg length - l0, rear foot at x[6] (rear stance)."""
     h = 0.5 * p.d
-    rx = x[0] - h * math.cos(x[2]) - x[6]
-    ry = x[1] - h * math.sin(x[2])
+    rx = x.x - h * math.cos(x.alpha) - x.xfoot_r
+    ry = x.y - h * math.sin(x.alpha)
     return math.sqrt(rx * rx + ry * ry) - p.l0
 
 
 def br_td_r7_h(x, x_entry, tau, p):
     """Rear foot height, beta_r at x[7] (front stance)."""
-    return x[1] - 0.5 * p.d * math.sin(x[2]) - p.l0 * math.sin(x[2] + x[7])
+    return x.y - 0.5 * p.d * math.sin(x.alpha) - p.l0 * math.sin(x.alpha + x.beta_r)
 
 
 def br_td_f7_h(x, x_entry, tau, p):
     """Front foot height, beta_f at x[7] (rear stance, flight)."""
-    return x[1] + 0.5 * p.d * math.sin(x[2]) - p.l0 * math.sin(x[2] + x[7])
+    return x.y + 0.5 * p.d * math.sin(x.alpha) - p.l0 * math.sin(x.alpha + x.beta_f)
 
 
 def br_td_r6_h(x, x_entry, tau, p):
     """Rear foot height, beta_r at x[6] (flight)."""
-    return x[1] - 0.5 * p.d * math.sin(x[2]) - p.l0 * math.sin(x[2] + x[6])
+    return x.y - 0.5 * p.d * math.sin(x.alpha) - p.l0 * math.sin(x.alpha + x.beta_r)
 
 
 def br_td_f7_when(x, x_entry, tau, p):
     """The front hip approaches its foot (beta_f at x[7]): the leg would compress."""
     h = 0.5 * p.d
-    vx = x[3] - h * math.sin(x[2]) * x[5]
-    vy = x[4] + h * math.cos(x[2]) * x[5]
-    psi = x[2] + x[7]
+    vx = x.vx - h * math.sin(x.alpha) * x.valpha
+    vy = x.vy + h * math.cos(x.alpha) * x.valpha
+    psi = x.alpha + x.beta_f
     return math.cos(psi) * vx + math.sin(psi) * vy < 0.0
 
 
 def br_td_r7_when(x, x_entry, tau, p):
     """The rear hip approaches its foot (beta_r at x[7])."""
     h = 0.5 * p.d
-    vx = x[3] + h * math.sin(x[2]) * x[5]
-    vy = x[4] - h * math.cos(x[2]) * x[5]
-    psi = x[2] + x[7]
+    vx = x.vx + h * math.sin(x.alpha) * x.valpha
+    vy = x.vy - h * math.cos(x.alpha) * x.valpha
+    psi = x.alpha + x.beta_r
     return math.cos(psi) * vx + math.sin(psi) * vy < 0.0
 
 
 def br_td_r6_when(x, x_entry, tau, p):
     """The rear hip approaches its foot (beta_r at x[6])."""
     h = 0.5 * p.d
-    vx = x[3] + h * math.sin(x[2]) * x[5]
-    vy = x[4] - h * math.cos(x[2]) * x[5]
-    psi = x[2] + x[6]
+    vx = x.vx + h * math.sin(x.alpha) * x.valpha
+    vy = x.vy - h * math.cos(x.alpha) * x.valpha
+    psi = x.alpha + x.beta_r
     return math.cos(psi) * vx + math.sin(psi) * vy < 0.0
 
 
 def br_front_end_h(x, x_entry, tau, p):
-    return x[1] + 0.5 * p.d * math.sin(x[2])
+    return x.y + 0.5 * p.d * math.sin(x.alpha)
 
 
 def br_rear_end_h(x, x_entry, tau, p):
-    return x[1] - 0.5 * p.d * math.sin(x[2])
+    return x.y - 0.5 * p.d * math.sin(x.alpha)
 
 
 def br_apex_h(x, x_entry, tau, p):
-    return x[4]
+    return x.vy
 
 
 # -- transition maps -------------------------------------------------------
@@ -238,89 +238,89 @@ def br_copy_body(x, x_new):
 
 def br_beta_front(x, xfoot, p):
     h = 0.5 * p.d
-    return math.atan2(x[1] + h * math.sin(x[2]), x[0] + h * math.cos(x[2]) - xfoot) - x[2]
+    return math.atan2(x.y + h * math.sin(x.alpha), x.x + h * math.cos(x.alpha) - xfoot) - x.alpha
 
 
 def br_beta_rear(x, xfoot, p):
     h = 0.5 * p.d
-    return math.atan2(x[1] - h * math.sin(x[2]), x[0] - h * math.cos(x[2]) - xfoot) - x[2]
+    return math.atan2(x.y - h * math.sin(x.alpha), x.x - h * math.cos(x.alpha) - xfoot) - x.alpha
 
 
 def br_ds_to_rs(x, p, x_new):
     """Double stance, front liftoff -> rear stance (keep the rear foot)."""
     br_copy_body(x, x_new)
-    x_new[6] = x[7]
-    x_new[7] = br_beta_front(x, x[6], p)
+    x_new.xfoot_r = x.xfoot_r
+    x_new.beta_f = br_beta_front(x, x.xfoot_f, p)
 
 
 def br_ds_to_fs(x, p, x_new):
     """Double stance, rear liftoff -> front stance (keep the front foot)."""
     br_copy_body(x, x_new)
-    x_new[6] = x[6]
-    x_new[7] = br_beta_rear(x, x[7], p)
+    x_new.xfoot_f = x.xfoot_f
+    x_new.beta_r = br_beta_rear(x, x.xfoot_r, p)
 
 
 def br_fs_to_fl(x, p, x_new):
     """Front stance, front liftoff -> flight (beta_r carried, beta_f frozen)."""
     br_copy_body(x, x_new)
-    x_new[6] = x[7]
-    x_new[7] = br_beta_front(x, x[6], p)
+    x_new.beta_r = x.beta_r
+    x_new.beta_f = br_beta_front(x, x.xfoot_f, p)
 
 
 def br_rs_to_fl(x, p, x_new):
     """Rear stance, rear liftoff -> flight (beta_f carried, beta_r frozen)."""
     br_copy_body(x, x_new)
-    x_new[6] = br_beta_rear(x, x[6], p)
-    x_new[7] = x[7]
+    x_new.beta_r = br_beta_rear(x, x.xfoot_r, p)
+    x_new.beta_f = x.beta_f
 
 
 def br_fs_to_ds(x, p, x_new):
     """Front stance, rear touchdown -> double stance."""
     br_copy_body(x, x_new)
-    x_new[6] = x[6]
-    x_new[7] = x[0] - 0.5 * p.d * math.cos(x[2]) - p.l0 * math.cos(x[2] + x[7])
+    x_new.xfoot_f = x.xfoot_f
+    x_new.xfoot_r = x.x - 0.5 * p.d * math.cos(x.alpha) - p.l0 * math.cos(x.alpha + x.beta_r)
 
 
 def br_rs_to_ds(x, p, x_new):
     """Rear stance, front touchdown -> double stance."""
     br_copy_body(x, x_new)
-    x_new[6] = x[0] + 0.5 * p.d * math.cos(x[2]) - p.l0 * math.cos(x[2] + x[7])
-    x_new[7] = x[6]
+    x_new.xfoot_f = x.x + 0.5 * p.d * math.cos(x.alpha) - p.l0 * math.cos(x.alpha + x.beta_f)
+    x_new.xfoot_r = x.xfoot_r
 
 
 def br_fl_to_fs(x, p, x_new):
     """Flight, front touchdown -> front stance (beta_r carried)."""
     br_copy_body(x, x_new)
-    x_new[6] = x[0] + 0.5 * p.d * math.cos(x[2]) - p.l0 * math.cos(x[2] + x[7])
-    x_new[7] = x[6]
+    x_new.xfoot_f = x.x + 0.5 * p.d * math.cos(x.alpha) - p.l0 * math.cos(x.alpha + x.beta_f)
+    x_new.beta_r = x.beta_r
 
 
 def br_fl_to_rs(x, p, x_new):
     """Flight, rear touchdown -> rear stance (beta_f carried)."""
     br_copy_body(x, x_new)
-    x_new[6] = x[0] - 0.5 * p.d * math.cos(x[2]) - p.l0 * math.cos(x[2] + x[6])
-    x_new[7] = x[7]
+    x_new.xfoot_r = x.x - 0.5 * p.d * math.cos(x.alpha) - p.l0 * math.cos(x.alpha + x.beta_r)
+    x_new.beta_f = x.beta_f
 
 
 # -- section ---------------------------------------------------------------
 def br_apex_lift(z, p, s, x):
-    x[0] = 0.0
-    x[1] = z[0]
-    x[2] = z[1]
-    x[3] = z[2]
-    x[4] = 0.0
-    x[5] = z[3]
-    x[6] = z[4]
-    x[7] = z[5]
+    x.x = 0.0
+    x.y = z[0]
+    x.alpha = z[1]
+    x.vx = z[2]
+    x.vy = 0.0
+    x.valpha = z[3]
+    x.beta_r = z[4]
+    x.beta_f = z[5]
 
 
 def br_apex_reduce(x, p, s, z):
-    z[0] = x[1]
-    z[1] = x[2]
-    z[2] = x[3]
-    z[3] = x[5]
-    z[4] = x[6]
-    z[5] = x[7]
+    z[0] = x.y
+    z[1] = x.alpha
+    z[2] = x.vx
+    z[3] = x.valpha
+    z[4] = x.beta_r
+    z[5] = x.beta_f
 
 
 def body_energy(x, mode, p):
@@ -449,7 +449,8 @@ def bar_robot() -> Model:
         x0=dict(x0),
         presets={"dilmac": table, "table-5.2": table, "table-5.3": table, "table-5.4": table},
         initial_conditions=INITIAL_CONDITIONS,
-        helpers=(br_leg_force, br_body, br_copy_body, br_beta_front, br_beta_rear),
+        helpers=(br_leg_force, Helper(br_body, x="double_stance", dx="double_stance"), br_copy_body,
+                 Helper(br_beta_front, x="double_stance"), Helper(br_beta_rear, x="double_stance")),
         doc=__doc__,
         drawing=br_drawing,
         no_gait_reason=("Dilmac-thesis ch. 5 runs the uncontrolled robot from Tables 5.2-5.4 and gives no "

@@ -87,7 +87,7 @@ from __future__ import annotations
 import math
 
 
-from ..model import Event, Mode, Model, ModelError, Param, Section
+from ..model import Event, Helper, Mode, Model, ModelError, Param, Section
 
 __all__ = ["bslip", "INITIAL_CONDITIONS", "body_energy"]
 
@@ -117,62 +117,62 @@ FL_STATES = BODY + ("th_r", "om_r", "i_r", "th_l", "om_l", "i_l")
 DS_STATES = BODY + ("xf_r", "xf_l")
 
 
-def bs_motor(th, om, cur, ref, p, d, i):
-    """Writes d[i:i+3] = (theta', omega', I') of a P-driven hip motor."""
+def bs_motor(th, om, cur, ref, p):
+    """(theta', omega', I') of a P-driven hip motor."""
     J = p.J
     bm = p.b_m
     km = p.k_m
     R = p.R
     L = p.L
     v = p.Kp * (ref - th)
-    d[i] = om
-    d[i + 1] = (km * cur - bm * om) / J
-    d[i + 2] = (v - R * cur - km * om) / L
+    return om, (km * cur - bm * om) / J, (v - R * cur - km * om) / L
 
 
-def bs_single_stance(x, p, dx):
-    """Body derivatives with the foot at x[4] (rows 0-3 of dx)."""
+def bs_single_stance(x, p, dx, foot):
+    """The body's derivatives (dx.x .. dx.vy) on one leg with its foot at
+    ``foot`` (the body states lead every mode, so any mode's layout serves)."""
     m = p.m
     k = p.k
     l0 = p.l0
     g = p.g
-    rx = x[0] - x[4]
-    ry = x[1]
+    rx = x.x - foot
+    ry = x.y
     l = math.sqrt(rx * rx + ry * ry)
     f = k * (l0 - l) / (m * l)
-    dx[0] = x[2]
-    dx[1] = x[3]
-    dx[2] = f * rx
-    dx[3] = f * ry - g
-    dx[4] = 0.0
+    dx.x = x.vx
+    dx.y = x.vy
+    dx.vx = f * rx
+    dx.vy = f * ry - g
 
 
 def bs_rs_flow(t, x, p, dx):
-    bs_single_stance(x, p, dx)
-    bs_motor(x[5], x[6], x[7], p.theta_td - 2.0 * math.pi, p, dx, 5)
+    bs_single_stance(x, p, dx, x.xf_r)
+    dx.xf_r = 0.0
+    dx.th_l, dx.om_l, dx.i_l = bs_motor(x.th_l, x.om_l, x.i_l, p.theta_td - 2.0 * math.pi, p)
 
 
 def bs_ls_flow(t, x, p, dx):
-    bs_single_stance(x, p, dx)
-    bs_motor(x[5], x[6], x[7], p.theta_td - 2.0 * math.pi, p, dx, 5)
+    bs_single_stance(x, p, dx, x.xf_l)
+    dx.xf_l = 0.0
+    dx.th_r, dx.om_r, dx.i_r = bs_motor(x.th_r, x.om_r, x.i_r, p.theta_td - 2.0 * math.pi, p)
 
 
 def bs_lf_flow(t, x, p, dx):
-    dx[0] = x[2]
-    dx[1] = x[3]
-    dx[2] = 0.0
-    dx[3] = -p.g
-    bs_motor(x[4], x[5], x[6], p.theta_fly, p, dx, 4)  # right: flight reference
-    bs_motor(x[7], x[8], x[9], p.theta_td - 2.0 * math.pi, p, dx, 7)  # left: touchdown
+    dx.x = x.vx
+    dx.y = x.vy
+    dx.vx = 0.0
+    dx.vy = -p.g
+    dx.th_r, dx.om_r, dx.i_r = bs_motor(x.th_r, x.om_r, x.i_r, p.theta_fly, p)  # right: flight reference
+    dx.th_l, dx.om_l, dx.i_l = bs_motor(x.th_l, x.om_l, x.i_l, p.theta_td - 2.0 * math.pi, p)  # left: touchdown
 
 
 def bs_rf_flow(t, x, p, dx):
-    dx[0] = x[2]
-    dx[1] = x[3]
-    dx[2] = 0.0
-    dx[3] = -p.g
-    bs_motor(x[4], x[5], x[6], p.theta_td - 2.0 * math.pi, p, dx, 4)  # right: touchdown
-    bs_motor(x[7], x[8], x[9], p.theta_fly, p, dx, 7)  # left: flight reference
+    dx.x = x.vx
+    dx.y = x.vy
+    dx.vx = 0.0
+    dx.vy = -p.g
+    dx.th_r, dx.om_r, dx.i_r = bs_motor(x.th_r, x.om_r, x.i_r, p.theta_td - 2.0 * math.pi, p)  # right: touchdown
+    dx.th_l, dx.om_l, dx.i_l = bs_motor(x.th_l, x.om_l, x.i_l, p.theta_fly, p)  # left: flight reference
 
 
 def bs_ds_flow(t, x, p, dx):
@@ -180,195 +180,219 @@ def bs_ds_flow(t, x, p, dx):
     k = p.k
     l0 = p.l0
     g = p.g
-    rx = x[0] - x[4]
-    lx = x[0] - x[5]
-    y = x[1]
+    rx = x.x - x.xf_r
+    lx = x.x - x.xf_l
+    y = x.y
     lr = math.sqrt(rx * rx + y * y)
     ll = math.sqrt(lx * lx + y * y)
     fr = k * (l0 - lr) / (m * lr)
     fl = k * (l0 - ll) / (m * ll)
-    dx[0] = x[2]
-    dx[1] = x[3]
-    dx[2] = fr * rx + fl * lx
-    dx[3] = (fr + fl) * y - g
-    dx[4] = 0.0
-    dx[5] = 0.0
+    dx.x = x.vx
+    dx.y = x.vy
+    dx.vx = fr * rx + fl * lx
+    dx.vy = (fr + fl) * y - g
+    dx.xf_r = 0.0
+    dx.xf_l = 0.0
 
 
 # -- thresholds ------------------------------------------------------------
-def bs_liftoff4_h(x, x_entry, tau, p):
-    """Single stance: the stance leg (foot x[4]) back at rest length."""
-    rx = x[0] - x[4]
-    return math.sqrt(rx * rx + x[1] * x[1]) - p.l0
+def bs_rs_liftoff_h(x, x_entry, tau, p):
+    """Right stance: the stance leg back at rest length."""
+    rx = x.x - x.xf_r
+    return math.sqrt(rx * rx + x.y * x.y) - p.l0
+
+
+def bs_ls_liftoff_h(x, x_entry, tau, p):
+    """Left stance: the stance leg back at rest length."""
+    rx = x.x - x.xf_l
+    return math.sqrt(rx * rx + x.y * x.y) - p.l0
 
 
 def bs_ds_liftoff_r_h(x, x_entry, tau, p):
-    rx = x[0] - x[4]
-    return math.sqrt(rx * rx + x[1] * x[1]) - p.l0
+    rx = x.x - x.xf_r
+    return math.sqrt(rx * rx + x.y * x.y) - p.l0
 
 
 def bs_ds_liftoff_l_h(x, x_entry, tau, p):
-    lx = x[0] - x[5]
-    return math.sqrt(lx * lx + x[1] * x[1]) - p.l0
+    lx = x.x - x.xf_l
+    return math.sqrt(lx * lx + x.y * x.y) - p.l0
 
 
-def bs_td5_h(x, x_entry, tau, p):
-    """Foot height of the flying leg whose angle is x[5] (RS: left, LS: right)."""
-    return x[1] - p.l0 * math.sin(x[5])
+def bs_rs_td_h(x, x_entry, tau, p):
+    """Right stance: the flying left foot's height."""
+    return x.y - p.l0 * math.sin(x.th_l)
+
+
+def bs_ls_td_h(x, x_entry, tau, p):
+    """Left stance: the flying right foot's height."""
+    return x.y - p.l0 * math.sin(x.th_r)
 
 
 def bs_td_r_h(x, x_entry, tau, p):
     """Flight: right foot height (eq. 4.13)."""
-    return x[1] - p.l0 * math.sin(x[4])
+    return x.y - p.l0 * math.sin(x.th_r)
 
 
 def bs_td_l_h(x, x_entry, tau, p):
     """Flight: left foot height (eq. 4.15)."""
-    return x[1] - p.l0 * math.sin(x[7])
+    return x.y - p.l0 * math.sin(x.th_l)
 
 
-def bs_td5_when(x, x_entry, tau, p):
-    """The hip approaches the foot of leg angle x[5] (the leg would compress)."""
-    return math.cos(x[5]) * x[2] + math.sin(x[5]) * x[3] < 0.0
+def bs_rs_td_when(x, x_entry, tau, p):
+    """Right stance: the hip approaches the flying left foot (the leg would compress)."""
+    return math.cos(x.th_l) * x.vx + math.sin(x.th_l) * x.vy < 0.0
+
+
+def bs_ls_td_when(x, x_entry, tau, p):
+    """Left stance: the hip approaches the flying right foot."""
+    return math.cos(x.th_r) * x.vx + math.sin(x.th_r) * x.vy < 0.0
 
 
 def bs_td_r_when(x, x_entry, tau, p):
-    return math.cos(x[4]) * x[2] + math.sin(x[4]) * x[3] < 0.0
+    return math.cos(x.th_r) * x.vx + math.sin(x.th_r) * x.vy < 0.0
 
 
 def bs_td_l_when(x, x_entry, tau, p):
-    return math.cos(x[7]) * x[2] + math.sin(x[7]) * x[3] < 0.0
+    return math.cos(x.th_l) * x.vx + math.sin(x.th_l) * x.vy < 0.0
 
 
 def bs_apex_h(x, x_entry, tau, p):
-    return x[3]
+    return x.vy
 
 
 def bs_ground_h(x, x_entry, tau, p):
-    return x[1]
+    return x.y
 
 
 # -- transition maps -------------------------------------------------------
 def bs_rs_to_lf(x, p, x_new):
     """Right liftoff: right motor takes the leg's angle and rate, I = 0."""
-    rx = x[0] - x[4]
-    ry = x[1]
-    x_new[0] = x[0]
-    x_new[1] = x[1]
-    x_new[2] = x[2]
-    x_new[3] = x[3]
-    x_new[4] = math.atan2(ry, rx)
-    x_new[5] = (rx * x[3] - ry * x[2]) / (rx * rx + ry * ry)
-    x_new[6] = 0.0
-    x_new[7] = x[5]
-    x_new[8] = x[6]
-    x_new[9] = x[7]
+    rx = x.x - x.xf_r
+    ry = x.y
+    x_new.x = x.x
+    x_new.y = x.y
+    x_new.vx = x.vx
+    x_new.vy = x.vy
+    x_new.th_r = math.atan2(ry, rx)
+    x_new.om_r = (rx * x.vy - ry * x.vx) / (rx * rx + ry * ry)
+    x_new.i_r = 0.0
+    x_new.th_l = x.th_l
+    x_new.om_l = x.om_l
+    x_new.i_l = x.i_l
 
 
 def bs_ls_to_rf(x, p, x_new):
     """Left liftoff: left motor takes the leg's angle and rate, I = 0."""
-    lx = x[0] - x[4]
-    ly = x[1]
-    x_new[0] = x[0]
-    x_new[1] = x[1]
-    x_new[2] = x[2]
-    x_new[3] = x[3]
-    x_new[4] = x[5]
-    x_new[5] = x[6]
-    x_new[6] = x[7]
-    x_new[7] = math.atan2(ly, lx)
-    x_new[8] = (lx * x[3] - ly * x[2]) / (lx * lx + ly * ly)
-    x_new[9] = 0.0
+    lx = x.x - x.xf_l
+    ly = x.y
+    x_new.x = x.x
+    x_new.y = x.y
+    x_new.vx = x.vx
+    x_new.vy = x.vy
+    x_new.th_r = x.th_r
+    x_new.om_r = x.om_r
+    x_new.i_r = x.i_r
+    x_new.th_l = math.atan2(ly, lx)
+    x_new.om_l = (lx * x.vy - ly * x.vx) / (lx * lx + ly * ly)
+    x_new.i_l = 0.0
 
 
 def bs_fl_to_ls(x, p, x_new):
     """Flight, left touchdown: pin the left foot, keep the right motor."""
-    x_new[0] = x[0]
-    x_new[1] = x[1]
-    x_new[2] = x[2]
-    x_new[3] = x[3]
-    x_new[4] = x[0] - p.l0 * math.cos(x[7])
-    x_new[5] = x[4]
-    x_new[6] = x[5]
-    x_new[7] = x[6]
+    x_new.x = x.x
+    x_new.y = x.y
+    x_new.vx = x.vx
+    x_new.vy = x.vy
+    x_new.xf_l = x.x - p.l0 * math.cos(x.th_l)
+    x_new.th_r = x.th_r
+    x_new.om_r = x.om_r
+    x_new.i_r = x.i_r
 
 
 def bs_fl_to_rs(x, p, x_new):
     """Flight, right touchdown: pin the right foot, keep the left motor."""
-    x_new[0] = x[0]
-    x_new[1] = x[1]
-    x_new[2] = x[2]
-    x_new[3] = x[3]
-    x_new[4] = x[0] - p.l0 * math.cos(x[4])
-    x_new[5] = x[7]
-    x_new[6] = x[8]
-    x_new[7] = x[9]
+    x_new.x = x.x
+    x_new.y = x.y
+    x_new.vx = x.vx
+    x_new.vy = x.vy
+    x_new.xf_r = x.x - p.l0 * math.cos(x.th_r)
+    x_new.th_l = x.th_l
+    x_new.om_l = x.om_l
+    x_new.i_l = x.i_l
 
 
 def bs_rs_to_ds(x, p, x_new):
     """Right stance, left touchdown."""
-    x_new[0] = x[0]
-    x_new[1] = x[1]
-    x_new[2] = x[2]
-    x_new[3] = x[3]
-    x_new[4] = x[4]
-    x_new[5] = x[0] - p.l0 * math.cos(x[5])
+    x_new.x = x.x
+    x_new.y = x.y
+    x_new.vx = x.vx
+    x_new.vy = x.vy
+    x_new.xf_r = x.xf_r
+    x_new.xf_l = x.x - p.l0 * math.cos(x.th_l)
 
 
 def bs_ls_to_ds(x, p, x_new):
     """Left stance, right touchdown."""
-    x_new[0] = x[0]
-    x_new[1] = x[1]
-    x_new[2] = x[2]
-    x_new[3] = x[3]
-    x_new[4] = x[0] - p.l0 * math.cos(x[5])
-    x_new[5] = x[4]
+    x_new.x = x.x
+    x_new.y = x.y
+    x_new.vx = x.vx
+    x_new.vy = x.vy
+    x_new.xf_r = x.x - p.l0 * math.cos(x.th_r)
+    x_new.xf_l = x.xf_l
 
 
 def bs_ds_to_ls(x, p, x_new):
     """Double stance, right liftoff: left stays; right motor from the leg."""
-    rx = x[0] - x[4]
-    ry = x[1]
-    x_new[0] = x[0]
-    x_new[1] = x[1]
-    x_new[2] = x[2]
-    x_new[3] = x[3]
-    x_new[4] = x[5]
-    x_new[5] = math.atan2(ry, rx)
-    x_new[6] = (rx * x[3] - ry * x[2]) / (rx * rx + ry * ry)
-    x_new[7] = 0.0
+    rx = x.x - x.xf_r
+    ry = x.y
+    x_new.x = x.x
+    x_new.y = x.y
+    x_new.vx = x.vx
+    x_new.vy = x.vy
+    x_new.xf_l = x.xf_l
+    x_new.th_r = math.atan2(ry, rx)
+    x_new.om_r = (rx * x.vy - ry * x.vx) / (rx * rx + ry * ry)
+    x_new.i_r = 0.0
 
 
 def bs_ds_to_rs(x, p, x_new):
     """Double stance, left liftoff: right stays; left motor from the leg."""
-    lx = x[0] - x[5]
-    ly = x[1]
-    x_new[0] = x[0]
-    x_new[1] = x[1]
-    x_new[2] = x[2]
-    x_new[3] = x[3]
-    x_new[4] = x[4]
-    x_new[5] = math.atan2(ly, lx)
-    x_new[6] = (lx * x[3] - ly * x[2]) / (lx * lx + ly * ly)
-    x_new[7] = 0.0
+    lx = x.x - x.xf_l
+    ly = x.y
+    x_new.x = x.x
+    x_new.y = x.y
+    x_new.vx = x.vx
+    x_new.vy = x.vy
+    x_new.xf_r = x.xf_r
+    x_new.th_l = math.atan2(ly, lx)
+    x_new.om_l = (lx * x.vy - ly * x.vx) / (lx * lx + ly * ly)
+    x_new.i_l = 0.0
 
 
 # -- section ---------------------------------------------------------------
 def bs_apex_lift(z, p, s, x):
     m = p.m
     g = p.g
-    x[0] = 0.0
-    x[1] = z[0]
-    x[2] = math.sqrt(max(2.0 * (s[0] / m - g * z[0]), 0.0))
-    x[3] = 0.0
-    for i in range(6):
-        x[4 + i] = z[1 + i]
+    x.x = 0.0
+    x.y = z[0]
+    x.vx = math.sqrt(max(2.0 * (s[0] / m - g * z[0]), 0.0))
+    x.vy = 0.0
+    x.th_r = z[1]
+    x.om_r = z[2]
+    x.i_r = z[3]
+    x.th_l = z[4]
+    x.om_l = z[5]
+    x.i_l = z[6]
 
 
 def bs_apex_reduce(x, p, s, z):
-    z[0] = x[1]
-    for i in range(6):
-        z[1 + i] = x[4 + i]
+    z[0] = x.y
+    z[1] = x.th_r
+    z[2] = x.om_r
+    z[3] = x.i_r
+    z[4] = x.th_l
+    z[5] = x.om_l
+    z[6] = x.i_l
 
 
 def _apex_check(z, params, fixed):
@@ -435,9 +459,9 @@ def bslip() -> Model:
     rs = Mode(
         "right_stance", RS_STATES, bs_rs_flow,
         events=(
-            Event("liftoff_r", bs_liftoff4_h, +1, target="left_flight", reset=bs_rs_to_lf,
+            Event("liftoff_r", bs_rs_liftoff_h, +1, target="left_flight", reset=bs_rs_to_lf,
                   doc="eq. 4.14"),
-            Event("touchdown_l", bs_td5_h, -1, target="double_stance", reset=bs_rs_to_ds, when=bs_td5_when,
+            Event("touchdown_l", bs_rs_td_h, -1, target="double_stance", reset=bs_rs_to_ds, when=bs_rs_td_when,
                   doc="eq. 4.15 while the right foot is down"),
             ground,
         ),
@@ -446,9 +470,9 @@ def bslip() -> Model:
     ls = Mode(
         "left_stance", LS_STATES, bs_ls_flow,
         events=(
-            Event("liftoff_l", bs_liftoff4_h, +1, target="right_flight", reset=bs_ls_to_rf,
+            Event("liftoff_l", bs_ls_liftoff_h, +1, target="right_flight", reset=bs_ls_to_rf,
                   doc="eq. 4.16"),
-            Event("touchdown_r", bs_td5_h, -1, target="double_stance", reset=bs_ls_to_ds, when=bs_td5_when,
+            Event("touchdown_r", bs_ls_td_h, -1, target="double_stance", reset=bs_ls_to_ds, when=bs_ls_td_when,
                   doc="eq. 4.13 while the left foot is down"),
             ground,
         ),
@@ -514,7 +538,7 @@ def bslip() -> Model:
         x0=GAIT_APEX,
         presets={"dilmac": table},
         initial_conditions=INITIAL_CONDITIONS,
-        helpers=(bs_motor, bs_single_stance),
+        helpers=(bs_motor, Helper(bs_single_stance, x="right_stance", dx="right_stance")),
         doc=__doc__,
         drawing=bs_drawing,
     )

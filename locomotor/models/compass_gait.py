@@ -108,10 +108,10 @@ def cg_flow(t, x, p, dx):
     b = p.b
     g = p.g
     l = a + b
-    st = x[0]
-    sw = x[1]
-    wst = x[2]
-    wsw = x[3]
+    st = x.stance
+    sw = x.swing
+    wst = x.stance_dot
+    wsw = x.swing_dot
     c = math.cos(st - sw)
     s = math.sin(st - sw)
     m11 = mh * l * l + m * (l * l + a * a)
@@ -121,20 +121,20 @@ def cg_flow(t, x, p, dx):
     r1 = m * l * b * s * wsw * wsw + (mh * l + m * (a + l)) * g * math.sin(st)
     r2 = -m * l * b * s * wst * wst - m * b * g * math.sin(sw)
     det = m11 * m22 - m12 * m12
-    dx[0] = wst
-    dx[1] = wsw
-    dx[2] = (m22 * r1 - m12 * r2) / det
-    dx[3] = (m11 * r2 - m12 * r1) / det
-    dx[4] = 0.0
+    dx.stance = wst
+    dx.swing = wsw
+    dx.stance_dot = (m22 * r1 - m12 * r2) / det
+    dx.swing_dot = (m11 * r2 - m12 * r1) / det
+    dx.toe = 0.0
 
 
 def cg_heelstrike_h(x, x_entry, tau, p):
-    return x[0] + x[1] - 2.0 * p.gamma
+    return x.stance + x.swing - 2.0 * p.gamma
 
 
 def cg_heelstrike_when(x, x_entry, tau, p):
     # swing foot in front of the stance foot: excludes mid-stance scuffing
-    return x[0] > x[1]
+    return x.stance > x.swing
 
 
 def cg_heelstrike_T(x, p, x_new):
@@ -143,10 +143,10 @@ def cg_heelstrike_T(x, p, x_new):
     a = p.a
     b = p.b
     l = a + b
-    st = x[0]
-    sw = x[1]
-    wst = x[2]
-    wsw = x[3]
+    st = x.stance
+    sw = x.swing
+    wst = x.stance_dot
+    wsw = x.swing_dot
     c = math.cos(st - sw)
     # post-impact matrix Q+ (in the new coordinates; c is unchanged by the swap)
     m11 = mh * l * l + m * (l * l + a * a)
@@ -160,30 +160,30 @@ def cg_heelstrike_T(x, p, x_new):
     r1 = ((mh * l * l + 2.0 * m * a * l) * c - m * a * b) * wst - m * a * b * wsw
     r2 = -m * a * b * wst
     det = q11 * q22 - q12 * q21
-    x_new[0] = sw
-    x_new[1] = st
-    x_new[2] = (q22 * r1 - q12 * r2) / det
-    x_new[3] = (q11 * r2 - q21 * r1) / det
-    x_new[4] = x[4] + 2.0 * l * math.sin(0.5 * (st - sw))
+    x_new.stance = sw
+    x_new.swing = st
+    x_new.stance_dot = (q22 * r1 - q12 * r2) / det
+    x_new.swing_dot = (q11 * r2 - q21 * r1) / det
+    x_new.toe = x.toe + 2.0 * l * math.sin(0.5 * (st - sw))
 
 
 def cg_fall_h(x, x_entry, tau, p):
     # hip height above the ramp, in leg lengths
-    return math.cos(x[0] - p.gamma)
+    return math.cos(x.stance - p.gamma)
 
 
 def cg_section_lift(z, p, s, x):
-    x[0] = z[0]
-    x[1] = 2.0 * p.gamma - z[0]
-    x[2] = z[1]
-    x[3] = z[2]
-    x[4] = 0.0
+    x.stance = z[0]
+    x.swing = 2.0 * p.gamma - z[0]
+    x.stance_dot = z[1]
+    x.swing_dot = z[2]
+    x.toe = 0.0
 
 
 def cg_section_reduce(x, p, s, z):
-    z[0] = x[0]
-    z[1] = x[2]
-    z[2] = x[3]
+    z[0] = x.stance
+    z[1] = x.stance_dot
+    z[2] = x.swing_dot
 
 
 def from_simplest(theta, theta_dot, phi, phi_dot, gamma, g=1.0, l=1.0):

@@ -55,7 +55,7 @@ from __future__ import annotations
 
 import math
 
-from ..model import Event, Mode, Model, ModelError, Param, Section
+from ..model import Event, Helper, Mode, Model, ModelError, Param, Section
 
 __all__ = ["lls", "lls_place_foot", "lls_reduced_state", "lls_transition_5d"]
 
@@ -64,24 +64,24 @@ __all__ = ["lls", "lls_place_foot", "lls_reduced_state", "lls_transition_5d"]
 def lls_place_foot(x, d, l0, side, beta, xn):
     """Touchdown of a leg on ``side`` (+1 left, -1 right) at angle beta to the
     body axis: stance state about the old foot -> stance state about the new."""
-    zeta = x[0]
-    psi = x[1]
-    th = x[2]
+    zeta = x.zeta
+    psi = x.psi
+    th = x.theta
     cp = math.cos(psi)
     sp = math.sin(psi)
-    vx = x[3] * cp - zeta * x[4] * sp
-    vy = x[3] * sp + zeta * x[4] * cp
+    vx = x.zetadot * cp - zeta * x.psidot * sp
+    vy = x.zetadot * sp + zeta * x.psidot * cp
     a = th + side * beta
     rx = -d * math.cos(th) - l0 * math.cos(a)
     ry = -d * math.sin(th) - l0 * math.sin(a)
     z2 = rx * rx + ry * ry
     zn = math.sqrt(z2)
-    xn[0] = zn
-    xn[1] = math.atan2(ry, rx)
-    xn[2] = th
-    xn[3] = (rx * vx + ry * vy) / zn
-    xn[4] = (rx * vy - ry * vx) / z2
-    xn[5] = x[5]
+    xn.zeta = zn
+    xn.psi = math.atan2(ry, rx)
+    xn.theta = th
+    xn.zetadot = (rx * vx + ry * vy) / zn
+    xn.psidot = (rx * vy - ry * vx) / z2
+    xn.thetadot = x.thetadot
 
 
 def lls_state_from_reduced(v, delta, theta, omega, d, l0, side, beta, x):
@@ -93,26 +93,26 @@ def lls_state_from_reduced(v, delta, theta, omega, d, l0, side, beta, x):
     vy = v * math.sin(theta + delta)
     z2 = rx * rx + ry * ry
     zn = math.sqrt(z2)
-    x[0] = zn
-    x[1] = math.atan2(ry, rx)
-    x[2] = theta
-    x[3] = (rx * vx + ry * vy) / zn
-    x[4] = (rx * vy - ry * vx) / z2
-    x[5] = omega
+    x.zeta = zn
+    x.psi = math.atan2(ry, rx)
+    x.theta = theta
+    x.zetadot = (rx * vx + ry * vy) / zn
+    x.psidot = (rx * vy - ry * vx) / z2
+    x.thetadot = omega
 
 
 def lls_reduced_state(x, z):
     """(v, delta, theta, omega) of a stance state (delta wrapped to (-pi, pi])."""
-    zeta = x[0]
-    cp = math.cos(x[1])
-    sp = math.sin(x[1])
-    vx = x[3] * cp - zeta * x[4] * sp
-    vy = x[3] * sp + zeta * x[4] * cp
+    zeta = x.zeta
+    cp = math.cos(x.psi)
+    sp = math.sin(x.psi)
+    vx = x.zetadot * cp - zeta * x.psidot * sp
+    vy = x.zetadot * sp + zeta * x.psidot * cp
     z[0] = math.sqrt(vx * vx + vy * vy)
-    dl = math.atan2(vy, vx) - x[2]
+    dl = math.atan2(vy, vx) - x.theta
     z[1] = math.atan2(math.sin(dl), math.cos(dl))
-    z[2] = x[2]
-    z[3] = x[5]
+    z[2] = x.theta
+    z[3] = x.thetadot
 
 
 # --------------------------------------------------------------------- model functions
@@ -123,24 +123,24 @@ def lls_stance_flow(t, x, p, dx):
     k = p.k
     l0 = p.l0
     d = p.d
-    zeta = x[0]
-    rel = x[1] - x[2]
+    zeta = x.zeta
+    rel = x.psi - x.theta
     c = math.cos(rel)
     s = math.sin(rel)
     eta = math.sqrt(zeta * zeta + d * d + 2.0 * d * zeta * c)
     f = k * (eta - l0) / eta
-    dx[0] = x[3]
-    dx[1] = x[4]
-    dx[2] = x[5]
-    dx[3] = zeta * x[4] * x[4] - f * (zeta + d * c) / m
-    dx[4] = (-2.0 * x[3] * x[4] + f * d * s / m) / zeta
-    dx[5] = -f * zeta * d * s / inertia
+    dx.zeta = x.zetadot
+    dx.psi = x.psidot
+    dx.theta = x.thetadot
+    dx.zetadot = zeta * x.psidot * x.psidot - f * (zeta + d * c) / m
+    dx.psidot = (-2.0 * x.zetadot * x.psidot + f * d * s / m) / zeta
+    dx.thetadot = -f * zeta * d * s / inertia
 
 
 def lls_liftoff(x, xe, tau, p):
     d = p.d
-    zeta = x[0]
-    return math.sqrt(zeta * zeta + d * d + 2.0 * d * zeta * math.cos(x[1] - x[2])) - p.l0
+    zeta = x.zeta
+    return math.sqrt(zeta * zeta + d * d + 2.0 * d * zeta * math.cos(x.psi - x.theta)) - p.l0
 
 
 def lls_touchdown_right(x, p, xn):
@@ -166,9 +166,9 @@ def lls_reduce(x, p, s, z):
 def lls_reduce_beta(x, p, s, z):
     lls_reduced_state(x, z)
     # the angle of the leg (COP -> foot) to the body axis, read off the state
-    th = x[2]
-    fx = -(x[0] * math.cos(x[1]) + p.d * math.cos(th))
-    fy = -(x[0] * math.sin(x[1]) + p.d * math.sin(th))
+    th = x.theta
+    fx = -(x.zeta * math.cos(x.psi) + p.d * math.cos(th))
+    fy = -(x.zeta * math.sin(x.psi) + p.d * math.sin(th))
     b = math.atan2(fy, fx) - th
     z[4] = math.atan2(math.sin(b), math.cos(b))
 
@@ -262,7 +262,8 @@ def lls(**defaults) -> Model:
         # (delta = 0.1799, theta = -4.2e-5, omega = -1.096 rad/s; tests/test_akh_models.py)
         x0={"zeta": 8.90139791e-03, "psi": -1.90304600, "theta": -4.16257543e-05,
             "zetadot": -9.80076583e-02, "psidot": 19.5857082, "thetadot": -1.09616048},
-        helpers=(lls_place_foot, lls_state_from_reduced, lls_reduced_state),
+        helpers=(Helper(lls_place_foot, x="left", xn="left"), Helper(lls_state_from_reduced, x="left"),
+                 Helper(lls_reduced_state, x="left")),
         doc=__doc__,
         drawing=lls_drawing,
     )

@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import math
 
-from ..model import Model, ModelError, Param
+from ..model import Helper, Model, ModelError, Param
 from .slip_akh import akh_in_touchdown_quadrant
 from .slip_pitch import (
     PITCH_SYMMETRIC_ORBIT,
@@ -90,28 +90,28 @@ def rhex_leg_angle(tau, xe, theta, p):
     t_s = p.t_s
     phi_s = p.phi_s
     phi_o = p.phi_o
-    c = xe[1] + d * math.cos(xe[2])
+    c = xe.z + d * math.cos(xe.theta)
     if c > 1.0:
         c = 1.0
     elif c < -1.0:
         c = -1.0
-    a = math.acos(c) + xe[2]
+    a = math.acos(c) + xe.theta
     t_lo = rhex_clock_g_inv(a - phi_o, t_c, t_s, phi_s)
     return phi_o + rhex_clock_g(t_lo + tau - 0.5 * t_c, t_c, t_s, phi_s) - theta
 
 
 def rhex_td(x, xe, tau, p):
-    phi = rhex_leg_angle(tau, xe, x[2], p)
-    return x[1] + p.d * math.cos(x[2]) - math.cos(phi)
+    phi = rhex_leg_angle(tau, xe, x.theta, p)
+    return x.z + p.d * math.cos(x.theta) - math.cos(phi)
 
 
 def rhex_td_when(x, xe, tau, p):
-    return akh_in_touchdown_quadrant(rhex_leg_angle(tau, xe, x[2], p))
+    return akh_in_touchdown_quadrant(rhex_leg_angle(tau, xe, x.theta, p))
 
 
 def rhex_step(xe, p):
     wf = (2.0 * math.pi - p.phi_s) / (p.t_c - p.t_s)
-    return min(0.02, 0.02 / (wf + abs(xe[5]) + 1e-12))
+    return min(0.02, 0.02 / (wf + abs(xe.thetadot) + 1e-12))
 
 
 def rhex_flight_leg_angle(x, entry, tau, p):
@@ -144,8 +144,9 @@ def rhex_slip(**defaults) -> Model:
         sections=(liftoff_section(),),
         initial_mode="flight",
         x0={"y": 0.4, "z": 0.92, "theta": 0.0, "ydot": 1.5, "zdot": 0.1, "thetadot": 0.0},
-        helpers=(akh_in_touchdown_quadrant, pitch_stance_rhs, pitch_touchdown_state,
-                 rhex_clock_g, rhex_clock_g_inv, rhex_leg_angle),
+        helpers=(akh_in_touchdown_quadrant, Helper(pitch_stance_rhs, x="stance", dx="stance"),
+                 Helper(pitch_touchdown_state, x="flight", xn="stance"),
+                 rhex_clock_g, rhex_clock_g_inv, Helper(rhex_leg_angle, xe="flight")),
         doc=__doc__,
         symmetric_orbit=PITCH_SYMMETRIC_ORBIT,   # the slip-pitch stance and flight
         drawing=pitch_drawing(rhex_flight_leg_angle),

@@ -26,32 +26,32 @@ N, GAMMA, L, G, R = 0, 1, 2, 3, 4
 
 
 def wheel_flow(t, x, p, dx):
-    dx[0] = x[1]
-    dx[1] = p.g * p.l / (p.l * p.l + p.r * p.r) * math.sin(x[0])
+    dx.theta = x.omega
+    dx.omega = p.g * p.l / (p.l * p.l + p.r * p.r) * math.sin(x.theta)
 
 
 def wheel_next_spoke(x, xe, tau, p):
-    return x[0] - (p.gamma + math.pi / p.n)
+    return x.theta - (p.gamma + math.pi / p.n)
 
 
 def wheel_impact(x, p, xn):
     alpha = math.pi / p.n
     l2, r2 = p.l * p.l, p.r * p.r
-    xn[0] = x[0] - 2.0 * alpha
-    xn[1] = x[1] * (r2 + l2 * math.cos(2.0 * alpha)) / (r2 + l2)
+    xn.theta = x.theta - 2.0 * alpha
+    xn.omega = x.omega * (r2 + l2 * math.cos(2.0 * alpha)) / (r2 + l2)
 
 
 def wheel_rate(x, xe, tau, p):
-    return x[1]
+    return x.omega
 
 
 def wheel_after_impact(z, p, s, x):
-    x[0] = p.gamma - math.pi / p.n
-    x[1] = z[0]
+    x.theta = p.gamma - math.pi / p.n
+    x.omega = z[0]
 
 
 def wheel_reduce(x, p, s, z):
-    z[0] = x[1]
+    z[0] = x.omega
 
 
 def _check(z, params, fixed):

@@ -32,44 +32,44 @@ from ..model import Event, Mode, Model, ModelError, Param, Section
 
 
 def walker_flow(t, x, p, dx):
-    theta, theta_dot, phi = x[0], x[1], x[2]
+    theta, theta_dot, phi = x.theta, x.theta_dot, x.phi
     gamma = p.gamma
-    dx[0] = theta_dot
-    dx[1] = math.sin(theta - gamma)
-    dx[2] = x[3]
-    dx[3] = math.sin(phi) * (theta_dot * theta_dot - math.cos(theta - gamma)) + math.sin(theta - gamma)
+    dx.theta = theta_dot
+    dx.theta_dot = math.sin(theta - gamma)
+    dx.phi = x.phi_dot
+    dx.phi_dot = math.sin(phi) * (theta_dot * theta_dot - math.cos(theta - gamma)) + math.sin(theta - gamma)
 
 
 def walker_heelstrike_gap(x, xe, tau, p):
-    return x[2] - 2.0 * x[0]
+    return x.phi - 2.0 * x.theta
 
 
 def walker_past_midstance(x, xe, tau, p):
-    return x[0] < 0.0
+    return x.theta < 0.0
 
 
 def walker_swap_legs(x, p, xn):
-    c = math.cos(2.0 * x[0])
-    xn[0] = -x[0]
-    xn[1] = c * x[1]
-    xn[2] = -2.0 * x[0]
-    xn[3] = c * (1.0 - c) * x[1]
+    c = math.cos(2.0 * x.theta)
+    xn.theta = -x.theta
+    xn.theta_dot = c * x.theta_dot
+    xn.phi = -2.0 * x.theta
+    xn.phi_dot = c * (1.0 - c) * x.theta_dot
 
 
 def walker_hip_height(x, xe, tau, p):
-    return math.cos(x[0])
+    return math.cos(x.theta)
 
 
 def walker_after_heelstrike(z, p, s, x):
-    x[0] = z[0]
-    x[1] = z[1]
-    x[2] = 2.0 * z[0]
-    x[3] = (1.0 - math.cos(2.0 * z[0])) * z[1]
+    x.theta = z[0]
+    x.theta_dot = z[1]
+    x.phi = 2.0 * z[0]
+    x.phi_dot = (1.0 - math.cos(2.0 * z[0])) * z[1]
 
 
 def walker_reduce(x, p, s, z):
-    z[0] = x[0]
-    z[1] = x[1]
+    z[0] = x.theta
+    z[1] = x.theta_dot
 
 
 def _check(z, params, fixed):

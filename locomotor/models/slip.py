@@ -46,22 +46,22 @@ from __future__ import annotations
 
 import math
 
-from ..model import Event, Mode, Model, ModelError, Param, Section
+from ..model import Event, Helper, Mode, Model, ModelError, Param, Section
 from .slip_akh import akh_in_touchdown_quadrant, akh_leg_angle
 
 # --- flight --------------------------------------------------------------
 def slip_flight(t, x, p, dx):
-    dx[0] = x[2]
-    dx[1] = x[3]
-    dx[2] = 0.0
-    dx[3] = -p.g
+    dx.x = x.vx
+    dx.y = x.vy
+    dx.vx = 0.0
+    dx.vy = -p.g
 
 
 def slip_ballistic(tau, xe, p, x):
-    x[0] = xe[0] + xe[2] * tau
-    x[1] = xe[1] + xe[3] * tau - 0.5 * p.g * tau * tau
-    x[2] = xe[2]
-    x[3] = xe[3] - p.g * tau
+    x.x = xe.x + xe.vx * tau
+    x.y = xe.y + xe.vy * tau - 0.5 * p.g * tau * tau
+    x.vx = xe.vx
+    x.vy = xe.vy - p.g * tau
 
 
 def slip_ballistic_step(xe, p):
@@ -72,28 +72,28 @@ def slip_ballistic_step(xe, p):
 
 
 def slip_touchdown_height(x, xe, tau, p):
-    return x[1] - p.L0 * p.sin_alpha
+    return x.y - p.L0 * p.sin_alpha
 
 
 def slip_place_foot(x, p, xn):
     # the leg of rest length L0 reaches from the hip down to the ground ahead
-    xn[0] = x[0]
-    xn[1] = x[1]
-    xn[2] = x[2]
-    xn[3] = x[3]
-    xn[4] = x[0] + math.sqrt(max(0.0, p.L0 * p.L0 - x[1] * x[1]))
+    xn.x = x.x
+    xn.y = x.y
+    xn.vx = x.vx
+    xn.vy = x.vy
+    xn.xf = x.x + math.sqrt(max(0.0, p.L0 * p.L0 - x.y * x.y))
 
 
 def slip_retraction_angle(tau, xe, p):
-    return akh_leg_angle(tau, xe[1] / p.L0, xe[3] / p.g, 0.0, 1.0, p.alpha_A, p.omega)
+    return akh_leg_angle(tau, xe.y / p.L0, xe.vy / p.g, 0.0, 1.0, p.alpha_A, p.omega)
 
 
 def slip_recirculation_angle(tau, xe, p):
-    return akh_leg_angle(tau, xe[1] / p.L0, xe[3] / p.g, p.k_rec, p.l_rec, p.alpha_A, p.omega)
+    return akh_leg_angle(tau, xe.y / p.L0, xe.vy / p.g, p.k_rec, p.l_rec, p.alpha_A, p.omega)
 
 
 def slip_touchdown_retraction(x, xe, tau, p):
-    return x[1] - p.L0 * math.cos(slip_retraction_angle(tau, xe, p))
+    return x.y - p.L0 * math.cos(slip_retraction_angle(tau, xe, p))
 
 
 def slip_foot_ahead_retraction(x, xe, tau, p):
@@ -101,7 +101,7 @@ def slip_foot_ahead_retraction(x, xe, tau, p):
 
 
 def slip_touchdown_recirculation(x, xe, tau, p):
-    return x[1] - p.L0 * math.cos(slip_recirculation_angle(tau, xe, p))
+    return x.y - p.L0 * math.cos(slip_recirculation_angle(tau, xe, p))
 
 
 def slip_foot_ahead_recirculation(x, xe, tau, p):
@@ -114,73 +114,73 @@ def slip_policy_step(xe, p):
 
 
 def slip_vertical_velocity(x, xe, tau, p):
-    return x[3]
+    return x.vy
 
 
 def slip_body_height(x, xe, tau, p):
-    return x[1]
+    return x.y
 
 
 # --- stance --------------------------------------------------------------
 def slip_stance(t, x, p, dx):
-    rx = x[0] - x[4]
-    ry = x[1]
+    rx = x.x - x.xf
+    ry = x.y
     leg = math.sqrt(rx * rx + ry * ry)
     push = p.k * (p.L0 - leg) / (p.m * leg)
-    dx[0] = x[2]
-    dx[1] = x[3]
-    dx[2] = push * rx
-    dx[3] = push * ry - p.g
-    dx[4] = 0.0
+    dx.x = x.vx
+    dx.y = x.vy
+    dx.vx = push * rx
+    dx.vy = push * ry - p.g
+    dx.xf = 0.0
 
 
 def slip_leg_extension(x, xe, tau, p):
-    rx = x[0] - x[4]
-    return math.sqrt(rx * rx + x[1] * x[1]) - p.L0
+    rx = x.x - x.xf
+    return math.sqrt(rx * rx + x.y * x.y) - p.L0
 
 
 def slip_release_foot(x, p, xn):
-    xn[0] = x[0]
-    xn[1] = x[1]
-    xn[2] = x[2]
-    xn[3] = x[3]
+    xn.x = x.x
+    xn.y = x.y
+    xn.vx = x.vx
+    xn.vy = x.vy
 
 
 # --- apex sections -------------------------------------------------------
 def slip_apex_lift(z, p, s, x):
-    x[0] = 0.0
-    x[1] = z[0]
-    x[2] = math.sqrt(max(0.0, 2.0 * (s[0] / p.m - p.g * z[0])))
-    x[3] = 0.0
+    x.x = 0.0
+    x.y = z[0]
+    x.vx = math.sqrt(max(0.0, 2.0 * (s[0] / p.m - p.g * z[0])))
+    x.vy = 0.0
 
 
 def slip_apex_reduce(x, p, s, z):
-    z[0] = x[1]
+    z[0] = x.y
 
 
 def slip_liftoff_lift(z, p, s, x):
     # foot at the origin, hip at unit leg length ahead of it, speed from E
-    x[0] = math.sqrt(max(0.0, p.L0 * p.L0 - z[0] * z[0]))
-    x[1] = z[0]
-    x[2] = math.sqrt(max(0.0, 2.0 * (s[0] / p.m - p.g * z[0]) - z[1] * z[1]))
-    x[3] = z[1]
+    x.x = math.sqrt(max(0.0, p.L0 * p.L0 - z[0] * z[0]))
+    x.y = z[0]
+    x.vx = math.sqrt(max(0.0, 2.0 * (s[0] / p.m - p.g * z[0]) - z[1] * z[1]))
+    x.vy = z[1]
 
 
 def slip_liftoff_reduce(x, p, s, z):
-    z[0] = x[1]
-    z[1] = x[3]
+    z[0] = x.y
+    z[1] = x.vy
 
 
 def slip_apex_state_lift(z, p, s, x):
-    x[0] = 0.0
-    x[1] = z[0]
-    x[2] = z[1]
-    x[3] = 0.0
+    x.x = 0.0
+    x.y = z[0]
+    x.vx = z[1]
+    x.vy = 0.0
 
 
 def slip_apex_state_reduce(x, p, s, z):
-    z[0] = x[1]
-    z[1] = x[2]
+    z[0] = x.y
+    z[1] = x.vx
 
 
 # --- drawing (plain Python, never compiled) -------------------------------
@@ -311,7 +311,8 @@ def slip(flight: str = "closed-form", policy: str = "fixed") -> Model:
         derived = {"sin_alpha": lambda q: math.sin(math.radians(q["alpha"]))}
     else:
         helpers = (akh_leg_angle, akh_in_touchdown_quadrant,
-                   slip_retraction_angle if policy == "retraction" else slip_recirculation_angle)
+                   Helper(slip_retraction_angle if policy == "retraction" else slip_recirculation_angle,
+                          xe="flight"))
         thr, cond = ((slip_touchdown_retraction, slip_foot_ahead_retraction) if policy == "retraction"
                      else (slip_touchdown_recirculation, slip_foot_ahead_recirculation))
         touchdown = Event("touchdown", thr, -1, target="stance", reset=slip_place_foot, when=cond,

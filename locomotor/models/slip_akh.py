@@ -104,18 +104,18 @@ def akh_in_touchdown_quadrant(phi):
 
 # --------------------------------------------------------------------- flight
 def akh_flight_flow(t, x, p, dx):
-    dx[0] = x[2]
-    dx[1] = x[3]
-    dx[2] = 0.0
-    dx[3] = -1.0
+    dx.y = x.ydot
+    dx.z = x.zdot
+    dx.ydot = 0.0
+    dx.zdot = -1.0
 
 
 def akh_flight_closed_form(tau, xe, p, x):
     # eq. 10 (and y, ydot ballistic)
-    x[0] = xe[0] + xe[2] * tau
-    x[1] = xe[1] + xe[3] * tau - 0.5 * tau * tau
-    x[2] = xe[2]
-    x[3] = xe[3] - tau
+    x.y = xe.y + xe.ydot * tau
+    x.z = xe.z + xe.zdot * tau - 0.5 * tau * tau
+    x.ydot = xe.ydot
+    x.zdot = xe.zdot - tau
 
 
 def akh_step_slow(xe, p):
@@ -134,35 +134,35 @@ def akh_step_recirculation(xe, p):
 
 def akh_td_fixed(x, xe, tau, p):
     # p = (gamma, beta); phi = 2 pi - beta
-    return x[1] - math.cos(p.beta)
+    return x.z - math.cos(p.beta)
 
 
 def akh_td_retraction(x, xe, tau, p):
     # p = (gamma, alpha_A, omega); k = 0, l = 1
-    phi = akh_leg_angle(tau, xe[1], xe[3], 0.0, 1.0, p.alpha_A, p.omega)
-    return x[1] - math.cos(phi)
+    phi = akh_leg_angle(tau, xe.z, xe.zdot, 0.0, 1.0, p.alpha_A, p.omega)
+    return x.z - math.cos(phi)
 
 
 def akh_td_when_retraction(x, xe, tau, p):
-    return akh_in_touchdown_quadrant(akh_leg_angle(tau, xe[1], xe[3], 0.0, 1.0, p.alpha_A, p.omega))
+    return akh_in_touchdown_quadrant(akh_leg_angle(tau, xe.z, xe.zdot, 0.0, 1.0, p.alpha_A, p.omega))
 
 
 def akh_td_recirculation(x, xe, tau, p):
     # p = (gamma, k, l, alpha_A, omega)
-    phi = akh_leg_angle(tau, xe[1], xe[3], p.k, p.l, p.alpha_A, p.omega)
-    return x[1] - math.cos(phi)
+    phi = akh_leg_angle(tau, xe.z, xe.zdot, p.k, p.l, p.alpha_A, p.omega)
+    return x.z - math.cos(phi)
 
 
 def akh_td_when_recirculation(x, xe, tau, p):
-    return akh_in_touchdown_quadrant(akh_leg_angle(tau, xe[1], xe[3], p.k, p.l, p.alpha_A, p.omega))
+    return akh_in_touchdown_quadrant(akh_leg_angle(tau, xe.z, xe.zdot, p.k, p.l, p.alpha_A, p.omega))
 
 
 def akh_apex(x, xe, tau, p):
-    return x[3]
+    return x.zdot
 
 
 def akh_flight_fell(x, xe, tau, p):
-    return x[1]
+    return x.z
 
 
 def akh_touchdown_map(x, p, xn):
@@ -172,7 +172,7 @@ def akh_touchdown_map(x, p, xn):
     (3 pi/2, 2 pi): psi = -arccos(z) (the hip behind the foot).  Only z is
     needed, so the map is a function of the state alone.
     """
-    c = x[1]
+    c = x.z
     if c > 1.0:
         c = 1.0
     elif c < -1.0:
@@ -180,24 +180,24 @@ def akh_touchdown_map(x, p, xn):
     psi = -math.acos(c)
     s = math.sin(psi)
     co = math.cos(psi)
-    xn[0] = 1.0
-    xn[1] = psi
-    xn[2] = x[2] * s + x[3] * co
-    xn[3] = x[2] * co - x[3] * s
+    xn.zeta = 1.0
+    xn.psi = psi
+    xn.zetadot = x.ydot * s + x.zdot * co
+    xn.psidot = x.ydot * co - x.zdot * s
 
 
 # --------------------------------------------------------------------- stance
 def akh_stance_flow(t, x, p, dx):
     # eq. 6 with d = 0, dimensionless: zeta'' = zeta psi'^2 - cos psi - gamma (zeta - 1),
     # zeta psi'' = -2 zeta' psi' + sin psi
-    zeta = x[0]
-    psi = x[1]
-    zd = x[2]
-    pd = x[3]
-    dx[0] = zd
-    dx[1] = pd
-    dx[2] = zeta * pd * pd - math.cos(psi) - p.gamma * (zeta - 1.0)
-    dx[3] = (math.sin(psi) - 2.0 * zd * pd) / zeta
+    zeta = x.zeta
+    psi = x.psi
+    zd = x.zetadot
+    pd = x.psidot
+    dx.zeta = zd
+    dx.psi = pd
+    dx.zetadot = zeta * pd * pd - math.cos(psi) - p.gamma * (zeta - 1.0)
+    dx.psidot = (math.sin(psi) - 2.0 * zd * pd) / zeta
 
 
 def akh_mid_stance(p, E, zeta_b, thetadot_b=0.0):
@@ -215,37 +215,37 @@ AKH_SYMMETRIC_ORBIT = SymmetricOrbitSpec(akh_mid_stance, stance_params=("gamma",
 
 
 def akh_liftoff(x, xe, tau, p):
-    return x[0] - 1.0
+    return x.zeta - 1.0
 
 
 def akh_stance_fell(x, xe, tau, p):
-    return x[0] * math.cos(x[1])
+    return x.zeta * math.cos(x.psi)
 
 
 def akh_liftoff_map(x, p, xn):
     """Stance polar -> flight Cartesian, y measured from the foot."""
-    zeta = x[0]
-    s = math.sin(x[1])
-    c = math.cos(x[1])
-    xn[0] = zeta * s
-    xn[1] = zeta * c
-    xn[2] = x[2] * s + zeta * x[3] * c
-    xn[3] = x[2] * c - zeta * x[3] * s
+    zeta = x.zeta
+    s = math.sin(x.psi)
+    c = math.cos(x.psi)
+    xn.y = zeta * s
+    xn.z = zeta * c
+    xn.ydot = x.zetadot * s + zeta * x.psidot * c
+    xn.zdot = x.zetadot * c - zeta * x.psidot * s
 
 
 # --------------------------------------------------------------------- section
 def akh_lift_liftoff(z, p, s, x):
     # (z, zdot) at liftoff, energy s[0] -> flight state
     zz = z[0]
-    x[0] = math.sqrt(max(0.0, 1.0 - zz * zz))
-    x[1] = zz
-    x[2] = math.sqrt(max(0.0, 2.0 * (s[0] - zz) - z[1] * z[1]))
-    x[3] = z[1]
+    x.y = math.sqrt(max(0.0, 1.0 - zz * zz))
+    x.z = zz
+    x.ydot = math.sqrt(max(0.0, 2.0 * (s[0] - zz) - z[1] * z[1]))
+    x.zdot = z[1]
 
 
 def akh_reduce_liftoff(x, p, s, z):
-    z[0] = x[1]
-    z[1] = x[3]
+    z[0] = x.z
+    z[1] = x.zdot
 
 
 def _check_liftoff(z, params, fixed):

@@ -138,15 +138,15 @@ def sm_stance_flow(t, x, p, dx):
     k = p.k
     l0 = p.l0
     g = p.g
-    rx = x[0] - x[4]
-    ry = x[1]
+    rx = x.x - x.xf
+    ry = x.y
     l = math.sqrt(rx * rx + ry * ry)
     f = k * (l0 - l) / (m * l)
-    dx[0] = x[2]
-    dx[1] = x[3]
-    dx[2] = f * rx
-    dx[3] = f * ry - g
-    dx[4] = 0.0
+    dx.x = x.vx
+    dx.y = x.vy
+    dx.vx = f * rx
+    dx.vy = f * ry - g
+    dx.xf = 0.0
 
 
 def sm_flight_flow(t, x, p, dx):
@@ -160,84 +160,84 @@ def sm_flight_flow(t, x, p, dx):
     ki = p.Ki
     kd = p.Kd
     ref = p.theta_ref
-    th = x[4]
-    om = x[5]
-    cur = x[6]
+    th = x.theta
+    om = x.omega
+    cur = x.current
     e = ref - th
-    v = kp * e + ki * x[7] - kd * om
-    dx[0] = x[2]
-    dx[1] = x[3]
-    dx[2] = 0.0
-    dx[3] = -g
-    dx[4] = om
-    dx[5] = (km * cur - bm * om) / J
-    dx[6] = (v - R * cur - km * om) / L
-    dx[7] = e
+    v = kp * e + ki * x.e_int - kd * om
+    dx.x = x.vx
+    dx.y = x.vy
+    dx.vx = 0.0
+    dx.vy = -g
+    dx.theta = om
+    dx.omega = (km * cur - bm * om) / J
+    dx.current = (v - R * cur - km * om) / L
+    dx.e_int = e
 
 
 def sm_liftoff_h(x, x_entry, tau, p):
-    rx = x[0] - x[4]
-    return math.sqrt(rx * rx + x[1] * x[1]) - p.l0
+    rx = x.x - x.xf
+    return math.sqrt(rx * rx + x.y * x.y) - p.l0
 
 
 def sm_liftoff_T(x, p, x_new):
-    rx = x[0] - x[4]
-    ry = x[1]
+    rx = x.x - x.xf
+    ry = x.y
     l2 = rx * rx + ry * ry
-    x_new[0] = x[0]
-    x_new[1] = x[1]
-    x_new[2] = x[2]
-    x_new[3] = x[3]
-    x_new[4] = math.atan2(ry, rx)
-    x_new[5] = (rx * x[3] - ry * x[2]) / l2
-    x_new[6] = 0.0
-    x_new[7] = 0.0
+    x_new.x = x.x
+    x_new.y = x.y
+    x_new.vx = x.vx
+    x_new.vy = x.vy
+    x_new.theta = math.atan2(ry, rx)
+    x_new.omega = (rx * x.vy - ry * x.vx) / l2
+    x_new.current = 0.0
+    x_new.e_int = 0.0
 
 
 def sm_touchdown_h(x, x_entry, tau, p):
-    return x[1] - p.l0 * math.sin(x[4])
+    return x.y - p.l0 * math.sin(x.theta)
 
 
 def sm_touchdown_when(x, x_entry, tau, p):
     # the leg would be compressed: the hip approaches the foot
-    return math.cos(x[4]) * x[2] + math.sin(x[4]) * x[3] < 0.0
+    return math.cos(x.theta) * x.vx + math.sin(x.theta) * x.vy < 0.0
 
 
 def sm_touchdown_T(x, p, x_new):
-    x_new[0] = x[0]
-    x_new[1] = x[1]
-    x_new[2] = x[2]
-    x_new[3] = x[3]
-    x_new[4] = x[0] - p.l0 * math.cos(x[4])
+    x_new.x = x.x
+    x_new.y = x.y
+    x_new.vx = x.vx
+    x_new.vy = x.vy
+    x_new.xf = x.x - p.l0 * math.cos(x.theta)
 
 
 def sm_apex_h(x, x_entry, tau, p):
-    return x[3]
+    return x.vy
 
 
 def sm_ground_h(x, x_entry, tau, p):
-    return x[1]
+    return x.y
 
 
 def sm_apex_lift(z, p, s, x):
     m = p.m
     g = p.g
-    x[0] = 0.0
-    x[1] = z[0]
-    x[2] = math.sqrt(max(2.0 * (s[0] / m - g * z[0]), 0.0))
-    x[3] = 0.0
-    x[4] = z[1]
-    x[5] = z[2]
-    x[6] = z[3]
-    x[7] = z[4]
+    x.x = 0.0
+    x.y = z[0]
+    x.vx = math.sqrt(max(2.0 * (s[0] / m - g * z[0]), 0.0))
+    x.vy = 0.0
+    x.theta = z[1]
+    x.omega = z[2]
+    x.current = z[3]
+    x.e_int = z[4]
 
 
 def sm_apex_reduce(x, p, s, z):
-    z[0] = x[1]
-    z[1] = x[4]
-    z[2] = x[5]
-    z[3] = x[6]
-    z[4] = x[7]
+    z[0] = x.y
+    z[1] = x.theta
+    z[2] = x.omega
+    z[3] = x.current
+    z[4] = x.e_int
 
 
 def _apex_check(z, params, fixed):

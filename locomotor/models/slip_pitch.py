@@ -52,7 +52,7 @@ import math
 
 import numpy as np
 
-from ..model import Event, Mode, Model, ModelError, Param, Section, SymmetricOrbitSpec
+from ..model import Event, Helper, Mode, Model, ModelError, Param, Section, SymmetricOrbitSpec
 from .slip_akh import akh_in_touchdown_quadrant, akh_leg_angle
 
 __all__ = ["slip_pitch", "pitch_stance_rhs", "pitch_potential"]
@@ -84,11 +84,11 @@ PITCH_SYMMETRIC_ORBIT = SymmetricOrbitSpec(pitch_mid_stance, pitch="theta", pitc
 
 def pitch_stance_rhs(x, gamma, J, d, ctt, ctp, cpp, dx):
     """Stance vector field (module docstring) for potential pitch_potential."""
-    zeta = x[0]
-    psi = x[1]
-    theta = x[2]
-    zd = x[3]
-    pd = x[4]
+    zeta = x.zeta
+    psi = x.psi
+    theta = x.theta
+    zd = x.zetadot
+    pd = x.psidot
     cs = math.cos(psi + theta)
     sn = math.sin(psi + theta)
     eta = math.sqrt(d * d + zeta * zeta + 2.0 * d * zeta * cs)
@@ -98,51 +98,51 @@ def pitch_stance_rhs(x, gamma, J, d, ctt, ctp, cpp, dx):
     v_zeta = a * (zeta + d * cs)
     v_psi = -a * d * zeta * sn + b * (ctp * theta + 2.0 * cpp * psi)
     v_theta = -a * d * zeta * sn + b * (2.0 * ctt * theta + ctp * psi)
-    dx[0] = zd
-    dx[1] = pd
-    dx[2] = x[5]
-    dx[3] = zeta * pd * pd - math.cos(psi) - v_zeta
-    dx[4] = (math.sin(psi) - 2.0 * zd * pd - v_psi / zeta) / zeta
-    dx[5] = -v_theta / J
+    dx.zeta = zd
+    dx.psi = pd
+    dx.theta = x.thetadot
+    dx.zetadot = zeta * pd * pd - math.cos(psi) - v_zeta
+    dx.psidot = (math.sin(psi) - 2.0 * zd * pd - v_psi / zeta) / zeta
+    dx.thetadot = -v_theta / J
 
 
 def pitch_touchdown_state(x, d, xn):
     """Flight (y, z, theta, ydot, zdot, thetadot) -> stance polar state, the
     foot placed where the unit leg from the hip meets the ground ahead of it."""
-    theta = x[2]
-    c = x[1] + d * math.cos(theta)
+    theta = x.theta
+    c = x.z + d * math.cos(theta)
     if c > 1.0:
         c = 1.0
     elif c < -1.0:
         c = -1.0
     Y = d * math.sin(theta) - math.sqrt(1.0 - c * c)   # COM - foot, horizontal
-    Z = x[1]
+    Z = x.z
     zeta = math.sqrt(Y * Y + Z * Z)
-    xn[0] = zeta
-    xn[1] = math.atan2(Y, Z)
-    xn[2] = theta
-    xn[3] = (Y * x[3] + Z * x[4]) / zeta
-    xn[4] = (Z * x[3] - Y * x[4]) / (zeta * zeta)
-    xn[5] = x[5]
+    xn.zeta = zeta
+    xn.psi = math.atan2(Y, Z)
+    xn.theta = theta
+    xn.zetadot = (Y * x.ydot + Z * x.zdot) / zeta
+    xn.psidot = (Z * x.ydot - Y * x.zdot) / (zeta * zeta)
+    xn.thetadot = x.thetadot
 
 
 # --------------------------------------------------------------------- flight
 def pitch_flight_flow(t, x, p, dx):
-    dx[0] = x[3]
-    dx[1] = x[4]
-    dx[2] = x[5]
-    dx[3] = 0.0
-    dx[4] = -1.0
-    dx[5] = 0.0
+    dx.y = x.ydot
+    dx.z = x.zdot
+    dx.theta = x.thetadot
+    dx.ydot = 0.0
+    dx.zdot = -1.0
+    dx.thetadot = 0.0
 
 
 def pitch_flight_closed_form(tau, xe, p, x):
-    x[0] = xe[0] + xe[3] * tau
-    x[1] = xe[1] + xe[4] * tau - 0.5 * tau * tau
-    x[2] = xe[2] + xe[5] * tau
-    x[3] = xe[3]
-    x[4] = xe[4] - tau
-    x[5] = xe[5]
+    x.y = xe.y + xe.ydot * tau
+    x.z = xe.z + xe.zdot * tau - 0.5 * tau * tau
+    x.theta = xe.theta + xe.thetadot * tau
+    x.ydot = xe.ydot
+    x.zdot = xe.zdot - tau
+    x.thetadot = xe.thetadot
 
 
 def pitch_step_fixed(xe, p):
@@ -151,22 +151,22 @@ def pitch_step_fixed(xe, p):
 
 def pitch_step_recirculation(xe, p):
     # p = (gamma, J, d, ctt, ctp, cpp, k, l, alpha_A, omega)
-    return min(0.02, 0.02 / (abs(p.omega) + abs(xe[5]) + 1e-12))
+    return min(0.02, 0.02 / (abs(p.omega) + abs(xe.thetadot) + 1e-12))
 
 
 def pitch_td_fixed(x, xe, tau, p):
     # p = (gamma, J, d, ctt, ctp, cpp, beta)
-    return x[1] + p.d * math.cos(x[2]) - math.cos(p.beta)
+    return x.z + p.d * math.cos(x.theta) - math.cos(p.beta)
 
 
 def pitch_td_recirculation(x, xe, tau, p):
     # the hip height at liftoff plays the role of z0 in eq. 15
-    phi = akh_leg_angle(tau, xe[1] + p.d * math.cos(xe[2]), xe[4], p.k, p.l, p.alpha_A, p.omega)
-    return x[1] + p.d * math.cos(x[2]) - math.cos(phi)
+    phi = akh_leg_angle(tau, xe.z + p.d * math.cos(xe.theta), xe.zdot, p.k, p.l, p.alpha_A, p.omega)
+    return x.z + p.d * math.cos(x.theta) - math.cos(phi)
 
 
 def pitch_td_when_recirculation(x, xe, tau, p):
-    phi = akh_leg_angle(tau, xe[1] + p.d * math.cos(xe[2]), xe[4], p.k, p.l, p.alpha_A, p.omega)
+    phi = akh_leg_angle(tau, xe.z + p.d * math.cos(xe.theta), xe.zdot, p.k, p.l, p.alpha_A, p.omega)
     return akh_in_touchdown_quadrant(phi)
 
 
@@ -175,11 +175,11 @@ def pitch_touchdown_map(x, p, xn):
 
 
 def pitch_apex(x, xe, tau, p):
-    return x[4]
+    return x.zdot
 
 
 def pitch_flight_fell(x, xe, tau, p):
-    return x[1]
+    return x.z
 
 
 # --------------------------------------------------------------------- stance
@@ -189,23 +189,23 @@ def pitch_stance_flow(t, x, p, dx):
 
 def pitch_liftoff(x, xe, tau, p):
     d = p.d
-    return d * d + x[0] * x[0] + 2.0 * d * x[0] * math.cos(x[1] + x[2]) - 1.0
+    return d * d + x.zeta * x.zeta + 2.0 * d * x.zeta * math.cos(x.psi + x.theta) - 1.0
 
 
 def pitch_stance_fell(x, xe, tau, p):
-    return x[0] * math.cos(x[1])
+    return x.zeta * math.cos(x.psi)
 
 
 def pitch_liftoff_map(x, p, xn):
-    zeta = x[0]
-    s = math.sin(x[1])
-    c = math.cos(x[1])
-    xn[0] = zeta * s
-    xn[1] = zeta * c
-    xn[2] = x[2]
-    xn[3] = x[3] * s + zeta * x[4] * c
-    xn[4] = x[3] * c - zeta * x[4] * s
-    xn[5] = x[5]
+    zeta = x.zeta
+    s = math.sin(x.psi)
+    c = math.cos(x.psi)
+    xn.y = zeta * s
+    xn.z = zeta * c
+    xn.theta = x.theta
+    xn.ydot = x.zetadot * s + zeta * x.psidot * c
+    xn.zdot = x.zetadot * c - zeta * x.psidot * s
+    xn.thetadot = x.thetadot
 
 
 # --------------------------------------------------------------------- section
@@ -213,19 +213,19 @@ def pitch_lift_liftoff(z, p, s, x):
     # z = (z, theta, zdot, thetadot) at liftoff; s = (E,); p.J = J, p.d = d
     d = p.d
     c = z[0] + d * math.cos(z[1])
-    x[0] = d * math.sin(z[1]) + math.sqrt(max(0.0, 1.0 - c * c))
-    x[1] = z[0]
-    x[2] = z[1]
-    x[3] = math.sqrt(max(0.0, 2.0 * (s[0] - z[0]) - z[2] * z[2] - p.J * z[3] * z[3]))
-    x[4] = z[2]
-    x[5] = z[3]
+    x.y = d * math.sin(z[1]) + math.sqrt(max(0.0, 1.0 - c * c))
+    x.z = z[0]
+    x.theta = z[1]
+    x.ydot = math.sqrt(max(0.0, 2.0 * (s[0] - z[0]) - z[2] * z[2] - p.J * z[3] * z[3]))
+    x.zdot = z[2]
+    x.thetadot = z[3]
 
 
 def pitch_reduce_liftoff(x, p, s, z):
-    z[0] = x[1]
-    z[1] = x[2]
-    z[2] = x[4]
-    z[3] = x[5]
+    z[0] = x.z
+    z[1] = x.theta
+    z[2] = x.zdot
+    z[3] = x.thetadot
 
 
 def _check_pitch_liftoff(z, params, fixed):
@@ -373,7 +373,8 @@ def slip_pitch(policy: str = "recirculation", **defaults) -> Model:
         x0=dict(zip(("y", "z", "theta", "ydot", "zdot", "thetadot"),
                     (0.47942554, 0.87758256, 0.0, 1.56186199, 0.07363421, 0.0) if policy == "fixed" else
                     (0.48019913, 0.87715951, 0.0, 1.56199891, 0.07642247, 0.0))),
-        helpers=(akh_leg_angle, akh_in_touchdown_quadrant, pitch_stance_rhs, pitch_touchdown_state),
+        helpers=(akh_leg_angle, akh_in_touchdown_quadrant, Helper(pitch_stance_rhs, x="stance", dx="stance"),
+                 Helper(pitch_touchdown_state, x="flight", xn="stance")),
         doc=__doc__,
         no_gait_reason=_decoupled_reason(params),
         drawing=pitch_drawing(pitch_fixed_leg_angle if policy == "fixed" else pitch_recirculation_leg_angle),

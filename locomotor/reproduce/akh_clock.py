@@ -357,7 +357,7 @@ def stance_data(traj, criteria: Criteria, n_samples: int = N_FIT_SAMPLES):
     dx = np.zeros(n)
     rows = []
     for tk, xk in zip(times, xs):
-        rhex_flow(tk, xk, p, dx)
+        rhex_flow(tk, traj.model.modes[0].named(xk), p, traj.model.modes[0].named(dx))
         R = _rotation(xk[_Q])
         body_y = R[:, 1]
         theta = math.atan2(body_y[2], float(body_y @ fwd))
