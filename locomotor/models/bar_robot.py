@@ -326,15 +326,17 @@ def br_apex_reduce(x, p, s, z):
 def body_energy(x, mode, p):
     """Kinetic + gravitational + spring energy (J) in ``mode``."""
     m, k, l0, g, d = p.m, p.k, p.l0, p.g, p.d
-    e = 0.5 * m * (x[3] ** 2 + x[4] ** 2) + 0.5 * (m * d * d / 12.0) * x[5] ** 2 + m * g * x[1]
+    states = {"double_stance": DS_STATES, "front_stance": FS_STATES, "rear_stance": RS_STATES}.get(mode, FL_STATES)
+    s = dict(zip(states, x))
+    e = 0.5 * m * (s["vx"] ** 2 + s["vy"] ** 2) + 0.5 * (m * d * d / 12.0) * s["valpha"] ** 2 + m * g * s["y"]
     h = 0.5 * d
-    ca, sa = math.cos(x[2]), math.sin(x[2])
-    front = (x[0] + h * ca, x[1] + h * sa)
-    rear = (x[0] - h * ca, x[1] - h * sa)
+    ca, sa = math.cos(s["alpha"]), math.sin(s["alpha"])
+    front = (s["x"] + h * ca, s["y"] + h * sa)
+    rear = (s["x"] - h * ca, s["y"] - h * sa)
     legs = {
-        "double_stance": ((front, x[6]), (rear, x[7])),
-        "front_stance": ((front, x[6]),),
-        "rear_stance": ((rear, x[6]),),
+        "double_stance": ((front, s.get("xfoot_f")), (rear, s.get("xfoot_r"))),
+        "front_stance": ((front, s.get("xfoot_f")),),
+        "rear_stance": ((rear, s.get("xfoot_r")),),
     }.get(mode, ())
     for (hx, hy), xf in legs:
         e += 0.5 * k * (l0 - math.hypot(hx - xf, hy)) ** 2

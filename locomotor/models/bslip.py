@@ -408,10 +408,13 @@ def _apex_check(z, params, fixed):
 def body_energy(x, mode, p):
     """Kinetic + gravitational + spring energy of the body (J) in ``mode``."""
     m, k, l0, g = p.m, p.k, p.l0, p.g
-    e = 0.5 * m * (x[2] ** 2 + x[3] ** 2) + m * g * x[1]
-    feet = {"right_stance": (4,), "left_stance": (4,), "double_stance": (4, 5)}.get(mode, ())
-    for i in feet:
-        l = math.hypot(x[0] - x[i], x[1])
+    states = {"right_stance": RS_STATES, "left_stance": LS_STATES, "double_stance": DS_STATES}.get(mode, FL_STATES)
+    s = dict(zip(states, x))
+    e = 0.5 * m * (s["vx"] ** 2 + s["vy"] ** 2) + m * g * s["y"]
+    for foot in ("xf_r", "xf_l"):
+        if foot not in s:
+            continue
+        l = math.hypot(s["x"] - s[foot], s["y"])
         e += 0.5 * k * (l0 - l) ** 2
     return e
 

@@ -388,8 +388,9 @@ def slip(flight: str = "closed-form", policy: str = "fixed") -> Model:
 def energy(x, params: dict, mode: str) -> float:
     """Total mechanical energy [J] of a state (flight or stance)."""
     m, g, k, l0 = params["m"], params["g"], params["k"], params["L0"]
-    e = 0.5 * m * (x[2] ** 2 + x[3] ** 2) + m * g * x[1]
+    s = dict(zip(("x", "y", "vx", "vy", "xf"), x))   # the stance's states; flight's are its first four
+    e = 0.5 * m * (s["vx"] ** 2 + s["vy"] ** 2) + m * g * s["y"]
     if mode == "stance":
-        leg = math.hypot(x[0] - x[4], x[1])
+        leg = math.hypot(s["x"] - s["xf"], s["y"])
         e += 0.5 * k * (l0 - leg) ** 2
     return e

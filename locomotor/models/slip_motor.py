@@ -260,9 +260,10 @@ def _apex_check(z, params, fixed):
 def body_energy(x, mode, p):
     """Kinetic + gravitational (+ spring, in stance) energy of the body, J."""
     m, k, l0, g = p.m, p.k, p.l0, p.g
-    e = 0.5 * m * (x[2] ** 2 + x[3] ** 2) + m * g * x[1]
+    s = dict(zip(STANCE_STATES if mode == "stance" else FLIGHT_STATES, x))
+    e = 0.5 * m * (s["vx"] ** 2 + s["vy"] ** 2) + m * g * s["y"]
     if mode == "stance":
-        l = math.hypot(x[0] - x[4], x[1])
+        l = math.hypot(s["x"] - s["xf"], s["y"])
         e += 0.5 * k * (l0 - l) ** 2
     return e
 
