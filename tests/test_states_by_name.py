@@ -308,10 +308,17 @@ def test_rhex_legs_share_one_touchdown_and_one_liftoff_function():
 POSITIONAL_ALLOWED = {"steinkamp_hopper.py"}      # converted by its own issue
 
 
+RECORDED_STATES = {"x_before", "x_after", "x_final"}     # an event's or a run's state
+
+
 def _int_subscripts(fdef, names):
     for node in ast.walk(fdef):
-        if (isinstance(node, ast.Subscript) and isinstance(node.value, ast.Name) and node.value.id in names
+        if not (isinstance(node, ast.Subscript)
                 and any(isinstance(k, ast.Constant) and type(k.value) is int for k in ast.walk(node.slice))):
+            continue
+        base = node.value
+        if ((isinstance(base, ast.Name) and base.id in names)
+                or (isinstance(base, ast.Attribute) and base.attr in RECORDED_STATES)):
             yield ast.unparse(node)
 
 
@@ -356,5 +363,5 @@ def test_no_model_file_indexes_states_by_position():
         found += [f"{path.name}: {s}" for s in _int_subscripts(ast.parse(path.read_text()), names)]
     assert not found, found
     # the check itself finds what it is for
-    assert list(_int_subscripts(ast.parse("def f(x, dx):\n    dx[0] = x[19 + 2 * i]\n"), names)) == [
-        "dx[0]", "x[19 + 2 * i]"]
+    probe = "def f(x, dx, e):\n    dx[0] = x[19 + 2 * i] + e.x_before[1] + x[i]\n"
+    assert sorted(_int_subscripts(ast.parse(probe), names)) == ["dx[0]", "e.x_before[1]", "x[19 + 2 * i]"]

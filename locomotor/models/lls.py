@@ -59,6 +59,8 @@ from ..model import Event, Helper, Mode, Model, ModelError, Param, Section
 
 __all__ = ["lls", "lls_place_foot", "lls_reduced_state", "lls_transition_5d"]
 
+STATES = ("zeta", "psi", "theta", "zetadot", "psidot", "thetadot")   # both stances
+
 
 # --------------------------------------------------------------------- helpers
 def lls_place_foot(x, d, l0, side, beta, xn):
@@ -192,9 +194,9 @@ def lls_foot(events) -> tuple[float, float]:
     fx = fy = 0.0
     for e in events:
         if e.name == "liftoff":
-            b, a = e.x_before, e.x_after
-            fx += b[0] * math.cos(b[1]) - a[0] * math.cos(a[1])
-            fy += b[0] * math.sin(b[1]) - a[0] * math.sin(a[1])
+            b, a = dict(zip(STATES, e.x_before)), dict(zip(STATES, e.x_after))
+            fx += b["zeta"] * math.cos(b["psi"]) - a["zeta"] * math.cos(a["psi"])
+            fy += b["zeta"] * math.sin(b["psi"]) - a["zeta"] * math.sin(a["psi"])
     return fx, fy
 
 
@@ -240,12 +242,11 @@ def lls(**defaults) -> Model:
         params = tuple(Param(q.name, float(defaults.get(q.name, q.default)), q.unit, q.low, q.high,
                              q.closed, q.doc) for q in params)
     sym = (1.0, -1.0, -1.0, -1.0, 1.0, 1.0)
-    states = ("zeta", "psi", "theta", "zetadot", "psidot", "thetadot")
-    left = Mode("left", states, lls_stance_flow,
+    left = Mode("left", STATES, lls_stance_flow,
                 events=(Event("liftoff", lls_liftoff, 1, target="right", reset=lls_touchdown_right,
                               doc="left leg at rest length; right leg touches down at theta - beta"),),
                 symmetry=sym, doc="stance on the left leg (foot at theta + beta at touchdown)")
-    right = Mode("right", states, lls_stance_flow,
+    right = Mode("right", STATES, lls_stance_flow,
                  events=(Event("liftoff", lls_liftoff, 1, target="left", reset=lls_touchdown_left,
                                doc="right leg at rest length; left leg touches down at theta + beta"),),
                  symmetry=sym, doc="stance on the right leg")

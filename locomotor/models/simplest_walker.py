@@ -77,11 +77,14 @@ def _check(z, params, fixed):
         raise ModelError(f"theta = {z['theta']!r} rad is out of range; allowed: (0, pi/2) just after heelstrike")
 
 
+STATES = ("theta", "theta_dot", "phi", "phi_dot")
+
+
 def walker_step_lengths(events) -> float:
     """How far along the slope the stance foot has moved: each heelstrike
     at theta- puts the new foot 2 sin(-theta-) ahead (the legs' isosceles
     triangle)."""
-    return sum(-2.0 * math.sin(e.x_before[0]) for e in events if e.name == "heelstrike")
+    return sum(-2.0 * math.sin(dict(zip(STATES, e.x_before))["theta"]) for e in events if e.name == "heelstrike")
 
 
 def walker_drawing(mode, x, p):
@@ -112,7 +115,7 @@ def walker_drawing(mode, x, p):
 def simplest_walker() -> Model:
     mode = Mode(
         "stance",
-        ("theta", "theta_dot", "phi", "phi_dot"),
+        STATES,
         walker_flow,
         events=(
             Event("heelstrike", walker_heelstrike_gap, +1, target="stance", reset=walker_swap_legs,

@@ -75,6 +75,8 @@ __all__ = ["slip_akh", "POLICIES", "dimensionless_params", "time_scale", "akh_le
 POLICIES = ("fixed", "retraction", "recirculation")
 
 TWO_PI = 2.0 * math.pi
+FLIGHT_STATES = ("y", "z", "ydot", "zdot")
+STANCE_STATES = ("zeta", "psi", "zetadot", "psidot")
 
 
 # --------------------------------------------------------------------- helpers
@@ -277,7 +279,12 @@ def akh_foothold(events) -> float:
     """Where the stance foot is along the ground: y is measured from the
     last foothold, so each touchdown moves it by y- - zeta+ sin(psi+) (the
     mass's position less its offset from the new foot)."""
-    return sum(e.x_before[0] - e.x_after[0] * math.sin(e.x_after[1]) for e in events if e.name == "touchdown")
+    total = 0.0
+    for e in events:
+        if e.name == "touchdown":
+            before, after = dict(zip(FLIGHT_STATES, e.x_before)), dict(zip(STANCE_STATES, e.x_after))
+            total += before["y"] - after["zeta"] * math.sin(after["psi"])
+    return total
 
 
 def akh_flight_leg_angle(policy: str, x, p) -> float:
@@ -355,7 +362,7 @@ def slip_akh(policy: str = "recirculation", **defaults) -> Model:
                   for q in params]
 
     flight = Mode(
-        "flight", ("y", "z", "ydot", "zdot"), akh_flight_flow,
+        "flight", FLIGHT_STATES, akh_flight_flow,
         events=(
             Event("touchdown", td, -1, target="stance", reset=akh_touchdown_map, when=when,
                   doc="eq. 11 with d = 0: z = cos(phi(tau; x_liftoff))"),
@@ -367,7 +374,7 @@ def slip_akh(policy: str = "recirculation", **defaults) -> Model:
         doc="ballistic flight, AKH-factored eq. 8/10; S2 of eq. 9",
     )
     stance = Mode(
-        "stance", ("zeta", "psi", "zetadot", "psidot"), akh_stance_flow,
+        "stance", STANCE_STATES, akh_stance_flow,
         events=(
             Event("liftoff", akh_liftoff, 1, target="flight", reset=akh_liftoff_map,
                   doc="leg back at rest length, h = zeta - 1"),

@@ -57,6 +57,9 @@ from .slip_akh import akh_in_touchdown_quadrant, akh_leg_angle
 
 __all__ = ["slip_pitch", "pitch_stance_rhs", "pitch_potential"]
 
+FLIGHT_STATES = ("y", "z", "theta", "ydot", "zdot", "thetadot")
+STANCE_STATES = ("zeta", "psi", "theta", "zetadot", "psidot", "thetadot")
+
 
 # --------------------------------------------------------------------- helpers
 def pitch_potential(zeta, psi, theta, gamma, d, ctt, ctp, cpp):
@@ -253,7 +256,7 @@ COMMON_PARAMS = (
 def pitch_modes(td, when, step, stance_flow=pitch_stance_flow, touchdown_map=pitch_touchdown_map,
                 td_doc="eq. 11"):
     flight = Mode(
-        "flight", ("y", "z", "theta", "ydot", "zdot", "thetadot"), pitch_flight_flow,
+        "flight", FLIGHT_STATES, pitch_flight_flow,
         events=(
             Event("touchdown", td, -1, target="stance", reset=touchdown_map, when=when, doc=td_doc),
             Event("apex", pitch_apex, -1, doc="zdot = 0 from above"),
@@ -264,7 +267,7 @@ def pitch_modes(td, when, step, stance_flow=pitch_stance_flow, touchdown_map=pit
         doc="ballistic flight with pitch, AKH-factored eq. 8/10; S2 of eq. 9",
     )
     stance = Mode(
-        "stance", ("zeta", "psi", "theta", "zetadot", "psidot", "thetadot"), stance_flow,
+        "stance", STANCE_STATES, stance_flow,
         events=(
             Event("liftoff", pitch_liftoff, 1, target="flight", reset=pitch_liftoff_map,
                   doc="h = eta^2 - 1 (AKH-factored sec. 3.1.1)"),
@@ -299,7 +302,12 @@ def with_defaults(params, defaults, what):
 def pitch_foothold(events) -> float:
     """Where the stance foot is along the ground (y is measured from the
     last foothold; see :func:`locomotor.models.slip_akh.akh_foothold`)."""
-    return sum(e.x_before[0] - e.x_after[0] * math.sin(e.x_after[1]) for e in events if e.name == "touchdown")
+    total = 0.0
+    for e in events:
+        if e.name == "touchdown":
+            before, after = dict(zip(FLIGHT_STATES, e.x_before)), dict(zip(STANCE_STATES, e.x_after))
+            total += before["y"] - after["zeta"] * math.sin(after["psi"])
+    return total
 
 
 def pitch_fixed_leg_angle(x, entry, tau, p):
