@@ -17,7 +17,9 @@ numba with ``cache=True`` there.  The contract for those functions:
 * ``p`` holds the model's parameters (and its derived ones): read them by
   name, ``p.k`` (compiled as ``p[i]``, in declaration order, at no cost);
   ``x`` the state of the current mode (``len(mode.states)`` entries; arrays
-  passed in may be longer, use only the leading entries).
+  passed in may be longer, use only the leading entries), read and written
+  by name too, ``x.z`` and ``x_new.psi = ...`` (see :class:`Model` for
+  whose layout each argument has, :class:`StateLayout` for families).
 
 =================  =========================================  ===============
 role               signature                                  returns

@@ -192,7 +192,9 @@ def _slip_stance():
     dx = np.zeros(6)
     for s in xs[:, :6]:
         zeta, psi, th, zd, pd, thd = s
-        pitch_stance_rhs(s, TRUE["gamma"], TRUE["J"], 0.0, TRUE["c_tt"], TRUE["c_tp"], TRUE["c_pp"], dx)
+        stance = model.mode("stance")
+        pitch_stance_rhs(stance.named(s), TRUE["gamma"], TRUE["J"], 0.0, TRUE["c_tt"], TRUE["c_tp"], TRUE["c_pp"],
+                         stance.named(dx))
         zdd, pdd, thdd = dx[3], dx[4], dx[5]
         sn, cs = math.sin(psi), math.cos(psi)
         y, z = zeta * sn, zeta * cs

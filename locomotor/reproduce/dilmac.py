@@ -458,8 +458,8 @@ def ch5(out_dir=None, plot=None, *, t_end: float = 10.0) -> dict:
             "events": [[ev.t, ev.name] for ev in traj.events],
         }
         if key == "table-5.3":
-            xs = model.state_vector(mode0, x0)
-            run["beta_f0_deg"] = math.degrees(BR.br_beta_front(xs, xs[6], pv))
+            xs = model.mode(mode0).named(model.state_vector(mode0, x0))
+            run["beta_f0_deg"] = math.degrees(BR.br_beta_front(xs, xs.xfoot_f, pv))
             run["l0_minus_lf0_m"] = -BR.br_len_f6_h(xs, xs, 0.0, pv)
         result["runs"][key] = run
         if out_dir is not None:
