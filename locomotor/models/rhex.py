@@ -339,8 +339,10 @@ def rhex_flow(t, x, p, dx):
     dx.vx = (R[0] * fbx + R[1] * fby + R[2] * fbz) / p.m
     dx.vy = (R[3] * fbx + R[4] * fby + R[5] * fbz) / p.m
     dx.vz = (R[6] * fbx + R[7] * fby + R[8] * fbz) / p.m - p.g
-    for j in range(13, 31):
-        dx[j] = 0.0
+    for i in range(6):     # contacts and toes change only at events
+        dx.c[i] = 0.0
+        dx.fx[i] = 0.0
+        dx.fy[i] = 0.0
     dx.clock = 1.0
     dx.energy = power
     dx.charge = -rhex_peukert_rate(current, p)
