@@ -202,7 +202,7 @@ class StateVector(np.ndarray):
         object.__setattr__(self, "_layout", getattr(obj, "_layout", None))
 
     def _where(self, name: str):
-        layout = self.__dict__.get("_layout")
+        layout = object.__getattribute__(self, "__dict__").get("_layout")
         if layout is not None:
             if name in layout.index:
                 return layout.index[name]
@@ -210,16 +210,21 @@ class StateVector(np.ndarray):
                 return layout.families[name]
         return None
 
+    def __getattribute__(self, name: str):
+        # a state wins over an array attribute of its name (a state "T", "size")
+        if name[:1] != "_":
+            where = object.__getattribute__(self, "_where")(name)
+            if where is not None:
+                if isinstance(where, tuple):
+                    first, stride, count = where
+                    return np.asarray(self)[first: first + stride * count: stride]
+                return float(np.asarray(self)[where])
+        return object.__getattribute__(self, name)
+
     def __getattr__(self, name: str):
-        where = self._where(name)
-        if where is None:
-            layout = self.__dict__.get("_layout")
-            raise AttributeError(f"no state {name!r}" + (f" in mode {layout.mode!r}; states: {layout.describe()}"
-                                                       if layout is not None else ""))
-        if isinstance(where, tuple):
-            first, stride, count = where
-            return np.asarray(self)[first: first + stride * count: stride]
-        return float(np.asarray(self)[where])
+        layout = self.__dict__.get("_layout")
+        raise AttributeError(f"no state {name!r}" + (f" in mode {layout.mode!r}; states: {layout.describe()}"
+                                                   if layout is not None else ""))
 
     def __setattr__(self, name: str, value) -> None:
         where = self._where(name)

@@ -144,6 +144,11 @@ def test_named_views_read_and_write_the_buffer():
     assert buf[2] == 4.0
     with pytest.raises(AttributeError, match="no state 'w' in mode 'counting'; states: h, v, n"):
         x.w
+    # a state named like an array attribute is the state
+    odd = lm.Mode("odd", ("T", "size"), ball_by_name().modes[0].flow).named(np.array([300.0, 2.0]))
+    assert (odd.T, odd.size) == (300.0, 2.0)
+    odd.T = 301.0
+    assert odd[0] == 301.0
     # a model function called from Python with named views
     out = np.full(3, np.nan)
     model.mode("air").events[0].reset(model.mode("air").named(np.array([0.0, -3.0])), model.param_vector(),
