@@ -48,6 +48,7 @@ from __future__ import annotations
 
 import math
 import re
+from itertools import pairwise
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Callable, Mapping, Sequence
@@ -150,7 +151,7 @@ class StateLayout:
         return {n: i for i, n in enumerate(self.names)}
 
     @classmethod
-    def of(cls, mode: str, names: tuple[str, ...], declared: Mapping[str, Sequence[str]] = ()) -> "StateLayout":
+    def of(cls, mode: str, names: tuple[str, ...], declared: Mapping[str, Sequence[str]] = ()) -> StateLayout:
         index = {n: i for i, n in enumerate(names)}
         families: dict[str, tuple[int, int, int]] = {}
         numbered: dict[str, dict[int, int]] = {}
@@ -162,7 +163,7 @@ class StateLayout:
             entries = [members.get(k) for k in range(len(members))]
             if len(entries) >= 2 and None not in entries:
                 stride = entries[1] - entries[0]
-                if stride > 0 and all(b - a == stride for a, b in zip(entries, entries[1:])):
+                if stride > 0 and all(b - a == stride for a, b in pairwise(entries)):
                     families[fam] = (entries[0], stride, len(entries))
         for fam, members in dict(declared).items():
             members = tuple(members)
@@ -174,7 +175,7 @@ class StateLayout:
                 raise ModelError(f"{where} names {unknown[0]!r}, not a state; states: {', '.join(names)}")
             entries = [index[n] for n in members]
             stride = entries[1] - entries[0] if len(entries) >= 2 else 1
-            if len(entries) < 2 or stride <= 0 or any(b - a != stride for a, b in zip(entries, entries[1:])):
+            if len(entries) < 2 or stride <= 0 or any(b - a != stride for a, b in pairwise(entries)):
                 raise ModelError(f"{where} = {members}: allowed: two or more states evenly spaced in "
                                  "the mode's state order, first to last")
             families[fam] = (entries[0], stride, len(entries))
@@ -540,7 +541,7 @@ class Model:
             if mode.symmetry is not None and len(mode.symmetry) != mode.dim:
                 raise ModelError(f"mode {mode.name!r}: symmetry needs {mode.dim} signs")
         for mode in self.modes:
-            mode.layout  # a bad family declaration fails here, not at compile time
+            _ = mode.layout  # a bad family declaration fails here, not at compile time
         for h in self.helpers:
             if isinstance(h, Helper):
                 for arg, mode_name in h.states.items():

@@ -143,7 +143,7 @@ def test_named_views_read_and_write_the_buffer():
     x.n = 4.0
     assert buf[2] == 4.0
     with pytest.raises(AttributeError, match="no state 'w' in mode 'counting'; states: h, v, n"):
-        x.w
+        _ = x.w
     # a state named like an array attribute is the state
     odd = lm.Mode("odd", ("T", "size"), ball_by_name().modes[0].flow).named(np.array([300.0, 2.0]))
     assert (odd.T, odd.size) == (300.0, 2.0)
@@ -218,7 +218,8 @@ def test_family_errors_name_the_family_and_its_range():
 
 
 def test_declared_families_are_checked():
-    lm.Mode("m", ("slow_a", "x", "slow_b"), chain_flow, families={"slow": ("slow_a", "slow_b")}).layout
+    spaced = lm.Mode("m", ("slow_a", "x", "slow_b"), chain_flow, families={"slow": ("slow_a", "slow_b")})
+    assert spaced.layout.families == {"slow": (0, 2, 2)}
     with pytest.raises(ModelError, match=r"family 'slow' = \('slow_a', 'x', 'slow_b'\): allowed: two or more "
                                          "states evenly spaced"):
         lm.Model("bad-family", (), (lm.Mode("m", ("slow_a", "slow_b", "x"), chain_flow,
