@@ -12,6 +12,8 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
+from .layout import CALLBACK_ORDER
+
 _DBL = ir.DoubleType()
 _I64 = ir.IntType(64)
 _PTR = _DBL.as_pointer()
@@ -113,7 +115,7 @@ def call_dense_sample(typingctx, addr, mode, t, h, t_entry, W, ncols, p, n_sampl
 
 # C signatures of the callbacks, for numba.cfunc in the generated modules
 _P = types.CPointer(types.float64)
-CALLBACK_SIGNATURES = {
+_SIGNATURES = {
     "flow": types.void(types.int64, types.float64, _P, _P, _P),
     "threshold": types.float64(types.int64, types.int64, _P, _P, types.float64, _P),
     "when": types.int64(types.int64, types.int64, _P, _P, types.float64, _P),
@@ -137,4 +139,6 @@ CALLBACK_SIGNATURES = {
     "dense_sample": types.void(types.int64, types.float64, types.float64, types.float64, _P, types.int64, _P,
                                types.int64),
 }
-CALLBACK_ORDER = tuple(CALLBACK_SIGNATURES)
+if set(_SIGNATURES) != set(CALLBACK_ORDER):
+    raise ImportError(f"callback signatures {sorted(_SIGNATURES)} != layout.CALLBACK_ORDER {sorted(CALLBACK_ORDER)}")
+CALLBACK_SIGNATURES = {name: _SIGNATURES[name] for name in CALLBACK_ORDER}

@@ -30,7 +30,7 @@ from typing import Callable, Mapping
 import numba
 
 from ..model import Model, ModelError
-from .layout import TARGET_OBSERVER, TARGET_TERMINAL
+from .layout import CALLBACK_ORDER, TARGET_OBSERVER, TARGET_TERMINAL
 from . import cache
 from .specialised import (
     MAX_SPECIALISED_DIM, closed_form_scan_source, closed_form_turn_source,
@@ -376,13 +376,9 @@ def generate_source(model: Model, specialise: bool = True, debug: bool = False) 
     parts.append(dispatch_source(specialised, closed))
     parts.append(
         f"SPECIALISED = np.array({[int(i in specialised) for i in range(n_modes)]!r}, dtype=np.int64)\n"
-        "CALLBACKS = np.array([model_flow.address, model_threshold.address, model_when.address,\n"
-        "                      model_reset.address, model_closed_form.address,\n"
-        "                      model_closed_form_step.address, model_lift.address,\n"
-        "                      model_reduce.address, model_step.address, model_scan.address,\n"
-        "                      model_cfscan.address, model_dense.address,\n"
-        "                      model_dense_threshold.address, model_dense_sample.address],\n"
-        "                     dtype=np.int64)\n"
+        "CALLBACKS = np.array([\n"
+        + "".join(f"    model_{name}.address,\n" for name in CALLBACK_ORDER)
+        + "], dtype=np.int64)\n"
         "TABLES = ModelTables(CALLBACKS, MODE_DIM, N_EVENTS, EV_DIRECTION, EV_TARGET, EV_HAS_WHEN,\n"
         "                     HAS_CLOSED_FORM, NMAX, MAXEV, SPECIALISED)\n"
     )

@@ -53,22 +53,33 @@ class ModelTables(NamedTuple):
 TARGET_OBSERVER = -1
 TARGET_TERMINAL = -2
 
-# slots of ModelTables.callbacks, in the order of callbacks.CALLBACK_ORDER
-CB_FLOW = 0
-CB_THRESHOLD = 1
-CB_WHEN = 2
-CB_RESET = 3
-CB_CLOSED_FORM = 4
-CB_CLOSED_FORM_STEP = 5
-CB_LIFT = 6
-CB_REDUCE = 7
-CB_STEP = 8      # the model's own DOP853 step (specialised.py)
-CB_SCAN = 9      # its threshold samples on the Hermite interpolant
-CB_CFSCAN = 10   # its threshold samples on a closed form
-CB_DENSE = 11    # its DOP853 dense output
-CB_DENSE_THRESHOLD = 12  # a threshold on that dense output
-CB_DENSE_SAMPLE = 13     # the thresholds at a step's inner samples on it
-N_CALLBACKS = 14
+# The callbacks of a model's generated module, in the order of their slots
+# in ModelTables.callbacks: the one source of that order.  The CB_* slots,
+# callbacks.CALLBACK_SIGNATURES and the generated address list follow it.
+CALLBACK_ORDER = (
+    "flow", "threshold", "when", "reset", "closed_form", "closed_form_step", "lift", "reduce",
+    "step",             # the model's own DOP853 step (specialised.py)
+    "scan",             # its threshold samples on the Hermite interpolant
+    "cfscan",           # its threshold samples on a closed form
+    "dense",            # its DOP853 dense output
+    "dense_threshold",  # a threshold on that dense output
+    "dense_sample",     # the thresholds at a step's inner samples on it
+)
+CB_FLOW = CALLBACK_ORDER.index("flow")
+CB_THRESHOLD = CALLBACK_ORDER.index("threshold")
+CB_WHEN = CALLBACK_ORDER.index("when")
+CB_RESET = CALLBACK_ORDER.index("reset")
+CB_CLOSED_FORM = CALLBACK_ORDER.index("closed_form")
+CB_CLOSED_FORM_STEP = CALLBACK_ORDER.index("closed_form_step")
+CB_LIFT = CALLBACK_ORDER.index("lift")
+CB_REDUCE = CALLBACK_ORDER.index("reduce")
+CB_STEP = CALLBACK_ORDER.index("step")
+CB_SCAN = CALLBACK_ORDER.index("scan")
+CB_CFSCAN = CALLBACK_ORDER.index("cfscan")
+CB_DENSE = CALLBACK_ORDER.index("dense")
+CB_DENSE_THRESHOLD = CALLBACK_ORDER.index("dense_threshold")
+CB_DENSE_SAMPLE = CALLBACK_ORDER.index("dense_sample")
+N_CALLBACKS = len(CALLBACK_ORDER)
 
 
 # ---------------------------------------------------------------- options
