@@ -22,7 +22,7 @@ __version__ = "0.1.0"
 
 from .sweep import SweepInterrupted, open_sweep, sweep  # noqa: E402  (needs __version__ at run time only)
 from .sweep import messages as sweep_messages  # noqa: E402
-from . import viz  # noqa: E402  (drawings, frames, the HTML player; matplotlib only when a file is drawn)
+from . import viz as viz  # noqa: E402  (drawings, frames, the HTML player; matplotlib only when a file is drawn)
 
 
 def plot_sweep(*args, **kwargs):

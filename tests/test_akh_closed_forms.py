@@ -83,7 +83,9 @@ def test_eq12_matches_finite_differences_of_the_flight_map():
 def test_flight_det_from_leg_angle_is_eq17():
     z0, zd0 = 0.877, 0.0764
     for k in (0.5, 2.0):
-        phi = lambda t, a, b, c, d, k=k: k * math.acos(a) + math.pi + 14.0 * t
+        def phi(t, a, b, c, d, k=k):
+            return k * math.acos(a) + math.pi + 14.0 * t
+
         assert cf.flight_det_from_leg_angle(phi, z0, zd0) == pytest.approx(cf.flight_det_eq17(z0, zd0, k, 14.0), abs=1e-8)
 
 

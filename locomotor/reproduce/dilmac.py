@@ -239,7 +239,10 @@ def ch3(out_dir=None, plot=None, *, t_end: float = 3.0) -> dict:
     longer = simulate(model, x0=x0, mode=mode0, preset="dilmac", t_end=10.0)
     per_deg = simulate(model, x0=x0, mode=mode0, preset="dilmac-gains-per-deg", t_end=10.0)
     num, den = SM.motor_transfer_function(pv)
-    td = lambda tr: [math.degrees(e.x_before[4]) - ref for e in tr.events_named("touchdown")]
+
+    def td(tr):
+        return [math.degrees(e.x_before[4]) - ref for e in tr.events_named("touchdown")]
+
     overshoot = _flight_overshoot_deg(longer, ref)
     result = {
         "model": "slip-motor, preset dilmac (Tables 3.1-3.3; PID gains per rad)",
