@@ -27,6 +27,7 @@ chromium:
 	@env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null
 
 test: $(STAMP)
+	$(BIN)/ruff check .
 	@if [ ! -x $(CHROMIUM) ] && [ "$$(id -u)" = 0 ]; then $(MAKE) --no-print-directory chromium; fi
 	@if [ -x $(CHROMIUM) ]; then \
 		LOCOMOTOR_BROWSER_TESTS=required $(BIN)/python -m pytest; \
