@@ -5,6 +5,8 @@ already chosen, so that the CLI and batch jobs run without a display.
 """
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
@@ -158,99 +160,265 @@ def save(fig, path, dpi: int = 110, tight: bool = False) -> str:
 
 
 # ---------------------------------------------------------------- continuation
-_SPECIAL_STYLE = {"fold": ("s", "#c33"), "period-doubling": ("o", "#36c"), "neimark-sacker": ("D", "#393"),
-                  "branch-point": ("^", "#939"), "complex-real": ("x", "#777")}
+SPECIAL_COLOURS = {"fold": "#c33", "period-doubling": "#36c", "neimark-sacker": "#393", "branch-point": "#939",
+                   "complex-real": "#777"}
+BRANCH_COLOURS = ("#111", "#36c", "#c63", "#393", "#939")
+_SPECIAL_STYLE = {kind: ("s", colour) for kind, colour in SPECIAL_COLOURS.items()}
 
 
-def _branch_values(result, coord):
-    """Per point, the plotted values: the coordinate ``coord`` of every point
-    of the orbit (one for a fixed point of R, n for one of R^n), or max |lambda|."""
-    if coord == "max_modulus":
-        return [[p.max_modulus] for p in result.points]
-    if coord not in result.coords:
-        from .model import ModelError
+@dataclass
+class DiagramCurve:
+    """One drawn line: iterate ``iterate`` of branch ``branch`` over a run of
+    points of one stability (stable: solid, else dashed)."""
 
-        raise ModelError(f"coord = {coord!r}; allowed: {', '.join(result.coords)}, max_modulus")
-    i = result.coords.index(coord)
-    rmap = result.rmap
-    if getattr(rmap, "n", 1) > 1:
+    branch: int
+    iterate: int
+    x: np.ndarray
+    y: np.ndarray
+    stable: bool
+    colour: str
+
+
+@dataclass
+class DiagramMark:
+    """A point of the diagram that carries its numbers (``info``): one
+    iterate of one point of a branch, or of a special point (``label`` and
+    ``kind`` set)."""
+
+    x: float
+    y: float
+    branch: int
+    iterate: int
+    info: str
+    colour: str
+    label: str = ""
+    kind: str = ""
+
+
+@dataclass
+class BifurcationDiagram:
+    """What a bifurcation diagram shows, as data: the matplotlib figure
+    (:func:`plot_bifurcation`) and the report page's SVG are both drawn from
+    it, so the two cannot show different things.
+
+    ``curves``: every iterate of every branch (a period-n orbit has n),
+    split where the stability changes; ``points``: every iterate of every
+    computed point; ``specials``: every iterate of every special point;
+    ``branches``: (legend text, colour) per branch."""
+
+    param: str
+    xlabel: str
+    ylabel: str
+    title: str
+    curves: list[DiagramCurve]
+    points: list[DiagramMark]
+    specials: list[DiagramMark]
+    branches: list[tuple[str, str]]
+
+    def limits(self, xpad: float = 0.04, ypad: float = 0.08) -> tuple[tuple[float, float], tuple[float, float]]:
+        """Data limits around every curve and mark, padded by these fractions of the ranges."""
+        xs = np.concatenate([c.x for c in self.curves] + [[m.x for m in self.points + self.specials]])
+        ys = np.concatenate([c.y for c in self.curves] + [[m.y for m in self.points + self.specials]])
+        xs, ys = xs[np.isfinite(xs)], ys[np.isfinite(ys)]
+        xlo, xhi = (float(xs.min()), float(xs.max())) if xs.size else (0.0, 1.0)
+        ylo, yhi = (float(ys.min()), float(ys.max())) if ys.size else (0.0, 1.0)
+        dx, dy = (xhi - xlo) or max(abs(xlo), 1.0), (yhi - ylo) or max(abs(ylo), 1.0)
+        return (xlo - xpad * dx, xhi + xpad * dx), (ylo - ypad * dy, yhi + ypad * dy)
+
+    def label_offsets(self, to_pixels, font_px: float, bounds) -> list[tuple[float, float]]:
+        """Where each special point's label goes, as the offset (right, up)
+        in pixels of its lower-left corner from the mark: the first of
+        eight places around the mark, at growing distances, that overlaps
+        no label placed before, no other mark and stays inside ``bounds``
+        (left, bottom, right, top in pixels, y up); among places that all
+        collide, the one covering fewest branch points.  ``to_pixels(x, y)``
+        maps data to pixels (y up) for the renderer that asks."""
+        marks = [to_pixels(m.x, m.y) for m in self.specials]
+        dots = np.array([to_pixels(m.x, m.y) for m in self.points]) if self.points else np.zeros((0, 2))
+        placed: list[tuple[float, float, float, float]] = []
         out = []
-        for p in result.points:
-            try:
-                out.append(list(rmap.with_params(**{result.param: p.param}).orbit(p.z)[:, i]))
-            except Exception:  # the orbit of a point at a range end may fail; plot its own value
-                out.append([p.z[i]])
+        half = 6.0
+        for k, (m, (px, py)) in enumerate(zip(self.specials, marks)):
+            w, h = 0.62 * font_px * max(len(m.label), 1), font_px
+            best, best_cost = None, math.inf
+            for gap in (4.0, 12.0, 24.0, 40.0):
+                for ux, uy in ((1, 1), (-1, 1), (1, -1), (-1, -1), (1, 0), (-1, 0), (0, 1), (0, -1)):
+                    x0 = px + (half + gap if ux > 0 else -half - gap - w if ux < 0 else -w / 2)
+                    y0 = py + (half + gap if uy > 0 else -half - gap - h if uy < 0 else -h / 2)
+                    box = (x0, y0, x0 + w, y0 + h)
+                    cost = 0.0
+                    if box[0] < bounds[0] or box[1] < bounds[1] or box[2] > bounds[2] or box[3] > bounds[3]:
+                        cost += 1000.0
+                    cost += 100.0 * sum(_overlap(box, b) > 0 for b in placed)
+                    cost += 100.0 * sum(_overlap(box, (qx - half, qy - half, qx + half, qy + half)) > 0
+                                        for j, (qx, qy) in enumerate(marks) if j != k)
+                    if len(dots):
+                        cost += float(np.sum((dots[:, 0] >= box[0] - 3) & (dots[:, 0] <= box[2] + 3)
+                                             & (dots[:, 1] >= box[1] - 3) & (dots[:, 1] <= box[3] + 3)))
+                    cost += gap / 8.0    # a label next to its mark beats one far off that spares a few dots
+                    if cost < best_cost:
+                        best, best_cost = box, cost
+                if best_cost < 1.0 + gap / 8.0:
+                    break
+            placed.append(best)
+            out.append((best[0] - px, best[1] - py))
         return out
-    return [[p.z[i]] for p in result.points]
+
+    @staticmethod
+    def leader(offset, width: float, height: float, near: float = 12.0):
+        """For a label placed ``offset`` from its mark (``label_offsets``) with
+        this size, the point of its box nearest the mark (offset from the
+        mark), when that is farther than ``near`` (a line then ties the label
+        to its mark); else None."""
+        dx, dy = offset
+        nx, ny = min(max(0.0, dx), dx + width), min(max(0.0, dy), dy + height)
+        return (nx, ny) if math.hypot(nx, ny) > near else None
+
+
+def _overlap(a, b) -> float:
+    """Area shared by boxes (x0, y0, x1, y1)."""
+    return max(0.0, min(a[2], b[2]) - max(a[0], b[0])) * max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
+
+
+def _orbit_values(rmap, param: str, value: float, z, column):
+    """``column`` of every point of the orbit of R^n through the fixed point
+    ``z`` of R^n (n = 1: z alone); z itself when the orbit cannot be run."""
+    if getattr(rmap, "n", 1) == 1:
+        return [column(z)]
+    try:
+        return [column(row) for row in rmap.with_params(**{param: value}).orbit(z)]
+    except Exception:  # the orbit of a point at a range end may fail; it still has its own value
+        return [column(z)]
+
+
+def bifurcation_diagram(results, coord: str | None = None) -> BifurcationDiagram:
+    """The :class:`BifurcationDiagram` of one or more :class:`ContinuationResult`:
+    ``coord`` of the fixed point (default the first coordinate;
+    ``"max_modulus"`` for max |lambda|) against the parameter.  Branches of
+    R^n show all n points of their orbits, and so do their special points."""
+    from .model import ModelError
+
+    results = list(results) if isinstance(results, (list, tuple)) else [results]
+    results = [r for r in results if r.points]
+    if not results:
+        raise ModelError("no continuation points to draw")
+    first = results[0]
+    c = coord or first.coords[0]
+    if c != "max_modulus" and c not in first.coords:
+        raise ModelError(f"coord = {c!r}; allowed: {', '.join(first.coords)}, max_modulus")
+    param = first.param
+    curves, points, specials, branches = [], [], [], []
+    for b, res in enumerate(results):
+        colour = BRANCH_COLOURS[b % len(BRANCH_COLOURS)]
+        n = res.period
+        i_c = None if c == "max_modulus" else res.coords.index(c)
+
+        def column(z):
+            return float(z[i_c])
+
+        # max |lambda| is one number per orbit, so a period-n branch has one curve of it
+        vals = [[p.max_modulus] if i_c is None else _orbit_values(res.rmap, param, p.param, p.z, column)
+                for p in res.points]
+        x = res.params
+        stable = res.stable
+        if res.origin is not None:
+            # a switched branch starts at the doubling it was born at (all its orbit points there)
+            o = res.origin
+            y0 = ([1.0] if i_c is None else _orbit_values(res.rmap, param, o.param, o.z, column))
+            vals = [y0] + vals
+            x = np.concatenate([[o.param], x])
+            stable = np.concatenate([[stable[0]], stable])
+        width = max(len(v) for v in vals)
+        for j in range(width):
+            y = np.array([v[j] if j < len(v) else v[0] for v in vals], float)
+            start = 0
+            for i in range(1, len(x) + 1):
+                if i == len(x) or stable[i] != stable[start]:
+                    seg = slice(start, min(i + 1, len(x)))
+                    curves.append(DiagramCurve(b, j, x[seg].copy(), y[seg].copy(), bool(stable[start]), colour))
+                    start = i
+        offset = 1 if res.origin is not None else 0
+        for k, p in enumerate(res.points):
+            info = (f"period-{n} branch\n{param} = {p.param:.10g}\n"
+                    + "\n".join(f"{name} = {v:.10g}" for name, v in zip(res.coords, p.z))
+                    + f"\nmax |lambda| = {p.max_modulus:.8g}\nverdict: {p.verdict}\neigenvalues: "
+                    + ", ".join(_complex_text(e) for e in p.eigenvalues) + f"\nresidual {p.residual:.2e}")
+            row = vals[k + offset]
+            for j, yv in enumerate(row):
+                where = f"\npoint {j + 1} of the orbit's {len(row)}" if len(row) > 1 else ""
+                points.append(DiagramMark(float(p.param), float(yv), b, j, info + where, colour))
+        for sp in res.special_points:
+            ys = ([float(np.max(np.abs(sp.eigenvalues)))] if i_c is None
+                  else _orbit_values(res.rmap, param, sp.param, sp.z, column))
+            info = (f"{sp.label}: {sp.kind} (period-{n} branch)\n{param} = {sp.param:.12g}\n"
+                    + "\n".join(f"{name} = {v:.10g}" for name, v in zip(res.coords, sp.z))
+                    + "\neigenvalues: " + ", ".join(_complex_text(e) for e in sp.eigenvalues)
+                    + ("" if sp.located else f"\nnot located: {sp.message}"))
+            for j, yv in enumerate(ys):
+                where = f"\npoint {j + 1} of the orbit's {len(ys)}" if len(ys) > 1 else ""
+                specials.append(DiagramMark(float(sp.param), float(yv), b, j, info + where,
+                                            SPECIAL_COLOURS.get(sp.kind, "#000"), sp.label, sp.kind))
+        branches.append((f"period {n}" if len(results) > 1 else first.rmap.model.name, colour))
+    unit = next((q.unit for q in first.rmap.model.params if q.name == param), "")
+    return BifurcationDiagram(
+        param, f"{param} [{unit}]" if unit else param, "max |λ|" if c == "max_modulus" else c,
+        f"{first.rmap.model.name}, section {first.rmap.section.name}: branch in {param}",
+        curves, points, specials, branches)
+
+
+def _complex_text(e) -> str:
+    e = complex(e)
+    return f"{e.real:.6g}{e.imag:+.6g}j"
 
 
 def plot_bifurcation(results, coord: str | None = None, ax=None, labels: bool = True):
     """Bifurcation diagram of one or more :class:`ContinuationResult`: a
     coordinate of the fixed point (default the first; ``"max_modulus"`` for
     max |lambda|) against the parameter, stable parts solid, unstable
-    dashed, special points marked and labelled (LP fold, PD period doubling,
-    NS Neimark-Sacker, BP branch point, CR complex pair becoming real).
-    Branches of R^n show all n points of their orbits."""
+    dashed, special points as filled squares, labelled (LP fold, PD period
+    doubling, NS Neimark-Sacker, BP branch point, CR complex pair becoming
+    real) where the labels do not overlap.  Branches of R^n show all n
+    points of their orbits.  Drawn from :func:`bifurcation_diagram`, as the
+    report page's diagram is."""
     plt = pyplot()
-    results = list(results) if isinstance(results, (list, tuple)) else [results]
+    diagram = results if isinstance(results, BifurcationDiagram) else bifurcation_diagram(results, coord)
     if ax is None:
         _, ax = plt.subplots(figsize=(6.4, 4.2))
-    colors = ["k", "#36c", "#c63", "#393", "#939"]
-    seen_kinds = set()
-    for b, res in enumerate(results):
-        if not res.points:
-            continue
-        c = coord or res.coords[0]
-        vals = _branch_values(res, c)
-        x = res.params
-        stable = res.stable
-        if res.origin is not None:
-            # a switched branch starts at the doubling it was born at (all its orbit points there)
-            o = res.origin
-            if c == "max_modulus":
-                y0 = [1.0]
-            else:
-                try:
-                    y0 = list(res.rmap.with_params(**{res.param: o.param}).orbit(o.z)[:, res.coords.index(c)])
-                except Exception:  # pragma: no cover - the orbit existed when the doubling was located
-                    y0 = [o.z[res.coords.index(c)]]
-            vals = [y0] + vals
-            x = np.concatenate([[o.param], x])
-            stable = np.concatenate([[stable[0]], stable])
-        color = colors[b % len(colors)]
-        n_orbit = max(len(v) for v in vals)
-        for j in range(n_orbit):
-            y = np.array([v[j] if j < len(v) else v[0] for v in vals])
-            start = 0
-            for i in range(1, len(x) + 1):
-                if i == len(x) or stable[i] != stable[start]:
-                    seg = slice(start, min(i + 1, len(x)))
-                    ax.plot(x[seg], y[seg], color=color, lw=1.6 if stable[start] else 1.1,
-                            ls="-" if stable[start] else "--")
-                    start = i
-        ax.plot([], [], color=color, lw=1.4,
-                label=f"period {res.period}" if len(results) > 1 else f"{res.rmap.model.name}")
-        for sp in res.special_points:
-            marker, mcolor = _SPECIAL_STYLE[sp.kind]
-            if c == "max_modulus":
-                yv = [float(np.max(np.abs(sp.eigenvalues)))]
-            else:
-                yv = [sp.z[res.coords.index(c)]]
-            ax.plot([sp.param] * len(yv), yv, marker, color=mcolor, ms=7, mfc="none" if marker != "x" else mcolor,
-                    mew=1.6, label=f"{sp.label}: {sp.kind}" if sp.kind not in seen_kinds else None, zorder=5)
-            seen_kinds.add(sp.kind)
-            if labels:
-                for yy in yv:
-                    ax.annotate(sp.label, (sp.param, yy), textcoords="offset points", xytext=(5, 5),
-                                fontsize=8, color=mcolor)
+    for cv in diagram.curves:
+        ax.plot(cv.x, cv.y, color=cv.colour, lw=1.6 if cv.stable else 1.1, ls="-" if cv.stable else "--",
+                gid="lm-curve")
+    for text, colour in diagram.branches:
+        ax.plot([], [], color=colour, lw=1.4, label=text)
+    seen = set()
+    for m in diagram.specials:
+        ax.plot([m.x], [m.y], "s", color=m.colour, ms=7, mec="k", mew=0.6, zorder=5,
+                label=f"{m.label}: {m.kind}" if m.kind not in seen else None)
+        seen.add(m.kind)
     ax.plot([], [], color="#555", ls="-", label="stable")
     ax.plot([], [], color="#555", ls="--", label="unstable")
-    first = results[0]
-    unit = next((q.unit for q in first.rmap.model.params if q.name == first.param), "")
-    ax.set_xlabel(f"{first.param}" + (f" [{unit}]" if unit else ""))
-    ax.set_ylabel("max |lambda|" if (coord == "max_modulus") else (coord or first.coords[0]))
-    ax.set_title(f"{first.rmap.model.name}, section {first.rmap.section.name}: branch in {first.param}", fontsize=9)
+    (x0, x1), (y0, y1) = diagram.limits()
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_xlabel(diagram.xlabel)
+    ax.set_ylabel(diagram.ylabel)
+    ax.set_title(diagram.title, fontsize=9)
     ax.legend(fontsize=7, loc="best")
+    if labels and diagram.specials:
+        fig = ax.figure
+        fig.tight_layout()
+        pos = ax.get_position()
+        w_pt, h_pt = pos.width * fig.get_figwidth() * 72, pos.height * fig.get_figheight() * 72
+
+        def to_points(x, y):
+            return ((x - x0) / ((x1 - x0) or 1.0) * w_pt, (y - y0) / ((y1 - y0) or 1.0) * h_pt)
+
+        for m, (dx, dy) in zip(diagram.specials, diagram.label_offsets(to_points, 8.0, (0, 0, w_pt, h_pt))):
+            ax.annotate(m.label, (m.x, m.y), textcoords="offset points", xytext=(dx, dy), fontsize=8,
+                        color=m.colour, ha="left", va="bottom")
+            tie = diagram.leader((dx, dy), 0.62 * 8.0 * len(m.label), 8.0)
+            if tie is not None:
+                ax.annotate("", (m.x, m.y), textcoords="offset points", xytext=tie,
+                            arrowprops=dict(arrowstyle="-", lw=0.5, color=m.colour, shrinkA=0, shrinkB=4))
     return ax
 
 
@@ -274,7 +442,7 @@ def plot_bifurcation_curve(curves, ax=None):
     return ax
 
 
-__all__ += ["plot_bifurcation", "plot_bifurcation_curve"]
+__all__ += ["plot_bifurcation", "plot_bifurcation_curve", "bifurcation_diagram", "BifurcationDiagram"]
 _VERDICT_COLOURS = {0: "#4c9a5b", 1: "#d0603f", 2: "#e8c547", -1: "#9a9a9a"}
 
 

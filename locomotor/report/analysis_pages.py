@@ -247,73 +247,98 @@ def _as_dict(v) -> dict:
 
 
 # ------------------------------------------------------------------ continuation
-SPECIAL_COLOURS = {"fold": "#c33", "period-doubling": "#36c", "neimark-sacker": "#393", "branch-point": "#939",
-                   "complex-real": "#777"}
-BRANCH_COLOURS = ("#111", "#36c", "#c63", "#393", "#939")
+def _hover_radii(centres: np.ndarray, largest: float, smallest: float = 1.5) -> np.ndarray:
+    """Per hover target, a size (radius, or a square's half diagonal) small
+    enough that no target covers the centre of another, whatever the order
+    of drawing: under 0.45 of the distance to its nearest neighbour."""
+    if len(centres) < 2:
+        return np.full(len(centres), largest)
+    d = np.sqrt(((centres[:, None, :] - centres[None, :, :]) ** 2).sum(-1))
+    np.fill_diagonal(d, np.inf)
+    return np.clip(0.45 * d.min(axis=1), smallest, largest)
+
+
+def _merge_close(marks, to_px, within: float = 3.5):
+    """Marks closer than ``within`` pixels on the page become one target
+    (their numbers joined), so that every target keeps a centre of its own."""
+    groups: list[list] = []
+    centres: list[tuple[float, float]] = []
+    for m in marks:
+        px, py = to_px(m)
+        for g, (gx, gy) in zip(groups, centres):
+            if (px - gx) ** 2 + (py - gy) ** 2 < within ** 2:
+                g.append(m)
+                break
+        else:
+            groups.append([m])
+            centres.append((px, py))
+    return groups, np.array(centres).reshape(len(centres), 2)
 
 
 def continuation_report(results, coord: str | None = None) -> str:
     """The page of one or more continuation results (a branch and the
     period-doubled ones switched to from it): the bifurcation diagram
     (``coord`` of the fixed point, or ``max_modulus``, against the
-    parameter; stable solid, unstable dashed), every point's numbers on
-    hover or click, and the special points in a table."""
+    parameter; stable solid, unstable dashed; every point of a period-n
+    orbit), every point's numbers on hover or click, and the special points
+    in a table.  The diagram is drawn from the same
+    :func:`~locomotor.plots.bifurcation_diagram` as the PNG of
+    :func:`~locomotor.plots.plot_bifurcation`."""
+    from ..plots import bifurcation_diagram
+
     results = list(results) if isinstance(results, (list, tuple)) else [results]
     results = [r for r in results if r.points]
     if not results:
         raise ModelError("no continuation points to draw")
     first = results[0]
-    c = coord or first.coords[0]
-    if c != "max_modulus" and c not in first.coords:
-        raise ModelError(f"coord = {c!r}; allowed: {', '.join(first.coords)}, max_modulus")
-
-    def value(p):
-        return p.max_modulus if c == "max_modulus" else p.z[first.coords.index(c)]
-
-    def sp_value(sp):
-        return float(np.max(np.abs(sp.eigenvalues))) if c == "max_modulus" else sp.z[first.coords.index(c)]
-
-    xs = np.concatenate([r.params for r in results])
-    ys = np.array([value(p) for r in results for p in r.points], float)
-    xlo, xhi = float(np.nanmin(xs)), float(np.nanmax(xs))
-    ylo, yhi = float(np.nanmin(ys)), float(np.nanmax(ys))
-    xpad, ypad = 0.04 * ((xhi - xlo) or 1.0), 0.08 * ((yhi - ylo) or 1.0)
-    ax = _Axes((xlo - xpad, xhi + xpad), (ylo - ypad, yhi + ypad))
-    body = []
+    diagram = bifurcation_diagram(results, coord)
+    xlim, ylim = diagram.limits()
+    ax = _Axes(xlim, ylim)
     param = first.param
-    unit = next((q.unit for q in first.rmap.model.params if q.name == param), "")
-    for b, res in enumerate(results):
-        colour = BRANCH_COLOURS[b % len(BRANCH_COLOURS)]
-        pts = res.points
-        start = 0
-        for i in range(1, len(pts) + 1):
-            if i == len(pts) or pts[i].stable != pts[start].stable:
-                seg = pts[start:min(i + 1, len(pts))]
-                d = " ".join(f"{ax.x(p.param):.2f},{ax.y(value(p)):.2f}" for p in seg)
-                dash = "" if pts[start].stable else ' stroke-dasharray="6 4"'
-                body.append(f'<polyline points="{d}" fill="none" stroke="{colour}" '
-                            f'stroke-width="{1.8 if pts[start].stable else 1.2}"{dash}/>')
-                start = i
-        for p in pts:
-            info = (f"period-{res.period} branch\n{param} = {p.param:.10g}\n"
-                    + "\n".join(f"{k} = {v:.10g}" for k, v in zip(res.coords, p.z))
-                    + f"\nmax |lambda| = {p.max_modulus:.8g}\nverdict: {p.verdict}\neigenvalues: "
-                    + ", ".join(fmt(complex(e), 6) for e in p.eigenvalues) + f"\nresidual {p.residual:.2e}")
-            body.append(f'<circle class="lm-point" cx="{ax.x(p.param):.2f}" cy="{ax.y(value(p)):.2f}" r="3.2" '
-                        f'fill="{colour}" fill-opacity="0.55" data-info="{esc(info)}"/>')
-        for sp in res.special_points:
-            colour_sp = SPECIAL_COLOURS.get(sp.kind, "#000")
-            px, py = ax.x(sp.param), ax.y(sp_value(sp))
-            info = (f"{sp.label}: {sp.kind}\n{param} = {sp.param:.12g}\n"
-                    + "\n".join(f"{k} = {v:.10g}" for k, v in zip(res.coords, sp.z))
-                    + "\neigenvalues: " + ", ".join(fmt(complex(e), 6) for e in sp.eigenvalues))
-            body.append(f'<rect class="lm-special" x="{px - 6:.2f}" y="{py - 6:.2f}" width="12" height="12" '
-                        f'fill="none" stroke="{colour_sp}" stroke-width="2.2" data-info="{esc(info)}"/>'
-                        f'<text x="{px + 8:.2f}" y="{py - 8:.2f}" font-size="12" fill="{colour_sp}">{esc(sp.label)}</text>')
-    ylabel = "max |λ|" if c == "max_modulus" else c
-    svg = ax.svg("".join(body) + ax.frame(f"{param} [{unit}]" if unit else param, ylabel), "bifurcation diagram")
-    legend = " ".join(f'<span style="color:{BRANCH_COLOURS[b % len(BRANCH_COLOURS)]}">━</span> period {r.period}'
-                      for b, r in enumerate(results)) + " — solid: stable, dashed: unstable; squares: special points"
+    body = []
+    for cv in diagram.curves:
+        d = " ".join(f"{ax.x(a):.2f},{ax.y(b):.2f}" for a, b in zip(cv.x, cv.y) if np.isfinite(b))
+        dash = "" if cv.stable else ' stroke-dasharray="6 4"'
+        body.append(f'<polyline class="lm-curve" points="{d}" fill="none" stroke="{cv.colour}" '
+                    f'stroke-width="{1.8 if cv.stable else 1.2}"{dash}/>')
+    l, t, r, b = ax.box
+    labels = diagram.label_offsets(lambda x, y: (ax.x(x) - l, b - ax.y(y)), 12.0, (0, 0, r - l, b - t))
+    text = []
+    for m, (dx, dy) in zip(diagram.specials, labels):
+        tie = diagram.leader((dx, dy), 0.62 * 12.0 * len(m.label), 12.0)
+        if tie is not None:
+            body.append(f'<line class="lm-leader" x1="{ax.x(m.x):.2f}" y1="{ax.y(m.y):.2f}" '
+                        f'x2="{ax.x(m.x) + tie[0]:.2f}" y2="{ax.y(m.y) - tie[1]:.2f}" stroke="{m.colour}" '
+                        f'stroke-width="0.7"/>')
+        text.append(f'<text class="lm-label" x="{ax.x(m.x) + dx:.2f}" y="{ax.y(m.y) - dy - 2:.2f}" font-size="12" '
+                    f'fill="{m.colour}">{esc(m.label)}</text>')
+
+    def px(m):
+        return ax.x(m.x), ax.y(m.y)
+
+    # the special points' squares under the branch points: every target's size keeps clear of every other centre
+    groups_sp, centres_sp = _merge_close(diagram.specials, px)
+    groups_pt, centres_pt = _merge_close(diagram.points, px)
+    # squares come first, so only later squares can cover a square's centre; a point must clear every centre
+    square_sizes = _hover_radii(centres_sp, 6.0 * math.sqrt(2.0))
+    point_sizes = _hover_radii(np.vstack([centres_pt, centres_sp]), 3.2)[:len(centres_pt)]
+    for (cx, cy), size, group in zip(centres_sp, square_sizes, groups_sp):
+        half = size / math.sqrt(2.0)
+        info = "\n\n".join(dict.fromkeys(m.info for m in group))
+        body.append(f'<rect class="lm-special" x="{cx - half:.2f}" y="{cy - half:.2f}" width="{2 * half:.2f}" '
+                    f'height="{2 * half:.2f}" fill="{group[0].colour}" stroke="#111" stroke-width="0.8" '
+                    f'data-info="{esc(info)}"/>')
+    for (cx, cy), size, group in zip(centres_pt, point_sizes, groups_pt):
+        info = "\n\n".join(dict.fromkeys(m.info for m in group))
+        body.append(f'<circle class="lm-point" cx="{cx:.2f}" cy="{cy:.2f}" r="{size:.2f}" '
+                    f'fill="{group[0].colour}" fill-opacity="0.55" data-info="{esc(info)}"/>')
+    svg = ax.svg("".join(body) + "".join(text) + ax.frame(diagram.xlabel, diagram.ylabel), "bifurcation diagram")
+    kinds = dict.fromkeys((m.label, m.kind, m.colour) for m in diagram.specials)
+    legend = (" ".join(f'<span style="color:{colour}">━</span> period {r.period}'
+                       for r, (_, colour) in zip(results, diagram.branches))
+              + " — solid: stable, dashed: unstable; every point of a period-n orbit is drawn"
+              + "".join(f'; <span style="color:{colour}">■</span> {esc(label)}: {esc(kind)}'
+                        for label, kind, colour in kinds))
     fig = (f'<div class="figure" data-figure="bifurcation" data-pin="pin-bifurcation">{svg}</div>'
            f'<div class="lm-pinned" id="pin-bifurcation">click a point for its numbers</div><p>{legend}</p>')
     rows = []

@@ -47,6 +47,8 @@ tr.disagree td.status{background:#fbdcdc;color:#9b1c1c;font-weight:600}
 .lm-pinned{font:12px/1.4 ui-monospace,Menlo,Consolas,monospace;white-space:pre;background:#f3f4f6;
  padding:6px 10px;border-radius:4px;min-height:1.4em}
 [data-info]{cursor:pointer}
+svg *:not([data-info]){pointer-events:none}
+svg [data-info]{pointer-events:all}
 """
 
 # hover shows a point's numbers beside the pointer; click pins them under the figure
