@@ -48,10 +48,24 @@ class FixedPointResult:
     def as_dict(self) -> dict:
         return dict(zip(self.coords, map(float, self.z)))
 
+    def __repr__(self) -> str:
+        point = ", ".join(f"{c}={v:.8g}" for c, v in zip(self.coords or range(len(self.z)), self.z))
+        head = (f"converged in {self.iterations} iterations" if self.converged
+                else f"NOT converged after {self.iterations} iterations")
+        out = f"<FixedPointResult {head}, residual {self.residual:.3g}"
+        if math.isfinite(self.period):
+            out += f", period {self.period:.8g}"
+        return out + f">\n  z: {point}" + ("" if self.converged else f"\n  {self.message}")
+
     def _repr_html_(self) -> str:
         from ..viz.notebook import fixed_point_html
 
         return fixed_point_html(self)
+
+
+def _complex_text(e) -> str:
+    e = complex(e)
+    return f"{e.real:.6g}" if e.imag == 0 else f"{e.real:.6g}{e.imag:+.6g}j"
 
 
 def find_fixed_point(rmap: ReturnMap, guess, *, tol: float = 1e-11, max_iter: int = 40,
@@ -219,6 +233,28 @@ class Stability:
     def characteristic_time(self) -> float:
         ln = math.log(self.max_modulus) if self.max_modulus > 0 else -math.inf
         return self.period / ln if ln != 0 else math.inf
+
+    @property
+    def e_folding_time(self) -> float:
+        """period / |ln max|lambda||: the time in which the slowest-decaying
+        mode of a stable gait shrinks by a factor e, or the fastest-growing
+        mode of an unstable one grows by e (inf when neutral); never negative,
+        unlike ``characteristic_time``, whose sign says which."""
+        return abs(self.characteristic_time)
+
+    def characteristic_time_text(self, unit: str = "time units") -> str:
+        """The characteristic time in words, the sign's meaning spelt out."""
+        ct = self.characteristic_time
+        if not math.isfinite(ct):
+            return "none: max |lambda| = 1, a perturbation neither grows nor decays to first order"
+        what = ("a perturbation along the slowest mode decays by a factor e" if ct < 0 else
+                "a perturbation along the fastest-growing mode grows by a factor e")
+        return f"{abs(ct):.6g} {unit} ({what} in that time; period / |ln max|lambda||)"
+
+    def __repr__(self) -> str:
+        ev = ", ".join(_complex_text(e) for e in self.eigenvalues)
+        return (f"<Stability {self.verdict}: max |lambda| = {self.max_modulus:.6g}, |det| = {self.abs_det:.6g}, "
+                f"period {self.period:.6g}>\n  eigenvalues: {ev}")
 
     def _repr_html_(self) -> str:
         from ..viz.notebook import stability_html

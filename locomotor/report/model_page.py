@@ -15,7 +15,7 @@ import numpy as np
 from ..model import ModelError, check_integer
 from .page import Markup, esc, fmt, page, section, svg_of_figure, table
 
-__all__ = ["ModelReport", "model_report", "timeline_svg"]
+__all__ = ["ModelReport", "model_report", "timeline_svg", "time_unit", "cobweb_start"]
 
 MODE_COLOURS = ("#4e79a7", "#f28e2b", "#59a14f", "#b07aa1", "#edc948", "#76b7b2", "#e15759", "#9c755f")
 
@@ -35,7 +35,21 @@ class ModelReport:
     characteristic_time: float | None = None
     period: float | None = None
     outcome: str = ""
+    cobweb: dict = field(default_factory=dict)
     html: str = ""
+
+
+_SI_TOKENS = {"kg", "m", "s", "N", "A", "V", "H", "ohm", "W", "J"}
+
+
+def time_unit(model) -> str:
+    """The unit of the model's time: seconds when its parameters carry SI
+    units (a mass in kg, a length in m...), else the model is dimensionless
+    (time scaled, e.g. by sqrt(l/g)) and says "time units"."""
+    for q in model.params:
+        if _SI_TOKENS & set(re.split(r"[\s/^()*0-9.-]+", q.unit or "")):
+            return "s"
+    return "time units"
 
 
 # ------------------------------------------------------------------ summary
@@ -101,30 +115,62 @@ def _eigen_figure(eigenvalues, title: str) -> str:
     return f'<div class="figure" data-figure="eigenvalues">{svg_of_figure(fig)}</div>'
 
 
-def _cobweb(rm, fp_z, returns: int) -> tuple[str, str]:
-    """The cobweb figure (inline SVG) and what it shows, in words."""
+def cobweb_start(rm, fp_z, jacobian, returns: int):
+    """Where a cobweb of a fixed point starts so that what it shows is the
+    gait's own behaviour near z*: z* + delta v, v the (real part of the)
+    eigenvector of DR of largest |lambda| (the slowest to decay, so the last
+    to show on a cobweb), max-norm 1, and delta the largest of a halving
+    sequence from 5 % of |z*| for which all ``returns`` returns stay defined
+    (a gait's basin can be small: the simplest walker falls from 2 % off).
+
+    Returns (iterates, delta, eigenvalue) or None when no start as close as
+    1e-6 |z*| keeps every return defined."""
+    eigenvalues, vectors = np.linalg.eig(np.asarray(jacobian, float))
+    k = int(np.argmax(np.abs(eigenvalues)))
+    v = np.real(vectors[:, k])
+    if not np.any(v):   # a complex pair's vector with no real part: its imaginary part spans the same plane
+        v = np.imag(vectors[:, k])
+    v = v / np.max(np.abs(v))
+    if abs(v[0]) > 0 and v[0] < 0:   # first coordinate above z*: the cobweb starts to the right
+        v = -v
+    scale = max(float(np.max(np.abs(fp_z))), 0.05)
+    delta = 0.05 * scale
+    while delta >= 1e-6 * scale:
+        try:
+            it = rm.iterate(np.asarray(fp_z, float) + delta * v, returns)
+        except ModelError:
+            it = None
+        if it is not None and it.completed == returns:
+            return it, delta, complex(eigenvalues[k])
+        delta /= 2.0
+    return None
+
+
+def _cobweb(rm, fp_z, jacobian, returns: int) -> tuple[str, str, dict]:
+    """The cobweb figure (inline SVG), what it shows in words, and its numbers
+    (start offset, distances of the first and last iterate from z*)."""
     from ..plots import plot_iterates, pyplot
 
-    scale = max(abs(float(fp_z[0])), 0.05)
-    it = None
-    for fraction in (0.02, 0.005, 0.001):
-        start = np.array(fp_z, float)
-        start[0] += fraction * scale
-        try:
-            it = rm.iterate(start, returns)
-        except ModelError:
-            continue
-        if it.completed >= 2:
-            break
-    if it is None or it.completed < 1:
-        return "", "No return from a point near the fixed point completed, so there is no cobweb."
+    found = cobweb_start(rm, fp_z, jacobian, returns)
+    if found is None:
+        return "", (f"No start near the fixed point (down to 1e-6 of |z*| along the slowest eigenvector) "
+                    f"kept {returns} returns defined, so there is no cobweb."), {}
+    it, delta, lam = found
+    distance = np.max(np.abs(it.z - np.asarray(fp_z, float)), axis=1)
+    numbers = {"delta": delta, "eigenvalue": lam, "first_distance": float(distance[0]),
+               "last_distance": float(distance[-1]), "returns": it.completed}
+    start_words = (f"It starts at z* + {fmt(delta, 3)} v, v the eigenvector of the eigenvalue of largest modulus "
+                   f"λ = {fmt(lam.real if lam.imag == 0 else lam, 6)} (|λ| = {fmt(abs(lam), 6)}), the largest offset of a halving sequence "
+                   f"from 5 % of |z*| for which all {returns} returns stay defined; the distance to z* goes "
+                   f"from {fmt(distance[0], 3)} to {fmt(distance[-1], 3)} "
+                   + ("(the iterates converge)." if distance[-1] < distance[0] else "(the iterates move away)."))
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(4.6, 4.4))
     coord = rm.coords[0]
     if rm.dim == 1:
         plot_iterates(it, rm.coords, ax=ax, fixed_point=fp_z, rmap=rm)
         words = (f"The return map R({coord}) (black) over the range of the iterates, the identity (grey) and "
-                 f"{it.completed} returns from {coord} = {fmt(it.z[0, 0], 8)}.")
+                 f"{it.completed} returns from {coord} = {fmt(it.z[0, 0], 8)}. " + start_words)
     else:
         z = it.z[:, 0]
         lo, hi = float(np.nanmin(z)), float(np.nanmax(z))
@@ -145,6 +191,9 @@ def _cobweb(rm, fp_z, returns: int) -> tuple[str, str]:
         ax.plot(xs, ys, color="#36c", lw=1, label="iterates")
         ax.plot(z[:-1], z[1:], "o", ms=3, color="#36c")
         ax.plot(fp_z[0], fp_z[0], "*", color="#c33", ms=10)
+        # the iterates' square: the curve can run far off it (the walker's falls to 0), hiding the cobweb
+        ax.set_xlim(grid[0], grid[-1])
+        ax.set_ylim(grid[0], grid[-1])
         ax.set_xlabel(f"{coord}$_k$")
         ax.set_ylabel(f"{coord}$_{{k+1}}$")
         ax.legend(fontsize=7, loc="best")
@@ -152,27 +201,36 @@ def _cobweb(rm, fp_z, returns: int) -> tuple[str, str]:
         others = ", ".join(rm.coords[1:])
         words = (f"The section has {rm.dim} coordinates: the curve is the map of {coord} with the others "
                  f"({others}) held on the fixed point; the cobweb follows the first coordinate of "
-                 f"{it.completed} true returns from a start off the fixed point in {coord}, whose other "
-                 "coordinates move too, so its steps need not land on the curve.")
-    if it.outcome.status != "completed":
-        words += f" The iteration stopped early: {it.outcome}."
+                 f"{it.completed} true returns from a start off the fixed point, whose other "
+                 "coordinates move too, so its steps need not land on the curve. " + start_words)
     fig.tight_layout()
-    return f'<div class="figure" data-figure="cobweb">{svg_of_figure(fig)}</div>', words
+    return f'<div class="figure" data-figure="cobweb">{svg_of_figure(fig)}</div>', words, numbers
 
 
 # ------------------------------------------------------------------ timeline
-def timeline_svg(traj, width: int = 1000, height: int = 96) -> str:
-    """The mode timeline: a band per visit of a mode, ticks at the events;
-    hover or click a band or tick for its numbers."""
+def timeline_svg(traj, width: int = 1000, unit: str = "") -> str:
+    """The mode timeline: a band per visit of a mode, then one lane per
+    event name with a tick at each event (thinned to one in k where they
+    would stand closer than 4 px, the lane's label says so), and a time
+    axis with round ticks in ``unit``; hover or click a band or tick for
+    its numbers."""
+    from .analysis_pages import _ticks
+
     t0, t1 = float(traj.t[0]), float(traj.t[-1])
     span = (t1 - t0) or 1.0
-    left, right, top, band = 10, 10, 22, 28
+    # lanes in natural order (touchdown-2 before touchdown-10), so a leg's events sit next to each other
+    names = sorted(dict.fromkeys(e.name for e in traj.events),
+                   key=lambda n: [int(p) if p.isdigit() else p for p in re.split(r"(\d+)", n)])
+    counts = {name: sum(e.name == name for e in traj.events) for name in names}
+    left = 12 + (max((len(n) for n in names), default=0) * 7 + 12 if names else 0)
+    right, top, band, lane = 16, 22, 24, 16
+    inner = width - left - right
+    height = top + band + 8 + lane * len(names) + 34
 
     def x(t):
-        return left + (width - left - right) * (t - t0) / span
+        return left + inner * (t - t0) / span
 
-    parts = [f'<svg viewBox="0 0 {width} {height}" width="{width}" height="{height}" role="img" '
-             f'aria-label="mode timeline">']
+    parts = []
     visits = []
     start = 0
     for i in range(1, len(traj.t) + 1):
@@ -187,13 +245,23 @@ def timeline_svg(traj, width: int = 1000, height: int = 96) -> str:
             merged.append((m, a, b))
     for m, a, b in merged:
         name = traj.mode_names[m]
-        info = f"mode {name}\nfrom t = {a:.6g}\nto   t = {b:.6g}\nlasting {b - a:.6g}"
+        info = f"mode {name}\nfrom t = {a:.6g}\nto   t = {b:.6g}\nlasting {b - a:.6g}" + (f" {unit}" if unit else "")
         parts.append(f'<rect class="lm-mode" x="{x(a):.2f}" y="{top}" width="{max(x(b) - x(a), 0.5):.2f}" '
                      f'height="{band}" fill="{MODE_COLOURS[m % len(MODE_COLOURS)]}" data-info="{esc(info)}"/>')
-    for e in traj.events:
-        info = f"event {e.name} at t = {e.t:.9g}\n{e.from_mode} -> {e.to_mode or '(end)'}"
-        parts.append(f'<line class="lm-event" x1="{x(e.t):.2f}" x2="{x(e.t):.2f}" y1="{top - 6}" '
-                     f'y2="{top + band + 6}" stroke="#222" stroke-width="1.5" data-info="{esc(info)}"/>')
+    for k, name in enumerate(names):
+        y0 = top + band + 8 + k * lane
+        events = [e for e in traj.events if e.name == name]
+        step = max(1, math.ceil(len(events) * 4.0 / inner))
+        parts.append(f'<text x="{left - 6}" y="{y0 + lane - 4}" font-size="11" text-anchor="end">{esc(name)}</text>')
+        parts.append(f'<line x1="{left}" x2="{width - right}" y1="{y0 + lane / 2}" y2="{y0 + lane / 2}" '
+                     f'stroke="#ddd"/>')
+        for e in events[::step]:
+            info = f"event {e.name} at t = {e.t:.9g}" + (f" {unit}" if unit else "") + \
+                f"\n{e.from_mode} -> {e.to_mode or '(end)'}"
+            if step > 1:
+                info += f"\none in {step} of the {len(events)} {name} events drawn"
+            parts.append(f'<line class="lm-event" x1="{x(e.t):.2f}" x2="{x(e.t):.2f}" y1="{y0 + 1}" '
+                         f'y2="{y0 + lane - 1}" stroke="#222" stroke-width="1.5" data-info="{esc(info)}"/>')
     lx = left
     for m, name in enumerate(traj.mode_names):
         if not any(v[0] == m for v in merged):
@@ -201,18 +269,25 @@ def timeline_svg(traj, width: int = 1000, height: int = 96) -> str:
         parts.append(f'<rect x="{lx}" y="4" width="10" height="10" fill="{MODE_COLOURS[m % len(MODE_COLOURS)]}"/>'
                      f'<text x="{lx + 14}" y="13" font-size="11">{esc(name)}</text>')
         lx += 24 + 7 * len(name)
-    ticks = np.linspace(t0, t1, 6)
-    for k, t in enumerate(ticks):
-        anchor = "start" if k == 0 else "end" if k == len(ticks) - 1 else "middle"
-        parts.append(f'<text x="{x(t):.1f}" y="{top + band + 22}" font-size="11" text-anchor="{anchor}">'
-                     f"{t:.4g}</text>")
-    parts.append("</svg>")
-    return "".join(parts)
+    thinned = [f"{n}: 1 in {math.ceil(c * 4.0 / inner)} of {c} drawn" for n, c in counts.items()
+               if math.ceil(c * 4.0 / inner) > 1]
+    if thinned:
+        parts.append(f'<text x="{width - right}" y="13" font-size="11" text-anchor="end" fill="#555">'
+                     f'{esc("; ".join(thinned))}</text>')
+    axis_y = top + band + 8 + lane * len(names) + 4
+    parts.append(f'<line x1="{left}" x2="{width - right}" y1="{axis_y}" y2="{axis_y}" stroke="#333"/>')
+    for t in _ticks(t0, t1, 8):
+        parts.append(f'<line x1="{x(t):.1f}" x2="{x(t):.1f}" y1="{axis_y}" y2="{axis_y + 4}" stroke="#333"/>'
+                     f'<text x="{x(t):.1f}" y="{axis_y + 16}" font-size="11" text-anchor="middle">{t:g}</text>')
+    parts.append(f'<text x="{left - 6}" y="{axis_y + 16}" font-size="11" text-anchor="end">'
+                 f'{esc("t [" + unit + "]" if unit and unit != "time units" else "t")}</text>')
+    return (f'<svg viewBox="0 0 {width} {height}" width="{width}" height="{height}" role="img" '
+            f'aria-label="mode timeline">' + "".join(parts) + "</svg>")
 
 
 def _timeline(traj, what: str) -> str:
     seq = traj.mode_sequence()
-    body = (f'<div class="figure" data-figure="timeline" data-pin="pin-timeline">{timeline_svg(traj)}</div>'
+    body = (f'<div class="figure" data-figure="timeline" data-pin="pin-timeline">{timeline_svg(traj, unit=time_unit(traj.model))}</div>'
             f'<div class="lm-pinned" id="pin-timeline">click a mode or an event for its numbers</div>'
             f"<p class=\"note\">{esc(what)}: {len(traj.events)} events to t = {traj.t_final:.6g}, outcome "
             f"<b>{esc(traj.outcome.status)}</b> ({esc(traj.outcome.message)}); modes "
@@ -275,6 +350,7 @@ def model_report(model, params: dict | None = None, *, section_name: str | None 
             rep.eigenvalues = [complex(e) for e in st.eigenvalues]
             rep.verdict, rep.period = st.verdict, float(fp.period)
             rep.characteristic_time = float(st.characteristic_time)
+            time_unit_name = time_unit(m)
             rows = [[c, Markup(fmt(v, 12), ' class="num"')] for c, v in zip(rm.coords, fp.z)]
             fixed_text = ", ".join(f"{k} = {fmt(v, 10)}" for k, v in rm.fixed.items())
             body = (f"<p>Section <b>{esc(rm.section.name)}</b>"
@@ -286,20 +362,17 @@ def model_report(model, params: dict | None = None, *, section_name: str | None 
             parts.append(section("The gait's fixed point", body, "gait"))
             erows = [[Markup(fmt(complex(e), 10), ' class="num"'), Markup(fmt(abs(e), 10), ' class="num"'),
                       Markup(fmt(math.atan2(e.imag, e.real), 6), ' class="num"')] for e in st.eigenvalues]
-            ct = st.characteristic_time
-            ct_words = ("the worst mode grows by e in" if ct > 0 else "the slowest mode decays by e in")
             body = (_eigen_figure(st.eigenvalues, f"{m.name}: eigenvalues of DR at z*")
                     + '<div class="figure">'
                     + table(["eigenvalue λ", "|λ|", "arg λ [rad]"], erows)
                     + f"<p>Verdict: <span class=\"verdict\" data-verdict=\"{esc(st.verdict)}\">{esc(st.verdict)}"
                     f"</span> (max |λ| = {fmt(st.max_modulus, 10)}; neutral within {st.tol:g} of 1); "
                     f"|det DR| = {fmt(st.abs_det, 10)}.</p>"
-                    f"<p>Characteristic time period / ln max|λ| = <span class=\"num\">{fmt(ct, 6)}</span>: "
-                    f"{ct_words} {fmt(abs(ct), 6)} time units.</p>"
+                    f"<p>Characteristic time: <span class=\"num\">{esc(st.characteristic_time_text(time_unit_name))}</span>.</p>"
                     f"<p class=\"note\">Jacobian by central differences (error estimate {fmt(st.jacobian_error, 2)}).</p>"
                     "</div>")
             parts.append(section("Stability", body, "stability"))
-            fig, words = _cobweb(rm, fp.z, returns)
+            fig, words, rep.cobweb = _cobweb(rm, fp.z, st.jacobian, returns)
             parts.append(section("Return-map cobweb", fig + f'<p class="note">{esc(words)}</p>', "cobweb"))
             mode, x0 = rm.lift(fp.z)
             traj = simulate(m, x0, mode, rm.params, section=rm.section.name, crossings=strides)
