@@ -443,6 +443,7 @@ def plot_bifurcation_curve(curves, ax=None):
 
 
 __all__ += ["plot_bifurcation", "plot_bifurcation_curve", "bifurcation_diagram", "BifurcationDiagram"]
+_OF_A_FIXED_POINT = {"fixed_point", "eigenvalues", "jacobian", "max_modulus", "abs_det", "period"}
 _VERDICT_COLOURS = {0: "#4c9a5b", 1: "#d0603f", 2: "#e8c547", -1: "#9a9a9a"}
 
 
@@ -510,6 +511,9 @@ def plot_sweep(store, var: str | None = None, *, x: str | None = None, y: str | 
     if np.iscomplexobj(field):
         field = np.abs(field)
     field = np.where(done, field.astype(float), np.nan)
+    if has_verdict and var.partition("[")[0] in _OF_A_FIXED_POINT:
+        # where Newton failed these hold its last iterate, no fixed point: blank, as on the page
+        field = np.where(cut(ds["verdict"]).values >= 0, field, np.nan)
     plt = pyplot()
     if ax is None:
         fig, ax = plt.subplots(figsize=(6.4, 4.8))
@@ -528,10 +532,27 @@ def plot_sweep(store, var: str | None = None, *, x: str | None = None, y: str | 
             ax.legend(handles=[Patch(color=_VERDICT_COLOURS[c], label=n) for c, n in zip(codes, names)],
                       loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, frameon=False)
         else:
-            cmap = plt.get_cmap("viridis").with_extremes(bad=(1, 1, 1, 0))
-            mesh = ax.pcolormesh(xs, ys, np.ma.masked_invalid(field), cmap=cmap, shading="nearest")
+            from matplotlib.colors import LogNorm
+
+            from .report.analysis_pages import LOG_CENTRED
+
+            base = var.partition("[")[0]
+            finite = field[np.isfinite(field) & (field > 0)]
+            if base in LOG_CENTRED and finite.size:
+                # a ratio to 1: log scale symmetric about 1, so stable and unstable read apart
+                decades = max(float(np.max(np.abs(np.log10(finite)))), 0.1)
+                norm = LogNorm(10.0 ** -decades, 10.0 ** decades)
+                cmap = plt.get_cmap("RdBu_r").with_extremes(bad=(1, 1, 1, 0))
+                label = f"{LOG_CENTRED[base]} (no unit; log scale, white at 1)"
+            else:
+                norm = None
+                cmap = plt.get_cmap("viridis").with_extremes(bad=(1, 1, 1, 0))
+                attrs = ds[base].attrs
+                unit = attrs.get("units", "")
+                label = f"{attrs.get('long_name', var)}" + (f" [{unit}]" if unit else "")
+            mesh = ax.pcolormesh(xs, ys, np.ma.masked_invalid(field), cmap=cmap, shading="nearest", norm=norm)
             bar = ax.figure.colorbar(mesh, ax=ax)
-            bar.set_label(var)
+            bar.set_label(label)
         if has_verdict and len(xs) > 1 and len(ys) > 1:
             stable = np.where(done, cut(ds["verdict"]).values == 0, False).astype(float)
             if 0 < stable.sum() < stable.size:
@@ -543,7 +564,12 @@ def plot_sweep(store, var: str | None = None, *, x: str | None = None, y: str | 
         ax.set_ylabel(f"{y} [{units[y]}]" if units[y] else y)
     ax.set_xlabel(f"{x} [{units[x]}]" if units[x] else x)
     n_done, n_all = int(np.sum(done)), done.size
-    title = f"{ds.attrs.get('model', '')}: {var}"
+    from .report.analysis_pages import TITLES
+
+    base = var.partition("[")[0]
+    words = "stability verdict" if base == "verdict" else (
+        TITLES.get(base, "").split(" (")[0].split(":")[0] or str(ds[base].attrs.get("long_name", var)))
+    title = f"{ds.attrs.get('model', '')}: {words}" + (f" ({var})" if words != var else "")
     if n_done < n_all:
         title += f" ({n_done} of {n_all} points computed)"
     ax.set_title(title, fontsize=10)

@@ -28,6 +28,80 @@ def _viridis(u: float) -> str:
     return "#%02x%02x%02x" % tuple(c)
 
 
+# a diverging scale (ColorBrewer RdBu, reversed) at 7 stops: blue below the centre, white at it, red above
+_DIVERGING = ((33, 102, 172), (103, 169, 207), (209, 229, 240), (247, 247, 247), (253, 219, 199), (239, 138, 98),
+              (178, 24, 43))
+# variables whose natural scale is a ratio to 1 (a modulus of an eigenvalue, a determinant): log, centred on 1
+LOG_CENTRED = {"max_modulus": "max |λ|", "abs_det": "|det DR|"}
+TITLES = {"max_modulus": "Largest eigenvalue modulus max |λ| (the gait is stable where it is below 1)",
+          "abs_det": "|det DR|: how the return map scales volumes of the section (below 1: it contracts them)",
+          "period": "Time of one return (the stride period)", "sim_time": "End time of the simulation"}
+
+
+def _diverging(u: float) -> str:
+    u = min(1.0, max(0.0, u)) * (len(_DIVERGING) - 1)
+    i = min(int(u), len(_DIVERGING) - 2)
+    f = u - i
+    c = [round(a + (b - a) * f) for a, b in zip(_DIVERGING[i], _DIVERGING[i + 1])]
+    return "#%02x%02x%02x" % tuple(c)
+
+
+class ColourScale:
+    """Value -> colour of a heat map and the colour bar that explains it:
+    ``log_centred`` (a log scale symmetric about 1, white at 1, blue below,
+    red above) or linear viridis from ``lo`` to ``hi``."""
+
+    def __init__(self, finite: np.ndarray, label: str, log_centred: bool):
+        self.label, self.log_centred = label, log_centred
+        if log_centred:
+            positive = finite[finite > 0]
+            decades = float(np.max(np.abs(np.log10(positive)))) if positive.size else 1.0
+            self.decades = max(decades, 0.1)
+            self.lo, self.hi = 10.0 ** -self.decades, 10.0 ** self.decades
+        else:
+            self.lo, self.hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+
+    def unit_interval(self, v: float) -> float:
+        if self.log_centred:
+            return 0.5 + 0.5 * math.log10(max(v, 1e-300)) / self.decades
+        return (v - self.lo) / ((self.hi - self.lo) or 1.0)
+
+    def colour(self, v: float) -> str:
+        u = self.unit_interval(v)
+        return _diverging(u) if self.log_centred else _viridis(u)
+
+    def ticks(self) -> list[float]:
+        if self.log_centred:
+            whole = int(math.floor(self.decades))
+            step = max(1, math.ceil(2 * whole / 6)) if whole else 1
+            if whole == 0:
+                return [self.lo, 1.0, self.hi]
+            decades = sorted({k for k in range(0, whole + 1, step)} | {-k for k in range(0, whole + 1, step)})
+            return [10.0 ** k for k in decades]
+        return _ticks(self.lo, self.hi)
+
+    def bar(self, top: float, bottom: float, x: float) -> str:
+        """The colour bar as SVG: a strip from ``top`` to ``bottom`` at ``x``, ticks and the label."""
+        n = 48
+        h = (bottom - top) / n
+        out = []
+        for k in range(n):
+            u = (k + 0.5) / n
+            colour = _diverging(u) if self.log_centred else _viridis(u)
+            out.append(f'<rect x="{x}" y="{bottom - (k + 1) * h:.2f}" width="14" height="{h + 0.3:.2f}" '
+                       f'fill="{colour}"/>')
+        out.append(f'<rect class="lm-colour-bar" x="{x}" y="{top}" width="14" height="{bottom - top}" fill="none" '
+                   f'stroke="#333"/>')
+        for t in self.ticks():
+            y = bottom - (bottom - top) * self.unit_interval(t)
+            out.append(f'<line x1="{x + 14}" x2="{x + 18}" y1="{y:.1f}" y2="{y:.1f}" stroke="#333"/>'
+                       f'<text x="{x + 21}" y="{y + 4:.1f}" font-size="11">{fmt(t, 3)}</text>')
+        mid = (top + bottom) / 2
+        out.append(f'<text x="{x + 76}" y="{mid:.1f}" font-size="12" text-anchor="middle" '
+                   f'transform="rotate(-90 {x + 76} {mid:.1f})">{esc(self.label)}</text>')
+        return "".join(out)
+
+
 def _ticks(lo: float, hi: float, n: int = 6) -> list[float]:
     from matplotlib.ticker import MaxNLocator
 
@@ -164,8 +238,9 @@ def sweep_report(store, *, x: str | None = None, y: str | None = None, select: d
 
     xe, ye = _edges(xs), _edges(ys)
 
-    def heat(colour_of, label, figure):
-        ax = _Axes((xe[0], xe[-1]), (ye[0], ye[-1]) if y is not None else (0, 1), height=440 if y else 160)
+    def heat(colour_of, label, figure, scale=None):
+        ax = _Axes((xe[0], xe[-1]), (ye[0], ye[-1]) if y is not None else (0, 1), height=440 if y else 160,
+                   width=820 if scale is not None else 720, right=120 if scale is not None else 20)
         cells = []
         for i in range(len(ys)):
             for j in range(len(xs)):
@@ -176,22 +251,40 @@ def sweep_report(store, *, x: str | None = None, y: str | None = None, select: d
                              f'height="{y1 - y0 + 0.3:.2f}" fill="{fill}" data-info="{esc(info(i, j))}"/>')
         ylabel = (f"{y} [{units[y]}]" if units[y] else y) if y is not None else ""
         xlabel = f"{x} [{units[x]}]" if units[x] else x
-        svg = ax.svg("".join(cells) + ax.frame(xlabel, ylabel), label)
+        bar = "" if scale is None else scale.bar(ax.box[1], ax.box[3], ax.box[2] + 16)
+        svg = ax.svg("".join(cells) + ax.frame(xlabel, ylabel) + bar, label)
         pin = f"pin-{figure}"
         return (f'<div class="figure" data-figure="{figure}" data-pin="{pin}">{svg}</div>'
                 f'<div class="lm-pinned" id="{pin}">click a cell for its numbers</div>')
 
-    def continuous(values, what, figure, title, missing="no value"):
+    def continuous(values, name, figure, missing="no value"):
         finite = values[done & np.isfinite(values)]
-        lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+        attrs = ds[name].attrs
+        unit = attrs.get("units", "")
+        if unit == "model time":
+            from .model_page import time_unit
+            from ..models import get_model
+
+            try:
+                unit = time_unit(get_model(ds.attrs.get("model", "")))
+            except ModelError:
+                pass
+        if name in LOG_CENTRED:
+            label = f"{LOG_CENTRED[name]} (no unit; log scale, white at 1)"
+        else:
+            label = f"{attrs.get('long_name', name)}" + (f" [{unit}]" if unit else "")
+        scale = ColourScale(finite, label, name in LOG_CENTRED)
 
         def colour(i, j):
             v = values[i, j]
-            return _viridis((v - lo) / ((hi - lo) or 1.0)) if np.isfinite(v) else "#d8d8d8"
+            return scale.colour(v) if np.isfinite(v) else "#d8d8d8"
 
-        scale = (f'<p>{esc(what)} from {fmt(lo, 6)} (<span style="color:{_viridis(0)}">■</span>) to {fmt(hi, 6)} '
-                 f'(<span style="color:{_viridis(1)}">■</span>); grey: {esc(missing)}.</p>')
-        return section(title, heat(colour, f"{what} heat map", figure) + scale, figure)
+        lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (math.nan, math.nan)
+        words = (f"<p>{esc(LOG_CENTRED.get(name, name))} from {fmt(lo, 6)} to {fmt(hi, 6)}"
+                 + (" on a log scale centred on 1: blue below 1, white at 1, red above"
+                    if name in LOG_CENTRED else "") + f"; grey: {esc(missing)}.</p>")
+        title = TITLES.get(name) or (str(attrs.get("long_name", name))[:1].upper() + str(attrs.get("long_name", name))[1:])
+        return section(title, heat(colour, f"{title} heat map", figure, scale) + words, figure)
 
     def categorical(values, meanings, figure, title):
         named = {"completed": "#4c9a5b", "converged": "#4c9a5b", "fell": "#d0603f"}
@@ -225,12 +318,13 @@ def sweep_report(store, *, x: str | None = None, y: str | None = None, select: d
                                                        "verdict heat map", "verdict") + f"<p>{legend}</p>",
                              "verdict"))
     if maxmod is not None:
-        parts.append(continuous(maxmod, "max |λ|", "max_modulus", "Largest eigenvalue modulus", "no fixed point"))
+        parts.append(continuous(maxmod, "max_modulus", "max_modulus", "no fixed point"))
     for name, values in scalars.items():
         if name in coded and name.startswith("sim_"):
-            parts.append(categorical(values, coded[name], name, f"Simulation outcome ({name})"))
+            parts.append(categorical(values, coded[name], name, "Outcome of the simulation"))
         elif name not in coded and name not in ("iterations", "residual", "period"):
-            parts.append(continuous(values.astype(float), name, name, f"{name}"))
+            parts.append(continuous(values.astype(float), name, name,
+                                    "no fixed point" if name == "abs_det" else "no value"))
     title = f"locomotor sweep: {ds.attrs.get('model', '')}"
     return page(title, f"{n_done} of {n_all} points computed", parts, "sweep")
 

@@ -62,9 +62,10 @@ def parse_range(text: str) -> np.ndarray:
     raise ModelError(f"grid range {text!r} must look like START:STOP:N or V1,V2,...")
 
 
-def messages(ds) -> np.ndarray:
+def messages(ds):
     """The message of every point of a fixed-point sweep (the outcome's,
-    with the failing return's reason where one failed; '' where not done)."""
+    with the failing return's reason where one failed; '' where not done),
+    as a DataArray on the sweep's grid."""
     outcome = np.asarray(ds["outcome"].values)
     status = np.asarray(ds["map_status"].values)
     done = np.asarray(ds["done"].values)
@@ -77,7 +78,8 @@ def messages(ds) -> np.ndarray:
         if int(status[idx]) != 0:
             text += f": {MAP_STATUSES[int(status[idx])][1]}"
         out[idx] = text
-    return out
+    done_var = ds["done"]
+    return done_var.copy(data=out).rename("message").assign_attrs(long_name="outcome of the point, in words")
 
 
 @contextlib.contextmanager

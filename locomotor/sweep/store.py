@@ -205,6 +205,24 @@ def write_chunk(path: str | os.PathLike, spec: dict, index: int, arrays: dict[st
         ctx.__exit__(None, None, None)
 
 
+def labelled(ds):
+    """``ds`` with labels on its extra dims: ``coordinate`` and
+    ``coordinate_in`` by the section's coordinate names (so
+    ``ds.fixed_point.sel(coordinate="y")`` works), ``eig`` by rank (0 the
+    largest modulus).  Added on opening, so stores written before have them
+    too."""
+    names = list(ds.attrs.get("coordinate_names", []))
+    labels = {}
+    for dim in ("coordinate", "coordinate_in"):
+        if dim in ds.dims and dim not in ds.coords and len(names) == ds.sizes[dim]:
+            labels[dim] = (dim, np.array(names),
+                           {"long_name": "section coordinate" + (" (column of the Jacobian)" if dim.endswith("_in")
+                                                                  else "")})
+    if "eig" in ds.dims and "eig" not in ds.coords:
+        labels["eig"] = ("eig", np.arange(ds.sizes["eig"]), {"long_name": "eigenvalue rank, largest modulus first"})
+    return ds.assign_coords(labels) if labels else ds
+
+
 def in_memory(spec: dict, model: Model, version: str, results: dict[int, dict[str, np.ndarray]]):
     """The dataset of a sweep without a store (results kept in memory)."""
     xr = _xr()
@@ -218,7 +236,7 @@ def in_memory(spec: dict, model: Model, version: str, results: dict[int, dict[st
         for name, arr in arrays.items():
             ds[name].values[sl] = arr
         ds["done"].values[sl] = True
-    return ds
+    return labelled(ds)
 
 
 def open_sweep(path: str | os.PathLike):
@@ -227,7 +245,7 @@ def open_sweep(path: str | os.PathLike):
     stored_spec(path)
     ctx = _quiet()
     try:
-        return xr.open_zarr(str(path), consolidated=False)
+        return labelled(xr.open_zarr(str(path), consolidated=False))
     finally:
         ctx.__exit__(None, None, None)
 
