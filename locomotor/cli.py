@@ -433,7 +433,7 @@ def fixed_point_cmd(model, params, preset, section, fixed, guess, jacobian, as_j
             click.echo("eigenvalues: " + ", ".join(f"{e.real:.10g}{e.imag:+.10g}j" for e in s.eigenvalues))
             click.echo(f"|det|: {s.abs_det:.12g}")
             click.echo(f"verdict: {s.verdict} (an |lambda| within {s.tol:g} of 1 counts as neutral)")
-            click.echo(f"characteristic time: {s.characteristic_time:.6g}")
+            click.echo(f"characteristic time: {s.characteristic_time_text()}")
     if not fp.converged:
         sys.exit(EXIT_NOT_CONVERGED)
 
@@ -733,8 +733,8 @@ def plot_sweep_cmd(store, var, x, y, select, out):
 @click.option("--time", "t_end", type=float, default=None, help="Animate up to this time instead of --strides.")
 @click.option("--fps", type=float, default=25.0, show_default=True,
               help="Frames per second of playback (a GIF plays 20, 25 or 50 exactly).")
-@click.option("--speed", type=float, default=1.0, show_default=True,
-              help="Model time units shown per second of playback.")
+@click.option("--speed", type=float, default=None,
+              help="Model time units shown per second of playback (default: the run plays in about 4 s).")
 @click.option("--out", type=click.Path(dir_okay=False), required=True,
               help="File to write: .gif, .mp4 (needs ffmpeg), .html, or .png (every frame overlaid in one still; missing folders are created).")
 @_method_opt
@@ -751,7 +751,7 @@ def animate_cmd(model, params, preset, initial, strides, section, t_end, fps, sp
     short is animated up to where it ended, and the exit status says so (3
     fell, 4 stopped short); 2 bad input, 6 the file could not be written."""
     from .simulate import simulate
-    from .viz.frames import frame_times
+    from .viz.frames import frame_times, playback_speed
     from .viz.render import check_animation_path, save_animation
     from .viz import frames as make_frames
 
@@ -771,9 +771,10 @@ def animate_cmd(model, params, preset, initial, strides, section, t_end, fps, sp
         else:
             t_end = 5.0
     fps = check_number("--fps", fps, 0.0, 240.0, "high")
-    speed = check_number("--speed", speed, 0.0, math.inf)
+    if speed is not None:
+        speed = check_number("--speed", speed, 0.0, math.inf)
     if t_end is not None:
-        frame_times(0.0, t_end, fps, speed)  # too many frames is bad input, before the run
+        frame_times(0.0, t_end, fps, speed or playback_speed(t_end))  # too many frames is bad input, before the run
     ext = check_animation_path(out)
     prepare_output(out, "--out")
     solver = _solver_settings(method, rtol, atol, None, None)
@@ -790,13 +791,13 @@ def animate_cmd(model, params, preset, initial, strides, section, t_end, fps, sp
                             ext, as_json)
     if as_json:
         _emit_json({"model": m.name, "params": m.params_dict(traj.params), "out": out, "written": written,
-                    "frames": len(fr), "fps": fps, "speed": speed, "t_first": fr.times[0], "t_last": fr.times[-1],
+                    "frames": len(fr), "fps": fps, "speed": fr.speed, "t_first": fr.times[0], "t_last": fr.times[-1],
                     "t_final": traj.t_final, "events": len(traj.events), "views": list(fr.views),
                     "outcome": {"status": traj.outcome.status, "message": message, "reason": traj.outcome.reason},
                     "exit_code": code if written else EXIT_WRITE})
     else:
         click.echo(f"{m.name}: {len(fr)} frames, t = {fr.times[0]:.6g} to {fr.times[-1]:.6g}, "
-                   f"{fps:g} fps, {speed:g} model time units per second, {len(traj.events)} events")
+                   f"{fps:g} fps, {fr.speed:g} model time units per second, {len(traj.events)} events")
     sys.exit(code if written else EXIT_WRITE)
 
 

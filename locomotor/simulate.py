@@ -133,31 +133,66 @@ class Trajectory:
             modes[j] = out.records.mode[out.n_rec - 1]
         return xs, modes
 
-    def _repr_html_(self) -> str:
-        from .viz.notebook import trajectory_html
+    def __repr__(self) -> str:
+        seq = self.mode_sequence()
+        modes = " > ".join(seq[:8]) + (f" > ... ({len(seq)} visits)" if len(seq) > 8 else "")
+        final = ", ".join(f"{n}={v:.6g}" for n, v in zip(self.model.modes[int(self.mode[-1])].states, self.x_final))
+        return (f"<Trajectory {self.model.name}: {self.outcome.status}, t = {float(self.t[0]):.6g} to "
+                f"{self.t_final:.6g}, {len(self.t)} samples, {len(self.events)} events, "
+                f"{self.crossings} crossings>\n  modes: {modes}\n  final ({self.mode_final}): {final}"
+                + ("" if self.outcome.ok else f"\n  {self.outcome}"))
 
-        return trajectory_html(self)
-
-    def animate(self, fps: float = 30, speed: float = 1.0, views=None):
-        """The run as an animation (frames at uniform times from the dense
-        output, drawn by the model's ``drawing``): a Jupyter notebook plays
-        it inline; ``.save("run.gif")`` writes a file (.gif, .mp4, .html)."""
-        from .viz.render import animate
-
-        return animate(self, fps=fps, speed=speed, views=views)
-
-    def to_dataframe(self):
-        """Samples as a pandas DataFrame (columns t, mode and every state)."""
-        pd = _pandas()
-        cols = {"t": self.t, "mode": [self.mode_names[int(m)] for m in self.mode]}
+    def _state_names(self) -> list[str]:
         names: list[str] = []
         for mode in self.model.modes:
             for s in mode.states:
                 if s not in names:
                     names.append(s)
-        for s in names:
+        return names
+
+    def _repr_html_(self) -> str:
+        from .viz.notebook import trajectory_html
+
+        return trajectory_html(self)
+
+    def animate(self, fps: float = 30, speed: float | None = None, views=None):
+        """The run as an animation (frames at uniform times from the dense
+        output, drawn by the model's ``drawing``; by default slowed to play
+        in about four seconds): a Jupyter notebook plays it inline;
+        ``.save("run.gif")`` writes a file (.gif, .mp4, .html)."""
+        from .viz.render import animate
+
+        return animate(self, fps=fps, speed=speed, views=views)
+
+    def to_dataframe(self):
+        """Samples as a pandas DataFrame indexed by time ``t``: the mode
+        (categorical) and every state (NaN in modes without it).  A sample
+        at an event appears twice, before and after it, so the index
+        repeats there (``df[~df.index.duplicated(keep="last")]`` keeps the
+        state after each event)."""
+        pd = _pandas()
+        cols = {"mode": pd.Categorical([self.mode_names[int(m)] for m in self.mode], categories=self.mode_names)}
+        for s in self._state_names():
             cols[s] = self.state(s)
-        return pd.DataFrame(cols)
+        return pd.DataFrame(cols, index=pd.Index(self.t, name="t"))
+
+    def to_xarray(self):
+        """Samples as an xarray Dataset along ``t``: ``mode`` (names) and
+        every state (NaN in modes without it), the model, its parameters
+        and the outcome as attributes.  As in :meth:`to_dataframe`, a time
+        repeats at each event (before and after), so select with
+        ``ds.drop_duplicates("t", keep="last").sel(t=..., method="nearest")``."""
+        try:
+            import xarray as xr
+        except ImportError as exc:  # pragma: no cover - depends on the extra
+            raise ImportError("to_xarray needs xarray: pip install 'locomotor[sweep]'") from exc
+        data = {"mode": ("t", np.array([self.mode_names[int(m)] for m in self.mode]), {"long_name": "mode"})}
+        for s in self._state_names():
+            data[s] = ("t", self.state(s))
+        return xr.Dataset(data, coords={"t": ("t", self.t.copy(), {"long_name": "time"})},
+                          attrs={"model": self.model.name, "outcome": str(self.outcome),
+                                 "events": len(self.events), "crossings": int(self.crossings),
+                                 **{f"param_{k}": float(v) for k, v in self.model.params_dict(self.params).items()}})
 
     def events_dataframe(self):
         """The event log as a pandas DataFrame (t, event, from, to)."""

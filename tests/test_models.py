@@ -58,7 +58,8 @@ def test_simplest_walker_stable_gait_and_period_doubling():
     # Garcia et al. (1998): theta = 0.20031, theta' = -0.19983 at gamma = 0.009
     np.testing.assert_allclose(fp.z, [0.20031, -0.19983], atol=1e-5)
     assert lm.stability(rm, fp.z).verdict == "stable"
-    branch = lm.continue_fixed_points(rm, "gamma", np.linspace(0.009, 0.0152, 11), fp.z)
+    with pytest.warns(DeprecationWarning, match="use locomotor.continuation"):
+        branch = lm.continue_fixed_points(rm, "gamma", np.linspace(0.009, 0.0152, 11), fp.z)
     assert branch.message == "completed", branch.message
     low = dict(zip(branch.values, branch.stabilities))
     min_real = {v: float(np.min(s.eigenvalues.real)) for v, s in low.items()}
@@ -200,7 +201,8 @@ def test_dense_sampling_and_dataframe():
     np.testing.assert_allclose(xs[:, 0], 5.0 * ts, atol=1e-13)
     full = lm.simulate("slip", section="apex", crossings=1)
     df = full.to_dataframe()
-    assert list(df.columns) == ["t", "mode", "x", "y", "vx", "vy", "xf"]
+    assert df.index.name == "t" and list(df.columns) == ["mode", "x", "y", "vx", "vy", "xf"]
+    np.testing.assert_array_equal(df.index.values, full.t)
     assert set(df["mode"]) == {"flight", "stance"}
     assert list(full.events_dataframe()["event"]) == [e.name for e in full.events]
     # sampling inside stance reruns the engine from the last sample

@@ -76,7 +76,10 @@ def test_the_model_page_shows_the_computed_gait_and_its_stability():
     assert fmt(fp.z[0], 12)[:10] in text                    # 0.940267144...
     assert fmt(complex(st.eigenvalues[0]), 10)[:8] in text  # -0.16130...
     assert f'data-verdict="{st.verdict}"' in text and st.verdict == "stable"
-    assert fmt(st.characteristic_time, 6) in text
+    # the characteristic time as what it is, never as a bare negative number
+    ct = st.characteristic_time
+    assert ct < 0 and f"{-ct:.6g} s (a perturbation along the slowest mode decays by a factor e" in text
+    assert fmt(ct, 6) not in text
     # the parameters with units and where each default comes from
     for q in rm.model.params:
         assert f"<td>{q.name}</td>" in text and q.doc in text
@@ -217,9 +220,10 @@ def test_the_continuation_page_marks_the_period_doubling_with_its_numbers():
     pd = branches[0].special("period-doubling")[0]
     assert abs(pd.param - 0.0150884) < 1e-6      # Garcia et al. 1998: 0.0151
     assert fmt(pd.param, 12) in text
-    infos = [a["data-info"] for tag, a in parsed(text).infos]
-    assert sum(1 for s in infos if s.startswith("period-")) == sum(len(b.points) for b in branches)
-    assert any(s.startswith("PD: period-doubling") and f"gamma = {pd.param:.12g}" in s for s in infos)
+    # every point of every orbit has its numbers (points closer than a few pixels share one target)
+    parts = [part for tag, a in parsed(text).infos for part in a["data-info"].split("\n\n")]
+    assert sum(1 for s in parts if s.startswith("period-")) == sum(len(b.points) * b.period for b in branches)
+    assert any(s.startswith("PD: period-doubling") and f"gamma = {pd.param:.12g}" in s for s in parts)
     assert_self_contained(text)
 
 

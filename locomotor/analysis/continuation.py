@@ -91,6 +91,11 @@ class ContinuationPoint:
     def stable(self) -> bool:
         return self.verdict == "stable"
 
+    def __repr__(self) -> str:
+        z = ", ".join(f"{v:.8g}" for v in self.z)
+        return (f"<ContinuationPoint at {self.param:.10g}: z = ({z}), max |lambda| = {self.max_modulus:.6g}, "
+                f"{self.verdict}>")
+
     def as_dict(self, coords: Sequence[str]) -> dict:
         return {
             "param": float(self.param),
@@ -125,6 +130,11 @@ class SpecialPoint:
     @property
     def label(self) -> str:
         return SPECIAL_KINDS[self.kind]
+
+    def __repr__(self) -> str:
+        ev = ", ".join(_complex_text(e) for e in self.eigenvalues)
+        return (f"<SpecialPoint {self.label} ({self.kind}) at {self.param:.10g}"
+                + ("" if self.located else f", not located: {self.message}") + f"; eigenvalues {ev}>")
 
     def as_dict(self, coords: Sequence[str]) -> dict:
         out = {
@@ -201,6 +211,21 @@ class ContinuationResult:
             "born_at": None if self.origin is None else self.origin.as_dict(self.coords),
         }
 
+    def __repr__(self) -> str:
+        head = (f"<ContinuationResult {self.rmap.model.name}, section {self.rmap.section.name}: period-{self.period} "
+                f"branch in {self.param}, {len(self.points)} points")
+        if self.points:
+            head += (f" from {float(np.min(self.params)):.8g} to {float(np.max(self.params)):.8g} "
+                     f"({int(np.sum(self.stable))} stable)")
+        lines = [head + ">"]
+        if self.special_points:
+            lines.append("  special points: " + ", ".join(f"{s.label} at {self.param} = {s.param:.8g}"
+                                                          for s in self.special_points))
+        if self.origin is not None:
+            lines.append(f"  born at the {self.origin.kind} at {self.param} = {self.origin.param:.8g}")
+        lines += [f"  {direction}: {msg}" for direction, msg in self.messages.items()]
+        return "\n".join(lines)
+
     def _repr_html_(self) -> str:
         from ..viz.notebook import continuation_html
 
@@ -225,6 +250,11 @@ class ContinuationResult:
 def _finite(v):
     v = float(v)
     return v if math.isfinite(v) else None
+
+
+def _complex_text(e) -> str:
+    e = complex(e)
+    return f"{e.real:.6g}" if e.imag == 0 else f"{e.real:.6g}{e.imag:+.6g}j"
 
 
 # ---------------------------------------------------------------- the maps at other parameters
@@ -973,16 +1003,48 @@ class Branch:
     def verdicts(self) -> list[str]:
         return [s.verdict for s in self.stabilities]
 
+    def __repr__(self) -> str:
+        out = f"<Branch in {self.param}: {len(self.values)} fixed points"
+        if self.values:
+            stable = sum(v == "stable" for v in self.verdicts)
+            out += f" from {min(self.values):.8g} to {max(self.values):.8g} ({stable} stable)"
+        return out + f">\n  {self.message}"
+
+    def to_dataframe(self):
+        """One row per value of the parameter (the index): the fixed point
+        by coordinate (``z0``, ``z1``... without names), max |lambda|, the
+        verdict and each eigenvalue (needs pandas)."""
+        try:
+            import pandas as pd
+        except ImportError:  # pragma: no cover - depends on the environment
+            raise ModelError("to_dataframe needs pandas (pip install pandas)") from None
+        rows = []
+        for v, z, s in zip(self.values, self.points, self.stabilities):
+            names = s.coords or tuple(f"z{i}" for i in range(len(z)))
+            row = {self.param: v, **dict(zip(names, map(float, z))), "max_modulus": s.max_modulus,
+                   "verdict": s.verdict}
+            for i, e in enumerate(s.eigenvalues):
+                row[f"lambda{i}"] = complex(e)
+            rows.append(row)
+        return pd.DataFrame(rows, columns=None if rows else [self.param]).set_index(self.param)
+
 
 def continue_fixed_points(rmap: ReturnMap, param: str, values: Sequence[float], guess, *,
                           method: str = "fd", min_step: float = 1e-9) -> Branch:
-    """Fixed points of ``rmap`` at each of ``values`` of ``param`` (natural-
-    parameter stepping; :func:`continuation` follows a branch through folds).
+    """Deprecated: use :func:`continuation` (pseudo-arclength, which follows
+    a branch through folds and finds its bifurcations), or
+    :func:`find_fixed_point` at each value.
 
-    Each point starts from a secant prediction of the last two; when Newton
-    fails the parameter step is halved (down to ``min_step``) before giving
-    up, and the branch so far is kept.
+    Fixed points of ``rmap`` at each of ``values`` of ``param`` (natural-
+    parameter stepping).  Each point starts from a secant prediction of the
+    last two; when Newton fails the parameter step is halved (down to
+    ``min_step``) before giving up, and the branch so far is kept.
     """
+    import warnings
+
+    warnings.warn("continue_fixed_points is deprecated: use locomotor.continuation(rmap, param, start, stop, "
+                  "guess), which follows the branch through folds and locates its bifurcations",
+                  DeprecationWarning, stacklevel=2)
     if param not in rmap.model.param_names:
         raise ModelError(f"unknown parameter {param!r}; valid: {', '.join(rmap.model.param_names)}")
     branch = Branch(param)

@@ -47,6 +47,13 @@ class Iterates:
     completed: int
     outcome: Outcome
 
+    def __repr__(self) -> str:
+        def row(k):
+            return "(" + ", ".join(f"{v:.8g}" for v in self.z[k]) + ")"
+
+        return (f"<Iterates: {self.completed} returns, {self.outcome}>\n  z_0 = {row(0)}"
+                + (f"\n  z_{self.completed} = {row(self.completed)}" if self.completed else ""))
+
 
 def outcome_of_return(model: Model, status: int) -> Outcome:
     """The outcome of one return (batches report statuses only)."""
@@ -104,6 +111,18 @@ class ReturnMap(MapCalls):
         self._sec_mode, self._sec_event = section_event(self.model, self.section.name)
         self.fopts, self.iopts = self.engine.option_arrays(self.opts, float(t_max))
         self.t_max = float(t_max)
+
+    def __repr__(self) -> str:
+        defaults = {q.name: q.default for q in self.model.params}
+        changed = {k: v for k, v in self.params.items() if v != defaults.get(k)}
+        lines = [f"<ReturnMap {self.model.name}, section {self.section.name} "
+                 f"({self.section.mode}.{self.section.event}): z = ({', '.join(self.coords)})>"]
+        if self.fixed:
+            lines.append("  section constants: " + ", ".join(f"{k} = {v:.10g}" for k, v in self.fixed.items()))
+        lines.append("  parameters: " + (", ".join(f"{k} = {v:.10g}" for k, v in changed.items()) + " (others default)"
+                                         if changed else "the model's defaults"))
+        lines.append(f"  solver: {self.opts.method}, rtol {self.opts.rtol:g}; t_max {self.t_max:g}")
+        return "\n".join(lines)
 
     # ------------------------------------------------------------------
     @property

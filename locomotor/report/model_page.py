@@ -298,11 +298,8 @@ def _timeline(traj, what: str) -> str:
 def _animation(traj) -> str:
     from .. import viz
 
-    # a short run (a SLIP stride lasts a quarter second) is slowed to play for about four seconds
-    duration = traj.t_final - float(traj.t[0])
-    speed = min(1.0, max(duration / 4.0, 0.02))
     try:
-        frames = viz.frames(traj, speed=speed)
+        frames = viz.frames(traj)   # the default speed plays the run in about four seconds
     except ModelError as exc:   # the model declares no drawing
         return section("Animation", f'<p class="note no-animation">No animation: {esc(str(exc))}</p>', "animation")
     body = viz.html_player(frames, element_id="lm-player-main")

@@ -18,7 +18,8 @@ import numpy as np
 from ..model import ModelError, check_number
 from .shapes import Circle, Ground, Line, Polygon, Spring, dims_of, point3, shape_points
 
-__all__ = ["Frames", "frames", "StateView", "draw_state", "VIEWS", "MAX_FRAMES"]
+__all__ = ["Frames", "frames", "StateView", "draw_state", "VIEWS", "MAX_FRAMES", "playback_speed"]
+PLAYBACK_SECONDS = 4.0
 
 SHAPE_TYPES = (Line, Spring, Circle, Polygon, Ground)
 # side: x right, z up; top: x right, y up (looking down); front: y right, z up
@@ -159,6 +160,16 @@ def _rounded(obj, digits: int):
     return obj
 
 
+def playback_speed(duration: float, seconds: float = PLAYBACK_SECONDS) -> float:
+    """The default speed (model time units per second of playback) for a
+    run lasting ``duration``: it plays in about ``seconds``, slowed down
+    (a SLIP stride lasts a quarter of a second), never sped up past real
+    time, and never slower than 1/50 of it."""
+    if not (math.isfinite(duration) and duration > 0):
+        return 1.0
+    return min(1.0, max(duration / seconds, 0.02))
+
+
 def frame_times(t0: float, t1: float, fps: float, speed: float) -> np.ndarray:
     dt = speed / fps
     n = int(math.floor((t1 - t0) / dt * (1 + 1e-12))) + 1
@@ -168,14 +179,17 @@ def frame_times(t0: float, t1: float, fps: float, speed: float) -> np.ndarray:
     return t0 + dt * np.arange(n)
 
 
-def frames(traj, fps: float = 30, speed: float = 1.0, views=None) -> Frames:
+def frames(traj, fps: float = 30, speed: float | None = None, views=None) -> Frames:
     """The frames of ``traj`` at ``fps`` frames per second of playback,
     playing ``speed`` model time units per second (see the module
-    docstring).  ``views``: which projections a renderer shows (default
-    "side" for a planar model, ("side", "top") for a 3D one)."""
+    docstring; default :func:`playback_speed` of the run's duration, about
+    four seconds of playback).  ``views``: which projections a renderer
+    shows (default "side" for a planar model, ("side", "top") for a 3D one)."""
     from ..simulate import _entry_times
 
     fps = check_number("fps", fps, 0.0, 240.0, "high")
+    if speed is None:
+        speed = playback_speed(float(traj.t[-1]) - float(traj.t[0]))
     speed = check_number("speed", speed, 0.0, math.inf)
     model = traj.model
     if model.drawing is None:

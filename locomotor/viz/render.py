@@ -262,6 +262,6 @@ class Animation:
                 f"t = {f.times[0]:.4g}..{f.times[-1]:.4g})")
 
 
-def animate(traj, fps: float = 30, speed: float = 1.0, views=None) -> Animation:
+def animate(traj, fps: float = 30, speed: float | None = None, views=None) -> Animation:
     """The :class:`Animation` of ``traj`` (see :func:`locomotor.viz.frames`)."""
     return Animation(make_frames(traj, fps=fps, speed=speed, views=views))
