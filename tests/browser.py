@@ -89,6 +89,46 @@ class Page:
         return path
 
 
+    def unreachable(self, selector: str = "[data-info]") -> list[str]:
+        """Every element of ``selector`` that a pointer at its centre does
+        not reach (something drawn later covers it), as 'first line of its
+        data-info: covered by TAG.class'; each is scrolled into view first."""
+        return self.evaluate(f"""(() => {{ const out = [];
+            for (const el of document.querySelectorAll({selector!r})) {{
+                el.scrollIntoView({{block: 'center', inline: 'center'}});
+                const b = el.getBoundingClientRect(), x = b.x + b.width / 2, y = b.y + b.height / 2;
+                const hit = document.elementFromPoint(x, y);
+                if (!hit || hit.closest('[data-info]') !== el)
+                    out.push((el.getAttribute('data-info') || el.tagName).split('\\n')[0] + ': covered by '
+                             + (hit ? hit.tagName + '.' + (hit.getAttribute('class') || '') : 'nothing'));
+            }}
+            window.scrollTo(0, 0); return out; }})()""")
+
+    def overflowing(self) -> list[str]:
+        """Every card (section) wider than its box, or with an element that
+        reaches past its right edge: 'section id: TAG n px past'."""
+        return self.evaluate("""(() => { const out = [];
+            for (const s of document.querySelectorAll('section')) {
+                const r = s.getBoundingClientRect();
+                if (s.scrollWidth > s.clientWidth + 1) out.push(s.id + ': scrolls sideways');
+                for (const el of s.querySelectorAll('*')) {
+                    const b = el.getBoundingClientRect();
+                    if (b.width > 0 && b.right > r.right + 0.5) {
+                        out.push(s.id + ': ' + el.tagName + ' ' + Math.round(b.right - r.right) + ' px past'); break; }
+                }
+            } return out; })()""")
+
+    def overlapping(self, selector: str) -> list[str]:
+        """Pairs of ``selector`` elements whose boxes overlap, by their text."""
+        return self.evaluate(f"""(() => {{ const els = Array.from(document.querySelectorAll({selector!r}));
+            const boxes = els.map(e => e.getBoundingClientRect()), out = [];
+            for (let i = 0; i < els.length; i++) for (let j = i + 1; j < els.length; j++) {{
+                const a = boxes[i], b = boxes[j];
+                if (Math.min(a.right, b.right) - Math.max(a.left, b.left) > 0.5 &&
+                    Math.min(a.bottom, b.bottom) - Math.max(a.top, b.top) > 0.5)
+                    out.push(els[i].textContent + ' / ' + els[j].textContent + ' at ' + Math.round(a.x) + ',' + Math.round(a.y));
+            }} return out; }})()""")
+
 
 class Chromium(check_site.DevTools):
     """A headless Chromium with a fresh profile; ``new_page()`` opens a tab."""

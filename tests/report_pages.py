@@ -38,6 +38,15 @@ def walker_page():
 
 
 @functools.lru_cache(maxsize=None)
+def walker_default_page():
+    """``report simplest-walker``: the defaults, whose stable gait has a small basin."""
+    from locomotor.report import model_report, write_page
+
+    rep = model_report("simplest-walker", animation=False)
+    return rep, write_page(rep.html, folder() / "model_walker_default.html")
+
+
+@functools.lru_cache(maxsize=None)
 def no_gait_page():
     from locomotor.report import model_report, write_page
 
@@ -78,6 +87,32 @@ def continuation_page():
 
     branches = continuation_branches()
     return branches, write_page(continuation_report(branches), folder() / "continuation.html")
+
+
+@functools.lru_cache(maxsize=None)
+def cascade_branches():
+    """The issue's walker cascade (``continue simplest-walker gamma --from 0.009 --to 0.0185 --guess
+    theta=0.2 --guess theta_dot=-0.2 --cascade 2``): branches of period 1, 2 and 4."""
+    import locomotor as lm
+
+    rm = lm.ReturnMap("simplest-walker", params={"gamma": 0.009})
+    opts = dict(ds=0.02, ds_max=0.1, ds_min=1e-7, max_points=400)
+    branches = [lm.continuation(rm, "gamma", 0.009, 0.0185, [0.2, -0.2], **opts)]
+    while len(branches) <= 2 and branches[-1].special("period-doubling"):
+        branches.append(lm.switch_at_period_doubling(branches[-1], **opts))
+    return branches
+
+
+@functools.lru_cache(maxsize=None)
+def cascade_page():
+    """The cascade's page and its PNG's axes (the figure kept open to count its curves)."""
+    from locomotor.plots import plot_bifurcation
+    from locomotor.report import continuation_report, write_page
+
+    branches = cascade_branches()
+    ax = plot_bifurcation(branches)
+    ax.figure.savefig(folder() / "cascade.png")
+    return branches, write_page(continuation_report(branches), folder() / "cascade.html"), ax
 
 
 @functools.lru_cache(maxsize=None)

@@ -10,6 +10,7 @@ elsewhere these tests are skipped when no chromium is installed."""
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import report_pages as pages
@@ -121,9 +122,126 @@ def test_the_continuation_page_draws_the_diagram_and_shows_a_point_on_click(tab)
     branches, path = pages.continuation_page()
     opened(tab, path, "continuation")
     assert drawn(tab, '[data-figure="bifurcation"]') == 1
-    assert tab.evaluate("document.querySelectorAll('.lm-point').length") == sum(len(b.points) for b in branches)
+    # every point of every orbit has a target (those a few pixels apart share one, their numbers joined)
+    parts = tab.evaluate("""Array.from(document.querySelectorAll('[data-figure="bifurcation"] [data-info]'))
+        .flatMap(p => p.getAttribute('data-info').split('\\n\\n'))""")
+    assert sum(p.startswith("period-") for p in parts) == sum(len(b.points) * b.period for b in branches)
     info, pinned, hover = click_shows(tab, ".lm-special", "pin-bifurcation")
     assert ": " in info.splitlines()[0] and "gamma = " in info and pinned == info == hover
+
+
+def test_the_cascade_page_draws_what_the_png_draws_and_every_target_is_reachable(tab):
+    """The issue's walker cascade (period 1, 2, 4): the page draws as many curves as the PNG, every
+    point of each orbit (checked against the orbit run afresh), filled special-point squares, labels
+    that do not overlap, and a pointer at the centre of any hover target reaches that target."""
+    branches, path, ax = pages.cascade_page()
+    assert [b.period for b in branches] == [1, 2, 4]
+    opened(tab, path, "continuation_cascade")
+    png_curves = [line for line in ax.lines if line.get_gid() == "lm-curve"]
+    page_curves = tab.evaluate("document.querySelectorAll('polyline.lm-curve').length")
+    assert page_curves == len(png_curves) >= 1 + 2 + 4
+    for b, branch in enumerate(branches):
+        colour = {1: "#111", 2: "#36c", 4: "#c63"}[branch.period]
+        last = branch.points[-1]
+        orbit = branch.rmap.with_params(gamma=last.param).orbit(last.z)[:, 0] if branch.period > 1 else [last.z[0]]
+        ends = [line.get_ydata()[-1] for line in png_curves if line.get_color() == colour
+                and line.get_xdata()[-1] == last.param]
+        assert len(orbit) == branch.period
+        for theta in orbit:     # every point of the orbit ends a curve of its branch's colour
+            assert min(abs(e - theta) for e in ends) < 1e-9, (branch.period, theta, ends)
+        svg_ends = tab.evaluate(f"""Array.from(document.querySelectorAll('polyline.lm-curve'))
+            .filter(p => p.getAttribute('stroke') === {colour!r}).length""")
+        assert svg_ends == len([line for line in png_curves if line.get_color() == colour])
+    fills = tab.evaluate("Array.from(document.querySelectorAll('.lm-special')).map(r => r.getAttribute('fill'))")
+    n_special = sum(len(b.special_points) * b.period for b in branches)
+    assert 0 < len(fills) <= n_special and "none" not in fills
+    assert tab.overlapping(".lm-label") == []
+    assert tab.evaluate("document.querySelectorAll('.lm-label').length") == n_special
+    assert tab.unreachable() == []
+    assert tab.overflowing() == []
+    info, pinned, hover = click_shows(tab, ".lm-special", "pin-bifurcation")
+    assert pinned == info == hover
+
+
+def test_the_walker_cobweb_converges_and_says_where_it_starts(tab):
+    """``report simplest-walker``: stable (|lambda| 0.589); its cobweb starts on the slowest eigenvector
+    close enough that all 12 returns stay defined and converge (it showed a fall after 2 returns)."""
+    import locomotor as lm
+
+    rep, path = pages.walker_default_page()
+    assert rep.verdict == "stable" and abs(max(abs(e) for e in rep.eigenvalues) - 0.589) < 1e-3
+    opened(tab, path, "model_walker_default")
+    assert drawn(tab, '[data-figure="cobweb"]') == 1
+    words = tab.evaluate("document.querySelector('#cobweb .note').textContent")
+    assert "all 12 returns stay defined" in words and "(the iterates converge)" in words
+    c = rep.cobweb
+    assert c["returns"] == 12 and c["last_distance"] < 1e-3 * c["first_distance"]
+    # the start, rebuilt from the page's numbers, converges when iterated afresh
+    rm = lm.ReturnMap("simplest-walker")
+    st = lm.stability(rm, list(rep.fixed_point.values()))
+    values, vectors = np.linalg.eig(st.jacobian)
+    v = np.real(vectors[:, np.argmax(np.abs(values))])
+    v = v / np.max(np.abs(v)) * (1 if v[0] >= 0 else -1)
+    assert abs(complex(values[np.argmax(np.abs(values))]) - c["eigenvalue"]) < 1e-9
+    it = rm.iterate(st.z + c["delta"] * v, 12)
+    assert it.completed == 12 and np.max(np.abs(it.z[-1] - st.z)) < 1e-3 * c["delta"]
+    assert tab.overflowing() == []
+
+
+def test_the_sweep_maps_have_a_colour_bar_centred_on_one(tab):
+    """max |lambda| and |det DR| on a log scale centred on 1: a colour bar with its unit, cells below 1
+    blue and above 1 red (a linear scale from the minimum painted the map one colour)."""
+    ds, path = pages.sweep_page()
+    opened(tab, path, "sweep_colour_bar")
+    for figure in ("max_modulus", "abs_det"):
+        bar = tab.evaluate(f"""(() => {{ const f = document.querySelector('[data-figure="{figure}"]');
+            const b = f.querySelector('.lm-colour-bar'); if (!b) return null;
+            const r = b.getBoundingClientRect();
+            return [r.width, r.height, Array.from(f.querySelectorAll('text')).map(t => t.textContent)]; }})()""")
+        assert bar is not None and bar[0] > 10 and bar[1] > 100
+        assert "1" in bar[2] and any("log scale, white at 1" in t for t in bar[2])
+    cells = tab.evaluate("""Array.from(document.querySelectorAll('[data-figure="max_modulus"] .lm-cell'))
+        .map(c => [c.getAttribute('data-info'), c.getAttribute('fill')])""")
+    below = above = 0
+    for info, fill in cells:
+        line = next((s for s in info.splitlines() if s.startswith("max |lambda| = ")), None)
+        if line is None:
+            continue
+        value = float(line.split("= ")[1])
+        r, b = int(fill[1:3], 16), int(fill[5:7], 16)
+        if value < 0.95:
+            assert b > r, (value, fill)
+            below += 1
+        elif value > 1.05:
+            assert r > b, (value, fill)
+            above += 1
+    assert below and above
+    titles = tab.evaluate("Array.from(document.querySelectorAll('section h2')).map(h => h.textContent)")
+    assert not any(t in ("max_modulus", "abs_det") for t in titles)
+    assert tab.overflowing() == []
+    assert tab.unreachable() == []
+
+
+def test_the_model_page_has_reachable_targets_round_ticks_and_no_overflow(tab):
+    _, path = pages.model_page()
+    opened(tab, path, "model_slip")
+    assert tab.unreachable() == []
+    assert tab.overflowing() == []
+    ticks = tab.evaluate("""Array.from(document.querySelectorAll('[data-figure="timeline"] text'))
+        .map(t => t.textContent)""")
+    assert "t [s]" in ticks and "0.2" in ticks and "0.1515" not in ticks
+    for lane in ("touchdown", "liftoff", "apex"):
+        assert lane in ticks
+
+
+def test_the_reproduce_and_continuation_pages_fit_their_cards(tab):
+    _, path, _ = pages.reproduce_page()
+    opened(tab, path, "reproduce_dilmac_ch2")
+    assert tab.overflowing() == []
+    _, path = pages.continuation_page()
+    opened(tab, path, "continuation")
+    assert tab.overflowing() == []
+    assert tab.unreachable() == []
 
 
 def test_a_page_without_a_gait_opens_cleanly_too(tab):

@@ -137,12 +137,34 @@ def test_animate_writes_html_and_gif(run, tmp_path):
     assert res.exit_code == 0, res.output
     text = (tmp_path / "a" / "slip.html").read_text()
     assert 'class="lm-player"' in text and not re.search(r"https?://", text)
-    res = run("animate", "simplest-walker", "--time", "2", "--fps", "10", "--out", str(tmp_path / "w.gif"))
+    res = run("animate", "simplest-walker", "--time", "2", "--fps", "10", "--speed", "1", "--out",
+              str(tmp_path / "w.gif"))
     assert res.exit_code == 0, res.output
     from PIL import Image
 
     with Image.open(tmp_path / "w.gif") as im:
         assert im.n_frames == 21
+
+
+def test_animate_plays_a_short_run_slowed_to_about_four_seconds(run, tmp_path):
+    """Three SLIP strides from the default start last 0.93 s: by default they play in 4 s (81 frames at
+    20 fps), not in 0.93 s."""
+    import json
+
+    from PIL import Image
+
+    res = run("animate", "slip", "--fps", "20", "--json", "--out", str(tmp_path / "s.gif"))
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout)
+    assert 0.9 < out["t_final"] < 1.0 and out["speed"] == pytest.approx(out["t_final"] / 4.0)
+    with Image.open(tmp_path / "s.gif") as im:
+        assert im.n_frames == out["frames"] == 81
+        shown = sum(im.seek(k) or im.info["duration"] for k in range(im.n_frames))
+    assert 3900 <= shown <= 4200   # milliseconds of playback
+    # a long run plays in real time, never faster
+    from locomotor.viz.frames import playback_speed
+
+    assert playback_speed(60.0) == 1.0 and playback_speed(0.76) == pytest.approx(0.19)
 
 
 def test_animate_a_fall_animates_what_it_has_and_exits_3(run, tmp_path):
@@ -191,7 +213,8 @@ def test_fixed_point_and_stability_reprs_show_their_numbers():
     st = lm.stability(rm, fp)
     page = st._repr_html_()
     assert st.verdict == "stable" and ">stable<" in page
-    assert f"{st.eigenvalues[0].real:.10g}" in page and f"{st.characteristic_time:.8g}" in page
+    assert f"{st.eigenvalues[0].real:.10g}" in page and st.characteristic_time < 0
+    assert f"{-st.characteristic_time:.6g} time units (a perturbation along the slowest mode decays" in page
     assert "<svg" in page and not re.search(r"https?://", page)
 
 

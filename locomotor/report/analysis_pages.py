@@ -413,6 +413,16 @@ def continuation_report(results, coord: str | None = None) -> str:
     # the special points' squares under the branch points: every target's size keeps clear of every other centre
     groups_sp, centres_sp = _merge_close(diagram.specials, px)
     groups_pt, centres_pt = _merge_close(diagram.points, px)
+    # a branch point on top of a special point's centre joins the special point's target
+    keep = []
+    for g, (cx, cy) in zip(groups_pt, centres_pt):
+        d = np.hypot(centres_sp[:, 0] - cx, centres_sp[:, 1] - cy) if len(centres_sp) else np.array([np.inf])
+        if d.min() < 3.5:
+            groups_sp[int(np.argmin(d))].extend(g)
+        else:
+            keep.append((g, (cx, cy)))
+    groups_pt = [g for g, _ in keep]
+    centres_pt = np.array([c for _, c in keep]).reshape(len(keep), 2)
     # squares come first, so only later squares can cover a square's centre; a point must clear every centre
     square_sizes = _hover_radii(centres_sp, 6.0 * math.sqrt(2.0))
     point_sizes = _hover_radii(np.vstack([centres_pt, centres_sp]), 3.2)[:len(centres_pt)]
@@ -439,8 +449,9 @@ def continuation_report(results, coord: str | None = None) -> str:
     for res in results:
         for sp in res.special_points:
             rows.append([f"period {res.period}", sp.label, sp.kind, Markup(fmt(sp.param, 12), ' class="num"'),
-                         Markup(esc(", ".join(f"{k} = {v:.10g}" for k, v in zip(res.coords, sp.z))), ' class="num"'),
-                         Markup(esc(", ".join(fmt(complex(e), 6) for e in sp.eigenvalues)), ' class="num"'),
+                         # one number a line: a row of a 4-D orbit's numbers runs past the card
+                         Markup("<br>".join(esc(f"{k} = {v:.10g}") for k, v in zip(res.coords, sp.z)), ' class="num"'),
+                         Markup("<br>".join(esc(fmt(complex(e), 6)) for e in sp.eigenvalues), ' class="num"'),
                          "located" if sp.located else sp.message])
     special = table(["branch", "label", "kind", param, "fixed point", "eigenvalues", ""], rows) if rows else \
         "<p>No special point on these branches.</p>"

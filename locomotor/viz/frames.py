@@ -176,7 +176,8 @@ def frame_times(t0: float, t1: float, fps: float, speed: float) -> np.ndarray:
     if n > MAX_FRAMES:
         raise ModelError(f"the run ({t1 - t0:.6g} time units) needs {n} frames at fps = {fps:g}, "
                          f"speed = {speed:g}; allowed: at most {MAX_FRAMES} (raise speed or lower fps)")
-    return t0 + dt * np.arange(n)
+    # the (1 + 1e-12) keeps a last frame that lands on t1 up to rounding; it must not pass t1
+    return np.minimum(t0 + dt * np.arange(n), t1)
 
 
 def frames(traj, fps: float = 30, speed: float | None = None, views=None) -> Frames:

@@ -120,7 +120,7 @@ def stability_html(st) -> str:
     rows = [("verdict", _verdict(st.verdict)), ("max |lambda|", _num(st.max_modulus, 10))]
     rows += [(f"lambda{i}", f"{_num(complex(e), 10)} (|.| = {_num(abs(e), 8)})") for i, e in enumerate(st.eigenvalues)]
     rows += [("det", _num(st.det, 10)), ("period", _num(st.period, 10)),
-             ("characteristic time", _num(st.characteristic_time, 8)),
+             ("characteristic time", html.escape(st.characteristic_time_text())),
              ("Jacobian", html.escape(st.method)), ("at", ", ".join(f"{n} = {_num(v, 10)}" for n, v in zip(names, st.z)))]
     return _wrap(_table(rows, "stability"), svg_of(eigenvalue_figure(st.eigenvalues, st.verdict)))
 
