@@ -40,10 +40,10 @@ def test_a_trajectory_as_a_table_and_a_dataset_is_indexed_by_time(slip_run):
 
 
 def test_map_and_fixed_point_reprs_name_the_section_and_the_numbers():
-    rm = lm.ReturnMap("slip", params={"k": 25000.0})
+    rm = lm.ReturnMap("slip", params={"k": 21000.0})
     text = repr(rm)
     assert "ReturnMap slip, section apex" in text and "z = (y)" in text
-    assert "k = 25000 (others default)" in text and "E = " in text and "0x" not in text
+    assert "k = 21000 (others default)" in text and "E = " in text and "0x" not in text
     fp = lm.find_fixed_point(rm, [0.97])
     text = repr(fp)
     assert text.startswith(f"<FixedPointResult converged in {fp.iterations} iterations")
@@ -57,7 +57,7 @@ def test_map_and_fixed_point_reprs_name_the_section_and_the_numbers():
 
 
 def test_a_failed_fixed_point_repr_says_why():
-    fp = lm.find_fixed_point(lm.ReturnMap("slip", params={"alpha": 30.0}), [0.97])
+    fp = lm.find_fixed_point(lm.ReturnMap("slip", params={"k": 25000.0}), [0.97])
     assert not fp.converged and "NOT converged" in repr(fp) and fp.message in repr(fp)
 
 
