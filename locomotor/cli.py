@@ -433,7 +433,9 @@ def fixed_point_cmd(model, params, preset, section, fixed, guess, jacobian, as_j
             click.echo("eigenvalues: " + ", ".join(f"{e.real:.10g}{e.imag:+.10g}j" for e in s.eigenvalues))
             click.echo(f"|det|: {s.abs_det:.12g}")
             click.echo(f"verdict: {s.verdict} (an |lambda| within {s.tol:g} of 1 counts as neutral)")
-            click.echo(f"characteristic time: {s.characteristic_time_text()}")
+            from .report.model_page import time_unit
+
+            click.echo(f"characteristic time: {s.characteristic_time_text(time_unit(rm.model))}")
     if not fp.converged:
         sys.exit(EXIT_NOT_CONVERGED)
 

@@ -387,7 +387,7 @@ def continuation_report(results, coord: str | None = None) -> str:
     first = results[0]
     diagram = bifurcation_diagram(results, coord)
     xlim, ylim = diagram.limits()
-    ax = _Axes(xlim, ylim)
+    ax = _Axes(xlim, ylim, width=960, height=500)   # the card's width: crowded cascades need the room
     param = first.param
     body = []
     for cv in diagram.curves:
