@@ -841,6 +841,14 @@ class BifurcationCurve:
     def params(self) -> np.ndarray:
         return np.array([p.params for p in self.points]).reshape(len(self.points), 2)
 
+    def __repr__(self) -> str:
+        out = (f"<BifurcationCurve {SPECIAL_KINDS[self.kind]} ({self.kind}) of {self.rmap.model.name} in "
+               f"({self.names[0]}, {self.names[1]}): {len(self.points)} points")
+        if self.points:
+            P = self.params
+            out += "; " + ", ".join(f"{n} {P[:, k].min():.8g} to {P[:, k].max():.8g}" for k, n in enumerate(self.names))
+        return out + ">" + "".join(f"\n  {d}: {m}" for d, m in self.messages.items())
+
     def as_dict(self) -> dict:
         return {"model": self.rmap.model.name, "section": self.rmap.section.name, "kind": self.kind,
                 "label": SPECIAL_KINDS[self.kind], "names": list(self.names),
