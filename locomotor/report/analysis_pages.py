@@ -97,8 +97,11 @@ class ColourScale:
             out.append(f'<line x1="{x + 14}" x2="{x + 18}" y1="{y:.1f}" y2="{y:.1f}" stroke="#333"/>'
                        f'<text x="{x + 21}" y="{y + 4:.1f}" font-size="11">{fmt(t, 3)}</text>')
         mid = (top + bottom) / 2
-        out.append(f'<text x="{x + 76}" y="{mid:.1f}" font-size="12" text-anchor="middle" '
-                   f'transform="rotate(-90 {x + 76} {mid:.1f})">{esc(self.label)}</text>')
+        if 6.8 * len(self.label) <= bottom - top + 30:
+            out.append(f'<text x="{x + 76}" y="{mid:.1f}" font-size="12" text-anchor="middle" '
+                       f'transform="rotate(-90 {x + 76} {mid:.1f})">{esc(self.label)}</text>')
+        else:   # a short bar (a 1-D sweep's band): the label above it, running left over the empty margin
+            out.append(f'<text x="{x + 100}" y="{top - 6}" font-size="12" text-anchor="end">{esc(self.label)}</text>')
         return "".join(out)
 
 
@@ -260,7 +263,7 @@ def sweep_report(store, *, x: str | None = None, y: str | None = None, select: d
     def continuous(values, name, figure, missing="no value"):
         finite = values[done & np.isfinite(values)]
         attrs = ds[name].attrs
-        unit = attrs.get("units", "")
+        unit = attrs.get("units", "") or ("model time" if name == "sim_time" else "")
         if unit == "model time":
             from .model_page import time_unit
             from ..models import get_model
@@ -280,7 +283,8 @@ def sweep_report(store, *, x: str | None = None, y: str | None = None, select: d
             return scale.colour(v) if np.isfinite(v) else "#d8d8d8"
 
         lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (math.nan, math.nan)
-        words = (f"<p>{esc(LOG_CENTRED.get(name, name))} from {fmt(lo, 6)} to {fmt(hi, 6)}"
+        words = (f"<p>{esc(LOG_CENTRED.get(name) or str(attrs.get('long_name', name)))} from {fmt(lo, 6)} to {fmt(hi, 6)}"
+                 + (f" {esc(unit)}" if unit and name not in LOG_CENTRED else "")
                  + (" on a log scale centred on 1: blue below 1, white at 1, red above"
                     if name in LOG_CENTRED else "") + f"; grey: {esc(missing)}.</p>")
         title = TITLES.get(name) or (str(attrs.get("long_name", name))[:1].upper() + str(attrs.get("long_name", name))[1:])
