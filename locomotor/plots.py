@@ -69,7 +69,10 @@ def plot_trajectory(traj: Trajectory, states: Sequence[str] | None = None, axes=
         for ev in traj.events:
             ax.axvline(ev.t, color="#c33" if ev.to_mode != ev.from_mode else "#999", lw=0.6, ls=":")
         ax.set_ylabel(name)
-    axes[-1].set_xlabel("t")
+    from .report.model_page import time_unit
+
+    unit = time_unit(traj.model)
+    axes[-1].set_xlabel("t [s]" if unit == "s" else "t (dimensionless)")
     axes[0].set_title(f"{traj.model.name}: {traj.outcome.status}, modes {' > '.join(traj.mode_sequence()[:6])}"
                       + (" ..." if len(traj.mode_sequence()) > 6 else ""), fontsize=9)
     return axes
