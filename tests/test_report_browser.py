@@ -249,6 +249,7 @@ def test_a_page_without_a_gait_opens_cleanly_too(tab):
     opened(tab, path, "model_bar_robot")
     assert drawn(tab, '[data-figure="timeline"]') == 1
     assert tab.evaluate("document.querySelector('.no-gait').textContent").startswith("bar-robot has no default gait")
+    assert tab.overflowing() == [] and tab.unreachable() == []
     first = tab.evaluate("document.querySelector('.lm-player').dataset.frame")
     assert tab.evaluate("""new Promise(r => setTimeout(
         () => r(document.querySelector('.lm-player').dataset.frame), 400))""") != first
