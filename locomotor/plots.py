@@ -385,7 +385,8 @@ def plot_bifurcation(results, coord: str | None = None, ax=None, labels: bool = 
     report page's diagram is."""
     plt = pyplot()
     diagram = results if isinstance(results, BifurcationDiagram) else bifurcation_diagram(results, coord)
-    if ax is None:
+    own = ax is None
+    if own:
         _, ax = plt.subplots(figsize=(6.4, 4.2))
     for cv in diagram.curves:
         ax.plot(cv.x, cv.y, color=cv.colour, lw=1.6 if cv.stable else 1.1, ls="-" if cv.stable else "--",
@@ -408,7 +409,8 @@ def plot_bifurcation(results, coord: str | None = None, ax=None, labels: bool = 
     ax.legend(fontsize=7, loc="best")
     if labels and diagram.specials:
         fig = ax.figure
-        fig.tight_layout()
+        if own:   # labels are placed in the axes' final size; a caller's figure keeps its own layout
+            fig.tight_layout()
         pos = ax.get_position()
         w_pt, h_pt = pos.width * fig.get_figwidth() * 72, pos.height * fig.get_figheight() * 72
 
