@@ -28,6 +28,83 @@ def _viridis(u: float) -> str:
     return "#%02x%02x%02x" % tuple(c)
 
 
+# a diverging scale (ColorBrewer RdBu, reversed) at 7 stops: blue below the centre, white at it, red above
+_DIVERGING = ((33, 102, 172), (103, 169, 207), (209, 229, 240), (247, 247, 247), (253, 219, 199), (239, 138, 98),
+              (178, 24, 43))
+# variables whose natural scale is a ratio to 1 (a modulus of an eigenvalue, a determinant): log, centred on 1
+LOG_CENTRED = {"max_modulus": "max |λ|", "abs_det": "|det DR|"}
+TITLES = {"max_modulus": "Largest eigenvalue modulus max |λ| (the gait is stable where it is below 1)",
+          "abs_det": "|det DR|: how the return map scales volumes of the section (below 1: it contracts them)",
+          "period": "Time of one return (the stride period)", "sim_time": "End time of the simulation"}
+
+
+def _diverging(u: float) -> str:
+    u = min(1.0, max(0.0, u)) * (len(_DIVERGING) - 1)
+    i = min(int(u), len(_DIVERGING) - 2)
+    f = u - i
+    c = [round(a + (b - a) * f) for a, b in zip(_DIVERGING[i], _DIVERGING[i + 1])]
+    return "#%02x%02x%02x" % tuple(c)
+
+
+class ColourScale:
+    """Value -> colour of a heat map and the colour bar that explains it:
+    ``log_centred`` (a log scale symmetric about 1, white at 1, blue below,
+    red above) or linear viridis from ``lo`` to ``hi``."""
+
+    def __init__(self, finite: np.ndarray, label: str, log_centred: bool):
+        self.label, self.log_centred = label, log_centred
+        if log_centred:
+            positive = finite[finite > 0]
+            decades = float(np.max(np.abs(np.log10(positive)))) if positive.size else 1.0
+            self.decades = max(decades, 0.1)
+            self.lo, self.hi = 10.0 ** -self.decades, 10.0 ** self.decades
+        else:
+            self.lo, self.hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+
+    def unit_interval(self, v: float) -> float:
+        if self.log_centred:
+            return 0.5 + 0.5 * math.log10(max(v, 1e-300)) / self.decades
+        return (v - self.lo) / ((self.hi - self.lo) or 1.0)
+
+    def colour(self, v: float) -> str:
+        u = self.unit_interval(v)
+        return _diverging(u) if self.log_centred else _viridis(u)
+
+    def ticks(self) -> list[float]:
+        if self.log_centred:
+            whole = int(math.floor(self.decades))
+            step = max(1, math.ceil(2 * whole / 6)) if whole else 1
+            if whole == 0:
+                return [self.lo, 1.0, self.hi]
+            decades = sorted({k for k in range(0, whole + 1, step)} | {-k for k in range(0, whole + 1, step)})
+            return [10.0 ** k for k in decades]
+        return _ticks(self.lo, self.hi)
+
+    def bar(self, top: float, bottom: float, x: float) -> str:
+        """The colour bar as SVG: a strip from ``top`` to ``bottom`` at ``x``, ticks and the label."""
+        n = 48
+        h = (bottom - top) / n
+        out = []
+        for k in range(n):
+            u = (k + 0.5) / n
+            colour = _diverging(u) if self.log_centred else _viridis(u)
+            out.append(f'<rect x="{x}" y="{bottom - (k + 1) * h:.2f}" width="14" height="{h + 0.3:.2f}" '
+                       f'fill="{colour}"/>')
+        out.append(f'<rect class="lm-colour-bar" x="{x}" y="{top}" width="14" height="{bottom - top}" fill="none" '
+                   f'stroke="#333"/>')
+        for t in self.ticks():
+            y = bottom - (bottom - top) * self.unit_interval(t)
+            out.append(f'<line x1="{x + 14}" x2="{x + 18}" y1="{y:.1f}" y2="{y:.1f}" stroke="#333"/>'
+                       f'<text x="{x + 21}" y="{y + 4:.1f}" font-size="11">{fmt(t, 3)}</text>')
+        mid = (top + bottom) / 2
+        if 6.8 * len(self.label) <= bottom - top + 30:
+            out.append(f'<text x="{x + 76}" y="{mid:.1f}" font-size="12" text-anchor="middle" '
+                       f'transform="rotate(-90 {x + 76} {mid:.1f})">{esc(self.label)}</text>')
+        else:   # a short bar (a 1-D sweep's band): the label above it, running left over the empty margin
+            out.append(f'<text x="{x + 100}" y="{top - 6}" font-size="12" text-anchor="end">{esc(self.label)}</text>')
+        return "".join(out)
+
+
 def _ticks(lo: float, hi: float, n: int = 6) -> list[float]:
     from matplotlib.ticker import MaxNLocator
 
@@ -164,8 +241,9 @@ def sweep_report(store, *, x: str | None = None, y: str | None = None, select: d
 
     xe, ye = _edges(xs), _edges(ys)
 
-    def heat(colour_of, label, figure):
-        ax = _Axes((xe[0], xe[-1]), (ye[0], ye[-1]) if y is not None else (0, 1), height=440 if y else 160)
+    def heat(colour_of, label, figure, scale=None):
+        ax = _Axes((xe[0], xe[-1]), (ye[0], ye[-1]) if y is not None else (0, 1), height=440 if y else 160,
+                   width=820 if scale is not None else 720, right=120 if scale is not None else 20)
         cells = []
         for i in range(len(ys)):
             for j in range(len(xs)):
@@ -176,22 +254,41 @@ def sweep_report(store, *, x: str | None = None, y: str | None = None, select: d
                              f'height="{y1 - y0 + 0.3:.2f}" fill="{fill}" data-info="{esc(info(i, j))}"/>')
         ylabel = (f"{y} [{units[y]}]" if units[y] else y) if y is not None else ""
         xlabel = f"{x} [{units[x]}]" if units[x] else x
-        svg = ax.svg("".join(cells) + ax.frame(xlabel, ylabel), label)
+        bar = "" if scale is None else scale.bar(ax.box[1], ax.box[3], ax.box[2] + 16)
+        svg = ax.svg("".join(cells) + ax.frame(xlabel, ylabel) + bar, label)
         pin = f"pin-{figure}"
         return (f'<div class="figure" data-figure="{figure}" data-pin="{pin}">{svg}</div>'
                 f'<div class="lm-pinned" id="{pin}">click a cell for its numbers</div>')
 
-    def continuous(values, what, figure, title, missing="no value"):
+    def continuous(values, name, figure, missing="no value"):
         finite = values[done & np.isfinite(values)]
-        lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+        attrs = ds[name].attrs
+        unit = attrs.get("units", "") or ("model time" if name == "sim_time" else "")
+        if unit == "model time":
+            from .model_page import time_unit
+            from ..models import get_model
+
+            try:
+                unit = time_unit(get_model(ds.attrs.get("model", "")))
+            except ModelError:
+                pass
+        if name in LOG_CENTRED:
+            label = f"{LOG_CENTRED[name]} (no unit; log scale, white at 1)"
+        else:
+            label = f"{attrs.get('long_name', name)}" + (f" [{unit}]" if unit else "")
+        scale = ColourScale(finite, label, name in LOG_CENTRED)
 
         def colour(i, j):
             v = values[i, j]
-            return _viridis((v - lo) / ((hi - lo) or 1.0)) if np.isfinite(v) else "#d8d8d8"
+            return scale.colour(v) if np.isfinite(v) else "#d8d8d8"
 
-        scale = (f'<p>{esc(what)} from {fmt(lo, 6)} (<span style="color:{_viridis(0)}">■</span>) to {fmt(hi, 6)} '
-                 f'(<span style="color:{_viridis(1)}">■</span>); grey: {esc(missing)}.</p>')
-        return section(title, heat(colour, f"{what} heat map", figure) + scale, figure)
+        lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (math.nan, math.nan)
+        words = (f"<p>{esc(LOG_CENTRED.get(name) or str(attrs.get('long_name', name)))} from {fmt(lo, 6)} to {fmt(hi, 6)}"
+                 + (f" {esc(unit)}" if unit and name not in LOG_CENTRED else "")
+                 + (" on a log scale centred on 1: blue below 1, white at 1, red above"
+                    if name in LOG_CENTRED else "") + f"; grey: {esc(missing)}.</p>")
+        title = TITLES.get(name) or (str(attrs.get("long_name", name))[:1].upper() + str(attrs.get("long_name", name))[1:])
+        return section(title, heat(colour, f"{title} heat map", figure, scale) + words, figure)
 
     def categorical(values, meanings, figure, title):
         named = {"completed": "#4c9a5b", "converged": "#4c9a5b", "fell": "#d0603f"}
@@ -225,12 +322,13 @@ def sweep_report(store, *, x: str | None = None, y: str | None = None, select: d
                                                        "verdict heat map", "verdict") + f"<p>{legend}</p>",
                              "verdict"))
     if maxmod is not None:
-        parts.append(continuous(maxmod, "max |λ|", "max_modulus", "Largest eigenvalue modulus", "no fixed point"))
+        parts.append(continuous(maxmod, "max_modulus", "max_modulus", "no fixed point"))
     for name, values in scalars.items():
         if name in coded and name.startswith("sim_"):
-            parts.append(categorical(values, coded[name], name, f"Simulation outcome ({name})"))
+            parts.append(categorical(values, coded[name], name, "Outcome of the simulation"))
         elif name not in coded and name not in ("iterations", "residual", "period"):
-            parts.append(continuous(values.astype(float), name, name, f"{name}"))
+            parts.append(continuous(values.astype(float), name, name,
+                                    "no fixed point" if name == "abs_det" else "no value"))
     title = f"locomotor sweep: {ds.attrs.get('model', '')}"
     return page(title, f"{n_done} of {n_all} points computed", parts, "sweep")
 
@@ -247,81 +345,117 @@ def _as_dict(v) -> dict:
 
 
 # ------------------------------------------------------------------ continuation
-SPECIAL_COLOURS = {"fold": "#c33", "period-doubling": "#36c", "neimark-sacker": "#393", "branch-point": "#939",
-                   "complex-real": "#777"}
-BRANCH_COLOURS = ("#111", "#36c", "#c63", "#393", "#939")
+def _hover_radii(centres: np.ndarray, largest: float, smallest: float = 1.5) -> np.ndarray:
+    """Per hover target, a size (radius, or a square's half diagonal) small
+    enough that no target covers the centre of another, whatever the order
+    of drawing: under 0.45 of the distance to its nearest neighbour."""
+    if len(centres) < 2:
+        return np.full(len(centres), largest)
+    d = np.sqrt(((centres[:, None, :] - centres[None, :, :]) ** 2).sum(-1))
+    np.fill_diagonal(d, np.inf)
+    return np.clip(0.45 * d.min(axis=1), smallest, largest)
+
+
+def _merge_close(marks, to_px, within: float = 3.5):
+    """Marks closer than ``within`` pixels on the page become one target
+    (their numbers joined), so that every target keeps a centre of its own."""
+    groups: list[list] = []
+    centres: list[tuple[float, float]] = []
+    for m in marks:
+        px, py = to_px(m)
+        for g, (gx, gy) in zip(groups, centres):
+            if (px - gx) ** 2 + (py - gy) ** 2 < within ** 2:
+                g.append(m)
+                break
+        else:
+            groups.append([m])
+            centres.append((px, py))
+    return groups, np.array(centres).reshape(len(centres), 2)
 
 
 def continuation_report(results, coord: str | None = None) -> str:
     """The page of one or more continuation results (a branch and the
     period-doubled ones switched to from it): the bifurcation diagram
     (``coord`` of the fixed point, or ``max_modulus``, against the
-    parameter; stable solid, unstable dashed), every point's numbers on
-    hover or click, and the special points in a table."""
+    parameter; stable solid, unstable dashed; every point of a period-n
+    orbit), every point's numbers on hover or click, and the special points
+    in a table.  The diagram is drawn from the same
+    :func:`~locomotor.plots.bifurcation_diagram` as the PNG of
+    :func:`~locomotor.plots.plot_bifurcation`."""
+    from ..plots import bifurcation_diagram
+
     results = list(results) if isinstance(results, (list, tuple)) else [results]
     results = [r for r in results if r.points]
     if not results:
         raise ModelError("no continuation points to draw")
     first = results[0]
-    c = coord or first.coords[0]
-    if c != "max_modulus" and c not in first.coords:
-        raise ModelError(f"coord = {c!r}; allowed: {', '.join(first.coords)}, max_modulus")
-
-    def value(p):
-        return p.max_modulus if c == "max_modulus" else p.z[first.coords.index(c)]
-
-    def sp_value(sp):
-        return float(np.max(np.abs(sp.eigenvalues))) if c == "max_modulus" else sp.z[first.coords.index(c)]
-
-    xs = np.concatenate([r.params for r in results])
-    ys = np.array([value(p) for r in results for p in r.points], float)
-    xlo, xhi = float(np.nanmin(xs)), float(np.nanmax(xs))
-    ylo, yhi = float(np.nanmin(ys)), float(np.nanmax(ys))
-    xpad, ypad = 0.04 * ((xhi - xlo) or 1.0), 0.08 * ((yhi - ylo) or 1.0)
-    ax = _Axes((xlo - xpad, xhi + xpad), (ylo - ypad, yhi + ypad))
-    body = []
+    diagram = bifurcation_diagram(results, coord)
+    xlim, ylim = diagram.limits()
+    ax = _Axes(xlim, ylim, width=960, height=500)   # the card's width: crowded cascades need the room
     param = first.param
-    unit = next((q.unit for q in first.rmap.model.params if q.name == param), "")
-    for b, res in enumerate(results):
-        colour = BRANCH_COLOURS[b % len(BRANCH_COLOURS)]
-        pts = res.points
-        start = 0
-        for i in range(1, len(pts) + 1):
-            if i == len(pts) or pts[i].stable != pts[start].stable:
-                seg = pts[start:min(i + 1, len(pts))]
-                d = " ".join(f"{ax.x(p.param):.2f},{ax.y(value(p)):.2f}" for p in seg)
-                dash = "" if pts[start].stable else ' stroke-dasharray="6 4"'
-                body.append(f'<polyline points="{d}" fill="none" stroke="{colour}" '
-                            f'stroke-width="{1.8 if pts[start].stable else 1.2}"{dash}/>')
-                start = i
-        for p in pts:
-            info = (f"period-{res.period} branch\n{param} = {p.param:.10g}\n"
-                    + "\n".join(f"{k} = {v:.10g}" for k, v in zip(res.coords, p.z))
-                    + f"\nmax |lambda| = {p.max_modulus:.8g}\nverdict: {p.verdict}\neigenvalues: "
-                    + ", ".join(fmt(complex(e), 6) for e in p.eigenvalues) + f"\nresidual {p.residual:.2e}")
-            body.append(f'<circle class="lm-point" cx="{ax.x(p.param):.2f}" cy="{ax.y(value(p)):.2f}" r="3.2" '
-                        f'fill="{colour}" fill-opacity="0.55" data-info="{esc(info)}"/>')
-        for sp in res.special_points:
-            colour_sp = SPECIAL_COLOURS.get(sp.kind, "#000")
-            px, py = ax.x(sp.param), ax.y(sp_value(sp))
-            info = (f"{sp.label}: {sp.kind}\n{param} = {sp.param:.12g}\n"
-                    + "\n".join(f"{k} = {v:.10g}" for k, v in zip(res.coords, sp.z))
-                    + "\neigenvalues: " + ", ".join(fmt(complex(e), 6) for e in sp.eigenvalues))
-            body.append(f'<rect class="lm-special" x="{px - 6:.2f}" y="{py - 6:.2f}" width="12" height="12" '
-                        f'fill="none" stroke="{colour_sp}" stroke-width="2.2" data-info="{esc(info)}"/>'
-                        f'<text x="{px + 8:.2f}" y="{py - 8:.2f}" font-size="12" fill="{colour_sp}">{esc(sp.label)}</text>')
-    ylabel = "max |λ|" if c == "max_modulus" else c
-    svg = ax.svg("".join(body) + ax.frame(f"{param} [{unit}]" if unit else param, ylabel), "bifurcation diagram")
-    legend = " ".join(f'<span style="color:{BRANCH_COLOURS[b % len(BRANCH_COLOURS)]}">━</span> period {r.period}'
-                      for b, r in enumerate(results)) + " — solid: stable, dashed: unstable; squares: special points"
+    body = []
+    for cv in diagram.curves:
+        d = " ".join(f"{ax.x(a):.2f},{ax.y(b):.2f}" for a, b in zip(cv.x, cv.y) if np.isfinite(b))
+        dash = "" if cv.stable else ' stroke-dasharray="6 4"'
+        body.append(f'<polyline class="lm-curve" points="{d}" fill="none" stroke="{cv.colour}" '
+                    f'stroke-width="{1.8 if cv.stable else 1.2}"{dash}/>')
+    l, t, r, b = ax.box
+    labels = diagram.label_offsets(lambda x, y: (ax.x(x) - l, b - ax.y(y)), 12.0, (0, 0, r - l, b - t))
+    text = []
+    for m, (dx, dy) in zip(diagram.specials, labels):
+        tie = diagram.leader((dx, dy), 0.62 * 12.0 * len(m.label), 12.0)
+        if tie is not None:
+            body.append(f'<line class="lm-leader" x1="{ax.x(m.x):.2f}" y1="{ax.y(m.y):.2f}" '
+                        f'x2="{ax.x(m.x) + tie[0]:.2f}" y2="{ax.y(m.y) - tie[1]:.2f}" stroke="{m.colour}" '
+                        f'stroke-width="0.7"/>')
+        text.append(f'<text class="lm-label" x="{ax.x(m.x) + dx:.2f}" y="{ax.y(m.y) - dy - 2:.2f}" font-size="12" '
+                    f'fill="{m.colour}">{esc(m.label)}</text>')
+
+    def px(m):
+        return ax.x(m.x), ax.y(m.y)
+
+    # the special points' squares under the branch points: every target's size keeps clear of every other centre
+    groups_sp, centres_sp = _merge_close(diagram.specials, px)
+    groups_pt, centres_pt = _merge_close(diagram.points, px)
+    # a branch point on top of a special point's centre joins the special point's target
+    keep = []
+    for g, (cx, cy) in zip(groups_pt, centres_pt):
+        d = np.hypot(centres_sp[:, 0] - cx, centres_sp[:, 1] - cy) if len(centres_sp) else np.array([np.inf])
+        if d.min() < 3.5:
+            groups_sp[int(np.argmin(d))].extend(g)
+        else:
+            keep.append((g, (cx, cy)))
+    groups_pt = [g for g, _ in keep]
+    centres_pt = np.array([c for _, c in keep]).reshape(len(keep), 2)
+    # squares come first, so only later squares can cover a square's centre; a point must clear every centre
+    square_sizes = _hover_radii(centres_sp, 6.0 * math.sqrt(2.0))
+    point_sizes = _hover_radii(np.vstack([centres_pt, centres_sp]), 3.2)[:len(centres_pt)]
+    for (cx, cy), size, group in zip(centres_sp, square_sizes, groups_sp):
+        half = size / math.sqrt(2.0)
+        info = "\n\n".join(dict.fromkeys(m.info for m in group))
+        body.append(f'<rect class="lm-special" x="{cx - half:.2f}" y="{cy - half:.2f}" width="{2 * half:.2f}" '
+                    f'height="{2 * half:.2f}" fill="{group[0].colour}" stroke="#111" stroke-width="0.8" '
+                    f'data-info="{esc(info)}"/>')
+    for (cx, cy), size, group in zip(centres_pt, point_sizes, groups_pt):
+        info = "\n\n".join(dict.fromkeys(m.info for m in group))
+        body.append(f'<circle class="lm-point" cx="{cx:.2f}" cy="{cy:.2f}" r="{size:.2f}" '
+                    f'fill="{group[0].colour}" fill-opacity="0.55" data-info="{esc(info)}"/>')
+    svg = ax.svg("".join(body) + "".join(text) + ax.frame(diagram.xlabel, diagram.ylabel), "bifurcation diagram")
+    kinds = dict.fromkeys((m.label, m.kind, m.colour) for m in diagram.specials)
+    legend = (" ".join(f'<span style="color:{colour}">━</span> period {r.period}'
+                       for r, (_, colour) in zip(results, diagram.branches))
+              + " — solid: stable, dashed: unstable; every point of a period-n orbit is drawn"
+              + "".join(f'; <span style="color:{colour}">■</span> {esc(label)}: {esc(kind)}'
+                        for label, kind, colour in kinds))
     fig = (f'<div class="figure" data-figure="bifurcation" data-pin="pin-bifurcation">{svg}</div>'
            f'<div class="lm-pinned" id="pin-bifurcation">click a point for its numbers</div><p>{legend}</p>')
     rows = []
     for res in results:
         for sp in res.special_points:
             rows.append([f"period {res.period}", sp.label, sp.kind, Markup(fmt(sp.param, 12), ' class="num"'),
-                         Markup(esc(", ".join(f"{k} = {v:.10g}" for k, v in zip(res.coords, sp.z))), ' class="num"'),
-                         Markup(esc(", ".join(fmt(complex(e), 6) for e in sp.eigenvalues)), ' class="num"'),
+                         # one number a line: a row of a 4-D orbit's numbers runs past the card
+                         Markup("<br>".join(esc(f"{k} = {v:.10g}") for k, v in zip(res.coords, sp.z)), ' class="num"'),
+                         Markup("<br>".join(esc(fmt(complex(e), 6)) for e in sp.eigenvalues), ' class="num"'),
                          "located" if sp.located else sp.message])
     special = table(["branch", "label", "kind", param, "fixed point", "eigenvalues", ""], rows) if rows else \
         "<p>No special point on these branches.</p>"
