@@ -1104,7 +1104,7 @@ def locate_crossing(rmap: ReturnMap, param: str, low: float, high: float, guess,
         return indicator(stability(rm, fp.z)), fp.z
 
     f_lo, z_lo = evaluate(low, guess)
-    f_hi, z_hi = evaluate(high, z_lo)
+    f_hi, _ = evaluate(high, z_lo)
     if np.sign(f_lo) == np.sign(f_hi):
         raise ModelError(f"the indicator does not change sign on [{low}, {high}]")
     while high - low > xtol:
@@ -1113,5 +1113,5 @@ def locate_crossing(rmap: ReturnMap, param: str, low: float, high: float, guess,
         if np.sign(f_mid) == np.sign(f_lo):
             low, f_lo, z_lo = mid, f_mid, z_mid
         else:
-            high, f_hi, z_hi = mid, f_mid, z_mid
+            high, f_hi = mid, f_mid
     return 0.5 * (low + high), z_lo
