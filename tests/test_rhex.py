@@ -37,7 +37,8 @@ def test_free_flight_conserves_momenta_and_unit_quaternion(model):
     x0 = rhex_state(z=100.0, vx=0.3, vy=-0.2, vz=0.1, wx=2.0, wy=0.05, wz=0.3)
     tr = lm.simulate(model, x0, "run", params, t_end=2.0)
     assert tr.outcome.ok and not tr.events_named("touchdown-0")
-    I = np.diag([0.09917, 0.02917, 0.117])
+    p = model.param_vector(params)
+    I = np.diag([p.Ixx, p.Iyy, p.Izz])
     x = tr.x[:, :len(STATES)]
     L = np.array([rotation(r[3:7]) @ (I @ r[7:10]) for r in x])
     assert np.max(np.abs(L - L[0])) < 1e-9 * np.linalg.norm(L[0])
@@ -157,7 +158,7 @@ def test_standing_height_from_the_spring_stiffnesses(model):
             total += k * (rho - p.rest_length) * z / rho + kpsi * (psi - p.psi0) * (-h / rho ** 2)
         return total
 
-    z_static = brentq(dV, 0.1, 0.175)
+    z_static = brentq(dV, 0.1, p.rest_length * math.cos(p.psi0))
     tr = lm.simulate(model, rhex_state(z=p.rest_length * math.cos(p.psi0) + 0.003), "run", params, t_end=5.0)
     assert tr.outcome.ok, tr.outcome
     assert all(tr.x_final[idx(f"c{i}")] == 1.0 for i in range(6))
@@ -168,7 +169,7 @@ def test_standing_height_from_the_spring_stiffnesses(model):
 
 def test_left_right_symmetric_pronk_has_no_yaw_or_sideways_drift(model):
     params = {"tripod_lag": 0.0, "t_c": 0.5, "t_s": 0.45, "phi_s": 0.5, "phi_o": -0.1, "mu": INF}
-    tr = lm.simulate(model, rhex_state(z=0.18, params=params), "run", params, t_end=3.0)
+    tr = lm.simulate(model, rhex_state(z=0.19, params=params), "run", params, t_end=3.0)
     assert tr.outcome.ok, tr.outcome
     xf = tr.x_final
     assert xf[idx("y")] > 0.5  # it moved forward
@@ -185,9 +186,10 @@ def test_hip_torque_never_exceeds_the_motor_line(model):
     for r in tr.x:
         x = r[:len(STATES)]
         for leg, free in zip(rhex_leg_forces(model, x, p), rhex_leg_forces(model, x, unlimited)):
+            # the motor line for 24 V through the gear, K_tau = 1 / K_w, capped at 6 N m
             w_m = p.gear * leg["hip_rate"]
-            hi = p.gear * p.stall_torque * (1 - w_m / p.no_load_speed)
-            lo = p.gear * p.stall_torque * (-1 - w_m / p.no_load_speed)
+            hi = min(6.0, p.gear * (24.0 - w_m / p.K_w) / (p.K_w * p.r_a))
+            lo = max(-6.0, p.gear * (-24.0 - w_m / p.K_w) / (p.K_w * p.r_a))
             worst = max(worst, leg["tau_hip"] - hi, lo - leg["tau_hip"])
             over += not (lo <= free["tau_hip"] <= hi)
     assert worst <= 1e-12
@@ -220,11 +222,12 @@ def test_battery_at_constant_current_drains_in_the_peukert_time(model):
     # standing on tilted legs, each hip holds a constant torque: a constant
     # battery current I = sum |tau| / (K_tau k_g), so C falls at 1 / f(I)
     # and the battery event comes C f(I) after the settled state
-    params = {"stand": 1.0, "phi_o": 0.1}
+    # (the motor-current law as RHex sec. 4.2 prints it; K_tau = 1 / K_w)
+    params = {"stand": 1.0, "phi_o": 0.1, "battery_law": 0.0}
     p = model.param_vector(params)
-    settled = lm.simulate(model, rhex_state(z=0.176), "run", params, t_end=10.0)
+    settled = lm.simulate(model, rhex_state(z=0.185), "run", params, t_end=10.0)
     x1 = settled.x_final
-    amps = sum(abs(leg["tau_hip"]) / (0.0161 * 33.0625) for leg in rhex_leg_forces(model, x1, p))
+    amps = sum(abs(leg["tau_hip"]) * 55.37 / 33.0625 for leg in rhex_leg_forces(model, x1, p))
     hours = 20.0 * (2.2 / (amps * 20.0)) ** 1.2  # Peukert: 2.2 Ah at the 20 h rate, exponent 1.2
     assert 1.0 < amps < 10.0
     x_start = dict(zip(STATES, x1))

@@ -124,18 +124,21 @@ import numpy as np
 
 from ..model import Event, Helper, Mode, Model, ModelError, Param, Section
 
-__all__ = ["rhex", "STATES", "LEG_NAMES", "rhex_leg_forces", "rhex_energy", "rhex_state", "rhex_gait_guess"]
+__all__ = ["rhex", "STATES", "LEG_NAMES", "rhex_leg_forces", "rhex_contact_forces", "rhex_energy", "rhex_state",
+           "rhex_gait_guess", "rhex_standing_geometry"]
 
 LEG_NAMES = ("front-right", "middle-right", "rear-right", "front-left", "middle-left", "rear-left")
 
 STATES = (("x", "y", "z", "qw", "qx", "qy", "qz", "wx", "wy", "wz", "vx", "vy", "vz")
           + tuple(f"c{i}" for i in range(6))
           + tuple(n for i in range(6) for n in (f"fx{i}", f"fy{i}"))
-          + ("clock", "energy", "charge", "slip", "slow_a", "slow_b"))
+          + ("clock", "energy", "charge", "slip", "slow_a", "slow_b")
+          + tuple(f"th{i}" for i in range(6)))
 # state layout: 0-2 position, 3-6 quaternion, 7-9 body angular velocity,
 # 10-12 world velocity, 13-18 contact flags, 19-30 toes, 31 clock, 32 electrical
 # energy [J], 33 battery charge fraction, 34 slip alarm, 35-36 tripod A/B in
-# its slow phase (1) or fast phase (0), set by the phase events
+# its slow phase (1) or fast phase (0), set by the phase events, 37-42 the
+# flight legs' hip angles (the motor moves them; unused in stance)
 N_STATES = len(STATES)
 
 
@@ -200,7 +203,7 @@ def rhex_reference(p, x, i):
 
 def rhex_phase_set(x, p, xn):
     """Phase-switch map: a tripod at a switch enters (1) or leaves (0) its slow phase."""
-    for j in range(37):
+    for j in range(43):
         xn[j] = x[j]
     for k in range(2):
         t = x.clock - (0.0 if k == 0 else p.tripod_lag * p.t_c)
@@ -213,11 +216,50 @@ def rhex_wrap(a):
     return a - 2.0 * math.pi * math.floor((a + math.pi) / (2.0 * math.pi))
 
 
+def rhex_flight_angle(x, p, i):
+    """Flight leg i's hip angle: the state th_i, which the motor moves (see
+    rhex_flight_rate); with kd = 0 and a hip spring (kp or k_hip_passive >
+    0) the massless leg has no rate law and sits where its hip torque is
+    zero, kp (theta_ref - theta) = k_hip_passive theta."""
+    th_ref, dth_ref = rhex_reference(p, x, i)
+    if p.flight_motor < 0.5:
+        return th_ref
+    if p.kd > 0.0 or p.kp + p.k_hip_passive == 0.0:
+        return x.th[i]
+    return p.kp * th_ref / (p.kp + p.k_hip_passive)
+
+
+def rhex_motor_speed_limit(p):
+    """The hip's no-load speed [rad/s]: the motor's K_w V through the gear."""
+    return p.K_w * p.supply_voltage / p.gear
+
+
+def rhex_flight_rate(x, p, i):
+    """d th_i / dt of flight leg i.  The leg is massless, so the hip torque
+    on it is zero: the PD's kp (theta_ref - theta) + kd (dtheta_ref -
+    dtheta) - k_hip_passive theta = 0 gives the rate, a first-order lag of
+    time constant kd / kp behind the clock; the motor can deliver that zero
+    torque only below its no-load speed (the torque-speed line crosses zero
+    there), so the rate is clipped to +-K_w V / k_g: a leg the clock asks
+    to move faster arrives late."""
+    th_ref, dth_ref = rhex_reference(p, x, i)
+    if p.kd > 0.0:
+        rate = dth_ref + (p.kp * rhex_wrap(th_ref - x.th[i]) - p.k_hip_passive * x.th[i]) / p.kd
+    elif p.kp + p.k_hip_passive == 0.0:
+        rate = 0.0
+    else:
+        rate = dth_ref
+    if p.motor_limit > 0.5:
+        top = rhex_motor_speed_limit(p)
+        rate = min(top, max(-top, rate))
+    return rate
+
+
 def rhex_flight_toe_z(x, p, i):
-    """World height of leg i's toe at rest length, psi0 and the reference angle."""
+    """World height of flight leg i's toe at rest length, psi0 and its flight angle."""
     R = rhex_rotation(x)
     ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
-    th, dth = rhex_reference(p, x, i)
+    th = rhex_flight_angle(x, p, i)
     ux = math.sin(psi0)
     uy = -math.sin(th) * math.cos(psi0)
     uz = -math.cos(th) * math.cos(psi0)
@@ -225,6 +267,17 @@ def rhex_flight_toe_z(x, p, i):
     by = ay + p.rest_length * uy
     bz = p.rest_length * uz
     return x.z + R[6] * bx + R[7] * by + R[8] * bz
+
+
+def rhex_torque_range(p, hip_rate):
+    """(lowest, highest) hip torque [N m] at hip rate ``hip_rate``: the motor
+    line K_tau (+-V - w_m / K_w) / r_a through the gear (w_m = k_g dtheta/dt,
+    K_tau = 1 / K_w in SI, V the PWM's full supply), and the gear's
+    intermittent output limit +-tau_max (RHex sec. 5.1: 6 N m)."""
+    w_m = p.gear * hip_rate
+    hi = p.gear * (p.supply_voltage - w_m / p.K_w) / (p.K_w * p.r_a)
+    lo = p.gear * (-p.supply_voltage - w_m / p.K_w) / (p.K_w * p.r_a)
+    return max(lo, -p.output_torque_limit), min(hi, p.output_torque_limit)
 
 
 def rhex_leg(x, p, i, R):
@@ -268,9 +321,7 @@ def rhex_leg(x, p, i, R):
     th_ref, dth_ref = rhex_reference(p, x, i)
     tau = p.kp * rhex_wrap(th_ref - theta) + p.kd * (dth_ref - theta_dot) - p.k_hip_passive * theta
     if p.motor_limit > 0.5:
-        w_m = p.gear * theta_dot
-        hi = p.gear * p.stall_torque * (1.0 - w_m / p.no_load_speed)
-        lo = p.gear * p.stall_torque * (-1.0 - w_m / p.no_load_speed)
+        lo, hi = rhex_torque_range(p, theta_dot)
         tau = min(hi, max(lo, tau))
     # G = J^T Q: dtheta/dd = (0, dz, -dy) / s^2, dpsi/dd = (e_x - sin_psi u) / s
     gx = f_r * ux + tau_psi * (1.0 - sin_psi * ux) / s
@@ -316,10 +367,13 @@ def rhex_flow(t, x, p, dx):
             tbx += ey * fz - ez * fy
             tby += ez * fx - ex * fz
             tbz += ex * fy - ey * fx
-            amps = tau / (p.K_tau * p.gear)
+            amps = tau * p.K_w / p.gear
             volts = amps * p.r_a + p.gear * thd / p.K_w
             power += max(volts * amps, 0.0)
-            current += abs(amps)
+            if p.battery_law > 0.5:
+                current += abs(volts * amps) / p.supply_voltage
+            else:
+                current += abs(amps)
     dx.x = x.vx
     dx.y = x.vy
     dx.z = x.vz
@@ -341,6 +395,8 @@ def rhex_flow(t, x, p, dx):
     dx.vz = (R[6] * fbx + R[7] * fby + R[8] * fbz) / p.m - p.g
     for j in range(13, 31):
         dx[j] = 0.0
+    for i in range(6):
+        dx.th[i] = rhex_flight_rate(x, p, i) if x.c[i] < 0.5 and p.flight_motor > 0.5 else 0.0
     dx.clock = 1.0
     dx.energy = power
     dx.charge = -rhex_peukert_rate(current, p)
@@ -377,22 +433,70 @@ def rhex_leg_length(x, p, i, R):
 def rhex_liftoff_threshold(x, xe, tau, p, i):
     """Lift-off threshold of stance leg i: max(N, -k_z z_flight), N the
     ground's normal force [N] and z_flight the toe height of the leg's
-    flight configuration, scaled by k_z = 1000 N/m only to share a unit;
+    flight configuration (rest length, psi0, and the stance angle the flight
+    leg would start from), scaled by k_z = 1000 N/m only to share a unit;
     zero when the toe is unloaded and free to leave the ground.  While the
     flight toe is below the ground only -k_z z_flight is computed: it has
-    the max's sign there, and the normal force costs a leg's full force."""
+    the max's sign there, and the normal force costs a leg's full force.
+    The unilateral rule (lift-off at N = 0 whatever the flight toe) is NOT
+    used: with massless legs it is ill-posed (docs/models/rhex.md)."""
     if x.c[i] < 0.5:
         return 1.0
-    below = -1000.0 * rhex_flight_toe_z(x, p, i)
+    R = rhex_rotation(x)
+    below = -1000.0 * rhex_stance_flight_toe_z(x, p, i, R)
     if below > 0.0:
         return below
-    return max(rhex_normal_force(x, p, i, rhex_rotation(x)), below)
+    return max(rhex_normal_force(x, p, i, R), below)
+
+
+def rhex_stance_flight_toe_z(x, p, i, R):
+    """World height of stance leg i's toe were it to leave now: rest length,
+    psi0, its present hip angle (where its flight angle starts)."""
+    ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
+    if p.flight_motor < 0.5:
+        th, dth = rhex_reference(p, x, i)
+    else:
+        th = rhex_stance_angle(x, p, i, R)
+    return (x.z + R[6] * (ax + p.rest_length * math.sin(psi0))
+            + R[7] * (ay - p.rest_length * math.sin(th) * math.cos(psi0))
+            - R[8] * p.rest_length * math.cos(th) * math.cos(psi0))
+
+
+def rhex_stance_angle(x, p, i, R):
+    """Stance leg i's hip angle theta from its hip-to-toe vector."""
+    ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
+    rx = x.fx[i] - x.x
+    ry = x.fy[i] - x.y
+    rz = -x.z
+    dy = R[1] * rx + R[4] * ry + R[7] * rz - ay
+    dz = R[2] * rx + R[5] * ry + R[8] * rz
+    return math.atan2(-dy, -dz)
+
+
+def rhex_place_toe(x, p, xn, i, R):
+    """Leg i's toe onto the ground where its flight leg (psi0 and its flight
+    angle) meets it: at rest length when the flight toe is at the ground (a
+    touchdown), nearer the hip when the flight toe would be below it."""
+    ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
+    th = rhex_flight_angle(x, p, i)
+    ux = math.sin(psi0)
+    uy = -math.sin(th) * math.cos(psi0)
+    uz = -math.cos(th) * math.cos(psi0)
+    length = p.rest_length
+    if rhex_flight_toe_z(x, p, i) < 0.0:
+        length = -(x.z + R[6] * ax + R[7] * ay) / (R[6] * ux + R[7] * uy + R[8] * uz)
+    bx = ax + length * ux
+    by = ay + length * uy
+    bz = length * uz
+    xn.c[i] = 1.0
+    xn.fx[i] = x.x + R[0] * bx + R[1] * by + R[2] * bz
+    xn.fy[i] = x.y + R[3] * bx + R[4] * by + R[5] * bz
 
 
 def rhex_touch(x, p, xn, leg):
     """Touchdown map: leg ``leg`` (and any flight leg whose toe is at the
     same height, within 1e-8 m, at this instant) takes its toe fixed where it is."""
-    for j in range(37):
+    for j in range(43):
         xn[j] = x[j]
     R = rhex_rotation(x)
     # "at the ground" relative to the touching toe, so that a perturbation of
@@ -400,14 +504,7 @@ def rhex_touch(x, p, xn, leg):
     here = rhex_flight_toe_z(x, p, leg)
     for i in range(6):
         if x.c[i] < 0.5 and (i == leg or abs(rhex_flight_toe_z(x, p, i) - here) <= 1e-8):
-            ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
-            th, dth = rhex_reference(p, x, i)
-            bx = ax + p.rest_length * math.sin(psi0)
-            by = ay - p.rest_length * math.sin(th) * math.cos(psi0)
-            bz = -p.rest_length * math.cos(th) * math.cos(psi0)
-            xn.c[i] = 1.0
-            xn.fx[i] = x.x + R[0] * bx + R[1] * by + R[2] * bz
-            xn.fy[i] = x.y + R[3] * bx + R[4] * by + R[5] * bz
+            rhex_place_toe(x, p, xn, i, R)
     for i in range(6):
         if xn.c[i] > 0.5 and x.c[i] < 0.5 and xn.slip == 0.0:
             if rhex_leg_cone(xn, p, i, R) < 0.0:
@@ -416,13 +513,16 @@ def rhex_touch(x, p, xn, leg):
 
 def rhex_release(x, p, xn, leg):
     """Lift-off map: leg ``leg`` (and any stance leg whose lift-off
-    threshold is that of ``leg`` within 1e-8, at this instant) leaves the ground."""
-    for j in range(37):
+    threshold is that of ``leg`` within 1e-8, at this instant) leaves the
+    ground, its flight angle starting at its stance angle."""
+    for j in range(43):
         xn[j] = x[j]
+    R = rhex_rotation(x)
     here = rhex_liftoff_threshold(x, x, 0.0, p, leg)
     for i in range(6):
         if x.c[i] > 0.5 and (i == leg or abs(rhex_liftoff_threshold(x, x, 0.0, p, i) - here) <= 1e-8):
             xn.c[i] = 0.0
+            xn.th[i] = rhex_stance_angle(x, p, i, R)
 
 
 def rhex_phase_a(x, xe, tau, p):
@@ -442,7 +542,7 @@ def rhex_stride(x, xe, tau, p):
 
 
 def rhex_restart_lift(z, p, s, x):
-    for j in range(37):
+    for j in range(43):
         x[j] = 0.0
     x.z = z[0]
     x.qw = 1.0
@@ -452,6 +552,15 @@ def rhex_restart_lift(z, p, s, x):
     lag = p.tripod_lag * p.t_c
     r = -lag - p.t_c * math.floor((-lag + 0.5 * p.t_c) / p.t_c)
     x.slow_b = 1.0 if abs(r) <= 0.5 * p.t_s else 0.0
+    rhex_flight_at_reference(p, x)
+
+
+def rhex_flight_at_reference(p, x):
+    """Every flight leg's angle at its clock reference (a start at rest)."""
+    for i in range(6):
+        if x.c[i] < 0.5:
+            th_ref, dth_ref = rhex_reference(p, x, i)
+            x.th[i] = th_ref
 
 
 def rhex_restart_reduce(x, p, s, z):
@@ -460,7 +569,7 @@ def rhex_restart_reduce(x, p, s, z):
 
 
 STROBE_COORDS = ("height", "pitch", "roll", "wx", "wy", "wz", "v_side", "v_fore", "vz",
-                 "toe_x3", "toe_y3", "toe_x1", "toe_y1", "toe_x5", "toe_y5")
+                 "toe_x3", "toe_y3", "toe_x1", "toe_y1", "toe_x5", "toe_y5", "lag0", "lag4", "lag2")
 
 
 def rhex_strobe_lift(z, p, s, x):
@@ -469,7 +578,7 @@ def rhex_strobe_lift(z, p, s, x):
     frame's x axis) then roll (about the body's y axis); tripod A in stance
     with its toes at the given offsets from the centre of mass (heading
     frame), tripod B in flight."""
-    for j in range(37):
+    for j in range(43):
         x[j] = 0.0
     x.z = z[0]
     rhex_tilt_quaternion(z[1], z[2], x)
@@ -486,6 +595,10 @@ def rhex_strobe_lift(z, p, s, x):
         x.fy[leg] = z[10 + 2 * k]
     x.charge = 1.0
     rhex_phase_flags(p, x)
+    for k in range(3):
+        leg = 0 if k == 0 else (4 if k == 1 else 2)
+        th_ref, dth_ref = rhex_reference(p, x, leg)
+        x.th[leg] = th_ref - z[15 + k]
 
 
 def rhex_strobe_reduce(x, p, s, z):
@@ -494,7 +607,7 @@ def rhex_strobe_reduce(x, p, s, z):
     the contact pattern the coordinates describe)."""
     pattern = x.c3 > 0.5 and x.c1 > 0.5 and x.c5 > 0.5 and x.c0 < 0.5 and x.c2 < 0.5 and x.c4 < 0.5
     if not pattern:
-        for j in range(15):
+        for j in range(18):
             z[j] = math.nan
         return
     R = rhex_rotation(x)
@@ -516,10 +629,20 @@ def rhex_strobe_reduce(x, p, s, z):
         dy = x.fy[leg] - x.y
         z[9 + 2 * k] = c * dx + sn * dy
         z[10 + 2 * k] = -sn * dx + c * dy
+    for k in range(3):
+        leg = 0 if k == 0 else (4 if k == 1 else 2)
+        z[15 + k] = rhex_flight_lag(x, p, leg)
+
+
+def rhex_flight_lag(x, p, i):
+    """How far flight leg i's angle is behind its clock reference [rad], in (-pi, pi]."""
+    th_ref, dth_ref = rhex_reference(p, x, i)
+    return rhex_wrap(th_ref - x.th[i])
 
 
 APEX_COORDS = (("height", "pitch", "roll", "wx", "wy", "wz", "v_side", "v_fore", "phase")
-               + tuple(n for i in range(6) for n in (f"toe_x{i}", f"toe_y{i}")))
+               + tuple(n for i in range(6) for n in (f"toe_x{i}", f"toe_y{i}"))
+               + tuple(f"lag{i}" for i in range(6)))
 
 
 def rhex_apex(x, xe, tau, p):
@@ -555,7 +678,7 @@ def rhex_apex_lift(z, p, s, x):
     the origin, heading along y, the legs of the pattern s[0] (bit i: leg i)
     in stance with their toes at the given offsets (heading frame), the
     clock at ``phase``."""
-    for j in range(37):
+    for j in range(43):
         x[j] = 0.0
     x.z = z[0]
     rhex_tilt_quaternion(z[1], z[2], x)
@@ -572,6 +695,10 @@ def rhex_apex_lift(z, p, s, x):
     x.clock = z[8]
     x.charge = 1.0
     rhex_phase_flags(p, x)
+    for i in range(6):
+        if not rhex_stance_bit(s[0], i):
+            th_ref, dth_ref = rhex_reference(p, x, i)
+            x.th[i] = th_ref - z[21 + i]
 
 
 def rhex_apex_reduce(x, p, s, z):
@@ -592,7 +719,7 @@ def rhex_apex_reduce(x, p, s, z):
         if on != rhex_stance_bit(s[0], (i + 3) % 6):
             mirrored = False
     if not same and not mirrored:
-        for j in range(21):
+        for j in range(27):
             z[j] = math.nan
         return
     R = rhex_rotation(x)
@@ -627,9 +754,13 @@ def rhex_apex_reduce(x, p, s, z):
             dy = x.fy[src] - x.y
             z[9 + 2 * i] = sign * (c * dx + sn * dy)
             z[10 + 2 * i] = -sn * dx + c * dy
+            z[21 + i] = 0.0
         else:
             z[9 + 2 * i] = 0.0
             z[10 + 2 * i] = 0.0
+            # theta is a sagittal angle, the same under the mirror; leg src
+            # half a period later has leg i's reference
+            z[21 + i] = rhex_flight_lag(x, p, src)
 
 
 def _check_stance_pattern(params, fixed):
@@ -703,20 +834,90 @@ def rhex_energy(model: Model, x, params) -> float:
     return e
 
 
-def rhex_state(z: float = 0.18, vy: float = 0.0, params=None, **values) -> dict:
-    """A start state by name: level body at height z, legs in flight, clock 0,
-    full battery, the phase flags of the gait ``params`` (a mapping; default
-    gait: tripod A slow, B fast); other entries of ``values`` override."""
-    q = dict(params or {})
-    t_c, t_s, lag = q.get("t_c", 0.53), q.get("t_s", 0.53 * 0.6226), q.get("tripod_lag", 0.5)
-    r = -lag * t_c - t_c * math.floor((-lag * t_c + 0.5 * t_c) / t_c)
+LEG_ROD_RADIUS = 0.005  # m: RHex sec. 5.1's legs are 1 cm Delrin rods
+
+
+def rhex_standing_geometry(model: Model, params=None) -> dict:
+    """The robot's dimensions as the paper measures them (RHex sec. 5.1),
+    from the parameters: ``standing_height`` of the gear shafts (the hips)
+    when standing level on legs at theta = 0, toes where rest-length legs at
+    psi0 touch down (the static equilibrium of gravity and the six legs'
+    radial and lateral springs); ``width_front_rear`` and ``width_middle``
+    across the legs' outsides at half that height; ``body`` (lateral, long,
+    vertical) the uniform box whose inertia is (Ixx, Iyy, Izz)."""
+    from scipy.optimize import brentq
+
+    p = params if hasattr(params, "_names") else model.param_vector(params or {})
+    splay = p.rest_length * math.sin(p.psi0)
+    legs = [(p.k_front, p.kpsi_front), (p.k_middle, p.kpsi_middle), (p.k_rear, p.kpsi_rear)] * 2
+
+    def net_up_force(z):
+        rho = math.hypot(splay, z)
+        psi = math.atan2(splay, z)
+        total = -p.m * p.g
+        for k, kpsi in legs:
+            total += -k * (rho - p.rest_length) * z / rho + kpsi * (psi - p.psi0) * splay / rho ** 2
+        return total
+
+    z = brentq(net_up_force, 1e-3, p.rest_length * math.cos(p.psi0))
+
+    def width(hip_x):
+        return 2.0 * (hip_x + 0.5 * splay + LEG_ROD_RADIUS)
+
+    box = [math.sqrt(6.0 * (a + b - c) / p.m) for a, b, c in
+           ((p.Iyy, p.Izz, p.Ixx), (p.Ixx, p.Izz, p.Iyy), (p.Ixx, p.Iyy, p.Izz))]
+    return {"standing_height": z, "width_front_rear": width(max(p.hip_x_front, p.hip_x_rear)),
+            "width_middle": width(p.hip_x_middle), "body": tuple(box)}
+
+
+def rhex_state(z: float = 0.2, vy: float = 0.0, params=None, **values) -> dict:
+    """A start state by name: level body at height z, legs in flight at their
+    clock references, clock 0, full battery, the phase flags of the gait
+    ``params`` (a mapping; default gait: tripod A slow, B fast); other
+    entries of ``values`` override."""
+    p = _param_namespace(params)
+    r = -p.tripod_lag * p.t_c - p.t_c * math.floor((-p.tripod_lag * p.t_c + 0.5 * p.t_c) / p.t_c)
     x = {name: 0.0 for name in STATES}
-    x.update(z=z, qw=1.0, vy=vy, charge=1.0, slow_a=1.0, slow_b=1.0 if abs(r) <= 0.5 * t_s else 0.0)
+    x.update(z=z, qw=1.0, vy=vy, charge=1.0, slow_a=1.0, slow_b=1.0 if abs(r) <= 0.5 * p.t_s else 0.0)
+    from types import SimpleNamespace
+    view = SimpleNamespace(**x)
+    for i in range(6):
+        x[f"th{i}"] = rhex_reference(p, view, i)[0]
     unknown = [k for k in values if k not in x]
     if unknown:
         raise ModelError(f"unknown rhex state {unknown[0]!r}; states: {', '.join(STATES)}")
     x.update(values)
     return x
+
+
+def _param_namespace(params):
+    from types import SimpleNamespace
+    values = {q.name: q.default for q in _params()}
+    values.update(dict(params or {}))
+    return SimpleNamespace(**values)
+
+
+def rhex_contact_forces(model: Model, x, params) -> dict:
+    """The ground's force on each toe, by leg, for states ``x`` (one state or
+    a trajectory's samples, rows; a Trajectory's ``x``): arrays ``normal``
+    (world z), ``tangential_x`` and ``tangential_y`` [N] of shape (samples,
+    6), NaN for a leg in flight, and ``stance`` (bool)."""
+    p = params if hasattr(params, "_names") else model.param_vector(params)
+    rows = np.atleast_2d(np.asarray(getattr(x, "x", x), dtype=float))[:, :N_STATES]
+    out = {k: np.full((len(rows), 6), np.nan) for k in ("normal", "tangential_x", "tangential_y")}
+    out["stance"] = np.zeros((len(rows), 6), dtype=bool)
+    mode = model.mode("run")
+    for n, row in enumerate(rows):
+        v = mode.named(row)
+        R = rhex_rotation(v)
+        for i in range(6):
+            if v.c[i] > 0.5:
+                fx, fy, fz, ex, ey, ez, f_r, tau, thd = rhex_leg(v, p, i, R)
+                out["normal"][n, i] = R[6] * fx + R[7] * fy + R[8] * fz
+                out["tangential_x"][n, i] = R[0] * fx + R[1] * fy + R[2] * fz
+                out["tangential_y"][n, i] = R[3] * fx + R[4] * fy + R[5] * fz
+                out["stance"][n, i] = True
+    return out
 
 
 def rhex_gait_guess(model: Model, params=None, section: str = "strobe", strides: int = 10):
@@ -765,18 +966,30 @@ def _params() -> tuple[Param, ...]:
         return Param(name, default, unit, low, high, closed, doc)
 
     return (
-        P("m", 7.0, "kg", doc=f"body mass; RHex sec. 5 (7 kg robot), {SIMSECT}"),
-        P("Ixx", 0.09917, "kg m^2", doc=f"body inertia about the lateral x axis; {SIMSECT} (box of RHex's body)"),
-        P("Iyy", 0.02917, "kg m^2", doc=f"body inertia about the long y axis; {SIMSECT}"),
-        P("Izz", 0.117, "kg m^2", doc=f"body inertia about the vertical z axis; {SIMSECT}"),
+        P("m", 7.0, "kg", doc="body mass: measured, RHex sec. 5.1 (7 kg robot; the six ~10 g legs are massless here)"),
+        P("Ixx", 0.1769833, "kg m^2",
+          doc="body inertia about the lateral x axis (pitch): identified as the uniform 7 kg box of the body's "
+              "measured 53 x 20 x 15 cm (RHex sec. 5.1), m (0.53^2 + 0.15^2) / 12; RHex sec. 4.3 says SimSect's "
+              "inertia was not verified"),
+        P("Iyy", 0.0364583, "kg m^2", doc="body inertia about the long y axis (roll): the same box, m (0.20^2 + 0.15^2) / 12"),
+        P("Izz", 0.1871917, "kg m^2", doc="body inertia about the vertical z axis (yaw): the same box, m (0.53^2 + 0.20^2) / 12"),
         P("g", 9.81, "m/s^2", closed="low", doc="gravity"),
-        P("hip_x_front", 0.10, "m", doc=f"front hips' lateral offset |a_x|; {SIMSECT}"),
-        P("hip_y_front", 0.20, "m", -math.inf, doc=f"front hips' forward offset a_y; {SIMSECT}"),
-        P("hip_x_middle", 0.15, "m", doc=f"middle hips' lateral offset; {SIMSECT}"),
-        P("hip_y_middle", 0.0, "m", -math.inf, doc=f"middle hips' forward offset; {SIMSECT}"),
-        P("hip_x_rear", 0.10, "m", doc=f"rear hips' lateral offset; {SIMSECT}"),
-        P("hip_y_rear", -0.20, "m", -math.inf, doc=f"rear hips' forward offset; {SIMSECT}"),
-        P("rest_length", 0.175, "m", doc=f"leg rest length; RHex sec. 5 (17.5 cm legs), {SIMSECT}"),
+        P("hip_x_front", 0.18741, "m",
+          doc="front hips' lateral offset |a_x|: identified from the measured 39.4 cm across the front and back "
+              "legs at half leg length (RHex sec. 5.1): 0.197 m less the standing leg's splay at half height "
+              "(L0 sin(psi0) / 2) less the 0.5 cm radius of the 1 cm Delrin rod (ASSUMED: the width is across the "
+              "rods' outsides)"),
+        P("hip_y_front", 0.20, "m", -math.inf, doc=f"front hips' forward offset a_y: ASSUMED, {SIMSECT} (inside the "
+                                                   "53 cm body, RHex sec. 5.1)"),
+        P("hip_x_middle", 0.25041, "m",
+          doc="middle hips' lateral offset: identified from the measured 52 cm maximum width across the middle legs "
+              "(RHex sec. 5.1), as hip_x_front"),
+        P("hip_y_middle", 0.0, "m", -math.inf, doc=f"middle hips' forward offset: ASSUMED, {SIMSECT}"),
+        P("hip_x_rear", 0.18741, "m", doc="rear hips' lateral offset: identified as hip_x_front (RHex sec. 5.1)"),
+        P("hip_y_rear", -0.20, "m", -math.inf, doc=f"rear hips' forward offset: ASSUMED, {SIMSECT}"),
+        P("rest_length", 0.1836563, "m",
+          doc="leg rest length: identified so that the robot stands (hips at theta = 0) with the gear shaft 17.5 cm "
+              "above the ground, the paper's measured leg length (RHex sec. 5.1); the legs' springs sag 8.6 mm"),
         P("k_front", 1200.0, "N/m", doc=f"front legs' radial stiffness; {SIMSECT}"),
         P("k_middle", 1600.0, "N/m", doc=f"middle legs' radial stiffness; {SIMSECT}"),
         P("k_rear", 1200.0, "N/m", doc=f"rear legs' radial stiffness; {SIMSECT}"),
@@ -807,18 +1020,43 @@ def _params() -> tuple[Param, ...]:
         P("direction", 1.0, "", -1.0, 1.0, "both", doc="+1 forward, -1 backward running (RHex sec. 3.1)"),
         P("turn", 0.0, "", -1.0, 1.0, "both", doc="0 running, 1 turning in place: left legs negated (RHex sec. 3.2)"),
         P("stand", 0.0, "", 0.0, 1.0, "both", doc="1: every hip held at phi_o (standing), 0: the clock"),
+        P("flight_motor", 0.0, "", 0.0, 1.0, "both",
+          doc="1: a flight leg's angle is a state the motor moves (the massless leg's zero-torque PD rate, clipped "
+              "at the no-load speed: it can arrive late); 0: a flight leg sits at its clock reference (the first "
+              "version).  1 is not the default: with massless legs and the lift-off rule it Zeno-chatters where a "
+              "stretched leg's saturated hip torque holds the toe at zero normal force (docs/models/rhex.md)"),
         P("motor_limit", 1.0, "", 0.0, 1.0, "both", doc="1: hip torque clipped to the motor line, 0: unlimited"),
-        P("K_tau", 0.0161, "N m/A", doc=f"motor torque constant, Maxon RE118751; RHex sec. 4.1, {SIMSECT}"),
-        P("K_w", 55.37, "rad/s/V", doc=f"motor speed constant; RHex sec. 4.1, {SIMSECT}"),
-        P("r_a", 1.33, "ohm", doc=f"armature resistance; RHex sec. 4.1, {SIMSECT}"),
-        P("no_load_speed", 1047.0, "rad/s", doc=f"motor no-load speed (torque-speed line, RHex Fig. 5a); {SIMSECT}"),
-        P("stall_torque", 0.218, "N m", doc=f"motor stall torque (RHex Fig. 5a); {SIMSECT}"),
-        P("gear", 33.0625, "", doc=f"gear reduction k_g (\"33:1\", RHex sec. 4.1); {SIMSECT}"),
+        P("K_w", 55.37, "rad/s/V",
+          doc=f"motor speed constant (the torque constant is K_tau = 1 / K_w in SI, 0.01806 N m/A): ASSUMED, "
+              f"{SIMSECT} (RHex sec. 4.1 names the constants, Maxon RE118751, without values)"),
+        P("r_a", 1.33, "ohm", doc=f"armature resistance: ASSUMED, {SIMSECT} (RHex sec. 4.1 without a value)"),
+        P("supply_voltage", 24.0, "V",
+          doc="the PWM drives' full voltage: identified from the robot's two 12 V batteries (RHex sec. 5.1), "
+              "ASSUMED in series; with K_w the hip's no-load speed is K_w V / k_g = 40.2 rad/s"),
+        P("output_torque_limit", 6.0, "N m",
+          doc="the gear output's intermittent stall torque: measured, RHex sec. 5.1 (6 N m); it caps the motor "
+              "line K_tau k_g V / r_a = 10.8 N m"),
+        P("gear", 33.0625, "", doc="gear reduction k_g: measured, RHex sec. 4.1 and 5.1 (Maxon 114473, \"33:1\"; "
+                                   "the gear's exact 529:16)"),
         P("battery_ah", 2.2, "A h", doc="battery capacity (Panasonic 12 V 2.2 Ah, RHex sec. 4.2 / Fig. 5b)"),
         P("battery_hours", 20.0, "h", doc="rated discharge time of battery_ah (20 h rate, LC-R122R2 datasheet)"),
-        P("peukert", 1.2, "", 1.0, 2.0, "both", doc="Peukert exponent: an ASSUMPTION (sealed lead-acid, 1.1-1.3)"),
+        P("peukert", 1.2, "", 1.0, 2.0, "both",
+          doc="Peukert exponent of f(I): ASSUMED (sealed lead-acid, 1.1-1.3; the curve of RHex Fig. 5b is an "
+              "image); 1 is a constant capacity"),
+        P("battery_law", 1.0, "", 0.0, 1.0, "both",
+          doc="the current the battery law integrates: 1 the PWM battery current, sum |duty_i i_i| with duty "
+              "v_i / V (RHex sec. 4.2's \"approximation of the PWM electronics\"), 0 the motor currents "
+              "sum |i_i| of RHex's lifetime equation as printed"),
         P("quat_gain", 10.0, "1/s", closed="low", doc="pull of |q| back to 1 (zero on the group; numerical only)"),
     )
+
+
+def _drawn_flight_angle(x, p, i):
+    if p.flight_motor < 0.5:
+        return rhex_reference(p, x, i)[0]
+    if p.kd > 0.0 or p.kp + p.k_hip_passive == 0.0:
+        return getattr(x, f"th{i}")
+    return p.kp * rhex_reference(p, x, i)[0] / (p.kp + p.k_hip_passive)
 
 
 def rhex_drawing(mode, x, p):
@@ -856,7 +1094,7 @@ def rhex_drawing(mode, x, p):
         if getattr(x, f"c{i}") > 0.5:
             toe = (getattr(x, f"fy{i}"), -getattr(x, f"fx{i}"), 0.0)
         else:
-            th, dth = rhex_reference(p, x, i)
+            th = _drawn_flight_angle(x, p, i)
             u = (math.sin(psi0), -math.sin(th) * math.cos(psi0), -math.cos(th) * math.cos(psi0))
             toe = world((ax + p.rest_length * u[0], ay + p.rest_length * u[1], p.rest_length * u[2]))
         color = "#333333" if i in (1, 3, 5) else "#b5523b"
@@ -914,7 +1152,11 @@ def rhex() -> Model:
                  rhex_wrap, Helper(rhex_flight_toe_z, x="run"), Helper(rhex_leg, x="run"),
                  Helper(rhex_leg_cone, x="run"), rhex_peukert_rate, Helper(rhex_normal_force, x="run"),
                  Helper(rhex_leg_length, x="run"), Helper(rhex_tilt_quaternion, q="run"),
-                 Helper(rhex_phase_flags, x="run"), rhex_stance_bit),
+                 Helper(rhex_phase_flags, x="run"), rhex_stance_bit, Helper(rhex_flight_angle, x="run"),
+                 rhex_motor_speed_limit, Helper(rhex_flight_rate, x="run"), rhex_torque_range,
+                 Helper(rhex_stance_angle, x="run"), Helper(rhex_place_toe, x="run", xn="run"),
+                 Helper(rhex_flight_at_reference, x="run"), Helper(rhex_flight_lag, x="run"),
+                 Helper(rhex_stance_flight_toe_z, x="run")),
         doc=__doc__,
         drawing=rhex_drawing,
         no_gait_reason=("the default section (restart) maps drops; the gait's own maps are the sections "
