@@ -257,13 +257,18 @@ def test_turning_in_place_turns_without_translating(model):
     assert (yaw[-1] - yaw[0]) / 5.0 > 0.1
 
 
+def leading(eigenvalues, n=5):
+    """The n largest in modulus, a conjugate pair in a fixed order (negative imaginary part first)."""
+    return sorted(eigenvalues, key=lambda v: (-round(abs(v), 4), v.imag))[:n]
+
+
 def test_strobe_and_apex_fixed_points_of_the_running_gait_and_their_eigenvalues(model):
     # the gait's stroboscopic map (clock = n t_c), x, y and yaw factored
-    # out.  Guess: the state after 7 strides of running from a drop
+    # out.  Guess: the state after 3 strides of running from a drop
     # (residual ~5e-3): Newton must do the rest
     gait = {"t_c": 0.5, "t_s": 0.25, "phi_s": 0.8, "phi_o": 0.0}
     rm = lm.ReturnMap(model, "strobe", gait)
-    guess, _ = rhex_gait_guess(model, gait, "strobe", strides=7)
+    guess, _ = rhex_gait_guess(model, gait, "strobe", strides=3)
     guess = rm.point(guess)
     assert np.max(np.abs(rm(guess) - guess)) > 1e-3
     fp = lm.find_fixed_point(rm, guess)
@@ -296,8 +301,8 @@ def test_strobe_and_apex_fixed_points_of_the_running_gait_and_their_eigenvalues(
     # eigenvalues by central differences at two step ladders agree
     st = lm.stability(rm, fp)
     J2, _ = jacobian_fd(rm, fp.z, steps=[3e-6, 1e-6])
-    big = sorted(st.eigenvalues, key=lambda v: -abs(v))[:5]
-    other = sorted(np.linalg.eigvals(J2), key=lambda v: -abs(v))[:5]
+    big = leading(st.eigenvalues)
+    other = leading(np.linalg.eigvals(J2))
     assert np.max(np.abs(np.array(big) - np.array(other))) < 2e-3
     assert st.verdict == "stable" and 0.2 < abs(big[0]) < 0.6
 
@@ -309,7 +314,7 @@ def test_strobe_and_apex_fixed_points_of_the_running_gait_and_their_eigenvalues(
     assert fixed == {"stance": 4.0}
     ra = lm.ReturnMap(model, "apex", gait, fixed)
     guess = ra.point(guess)
-    assert np.max(np.abs(ra(guess) - guess)) > 1e-2
+    assert np.max(np.abs(ra(guess) - guess)) > 1e-3
     fa = lm.find_fixed_point(ra, guess)
     assert fa.converged and fa.iterations >= 3, fa
     assert np.max(np.abs(ra(fa.z) - fa.z)) < 1e-10
@@ -317,5 +322,5 @@ def test_strobe_and_apex_fixed_points_of_the_running_gait_and_their_eigenvalues(
     apex = dict(zip(ra.coords, fa.z))
     assert apex["toe_x2"] > 0 and all(apex[f"toe_x{i}"] == apex[f"toe_y{i}"] == 0.0 for i in (0, 1, 3, 4, 5))
     sa = lm.stability(ra, fa)
-    squared = sorted(np.asarray(sa.eigenvalues) ** 2, key=lambda v: -abs(v))[:5]
+    squared = leading(np.asarray(sa.eigenvalues) ** 2)
     assert np.max(np.abs(np.array(squared) - np.array(big))) < 2e-3

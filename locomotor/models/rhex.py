@@ -4,8 +4,11 @@ through a gear, and a battery.
 
 Saranli, Buehler & Koditschek, "RHex: a simple and highly mobile hexapod
 robot", Int. J. Robotics Research 20(7), 2001 (RHex), sec. 2.2 (model), 3
-(controllers), 4.1-4.2 (motor, battery); parameter defaults as SimSect
-shipped them (RHexLib ``SimSect.rc``), cited per parameter as "SimSect.rc".
+(controllers), 4.1-4.2 (motor, battery), 5.1 (the robot's dimensions).
+Each parameter's doc says where its value comes from: measured (a paper
+section), identified (from what) or ASSUMED (RHexLib ``SimSect.rc``'s
+value where the paper gives none; RHex sec. 4.3 says SimSect's spring,
+damping, inertia and friction values were not experimentally verified).
 
 Frames.  World W: z up, ground z = 0.  Body B: x to the right, y forward
 (the long axis), z up; the centre of mass at the origin.  The orientation is
@@ -53,7 +56,18 @@ presses the toe there and the leg stays in stance.  Measured on RHex Fig.
 6's grid (t_s = t_c/2, phi_o = 0, 5 s): lift-off at rest length while
 extending (the first version) completed 7 of 25 running runs and 0 of 25
 turning runs; with that and the flight-toe condition 25 and 9; with the
-normal force and the flight-toe condition (this rule) 25 and 11.
+normal force and the flight-toe condition (this rule) 25 and 11 (before
+the paper's dimensions).  With ``flight_motor`` 1 the flight configuration
+takes the stance angle the flight leg starts from, and the condition also
+asks that its toe not descend at once (rhex_stance_flight_toe_rate).  The
+contact can therefore pull (a negative normal force while the flight toe
+would be below the ground).  The unilateral rule alone (lift-off at N = 0
+whatever the flight toe, a flight toe below the ground touching down again
+at once) was tried and is ill-posed for massless legs without a sliding
+toe: a leg whose hip torque lifts its compressed toe leaves with its
+rest-length toe below the ground and, placed again, pulls at once; a
+stretched leg whose saturated hip torque presses the toe down touches down
+microseconds after leaving, without end (Zeno).  See docs/models/rhex.md.
 The runs that fell had the landing tripod touch down and lift off at once
 (body rising, leg extending), its legs then swept "through" the ground in
 flight and the body, carried by the other tripod alone at the motor's
@@ -242,9 +256,14 @@ def rhex_flight_rate(x, p, i):
     torque only below its no-load speed (the torque-speed line crosses zero
     there), so the rate is clipped to +-K_w V / k_g: a leg the clock asks
     to move faster arrives late."""
+    return rhex_flight_rate_at(x, p, i, x.th[i])
+
+
+def rhex_flight_rate_at(x, p, i, th):
+    """rhex_flight_rate for a flight leg at hip angle th."""
     th_ref, dth_ref = rhex_reference(p, x, i)
     if p.kd > 0.0:
-        rate = dth_ref + (p.kp * rhex_wrap(th_ref - x.th[i]) - p.k_hip_passive * x.th[i]) / p.kd
+        rate = dth_ref + (p.kp * rhex_wrap(th_ref - th) - p.k_hip_passive * th) / p.kd
     elif p.kp + p.k_hip_passive == 0.0:
         rate = 0.0
     else:
@@ -446,7 +465,28 @@ def rhex_liftoff_threshold(x, xe, tau, p, i):
     below = -1000.0 * rhex_stance_flight_toe_z(x, p, i, R)
     if below > 0.0:
         return below
+    if p.flight_motor > 0.5:
+        below = max(below, -100.0 * rhex_stance_flight_toe_rate(x, p, i, R))
     return max(rhex_normal_force(x, p, i, R), below)
+
+
+def rhex_stance_flight_toe_rate(x, p, i, R):
+    """d/dt of rhex_stance_flight_toe_z were leg i to leave now (flight_motor
+    1): the body's motion and the flight leg's own rate from its stance
+    angle.  A leg whose flight toe would at once descend into the ground
+    stays down (the second half of the flight-toe condition; without it the
+    massless leg touches down again microseconds after each lift-off, Zeno)."""
+    ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
+    th = rhex_stance_angle(x, p, i, R)
+    rate = rhex_flight_rate_at(x, p, i, th)
+    bx = ax + p.rest_length * math.sin(psi0)
+    by = ay - p.rest_length * math.sin(th) * math.cos(psi0)
+    bz = -p.rest_length * math.cos(th) * math.cos(psi0)
+    # body-frame velocity of the toe: w x b + (db/dth) rate
+    vx = x.wy * bz - x.wz * by
+    vy = x.wz * bx - x.wx * bz - p.rest_length * math.cos(th) * math.cos(psi0) * rate
+    vz = x.wx * by - x.wy * bx + p.rest_length * math.sin(th) * math.cos(psi0) * rate
+    return x.vz + R[6] * vx + R[7] * vy + R[8] * vz
 
 
 def rhex_stance_flight_toe_z(x, p, i, R):
@@ -1156,7 +1196,8 @@ def rhex() -> Model:
                  rhex_motor_speed_limit, Helper(rhex_flight_rate, x="run"), rhex_torque_range,
                  Helper(rhex_stance_angle, x="run"), Helper(rhex_place_toe, x="run", xn="run"),
                  Helper(rhex_flight_at_reference, x="run"), Helper(rhex_flight_lag, x="run"),
-                 Helper(rhex_stance_flight_toe_z, x="run")),
+                 Helper(rhex_stance_flight_toe_z, x="run"), Helper(rhex_flight_rate_at, x="run"),
+                 Helper(rhex_stance_flight_toe_rate, x="run")),
         doc=__doc__,
         drawing=rhex_drawing,
         no_gait_reason=("the default section (restart) maps drops; the gait's own maps are the sections "

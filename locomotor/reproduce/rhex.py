@@ -186,6 +186,10 @@ def format_fig6(r: dict) -> str:
 
 # --- Fig. 7: battery lifetime ------------------------------------------------
 PAPER_LIFETIME_MIN = 20.0   # "up to 20 minutes", RHex sec. 4.4 (Fig. 7)
+# the battery laws compared side by side: (name, battery_law, peukert);
+# the first is the model's default (RHex sec. 4.2 with the PWM electronics)
+BATTERY_LAWS = (("PWM, Peukert 1.2", 1.0, 1.2), ("motor currents, Peukert 1.2", 0.0, 1.2),
+                ("PWM, Peukert 1.0", 1.0, 1.0), ("motor currents, Peukert 1.0", 0.0, 1.0))
 
 
 def battery_lifetime(model, params, *, transient: float = 10.0, window: float = 20.0) -> dict:
@@ -289,14 +293,26 @@ def rhex_fig7(out_dir=None, plot: str | None = None, *, n_tc: int = 9, n_phis: i
     def gait(tc, ps):
         return {"t_c": float(tc), "t_s": float(tc) / 2, "phi_s": float(ps), "phi_o": 0.0}
 
-    curve_a = [{**gait(tc, phi_s_a), **battery_lifetime(model, gait(tc, phi_s_a), transient=transient,
-                                                         window=window)} for tc in np.linspace(lo, hi, n_tc)]
-    curve_b = [{**gait(t_c_b, ps), **battery_lifetime(model, gait(t_c_b, ps), transient=transient,
-                                                        window=window)} for ps in np.linspace(plo, phi, n_phis)]
+    def point(g):
+        # the charge does not act on the motion: each law is the same gait
+        # drained differently
+        runs = [battery_lifetime(model, {**g, "battery_law": law, "peukert": k}, transient=transient,
+                                 window=window) for _, law, k in BATTERY_LAWS]
+        return {**g, **runs[0], "lifetime_min_by_law": {name: run["lifetime_min"]
+                                                         for (name, _, _), run in zip(BATTERY_LAWS, runs)}}
+
+    curve_a = [point(gait(tc, phi_s_a)) for tc in np.linspace(lo, hi, n_tc)]
+    curve_b = [point(gait(t_c_b, ps)) for ps in np.linspace(plo, phi, n_phis)]
     lifetimes = [r["lifetime_min"] for r in curve_a + curve_b if r["lifetime_min"] is not None]
     srs = [r["specific_resistance"] for r in curve_a + curve_b if r["specific_resistance"] is not None]
     result = {
-        "model": "rhex", "battery": "12 V 2.2 Ah sealed lead-acid, Peukert exponent 1.2 (assumed)",
+        "model": "rhex", "battery": "two 12 V 2.2 Ah sealed lead-acid in series (24 V); main columns: "
+                                    f"{BATTERY_LAWS[0][0]} (exponent assumed)",
+        "battery_laws": [name for name, _, _ in BATTERY_LAWS],
+        "computed_lifetime_range_min_by_law": {
+            name: [min(v), max(v)] if (v := [r["lifetime_min_by_law"][name] for r in curve_a + curve_b
+                                             if r["lifetime_min_by_law"][name] is not None]) else None
+            for name, _, _ in BATTERY_LAWS},
         "transient_s": transient, "window_s": window, "phi_s_a": phi_s_a, "t_c_b": t_c_b,
         "vs_t_c": curve_a, "vs_phi_s": curve_b,
         "computed_lifetime_range_min": [min(lifetimes), max(lifetimes)] if lifetimes else None,
@@ -362,16 +378,24 @@ def format_fig7(r: dict) -> str:
         f"  specific resistance: computed {sr[0]:.2f} to {sr[1]:.2f}; paper (experiments): "
         f"{PAPER_SPECIFIC_RESISTANCE[0]}-{PAPER_SPECIFIC_RESISTANCE[1]}" if sr else "  no specific resistance",
     ]
+    for name, span in r.get("computed_lifetime_range_min_by_law", {}).items():
+        if span:
+            verdict = "reaches" if span[1] >= PAPER_LIFETIME_MIN else "stays below"
+            lines.append(f"  law {name}: {span[0]:.1f} to {span[1]:.1f} min ({verdict} the paper's ~20 min)")
     for key, name, unit in (("vs_t_c", "t_c", "s"), ("vs_phi_s", "phi_s", "rad")):
         other = f"phi_s = {r['phi_s_a']:g} rad" if key == "vs_t_c" else f"t_c = {r['t_c_b']:g} s"
+        laws = r.get("battery_laws", [])[1:]
         lines.append(f"  ({'a' if key == 'vs_t_c' else 'b'}) {other}:  {name} [{unit}]  lifetime [min]  "
-                     "v [m/s]  SR  I_eq [A]")
+                     "v [m/s]  SR  I_eq [A]" + "".join(f"  | {law} [min]" for law in laws))
         for run in r[key]:
             if run["lifetime_min"] is None:
                 lines.append(f"      {run[name]:6.3f}  {run['outcome']}: {run['reason']}")
             else:
+                others = "".join(
+                    f"  | {v:7.2f}" if (v := run.get("lifetime_min_by_law", {}).get(law)) is not None else "  |     --"
+                    for law in laws)
                 lines.append(f"      {run[name]:6.3f}  {run['lifetime_min']:8.2f}  {run['forward_speed_m_s']:6.3f}  "
-                             f"{run['specific_resistance']:5.2f}  {run['equivalent_current_A']:5.2f}")
+                             f"{run['specific_resistance']:5.2f}  {run['equivalent_current_A']:5.2f}{others}")
     check = r.get("full_run_check")
     if check and check.get("lifetime_s"):
         lines.append(f"  check at t_c = {check['t_c']:g} s, phi_s = {check['phi_s']:.3f} rad: run to C = 0 "
