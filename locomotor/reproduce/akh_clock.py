@@ -99,6 +99,41 @@ def rhex_akh_clock():
     return dataclasses.replace(base, name="rhex-akh-clock", params=params, derived={"t_s": slow_phase_time})
 
 
+RUNNING_START_SPEED = 1.2   # m/s: a level drop at this forward speed settles into the centre gait
+RUNNING_START_STRIDES = 20
+
+
+@functools.lru_cache(maxsize=1)
+def running_start() -> tuple:
+    """The start of every grid run: a steady running state of the grid's
+    centre gait (the middle of GRID_RANGES), not a drop at rest (from rest
+    1043 of 1815 runs fell within about 0.5 s).  The centre gait runs
+    RUNNING_START_STRIDES clock periods from a level drop at
+    RUNNING_START_SPEED; its state at the last strobe (clock = n t_c:
+    tripod A at mid-stance in every gait of the grid) is taken with the
+    clock, position, energy and battery reset (x = y = 0, toes moved with
+    the body).  Returns (state by name, description)."""
+    from ..models.rhex import STATES, rhex_state
+    from ..simulate import simulate
+
+    model = rhex_akh_clock()
+    centre = {k: 0.5 * (lo + hi) for k, (lo, hi) in GRID_RANGES.items()}
+    tr = simulate(model, rhex_state(z=0.2, vy=RUNNING_START_SPEED), "run", centre, section="run.stride",
+                  crossings=RUNNING_START_STRIDES, record_every=0)
+    if not tr.outcome.ok:
+        raise ModelError(f"no running start: the centre gait {centre} did not run {RUNNING_START_STRIDES} strides "
+                         f"from a drop at {RUNNING_START_SPEED} m/s ({tr.outcome})")
+    x = dict(zip(STATES, (float(v) for v in tr.x_final[:len(STATES)])))
+    for i in range(6):
+        x[f"fx{i}"] -= x["x"]
+        x[f"fy{i}"] -= x["y"]
+    x.update(x=0.0, y=0.0, clock=0.0, energy=0.0, charge=1.0, slip=0.0)
+    text = (f"a steady running state of the centre gait (t_c {centre['t_c']:.3f} s, duty {centre['duty']:.2f}, "
+            f"phi_s {centre['phi_s']:.2f} rad, phi_o {centre['phi_o']:.2f} rad) after {RUNNING_START_STRIDES} "
+            f"strides from a level drop at {RUNNING_START_SPEED} m/s; forward speed there {x['vy']:.3f} m/s")
+    return x, text
+
+
 # ------------------------------------------------------------------ A1: stability criteria
 # columns of the rhex state used here (locomotor.models.rhex.STATES)
 _Z, _Q, _W, _V, _C, _SLOW = 2, slice(3, 7), slice(7, 10), slice(10, 13), slice(13, 19), slice(35, 37)
@@ -717,7 +752,6 @@ def akh_clock_grid(out_dir=None, plot: str | None = None, *, grid_size=None, sto
     serial or dask), the A1 pass count, fitting errors, fixed-point and apex
     correlations, the share of fitted fixed points with all |lambda| < 1.05,
     |det DR| against Table 1, figures as AKH-clock Fig. 3-5 and JSON."""
-    from ..models.rhex import rhex_state
     from ..sweep import SIM_OUTCOMES, sweep
 
     grid = grid_values(grid_size)
@@ -726,7 +760,7 @@ def akh_clock_grid(out_dir=None, plot: str | None = None, *, grid_size=None, sto
     if store is None and out_dir is not None:
         store = str(Path(out_dir) / "akh_clock_grid.zarr")
     ds = sweep(model, grid, job="simulate", store=store, executor=executor, workers=workers, address=address,
-               metrics=metrics, x0=rhex_state(), t_end=DURATION, chunks={"t_c": 1, "duty": 1, "phi_s": 2})
+               metrics=metrics, x0=running_start()[0], t_end=DURATION, chunks={"t_c": 1, "duty": 1, "phi_s": 2})
     names = list(grid)
     flat = {k: np.asarray(ds[k].values, float).ravel() for k in METRICS}
     mesh = np.meshgrid(*[grid[k] for k in names], indexing="ij")
@@ -778,6 +812,7 @@ def akh_clock_grid(out_dir=None, plot: str | None = None, *, grid_size=None, sto
         "grid": {k: [float(v) for v in grid[k]] for k in names},
         "grid_spacing_inferred": "1815 = 3 (t_c, step 0.005 s) x 5 (d_f, 0.02) x 11 (phi_s, 0.02) x 11 (phi_o, 0.02)",
         "duty_definition": "d_f = (t_c - t_s) / t_c (AKH-clock sec. 3.2), so t_s = (1 - d_f) t_c",
+        "start": running_start()[1],
         "runs": n, "outcomes": counts, "criteria_counts": crit_counts,
         "passed": n_pass, "passed_fraction": n_pass / n if n else math.nan,
         "passed_without_flight": int(relaxed.sum()),
@@ -914,7 +949,6 @@ def _notes(r: dict) -> list[str]:
 def _figures(result, coords, flat, conv, model, out: Path) -> list[str]:
     from ..plots import pyplot, save
     from ..simulate import simulate
-    from ..models.rhex import rhex_state
 
     plt = pyplot()
     files = []
@@ -924,7 +958,7 @@ def _figures(result, coords, flat, conv, model, out: Path) -> list[str]:
         errs = flat["err_cartesian"][fitted]
         i = int(fitted[np.argsort(errs)[len(errs) // 2]])
         params = {k: float(coords[k][i]) for k in GRID_RANGES}
-        tr = simulate(model, rhex_state(), "run", params, t_end=DURATION)
+        tr = simulate(model, running_start()[0], "run", params, t_end=DURATION)
         r = analyse_run(tr, keep_series=True)
         if "series" in r:
             d, e = r["series"]["data"], r["series"]["errors"]
@@ -985,6 +1019,7 @@ def format_grid(r: dict) -> str:
     fc, fp = r["fit_error_cartesian_pct"], r["fit_error_pitch_pct"]
     lines = [
         f"AKH-clock sec. 3.2 on rhex: {r['runs']} runs ({r['grid_spacing_inferred']})",
+        f"  every run starts from {r.get('start', 'a level drop at rest')}",
         f"  outcomes: {', '.join(f'{k}: {v}' for k, v in r['outcomes'].items())}",
         f"  criteria passed separately: {', '.join(f'{k}: {v}' for k, v in r['criteria_counts'].items())}",
         f"  A1 stable: {r['passed']} ({100 * r['passed_fraction']:.1f} %); paper {P['stable']} (29 %); "
