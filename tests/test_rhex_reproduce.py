@@ -42,13 +42,13 @@ def test_fig6_bad_grid_is_a_model_error():
 
 
 def test_lifetime_from_a_steady_window_equals_the_run_to_an_empty_battery():
-    # a 0.1 Ah battery empties in about 23 s at this gait (a stable fixed
+    # a 0.015 Ah battery empties in about 25 s at this gait (a stable fixed
     # point of the strobe map), so the full run to C = 0 is short
     from locomotor.models.rhex import rhex
     from locomotor.reproduce.rhex import battery_lifetime, full_run_lifetime
 
     model = rhex()
-    gait = {"t_c": 0.5, "t_s": 0.25, "phi_s": 0.8, "phi_o": 0.0, "battery_ah": 0.1}
+    gait = {"t_c": 0.5, "t_s": 0.25, "phi_s": 0.8, "phi_o": 0.0, "battery_ah": 0.015}
     window = battery_lifetime(model, gait, transient=12.0, window=3.0)
     full = full_run_lifetime(model, gait)
     assert full["reason"] == "the battery is empty" and 15.0 < full["lifetime_s"] < 40.0
