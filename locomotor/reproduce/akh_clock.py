@@ -390,9 +390,10 @@ def stance_data(traj, criteria: Criteria, n_samples: int = N_FIT_SAMPLES):
     fwd = np.array([-math.sin(heading), math.cos(heading), 0.0])
     lat = np.array([math.cos(heading), math.sin(heading), 0.0])
     dx = np.zeros(n)
+    mode = traj.model.mode("run")
     rows = []
     for tk, xk in zip(times, xs):
-        rhex_flow(tk, xk, p, dx)
+        rhex_flow(tk, mode.named(xk), p, mode.named(dx))
         R = _rotation(xk[_Q])
         body_y = R[:, 1]
         theta = math.atan2(body_y[2], float(body_y @ fwd))
