@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 import locomotor as lm
-from locomotor.models.rhex import STATES, rhex, rhex_leg_forces, rhex_standing_geometry, rhex_state
+from locomotor.models.rhex import (STATES, rhex, rhex_contact_forces, rhex_leg_forces, rhex_standing_geometry,
+                                   rhex_state)
 
 
 @pytest.fixture(scope="module")
@@ -67,3 +68,42 @@ def test_flight_leg_never_faster_than_the_motor_no_load_speed(model):
     rate = np.diff(th, axis=0) / np.where(dt > 1e-9, dt, 1.0)
     assert np.max(np.abs(rate[ok])) <= top * (1 + 1e-9)
     assert np.max(np.abs(rate[ok])) > 0.99 * top  # the limit is reached: the leg runs late
+
+
+def test_pwm_battery_current_of_a_stalled_hip(model):
+    # standing on tilted legs every hip holds a constant torque at zero
+    # speed: v = i r_a, duty v / V, so the battery current is sum i^2 r_a / V
+    # (RHex sec. 4.2's PWM approximation) and C falls at Peukert's 1 / f of it
+    params = {"stand": 1.0, "phi_o": 0.1, "battery_law": 1.0, "battery_ah": 0.05}
+    p = model.param_vector(params)
+    settled = lm.simulate(model, rhex_state(z=0.185), "run", params, t_end=10.0)
+    x1 = settled.x_final
+    amps = [abs(leg["tau_hip"]) * p.K_w / p.gear for leg in rhex_leg_forces(model, x1, p)]
+    battery = sum(i * i * p.r_a for i in amps) / 24.0
+    assert 0.05 < battery < 0.5 * sum(amps)  # the PWM current is well below the motor currents' sum
+    hours = 20.0 * (0.05 / (battery * 20.0)) ** 1.2
+    empty = lm.simulate(model, dict(zip(STATES, x1)), "run", params, t_end=50000.0, record_every=0)
+    assert empty.outcome.reason == "the battery is empty"
+    assert empty.t_final == pytest.approx(x1[STATES.index("charge")] * hours * 3600.0, rel=1e-6)
+
+
+def test_contact_forces_by_name_are_the_legs_ground_forces(model):
+    tr = lm.simulate(model, rhex_state(), "run", {"mu": math.inf}, t_end=1.0)
+    cf = rhex_contact_forces(model, tr, {"mu": math.inf})
+    p = model.param_vector({"mu": math.inf})
+    k = len(tr.t) // 2
+    legs = rhex_leg_forces(model, tr.x[k], p)
+    assert sorted(leg["leg"] for leg in legs) == list(np.flatnonzero(cf["stance"][k]))
+    q = tr.x[k, STATES.index("qw"):STATES.index("qw") + 4]
+    w, a, b, c = q / np.linalg.norm(q)
+    R = np.array([[1 - 2 * (b * b + c * c), 2 * (a * b - w * c), 2 * (a * c + w * b)],
+                  [2 * (a * b + w * c), 1 - 2 * (a * a + c * c), 2 * (b * c - w * a)],
+                  [2 * (a * c - w * b), 2 * (b * c + w * a), 1 - 2 * (a * a + b * b)]])
+    for leg in legs:
+        world = R @ np.array(leg["force_body"])
+        i = leg["leg"]
+        assert (cf["tangential_x"][k, i], cf["tangential_y"][k, i], cf["normal"][k, i]) == pytest.approx(
+            tuple(world), abs=1e-12)
+    # NaN in flight; the legs carry the body (some leg at least half a tripod share of m g)
+    assert np.all(np.isnan(cf["normal"][~cf["stance"]]))
+    assert np.nanmax(cf["normal"]) > 0.5 * p.m * p.g / 3
