@@ -25,8 +25,8 @@ import locomotor as lm
 from locomotor.models import rhex as R
 
 RTOL = ATOL = 1e-10
-# a Fig. 6 point (t_s = t_c/2, phi_o = 0) that runs steadily at about 0.56 m/s;
-# SimSect.rc's own gait (the model's defaults) falls after about 6.7 s here
+# a Fig. 6 point (t_s = t_c/2, phi_o = 0) that runs steadily at about 0.57 m/s
+# (mean over 10 s from a drop, with the paper's dimensions)
 GAIT = {"t_c": 0.5, "t_s": 0.25, "phi_s": 0.8, "phi_o": 0.0}
 WINDOW = 1e-7
 

@@ -159,6 +159,11 @@ def _figure(r, path):
     save(fig, path, tight=True)
 
 
+def _inside(values, span) -> int:
+    v = np.asarray(values, dtype=float).ravel()
+    return int(np.sum((v >= span[0]) & (v <= span[1])))
+
+
 def format_fig6(r: dict) -> str:
     lo_hi = r["computed_speed_range_m_s"]
     sr = r["computed_specific_resistance_range"]
@@ -167,6 +172,9 @@ def format_fig6(r: dict) -> str:
         f"{r['duration_s']:g} s per run; {r['runs_completed']} of {len(r['runs'])} running runs completed",
         f"  mean forward speed: computed {lo_hi[0]:.3f} to {lo_hi[1]:.3f} m/s; "
         f"paper (robot): {PAPER_SPEED[0]}-{PAPER_SPEED[1]} m/s" if lo_hi else "  no run completed",
+        f"  Fig. 6's own values exist only in the figure: the robot's measured speed (RHex sec. 5.2) is the "
+        f"comparison; {_inside(r['forward_speed_m_s'], PAPER_SPEED)} of {r['runs_completed']} completed runs "
+        "lie inside it",
         f"  specific resistance: computed {sr[0]:.2f} to {sr[1]:.2f}; paper (experiments): "
         f"{PAPER_SPECIFIC_RESISTANCE[0]}-{PAPER_SPECIFIC_RESISTANCE[1]}" if sr else "  no specific resistance",
         f"  turning in place: {r['turning_runs_completed']} of {len(r['runs'])} runs completed"
