@@ -1201,5 +1201,6 @@ def rhex() -> Model:
         doc=__doc__,
         drawing=rhex_drawing,
         no_gait_reason=("the default section (restart) maps drops; the gait's own maps are the sections "
-                        "strobe and apex (e.g. at t_c 0.5, t_s 0.25, phi_s 0.8, phi_o 0)"),
+                        "strobe (at the defaults Newton converges from rhex_gait_guess) and apex (e.g. at t_c "
+                        "0.5, t_s 0.25, phi_s 0.8, phi_o 0; at the defaults the apexes are not mirror images)"),
     )
