@@ -1,9 +1,10 @@
-"""Return-map analysis: maps, fixed points, Jacobians, stability, continuation."""
+"""Return-map analysis: maps, fixed points, Jacobians, stability, continuation, identification."""
 from .continuation import (
     SPECIAL_KINDS, BifurcationCurve, Branch, ContinuationPoint, ContinuationResult, SpecialPoint,
     continuation, continue_bifurcation, continue_fixed_points, locate_crossing, switch_at_period_doubling,
 )
 from .descent import DescentResult, DescentTrial, eigenvalue_descent
+from .identify import GaitPoint, Identification, ParameterFit, Target, TargetFit, evaluate_targets, identify
 from .iterated import IteratedMap, iterated_map
 from .returnmap import Iterates, MapResult, ReturnMap, ReturnMapError
 from .stability import (
@@ -17,4 +18,5 @@ __all__ = [
     "continuation", "ContinuationResult", "ContinuationPoint", "SpecialPoint", "SPECIAL_KINDS",
     "switch_at_period_doubling", "continue_bifurcation", "BifurcationCurve", "IteratedMap", "iterated_map",
     "eigenvalue_descent", "DescentResult", "DescentTrial",
+    "identify", "Identification", "Target", "TargetFit", "ParameterFit", "GaitPoint", "evaluate_targets",
 ]
