@@ -1,13 +1,13 @@
-"""Benchmark: Steinkamp's hopper (``steinkamp-hopper``, the fitted gait) in
+"""Benchmark: Steinkamp's hopper (``steinkamp-hopper``, the identified gait) in
 locomotor vs the same equations in scipy's solve_ivp.
 
 Run with ``.venv/bin/python bench/bench_steinkamp.py``.  Two jobs, each
 timed for both in this run and reported as a ratio:
 
-* one hop: the strike-to-strike map from the fitted gait's post-strike
+* one hop: the strike-to-strike map from the identified gait's post-strike
   state (stance, lift-off on the normal force, flight, strike);
 * one fixed point with eigenvalues: Newton (locomotor) or scipy's ``root``
-  (hybr, the reference) from the fitted gait perturbed by 1e-4, then the
+  (hybr, the reference) from the identified gait perturbed by 1e-4, then the
   Jacobian by central differences and its eigenvalues.
 
 The reference integrates the model's own Python functions (flows,
@@ -94,7 +94,7 @@ def main() -> None:
     model = lm.models.get_model("steinkamp-hopper")
     rm = lm.ReturnMap(model, "strike", **SOLVER)
     p = rm.p
-    z_star = np.array(S.FIT["z"])
+    z_star = np.array(S.IDENTIFIED["z"])
     rm.step(z_star)                         # compile / load the cache outside the timing
 
     t_lm, res = best_of(lambda: rm.step(z_star), 20)

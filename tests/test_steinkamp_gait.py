@@ -7,34 +7,39 @@ import pytest
 
 from locomotor.analysis import ReturnMap, find_fixed_point, stability
 from locomotor.models import get_model
-from locomotor.models.steinkamp_hopper import FIT, sk_stance_flow
-from locomotor.reproduce.steinkamp import OBSERVED, SOLVER, gait_metrics, label_modes
+from locomotor.models.steinkamp_hopper import IDENTIFIED, sk_stance_flow
+from locomotor.reproduce.steinkamp import SOLVER, gait_metrics, label_modes
 
 
 @pytest.fixture(scope="module")
 def rmap():
-    return ReturnMap(get_model("steinkamp-hopper"), "strike", preset="fitted", **SOLVER)
+    return ReturnMap(get_model("steinkamp-hopper"), "strike", **SOLVER)
 
 
 @pytest.fixture(scope="module")
 def gait(rmap):
-    z_star = np.array(FIT["z"])
+    z_star = np.array(IDENTIFIED["z"])
     seed = z_star * (1.0 + np.array([2e-3, -3e-3, 2e-3, -2e-3, 3e-3, -2e-3]))
     return find_fixed_point(rmap, seed)
 
 
-def test_newton_finds_the_fitted_gait_from_a_seed(rmap, gait):
+def test_newton_finds_the_identified_gait_from_a_seed(rmap, gait):
     assert gait.converged, gait.message
     assert gait.iterations >= 3
-    assert np.max(np.abs(gait.z - np.array(FIT["z"]))) < 1e-7
+    assert np.max(np.abs(gait.z - np.array(IDENTIFIED["z"]))) < 1e-7
     assert gait.residual < 1e-10
 
 
-def test_fitted_gait_has_the_stated_residuals(rmap, gait):
+def test_identified_gait_has_the_stored_gait_metrics(rmap, gait):
+    """The gait's period, stance, speed and leg swing are those stored with
+    the identification (recomputed here by simulating one hop)."""
     g = gait_metrics(rmap.model, rmap.params, gait.z)
-    for key, target in OBSERVED.items():
-        assert getattr(g, key) - target == pytest.approx(FIT["residuals"][key], abs=1e-6)
+    stored = IDENTIFIED["targets"]
+    for key in ("stance_s", "speed_m_s", "swing_rad"):
+        assert getattr(g, key) == pytest.approx(stored[key]["computed"], abs=1e-7), key
     assert g.period_s == pytest.approx(gait.period, rel=1e-9)
+    assert g.period_s == pytest.approx(stored["period_s"]["computed"], abs=1e-9)
+    assert g.retraction_rad_s < 0.0          # the leg retracts at strike (sec. 4.1)
 
 
 @pytest.fixture(scope="module")
@@ -73,10 +78,12 @@ def test_modes_are_labelled_from_eigenvectors(rmap, gait, both):
     speed = next(m for m in modes if m["label"] == "speed")
     assert abs(speed["eigenvalue"].imag) < 1e-9 and abs(speed["eigenvalue"]) > 1e-3
     totter = [m for m in modes if m["label"] == "totter"]
-    swing = [m for m in modes if m["label"] == "swing"]
-    assert len(totter) == 2 and len(swing) == 2          # two complex pairs
-    assert totter[0]["shares"]["totter"] > swing[0]["shares"]["totter"]
-    assert swing[0]["shares"]["swing"] > totter[0]["shares"]["swing"]
+    assert len(totter) == 2 and abs(totter[0]["eigenvalue"].imag) > 0.1      # a complex pair
+    # on the identified gait the swing pair has become two real eigenvalues (as the paper's
+    # Fig. 10 reports of its optimisation): not labelled swing, and real
+    rest = [m for m in modes if m["label"] not in ("speed", "totter", "along-flow")]
+    assert len(rest) == 2 and all(abs(m["eigenvalue"].imag) < 1e-9 for m in rest)
+    assert "swing" not in labels
     for m in modes:   # a conjugate pair carries one label
         for k in modes:
             if abs(k["eigenvalue"] - np.conj(m["eigenvalue"])) < 1e-9:
@@ -109,24 +116,25 @@ def test_constraints_hold_over_100_hops_of_the_gait(rmap, gait):
     assert worst < 1e-10
     last = traj.events_named("strike")[-1].x_after
     assert np.max(np.abs(last[:6] - gait.z)) < 1e-6
-    # 100 steps of 1/22 m: the distance the hopper travelled
-    assert last[6] == pytest.approx(100 * 0.5 / 11.0, rel=1e-6)
+    # 100 steps: the distance the hopper travelled
+    assert last[6] == pytest.approx(100 * gait_metrics(rmap.model, rmap.params, gait.z).step_m, rel=1e-6)
 
 
-def test_fit_recovers_the_observed_gait_from_perturbed_parameters(rmap):
-    """fit_gait from parameters a few per cent off the fitted set (and the
-    fitted z, no longer a fixed point there) meets the fixed-point equations
-    and the three observed targets again; with four unknowns for three targets
-    the parameters are one point of a curve, so only the targets are compared."""
-    from locomotor.reproduce.steinkamp import fit_gait
+def test_refit_meets_the_observed_gait_from_perturbed_parameters(rmap):
+    """refit_gait (the identification of r0x, EI, L from the observed
+    period, stance and speed, as steinkamp-damping uses it) from parameters
+    a few per cent off, its gait found again by Newton there: three
+    parameters for three targets, full rank, the targets met exactly."""
+    from locomotor.reproduce.steinkamp import refit_gait
 
     base = dict(rmap.params)
-    base.update(r0x=base["r0x"] * 1.03, c2=base["c2"] * 0.97, EI=base["EI"] * 1.02, L=base["L"] * 0.99)
-    z, params, resid, history = fit_gait(rmap.model, base, FIT["z"], stages=1)
-    assert len(history) >= 3 and history[0][2] > 1e-3
-    assert max(abs(v) for v in resid.values()) < 1e-8
-    rm = ReturnMap(rmap.model, "strike", params, **SOLVER)
-    assert np.max(np.abs(rm(z) - z)) < 1e-9
+    base.update(r0x=base["r0x"] * 1.03, EI=base["EI"] * 1.02, L=base["L"] * 0.99)
+    fit = refit_gait(rmap.with_params(**base), IDENTIFIED["z"])
+    assert fit.evaluations >= 6 and fit.rank == 3 and fit.well_posed
+    assert max(abs(t.weighted) for t in fit.targets) < 1e-6
+    assert [t.value for t in fit.targets] == [1 / 11, 0.025, 0.5]
+    rm = ReturnMap(rmap.model, "strike", fit.params, **SOLVER)
+    assert np.max(np.abs(rm(fit.z) - fit.z)) < 1e-9
 
 
 def test_more_body_inertia_lowers_the_totter_argument(rmap, gait):

@@ -100,13 +100,13 @@ def test_strike_conserves_angular_momentum_about_contact_point(model):
 
 
 def test_normal_force_on_the_gait_is_positive_and_vanishes_at_liftoff(model):
-    """On the fitted gait the ramp pushes through the whole stance (the model
+    """On the identified gait the ramp pushes through the whole stance (the model
     has no bounce: a strike leaving a negative normal force would keep a
     pulling contact, and the gait does not do that) and lets go at zero."""
-    from locomotor.models.steinkamp_hopper import FIT
+    from locomotor.models.steinkamp_hopper import IDENTIFIED
 
     p = model.param_vector()
-    x = np.array(FIT["z"] + [0.0])
+    x = np.array(IDENTIFIED["z"] + [0.0])
     traj = lm.simulate(model, x, "stance", section="strike", crossings=2, **TIGHT)
     lifts = traj.events_named("liftoff")
     assert len(lifts) == 2
@@ -168,5 +168,8 @@ def test_spring_matrices_and_modes(model):
     lam = np.linalg.eigvals(A)
     swing = lam[np.argmin(np.abs(np.abs(lam.imag) - w[0]))]
     assert -1.0 / swing.real == pytest.approx(6.5, rel=1e-3)
+    # the identification's decay target: the exact damped eigenvalue (no light-damping formula)
+    from locomotor.models.steinkamp_hopper import clamped_leg_decay_times
+    assert clamped_leg_decay_times(q2)[0] == pytest.approx(-1.0 / swing.real, rel=1e-12)
     nd = nondimensional(q)
-    assert nd["r_f"] == pytest.approx(0.016 / 0.14) and nd["I0"] == pytest.approx(q["I0"] / (0.403 * 0.14 ** 2))
+    assert nd["r_f"] == pytest.approx(0.016 / q["l"]) and nd["I0"] == pytest.approx(q["I0"] / (0.403 * q["l"] ** 2))

@@ -23,14 +23,14 @@ def test_slot_variants_agree_to_first_order_in_zero_g_flight():
 
 
 def test_slot_in_leg_gait_is_near_the_slot_in_body_gait():
-    """Both variants hop the fitted gait's way (period within 1 %) and are both
+    """Both variants hop the identified gait's way (period within 1 %) and are both
     slightly unstable (sec. 4.2: both simulations predict |lambda|max > 1)."""
-    from locomotor.models.steinkamp_hopper import FIT
+    from locomotor.models.steinkamp_hopper import IDENTIFIED
 
     out = {}
     for name in ("steinkamp-hopper", "steinkamp-hopper-slot-leg"):
         rm = lm.ReturnMap(name, "strike", **SOLVER)
-        fp = lm.find_fixed_point(rm, FIT["z"])
+        fp = lm.find_fixed_point(rm, IDENTIFIED["z"])
         assert fp.converged
         out[name] = (fp, lm.stability(rm, fp.z).max_modulus)
     (fb, mb), (fl, ml) = out.values()
@@ -129,17 +129,21 @@ def test_held_hopper_is_stable_over_most_of_the_plane_and_neutral_as_k_goes_to_z
     assert gaps[0] / gaps[1] == pytest.approx(10.0, rel=0.2)
 
 
-def test_launch_force_changes_sign_near_the_free_speed_and_release_there_goes_farthest():
-    """Fig. 12-13: the hand's mean force vanishes near (not at) the free gait's
-    speed, and a launch at that speed hops farther than one 2 % off."""
+def test_launch_force_falls_through_zero_near_the_free_speed_and_release_there_goes_past_4_m():
+    """Fig. 12-13: the hand's mean force on the hopper falls with the hand
+    speed (the free speed mode is unstable) through zero near, not at, the
+    free gait's speed v*; released from the held gait at v* and 2 % above it
+    the hopper hops more than 4 m (the paper: more than 4 m for
+    0.987-1.105 v*), 2 % below it less."""
     from locomotor.reproduce.steinkamp import format_fig12, steinkamp_fig12
 
     r = steinkamp_fig12(None, fractions=[0.98, 1.0, 1.02], max_hops=400)
     force = [row["mean_force_N"] for row in r["rows"]]
     dist = [row["distance_m"] for row in r["rows"]]
-    assert force[0] * force[2] < 0 and 0.98 < r["force_zero_fraction"] < 1.02
-    assert r["force_zero_fraction"] != pytest.approx(1.0, abs=1e-4)
-    assert dist[1] > max(dist[0], dist[2]) and all(row["outcome"] == "fell" for row in r["rows"])
+    assert force[0] > force[1] > 0.0 > force[2] and 1.0 < r["force_zero_fraction"] < 1.02
+    assert r["force_zero_fraction"] != pytest.approx(1.0, abs=1e-3)
+    assert dist[0] < 4.0 < min(dist[1], dist[2]) and all(row["outcome"] == "fell" for row in r["rows"])
+    assert r["over_4m_fractions"] == [1.0, 1.02]
     assert "0.544" in format_fig12(r)
 
 
@@ -173,20 +177,22 @@ def test_fig11_entry_reports_the_held_map_on_a_grid():
 
     r = steinkamp_fig11(None, grid={"k_l": [0.5, 2.0], "c_l": [0.3, 1.0]})
     assert r["converged_share"] == 1.0 and r["stable_share"] == 1.0
-    assert r["v_l"] == pytest.approx(0.5, abs=1e-9)      # the fitted gait's speed
+    from locomotor.reproduce.steinkamp import free_speed
+    assert r["v_l"] == pytest.approx(free_speed(), abs=1e-12)      # the identified gait's speed
     assert 0.9 < r["min_max_modulus"] < 1.0 and "0.551" in format_fig11(r)
 
 
 def test_more_swing_damping_refitted_pulls_the_totter_pair_in():
     """steinkamp-damping: refitted to the observed gait at each step, a larger
-    swing damping c1 lowers the totter modulus (the fit keeps the targets);
-    b = -1 at the fitted set falls at once."""
-    from locomotor.reproduce.steinkamp import C1_STEPS, format_damping, steinkamp_damping
+    swing damping c1 shortens the clamped leg's swing decay below the
+    measured 6.5 s and lowers the totter modulus; b = -1 at the identified
+    set falls at once."""
+    from locomotor.reproduce.steinkamp import c1_steps, format_damping, steinkamp_damping
 
-    r = steinkamp_damping(None, c1_values=C1_STEPS[:2])
+    r = steinkamp_damping(None, c1_values=c1_steps()[:2])
     totter = [next(m["modulus"] for m in row["modes"] if m["label"] == "totter") for row in r["rows"]]
-    assert len(totter) == 2 and 1.0 < totter[1] < totter[0] < 1.093
-    assert r["rows"][1]["decay_time_s"] < r["rows"][0]["decay_time_s"] < 6.5
+    assert len(totter) == 2 and totter[1] < totter[0] < 0.9698
+    assert r["rows"][1]["decay_time_s"] < r["rows"][0]["decay_time_s"] < 6.49
     assert r["b_minus_one"]["hops"] == 0 and not r["b_minus_one"]["converged"]
     assert "0.558" in format_damping(r)
 

@@ -26,7 +26,8 @@ What the result says (:class:`Identification`):
 * each parameter's standard error and 95 % interval from
   cov = s^2 (J^T J)^-1, s^2 the residual variance RSS / (m - n) where
   there are more targets than parameters (the tolerances then only weight
-  them), 1 otherwise (the tolerances as the data's standard deviations);
+  them; a bound target that holds is not counted), 1 otherwise (the
+  tolerances as the data's standard deviations);
   a parameter is *identifiable* when J has full rank and its interval
   lies inside its bounds' width;
 * conflicts: for every target not met, the targets (and active bounds)
@@ -427,13 +428,18 @@ def identify(rmap: ReturnMap, z0, targets: Sequence[Target], free: Mapping[str, 
 
 def _summarise(point, names, chain, u, u0, values, r, J, targets, width, rank_tol, sol, n_jac):
     m, n = J.shape
-    U, s, Vt = np.linalg.svd(J, full_matrices=False)
+    _, s, Vt = np.linalg.svd(J, full_matrices=True)
     rank = int(np.sum(s > rank_tol * (s[0] if s.size else 0.0)))
     undetermined = []
-    for k in range(rank, s.size):
-        undetermined.append((float(s[k]), dict(zip(names, map(float, Vt[k])))))
+    # the directions the targets do not see: small singular values, and with fewer targets than
+    # parameters the null space beyond them (singular value 0)
+    for k in range(rank, n):
+        undetermined.append((float(s[k]) if k < s.size else 0.0, dict(zip(names, map(float, Vt[k])))))
+    s = np.concatenate([s, np.zeros(max(0, n - s.size))])
     rss = float(r @ r)
-    dof = m - n
+    # a bound that holds (zero residual, no pull) is no datum: only the other targets count
+    active = sum(1 for t, ri, row in zip(targets, r, J) if t.kind == "equal" or ri != 0.0 or np.any(row != 0.0))
+    dof = active - n
     s2 = rss / dof if dof > 0 else 1.0
     cov_u = np.full((n, n), np.inf)
     if rank == n:

@@ -53,23 +53,26 @@ check.  Lift-off: the normal contact force, computed from the stance
 accelerations, reaches zero (sec. 3.1); the state is continuous there.
 
 Parameters (the 19 of sec. 3.1.1: 8 geometric, 11 mechanical), SI units.
-The paper's Appendix A (the parameter table) is not available.  Measured,
-stated in sec. 2 and 3.2: m0 = 0.403 kg (body and tail), m1 = 0.012 kg,
-COM height about 0.18 m (l + r0y = 0.185 m here),
-r_f = 0.016 m, gamma = 0.079 rad; c1 from the 6.5 s decay of the swing
-mode with the body clamped (:func:`swing_mode_damping`; the paper's
-"dimensionless modal damping 0.837" is in a normalisation it does not
-give, and cannot be eq. 3's c1 in (l, g, m0) units: that would damp the
-swing mode several times critically).  Assumed (plausible for the device
-in Fig. 1-2, not measured here): I0, I1, l, r0y, r1x, r1y, alpha, L, EI, b.
-Fitted (sec. 3.2, 5: "the damping matrix parameters c1, c2, and c3 and the
-body COM position r0x"): r0x and c2, and the leaf spring's EI and L (the
-paper refined K from deflection and vibration tests we do not have), see
-the ``fitted`` preset and :data:`FIT`: r0x = -20.6 mm, c2 = 0.503,
-EI = 0.0216 N m^2, L = 32.3 mm; c1 = 0.0214, c3 = -1.455 rad from the
-decay at that stiffness. The model's defaults are the fitted set and
-its x0 the state just after a strike on that gait; the ``initial`` preset
-is where the fit started (PARAMS' declared values, c2 = 0).
+The paper's Appendix A (the parameter table) is not available.  Each
+parameter's provenance is in :data:`PROVENANCE` and its doc string:
+measured (stated in sec. 2 and 3.2: m0 = 0.403 kg, m1 = 0.012 kg,
+r_f = 0.016 m, gamma = 0.079 rad), identified, or assumed (r1x, r1y,
+alpha, I1, b, and l and c3, which the targets cannot separate from I0 and
+c1).  The identified ones (r0y, r0x, I0, EI, L, c1, c2)
+come from :func:`locomotor.reproduce.steinkamp.identify_hopper`: least
+squares with bounds on every quantity the paper states about the gait
+(period, stance time, speed, overall COM height ~18 cm, the leg's ~0.4
+rad swing, the clamped-body swing decay of 6.5 s, the speed eigenvalue
+1.03, the totter pair 0.985 at arg 0.558, only the speed mode unstable);
+:data:`IDENTIFIED` holds the result with each target's residual and each
+parameter's interval.  These are the model's defaults (preset
+``identified``), and its x0 the state just after a strike on that gait.
+The earlier set, l = 0.14 m with r0x, c2, EI, L fitted to period, stance
+and speed only, is the preset ``gait-fit`` (:data:`FIT`); ``initial`` is
+where that fit started.  The paper's "dimensionless modal damping 0.837"
+is in a normalisation it does not give and cannot be eq. 3's c1 in (l, g,
+m0) units: that would damp the swing mode several times critically; the
+decay time itself (:func:`clamped_leg_decay_times`) is the target.
 """
 from __future__ import annotations
 
@@ -83,7 +86,7 @@ __all__ = [
     "steinkamp_hopper", "PARAMS", "FLIGHT_STATES", "STANCE_STATES", "SECTION_COORDS",
     "stiffness_matrix", "damping_matrix", "clamped_leg_modes", "swing_mode_damping",
     "flight_accel", "stance_accel", "strike_velocities", "body_positions", "energy",
-    "momentum_about", "FIT", "INITIAL_GUESS", "nondimensional",
+    "momentum_about", "FIT", "IDENTIFIED", "PROVENANCE", "INITIAL_GUESS", "nondimensional", "clamped_leg_decay_times", "com_height",
 ]
 
 FLIGHT_STATES = ("X0", "Y0", "phi", "d", "theta", "X0dot", "Y0dot", "phidot", "ddot", "thetadot")
@@ -92,22 +95,22 @@ SECTION_COORDS = ("phi", "d", "theta", "phidot", "ddot", "thetadot")
 
 PARAMS = (
     # geometric (8), sec. 3.1.1 and Fig. 7b
-    Param("r0x", 0.0, "m", -0.1, 0.1, doc="body+tail COM, hinge frame x (fitted, the sliding weight)"),
-    Param("r0y", 0.045, "m", -0.1, 0.3, doc="body+tail COM, hinge frame y (assumed)"),
-    Param("r1x", 0.0, "m", -0.1, 0.1, doc="leg COM, hinge frame x (assumed)"),
-    Param("r1y", -0.08, "m", -0.3, 0.1, doc="leg COM, hinge frame y (assumed)"),
-    Param("l", 0.14, "m", 0.0, 1.0, doc="hinge to far edge of the foot (assumed)"),
-    Param("alpha", 0.0, "rad", -0.5, 0.5, doc="relaxed leg angle from the body's -y axis (assumed)"),
-    Param("r_f", 0.016, "m", 0.0, 0.1, closed="low", doc="foot radius (measured, sec. 2)"),
-    Param("gamma", 0.079, "rad", -0.5, 0.5, doc="ramp slope (measured, sec. 2)"),
+    Param("r0x", 0.0, "m", -0.1, 0.1, doc="body+tail COM, hinge frame x"),
+    Param("r0y", 0.045, "m", -0.1, 0.3, doc="body+tail COM, hinge frame y"),
+    Param("r1x", 0.0, "m", -0.1, 0.1, doc="leg COM, hinge frame x"),
+    Param("r1y", -0.08, "m", -0.3, 0.1, doc="leg COM, hinge frame y"),
+    Param("l", 0.14, "m", 0.0, 1.0, doc="hinge to far edge of the foot"),
+    Param("alpha", 0.0, "rad", -0.5, 0.5, doc="relaxed leg angle from the body's -y axis"),
+    Param("r_f", 0.016, "m", 0.0, 0.1, closed="low", doc="foot radius"),
+    Param("gamma", 0.079, "rad", -0.5, 0.5, doc="ramp slope"),
     # mechanical (11), sec. 3.1.1 and Fig. 7c
-    Param("m0", 0.403, "kg", 0.0, 10.0, doc="body and tail mass (measured, sec. 2)"),
-    Param("I0", 0.004, "kg m^2", 0.0, 1.0, doc="body+tail moment of inertia about its COM (assumed)"),
-    Param("m1", 0.012, "kg", 0.0, 1.0, doc="leg mass (measured, sec. 2)"),
-    Param("I1", 2.0e-5, "kg m^2", 0.0, 0.1, doc="leg moment of inertia about its COM (assumed)"),
+    Param("m0", 0.403, "kg", 0.0, 10.0, doc="body and tail mass"),
+    Param("I0", 0.004, "kg m^2", 0.0, 1.0, doc="body+tail moment of inertia about its COM"),
+    Param("m1", 0.012, "kg", 0.0, 1.0, doc="leg mass"),
+    Param("I1", 2.0e-5, "kg m^2", 0.0, 0.1, doc="leg moment of inertia about its COM"),
     Param("g", 9.81, "m/s^2", 0.0, 100.0, closed="low", doc="gravitational acceleration"),
-    Param("EI", 0.004, "N m^2", 0.0, 10.0, doc="leaf spring bending stiffness, eq. 2 (fitted)"),
-    Param("L", 0.012, "m", 0.0, 0.2, doc="leaf spring length, eq. 2 (fitted)"),
+    Param("EI", 0.004, "N m^2", 0.0, 10.0, doc="leaf spring bending stiffness, eq. 2"),
+    Param("L", 0.012, "m", 0.0, 0.2, doc="leaf spring length, eq. 2"),
     Param("b", 1.0, "", -1.1547, 1.1547, doc="eq. 2 coupling (1: beam theory; K > 0 for b^2 < 4/3)"),
     Param("c1", 0.02125, "", 0.0, 10.0, closed="low", doc="eq. 3, sqrt of the first modal damping, nondimensional"),
     Param("c2", 0.0, "", 0.0, 10.0, closed="low", doc="eq. 3, sqrt of the second modal damping, nondimensional"),
@@ -200,6 +203,35 @@ def swing_mode_damping(params, decay_time: float = 6.5):
     T_nd = decay_time / math.sqrt(l / g)
     c3 = math.atan2(-v[1], v[0])
     return math.sqrt(2.0 * m_v / T_nd), c3
+
+
+def clamped_leg_decay_times(params):
+    """(swing, translational) e-folding amplitude decay times (s) of the
+    leg's two damped modes on the clamped body (sec. 3.2's vibration
+    experiment): the eigenvalues of M q'' + C q' + K q = 0 in SI, the
+    swing mode the lower-frequency pair.  Exact (no light-damping or
+    modal-damping assumption): what the paper's 6.5 s measures."""
+    M, K, C = clamped_leg_mass(params), stiffness_matrix(params), damping_matrix(params)
+    Minv = np.linalg.inv(M)
+    A = np.block([[np.zeros((2, 2)), np.eye(2)], [-Minv @ K, -Minv @ C]])
+    lam = np.linalg.eigvals(A)
+    upper = sorted((e for e in lam if e.imag > 0), key=lambda e: e.imag)
+    if len(upper) < 2:
+        # an overdamped mode has no frequency: its slower real root sets its decay
+        real = sorted(lam.real)
+        return -1.0 / real[-1], -1.0 / real[0]
+    return -1.0 / upper[0].real, -1.0 / upper[1].real
+
+
+def com_height(params) -> float:
+    """Height (m) of the whole hopper's COM above level ground, standing
+    spring-relaxed on its foot with the body upright (hinge frame y
+    vertical): sec. 2's "overall center-of-mass ... at a height of about
+    18 cm".  The foot's lowest point is r_f below the foot centre, which
+    is (l - r_f)(sin alpha, -cos alpha) from the hinge."""
+    m0, m1 = params["m0"], params["m1"]
+    com_y = (m0 * params["r0y"] + m1 * params["r1y"]) / (m0 + m1)
+    return com_y + (params["l"] - params["r_f"]) * math.cos(params["alpha"]) + params["r_f"]
 
 
 def nondimensional(params) -> dict:
@@ -619,19 +651,198 @@ def momentum_about(x, p, mode: str, point) -> float:
     return p.m0 * cross(R0 - c, v0) + p.I0 * w0 + p.m1 * cross(R1 - c, v1) + p.I1 * w1
 
 
-# --------------------------------------------------------------- the fit
-# The ``fitted`` preset (sec. 3.2, 5): r0x, c2, EI, L fitted so that the periodic gait has the
-# observed period 1/11 s, stance 25 ms and speed 0.5 m/s (sec. 2), by Gauss-Newton with
-# continuation (locomotor.reproduce.steinkamp.fit_gait) on the strike map's fixed-point
-# equations plus those three targets, from a retraction gait found by Newton from hop
-# iterates at c2 = 1; c1 and c3 are then those of the 6.5 s swing decay at the fitted
-# stiffness (swing_mode_damping), and the fit repeated until they agree (to 1e-8).
-# ``residuals``: the fitted gait's metrics less the observed ones.  Nothing was fitted to the
-# paper's eigenvalues.  Not fitted, and a consequence: the leg's forward swing in flight,
-# 0.478 rad (observed about 0.4), and its retraction at strike (leg rate -19.2 rad/s).
-# Where the fit started (sec. 3.2's "initial simulations"): the declared defaults of PARAMS
-# (the paper's stated values and our assumptions), c2 = 0, c1 and c3 from the 6.5 s decay
-# at this stiffness.
+# --------------------------------------------------------------- where each parameter comes from
+# measured: stated in the paper (section); identified: by the identification
+# (locomotor.reproduce.steinkamp.identify_hopper) from the targets named; assumed: neither.
+PROVENANCE = {
+    "r0x": "identified (the sliding weight, sec. 3.2: 'a free variable when fitting'; from all targets, "
+           "mostly the speed and its eigenvalue)",
+    "r0y": "identified (from the overall COM height ~18 cm of sec. 2, with l)",
+    "r1x": "assumed (0: the leg's COM on its axis)",
+    "r1y": "assumed (-4/7 of 0.19 m, the leg length where the identification started: two carbon tubes "
+           "with the rubber feet at the bottom)",
+    "l": "assumed 0.20 m, the text's clue (sec. 2: the launcher's hand 'about 20 cm above the body'; "
+         "Fig. 11: the hand at y_m = 1.0 l); free within 0.18-0.22 m the targets do not separate it from I0 "
+         "(the weighted Jacobian's singular value 0.45 against 2200: l and I0 trade off), so it is fixed",
+    "alpha": "assumed (0: the leg along the slot when relaxed)",
+    "r_f": "measured (sec. 2: foot radius about 1.6 cm)",
+    "gamma": "measured (sec. 2: 0.079 rad)",
+    "m0": "measured (sec. 2: body and tail 403 g)",
+    "I0": "identified within 0.0015-0.012 kg m^2 (403 g as a uniform 20 cm bar .. as two weights 15 cm "
+          "either side of the COM, plus the tail); from the totter eigenvalue's argument (sec. 5.1)",
+    "m1": "measured (sec. 2: leg 12 g)",
+    "I1": "assumed (m1 l^2 / 12 at 0.19 m: a uniform rod)",
+    "g": "standard gravity",
+    "EI": "identified (sec. 3.2: K refined from deflection and vibration tests, not given); from period, "
+          "stance and the eigenvalues",
+    "L": "identified (with EI: the two stiffnesses of eq. 2)",
+    "b": "assumed (1: eq. 2's beam theory)",
+    "c1": "identified (from the clamped-body swing decay of 6.5 s, sec. 3.2)",
+    "c2": "identified (sec. 3.2: tuned to the period, step length and the long-period eigenvalue)",
+    "c3": "assumed: sec. 3.2's modal condition (C's eigenvectors those of M^-1 K, swing_mode_damping) at "
+          "the stiffness before the last identification; free, the targets do not separate it from c1 "
+          "(singular value 0.26: c1 and c3 trade off along the 6.5 s decay)",
+}
+
+# The identified set (locomotor.reproduce.steinkamp.identify_hopper: every target of
+# hopper_targets, least squares with bounds); ``targets``: stated value, computed, residual,
+# weighted residual and whether it is met; ``parameters``: each free parameter's 95 % interval;
+# ``singular_values``/``rank``: of the weighted Jacobian; ``conflicts``: unmet targets and what
+# holds them back.  Measured history (how the identification went) is in docs/models/steinkamp.md.
+IDENTIFIED = {'params': {'r0x': -0.03601490490102269,
+            'r0y': -0.029025738131617233,
+            'r1y': -0.10857142857142855,
+            'l': 0.2,
+            'I0': 0.009439133838718474,
+            'I1': 3.6836734693877544e-05,
+            'EI': 0.05947903720523652,
+            'L': 0.04533848206444061,
+            'c1': 0.022295615945844303,
+            'c2': 0.23929834164825378,
+            'c3': -1.456713315963478},
+ 'z': [0.0951801768619135,
+       -0.0036489674392985063,
+       -0.17034031113857545,
+       0.19211759748420099,
+       0.27989100171901454,
+       -2.8085384703943093],
+ 'free': {'r0y': [-0.05, 0.08],
+          'r0x': [-0.06, 0.06],
+          'I0': [0.0015, 0.012],
+          'EI': [0.005, 0.5],
+          'L': [0.01, 0.08],
+          'c1': [0.005, 0.2],
+          'c2': [0.0, 3.0]},
+ 'targets': {'period_s': {'stated': 0.09090909090909091,
+                          'computed': 0.09063297656884385,
+                          'residual': -0.0002761143402470606,
+                          'weighted': -0.1380571701235303,
+                          'tolerance': 0.002,
+                          'kind': 'equal',
+                          'met': True},
+             'stance_s': {'stated': 0.025,
+                          'computed': 0.024767638340524926,
+                          'residual': -0.00023236165947507562,
+                          'weighted': -0.23236165947507562,
+                          'tolerance': 0.001,
+                          'kind': 'equal',
+                          'met': True},
+             'speed_m_s': {'stated': 0.5,
+                           'computed': 0.49819053118934153,
+                           'residual': -0.0018094688106584655,
+                           'weighted': -0.18094688106584655,
+                           'tolerance': 0.01,
+                           'kind': 'equal',
+                           'met': True},
+             'com_height_m': {'stated': 0.18,
+                              'computed': 0.16867414551831594,
+                              'residual': -0.01132585448168405,
+                              'weighted': -2.26517089633681,
+                              'tolerance': 0.005,
+                              'kind': 'equal',
+                              'met': False},
+             'swing_rad': {'stated': 0.4,
+                           'computed': 0.403183376991424,
+                           'residual': 0.0031833769914239585,
+                           'weighted': 0.10611256638079862,
+                           'tolerance': 0.03,
+                           'kind': 'equal',
+                           'met': True},
+             'swing_decay_s': {'stated': 6.5,
+                               'computed': 6.493225659846712,
+                               'residual': -0.006774340153287817,
+                               'weighted': -0.03387170076643908,
+                               'tolerance': 0.2,
+                               'kind': 'equal',
+                               'met': True},
+             'speed_eigenvalue': {'stated': 1.03,
+                                  'computed': 1.0358597108777443,
+                                  'residual': 0.005859710877744284,
+                                  'weighted': 1.1719421755488568,
+                                  'tolerance': 0.005,
+                                  'kind': 'equal',
+                                  'met': False},
+             'totter_modulus': {'stated': 0.985,
+                                'computed': 0.9697972991714789,
+                                'residual': -0.015202700828521043,
+                                'weighted': -3.0405401657042086,
+                                'tolerance': 0.005,
+                                'kind': 'equal',
+                                'met': False},
+             'totter_argument': {'stated': 0.558,
+                                 'computed': 0.5504063191462396,
+                                 'residual': -0.007593680853760443,
+                                 'weighted': -0.7593680853760443,
+                                 'tolerance': 0.01,
+                                 'kind': 'equal',
+                                 'met': True},
+             'other_modes_modulus': {'stated': 0.99,
+                                     'computed': 0.9697972991714789,
+                                     'residual': 0.0,
+                                     'weighted': 0.0,
+                                     'tolerance': 0.005,
+                                     'kind': 'at_most',
+                                     'met': True},
+             'swing_modulus': {'stated': 0.9,
+                               'computed': 0.8976722920588835,
+                               'residual': 0.0,
+                               'weighted': 0.0,
+                               'tolerance': 0.02,
+                               'kind': 'at_most',
+                               'met': True}},
+ 'parameters': {'r0y': {'value': -0.029025738131617233,
+                        'std_error': 0.011799768212585474,
+                        'interval95': [-0.05215328382828476, -0.005898192434949705],
+                        'at_bound': '',
+                        'identifiable': True},
+                'r0x': {'value': -0.03601490490102269,
+                        'std_error': 0.00020145333098554703,
+                        'interval95': [-0.03640975342975436, -0.035620056372291015],
+                        'at_bound': '',
+                        'identifiable': True},
+                'I0': {'value': 0.009439133838718474,
+                       'std_error': 0.0015978506509955533,
+                       'interval95': [0.006307346562767189, 0.012570921114669759],
+                       'at_bound': '',
+                       'identifiable': True},
+                'EI': {'value': 0.05947903720523652,
+                       'std_error': 0.004732426736568432,
+                       'interval95': [0.050203480801562395, 0.06875459360891065],
+                       'at_bound': '',
+                       'identifiable': True},
+                'L': {'value': 0.04533848206444061,
+                      'std_error': 0.00035429943816375417,
+                      'interval95': [0.04464405516563966, 0.04603290896324157],
+                      'at_bound': '',
+                      'identifiable': True},
+                'c1': {'value': 0.022295615945844303,
+                       'std_error': 0.000803966418996388,
+                       'interval95': [0.020719841764611384, 0.023871390127077223],
+                       'at_bound': '',
+                       'identifiable': True},
+                'c2': {'value': 0.23929834164825378,
+                       'std_error': 0.1576669465261219,
+                       'interval95': [-0.06972887354294513, 0.5483255568394527],
+                       'at_bound': '',
+                       'identifiable': True}},
+ 'singular_values': [5018.590580430324,
+                     1014.5618208507188,
+                     567.7558260481375,
+                     262.0186958358492,
+                     73.16541789708641,
+                     48.68981645947406,
+                     13.3281536601306],
+ 'rank': 7,
+ 'residual_variance': 5.481390902143489,
+ 'conflicts': [{'target': 'com_height_m', 'opposed_by': ['totter_modulus', 'totter_argument']},
+               {'target': 'speed_eigenvalue', 'opposed_by': ['totter_modulus', 'totter_argument']},
+               {'target': 'totter_modulus', 'opposed_by': ['speed_eigenvalue', 'speed_m_s']}],
+ 'undetermined': []}
+
+# The earlier fit, kept as the ``gait-fit`` preset: l = 0.14 m and the other assumed geometry of
+# PARAMS' declared values, r0x, c2, EI, L fitted to the period, stance and speed only (c1, c3 from
+# the 6.5 s decay by the light-damping modal formula, swing_mode_damping); nothing fitted to the
+# eigenvalues.  Its eigenvalues are far from the paper's (speed 0.721, totter 1.093 at arg 0.149).
 INITIAL_GUESS = {"r0x": 0.0, "c2": 0.0, "EI": 0.004, "L": 0.012, "c1": 0.02125, "c3": -1.528}
 FIT = {
     "names": ('r0x', 'c2', 'EI', 'L'),
@@ -642,6 +853,12 @@ FIT = {
     "residuals": {'period_s': 4.3021142204224816e-15, 'stance_s': 1.1796119636642288e-16,
                   'speed_m_s': -1.4349632593280148e-13},
 }
+
+
+def _declared_except(values) -> dict:
+    """A full preset: PARAMS' declared values overridden by ``values`` (so that it
+    undoes whatever the identified defaults changed)."""
+    return {**{q.name: q.default for q in PARAMS}, **values}
 
 
 def sk_drawing(mode, x, p):
@@ -696,7 +913,7 @@ def sk_drawing(mode, x, p):
 HELD_PARAMS = (
     Param("k_l", 0.5, "", 0.0, 100.0, closed="low", doc="eq. 4 launch spring, units m0 g / l (Fig. 12: 0.5)"),
     Param("c_l", 0.5, "", 0.0, 100.0, closed="low", doc="eq. 4 launch damper, units m0 sqrt(g / l) (Fig. 12: 0.5)"),
-    Param("v_l", 0.5, "m/s", 0.0, 5.0, closed="low", doc="hand speed along the ramp (default: the fitted gait's speed)"),
+    Param("v_l", 0.5, "m/s", 0.0, 5.0, closed="low", doc="hand speed along the ramp (default: the observed 0.5 m/s)"),
     Param("x_m", -0.8, "", -5.0, 5.0, doc="tail point, hinge frame x, units l (paper: -0.8)"),
     Param("y_m", 1.0, "", -5.0, 5.0, doc="tail point, hinge frame y, units l (paper: 1.0)"),
 )
@@ -809,18 +1026,18 @@ def release(z_held) -> np.ndarray:
     return np.asarray(z_held, float)[:6].copy()
 
 
-# The slot-in-leg model's gait at the fitted parameters (not refitted: Newton from FIT["z"],
-# residual 1.6e-11), its default start.
-SLOT_LEG_Z = [0.1432461880933822, -0.003256610115712422, -0.19912303035062454, 0.4768805123877495,
-              0.2825529180375226, -4.100163076142534]
+# The slot-in-leg model's gait at the identified parameters (not identified again: Newton from
+# IDENTIFIED["z"]), its default start.
+SLOT_LEG_Z = [0.09565994119435858, -0.003779381419150172, -0.17489601332328317, 0.16250750161803515, 0.28897452549775493, -2.333263765841923]
 SLOT_LEG_DOC = """Steinkamp's passive hopper with the slot of the inextensibility constraint
 fixed in the leg (Stiesberg, van Oijen & Ruina 2017, sec. 4.2: the TvO model).
 
 The equations, coordinates and parameters are those of ``steinkamp-hopper``
 (the GS model, slot in the body), except that the pin slides along the
 leg's y axis: the two agree to first order in the spring's deflection
-(``locomotor reproduce steinkamp-fig8``).  The defaults are the fitted set
-of the slot-in-body model and x0 this model's gait there (not refitted).
+(``locomotor reproduce steinkamp-fig8``).  The defaults are the identified
+set of the slot-in-body model and x0 this model's gait there (not
+identified again).
 """
 HELD_DOC = """Steinkamp's passive hopper held at the tail by the launcher's hand
 (Stiesberg, van Oijen & Ruina 2017, sec. 6.1, eq. 4; slot in the body).
@@ -870,20 +1087,22 @@ def steinkamp_hopper(slot: str = "body", held: bool = False) -> Model:
         "strike", "flight", "strike", SECTION_COORDS, sk_lift_strike, sk_reduce_strike,
         doc="just after foot strike (stance, xc = 0); 6 coordinates, one eigenvalue 0 along the flow",
     )
-    fitted = FIT["params"]
-    gait_z = FIT["z"] if slot == "body" else SLOT_LEG_Z
-    params = tuple(Param(q.name, float(fitted.get(q.name, q.default)), q.unit, q.low, q.high, q.closed, q.doc)
+    identified = IDENTIFIED["params"]
+    gait_z = IDENTIFIED["z"] if slot == "body" else SLOT_LEG_Z
+    params = tuple(Param(q.name, float(identified.get(q.name, q.default)), q.unit, q.low, q.high, q.closed,
+                         f"{q.doc}; {PROVENANCE[q.name]}")
                    for q in PARAMS)
     return Model(
         name="steinkamp-hopper" if slot == "body" else "steinkamp-hopper-slot-leg",
         params=params,
         modes=(flight, stance),
         sections=(section,),
-        # the defaults are the fitted set, and x0 the state just after a strike on its gait
+        # the defaults are the identified set, and x0 the state just after a strike on its gait
         initial_mode="stance",
         x0=dict(zip(STANCE_STATES, (*gait_z, 0.0))),
-        initial_conditions={"fitted-gait": ("stance", dict(zip(STANCE_STATES, (*gait_z, 0.0))))},
-        presets={"fitted": dict(FIT["params"]), "initial": dict(INITIAL_GUESS)},
+        initial_conditions={"identified-gait": ("stance", dict(zip(STANCE_STATES, (*gait_z, 0.0))))},
+        presets={"identified": dict(identified), "gait-fit": _declared_except(FIT["params"]),
+                 "initial": _declared_except(INITIAL_GUESS)},
         helpers=(sk_solve, sk_vectors, sk_pin_bias, sk_spring, sk_flight_jacobians, sk_flight_accel,
                  sk_flight_dynamics, sk_stance_jacobians, sk_stance_mass, sk_stance_accel, sk_stance_dynamics,
                  sk_foot_centre_flight, *extra_helpers),
@@ -925,7 +1144,7 @@ def _held_model(extra_helpers) -> Model:
         doc=HELD_DOC,
         drawing=free.drawing,
     )
-    hand = tail_ahead_of_contact(FIT["z"], model.param_vector({}))
+    hand = tail_ahead_of_contact(IDENTIFIED["z"], model.param_vector({}))
     import dataclasses
 
-    return dataclasses.replace(model, x0=dict(zip(stance.states, (*FIT["z"], 0.0, hand, 0.0))))
+    return dataclasses.replace(model, x0=dict(zip(stance.states, (*IDENTIFIED["z"], 0.0, hand, 0.0))))

@@ -23,7 +23,8 @@ from ..model import LocomotorRuntimeError, ModelError
 from ..plots import save
 
 __all__ = [
-    "OBSERVED", "PAPER_EIGENVALUES", "GaitMetrics", "gait_metrics", "fit_gait", "fitted_gait",
+    "OBSERVED", "PAPER_EIGENVALUES", "GaitMetrics", "gait_metrics", "refit_gait", "identified_gait",
+    "hopper_targets", "identify_hopper", "IDENTIFY_FREE",
     "label_modes", "steinkamp_fig9", "format_fig9", "SOLVER", "steinkamp_fall", "format_fall",
     "steinkamp_fig6b", "format_fig6b", "steinkamp_fig10", "format_fig10",
 ]
@@ -73,118 +74,88 @@ def gait_metrics(model, params, z) -> GaitMetrics:
                        float(xb[7] + xb[9]), step / period)
 
 
-def _unpack(u, names, base):
-    params = dict(base)
-    for name, v in zip(names, u[6:]):
-        params[name] = _FROM[name](v)
-    return u[:6], params
+GAIT_TARGETS = ("period_s", "stance_s", "speed_m_s")
+GAIT_FREE = ("r0x", "EI", "L")
 
 
-# unknowns scaled to order one: r0x in cm, the others by logarithms (positive)
-# (c2 by its logarithm: the fit cannot make the damping negative, and where c2 stops
-# mattering the other unknowns take over)
-_TO = {"r0x": lambda v: v / 0.01, "c2": lambda v: math.log(v), "EI": lambda v: math.log(v),
-       "L": lambda v: math.log(v), "I0": lambda v: math.log(v), "r0y": lambda v: v / 0.01,
-       "r1y": lambda v: v / 0.01, "I1": lambda v: math.log(v), "gamma": lambda v: v / 0.01}
-_FROM = {"r0x": lambda v: v * 0.01, "c2": lambda v: math.exp(v), "EI": lambda v: math.exp(v),
-         "L": lambda v: math.exp(v), "I0": lambda v: math.exp(v), "r0y": lambda v: v * 0.01,
-         "r1y": lambda v: v * 0.01, "I1": lambda v: math.exp(v), "gamma": lambda v: v * 0.01}
+def refit_gait(rmap, z, free=GAIT_FREE, targets=GAIT_TARGETS, spread: float = 0.5):
+    """The gait refitted to the observed period, stance time and speed
+    (sec. 2) at ``rmap``'s other parameters: the identification
+    (:func:`locomotor.analysis.identify.identify`) of ``free`` (three
+    parameters for three targets: well-posed) within +-``spread`` of
+    their values (r0x within +-3 cm), from the gait near ``z``."""
+    from ..analysis.identify import identify
+
+    chosen = [t for t in hopper_targets() if t.name in targets]
+    bounds = {}
+    for n in free:
+        v = rmap.params[n]
+        bounds[n] = (v - 0.03, v + 0.03) if n == "r0x" else (v * (1 - spread), v * (1 + spread))
+    return identify(rmap, z, chosen, bounds)
 
 
-def _residual(model, u, names, base, targets):
-    from ..analysis import ReturnMap
-
-    z, params = _unpack(u, names, base)
-    try:
-        rm = ReturnMap(model, "strike", params, **SOLVER)
-        res = rm.step(z)
-        if not res.outcome.ok:
-            return None
-        g = gait_metrics(model, params, z)
-    except (ModelError, LocomotorRuntimeError):
-        return None
-    r = [*(res.z - z)]
-    for key in ("period_s", "stance_s", "speed_m_s"):
-        if key in targets:
-            r.append((getattr(g, key) - targets[key]) / targets[key])
-    return np.array(r)
+# --------------------------------------------------------------- the identification's targets
+def _gait(point) -> GaitMetrics:
+    return point.shared("gait", lambda: gait_metrics(point.model, point.params, point.z))
 
 
-def _gauss_newton(model, u, names, base, tg, max_iter, tol, max_step, history, k, log):
-    for it in range(max_iter):
-        F = _residual(model, u, names, base, tg)
-        if F is None:
-            raise LocomotorRuntimeError("the hop fails at the iterate")
-        norm = float(np.max(np.abs(F)))
-        history.append((k, it, norm))
-        if log:
-            log(f"stage {k} iteration {it}: |F| = {norm:.2e}")
-        if norm < tol:
-            return u
-        J = np.empty((F.size, u.size))
-        for j in range(u.size):
-            h = 1e-6 * max(1.0, abs(u[j]))
-            up, um = u.copy(), u.copy()
-            up[j] += h
-            um[j] -= h
-            Fp, Fm = _residual(model, up, names, base, tg), _residual(model, um, names, base, tg)
-            if Fp is None or Fm is None:
-                raise LocomotorRuntimeError("the hop fails next to the iterate")
-            J[:, j] = (Fp - Fm) / (2 * h)
-        # Levenberg-Marquardt: the smallest damping mu whose step lowers the residual
-        JtJ, JtF = J.T @ J, J.T @ F
-        for mu in (0.0, 1e-6, 1e-4, 1e-2, 1e-1, 1.0, 10.0):
-            du = -np.linalg.lstsq(JtJ + mu * np.eye(u.size), JtF, rcond=None)[0]
-            du *= min(1.0, max_step / float(np.max(np.abs(du))))
-            Fn = _residual(model, u + du, names, base, tg)
-            if Fn is not None and np.max(np.abs(Fn)) < norm:
-                break
-        else:
-            raise LocomotorRuntimeError(f"no step reduces the residual {norm:.2e}")
-        u = u + du
-    raise LocomotorRuntimeError(f"no convergence in {max_iter} iterations")
+def _modes(point) -> list:
+    return point.shared("modes", lambda: [m for m in label_modes(point.model, point.params, point.z,
+                                                                  point.stability.jacobian)
+                                          if m["label"] != "along-flow"])
 
 
-def fit_gait(model, base: dict, z0, names=("r0x", "c2", "EI", "L"), targets=None, stages: int = 8,
-             max_iter: int = 12, tol: float = 1e-10, max_step: float = 0.3, log=None):
-    """Fit ``names`` so that the periodic gait matches ``targets`` (default
-    :data:`OBSERVED`), by Gauss-Newton on (z, parameters) with the fixed
-    point equations and the targets as residuals (minimum-norm steps when
-    there are more unknowns than equations), the targets moved from the
-    seed gait's values to the observed ones in ``stages`` (continuation).
+def _mode(point, label) -> dict:
+    found = [m for m in _modes(point) if m["label"] == label]
+    if not found:
+        raise LocomotorRuntimeError(f"no {label} mode among the eigenvalues "
+                                    f"{[round(m['modulus'], 4) for m in _modes(point)]}")
+    return found[0]
 
-    Returns (z, params, residuals of the targets, history)."""
-    targets = dict(OBSERVED if targets is None else targets)
-    for name in names:
-        if name not in _TO:
-            raise ModelError(f"names: {name!r} cannot be fitted; allowed: {', '.join(_TO)}")
-    u = np.concatenate([np.asarray(z0, float), [_TO[n](base[n]) for n in names]])
-    g0 = gait_metrics(model, base, z0)
-    start = {key: getattr(g0, key) for key in targets}
-    history = []
-    s_done, ds, k = 0.0, 1.0 / stages, 0
-    while s_done < 1.0:
-        if ds < 1e-3:
-            raise LocomotorRuntimeError(f"fit: continuation stalled at {s_done:.3f} of the way to the targets")
-        s_try = min(1.0, s_done + ds)
-        k += 1
-        tg = {key: start[key] + s_try * (targets[key] - start[key]) for key in targets}
-        try:
-            u_new = _gauss_newton(model, u, names, base, tg, max_iter, tol, max_step, history, k, log)
-        except LocomotorRuntimeError as err:
-            if log:
-                log(f"step to {s_try:.3f} failed ({err}); halving")
-            ds *= 0.5
-            continue
-        u, s_done = u_new, s_try
-        if log:
-            z_k, p_k = _unpack(u, names, base)
-            log(f"reached {s_done:.4f}: z = {z_k.tolist()!r}, " + ", ".join(f"{n} = {p_k[n]!r}" for n in names))
-        ds = min(2.0 * ds, 1.0 / stages) if len(history) and history[-1][1] < 4 else ds
-    z, params = _unpack(u, names, base)
-    g = gait_metrics(model, params, z)
-    resid = {key: getattr(g, key) - targets[key] for key in targets}
-    return z, params, resid, history
+
+def _largest_other_modulus(point) -> float:
+    return max(m["modulus"] for m in _modes(point) if m["label"] != "speed")
+
+
+def _largest_swing_modulus(point) -> float:
+    """The largest |lambda| but the speed and totter modes': the swing pair,
+    or what it has become (two real eigenvalues, as in the paper's Fig. 10)."""
+    return max(m["modulus"] for m in _modes(point) if m["label"] not in ("speed", "totter"))
+
+
+def hopper_targets() -> tuple:
+    """Every quantity Steinkamp-hopper states about the device's gait, as
+    identification targets (:class:`locomotor.analysis.identify.Target`),
+    each with a tolerance that reads the paper's "about"; the speed and
+    totter eigenvalues are the paper's own simulation's (sec. 5.1; the
+    modulation they predict is observed, Fig. 6a)."""
+    from ..analysis.identify import Target
+    from ..models.steinkamp_hopper import clamped_leg_decay_times, com_height
+
+    return (
+        Target("period_s", 1.0 / 11.0, 0.002, lambda pt: pt.fixed_point.period,
+               source="sec. 2: about 11 hops/s, period ~90 ms", unit="s"),
+        Target("stance_s", 0.025, 0.001, lambda pt: _gait(pt).stance_s, source="sec. 2: stance about 25 ms",
+               unit="s"),
+        Target("speed_m_s", 0.5, 0.01, lambda pt: _gait(pt).speed_m_s, source="sec. 2: about 0.5 m/s",
+               unit="m/s"),
+        Target("com_height_m", 0.18, 0.005, lambda pt: com_height(pt.params),
+               source="sec. 2: overall COM at a height of ~18 cm", unit="m"),
+        Target("swing_rad", 0.4, 0.03, lambda pt: _gait(pt).swing_rad,
+               source="sec. 2: the leg rotates forward about 0.4 rad in flight", unit="rad"),
+        Target("swing_decay_s", 6.5, 0.2, lambda pt: clamped_leg_decay_times(pt.params)[0],
+               source="sec. 3.2: clamped-body swing decay ~6.5 s", unit="s"),
+        Target("speed_eigenvalue", 1.03, 0.005, lambda pt: _mode(pt, "speed")["eigenvalue"].real,
+               source="sec. 5.1, Fig. 9: speed mode ~1.03, real"),
+        Target("totter_modulus", 0.985, 0.005, lambda pt: _mode(pt, "totter")["modulus"],
+               source="sec. 5.1: |lambda_totter| = 0.985"),
+        Target("totter_argument", 0.558, 0.01, lambda pt: _mode(pt, "totter")["argument"],
+               source="sec. 5.1: arg 0.558 (~11 hops, Fig. 6)", unit="rad"),
+        Target("other_modes_modulus", 0.99, 0.005, _largest_other_modulus, kind="at_most",
+               source="Fig. 9: only the speed mode outside the unit circle"),
+        Target("swing_modulus", 0.9, 0.02, _largest_swing_modulus, kind="at_most",
+               source="Fig. 9: the swing pair 'quite stable (far inside the unit circle)'; 0.9 is our reading"),
+    )
 
 
 # --------------------------------------------------------------- eigenvector labels
@@ -272,20 +243,48 @@ def label_modes(model, params, z, jacobian):
     return out
 
 
-# --------------------------------------------------------------- the fitted gait
-def fitted_gait(model=None):
-    """(ReturnMap, FixedPointResult) of the ``fitted`` preset's gait, Newton
-    from the stored fixed point (a few iterations at most)."""
+# --------------------------------------------------------------- the identified gait
+def identified_gait(model=None, preset: str | None = None):
+    """(ReturnMap, FixedPointResult) of the hopper's default (identified)
+    gait, or of a named preset's ("gait-fit": the earlier fit at l = 0.14
+    m), Newton from the stored fixed point (a few iterations at most)."""
     from ..analysis import ReturnMap, find_fixed_point
     from ..models import get_model
-    from ..models.steinkamp_hopper import FIT
+    from ..models.steinkamp_hopper import FIT, IDENTIFIED
 
     model = get_model(model or "steinkamp-hopper")
-    rm = ReturnMap(model, "strike", preset="fitted", **SOLVER)
-    fp = find_fixed_point(rm, FIT["z"])
+    rm = ReturnMap(model, "strike", preset=preset, **SOLVER)
+    z = FIT["z"] if preset == "gait-fit" else IDENTIFIED["z"]
+    fp = find_fixed_point(rm, z)
     if not fp.converged:
-        raise LocomotorRuntimeError(f"the fitted gait was not found again: {fp.message}")
+        raise LocomotorRuntimeError(f"the {preset or 'identified'} gait was not found again: {fp.message}")
     return rm, fp
+
+
+# the identification's free parameters and their bounds (the physical reasons: the model's
+# PROVENANCE); everything else is measured or assumed.  l (0.18-0.22 m) and c3 were free too:
+# the weighted Jacobian then has two small singular values (0.45 and 0.26 against 2200), l
+# against I0 and c1 against c3, and l's and c3's intervals were wider than their bounds, so
+# they are fixed (l at the text's 0.20 m, c3 by sec. 3.2's modal condition)
+IDENTIFY_FREE = {"r0y": (-0.05, 0.08), "r0x": (-0.06, 0.06), "I0": (0.0015, 0.012), "EI": (0.005, 0.5),
+                 "L": (0.01, 0.08), "c1": (0.005, 0.2), "c2": (0.0, 3.0)}
+# the bounds l and c3 had while free
+FIXED_AFTER_TRIAL = {"l": (0.18, 0.22), "c3": (-2.5, -0.5)}
+
+
+def identify_hopper(preset: str | None = None, z0=None, free=None, max_nfev: int = 60, log=None):
+    """The identification of the hopper's unknown parameters from every
+    target of :func:`hopper_targets`, from ``preset``'s parameters (default:
+    the model's) and its gait near ``z0`` (default: the stored one)."""
+    from ..analysis import ReturnMap
+    from ..analysis.identify import identify
+    from ..models.steinkamp_hopper import FIT, IDENTIFIED
+
+    rm = ReturnMap("steinkamp-hopper", "strike", preset=preset, **SOLVER)
+    if z0 is None:
+        z0 = FIT["z"] if preset == "gait-fit" else IDENTIFIED["z"]
+    return identify(rm, z0, hopper_targets(), dict(IDENTIFY_FREE if free is None else free),
+                    max_nfev=max_nfev, log=log)
 
 
 def _paper_points():
@@ -294,29 +293,57 @@ def _paper_points():
             "totter": [r * complex(math.cos(a), math.sin(a)), r * complex(math.cos(a), -math.sin(a))]}
 
 
-def steinkamp_fig9(out_dir: Path | None = None, plot: str | None = None) -> dict:
-    """Fig. 9: the eigenvalues of the fitted gait's strike-to-strike map, by
-    central differences and by the variational equations, labelled from
-    their eigenvectors, with the paper's values beside them."""
-    from ..analysis import stability
-    from ..models.steinkamp_hopper import FIT
+PAPER_MODES = {"speed": {"modulus": 1.03, "argument": 0.0, "text": "1.03 (real), sec. 5.1"},
+               "totter": {"modulus": 0.985, "argument": 0.558, "text": "|l| 0.985, arg 0.558, sec. 5.1"},
+               "swing": {"modulus": None, "argument": None, "text": "'quite stable (far inside the unit circle)'"},
+               "along-flow": {"modulus": 0.0, "argument": 0.0, "text": "0 (the GS model's along-the-flow)"}}
 
-    rm, fp = fitted_gait()
+
+def _paper_text(label: str) -> str:
+    """The paper's value for a labelled mode; an unlabelled real pair is what
+    the swing pair has become (Fig. 10: 'the eigenvalues for the swing
+    eigenmodes become real')."""
+    if label in PAPER_MODES:
+        return PAPER_MODES[label]["text"]
+    return "swing: " + PAPER_MODES["swing"]["text"] + ", a complex pair there; here real"
+
+
+def _compare_preset(preset):
+    """The eigenvalues of another preset's gait, for the comparison."""
+    from ..analysis import stability
+
+    rm, fp = identified_gait(preset=preset)
+    modes = label_modes(rm.model, rm.params, fp.z, stability(rm, fp, method="fd").jacobian)
+    return [{"label": m["label"], "modulus": m["modulus"], "argument": m["argument"]} for m in modes]
+
+
+def steinkamp_fig9(out_dir: Path | None = None, plot: str | None = None) -> dict:
+    """Fig. 9: the eigenvalues of the identified gait's strike-to-strike
+    map, by central differences and by the variational equations, labelled
+    from their eigenvectors, each with the paper's value beside it; the
+    identification's targets and intervals (stored with the parameters),
+    and the earlier ``gait-fit`` preset's eigenvalues for comparison."""
+    from ..analysis import stability
+    from ..models.steinkamp_hopper import IDENTIFIED
+
+    rm, fp = identified_gait()
     s_fd = stability(rm, fp, method="fd")
     s_var = stability(rm, fp, method="variational")
     modes = label_modes(rm.model, rm.params, fp.z, s_fd.jacobian)
     g = gait_metrics(rm.model, rm.params, fp.z)
     result = {
-        "params": rm.params, "fit_residuals": FIT.get("residuals"), "fit_names": FIT.get("names"),
+        "params": rm.params, "identification": {k: IDENTIFIED[k] for k in IDENTIFIED if k not in ("params", "z")},
         "fixed_point": dict(zip(rm.coords, map(float, fp.z))), "newton_residual": fp.residual,
         "gait": g.as_dict(), "observed": OBSERVED,
-        "modes": [{**m, "eigenvalue": [m["eigenvalue"].real, m["eigenvalue"].imag]} for m in modes],
+        "modes": [{**m, "eigenvalue": [m["eigenvalue"].real, m["eigenvalue"].imag],
+                   "paper": _paper_text(m["label"])} for m in modes],
         "eigenvalues_fd": [[e.real, e.imag] for e in s_fd.eigenvalues],
         "eigenvalues_variational": [[e.real, e.imag] for e in s_var.eigenvalues],
         "jacobian_difference": float(np.max(np.abs(s_fd.jacobian - s_var.jacobian))),
         "jacobian_fd_error": s_fd.jacobian_error,
         "max_modulus": s_fd.max_modulus, "verdict": s_fd.verdict,
         "characteristic_time_s": s_fd.characteristic_time, "paper": PAPER_EIGENVALUES,
+        "gait_fit_preset_modes": _compare_preset("gait-fit"),
     }
     path = plot or (str(Path(out_dir) / "steinkamp_fig9.png") if out_dir else None)
     if path:
@@ -347,24 +374,28 @@ def steinkamp_fig9(out_dir: Path | None = None, plot: str | None = None) -> dict
 
 def format_fig9(r: dict) -> str:
     g, obs = r["gait"], r["observed"]
+    ident = r["identification"]
     lines = [
-        "Steinkamp-hopper Fig. 9: eigenvalues of the fitted gait (strike-to-strike map, slot in body)",
+        "Steinkamp-hopper Fig. 9: eigenvalues of the identified gait (strike-to-strike map, slot in body)",
         f"gait: period {g['period_s'] * 1e3:.2f} ms (observed ~{obs['period_s'] * 1e3:.1f}), "
         f"stance {g['stance_s'] * 1e3:.2f} ms (~{obs['stance_s'] * 1e3:.0f}), "
         f"speed {g['speed_m_s']:.4f} m/s (~{obs['speed_m_s']:.1f}), {1.0 / g['step_m']:.1f} hops/m (20-25)",
         f"      leg swing forward in flight {g['swing_rad']:.3f} rad (~0.4), leg rate at strike "
         f"{g['retraction_rad_s']:.3f} rad/s ({'retraction' if g['retraction_rad_s'] < 0 else 'no retraction'})",
-        f"fixed point residual {r['newton_residual']:.1e}; fit residuals: "
-        + ", ".join(f"{k} {v:+.2e}" for k, v in (r["fit_residuals"] or {}).items()),
-        f"{'mode':<11}{'lambda':>26}{'|lambda|':>10}{'arg':>8}   paper",
+        f"fixed point residual {r['newton_residual']:.1e}",
+        "identification targets (stated, identified set, weighted residual):",
     ]
-    paper = {"speed": f"{r['paper']['speed']:.3f} (real)",
-             "totter": f"|l| {r['paper']['totter_modulus']:.3f}, arg {r['paper']['totter_arg']:.3f}",
-             "swing": "well inside the unit circle", "along-flow": "0 (GS model)"}
+    for name, t in ident["targets"].items():
+        lines.append(f"  {name:<20}{t['stated']:>10.5g}{t['computed']:>12.6g}{t['weighted']:>8.2f}  "
+                     f"{'met' if t['met'] else 'NOT met'}")
+    lines.append(f"  Jacobian rank {ident['rank']} of {len(ident['parameters'])}; conflicts: "
+                 + ("; ".join(f"{c['target']} vs {', '.join(c['opposed_by'])}" for c in ident["conflicts"])
+                    or "none"))
+    lines.append(f"{'mode':<11}{'lambda':>26}{'|lambda|':>10}{'arg':>8}   paper")
     for m in r["modes"]:
         re, im = m["eigenvalue"]
         lines.append(f"{m['label']:<11}{re:>13.6f}{im:+12.6f}j{m['modulus']:>10.5f}{m['argument']:>8.4f}   "
-                     f"{paper.get(m['label'], '')}")
+                     f"{m['paper']}")
     lines.append(f"central differences vs variational equations: Jacobians differ by {r['jacobian_difference']:.1e} "
                  f"(fd error estimate {r['jacobian_fd_error']:.1e})")
     lines.append(f"max |lambda| = {r['max_modulus']:.5f} (paper ~1.03): {r['verdict']}; characteristic time "
@@ -372,6 +403,10 @@ def format_fig9(r: dict) -> str:
     tot = [m for m in r["modes"] if m["label"] == "totter"]
     if tot and tot[0]["argument"] > 0:
         lines.append(f"totter period 2 pi / arg = {2 * math.pi / tot[0]['argument']:.1f} hops (paper ~11)")
+    old = r["gait_fit_preset_modes"]
+    lines.append("the earlier gait-fit preset (l = 0.14 m, fitted to period, stance and speed only): "
+                 + ", ".join(f"{m['label']} {m['modulus']:.3f} at {m['argument']:.3f}" for k, m in enumerate(old)
+                             if m["label"] != "along-flow" and (k == 0 or old[k - 1]["modulus"] != m["modulus"])))
     if "figure" in r:
         lines.append(f"wrote {r['figure']}")
     return "\n".join(lines)
@@ -380,14 +415,14 @@ def format_fig9(r: dict) -> str:
 # --------------------------------------------------------------- the fall (sec. 5.2)
 def steinkamp_fall(out_dir: Path | None = None, plot: str | None = None, *, perturbation: float = 1e-10,
                    max_hops: int = 3000, fall_size: float = 0.1) -> dict:
-    """Hops until a fall from the fitted gait perturbed by ``perturbation``
+    """Hops until a fall from the identified gait perturbed by ``perturbation``
     (along the most unstable eigenvector, and with no perturbation at all:
     the integration error alone), against the linear estimate
     n = ln(fall_size / perturbation) / ln |lambda_max| (sec. 5.2: "falls after
     about 700 steps ... 1.03^700 x 1e-13 ~ 0.1")."""
     from ..analysis import stability
 
-    rm, fp = fitted_gait()
+    rm, fp = identified_gait()
     s = stability(rm, fp, method="fd")
     lam, V = np.linalg.eig(s.jacobian)
     k = int(np.argmax(np.abs(lam)))
@@ -404,7 +439,9 @@ def steinkamp_fall(out_dir: Path | None = None, plot: str | None = None, *, pert
               "linear_estimate_hops": math.log(fall_size / perturbation) / math.log(mod) if mod > 1 else math.inf,
               "hops_perturbed": runs["eigenvector"]["hops"], "outcome_perturbed": runs["eigenvector"]["outcome"],
               "hops_unperturbed": runs["none"]["hops"], "outcome_unperturbed": runs["none"]["outcome"],
-              "paper": {"hops": 700, "max_modulus": 1.03}}
+              "paper": {"hops": 700, "max_modulus": 1.03, "perturbation_stated": 1e-13,
+                        "perturbation_by_its_arithmetic": 0.1 / 1.03 ** 700,
+                        "linear_estimate_at_1e-10": math.log(0.1 / 1e-10) / math.log(1.03)}}
     path = plot or (str(Path(out_dir) / "steinkamp_fall.png") if out_dir else None)
     if path:
         from ..plots import pyplot
@@ -427,13 +464,16 @@ def steinkamp_fall(out_dir: Path | None = None, plot: str | None = None, *, pert
 
 def format_fall(r: dict) -> str:
     lines = [
-        "Steinkamp-hopper sec. 5.2: hops until a fall from the fitted gait",
+        "Steinkamp-hopper sec. 5.2: hops until a fall from the identified gait",
         f"max |lambda| = {r['max_modulus']:.5f} (paper ~{r['paper']['max_modulus']})",
         f"perturbed by {r['perturbation']:g} along the leading eigenvector: {r['hops_perturbed']} hops "
         f"({r['outcome_perturbed']})",
         f"  linear estimate ln({r['fall_size']:g}/{r['perturbation']:g}) / ln|lambda_max| = "
         f"{r['linear_estimate_hops']:.0f} hops (paper: falls after ~{r['paper']['hops']} hops at 1.03)",
         f"unperturbed (integration error only): {r['hops_unperturbed']} hops ({r['outcome_unperturbed']})",
+        f"the paper's estimate '1.03^700 x 10^-13 ~ 0.1' is a typo: 1.03^700 = {1.03 ** 700:.2e}, so 0.1 needs "
+        f"{r['paper']['perturbation_by_its_arithmetic']:.1e}, the '10^-10 accuracy' of its own sentence "
+        f"(ln(0.1/1e-10) / ln 1.03 = {r['paper']['linear_estimate_at_1e-10']:.0f} hops)",
     ]
     if "figure" in r:
         lines.append(f"wrote {r['figure']}")
@@ -470,7 +510,7 @@ def steinkamp_fig6b(out_dir: Path | None = None, plot: str | None = None, *, per
     from ..analysis import stability
     from ..simulate import simulate
 
-    rm, fp = fitted_gait()
+    rm, fp = identified_gait()
     s = stability(rm, fp, method="fd")
     modes = label_modes(rm.model, rm.params, fp.z, s.jacobian)
     totter = next(m for m in modes if m["label"] == "totter")
@@ -540,23 +580,32 @@ def format_fig6b(r: dict) -> str:
 
 
 # --------------------------------------------------------------- Fig. 10
-FIG10_BOUNDS = {"c2": (0.3, 0.8), "c3": (-1.8, -1.1), "r0x": (-0.03, -0.01)}
+# the box searched, about the identified values: "a bounded neighborhood representing the maximum
+# uncertainty in the device properties" (sec. 5.2)
+FIG10_SPREAD = {"c2": 0.25, "c3": 0.35, "r0x": 0.01}
+
+
+def fig10_bounds(params) -> dict:
+    return {n: (max(params[n] - w, 0.0) if n == "c2" else params[n] - w, params[n] + w)
+            for n, w in FIG10_SPREAD.items()}
+
 
 
 def steinkamp_fig10(out_dir: Path | None = None, plot: str | None = None, *, trials: int = 40,
                     seed: int = 1) -> dict:
     """Fig. 10: a random-descent optimisation of max |lambda| (sec. 5.2) over
     the least-constrained parameters (c2, c3, r0x, as the paper's authors
-    chose), from the fitted gait; every trial's eigenvalues are kept."""
+    chose), from the identified gait; every trial's eigenvalues are kept."""
     from ..analysis import eigenvalue_descent, stability
 
-    rm, fp = fitted_gait()
-    res = eigenvalue_descent(rm, fp.z, tuple(FIG10_BOUNDS), bounds=FIG10_BOUNDS, delta_f=-3e-3, refresh=10,
+    rm, fp = identified_gait()
+    bounds = fig10_bounds(rm.params)
+    res = eigenvalue_descent(rm, fp.z, tuple(bounds), bounds=bounds, delta_f=-3e-3, refresh=10,
                              max_step=0.05, max_trials=trials, max_rejections=15, seed=seed,
                              scales={"c2": 0.5, "c3": 0.3, "r0x": 0.02})
     result = {"start_max_modulus": res.start_objective, "end_max_modulus": res.objective,
-              "start_params": {n: rm.params[n] for n in FIG10_BOUNDS},
-              "end_params": {n: res.params[n] for n in FIG10_BOUNDS}, "stop_reason": res.stop_reason,
+              "start_params": {n: rm.params[n] for n in bounds}, "bounds": bounds,
+              "end_params": {n: res.params[n] for n in bounds}, "stop_reason": res.stop_reason,
               "trials": len(res.trials), "accepted": len(res.accepted),
               "no_fixed_point": sum(1 for t in res.trials if t.reason == "no fixed point found"),
               "end_eigenvalues": [[e.real, e.imag] for e in res.eigenvalues], "seed": seed,
@@ -694,8 +743,8 @@ PAPER_LAUNCH = {"k_l": 0.5, "c_l": 0.5, "v_star": 0.551, "far_low": 0.544, "far_
 
 
 def free_speed() -> float:
-    """The fitted free gait's mean speed (m/s), the hand speed of Fig. 11."""
-    rm, fp = fitted_gait()
+    """The identified free gait's mean speed (m/s), the hand speed of Fig. 11."""
+    rm, fp = identified_gait()
     return gait_metrics(rm.model, rm.params, fp.z).speed_m_s
 
 
@@ -759,7 +808,7 @@ def steinkamp_fig11(out_dir: Path | None = None, plot: str | None = None, *, gri
     from ..analysis import stability
 
     held_st = stability(rm, fp)
-    free_rm, free_fp = fitted_gait()
+    free_rm, free_fp = identified_gait()
     free_max = stability(free_rm, free_fp).max_modulus
     ds = sweep("steinkamp-hopper-held", grid, guess=list(fp.z), section="strike", executor="serial",
                params={"v_l": v_star}, progress=False, **SOLVER)
@@ -797,6 +846,20 @@ def steinkamp_fig11(out_dir: Path | None = None, plot: str | None = None, *, gri
     return result
 
 
+def _ranges(xs, values) -> str:
+    """The x values (as 'a..b' runs) where values < 1."""
+    runs, cur = [], []
+    for x, v in zip(xs, values):
+        if v is not None and v < 1.0:
+            cur.append(x)
+        elif cur:
+            runs.append(cur)
+            cur = []
+    if cur:
+        runs.append(cur)
+    return ", ".join(f"{c[0]:g}..{c[-1]:g}" if len(c) > 1 else f"{c[0]:g}" for c in runs) or "none"
+
+
 def format_fig11(r: dict) -> str:
     lam = np.array(r["max_modulus"], float)
     held = r["held_gait"]
@@ -813,7 +876,7 @@ def format_fig11(r: dict) -> str:
              "max |lambda| at the smallest k_l, by c_l: " + ", ".join(
                  f"{c:g}: {m:.4f}" for c, m in zip(r["c_l"], r["smallest_k_row"])),
              "  (paper: tends to 1 as k_l -> 0 for c_l > ~0.03; here the real eigenvalue of the hand's offset "
-             "tends to 1, and the damper alone holds the totter pair inside only for larger c_l)",
+             "tends to 1; below 1 at the smallest k_l for c_l = " + _ranges(r["c_l"], r["smallest_k_row"]) + ")",
              "c_l \\ k_l " + "".join(f"{k:>7.3g}" for k in r["k_l"])]
     for j, c in enumerate(r["c_l"]):
         lines.append(f"{c:>9.3g} " + "".join(f"{lam[i, j]:>7.3f}" for i in range(len(r["k_l"]))))
@@ -831,7 +894,7 @@ def steinkamp_fig12(out_dir: Path | None = None, plot: str | None = None, *, fra
     fractions = np.round(np.arange(0.90, 1.121, 0.01), 4) if fractions is None else np.asarray(fractions, float)
     v_star = free_speed()
     rows = []
-    _, free_fp = fitted_gait()
+    _, free_fp = identified_gait()
     order = np.argsort(np.abs(fractions - 1.0))       # continue outwards from v*
     found = {}
     for i in order:
@@ -859,7 +922,7 @@ def steinkamp_fig12(out_dir: Path | None = None, plot: str | None = None, *, fra
     best = int(np.argmax(dist))
     from ..analysis import stability
 
-    lam = stability(fitted_gait()[0], free_fp).eigenvalues
+    lam = stability(identified_gait()[0], free_fp).eigenvalues
     real = [e.real for e in lam if abs(e.imag) < 1e-9 and abs(e) > 1e-4]
     result = {"v_star": v_star, "k_l": PAPER_LAUNCH["k_l"], "c_l": PAPER_LAUNCH["c_l"], "rows": rows,
               "force_zero_fraction": zero, "force_slope_N_per_m_s": float(np.polyfit(f * v_star, force, 1)[0]),
@@ -867,6 +930,8 @@ def steinkamp_fig12(out_dir: Path | None = None, plot: str | None = None, *, fra
               "farthest_m": float(dist[best]), "farthest_fraction": float(f[best]),
               "farthest_hops": int(ok[best]["hops"]),
               "over_4m_fractions": [float(far.min()), float(far.max())] if far.size else None,
+              "over_4m_speeds_m_s": [float(far.min() * v_star), float(far.max() * v_star)] if far.size else None,
+              "distance_by_speed": [[r["v_l"], r["distance_m"]] for r in ok],
               "paper": {**PAPER_LAUNCH, "far_fractions": [PAPER_LAUNCH["far_low"] / PAPER_LAUNCH["v_star"],
                                                           PAPER_LAUNCH["far_high"] / PAPER_LAUNCH["v_star"]]}}
     path = plot or (str(Path(out_dir) / "steinkamp_fig12.png") if out_dir else None)
@@ -907,16 +972,24 @@ def format_fig12(r: dict) -> str:
     far = r["over_4m_fractions"]
     lines.append(f"farthest: {r['farthest_m']:.2f} m ({r['farthest_hops']} hops) at v_l = "
                  f"{r['farthest_fraction']:.3f} v*; "
-                 + (f"more than 4 m for {far[0]:.3f} <= v_l/v* <= {far[1]:.3f}" if far else "never more than 4 m")
+                 + (f"more than 4 m for {far[0]:.3f} <= v_l/v* <= {far[1]:.3f} ({r['over_4m_speeds_m_s'][0]:.3f} <= "
+                    f"v_l <= {r['over_4m_speeds_m_s'][1]:.3f} m/s, width {r['over_4m_speeds_m_s'][1] - r['over_4m_speeds_m_s'][0]:.3f})"
+                    if far else "never more than 4 m")
                  + f" (paper: more than 4 m for {p['far_low']} < v_l < {p['far_high']}, i.e. "
                  f"{p['far_fractions'][0]:.3f} < v_l/v* < {p['far_fractions'][1]:.3f})")
     lines.append(f"mean force crosses zero at v_l = {r['force_zero_fraction']:.4f} v* (paper: near v*, not at it, "
                  f"Fig. 13); slope {r['force_slope_N_per_m_s']:+.3f} N per m/s "
                  f"(paper: decreasing, forces ~{p['force_N']} N)")
-    lines.append("  the force on the hopper rises with v_l where the paper's falls; the paper's own argument "
-                 "(its speed mode is unstable: a slow hopper slows further, so the hand pushes) applied to this "
-                 f"model's stable speed mode (real eigenvalue {r['free_real_eigenvalue']:.3f}: a slow hopper speeds "
-                 "up, so the hand holds it back) predicts this sign")
+    lam = r["free_real_eigenvalue"]
+    if r["force_slope_N_per_m_s"] < 0:
+        lines.append(f"  the force falls with v_l as the paper's: the free speed mode is unstable (real eigenvalue "
+                     f"{lam:.3f}), so a slow hopper slows further and the hand pushes, a fast one is held back")
+    else:
+        lines.append("  the force on the hopper rises with v_l where the paper's falls; the paper's own argument "
+                     "(its speed mode is unstable: a slow hopper slows further, so the hand pushes) applied to this "
+                     f"model's speed mode (real eigenvalue {lam:.3f}"
+                     + (": stable, a slow hopper speeds up, so the hand holds it back) predicts this sign"
+                        if abs(lam) < 1 else ") does not explain this sign"))
     if "figure" in r:
         lines.append(f"wrote {r['figure']}")
     return "\n".join(lines)
@@ -961,7 +1034,7 @@ SHORT_SEEDS = (0.15, 0.25, 0.35, 0.5)
 
 def short_period_search(rm, fp, seeds=SHORT_SEEDS) -> list[dict]:
     """Sec. 4.1's short-period gait: Newton from ballistic seeds, each the
-    strike after a flight from the fitted gait's lift-off state with its
+    strike after a flight from the identified gait's lift-off state with its
     vertical speed scaled by a factor in ``seeds`` (shorter flights than the
     long-period gait's).  One row per seed: what Newton found."""
     from ..analysis import find_fixed_point, stability
@@ -994,13 +1067,13 @@ def short_period_search(rm, fp, seeds=SHORT_SEEDS) -> list[dict]:
 
 
 def steinkamp_fig5(out_dir: Path | None = None, plot: str | None = None, *, seeds=SHORT_SEEDS) -> dict:
-    """Fig. 5: the foot centre's path over two hops of the fitted gait (the
+    """Fig. 5: the foot centre's path over two hops of the identified gait (the
     small loop where the landing path and the lift-off path cross) and the
     body-leg angle theta over a hop; and the search for the short-period
     gait of sec. 4.1."""
     from ..simulate import simulate
 
-    rm, fp = fitted_gait()
+    rm, fp = identified_gait()
     traj = simulate(rm.model, np.concatenate([fp.z, [0.0]]), "stance", rm.params, section="strike", crossings=2,
                     **SOLVER)
     path = foot_path(rm.model, rm.p, traj)
@@ -1055,7 +1128,7 @@ def steinkamp_fig5(out_dir: Path | None = None, plot: str | None = None, *, seed
 
 
 def format_fig5(r: dict) -> str:
-    lines = ["Steinkamp-hopper Fig. 5: foot path and body-leg angle on the fitted gait "
+    lines = ["Steinkamp-hopper Fig. 5: foot path and body-leg angle on the identified gait "
              f"(period {r['period_s'] * 1e3:.2f} ms, lift-off at {r['liftoff_s'] * 1e3:.2f} ms)"]
     if r["loops"]:
         for lp in r["loops"]:
@@ -1076,7 +1149,7 @@ def format_fig5(r: dict) -> str:
         if not row["found"]:
             lines.append(f"  seed x{row['seed_factor']:g}: {row['message']}")
         elif row["same_as_fitted"]:
-            lines.append(f"  seed x{row['seed_factor']:g}: the fitted (long-period) gait")
+            lines.append(f"  seed x{row['seed_factor']:g}: the identified (long-period) gait")
         else:
             lines.append(f"  seed x{row['seed_factor']:g} (flight {row['seed_flight_s'] * 1e3:.0f} ms): "
                          "a gait of period "
@@ -1084,48 +1157,56 @@ def format_fig5(r: dict) -> str:
                          f"leg swing {row['swing_rad']:.3f} rad, leg rate at strike {row['leg_rate_at_strike']:.2f} "
                          f"rad/s, max |lambda| {row['max_modulus']:.3f}")
     lines.append("short-period gait " + ("found" if r["short_period_found"] else
-                                         "not found: no seed converged to a gait shorter than the fitted one"))
+                                         "not found: no seed converged to a gait shorter than the identified one"))
     if "figure" in r:
         lines.append(f"wrote {r['figure']}")
     return "\n".join(lines)
 
 
 # --------------------------------------------------------------- the eigenvalue disagreement
-C1_STEPS = tuple(float(v) for v in np.geomspace(0.0214, 0.837, 13)[1:])
+def c1_steps(count: int = 12) -> tuple:
+    """Swing dampings from the identified c1 (the 6.5 s decay) towards 0.837
+    (the paper's "dimensionless modal damping" read as eq. 3's c1), geometric."""
+    from ..models.steinkamp_hopper import IDENTIFIED
+
+    return tuple(float(v) for v in np.geomspace(IDENTIFIED["params"]["c1"], 0.837, count + 1)[1:])
 
 
-def steinkamp_damping(out_dir: Path | None = None, plot: str | None = None, *, c1_values=C1_STEPS) -> dict:
-    """What moves the eigenvalues towards the paper's (sec. 5.1): the swing
-    damping c1 of eq. 3, stepped from the value of the 6.5 s decay (0.0214)
-    towards 0.837 (the paper's number read as eq. 3's c1), the gait refitted
-    to the observed period, stance and speed at each step (fit_gait on
-    r0x, c2, EI, L, from the previous step); and the sign of b in eq. 2 (the
-    fitted set with b = -1).  A measurement, not a fit to the eigenvalues:
-    the preset stays at the decay's c1."""
+def steinkamp_damping(out_dir: Path | None = None, plot: str | None = None, *, c1_values=None) -> dict:
+    """What the swing damping does to the eigenvalues (sec. 5.1): c1 of
+    eq. 3 stepped from the identified value (the 6.5 s decay) towards
+    0.837 (:func:`c1_steps`), the gait refitted to the observed period,
+    stance and speed at each step (:func:`refit_gait`: r0x, EI, L, from the
+    previous step), the clamped leg's swing decay time that c1 gives; and
+    the sign of b in eq. 2 (the identified set with b = -1)."""
     from ..analysis import ReturnMap, find_fixed_point, stability
-    from ..models.steinkamp_hopper import swing_mode_damping
+    from ..models.steinkamp_hopper import clamped_leg_decay_times
 
-    rm, fp = fitted_gait()
+    c1_values = c1_steps() if c1_values is None else c1_values
+    rm, fp = identified_gait()
     model, params, z = rm.model, dict(rm.params), fp.z.copy()
     rows, stop = [], None
     for c1 in c1_values:
         try:
-            z, params, resid, _ = fit_gait(model, {**params, "c1": float(c1)}, z, stages=2, max_iter=15)
+            fit = refit_gait(rm.with_params(**{**params, "c1": float(c1)}), z)
         except LocomotorRuntimeError as err:
             stop = {"c1": float(c1), "message": str(err)}
             break
+        worst = max(abs(t.weighted) for t in fit.targets)
+        if worst > 1.0:
+            stop = {"c1": float(c1), "message": f"the refit misses the observed gait ({worst:.1f} tolerances)"}
+            break
+        params, z = dict(fit.params), fit.z
         rmc = ReturnMap(model, "strike", params, **SOLVER)
         st = stability(rmc, z)
         modes = [m for m in label_modes(model, params, z, st.jacobian) if m["label"] != "along-flow"]
         g = gait_metrics(model, params, z)
-        rows.append({"c1": float(c1), "fitted": {n: params[n] for n in ("r0x", "c2", "EI", "L")},
+        rows.append({"c1": float(c1), "fitted": {n: params[n] for n in GAIT_FREE},
                      "swing_rad": g.swing_rad, "leg_rate_at_strike": g.retraction_rad_s,
                      "max_modulus": st.max_modulus,
                      "modes": [{"label": m["label"], "modulus": m["modulus"], "argument": m["argument"]}
                                for m in modes],
-                     # modal damping (sec. 3.2): c1^2 = 2 m_v / T, so T scales as 1 / c1^2 from the
-                     # c1 of a 6.5 s decay at this stiffness
-                     "decay_time_s": 6.5 * (swing_mode_damping(params, 6.5)[0] / c1) ** 2})
+                     "decay_time_s": float(clamped_leg_decay_times(params)[0])})
     b_params = {**rm.params, "b": -1.0}
     rmb = ReturnMap(model, "strike", b_params, **SOLVER)
     it = rmb.iterate(fp.z, 50)
@@ -1150,9 +1231,12 @@ def format_damping(r: dict) -> str:
                      f"{row['leg_rate_at_strike']:>9.2f}   {modes}")
     if r["stopped"]:
         lines.append(f"no refitted gait at c1 = {r['stopped']['c1']:.4f}: {r['stopped']['message']}")
-    lines.append("  (decay s: the clamped leg's swing decay time that c1 implies at the refitted stiffness, "
+    lines.append("  (decay s: the clamped leg's swing decay time that c1 gives at the refitted stiffness, "
                  "measured 6.5 s; swing: the leg's forward swing in flight, observed ~0.4 rad)")
+    lines.append("  the paper tuned its damping the other way round (sec. 3.2, 4.1): c2 and c3 to the period, "
+                 "the step length and the long-period (totter) eigenvalue; the identified default does the same "
+                 "with every stated target (steinkamp-fig9), so these rows show what c1 alone does from there")
     b = r["b_minus_one"]
-    lines.append(f"b = -1 in eq. 2 (the fitted set otherwise): {b['hops']} hops from the fitted gait "
+    lines.append(f"b = -1 in eq. 2 (the identified set otherwise): {b['hops']} hops from the identified gait "
                  f"({b['outcome']}); Newton from it: {b['newton']}")
     return "\n".join(lines)
