@@ -154,7 +154,7 @@ def _steinkamp_fig9(r: dict) -> list[Comparison]:
         Comparison("speed eigenvalue", p["speed"], speed["modulus"] if speed else None, 0.005,
                    note="Steinkamp-hopper sec. 5.1, 'about 1.03': half a unit in its last digit"),
         Comparison("|lambda_totter|", p["totter_modulus"], totter["modulus"] if totter else None, 0.005,
-                   note="sec. 5.1: 0.985; the fit matches the observed gait, not these eigenvalues"),
+                   note="sec. 5.1: 0.985; a target of the identification (steinkamp-fig9 lists its residual)"),
         Comparison("arg lambda_totter [rad]", p["totter_arg"], totter["argument"] if totter else None, 0.05,
                    note="sec. 5.1: 0.558 rad, 'about 11 hops a cycle' (0.05 rad: one hop in 11)"),
         Comparison("characteristic time [s]", 3.0, r["characteristic_time_s"], 0.5,
@@ -387,7 +387,7 @@ def _akh_clock_grid(r: dict) -> list[Comparison]:
 
 
 def _free_speed_note(v: float) -> str:
-    return ("Steinkamp-hopper Fig. 11-12: 'v* ~ 0.551'; here the speed of the fitted gait, whose fit targets the "
+    return ("Steinkamp-hopper Fig. 11-12: 'v* ~ 0.551'; here the speed of the identified gait, which targets the "
             f"observed ~0.5 m/s (steinkamp-fig9), {v:.4f} m/s; the launch speeds are compared as fractions of v*")
 
 
@@ -436,9 +436,8 @@ def _steinkamp_fig12(r: dict) -> list[Comparison]:
         Comparison("mean launch force decreasing in v_l", "Fig. 12: smooth, monotonically decreasing",
                    f"slope {r['force_slope_N_per_m_s']:+.3f} N per m/s", QUALITATIVE,
                    r["force_slope_N_per_m_s"] < 0.0,
-                   "the paper's argument (an unstable speed mode: a slow hopper slows further, so the hand "
-                   "pushes) applied to this model's stable speed mode (real eigenvalue "
-                   f"{r['free_real_eigenvalue']:.3f}) predicts the rising force"),
+                   "the paper's argument: an unstable speed mode (here real eigenvalue "
+                   f"{r['free_real_eigenvalue']:.3f}) makes a slow hopper slow further, so the hand pushes"),
         Comparison("mean force crosses zero near v*, not at it", "Fig. 13: crosses zero very near v*, "
                    "does not vanish at v*", f"crosses zero at v_l = {zero:.4f} v*", QUALITATIVE,
                    math.isfinite(zero) and 0.0 < abs(zero - 1.0) <= 0.01,
