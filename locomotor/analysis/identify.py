@@ -7,8 +7,9 @@ stability) with a stated value and a tolerance, an equality or a bound
 violated).  For every trial parameter set the gait is the fixed point of
 the return map, found by Newton from the last one (warm start predicted
 to first order by the implicit function theorem, dz = (I - DR)^-1 dR, DR
-the engine's Jacobian of the map), and its stability the eigenvalues of
-DR (the variational equations by default).  The weighted residuals
+the engine's Jacobian of the map, where the targets needed it), and its
+stability the eigenvalues of DR (the variational equations by default),
+computed only when a target asks.  The weighted residuals
 (value - target) / tolerance are minimised by
 ``scipy.optimize.least_squares`` (trust region reflective, bounds), the
 parameters scaled to [0, 1] over their bounds.  Derivatives with respect
@@ -84,16 +85,28 @@ class Target:
         return r
 
 
-@dataclass
 class GaitPoint:
     """What a target function sees: the map at the trial parameters, its
-    fixed point and stability, and a ``cache`` that targets share (a gait
-    simulation, mode labels) within one parameter set."""
+    fixed point, its ``stability`` (computed when a target or the next
+    prediction first asks for it: targets of the gait alone cost no
+    Jacobian), and a ``cache`` that targets share (a gait simulation, mode
+    labels) within one parameter set."""
 
-    rmap: ReturnMap
-    fixed_point: FixedPointResult
-    stability: Stability
-    cache: dict = field(default_factory=dict)
+    def __init__(self, rmap: ReturnMap, fixed_point: FixedPointResult, stability_result: Stability | None = None,
+                 method: str = "variational"):
+        self.rmap, self.fixed_point, self.method = rmap, fixed_point, method
+        self._stability = stability_result
+        self.cache: dict = {}
+
+    @property
+    def stability(self) -> Stability:
+        if self._stability is None:
+            self._stability = stability(self.rmap, self.fixed_point, method=self.method)
+        return self._stability
+
+    @property
+    def has_stability(self) -> bool:
+        return self._stability is not None
 
     @property
     def model(self):
@@ -260,8 +273,7 @@ class _Chain:
                 break
         else:
             raise LocomotorRuntimeError(f"no fixed point at {self._describe(u)}: {fp.message}")
-        st = stability(rm, fp, method=self.method)
-        point = GaitPoint(rm, fp, st)
+        point = GaitPoint(rm, fp, method=self.method)
         self.last = (np.array(u, float), point)
         return point
 
@@ -270,6 +282,9 @@ class _Chain:
         first-order change of the fixed point with the parameters."""
         if base is None:
             raise LocomotorRuntimeError("identify: no fixed point to start from")
+        if not base.has_stability:
+            # no Jacobian at hand (the targets need none): Newton starts from the last fixed point
+            return base.z
         z, J = base.z, base.stability.jacobian
         res = rm.step(z)
         if not res.outcome.ok:
