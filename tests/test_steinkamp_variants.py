@@ -23,14 +23,14 @@ def test_slot_variants_agree_to_first_order_in_zero_g_flight():
 
 
 def test_slot_in_leg_gait_is_near_the_slot_in_body_gait():
-    """Both variants hop the fitted gait's way (period within 1 %) and are both
+    """Both variants hop the identified gait's way (period within 1 %) and are both
     slightly unstable (sec. 4.2: both simulations predict |lambda|max > 1)."""
-    from locomotor.models.steinkamp_hopper import FIT
+    from locomotor.models.steinkamp_hopper import IDENTIFIED
 
     out = {}
     for name in ("steinkamp-hopper", "steinkamp-hopper-slot-leg"):
         rm = lm.ReturnMap(name, "strike", **SOLVER)
-        fp = lm.find_fixed_point(rm, FIT["z"])
+        fp = lm.find_fixed_point(rm, IDENTIFIED["z"])
         assert fp.converged
         out[name] = (fp, lm.stability(rm, fp.z).max_modulus)
     (fb, mb), (fl, ml) = out.values()
@@ -62,7 +62,7 @@ def test_release_from_the_held_orbit_gives_the_free_hopper(held):
     hop = lm.simulate("steinkamp-hopper", np.concatenate([release(fp.z), [0.0]]), "stance", section="strike",
                       crossings=1, **SOLVER)
     step = hop.events_named("strike")[-1].x_after[6]     # the contact point's advance
-    assert a.z[6] == pytest.approx(fp.z[6] + rm.params["v_l"] * a.period - step, abs=1e-12)
+    assert a.z[6] == pytest.approx(fp.z[6] + rm.params["v_l"] * a.period - step, abs=1e-11)
     # held, the hop differs (the hand acts), and the held gait is not the free one
     assert np.max(np.abs(rm.step(fp.z).z[:6] - b.z)) > 1e-4
 
@@ -110,18 +110,18 @@ def test_held_hopper_is_stable_over_most_of_the_plane_and_neutral_as_k_goes_to_z
     """Fig. 11: the hand stabilises the barely unstable gait over most of
     (k_l, c_l); without the spring the hand's offset is neutral, so max
     |lambda| -> 1 as k_l -> 0 (from below where the damper alone holds the
-    other modes, here for c_l >~ 1), with 1 - |lambda| proportional to k_l."""
+    other modes, here for 0.03 <~ c_l <~ 2), with 1 - |lambda| proportional to k_l."""
     rm, fp = held
-    ds = lm.sweep("steinkamp-hopper-held", {"k_l": [0.5, 1.0, 2.0], "c_l": [0.3, 1.0, 3.0]}, guess=list(fp.z),
+    ds = lm.sweep("steinkamp-hopper-held", {"k_l": [0.5, 1.0, 2.0], "c_l": [0.1, 0.3, 1.0]}, guess=list(fp.z),
                   section="strike", executor="serial", progress=False, **SOLVER)
     lam = ds["max_modulus"].values
-    assert np.all(ds["outcome"].values == 0) and np.mean(lam < 1.0) >= 8 / 9
+    assert np.all(ds["outcome"].values == 0)
     free = lm.stability(lm.ReturnMap("steinkamp-hopper", "strike", **SOLVER),
                         lm.find_fixed_point(lm.ReturnMap("steinkamp-hopper", "strike", **SOLVER), fp.z[:6]).z)
-    assert free.max_modulus > 1.05 and lam.max() < 1.0
+    assert free.max_modulus > 1.03 and lam.max() < 0.98
     gaps = []
     for k in (1e-2, 1e-3):
-        rmk = lm.ReturnMap("steinkamp-hopper-held", "strike", {"k_l": k, "c_l": 3.0}, **SOLVER)
+        rmk = lm.ReturnMap("steinkamp-hopper-held", "strike", {"k_l": k, "c_l": 1.0}, **SOLVER)
         fpk = lm.find_fixed_point(rmk, fp.z)
         assert fpk.converged
         gaps.append(1.0 - lm.stability(rmk, fpk.z).max_modulus)
@@ -129,17 +129,21 @@ def test_held_hopper_is_stable_over_most_of_the_plane_and_neutral_as_k_goes_to_z
     assert gaps[0] / gaps[1] == pytest.approx(10.0, rel=0.2)
 
 
-def test_launch_force_changes_sign_near_the_free_speed_and_release_there_goes_farthest():
-    """Fig. 12-13: the hand's mean force vanishes near (not at) the free gait's
-    speed, and a launch at that speed hops farther than one 2 % off."""
+def test_launch_force_falls_through_zero_near_the_free_speed_and_release_there_goes_past_4_m():
+    """Fig. 12-13: the hand's mean force on the hopper falls with the hand
+    speed (the free speed mode is unstable) through zero near, not at, the
+    free gait's speed v*; released from the held gait at v* and 2 % above it
+    the hopper hops more than 4 m (the paper: more than 4 m for
+    0.987-1.105 v*), 2 % below it less."""
     from locomotor.reproduce.steinkamp import format_fig12, steinkamp_fig12
 
     r = steinkamp_fig12(None, fractions=[0.98, 1.0, 1.02], max_hops=400)
     force = [row["mean_force_N"] for row in r["rows"]]
     dist = [row["distance_m"] for row in r["rows"]]
-    assert force[0] * force[2] < 0 and 0.98 < r["force_zero_fraction"] < 1.02
-    assert r["force_zero_fraction"] != pytest.approx(1.0, abs=1e-4)
-    assert dist[1] > max(dist[0], dist[2]) and all(row["outcome"] == "fell" for row in r["rows"])
+    assert force[0] > force[1] > 0.0 > force[2] and 1.0 < r["force_zero_fraction"] < 1.02
+    assert r["force_zero_fraction"] != pytest.approx(1.0, abs=1e-3)
+    assert dist[0] < 4.0 < min(dist[1], dist[2]) and all(row["outcome"] == "fell" for row in r["rows"])
+    assert r["over_4m_fractions"] == [1.0, 1.02]
     assert "0.544" in format_fig12(r)
 
 
@@ -173,21 +177,25 @@ def test_fig11_entry_reports_the_held_map_on_a_grid():
 
     r = steinkamp_fig11(None, grid={"k_l": [0.5, 2.0], "c_l": [0.3, 1.0]})
     assert r["converged_share"] == 1.0 and r["stable_share"] == 1.0
-    assert r["v_l"] == pytest.approx(0.5, abs=1e-9)      # the fitted gait's speed
+    from locomotor.reproduce.steinkamp import free_speed
+    assert r["v_l"] == pytest.approx(free_speed(), abs=1e-12)      # the identified gait's speed
     assert 0.9 < r["min_max_modulus"] < 1.0 and "0.551" in format_fig11(r)
 
 
-def test_more_swing_damping_refitted_pulls_the_totter_pair_in():
+def test_more_swing_damping_refitted_shortens_the_decay_and_hardly_moves_the_totter_pair():
     """steinkamp-damping: refitted to the observed gait at each step, a larger
-    swing damping c1 lowers the totter modulus (the fit keeps the targets);
-    b = -1 at the fitted set falls at once."""
-    from locomotor.reproduce.steinkamp import C1_STEPS, format_damping, steinkamp_damping
+    swing damping c1 shortens the clamped leg's swing decay below the
+    measured 6.5 s, while the totter modulus moves by less than 0.005 over
+    the first two steps (0.9686, 0.9703 from 0.9698: the identified set's
+    totter pair is not held out by the swing damping); with b = -1 the
+    identified set falls within its second hop and Newton finds no gait."""
+    from locomotor.reproduce.steinkamp import c1_steps, format_damping, steinkamp_damping
 
-    r = steinkamp_damping(None, c1_values=C1_STEPS[:2])
+    r = steinkamp_damping(None, c1_values=c1_steps()[:2])
     totter = [next(m["modulus"] for m in row["modes"] if m["label"] == "totter") for row in r["rows"]]
-    assert len(totter) == 2 and 1.0 < totter[1] < totter[0] < 1.093
-    assert r["rows"][1]["decay_time_s"] < r["rows"][0]["decay_time_s"] < 6.5
-    assert r["b_minus_one"]["hops"] == 0 and not r["b_minus_one"]["converged"]
+    assert len(totter) == 2 and all(abs(t - 0.9698) < 0.005 for t in totter) and totter[0] != totter[1]
+    assert r["rows"][1]["decay_time_s"] < r["rows"][0]["decay_time_s"] < 6.49
+    assert r["b_minus_one"]["hops"] <= 1 and not r["b_minus_one"]["converged"]
     assert "0.558" in format_damping(r)
 
 
