@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model import LocomotorRuntimeError, ModelError
+from ..model import LocomotorRuntimeError
 from ..plots import save
 
 __all__ = [
