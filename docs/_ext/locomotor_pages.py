@@ -391,6 +391,10 @@ REDUCED = {
                        "the full grid is 1815 hexapod runs of 10 s (about 16 min on 2 cores); this page runs "
                        "18 of them (t_c 0.24 s; d_f 0.52, 0.60; phi_s 0.84, 0.94, 1.04; phi_o -0.16, -0.06, 0.04)",
                        "[the full grid's numbers](../../akh_clock.md)"),
+    "steinkamp-damping": ({"first_steps": 2},
+                          "each of the 12 damping steps refits the gait to the observed period, stance and "
+                          "speed (about 2 min a step on 2 cores); this page runs the first 2 and the b = -1 check",
+                          "`locomotor reproduce steinkamp-damping`"),
 }
 
 

@@ -1172,17 +1172,21 @@ def c1_steps(count: int = 12) -> tuple:
     return tuple(float(v) for v in np.geomspace(IDENTIFIED["params"]["c1"], 0.837, count + 1)[1:])
 
 
-def steinkamp_damping(out_dir: Path | None = None, plot: str | None = None, *, c1_values=None) -> dict:
+def steinkamp_damping(out_dir: Path | None = None, plot: str | None = None, *, c1_values=None,
+                      first_steps: int | None = None) -> dict:
     """What the swing damping does to the eigenvalues (sec. 5.1): c1 of
     eq. 3 stepped from the identified value (the 6.5 s decay) towards
     0.837 (:func:`c1_steps`), the gait refitted to the observed period,
     stance and speed at each step (:func:`refit_gait`: r0x, EI, L, from the
     previous step), the clamped leg's swing decay time that c1 gives; and
-    the sign of b in eq. 2 (the identified set with b = -1)."""
+    the sign of b in eq. 2 (the identified set with b = -1).  ``first_steps``:
+    only the first that many of the steps (each is a refit of the gait)."""
     from ..analysis import ReturnMap, find_fixed_point, stability
     from ..models.steinkamp_hopper import clamped_leg_decay_times
 
     c1_values = c1_steps() if c1_values is None else c1_values
+    if first_steps is not None:
+        c1_values = tuple(c1_values)[:first_steps]
     rm, fp = identified_gait()
     model, params, z = rm.model, dict(rm.params), fp.z.copy()
     rows, stop = [], None
