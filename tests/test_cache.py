@@ -300,3 +300,81 @@ def test_cache_of_another_user_with_private_files_is_bypassed(filled, shared_tmp
     out, tmp = run_as_other_user(shared_tmp, shared / "cache")
     assert out["hits"] == 0  # unreadable: compiled again, privately
     assert len(out["warnings"]) == 1 and str(shared / "cache") in out["warnings"][0]
+
+
+# -- planted code: nothing found in a cache folder others can write runs ----
+
+class Planted:
+    """A pickle that creates ``marker`` when it is loaded."""
+
+    def __init__(self, marker):
+        self.marker = str(marker)
+
+    def __reduce__(self):
+        return (open, (self.marker, "w"))
+
+
+def plant_index(folder, marker):
+    """Replace an index of the entry by numba's version header followed by
+    the payload, where numba keeps (stamp, overloads)."""
+    import pickle
+
+    index = next((entry(folder) / "__pycache__").glob(f"{stem_of()}.model_twice_plus_one-*.nbi"))
+    index.write_bytes(pickle.dumps(codegen.numba.__version__) + pickle.dumps(Planted(marker)))
+    return index
+
+
+def test_damage_check_parses_and_does_not_unpickle(filled, copy_of, tmp_path):
+    import pickle
+
+    folder = copy_of(filled)
+    marker = tmp_path / "ran"
+    index = plant_index(folder, marker)
+    assert cache._damage(entry(folder), stem_of()) is None  # well formed: left to numba, in a safe folder
+    assert not marker.exists()
+    index.write_bytes(pickle.dumps(Planted(marker)))  # a payload where the version string belongs
+    assert "version string" in cache._damage(entry(folder), stem_of())
+    assert not marker.exists()
+
+
+@pytest.mark.parametrize("how", ["folder writable by others", "folder of another user", "entry of another user"])
+def test_planted_index_is_not_run(filled, copy_of, tmp_path, monkeypatch, how):
+    if how != "folder writable by others" and not ROOT:
+        pytest.skip("files owned by another user need root to make")
+    folder = copy_of(filled)
+    marker = tmp_path / "ran"
+    index = plant_index(folder, marker)
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))
+    (tmp_path / "tmp").mkdir()
+    monkeypatch.setattr(cache, "_warned", set())
+    if how == "folder writable by others":
+        os.chmod(entry(folder) / "__pycache__", 0o777)
+    elif how == "folder of another user":
+        for p in [folder, *folder.rglob("*")]:
+            os.chown(p, NOBODY, NOBODY)
+    else:
+        os.chown(index, NOBODY, NOBODY)
+    with warnings_caught() as caught:
+        mod = fresh_load(folder, monkeypatch)
+        assert mod.model_twice_plus_one.ctypes(2.0) == 5.0 and mod.thrice_later(2.0) == 6.0
+    assert not marker.exists()
+    messages = [str(w.message) for w in caught if issubclass(w.category, cache.CacheWarning)]
+    if how == "entry of another user":
+        # our own folder: the foreign file is discarded, and the entry compiled again
+        assert messages == [] and mod.model_twice_plus_one.cache_hits == 0
+        assert index.stat().st_uid == os.getuid()
+    else:
+        assert len(messages) == 1 and "not safe" in messages[0] and str(entry(folder)) in messages[0]
+        assert "compiling there" in messages[0]
+        assert index.exists()  # a folder not ours is left alone
+
+
+def warnings_caught():
+    import warnings
+
+    class Caught(warnings.catch_warnings):
+        def __enter__(self):
+            got = super().__enter__()
+            warnings.simplefilter("always")
+            return got
+    return Caught(record=True)

@@ -18,14 +18,22 @@ What a user can rely on:
   index or object files) is detected before numba reads it, discarded and
   rebuilt once; an error that remains names the entry's path;
 * files are written atomically (a temporary file, then a rename) with mode
-  0644, folders created 0755, so that one user's cache can serve others.
+  0644, folders created 0755, so that one user's cache can serve others;
+* nothing found in a cache is executed or unpickled unless the folder and
+  the file belong to this user or to root and cannot be written by group
+  or others (numba unpickles its index and object files, Python imports
+  the modules): a cache folder that fails this is bypassed with one
+  warning, an entry file that fails it is discarded (or, in a read-only
+  folder, not copied), and the check for damage parses numba's pickles
+  without loading them.
 """
 from __future__ import annotations
 
+import io
 import os
-import pickle
 import pickletools
 import shutil
+import stat
 import tempfile
 import warnings
 from pathlib import Path
@@ -100,14 +108,55 @@ def _private_is_safe(root: Path) -> bool:
     return (not hasattr(os, "getuid") or st.st_uid == os.getuid()) and not st.st_mode & 0o022
 
 
+def _untrusted(path: Path) -> str | None:
+    """Why what ``path`` holds must not be executed (None: it may be): it
+    belongs to a user other than this one and root, or group or others may
+    write it.  A path that does not exist holds nothing."""
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        return None
+    except OSError as exc:
+        return f"{path}: {exc.strerror or exc}"
+    if hasattr(os, "getuid") and st.st_uid not in (0, os.getuid()):
+        return f"{path} belongs to user {st.st_uid}"
+    if st.st_mode & 0o022:
+        return f"{path} can be written by others (mode {stat.S_IMODE(st.st_mode):o})"
+    return None
+
+
+def _untrusted_folder(folder: Path) -> str | None:
+    """Why the cache folder ``folder`` must not be used: checked are the
+    folder, the one it is in (which could swap it) and numba's folder for
+    its entries with its parent."""
+    numba_folder = numba_cache_path(folder / "entry.py")
+    for p in dict.fromkeys([folder.parent, folder, numba_folder.parent, numba_folder]):
+        reason = _untrusted(p)
+        if reason:
+            return reason
+    return None
+
+
+def _untrusted_files(folder: Path, stem: str) -> str | None:
+    for f in entry_files(folder, stem):
+        reason = _untrusted(f)
+        if reason:
+            return reason
+    return None
+
+
 def writable_folder(preferred: Path) -> tuple[Path, Path | None]:
     """(folder to write in, read-only folder to copy entries from or None).
 
-    ``preferred`` when it is writable; else this user's private folder, with
-    ``preferred`` as the source of entries when it can be read, and one
-    warning naming ``preferred``."""
+    ``preferred`` when it is writable and safe (:func:`_untrusted_folder`);
+    else this user's private folder, with ``preferred`` as the source of
+    entries when it can be read and is safe, and one warning naming
+    ``preferred``."""
+    unsafe = None
     if _is_writable(preferred) and _is_writable(numba_cache_path(preferred / "entry.py")):
-        return preferred, None
+        unsafe = _untrusted_folder(preferred)
+        if unsafe is None:
+            return preferred, None
     root = private_root()
     private = root / preferred.name
     try:
@@ -121,12 +170,15 @@ def writable_folder(preferred: Path) -> tuple[Path, Path | None]:
     if not _is_writable(private):
         raise CacheError(f"neither the cache folder {preferred} nor the fallback {private} can be written; "
                          "set LOCOMOTOR_CACHE_DIR to a writable folder")
+    if unsafe is None:
+        unsafe = _untrusted_folder(preferred)
     try:
-        readable = preferred.is_dir() and os.access(preferred, os.R_OK | os.X_OK)
+        readable = unsafe is None and preferred.is_dir() and os.access(preferred, os.R_OK | os.X_OK)
     except OSError:
         readable = False
     how = "reading its entries and compiling the rest" if readable else "compiling there"
-    _warn_once(f"the compiled-code cache {preferred} cannot be written; using {private} "
+    why = f"is not safe to use ({unsafe})" if unsafe else "cannot be written"
+    _warn_once(f"the compiled-code cache {preferred} {why}; using {private} "
                f"({how}; set LOCOMOTOR_CACHE_DIR to choose)")
     return private, (preferred if readable else None)
 
@@ -192,7 +244,8 @@ def _copy_entry(source_folder: Path, folder: Path, stem: str, text: str) -> None
     """Copy a read-only folder's intact entry ``stem`` into ``folder``."""
     src_module = source_folder / f"{stem}.py"
     try:
-        if src_module.read_text() != text or _damage(source_folder, stem):
+        if (_untrusted_files(source_folder, stem) or src_module.read_text() != text
+                or _damage(source_folder, stem)):
             return
     except OSError:
         return
@@ -206,32 +259,43 @@ def _copy_entry(source_folder: Path, folder: Path, stem: str, text: str) -> None
     write_atomic(folder / f"{stem}.py", text)
 
 
+_VERSION_OPCODES = {"PROTO", "FRAME", "SHORT_BINUNICODE", "BINUNICODE", "UNICODE", "MEMOIZE", "BINPUT",
+                    "PUT", "STOP"}
+
+
+def _walk_pickle(fh) -> list:
+    """The opcodes of one pickle stream read from ``fh``, parsed and not
+    executed (a pickle from anyone can run code when loaded)."""
+    return [(op.name, arg) for op, arg, _ in pickletools.genops(fh)]
+
+
 def _damage(folder: Path, stem: str) -> str | None:
     """What is wrong with numba's files of ``stem`` (None: nothing found).
 
-    Reads them as numba does (``numba.core.caching.IndexDataCacheFile``): an
-    index is the pickled numba version, then a pickled (stamp, overloads
-    dict); each object file one complete pickle stream.  Indexes of other numba versions are
-    ignored by numba, and here."""
+    Parses them as numba writes them (``numba.core.caching.IndexDataCacheFile``),
+    without unpickling: an index is a pickled version string, then one
+    complete pickle stream (stamp, overloads); each object file one complete
+    pickle stream.  Indexes of other numba versions are ignored by numba,
+    and here.  A well-formed pickle of the wrong thing is left to numba,
+    whose failure rebuilds the entry once (:func:`codegen._load`)."""
     for f in entry_files(folder, stem)[1:]:
         try:
             if f.suffix == ".nbi":
                 with open(f, "rb") as fh:
-                    version = pickle.load(fh)
+                    header = _walk_pickle(fh)
                     rest = fh.read()
+                if any(name not in _VERSION_OPCODES for name, _ in header):
+                    return f"{f}: the index does not start with a version string"
+                version = next((arg for name, arg in header if isinstance(arg, str)), None)
                 if version != numba.__version__:
                     continue
-                stamp, overloads = pickle.loads(rest)
                 # a data file it names may be missing (numba writes the
                 # index first): numba then compiles again, no damage
-                if not isinstance(overloads, dict):
-                    return f"{f}: the index holds no table of compiled versions"
+                _walk_pickle(io.BytesIO(rest))
             elif f.suffix == ".nbc":
-                # walked, not loaded: unpickling needs the module imported
                 with open(f, "rb") as fh:
-                    for _ in pickletools.genops(fh.read()):
-                        pass
-        except Exception as exc:  # any failure to read back is damage
+                    _walk_pickle(fh)
+        except Exception as exc:  # any failure to parse is damage
             return f"{f}: {type(exc).__name__}: {exc}"
     return None
 
@@ -249,7 +313,7 @@ def prepare_entry(preferred: Path, stem: str, text: str) -> Path:
     if current is None and source is not None:
         _copy_entry(source, folder, stem, text)
         current = path.read_text() if path.exists() else None
-    if current != text or _damage(folder, stem):
+    if current != text or _untrusted_files(folder, stem) or _damage(folder, stem):
         discard_entry(folder, stem)
         write_atomic(path, text)
     _make_dirs(numba_cache_path(path), DIR_MODE)
