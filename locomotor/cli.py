@@ -128,6 +128,15 @@ def prepare_output(path: str | None, option: str, folder: bool = False) -> str |
         return None
     target = Path(path)
     try:
+        if not folder:
+            from .outputs import output_target
+
+            try:
+                target = output_target(path)
+            except OSError:
+                # a device, FIFO or socket is refused when the result is
+                # written (exit 6, the result kept); opening it here could block
+                return path
         if folder:
             target.mkdir(parents=True, exist_ok=True)
             tempfile.TemporaryFile(dir=target).close()
@@ -147,10 +156,14 @@ def prepare_output(path: str | None, option: str, folder: bool = False) -> str |
 
 
 def write_or_keep(path: str, write, suffix: str, as_json: bool) -> bool:
-    """Write with ``write(path)``; if that fails, write to a temporary file
-    instead and say both on stderr.  True when ``path`` was written."""
+    """Write ``path`` by ``write(tmp)`` under the rule of :mod:`locomotor.outputs`
+    (through symbolic links, a regular file or a new one, a temporary file
+    renamed); if that fails, write to a temporary file instead and say both
+    on stderr.  True when ``path`` was written."""
+    from .outputs import write_file
+
     try:
-        write(path)
+        write_file(path, write)
         _note(f"wrote {path}", as_json)
         return True
     except OSError as exc:
@@ -344,6 +357,18 @@ def simulate_cmd(model, params, preset, x0, mode, initial, strides, section, t_e
     if plot:
         written &= write_or_keep(plot, lambda path: _plot_trajectory(traj, path), ".png", as_json)
     sys.exit(code if written else EXIT_WRITE)
+
+
+def _write_figure(fig, path, as_json, dpi: int = 110) -> bool:
+    """``write_or_keep`` of a figure, to exactly ``path``; the figure is closed."""
+    from .outputs import figure_format
+    from .plots import pyplot
+
+    fmt = figure_format(fig, path)
+    try:
+        return write_or_keep(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format=fmt), f".{fmt}", as_json)
+    finally:
+        pyplot().close(fig)
 
 
 def _plot_trajectory(traj, path):
@@ -577,21 +602,18 @@ def continue_cmd(model, param, start, stop, at, params, preset, section, fixed, 
                 click.echo(f"  {sp.label} {sp.kind} at {param} = {sp.param:.12g}: "
                            + ", ".join(f"{c}={v:.10g}" for c, v in zip(b.coords, sp.z))
                            + f"; eigenvalues {ev}" + ("" if sp.located else f" ({sp.message})"))
+    written = True
     if plot:
-        from .plots import plot_bifurcation, pyplot, save
+        from .plots import plot_bifurcation
 
         ax = plot_bifurcation(branches, coord=coord)
         ax.figure.tight_layout()
-        save(ax.figure, plot)
-        pyplot()
-        if not as_json:
-            click.echo(f"wrote {plot}")
-    written = True
+        written &= _write_figure(ax.figure, plot, as_json)
     if html_out and branches[0].points:
         from .report import continuation_report, write_page
 
         html = continuation_report(branches, coord=coord)
-        written = write_or_keep(html_out, lambda path: write_page(html, path), ".html", as_json)
+        written &= write_or_keep(html_out, lambda path: write_page(html, path), ".html", as_json)
     if not branches[0].points:
         sys.exit(EXIT_NOT_CONVERGED)
     if not written:
@@ -718,8 +740,10 @@ def plot_sweep_cmd(store, var, x, y, select, out):
     """Heat map of a sweep STORE (complete or not), the stable region outlined."""
     from .plots import plot_sweep
 
-    plot_sweep(store, var, x=x, y=y, select=_pairs(select, "select"), path=out)
-    click.echo(f"wrote {out}")
+    prepare_output(out, "--out")
+    ax = plot_sweep(store, var, x=x, y=y, select=_pairs(select, "select"))
+    if not _write_figure(ax.figure, out, False):
+        sys.exit(EXIT_WRITE)
 
 
 @main.command("animate")

@@ -145,15 +145,16 @@ def flagship_figure(traj: Trajectory, it: Iterates, coords, fixed_point, path: s
 
 
 def save(fig, path, dpi: int = 110, tight: bool = False) -> str:
-    """Write ``fig`` to ``path`` (its folder made if missing) and close it;
-    ``tight``: lay it out first."""
-    from pathlib import Path
+    """Write ``fig`` to exactly ``path`` (its folder made if missing; the
+    rule of :mod:`locomotor.outputs`) and close it; ``tight``: lay it out first."""
+    from .outputs import save_figure
 
     if tight:
         fig.tight_layout()
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
-    pyplot().close(fig)
+    try:
+        save_figure(fig, path, dpi=dpi)
+    finally:
+        pyplot().close(fig)
     return str(path)
 
 

@@ -13,9 +13,7 @@ import base64
 import html
 import io
 import math
-import os
 import re
-import tempfile
 from pathlib import Path
 
 __all__ = ["page", "section", "table", "svg_of_figure", "png_data_uri", "fmt", "esc", "write_page"]
@@ -152,18 +150,10 @@ def page(title: str, subtitle: str, sections: list[str], kind: str) -> str:
 
 
 def write_page(text: str, path) -> Path:
-    """Write ``text`` to ``path`` atomically (a temporary file beside it,
-    then a rename), so an existing page is never left half-written; on an
-    OSError the temporary file is removed and the error raised."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    """Write ``text`` to ``path`` under the rule of :mod:`locomotor.outputs`:
+    through a symbolic link, onto a regular file or a new one only (else an
+    OSError), atomically (a temporary file beside it, then a rename), so an
+    existing page is never left half-written."""
+    from ..outputs import write_text
+
+    return write_text(path, text)

@@ -19,6 +19,7 @@ import click
 import numpy as np
 
 from ..model import ModelError
+from ..outputs import copy_file
 
 __all__ = ["ENTRIES", "Entry", "run_entry", "slip_seyfarth", "with_comparisons"]
 
@@ -211,7 +212,8 @@ def run_entry(name: str, out_dir: str | None = "out", plot: str | None = None, a
     moves = []                       # (made here, goes there)
     kwargs = {}
     if plot is not None:
-        kwargs["plot"] = str(work / "plot" / Path(plot).name)
+        # a name with a suffix: a figure is saved to exactly its path, whatever --plot is
+        kwargs["plot"] = str(work / "plot" / ("figure" + (Path(plot).suffix or ".png")))
         (work / "plot").mkdir()
     if out_dir:
         (work / "out").mkdir()
@@ -228,11 +230,10 @@ def run_entry(name: str, out_dir: str | None = "out", plot: str | None = None, a
     failed = []
     for path, target in moves:
         try:
-            target.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copyfile(path, target)
+            copy_file(path, target)
         except OSError as exc:
             failed.append((target, exc))
-    _show(entry, result, as_json)
+    _show(entry, result, as_json, unwritten={str(target) for target, _ in failed})
     if failed:
         target, exc = failed[0]
         error = OSError(exc.errno, f"{len(failed)} file(s) not written (first: {target}: "
@@ -250,11 +251,15 @@ def with_comparisons(name: str, result: dict) -> dict:
     return {**result, "comparisons": [c.as_dict() for c in comparisons_of(name, result)]}
 
 
-def _show(entry, result, as_json: bool) -> None:
+def _show(entry, result, as_json: bool, unwritten: set[str] = frozenset()) -> None:
+    """Print the result; an entry's "wrote PATH" line for a file that could
+    not be written says so instead (the error after it says where it is kept)."""
     if as_json:
         click.echo(json.dumps(_clean(result)))
     elif entry.report is not None:
-        click.echo(entry.report(result))
+        lines = entry.report(result).split("\n")
+        click.echo("\n".join(f"not written: {line[6:]}" if line.startswith("wrote ") and line[6:] in unwritten
+                             else line for line in lines))
     else:
         click.echo(json.dumps(_clean(result), indent=1))
 
