@@ -196,6 +196,11 @@ def resolve_options(opts: SolverOptions | None, **overrides) -> SolverOptions:
     base = opts or SolverOptions()
     if not overrides:
         return base
+    allowed = SolverOptions.__dataclass_fields__
+    unknown = sorted(k for k in overrides if k not in allowed)
+    if unknown:
+        raise ModelError(f"{unknown[0]} is not an option of simulate; allowed: the solver settings "
+                         f"{', '.join(allowed)} and the arguments of simulate")
     merged = {**base.__dict__, **{k: v for k, v in overrides.items() if v is not None}}
     return SolverOptions(**merged)
 

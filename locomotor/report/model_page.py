@@ -248,7 +248,7 @@ def model_report(model, params: dict | None = None, *, section_name: str | None 
     does not converge) the page says why and shows a simulation of the
     defaults (``time``, default 10 time units).
     """
-    from ..analysis import ReturnMap, find_fixed_point, stability
+    from ..analysis import ReturnMap, ReturnMapError, find_fixed_point, stability
     from ..models import get_model
     from ..simulate import simulate
 
@@ -269,8 +269,24 @@ def model_report(model, params: dict | None = None, *, section_name: str | None 
     if rm is not None:
         fp = find_fixed_point(rm, rm.default_guess())
         rep.converged, rep.message = fp.converged, fp.message
+        st = None
         if fp.converged:
-            st = stability(rm, fp.z)
+            try:
+                st = stability(rm, fp.z)
+            except ReturnMapError as exc:
+                # a degenerate fixed point: the map is undefined beside it
+                # (a grazing touchdown, a fall one perturbation away)
+                rep.fixed_point = fp.as_dict()
+                rep.verdict, rep.period = "degenerate", float(fp.period)
+                rep.message = f"the return map is undefined next to the fixed point ({exc})"
+                rows = [[c, Markup(fmt(v, 12), ' class="num"')] for c, v in zip(rm.coords, fp.z)]
+                parts.append(section(
+                    "The gait's fixed point",
+                    f"<p class=\"no-gait\">Newton converged to a degenerate fixed point on section "
+                    f"<b>{esc(rm.section.name)}</b>: its stability cannot be computed, because "
+                    f"{esc(rep.message)}. The simulation of the defaults follows.</p>"
+                    + table(["coordinate", "fixed point z*"], rows), "gait"))
+        if st is not None:
             rep.fixed_point = fp.as_dict()
             rep.eigenvalues = [complex(e) for e in st.eigenvalues]
             rep.verdict, rep.period = st.verdict, float(fp.period)
@@ -304,7 +320,7 @@ def model_report(model, params: dict | None = None, *, section_name: str | None 
             mode, x0 = rm.lift(fp.z)
             traj = simulate(m, x0, mode, rm.params, section=rm.section.name, crossings=strides)
             what = f"{strides} returns to section {rm.section.name} from the fixed point"
-        else:
+        elif not fp.converged:
             parts.append(section("The gait's fixed point",
                                  f"<p>No fixed point found from the model's default guess: {esc(fp.message)}. "
                                  "The simulation of the defaults follows.</p>", "gait"))
