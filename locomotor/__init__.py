@@ -20,7 +20,7 @@ from .simulate import EventRecord, Outcome, Trajectory, simulate
 
 __version__ = "0.1.0"
 
-from .sweep import SweepInterrupted, open_sweep, sweep  # noqa: E402  (needs __version__ at run time only)
+from .sweep import SweepInterrupted, SweepWarning, open_sweep, sweep  # noqa: E402  (needs __version__ at run time only)
 from .sweep import messages as sweep_messages  # noqa: E402
 from . import viz  # noqa: E402  (drawings, frames, the HTML player; matplotlib only when a file is drawn)
 
@@ -41,5 +41,5 @@ __all__ = [
     "continue_fixed_points", "locate_crossing", "Branch",
     "continuation", "ContinuationResult", "SpecialPoint", "switch_at_period_doubling",
     "continue_bifurcation", "BifurcationCurve", "iterated_map", "IteratedMap",
-    "sweep", "open_sweep", "plot_sweep", "sweep_messages", "SweepInterrupted",
+    "sweep", "open_sweep", "plot_sweep", "sweep_messages", "SweepInterrupted", "SweepWarning",
 ]

@@ -43,7 +43,8 @@ EXIT_CODES = {
 }
 OUTCOME_EXIT = {"completed": EXIT_OK, "fell": EXIT_FELL, "interrupted": EXIT_INTERRUPTED}
 # the API's advice names SolverOptions fields; the CLI names its own options
-CLI_ADVICE = {"`max_steps`": "--max-steps", "`max_events`": "--max-events", "`t_max`": "--time"}
+CLI_ADVICE = {"`max_steps`": "--max-steps", "`max_events`": "--max-events", "`t_max`": "--time",
+              "`record_every`": "--record-every", "`record_events`": "--record-events"}
 
 
 def _pairs(values, what: str) -> dict[str, float]:
@@ -182,11 +183,13 @@ def _count(option: str, value, low: int = 1):
     return None if value is None else check_integer(option, value, low, INT64_MAX)
 
 
-def _solver_settings(method, rtol, atol, max_steps, max_events) -> dict:
+def _solver_settings(method, rtol, atol, max_steps, max_events, max_step=None) -> dict:
     """Solver keywords of simulate/ReturnMap, each checked under its option's name."""
     out = {"method": method,
            "rtol": check_number("--rtol", rtol, 1e-14, 1e-2, "both"),
            "atol": check_number("--atol", atol, 0.0, math.inf)}
+    if max_step is not None:
+        out["max_step"] = check_number("--max-step", max_step, 0.0, math.inf, "high")
     if max_steps is not None:
         out["max_steps"] = _count("--max-steps", max_steps)
     if max_events is not None:
@@ -281,6 +284,9 @@ _max_steps_opt = click.option("--max-steps", type=int, default=None,
                               help="Stop a run after this many steps (default 1000000).")
 _max_events_opt = click.option("--max-events", type=int, default=None,
                                help="Stop a run after this many events (default 100000).")
+_max_step_opt = click.option("--max-step", "max_step", type=float, default=None,
+                             help="Largest integrator step (default: none); set it to the time scale of a "
+                                  "threshold that is not polynomial in time along the flow.")
 _json_opt = click.option("--json", "as_json", is_flag=True, help="One strict JSON object on stdout, messages on stderr.")
 
 
@@ -300,15 +306,18 @@ _json_opt = click.option("--json", "as_json", is_flag=True, help="One strict JSO
               help="Write a PNG of the states (missing folders are created).")
 @click.option("--record-every", "record_every", type=int, default=1, show_default=True,
               help="Keep every N-th step as a sample (0: only the samples at events), for long runs.")
+@click.option("--record-events", "record_events", type=int, default=100_000, show_default=True,
+              help="Log the first N events with their samples; later ones are counted only.")
 @_method_opt
 @_rtol_opt
 @_atol_opt
 @_max_steps_opt
 @_max_events_opt
+@_max_step_opt
 @_json_opt
 @_friendly
 def simulate_cmd(model, params, preset, x0, mode, initial, strides, section, t_end, out, plot, record_every,
-                 method, rtol, atol, max_steps, max_events, as_json):
+                 record_events, method, rtol, atol, max_steps, max_events, max_step, as_json):
     """Simulate MODEL and report the outcome, events and final state.
 
     Exit status: 0 completed, 3 fell, 4 stopped short (a limit, zeno, section
@@ -320,13 +329,14 @@ def simulate_cmd(model, params, preset, x0, mode, initial, strides, section, t_e
     strides = _count("--strides", strides)
     if t_end is not None:
         t_end = check_number("--time", t_end, 0.0, math.inf, "high")
-    solver = _solver_settings(method, rtol, atol, max_steps, max_events)
+    solver = _solver_settings(method, rtol, atol, max_steps, max_events, max_step)
     prepare_output(out, "--out")
     prepare_output(plot, "--plot")
     record_every = check_integer("--record-every", record_every, 0, INT64_MAX)
+    record_events = check_integer("--record-events", record_events, 0, INT64_MAX)
     traj = simulate(m, _pairs(x0, "state") or None, mode, _pairs(params, "parameter"), preset=preset,
                     initial=initial, t_end=t_end, section=section, crossings=strides,
-                    record_every=record_every, **solver)
+                    record_every=record_every, record_events=record_events, **solver)
     names = m.mode(traj.mode_final).states
     message = _cli_message(traj.outcome.message)
     code = OUTCOME_EXIT.get(traj.outcome.status, EXIT_STOPPED)
@@ -337,13 +347,14 @@ def simulate_cmd(model, params, preset, x0, mode, initial, strides, section, t_e
         _emit_json({"model": m.name, "params": m.params_dict(traj.params),
                     "outcome": {"status": traj.outcome.status, "message": message, "reason": traj.outcome.reason},
                     "exit_code": code, "t_final": traj.t_final, "steps": traj.n_steps,
-                    "events": len(traj.events), "event_counts": counts, "section_crossings": traj.crossings,
+                    "events": traj.n_events, "events_logged": len(traj.events), "event_counts": counts, "section_crossings": traj.crossings,
                     "mode_final": traj.mode_final, "x_final": dict(zip(names, traj.x_final)),
                     "samples": len(traj.t), "out": out, "plot": plot})
     else:
         click.echo(f"outcome: {traj.outcome.status}: {message}"
                    + (f" ({traj.outcome.reason})" if traj.outcome.reason else ""))
-        click.echo(f"t = {traj.t_final:.12g}, steps {traj.n_steps}, events {len(traj.events)}, "
+        logged = "" if len(traj.events) == traj.n_events else f" (the first {len(traj.events)} logged)"
+        click.echo(f"t = {traj.t_final:.12g}, steps {traj.n_steps}, events {traj.n_events}{logged}, "
                    f"section crossings {traj.crossings}")
         seq = traj.mode_sequence()
         click.echo(f"modes: {' > '.join(seq[:12])}{' ...' if len(seq) > 12 else ''}")
@@ -411,9 +422,10 @@ def _no_gait_line(model) -> str:
 @_atol_opt
 @_max_steps_opt
 @_max_events_opt
+@_max_step_opt
 @_friendly
 def fixed_point_cmd(model, params, preset, section, fixed, guess, jacobian, as_json, method, rtol, atol,
-                    max_steps, max_events):
+                    max_steps, max_events, max_step):
     """Find a fixed point of MODEL's return map; eigenvalues, |det|, verdict.
 
     Exit status: 0 found, 5 not found, 1 the return map undefined at the
@@ -428,7 +440,7 @@ def fixed_point_cmd(model, params, preset, section, fixed, guess, jacobian, as_j
             click.echo(_no_gait_line(m))
         return
     rm = ReturnMap(model, section, _pairs(params, "parameter"), _pairs(fixed, "section constant"),
-                   preset=preset, **_solver_settings(method, rtol, atol, max_steps, max_events))
+                   preset=preset, **_solver_settings(method, rtol, atol, max_steps, max_events, max_step))
     g = _pairs(guess, "coordinate")
     if g:
         base = dict(zip(rm.coords, rm.default_guess()))
@@ -684,7 +696,7 @@ def sweep_cmd(model, grid, store, job, params, preset, section, fixed, guess, x0
     """Sweep MODEL over a grid: fixed points and stability, or simulations."""
     import time
 
-    from .sweep import SweepInterrupted, parse_range, sweep
+    from .sweep import SweepInterrupted, SweepWarning, parse_range, sweep
 
     grid_values = {}
     for item in grid:
@@ -698,7 +710,12 @@ def sweep_cmd(model, grid, store, job, params, preset, section, fixed, guess, x0
     settings = {}
     if job != "fixed-point":
         settings.update(t_end=t_end, crossings=crossings, x0=_pairs(x0, "state") or None)
+    import warnings
+
     start = time.perf_counter()
+    caught = warnings.catch_warnings(record=True)
+    seen = caught.__enter__()
+    warnings.simplefilter("always", SweepWarning)
     try:
         ds = sweep(model, grid_values, job=job, store=store, executor="dask" if dask else "local",
                    address=dask, workers=workers, progress=None if not as_json else False,
@@ -712,12 +729,22 @@ def sweep_cmd(model, grid, store, job, params, preset, section, fixed, guess, x0
     except KeyboardInterrupt:  # before any chunk ran: nothing to lose
         click.echo("sweep interrupted before it started; run the same command again to start it", err=True)
         sys.exit(130)
+    finally:
+        caught.__exit__(None, None, None)
+        for w in seen:
+            if issubclass(w.category, SweepWarning):
+                click.echo(f"warning: {w.message}", err=True)
+            else:
+                warnings.showwarning(w.message, w.category, w.filename, w.lineno)
     seconds = time.perf_counter() - start
     done = int(ds["done"].values.sum())
     result = {"model": ds.attrs["model"], "store": store, "job": job, "dims": dict(ds["done"].sizes),
               "points": int(ds["done"].size), "done": done, "seconds": seconds,
               "outcomes": _count_codes(ds, "outcome"), "verdicts": _count_codes(ds, "verdict"),
-              "simulation_outcomes": _count_codes(ds, "sim_outcome")}
+              "simulation_outcomes": _count_codes(ds, "sim_outcome"),
+              "metric_errors": {name: counts for name in (m.partition("=")[0].strip() for m in metric)
+                                if (counts := {k: v for k, v in _count_codes(ds, f"{name}_error").items()
+                                               if k != "none"})}}
     if as_json:
         click.echo(json.dumps(result, default=_json_default))
         return
@@ -726,6 +753,8 @@ def sweep_cmd(model, grid, store, job, params, preset, section, fixed, guess, x0
     for key in ("outcomes", "verdicts", "simulation_outcomes"):
         if result[key]:
             click.echo(f"{key.replace('_', ' ')}: " + ", ".join(f"{k} {v}" for k, v in result[key].items()))
+    for name, counts in result["metric_errors"].items():
+        click.echo(f"metric {name} failed: " + ", ".join(f"{k} {v}" for k, v in counts.items()))
 
 
 @main.command("plot-sweep")

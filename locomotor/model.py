@@ -201,7 +201,9 @@ class Mode:
     engine samples thresholds along it) replaces integration, e.g. ballistic
     flight.  ``symmetry`` is an optional time-reversal involution given as a
     sequence of +-1 signs on the states (AKH-factored eq. 7, 9: S x with
-    -S f(S x) = f(x)).
+    -S f(S x) = f(x)).  ``max_step`` caps the steps in this mode (the
+    time scale of a threshold that is not polynomial along the flow, which a
+    long step could step over; the run's own ``max_step`` applies as well).
     """
 
     name: str
@@ -212,6 +214,11 @@ class Mode:
     closed_form_step: Callable | None = None
     symmetry: tuple[float, ...] | None = None
     doc: str = ""
+    max_step: float | None = None
+
+    def __post_init__(self):
+        if self.max_step is not None:
+            check_number(f"mode {self.name!r}: max_step", self.max_step, 0.0, math.inf, "high")
 
     @property
     def dim(self) -> int:

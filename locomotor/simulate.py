@@ -7,12 +7,13 @@ messages, and returns plain objects.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence as SequenceABC
 from dataclasses import dataclass, field
 from typing import Mapping, Sequence
 
 import numpy as np
 
-from .engine import Interrupted, SolverOptions, engine_for, status as st
+from .engine import RECORD_EVENTS, Interrupted, SolverOptions, engine_for, status as st
 from .model import INT64_MAX, Model, ModelError, check_integer, check_number
 from .models import get_model
 
@@ -47,6 +48,41 @@ class EventRecord:
     x_after: np.ndarray | None
 
 
+class EventLog(SequenceABC):
+    """The logged events of a run as a sequence of :class:`EventRecord`,
+    made when read: a run that logged 10^5 events returns (and an
+    interrupted one stops) without building 10^5 Python objects."""
+
+    def __init__(self, model: Model, records, count: int):
+        self._model, self._rec, self._count = model, records, int(count)
+
+    def __len__(self) -> int:
+        return self._count
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return [self[j] for j in range(*i.indices(self._count))]
+        if i < 0:
+            i += self._count
+        if not 0 <= i < self._count:
+            raise IndexError("event index out of range")
+        model, rec = self._model, self._rec
+        mi, k = divmod(int(rec.ev_id[i]), model.max_events)
+        src = model.modes[mi]
+        ev = src.events[k]
+        to = ev.target if ev.kind == "transition" else (src.name if ev.kind == "observer" else None)
+        xa = None if to is None else rec.ev_x_after[i, : model.mode(to).dim].copy()
+        return EventRecord(float(rec.ev_t[i]), ev.name, src.name, to, rec.ev_x_before[i, : src.dim].copy(), xa)
+
+    def __eq__(self, other):
+        if isinstance(other, (EventLog, list, tuple)):
+            return len(self) == len(other) and all(a == b for a, b in zip(self, other))
+        return NotImplemented
+
+    def __repr__(self) -> str:
+        return f"EventLog({self._count} events)"
+
+
 @dataclass
 class Trajectory:
     """Samples at the integrator's steps and events, the event log and the
@@ -54,19 +90,26 @@ class Trajectory:
     mode dimension; ``mode`` holds mode indices (names in ``mode_names``).
     ``opts`` are the solver options the run was made with; :meth:`sample`
     re-integrates with them, so dense samples of an rk4 or loose-tolerance
-    run come from the same integrator as its own samples."""
+    run come from the same integrator as its own samples.  ``events`` holds
+    the logged events (the first ``record_events``), ``n_events`` counts
+    every event fired."""
 
     model: Model
     params: np.ndarray
     t: np.ndarray
     x: np.ndarray
     mode: np.ndarray
-    events: list[EventRecord]
+    events: Sequence[EventRecord]
     outcome: Outcome
     n_steps: int
     crossings: int
     mode_names: tuple[str, ...] = field(default=())
     opts: SolverOptions | None = None
+    n_events: int | None = None
+
+    def __post_init__(self):
+        if self.n_events is None:
+            self.n_events = len(self.events)
 
     @property
     def t_final(self) -> float:
@@ -238,6 +281,7 @@ def simulate(
     crossings: int | None = None,
     opts: SolverOptions | None = None,
     record_every: int = 1,
+    record_events: int = RECORD_EVENTS,
     **solver,
 ) -> Trajectory:
     """Simulate ``model`` from ``x0`` in ``mode``.
@@ -251,8 +295,13 @@ def simulate(
     model's ``initial_conditions`` (mode and state) instead of x0 and mode.
 
     ``record_every``: keep every n-th integrator step as a sample (0: only
-    the samples at events, the start and the end), so that memory stays
-    bounded on long runs; events are always logged in full.
+    the samples at events, the start and the end); ``record_events``: log
+    the first n events (default 100,000, all that the default ``max_events``
+    allows) with their samples, and only count the later ones
+    (``Trajectory.n_events``).  Together they bound a long run's memory; a
+    run whose records outgrow memory ends with outcome ``out_of_memory``,
+    keeping what it recorded.  ``max_step`` (a solver setting) caps the
+    step, for thresholds that are not polynomial in time along the flow.
 
     Ctrl-C stops the run within a fraction of a second and raises
     :class:`~locomotor.Interrupted`, whose ``partial`` is the trajectory up
@@ -283,11 +332,13 @@ def simulate(
         t_end = math.inf if crossings is not None else 10.0
     t_end = check_number("t_end", t_end, 0.0, math.inf, "high")
     record_every = check_integer("record_every", record_every, 0, INT64_MAX)
+    record_events = check_integer("record_events", record_events, 0, INT64_MAX)
     eng = engine_for(model)
     check_start_state(model, mode, x, p, eng)
     try:
         out, _ = eng.run(x, model.mode_index(mode), p, t_end=t_end, section=sec,
-                         crossings=crossings or 0, opts=opts, record_every=record_every)
+                         crossings=crossings or 0, opts=opts, record_every=record_every,
+                         record_events=record_events)
     except Interrupted as exc:
         if exc.partial is None:
             raise
@@ -300,18 +351,9 @@ def _trajectory(model: Model, p, opts: SolverOptions, out, crossings_wanted: int
     """The Trajectory of an engine RunResult."""
     rec = out.records
     n_rec, n_ev = out.n_rec, out.n_ev
-    ev_t, ev_id, ev_xb, ev_xa = rec.ev_t, rec.ev_id, rec.ev_x_before, rec.ev_x_after
     names = tuple(m.name for m in model.modes)
-    events = []
-    for i in range(n_ev):
-        mi, k = divmod(int(ev_id[i]), model.max_events)
-        src = model.modes[mi]
-        ev = src.events[k]
-        to = ev.target if ev.kind == "transition" else (src.name if ev.kind == "observer" else None)
-        xa = None
-        if to is not None:
-            xa = ev_xa[i, : model.mode(to).dim].copy()
-        events.append(EventRecord(float(ev_t[i]), ev.name, src.name, to, ev_xb[i, : src.dim].copy(), xa))
+    # the log keeps only the logged rows: the buffers' spare capacity is freed
+    events = EventLog(model, type(rec)(*(a[:n_ev].copy() if j >= 3 else a[:0] for j, a in enumerate(rec))), n_ev)
     return Trajectory(
         model=model,
         params=p,
@@ -325,6 +367,7 @@ def _trajectory(model: Model, p, opts: SolverOptions, out, crossings_wanted: int
         crossings=int(out.hits),
         mode_names=names,
         opts=opts,
+        n_events=int(out.n_events),
     )
 
 

@@ -24,8 +24,16 @@ METHODS = {name: code for code, name in enumerate(METHOD_NAMES)}
 # acts on Ctrl-C: a few milliseconds of a SLIP run, well under a second for
 # any model here, and a per-call overhead of a fraction of a per cent.
 STEP_BUDGET = 50_000
+# Events of one compiled call before control returns to Python: a step that
+# fires many observers costs more than one that fires none, and a run that
+# logs many events must still return well within a second.
+EVENT_BUDGET = 5_000
 # rows of a return-map batch per compiled call, for the same reason
 BATCH_ROWS = 1024
+# events logged by default: as many as a run may fire by default (max_events);
+# a run allowed more counts the later ones without logging them, so its
+# memory stays bounded unless it asks for them (record_events)
+RECORD_EVENTS = 100_000
 
 __all__ = ["Engine", "SolverOptions", "METHODS", "status", "engine_for", "Interrupted", "RunResult"]
 
@@ -80,7 +88,10 @@ class SolverOptions:
     ``zeno_dwell``/``zeno_count``: that many consecutive transitions, each
     after less than ``zeno_dwell * (1 + |t|)`` in its mode, end the run as Zeno.
     ``max_steps``/``max_events``: a run ends with outcome step_limit or
-    event_limit when it reaches either.
+    event_limit when it reaches either.  ``max_step``: the largest step (a
+    mode may declare a smaller one, ``Mode.max_step``); set it to the time
+    scale of a threshold that is not polynomial in time along the flow (a
+    bump, a fast oscillation), which a longer step can hide.
     ``specialise``: DOP853 runs each mode's own compiled stages and threshold
     scan, generated with the model (the engine's arithmetic, term for term,
     so the results are the same bits); ``False`` takes the generic path.
@@ -96,12 +107,15 @@ class SolverOptions:
     zeno_dwell: float = 1e-9
     zeno_count: int = 8
     specialise: bool = True
+    max_step: float = np.inf
 
     def __post_init__(self):
         # allowed: rtol in [1e-14, 1e-2] (above, no correct digit is left
         # in events or return maps; below, more than float64 holds), atol, h
-        # and zeno_dwell positive and finite, the counts int64 integers >= 1,
-        # event_samples at most 10^4 (the event log grows by that per step)
+        # and zeno_dwell positive and finite, max_step positive, the counts
+        # int64 integers >= 1, event_samples at most MAX_EVENT_SAMPLES (16:
+        # the thresholds at a step's samples live in rows of the workspace;
+        # max_step, not more samples, is the way to look closer)
         import math
 
         from ..model import INT64_MAX, check_integer, check_number
@@ -112,6 +126,7 @@ class SolverOptions:
         check_number("atol", self.atol, 0.0, math.inf)
         check_number("h", self.h, 0.0, math.inf)
         check_number("zeno_dwell", self.zeno_dwell, 0.0, math.inf)
+        check_number("max_step", self.max_step, 0.0, math.inf, "high")
         for name in ("max_steps", "max_events", "zeno_count"):
             check_integer(name, getattr(self, name), 1, INT64_MAX)
         check_integer("event_samples", self.event_samples, 1, MAX_EVENT_SAMPLES)
@@ -145,11 +160,14 @@ class Engine:
     def workspace(self, var: bool) -> np.ndarray:
         return np.empty(self.kernel.workspace_shape(self._tables, var))
 
-    @staticmethod
-    def option_arrays(opts: SolverOptions, t_max: float = np.inf, *, step_budget: int = STEP_BUDGET,
-                      record_every: int = 1):
-        """The ``fopts`` and ``iopts`` arrays the compiled code reads (layout.py)."""
-        fopts = np.empty(layout.N_FOPTS)
+    def option_arrays(self, opts: SolverOptions, t_max: float = np.inf, *, step_budget: int = STEP_BUDGET,
+                      record_every: int = 1, record_events: int = RECORD_EVENTS):
+        """The ``fopts`` and ``iopts`` arrays the compiled code reads
+        (layout.py); fopts ends with each mode's largest step."""
+        fopts = np.empty(layout.N_FOPTS + len(self.model.modes))
+        for i, mode in enumerate(self.model.modes):
+            cap = opts.max_step if mode.max_step is None else min(opts.max_step, mode.max_step)
+            fopts[layout.N_FOPTS + i] = cap
         fopts[layout.FOPT_RTOL] = opts.rtol
         fopts[layout.FOPT_ATOL] = opts.atol
         fopts[layout.FOPT_H] = opts.h
@@ -164,6 +182,8 @@ class Engine:
         iopts[layout.IOPT_SPECIALISE] = int(opts.specialise)
         iopts[layout.IOPT_STEP_BUDGET] = step_budget
         iopts[layout.IOPT_RECORD_EVERY] = record_every
+        iopts[layout.IOPT_EVENT_BUDGET] = EVENT_BUDGET
+        iopts[layout.IOPT_RECORD_EVENTS] = record_events
         return fopts, iopts
 
     def params(self, p) -> np.ndarray:
@@ -182,14 +202,19 @@ class Engine:
     # ------------------------------------------------------------ runs
     def run(self, x0, mode: int, p, *, x_entry=None, tau0=0.0, t0=0.0, t_end=np.inf,
             section=(-1, -1), crossings=0, opts: SolverOptions = SolverOptions(),
-            record_every: int = 1, step_budget: int = STEP_BUDGET) -> tuple[RunResult, np.ndarray]:
+            record_every: int = 1, record_events: int = RECORD_EVENTS,
+            step_budget: int = STEP_BUDGET) -> tuple[RunResult, np.ndarray]:
         """A recorded run from (t0, x0) in ``mode`` (entered ``tau0`` ago in
         ``x_entry``); stops at ``t_end``, after ``crossings`` crossings of
         ``section`` = (mode, event), at a terminal event or on a failure.
         ``record_every``: keep every n-th step sample (0: events only);
-        ``step_budget``: steps per compiled call (0: the whole run in one).
+        ``record_events``: log the first n events (and their samples), count
+        the rest; ``step_budget``: steps per compiled call (0: the whole run
+        in one).  The record buffers grow here, geometrically: when memory
+        runs out the run ends with status OUT_OF_MEMORY and what was kept.
         Returns the RunResult and the final state row."""
-        fopts, iopts = self.option_arrays(opts, record_every=record_every, step_budget=step_budget)
+        fopts, iopts = self.option_arrays(opts, record_every=record_every, record_events=record_events,
+                                          step_budget=step_budget)
         W = self.workspace(False)
         p = self.params(p)
         args = (float(t_end), int(section[0]), int(section[1]), int(crossings), fopts, iopts, W)
@@ -200,7 +225,14 @@ class Engine:
             while result.status == status.RUNNING:
                 if ctrl_c.requested:
                     raise Interrupted(result)
-                result = self.kernel.simulate_resume(self._tables, p, *args, result.records)
+                records = result.records
+                if W[layout.R_S, layout.S_CORE_CODE] == layout.CORE_NEED_ROOM:
+                    try:
+                        records = _grown(records, result.n_rec, result.n_ev)
+                    except MemoryError:
+                        result = result._replace(status=status.OUT_OF_MEMORY)
+                        break
+                result = self.kernel.simulate_resume(self._tables, p, *args, records)
         return result, W[layout.R_Y].copy()
 
     def run_variational(self, x0, mode: int, p, *, t_end=np.inf, section=(-1, -1), crossings=0,
@@ -314,6 +346,18 @@ class Engine:
     def reduce(self, section: int, x, p, s, dz: int) -> np.ndarray:
         return self.kernel.reduce_state(self._tables, section, np.asarray(x, dtype=np.float64),
                                         self.params(p), s, dz)
+
+
+def _grown(rec: layout.Records, n_rec: int, n_ev: int) -> layout.Records:
+    """The record buffers, each twice as long plus 64 rows, holding their
+    first n_rec samples and n_ev events (a MemoryError if memory is short)."""
+    def grow(a, count):
+        b = np.empty((2 * a.shape[0] + 64,) + a.shape[1:], dtype=a.dtype)
+        b[:count] = a[:count]
+        return b
+
+    return layout.Records(grow(rec.t, n_rec), grow(rec.mode, n_rec), grow(rec.x, n_rec), grow(rec.ev_t, n_ev),
+                          grow(rec.ev_id, n_ev), grow(rec.ev_x_before, n_ev), grow(rec.ev_x_after, n_ev))
 
 
 _engines: dict[tuple[int, bool, bool], Engine] = {}

@@ -49,13 +49,14 @@ from locomotor.engine.crossing import (
 )
 from locomotor.engine.layout import (
     CB_CFSCAN, CB_CLOSED_FORM, CB_CLOSED_FORM_STEP, CB_DENSE, CB_DENSE_SAMPLE, CB_DENSE_THRESHOLD, CB_FLOW,
-    CB_LIFT, CB_REDUCE, CB_RESET, CB_SCAN, CB_STEP, CB_THRESHOLD, CB_WHEN, FOPT_ATOL, FOPT_H, FOPT_RTOL,
-    FOPT_T_MAX, FOPT_ZENO_DWELL, IOPT_EVENT_SAMPLES, IOPT_MAX_EVENTS, IOPT_MAX_STEPS, IOPT_METHOD,
-    IOPT_RECORD_EVERY, IOPT_SPECIALISE, IOPT_STEP_BUDGET, IOPT_ZENO_COUNT, METHOD_DOP853,
+    CB_LIFT, CB_REDUCE, CB_RESET, CB_SCAN, CB_STEP, CB_THRESHOLD, CB_WHEN, CORE_BUDGET, CORE_NEED_ROOM,
+    CORE_STOPPED, FOPT_ATOL, FOPT_H, FOPT_RTOL, FOPT_T_MAX, FOPT_ZENO_DWELL, IOPT_EVENT_BUDGET,
+    IOPT_EVENT_SAMPLES, IOPT_MAX_EVENTS, IOPT_MAX_STEPS, IOPT_METHOD, IOPT_RECORD_EVENTS,
+    IOPT_RECORD_EVERY, IOPT_SPECIALISE, IOPT_STEP_BUDGET, IOPT_ZENO_COUNT, METHOD_DOP853, N_FOPTS,
     METHOD_DOPRI5, METHOD_ERROR_ORDER, METHOD_RK4, N_SLOTS, R_AUX, R_AUX2, R_CK, R_CT, R_D,
     R_DS, R_E, R_F, R_FNEW, R_GS, R_K, R_M, R_S, R_TMP, R_TMP2, R_XE, R_XOLD, R_XR, R_XS, R_Y,
     R_YNEW, S_CLOSED_FORM, S_ENTERED, S_EVENTS_FIRED, S_FIRST_STEP, S_H, S_HITS, S_MODE, S_N,
-    S_N0, S_N_AUG, S_N_EV, S_N_EVENTS, S_N_REC, S_SECTION_STOP, S_SINCE_RECORD, S_STATUS,
+    S_CORE_CODE, S_N0, S_N_AUG, S_N_EV, S_N_EVENTS, S_N_REC, S_SECTION_STOP, S_SINCE_RECORD, S_STATUS,
     S_STEPS, S_T, S_TERM_EVENT, S_T_ENTRY, S_ZENO_RUN, TARGET_OBSERVER, TARGET_TERMINAL,
     W_ROWS, ModelTables, Options, Records, RunResult,
 )
@@ -70,11 +71,6 @@ from locomotor.engine.tableaus import RK4_A, RK4_B, RK4_C
 SAFETY = 0.9
 MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
-
-# how _run_core returned
-CORE_STOPPED = 0      # the run ended: see its status
-CORE_NEED_ROOM = 1    # the record buffers are full: grow them and call again
-CORE_BUDGET = 2       # the step budget of this call is spent: Python may look at signals
 
 # where threshold samples come from
 SOURCE_HERMITE = 0    # the cubic Hermite interpolant of (y, f, y_new, f_new)
@@ -128,7 +124,8 @@ def options(fopts, iopts):
     return Options(iopts[IOPT_METHOD], fopts[FOPT_RTOL], fopts[FOPT_ATOL], fopts[FOPT_H],
                    fopts[FOPT_ZENO_DWELL], fopts[FOPT_T_MAX], iopts[IOPT_MAX_STEPS],
                    iopts[IOPT_MAX_EVENTS], iopts[IOPT_EVENT_SAMPLES], iopts[IOPT_ZENO_COUNT],
-                   iopts[IOPT_SPECIALISE] != 0, iopts[IOPT_STEP_BUDGET], iopts[IOPT_RECORD_EVERY])
+                   iopts[IOPT_SPECIALISE] != 0, iopts[IOPT_STEP_BUDGET], iopts[IOPT_RECORD_EVERY],
+                   iopts[IOPT_EVENT_BUDGET], iopts[IOPT_RECORD_EVENTS], fopts[N_FOPTS:])
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -693,34 +690,6 @@ def _crossings_in(T, cf, own, method, mode, ne, j, ta, tb, t0, h, t_entry, zero_
     return nc
 
 
-@njit(cache=True)
-def _grow_rows(a, count):
-    b = np.empty((2 * a.shape[0] + 64 + count, a.shape[1]))
-    b[:count] = a[:count]
-    return b
-
-
-@njit(cache=True)
-def _grow_vec_f(a, count):
-    b = np.empty(2 * a.shape[0] + 64)
-    b[:count] = a[:count]
-    return b
-
-
-@njit(cache=True)
-def _grow_vec_i(a, count):
-    b = np.empty(2 * a.shape[0] + 64, dtype=np.int64)
-    b[:count] = a[:count]
-    return b
-
-
-@njit(cache=True)
-def _grown(rec, n_rec, n_ev):
-    return Records(_grow_vec_f(rec.t, n_rec), _grow_vec_i(rec.mode, n_rec), _grow_rows(rec.x, n_rec),
-                   _grow_vec_f(rec.ev_t, n_ev), _grow_vec_i(rec.ev_id, n_ev),
-                   _grow_rows(rec.ev_x_before, n_ev), _grow_rows(rec.ev_x_after, n_ev))
-
-
 # ---------------------------------------------------------------- saltation
 @njit(cache=True, _nrt=False)
 def _saltation(cbs, mode, k, target, t_star, t_entry, n, n0, p, W, E, out_m):
@@ -852,7 +821,7 @@ def _advance(T, var, cf, cf_dt, mode, t, t_end, t_entry, h_abs, n_steps, p, n, n
     y_new = W[R_YNEW]
     method = opts.method
     if cf:
-        t_new = min(t + cf_dt, t_end)
+        t_new = min(t + min(cf_dt, opts.max_step[mode]), t_end)
         call_closed_form(cbs[CB_CLOSED_FORM], mode, t_new - t_entry, W[R_XE], p, y_new)
         n_steps += 1
         if not _all_finite(y_new, n):
@@ -868,7 +837,7 @@ def _advance(T, var, cf, cf_dt, mode, t, t_end, t_entry, h_abs, n_steps, p, n, n
         if h_abs < 10.0 * 2.220446049250313e-16 * abs(t) + 1e-300 and \
                 h_abs < 10.0 * abs(np.nextafter(t, np.inf) - t):
             return STEP_TOO_SMALL, t, 0.0, h_abs, n_steps
-        h = min(h_abs, t_end - t)
+        h = min(h_abs, opts.max_step[mode], t_end - t)
         if var and T.has_closed_form[mode] != 0:
             # the variational run integrates closed-form modes: keep to the
             # closed form's sampling, skip no crossing
@@ -908,15 +877,18 @@ def _scan_step(T, var, cf, mode, ne, t, t_new, h, t_entry, zero_start, p, n, n0,
     towards zero decided by the dense output at the turn) is searched on
     the dense output.
 
+    Events past the first ``opts.record_events`` are counted, not logged.
     Returns (index of the transition or terminal event that ends the step or
     -1, its time, status, section hits, events fired, events logged,
-    whether this transition completes the requested section crossings)."""
+    whether this transition completes the requested section crossings,
+    whether the event that ends the step was logged)."""
     fired = -1
     t_star = t_new
     status = RUNNING
     section_stop = False
+    logged = False
     if ne == 0:
-        return fired, t_star, status, hits, n_events_total, n_ev, section_stop
+        return fired, t_star, status, hits, n_events_total, n_ev, section_stop, logged
     cbs = T.callbacks
     method = opts.method
     ns = opts.n_samples
@@ -938,7 +910,7 @@ def _scan_step(T, var, cf, mode, ne, t, t_new, h, t_entry, zero_start, p, n, n0,
             may_cross, _ = _step_suspect(T, var, cf, method, mode, ne, ns, t, h, t_entry, zero_start, p, n, n0,
                                          N, opts, W)
         if not may_cross:
-            return fired, t_star, status, hits, n_events_total, n_ev, section_stop
+            return fired, t_star, status, hits, n_events_total, n_ev, section_stop, logged
     else:
         if method == METHOD_DOP853:
             if own:
@@ -952,7 +924,7 @@ def _scan_step(T, var, cf, mode, ne, t, t_new, h, t_entry, zero_start, p, n, n0,
                 may_cross, dense = _step_suspect(T, var, cf, method, mode, ne, ns, t, h, t_entry, zero_start,
                                                  p, n, n0, N, opts, W)
             if not may_cross:
-                return fired, t_star, status, hits, n_events_total, n_ev, section_stop
+                return fired, t_star, status, hits, n_events_total, n_ev, section_stop, logged
             if not dense:
                 _prepare_dense(T, var, mode, t, h, p, n, n0, N, opts, W)
         # after DOP853's cheap look the step end's values and rates are in place
@@ -978,7 +950,8 @@ def _scan_step(T, var, cf, mode, ne, t, t_new, h, t_entry, zero_start, p, n, n0,
             _state_at(cbs, cf, method, mode, tk, t, h, t_entry, y_old, xe, p, N, W, xs)
             target = T.ev_target[mode, k]
             n_events_total += 1
-            if record:
+            logged = record and n_ev < opts.record_events
+            if logged:
                 rec.ev_t[n_ev] = tk
                 rec.ev_id[n_ev] = mode * maxev + k
                 for i in range(nmax):
@@ -988,7 +961,7 @@ def _scan_step(T, var, cf, mode, ne, t, t_new, h, t_entry, zero_start, p, n, n0,
             if is_section:
                 hits += 1
             if target == TARGET_OBSERVER:
-                if record:
+                if logged:
                     for i in range(n):
                         rec.ev_x_after[n_ev, i] = xs[i]
                     n_ev += 1
@@ -1001,7 +974,7 @@ def _scan_step(T, var, cf, mode, ne, t, t_new, h, t_entry, zero_start, p, n, n0,
             fired = k
             t_star = tk
             section_stop = is_section and n_cross > 0 and hits >= n_cross
-            if record:
+            if logged:
                 n_ev += 1
             break
         if fired >= 0 or status != RUNNING:
@@ -1010,7 +983,7 @@ def _scan_step(T, var, cf, mode, ne, t, t_new, h, t_entry, zero_start, p, n, n0,
             status = MAX_EVENTS
             break
         ta = tb
-    return fired, t_star, status, hits, n_events_total, n_ev, section_stop
+    return fired, t_star, status, hits, n_events_total, n_ev, section_stop, logged
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -1059,7 +1032,8 @@ def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, opts, budget, reco
     """The executor's loop, resumable: its state lives in W[R_S] (S_* slots)
     and is saved there whenever it returns: CORE_STOPPED when the run has
     ended (its status in S_STATUS), CORE_NEED_ROOM when the record buffers
-    are full, CORE_BUDGET after ``budget`` steps (0: no limit).  Compiled
+    are full, CORE_BUDGET after ``budget`` steps or ``opts.event_budget``
+    events (budget 0: no limit); the code is kept in S_CORE_CODE.  Compiled
     without NRT, so that none of its array views is reference-counted
     (atomic increments and decrements were half of a SLIP stride's time)."""
     y = W[R_Y]
@@ -1092,6 +1066,7 @@ def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, opts, budget, reco
     maxev = T.maxev
     code = CORE_STOPPED
     steps_at_call = n_steps
+    events_at_call = n_events_total
     # the closed form's sampling step depends on the entry state only
     cf_dt = call_closed_form_step(T.callbacks[CB_CLOSED_FORM_STEP], mode, W[R_XE], p) if cf else 0.0
     while status == RUNNING:
@@ -1100,7 +1075,8 @@ def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, opts, budget, reco
                        n_ev + 3 * opts.n_samples * maxev + 2 > rec.ev_t.shape[0]):
             code = CORE_NEED_ROOM
             break
-        if budget > 0 and n_steps - steps_at_call >= budget:
+        if budget > 0 and (n_steps - steps_at_call >= budget
+                           or n_events_total - events_at_call >= opts.event_budget):
             code = CORE_BUDGET
             break
         if t >= t_end:
@@ -1125,7 +1101,7 @@ def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, opts, budget, reco
             break
         for i in range(N):
             xold[i] = y[i]
-        fired, t_star, status, hits, n_events_total, n_ev, section_stop = _scan_step(
+        fired, t_star, status, hits, n_events_total, n_ev, section_stop, logged = _scan_step(
             T, var, cf, mode, ne, t, t_new, h, t_entry, first_step, p, n, n0, N, opts, W, rec, record,
             sec_mode, sec_event, n_cross, hits, n_events_total, n_ev)
         if status == MAX_EVENTS:
@@ -1151,9 +1127,12 @@ def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, opts, budget, reco
             continue
         # ---- an event at t_star; W[R_XS] holds the state there
         target = T.ev_target[mode, fired]
-        if record:
+        if logged:
             n_rec = _record_sample(rec, n_rec, t_star, mode, xs, n)
             since_record = 0
+        elif record:
+            # not logged (past record_events): the end sample is still owed
+            since_record += 1
         if var:
             _saltation(T.callbacks, mode, fired, target, t_star, t_entry, n, n0, p, W, W[R_E], mbuf)
         t = t_star
@@ -1172,7 +1151,7 @@ def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, opts, budget, reco
             break
         # ---- transition: apply the map, enter the target mode
         n_new = _transition(T, var, mode, fired, target, t, p, n, n0, W)
-        if record:
+        if logged:
             for i in range(n_new):
                 rec.ev_x_after[n_ev - 1, i] = y[i]
         if not _all_finite(y, n_new):
@@ -1188,7 +1167,7 @@ def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, opts, budget, reco
         N = n + n * n0 if var else n
         t_entry = t
         entered = True
-        if record:
+        if logged:
             n_rec = _record_sample(rec, n_rec, t, mode, y, n)
         if section_stop:
             status = SECTION
@@ -1229,6 +1208,7 @@ def _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, opts, budget, reco
     S[S_TERM_EVENT] = term_event
     S[S_SECTION_STOP] = section_stop
     S[S_SINCE_RECORD] = since_record
+    S[S_CORE_CODE] = code
     return code
 
 
@@ -1242,12 +1222,11 @@ def _result(W, rec):
 
 @njit(cache=True)
 def _resume(T, var, p, t_end, sec_mode, sec_event, n_cross, opts, record, W, rec):
-    """Go on with the run whose loop state is in W[R_S] until it stops or
-    its step budget is spent (then its status is RUNNING), growing the
-    record buffers as needed."""
-    while _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, opts, opts.step_budget, record,
-                    W, rec) == CORE_NEED_ROOM:
-        rec = _grown(rec, int(W[R_S, S_N_REC]), int(W[R_S, S_N_EV]))
+    """Go on with the run whose loop state is in W[R_S] until it stops, its
+    budget is spent or its record buffers are full (then its status is
+    RUNNING and S_CORE_CODE says which).  Python grows the buffers, so that
+    running out of memory is an outcome there, with what was kept."""
+    _run_core(T, var, p, t_end, sec_mode, sec_event, n_cross, opts, opts.step_budget, record, W, rec)
     return _result(W, rec)
 
 

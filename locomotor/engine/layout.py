@@ -77,7 +77,7 @@ FOPT_ATOL = 1
 FOPT_H = 2             # the fixed step of rk4
 FOPT_ZENO_DWELL = 3
 FOPT_T_MAX = 4         # the longest return of a return map
-N_FOPTS = 5
+N_FOPTS = 5            # then one slot per mode: its largest step (inf: none), Options.max_step
 
 IOPT_METHOD = 0
 IOPT_MAX_STEPS = 1
@@ -87,7 +87,9 @@ IOPT_ZENO_COUNT = 4
 IOPT_SPECIALISE = 5
 IOPT_STEP_BUDGET = 6   # steps per call before control returns to Python (0: no limit)
 IOPT_RECORD_EVERY = 7  # keep every n-th step sample (0: keep events only)
-N_IOPTS = 8
+IOPT_EVENT_BUDGET = 8  # events per call before control returns to Python (with the step budget)
+IOPT_RECORD_EVENTS = 9  # the most events logged (later ones are counted, not logged)
+N_IOPTS = 10
 
 # event_samples is at most this: the sample values of a step live in W rows
 MAX_EVENT_SAMPLES = 16
@@ -107,6 +109,9 @@ class Options(NamedTuple):
     specialise: bool
     step_budget: int
     record_every: int
+    event_budget: int
+    record_events: int
+    max_step: np.ndarray   # float64[modes]: the largest step of each mode (inf: none)
 
 
 # ---------------------------------------------------------------- results
@@ -182,4 +187,10 @@ S_TERM_EVENT = 17
 S_SECTION_STOP = 18
 S_SINCE_RECORD = 19   # steps since the last kept sample
 S_FIRST_STEP = 20     # no step of the mode accepted yet (the zero-start rule applies)
-N_SLOTS = 21
+S_CORE_CODE = 21      # how the loop last returned (CORE_*)
+N_SLOTS = 22
+
+# how the executor's loop returned (W[R_S, S_CORE_CODE])
+CORE_STOPPED = 0      # the run ended: see its status
+CORE_NEED_ROOM = 1    # the record buffers are full: Python grows them and calls again
+CORE_BUDGET = 2       # the step or event budget of this call is spent: Python may look at signals

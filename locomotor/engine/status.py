@@ -15,6 +15,7 @@ MAX_EVENTS = 6
 STEP_TOO_SMALL = 7
 NONFINITE = 8
 INTERRUPTED = 9      # set by the Python layer: Ctrl-C between two slices of a run
+OUT_OF_MEMORY = 10   # set by the Python layer: the record buffers could not grow
 
 # outcome name and message for each status; hints say what to try
 OUTCOMES: dict[int, tuple[str, str]] = {
@@ -29,6 +30,9 @@ OUTCOMES: dict[int, tuple[str, str]] = {
                                        "resolution of t: the flow is stiff or singular here"),
     NONFINITE: ("nonfinite", "the state became NaN or infinite"),
     INTERRUPTED: ("interrupted", "interrupted (Ctrl-C); the result holds what was computed until then"),
+    OUT_OF_MEMORY: ("out_of_memory", "memory ran out for the samples and events; the result holds those "
+                                     "kept until then; try `record_every` (0: none between events) or a "
+                                     "smaller `record_events`"),
 }
 SECTION_NOT_REACHED = ("section_not_reached", "the section was never reached before the time "
                                              "limit; try a larger `t_max` or another start")

@@ -22,17 +22,18 @@ import os
 import signal
 import sys
 import threading
+import warnings
 from typing import Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 
 from ..model import LocomotorRuntimeError, ModelError
-from .compute import MAP_STATUSES, OUTCOMES, SIM_OUTCOMES, VERDICTS, compute_chunk
+from .compute import FIRST_FAILURES, MAP_STATUSES, METRIC_ERRORS, OUTCOMES, SIM_OUTCOMES, VERDICTS, compute_chunk
 from .spec import build_spec, chunk_slices, n_chunks, spec_json
 from .store import done_chunks, in_memory, open_sweep, prepare, write_chunk
 
-__all__ = ["sweep", "open_sweep", "messages", "SweepInterrupted", "OUTCOMES", "VERDICTS",
-           "MAP_STATUSES", "SIM_OUTCOMES", "parse_range"]
+__all__ = ["sweep", "open_sweep", "messages", "SweepInterrupted", "SweepWarning", "OUTCOMES", "VERDICTS",
+           "MAP_STATUSES", "SIM_OUTCOMES", "METRIC_ERRORS", "parse_range"]
 
 EXECUTORS = ("local", "serial", "dask")
 
@@ -44,6 +45,16 @@ class SweepInterrupted(KeyboardInterrupt):
     def __init__(self, message: str, done: int, total: int):
         super().__init__(message)
         self.message, self.done, self.total = message, done, total
+
+
+class SweepWarning(UserWarning):
+    """A sweep ran, but not as asked (serially), or some of its points
+    failed in a way the store records only as a code (a metric's message)."""
+
+
+def _warn(message: str) -> None:
+    # explicit, with no source line to quote: the warning prints as one line
+    warnings.warn_explicit(message, SweepWarning, "locomotor", 0)
 
 
 def parse_range(text: str) -> np.ndarray:
@@ -63,20 +74,33 @@ def parse_range(text: str) -> np.ndarray:
 
 
 def messages(ds) -> np.ndarray:
-    """The message of every point of a fixed-point sweep (the outcome's,
-    with the failing return's reason where one failed; '' where not done)."""
-    outcome = np.asarray(ds["outcome"].values)
-    status = np.asarray(ds["map_status"].values)
+    """The message of every point of a sweep ('' where not done): the
+    fixed-point search's outcome, with the failing return's reason where one
+    failed; for a simulation, its outcome and each metric that failed."""
     done = np.asarray(ds["done"].values)
-    out = np.empty(outcome.shape, dtype=object)
-    for idx in np.ndindex(outcome.shape):
+    out = np.empty(done.shape, dtype=object)
+    has_fp = "outcome" in ds.data_vars
+    outcome = np.asarray(ds["outcome"].values) if has_fp else None
+    status = np.asarray(ds["map_status"].values) if has_fp else None
+    sim = np.asarray(ds["sim_outcome"].values) if "sim_outcome" in ds.data_vars else None
+    metric_errors = {name[:-len("_error")]: np.asarray(ds[name].values) for name in ds.data_vars
+                     if name.endswith("_error") and ds[name].attrs.get("flag_meanings", "").startswith("not_run")}
+    for idx in np.ndindex(done.shape):
         if not done[idx]:
             out[idx] = ""
             continue
-        text = OUTCOMES[int(outcome[idx])][1]
-        if int(status[idx]) != 0:
-            text += f": {MAP_STATUSES[int(status[idx])][1]}"
-        out[idx] = text
+        parts = []
+        if has_fp:
+            text = OUTCOMES[int(outcome[idx])][1]
+            if int(status[idx]) != 0:
+                text += f": {MAP_STATUSES[int(status[idx])][1]}"
+            parts.append(text)
+        if sim is not None and (not has_fp or int(sim[idx]) != -1):
+            parts.append(f"simulation: {SIM_OUTCOMES[int(sim[idx])][1]}")
+        for name, codes in metric_errors.items():
+            if int(codes[idx]) > 0:
+                parts.append(f"metric {name}: {METRIC_ERRORS[int(codes[idx])][1]}")
+        out[idx] = "; ".join(parts)
     return out
 
 
@@ -96,8 +120,47 @@ def _sigint_deferred():
             raise KeyboardInterrupt
 
 
-def _ignore_sigint():  # worker initializer: Ctrl-C is the parent's to handle
+def _worker_init(parent: int):
+    """Worker initializer: Ctrl-C is the parent's to handle, and the worker
+    dies with the sweep that started it, even after a ``kill -9`` of it
+    (Linux: a parent-death signal; the forkserver it is forked from exits
+    with the sweep; elsewhere, and as a second guard, a thread that polls
+    the sweep's process between chunks)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            PR_SET_PDEATHSIG = 1
+            libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        except (OSError, AttributeError):
+            pass
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
+
+
+def _watch_parent(parent: int):
+    import time
+
+    while True:
+        time.sleep(0.5)
+        try:
+            os.kill(parent, 0)
+        except ProcessLookupError:
+            os._exit(1)
+        except PermissionError:  # alive, owned by another user (a reused pid would be too)
+            pass
+
+
+def _main_unimportable() -> str | None:
+    """Why worker processes cannot import this program's ``__main__``
+    (None: they can): a script read from standard input (``python - <<EOF``)
+    or from a file that no longer exists."""
+    main = sys.modules.get("__main__")
+    path = getattr(main, "__file__", None)
+    if path is not None and not os.path.isfile(path):
+        return f"its main script {path!r} is not a file (read from standard input?)"
+    return None
 
 
 def _run_local(spec, model_arg, metrics, pending, workers, retries) -> Iterator[tuple[int, dict]]:
@@ -111,7 +174,7 @@ def _run_local(spec, model_arg, metrics, pending, workers, retries) -> Iterator[
     todo = list(pending)
     for attempt in range(retries + 1):
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method),
-                                   initializer=_ignore_sigint)
+                                   initializer=_worker_init, initargs=(os.getpid(),))
         try:
             futures = {pool.submit(compute_chunk, spec, model_arg, metrics, i): i for i in todo}
             remaining = set(futures)
@@ -232,6 +295,10 @@ def sweep(model, grid: Mapping[str, Sequence[float]], *, job: str = "fixed-point
     if progress is None:
         progress = sys.stderr.isatty()
     workers = workers or os.cpu_count() or 1
+    if executor == "local" and pending and _main_unimportable():
+        _warn(f"lm.sweep runs in this process (executor='serial'): worker processes cannot import this "
+              f"program, as {_main_unimportable()}; save the script to a file to use several processes")
+        executor = "serial"
     if executor == "serial" or not pending:
         results = _run_serial(spec, model_arg, metrics, pending)
     elif executor == "local":
@@ -245,8 +312,11 @@ def sweep(model, grid: Mapping[str, Sequence[float]], *, job: str = "fixed-point
 
         bar = tqdm(total=total, initial=done_points, unit="pt", desc=f"sweep {mobj.name}", file=sys.stderr,
                    smoothing=0.1, dynamic_ncols=True)
+    first_failures: dict[str, str] = {}
     try:
         for index, arrays in results:
+            for name, text in arrays.pop(FIRST_FAILURES, {}).items():
+                first_failures.setdefault(name, text)
             if store is not None:
                 with _sigint_deferred():
                     write_chunk(store, spec, index, arrays)
@@ -264,6 +334,9 @@ def sweep(model, grid: Mapping[str, Sequence[float]], *, job: str = "fixed-point
     finally:
         if bar is not None:
             bar.close()
+        for name, text in first_failures.items():
+            _warn(f"metric {name!r} failed at some points (stored as NaN, {name}_error says why); "
+                  f"first: {text}")
     if store is not None:
         return open_sweep(store)
     return in_memory(spec, mobj, __version__, memory)

@@ -6,7 +6,6 @@ computes the same bits for it.
 """
 from __future__ import annotations
 
-import math
 from typing import Callable, Mapping
 
 import numpy as np
@@ -42,8 +41,26 @@ SIM_OUTCOMES = {-1: ("not_run", "no simulation (no fixed point to start from)"),
                 0: ("completed", "completed"), 1: ("fell", "a terminal event fired"),
                 2: ("zeno", "transitions accumulate (Zeno)"), 3: ("section_not_reached", "section not reached"),
                 4: ("step_limit", "step limit reached"), 5: ("event_limit", "event limit reached"),
-                6: ("step_too_small", "step size below resolution"), 7: ("nonfinite", "NaN or infinite state")}
+                6: ("step_too_small", "step size below resolution"), 7: ("nonfinite", "NaN or infinite state"),
+                8: ("out_of_memory", "memory ran out for the run's records")}
 _SIM_CODE = {name: code for code, (name, _) in SIM_OUTCOMES.items()}
+# a metric's failure is a per-point outcome, as a Newton failure is
+METRIC_ERRORS = {-1: ("not_run", "no simulation at this point"), 0: ("none", "the metric returned a number"),
+                 1: ("value_error", "the metric raised ValueError"), 2: ("type_error", "the metric raised TypeError"),
+                 3: ("arithmetic_error", "the metric raised ArithmeticError (e.g. a division by zero)"),
+                 4: ("index_error", "the metric raised IndexError or KeyError (e.g. a run too short for it)"),
+                 5: ("other_error", "the metric raised another exception"),
+                 6: ("not_a_number", "the metric returned something that is not a real number")}
+# the message of each metric's first failure in a chunk travels with the
+# chunk's arrays under this key (it is reported, not stored)
+FIRST_FAILURES = "__metric_failures__"
+
+
+def _metric_error_code(exc: BaseException) -> int:
+    for code, kind in ((1, ValueError), (2, TypeError), (3, ArithmeticError), (4, LookupError)):
+        if isinstance(exc, kind):
+            return code
+    return 5
 
 _cache: dict = {}
 
@@ -131,11 +148,14 @@ def compute_chunk(spec: dict, model, metrics: Mapping[str, Callable], index: int
         z = np.where((outcome <= FP_MAP_ACCURACY)[:, None], Z, np.nan)
     if "simulate" in spec:
         flat.update(_simulate_points(spec, m, opts, rmap, P, S, values, z, metrics))
+    failures = flat.pop(FIRST_FAILURES, None)
     out = {}
     for name, arr in flat.items():
         full = np.empty(shape + arr.shape[1:], dtype=arr.dtype)
         full[tuple(order.T)] = arr
         out[name] = full
+    if failures:
+        out[FIRST_FAILURES] = failures
     return out
 
 
@@ -149,6 +169,8 @@ def _simulate_points(spec, m: Model, opts, rmap, P, S, values, z, metrics) -> di
     out = {"sim_outcome": np.full(n, -1, dtype=np.int8), "sim_time": np.full(n, np.nan)}
     for name in sim["metrics"]:
         out[name] = np.full(n, np.nan)
+        out[f"{name}_error"] = np.full(n, -1, dtype=np.int8)
+    first: dict[str, str] = {}
     state_cols = {d["name"]: i for i, d in enumerate(spec["grid"]) if d["kind"] == "state"}
     t_end = sim["t_end"]
     for r in range(n):
@@ -170,9 +192,19 @@ def _simulate_points(spec, m: Model, opts, rmap, P, S, values, z, metrics) -> di
         out["sim_time"][r] = traj.t_final
         for name, fn in metrics.items():
             try:
-                out[name][r] = float(fn(traj))
-            except (ValueError, ArithmeticError, IndexError):  # e.g. a run too short for the metric
-                out[name][r] = math.nan
+                value = fn(traj)
+            except Exception as exc:  # any failure of user code is this point's outcome, with its message
+                out[f"{name}_error"][r] = _metric_error_code(exc)
+                first.setdefault(name, f"{type(exc).__name__}: {' '.join(str(exc).split())}")
+                continue
+            try:
+                out[name][r] = float(value)
+                out[f"{name}_error"][r] = 0
+            except (TypeError, ValueError):
+                out[f"{name}_error"][r] = 6
+                first.setdefault(name, f"returned {type(value).__name__} {str(value)[:60]!r}, not a number")
+    if first:
+        out[FIRST_FAILURES] = first
     return out
 
 

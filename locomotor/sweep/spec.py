@@ -194,7 +194,9 @@ def variable_names(spec: dict) -> list[str]:
         names += ["fixed_point", "jacobian", "eigenvalues", "max_modulus", "abs_det", "verdict", "period",
                   "residual", "iterations", "outcome", "map_status", "warm_start"]
     if spec["job"] in ("simulate", "both"):
-        names += ["sim_outcome", "sim_time"] + list(spec["simulate"]["metrics"])
+        metrics = list(spec["simulate"]["metrics"])
+        # each metric's value, then why it is missing where it failed
+        names += ["sim_outcome", "sim_time"] + metrics + [f"{m}_error" for m in metrics]
     return names
 
 

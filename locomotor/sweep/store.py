@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model import Model, ModelError
-from .compute import MAP_STATUSES, OUTCOMES, SIM_OUTCOMES, VERDICTS, legend
+from ..model import LocomotorRuntimeError, Model, ModelError
+from .compute import MAP_STATUSES, METRIC_ERRORS, OUTCOMES, SIM_OUTCOMES, VERDICTS, legend
 from .spec import (
     chunk_grid, chunk_slices, n_chunks, shape_of, spec_difference, spec_json, variable_names,
 )
@@ -69,6 +69,9 @@ def variable_layout(spec: dict) -> dict[str, tuple[tuple[str, ...], np.dtype, di
         out["sim_time"] = ((), np.float64, {"long_name": "end time of the simulation"})
         for name, fid in spec["simulate"]["metrics"].items():
             out[name] = ((), np.float64, {"long_name": f"metric {name}", "function": fid})
+        for name in spec["simulate"]["metrics"]:
+            out[f"{name}_error"] = ((), np.int8, {"long_name": f"why metric {name} is missing",
+                                                  **legend(METRIC_ERRORS)})
     assert list(out) == variable_names(spec)
     return out
 
@@ -148,8 +151,11 @@ def prepare(path: str | os.PathLike, spec: dict, model: Model, version: str) -> 
         for stale in path.rglob("*.partial"):
             stale.unlink(missing_ok=True)
         return
-    for stale in path.parent.glob(f".{path.name}.template-*"):  # left by a run killed while it made one
-        shutil.rmtree(stale, ignore_errors=True)
+    for stale in path.parent.glob(f".{path.name}.template-*"):
+        # left by a run killed while it made one; another sweep's, still running, is kept
+        owner = stale.name.rsplit("-", 1)[-1]
+        if owner == str(os.getpid()) or not _pid_alive(owner):
+            shutil.rmtree(stale, ignore_errors=True)
     tmp = path.with_name(f".{path.name}.template-{os.getpid()}")
     ds = template(spec, model, version)
     ctx = _quiet()
@@ -157,7 +163,25 @@ def prepare(path: str | os.PathLike, spec: dict, model: Model, version: str) -> 
         ds.to_zarr(str(tmp), compute=False, mode="w-", consolidated=False, zarr_format=3)
     finally:
         ctx.__exit__(None, None, None)
-    os.replace(tmp, path)
+    try:
+        os.replace(tmp, path)
+    except OSError:
+        shutil.rmtree(tmp, ignore_errors=True)
+        if not path.exists():
+            raise
+        raise LocomotorRuntimeError(
+            f"store {os.fspath(path)!r} was created by another sweep while this one prepared it: another "
+            "sweep is writing that store; wait for it, or run this same sweep again to join it") from None
+
+
+def _pid_alive(text: str) -> bool:
+    try:
+        os.kill(int(text), 0)
+    except (ValueError, ProcessLookupError):
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 def done_chunks(path: str | os.PathLike, spec: dict) -> set[int]:

@@ -1,0 +1,172 @@
+"""Sweeps under hostile use (issue 25): a metric that raises is a per-point
+outcome with its message, messages of a simulate-job store, a script read
+from standard input, a second writer on a fresh store, and workers that die
+with a sweep killed by SIGKILL."""
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import locomotor as lm
+from locomotor.sweep import SweepWarning, store as sweep_store
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV = {**os.environ, "PYTHONPATH": str(ROOT), "LOCOMOTOR_SPECIALISE": "0"}
+
+
+def apex_count(traj):
+    return float(len(traj.events_named("apex")))
+
+
+def needs_two_apexes(traj):
+    apexes = traj.events_named("apex")
+    if len(apexes) < 2:
+        raise ValueError(f"only {len(apexes)} apex in the run")
+    return apexes[1].t - apexes[0].t
+
+
+def not_callable_with_a_trajectory(traj):
+    return os.system(traj)  # as --metric m=os:system does: TypeError
+
+
+GRID = {"alpha": [60.0, 72.0]}  # at 60 degrees the SLIP falls before its second apex
+
+
+def simulate_sweep(metrics, **kw):
+    return lm.sweep("slip", GRID, job="simulate", t_end=2.0, executor="serial", progress=False,
+                    metrics=metrics, **kw)
+
+
+def test_a_metric_that_raises_is_a_per_point_outcome_with_its_message(tmp_path):
+    with pytest.warns(SweepWarning) as record:
+        ds = simulate_sweep({"n": apex_count, "period": needs_two_apexes, "bad": not_callable_with_a_trajectory},
+                            store=str(tmp_path / "s.zarr"))
+    codes = {v: k for k, v in zip(ds["period_error"].attrs["flag_values"],
+                                  ds["period_error"].attrs["flag_meanings"].split())}
+    assert list(ds["n_error"].values) == [codes["none"]] * 2
+    assert ds["n"].values[1] >= 2
+    assert ds["period_error"].values[0] == codes["value_error"] and np.isnan(ds["period"].values[0])
+    assert ds["period_error"].values[1] == codes["none"] and 0.0 < ds["period"].values[1] < 2.0
+    assert list(ds["bad_error"].values) == [codes["type_error"]] * 2
+    text = [str(w.message) for w in record]
+    assert any("'period'" in t and "ValueError: only 1 apex in the run" in t for t in text)
+    assert any("'bad'" in t and "TypeError" in t for t in text)
+    messages = lm.sweep_messages(ds)  # a simulate-job store has messages too
+    assert "metric period: the metric raised ValueError" in messages[0]
+    assert "simulation: a terminal event fired" in messages[0]
+    assert "metric bad: the metric raised TypeError" in messages[1] and "period" not in messages[1]
+
+
+def test_cli_metric_failures_are_counted_not_a_traceback(tmp_path):
+    from click.testing import CliRunner
+
+    from locomotor.cli import main
+
+    res = CliRunner().invoke(main, ["sweep", "slip", "--grid", "alpha=60,72", "--job", "simulate", "--t-end", "2",
+                                    "--store", str(tmp_path / "c.zarr"), "--workers", "1",
+                                    "--metric", "m=os:system"])
+    assert res.exit_code == 0, res.output
+    assert "Traceback" not in res.output
+    assert "metric m failed: type_error 2" in res.output
+    assert "warning: metric 'm' failed" in res.output and "TypeError" in res.output
+
+
+def test_second_writer_on_a_fresh_store_says_another_sweep_writes_it(tmp_path, monkeypatch):
+    path = tmp_path / "fresh.zarr"
+    real_template = sweep_store.template
+
+    def template_while_another_sweep_creates_the_store(spec, model, version):
+        ds = real_template(spec, model, version)
+        if not path.exists():  # the other writer finishes first
+            monkeypatch.setattr(sweep_store, "template", real_template)
+            sweep_store.prepare(path, spec, model, version)
+            monkeypatch.setattr(sweep_store, "template", template_while_another_sweep_creates_the_store)
+        return ds
+
+    monkeypatch.setattr(sweep_store, "template", template_while_another_sweep_creates_the_store)
+    with pytest.raises(lm.LocomotorRuntimeError, match="another sweep is writing that store"):
+        simulate_sweep({}, store=str(path))
+    assert not list(tmp_path.glob(".fresh.zarr.template-*"))
+
+
+def test_sweep_from_standard_input_says_so_and_runs():
+    script = textwrap.dedent("""
+        import warnings
+        import locomotor as lm
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            ds = lm.sweep("slip", {"alpha": [70.0, 72.0]}, job="simulate", t_end=1.0, workers=2, progress=False)
+        print("done", int(ds["done"].values.sum()))
+        print("warned", [str(w.message) for w in caught])
+        """)
+    res = subprocess.run([sys.executable, "-"], input=script, capture_output=True, text=True, env=ENV, timeout=300)
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert "done 2" in res.stdout
+    assert "standard input" in res.stdout and "executor='serial'" in res.stdout
+    assert "FileNotFoundError" not in res.stderr and "Traceback" not in res.stderr
+
+
+def descendants(pid):
+    children = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                ppid = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+            children.setdefault(ppid, []).append(int(entry.name))
+    out, todo = [], [pid]
+    while todo:
+        for c in children.get(todo.pop(), []):
+            out.append(c)
+            todo.append(c)
+    return out
+
+
+def alive(pid):
+    try:
+        state = (Path("/proc") / str(pid) / "stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads /proc to find the workers")
+def test_workers_die_with_a_sweep_killed_by_sigkill(tmp_path):
+    script = tmp_path / "long_sweep.py"
+    script.write_text(textwrap.dedent(f"""
+        import locomotor as lm
+        if __name__ == "__main__":
+            lm.sweep("slip", {{"alpha": [60 + 0.5 * i for i in range(40)]}}, job="simulate", t_end=3e4, workers=2,
+                     store={str(tmp_path / "k.zarr")!r}, chunks={{"alpha": 1}}, progress=False,
+                     max_steps=10**9, max_events=10**6)
+        """))
+    proc = subprocess.Popen([sys.executable, str(script)], env=ENV, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 240
+        workers = []
+        while time.monotonic() < deadline and len(workers) < 3:  # the forkserver and two workers
+            time.sleep(0.5)
+            workers = descendants(proc.pid)
+        assert len(workers) >= 3, "the sweep did not start its workers"
+        time.sleep(1.0)
+        workers = descendants(proc.pid)
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=10)
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and any(alive(w) for w in workers):
+            time.sleep(0.2)
+        left = [w for w in workers if alive(w)]
+        assert not left, f"workers {left} outlived their sweep"
+    finally:
+        for w in descendants(proc.pid) if proc.poll() is None else []:
+            os.kill(w, signal.SIGKILL)
+        if proc.poll() is None:
+            proc.kill()
