@@ -35,7 +35,7 @@ def not_callable_with_a_trajectory(traj):
     return os.system(traj)  # as --metric m=os:system does: TypeError
 
 
-GRID = {"alpha": [60.0, 72.0]}  # at 60 degrees the SLIP falls before its second apex
+GRID = {"alpha": [70.0, 68.0]}  # at 70 degrees the SLIP falls after its first apex
 
 
 def simulate_sweep(metrics, **kw):
@@ -68,7 +68,7 @@ def test_cli_metric_failures_are_counted_not_a_traceback(tmp_path):
 
     from locomotor.cli import main
 
-    res = CliRunner().invoke(main, ["sweep", "slip", "--grid", "alpha=60,72", "--job", "simulate", "--t-end", "2",
+    res = CliRunner().invoke(main, ["sweep", "slip", "--grid", "alpha=70,68", "--job", "simulate", "--t-end", "2",
                                     "--store", str(tmp_path / "c.zarr"), "--workers", "1",
                                     "--metric", "m=os:system"])
     assert res.exit_code == 0, res.output
