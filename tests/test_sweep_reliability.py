@@ -170,3 +170,36 @@ def test_workers_die_with_a_sweep_killed_by_sigkill(tmp_path):
             os.kill(w, signal.SIGKILL)
         if proc.poll() is None:
             proc.kill()
+
+
+def test_ctrl_c_stops_a_local_sweep_at_once(tmp_path):
+    script = tmp_path / "interrupted_sweep.py"
+    script.write_text(textwrap.dedent(f"""
+        import signal, sys, time
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        import locomotor as lm
+        if __name__ == "__main__":
+            try:
+                lm.sweep("slip", {{"alpha": [66.0 + 0.25 * i for i in range(8)]}}, job="simulate", t_end=1e5, workers=2,
+                         store={str(tmp_path / "i.zarr")!r}, chunks={{"alpha": 1}}, progress=False,
+                         max_steps=10**12, max_events=10**12)
+            except lm.SweepInterrupted as exc:
+                print("stopped", time.time(), exc.done, flush=True)
+        """))
+    proc = subprocess.Popen([sys.executable, str(script)], env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    try:
+        deadline = time.monotonic() + 240
+        while time.monotonic() < deadline and proc.poll() is None and len(descendants(proc.pid)) < 3:
+            time.sleep(0.5)
+        assert proc.poll() is None, proc.communicate()[1][-2000:]
+        time.sleep(3.0)  # the workers are inside their first, long chunks
+        sent = time.time()
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert "stopped" in out, err[-2000:]
+    stopped_at = float(out.split()[1])
+    assert stopped_at - sent < 2.0, f"the sweep took {stopped_at - sent:.1f} s to stop"

@@ -195,6 +195,11 @@ def _run_local(spec, model_arg, metrics, pending, workers, retries) -> Iterator[
             if not todo:
                 return
         finally:
+            if todo:
+                # stopped (Ctrl-C, an error) or broken: the chunks still running
+                # are not waited for; only the parent writes, so nothing is lost
+                for process in list((pool._processes or {}).values()):
+                    process.kill()
             pool.shutdown(wait=True, cancel_futures=True)
 
 
