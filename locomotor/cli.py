@@ -130,11 +130,11 @@ def prepare_output(path: str | None, option: str, folder: bool = False) -> str |
     target = Path(path)
     try:
         if not folder:
-            from .outputs import output_target
+            from .outputs import NotARegularFile, output_target
 
             try:
                 target = output_target(path)
-            except OSError:
+            except NotARegularFile:
                 # a device, FIFO or socket is refused when the result is
                 # written (exit 6, the result kept); opening it here could block
                 return path

@@ -22,9 +22,13 @@ import stat
 import tempfile
 from pathlib import Path
 
-__all__ = ["output_target", "write_file", "write_text", "copy_file", "save_figure", "figure_format"]
+__all__ = ["NotARegularFile", "output_target", "write_file", "write_text", "copy_file", "save_figure", "figure_format"]
 
 NEW_FILE_MODE = 0o644
+
+
+class NotARegularFile(OSError):
+    """An output path that exists and is not a regular file (a device, a FIFO, a folder)."""
 
 
 def output_target(path) -> Path:
@@ -37,7 +41,7 @@ def output_target(path) -> Path:
         return target
     if not stat.S_ISREG(st.st_mode):
         kind = "a folder" if stat.S_ISDIR(st.st_mode) else "not a regular file"
-        raise OSError(errno.EEXIST, f"{kind}; allowed: a regular file or a new path", str(path))
+        raise NotARegularFile(errno.EEXIST, f"{kind}; allowed: a regular file or a new path", str(path))
     return target
 
 
