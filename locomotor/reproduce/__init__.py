@@ -213,7 +213,7 @@ def run_entry(name: str, out_dir: str | None = "out", plot: str | None = None, a
     kwargs = {}
     if plot is not None:
         # a name with a suffix: a figure is saved to exactly its path, whatever --plot is
-        kwargs["plot"] = str(work / "plot" / ("figure" + (Path(plot).suffix or ".png")))
+        kwargs["plot"] = str(work / "plot" / (Path(plot).name if Path(plot).suffix else "figure.png"))
         (work / "plot").mkdir()
     if out_dir:
         (work / "out").mkdir()
