@@ -281,7 +281,8 @@ def test_a_page_that_cannot_be_written_is_kept_and_the_exit_is_6(tmp_path, monke
     target = tmp_path / "r.html"
 
     def full_disk(text, path):
-        if str(path) == str(target):
+        # the page is written to a temporary file beside its target, then renamed
+        if Path(path).parent == target.parent:
             raise OSError(28, "No space left on device")
         return write_page(text, path)
 
