@@ -30,7 +30,6 @@ def test_report_of_a_degenerate_fixed_point_says_so(monkeypatch):
 # -- long runs: memory, Ctrl-C, long steps -----------------------------------
 import math  # noqa: E402
 import os  # noqa: E402
-import signal  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
 import textwrap  # noqa: E402
