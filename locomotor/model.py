@@ -351,7 +351,9 @@ class Mode:
     -S f(S x) = f(x)).  ``families`` (name -> member states, evenly spaced in
     ``states``) declares indexed states beyond the numbered ones
     (:class:`StateLayout`): ``{"slow": ("slow_a", "slow_b")}`` reads
-    ``x.slow[k]``.
+    ``x.slow[k]``.  ``max_step`` caps the steps in this mode (the
+    time scale of a threshold that is not polynomial along the flow, which a
+    long step could step over; the run's own ``max_step`` applies as well).
     """
 
     name: str
@@ -363,6 +365,11 @@ class Mode:
     symmetry: tuple[float, ...] | None = None
     doc: str = ""
     families: Mapping[str, tuple[str, ...]] = field(default_factory=dict, hash=False)
+    max_step: float | None = None
+
+    def __post_init__(self):
+        if self.max_step is not None:
+            check_number(f"mode {self.name!r}: max_step", self.max_step, 0.0, math.inf, "high")
 
     @property
     def dim(self) -> int:
