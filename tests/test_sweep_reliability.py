@@ -57,7 +57,7 @@ def test_a_metric_that_raises_is_a_per_point_outcome_with_its_message(tmp_path):
     text = [str(w.message) for w in record]
     assert any("'period'" in t and "ValueError: only 1 apex in the run" in t for t in text)
     assert any("'bad'" in t and "TypeError" in t for t in text)
-    messages = lm.sweep_messages(ds)  # a simulate-job store has messages too
+    messages = lm.sweep_messages(ds).values  # a simulate-job store has messages too
     assert "metric period: the metric raised ValueError" in messages[0]
     assert "simulation: a terminal event fired" in messages[0]
     assert "metric bad: the metric raised TypeError" in messages[1] and "period" not in messages[1]
