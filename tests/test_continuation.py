@@ -228,7 +228,8 @@ def test_cli_continue_json_is_strict_and_plot_is_written(tmp_path):
     def no_constants(name):
         raise AssertionError(f"non-strict JSON token {name}")
 
-    data = json.loads(out.output, parse_constant=no_constants)
+    data = json.loads(out.stdout, parse_constant=no_constants)   # messages go to stderr
+    assert f"wrote {png}" in out.stderr
     assert data["model"] == "slip" and data["param"] == "alpha"
     assert len(data["points"]) > 5 and {"param", "fixed_point", "eigenvalues", "max_modulus", "verdict",
                                         "residual"} <= set(data["points"][0])
