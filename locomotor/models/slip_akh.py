@@ -275,14 +275,16 @@ _X0 = {
 }
 
 
-def akh_foothold(events) -> float:
+def akh_foothold(events, flight_states=FLIGHT_STATES, stance_states=STANCE_STATES) -> float:
     """Where the stance foot is along the ground: y is measured from the
     last foothold, so each touchdown moves it by y- - zeta+ sin(psi+) (the
-    mass's position less its offset from the new foot)."""
+    mass's position less its offset from the new foot).  The state names
+    of the flight and stance modes are this model's unless given (the
+    pitching SLIP has the same y, zeta and psi among others)."""
     total = 0.0
     for e in events:
         if e.name == "touchdown":
-            before, after = dict(zip(FLIGHT_STATES, e.x_before)), dict(zip(STANCE_STATES, e.x_after))
+            before, after = dict(zip(flight_states, e.x_before)), dict(zip(stance_states, e.x_after))
             total += before["y"] - after["zeta"] * math.sin(after["psi"])
     return total
 

@@ -53,7 +53,7 @@ import math
 import numpy as np
 
 from ..model import Event, Helper, Mode, Model, ModelError, Param, Section, SymmetricOrbitSpec
-from .slip_akh import akh_in_touchdown_quadrant, akh_leg_angle
+from .slip_akh import akh_foothold, akh_in_touchdown_quadrant, akh_leg_angle
 
 __all__ = ["slip_pitch", "pitch_stance_rhs", "pitch_potential"]
 
@@ -299,17 +299,6 @@ def with_defaults(params, defaults, what):
                  for q in params)
 
 
-def pitch_foothold(events) -> float:
-    """Where the stance foot is along the ground (y is measured from the
-    last foothold; see :func:`locomotor.models.slip_akh.akh_foothold`)."""
-    total = 0.0
-    for e in events:
-        if e.name == "touchdown":
-            before, after = dict(zip(FLIGHT_STATES, e.x_before)), dict(zip(STANCE_STATES, e.x_after))
-            total += before["y"] - after["zeta"] * math.sin(after["psi"])
-    return total
-
-
 def pitch_fixed_leg_angle(x, entry, tau, p):
     return 2.0 * math.pi - p.beta
 
@@ -329,7 +318,7 @@ def pitch_drawing(leg_angle):
     def draw(mode, x, p):
         from ..viz.shapes import Circle, Ground, Polygon, Spring
 
-        foot_y = pitch_foothold(x.events)
+        foot_y = akh_foothold(x.events, FLIGHT_STATES, STANCE_STATES)
         if mode == "stance":
             foot = (foot_y, 0.0)
             com = (foot_y + x.zeta * math.sin(x.psi), x.zeta * math.cos(x.psi))
