@@ -85,6 +85,8 @@ def check_number(name: str, value, low: float = -math.inf, high: float = math.in
     """``value`` as a float, or a ModelError naming ``name`` and the range
     (open at both ends unless ``closed`` is "low", "high" or "both");
     booleans and strings are not numbers here."""
+    if type(value) is float and low < value < high:  # inside the range, whichever ends are closed
+        return value
     allowed = _range_text(low, high, closed) + (f" {unit}" if unit else "")
     if isinstance(value, (bool, np.bool_, str, bytes)):
         raise ModelError(f"{name} = {value!r} is not a number; allowed: {allowed}")
@@ -284,6 +286,8 @@ class Param:
             v = float(value)
         except (TypeError, ValueError):
             raise ModelError(f"{what} {self.name!r} must be a number, got {value!r}") from None
+        if self.low < v < self.high:  # inside the range, whichever ends are closed
+            return v
         lo_ok = v >= self.low if self.closed in ("low", "both") else v > self.low
         hi_ok = v <= self.high if self.closed in ("high", "both") else v < self.high
         if math.isnan(v) or not (lo_ok and hi_ok):
@@ -627,7 +631,7 @@ class Model:
     def param_vector(self, values: Mapping[str, float] | None = None, preset: str | None = None) -> np.ndarray:
         """Defaults, then the preset, then ``values`` (a mapping by name, or
         a sequence of every parameter in declaration order); every value checked."""
-        if values is not None and not isinstance(values, Mapping):
+        if values is not None and type(values) is not dict and not isinstance(values, Mapping):
             if isinstance(values, (str, bytes)) or not isinstance(values, (Sequence, np.ndarray)):
                 raise ModelError(f"params = {values!r} must be a mapping of parameter names to values "
                                  f"or a sequence of {len(self.params)} values")
@@ -638,23 +642,30 @@ class Model:
                     f"({', '.join(self.param_names) or 'none'}), got {len(seq)} values"
                 )
             values = dict(zip(self.param_names, seq))
-        merged: dict[str, float] = {}
-        if preset is not None:
+        if preset is None:
+            merged = values or {}  # only read
+        else:
+            merged = {}
             if preset not in self.presets:
                 raise ModelError(
                     f"model {self.name!r} has no preset {preset!r}; presets: "
                     f"{', '.join(self.presets) or '(none)'}"
                 )
             merged.update(self.presets[preset])
-        merged.update(values or {})
-        names = self.param_names
-        unknown = [k for k in merged if k not in names]
+            merged.update(values or {})
+        names = self._param_name_set
+        unknown = [k for k in merged if k not in names] if merged else ()
         if unknown:
             raise ModelError(
                 f"unknown parameter {unknown[0]!r} for model {self.name!r}; "
                 f"valid: {', '.join(self.param_names)}"
             )
-        return self.with_derived([p.check(merged.get(p.name, p.default)) for p in self.params])
+        get = merged.get
+        return self._append_derived([p.check(get(p.name, p.default)) for p in self.params])
+
+    @functools.cached_property
+    def _param_name_set(self) -> frozenset[str]:
+        return frozenset(self.param_names)
 
     @functools.cached_property
     def bound_names(self) -> tuple[str, ...]:
@@ -678,7 +689,9 @@ class Model:
     def with_derived(self, values: Sequence[float]) -> np.ndarray:
         """The parameter vector of the compiled code: the declared values,
         then the derived ones."""
-        base = [float(v) for v in values]
+        return self._append_derived([float(v) for v in values])
+
+    def _append_derived(self, base: list[float]) -> np.ndarray:
         if not self.derived:
             return ParamVector(base, self.bound_names)
         named = dict(zip(self.param_names, base))
@@ -691,7 +704,8 @@ class Model:
         return ParamVector(base + extra, self.bound_names)
 
     def params_dict(self, p: np.ndarray) -> dict[str, float]:
-        return {q.name: float(v) for q, v in zip(self.params, p)}
+        """The declared parameters of vector ``p`` by name (derived entries left out)."""
+        return dict(zip(self.param_names, np.asarray(p, dtype=np.float64).tolist()))
 
     def state_vector(self, mode: str, values: Mapping[str, float] | Sequence[float]) -> np.ndarray:
         """A state of ``mode`` from a mapping by name or a sequence; checked."""
@@ -728,7 +742,9 @@ class Model:
         return x
 
     def fixed_vector(self, section: Section, values: Mapping[str, float] | None = None) -> np.ndarray:
-        values = dict(values or {})
+        if not values:
+            return np.array([q.check(q.default, "section constant") for q in section.fixed], dtype=np.float64)
+        values = dict(values)
         names = [q.name for q in section.fixed]
         unknown = [k for k in values if k not in names]
         if unknown:

@@ -439,7 +439,19 @@ def check_start_state(model: Model, mode: str, x: np.ndarray, p: np.ndarray, eng
 
 
 def section_event(model: Model, section: str | None) -> tuple[int, int]:
-    """(mode index, event index) of a section name or ``"mode.event"``."""
+    """(mode index, event index) of a section name or ``"mode.event"``;
+    kept on the model (an immutable declaration) once found."""
+    found = model.__dict__.setdefault("_section_events", {})
+    try:
+        return found[section]
+    except (KeyError, TypeError):
+        pass
+    where = _find_section_event(model, section)
+    found[section] = where
+    return where
+
+
+def _find_section_event(model: Model, section: str | None) -> tuple[int, int]:
     if section is not None and "." in section:
         mname, ename = section.split(".", 1)
         m = model.mode(mname)

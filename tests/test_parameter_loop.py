@@ -90,3 +90,54 @@ def test_results_equal_those_of_a_freshly_generated_module(monkeypatch):
     np.testing.assert_array_equal(fp_cached.z, fp_fresh.z)
     assert lm.stability(cached, fp_cached.z).eigenvalues.tolist() == \
         lm.stability(fresh, fp_fresh.z).eigenvalues.tolist()
+
+
+def test_maps_with_the_same_settings_share_option_arrays_and_others_do_not():
+    """The engine's options arrays are built once per settings object: a
+    loop builds none, yet a map with other settings reads its own."""
+    a = lm.ReturnMap("slip", "apex", params={"k": 16000.0})
+    b = lm.ReturnMap("slip", "apex", params={"k": 24000.0})
+    assert a.fopts is b.fopts and a.iopts is b.iopts
+    tight = lm.ReturnMap("slip", "apex", rtol=1e-11, atol=1e-13)
+    assert tight.fopts is not a.fopts
+    from locomotor.engine import layout
+    assert tight.fopts[layout.FOPT_RTOL] == 1e-11 and tight.fopts[layout.FOPT_ATOL] == 1e-13
+    assert a.fopts[layout.FOPT_RTOL] == a.opts.rtol != 1e-11
+    short = lm.ReturnMap("slip", "apex", t_max=0.5)
+    assert short.fopts[layout.FOPT_T_MAX] == 0.5 and a.fopts[layout.FOPT_T_MAX] == a.t_max
+    # the tight map really integrates tighter: its fixed point moves in the last digits
+    fa, ft = lm.find_fixed_point(a, [0.97]), lm.find_fixed_point(lm.ReturnMap("slip", "apex", params={"k": 16000.0},
+                                                                          rtol=1e-11, atol=1e-13), [0.97])
+    assert fa.converged and ft.converged and fa.z[0] != ft.z[0]
+
+
+def test_the_engine_switches_follow_the_environment_as_it_changes(monkeypatch):
+    """The engine reads LOCOMOTOR_SPECIALISE and LOCOMOTOR_DEBUG through a
+    fast path into the environment: a change made by os.environ shows at once."""
+    from locomotor.engine import specialised
+    monkeypatch.setenv("LOCOMOTOR_SPECIALISE", "0")
+    assert not specialised.enabled()
+    monkeypatch.setenv("LOCOMOTOR_SPECIALISE", "1")
+    assert specialised.enabled()
+    monkeypatch.delenv("LOCOMOTOR_SPECIALISE")
+    assert specialised.enabled()
+    monkeypatch.setenv("LOCOMOTOR_DEBUG", "on")
+    assert codegen.debug_enabled()
+    monkeypatch.setenv("LOCOMOTOR_DEBUG", "0")
+    assert not codegen.debug_enabled()
+    assert specialised.environ_value("LOCOMOTOR_NO_SUCH_SWITCH", "x") == "x"
+
+
+@pytest.mark.parametrize("value, ok", [(0.0, False), (1e-300, True), (90.0, False), (89.999, True),
+                                       (float("nan"), False), ("69", True)])
+def test_parameter_checks_keep_their_ranges_on_the_fast_path(value, ok):
+    """Values strictly inside a range take a shortcut; the ends, NaN and
+    non-floats still go through the full check (slip's alpha is in (0, 90) deg)."""
+    model = get_model("slip")
+    alpha = next(q for q in model.params if q.name == "alpha")
+    assert (alpha.low, alpha.high, alpha.closed) == (0.0, 90.0, "")
+    if ok:
+        assert model.param_vector({"alpha": value}).alpha == float(value)
+    else:
+        with pytest.raises(lm.ModelError, match="alpha"):
+            model.param_vector({"alpha": value})

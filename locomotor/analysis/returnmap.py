@@ -102,7 +102,7 @@ class ReturnMap(MapCalls):
         self.p = self.model.param_vector(params, preset)
         self.params = self.model.params_dict(self.p)
         self.s = self.model.fixed_vector(self.section, fixed)
-        self.fixed = {q.name: float(v) for q, v in zip(self.section.fixed, self.s)}
+        self.fixed = dict(zip((q.name for q in self.section.fixed), self.s.tolist()))
         self.opts = resolve_options(opts, **solver)
         t_max = check_number("t_max", t_max, 0.0, math.inf)
         if self.section.check_fixed is not None:

@@ -155,6 +155,7 @@ class Engine:
         self.tables: layout.ModelTables = self.module.TABLES
         # what the compiled entry points take (kernel.named_tables)
         self._tables = tuple(self.tables)
+        self._option_arrays: dict[tuple, tuple[SolverOptions, np.ndarray, np.ndarray]] = {}
 
     # ------------------------------------------------------------ buffers
     def workspace(self, var: bool) -> np.ndarray:
@@ -163,7 +164,16 @@ class Engine:
     def option_arrays(self, opts: SolverOptions, t_max: float = np.inf, *, step_budget: int = STEP_BUDGET,
                       record_every: int = 1, record_events: int = RECORD_EVENTS):
         """The ``fopts`` and ``iopts`` arrays the compiled code reads
-        (layout.py); fopts ends with each mode's largest step."""
+        (layout.py); fopts ends with each mode's largest step.  The compiled
+        code only reads them, so one pair serves every map and run with the
+        same settings (a parameter loop builds none)."""
+        # keyed by the options object itself (kept alive in the memo, so its
+        # id is never reused): hashing the dataclass would cost more than
+        # the lookup saves
+        key = (id(opts), t_max, step_budget, record_every, record_events)
+        memo = self._option_arrays.get(key)
+        if memo is not None and memo[0] is opts:
+            return memo[1], memo[2]
         fopts = np.empty(layout.N_FOPTS + len(self.model.modes))
         for i, mode in enumerate(self.model.modes):
             cap = opts.max_step if mode.max_step is None else min(opts.max_step, mode.max_step)
@@ -184,6 +194,9 @@ class Engine:
         iopts[layout.IOPT_RECORD_EVERY] = record_every
         iopts[layout.IOPT_EVENT_BUDGET] = EVENT_BUDGET
         iopts[layout.IOPT_RECORD_EVENTS] = record_events
+        if len(self._option_arrays) >= 256:  # settings swept in a loop: keep the memo small
+            self._option_arrays.clear()
+        self._option_arrays[key] = (opts, fopts, iopts)
         return fopts, iopts
 
     def params(self, p) -> np.ndarray:

@@ -38,6 +38,7 @@ from .specialised import (
     dense_source, dense_threshold_source, dispatch_source, scan_source, step_source, turn_source,
 )
 from .specialised import enabled as specialisation_enabled
+from .specialised import environ_value
 
 _ENGINE_DIR = Path(__file__).resolve().parent
 # what the engine's compiled code depends on (specialised.py is not: what it
@@ -334,7 +335,7 @@ def debug_enabled() -> bool:
     read past the model's own, turns the run ``nonfinite`` instead of
     running on garbage.  Off by default: it costs a few stores per call and
     disables the models' own compiled stages."""
-    return os.environ.get("LOCOMOTOR_DEBUG", "0").strip().lower() in ("1", "true", "yes", "on")
+    return environ_value("LOCOMOTOR_DEBUG", "0").strip().lower() in ("1", "true", "yes", "on")
 
 
 def generate_source(model: Model, specialise: bool = True, debug: bool = False) -> str:

@@ -70,9 +70,24 @@ from .crossing import CLEAR, SUSPECT, TURN
 MAX_SPECIALISED_DIM = 6
 
 
+# os.environ's own lookup runs four Python-level calls (encode, decode); the
+# engine reads its two switches on every map and run it builds, so where
+# CPython's POSIX environ keeps its bytes dict, read that (the same values:
+# os.environ writes through to it).
+_ENVIRON_BYTES = getattr(os.environ, "_data", None) if os.name == "posix" else None
+
+
+def environ_value(name: str, default: str) -> str:
+    """``os.environ.get(name, default)``, read without its per-call overhead."""
+    if _ENVIRON_BYTES is None:
+        return os.environ.get(name, default)
+    raw = _ENVIRON_BYTES.get(name.encode())
+    return default if raw is None else os.fsdecode(raw)
+
+
 def enabled() -> bool:
     """False when ``LOCOMOTOR_SPECIALISE=0``: models then get no own stages."""
-    return os.environ.get("LOCOMOTOR_SPECIALISE", "1").strip().lower() not in ("0", "false", "no", "off")
+    return environ_value("LOCOMOTOR_SPECIALISE", "1").strip().lower() not in ("0", "false", "no", "off")
 
 
 def _combo(coefs, rows, i) -> str:

@@ -44,6 +44,10 @@ def get_model(name: str | Model, **options) -> Model:
     """The model called ``name`` (or ``name`` itself if it is a Model)."""
     if isinstance(name, Model):
         return name
+    if not options:
+        built = _built.get((name, ()))
+        if built is not None:
+            return built
     if name not in REGISTRY:
         raise ModelError(f"unknown model {name!r}; available: {', '.join(model_names())}")
     try:
