@@ -12,6 +12,9 @@ from .analysis import (
     continue_fixed_points, find_fixed_point, iterated_map, jacobian_fd, jacobian_variational,
     locate_crossing, stability, switch_at_period_doubling,
 )
+from .analysis.robustness import (
+    basin, eigenvalue_gradients, gait_sensitivity, gait_sensitivity_norm, optimise_eigenvalues, viability,
+)
 from .engine import Interrupted, SolverOptions
 from .engine.cache import CacheError, CacheWarning
 from .model import Event, LocomotorRuntimeError, Mode, Model, ModelError, Param, Section
@@ -41,5 +44,7 @@ __all__ = [
     "continue_fixed_points", "locate_crossing", "Branch",
     "continuation", "ContinuationResult", "SpecialPoint", "switch_at_period_doubling",
     "continue_bifurcation", "BifurcationCurve", "iterated_map", "IteratedMap",
+    "basin", "viability", "gait_sensitivity", "gait_sensitivity_norm", "eigenvalue_gradients",
+    "optimise_eigenvalues",
     "sweep", "open_sweep", "plot_sweep", "sweep_messages", "SweepInterrupted", "SweepWarning",
 ]

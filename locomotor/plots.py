@@ -14,7 +14,8 @@ import numpy as np
 from .analysis.returnmap import Iterates
 from .simulate import Trajectory
 
-__all__ = ["pyplot", "plot_trajectory", "plot_iterates", "map_curve", "flagship_figure", "save"]
+__all__ = ["pyplot", "plot_trajectory", "plot_iterates", "map_curve", "flagship_figure", "save", "plot_basin",
+           "plot_viability"]
 
 
 def pyplot():
@@ -582,4 +583,99 @@ def plot_sweep(store, var: str | None = None, *, x: str | None = None, y: str | 
     if path is not None:
         ax.figure.tight_layout()
         save(ax.figure, path)
+    return ax
+
+
+# colours of a basin's labels (analysis.robustness.BASIN_LABELS order)
+_BASIN_COLOURS = ("#2c7fb8", "#fdae61", "#bdbdbd", "#f7f7f7")
+
+
+def plot_basin(result, ax=None, path: str | None = None, *, by: str = "label"):
+    """A basin of attraction (:func:`locomotor.analysis.robustness.basin`)
+    on its grid: coloured by outcome (``by="label"``: converges, other
+    orbit, fails, undecided) or by the returns a converging point took
+    (``by="returns"``); the fixed point marked.  One coordinate: a strip over
+    the axis; two: the plane; more: not drawn (a ModelError)."""
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+    from matplotlib.patches import Patch
+
+    from .analysis.robustness import BASIN_LABELS, CONVERGES
+    from .model import ModelError
+
+    if by not in ("label", "returns"):
+        raise ModelError(f"by = {by!r}; allowed: 'label', 'returns'")
+    if len(result.axes) > 2:
+        raise ModelError(f"a basin over {len(result.axes)} coordinates cannot be drawn; allowed: 1 or 2")
+    plt = pyplot()
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6.4, 4.8))
+    xs = result.axes[0]
+    ys = result.axes[1] if len(result.axes) == 2 else np.array([0.0, 1.0])
+    label = result.label if len(result.axes) == 2 else np.repeat(result.label[:, None], 2, axis=1)
+    returns = result.returns if len(result.axes) == 2 else np.repeat(result.returns[:, None], 2, axis=1)
+    if by == "label":
+        cmap = ListedColormap(_BASIN_COLOURS)
+        ax.pcolormesh(xs, ys, label.T, cmap=cmap, norm=BoundaryNorm([-0.5, 0.5, 1.5, 2.5, 3.5], cmap.N),
+                      shading="nearest")
+        counts = result.counts()
+        ax.legend(handles=[Patch(color=_BASIN_COLOURS[k], label=f"{name} ({counts[name]})")
+                           for k, name in BASIN_LABELS.items()],
+                  loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, frameon=False)
+    else:
+        field = np.ma.masked_where(label != CONVERGES, returns.astype(float))
+        mesh = ax.pcolormesh(xs, ys, field.T, cmap=plt.get_cmap("viridis").with_extremes(bad="#bdbdbd"),
+                             shading="nearest")
+        ax.figure.colorbar(mesh, ax=ax, label="returns to converge (grey: does not converge)")
+    z = result.fixed_point
+    ax.plot(z[0], z[1] if len(z) > 1 else 0.5, marker="*", color="k", markersize=12, linestyle="none",
+            label="fixed point")
+    ax.set_xlabel(result.coords[0])
+    if len(result.axes) == 2:
+        ax.set_ylabel(result.coords[1])
+    else:
+        ax.set_yticks([])
+    ax.set_title(f"basin of attraction, {result.rmap.model.name}: {100 * result.fraction:.1f} % of the grid "
+                 f"converges\n(at most {result.max_returns} returns, tolerance {result.tol:g})", fontsize=9)
+    if path:
+        save(ax.figure, path, tight=True)
+    return ax
+
+
+def plot_viability(result, ax=None, path: str | None = None):
+    """A viability result (:func:`locomotor.analysis.robustness.viability`)
+    over one section coordinate: which actions are viable from each state
+    (filled), the kernel's states on top, each state's share of viable
+    actions beside."""
+    from .model import ModelError
+
+    if len(result.axes) != 1:
+        raise ModelError(f"viability over {len(result.axes)} coordinates cannot be drawn here; allowed: 1")
+    plt = pyplot()
+    if ax is None:
+        fig, (ax, ax2) = plt.subplots(1, 2, figsize=(9.0, 4.2), gridspec_kw={"width_ratios": [3, 1]}, sharey=True)
+    else:
+        ax2 = None
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
+    from .analysis.robustness import FAILS_AT_ONCE, LEAVES_GRID
+
+    ys = result.axes[0]
+    nxt = result.next_index
+    shade = np.select([result.viable, nxt == FAILS_AT_ONCE, nxt == LEAVES_GRID], [3.0, 0.0, 1.0], 2.0)
+    names = ("fails at once", "leaves the grid", "leaves the kernel", "viable")
+    colours = ("#d7301f", "#9e9ac8", "#fdd49e", "#31a354")
+    ax.pcolormesh(result.actions, ys, shade, cmap=ListedColormap(colours), vmin=-0.5, vmax=3.5, shading="nearest")
+    ax.set_xlabel(f"action: {result.action}")
+    ax.set_ylabel(result.coords[0])
+    counts = [int(np.count_nonzero(shade == k)) for k in range(4)]
+    ax.legend(handles=[Patch(color=c, label=f"{n} ({k})") for c, n, k in zip(colours, names, counts)],
+              loc="lower left", fontsize=8)
+    ax.set_title(f"viability: {int(result.kernel.sum())} of {result.kernel.size} states in the kernel", fontsize=9)
+    if ax2 is not None:
+        ax2.plot(result.measure, ys, color="k")
+        ax2.set_xlabel("share of viable actions")
+        ax2.set_xlim(0, 1)
+    if path:
+        save(ax.figure, path, tight=True)
     return ax

@@ -1,0 +1,665 @@
+"""How robust a gait is, beyond its eigenvalues.
+
+Eigenvalues say whether a gait recovers from an infinitesimal push.  The
+measures here say how large a push it survives and how to change the design
+so that it survives more:
+
+* :func:`basin`: the basin of attraction of a fixed point on its section
+  (Schwab & Wisse 2001 for the simplest walker): every point of a grid
+  iterated up to N returns and classified as converging to the gait, settling
+  on another orbit, failing, or undecided;
+* :func:`viability`: the viability kernel of a model with an action chosen
+  once per return (Heim & Sproewitz 2019): the grid states from which some
+  sequence of actions never fails, and each state's share of viable actions;
+* :func:`gait_sensitivity`: the gait sensitivity norm (Hobbelen & Wisse
+  2007), the 2-norm of the gait indicators' linearised response to a unit
+  disturbance at one return, over all the returns that follow;
+* :func:`eigenvalue_gradients`: the derivative of every eigenvalue of the
+  fixed point with respect to the parameters (implicit differentiation of
+  the fixed point, the directional derivative of the Jacobian along it, and
+  the eigenvector formula d lambda = w^H dJ v / w^H v);
+* :func:`optimise_eigenvalues`: max |lambda| minimised within parameter
+  bounds by a gradient method (L-BFGS-B) on those gradients.
+
+All of them work on any :class:`ReturnMap`: the model enters only through
+its map.  Every return is computed by the compiled batch of the map (one
+call into compiled code per iterate of the whole grid).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Mapping, Sequence
+
+import numpy as np
+
+from ..engine import status as st
+from ..model import INT64_MAX, ModelError, check_integer, check_number
+from .returnmap import ReturnMap, outcome_of_return
+from .stability import FixedPointResult, find_fixed_point, jacobian_fd, jacobian_variational
+
+__all__ = [
+    "BASIN_LABELS", "BasinResult", "basin", "ViabilityResult", "viability", "FAILS_AT_ONCE", "LEAVES_GRID",
+    "GaitSensitivity", "gait_sensitivity", "gait_sensitivity_norm",
+    "EigenvalueGradients", "eigenvalue_gradients", "EigenvalueOptimum", "optimise_eigenvalues",
+]
+
+# a basin point's label: what its iterates did
+CONVERGES, OTHER_ORBIT, FAILS, UNDECIDED = 0, 1, 2, 3
+BASIN_LABELS = {CONVERGES: "converges", OTHER_ORBIT: "other orbit", FAILS: "fails", UNDECIDED: "undecided"}
+
+
+def _point_of(rmap: ReturnMap, z) -> np.ndarray:
+    return rmap.point(z.z if isinstance(z, FixedPointResult) else z)
+
+
+def _grid(rmap: ReturnMap, grid: Mapping[str, Sequence[float]]) -> tuple[tuple[np.ndarray, ...], np.ndarray]:
+    """The axes of a grid over the section's coordinates (every coordinate
+    named, each axis increasing) and its points, one row each (C order)."""
+    if not isinstance(grid, Mapping):
+        raise ModelError(f"grid must map each coordinate ({', '.join(rmap.coords)}) to its values")
+    unknown = [c for c in grid if c not in rmap.coords]
+    if unknown:
+        raise ModelError(f"grid: unknown coordinate {unknown[0]!r}; coordinates: {', '.join(rmap.coords)}")
+    missing = [c for c in rmap.coords if c not in grid]
+    if missing:
+        raise ModelError(f"grid needs values for coordinate {missing[0]!r} (coordinates: {', '.join(rmap.coords)})")
+    axes = []
+    for c in rmap.coords:
+        try:
+            ax = np.asarray(grid[c], dtype=np.float64).ravel()
+        except (TypeError, ValueError):
+            raise ModelError(f"grid[{c!r}] must be numbers") from None
+        if ax.size < 2 or not np.all(np.isfinite(ax)) or not np.all(np.diff(ax) > 0):
+            raise ModelError(f"grid[{c!r}]: allowed: at least 2 finite values, increasing")
+        axes.append(ax)
+    mesh = np.meshgrid(*axes, indexing="ij")
+    return tuple(axes), np.stack([m.ravel() for m in mesh], axis=1)
+
+
+# a grid point the section's own check refuses (an apex below touchdown
+# height): no return starts from it
+NOT_ON_SECTION = -1
+
+
+def _on_section(rmap: ReturnMap, Z: np.ndarray) -> np.ndarray:
+    """Which rows of Z the section's check accepts (all where it has none)."""
+    check = rmap.section.check
+    ok = np.all(np.isfinite(Z), axis=1)
+    if check is None:
+        return ok
+    for i in np.flatnonzero(ok):
+        try:
+            check(dict(zip(rmap.coords, Z[i].tolist())), rmap.params, rmap.fixed)
+        except ModelError:
+            ok[i] = False
+    return ok
+
+
+# ---------------------------------------------------------------------------
+# basins of attraction
+
+@dataclass(frozen=True)
+class BasinResult:
+    """The basin of attraction of ``fixed_point`` on a grid of its section.
+
+    ``label`` (grid-shaped): :data:`BASIN_LABELS` keys; ``returns``: the
+    returns a point took to come within ``tol`` of the fixed point (to close
+    its other orbit, or to fail), -1 if undecided; ``period``: the period of
+    an other orbit (0 elsewhere); ``status``: the engine status of a failing
+    point's last return (:meth:`outcome`)."""
+
+    rmap: ReturnMap = field(repr=False)
+    coords: tuple[str, ...]
+    axes: tuple[np.ndarray, ...]
+    fixed_point: np.ndarray
+    label: np.ndarray
+    returns: np.ndarray
+    period: np.ndarray
+    status: np.ndarray
+    max_returns: int
+    tol: float
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return self.label.shape
+
+    def counts(self) -> dict[str, int]:
+        return {name: int(np.count_nonzero(self.label == k)) for k, name in BASIN_LABELS.items()}
+
+    @property
+    def fraction(self) -> float:
+        """The share of grid points that converge to the gait."""
+        return float(np.mean(self.label == CONVERGES))
+
+    @property
+    def area(self) -> float:
+        """The basin's measure on the grid (area for two coordinates): the
+        converging points' cells, each cell the product of its axes' local
+        spacings (half-cells at the grid's edges)."""
+        widths = [np.gradient(ax) for ax in self.axes]
+        cell = widths[0]
+        for w in widths[1:]:
+            cell = np.multiply.outer(cell, w)
+        return float(np.sum(np.where(self.label == CONVERGES, cell, 0.0)))
+
+    @property
+    def boundary_distance(self) -> float:
+        """The Euclidean distance (in the coordinates' units) from the fixed
+        point to the nearest grid point that does not converge to it (inf if
+        every point converges): the largest push, on this grid's resolution,
+        that the gait surely survives."""
+        pts = np.stack([m.ravel() for m in np.meshgrid(*self.axes, indexing="ij")], axis=1)
+        out = pts[self.label.ravel() != CONVERGES]
+        if not len(out):
+            return math.inf
+        return float(np.min(np.linalg.norm(out - self.fixed_point, axis=1)))
+
+    def outcome(self, index) -> str:
+        """What happened to the point at grid ``index`` (a tuple), in words."""
+        k = int(self.label[index])
+        if k == FAILS and int(self.status[index]) == NOT_ON_SECTION:
+            return "not a point of the section (its check refuses it): no return starts there"
+        if k == FAILS:
+            return f"fails at return {int(self.returns[index])}: {outcome_of_return(self.rmap.model, int(self.status[index]))}"
+        if k == CONVERGES:
+            return f"converges to the gait in {int(self.returns[index])} returns"
+        if k == OTHER_ORBIT:
+            return f"settles on another orbit of period {int(self.period[index])} after {int(self.returns[index])} returns"
+        return f"undecided after {self.max_returns} returns"
+
+    def to_xarray(self):
+        import xarray as xr  # the sweep extra
+
+        dims = list(self.coords)
+        coords = {c: ax for c, ax in zip(self.coords, self.axes)}
+        return xr.Dataset(
+            {"label": (dims, self.label), "returns": (dims, self.returns), "period": (dims, self.period),
+             "status": (dims, self.status)},
+            coords=coords,
+            attrs={"model": self.rmap.model.name, "section": self.rmap.section.name, "max_returns": self.max_returns,
+                   "tol": self.tol, "labels": "; ".join(f"{k}: {v}" for k, v in BASIN_LABELS.items()),
+                   "fixed_point": self.fixed_point.tolist()},
+        )
+
+    def __repr__(self) -> str:
+        counts = ", ".join(f"{v} {k}" for k, v in self.counts().items() if v)
+        return (f"<BasinResult {self.rmap.model.name} on {self.rmap.section.name} ({' x '.join(map(str, self.shape))} "
+                f"points): {counts}; {100 * self.fraction:.1f} % converge, nearest non-converging point "
+                f"{self.boundary_distance:.4g} from the gait>")
+
+
+def basin(rmap: ReturnMap, fixed_point, grid: Mapping[str, Sequence[float]], *, max_returns: int = 50,
+          tol: float = 1e-6, max_period: int = 8) -> BasinResult:
+    """Iterate every point of ``grid`` (coordinate name -> increasing
+    values) up to ``max_returns`` times and classify it.
+
+    A point *converges* once an iterate is within ``tol`` (max norm,
+    relative to max(1, |z*|)) of ``fixed_point``; it settles on an *other
+    orbit* of period p <= ``max_period`` once an iterate repeats the one p
+    returns before to within tol / 100 while staying farther than tol from
+    the fixed point (the stricter closing tolerance keeps a slowly
+    converging point, |lambda| < 0.99, from being taken for an orbit of its
+    own); it *fails* when a return is undefined (the model fell, or the
+    section was not reached: :meth:`BasinResult.outcome` says which); else
+    it is *undecided*.  A grid point the section's check refuses (an apex
+    below touchdown height) fails at return 0.
+    """
+    max_returns = check_integer("max_returns", max_returns, 1, INT64_MAX)
+    tol = check_number("tol", tol, 0.0, 1.0)
+    max_period = check_integer("max_period", max_period, 1, 1000)
+    zstar = _point_of(rmap, fixed_point)
+    axes, Z = _grid(rmap, grid)
+    n, d = Z.shape
+    scale = tol * max(1.0, float(np.max(np.abs(zstar))))
+    label = np.full(n, UNDECIDED, dtype=np.int8)
+    returns = np.full(n, -1, dtype=np.int64)
+    period = np.zeros(n, dtype=np.int64)
+    status = np.zeros(n, dtype=np.int64)
+    # the last max_period + 1 iterates of each active point, newest last
+    history = np.full((max_period + 1, n, d), np.nan)
+    near = np.max(np.abs(Z - zstar), axis=1) <= scale
+    label[near], returns[near] = CONVERGES, 0
+    outside = ~_on_section(rmap, Z)
+    label[outside], returns[outside], status[outside] = FAILS, 0, NOT_ON_SECTION
+    active = np.flatnonzero(~near & ~outside)
+    z = Z[active]
+    history[-1, active] = z
+    for k in range(1, max_returns + 1):
+        if not len(active):
+            break
+        out, _, statuses = rmap.batch(z)
+        failed = statuses != st.SECTION
+        label[active[failed]], returns[active[failed]], status[active[failed]] = FAILS, k, statuses[failed]
+        history = np.roll(history, -1, axis=0)
+        history[-1, active] = out
+        dist = np.max(np.abs(out - zstar), axis=1)
+        done = failed | (dist <= scale)
+        conv = ~failed & (dist <= scale)
+        label[active[conv]], returns[active[conv]] = CONVERGES, k
+        for p in range(1, min(max_period, k) + 1):
+            closes = ~done & (np.max(np.abs(out - history[-1 - p, active]), axis=1) <= scale / 100)
+            if closes.any():
+                # an orbit that closes after p returns may be one of period q | p that closed
+                # less tightly: its period is the least such q within tol
+                least = np.full(int(closes.sum()), p)
+                for q in range(p - 1, 0, -1):
+                    if p % q == 0:
+                        gap = np.max(np.abs(out[closes] - history[-1 - q, active[closes]]), axis=1)
+                        least = np.where(gap <= scale, q, least)
+                label[active[closes]], returns[active[closes]], period[active[closes]] = OTHER_ORBIT, k, least
+            done |= closes
+        active, z = active[~done], out[~done]
+    shape = tuple(len(ax) for ax in axes)
+    return BasinResult(rmap, rmap.coords, axes, zstar, label.reshape(shape), returns.reshape(shape),
+                       period.reshape(shape), status.reshape(shape), max_returns, tol)
+
+
+# ---------------------------------------------------------------------------
+# viability
+
+@dataclass(frozen=True)
+class ViabilityResult:
+    """The viability kernel of a grid of section states under an action
+    (a parameter set anew at every return).
+
+    ``next_index`` (states x actions): the grid state nearest to each
+    state's image under each action; :data:`FAILS_AT_ONCE` (-1) where the
+    return fails (or the state is no point of the section under that
+    action), :data:`LEAVES_GRID` (-2) where its image lies outside the grid; ``viable`` (states x actions): the action keeps the state in
+    the kernel; ``kernel`` (grid-shaped): some action sequence from the
+    state never fails; ``measure`` (grid-shaped): the share of actions that
+    are viable there (0 outside the kernel)."""
+
+    coords: tuple[str, ...]
+    axes: tuple[np.ndarray, ...]
+    action: str
+    actions: np.ndarray
+    next_index: np.ndarray
+    viable: np.ndarray
+    kernel: np.ndarray
+    measure: np.ndarray
+    sweeps: int
+
+    @property
+    def fraction(self) -> float:
+        """The share of grid states in the kernel."""
+        return float(np.mean(self.kernel))
+
+    def __repr__(self) -> str:
+        return (f"<ViabilityResult: {int(self.kernel.sum())} of {self.kernel.size} states viable "
+                f"({100 * self.fraction:.1f} %), action {self.action!r} over {len(self.actions)} values "
+                f"[{self.actions[0]:g}, {self.actions[-1]:g}], kernel after {self.sweeps} sweeps>")
+
+
+FAILS_AT_ONCE, LEAVES_GRID = -1, -2
+
+
+def _nearest_index(axes: tuple[np.ndarray, ...], Z: np.ndarray) -> np.ndarray:
+    """The flat index of the grid point nearest each row of Z along every
+    axis; LEAVES_GRID for a row outside the grid (beyond half a cell of its
+    ends) or not finite."""
+    idx = np.zeros(len(Z), dtype=np.int64)
+    ok = np.all(np.isfinite(Z), axis=1)
+    for j, ax in enumerate(axes):
+        col = np.where(ok, Z[:, j], ax[0])
+        i = np.clip(np.searchsorted(ax, col), 1, len(ax) - 1)
+        i = np.where(np.abs(col - ax[i - 1]) <= np.abs(ax[i] - col), i - 1, i)
+        half_lo, half_hi = 0.5 * (ax[1] - ax[0]), 0.5 * (ax[-1] - ax[-2])
+        ok &= (col >= ax[0] - half_lo) & (col <= ax[-1] + half_hi)
+        idx = idx * len(ax) + i
+    return np.where(ok, idx, LEAVES_GRID)
+
+
+def viability(rmap: ReturnMap, grid: Mapping[str, Sequence[float]], action: str,
+              actions: Sequence[float]) -> ViabilityResult:
+    """The viability kernel on ``grid`` (section coordinate -> values) when
+    the parameter ``action`` takes any of ``actions`` afresh at each return.
+
+    Each state's image under each action is snapped to the nearest grid
+    state (vibly's brute-force discretisation); images that fail or leave
+    the grid, and states the section's check refuses under that action (an
+    apex below the touchdown height of that angle), are failures.  The kernel is the largest set of grid states
+    from which some action leads back into the set (backward iteration
+    from the whole grid until it no longer shrinks).
+    """
+    if action not in rmap.model.param_names:
+        raise ModelError(f"action {action!r} is not a parameter of {rmap.model.name!r}; "
+                         f"parameters: {', '.join(rmap.model.param_names)}")
+    try:
+        acts = np.asarray(actions, dtype=np.float64).ravel()
+    except (TypeError, ValueError):
+        raise ModelError("actions must be numbers") from None
+    if acts.size < 1 or not np.all(np.isfinite(acts)):
+        raise ModelError("actions: allowed: at least one finite value")
+    axes, Z = _grid(rmap, grid)
+    nxt = np.empty((len(Z), len(acts)), dtype=np.int64)
+    for j, a in enumerate(acts):
+        m = rmap.with_params(**{action: float(a)})
+        out, _, statuses = m.batch(Z)
+        idx = _nearest_index(axes, out)
+        nxt[:, j] = np.where((statuses == st.SECTION) & _on_section(m, Z), idx, FAILS_AT_ONCE)
+    kernel = np.ones(len(Z), dtype=bool)
+    sweeps = 0
+    while True:
+        sweeps += 1
+        viable = (nxt >= 0) & kernel[np.maximum(nxt, 0)]
+        new = kernel & viable.any(axis=1)
+        if np.array_equal(new, kernel):
+            break
+        kernel = new
+    viable &= kernel[:, None]
+    shape = tuple(len(ax) for ax in axes)
+    return ViabilityResult(rmap.coords, axes, action, acts, nxt, viable, kernel.reshape(shape),
+                           viable.mean(axis=1).reshape(shape), sweeps)
+
+
+# ---------------------------------------------------------------------------
+# gait sensitivity norm
+
+def gait_sensitivity_norm(A, B, C, D) -> tuple[float, np.ndarray]:
+    """The gait sensitivity norm of the linear step-to-step system
+    dz_{k+1} = A dz_k + B d_k, e_k = C dz_k + D d_k for a unit impulse
+    d_0 = 1: sqrt(sum_k |e_k|^2) = sqrt(|D|^2 + B^T W B) with W the
+    observability Gramian (A^T W A - W + C^T C = 0; A must be stable).
+    Returns the norm and each indicator's share (its own 2-norm)."""
+    from scipy.linalg import solve_discrete_lyapunov
+
+    A = np.atleast_2d(np.asarray(A, dtype=float))
+    B = np.asarray(B, dtype=float).reshape(len(A))
+    C = np.atleast_2d(np.asarray(C, dtype=float))
+    D = np.asarray(D, dtype=float).reshape(len(C))
+    rho = float(np.max(np.abs(np.linalg.eigvals(A)))) if A.size else 0.0
+    if not rho < 1.0:
+        raise ModelError(f"the gait sensitivity norm needs a stable map: max |lambda| = {rho:.6g}; allowed: < 1")
+    per = []
+    for i in range(len(C)):
+        W = solve_discrete_lyapunov(A.T, np.outer(C[i], C[i]))
+        per.append(math.sqrt(max(0.0, D[i] ** 2 + float(B @ W @ B))))
+    per = np.array(per)
+    return float(np.sqrt(np.sum(per ** 2))), per
+
+
+@dataclass(frozen=True)
+class GaitSensitivity:
+    """The gait sensitivity norm of a fixed point for one disturbance; the
+    linearisation it came from (``A`` = DzP, ``B`` = dP/dd, indicators
+    e = C dz + D d) and each indicator's own norm."""
+
+    norm: float
+    indicators: tuple[str, ...]
+    per_indicator: np.ndarray
+    disturbance: str
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+
+    def response(self, returns: int = 20) -> np.ndarray:
+        """e_k for k = 0 .. returns-1 after a unit disturbance at return 0 (rows)."""
+        out, dz = [], np.zeros(len(self.A))
+        for k in range(returns):
+            d = 1.0 if k == 0 else 0.0
+            out.append(self.C @ dz + self.D * d)
+            dz = self.A @ dz + self.B * d
+        return np.array(out)
+
+    def __repr__(self) -> str:
+        parts = ", ".join(f"{n} {v:.4g}" for n, v in zip(self.indicators, self.per_indicator))
+        return f"<GaitSensitivity to {self.disturbance}: norm {self.norm:.6g} ({parts})>"
+
+
+def _indicator_values(rmap: ReturnMap, z_in: np.ndarray, out: np.ndarray, periods: np.ndarray,
+                      indicators: Sequence) -> np.ndarray:
+    cols = []
+    for ind in indicators:
+        if ind == "period":
+            cols.append(periods)
+        elif isinstance(ind, str):
+            cols.append(out[:, rmap.coords.index(ind)])
+        else:
+            cols.append(np.array([float(ind(zi, zo, T)) for zi, zo, T in zip(z_in, out, periods)]))
+    return np.stack(cols, axis=1)
+
+
+def gait_sensitivity(rmap: ReturnMap, fixed_point, disturbance: str | Sequence[float],
+                     indicators: Sequence[str | Callable] = ("period",), *, step: float = 1e-6) -> GaitSensitivity:
+    """The gait sensitivity norm (Hobbelen & Wisse 2007) of ``fixed_point``.
+
+    ``disturbance``: a parameter name (its value changed for one return,
+    e.g. the floor height of the next step) or a direction in the section's
+    coordinates (a push at the section).  ``indicators`` of each return: the
+    return's time ``"period"`` (the step time), a section coordinate of the
+    return's end point (e.g. apex height), or a callable ``f(z, z_next,
+    period)``.  Derivatives by central differences of step ``step``
+    (relative) through the compiled batch.
+    """
+    z = _point_of(rmap, fixed_point)
+    d = rmap.dim
+    for ind in indicators:
+        if isinstance(ind, str) and ind != "period" and ind not in rmap.coords:
+            raise ModelError(f"indicator {ind!r}: allowed: 'period', a coordinate ({', '.join(rmap.coords)}) "
+                             "or a callable f(z, z_next, period)")
+    names = tuple(ind if isinstance(ind, str) else getattr(ind, "__name__", "indicator") for ind in indicators)
+    h = step * np.maximum(1.0, np.abs(z))
+    pts = [z]
+    for j in range(d):
+        e = np.zeros(d)
+        e[j] = h[j]
+        pts += [z + e, z - e]
+    out, periods, statuses = rmap.batch(np.array(pts))
+    if np.any(statuses != st.SECTION):
+        raise ModelError("gait_sensitivity: the return map is undefined next to the fixed point "
+                         f"(step {step:g}); allowed: a smaller step")
+    E = _indicator_values(rmap, np.array(pts), out, periods, indicators)
+    A = np.column_stack([(out[1 + 2 * j] - out[2 + 2 * j]) / (2 * h[j]) for j in range(d)])
+    C = np.column_stack([(E[1 + 2 * j] - E[2 + 2 * j]) / (2 * h[j]) for j in range(d)])
+    if isinstance(disturbance, str):
+        if disturbance not in rmap.model.param_names:
+            raise ModelError(f"disturbance {disturbance!r}: allowed: a parameter of {rmap.model.name!r} "
+                             f"({', '.join(rmap.model.param_names)}) or a direction in ({', '.join(rmap.coords)})")
+        p0 = rmap.params[disturbance]
+        hp = step * max(1.0, abs(p0))
+        res = []
+        for sgn in (1.0, -1.0):
+            m = rmap.with_params(**{disturbance: p0 + sgn * hp})
+            o, T, s_ = m.batch(z[None, :])
+            if s_[0] != st.SECTION:
+                raise ModelError(f"gait_sensitivity: the return map is undefined at {disturbance} = "
+                                 f"{p0 + sgn * hp:.10g}")
+            res.append((o, T))
+        B = (res[0][0][0] - res[1][0][0]) / (2 * hp)
+        Ep = _indicator_values(rmap, z[None, :], res[0][0], res[0][1], indicators)[0]
+        Em = _indicator_values(rmap, z[None, :], res[1][0], res[1][1], indicators)[0]
+        D = (Ep - Em) / (2 * hp)
+        label = f"parameter {disturbance}"
+    else:
+        u = np.asarray(disturbance, dtype=float).ravel()
+        if u.shape != (d,) or not np.all(np.isfinite(u)):
+            raise ModelError(f"disturbance: allowed: a parameter name or {d} numbers (a direction in "
+                             f"{', '.join(rmap.coords)})")
+        # a push at the section enters the return it starts: B = A u, D = C u
+        B, D = A @ u, C @ u
+        label = "push (" + ", ".join(f"{c} {v:g}" for c, v in zip(rmap.coords, u)) + ")"
+    # with the push inside return 0, dz_1 = B and e_0 = D; then e_k = C A^(k-1) B
+    norm, per = gait_sensitivity_norm(A, B, C, D)
+    return GaitSensitivity(norm, names, per, label, A, B, C, D)
+
+
+# ---------------------------------------------------------------------------
+# eigenvalue gradients and their optimisation
+
+@dataclass(frozen=True)
+class EigenvalueGradients:
+    """d lambda_i / d p_j at a fixed point (``gradients``: eigenvalues x
+    parameters, complex), with the fixed point's own derivative
+    ``dz_dp`` (coordinates x parameters) and ``max_modulus_gradient``, the
+    gradient of max |lambda|."""
+
+    params: tuple[str, ...]
+    z: np.ndarray
+    eigenvalues: np.ndarray
+    gradients: np.ndarray
+    dz_dp: np.ndarray
+    method: str
+
+    @property
+    def max_modulus_gradient(self) -> np.ndarray:
+        i = int(np.argmax(np.abs(self.eigenvalues)))
+        lam = self.eigenvalues[i]
+        return np.real(np.conj(lam) * self.gradients[i]) / abs(lam)
+
+    def __repr__(self) -> str:
+        g = ", ".join(f"{p} {v:.4g}" for p, v in zip(self.params, self.max_modulus_gradient))
+        return (f"<EigenvalueGradients: max |lambda| {np.max(np.abs(self.eigenvalues)):.6g}, "
+                f"its gradient: {g} ({self.method} Jacobians)>")
+
+
+def _jacobian(rmap: ReturnMap, z: np.ndarray, method: str) -> np.ndarray:
+    if method == "variational":
+        return jacobian_variational(rmap, z)
+    return jacobian_fd(rmap, z)[0]
+
+
+def eigenvalue_gradients(rmap: ReturnMap, fixed_point, params: Sequence[str] | None = None, *,
+                         method: str = "variational", step: float = 1e-4) -> EigenvalueGradients:
+    """The derivative of every eigenvalue of DR at ``fixed_point`` with
+    respect to each of ``params`` (default: all of the model's).
+
+    The fixed point moves with p as dz*/dp = (I - J)^-1 dR/dp (implicit
+    differentiation); the Jacobian's total derivative is its directional
+    derivative along (dz*/dp, 1), by central differences of step ``step``
+    (relative) of the ``method`` Jacobian ("variational": saltation matrices,
+    smooth in the step; "fd"); then d lambda = w^H (dJ/dp) v / (w^H v) with
+    the right and left eigenvectors v, w of a simple eigenvalue.
+    """
+    if method not in ("variational", "fd"):
+        raise ModelError(f"method = {method!r}; allowed: 'variational', 'fd'")
+    step = check_number("step", step, 0.0, 1.0)
+    z = _point_of(rmap, fixed_point)
+    names = tuple(rmap.model.param_names if params is None else params)
+    for name in names:
+        if name not in rmap.model.param_names:
+            raise ModelError(f"unknown parameter {name!r} for model {rmap.model.name!r}; "
+                             f"valid: {', '.join(rmap.model.param_names)}")
+    d = rmap.dim
+    J = _jacobian(rmap, z, method)
+    lam, V = np.linalg.eig(J)
+    lamw, W = np.linalg.eig(J.conj().T)
+    # pair the left eigenvectors with the right ones: w_i belongs to conj(lambda_w) = lambda_i
+    order = [int(np.argmin(np.abs(np.conj(lamw) - li))) for li in lam]
+    W = W[:, order]
+    grads = np.zeros((d, len(names)), dtype=complex)
+    dz = np.zeros((d, len(names)))
+    for j, name in enumerate(names):
+        p0 = rmap.params[name]
+        hp = step * max(1.0, abs(p0))
+        plus, minus = rmap.with_params(**{name: p0 + hp}), rmap.with_params(**{name: p0 - hp})
+        rp, rm_ = plus.step(z), minus.step(z)
+        if not (rp.outcome.ok and rm_.outcome.ok):
+            raise ModelError(f"eigenvalue_gradients: the return map is undefined at {name} = {p0:.10g} +- {hp:.3g}")
+        dR_dp = (rp.z - rm_.z) / (2 * hp)
+        dzj = np.linalg.solve(np.eye(d) - J, dR_dp)
+        dJ = (_jacobian(plus, z + hp * dzj, method) - _jacobian(minus, z - hp * dzj, method)) / (2 * hp)
+        dz[:, j] = dzj
+        for i in range(d):
+            v, w = V[:, i], W[:, i]
+            grads[i, j] = (w.conj() @ dJ @ v) / (w.conj() @ v)
+    return EigenvalueGradients(names, z, lam, grads, dz, method)
+
+
+@dataclass(frozen=True)
+class EigenvalueOptimum:
+    """The result of :func:`optimise_eigenvalues`: the parameters reached,
+    max |lambda| there, the fixed point, and the map evaluations it took
+    (``evaluations``: gradient evaluations, each a fixed point and its
+    gradients)."""
+
+    params: dict[str, float]
+    max_modulus: float
+    z: np.ndarray
+    start_max_modulus: float
+    evaluations: int
+    converged: bool
+    message: str
+    history: tuple[float, ...]
+
+    def __repr__(self) -> str:
+        ps = ", ".join(f"{k} = {v:.6g}" for k, v in self.params.items())
+        return (f"<EigenvalueOptimum max |lambda| {self.start_max_modulus:.6g} -> {self.max_modulus:.6g} in "
+                f"{self.evaluations} evaluations ({self.message}): {ps}>")
+
+
+def optimise_eigenvalues(rmap: ReturnMap, guess, bounds: Mapping[str, tuple[float, float]], *,
+                         method: str = "variational", max_evaluations: int = 50,
+                         target: float = 0.0) -> EigenvalueOptimum:
+    """Minimise max |lambda| of the fixed point over the parameters of
+    ``bounds`` (name -> (low, high)) with L-BFGS-B on
+    :func:`eigenvalue_gradients`; each evaluation re-finds the fixed point
+    from the last one (``guess`` for the first).  Stops at ``target`` (a
+    max |lambda| good enough: near a deadbeat gait |lambda| has a kink at 0
+    that a gradient method refines for many evaluations), after
+    ``max_evaluations``, or where L-BFGS-B converges."""
+    from scipy.optimize import minimize
+
+    max_evaluations = check_integer("max_evaluations", max_evaluations, 1, 100000)
+    target = check_number("target", target, 0.0, math.inf, "low")
+    names = tuple(bounds)
+    for name in names:
+        if name not in rmap.model.param_names:
+            raise ModelError(f"bounds: unknown parameter {name!r} for model {rmap.model.name!r}")
+        lo, hi = bounds[name]
+        if not lo < hi:
+            raise ModelError(f"bounds[{name!r}] = ({lo!r}, {hi!r}): allowed: low < high")
+    x0 = np.array([rmap.params[n] for n in names])
+    x0 = np.clip(x0, [bounds[n][0] for n in names], [bounds[n][1] for n in names])
+    start_z = _point_of(rmap, guess)
+    state = {"z": start_z, "count": 0, "history": [], "best": None}
+
+    def fun(x):
+        state["count"] += 1
+        m = rmap.with_params(**dict(zip(names, map(float, x))))
+        fp = None
+        for guess_z in (state["z"], start_z):   # the last fixed point, else the first guess
+            try:
+                fp = find_fixed_point(m, guess_z)
+            except ModelError as exc:          # the guess is no point of the section there
+                message = str(exc)
+                continue
+            if fp.converged:
+                break
+            message = fp.message
+        if fp is None or not fp.converged:
+            raise _NoGait(message)
+        state["z"] = fp.z
+        g = eigenvalue_gradients(m, fp, names, method=method)
+        value = float(np.max(np.abs(g.eigenvalues)))
+        state["history"].append(value)
+        if state["best"] is None or value < state["best"][0]:
+            state["best"] = (value, x.copy(), fp.z.copy())
+        if value <= target:
+            raise _Reached
+        return value, g.max_modulus_gradient
+
+    try:
+        res = minimize(fun, x0, jac=True, method="L-BFGS-B", bounds=[bounds[n] for n in names],
+                       options={"maxfun": max_evaluations})
+        converged, message = bool(res.success), str(res.message)
+    except _Reached:
+        converged, message = True, f"reached the target max |lambda| <= {target:g}"
+    except _NoGait as exc:
+        converged, message = False, f"no fixed point at a trial point: {exc}"
+    start = state["history"][0] if state["history"] else math.nan
+    if state["best"] is None:
+        raise ModelError(f"optimise_eigenvalues: no fixed point at the start ({message})")
+    value, x, z = state["best"]
+    return EigenvalueOptimum(dict(zip(names, map(float, x))), value, z, start, state["count"], converged,
+                             message, tuple(state["history"]))
+
+
+class _NoGait(Exception):
+    pass
+
+
+class _Reached(Exception):
+    pass
