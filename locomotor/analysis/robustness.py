@@ -82,10 +82,13 @@ def _grid(rmap: ReturnMap, grid: Mapping[str, Sequence[float]]) -> tuple[tuple[n
 NOT_ON_SECTION = -1
 
 
-def _on_section(rmap: ReturnMap, Z: np.ndarray) -> np.ndarray:
-    """Which rows of Z the section's check accepts (all where it has none)."""
+def _on_section(rmap: ReturnMap, Z: np.ndarray, among: np.ndarray | None = None) -> np.ndarray:
+    """Which rows of Z the section's check accepts (all where it has none),
+    checking only the rows in ``among`` (a mask; the others are refused)."""
     check = rmap.section.check
     ok = np.all(np.isfinite(Z), axis=1)
+    if among is not None:
+        ok &= among
     if check is None:
         return ok
     for i in np.flatnonzero(ok):
@@ -338,7 +341,7 @@ def viability(rmap: ReturnMap, grid: Mapping[str, Sequence[float]], action: str,
         m = rmap.with_params(**{action: float(a)})
         out, _, statuses = m.batch(Z)
         idx = _nearest_index(axes, out)
-        nxt[:, j] = np.where((statuses == st.SECTION) & _on_section(m, Z), idx, FAILS_AT_ONCE)
+        nxt[:, j] = np.where(_on_section(m, Z, among=statuses == st.SECTION), idx, FAILS_AT_ONCE)
     kernel = np.ones(len(Z), dtype=bool)
     sweeps = 0
     while True:
