@@ -35,6 +35,7 @@ import numpy as np
 
 from ..engine import status as st
 from ..model import INT64_MAX, ModelError, check_integer, check_number
+from ..simulate import Outcome, simulate
 from .returnmap import ReturnMap, outcome_of_return
 from .stability import FixedPointResult, find_fixed_point, jacobian_fd, jacobian_variational
 
@@ -164,12 +165,26 @@ class BasinResult:
         if k == FAILS and int(self.status[index]) == NOT_ON_SECTION:
             return "not a point of the section (its check refuses it): no return starts there"
         if k == FAILS:
-            return f"fails at return {int(self.returns[index])}: {outcome_of_return(self.rmap.model, int(self.status[index]))}"
+            return f"fails at return {int(self.returns[index])}: {self._failure(index)}"
         if k == CONVERGES:
             return f"converges to the gait in {int(self.returns[index])} returns"
         if k == OTHER_ORBIT:
             return f"settles on another orbit of period {int(self.period[index])} after {int(self.returns[index])} returns"
         return f"undecided after {self.max_returns} returns"
+
+    def _failure(self, index) -> Outcome:
+        """How the point at ``index`` failed, its terminal event named: the
+        batch keeps statuses only, so the point is run again by
+        :func:`simulate` (the same lift, parameters and settings)."""
+        rm = self.rmap
+        z = np.array([ax[i] for ax, i in zip(self.axes, np.unravel_index(np.ravel_multi_index(
+            tuple(np.atleast_1d(index)), self.shape), self.shape))])
+        mode_index, x = rm.engine.lift(rm.section_index, z, rm.p, rm.s)
+        mode = rm.model.modes[mode_index]
+        traj = simulate(rm.model, x[: mode.dim], mode.name, rm.params, section=f"{rm.section.mode}.{rm.section.event}",
+                        crossings=int(self.returns[index]), t_end=rm.t_max * int(self.returns[index]), opts=rm.opts,
+                        record_every=0)
+        return traj.outcome if not traj.outcome.ok else outcome_of_return(rm.model, int(self.status[index]))
 
     def to_xarray(self):
         import xarray as xr  # the sweep extra
