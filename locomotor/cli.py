@@ -9,11 +9,24 @@ fixed point found, 6 an output file could not be written (whatever the outcome; 
 on stdout and the file's content in a temporary file named on stderr),
 130 interrupted.  Output
 paths are checked, and their missing folders created, before computing.
-With ``--json`` stdout holds one strict JSON object (no NaN or Infinity:
-null) and messages go to stderr.
+
+Every command takes ``--json``: stdout then holds one strict, compact JSON
+object (a NaN or infinite number is null), messages and progress go to
+stderr, and bad input prints ``{"error": ..., "exit_code": ...}`` as well as
+its line on stderr.  One thing has one name in every command (and the same
+name, with ``_``, in the Python API): ``--crossings N`` / ``--t-end T`` for
+the length of a run; ``--method``, ``--rtol``, ``--atol``, ``--max-steps``,
+``--max-events``, ``--max-step`` on every command that integrates;
+``--out FILE`` for the file a command exists to write, ``--plot FILE`` for
+a PNG figure and ``--html FILE`` for a page beside it, ``--out-dir DIR`` for
+a folder (``reproduce``).  The old names (``--strides``, ``--time``,
+``reproduce --out``) still work and warn on stderr (``DEPRECATED_OPTIONS``).
+Long work shows progress on stderr (:class:`locomotor.progress.Progress`):
+a bar on a terminal, plain lines on a pipe.
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -27,6 +40,7 @@ import numpy as np
 
 from .model import INT64_MAX, LocomotorRuntimeError, ModelError, check_integer, check_number
 from .models import get_model, model_names
+from .suggest import did_you_mean
 
 EXIT_OK, EXIT_RUNTIME, EXIT_BAD_INPUT, EXIT_FELL, EXIT_STOPPED, EXIT_NOT_CONVERGED, EXIT_WRITE = 0, 1, 2, 3, 4, 5, 6
 EXIT_INTERRUPTED = 130
@@ -43,8 +57,64 @@ EXIT_CODES = {
 }
 OUTCOME_EXIT = {"completed": EXIT_OK, "fell": EXIT_FELL, "interrupted": EXIT_INTERRUPTED}
 # the API's advice names SolverOptions fields; the CLI names its own options
-CLI_ADVICE = {"`max_steps`": "--max-steps", "`max_events`": "--max-events", "`t_max`": "--time",
+CLI_ADVICE = {"`max_steps`": "--max-steps", "`max_events`": "--max-events", "`t_max`": "--t-end",
               "`record_every`": "--record-every", "`record_events`": "--record-events"}
+
+
+# old option -> its name now, per command: still accepted, with a warning line on stderr
+DEPRECATED_OPTIONS = {
+    "simulate": {"--strides": "--crossings", "--time": "--t-end"},
+    "animate": {"--strides": "--crossings", "--time": "--t-end"},
+    "report": {"--strides": "--crossings", "--time": "--t-end"},
+    "reproduce": {"--out": "--out-dir"},
+}
+
+
+class _Command(click.Command):
+    """A command that accepts its deprecated option names (one warning line each)."""
+
+    def parse_args(self, ctx, args):
+        renames = DEPRECATED_OPTIONS.get(self.name, {})
+        out = []
+        for i, arg in enumerate(args):
+            if arg == "--":
+                out += args[i:]
+                break
+            name, eq, value = arg.partition("=")
+            if name in renames:
+                click.echo(f"warning: {name} is deprecated; use {renames[name]}", err=True)
+                arg = renames[name] + eq + value
+            out.append(arg)
+        return super().parse_args(ctx, out)
+
+
+class _Group(click.Group):
+    """The ``locomotor`` group: with ``--json``, click's own usage errors (a
+    missing argument, an unknown option) also print the JSON error object."""
+
+    command_class = _Command
+
+    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
+        argv = list(sys.argv[1:] if args is None else args)
+        head = argv[:argv.index("--")] if "--" in argv else argv
+        if not standalone_mode or "--json" not in head:
+            return super().main(argv, prog_name, complete_var, standalone_mode, **extra)
+        try:
+            code = super().main(argv, prog_name, complete_var, standalone_mode=False, **extra)
+        except click.ClickException as exc:
+            _fail(exc.format_message(), exc.exit_code, True)
+        except click.exceptions.Abort:
+            _fail("interrupted", EXIT_INTERRUPTED, True)
+        sys.exit(code if isinstance(code, int) else EXIT_OK)
+
+
+def _fail(message: str, code: int, as_json: bool):
+    """Exit ``code`` after one line on stderr (and the JSON error object on stdout)."""
+    line = " ".join(str(message).split())
+    click.echo(f"error: {line}", err=True)
+    if as_json:
+        _emit_json({"error": line, "exit_code": code})
+    sys.exit(code)
 
 
 def _pairs(values, what: str) -> dict[str, float]:
@@ -67,15 +137,16 @@ def _one_line(exc: BaseException) -> str:
 def _friendly(fn):
     @wraps(fn)
     def wrapper(*args, **kwargs):
+        as_json = bool(kwargs.get("as_json"))
         try:
             return fn(*args, **kwargs)
         except ModelError as exc:
-            click.echo(f"error: {_one_line(exc)}", err=True)
-            sys.exit(EXIT_BAD_INPUT)
+            _fail(_one_line(exc), EXIT_BAD_INPUT, as_json)
         except LocomotorRuntimeError as exc:
-            click.echo(f"error: {_one_line(exc)}", err=True)
-            sys.exit(EXIT_RUNTIME)
+            _fail(_one_line(exc), EXIT_RUNTIME, as_json)
         except KeyboardInterrupt:
+            if as_json:
+                _emit_json({"error": "interrupted", "exit_code": EXIT_INTERRUPTED})
             click.echo("interrupted", err=True)
             sys.exit(EXIT_INTERRUPTED)
         except BrokenPipeError:  # stdout closed early (| head): stop quietly
@@ -86,8 +157,7 @@ def _friendly(fn):
             sys.exit(EXIT_WRITE)
         except OSError as exc:  # an output that failed after its check
             where = f"{exc.filename}: " if exc.filename else ""
-            click.echo(f"error: {where}{exc.strerror or _one_line(exc)}", err=True)
-            sys.exit(EXIT_WRITE)
+            _fail(f"{where}{exc.strerror or _one_line(exc)}", EXIT_WRITE, as_json)
     return wrapper
 
 
@@ -106,14 +176,22 @@ def _strict(o):
         return bool(o)
     if isinstance(o, np.integer):
         return int(o)
-    if isinstance(o, complex):
+    if isinstance(o, (complex, np.complexfloating)):
         return [_strict(o.real), _strict(o.imag)]
+    if isinstance(o, os.PathLike):
+        return os.fspath(o)
     return o
 
 
 def _emit_json(obj) -> None:
-    """One strict JSON object on stdout."""
+    """One strict, compact JSON object on stdout (the one format of every command)."""
     click.echo(json.dumps(_strict(obj), allow_nan=False))
+
+
+def _progress(desc: str, total=None, **options):
+    from .progress import Progress
+
+    return Progress(desc, total, **options)
 
 
 def _note(message: str, as_json: bool) -> None:
@@ -203,21 +281,11 @@ def _cli_message(message: str) -> str:
     return message
 
 
-def _json_default(o):
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, (np.floating, np.integer)):
-        return o.item()
-    if isinstance(o, complex):
-        return [o.real, o.imag]
-    raise TypeError(type(o))
-
-
 def _finite(v):
     return v if isinstance(v, (int, float)) and math.isfinite(v) else None
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="locomotor")
 def main():
     """Hybrid dynamics of legged locomotion: simulate models, find their
@@ -229,13 +297,20 @@ def _summary(doc: str | None) -> str:
     return " ".join((doc or "").strip().split("\n\n")[0].split())
 
 
+_json_opt = click.option("--json", "as_json", is_flag=True,
+                         help="One strict JSON object on stdout (a NaN or infinite number is null); messages, "
+                              "progress and errors on stderr, an error also as {\"error\": ...} on stdout.")
+
+
 @main.command("models")
-@click.option("--json", "as_json", is_flag=True, help="One JSON object on stdout.")
+@click.argument("model", required=False)
+@_json_opt
 @_friendly
-def models_cmd(as_json):
-    """The models, their parameters (units, defaults, ranges), modes and sections."""
+def models_cmd(model, as_json):
+    """The models (or only MODEL): their parameters (units, defaults,
+    ranges), modes, sections, presets and initial conditions."""
     out = {}
-    for name in model_names():
+    for name in ([get_model(model).name] if model is not None else model_names()):
         m = get_model(name)
         out[name] = {
             "doc": _summary(m.doc),
@@ -251,7 +326,7 @@ def models_cmd(as_json):
             "initial_conditions": {k: {"mode": md, "state": dict(v)} for k, (md, v) in m.initial_conditions.items()},
         }
     if as_json:
-        click.echo(json.dumps(out, indent=1))
+        _emit_json(out)
         return
     for name, info in out.items():
         click.echo(f"{name}: {info['doc']}")
@@ -287,7 +362,25 @@ _max_events_opt = click.option("--max-events", type=int, default=None,
 _max_step_opt = click.option("--max-step", "max_step", type=float, default=None,
                              help="Largest integrator step (default: none); set it to the time scale of a "
                                   "threshold that is not polynomial in time along the flow.")
-_json_opt = click.option("--json", "as_json", is_flag=True, help="One strict JSON object on stdout, messages on stderr.")
+
+
+def _solver_opts(fn):
+    """The integrator's options, the same on every command that integrates."""
+    for option in (_max_step_opt, _max_events_opt, _max_steps_opt, _atol_opt, _rtol_opt, _method_opt):
+        fn = option(fn)
+    return fn
+
+
+def _run_length_opts(what: str, default: str):
+    """--crossings / --t-end / --section: how long a run is, the same on every command."""
+    def decorate(fn):
+        fn = click.option("--section", default=None,
+                          help="Section counted by --crossings (default: the model's first).")(fn)
+        fn = click.option("--t-end", "t_end", type=float, default=None,
+                          help=f"{what} up to this time instead (model time units, > 0).")(fn)
+        return click.option("--crossings", type=int, default=None,
+                            help=f"{what} until N crossings of the section ({default}).")(fn)
+    return decorate
 
 
 @main.command("simulate")
@@ -297,9 +390,7 @@ _json_opt = click.option("--json", "as_json", is_flag=True, help="One strict JSO
 @click.option("--x0", "x0", multiple=True, metavar="NAME=VALUE", help="Initial state (all states of the mode).")
 @click.option("--mode", default=None, help="Initial mode (default: the model's).")
 @click.option("--initial", default=None, help="A named initial condition of the model (see `models`).")
-@click.option("--strides", type=int, default=None, help="Stop after N crossings of the section.")
-@click.option("--section", default=None, help="Section counted by --strides (default: the model's first).")
-@click.option("--time", "t_end", type=float, default=None, help="Stop at this time.")
+@_run_length_opts("Simulate", "default: 10 time units when neither is given")
 @click.option("--out", type=click.Path(dir_okay=False), default=None,
               help="Write the samples as CSV (missing folders are created).")
 @click.option("--plot", type=click.Path(dir_okay=False), default=None,
@@ -308,15 +399,10 @@ _json_opt = click.option("--json", "as_json", is_flag=True, help="One strict JSO
               help="Keep every N-th step as a sample (0: only the samples at events), for long runs.")
 @click.option("--record-events", "record_events", type=int, default=100_000, show_default=True,
               help="Log the first N events with their samples; later ones are counted only.")
-@_method_opt
-@_rtol_opt
-@_atol_opt
-@_max_steps_opt
-@_max_events_opt
-@_max_step_opt
+@_solver_opts
 @_json_opt
 @_friendly
-def simulate_cmd(model, params, preset, x0, mode, initial, strides, section, t_end, out, plot, record_every,
+def simulate_cmd(model, params, preset, x0, mode, initial, crossings, t_end, section, out, plot, record_every,
                  record_events, method, rtol, atol, max_steps, max_events, max_step, as_json):
     """Simulate MODEL and report the outcome, events and final state.
 
@@ -326,16 +412,16 @@ def simulate_cmd(model, params, preset, x0, mode, initial, strides, section, t_e
 
     m = get_model(model)
     all_default = not (params or preset or x0 or mode or initial)
-    strides = _count("--strides", strides)
+    crossings = _count("--crossings", crossings)
     if t_end is not None:
-        t_end = check_number("--time", t_end, 0.0, math.inf, "high")
+        t_end = check_number("--t-end", t_end, 0.0, math.inf, "high")
     solver = _solver_settings(method, rtol, atol, max_steps, max_events, max_step)
     prepare_output(out, "--out")
     prepare_output(plot, "--plot")
     record_every = check_integer("--record-every", record_every, 0, INT64_MAX)
     record_events = check_integer("--record-events", record_events, 0, INT64_MAX)
     traj = simulate(m, _pairs(x0, "state") or None, mode, _pairs(params, "parameter"), preset=preset,
-                    initial=initial, t_end=t_end, section=section, crossings=strides,
+                    initial=initial, t_end=t_end, section=section, crossings=crossings,
                     record_every=record_every, record_events=record_events, **solver)
     names = m.mode(traj.mode_final).states
     message = _cli_message(traj.outcome.message)
@@ -417,12 +503,7 @@ def _no_gait_line(model) -> str:
 @click.option("--guess", "guess", multiple=True, metavar="NAME=VALUE", help="Start of the search, by coordinate name.")
 @click.option("--jacobian", type=click.Choice(["fd", "variational"]), default="fd", show_default=True)
 @_json_opt
-@_method_opt
-@_rtol_opt
-@_atol_opt
-@_max_steps_opt
-@_max_events_opt
-@_max_step_opt
+@_solver_opts
 @_friendly
 def fixed_point_cmd(model, params, preset, section, fixed, guess, jacobian, as_json, method, rtol, atol,
                     max_steps, max_events, max_step):
@@ -435,7 +516,7 @@ def fixed_point_cmd(model, params, preset, section, fixed, guess, jacobian, as_j
     m = get_model(model)
     if m.no_gait_reason and not (params or preset or section or fixed or guess):
         if as_json:
-            click.echo(json.dumps({"model": m.name, "converged": False, "no_gait_reason": m.no_gait_reason}))
+            _emit_json({"model": m.name, "converged": False, "no_gait_reason": m.no_gait_reason})
         else:
             click.echo(_no_gait_line(m))
         return
@@ -478,26 +559,28 @@ def fixed_point_cmd(model, params, preset, section, fixed, guess, jacobian, as_j
 
 
 @main.command("demo")
-@click.option("--plot", type=click.Path(dir_okay=False), default="slip_gait.png", show_default=True)
-@click.option("--json", "as_json", is_flag=True)
+@click.option("--plot", type=click.Path(dir_okay=False), default="slip_gait.png", show_default=True,
+              help="The figure to write (PNG).")
+@_json_opt
 @_friendly
 def demo_cmd(plot, as_json):
     """The flagship job: Seyfarth's SLIP running gait, its stability, a figure."""
     from .reproduce import run_entry
 
     prepare_output(plot, "--plot")
-    run_entry("slip-seyfarth", out_dir=None, plot=plot, as_json=as_json)
+    with _progress("demo slip-seyfarth", delay=2.0) as working:
+        run_entry("slip-seyfarth", out_dir=None, plot=plot, as_json=as_json, working=working)
 
 
 @main.command("reproduce")
 @click.argument("name", required=False)
 @click.option("--list", "list_", is_flag=True, help="List the reproducible results.")
-@click.option("--out", "out_dir", type=click.Path(file_okay=False), default="out", show_default=True,
-              help="Folder for the figures (created if missing).")
+@click.option("--out-dir", "out_dir", type=click.Path(file_okay=False), default="out", show_default=True,
+              help="Folder for the figures and files (created if missing).")
 @click.option("--grid-size", default=None, metavar="N,N,...",
               help="akh-clock-grid: points per parameter (t_c, duty, phi_s, phi_o), default 3,5,11,11.")
 @click.option("--store", default=None, type=click.Path(file_okay=False),
-              help="akh-clock-grid: the resumable sweep store (default OUT/akh_clock_grid.zarr).")
+              help="akh-clock-grid: the resumable sweep store (default OUT_DIR/akh_clock_grid.zarr).")
 @click.option("--executor", default=None, type=click.Choice(["local", "serial", "dask"]),
               help="akh-clock-grid: where the runs go (default local processes).")
 @click.option("--workers", default=None, type=int, help="akh-clock-grid: worker processes.")
@@ -517,8 +600,8 @@ def reproduce_cmd(name, list_, out_dir, grid_size, store, executor, workers, as_
             click.echo(f"{key:18s} {entry.title}")
         return
     if name not in ENTRIES:
-        raise ModelError(f"unknown result {name!r}; available: {', '.join(ENTRIES)}")
-    prepare_output(out_dir, "--out", folder=True)
+        raise ModelError(f"unknown result {name!r}; available: {', '.join(ENTRIES)}{did_you_mean(name, ENTRIES)}")
+    prepare_output(out_dir, "--out-dir", folder=True)
     options = {}
     if grid_size is not None:
         try:
@@ -533,7 +616,8 @@ def reproduce_cmd(name, list_, out_dir, grid_size, store, executor, workers, as_
         options["store"] = store or str(Path(out_dir) / f"{name.replace('-', '_')}.zarr")
     prepare_output(html_out, "--html")
     try:
-        result = run_entry(name, out_dir=out_dir, as_json=as_json, options=options)
+        with _progress(f"reproduce {name}", delay=2.0) as working:
+            result = run_entry(name, out_dir=out_dir, as_json=as_json, options=options, working=working)
     except OSError as exc:
         click.echo(f"error: writing into {out_dir} failed: {exc.strerror or exc}", err=True)
         if html_out and getattr(exc, "result", None) is not None:   # the page still shows the numbers
@@ -564,15 +648,15 @@ def reproduce_cmd(name, list_, out_dir, grid_size, store, executor, workers, as_
 @click.option("--cascade", type=int, default=0, show_default=True,
               help="Switch to the period-2 branch at the first period doubling, and so on, this many times.")
 @click.option("--coord", default=None, help="Coordinate on the figure's vertical axis (or max_modulus).")
-@click.option("--json", "as_json", is_flag=True, help="Every point and special point as one strict JSON object.")
+@_json_opt
 @click.option("--plot", type=click.Path(dir_okay=False), default=None, help="Write the bifurcation diagram (PNG).")
 @click.option("--html", "html_out", type=click.Path(dir_okay=False), default=None,
               help="Write the bifurcation diagram as a page, every point's numbers on hover or click.")
-@_method_opt
-@_rtol_opt
+@_solver_opts
 @_friendly
 def continue_cmd(model, param, start, stop, at, params, preset, section, fixed, guess, directions, ds, ds_max,
-                 max_points, cascade, coord, as_json, plot, method, rtol, html_out=None):
+                 max_points, cascade, coord, as_json, plot, method, rtol, atol, max_steps, max_events, max_step,
+                 html_out=None):
     """Follow the branch of fixed points of MODEL's return map in PARAM
     (pseudo-arclength), with its folds, period doublings, Neimark-Sacker
     points, branch points and complex-real transitions."""
@@ -580,11 +664,13 @@ def continue_cmd(model, param, start, stop, at, params, preset, section, fixed, 
 
     if cascade < 0:
         raise ModelError(f"--cascade {cascade} must be >= 0")
+    prepare_output(plot, "--plot")
     prepare_output(html_out, "--html")
     rm = ReturnMap(model, section, _pairs(params, "parameter"), _pairs(fixed, "section constant"),
-                   preset=preset, method=method, rtol=rtol, atol=rtol)
+                   preset=preset, **_solver_settings(method, rtol, atol, max_steps, max_events, max_step))
     if param not in rm.model.param_names:
-        raise ModelError(f"unknown parameter {param!r}; valid: {', '.join(rm.model.param_names)}")
+        raise ModelError(f"unknown parameter {param!r}; valid: {', '.join(rm.model.param_names)}"
+                         + did_you_mean(param, rm.model.param_names))
     first_at = start if at is None else at
     rm_start = rm.with_params(**{param: first_at})
     g = _pairs(guess, "coordinate")
@@ -592,13 +678,19 @@ def continue_cmd(model, param, start, stop, at, params, preset, section, fixed, 
     base.update(g)
     z0 = rm_start.point(base)
     opts = dict(ds=ds, ds_max=ds_max, ds_min=min(1e-7, ds), max_points=max_points)
-    branches = [continuation(rm, param, start, stop, z0, at=at, directions=directions, **opts)]
-    while len(branches) <= cascade and branches[-1].special("period-doubling"):
-        branches.append(switch_at_period_doubling(branches[-1], **opts))
+    with _progress(f"continue {rm.model.name} in {param}", unit="points", delay=2.0) as working:
+        def found(value):
+            working.update()
+            working.note(f"{param} = {value:.6g}")
+
+        branches = [continuation(rm, param, start, stop, z0, at=at, directions=directions, progress=found, **opts)]
+        while len(branches) <= cascade and branches[-1].special("period-doubling"):
+            working.stage(f"period-{2 * branches[-1].period} branch")
+            branches.append(switch_at_period_doubling(branches[-1], progress=found, **opts))
     if as_json:
         out = branches[0].as_dict()
         out["period_doubled"] = [b.as_dict() for b in branches[1:]]
-        click.echo(json.dumps(out, allow_nan=False))
+        _emit_json(out)
     else:
         for b in branches:
             click.echo(f"{rm.model.name}, section {rm.section.name}, period {b.period}: {len(b.points)} points in "
@@ -679,8 +771,10 @@ def _count_codes(ds, name) -> dict:
 @click.option("--x0", "x0", multiple=True, metavar="NAME=VALUE", help="Initial state of the simulate job.")
 @click.option("--metric", "metric", multiple=True, metavar="NAME=MODULE:FUNCTION",
               help="A metric of the simulation: a function of the trajectory returning a float.")
-@click.option("--t-end", "t_end", type=float, default=None, help="Simulation end time.")
-@click.option("--crossings", type=int, default=None, help="Simulation length in section crossings.")
+@click.option("--crossings", type=int, default=None,
+              help="Simulate until N crossings of the section (the simulate and both jobs).")
+@click.option("--t-end", "t_end", type=float, default=None,
+              help="Simulate up to this time instead (model time units, > 0).")
 @click.option("--chunk", "chunk", multiple=True, metavar="NAME=SIZE", help="Points per chunk along a dim.")
 @click.option("--t-max", "t_max", type=float, default=1e3, show_default=True,
               help="Longest time of one return; longer ones count as failed.")
@@ -689,12 +783,11 @@ def _count_codes(ds, name) -> dict:
 @click.option("--workers", type=int, default=None, help="Worker processes (default: one per core).")
 @click.option("--no-warm-start", "cold", is_flag=True,
               help="Start every point from the guess, not from a solved neighbour.")
-@click.option("--json", "as_json", is_flag=True, help="One JSON object on stdout, no progress bar.")
-@_method_opt
-@_rtol_opt
+@_json_opt
+@_solver_opts
 @_friendly
-def sweep_cmd(model, grid, store, job, params, preset, section, fixed, guess, x0, metric, t_end, crossings,
-              chunk, t_max, dask, workers, cold, as_json, method, rtol):
+def sweep_cmd(model, grid, store, job, params, preset, section, fixed, guess, x0, metric, crossings, t_end,
+              chunk, t_max, dask, workers, cold, as_json, method, rtol, atol, max_steps, max_events, max_step):
     """Sweep MODEL over a grid: fixed points and stability, or simulations."""
     import time
 
@@ -709,9 +802,11 @@ def sweep_cmd(model, grid, store, job, params, preset, section, fixed, guess, x0
             raise ModelError(f"grid {name.strip()!r} is given twice")
         grid_values[name.strip()] = parse_range(text.strip())
     chunks = {k: int(v) for k, v in _pairs(chunk, "chunk").items()} or None
-    settings = {}
+    settings = _solver_settings(method, rtol, atol, max_steps, max_events, max_step)
     if job != "fixed-point":
-        settings.update(t_end=t_end, crossings=crossings, x0=_pairs(x0, "state") or None)
+        if t_end is not None:
+            t_end = check_number("--t-end", t_end, 0.0, math.inf, "high")
+        settings.update(t_end=t_end, crossings=_count("--crossings", crossings), x0=_pairs(x0, "state") or None)
     import warnings
 
     start = time.perf_counter()
@@ -720,11 +815,10 @@ def sweep_cmd(model, grid, store, job, params, preset, section, fixed, guess, x0
     warnings.simplefilter("always", SweepWarning)
     try:
         ds = sweep(model, grid_values, job=job, store=store, executor="dask" if dask else "local",
-                   address=dask, workers=workers, progress=None if not as_json else False,
+                   address=dask, workers=workers, progress=True,
                    metrics=_metric_functions(metric), guess=_pairs(guess, "coordinate") or None,
                    section=section, params=_pairs(params, "parameter"), fixed=_pairs(fixed, "section constant"),
-                   preset=preset, chunks=chunks, method=method, rtol=rtol, atol=rtol,
-                   warm_start=not cold, t_max=t_max, **settings)
+                   preset=preset, chunks=chunks, warm_start=not cold, t_max=t_max, **settings)
     except SweepInterrupted as exc:
         click.echo(exc.message, err=True)
         sys.exit(130)
@@ -748,7 +842,7 @@ def sweep_cmd(model, grid, store, job, params, preset, section, fixed, guess, x0
                                 if (counts := {k: v for k, v in _count_codes(ds, f"{name}_error").items()
                                                if k != "none"})}}
     if as_json:
-        click.echo(json.dumps(result, default=_json_default))
+        _emit_json(result)
         return
     click.echo(f"{result['model']}: {done} of {result['points']} points in {store} "
                f"({seconds:.1f} s this run)")
@@ -759,6 +853,16 @@ def sweep_cmd(model, grid, store, job, params, preset, section, fixed, guess, x0
         click.echo(f"metric {name} failed: " + ", ".join(f"{k} {v}" for k, v in counts.items()))
 
 
+@contextlib.contextmanager
+def _store_argument():
+    """Errors of reading a store, advising what this command takes: the
+    store's own advice names the sweep command's --store option."""
+    try:
+        yield
+    except ModelError as exc:
+        raise ModelError(str(exc).replace("give another --store", "give the folder of a sweep store as STORE")) from None
+
+
 @main.command("plot-sweep")
 @click.argument("store", type=click.Path(exists=True, file_okay=False))
 @click.option("--var", default=None, help="Variable to draw (default: the verdict); NAME[i] picks an entry.")
@@ -766,14 +870,21 @@ def sweep_cmd(model, grid, store, job, params, preset, section, fixed, guess, x0
 @click.option("--y", "y", default=None, help="Swept dim along y (default: the one before).")
 @click.option("--select", "select", multiple=True, metavar="NAME=VALUE", help="Value of another swept dim.")
 @click.option("--out", type=click.Path(dir_okay=False), required=True, help="PNG to write.")
+@_json_opt
 @_friendly
-def plot_sweep_cmd(store, var, x, y, select, out):
+def plot_sweep_cmd(store, var, x, y, select, out, as_json):
     """Heat map of a sweep STORE (complete or not), the stable region outlined."""
     from .plots import plot_sweep
 
     prepare_output(out, "--out")
-    ax = plot_sweep(store, var, x=x, y=y, select=_pairs(select, "select"))
-    if not _write_figure(ax.figure, out, False):
+    with _store_argument():
+        ax = plot_sweep(store, var, x=x, y=y, select=_pairs(select, "select"))
+    shown = {"var": var, "x": ax.get_xlabel(), "y": ax.get_ylabel(), "title": ax.get_title()}
+    written = _write_figure(ax.figure, out, as_json)
+    if as_json:
+        _emit_json({"store": store, **shown, "out": out, "written": written,
+                    "exit_code": EXIT_OK if written else EXIT_WRITE})
+    if not written:
         sys.exit(EXIT_WRITE)
 
 
@@ -782,23 +893,18 @@ def plot_sweep_cmd(store, var, x, y, select, out):
 @_param_opt
 @_preset_opt
 @click.option("--initial", default=None, help="A named initial condition of the model (see `models`).")
-@click.option("--strides", type=int, default=None,
-              help="Animate N crossings of the section (default 3 when the model has a section).")
-@click.option("--section", default=None, help="Section counted by --strides (default: the model's first).")
-@click.option("--time", "t_end", type=float, default=None, help="Animate up to this time instead of --strides.")
+@_run_length_opts("Animate", "default 3 when the model has a section, else --t-end 5")
 @click.option("--fps", type=float, default=25.0, show_default=True,
               help="Frames per second of playback (a GIF plays 20, 25 or 50 exactly).")
 @click.option("--speed", type=float, default=None,
               help="Model time units shown per second of playback (default: the run plays in about 4 s).")
 @click.option("--out", type=click.Path(dir_okay=False), required=True,
               help="File to write: .gif, .mp4 (needs ffmpeg), .html, or .png (every frame overlaid in one still; missing folders are created).")
-@_method_opt
-@_rtol_opt
-@_atol_opt
+@_solver_opts
 @_json_opt
 @_friendly
-def animate_cmd(model, params, preset, initial, strides, section, t_end, fps, speed, out, method, rtol, atol,
-                as_json):
+def animate_cmd(model, params, preset, initial, crossings, t_end, section, fps, speed, out, method, rtol, atol,
+                max_steps, max_events, max_step, as_json):
     """Animate MODEL from its default start (or --initial) into --out.
 
     Frames are resampled at uniform times from the run's dense output, with
@@ -813,16 +919,16 @@ def animate_cmd(model, params, preset, initial, strides, section, t_end, fps, sp
     m = get_model(model)
     if m.drawing is None:
         raise ModelError(f"model {m.name!r} declares no drawing; it cannot be animated")
-    if strides is not None and t_end is not None:
-        raise ModelError("give --strides or --time, not both")
+    if crossings is not None and t_end is not None:
+        raise ModelError("give --crossings or --t-end, not both")
     if section is not None and t_end is not None:
-        raise ModelError("--section names the section --strides counts; give --strides with it, not --time")
-    strides = _count("--strides", strides)
+        raise ModelError("--section names the section --crossings counts; give --crossings with it, not --t-end")
+    crossings = _count("--crossings", crossings)
     if t_end is not None:
-        t_end = check_number("--time", t_end, 0.0, math.inf)
-    elif strides is None:
+        t_end = check_number("--t-end", t_end, 0.0, math.inf)
+    elif crossings is None:
         if m.sections:
-            strides = 3
+            crossings = 3
         else:
             t_end = 5.0
     fps = check_number("--fps", fps, 0.0, 240.0, "high")
@@ -832,9 +938,9 @@ def animate_cmd(model, params, preset, initial, strides, section, t_end, fps, sp
         frame_times(0.0, t_end, fps, speed or playback_speed(t_end))  # too many frames is bad input, before the run
     ext = check_animation_path(out)
     prepare_output(out, "--out")
-    solver = _solver_settings(method, rtol, atol, None, None)
+    solver = _solver_settings(method, rtol, atol, max_steps, max_events, max_step)
     traj = simulate(m, None, None, _pairs(params, "parameter"), preset=preset, initial=initial, t_end=t_end,
-                    section=section if strides is not None else None, crossings=strides, **solver)
+                    section=section if crossings is not None else None, crossings=crossings, **solver)
     code = OUTCOME_EXIT.get(traj.outcome.status, EXIT_STOPPED)
     fr = make_frames(traj, fps=fps, speed=speed)
     message = _cli_message(traj.outcome.message)
@@ -874,14 +980,16 @@ def _write_reproduce_page(name, result, html_out, as_json):
 @click.option("--section", default=None, help="Poincare section of the gait (default: the model's first).")
 @click.option("--fixed", "fixed", multiple=True, metavar="NAME=VALUE", help="Section constant (e.g. E for the SLIP apex).")
 @click.option("--returns", type=int, default=12, show_default=True, help="Returns drawn in the cobweb.")
-@click.option("--strides", type=int, default=3, show_default=True,
-              help="Returns simulated from the fixed point for the timeline and the animation.")
-@click.option("--time", "t_end", type=float, default=None,
-              help="Length of the simulation shown when there is no gait (default 10).")
+@click.option("--crossings", type=int, default=3, show_default=True,
+              help="Crossings of the section simulated from the fixed point for the timeline and the animation.")
+@click.option("--t-end", "t_end", type=float, default=None,
+              help="Length of the simulation shown when there is no gait (model time units, default 10).")
 @click.option("--out", type=click.Path(dir_okay=False), required=True, help="The HTML page to write.")
 @_json_opt
+@_solver_opts
 @_friendly
-def report_cmd(model, params, preset, section, fixed, returns, strides, t_end, out, as_json):
+def report_cmd(model, params, preset, section, fixed, returns, crossings, t_end, out, as_json, method, rtol, atol,
+               max_steps, max_events, max_step):
     """Write MODEL's report page: its summary, the gait's fixed point, the
     eigenvalues on the unit circle, the cobweb, the mode timeline and the
     animation, in one self-contained HTML file.
@@ -892,24 +1000,27 @@ def report_cmd(model, params, preset, section, fixed, returns, strides, t_end, o
 
     m = get_model(model)
     returns = check_integer("--returns", returns, 1, 10_000)
-    strides = check_integer("--strides", strides, 1, 1_000)
+    crossings = check_integer("--crossings", crossings, 1, 1_000)
     if t_end is not None:
-        t_end = check_number("--time", t_end, 0.0, math.inf, "high")
+        t_end = check_number("--t-end", t_end, 0.0, math.inf, "high")
+    solver = _solver_settings(method, rtol, atol, max_steps, max_events, max_step)
     prepare_output(out, "--out")
-    rep = model_report(m, _pairs(params, "parameter"), section_name=section, preset=preset,
-                       fixed=_pairs(fixed, "section constant") or None, returns=returns, strides=strides, time=t_end)
+    with _progress(f"report {m.name}", delay=2.0) as working:
+        rep = model_report(m, _pairs(params, "parameter"), section_name=section, preset=preset,
+                           fixed=_pairs(fixed, "section constant") or None, returns=returns, crossings=crossings,
+                           t_end=t_end, progress=working.stage, **solver)
     written = write_or_keep(out, lambda path: write_page(rep.html, path), ".html", as_json)
+    # the page shows a fixed point only when Newton converged; otherwise it
+    # says there is none (no gait at the defaults, or no convergence): exit 5
+    code = EXIT_WRITE if not written else EXIT_OK if rep.converged else EXIT_NOT_CONVERGED
     if as_json:
         _emit_json({"model": m.name, "section": rep.section, "converged": rep.converged,
                     "fixed_point": rep.fixed_point, "verdict": rep.verdict,
                     "eigenvalues": [[e.real, e.imag] for e in rep.eigenvalues],
                     "characteristic_time": _finite(rep.characteristic_time) if rep.characteristic_time is not None
-                    else None, "outcome": rep.outcome, "out": out, "written": written})
-    gait_expected = rep.section is not None
-    if not written:
-        sys.exit(EXIT_WRITE)
-    if gait_expected and not rep.converged:
-        sys.exit(EXIT_NOT_CONVERGED)
+                    else None, "outcome": rep.outcome, "message": rep.message, "out": out, "written": written,
+                    "exit_code": code})
+    sys.exit(code)
 
 
 @main.command("report-sweep")
@@ -918,15 +1029,20 @@ def report_cmd(model, params, preset, section, fixed, returns, strides, t_end, o
 @click.option("--y", "y", default=None, help="Swept dim along y (default: the one before).")
 @click.option("--select", "select", multiple=True, metavar="NAME=VALUE", help="Value of another swept dim.")
 @click.option("--out", type=click.Path(dir_okay=False), required=True, help="The HTML page to write.")
+@_json_opt
 @_friendly
-def report_sweep_cmd(store, x, y, select, out):
+def report_sweep_cmd(store, x, y, select, out, as_json):
     """Write the page of a sweep STORE (complete or not): heat maps of the
     verdict and of max |lambda|, every point's numbers on hover or click."""
     from .report import sweep_report, write_page
 
     prepare_output(out, "--out")
-    html = sweep_report(store, x=x, y=y, select=_pairs(select, "select"))
-    if not write_or_keep(out, lambda path: write_page(html, path), ".html", False):
+    with _store_argument():
+        html = sweep_report(store, x=x, y=y, select=_pairs(select, "select"))
+    written = write_or_keep(out, lambda path: write_page(html, path), ".html", as_json)
+    if as_json:
+        _emit_json({"store": store, "out": out, "written": written, "exit_code": EXIT_OK if written else EXIT_WRITE})
+    if not written:
         sys.exit(EXIT_WRITE)
 
 

@@ -56,6 +56,8 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
+from .suggest import did_you_mean
+
 __all__ = ["Param", "Event", "Mode", "Section", "Model", "ModelError", "LocomotorRuntimeError", "ParamVector",
            "StateLayout", "StateVector", "Helper", "SymmetricOrbitSpec", "check_integer", "check_number",
            "INT64_MAX"]
@@ -574,7 +576,7 @@ class Model:
         if name not in self.initial_conditions:
             raise ModelError(
                 f"model {self.name!r} has no initial condition {name!r}; available: "
-                f"{', '.join(self.initial_conditions) or '(none)'}"
+                f"{', '.join(self.initial_conditions) or '(none)'}{did_you_mean(name, self.initial_conditions)}"
             )
         mode, values = self.initial_conditions[name]
         return mode, self.state_vector(mode, values)
@@ -586,6 +588,7 @@ class Model:
                 return m
         raise ModelError(
             f"model {self.name!r} has no mode {name!r}; modes: {', '.join(m.name for m in self.modes)}"
+            + did_you_mean(name, [m.name for m in self.modes])
         )
 
     def mode_index(self, name: str) -> int:
@@ -606,7 +609,7 @@ class Model:
                 return s
         raise ModelError(
             f"model {self.name!r} has no section {name!r}; sections: "
-            f"{', '.join(s.name for s in self.sections)}"
+            f"{', '.join(s.name for s in self.sections)}{did_you_mean(name, [s.name for s in self.sections])}"
         )
 
     @functools.cached_property
@@ -643,7 +646,7 @@ class Model:
             if preset not in self.presets:
                 raise ModelError(
                     f"model {self.name!r} has no preset {preset!r}; presets: "
-                    f"{', '.join(self.presets) or '(none)'}"
+                    f"{', '.join(self.presets) or '(none)'}{did_you_mean(preset, self.presets)}"
                 )
             merged.update(self.presets[preset])
         merged.update(values or {})
@@ -652,7 +655,7 @@ class Model:
         if unknown:
             raise ModelError(
                 f"unknown parameter {unknown[0]!r} for model {self.name!r}; "
-                f"valid: {', '.join(self.param_names)}"
+                f"valid: {', '.join(self.param_names)}{did_you_mean(unknown[0], self.param_names)}"
             )
         return self.with_derived([p.check(merged.get(p.name, p.default)) for p in self.params])
 
@@ -701,6 +704,7 @@ class Model:
             if unknown:
                 raise ModelError(
                     f"unknown state {unknown[0]!r} for mode {m.name!r}; states: {', '.join(m.states)}"
+                    + did_you_mean(unknown[0], m.states)
                 )
             missing = [s for s in m.states if s not in values]
             if missing:

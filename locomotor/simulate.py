@@ -7,6 +7,7 @@ messages, and returns plain objects.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence as SequenceABC
 from dataclasses import dataclass, field
 from typing import Mapping, Sequence
@@ -271,6 +272,18 @@ def _entry_times(traj: Trajectory) -> list[tuple[float, np.ndarray]]:
 
 
 _DEFAULT_OPTIONS = SolverOptions()
+
+
+def deprecated_keyword(function: str, old: str, old_value, new: str, new_value, default):
+    """The value of keyword ``new`` of ``function`` where a caller may still
+    use its deprecated name ``old``: ``old_value`` (with a
+    DeprecationWarning) when given, else ``new_value``; both given is an error."""
+    if old_value is None:
+        return new_value
+    warnings.warn(f"{function}: the keyword {old}= is deprecated; use {new}=", DeprecationWarning, stacklevel=3)
+    if new_value is not None and new_value != default:
+        raise ModelError(f"{function}: give {new}= or its deprecated name {old}=, not both")
+    return old_value
 
 
 def resolve_options(opts: SolverOptions | None, **overrides) -> SolverOptions:

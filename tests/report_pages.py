@@ -50,7 +50,7 @@ def walker_default_page():
 def no_gait_page():
     from locomotor.report import model_report, write_page
 
-    rep = model_report("bar-robot", time=6.0)
+    rep = model_report("bar-robot", t_end=6.0)
     return rep, write_page(rep.html, folder() / "model_bar_robot.html")
 
 

@@ -21,7 +21,7 @@ def test_report_of_a_degenerate_fixed_point_says_so(monkeypatch):
         raise ReturnMapError(z + 1e-6, Outcome("fell", "terminal event 'fall'", "fall"))
 
     monkeypatch.setattr(analysis, "stability", undefined_beside)
-    rep = model_report("rimless-wheel", returns=2, strides=1, animation=False)
+    rep = model_report("rimless-wheel", returns=2, crossings=1, animation=False)
     assert rep.converged and rep.verdict == "degenerate"
     assert "degenerate fixed point" in rep.html and "return map undefined at z" in rep.html
     assert "No fixed point found" not in rep.html

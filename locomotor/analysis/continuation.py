@@ -43,6 +43,7 @@ import numpy as np
 
 from ..engine import status as st
 from ..model import ModelError
+from ..suggest import did_you_mean
 from .iterated import IteratedMap, iterated_map
 from .differences import central_jacobian, central_points, central_steps, columns_from_rows
 from .returnmap import ReturnMap, outcome_of_return
@@ -265,7 +266,8 @@ class _MapFamily:
     def __init__(self, rmap, names: Sequence[str], scales: Sequence[float], fd_step: float):
         for name in names:
             if name not in rmap.model.param_names:
-                raise ModelError(f"unknown parameter {name!r}; valid: {', '.join(rmap.model.param_names)}")
+                raise ModelError(f"unknown parameter {name!r}; valid: {', '.join(rmap.model.param_names)}"
+                                 + did_you_mean(name, rmap.model.param_names))
         if not (isinstance(fd_step, float) or isinstance(fd_step, int)) or not 0 < fd_step < 0.1:
             raise ModelError(f"fd_step = {fd_step!r} is out of range; allowed: (0, 0.1)")
         self.rmap, self.names, self.scales = rmap, tuple(names), np.asarray(scales, float)
@@ -430,6 +432,7 @@ class _StepOptions:
     noise: np.ndarray
     max_corrector: int = 8
     min_cos: float = 0.9
+    on_point: Callable | None = None   # called with each accepted point's w (progress)
 
 
 def _march(evaluate, first: _Raw, t0, bounds, opts: _StepOptions, names) -> tuple[list[_Raw], str, bool]:
@@ -479,6 +482,8 @@ def _march(evaluate, first: _Raw, t0, bounds, opts: _StepOptions, names) -> tupl
                 return pts, f"step size below ds_min = {opts.ds_min:g}: {corr.message}", True
         raw = _Raw(corr.w, corr.ev, t_new, corr.iterations, corr.residual)
         pts.append(raw)
+        if opts.on_point is not None:
+            opts.on_point(raw.w)
         # steps pinned at ds_min: the branch runs into an edge of the map's domain
         # (e.g. a touchdown that becomes tangent) where its derivatives blow up
         tiny_steps = tiny_steps + 1 if ds_try <= max(4 * opts.ds_min, 1e-3 * opts.ds) else 0
@@ -547,7 +552,8 @@ def continuation(rmap, param: str, start: float, stop: float, guess, *, at: floa
                  ds: float = 0.02, ds_min: float = 1e-7, ds_max: float = 0.1, max_points: int = 400,
                  directions: str = "forward", tol: float = 1e-10, noise_floor: float = 1e-8,
                  fd_step: float = 1e-6, detect: bool | Sequence[str] = True,
-                 param_xtol: float = 1e-10, verdict_tol: float = 1e-6) -> ContinuationResult:
+                 param_xtol: float = 1e-10, verdict_tol: float = 1e-6,
+                 progress: Callable[[float], None] | None = None) -> ContinuationResult:
     """Follow a branch of fixed points of ``rmap`` in ``param`` over [start, stop].
 
     ``rmap``: a :class:`ReturnMap` or an :func:`iterated_map`.  The first
@@ -565,6 +571,8 @@ def continuation(rmap, param: str, start: float, stop: float, guess, *, at: floa
     that stops contracting is accepted (the map's integration error).
     ``detect``: True, False or the kinds to look for (see SPECIAL_KINDS);
     special points are located to ``param_xtol`` in the parameter.
+    ``progress``: called with the parameter value of each point found (a
+    progress display).
     """
     if not isinstance(directions, str) or directions not in _DIRECTIONS:
         raise ModelError(f"directions = {directions!r}; allowed: {', '.join(_DIRECTIONS)}")
@@ -600,7 +608,8 @@ def continuation(rmap, param: str, start: float, stop: float, guess, *, at: floa
     sign = 1.0 if stop > start else -1.0
     t0 = _null_vector(ev0.A, d, sign)
     first = _Raw(w0, ev0, t0, fp.iterations, fp.residual)
-    opts = _StepOptions(ds, ds_min, ds_max, max_points, np.full(d, tol), np.full(d, noise_floor))
+    opts = _StepOptions(ds, ds_min, ds_max, max_points, np.full(d, tol), np.full(d, noise_floor),
+                        on_point=_param_reporter(fam, progress))
     bounds = {d: (lo / scale, hi / scale)}
     names = list(rmap.coords) + [param]
     messages, failures = {}, {}
@@ -620,6 +629,12 @@ def continuation(rmap, param: str, start: float, stop: float, guess, *, at: floa
     raws = bwd[::-1] + [first] + fwd
     return _assemble(rmap, param, start, stop, raws, evaluate, fam, kinds, param_xtol, verdict_tol,
                      messages, failures, opts)
+
+
+def _param_reporter(fam, progress):
+    if progress is None:
+        return None
+    return lambda w: progress(float(fam.mus(w)[0]))
 
 
 def _unscale_message(msg, pts, d, fam, param):
@@ -760,6 +775,7 @@ def switch_at_period_doubling(result: ContinuationResult, special: SpecialPoint 
     detect = options.pop("detect", True)
     param_xtol = options.pop("param_xtol", 1e-10)
     verdict_tol = options.pop("verdict_tol", 1e-6)
+    progress = options.pop("progress", None)
     if options:
         raise ModelError(f"unknown option {next(iter(options))!r}")
     _check_step_options(ds, ds_min, ds_max, max_points)
@@ -769,7 +785,8 @@ def switch_at_period_doubling(result: ContinuationResult, special: SpecialPoint 
     fam = _MapFamily(r2, [result.param], [scale], fd_step)
     fam.edges = ((lo, hi),)
     evaluate = _fixed_point_system(fam)
-    opts = _StepOptions(ds, ds_min, ds_max, max_points, np.full(d, tol), np.full(d, noise_floor))
+    opts = _StepOptions(ds, ds_min, ds_max, max_points, np.full(d, tol), np.full(d, noise_floor),
+                        on_point=_param_reporter(fam, progress))
     w_star = np.append(special.z, special.param / scale)
     empty = ContinuationResult(r2, result.param, start, stop, [], [], {}, {})
     # the hyperplane that fixes the new branch's distance from z* is taken
@@ -942,7 +959,8 @@ def continue_bifurcation(result: ContinuationResult, special: SpecialPoint, para
     mu1 = float(special.param)
     mu2 = float(rmap.params[param2]) if param2 in rmap.params else None
     if mu2 is None:
-        raise ModelError(f"unknown parameter {param2!r}; valid: {', '.join(rmap.model.param_names)}")
+        raise ModelError(f"unknown parameter {param2!r}; valid: {', '.join(rmap.model.param_names)}"
+                         + did_you_mean(param2, rmap.model.param_names))
     lo2, hi2 = min(start2, stop2), max(start2, stop2)
     if not lo2 <= mu2 <= hi2:
         raise ModelError(f"{param2} = {mu2:g} (the branch's value) is outside [{lo2:g}, {hi2:g}]")
@@ -1054,7 +1072,8 @@ def continue_fixed_points(rmap: ReturnMap, param: str, values: Sequence[float], 
                   "guess), which follows the branch through folds and locates its bifurcations",
                   DeprecationWarning, stacklevel=2)
     if param not in rmap.model.param_names:
-        raise ModelError(f"unknown parameter {param!r}; valid: {', '.join(rmap.model.param_names)}")
+        raise ModelError(f"unknown parameter {param!r}; valid: {', '.join(rmap.model.param_names)}"
+                         + did_you_mean(param, rmap.model.param_names))
     branch = Branch(param)
     z_guess = rmap.point(guess)
     v_prev = None

@@ -17,6 +17,7 @@ from ..engine import SolverOptions, engine_for
 from ..model import INT64_MAX, LocomotorRuntimeError, Model, ModelError, check_integer, check_number
 from ..models import get_model
 from ..simulate import Outcome, section_event, outcome_of, resolve_options
+from ..suggest import did_you_mean
 
 __all__ = ["ReturnMap", "MapResult", "Iterates", "ReturnMapError", "outcome_of_return"]
 
@@ -145,7 +146,7 @@ class ReturnMap(MapCalls):
             if unknown:
                 raise ModelError(
                     f"unknown coordinate {unknown[0]!r} of section {self.section.name!r}; "
-                    f"coordinates: {', '.join(self.coords)}"
+                    f"coordinates: {', '.join(self.coords)}{did_you_mean(unknown[0], self.coords)}"
                 )
             missing = [c for c in self.coords if c not in z]
             if missing:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib
 
 from ..model import Model, ModelError
+from ..suggest import did_you_mean
 
 # name: (module, factory[, options]). A factory takes keyword options (e.g. a
 # leg-placement policy) and returns a Model; a name may fix some options.
@@ -45,7 +46,8 @@ def get_model(name: str | Model, **options) -> Model:
     if isinstance(name, Model):
         return name
     if name not in REGISTRY:
-        raise ModelError(f"unknown model {name!r}; available: {', '.join(model_names())}")
+        raise ModelError(f"unknown model {name!r}; available: {', '.join(model_names())}"
+                         + did_you_mean(name, model_names()))
     try:
         key = (name, tuple(sorted(options.items())))
         hash(key)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
@@ -312,25 +313,35 @@ def _animation(traj) -> str:
 
 # ------------------------------------------------------------------ the page
 def model_report(model, params: dict | None = None, *, section_name: str | None = None, preset: str | None = None,
-                 fixed: dict | None = None, returns: int = 12, strides: int = 3, time: float | None = None,
-                 animation: bool = True) -> ModelReport:
+                 fixed: dict | None = None, returns: int = 12, crossings: int = 3, t_end: float | None = None,
+                 animation: bool = True, progress: Callable[[str], None] | None = None,
+                 strides: int | None = None, time: float | None = None, **solver) -> ModelReport:
     """Analyse ``model`` at ``params`` and build its report page.
 
     With a gait (the model's defaults have one, or parameters or a section
     are given): the fixed point from the model's default guess, its
     stability (finite-difference Jacobian), the cobweb of ``returns``
-    returns, and ``strides`` strides from the fixed point for the timeline
-    and the animation.  Without one (``Model.no_gait_reason``, or Newton
-    does not converge) the page says why and shows a simulation of the
-    defaults (``time``, default 10 time units).
+    returns, and ``crossings`` returns to the section from the fixed point
+    for the timeline and the animation.  Without one
+    (``Model.no_gait_reason``, or Newton does not converge) the page says
+    why and shows a simulation of the defaults up to ``t_end`` (default 10
+    time units).  ``progress``: called with the name of each step as it
+    starts.  ``solver``: solver options of every run (``method``, ``rtol``,
+    ``atol``, ``max_steps``, ``max_events``, ``max_step``).  ``strides`` and
+    ``time`` are deprecated names of ``crossings`` and ``t_end``.
     """
     from ..analysis import ReturnMap, ReturnMapError, find_fixed_point, stability
     from ..models import get_model
     from ..simulate import simulate
 
+    from ..simulate import deprecated_keyword
+
+    crossings = deprecated_keyword("model_report", "strides", strides, "crossings", crossings, 3)
+    t_end = deprecated_keyword("model_report", "time", time, "t_end", t_end, None)
+    step = progress or (lambda name: None)
     m = get_model(model)
     returns = check_integer("returns", returns, 1, 10_000)
-    strides = check_integer("strides", strides, 1, 1_000)
+    crossings = check_integer("crossings", crossings, 1, 1_000)
     params = dict(params or {})
     p = m.params_dict(m.param_vector(params, preset))
     rep = ModelReport(m, p, section_name)
@@ -338,15 +349,17 @@ def model_report(model, params: dict | None = None, *, section_name: str | None 
     no_gait = m.no_gait_reason if not (params or preset or section_name or fixed) else None
     rm = None
     if m.sections and no_gait is None:
-        rm = ReturnMap(m, section_name, params, fixed, preset=preset)
+        rm = ReturnMap(m, section_name, params, fixed, preset=preset, **solver)
         rep.section = rm.section.name
     parts.append(_summary(m, p, rm))
     traj = None
     if rm is not None:
+        step("fixed point")
         fp = find_fixed_point(rm, rm.default_guess())
         rep.converged, rep.message = fp.converged, fp.message
         st = None
         if fp.converged:
+            step("stability")
             try:
                 st = stability(rm, fp.z)
             except ReturnMapError as exc:
@@ -389,11 +402,13 @@ def model_report(model, params: dict | None = None, *, section_name: str | None 
                     f"<p class=\"note\">Jacobian by central differences (error estimate {fmt(st.jacobian_error, 2)}).</p>"
                     "</div>")
             parts.append(section("Stability", body, "stability"))
+            step("cobweb")
             fig, words, rep.cobweb = _cobweb(rm, fp.z, st.jacobian, returns)
             parts.append(section("Return-map cobweb", fig + f'<p class="note">{esc(words)}</p>', "cobweb"))
             mode, x0 = rm.lift(fp.z)
-            traj = simulate(m, x0, mode, rm.params, section=rm.section.name, crossings=strides)
-            what = f"{strides} returns to section {rm.section.name} from the fixed point"
+            step("simulation")
+            traj = simulate(m, x0, mode, rm.params, section=rm.section.name, crossings=crossings, **solver)
+            what = f"{crossings} returns to section {rm.section.name} from the fixed point"
         elif not fp.converged:
             parts.append(section("The gait's fixed point",
                                  f"<p>No fixed point found from the model's default guess: {esc(fp.message)}. "
@@ -404,11 +419,13 @@ def model_report(model, params: dict | None = None, *, section_name: str | None 
                              f"<p class=\"no-gait\">{esc(m.name)} has no default gait: {esc(reason)}. "
                              "The page shows the simulation of its defaults instead.</p>", "gait"))
     if traj is None:
-        traj = simulate(m, None, None, params, preset=preset, t_end=time if time is not None else 10.0)
+        step("simulation")
+        traj = simulate(m, None, None, params, preset=preset, t_end=t_end if t_end is not None else 10.0, **solver)
         what = f"the simulation of the defaults (start mode {traj.mode_names[int(traj.mode[0])]})"
     rep.outcome = traj.outcome.status
     parts.append(_timeline(traj, what))
     if animation:
+        step("animation")
         parts.append(_animation(traj))
     subtitle = (f"section {rep.section}: {rep.verdict}" if rep.verdict else
                 "no gait: simulation of the defaults" if not rep.converged else "")

@@ -19,6 +19,7 @@ import click
 import numpy as np
 
 from ..model import ModelError
+from ..suggest import did_you_mean
 from ..outputs import copy_file
 
 __all__ = ["ENTRIES", "Entry", "run_entry", "slip_seyfarth", "with_comparisons"]
@@ -172,8 +173,10 @@ def _clean(o):
         return v if math.isfinite(v) else None
     if isinstance(o, np.integer):
         return int(o)
-    if isinstance(o, complex):
-        return [o.real, o.imag]
+    if isinstance(o, np.bool_):
+        return bool(o)
+    if isinstance(o, (complex, np.complexfloating)):
+        return [_clean(o.real), _clean(o.imag)]
     return o
 
 
@@ -186,11 +189,13 @@ def entry_options(name: str) -> tuple[str, ...]:
 
 
 def run_entry(name: str, out_dir: str | None = "out", plot: str | None = None, as_json: bool = False,
-              options: dict | None = None) -> dict:
+              options: dict | None = None, working=None) -> dict:
     """Run entry ``name``; ``options`` are keyword options of that entry
-    (:func:`entry_options`)."""
+    (:func:`entry_options`).  ``working``: a progress display
+    (:class:`locomotor.progress.Progress`), closed when the computing ends,
+    before the result is printed."""
     if name not in ENTRIES:
-        raise ModelError(f"unknown result {name!r}; available: {', '.join(ENTRIES)}")
+        raise ModelError(f"unknown result {name!r}; available: {', '.join(ENTRIES)}{did_you_mean(name, ENTRIES)}")
     entry = ENTRIES[name]
     fn = entry.function()
     options = dict(options or {})
@@ -202,6 +207,8 @@ def run_entry(name: str, out_dir: str | None = "out", plot: str | None = None, a
         fn = functools.partial(fn, **options)
     if not out_dir and plot is None:
         result = with_comparisons(name, fn(None))
+        if working is not None:
+            working.close()
         _show(entry, result, as_json)
         return result
     # The figures and files are made in a private folder first and moved to
@@ -218,6 +225,8 @@ def run_entry(name: str, out_dir: str | None = "out", plot: str | None = None, a
     if out_dir:
         (work / "out").mkdir()
     result = with_comparisons(name, fn(work / "out" if out_dir else None, **kwargs))
+    if working is not None:
+        working.close()
     if plot is not None:
         moves.append((Path(kwargs["plot"]), Path(plot)))
         result = _relocated(result, kwargs["plot"], str(plot))
@@ -255,7 +264,7 @@ def _show(entry, result, as_json: bool, unwritten: set[str] = frozenset()) -> No
     """Print the result; an entry's "wrote PATH" line for a file that could
     not be written says so instead (the error after it says where it is kept)."""
     if as_json:
-        click.echo(json.dumps(_clean(result)))
+        click.echo(json.dumps(_clean(result), allow_nan=False))
     elif entry.report is not None:
         lines = entry.report(result).split("\n")
         click.echo("\n".join(f"not written: {line[6:]}" if line.startswith("wrote ") and line[6:] in unwritten

@@ -272,8 +272,9 @@ def sweep(model, grid: Mapping[str, Sequence[float]], *, job: str = "fixed-point
     sweep under ``if __name__ == "__main__":`` in scripts, and give metrics
     as module-level functions (they are pickled).
 
-    ``progress``: a tqdm bar on stderr (default: when stderr is a
-    terminal).  Ctrl-C stops after saving what is done and raises
+    ``progress``: progress on stderr (default: when stderr is a
+    terminal), a tqdm bar on a terminal and a plain line now and then
+    elsewhere (:class:`locomotor.progress.Progress`).  Ctrl-C stops after saving what is done and raises
     :class:`SweepInterrupted`.  Other keywords: ``chunks`` (points per chunk
     along each dim), ``preset``, ``x0``, ``t_end``, ``crossings``, ``tol``,
     ``max_iter``, ``fd_step``, ``noise_floor``, ``stability_tol``,
@@ -315,10 +316,10 @@ def sweep(model, grid: Mapping[str, Sequence[float]], *, job: str = "fixed-point
     memory: dict[int, dict] = {}
     bar = None
     if progress:
-        from tqdm import tqdm
+        from ..progress import Progress
 
-        bar = tqdm(total=total, initial=done_points, unit="pt", desc=f"sweep {mobj.name}", file=sys.stderr,
-                   smoothing=0.1, dynamic_ncols=True)
+        # its clock runs from before the first chunk, which includes any compile
+        bar = Progress(f"sweep {mobj.name}", total, unit="pt", initial=done_points)
     first_failures: dict[str, str] = {}
     try:
         for index, arrays in results:
@@ -340,7 +341,7 @@ def sweep(model, grid: Mapping[str, Sequence[float]], *, job: str = "fixed-point
                                done_points, total) from None
     finally:
         if bar is not None:
-            bar.close()
+            bar.close(stopped=done_points < total)
         for name, text in first_failures.items():
             _warn(f"metric {name!r} failed at some points (stored as NaN, {name}_error says why); "
                   f"first: {text}")

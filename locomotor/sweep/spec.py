@@ -18,6 +18,7 @@ import numpy as np
 
 from ..engine import SolverOptions
 from ..model import Model, ModelError
+from ..suggest import did_you_mean
 from ..models import get_model
 from ..simulate import resolve_options
 
@@ -100,7 +101,7 @@ def build_spec(model: Model | str, grid: Mapping[str, Sequence[float]], *, job: 
         if name not in kinds:
             raise ModelError(f"grid name {name!r} is not a parameter, section constant or "
                              f"{'initial state' if job == 'simulate' else 'section coordinate'} "
-                             f"of {model.name!r}; allowed: {', '.join(kinds)}")
+                             f"of {model.name!r}; allowed: {', '.join(kinds)}{did_you_mean(name, kinds)}")
         kind, unit = kinds[name]
         vals = _values(name, values)
         if kind == "param":
