@@ -22,7 +22,8 @@ a PNG figure and ``--html FILE`` for a page beside it, ``--out-dir DIR`` for
 a folder (``reproduce``).  The old names (``--strides``, ``--time``,
 ``reproduce --out``) still work and warn on stderr (``DEPRECATED_OPTIONS``).
 Long work shows progress on stderr (:class:`locomotor.progress.Progress`):
-a bar on a terminal, plain lines on a pipe.
+a bar on a terminal, plain lines on a pipe, once it has taken 2 s
+(``LOCOMOTOR_PROGRESS_DELAY=SECONDS`` changes that; ``sweep`` shows it at once).
 """
 from __future__ import annotations
 
@@ -188,10 +189,16 @@ def _emit_json(obj) -> None:
     click.echo(json.dumps(_strict(obj), allow_nan=False))
 
 
-def _progress(desc: str, total=None, **options):
+def _progress(desc: str, total=None, delay: float = 2.0, **options):
+    """Progress of ``desc`` on stderr, shown once the work has taken
+    ``delay`` seconds (``LOCOMOTOR_PROGRESS_DELAY`` overrides it)."""
     from .progress import Progress
 
-    return Progress(desc, total, **options)
+    try:
+        delay = float(os.environ.get("LOCOMOTOR_PROGRESS_DELAY", delay))
+    except ValueError:
+        pass
+    return Progress(desc, total, delay=delay, **options)
 
 
 def _note(message: str, as_json: bool) -> None:
@@ -568,7 +575,7 @@ def demo_cmd(plot, as_json):
     from .reproduce import run_entry
 
     prepare_output(plot, "--plot")
-    with _progress("demo slip-seyfarth", delay=2.0) as working:
+    with _progress("demo slip-seyfarth") as working:
         run_entry("slip-seyfarth", out_dir=None, plot=plot, as_json=as_json, working=working)
 
 
@@ -616,7 +623,7 @@ def reproduce_cmd(name, list_, out_dir, grid_size, store, executor, workers, as_
         options["store"] = store or str(Path(out_dir) / f"{name.replace('-', '_')}.zarr")
     prepare_output(html_out, "--html")
     try:
-        with _progress(f"reproduce {name}", delay=2.0) as working:
+        with _progress(f"reproduce {name}") as working:
             result = run_entry(name, out_dir=out_dir, as_json=as_json, options=options, working=working)
     except OSError as exc:
         click.echo(f"error: writing into {out_dir} failed: {exc.strerror or exc}", err=True)
@@ -678,7 +685,7 @@ def continue_cmd(model, param, start, stop, at, params, preset, section, fixed, 
     base.update(g)
     z0 = rm_start.point(base)
     opts = dict(ds=ds, ds_max=ds_max, ds_min=min(1e-7, ds), max_points=max_points)
-    with _progress(f"continue {rm.model.name} in {param}", unit="points", delay=2.0) as working:
+    with _progress(f"continue {rm.model.name} in {param}", unit="points") as working:
         def found(value):
             working.update()
             working.note(f"{param} = {value:.6g}")
@@ -778,8 +785,10 @@ def _count_codes(ds, name) -> dict:
 @click.option("--chunk", "chunk", multiple=True, metavar="NAME=SIZE", help="Points per chunk along a dim.")
 @click.option("--t-max", "t_max", type=float, default=1e3, show_default=True,
               help="Longest time of one return; longer ones count as failed.")
+@click.option("--executor", default=None, type=click.Choice(["local", "serial", "dask"]),
+              help="Where the chunks run: local processes (the default), serially in this process, or Dask.")
 @click.option("--dask", "dask", default=None, metavar="ADDRESS|local",
-              help="Run on a Dask scheduler (or start a LocalCluster with 'local').")
+              help="Run on a Dask scheduler (or start a LocalCluster with 'local'); implies --executor dask.")
 @click.option("--workers", type=int, default=None, help="Worker processes (default: one per core).")
 @click.option("--no-warm-start", "cold", is_flag=True,
               help="Start every point from the guess, not from a solved neighbour.")
@@ -787,7 +796,8 @@ def _count_codes(ds, name) -> dict:
 @_solver_opts
 @_friendly
 def sweep_cmd(model, grid, store, job, params, preset, section, fixed, guess, x0, metric, crossings, t_end,
-              chunk, t_max, dask, workers, cold, as_json, method, rtol, atol, max_steps, max_events, max_step):
+              chunk, t_max, executor, dask, workers, cold, as_json, method, rtol, atol, max_steps, max_events,
+              max_step):
     """Sweep MODEL over a grid: fixed points and stability, or simulations."""
     import time
 
@@ -802,6 +812,9 @@ def sweep_cmd(model, grid, store, job, params, preset, section, fixed, guess, x0
             raise ModelError(f"grid {name.strip()!r} is given twice")
         grid_values[name.strip()] = parse_range(text.strip())
     chunks = {k: int(v) for k, v in _pairs(chunk, "chunk").items()} or None
+    if dask and executor not in (None, "dask"):
+        raise ModelError(f"--dask needs --executor dask (or none), got --executor {executor}")
+    executor = "dask" if dask else executor or "local"
     settings = _solver_settings(method, rtol, atol, max_steps, max_events, max_step)
     if job != "fixed-point":
         if t_end is not None:
@@ -814,7 +827,7 @@ def sweep_cmd(model, grid, store, job, params, preset, section, fixed, guess, x0
     seen = caught.__enter__()
     warnings.simplefilter("always", SweepWarning)
     try:
-        ds = sweep(model, grid_values, job=job, store=store, executor="dask" if dask else "local",
+        ds = sweep(model, grid_values, job=job, store=store, executor=executor,
                    address=dask, workers=workers, progress=True,
                    metrics=_metric_functions(metric), guess=_pairs(guess, "coordinate") or None,
                    section=section, params=_pairs(params, "parameter"), fixed=_pairs(fixed, "section constant"),
@@ -1005,7 +1018,7 @@ def report_cmd(model, params, preset, section, fixed, returns, crossings, t_end,
         t_end = check_number("--t-end", t_end, 0.0, math.inf, "high")
     solver = _solver_settings(method, rtol, atol, max_steps, max_events, max_step)
     prepare_output(out, "--out")
-    with _progress(f"report {m.name}", delay=2.0) as working:
+    with _progress(f"report {m.name}") as working:
         rep = model_report(m, _pairs(params, "parameter"), section_name=section, preset=preset,
                            fixed=_pairs(fixed, "section constant") or None, returns=returns, crossings=crossings,
                            t_end=t_end, progress=working.stage, **solver)

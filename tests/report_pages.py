@@ -126,7 +126,7 @@ def reproduce_page():
     from locomotor.cli import main
 
     path = folder() / "reproduce_dilmac_ch2.html"
-    res = CliRunner().invoke(main, ["reproduce", "dilmac-ch2", "--out", str(folder() / "out"),
+    res = CliRunner().invoke(main, ["reproduce", "dilmac-ch2", "--out-dir", str(folder() / "out"),
                                     "--html", str(path), "--json"])
     return json.loads(res.stdout), path, res.exit_code
 

@@ -254,7 +254,7 @@ def test_grid_is_the_papers_1815_runs():
 @pytest.fixture(scope="module")
 def small_grid(tmp_path_factory):
     out = tmp_path_factory.mktemp("akh_clock_grid")
-    res = CliRunner().invoke(main, ["reproduce", "akh-clock-grid", "--out", str(out), "--grid-size", "1,2,2,1",
+    res = CliRunner().invoke(main, ["reproduce", "akh-clock-grid", "--out-dir", str(out), "--grid-size", "1,2,2,1",
                                     "--executor", "serial", "--json"])
     assert res.exit_code == 0, res.output
     return out, json.loads(res.stdout)
@@ -315,5 +315,5 @@ def test_grid_on_worker_processes_gives_the_same_numbers(small_grid):
 def test_grid_options_are_checked():
     with pytest.raises(lm.ModelError, match="grid_size"):
         A.grid_values((1, 2, 3))
-    res = CliRunner().invoke(main, ["reproduce", "akh-fig2", "--grid-size", "1,1,1,1", "--out", "x"])
+    res = CliRunner().invoke(main, ["reproduce", "akh-fig2", "--grid-size", "1,1,1,1", "--out-dir", "x"])
     assert res.exit_code == 2

@@ -49,7 +49,7 @@ def test_fixed_point_text_with_guess_and_params(run):
 
 def test_simulate_writes_csv(run, tmp_path):
     out = tmp_path / "run.csv"
-    res = run("simulate", "slip", "--strides", "3", "--out", str(out))
+    res = run("simulate", "slip", "--crossings", "3", "--out", str(out))
     assert res.exit_code == 0, res.output
     assert "outcome: completed" in res.output
     header = out.read_text().splitlines()[0]
@@ -65,7 +65,7 @@ def test_simulate_writes_csv(run, tmp_path):
     (("fixed-point", "slip", "--guess", "y=0.5"), "apex height y = 0.5 m is out of range; allowed: (0.927184"),
     (("fixed-point", "slip", "--section", "top"), "no section 'top'"),
     (("simulate", "slip", "--x0", "y=1"), "needs a value for state 'x'"),
-    (("simulate", "slip", "--strides", "0"), "--strides = 0 is out of range; allowed: integers in [1, "),
+    (("simulate", "slip", "--crossings", "0"), "--crossings = 0 is out of range; allowed: integers in [1, "),
     (("reproduce", "nothing"), "unknown result 'nothing'"),
 ])
 def test_bad_input_names_the_problem(run, args, needle):
@@ -81,7 +81,7 @@ def test_help_everywhere(run):
 
 
 def test_simulate_from_a_named_initial_condition(run):
-    res = run("simulate", "bar-robot", "--preset", "table-5.3", "--initial", "table-5.3", "--time", "2")
+    res = run("simulate", "bar-robot", "--preset", "table-5.3", "--initial", "table-5.3", "--t-end", "2")
     assert res.exit_code == 3, res.output  # the exit status of a fall
     assert "outcome: fell" in res.output
     res = run("simulate", "bar-robot", "--initial", "table-9.9")

@@ -50,7 +50,7 @@ def one_error_line(res):
 def test_unwritable_output_is_refused_before_computing(run, tmp_path, no_compute, option):
     blocker = tmp_path / "a-file"
     blocker.write_text("")
-    res = run("simulate", "slip", "--strides", 3, option, blocker / "x.out")
+    res = run("simulate", "slip", "--crossings", 3, option, blocker / "x.out")
     assert res.exit_code == 2
     line = one_error_line(res)
     assert f"{option} {blocker / 'x.out'}: cannot be written" in line
@@ -64,14 +64,14 @@ def test_output_folder_is_refused_before_computing(run, tmp_path, no_compute):
 def test_reproduce_out_folder_is_checked_before_computing(run, tmp_path, no_compute):
     blocker = tmp_path / "a-file"
     blocker.write_text("")
-    res = run("reproduce", "slip-seyfarth", "--out", blocker / "figures")
-    assert res.exit_code == 2 and "--out" in one_error_line(res)
+    res = run("reproduce", "slip-seyfarth", "--out-dir", blocker / "figures")
+    assert res.exit_code == 2 and "--out-dir" in one_error_line(res)
 
 
 def test_a_failing_write_keeps_the_result(run):
     if not os.path.exists("/dev/full"):
         pytest.skip("no /dev/full on this system")
-    res = run("simulate", "slip", "--strides", 3, "--out", "/dev/full", "--json")
+    res = run("simulate", "slip", "--crossings", 3, "--out", "/dev/full", "--json")
     assert res.exit_code == 6
     summary = strict_json(res.stdout)
     assert summary["outcome"]["status"] == "completed" and summary["section_crossings"] == 3
@@ -85,7 +85,7 @@ def test_a_failing_write_keeps_the_result(run):
 
 def test_missing_output_folders_are_created(run, tmp_path):
     csv = tmp_path / "new" / "deeper" / "run.csv"
-    res = run("simulate", "slip", "--strides", 2, "--out", csv, "--json")
+    res = run("simulate", "slip", "--crossings", 2, "--out", csv, "--json")
     assert res.exit_code == 0, res.output
     assert csv.read_text().startswith("t,mode,")
     assert strict_json(res.stdout)["out"] == str(csv)
@@ -93,12 +93,12 @@ def test_missing_output_folders_are_created(run, tmp_path):
 
 
 @pytest.mark.parametrize("args,needle", [
-    (("simulate", "slip", "--strides", "99999999999999999999"),
-     "--strides = 99999999999999999999 is out of range; allowed: integers in [1, 9223372036854775807]"),
+    (("simulate", "slip", "--crossings", "99999999999999999999"),
+     "--crossings = 99999999999999999999 is out of range; allowed: integers in [1, 9223372036854775807]"),
     (("simulate", "slip", "--max-steps", "0"), "--max-steps = 0 is out of range"),
     (("simulate", "slip", "--max-events", "-4"), "--max-events = -4 is out of range"),
     (("fixed-point", "slip", "--max-steps", "99999999999999999999"), "--max-steps = 99999999999999999999 is out"),
-    (("simulate", "slip", "--time", "-1"), "--time = -1.0 is out of range; allowed: (0, inf]"),
+    (("simulate", "slip", "--t-end", "-1"), "--t-end = -1.0 is out of range; allowed: (0, inf]"),
     (("simulate", "slip", "--rtol", "0.5"), "--rtol = 0.5 is out of range; allowed: [1e-14, 0.01]"),
     (("simulate", "slip", "--atol", "0"), "--atol = 0.0 is out of range; allowed: (0, inf)"),
     (("simulate", "slip", "--x0", "x=0", "--x0", "y=-1", "--x0", "vx=1", "--x0", "vy=0"),
@@ -112,10 +112,10 @@ def test_bad_options_are_one_line_and_status_2(run, args, needle):
 
 
 @pytest.mark.parametrize("args,code,status", [
-    (("simulate", "slip", "--strides", 2), 0, "completed"),
+    (("simulate", "slip", "--crossings", 2), 0, "completed"),
     (("simulate", "slip", "--x0", "x=0", "--x0", "y=0.5", "--x0", "vx=1", "--x0", "vy=0"), 3, "fell"),
-    (("simulate", "slip", "--strides", 100, "--max-steps", 200), 4, "step_limit"),
-    (("simulate", "slip", "--strides", 100, "--max-events", 30), 4, "event_limit"),
+    (("simulate", "slip", "--crossings", 100, "--max-steps", 200), 4, "step_limit"),
+    (("simulate", "slip", "--crossings", 100, "--max-events", 30), 4, "event_limit"),
 ])
 def test_simulate_exit_status_says_the_outcome(run, args, code, status):
     res = run(*args, "--json")
@@ -125,7 +125,7 @@ def test_simulate_exit_status_says_the_outcome(run, args, code, status):
 
 
 def test_limit_advice_names_the_cli_option(run):
-    res = run("simulate", "slip", "--strides", 100, "--max-events", 30)
+    res = run("simulate", "slip", "--crossings", 100, "--max-events", 30)
     assert res.exit_code == 4
     assert "try increasing --max-events" in res.stdout and "`max_events`" not in res.stdout
     res = run("fixed-point", "slip", "--max-steps", 5)
@@ -134,16 +134,16 @@ def test_limit_advice_names_the_cli_option(run):
 
 
 def test_limits_reach_the_solver(run):
-    short = strict_json(run("simulate", "slip", "--strides", 100, "--max-steps", 200, "--json").stdout)
+    short = strict_json(run("simulate", "slip", "--crossings", 100, "--max-steps", 200, "--json").stdout)
     assert short["steps"] == 200
     # events are counted per step of the run: 30 events, not one more
-    few = strict_json(run("simulate", "slip", "--strides", 100, "--max-events", 30, "--json").stdout)
+    few = strict_json(run("simulate", "slip", "--crossings", 100, "--max-events", 30, "--json").stdout)
     assert few["events"] == 30
 
 
 def test_atol_is_its_own_option(run):
-    loose = strict_json(run("simulate", "slip", "--strides", 2, "--rtol", "1e-12", "--atol", "1e-6", "--json").stdout)
-    tight = strict_json(run("simulate", "slip", "--strides", 2, "--rtol", "1e-12", "--atol", "1e-12", "--json").stdout)
+    loose = strict_json(run("simulate", "slip", "--crossings", 2, "--rtol", "1e-12", "--atol", "1e-6", "--json").stdout)
+    tight = strict_json(run("simulate", "slip", "--crossings", 2, "--rtol", "1e-12", "--atol", "1e-12", "--json").stdout)
     assert loose["steps"] < tight["steps"]
     direct = lm.simulate("slip", section="apex", crossings=2, rtol=1e-12, atol=1e-6)
     assert loose["steps"] == direct.n_steps and loose["t_final"] == direct.t_final
@@ -178,7 +178,7 @@ def test_interrupt_is_one_line_and_status_130(run, monkeypatch):
 def test_json_everywhere_is_strict(run):
     listing = strict_json(run("reproduce", "--list", "--json").stdout)
     assert "slip-seyfarth" in listing and "dilmac-ch2" in listing
-    sim = run("simulate", "slip", "--strides", 1, "--json")
+    sim = run("simulate", "slip", "--crossings", 1, "--json")
     assert strict_json(sim.stdout)["section_crossings"] == 1 and sim.stderr == ""
     for cmd in (("models",), ("simulate", "slip"), ("fixed-point", "slip"), ("reproduce",), ("demo",)):
         assert "--json" in run(*cmd, "--help").stdout, cmd

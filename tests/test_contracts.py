@@ -178,7 +178,7 @@ def test_demo_through_the_cli(tmp_path):
 
 
 def test_reproduce_through_the_cli(tmp_path):
-    res = CliRunner().invoke(main, ["reproduce", "dilmac-ch2", "--out", str(tmp_path)])
+    res = CliRunner().invoke(main, ["reproduce", "dilmac-ch2", "--out-dir", str(tmp_path)])
     assert res.exit_code == 0, res.output
     assert "0.0040" in res.output and "stable" in res.output
     listing = CliRunner().invoke(main, ["reproduce", "--list"])

@@ -184,8 +184,8 @@ def test_the_command_line_keeps_only_event_samples_when_asked(tmp_path):
     from locomotor.cli import main
 
     runner = CliRunner()
-    full = runner.invoke(main, ["simulate", "slip", "--strides", "20", "--json"])
-    sparse = runner.invoke(main, ["simulate", "slip", "--strides", "20", "--record-every", "0", "--json"])
+    full = runner.invoke(main, ["simulate", "slip", "--crossings", "20", "--json"])
+    sparse = runner.invoke(main, ["simulate", "slip", "--crossings", "20", "--record-every", "0", "--json"])
     bad = runner.invoke(main, ["simulate", "slip", "--record-every", "-1"])
     import json as _json
 

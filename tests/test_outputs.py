@@ -31,9 +31,9 @@ def store(tmp_path_factory):
 def commands(store):
     """Every command that writes a file: (name, arguments with the output as OUT, kind of file)."""
     return {
-        "simulate --out": (["simulate", "slip", "--strides", "1", "--out", "OUT"], "text"),
-        "simulate --plot": (["simulate", "slip", "--strides", "1", "--plot", "OUT"], "png"),
-        "report": (["report", "rimless-wheel", "--returns", "2", "--strides", "1", "--out", "OUT"], "text"),
+        "simulate --out": (["simulate", "slip", "--crossings", "1", "--out", "OUT"], "text"),
+        "simulate --plot": (["simulate", "slip", "--crossings", "1", "--plot", "OUT"], "png"),
+        "report": (["report", "rimless-wheel", "--returns", "2", "--crossings", "1", "--out", "OUT"], "text"),
         "report-sweep": (["report-sweep", store, "--out", "OUT"], "text"),
         "plot-sweep": (["plot-sweep", store, "--out", "OUT"], "png"),
         "continue --plot": (["continue", "rimless-wheel", "gamma", "--from", "0.08", "--to", "0.09",
@@ -41,8 +41,8 @@ def commands(store):
         "continue --html": (["continue", "rimless-wheel", "gamma", "--from", "0.08", "--to", "0.09",
                              "--max-points", "3", "--html", "OUT"], "text"),
         "demo --plot": (["demo", "--plot", "OUT"], "png"),
-        "reproduce --html": (["reproduce", "slip-seyfarth", "--out", "OUTDIR", "--html", "OUT"], "text"),
-        "animate --out": (["animate", "rimless-wheel", "--time", "0.2", "--fps", "5", "--out", "OUT"], "text"),
+        "reproduce --html": (["reproduce", "slip-seyfarth", "--out-dir", "OUTDIR", "--html", "OUT"], "text"),
+        "animate --out": (["animate", "rimless-wheel", "--t-end", "0.2", "--fps", "5", "--out", "OUT"], "text"),
     }
 
 

@@ -150,7 +150,7 @@ def test_cli_max_step_and_record_events(tmp_path):
 
     from locomotor.cli import main
 
-    res = CliRunner().invoke(main, ["simulate", "slip", "--strides", "5", "--record-events", "3",
+    res = CliRunner().invoke(main, ["simulate", "slip", "--crossings", "5", "--record-events", "3",
                                     "--max-step", "0.01", "--json"])
     assert res.exit_code == 0, res.output
     import json

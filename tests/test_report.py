@@ -310,7 +310,7 @@ def test_reproduce_html_is_written_when_the_figures_cannot_be(tmp_path, monkeypa
 
     monkeypatch.setattr(shutil, "copyfile", no_room_for_figures)
     page_path = tmp_path / "ch2.html"
-    res = CliRunner().invoke(main, ["reproduce", "dilmac-ch2", "--out", str(tmp_path / "out"), "--html",
+    res = CliRunner().invoke(main, ["reproduce", "dilmac-ch2", "--out-dir", str(tmp_path / "out"), "--html",
                                     str(page_path)])
     assert res.exit_code == 6, res.output
     kept = Path(res.stderr.split("kept in ", 1)[1].split()[0].rstrip(";"))

@@ -26,7 +26,7 @@ def no_room_for_figures(monkeypatch):
 
 def test_files_that_cannot_be_written_are_kept_and_the_result_printed(tmp_path, no_room_for_figures):
     out = tmp_path / "out"
-    res = CliRunner().invoke(main, ["reproduce", "dilmac-ch2", "--out", str(out), "--json"])
+    res = CliRunner().invoke(main, ["reproduce", "dilmac-ch2", "--out-dir", str(out), "--json"])
     assert res.exit_code == 6, res.output
     result = json.loads(res.stdout)
     error = res.stderr.strip().splitlines()[-1]
@@ -42,7 +42,7 @@ def test_files_that_cannot_be_written_are_kept_and_the_result_printed(tmp_path, 
 
 def test_a_reproduction_writes_into_its_folder_and_leaves_no_scratch(tmp_path):
     out = tmp_path / "out"
-    res = CliRunner().invoke(main, ["reproduce", "dilmac-ch2", "--out", str(out), "--json"])
+    res = CliRunner().invoke(main, ["reproduce", "dilmac-ch2", "--out-dir", str(out), "--json"])
     assert res.exit_code == 0, res.output
     result = json.loads(res.stdout)
     assert all(Path(f).exists() and Path(f).parent == out for f in result["figures"])

@@ -133,11 +133,11 @@ def run():
 
 
 def test_animate_writes_html_and_gif(run, tmp_path):
-    res = run("animate", "slip", "--strides", "1", "--fps", "20", "--out", str(tmp_path / "a" / "slip.html"))
+    res = run("animate", "slip", "--crossings", "1", "--fps", "20", "--out", str(tmp_path / "a" / "slip.html"))
     assert res.exit_code == 0, res.output
     text = (tmp_path / "a" / "slip.html").read_text()
     assert 'class="lm-player"' in text and not re.search(r"https?://", text)
-    res = run("animate", "simplest-walker", "--time", "2", "--fps", "10", "--speed", "1", "--out",
+    res = run("animate", "simplest-walker", "--t-end", "2", "--fps", "10", "--speed", "1", "--out",
               str(tmp_path / "w.gif"))
     assert res.exit_code == 0, res.output
     from PIL import Image
@@ -183,11 +183,11 @@ def test_animate_a_fall_animates_what_it_has_and_exits_3(run, tmp_path):
 
 @pytest.mark.parametrize("args, message", [
     (("--out", "x.txt"), "unknown animation format"),
-    (("--strides", "2", "--time", "1", "--out", "x.gif"), "not both"),
-    (("--section", "apex", "--time", "1", "--out", "x.gif"), "--section"),
+    (("--crossings", "2", "--t-end", "1", "--out", "x.gif"), "not both"),
+    (("--section", "apex", "--t-end", "1", "--out", "x.gif"), "--section"),
     (("--fps", "0", "--out", "x.gif"), "--fps"),
     (("-p", "alpha=120", "--out", "x.gif"), "alpha"),
-    (("--time", "1e6", "--out", "x.gif"), "at most"),
+    (("--t-end", "1e6", "--out", "x.gif"), "at most"),
 ])
 def test_animate_bad_input_is_one_line_and_exit_2(run, args, message, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
