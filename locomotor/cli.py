@@ -685,7 +685,7 @@ def continue_cmd(model, param, start, stop, at, params, preset, section, fixed, 
     base.update(g)
     z0 = rm_start.point(base)
     opts = dict(ds=ds, ds_max=ds_max, ds_min=min(1e-7, ds), max_points=max_points)
-    with _progress(f"continue {rm.model.name} in {param}", unit="points") as working:
+    with _progress(f"continue {rm.model.name} in {param}", unit="pt") as working:
         def found(value):
             working.update()
             working.note(f"{param} = {value:.6g}")
