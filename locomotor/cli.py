@@ -113,9 +113,14 @@ def _fail(message: str, code: int, as_json: bool):
     """Exit ``code`` after one line on stderr (and the JSON error object on stdout)."""
     line = " ".join(str(message).split())
     click.echo(f"error: {line}", err=True)
-    if as_json:
+    if as_json and not _json_sent():   # stdout holds one object: the result when it was printed
         _emit_json({"error": line, "exit_code": code})
     sys.exit(code)
+
+
+def _json_sent() -> bool:
+    ctx = click.get_current_context(silent=True)
+    return bool(ctx and ctx.find_root().meta.get("locomotor.json_sent"))
 
 
 def _pairs(values, what: str) -> dict[str, float]:
@@ -187,6 +192,9 @@ def _strict(o):
 def _emit_json(obj) -> None:
     """One strict, compact JSON object on stdout (the one format of every command)."""
     click.echo(json.dumps(_strict(obj), allow_nan=False))
+    ctx = click.get_current_context(silent=True)
+    if ctx is not None:
+        ctx.find_root().meta["locomotor.json_sent"] = True
 
 
 def _progress(desc: str, total=None, delay: float = 2.0, **options):
@@ -575,8 +583,12 @@ def demo_cmd(plot, as_json):
     from .reproduce import run_entry
 
     prepare_output(plot, "--plot")
-    with _progress("demo slip-seyfarth") as working:
-        run_entry("slip-seyfarth", out_dir=None, plot=plot, as_json=as_json, working=working)
+    try:
+        with _progress("demo slip-seyfarth") as working:
+            run_entry("slip-seyfarth", out_dir=None, plot=plot, as_json=as_json, working=working)
+    except OSError as exc:   # the figure: the result is on stdout already, the error says where the file is kept
+        click.echo(f"error: {exc.strerror or _one_line(exc)}", err=True)
+        sys.exit(EXIT_WRITE)
 
 
 @main.command("reproduce")
