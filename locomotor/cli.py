@@ -1030,6 +1030,10 @@ def report_cmd(model, params, preset, section, fixed, returns, crossings, t_end,
         t_end = check_number("--t-end", t_end, 0.0, math.inf, "high")
     solver = _solver_settings(method, rtol, atol, max_steps, max_events, max_step)
     prepare_output(out, "--out")
+    # bad input is one line: what can be checked at once is, before progress may show
+    m.param_vector(_pairs(params, "parameter"), preset)
+    if section is not None:
+        m.section(section)
     with _progress(f"report {m.name}") as working:
         rep = model_report(m, _pairs(params, "parameter"), section_name=section, preset=preset,
                            fixed=_pairs(fixed, "section constant") or None, returns=returns, crossings=crossings,
