@@ -172,7 +172,7 @@ def test_demo_through_the_cli(tmp_path):
     png = tmp_path / "gait.png"
     res = CliRunner().invoke(main, ["demo", "--plot", str(png), "--json"])
     assert res.exit_code == 0, res.output
-    out = json.loads(res.output)
+    out = json.loads(res.stdout)
     assert out["verdict"] == "stable" and abs(out["fixed_point"]["apex_height_m"] - 0.9402671443) < 1e-8
     assert png.stat().st_size > 10_000 and png.read_bytes()[:4] == b"\x89PNG"
 

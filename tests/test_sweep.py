@@ -306,7 +306,7 @@ def test_cli_simulate_job_with_a_metric(tmp_path):
             "--t-end", "2", "--metric", "speed=test_sweep:mean_forward_speed", "--store", str(store), "--json"]
     res = CliRunner().invoke(main, args)
     assert res.exit_code == 0, res.output
-    info = json.loads(res.output)
+    info = json.loads(res.stdout)
     ds = open_sweep(store)
     expected = {}
     for k in (18000.0, 22000.0):
