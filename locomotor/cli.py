@@ -76,7 +76,7 @@ class _Command(click.Command):
 
     def parse_args(self, ctx, args):
         renames = DEPRECATED_OPTIONS.get(self.name, {})
-        out = []
+        out, given = [], {}
         for i, arg in enumerate(args):
             if arg == "--":
                 out += args[i:]
@@ -85,6 +85,11 @@ class _Command(click.Command):
             if name in renames:
                 click.echo(f"warning: {name} is deprecated; use {renames[name]}", err=True)
                 arg = renames[name] + eq + value
+            new = renames.get(name, name)
+            if new in renames.values():
+                if given.setdefault(new, name) != name:
+                    raise click.UsageError(f"give {new} or its deprecated name {given[new] if name == new else name}, "
+                                           "not both", ctx=ctx)
             out.append(arg)
         return super().parse_args(ctx, out)
 

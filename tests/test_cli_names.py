@@ -77,6 +77,9 @@ def test_deprecated_options_are_the_new_ones_with_a_warning():
     assert old.stderr.splitlines() == ["warning: --strides is deprecated; use --crossings",
                                        "warning: --time is deprecated; use --t-end"]
     assert new.stderr == ""
+    both = runner.invoke(main, ["simulate", "slip", "--crossings", "2", "--strides", "3", "--json"])
+    assert both.exit_code == 2
+    assert json.loads(both.stdout)["error"] == "give --crossings or its deprecated name --strides, not both"
 
 
 def test_reproduce_out_is_now_out_dir(tmp_path):

@@ -131,3 +131,13 @@ def test_report_on_a_pipe_names_its_stages(tmp_path):
               if line.startswith("report rimless-wheel: ")]
     assert stages == ["working", "fixed point", "stability", "cobweb", "simulation", "animation", "done"]
     assert "\r" not in res.stderr
+
+
+def test_continuation_reports_each_point_it_finds():
+    import locomotor as lm
+
+    rm = lm.ReturnMap("rimless-wheel")
+    seen = []
+    branch = lm.continuation(rm, "gamma", 0.08, 0.09, rm.default_guess(), max_points=4, progress=seen.append)
+    assert len(branch.points) == 4
+    assert seen == [p.param for p in branch.points[1:]]   # the first point is solved, not continued to
