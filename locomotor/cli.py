@@ -156,7 +156,7 @@ def _friendly(fn):
         except LocomotorRuntimeError as exc:
             _fail(_one_line(exc), EXIT_RUNTIME, as_json)
         except KeyboardInterrupt:
-            if as_json:
+            if as_json and not _json_sent():
                 _emit_json({"error": "interrupted", "exit_code": EXIT_INTERRUPTED})
             click.echo("interrupted", err=True)
             sys.exit(EXIT_INTERRUPTED)
@@ -851,10 +851,15 @@ def sweep_cmd(model, grid, store, job, params, preset, section, fixed, guess, x0
                    preset=preset, chunks=chunks, warm_start=not cold, t_max=t_max, **settings)
     except SweepInterrupted as exc:
         click.echo(exc.message, err=True)
-        sys.exit(130)
+        if as_json:
+            _emit_json({"error": exc.message, "exit_code": EXIT_INTERRUPTED, "done": exc.done, "points": exc.total})
+        sys.exit(EXIT_INTERRUPTED)
     except KeyboardInterrupt:  # before any chunk ran: nothing to lose
-        click.echo("sweep interrupted before it started; run the same command again to start it", err=True)
-        sys.exit(130)
+        message = "sweep interrupted before it started; run the same command again to start it"
+        click.echo(message, err=True)
+        if as_json:
+            _emit_json({"error": message, "exit_code": EXIT_INTERRUPTED})
+        sys.exit(EXIT_INTERRUPTED)
     finally:
         caught.__exit__(None, None, None)
         for w in seen:
