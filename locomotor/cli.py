@@ -549,12 +549,16 @@ def fixed_point_cmd(model, params, preset, section, fixed, guess, jacobian, as_j
         start = rm.point(base)
     else:
         start = rm.default_guess()
-    fp = find_fixed_point(rm, start)
+    with _progress(f"fixed-point {rm.model.name}") as working:
+        working.stage("Newton")
+        fp = find_fixed_point(rm, start)
+        if fp.converged:
+            working.stage("stability")
+            s = stability(rm, fp.z, method=jacobian)
     result = {"model": rm.model.name, "section": rm.section.name, "params": rm.params, "fixed": rm.fixed,
               "converged": fp.converged, "message": _cli_message(fp.message), "iterations": fp.iterations,
               "residual": _finite(fp.residual), "fixed_point": fp.as_dict(), "period": _finite(fp.period)}
     if fp.converged:
-        s = stability(rm, fp.z, method=jacobian)
         d = s.as_dict()
         result.update({k: d[k] for k in ("eigenvalues", "abs_det", "verdict", "tolerance",
                                           "characteristic_time", "jacobian", "jacobian_method")})
