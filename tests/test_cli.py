@@ -32,7 +32,7 @@ def test_models_json_lists_params_modes_sections(run):
 def test_fixed_point_json_is_one_object(run):
     res = run("fixed-point", "slip", "--json")
     assert res.exit_code == 0
-    out = json.loads(res.output)
+    out = json.loads(res.stdout)
     assert out["converged"] and out["verdict"] == "stable"
     assert abs(out["fixed_point"]["y"] - 0.9402671443) < 1e-8
     assert len(out["eigenvalues"]) == 1 and len(out["eigenvalues"][0]) == 2

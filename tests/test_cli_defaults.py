@@ -20,7 +20,7 @@ def test_default_fixed_point_converges_or_says_why_not(run, name):
     model = get_model(name)
     res = run("fixed-point", name, "--json")
     assert res.exit_code == 0, res.output
-    out = json.loads(res.output)
+    out = json.loads(res.stdout)
     if model.no_gait_reason:
         assert out == {"model": model.name, "converged": False, "no_gait_reason": model.no_gait_reason}
         text = run("fixed-point", name)
