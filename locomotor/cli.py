@@ -549,7 +549,7 @@ def fixed_point_cmd(model, params, preset, section, fixed, guess, jacobian, as_j
         start = rm.point(base)
     else:
         start = rm.default_guess()
-    with _progress(f"fixed-point {rm.model.name}") as working:
+    with _progress(f"fixed-point {rm.model.name}", unit=None) as working:
         working.stage("Newton")
         fp = find_fixed_point(rm, start)
         if fp.converged:
@@ -593,7 +593,7 @@ def demo_cmd(plot, as_json):
 
     prepare_output(plot, "--plot")
     try:
-        with _progress("demo slip-seyfarth") as working:
+        with _progress("demo slip-seyfarth", unit=None) as working:
             run_entry("slip-seyfarth", out_dir=None, plot=plot, as_json=as_json, working=working)
     except OSError as exc:   # the figure: the result is on stdout already, the error says where the file is kept
         click.echo(f"error: {exc.strerror or _one_line(exc)}", err=True)
@@ -644,7 +644,7 @@ def reproduce_cmd(name, list_, out_dir, grid_size, store, executor, workers, as_
         options["store"] = store or str(Path(out_dir) / f"{name.replace('-', '_')}.zarr")
     prepare_output(html_out, "--html")
     try:
-        with _progress(f"reproduce {name}") as working:
+        with _progress(f"reproduce {name}", unit=None) as working:
             result = run_entry(name, out_dir=out_dir, as_json=as_json, options=options, working=working)
     except OSError as exc:
         click.echo(f"error: writing into {out_dir} failed: {exc.strerror or exc}", err=True)
@@ -1048,7 +1048,7 @@ def report_cmd(model, params, preset, section, fixed, returns, crossings, t_end,
     m.param_vector(_pairs(params, "parameter"), preset)
     if section is not None:
         m.section(section)
-    with _progress(f"report {m.name}") as working:
+    with _progress(f"report {m.name}", unit=None) as working:
         rep = model_report(m, _pairs(params, "parameter"), section_name=section, preset=preset,
                            fixed=_pairs(fixed, "section constant") or None, returns=returns, crossings=crossings,
                            t_end=t_end, progress=working.stage, **solver)

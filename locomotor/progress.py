@@ -29,7 +29,8 @@ def _width(stream) -> int:
 
 class Progress:
     """Progress of ``desc``: ``update(n)`` counts done items out of ``total``
-    (None: unknown), ``stage(name)`` names the step under way, ``note(text)``
+    (None: unknown; ``unit=None``: nothing is counted, only stages),
+    ``stage(name)`` names the step under way, ``note(text)``
     shows a short status (the parameter a continuation reached).
 
     On a terminal (``terminal=None`` asks ``stream``) a tqdm bar whose clock
@@ -41,7 +42,7 @@ class Progress:
     :meth:`close`.
     """
 
-    def __init__(self, desc: str, total: float | None = None, *, unit: str = "it", initial: float = 0,
+    def __init__(self, desc: str, total: float | None = None, *, unit: str | None = "it", initial: float = 0,
                  stream=None, terminal: bool | None = None, delay: float = 0.0, line_every: float = 10.0,
                  tick: float = 1.0):
         self.desc, self.total, self.unit, self.n = desc, total, unit, initial
@@ -63,7 +64,9 @@ class Progress:
             if tqdm is not None:
                 # a terminal that reports no width (a bare pseudo-terminal) gets 80 columns, not an empty bar
                 width = {"dynamic_ncols": True} if _width(self.stream) else {"ncols": 80, "nrows": 20}
-                self._bar = tqdm(total=total, initial=initial, desc=desc, unit=unit, file=self.stream,
+                if unit is None:   # stages only, nothing counted: the stage and the clock
+                    width["bar_format"] = "{desc} [{elapsed}]"
+                self._bar = tqdm(total=total, initial=initial, desc=desc, unit=unit or "it", file=self.stream,
                                  smoothing=0.1, delay=delay, **width)
         if self._bar is None and delay <= 0:
             self._line(self._status())
