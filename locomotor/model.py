@@ -738,6 +738,6 @@ class Model:
         if unknown:
             raise ModelError(
                 f"unknown section constant {unknown[0]!r} for section {section.name!r}; "
-                f"valid: {', '.join(names) or '(none)'}"
+                f"valid: {', '.join(names) or '(none)'}{did_you_mean(unknown[0], names)}"
             )
         return np.array([q.check(values.get(q.name, q.default), "section constant") for q in section.fixed])

@@ -301,6 +301,7 @@ def bifurcation_diagram(results, coord: str | None = None) -> BifurcationDiagram
     ``"max_modulus"`` for max |lambda|) against the parameter.  Branches of
     R^n show all n points of their orbits, and so do their special points."""
     from .model import ModelError
+    from .suggest import did_you_mean
 
     results = list(results) if isinstance(results, (list, tuple)) else [results]
     results = [r for r in results if r.points]
@@ -309,7 +310,8 @@ def bifurcation_diagram(results, coord: str | None = None) -> BifurcationDiagram
     first = results[0]
     c = coord or first.coords[0]
     if c != "max_modulus" and c not in first.coords:
-        raise ModelError(f"coord = {c!r}; allowed: {', '.join(first.coords)}, max_modulus")
+        raise ModelError(f"coord = {c!r}; allowed: {', '.join(first.coords)}, max_modulus"
+                         + did_you_mean(c, [*first.coords, "max_modulus"]))
     param = first.param
     curves, points, specials, branches = [], [], [], []
     for b, res in enumerate(results):
@@ -459,12 +461,14 @@ def _sweep_variable(ds, var: str):
     import json
 
     from .model import ModelError
+    from .suggest import did_you_mean
 
     name, _, pick = var.partition("[")
     pick = pick.rstrip("]")
     if name not in ds.data_vars:
+        names = [v for v in ds.data_vars if v != "done"]
         raise ModelError(f"--var {var!r}: the store has no variable {name!r}; variables: "
-                         f"{', '.join(v for v in ds.data_vars if v != 'done')}")
+                         f"{', '.join(names)}{did_you_mean(name, names)}")
     da = ds[name]
     grid = [d["name"] for d in json.loads(ds.attrs["sweep_spec"])["grid"]]
     for dim in [d for d in da.dims if d not in grid]:

@@ -124,6 +124,7 @@ def test_python_keyword_aliases_warn():
     (["reproduce", "slip-seyfart"], "did you mean 'slip-seyfarth'?"),
     (["sweep", "slip", "--grid", "alpah=60:70:2", "--store", "unused.zarr"], "did you mean 'alpha'"),
     (["simulate", "slip", "--x0", "yy=1"], "did you mean 'y'"),
+    (["fixed-point", "slip", "--fixed", "EE=2000"], "did you mean 'E'?"),
 ])
 def test_mistyped_names_get_a_suggestion(args, needle):
     res = CliRunner().invoke(main, args)
