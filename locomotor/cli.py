@@ -391,15 +391,13 @@ def _solver_opts(fn):
     return fn
 
 
-def _run_length_opts(what: str, default: str):
+def _run_length_opts(crossings_help: str, t_end_help: str):
     """--crossings / --t-end / --section: how long a run is, the same on every command."""
     def decorate(fn):
         fn = click.option("--section", default=None,
                           help="Section counted by --crossings (default: the model's first).")(fn)
-        fn = click.option("--t-end", "t_end", type=float, default=None,
-                          help=f"{what} up to this time instead (model time units, > 0).")(fn)
-        return click.option("--crossings", type=int, default=None,
-                            help=f"{what} until N crossings of the section ({default}).")(fn)
+        fn = click.option("--t-end", "t_end", type=float, default=None, help=t_end_help)(fn)
+        return click.option("--crossings", type=int, default=None, help=crossings_help)(fn)
     return decorate
 
 
@@ -410,7 +408,9 @@ def _run_length_opts(what: str, default: str):
 @click.option("--x0", "x0", multiple=True, metavar="NAME=VALUE", help="Initial state (all states of the mode).")
 @click.option("--mode", default=None, help="Initial mode (default: the model's).")
 @click.option("--initial", default=None, help="A named initial condition of the model (see `models`).")
-@_run_length_opts("Simulate", "default: 10 time units when neither is given")
+@_run_length_opts("Stop after N crossings of the section.",
+                  "Stop at this time (model time units; with --crossings, whichever comes first; "
+                  "default 10 when neither is given).")
 @click.option("--out", type=click.Path(dir_okay=False), default=None,
               help="Write the samples as CSV (missing folders are created).")
 @click.option("--plot", type=click.Path(dir_okay=False), default=None,
@@ -932,7 +932,8 @@ def plot_sweep_cmd(store, var, x, y, select, out, as_json):
 @_param_opt
 @_preset_opt
 @click.option("--initial", default=None, help="A named initial condition of the model (see `models`).")
-@_run_length_opts("Animate", "default 3 when the model has a section, else --t-end 5")
+@_run_length_opts("Animate N crossings of the section (default 3 when the model has a section).",
+                  "Animate up to this time instead of --crossings (model time units; default 5 without a section).")
 @click.option("--fps", type=float, default=25.0, show_default=True,
               help="Frames per second of playback (a GIF plays 20, 25 or 50 exactly).")
 @click.option("--speed", type=float, default=None,
