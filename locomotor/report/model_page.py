@@ -332,9 +332,7 @@ def model_report(model, params: dict | None = None, *, section_name: str | None 
     """
     from ..analysis import ReturnMap, ReturnMapError, find_fixed_point, stability
     from ..models import get_model
-    from ..simulate import simulate
-
-    from ..simulate import deprecated_keyword
+    from ..simulate import deprecated_keyword, simulate
 
     crossings = deprecated_keyword("model_report", "strides", strides, "crossings", crossings, 3)
     t_end = deprecated_keyword("model_report", "time", time, "t_end", t_end, None)
