@@ -1,5 +1,6 @@
 """Progress on stderr: a bar on a pseudo-terminal, plain lines on a pipe
 (no carriage returns), never on stdout, so --json output stays one object."""
+import importlib.util
 import json
 import os
 import subprocess
@@ -14,6 +15,9 @@ from locomotor.cli import main
 from locomotor.progress import Progress
 
 ROOT = Path(__file__).resolve().parents[1]
+# the bar is tqdm's (without tqdm a terminal gets the plain lines too); pseudo-terminals are POSIX
+needs_bar = pytest.mark.skipif(not hasattr(os, "openpty") or not importlib.util.find_spec("tqdm"),
+                               reason="needs os.openpty and tqdm")
 
 
 def strict(text):
@@ -44,6 +48,7 @@ def count_to(stream, n=4, **options):
             bar.note(f"x = {i}")
 
 
+@needs_bar
 def test_progress_on_a_pseudo_terminal_is_a_bar():
     master, slave = os.openpty()
     with os.fdopen(slave, "w") as terminal:
@@ -94,6 +99,7 @@ def cli(args, terminal: bool, **env):
     return out, err, proc.wait(timeout=600)
 
 
+@needs_bar
 def test_sweep_shows_progress_from_its_start_on_a_terminal(tmp_path):
     out, err, code = cli(["sweep", "slip", "--grid", "k=15000,16000", "--guess", "y=0.94", "--executor", "serial",
                           "--store", str(tmp_path / "s.zarr"), "--json"], True)
@@ -114,6 +120,7 @@ def test_sweep_on_a_pipe_prints_lines(tmp_path):
     assert progress[-1].startswith("sweep slip: done, 2 of 2 pt (100 %)")
 
 
+@needs_bar
 def test_continue_on_a_terminal_draws_a_bar_and_keeps_stdout_json():
     out, err, code = cli(["continue", "rimless-wheel", "gamma", "--from", "0.08", "--to", "0.09", "--max-points", "3",
                           "--json"], True, LOCOMOTOR_PROGRESS_DELAY="0")
