@@ -50,7 +50,7 @@ def walker_default_page():
 def no_gait_page():
     from locomotor.report import model_report, write_page
 
-    rep = model_report("bar-robot", time=6.0)
+    rep = model_report("bar-robot", t_end=6.0)
     return rep, write_page(rep.html, folder() / "model_bar_robot.html")
 
 
@@ -126,7 +126,7 @@ def reproduce_page():
     from locomotor.cli import main
 
     path = folder() / "reproduce_dilmac_ch2.html"
-    res = CliRunner().invoke(main, ["reproduce", "dilmac-ch2", "--out", str(folder() / "out"),
+    res = CliRunner().invoke(main, ["reproduce", "dilmac-ch2", "--out-dir", str(folder() / "out"),
                                     "--html", str(path), "--json"])
     return json.loads(res.stdout), path, res.exit_code
 

@@ -172,13 +172,13 @@ def test_demo_through_the_cli(tmp_path):
     png = tmp_path / "gait.png"
     res = CliRunner().invoke(main, ["demo", "--plot", str(png), "--json"])
     assert res.exit_code == 0, res.output
-    out = json.loads(res.output)
+    out = json.loads(res.stdout)
     assert out["verdict"] == "stable" and abs(out["fixed_point"]["apex_height_m"] - 0.9402671443) < 1e-8
     assert png.stat().st_size > 10_000 and png.read_bytes()[:4] == b"\x89PNG"
 
 
 def test_reproduce_through_the_cli(tmp_path):
-    res = CliRunner().invoke(main, ["reproduce", "dilmac-ch2", "--out", str(tmp_path)])
+    res = CliRunner().invoke(main, ["reproduce", "dilmac-ch2", "--out-dir", str(tmp_path)])
     assert res.exit_code == 0, res.output
     assert "0.0040" in res.output and "stable" in res.output
     listing = CliRunner().invoke(main, ["reproduce", "--list"])
