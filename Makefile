@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test chromium bench bench-sweep bench-loop clean
+.PHONY: demo test chromium bench bench-sweep bench-loop bench-robustness clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -65,3 +65,6 @@ bench-loop: $(STAMP)
 
 clean:
 	rm -rf $(VENV) out docs/_build docs/generated
+
+bench-robustness: $(STAMP)
+	$(BIN)/python bench/bench_robustness.py

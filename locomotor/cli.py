@@ -783,6 +783,21 @@ def _count_codes(ds, name) -> dict:
     return {m: int(np.sum(values == c)) for c, m in zip(codes, meanings) if np.any(values == c)}
 
 
+def _grid_values(grid, option: str = "grid") -> dict:
+    """``NAME=START:STOP:N`` or ``NAME=V1,V2,...`` items as name -> values."""
+    from .sweep import parse_range
+
+    values = {}
+    for item in grid:
+        name, sep, text = item.partition("=")
+        if not sep or not name.strip():
+            raise ModelError(f"{option} {item!r} must look like NAME=START:STOP:N")
+        if name.strip() in values:
+            raise ModelError(f"{option} {name.strip()!r} is given twice")
+        values[name.strip()] = parse_range(text.strip())
+    return values
+
+
 @main.command("sweep")
 @click.argument("model")
 @click.option("--grid", "grid", multiple=True, required=True, metavar="NAME=START:STOP:N",
@@ -822,16 +837,9 @@ def sweep_cmd(model, grid, store, job, params, preset, section, fixed, guess, x0
     """Sweep MODEL over a grid: fixed points and stability, or simulations."""
     import time
 
-    from .sweep import SweepInterrupted, SweepWarning, parse_range, sweep
+    from .sweep import SweepInterrupted, SweepWarning, sweep
 
-    grid_values = {}
-    for item in grid:
-        name, sep, text = item.partition("=")
-        if not sep or not name.strip():
-            raise ModelError(f"grid {item!r} must look like NAME=START:STOP:N")
-        if name.strip() in grid_values:
-            raise ModelError(f"grid {name.strip()!r} is given twice")
-        grid_values[name.strip()] = parse_range(text.strip())
+    grid_values = _grid_values(grid)
     chunks = {k: int(v) for k, v in _pairs(chunk, "chunk").items()} or None
     if dask and executor not in (None, "dask"):
         raise ModelError(f"--dask needs --executor dask (or none), got --executor {executor}")
@@ -1092,3 +1100,149 @@ def report_sweep_cmd(store, x, y, select, out, as_json):
 
 if __name__ == "__main__":  # pragma: no cover
     main()
+
+
+def _robustness_map(model, params, preset, section, fixed, guess, settings, t_max):
+    """The return map and its fixed point that a robustness command measures
+    (the fixed point searched from ``--guess`` or the model's own start)."""
+    from .analysis import ReturnMap, find_fixed_point
+
+    rm = ReturnMap(model, section, _pairs(params, "parameter"), _pairs(fixed, "section constant"),
+                   preset=preset, t_max=t_max, **settings)
+    start = dict(zip(rm.coords, rm.default_guess()))
+    start.update(_pairs(guess, "coordinate"))
+    fp = find_fixed_point(rm, rm.point(start))
+    if not fp.converged:
+        raise _NoFixedPoint(f"no fixed point of {rm.model.name} on section {rm.section.name} from "
+                            f"{', '.join(f'{k}={v:g}' for k, v in start.items())}: {_cli_message(fp.message)}; "
+                            "try --guess")
+    return rm, fp
+
+
+class _NoFixedPoint(Exception):
+    pass
+
+
+@main.command("basin")
+@click.argument("model")
+@click.option("--grid", "grid", multiple=True, required=True, metavar="COORD=START:STOP:N",
+              help="Values of a section coordinate (one per coordinate; or COORD=V1,V2,...).")
+@_param_opt
+@_preset_opt
+@click.option("--section", default=None, help="Poincare section (default: the model's first).")
+@click.option("--fixed", "fixed", multiple=True, metavar="NAME=VALUE", help="Section constant (e.g. E for the SLIP apex).")
+@click.option("--guess", "guess", multiple=True, metavar="NAME=VALUE", help="Start of the fixed point's search.")
+@click.option("--returns", type=int, default=50, show_default=True, help="Returns per point at most, >= 1.")
+@click.option("--tol", type=float, default=1e-6, show_default=True,
+              help="Distance from the fixed point that counts as converged (max norm, relative), in (0, 1).")
+@click.option("--t-max", "t_max", type=float, default=1e3, show_default=True,
+              help="Longest time of one return; longer ones count as failed.")
+@click.option("--plot", type=click.Path(dir_okay=False), default=None,
+              help="Write the basin coloured by outcome (PNG or SVG).")
+@click.option("--plot-returns", type=click.Path(dir_okay=False), default=None,
+              help="Write the basin coloured by the returns to converge.")
+@_json_opt
+@_solver_opts
+@_friendly
+def basin_cmd(model, grid, params, preset, section, fixed, guess, returns, tol, t_max, plot, plot_returns, as_json,
+              method, rtol, atol, max_steps, max_events, max_step):
+    """The basin of attraction of MODEL's gait on a grid of its section.
+
+    Every grid point is iterated up to --returns times and classified:
+    converges to the gait, settles on another orbit, fails (falls, or the
+    section is not reached), or undecided.  Exit status: 0, 5 no fixed point
+    to measure, 2 bad input."""
+    from .analysis.robustness import basin
+
+    grid_values = _grid_values(grid)
+    returns = _count("--returns", returns)
+    tol = check_number("--tol", tol, 0.0, 1.0)
+    t_max = check_number("--t-max", t_max, 0.0, math.inf)
+    plot = prepare_output(plot, "--plot")
+    plot_returns = prepare_output(plot_returns, "--plot-returns")
+    settings = _solver_settings(method, rtol, atol, max_steps, max_events, max_step)
+    try:
+        rm, fp = _robustness_map(model, params, preset, section, fixed, guess, settings, t_max)
+    except _NoFixedPoint as exc:
+        _fail(str(exc), EXIT_NOT_CONVERGED, as_json)
+    with _progress(f"basin of {rm.model.name}", unit=None):
+        b = basin(rm, fp, grid_values, max_returns=returns, tol=tol)
+    result = {"model": rm.model.name, "section": rm.section.name, "params": rm.params, "fixed": rm.fixed,
+              "fixed_point": fp.as_dict(), "grid": {c: [float(ax[0]), float(ax[-1]), len(ax)]
+                                                    for c, ax in zip(b.coords, b.axes)},
+              "max_returns": returns, "tol": tol, "counts": b.counts(), "fraction": b.fraction,
+              "area": b.area, "boundary_distance": _finite(b.boundary_distance)}
+    written = True
+    if plot or plot_returns:
+        from .plots import plot_basin
+
+        for path, by in ((plot, "label"), (plot_returns, "returns")):
+            if path:
+                written &= _write_figure(plot_basin(b, by=by).figure, path, as_json)
+    if as_json:
+        _emit_json(result)
+    else:
+        counts = ", ".join(f"{v} {k}" for k, v in b.counts().items() if v)
+        click.echo(f"{rm.model.name}, section {rm.section.name}: basin of the gait at "
+                   + ", ".join(f"{k}={v:.10g}" for k, v in fp.as_dict().items()))
+        click.echo(f"grid: {' x '.join(f'{c} {ax[0]:g}..{ax[-1]:g} ({len(ax)})' for c, ax in zip(b.coords, b.axes))}"
+                   f"; at most {returns} returns")
+        click.echo(f"{counts}: {100 * b.fraction:.2f} % converge, area {b.area:.6g}")
+        click.echo(f"nearest point that does not converge: {b.boundary_distance:.6g} from the gait")
+    if not written:
+        sys.exit(EXIT_WRITE)
+
+
+@main.command("viability")
+@click.argument("model")
+@click.option("--grid", "grid", multiple=True, required=True, metavar="COORD=START:STOP:N",
+              help="Values of a section coordinate (one per coordinate; or COORD=V1,V2,...).")
+@click.option("--action", "action", required=True, metavar="PARAM=START:STOP:N",
+              help="The parameter chosen anew at every return, and its values.")
+@_param_opt
+@_preset_opt
+@click.option("--section", default=None, help="Poincare section (default: the model's first).")
+@click.option("--fixed", "fixed", multiple=True, metavar="NAME=VALUE", help="Section constant (e.g. E for the SLIP apex).")
+@click.option("--t-max", "t_max", type=float, default=1e3, show_default=True,
+              help="Longest time of one return; longer ones count as failed.")
+@click.option("--plot", type=click.Path(dir_okay=False), default=None,
+              help="Write the viable actions of every state and the kernel (PNG or SVG; one coordinate).")
+@_json_opt
+@_solver_opts
+@_friendly
+def viability_cmd(model, grid, action, params, preset, section, fixed, t_max, plot, as_json, method, rtol, atol,
+                  max_steps, max_events, max_step):
+    """The viability kernel of MODEL on a grid of its section, with an action
+    (a parameter) chosen at every return: the states from which some
+    sequence of actions never fails, and each state's share of viable actions."""
+    from .analysis import ReturnMap
+    from .analysis.robustness import viability
+
+    grid_values = _grid_values(grid)
+    actions = _grid_values([action], "--action")
+    (name, values), = actions.items()
+    t_max = check_number("--t-max", t_max, 0.0, math.inf)
+    plot = prepare_output(plot, "--plot")
+    rm = ReturnMap(model, section, _pairs(params, "parameter"), _pairs(fixed, "section constant"), preset=preset,
+                   t_max=t_max, **_solver_settings(method, rtol, atol, max_steps, max_events, max_step))
+    with _progress(f"viability of {rm.model.name}", unit=None):
+        v = viability(rm, grid_values, name, values)
+    result = {"model": rm.model.name, "section": rm.section.name, "params": rm.params, "fixed": rm.fixed,
+              "action": name, "actions": [float(values[0]), float(values[-1]), len(values)],
+              "grid": {c: [float(ax[0]), float(ax[-1]), len(ax)] for c, ax in zip(v.coords, v.axes)},
+              "kernel_states": int(v.kernel.sum()), "states": int(v.kernel.size), "fraction": v.fraction,
+              "largest_viable_share": float(v.measure.max())}
+    written = True
+    if plot:
+        from .plots import plot_viability
+
+        written = _write_figure(plot_viability(v).figure, plot, as_json)
+    if as_json:
+        _emit_json(result)
+    else:
+        click.echo(f"{rm.model.name}, section {rm.section.name}: action {name} over {values[0]:g}..{values[-1]:g} "
+                   f"({len(values)} values)")
+        click.echo(f"kernel: {int(v.kernel.sum())} of {v.kernel.size} states ({100 * v.fraction:.1f} %); "
+                   f"largest share of viable actions {float(v.measure.max()):.3f}")
+    if not written:
+        sys.exit(EXIT_WRITE)

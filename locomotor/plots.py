@@ -670,7 +670,7 @@ def plot_viability(result, ax=None, path: str | None = None):
     names = ("fails at once", "leaves the grid", "leaves the kernel", "viable")
     colours = ("#d7301f", "#9e9ac8", "#fdd49e", "#31a354")
     ax.pcolormesh(result.actions, ys, shade, cmap=ListedColormap(colours), vmin=-0.5, vmax=3.5, shading="nearest")
-    ax.set_xlabel(f"action: {result.action}")
+    ax.set_xlabel(f"action: {result.action}" + (f" [{result.action_unit}]" if result.action_unit else ""))
     ax.set_ylabel(result.coords[0])
     counts = [int(np.count_nonzero(shade == k)) for k in range(4)]
     ax.legend(handles=[Patch(color=c, label=f"{n} ({k})") for c, n, k in zip(colours, names, counts)],

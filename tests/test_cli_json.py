@@ -46,6 +46,10 @@ def cases(store, tmp):
                     ["animate", "slip", "--fps", "0", "--out", str(tmp / "bad.gif")]),
         "report": (["report", "rimless-wheel", "--returns", "2", "--crossings", "1", "--out", str(tmp / "r.html")], 0,
                    ["report", "slip", "--returns", "0", "--out", str(tmp / "bad.html")]),
+        "basin": (["basin", "rimless-wheel", "--grid", "omega=0.5:2:5", "--returns", "5"], 0,
+                  ["basin", "rimless-wheel", "--grid", "omega=0.5:2:5", "--returns", "0"]),
+        "viability": (["viability", "slip", "--grid", "y=0.9:1.2:4", "--action", "alpha=66:70:3", "--t-max", "5"], 0,
+                      ["viability", "slip", "--grid", "y=0.9:1.2:4", "--action", "alfa=66:70:3"]),
         "report-sweep": (["report-sweep", store, "--out", str(tmp / "map.html")], 0,
                          ["report-sweep", store, "--select", "k", "--out", str(tmp / "bad.html")]),
     }

@@ -281,3 +281,35 @@ def test_optimising_the_slips_eigenvalue_reaches_the_best_angle_of_a_scan():
     assert 67.0 < opt.params["alpha"] < 68.5
     assert opt.converged and opt.evaluations < 20
     assert opt.history[0] == opt.start_max_modulus and opt.history[-1] == opt.max_modulus <= 1e-3
+
+
+# --- the command line ---------------------------------------------------------
+
+def test_the_basin_and_viability_commands_report_what_the_api_computes(tmp_path):
+    import json
+
+    from click.testing import CliRunner
+
+    from locomotor.cli import main
+
+    runner = CliRunner()
+    res = runner.invoke(main, ["basin", "rimless-wheel", "--grid", "omega=0.05:3:60", "--returns", "60",
+                               "--plot", str(tmp_path / "b.png"), "--plot-returns", str(tmp_path / "r.svg"), "--json"])
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout)
+    rm = lm.ReturnMap("rimless-wheel", "impact")
+    b = rb.basin(rm, lm.find_fixed_point(rm, rm.default_guess()), {"omega": np.linspace(0.05, 3, 60)}, max_returns=60)
+    assert out["counts"] == b.counts() and out["fraction"] == b.fraction
+    assert out["boundary_distance"] == pytest.approx(b.boundary_distance)
+    assert (tmp_path / "b.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (tmp_path / "r.svg").read_text().lstrip().startswith("<?xml")
+    res = runner.invoke(main, ["viability", "slip", "--grid", "y=0.8:1.3:14", "--action", "alpha=60:76:9",
+                               "--t-max", "5", "--plot", str(tmp_path / "v.png"), "--json"])
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout)
+    v = rb.viability(lm.ReturnMap("slip", "apex", t_max=5.0), {"y": np.linspace(0.8, 1.3, 14)}, "alpha",
+                     np.linspace(60, 76, 9))
+    assert out["kernel_states"] == int(v.kernel.sum()) and out["states"] == 14
+    assert (tmp_path / "v.png").stat().st_size > 1000
+    res = runner.invoke(main, ["basin", "slip", "--grid", "y=1:2:3", "--guess", "y=3.0"])
+    assert res.exit_code == 2 and "apex height" in res.stderr

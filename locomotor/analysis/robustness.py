@@ -36,6 +36,7 @@ import numpy as np
 from ..engine import status as st
 from ..model import INT64_MAX, ModelError, check_integer, check_number
 from ..simulate import Outcome, simulate
+from ..suggest import did_you_mean
 from .returnmap import ReturnMap, outcome_of_return
 from .stability import FixedPointResult, find_fixed_point, jacobian_fd, jacobian_variational
 
@@ -293,6 +294,7 @@ class ViabilityResult:
     axes: tuple[np.ndarray, ...]
     action: str
     actions: np.ndarray
+    action_unit: str
     next_index: np.ndarray
     viable: np.ndarray
     kernel: np.ndarray
@@ -343,7 +345,8 @@ def viability(rmap: ReturnMap, grid: Mapping[str, Sequence[float]], action: str,
     """
     if action not in rmap.model.param_names:
         raise ModelError(f"action {action!r} is not a parameter of {rmap.model.name!r}; "
-                         f"parameters: {', '.join(rmap.model.param_names)}")
+                         f"parameters: {', '.join(rmap.model.param_names)}"
+                         + did_you_mean(action, rmap.model.param_names))
     try:
         acts = np.asarray(actions, dtype=np.float64).ravel()
     except (TypeError, ValueError):
@@ -368,7 +371,8 @@ def viability(rmap: ReturnMap, grid: Mapping[str, Sequence[float]], action: str,
         kernel = new
     viable &= kernel[:, None]
     shape = tuple(len(ax) for ax in axes)
-    return ViabilityResult(rmap.coords, axes, action, acts, nxt, viable, kernel.reshape(shape),
+    unit = next(q.unit for q in rmap.model.params if q.name == action)
+    return ViabilityResult(rmap.coords, axes, action, acts, unit, nxt, viable, kernel.reshape(shape),
                            viable.mean(axis=1).reshape(shape), sweeps)
 
 
