@@ -539,7 +539,7 @@ def fixed_point_cmd(model, params, preset, section, fixed, guess, jacobian, as_j
             _emit_json({"model": m.name, "converged": False, "no_gait_reason": m.no_gait_reason})
         else:
             click.echo(_no_gait_line(m))
-        return
+        sys.exit(EXIT_NOT_CONVERGED)   # no fixed point, as `report` says of the same model
     rm = ReturnMap(model, section, _pairs(params, "parameter"), _pairs(fixed, "section constant"),
                    preset=preset, **_solver_settings(method, rtol, atol, max_steps, max_events, max_step))
     g = _pairs(guess, "coordinate")

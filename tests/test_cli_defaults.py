@@ -5,7 +5,7 @@ import json
 import pytest
 from click.testing import CliRunner
 
-from locomotor.cli import main
+from locomotor.cli import EXIT_NOT_CONVERGED, main
 from locomotor.models import get_model, model_names
 
 
@@ -19,12 +19,12 @@ def run():
 def test_default_fixed_point_converges_or_says_why_not(run, name):
     model = get_model(name)
     res = run("fixed-point", name, "--json")
-    assert res.exit_code == 0, res.output
+    assert res.exit_code == (EXIT_NOT_CONVERGED if model.no_gait_reason else 0), res.output
     out = json.loads(res.stdout)
     if model.no_gait_reason:
         assert out == {"model": model.name, "converged": False, "no_gait_reason": model.no_gait_reason}
         text = run("fixed-point", name)
-        assert text.exit_code == 0
+        assert text.exit_code == EXIT_NOT_CONVERGED   # as `report` exits for the same model
         assert text.output.strip().splitlines() == [f"{model.name} has no default gait: {model.no_gait_reason}"]
     else:
         assert out["converged"], out["message"]
