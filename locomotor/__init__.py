@@ -6,6 +6,8 @@ hybrid executor (:mod:`locomotor.engine`, :func:`simulate`), return-map
 analysis (:mod:`locomotor.analysis`), and the interfaces (:mod:`locomotor.cli`,
 :mod:`locomotor.plots`).
 """
+from . import viz as viz  # drawings, frames, the HTML player, notebook views; matplotlib only when drawing
+from ._version import __version__ as __version__
 from .analysis import (
     BifurcationCurve, Branch, ContinuationResult, FixedPointResult, IteratedMap, Iterates, MapResult,
     ReturnMap, ReturnMapError, SpecialPoint, Stability, continuation, continue_bifurcation,
@@ -16,20 +18,10 @@ from .engine import Interrupted, SolverOptions
 from .engine.cache import CacheError, CacheWarning
 from .model import Event, LocomotorRuntimeError, Mode, Model, ModelError, Param, Section
 from .models import get_model, model_names
+from .plots import plot_sweep
 from .simulate import EventRecord, Outcome, Trajectory, simulate
-
-__version__ = "0.1.0"
-
-from .sweep import SweepInterrupted, SweepWarning, open_sweep, sweep  # noqa: E402  (needs __version__ at run time only)
-from .sweep import messages as sweep_messages  # noqa: E402
-from . import viz as viz  # noqa: E402  (drawings, frames, the HTML player; matplotlib only when a file is drawn)
-
-
-def plot_sweep(*args, **kwargs):
-    """Heat map of a sweep store (see :func:`locomotor.plots.plot_sweep`)."""
-    from .plots import plot_sweep as _plot_sweep
-
-    return _plot_sweep(*args, **kwargs)
+from .sweep import SweepInterrupted, SweepWarning, open_sweep, sweep
+from .sweep import messages as sweep_messages
 
 
 __all__ = [

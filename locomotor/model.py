@@ -464,7 +464,7 @@ class Model:
     its reduction is a good guess for the first section's fixed point).
     ``symmetric_orbit`` declares what the symmetric-orbit shooting
     (:mod:`locomotor.analysis.symmetric_orbits`) needs; None: not available.
-    ``drawing(mode, x, p) -> list of shapes`` (:mod:`locomotor.viz.shapes`)
+    ``drawing(mode, x, p) -> list of shapes`` (:mod:`locomotor.drawing`)
     is how the model looks in a state: a plain Python function (never
     compiled) reading states by name (``x.y``) and parameters by name
     (``p.k``); it is all :mod:`locomotor.viz` needs to animate the model.

@@ -5,22 +5,46 @@ already chosen, so that the CLI and batch jobs run without a display.
 """
 from __future__ import annotations
 
+import json
 import math
+import re
 from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
 
 from .analysis.returnmap import Iterates
+from .engine import status as st
+from .model import ModelError
+from .outputs import save_figure
 from .simulate import Trajectory
+from .sweep import open_sweep
+from .sweep.store import SweepPlane
 
-__all__ = ["pyplot", "plot_trajectory", "plot_iterates", "map_curve", "flagship_figure", "save"]
+__all__ = ["pyplot", "plot_trajectory", "plot_iterates", "map_curve", "flagship_figure", "save", "time_unit"]
+
+_SI_TOKENS = {"kg", "m", "s", "N", "A", "V", "H", "ohm", "W", "J"}
+# variables whose natural scale is a ratio to 1 (a modulus of an eigenvalue, a determinant): log, centred on 1
+LOG_CENTRED = {"max_modulus": "max |λ|", "abs_det": "|det DR|"}
+TITLES = {"max_modulus": "Largest eigenvalue modulus max |λ| (the gait is stable where it is below 1)",
+          "abs_det": "|det DR|: how the return map scales volumes of the section (below 1: it contracts them)",
+          "period": "Time of one return (the stride period)", "sim_time": "End time of the simulation"}
+
+
+def time_unit(model) -> str:
+    """The unit of the model's time: seconds when its parameters carry SI
+    units (a mass in kg, a length in m...), else the model is dimensionless
+    (time scaled, e.g. by sqrt(l/g)) and says "time units"."""
+    for q in model.params:
+        if _SI_TOKENS & set(re.split(r"[\s/^()*0-9.-]+", q.unit or "")):
+            return "s"
+    return "time units"
 
 
 def pyplot():
     """matplotlib.pyplot on the Agg backend, unless a notebook's inline
     backend is active (then that one, so figures still show)."""
-    import matplotlib
+    import matplotlib  # here, not at the top: matplotlib costs every start of the package, and few runs draw
 
     if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
         try:
@@ -69,8 +93,6 @@ def plot_trajectory(traj: Trajectory, states: Sequence[str] | None = None, axes=
         for ev in traj.events:
             ax.axvline(ev.t, color="#c33" if ev.to_mode != ev.from_mode else "#999", lw=0.6, ls=":")
         ax.set_ylabel(name)
-    from .report.model_page import time_unit
-
     unit = time_unit(traj.model)
     axes[-1].set_xlabel("t [s]" if unit == "s" else "t (dimensionless)")
     axes[0].set_title(f"{traj.model.name}: {traj.outcome.status}, modes {' > '.join(traj.mode_sequence()[:6])}"
@@ -81,8 +103,6 @@ def plot_trajectory(traj: Trajectory, states: Sequence[str] | None = None, axes=
 def map_curve(rmap, lo: float, hi: float, n: int = 200) -> tuple[np.ndarray, np.ndarray]:
     """A 1-D return map evaluated at ``n`` points of [lo, hi] (one compiled
     batch); NaN where the map is undefined (the model fell, ...)."""
-    from .engine import status as st
-
     zs = np.linspace(lo, hi, n)
     images, _, statuses = rmap.batch(zs[:, None])
     values = np.where(statuses == st.SECTION, images[:, 0], np.nan)
@@ -152,8 +172,6 @@ def flagship_figure(traj: Trajectory, it: Iterates, coords, fixed_point, path: s
 def save(fig, path, dpi: int = 110, tight: bool = False) -> str:
     """Write ``fig`` to exactly ``path`` (its folder made if missing; the
     rule of :mod:`locomotor.outputs`) and close it; ``tight``: lay it out first."""
-    from .outputs import save_figure
-
     if tight:
         fig.tight_layout()
     try:
@@ -300,8 +318,6 @@ def bifurcation_diagram(results, coord: str | None = None) -> BifurcationDiagram
     ``coord`` of the fixed point (default the first coordinate;
     ``"max_modulus"`` for max |lambda|) against the parameter.  Branches of
     R^n show all n points of their orbits, and so do their special points."""
-    from .model import ModelError
-
     results = list(results) if isinstance(results, (list, tuple)) else [results]
     results = [r for r in results if r.points]
     if not results:
@@ -456,10 +472,6 @@ _VERDICT_COLOURS = {0: "#4c9a5b", 1: "#d0603f", 2: "#e8c547", -1: "#9a9a9a"}
 def _sweep_variable(ds, var: str):
     """A variable of a sweep dataset; ``name[i]`` or ``name[coordinate]``
     picks along its extra dimension (default: the first entry)."""
-    import json
-
-    from .model import ModelError
-
     name, _, pick = var.partition("[")
     pick = pick.rstrip("]")
     if name not in ds.data_vars:
@@ -499,11 +511,8 @@ def plot_sweep(store, var: str | None = None, *, x: str | None = None, y: str | 
     other swept dims are fixed by ``select`` ({name: value}, nearest) or at
     their first value.
     """
-    from matplotlib.colors import BoundaryNorm, ListedColormap
+    from matplotlib.colors import BoundaryNorm, ListedColormap  # matplotlib only when drawing (see pyplot)
     from matplotlib.patches import Patch
-
-    from .sweep import open_sweep
-    from .sweep.store import SweepPlane
 
     ds = store if hasattr(store, "data_vars") else open_sweep(store)
     plane = SweepPlane(ds, x, y, select)
@@ -538,9 +547,7 @@ def plot_sweep(store, var: str | None = None, *, x: str | None = None, y: str | 
             ax.legend(handles=[Patch(color=_VERDICT_COLOURS[c], label=n) for c, n in zip(codes, names)],
                       loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, frameon=False)
         else:
-            from matplotlib.colors import LogNorm
-
-            from .report.analysis_pages import LOG_CENTRED
+            from matplotlib.colors import LogNorm  # matplotlib only when drawing (see pyplot)
 
             base = var.partition("[")[0]
             finite = field[np.isfinite(field) & (field > 0)]
@@ -570,8 +577,6 @@ def plot_sweep(store, var: str | None = None, *, x: str | None = None, y: str | 
         ax.set_ylabel(f"{y} [{units[y]}]" if units[y] else y)
     ax.set_xlabel(f"{x} [{units[x]}]" if units[x] else x)
     n_done, n_all = int(np.sum(done)), done.size
-    from .report.analysis_pages import TITLES
-
     base = var.partition("[")[0]
     words = "stability verdict" if base == "verdict" else (
         TITLES.get(base, "").split(" (")[0].split(":")[0] or str(ds[base].attrs.get("long_name", var)))

@@ -193,20 +193,6 @@ class Trajectory:
                     names.append(s)
         return names
 
-    def _repr_html_(self) -> str:
-        from .viz.notebook import trajectory_html
-
-        return trajectory_html(self)
-
-    def animate(self, fps: float = 30, speed: float | None = None, views=None):
-        """The run as an animation (frames at uniform times from the dense
-        output, drawn by the model's ``drawing``; by default slowed to play
-        in about four seconds): a Jupyter notebook plays it inline;
-        ``.save("run.gif")`` writes a file (.gif, .mp4, .html)."""
-        from .viz.render import animate
-
-        return animate(self, fps=fps, speed=speed, views=views)
-
     def to_dataframe(self):
         """Samples as a pandas DataFrame indexed by time ``t``: the mode
         (categorical) and every state (NaN in modes without it).  A sample

@@ -11,7 +11,7 @@ import locomotor as lm
 from locomotor.models import get_model, model_names
 from locomotor.viz import Circle, Ground, Line, Polygon, Spring, draw_state
 from locomotor.viz.frames import StateView
-from locomotor.viz.shapes import point3
+from locomotor.drawing import point3
 
 BODY = "#1f3b73"
 

@@ -226,11 +226,6 @@ class ContinuationResult:
         lines += [f"  {direction}: {msg}" for direction, msg in self.messages.items()]
         return "\n".join(lines)
 
-    def _repr_html_(self) -> str:
-        from ..viz.notebook import continuation_html
-
-        return continuation_html(self)
-
     def to_dataframe(self):
         """One row per point (needs pandas)."""
         try:

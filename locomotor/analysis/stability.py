@@ -57,11 +57,6 @@ class FixedPointResult:
             out += f", period {self.period:.8g}"
         return out + f">\n  z: {point}" + ("" if self.converged else f"\n  {self.message}")
 
-    def _repr_html_(self) -> str:
-        from ..viz.notebook import fixed_point_html
-
-        return fixed_point_html(self)
-
 
 def _complex_text(e) -> str:
     e = complex(e)
@@ -255,11 +250,6 @@ class Stability:
         ev = ", ".join(_complex_text(e) for e in self.eigenvalues)
         return (f"<Stability {self.verdict}: max |lambda| = {self.max_modulus:.6g}, |det| = {self.abs_det:.6g}, "
                 f"period {self.period:.6g}>\n  eigenvalues: {ev}")
-
-    def _repr_html_(self) -> str:
-        from ..viz.notebook import stability_html
-
-        return stability_html(self)
 
     def as_dict(self) -> dict:
         return {

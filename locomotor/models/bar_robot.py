@@ -72,6 +72,7 @@ from __future__ import annotations
 
 import math
 
+from ..drawing import Circle, Ground, Line, Spring
 from ..model import Event, Helper, Mode, Model, Param, Section
 
 __all__ = ["bar_robot", "INITIAL_CONDITIONS", "body_energy"]
@@ -367,8 +368,6 @@ def br_drawing(mode, x, p):
     alpha)) and a spring leg at each: from its pinned foot (xfoot_f,
     xfoot_r) on the ground, or in the air at rest length along alpha + beta
     (foot to hip, from +x); front dark, rear red."""
-    from ..viz.shapes import Circle, Ground, Line, Spring
-
     values = x.as_dict()
     c, s = math.cos(x.alpha), math.sin(x.alpha)
     hips = {"f": (x.x + 0.5 * p.d * c, x.y + 0.5 * p.d * s), "r": (x.x - 0.5 * p.d * c, x.y - 0.5 * p.d * s)}

@@ -87,6 +87,7 @@ from __future__ import annotations
 import math
 
 
+from ..drawing import Circle, Ground, Spring
 from ..model import Event, Helper, Mode, Model, ModelError, Param, Section
 
 __all__ = ["bslip", "INITIAL_CONDITIONS", "body_energy"]
@@ -439,8 +440,6 @@ def bs_drawing(mode, x, p):
     the ground from its pinned foot (xf_r, xf_l), a leg in the air at rest
     length at its angle (th_r, th_l, from +x, foot to hip); right dark,
     left red."""
-    from ..viz.shapes import Circle, Ground, Spring
-
     values = x.as_dict()
     shapes = [Ground()]
     for side, color in (("r", "#333333"), ("l", "#b5523b")):

@@ -81,6 +81,7 @@ import math
 
 import numpy as np
 
+from ..drawing import Circle, Ground, Line
 from ..model import Event, Mode, Model, Param, Section
 
 __all__ = ["compass_gait", "from_simplest", "to_simplest", "GARCIA_STATE_DILMAC"]
@@ -227,8 +228,6 @@ def cg_drawing(mode, x, p):
     hip at l (sin stance, cos stance) from that foot, the swing foot at
     -l (sin swing, cos swing) from the hip, and the point masses: mh at the
     hip, m on each leg at a from its foot."""
-    from ..viz.shapes import Circle, Ground, Line
-
     l = p.a + p.b
     foot = (x.toe * math.cos(p.gamma), -x.toe * math.sin(p.gamma))
     st, sw = (math.sin(x.stance), math.cos(x.stance)), (math.sin(x.swing), math.cos(x.swing))

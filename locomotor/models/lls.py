@@ -55,6 +55,7 @@ from __future__ import annotations
 
 import math
 
+from ..drawing import Circle, Polygon, Spring
 from ..model import Event, Helper, Mode, Model, ModelError, Param, Section
 
 __all__ = ["lls", "lls_place_foot", "lls_reduced_state", "lls_transition_5d"]
@@ -206,8 +207,6 @@ def lls_drawing(mode, x, p):
     sqrt(12 I/m)) along theta, the centre of pressure d ahead of the COM on
     the body axis, and the stance leg spring from the COP to the foot (left
     leg dark, right red)."""
-    from ..viz.shapes import Circle, Polygon, Spring
-
     fx, fy = lls_foot(x.events)
     com = (fx + x.zeta * math.cos(x.psi), fy + x.zeta * math.sin(x.psi))
     c, s = math.cos(x.theta), math.sin(x.theta)

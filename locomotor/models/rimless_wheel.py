@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 
+from ..drawing import Circle, Ground, Line
 from ..model import Event, Mode, Model, ModelError, Param, Section
 
 N, GAMMA, L, G, R = 0, 1, 2, 3, 4
@@ -84,8 +85,6 @@ def wheel_drawing(mode, x, p):
     """The slope (downhill in +x), the stance spoke's foot at the contact
     point (each impact moves it 2 l sin(alpha) down the slope), the hub at
     l (sin theta, cos theta) from it and the other spokes every 2 alpha."""
-    from ..viz.shapes import Circle, Ground, Line
-
     n = max(2, int(round(p.n)))
     alpha = math.pi / p.n
     s0 = 2.0 * p.l * math.sin(alpha) * sum(1 for e in x.events if e.name == "impact")

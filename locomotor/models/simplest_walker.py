@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 
+from ..drawing import Circle, Ground, Line
 from ..model import Event, Mode, Model, ModelError, Param, Section
 
 
@@ -91,8 +92,6 @@ def walker_drawing(mode, x, p):
     """The slope (downhill in +x), the stance foot at the contact point
     (advanced by each heelstrike), both legs of length 1 to the hip; theta
     from the slope normal, the swing leg at theta - phi."""
-    from ..viz.shapes import Circle, Ground, Line
-
     g = p.gamma
     down, normal = (math.cos(g), -math.sin(g)), (math.sin(g), math.cos(g))
 

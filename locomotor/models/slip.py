@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import math
 
+from ..drawing import Circle, Ground, Spring
 from ..model import Event, Helper, Mode, Model, ModelError, Param, Section
 from .slip_akh import akh_in_touchdown_quadrant, akh_leg_angle
 
@@ -202,7 +203,6 @@ def slip_drawing(policy: str):
     point mass, the foot fixed on the ground in stance and held at the
     touchdown angle (at rest length) in flight."""
     def draw(mode, x, p):
-        from ..viz.shapes import Circle, Ground, Spring
         foot = (x.xf, 0.0) if mode == "stance" else slip_flight_foot(policy, x, p)
         return [Ground(),
                 Spring(foot, (x.x, x.y), coils=7, radius=0.05 * p.L0, color="#333333"),

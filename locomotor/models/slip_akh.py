@@ -68,7 +68,8 @@ import math
 
 import numpy as np
 
-from ..model import Event, Mode, Model, Param, Section, SymmetricOrbitSpec
+from ..drawing import Circle, Ground, Spring
+from ..model import Event, Mode, Model, ModelError, Param, Section, SymmetricOrbitSpec
 
 __all__ = ["slip_akh", "POLICIES", "dimensionless_params", "time_scale", "akh_leg_angle"]
 
@@ -251,8 +252,6 @@ def akh_reduce_liftoff(x, p, s, z):
 
 
 def _check_liftoff(z, params, fixed):
-    from ..model import ModelError
-
     # z, params, fixed: mappings by name (the ReturnMap convention)
     zz, zd = float(z["z"]), float(z["zdot"])
     E = float(fixed["E"])
@@ -307,8 +306,6 @@ def akh_drawing(policy: str):
     the leg at rest length at the policy's angle phi (foot = mass - (sin
     phi, cos phi))."""
     def draw(mode, x, p):
-        from ..viz.shapes import Circle, Ground, Spring
-
         foot_y = akh_foothold(x.events)
         if mode == "stance":
             foot = (foot_y, 0.0)
@@ -331,8 +328,6 @@ def slip_akh(policy: str = "recirculation", **defaults) -> Model:
     Parameters: ``gamma`` always; ``beta`` (fixed); ``alpha_A``, ``omega``
     (retraction); ``k``, ``l``, ``alpha_A``, ``omega`` (recirculation).
     """
-    from ..model import ModelError
-
     if policy not in POLICIES:
         raise ModelError(f"unknown policy {policy!r}; choose one of {', '.join(POLICIES)}")
     gamma = Param("gamma", 13.0, "", 0.0, math.inf, doc="dimensionless stiffness kappa eta_0 / (m g)")

@@ -106,7 +106,8 @@ import math
 
 import numpy as np
 
-from ..model import Event, Mode, Model, Param, Section
+from ..drawing import Circle, Ground, Spring
+from ..model import Event, Mode, Model, ModelError, Param, Section
 
 __all__ = ["slip_motor", "motor_transfer_function", "INITIAL_CONDITIONS", "body_energy"]
 
@@ -242,7 +243,6 @@ def sm_apex_reduce(x, p, s, z):
 
 def _apex_check(z, params, fixed):
     # z, params, fixed: mappings by name (the engine's convention)
-    from ..model import ModelError
 
     y_max = fixed["E"] / (params["m"] * params["g"])
     if not z["y"] < y_max:
@@ -294,8 +294,6 @@ def sm_drawing(mode, x, p):
     """The ground, the spring leg from the foot to the hip mass: in stance
     the foot pinned at (xf, 0), in flight the leg at rest length at the
     motor angle theta (from +x, foot to hip)."""
-    from ..viz.shapes import Circle, Ground, Spring
-
     if mode == "stance":
         foot = (x.xf, 0.0)
     else:

@@ -52,6 +52,7 @@ import math
 
 import numpy as np
 
+from ..drawing import Circle, Ground, Polygon, Spring
 from ..model import Event, Helper, Mode, Model, ModelError, Param, Section, SymmetricOrbitSpec
 from .slip_akh import akh_foothold, akh_in_touchdown_quadrant, akh_leg_angle
 
@@ -316,8 +317,6 @@ def pitch_drawing(leg_angle):
     zeta (sin psi, cos psi) from it, in flight the leg at rest length at
     ``leg_angle(x, entry, tau, p)`` (foot = hip - (sin phi, cos phi))."""
     def draw(mode, x, p):
-        from ..viz.shapes import Circle, Ground, Polygon, Spring
-
         foot_y = akh_foothold(x.events, FLIGHT_STATES, STANCE_STATES)
         if mode == "stance":
             foot = (foot_y, 0.0)

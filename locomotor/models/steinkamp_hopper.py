@@ -76,10 +76,12 @@ decay time itself (:func:`clamped_leg_decay_times`) is the target.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 
+from ..drawing import Circle, Ground, Line, Polygon
 from ..model import Event, Mode, Model, ModelError, Param, Section
 
 __all__ = [
@@ -868,8 +870,6 @@ def sk_drawing(mode, x, p):
     (a clamped beam's deflection: the pin d along the slot), the leg from
     the pin to the round foot (radius r_f, rolling on the ramp in stance)
     and both COMs."""
-    from ..viz.shapes import Circle, Ground, Line, Polygon
-
     q = np.array([x[i] for i in range(len(x))])
     if mode == "stance":
         flight_state = np.empty(10)
@@ -1145,6 +1145,4 @@ def _held_model(extra_helpers) -> Model:
         drawing=free.drawing,
     )
     hand = tail_ahead_of_contact(IDENTIFIED["z"], model.param_vector({}))
-    import dataclasses
-
     return dataclasses.replace(model, x0=dict(zip(stance.states, (*IDENTIFIED["z"], 0.0, hand, 0.0))))

@@ -9,6 +9,10 @@ import math
 import numpy as np
 
 from ..model import ModelError
+from ..models import get_model
+from ..plots import LOG_CENTRED, TITLES, bifurcation_diagram, time_unit
+from ..sweep import messages, open_sweep
+from ..sweep.store import SweepPlane
 from .page import Markup, esc, fmt, page, section, table
 
 __all__ = ["sweep_report", "continuation_report"]
@@ -31,11 +35,6 @@ def _viridis(u: float) -> str:
 # a diverging scale (ColorBrewer RdBu, reversed) at 7 stops: blue below the centre, white at it, red above
 _DIVERGING = ((33, 102, 172), (103, 169, 207), (209, 229, 240), (247, 247, 247), (253, 219, 199), (239, 138, 98),
               (178, 24, 43))
-# variables whose natural scale is a ratio to 1 (a modulus of an eigenvalue, a determinant): log, centred on 1
-LOG_CENTRED = {"max_modulus": "max |λ|", "abs_det": "|det DR|"}
-TITLES = {"max_modulus": "Largest eigenvalue modulus max |λ| (the gait is stable where it is below 1)",
-          "abs_det": "|det DR|: how the return map scales volumes of the section (below 1: it contracts them)",
-          "period": "Time of one return (the stride period)", "sim_time": "End time of the simulation"}
 
 
 def _diverging(u: float) -> str:
@@ -167,9 +166,6 @@ def sweep_report(store, *, x: str | None = None, y: str | None = None, select: d
     """The page of a sweep store (complete or not): heat maps of the
     verdict and of max |lambda| over two swept dims (others at ``select``,
     default their first value), each cell's numbers on hover or click."""
-    from ..sweep import messages, open_sweep
-    from ..sweep.store import SweepPlane
-
     ds = store if hasattr(store, "data_vars") else open_sweep(store)
     plane = SweepPlane(ds, x, y, select)
     x, y, grid, units, fixed_dims = plane.x, plane.y, plane.grid, plane.units, plane.fixed
@@ -265,9 +261,6 @@ def sweep_report(store, *, x: str | None = None, y: str | None = None, select: d
         attrs = ds[name].attrs
         unit = attrs.get("units", "") or ("model time" if name == "sim_time" else "")
         if unit == "model time":
-            from .model_page import time_unit
-            from ..models import get_model
-
             try:
                 unit = time_unit(get_model(ds.attrs.get("model", "")))
             except ModelError:
@@ -382,8 +375,6 @@ def continuation_report(results, coord: str | None = None) -> str:
     in a table.  The diagram is drawn from the same
     :func:`~locomotor.plots.bifurcation_diagram` as the PNG of
     :func:`~locomotor.plots.plot_bifurcation`."""
-    from ..plots import bifurcation_diagram
-
     results = list(results) if isinstance(results, (list, tuple)) else [results]
     results = [r for r in results if r.points]
     if not results:

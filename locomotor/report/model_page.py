@@ -12,7 +12,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import viz
+from ..analysis import ReturnMap, ReturnMapError, find_fixed_point, stability
+from ..engine import status as st
 from ..model import ModelError, check_integer
+from ..models import get_model
+from ..plots import plot_iterates, pyplot, time_unit
+from ..simulate import simulate
+from .analysis_pages import _ticks
 from .page import Markup, esc, fmt, page, section, svg_of_figure, table
 
 __all__ = ["ModelReport", "model_report", "timeline_svg", "time_unit", "cobweb_start"]
@@ -37,19 +44,6 @@ class ModelReport:
     outcome: str = ""
     cobweb: dict = field(default_factory=dict)
     html: str = ""
-
-
-_SI_TOKENS = {"kg", "m", "s", "N", "A", "V", "H", "ohm", "W", "J"}
-
-
-def time_unit(model) -> str:
-    """The unit of the model's time: seconds when its parameters carry SI
-    units (a mass in kg, a length in m...), else the model is dimensionless
-    (time scaled, e.g. by sqrt(l/g)) and says "time units"."""
-    for q in model.params:
-        if _SI_TOKENS & set(re.split(r"[\s/^()*0-9.-]+", q.unit or "")):
-            return "s"
-    return "time units"
 
 
 # ------------------------------------------------------------------ summary
@@ -93,8 +87,6 @@ def _summary(model, params: dict, rm) -> str:
 
 # ------------------------------------------------------------------ gait and stability
 def _eigen_figure(eigenvalues, title: str) -> str:
-    from ..plots import pyplot
-
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(3.8, 3.8))
     t = np.linspace(0.0, 2.0 * np.pi, 361)
@@ -149,8 +141,6 @@ def cobweb_start(rm, fp_z, jacobian, returns: int):
 def _cobweb(rm, fp_z, jacobian, returns: int) -> tuple[str, str, dict]:
     """The cobweb figure (inline SVG), what it shows in words, and its numbers
     (start offset, distances of the first and last iterate from z*)."""
-    from ..plots import plot_iterates, pyplot
-
     found = cobweb_start(rm, fp_z, jacobian, returns)
     if found is None:
         return "", (f"No start near the fixed point (down to 1e-6 of |z*| along the slowest eigenvector) "
@@ -179,8 +169,6 @@ def _cobweb(rm, fp_z, jacobian, returns: int) -> tuple[str, str, dict]:
         Z = np.tile(np.asarray(fp_z, float), (grid.size, 1))
         Z[:, 0] = grid
         images, _, statuses = rm.batch(Z)
-        from ..engine import status as st
-
         curve = np.where(statuses == st.SECTION, images[:, 0], np.nan)
         ax.plot([grid[0], grid[-1]], [grid[0], grid[-1]], color="#999", lw=0.8, label="identity")
         ax.plot(grid, curve, color="k", lw=1.2, label=f"R({coord}), others at z*")
@@ -218,8 +206,6 @@ def timeline_svg(traj, width: int = 1000, unit: str = "") -> str:
     would stand closer than 4 px, the lane's label says so), and a time
     axis with round ticks in ``unit``; hover or click a band or tick for
     its numbers."""
-    from .analysis_pages import _ticks
-
     t0, t1 = float(traj.t[0]), float(traj.t[-1])
     span = (t1 - t0) or 1.0
     # lanes in natural order (touchdown-2 before touchdown-10), so a leg's events sit next to each other
@@ -300,8 +286,6 @@ def _timeline(traj, what: str) -> str:
 
 
 def _animation(traj) -> str:
-    from .. import viz
-
     try:
         frames = viz.frames(traj)   # the default speed plays the run in about four seconds
     except ModelError as exc:   # the model declares no drawing
@@ -324,10 +308,6 @@ def model_report(model, params: dict | None = None, *, section_name: str | None 
     does not converge) the page says why and shows a simulation of the
     defaults (``time``, default 10 time units).
     """
-    from ..analysis import ReturnMap, ReturnMapError, find_fixed_point, stability
-    from ..models import get_model
-    from ..simulate import simulate
-
     m = get_model(model)
     returns = check_integer("returns", returns, 1, 10_000)
     strides = check_integer("strides", strides, 1, 1_000)

@@ -16,6 +16,9 @@ import math
 import re
 from pathlib import Path
 
+from ..outputs import write_text
+from ..plots import pyplot
+
 __all__ = ["page", "section", "table", "svg_of_figure", "png_data_uri", "fmt", "esc", "write_page"]
 
 esc = html.escape
@@ -126,8 +129,6 @@ def svg_of_figure(fig, close: bool = True) -> str:
     with matplotlib.rc_context({"svg.fonttype": "none", "svg.hashsalt": "locomotor"}):
         fig.savefig(buf, format="svg", metadata={"Date": None, "Creator": None, "Format": None, "Type": None})
     if close:
-        from ..plots import pyplot
-
         pyplot().close(fig)
     text = buf.getvalue()
     text = text[_SVG_START.search(text).start():]
@@ -156,6 +157,4 @@ def write_page(text: str, path) -> Path:
     through a symbolic link, onto a regular file or a new one only (else an
     OSError), atomically (a temporary file beside it, then a rename), so an
     existing page is never left half-written."""
-    from ..outputs import write_text
-
     return write_text(path, text)

@@ -27,6 +27,7 @@ from typing import Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 
+from .._version import __version__
 from ..model import LocomotorRuntimeError, ModelError
 from .compute import FIRST_FAILURES, MAP_STATUSES, METRIC_ERRORS, OUTCOMES, SIM_OUTCOMES, VERDICTS, compute_chunk
 from .spec import build_spec, chunk_slices, n_chunks, spec_json
@@ -279,8 +280,6 @@ def sweep(model, grid: Mapping[str, Sequence[float]], *, job: str = "fixed-point
     ``max_iter``, ``fd_step``, ``noise_floor``, ``stability_tol``,
     ``warm_start``, ``t_max`` and solver options (``rtol``, ``method``...).
     """
-    from .. import __version__
-
     if executor not in EXECUTORS:
         raise ModelError(f"executor = {executor!r}; allowed: {', '.join(repr(e) for e in EXECUTORS)}")
     if workers is not None and not (isinstance(workers, (int, np.integer)) and workers >= 1):

@@ -28,6 +28,9 @@ from .spec import (
 )
 
 SPEC_ATTR = "sweep_spec"
+# called each time the store loads xarray: the viz layer, above this one,
+# registers its notebook view of a sweep (ds.locomotor) here
+XARRAY_HOOKS: list = []
 
 
 def _xr():
@@ -35,9 +38,8 @@ def _xr():
         import xarray as xr
     except ImportError:  # pragma: no cover - the sweep extra is missing
         raise ModelError("sweeps need xarray, zarr and dask: pip install 'locomotor[sweep]'") from None
-    from ..viz.notebook import register_sweep_accessor
-
-    register_sweep_accessor()   # ds.locomotor: the notebook view of a sweep
+    for hook in XARRAY_HOOKS:
+        hook()
     return xr
 
 

@@ -3,19 +3,13 @@ uniform times from a run's dense output, an HTML player (no network) and
 a matplotlib renderer for .gif/.mp4 files.
 
 A model declares ``Model(drawing=fn)`` with ``fn(mode, x, p) -> [shapes]``
-(:mod:`locomotor.viz.shapes`); nothing else is needed to animate it.
+(:mod:`locomotor.drawing`); nothing else is needed to animate it.
 """
+from ..drawing import Circle, Ground, Line, Polygon, Spring
 from .frames import Frames, StateView, draw_state, frames
 from .player import html_page, html_player
-from .shapes import Circle, Ground, Line, Polygon, Spring
+from . import notebook as notebook  # attaches the notebook views to the result objects
+from .render import Animation, animate, save_animation
 
 __all__ = ["Frames", "StateView", "draw_state", "frames", "html_page", "html_player",
            "Circle", "Ground", "Line", "Polygon", "Spring", "Animation", "animate", "save_animation"]
-
-
-def __getattr__(name):
-    # matplotlib is imported only by what draws files
-    if name in ("Animation", "animate", "save_animation"):
-        from . import render
-        return getattr(render, name)
-    raise AttributeError(name)

@@ -15,8 +15,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..drawing import Circle, Ground, Line, Polygon, Spring, dims_of, point3, shape_points
 from ..model import ModelError, check_number
-from .shapes import Circle, Ground, Line, Polygon, Spring, dims_of, point3, shape_points
+from ..simulate import _entry_times
 
 __all__ = ["Frames", "frames", "StateView", "draw_state", "VIEWS", "MAX_FRAMES", "playback_speed"]
 PLAYBACK_SECONDS = 4.0
@@ -186,8 +187,6 @@ def frames(traj, fps: float = 30, speed: float | None = None, views=None) -> Fra
     docstring; default :func:`playback_speed` of the run's duration, about
     four seconds of playback).  ``views``: which projections a renderer
     shows (default "side" for a planar model, ("side", "top") for a 3D one)."""
-    from ..simulate import _entry_times
-
     fps = check_number("fps", fps, 0.0, 240.0, "high")
     if speed is None:
         speed = playback_speed(float(traj.t[-1]) - float(traj.t[0]))

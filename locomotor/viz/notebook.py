@@ -5,18 +5,29 @@ Every view is plain HTML with the figure inlined as SVG (no files, no
 network), so a notebook saved with its outputs shows them anywhere.  The
 sweep's xarray Dataset gets its view through the ``ds.locomotor`` accessor
 (xarray keeps its own ``_repr_html_``).
+
+The result objects live in lower layers, which do not import this one: the
+views are attached to their classes here, when :mod:`locomotor.viz` is
+imported (``import locomotor`` imports it), and the accessor is registered
+through the sweep store's hook the first time the store loads xarray.
 """
 from __future__ import annotations
 
 import html
 import io
+import json
 import math
 import re
 
 import numpy as np
 
+from ..analysis import ContinuationResult, FixedPointResult, Stability
+from ..plots import plot_bifurcation, plot_sweep, plot_trajectory, pyplot
+from ..simulate import Trajectory
+from ..sweep import store as sweep_store
+
 __all__ = ["svg_of", "fixed_point_html", "stability_html", "trajectory_html", "continuation_html",
-           "sweep_html", "SweepView", "register_sweep_accessor"]
+           "sweep_html", "SweepView", "register_sweep_accessor", "register_views"]
 
 VERDICT_COLOURS = {"stable": "#1a7f37", "unstable": "#cf222e", "neutral": "#9a6700"}
 _STYLE = ("border-collapse: collapse; font-family: monospace; font-size: 12px; margin: 4px 0;")
@@ -49,8 +60,6 @@ def _verdict(v: str) -> str:
 def svg_of(fig, close: bool = True) -> str:
     """``fig`` as an inline <svg> element: no XML prologue, no metadata,
     no namespace URLs (an HTML parser needs none), so nothing to fetch."""
-    from ..plots import pyplot
-
     buf = io.StringIO()
     try:
         fig.savefig(buf, format="svg", bbox_inches="tight")
@@ -65,8 +74,6 @@ def svg_of(fig, close: bool = True) -> str:
 
 
 def _figure(width: float = 4.2, height: float = 2.6):
-    from ..plots import pyplot
-
     return pyplot().subplots(figsize=(width, height), dpi=72)
 
 
@@ -129,8 +136,6 @@ def stability_html(st) -> str:
 def trajectory_html(traj, dense: int = 300) -> str:
     """A run: model, outcome, time, steps, events by name, the final state,
     and its states against time (resampled from the dense output)."""
-    from ..plots import plot_trajectory
-
     counts: dict[str, int] = {}
     for e in traj.events:
         counts[e.name] = counts.get(e.name, 0) + 1
@@ -163,8 +168,6 @@ def continuation_html(res) -> str:
     """A continuation branch: the range, its points (stable ones counted),
     the special points located on it, why each direction stopped, and the
     bifurcation diagram."""
-    from ..plots import plot_bifurcation
-
     stable = int(np.sum(res.stable)) if res.points else 0
     rows = [("model", html.escape(res.rmap.model.name)), ("parameter", html.escape(res.param)),
             ("from, to", f"{_num(res.start, 8)}, {_num(res.stop, 8)}"),
@@ -190,9 +193,6 @@ def continuation_html(res) -> str:
 def sweep_html(ds) -> str:
     """A sweep dataset: model, swept dims with their ranges, points done,
     counts of verdicts and outcomes, and its heat map."""
-    import json
-
-    from ..plots import plot_sweep
 
     spec = json.loads(ds.attrs["sweep_spec"])
     done = int(np.sum(ds["done"].values))
@@ -236,7 +236,20 @@ class SweepView:
 
 def register_sweep_accessor() -> None:
     """Register ``ds.locomotor`` on xarray Datasets (once; needs xarray)."""
-    import xarray as xr
+    import xarray as xr  # the sweep extra: only a sweep store calls this, after it has loaded xarray
 
     if not hasattr(xr.Dataset, "locomotor"):
         xr.register_dataset_accessor("locomotor")(SweepView)
+
+
+def register_views() -> None:
+    """Give the result objects their notebook views (``_repr_html_``) and
+    the sweep datasets their accessor (``ds.locomotor``)."""
+    for cls, view in ((FixedPointResult, fixed_point_html), (Stability, stability_html),
+                      (ContinuationResult, continuation_html), (Trajectory, trajectory_html)):
+        cls._repr_html_ = view
+    if register_sweep_accessor not in sweep_store.XARRAY_HOOKS:
+        sweep_store.XARRAY_HOOKS.append(register_sweep_accessor)
+
+
+register_views()

@@ -17,10 +17,12 @@ import shutil
 
 import numpy as np
 
+from ..drawing import Circle, Ground, Line, Polygon, Spring, point3
 from ..model import ModelError
-from .frames import VIEWS, Frames, frames as make_frames
+from ..plots import pyplot
+from ..simulate import Trajectory
+from .frames import Frames, VIEWS, frames as make_frames
 from .player import html_page, html_player
-from .shapes import Circle, Ground, Line, Polygon, Spring, point3
 
 __all__ = ["Animation", "animate", "save_animation", "save_snapshots", "snapshot_figure", "draw_scene", "zigzag", "FORMATS", "check_animation_path"]
 
@@ -124,8 +126,6 @@ def _view_limits(fr: Frames, view: str, k: int):
 
 def figure_for(fr: Frames, width_in: float = 6.4, dpi: int = 80):
     """A figure with one axes per view, sized to the views' aspect."""
-    from ..plots import pyplot
-
     plt = pyplot()
     ratios = []
     for view in fr.views:
@@ -184,7 +184,6 @@ def save_animation(fr: Frames, path: str, dpi: int = 80, title: str | None = Non
         return save_snapshots(fr, path, dpi=max(dpi, 120))
     from matplotlib.animation import FFMpegWriter, PillowWriter
 
-    from ..plots import pyplot
 
     fig, axes, text = figure_for(fr, dpi=dpi)
     writer = PillowWriter(fps=fr.fps) if ext == ".gif" else FFMpegWriter(fps=fr.fps, codec="libx264",
@@ -227,8 +226,6 @@ def snapshot_figure(fr: Frames, dpi: int = 120):
 
 def save_snapshots(fr: Frames, path: str, dpi: int = 120) -> str:
     """:func:`snapshot_figure` written to ``path`` (a .png)."""
-    from ..plots import pyplot
-
     fig = snapshot_figure(fr, dpi)
     try:
         fig.savefig(path, dpi=dpi)
@@ -265,3 +262,16 @@ class Animation:
 def animate(traj, fps: float = 30, speed: float | None = None, views=None) -> Animation:
     """The :class:`Animation` of ``traj`` (see :func:`locomotor.viz.frames`)."""
     return Animation(make_frames(traj, fps=fps, speed=speed, views=views))
+
+
+def _trajectory_animate(self, fps: float = 30, speed: float | None = None, views=None) -> Animation:
+    """The run as an animation (frames at uniform times from the dense
+    output, drawn by the model's ``drawing``; by default slowed to play
+    in about four seconds): a Jupyter notebook plays it inline;
+    ``.save("run.gif")`` writes a file (.gif, .mp4, .html)."""
+    return animate(self, fps=fps, speed=speed, views=views)
+
+
+# the executor layer does not import viz: its Trajectory gets the method here
+_trajectory_animate.__name__ = _trajectory_animate.__qualname__ = "animate"
+Trajectory.animate = _trajectory_animate

@@ -1,0 +1,211 @@
+"""Imports run one way: every import in the package (those inside functions
+included) goes to the importer's own layer or one above it in the layer
+table of docs/design.md, and no import circle closes anywhere.
+
+The layer order is read from that table (its "where" column, row by row),
+so the document and the check cannot drift apart: a new file outside every
+row, or a row the parser cannot read, fails here."""
+from __future__ import annotations
+
+import ast
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+DESIGN = ROOT / "docs" / "design.md"
+
+# The hexapod's gait search (rhex_gait_guess: simulate, then a ReturnMap)
+# and its drawing's shapes are still imported by the model file while
+# rhex.py is being rewritten; rhex_gait_guess_move.patch moves the search to
+# locomotor/reproduce/rhex.py and the shapes' import to locomotor.drawing.
+# Whoever applies that patch deletes this set (the test fails on an entry
+# that no longer occurs, so it cannot outlive the move).
+RHEX_GAIT_GUESS_NOT_YET_MOVED = {
+    ("locomotor.models.rhex", "locomotor.analysis.returnmap"),
+    ("locomotor.models.rhex", "locomotor.simulate"),
+    ("locomotor.models.rhex", "locomotor.viz.shapes"),
+}
+
+
+def layer_table(text: str) -> list[tuple[str, list[str]]]:
+    """(layer, [paths]) of the rows of the table under "## Layers", in order."""
+    section = re.search(r"^## Layers\n(.*?)(?=^## )", text, re.S | re.M)
+    assert section, "docs/design.md has no '## Layers' section"
+    rows = []
+    for line in section.group(1).splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if not line.startswith("|") or len(cells) < 3 or cells[0] in ("layer", "") or set(cells[0]) <= {"-"}:
+            continue
+        rows.append((cells[0], re.findall(r"`([^`]+)`", cells[1])))
+    assert rows and all(paths for _, paths in rows), f"cannot read the layer table: {rows}"
+    return rows
+
+
+def module_name(path: str) -> str:
+    parts = list(Path(path).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def layer_of(path: str, rows) -> int | None:
+    """Index of the row whose "where" entry (a file or a folder/) is the
+    longest match of ``path``."""
+    best = None
+    for i, (_, where) in enumerate(rows):
+        for w in where:
+            if path == w or (w.endswith("/") and path.startswith(w)):
+                if best is None or len(w) > best[1]:
+                    best = (i, len(w))
+    return None if best is None else best[0]
+
+
+def imports_of(sources: dict[str, str]) -> list[tuple[str, str, int]]:
+    """(importer, imported module, line) of every import of the package's
+    own modules in ``sources`` (path -> text), anywhere in the file."""
+    modules = {module_name(p): p for p in sources}
+    packages = {module_name(p) for p in sources if p.endswith("__init__.py")}
+
+    def known(name: str) -> str | None:
+        while name and name not in modules:
+            name = name.rpartition(".")[0]
+        return name or None
+
+    edges = []
+    for path, text in sources.items():
+        me = module_name(path)
+        here = me.split(".") if me in packages else me.split(".")[:-1]
+        for node in ast.walk(ast.parse(text, path)):
+            if isinstance(node, ast.Import):
+                targets = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                if node.level:
+                    base = ".".join(here[: len(here) - node.level + 1] + ([node.module] if node.module else []))
+                else:
+                    base = node.module or ""
+                # "from pkg import sub" imports the submodule; "from mod import name" the module
+                targets = [f"{base}.{a.name}" if f"{base}.{a.name}" in modules else base for a in node.names]
+            else:
+                continue
+            for t in targets:
+                target = known(t)
+                if target is not None and target != me:
+                    edges.append((me, target, node.lineno))
+    return edges
+
+
+def upward(edges, layer: dict[str, int]) -> list[tuple[str, str, int]]:
+    return [(a, b, ln) for a, b, ln in edges if layer[b] > layer[a]]
+
+
+def cycles(edges) -> list[list[str]]:
+    """The import circles: strongly connected sets of more than one module
+    (Tarjan), each as a closed path through it."""
+    graph: dict[str, set[str]] = {}
+    for a, b, _ in edges:
+        graph.setdefault(a, set()).add(b)
+        graph.setdefault(b, set())
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found = []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            members = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                members.append(w)
+                if w == v:
+                    break
+            if len(members) > 1:
+                found.append(_closed_path(graph, set(members)))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def _closed_path(graph, members: set[str]) -> list[str]:
+    start = min(members)
+    # breadth-first back to start inside the set: the shortest circle through it
+    paths = {start: [start]}
+    frontier = [start]
+    while frontier:
+        nxt = []
+        for v in frontier:
+            for w in sorted(graph[v] & members):
+                if w == start:
+                    return paths[v] + [start]
+                if w not in paths:
+                    paths[w] = paths[v] + [w]
+                    nxt.append(w)
+        frontier = nxt
+    raise AssertionError("a strongly connected set without a circle")
+
+
+@pytest.fixture(scope="module")
+def package():
+    rows = layer_table(DESIGN.read_text())
+    sources = {p.relative_to(ROOT).as_posix(): p.read_text() for p in sorted((ROOT / "locomotor").rglob("*.py"))}
+    return rows, sources, imports_of(sources)
+
+
+def test_every_module_has_a_row_in_the_layer_table(package):
+    rows, sources, _ = package
+    homeless = [p for p in sources if layer_of(p, rows) is None]
+    assert not homeless, f"files in no row of the layer table of docs/design.md: {homeless}"
+    assert len(rows) >= 5 and [name for name, _ in rows][-1] == "package namespace"
+
+
+def test_no_import_runs_up_the_layers(package):
+    rows, sources, edges = package
+    layer = {module_name(p): layer_of(p, rows) for p in sources}
+    bad = upward(edges, layer)
+    unexpected = sorted({f"{a} (line {ln}) imports {b}: {rows[layer[a]][0]} -> {rows[layer[b]][0]}"
+                         for a, b, ln in bad if (a, b) not in RHEX_GAIT_GUESS_NOT_YET_MOVED})
+    assert not unexpected, "imports against the layer order:\n" + "\n".join(unexpected)
+    stale = RHEX_GAIT_GUESS_NOT_YET_MOVED - {(a, b) for a, b, _ in bad}
+    assert not stale, f"moved already: delete {sorted(stale)} from RHEX_GAIT_GUESS_NOT_YET_MOVED"
+
+
+def test_no_import_circle(package):
+    _, _, edges = package
+    circles = cycles(edges)
+    assert not circles, "import circles:\n" + "\n".join(" -> ".join(c) for c in circles)
+
+
+def test_the_checks_see_what_they_must():
+    # a synthetic package: an import inside a function that runs up a layer
+    # and closes a circle, a submodule imported as "from . import x", and
+    # a relative import two levels up
+    rows = layer_table("## Layers\n\n| layer | where | holds |\n|---|---|---|\n"
+                       "| low | `pkg/low.py`, `pkg/sub/` | a |\n| high | `pkg/high.py` | b |\n\n## Next\n")
+    assert rows == [("low", ["pkg/low.py", "pkg/sub/"]), ("high", ["pkg/high.py"])]
+    sources = {
+        "pkg/__init__.py": "",
+        "pkg/low.py": "import math\n\ndef f():\n    from .high import g\n    return g\n",
+        "pkg/high.py": "from . import low\nfrom .sub import leaf\n",
+        "pkg/sub/__init__.py": "",
+        "pkg/sub/leaf.py": "from ..low import f\n",
+    }
+    edges = imports_of(sources)
+    assert sorted((a, b) for a, b, _ in edges) == [
+        ("pkg.high", "pkg.low"), ("pkg.high", "pkg.sub.leaf"), ("pkg.low", "pkg.high"), ("pkg.sub.leaf", "pkg.low")]
+    layer = {module_name(p): layer_of(p, rows) for p in sources if p != "pkg/__init__.py"}
+    assert layer == {"pkg.low": 0, "pkg.sub": 0, "pkg.sub.leaf": 0, "pkg.high": 1}
+    assert [(a, b, ln) for a, b, ln in upward(edges, layer)] == [("pkg.low", "pkg.high", 4)]
+    assert cycles(edges) == [["pkg.high", "pkg.low", "pkg.high"]]
+    assert cycles([e for e in edges if e[0] != "pkg.low"]) == []
