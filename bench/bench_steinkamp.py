@@ -37,36 +37,36 @@ def reference_hop(model, p, z):
 
     def stance(t, y):
         dy = np.empty(7)
-        S.sk_stance_flow(t, y, p, dy)
+        S.sk_stance_flow(t, S.stance_view(y), p, S.stance_view(dy))
         return dy
 
     def flight(t, y):
         dy = np.empty(10)
-        S.sk_flight_flow(t, y, p, dy)
+        S.sk_flight_flow(t, S.flight_view(y), p, S.flight_view(dy))
         return dy
 
     def liftoff(t, y):
-        return S.sk_normal_force(y, x, t, p)
+        return S.sk_normal_force(S.stance_view(y), S.stance_view(x), t, p)
     liftoff.terminal, liftoff.direction = True, -1
 
     def touchdown(t, y):
-        return S.sk_touchdown(y, y, t, p)
+        return S.sk_touchdown(S.flight_view(y), S.flight_view(y), t, p)
     touchdown.terminal, touchdown.direction = True, -1
 
     sol = solve_ivp(stance, (0.0, 1.0), x, method="DOP853", rtol=RTOL, atol=ATOL, events=liftoff)
     t_lift, y_lift = sol.t_events[0][0], sol.y_events[0][0]
     xf = np.empty(10)
-    S.sk_liftoff(y_lift, p, xf)
+    S.sk_liftoff(S.stance_view(y_lift), p, S.flight_view(xf))
     t0 = t_lift
     while True:
         sol = solve_ivp(flight, (t0, t0 + 1.0), xf, method="DOP853", rtol=RTOL, atol=ATOL, events=touchdown)
         t_hit, y_hit = sol.t_events[0][0], sol.y_events[0][0]
         # the engine's rule: a strike counts only with the foot approaching the ramp
-        if S.sk_strike_when(y_hit, y_hit, t_hit, p) and t_hit > t_lift:
+        if S.sk_strike_when(S.flight_view(y_hit), S.flight_view(y_hit), t_hit, p) and t_hit > t_lift:
             break
         t0, xf = t_hit + 1e-9, y_hit
     xn = np.empty(7)
-    S.sk_strike(y_hit, p, xn)
+    S.sk_strike(S.flight_view(y_hit), p, S.stance_view(xn))
     return xn[:6], t_hit
 
 

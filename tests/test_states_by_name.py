@@ -1,8 +1,7 @@
 """States by name in model functions: the generator binds x.name,
 x_entry.name, dx.name and x_new.name (the target mode's layout) to x[i]
 at no run-time cost, families x.q[i] to x[first + stride * i], Event args
-to literal arguments; and no model (but the hopper, for now) indexes its
-states by position."""
+to literal arguments; and no model indexes its states by position."""
 import ast
 import inspect
 import math
@@ -311,9 +310,6 @@ def test_rhex_legs_share_one_touchdown_and_one_liftoff_function():
 
 
 # ------------------------------------------------------------- no positional states left
-POSITIONAL_ALLOWED = {"steinkamp_hopper.py"}      # converted by its own issue
-
-
 RECORDED_STATES = {"x_before", "x_after", "x_final"}     # an event's or a run's state
 
 
@@ -349,7 +345,7 @@ def _state_arguments(model):
     return out
 
 
-@pytest.mark.parametrize("name", [n for n in model_names() if not n.startswith("steinkamp")])
+@pytest.mark.parametrize("name", model_names())
 def test_no_model_function_indexes_its_states_by_position(name):
     found = []
     for fn, states in _state_arguments(get_model(name)):
@@ -364,10 +360,33 @@ def test_no_model_file_indexes_states_by_position():
     names = {"x", "xe", "x_entry", "dx", "xn", "x_new", "q", "entry"}
     found = []
     for path in sorted((ROOT / "locomotor" / "models").glob("*.py")):
-        if path.name in POSITIONAL_ALLOWED:
-            continue
         found += [f"{path.name}: {s}" for s in _int_subscripts(ast.parse(path.read_text()), names)]
     assert not found, found
     # the check itself finds what it is for
     probe = "def f(x, dx, e):\n    dx[0] = x[19 + 2 * i] + e.x_before[1] + x[i]\n"
     assert sorted(_int_subscripts(ast.parse(probe), names)) == ["dx[0]", "e.x_before[1]", "x[19 + 2 * i]"]
+
+
+def test_the_hoppers_python_side_views_have_its_modes_layouts():
+    """The hopper's Python-side physics (energies, body positions, the
+    reproduction's foot path) reads states through flight_view and
+    stance_view: their layouts are the modes' own, and a held hopper's
+    modes only append the hand's two states to them."""
+    from locomotor.models.steinkamp_hopper import FLIGHT_LAYOUT, STANCE_LAYOUT, flight_view, stance_view
+
+    for name, layout in (("flight", FLIGHT_LAYOUT), ("stance", STANCE_LAYOUT)):
+        assert get_model("steinkamp-hopper").mode(name).layout == layout
+        held = get_model("steinkamp-hopper-held").mode(name).layout
+        assert held.names == (*layout.names, "hand", "impulse") and held.families == layout.families
+    assert FLIGHT_LAYOUT.families == {"q": (0, 1, 5), "qdot": (5, 1, 5)}
+    held_flight = np.arange(12.0)
+    x = flight_view(held_flight)
+    assert (x.phi, x.thetadot) == (2.0, 9.0)
+    np.testing.assert_array_equal(x.qdot, [5.0, 6.0, 7.0, 8.0, 9.0])
+    s = stance_view(np.zeros(7))
+    s.xc = 0.25
+    s.qdot[1] = -1.0
+    np.testing.assert_array_equal(np.asarray(s), [0, 0, 0, 0, -1.0, 0, 0.25])
+    source = generate_source(get_model("steinkamp-hopper"), False)
+    # the families compile to the index arithmetic the positional code had
+    assert "dx[i] = x[5 + i]" in source and "dx[5 + i] = qdd[i]" in source and "dx[3 + i] = qdd[i]" in source

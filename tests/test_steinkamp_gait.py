@@ -7,7 +7,7 @@ import pytest
 
 from locomotor.analysis import ReturnMap, find_fixed_point, stability
 from locomotor.models import get_model
-from locomotor.models.steinkamp_hopper import IDENTIFIED, sk_stance_flow
+from locomotor.models.steinkamp_hopper import IDENTIFIED, sk_stance_flow, stance_view
 from locomotor.reproduce.steinkamp import SOLVER, gait_metrics, label_modes
 
 
@@ -62,7 +62,7 @@ def test_flow_direction_is_the_zero_eigenvalue(rmap, gait, both):
     s_fd, _ = both
     x = np.concatenate([gait.z, [0.0]])
     dx = np.empty(7)
-    sk_stance_flow(0.0, x, rmap.p, dx)
+    sk_stance_flow(0.0, stance_view(x), rmap.p, stance_view(dx))
     f = dx[:6]
     assert np.linalg.norm(s_fd.jacobian @ f) < 1e-5 * np.linalg.norm(s_fd.jacobian) * np.linalg.norm(f)
     assert min(abs(s_fd.eigenvalues)) < 1e-5
@@ -96,7 +96,7 @@ def test_constraints_hold_over_100_hops_of_the_gait(rmap, gait):
     contact put it and meets the ramp where the strike map says, to 1e-10 m,
     and the hopper is still on its (barely unstable) cycle."""
     import locomotor as lm
-    from locomotor.models.steinkamp_hopper import sk_foot_centre_flight
+    from locomotor.models.steinkamp_hopper import flight_view, sk_foot_centre_flight
 
     p = rmap.p
     traj = lm.simulate(rmap.model, np.concatenate([gait.z, [0.0]]), "stance", rmap.params,
@@ -106,11 +106,11 @@ def test_constraints_hold_over_100_hops_of_the_gait(rmap, gait):
     worst = 0.0
     for e in traj.events:
         if e.name == "liftoff":
-            sk_foot_centre_flight(e.x_after, p, fc)
+            sk_foot_centre_flight(flight_view(e.x_after), p, fc)
             rolled = e.x_before[6] - p.r_f * (e.x_before[0] + e.x_before[2])
             worst = max(worst, abs(fc[1] - p.r_f), abs(fc[0] - rolled))
         elif e.name == "strike":
-            sk_foot_centre_flight(e.x_before, p, fc)
+            sk_foot_centre_flight(flight_view(e.x_before), p, fc)
             worst = max(worst, abs(fc[1] - p.r_f),
                         abs(fc[0] - (e.x_after[6] - p.r_f * (e.x_after[0] + e.x_after[2]))))
     assert worst < 1e-10

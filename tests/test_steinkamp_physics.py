@@ -9,7 +9,7 @@ import pytest
 import locomotor as lm
 from locomotor.models import get_model
 from locomotor.models.steinkamp_hopper import (
-    body_positions, clamped_leg_modes, damping_matrix, energy, momentum_about, nondimensional,
+    body_positions, clamped_leg_modes, damping_matrix, energy, flight_view, momentum_about, nondimensional,
     sk_foot_centre_flight, sk_vectors, stance_accel, stiffness_matrix, swing_mode_damping,
 )
 
@@ -26,7 +26,7 @@ def _drop_state(p, height=0.002, speed=0.5, theta=0.15):
     """A flight state with the foot ``height`` above the ramp, leg swung forward."""
     x = np.array([0.0, 0.0, 0.0, 0.0, theta, speed, -0.3, 0.0, 0.0, 0.0])
     fc = np.empty(2)
-    sk_foot_centre_flight(x, p, fc)
+    sk_foot_centre_flight(flight_view(x), p, fc)
     x[1] += -fc[1] + p.r_f + height
     return x
 
@@ -72,7 +72,7 @@ def test_strike_conserves_angular_momentum_about_contact_point(model):
     assert len(strikes) >= 2
     for e in strikes:
         fc = np.empty(2)
-        sk_foot_centre_flight(e.x_before, p, fc)
+        sk_foot_centre_flight(flight_view(e.x_before), p, fc)
         contact = (fc[0], 0.0)
         H_before = momentum_about(e.x_before, p, "flight", contact)
         H_after = momentum_about(e.x_after, p, "stance", contact)
@@ -142,10 +142,10 @@ def test_liftoff_state_matches_contact_geometry(model):
     worst = 0.0
     traj = lm.simulate(model, _drop_state(p), "flight", model.params_dict(p), t_end=0.4, **TIGHT)
     for e in traj.events_named("liftoff"):
-        sk_foot_centre_flight(e.x_after, p, fc)
+        sk_foot_centre_flight(flight_view(e.x_after), p, fc)
         worst = max(worst, abs(fc[1] - p.r_f), abs(fc[0] - (e.x_before[6] - p.r_f * (e.x_before[0] + e.x_before[2]))))
     for e in traj.events_named("strike"):
-        sk_foot_centre_flight(e.x_before, p, fc)
+        sk_foot_centre_flight(flight_view(e.x_before), p, fc)
         worst = max(worst, abs(fc[0] - (e.x_after[6] - p.r_f * (e.x_after[0] + e.x_after[2]))))
     assert traj.events_named("liftoff") and worst < 1e-12
 

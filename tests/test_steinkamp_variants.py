@@ -208,7 +208,7 @@ def test_kinematics_are_the_derivatives_of_the_positions(name):
     straight path in the coordinates)."""
     from locomotor.models import get_model
     from locomotor.models.steinkamp_hopper import (
-        sk_flight_jacobians, sk_stance_jacobians, sk_vectors,
+        flight_view, sk_flight_jacobians, sk_stance_jacobians, sk_vectors, stance_view,
     )
 
     model = get_model(name)
@@ -230,7 +230,7 @@ def test_kinematics_are_the_derivatives_of_the_positions(name):
 
     x = np.concatenate([q, u])
     J0, J1, b1 = np.empty((2, 5)), np.empty((2, 5)), np.empty(2)
-    sk_flight_jacobians(x, p, J0, J1, b1)
+    sk_flight_jacobians(flight_view(x), p, J0, J1, b1)
     h = 1e-5
     for j in range(5):
         dq = np.zeros(5)
@@ -249,7 +249,7 @@ def test_kinematics_are_the_derivatives_of_the_positions(name):
     w = rng.normal(size=3)
     xs = np.array([*s[:3], *w, s[3]])
     K0, K1, c0, c1 = np.empty((2, 3)), np.empty((2, 3)), np.empty(2), np.empty(2)
-    sk_stance_jacobians(xs, p, K0, K1, c0, c1)
+    sk_stance_jacobians(stance_view(xs), p, K0, K1, c0, c1)
     ws = np.array([*w, 0.0])
     for j in range(3):
         ds = np.zeros(4)

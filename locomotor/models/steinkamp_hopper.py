@@ -82,10 +82,10 @@ import math
 import numpy as np
 
 from ..drawing import Circle, Ground, Line, Polygon
-from ..model import Event, Mode, Model, ModelError, Param, Section
+from ..model import Event, Helper, Mode, Model, ModelError, Param, Section, StateLayout, StateVector
 
 __all__ = [
-    "steinkamp_hopper", "PARAMS", "FLIGHT_STATES", "STANCE_STATES", "SECTION_COORDS",
+    "steinkamp_hopper", "PARAMS", "FLIGHT_STATES", "STANCE_STATES", "SECTION_COORDS", "flight_view", "stance_view",
     "stiffness_matrix", "damping_matrix", "clamped_leg_modes", "swing_mode_damping",
     "flight_accel", "stance_accel", "strike_velocities", "body_positions", "energy",
     "momentum_about", "FIT", "IDENTIFIED", "PROVENANCE", "INITIAL_GUESS", "nondimensional", "clamped_leg_decay_times", "com_height",
@@ -93,6 +93,11 @@ __all__ = [
 
 FLIGHT_STATES = ("X0", "Y0", "phi", "d", "theta", "X0dot", "Y0dot", "phidot", "ddot", "thetadot")
 STANCE_STATES = ("phi", "d", "theta", "phidot", "ddot", "thetadot", "xc")
+# the generalized coordinates q and their rates, as the paper's M q'' = ... indexes them
+FLIGHT_FAMILIES = {"q": FLIGHT_STATES[:5], "qdot": FLIGHT_STATES[5:10]}
+STANCE_FAMILIES = {"q": STANCE_STATES[:3], "qdot": STANCE_STATES[3:6]}
+FLIGHT_LAYOUT = StateLayout.of("flight", FLIGHT_STATES, FLIGHT_FAMILIES)
+STANCE_LAYOUT = StateLayout.of("stance", STANCE_STATES, STANCE_FAMILIES)
 SECTION_COORDS = ("phi", "d", "theta", "phidot", "ddot", "thetadot")
 
 PARAMS = (
@@ -322,10 +327,10 @@ def sk_flight_jacobians(x, p, J0, J1, bias1):
     """COM Jacobians (2 x 5) of body and leg in flight, and the leg's
     velocity-dependent acceleration (the body's is zero)."""
     v = np.empty(10)
-    sk_vectors(x[2], x[3], x[4], p, v)
-    w = x[7]
-    wpsi = x[7] + x[9]
-    dd = x[8]
+    sk_vectors(x.phi, x.d, x.theta, p, v)
+    w = x.phidot
+    wpsi = x.phidot + x.thetadot
+    dd = x.ddot
     for i in range(2):
         for j in range(5):
             J0[i, j] = 0.0
@@ -341,7 +346,7 @@ def sk_flight_jacobians(x, p, J0, J1, bias1):
     J1[0, 4] = -v[3] + v[8]
     J1[1, 4] = v[2] + v[9]
     # d/dt^2 (A + B) at fixed q'': A's bias less psi'^2 B
-    abx, aby = sk_pin_bias(v, w, dd, x[7] + p.slot_in_leg * x[9], x[3])
+    abx, aby = sk_pin_bias(v, w, dd, x.phidot + p.slot_in_leg * x.thetadot, x.d)
     bias1[0] = abx - wpsi * wpsi * v[2]
     bias1[1] = aby - wpsi * wpsi * v[3]
 
@@ -372,7 +377,7 @@ def sk_flight_dynamics(x, p, fx, rmy, qdd):
     M[4, 2] += p.I1
     M[4, 4] += p.I1
     f = np.empty(2)
-    sk_spring(x[3], x[4], x[8], x[9], p, f)
+    sk_spring(x.d, x.theta, x.ddot, x.thetadot, p, f)
     rhs[3] += f[0]
     rhs[4] += f[1]
     rhs[0] += fx
@@ -384,10 +389,10 @@ def sk_stance_jacobians(x, p, J0, J1, bias0, bias1):
     """COM Jacobians (2 x 3) of body and leg in stance on (phi, d, theta),
     and their velocity-dependent accelerations."""
     v = np.empty(10)
-    sk_vectors(x[0], x[1], x[2], p, v)
-    w = x[3]
-    dd = x[4]
-    wpsi = x[3] + x[5]
+    sk_vectors(x.phi, x.d, x.theta, p, v)
+    w = x.phidot
+    dd = x.ddot
+    wpsi = x.phidot + x.thetadot
     rf = p.r_f
     # R0 = F - Fv - A, R1 = F - Fv + B, F = (xc - r_f psi, r_f); perp(u) = (-uy, ux)
     J0[0, 0] = -rf + v[5] + v[1]
@@ -402,7 +407,7 @@ def sk_stance_jacobians(x, p, J0, J1, bias0, bias1):
     J1[1, 1] = 0.0
     J1[0, 2] = J1[0, 0]
     J1[1, 2] = J1[1, 0]
-    abx, aby = sk_pin_bias(v, w, dd, x[3] + p.slot_in_leg * x[5], x[1])
+    abx, aby = sk_pin_bias(v, w, dd, x.phidot + p.slot_in_leg * x.thetadot, x.d)
     bias0[0] = wpsi * wpsi * v[4] - abx
     bias0[1] = wpsi * wpsi * v[5] - aby
     bias1[0] = wpsi * wpsi * (v[4] - v[2])
@@ -445,7 +450,7 @@ def sk_stance_dynamics(x, p, fx, rmy, qdd):
         rhs[i] = p.m0 * (J0[0, i] * (p.g_x - bias0[0]) + J0[1, i] * (p.g_y - bias0[1])) \
             + p.m1 * (J1[0, i] * (p.g_x - bias1[0]) + J1[1, i] * (p.g_y - bias1[1]))
     f = np.empty(2)
-    sk_spring(x[1], x[2], x[4], x[5], p, f)
+    sk_spring(x.d, x.theta, x.ddot, x.thetadot, p, f)
     rhs[1] += f[0]
     rhs[2] += f[1]
     for i in range(3):
@@ -460,9 +465,9 @@ def sk_stance_dynamics(x, p, fx, rmy, qdd):
 
 def sk_foot_centre_flight(x, p, out):
     v = np.empty(10)
-    sk_vectors(x[2], x[3], x[4], p, v)
-    out[0] = x[0] + v[0] + v[4]
-    out[1] = x[1] + v[1] + v[5]
+    sk_vectors(x.phi, x.d, x.theta, p, v)
+    out[0] = x.X0 + v[0] + v[4]
+    out[1] = x.Y0 + v[1] + v[5]
 
 
 # --------------------------------------------------------------- flight mode
@@ -470,8 +475,8 @@ def sk_flight_flow(t, x, p, dx):
     qdd = np.empty(5)
     sk_flight_accel(x, p, qdd)
     for i in range(5):
-        dx[i] = x[5 + i]
-        dx[5 + i] = qdd[i]
+        dx.q[i] = x.qdot[i]
+        dx.qdot[i] = qdd[i]
 
 
 def sk_touchdown(x, xe, tau, p):
@@ -487,25 +492,25 @@ def sk_strike_when(x, xe, tau, p):
     normal velocity and acceleration, and a threshold a rounding error below
     zero must not re-enter stance."""
     v = np.empty(10)
-    sk_vectors(x[2], x[3], x[4], p, v)
-    wpsi = x[7] + x[9]
+    sk_vectors(x.phi, x.d, x.theta, p, v)
+    wpsi = x.phidot + x.thetadot
     # d/dt of Y0 + A_y + F_y: A' = w perp(A) + d' e + theta' dA/dtheta, F' = psi' perp(F)
-    vy = x[6] + x[7] * v[0] + x[8] * v[7] + x[9] * v[9] + wpsi * v[4]
+    vy = x.Y0dot + x.phidot * v[0] + x.ddot * v[7] + x.thetadot * v[9] + wpsi * v[4]
     return vy < -1e-4
 
 
 def sk_flight_fell(x, xe, tau, p):
-    return x[2] * x[2] - 1.0
+    return x.phi * x.phi - 1.0
 
 
 def sk_strike(x, p, xn):
     """Plastic foot strike (sec. 3, 4): M_stance u+ = G^T M_flight q'-."""
     fc = np.empty(2)
     sk_foot_centre_flight(x, p, fc)
-    xn[0] = x[2]
-    xn[1] = x[3]
-    xn[2] = x[4]
-    xn[6] = fc[0] + p.r_f * (x[2] + x[4])
+    xn.phi = x.phi
+    xn.d = x.d
+    xn.theta = x.theta
+    xn.xc = fc[0] + p.r_f * (x.phi + x.theta)
     J0f = np.empty((2, 5))
     J1f = np.empty((2, 5))
     b1f = np.empty(2)
@@ -513,8 +518,8 @@ def sk_strike(x, p, xn):
     v1x = 0.0
     v1y = 0.0
     for j in range(5):
-        v1x += J1f[0, j] * x[5 + j]
-        v1y += J1f[1, j] * x[5 + j]
+        v1x += J1f[0, j] * x.qdot[j]
+        v1y += J1f[1, j] * x.qdot[j]
     J0 = np.empty((2, 3))
     J1 = np.empty((2, 3))
     b0 = np.empty(2)
@@ -524,14 +529,14 @@ def sk_strike(x, p, xn):
     sk_stance_mass(J0, J1, p, M)
     rhs = np.zeros(3)
     for i in range(3):
-        rhs[i] = p.m0 * (J0[0, i] * x[5] + J0[1, i] * x[6]) + p.m1 * (J1[0, i] * v1x + J1[1, i] * v1y)
-    rhs[0] += p.I0 * x[7] + p.I1 * (x[7] + x[9])
-    rhs[2] += p.I1 * (x[7] + x[9])
+        rhs[i] = p.m0 * (J0[0, i] * x.X0dot + J0[1, i] * x.Y0dot) + p.m1 * (J1[0, i] * v1x + J1[1, i] * v1y)
+    rhs[0] += p.I0 * x.phidot + p.I1 * (x.phidot + x.thetadot)
+    rhs[2] += p.I1 * (x.phidot + x.thetadot)
     u = np.empty(3)
     sk_solve(M, rhs, 3, u)
-    xn[3] = u[0]
-    xn[4] = u[1]
-    xn[5] = u[2]
+    xn.phidot = u[0]
+    xn.ddot = u[1]
+    xn.thetadot = u[2]
 
 
 # --------------------------------------------------------------- stance mode
@@ -539,9 +544,9 @@ def sk_stance_flow(t, x, p, dx):
     qdd = np.empty(3)
     sk_stance_accel(x, p, qdd)
     for i in range(3):
-        dx[i] = x[3 + i]
-        dx[3 + i] = qdd[i]
-    dx[6] = 0.0
+        dx.q[i] = x.qdot[i]
+        dx.qdot[i] = qdd[i]
+    dx.xc = 0.0
 
 
 def sk_normal_force(x, xe, tau, p):
@@ -550,37 +555,37 @@ def sk_normal_force(x, xe, tau, p):
 
 
 def sk_stance_fell(x, xe, tau, p):
-    return x[0] * x[0] - 1.0
+    return x.phi * x.phi - 1.0
 
 
 def sk_liftoff(x, p, xn):
     """Stance -> flight: the state is continuous (sec. 3.1)."""
     v = np.empty(10)
-    sk_vectors(x[0], x[1], x[2], p, v)
-    psi = x[0] + x[2]
-    fcx = x[6] - p.r_f * psi
-    xn[0] = fcx - v[4] - v[0]
-    xn[1] = p.r_f - v[5] - v[1]
-    xn[2] = x[0]
-    xn[3] = x[1]
-    xn[4] = x[2]
+    sk_vectors(x.phi, x.d, x.theta, p, v)
+    psi = x.phi + x.theta
+    fcx = x.xc - p.r_f * psi
+    xn.X0 = fcx - v[4] - v[0]
+    xn.Y0 = p.r_f - v[5] - v[1]
+    xn.phi = x.phi
+    xn.d = x.d
+    xn.theta = x.theta
     J0 = np.empty((2, 3))
     J1 = np.empty((2, 3))
     b0 = np.empty(2)
     b1 = np.empty(2)
     sk_stance_jacobians(x, p, J0, J1, b0, b1)
-    xn[5] = J0[0, 0] * x[3] + J0[0, 1] * x[4] + J0[0, 2] * x[5]
-    xn[6] = J0[1, 0] * x[3] + J0[1, 1] * x[4] + J0[1, 2] * x[5]
-    xn[7] = x[3]
-    xn[8] = x[4]
-    xn[9] = x[5]
+    xn.X0dot = J0[0, 0] * x.phidot + J0[0, 1] * x.ddot + J0[0, 2] * x.thetadot
+    xn.Y0dot = J0[1, 0] * x.phidot + J0[1, 1] * x.ddot + J0[1, 2] * x.thetadot
+    xn.phidot = x.phidot
+    xn.ddot = x.ddot
+    xn.thetadot = x.thetadot
 
 
 # --------------------------------------------------------------- section
 def sk_lift_strike(z, p, s, x):
     for i in range(6):
         x[i] = z[i]
-    x[6] = 0.0
+    x.xc = 0.0
 
 
 def sk_reduce_strike(x, p, s, z):
@@ -589,52 +594,65 @@ def sk_reduce_strike(x, p, s, z):
 
 
 # --------------------------------------------------------------- Python-side physics
+def flight_view(x) -> StateVector:
+    """A flight state (or a longer buffer led by one, a held hopper's) as a
+    view by name (``x.phi``, ``x.qdot[i]``) of the same memory, to call the
+    model's functions from Python."""
+    return StateVector(x, FLIGHT_LAYOUT)
+
+
+def stance_view(x) -> StateVector:
+    """A stance state (or a longer buffer led by one) as a view by name."""
+    return StateVector(x, STANCE_LAYOUT)
+
+
 def _pv(model, params):
     return params if hasattr(params, "_names") and "k_dd" in params._names else model.param_vector(params)
 
 
 def flight_accel(x, p) -> np.ndarray:
     out = np.empty(5)
-    sk_flight_accel(np.asarray(x, float), p, out)
+    sk_flight_accel(flight_view(x), p, out)
     return out
 
 
 def stance_accel(x, p):
     """(q'', normal force) in stance."""
     out = np.empty(3)
-    n = sk_stance_accel(np.asarray(x, float), p, out)
+    n = sk_stance_accel(stance_view(x), p, out)
     return out, n
 
 
 def strike_velocities(x, p) -> np.ndarray:
     xn = np.empty(7)
-    sk_strike(np.asarray(x, float), p, xn)
+    sk_strike(flight_view(x), p, stance_view(xn))
     return xn
 
 
 def body_positions(x, p, mode: str):
     """(R0, v0, omega0, R1, v1, omega1) of both COMs in the ground frame."""
-    x = np.asarray(x, float)
     if mode == "stance":
-        xf = np.empty(10)
-        sk_liftoff(x, p, xf)
-        x = xf
+        flight = flight_view(np.empty(10))
+        sk_liftoff(stance_view(x), p, flight)
+        x = flight
+    else:
+        x = flight_view(x)
     v = np.empty(10)
-    sk_vectors(x[2], x[3], x[4], p, v)
+    sk_vectors(x.phi, x.d, x.theta, p, v)
     J0 = np.empty((2, 5))
     J1 = np.empty((2, 5))
     b1 = np.empty(2)
     sk_flight_jacobians(x, p, J0, J1, b1)
-    R0 = x[0:2].copy()
+    R0 = np.array([x.X0, x.Y0])
     R1 = R0 + v[0:2] + v[2:4]
-    return R0, x[5:7].copy(), x[7], R1, J1 @ x[5:10], x[7] + x[9]
+    return R0, np.array([x.X0dot, x.Y0dot]), x.phidot, R1, J1 @ x.qdot, x.phidot + x.thetadot
 
 
 def energy(x, p, mode: str) -> float:
     """Kinetic + gravitational + spring energy (J)."""
     R0, v0, w0, R1, v1, w1 = body_positions(x, p, mode)
-    x = np.asarray(x, float)
-    d, th = (x[1], x[2]) if mode == "stance" else (x[3], x[4])
+    x = stance_view(x) if mode == "stance" else flight_view(x)
+    d, th = x.d, x.theta
     K = np.array([[p.k_dd, p.k_dt], [p.k_dt, p.k_tt]])
     q = np.array([d, th])
     gvec = np.array([p.g_x, p.g_y])
@@ -870,12 +888,11 @@ def sk_drawing(mode, x, p):
     (a clamped beam's deflection: the pin d along the slot), the leg from
     the pin to the round foot (radius r_f, rolling on the ramp in stance)
     and both COMs."""
-    q = np.array([x[i] for i in range(len(x))])
+    q = x
     if mode == "stance":
-        flight_state = np.empty(10)
-        sk_liftoff(q, p, flight_state)
-        q = flight_state
-    X0, Y0, phi, d, theta = q[0], q[1], q[2], q[3], q[4]
+        q = flight_view(np.empty(10))
+        sk_liftoff(stance_view([getattr(x, name) for name in STANCE_STATES]), p, q)
+    X0, Y0, phi, d, theta = q.X0, q.Y0, q.phi, q.d, q.theta
     v = np.empty(10)
     sk_vectors(phi, d, theta, p, v)
     cg, sg = math.cos(p.gamma), math.sin(p.gamma)
@@ -938,85 +955,85 @@ def sk_tail_force(X0, V0x, phi, w, h, p, out):
 def sk_stance_body_x(x, p, out):
     """(X, X') of the body COM in stance."""
     v = np.empty(10)
-    sk_vectors(x[0], x[1], x[2], p, v)
+    sk_vectors(x.phi, x.d, x.theta, p, v)
     J0 = np.empty((2, 3))
     J1 = np.empty((2, 3))
     b0 = np.empty(2)
     b1 = np.empty(2)
     sk_stance_jacobians(x, p, J0, J1, b0, b1)
-    out[0] = x[6] - p.r_f * (x[0] + x[2]) - v[4] - v[0]
-    out[1] = J0[0, 0] * x[3] + J0[0, 1] * x[4] + J0[0, 2] * x[5]
+    out[0] = x.xc - p.r_f * (x.phi + x.theta) - v[4] - v[0]
+    out[1] = J0[0, 0] * x.phidot + J0[0, 1] * x.ddot + J0[0, 2] * x.thetadot
 
 
 def sk_held_flight_flow(t, x, p, dx):
     tf = np.empty(2)
-    sk_tail_force(x[0], x[5], x[2], x[7], x[10], p, tf)
+    sk_tail_force(x.X0, x.X0dot, x.phi, x.phidot, x.hand, p, tf)
     qdd = np.empty(5)
     sk_flight_dynamics(x, p, tf[0], tf[1], qdd)
     for i in range(5):
-        dx[i] = x[5 + i]
-        dx[5 + i] = qdd[i]
-    dx[10] = p.v_l
-    dx[11] = tf[0]
+        dx.q[i] = x.qdot[i]
+        dx.qdot[i] = qdd[i]
+    dx.hand = p.v_l
+    dx.impulse = tf[0]
 
 
 def sk_held_stance_flow(t, x, p, dx):
     b = np.empty(2)
     sk_stance_body_x(x, p, b)
     tf = np.empty(2)
-    sk_tail_force(b[0], b[1], x[0], x[3], x[7], p, tf)
+    sk_tail_force(b[0], b[1], x.phi, x.phidot, x.hand, p, tf)
     qdd = np.empty(3)
     sk_stance_dynamics(x, p, tf[0], tf[1], qdd)
     for i in range(3):
-        dx[i] = x[3 + i]
-        dx[3 + i] = qdd[i]
-    dx[6] = 0.0
-    dx[7] = p.v_l
-    dx[8] = tf[0]
+        dx.q[i] = x.qdot[i]
+        dx.qdot[i] = qdd[i]
+    dx.xc = 0.0
+    dx.hand = p.v_l
+    dx.impulse = tf[0]
 
 
 def sk_held_normal_force(x, xe, tau, p):
     b = np.empty(2)
     sk_stance_body_x(x, p, b)
     tf = np.empty(2)
-    sk_tail_force(b[0], b[1], x[0], x[3], x[7], p, tf)
+    sk_tail_force(b[0], b[1], x.phi, x.phidot, x.hand, p, tf)
     qdd = np.empty(3)
     return sk_stance_dynamics(x, p, tf[0], tf[1], qdd)
 
 
 def sk_held_strike(x, p, xn):
     sk_strike(x, p, xn)
-    xn[7] = x[10]
-    xn[8] = x[11]
+    xn.hand = x.hand
+    xn.impulse = x.impulse
 
 
 def sk_held_liftoff(x, p, xn):
     sk_liftoff(x, p, xn)
-    xn[10] = x[7]
-    xn[11] = x[8]
+    xn.hand = x.hand
+    xn.impulse = x.impulse
 
 
 def sk_held_lift_strike(z, p, s, x):
     for i in range(6):
         x[i] = z[i]
-    x[6] = 0.0
-    x[7] = z[6]
-    x[8] = 0.0
+    x.xc = 0.0
+    x.hand = z[6]
+    x.impulse = 0.0
 
 
 def sk_held_reduce_strike(x, p, s, z):
     for i in range(6):
         z[i] = x[i]
-    z[6] = x[7] - x[6]
+    z[6] = x.hand - x.xc
 
 
 def tail_ahead_of_contact(z, p) -> float:
     """X_m - xc of the tail point at the post-strike state ``z`` (stance,
     6 coordinates): where a hand exerting no spring force would be."""
-    x = np.concatenate([np.asarray(z, float)[:6], [0.0]])
+    x = stance_view(np.concatenate([np.asarray(z, float)[:6], [0.0]]))
     b = np.empty(2)
     sk_stance_body_x(x, p, b)
-    c, s = math.cos(x[0]), math.sin(x[0])
+    c, s = math.cos(x.phi), math.sin(x.phi)
     return float(b[0] + c * p.tail_bx - s * p.tail_by)
 
 
@@ -1062,7 +1079,8 @@ def steinkamp_hopper(slot: str = "body", held: bool = False) -> Model:
         raise ModelError(f"slot = {slot!r}; allowed: 'body', 'leg'")
     if held and slot != "body":
         raise ModelError("held = True: only with slot = 'body' (the paper's launch model)")
-    extra_helpers = (sk_strike, sk_liftoff, sk_tail_force, sk_stance_body_x) if held else ()
+    extra_helpers = (Helper(sk_strike, x="flight", xn="stance"), Helper(sk_liftoff, x="stance", xn="flight"),
+                     sk_tail_force, Helper(sk_stance_body_x, x="stance")) if held else ()
     if held:
         return _held_model(extra_helpers)
     flight = Mode(
@@ -1073,6 +1091,7 @@ def steinkamp_hopper(slot: str = "body", held: bool = False) -> Model:
             Event("fell", sk_flight_fell, +1, terminal="the body pitched past 1 rad in flight"),
         ),
         doc="5 DOF: body COM, body angle, slot displacement d, relative angle theta",
+        families=FLIGHT_FAMILIES,
     )
     stance = Mode(
         "stance", STANCE_STATES, sk_stance_flow,
@@ -1082,6 +1101,7 @@ def steinkamp_hopper(slot: str = "body", held: bool = False) -> Model:
             Event("fell", sk_stance_fell, +1, terminal="the body pitched past 1 rad in stance"),
         ),
         doc="3 DOF: the foot rolls without slipping; xc fixes where",
+        families=STANCE_FAMILIES,
     )
     section = Section(
         "strike", "flight", "strike", SECTION_COORDS, sk_lift_strike, sk_reduce_strike,
@@ -1103,9 +1123,11 @@ def steinkamp_hopper(slot: str = "body", held: bool = False) -> Model:
         initial_conditions={"identified-gait": ("stance", dict(zip(STANCE_STATES, (*gait_z, 0.0))))},
         presets={"identified": dict(identified), "gait-fit": _declared_except(FIT["params"]),
                  "initial": _declared_except(INITIAL_GUESS)},
-        helpers=(sk_solve, sk_vectors, sk_pin_bias, sk_spring, sk_flight_jacobians, sk_flight_accel,
-                 sk_flight_dynamics, sk_stance_jacobians, sk_stance_mass, sk_stance_accel, sk_stance_dynamics,
-                 sk_foot_centre_flight, *extra_helpers),
+        helpers=(sk_solve, sk_vectors, sk_pin_bias, sk_spring, Helper(sk_flight_jacobians, x="flight"),
+                 Helper(sk_flight_accel, x="flight"), Helper(sk_flight_dynamics, x="flight"),
+                 Helper(sk_stance_jacobians, x="stance"), sk_stance_mass, Helper(sk_stance_accel, x="stance"),
+                 Helper(sk_stance_dynamics, x="stance"), Helper(sk_foot_centre_flight, x="flight"),
+                 *extra_helpers),
         derived=DERIVED if slot == "body" else {**DERIVED, "slot_in_leg": lambda q: 1.0},
         doc=__doc__ if slot == "body" else SLOT_LEG_DOC,
         drawing=sk_drawing,
@@ -1122,6 +1144,7 @@ def _held_model(extra_helpers) -> Model:
             Event("fell", sk_flight_fell, +1, terminal="the body pitched past 1 rad in flight"),
         ),
         doc="5 DOF as the free hopper, the hand's position and the impulse it has given the hopper",
+        families=FLIGHT_FAMILIES,
     )
     stance = Mode(
         "stance", (*STANCE_STATES, "hand", "impulse"), sk_held_stance_flow,
@@ -1131,6 +1154,7 @@ def _held_model(extra_helpers) -> Model:
             Event("fell", sk_stance_fell, +1, terminal="the body pitched past 1 rad in stance"),
         ),
         doc="3 DOF as the free hopper, the hand's position and impulse",
+        families=STANCE_FAMILIES,
     )
     section = Section(
         "strike", "flight", "strike", (*SECTION_COORDS, "hand_ahead"), sk_held_lift_strike,

@@ -483,7 +483,7 @@ def format_fall(r: dict) -> str:
 # --------------------------------------------------------------- Fig. 6b
 def _foot_apexes(model, p, traj):
     """(distance of the foot at each strike, highest foot height in the flight before)."""
-    from ..models.steinkamp_hopper import sk_foot_centre_flight
+    from ..models.steinkamp_hopper import flight_view, sk_foot_centre_flight
 
     fl = model.mode_index("flight")
     fc = np.empty(2)
@@ -491,7 +491,7 @@ def _foot_apexes(model, p, traj):
     current = None
     for i in range(len(traj.t)):
         if int(traj.mode[i]) == fl:
-            sk_foot_centre_flight(traj.x[i, :10], p, fc)
+            sk_foot_centre_flight(flight_view(traj.x[i]), p, fc)
             h = fc[1] - p.r_f
             current = h if current is None else max(current, h)
         elif current is not None:
@@ -541,14 +541,14 @@ def steinkamp_fig6b(out_dir: Path | None = None, plot: str | None = None, *, per
         plt = pyplot()
 
         t = traj.t
-        from ..models.steinkamp_hopper import sk_foot_centre_flight
+        from ..models.steinkamp_hopper import flight_view, sk_foot_centre_flight
 
         fc = np.empty(2)
         xs, ys = [], []
         for i in range(len(t)):
             m = int(traj.mode[i])
             if m == rm.model.mode_index("flight"):
-                sk_foot_centre_flight(traj.x[i, :10], rm.p, fc)
+                sk_foot_centre_flight(flight_view(traj.x[i]), rm.p, fc)
                 xs.append(fc[0])
                 ys.append(fc[1] - rm.p.r_f)
             else:
@@ -998,14 +998,14 @@ def format_fig12(r: dict) -> str:
 # --------------------------------------------------------------- Fig. 5 and the short-period gait
 def foot_path(model, p, traj) -> np.ndarray:
     """The foot centre (X, Y) in the ramp frame at each sample of ``traj``."""
-    from ..models.steinkamp_hopper import sk_foot_centre_flight
+    from ..models.steinkamp_hopper import flight_view, sk_foot_centre_flight
 
     fl = model.mode_index("flight")
     fc = np.empty(2)
     out = np.empty((len(traj.t), 2))
     for i in range(len(traj.t)):
         if int(traj.mode[i]) == fl:
-            sk_foot_centre_flight(traj.x[i, :10], p, fc)
+            sk_foot_centre_flight(flight_view(traj.x[i]), p, fc)
             out[i] = fc
         else:
             out[i] = (traj.x[i, 6] - p.r_f * (traj.x[i, 0] + traj.x[i, 2]), p.r_f)
