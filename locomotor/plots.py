@@ -51,7 +51,7 @@ def pyplot():
             matplotlib.use("Agg")
         except Exception:  # pragma: no cover - backend already fixed
             pass
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # matplotlib (~0.3 s at import) only when a figure is drawn
 
     return plt
 
@@ -512,7 +512,7 @@ def plot_sweep(store, var: str | None = None, *, x: str | None = None, y: str | 
     their first value.
     """
     from matplotlib.colors import BoundaryNorm, ListedColormap  # matplotlib only when drawing (see pyplot)
-    from matplotlib.patches import Patch
+    from matplotlib.patches import Patch  # matplotlib (~0.3 s at import) only when a figure is drawn
 
     ds = store if hasattr(store, "data_vars") else open_sweep(store)
     plane = SweepPlane(ds, x, y, select)

@@ -212,7 +212,7 @@ class Trajectory:
         repeats at each event (before and after), so select with
         ``ds.drop_duplicates("t", keep="last").sel(t=..., method="nearest")``."""
         try:
-            import xarray as xr
+            import xarray as xr  # the optional 'sweep' extra
         except ImportError as exc:  # pragma: no cover - depends on the extra
             raise ImportError("to_xarray needs xarray: pip install 'locomotor[sweep]'") from exc
         data = {"mode": ("t", np.array([self.mode_names[int(m)] for m in self.mode]), {"long_name": "mode"})}
@@ -237,7 +237,7 @@ class Trajectory:
 
 def _pandas():
     try:
-        import pandas
+        import pandas  # pandas: the optional 'data' extra
     except ImportError as exc:  # pragma: no cover - depends on the extra
         raise ImportError("data frames need pandas: pip install 'locomotor[data]'") from exc
     return pandas

@@ -36,6 +36,7 @@ Equilibria*, SIAM 2000, ch. 3).
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
@@ -43,8 +44,8 @@ import numpy as np
 
 from ..engine import status as st
 from ..model import ModelError
-from .iterated import IteratedMap, iterated_map
 from .differences import central_jacobian, central_points, central_steps, columns_from_rows
+from .iterated import IteratedMap, iterated_map
 from .returnmap import ReturnMap, outcome_of_return
 from .stability import Stability, find_fixed_point, stability, verdict_of
 
@@ -229,7 +230,7 @@ class ContinuationResult:
     def to_dataframe(self):
         """One row per point (needs pandas)."""
         try:
-            import pandas as pd
+            import pandas as pd  # pandas: the optional 'data' extra
         except ImportError:  # pragma: no cover - depends on the environment
             raise ModelError("to_dataframe needs pandas (pip install pandas)") from None
         rows = []
@@ -1018,7 +1019,7 @@ class Branch:
         by coordinate (``z0``, ``z1``... without names), max |lambda|, the
         verdict and each eigenvalue (needs pandas)."""
         try:
-            import pandas as pd
+            import pandas as pd  # pandas: the optional 'data' extra
         except ImportError:  # pragma: no cover - depends on the environment
             raise ModelError("to_dataframe needs pandas (pip install pandas)") from None
         rows = []
@@ -1043,8 +1044,6 @@ def continue_fixed_points(rmap: ReturnMap, param: str, values: Sequence[float], 
     last two; when Newton fails the parameter step is halved (down to
     ``min_step``) before giving up, and the branch so far is kept.
     """
-    import warnings
-
     warnings.warn("continue_fixed_points is deprecated: use locomotor.continuation(rmap, param, start, stop, "
                   "guess), which follows the branch through folds and locates its bifurcations",
                   DeprecationWarning, stacklevel=2)

@@ -355,6 +355,7 @@ def identify(rmap: ReturnMap, z0, targets: Sequence[Target], free: Mapping[str, 
     fixed_point_tol = check_number("fixed_point_tol", fixed_point_tol, 0.0, 1.0)
     stages = check_integer("stages", stages, 1, 1000)
 
+    # scipy.optimize/integrate cost ~0.7 s at import; only this computation needs them
     from scipy.optimize import least_squares
 
     chain = _Chain(rmap, names, lows, highs, targets, method, fixed_point_tol)

@@ -40,6 +40,7 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
+from ..engine import SolverOptions, engine_for
 from ..model import Model, ModelError
 from . import reference as ref
 from .differences import central_jacobian
@@ -104,8 +105,6 @@ def check_time_reversal(model: Model, mode: str, params: Mapping | np.ndarray | 
     if flow is not None:
         fn = flow
     elif compiled:
-        from ..engine import engine_for
-
         eng, mi = engine_for(model), model.mode_index(mode)
 
         def fn(tt, x, pp, dx):
@@ -166,8 +165,6 @@ def engine_runner():
     differences of such runs (rtol = atol = 1e-13, step 1e-5: about 1e-8).
     (The engine's variational runs return D(T o r), the transition included,
     which cannot be split when T is singular, as SLIP's touchdown map is.)"""
-    from ..engine import SolverOptions, engine_for
-
     class _EngineRunner:
         name = "engine"
         opts = SolverOptions(rtol=1e-13, atol=1e-13)

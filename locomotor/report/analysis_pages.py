@@ -105,7 +105,7 @@ class ColourScale:
 
 
 def _ticks(lo: float, hi: float, n: int = 6) -> list[float]:
-    from matplotlib.ticker import MaxNLocator
+    from matplotlib.ticker import MaxNLocator  # matplotlib (~0.3 s at import) only when a figure is drawn
 
     if not (math.isfinite(lo) and math.isfinite(hi)) or lo == hi:
         return [lo]

@@ -191,7 +191,7 @@ def _cobweb(rm, fp_z, jacobian, returns: int) -> tuple[str, str, dict]:
                  f"({others}) held on the fixed point; the cobweb follows the first coordinate of "
                  f"{it.completed} true returns from a start off the fixed point, whose other "
                  "coordinates move too, so its steps need not land on the curve. " + start_words)
-    from matplotlib.ticker import MaxNLocator
+    from matplotlib.ticker import MaxNLocator  # matplotlib (~0.3 s at import) only when a figure is drawn
 
     for axis in (ax.xaxis, ax.yaxis):   # a narrow range's ticks (0.1950 ... 0.2100) ran into each other
         axis.set_major_locator(MaxNLocator(4))

@@ -123,7 +123,7 @@ _SVG_START = re.compile(r"<svg\b", re.S)
 def svg_of_figure(fig, close: bool = True) -> str:
     """A matplotlib figure as an inline <svg> element (text as text, no
     metadata, no namespace declarations: none is needed inside HTML)."""
-    import matplotlib
+    import matplotlib  # matplotlib (~0.3 s at import) only when a figure is drawn
 
     buf = io.StringIO()
     with matplotlib.rc_context({"svg.fonttype": "none", "svg.hashsalt": "locomotor"}):

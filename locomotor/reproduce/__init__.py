@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import functools
 import importlib
+import inspect
 import json
 import math
 import shutil
@@ -18,8 +19,13 @@ from typing import Callable
 import click
 import numpy as np
 
+from ..analysis import ReturnMap, find_fixed_point, stability
 from ..model import ModelError
+from ..models.slip import apex_energy
 from ..outputs import copy_file
+from ..plots import flagship_figure
+from ..simulate import simulate
+from .comparisons import comparisons_of
 
 __all__ = ["ENTRIES", "Entry", "run_entry", "slip_seyfarth", "with_comparisons"]
 
@@ -41,10 +47,6 @@ def slip_seyfarth(out_dir: Path | None = None, plot: str | None = None, *, pertu
     (m = 80 kg, L0 = 1 m, k = 20 kN/m, touchdown angle 68 deg, the energy of a
     1 m apex at 5 m/s), its eigenvalue by two independent Jacobians, and the
     return-map iterates from a perturbed apex."""
-    from ..analysis import ReturnMap, find_fixed_point, stability
-    from ..models.slip import apex_energy
-    from ..simulate import simulate
-
     energy = apex_energy(80.0, 9.81, 1.0, 5.0)
     rm = ReturnMap("slip", "apex", fixed={"E": energy})
     fp = find_fixed_point(rm, [1.0])
@@ -71,8 +73,6 @@ def slip_seyfarth(out_dir: Path | None = None, plot: str | None = None, *, pertu
     }
     path = plot or (str(Path(out_dir) / "slip_seyfarth.png") if out_dir else None)
     if path:
-        from ..plots import flagship_figure
-
         Path(path).parent.mkdir(parents=True, exist_ok=True)
         flagship_figure(traj, it, rm.coords, fp.z, path, rmap=rm)
         result["figure"] = path
@@ -179,8 +179,6 @@ def _clean(o):
 
 def entry_options(name: str) -> tuple[str, ...]:
     """The keyword options an entry takes beyond (out_dir, plot)."""
-    import inspect
-
     sig = inspect.signature(ENTRIES[name].function())
     return tuple(k for k, q in sig.parameters.items() if q.kind is q.KEYWORD_ONLY)
 
@@ -246,8 +244,6 @@ def run_entry(name: str, out_dir: str | None = "out", plot: str | None = None, a
 
 def with_comparisons(name: str, result: dict) -> dict:
     """``result`` with its paper-vs-computed comparisons (:mod:`.comparisons`) under ``"comparisons"``."""
-    from .comparisons import comparisons_of
-
     return {**result, "comparisons": [c.as_dict() for c in comparisons_of(name, result)]}
 
 

@@ -31,10 +31,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis import closed_forms as cf
-from ..analysis import reference as ref
+from ..analysis import ReturnMap, ReturnMapError, closed_forms as cf, jacobian_variational, reference as ref
 from ..analysis.symmetric_orbits import symmetric_fixed_points
+from ..analysis.symmetry import engine_runner
 from ..model import LocomotorRuntimeError, ModelError
+from ..models.rhex_slip import rhex_slip
+from ..models.slip_akh import akh_leg_angle, slip_akh
 from ..plots import pyplot
 
 __all__ = ["akh_fig2", "akh_table1", "slip_policy_map", "FIG2_K", "liftoff_jacobian", "liftoff_map"]
@@ -50,7 +52,7 @@ def _use_engine(backend) -> bool:
     if backend == "reference":
         return False
     try:
-        from .. import engine  # noqa: F401
+        from .. import engine  # noqa: F401  (a probe, so it stays here: does the compiled engine import, numba and all?)
     except ImportError:
         if backend == "engine":
             raise
@@ -59,8 +61,6 @@ def _use_engine(backend) -> bool:
 
 
 def _liftoff_return_map(model, params, E, rtol):
-    from ..analysis import ReturnMap
-
     return ReturnMap(model, "liftoff", params, {"E": E}, rtol=rtol, atol=rtol)
 
 
@@ -85,8 +85,6 @@ def liftoff_jacobian(model, z, params, E, backend="auto", rtol=1e-12):
     if not _use_engine(backend):
         o = ref.reference_return_map(model, z, model.param_vector(params), "liftoff", np.array([E], float), var=True)
         return o.z_next, o.jacobian, "reference"
-    from ..analysis import ReturnMapError, jacobian_variational
-
     rm = _liftoff_return_map(model, params, E, rtol)
     try:
         image, J = rm(z), jacobian_variational(rm, z)
@@ -98,8 +96,6 @@ def liftoff_jacobian(model, z, params, E, backend="auto", rtol=1e-12):
 def _runner(model, backend):
     if not _use_engine(backend):
         return None
-    from ..analysis.symmetry import engine_runner
-
     er = engine_runner()
     return lambda m, mode, x, pp: er.run_chart(m, mode, x, pp, False)
 
@@ -122,8 +118,6 @@ def _single_revolution(fps, params):
     """Keep the fixed points whose leg recirculates only once in flight
     (AKH-factored appendix: phi(t_TD) in (3 pi/2, 2 pi) itself, not modulo 2 pi);
     others (long hops with several leg revolutions) exist too."""
-    from ..models.slip_akh import akh_leg_angle
-
     out = []
     for fp in fps:
         phi = akh_leg_angle(fp.flight_time, fp.z[0], fp.z[1], params["k"], params.get("l", 0.0),
@@ -140,8 +134,6 @@ def akh_fig2(out_dir=None, *, backend: str = "auto", iterations: int = 450, plot
     ``zeta_grid``: the mid-stance leg lengths scanned for symmetric fixed
     points (default 80 points in [0.6, 0.995])."""
     zgrid = np.linspace(0.6, 0.995, 80) if zeta_grid is None else np.asarray(zeta_grid, float)
-    from ..models.slip_akh import slip_akh
-
     model = slip_akh("recirculation")
     runner = _runner(model, backend)
     rows = []
@@ -238,8 +230,6 @@ def akh_table1(out_dir=None, *, backend: str = "auto", grid: dict | None = None,
 
     ``grid`` overrides entries of TABLE1_GRID; ``zeta_grid`` the mid-stance
     leg lengths scanned (default 41 points in [0.7, 0.9])."""
-    from ..models.rhex_slip import rhex_slip
-
     g = dict(TABLE1_GRID, **(grid or {}))
     model = rhex_slip(**TABLE1_MODEL)
     runner = _runner(model, backend)
@@ -349,8 +339,6 @@ def slip_policy_map(out_dir=None, *, ks=(0.25, 0.5, 1.0, 2.0, 3.0), omegas=(10.0
     """Stability map of slip-akh (recirculation) over (k, omega): verdict and
     det per point, with eq. 17's prediction (det < 1 necessary for asymptotic
     stability) checked on every point."""
-    from ..models.slip_akh import slip_akh
-
     model = slip_akh("recirculation")
     runner = _runner(model, backend)
     cache: dict = {}

@@ -57,7 +57,14 @@ from pathlib import Path
 
 import numpy as np
 
+from ..analysis import ReturnMap, closed_forms as cf, find_fixed_point, stability
 from ..model import ModelError, Param, check_integer
+from ..models.rhex import STATES, rhex, rhex_flow, rhex_hip, rhex_state
+from ..models.rhex_slip import rhex_slip
+from ..plots import pyplot, save
+from ..simulate import simulate
+from ..sweep import SIM_OUTCOMES, sweep
+from . import _clean
 
 __all__ = [
     "PAPER", "GRID_RANGES", "GRID_COUNTS", "rhex_akh_clock", "Criteria", "stability_criteria",
@@ -91,8 +98,6 @@ def slow_phase_time(p) -> float:
 def rhex_akh_clock():
     """``rhex`` with the duty factor d_f (AKH-clock sec. 3.2) as a parameter
     in place of t_s, which is derived from it."""
-    from ..models.rhex import rhex
-
     base = rhex()
     params = tuple(q for q in base.params if q.name != "t_s") + (
         Param("duty", 0.56, "", 0.0, 1.0, doc="AKH-clock duty factor d_f = (t_c - t_s) / t_c; t_s derived"),)
@@ -113,9 +118,6 @@ def running_start() -> tuple:
     tripod A at mid-stance in every gait of the grid) is taken with the
     clock, position, energy and battery reset (x = y = 0, toes moved with
     the body).  Returns (state by name, description)."""
-    from ..models.rhex import STATES, rhex_state
-    from ..simulate import simulate
-
     model = rhex_akh_clock()
     centre = {k: 0.5 * (lo + hi) for k, (lo, hi) in GRID_RANGES.items()}
     tr = simulate(model, rhex_state(z=0.2, vy=RUNNING_START_SPEED), "run", centre, section="run.stride",
@@ -299,8 +301,6 @@ def _aerial_phases(t, x, maxima, apex_times, half_window) -> dict:
 def _stance_leg_lengths(row, pv) -> list[float]:
     """Hip-to-toe lengths [m] of the legs in contact in one rhex state row
     (the lift-off rule lets a stance leg be longer than its rest length)."""
-    from ..models.rhex import rhex_hip
-
     R = _rotation(row[_Q])
     out = []
     for i in range(6):
@@ -356,8 +356,6 @@ def stance_data(traj, criteria: Criteria, n_samples: int = N_FIT_SAMPLES):
     """The selected stance of a hexapod run (AKH-clock A1.3 and note 1) as
     :class:`SagittalData` (y from the COM at the COM-height minimum), with the
     heading used; None if the stride has no such stance."""
-    from ..models.rhex import rhex_flow
-
     t, x = _trajectory_rows(traj)
     a, m, b = criteria.stride
     tri = criteria.stance_tripod
@@ -459,6 +457,7 @@ def fit_template(data: SagittalData, *, m: float, inertia: float, rest_length: f
     m yddot, m (zddot + g), I thetaddot and I thetadot^2 / 2.  The default
     start: kappa from the vertical force balance, c_* = 0, dy = 0 (the foot
     under the COM at its lowest), E the data's mean energy with that spring."""
+    # scipy.optimize/integrate cost ~0.7 s at import; only this computation needs them
     from scipy.optimize import least_squares
 
     if start is None:
@@ -493,6 +492,7 @@ def fitting_errors(fit: TemplateFit, data: SagittalData, *, m: float, inertia: f
     the data's time span from the data's state at the COM-height minimum
     (ydot rescaled to the fitted energy, note 2); percent errors per
     coordinate, their Cartesian mean (y, ydot, z, zdot) and pitch mean."""
+    # scipy.optimize/integrate cost ~0.7 s at import; only this computation needs them
     from scipy.integrate import solve_ivp
 
     c = fit.c
@@ -542,8 +542,6 @@ def template_params(fit: TemplateFit, clock: dict, *, m: float, inertia: float, 
 
 @functools.lru_cache(maxsize=1)
 def _template_model():
-    from ..models.rhex_slip import rhex_slip
-
     return rhex_slip()
 
 
@@ -552,10 +550,6 @@ def template_fixed_point(params: dict, E: float, guess) -> dict:
     lm.find_fixed_point), its eigenvalues (variational Jacobian), |det DR|,
     the region pair, AKH-clock Table 1's |det| and the orbit's asymmetry
     (|touchdown state - G(liftoff state)|, zero on a symmetric orbit)."""
-    from ..analysis import ReturnMap, find_fixed_point, stability
-    from ..analysis import closed_forms as cf
-    from ..simulate import simulate
-
     model = _template_model()
     out: dict = {"converged": False}
     try:
@@ -753,8 +747,6 @@ def akh_clock_grid(out_dir=None, plot: str | None = None, *, grid_size=None, sto
     serial or dask), the A1 pass count, fitting errors, fixed-point and apex
     correlations, the share of fitted fixed points with all |lambda| < 1.05,
     |det DR| against Table 1, figures as AKH-clock Fig. 3-5 and JSON."""
-    from ..sweep import SIM_OUTCOMES, sweep
-
     grid = grid_values(grid_size)
     model = rhex_akh_clock()
     metrics = {name: functools.partial(_run_metric, name) for name in METRICS}
@@ -878,8 +870,6 @@ def akh_clock_grid(out_dir=None, plot: str | None = None, *, grid_size=None, sto
         rows.append(row)
     result["rows"] = rows
     if out_dir is not None:
-        from . import _clean
-
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         files = _figures(result, coords, flat, conv, model, out)
@@ -948,9 +938,6 @@ def _notes(r: dict) -> list[str]:
 
 
 def _figures(result, coords, flat, conv, model, out: Path) -> list[str]:
-    from ..plots import pyplot, save
-    from ..simulate import simulate
-
     plt = pyplot()
     files = []
     fitted = np.flatnonzero(conv)

@@ -33,19 +33,15 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from ..models import bar_robot as BR
-from ..models import bslip as BS
-from ..models import compass_gait as CG
-from ..models import slip_motor as SM
+from ..analysis import ReturnMap, find_fixed_point, stability
+from ..models import bar_robot as BR, bslip as BS, compass_gait as CG, slip_motor as SM
 from ..plots import pyplot
+from ..simulate import simulate
 
 __all__ = ["ch2", "ch3", "ch4", "ch5", "CHAPTERS", "REPORTS", "ENTRIES"]
 
 
 def _api():
-    from ..analysis import ReturnMap, find_fixed_point, stability
-    from ..simulate import simulate
-
     return simulate, ReturnMap, find_fixed_point, stability
 
 
@@ -130,6 +126,7 @@ def ch2(out_dir=None, plot=None, *, steps: int = 12) -> dict:
     """Compass gait in the simplest-walker limit (preset ``dilmac-ch2``) from
     eq. 2.5-2.8, and the slope at which those values are the fixed point."""
     simulate, ReturnMap, find_fixed_point, stability = _api()
+    # scipy.optimize/integrate cost ~0.7 s at import; only this computation needs them
     from scipy.optimize import brentq
 
     model = CG.compass_gait()

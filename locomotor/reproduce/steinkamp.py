@@ -19,8 +19,16 @@ from pathlib import Path
 
 import numpy as np
 
+from ..analysis import ReturnMap, eigenvalue_descent, find_fixed_point, stability
+from ..analysis.identify import Target, identify
 from ..model import LocomotorRuntimeError
-from ..plots import save
+from ..models import get_model
+from ..models.steinkamp_hopper import (
+    FIT, IDENTIFIED, body_positions, clamped_leg_decay_times, com_height, flight_view, release, sk_foot_centre_flight,
+)
+from ..plots import pyplot, save
+from ..simulate import simulate
+from ..sweep import sweep
 
 __all__ = [
     "OBSERVED", "PAPER_EIGENVALUES", "GaitMetrics", "gait_metrics", "refit_gait", "identified_gait",
@@ -54,8 +62,6 @@ class GaitMetrics:
 def gait_metrics(model, params, z) -> GaitMetrics:
     """One cycle from the post-strike point ``z``: its period, stance time,
     step length (the foot's advance), leg swing and retraction."""
-    from ..simulate import simulate
-
     rm_mode = "stance"
     x = np.concatenate([np.asarray(z, float), [0.0]])
     traj = simulate(model, x, rm_mode, params, section="strike", crossings=1, **SOLVER)
@@ -84,8 +90,6 @@ def refit_gait(rmap, z, free=GAIT_FREE, targets=GAIT_TARGETS, spread: float = 0.
     (:func:`locomotor.analysis.identify.identify`) of ``free`` (three
     parameters for three targets: well-posed) within +-``spread`` of
     their values (r0x within +-3 cm), from the gait near ``z``."""
-    from ..analysis.identify import identify
-
     chosen = [t for t in hopper_targets() if t.name in targets]
     bounds = {}
     for n in free:
@@ -129,9 +133,6 @@ def hopper_targets() -> tuple:
     each with a tolerance that reads the paper's "about"; the speed and
     totter eigenvalues are the paper's own simulation's (sec. 5.1; the
     modulation they predict is observed, Fig. 6a)."""
-    from ..analysis.identify import Target
-    from ..models.steinkamp_hopper import clamped_leg_decay_times, com_height
-
     return (
         Target("period_s", 1.0 / 11.0, 0.002, lambda pt: pt.fixed_point.period,
                source="sec. 2: about 11 hops/s, period ~90 ms", unit="s"),
@@ -168,9 +169,6 @@ def _physical_shares(model, params, z, vectors) -> np.ndarray:
     each relative to how much that quantity varies over the gait's own hop
     (so that a stiff leg spring does not make every mode look like swing);
     normalised to shares summing to one."""
-    from ..models.steinkamp_hopper import body_positions
-    from ..simulate import simulate
-
     p = model.param_vector(params)
     base = np.asarray(z, float)
     traj = simulate(model, np.concatenate([base, [0.0]]), "stance", params, section="strike", crossings=1,
@@ -248,10 +246,6 @@ def identified_gait(model=None, preset: str | None = None):
     """(ReturnMap, FixedPointResult) of the hopper's default (identified)
     gait, or of a named preset's ("gait-fit": the earlier fit at l = 0.14
     m), Newton from the stored fixed point (a few iterations at most)."""
-    from ..analysis import ReturnMap, find_fixed_point
-    from ..models import get_model
-    from ..models.steinkamp_hopper import FIT, IDENTIFIED
-
     model = get_model(model or "steinkamp-hopper")
     rm = ReturnMap(model, "strike", preset=preset, **SOLVER)
     z = FIT["z"] if preset == "gait-fit" else IDENTIFIED["z"]
@@ -276,10 +270,6 @@ def identify_hopper(preset: str | None = None, z0=None, free=None, max_nfev: int
     """The identification of the hopper's unknown parameters from every
     target of :func:`hopper_targets`, from ``preset``'s parameters (default:
     the model's) and its gait near ``z0`` (default: the stored one)."""
-    from ..analysis import ReturnMap
-    from ..analysis.identify import identify
-    from ..models.steinkamp_hopper import FIT, IDENTIFIED
-
     rm = ReturnMap("steinkamp-hopper", "strike", preset=preset, **SOLVER)
     if z0 is None:
         z0 = FIT["z"] if preset == "gait-fit" else IDENTIFIED["z"]
@@ -310,8 +300,6 @@ def _paper_text(label: str) -> str:
 
 def _compare_preset(preset):
     """The eigenvalues of another preset's gait, for the comparison."""
-    from ..analysis import stability
-
     rm, fp = identified_gait(preset=preset)
     modes = label_modes(rm.model, rm.params, fp.z, stability(rm, fp, method="fd").jacobian)
     return [{"label": m["label"], "modulus": m["modulus"], "argument": m["argument"]} for m in modes]
@@ -323,9 +311,6 @@ def steinkamp_fig9(out_dir: Path | None = None, plot: str | None = None) -> dict
     from their eigenvectors, each with the paper's value beside it; the
     identification's targets and intervals (stored with the parameters),
     and the earlier ``gait-fit`` preset's eigenvalues for comparison."""
-    from ..analysis import stability
-    from ..models.steinkamp_hopper import IDENTIFIED
-
     rm, fp = identified_gait()
     s_fd = stability(rm, fp, method="fd")
     s_var = stability(rm, fp, method="variational")
@@ -347,8 +332,6 @@ def steinkamp_fig9(out_dir: Path | None = None, plot: str | None = None) -> dict
     }
     path = plot or (str(Path(out_dir) / "steinkamp_fig9.png") if out_dir else None)
     if path:
-        from ..plots import pyplot
-
         plt = pyplot()
 
         fig, ax = plt.subplots(figsize=(5, 5))
@@ -420,8 +403,6 @@ def steinkamp_fall(out_dir: Path | None = None, plot: str | None = None, *, pert
     the integration error alone), against the linear estimate
     n = ln(fall_size / perturbation) / ln |lambda_max| (sec. 5.2: "falls after
     about 700 steps ... 1.03^700 x 1e-13 ~ 0.1")."""
-    from ..analysis import stability
-
     rm, fp = identified_gait()
     s = stability(rm, fp, method="fd")
     lam, V = np.linalg.eig(s.jacobian)
@@ -444,8 +425,6 @@ def steinkamp_fall(out_dir: Path | None = None, plot: str | None = None, *, pert
                         "linear_estimate_at_1e-10": math.log(0.1 / 1e-10) / math.log(1.03)}}
     path = plot or (str(Path(out_dir) / "steinkamp_fall.png") if out_dir else None)
     if path:
-        from ..plots import pyplot
-
         plt = pyplot()
 
         fig, ax = plt.subplots(figsize=(6, 4))
@@ -483,8 +462,6 @@ def format_fall(r: dict) -> str:
 # --------------------------------------------------------------- Fig. 6b
 def _foot_apexes(model, p, traj):
     """(distance of the foot at each strike, highest foot height in the flight before)."""
-    from ..models.steinkamp_hopper import flight_view, sk_foot_centre_flight
-
     fl = model.mode_index("flight")
     fc = np.empty(2)
     heights, dists = [], []
@@ -507,9 +484,6 @@ def steinkamp_fig6b(out_dir: Path | None = None, plot: str | None = None, *, per
     cycle (along the totter eigenvector), its modulation period in hops from
     the zero crossings of the apex height less its value on the cycle, and
     2 pi / arg(lambda_totter) beside it (the paper: about 11 hops)."""
-    from ..analysis import stability
-    from ..simulate import simulate
-
     rm, fp = identified_gait()
     s = stability(rm, fp, method="fd")
     modes = label_modes(rm.model, rm.params, fp.z, s.jacobian)
@@ -536,13 +510,9 @@ def steinkamp_fig6b(out_dir: Path | None = None, plot: str | None = None, *, per
               "paper": {"modulation_period_hops": 11, "totter_period_hops": 2 * math.pi / 0.558}}
     path = plot or (str(Path(out_dir) / "steinkamp_fig6b.png") if out_dir else None)
     if path:
-        from ..plots import pyplot
-
         plt = pyplot()
 
         t = traj.t
-        from ..models.steinkamp_hopper import flight_view, sk_foot_centre_flight
-
         fc = np.empty(2)
         xs, ys = [], []
         for i in range(len(t)):
@@ -596,8 +566,6 @@ def steinkamp_fig10(out_dir: Path | None = None, plot: str | None = None, *, tri
     """Fig. 10: a random-descent optimisation of max |lambda| (sec. 5.2) over
     the least-constrained parameters (c2, c3, r0x, as the paper's authors
     chose), from the identified gait; every trial's eigenvalues are kept."""
-    from ..analysis import eigenvalue_descent, stability
-
     rm, fp = identified_gait()
     bounds = fig10_bounds(rm.params)
     res = eigenvalue_descent(rm, fp.z, tuple(bounds), bounds=bounds, delta_f=-3e-3, refresh=10,
@@ -612,8 +580,6 @@ def steinkamp_fig10(out_dir: Path | None = None, plot: str | None = None, *, tri
               "paper": "the speed eigenvalue stays near 1 (> 1) for the entire run; no stable gait near the device"}
     path = plot or (str(Path(out_dir) / "steinkamp_fig10.png") if out_dir else None)
     if path:
-        from ..plots import pyplot
-
         plt = pyplot()
 
         fig, ax = plt.subplots(figsize=(5, 5))
@@ -666,9 +632,6 @@ def steinkamp_fig8(out_dir: Path | None = None, plot: str | None = None, *, delt
     (the models agree to first order) until rounding error dominates.  With
     g = 0 the damping of eq. 3, whose unit is m0 sqrt(g l), vanishes too: the
     comparison is of the conservative models."""
-    from ..models import get_model
-    from ..simulate import simulate
-
     deltas = np.logspace(-1, -7, 13) if deltas is None else np.asarray(deltas, float)
     models = {slot: get_model("steinkamp-hopper" if slot == "body" else "steinkamp-hopper-slot-leg")
               for slot in ("body", "leg")}
@@ -705,8 +668,6 @@ def steinkamp_fig8(out_dir: Path | None = None, plot: str | None = None, *, delt
               "paper": {"slope": 1.0, "min_ratio": 1e-5, "delta_at_min": 10 ** -5.5}}
     path = plot or (str(Path(out_dir) / "steinkamp_fig8.png") if out_dir else None)
     if path:
-        from ..plots import pyplot
-
         plt = pyplot()
 
         fig, ax = plt.subplots(figsize=(5, 4))
@@ -752,8 +713,6 @@ def held_gait(params: dict | None = None, guess=None):
     """(ReturnMap, FixedPointResult) of the held hopper (``steinkamp-hopper-held``)
     at ``params`` (k_l, c_l, v_l...), Newton from ``guess`` (default: the
     free gait with the hand where it pulls with no spring force)."""
-    from ..analysis import ReturnMap, find_fixed_point
-
     rm = ReturnMap("steinkamp-hopper-held", "strike", params or {}, **SOLVER)
     fp = find_fixed_point(rm, rm.default_guess() if guess is None else guess)
     return rm, fp
@@ -762,8 +721,6 @@ def held_gait(params: dict | None = None, guess=None):
 def mean_launch_force(rm, z) -> float:
     """The hand's mean force on the hopper along the ramp (N) over one hop
     from ``z``: the impulse it gave (a state of the held model) over the period."""
-    from ..simulate import simulate
-
     mode, x0 = rm.lift(z)
     traj = simulate(rm.model, x0, mode, rm.params, section="strike", crossings=1, **SOLVER)
     strike = traj.events_named("strike")
@@ -777,10 +734,6 @@ def distance_after_release(z_held, max_hops: int = 1000) -> dict:
     """Let go at a strike of the held hopper (``release``: the free hopper's
     state is the held one, the hand forgotten) and hop until a fall: hops,
     distance (m, the contact point at the last strike), how it ended."""
-    from ..models import get_model
-    from ..models.steinkamp_hopper import release
-    from ..simulate import simulate
-
     model = get_model("steinkamp-hopper")
     traj = simulate(model, np.concatenate([release(z_held), [0.0]]), "stance", section="strike",
                     crossings=max_hops, record_every=0, **SOLVER)
@@ -798,15 +751,11 @@ def steinkamp_fig11(out_dir: Path | None = None, plot: str | None = None, *, gri
     (k_l, c_l) at v_l = the free gait's speed, x_m, y_m = -0.8, 1.0 leg
     lengths (a :func:`locomotor.sweep` of fixed points, warm-started along
     the grid).  The along-flow eigenvalue 0 of the section is among them."""
-    from ..sweep import sweep
-
     grid = FIG11_GRID if grid is None else grid
     v_star = free_speed()
     rm, fp = held_gait({"v_l": v_star})
     if not fp.converged:
         raise LocomotorRuntimeError(f"no held gait at k_l, c_l = 0.5, 0.5: {fp.message}")
-    from ..analysis import stability
-
     held_st = stability(rm, fp)
     free_rm, free_fp = identified_gait()
     free_max = stability(free_rm, free_fp).max_modulus
@@ -829,8 +778,6 @@ def steinkamp_fig11(out_dir: Path | None = None, plot: str | None = None, *, gri
                         "stable": "over the majority of the plane; max |lambda| -> 1 as k_l -> 0 for c_l > ~0.03"}}
     path = plot or (str(Path(out_dir) / "steinkamp_fig11.png") if out_dir else None)
     if path:
-        from ..plots import pyplot
-
         plt = pyplot()
 
         fig, ax = plt.subplots(figsize=(6, 4.5))
@@ -920,8 +867,6 @@ def steinkamp_fig12(out_dir: Path | None = None, plot: str | None = None, *, fra
             if sign.size else math.nan)
     far = f[dist > PAPER_LAUNCH["far_m"]]
     best = int(np.argmax(dist))
-    from ..analysis import stability
-
     lam = stability(identified_gait()[0], free_fp).eigenvalues
     real = [e.real for e in lam if abs(e.imag) < 1e-9 and abs(e) > 1e-4]
     result = {"v_star": v_star, "k_l": PAPER_LAUNCH["k_l"], "c_l": PAPER_LAUNCH["c_l"], "rows": rows,
@@ -936,8 +881,6 @@ def steinkamp_fig12(out_dir: Path | None = None, plot: str | None = None, *, fra
                                                           PAPER_LAUNCH["far_high"] / PAPER_LAUNCH["v_star"]]}}
     path = plot or (str(Path(out_dir) / "steinkamp_fig12.png") if out_dir else None)
     if path:
-        from ..plots import pyplot
-
         plt = pyplot()
 
         fig, (a1, a2) = plt.subplots(2, 1, figsize=(6, 6), sharex=True)
@@ -998,8 +941,6 @@ def format_fig12(r: dict) -> str:
 # --------------------------------------------------------------- Fig. 5 and the short-period gait
 def foot_path(model, p, traj) -> np.ndarray:
     """The foot centre (X, Y) in the ramp frame at each sample of ``traj``."""
-    from ..models.steinkamp_hopper import flight_view, sk_foot_centre_flight
-
     fl = model.mode_index("flight")
     fc = np.empty(2)
     out = np.empty((len(traj.t), 2))
@@ -1037,9 +978,6 @@ def short_period_search(rm, fp, seeds=SHORT_SEEDS) -> list[dict]:
     strike after a flight from the identified gait's lift-off state with its
     vertical speed scaled by a factor in ``seeds`` (shorter flights than the
     long-period gait's).  One row per seed: what Newton found."""
-    from ..analysis import find_fixed_point, stability
-    from ..simulate import simulate
-
     traj = simulate(rm.model, np.concatenate([fp.z, [0.0]]), "stance", rm.params, section="strike", crossings=1,
                     **SOLVER)
     lift = traj.events_named("liftoff")[0].x_after
@@ -1071,8 +1009,6 @@ def steinkamp_fig5(out_dir: Path | None = None, plot: str | None = None, *, seed
     small loop where the landing path and the lift-off path cross) and the
     body-leg angle theta over a hop; and the search for the short-period
     gait of sec. 4.1."""
-    from ..simulate import simulate
-
     rm, fp = identified_gait()
     traj = simulate(rm.model, np.concatenate([fp.z, [0.0]]), "stance", rm.params, section="strike", crossings=2,
                     **SOLVER)
@@ -1107,8 +1043,6 @@ def steinkamp_fig5(out_dir: Path | None = None, plot: str | None = None, *, seed
                         "short_period": "always quite unstable, no leg retraction at strike"}}
     path_png = plot or (str(Path(out_dir) / "steinkamp_fig5.png") if out_dir else None)
     if path_png:
-        from ..plots import pyplot
-
         plt = pyplot()
 
         fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6))
@@ -1167,8 +1101,6 @@ def format_fig5(r: dict) -> str:
 def c1_steps(count: int = 12) -> tuple:
     """Swing dampings from the identified c1 (the 6.5 s decay) towards 0.837
     (the paper's "dimensionless modal damping" read as eq. 3's c1), geometric."""
-    from ..models.steinkamp_hopper import IDENTIFIED
-
     return tuple(float(v) for v in np.geomspace(IDENTIFIED["params"]["c1"], 0.837, count + 1)[1:])
 
 
@@ -1181,9 +1113,6 @@ def steinkamp_damping(out_dir: Path | None = None, plot: str | None = None, *, c
     previous step), the clamped leg's swing decay time that c1 gives; and
     the sign of b in eq. 2 (the identified set with b = -1).  ``first_steps``:
     only the first that many of the steps (each is a refit of the gait)."""
-    from ..analysis import ReturnMap, find_fixed_point, stability
-    from ..models.steinkamp_hopper import clamped_leg_decay_times
-
     c1_values = c1_steps() if c1_values is None else c1_values
     if first_steps is not None:
         c1_values = tuple(c1_values)[:first_steps]

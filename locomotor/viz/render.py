@@ -69,7 +69,8 @@ def draw_scene(ax, shapes, view: str = "side", x_range=None) -> list:
     """Draw ``shapes`` projected on ``view`` into ``ax``; returns the artists
     (so an animation can remove them).  ``x_range``: the horizontal extent
     the ground is drawn across (default: the axes' limits)."""
-    from matplotlib.lines import Line2D
+    from matplotlib.lines import Line2D  # matplotlib (~0.3 s at import) only when a figure is drawn
+    # matplotlib (~0.3 s at import) only when a figure is drawn
     from matplotlib.patches import Circle as CirclePatch, Polygon as PolygonPatch
 
     artists = []
@@ -182,6 +183,7 @@ def save_animation(fr: Frames, path: str, dpi: int = 80, title: str | None = Non
         return path
     if ext == ".png":
         return save_snapshots(fr, path, dpi=max(dpi, 120))
+    # matplotlib (~0.3 s at import) only when a figure is drawn
     from matplotlib.animation import FFMpegWriter, PillowWriter
 
 
