@@ -14,19 +14,32 @@ null) and messages go to stderr.
 """
 from __future__ import annotations
 
+import importlib
 import json
 import math
 import os
 import sys
 import tempfile
+import time
+import warnings
 from functools import wraps
 from pathlib import Path
 
 import click
 import numpy as np
 
+from .analysis import ReturnMap, continuation, find_fixed_point, stability, switch_at_period_doubling
 from .model import INT64_MAX, LocomotorRuntimeError, ModelError, check_integer, check_number
 from .models import get_model, model_names
+from .outputs import NotARegularFile, figure_format, output_target, write_file
+from .plots import plot_bifurcation, plot_sweep, plot_trajectory, pyplot, time_unit
+from .report import continuation_report, model_report, reproduce_report, sweep_report, write_page
+from .reproduce import ENTRIES, entry_options, run_entry
+from .simulate import simulate
+from .sweep import SweepInterrupted, SweepWarning, parse_range, sweep
+from .viz import frames as make_frames
+from .viz.frames import frame_times, playback_speed
+from .viz.render import check_animation_path, save_animation
 
 EXIT_OK, EXIT_RUNTIME, EXIT_BAD_INPUT, EXIT_FELL, EXIT_STOPPED, EXIT_NOT_CONVERGED, EXIT_WRITE = 0, 1, 2, 3, 4, 5, 6
 EXIT_INTERRUPTED = 130
@@ -130,8 +143,6 @@ def prepare_output(path: str | None, option: str, folder: bool = False) -> str |
     target = Path(path)
     try:
         if not folder:
-            from .outputs import NotARegularFile, output_target
-
             try:
                 target = output_target(path)
             except NotARegularFile:
@@ -161,8 +172,6 @@ def write_or_keep(path: str, write, suffix: str, as_json: bool) -> bool:
     (through symbolic links, a regular file or a new one, a temporary file
     renamed); if that fails, write to a temporary file instead and say both
     on stderr.  True when ``path`` was written."""
-    from .outputs import write_file
-
     try:
         write_file(path, write)
         _note(f"wrote {path}", as_json)
@@ -322,8 +331,6 @@ def simulate_cmd(model, params, preset, x0, mode, initial, strides, section, t_e
 
     Exit status: 0 completed, 3 fell, 4 stopped short (a limit, zeno, section
     not reached...), 2 bad input, 6 an output could not be written."""
-    from .simulate import simulate
-
     m = get_model(model)
     all_default = not (params or preset or x0 or mode or initial)
     strides = _count("--strides", strides)
@@ -372,9 +379,6 @@ def simulate_cmd(model, params, preset, x0, mode, initial, strides, section, t_e
 
 def _write_figure(fig, path, as_json, dpi: int = 110) -> bool:
     """``write_or_keep`` of a figure, to exactly ``path``; the figure is closed."""
-    from .outputs import figure_format
-    from .plots import pyplot
-
     fmt = figure_format(fig, path)
     try:
         return write_or_keep(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format=fmt), f".{fmt}", as_json)
@@ -383,8 +387,6 @@ def _write_figure(fig, path, as_json, dpi: int = 110) -> bool:
 
 
 def _plot_trajectory(traj, path):
-    from .plots import plot_trajectory, pyplot
-
     axes = plot_trajectory(traj, dense=800)
     fig = axes[0].figure
     try:
@@ -430,8 +432,6 @@ def fixed_point_cmd(model, params, preset, section, fixed, guess, jacobian, as_j
 
     Exit status: 0 found, 5 not found, 1 the return map undefined at the
     fixed point, 2 bad input."""
-    from .analysis import ReturnMap, find_fixed_point, stability
-
     m = get_model(model)
     if m.no_gait_reason and not (params or preset or section or fixed or guess):
         if as_json:
@@ -470,8 +470,6 @@ def fixed_point_cmd(model, params, preset, section, fixed, guess, jacobian, as_j
             click.echo("eigenvalues: " + ", ".join(f"{e.real:.10g}{e.imag:+.10g}j" for e in s.eigenvalues))
             click.echo(f"|det|: {s.abs_det:.12g}")
             click.echo(f"verdict: {s.verdict} (an |lambda| within {s.tol:g} of 1 counts as neutral)")
-            from .report.model_page import time_unit
-
             click.echo(f"characteristic time: {s.characteristic_time_text(time_unit(rm.model))}")
     if not fp.converged:
         sys.exit(EXIT_NOT_CONVERGED)
@@ -483,8 +481,6 @@ def fixed_point_cmd(model, params, preset, section, fixed, guess, jacobian, as_j
 @_friendly
 def demo_cmd(plot, as_json):
     """The flagship job: Seyfarth's SLIP running gait, its stability, a figure."""
-    from .reproduce import run_entry
-
     prepare_output(plot, "--plot")
     run_entry("slip-seyfarth", out_dir=None, plot=plot, as_json=as_json)
 
@@ -507,8 +503,6 @@ def demo_cmd(plot, as_json):
 @_friendly
 def reproduce_cmd(name, list_, out_dir, grid_size, store, executor, workers, as_json, html_out=None):
     """Reproduce a result of the papers (see --list)."""
-    from .reproduce import ENTRIES, entry_options, run_entry
-
     if list_ or name is None:
         if as_json:
             _emit_json({key: entry.title for key, entry in ENTRIES.items()})
@@ -576,8 +570,6 @@ def continue_cmd(model, param, start, stop, at, params, preset, section, fixed, 
     """Follow the branch of fixed points of MODEL's return map in PARAM
     (pseudo-arclength), with its folds, period doublings, Neimark-Sacker
     points, branch points and complex-real transitions."""
-    from .analysis import ReturnMap, continuation, switch_at_period_doubling
-
     if cascade < 0:
         raise ModelError(f"--cascade {cascade} must be >= 0")
     prepare_output(html_out, "--html")
@@ -618,14 +610,10 @@ def continue_cmd(model, param, start, stop, at, params, preset, section, fixed, 
                            + f"; eigenvalues {ev}" + ("" if sp.located else f" ({sp.message})"))
     written = True
     if plot:
-        from .plots import plot_bifurcation
-
         ax = plot_bifurcation(branches, coord=coord)
         ax.figure.tight_layout()
         written &= _write_figure(ax.figure, plot, as_json)
     if html_out and branches[0].points:
-        from .report import continuation_report, write_page
-
         html = continuation_report(branches, coord=coord)
         written &= write_or_keep(html_out, lambda path: write_page(html, path), ".html", as_json)
     if not branches[0].points:
@@ -637,8 +625,6 @@ def continue_cmd(model, param, start, stop, at, params, preset, section, fixed, 
 
 def _metric_functions(items) -> dict:
     """--metric NAME=MODULE:FUNCTION -> {NAME: function}."""
-    import importlib
-
     out = {}
     for item in items:
         name, sep, target = item.partition("=")
@@ -696,10 +682,6 @@ def _count_codes(ds, name) -> dict:
 def sweep_cmd(model, grid, store, job, params, preset, section, fixed, guess, x0, metric, t_end, crossings,
               chunk, t_max, dask, workers, cold, as_json, method, rtol):
     """Sweep MODEL over a grid: fixed points and stability, or simulations."""
-    import time
-
-    from .sweep import SweepInterrupted, SweepWarning, parse_range, sweep
-
     grid_values = {}
     for item in grid:
         name, sep, text = item.partition("=")
@@ -712,8 +694,6 @@ def sweep_cmd(model, grid, store, job, params, preset, section, fixed, guess, x0
     settings = {}
     if job != "fixed-point":
         settings.update(t_end=t_end, crossings=crossings, x0=_pairs(x0, "state") or None)
-    import warnings
-
     start = time.perf_counter()
     caught = warnings.catch_warnings(record=True)
     seen = caught.__enter__()
@@ -769,8 +749,6 @@ def sweep_cmd(model, grid, store, job, params, preset, section, fixed, guess, x0
 @_friendly
 def plot_sweep_cmd(store, var, x, y, select, out):
     """Heat map of a sweep STORE (complete or not), the stable region outlined."""
-    from .plots import plot_sweep
-
     prepare_output(out, "--out")
     ax = plot_sweep(store, var, x=x, y=y, select=_pairs(select, "select"))
     if not _write_figure(ax.figure, out, False):
@@ -805,11 +783,6 @@ def animate_cmd(model, params, preset, initial, strides, section, t_end, fps, sp
     the time, the mode and the last event shown.  A run that falls or stops
     short is animated up to where it ended, and the exit status says so (3
     fell, 4 stopped short); 2 bad input, 6 the file could not be written."""
-    from .simulate import simulate
-    from .viz.frames import frame_times, playback_speed
-    from .viz.render import check_animation_path, save_animation
-    from .viz import frames as make_frames
-
     m = get_model(model)
     if m.drawing is None:
         raise ModelError(f"model {m.name!r} declares no drawing; it cannot be animated")
@@ -857,9 +830,6 @@ def animate_cmd(model, params, preset, initial, strides, section, t_end, fps, sp
 
 
 def _write_reproduce_page(name, result, html_out, as_json):
-    from .report import reproduce_report, write_page
-    from .reproduce import ENTRIES
-
     entry = ENTRIES[name]
     text = entry.report(result) if entry.report is not None else None
     html = reproduce_report(name, entry.title, result, text)
@@ -888,8 +858,6 @@ def report_cmd(model, params, preset, section, fixed, returns, strides, t_end, o
 
     Exit status: 0 written, 5 no fixed point found (the page says so and
     shows the simulation), 2 bad input, 6 the page could not be written."""
-    from .report import model_report, write_page
-
     m = get_model(model)
     returns = check_integer("--returns", returns, 1, 10_000)
     strides = check_integer("--strides", strides, 1, 1_000)
@@ -922,8 +890,6 @@ def report_cmd(model, params, preset, section, fixed, returns, strides, t_end, o
 def report_sweep_cmd(store, x, y, select, out):
     """Write the page of a sweep STORE (complete or not): heat maps of the
     verdict and of max |lambda|, every point's numbers on hover or click."""
-    from .report import sweep_report, write_page
-
     prepare_output(out, "--out")
     html = sweep_report(store, x=x, y=y, select=_pairs(select, "select"))
     if not write_or_keep(out, lambda path: write_page(html, path), ".html", False):
