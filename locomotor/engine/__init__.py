@@ -7,13 +7,14 @@ Everything crossing into and out of the compiled engine is named in
 from __future__ import annotations
 
 import ctypes
+import math
 import signal
 import threading
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..model import Model, ModelError
+from ..model import INT64_MAX, Model, ModelError, check_integer, check_number
 from . import layout, status
 from .codegen import compiled_module, debug_enabled, engine_module, specialisation_enabled, structure_key
 from .layout import MAX_EVENT_SAMPLES, METHOD_NAMES, RunResult
@@ -116,10 +117,6 @@ class SolverOptions:
         # int64 integers >= 1, event_samples at most MAX_EVENT_SAMPLES (16:
         # the thresholds at a step's samples live in rows of the workspace;
         # max_step, not more samples, is the way to look closer)
-        import math
-
-        from ..model import INT64_MAX, check_integer, check_number
-
         if self.method not in METHODS:
             raise ModelError(f"method = {self.method!r} is unknown; allowed: {', '.join(METHODS)}")
         check_number("rtol", self.rtol, 1e-14, 1e-2, "both")

@@ -31,6 +31,7 @@ import numba
 import numpy as np
 
 from ..model import Helper, Model, ModelError, StateLayout
+from .batch import batch_source
 from .layout import CALLBACK_ORDER, TARGET_OBSERVER, TARGET_TERMINAL
 from . import cache
 from .specialised import (
@@ -38,6 +39,7 @@ from .specialised import (
     dense_source, dense_threshold_source, dispatch_source, scan_source, step_source, turn_source,
 )
 from .specialised import enabled as specialisation_enabled
+from .unrolled import steppers_source
 
 _ENGINE_DIR = Path(__file__).resolve().parent
 # what the engine's compiled code depends on (specialised.py is not: what it
@@ -566,9 +568,6 @@ def _load(name: str, source: str) -> ModuleType:
 
 def engine_module() -> ModuleType:
     """The compiled engine, shared by all models."""
-    from .batch import batch_source
-    from .unrolled import steppers_source
-
     return _load("engine", (_ENGINE_DIR / "kernel.py").read_text() + "\n\n" + steppers_source()
                  + "\n\n" + batch_source())
 

@@ -17,12 +17,17 @@ run computed it.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import hashlib
+import multiprocessing as mp
 import os
 import signal
 import sys
 import threading
+import time
 import warnings
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from typing import Callable, Iterator, Mapping, Sequence
 
 import numpy as np
@@ -132,8 +137,6 @@ def _worker_init(parent: int):
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if sys.platform.startswith("linux"):
         try:
-            import ctypes
-
             libc = ctypes.CDLL(None, use_errno=True)
             PR_SET_PDEATHSIG = 1
             libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
@@ -143,8 +146,6 @@ def _worker_init(parent: int):
 
 
 def _watch_parent(parent: int):
-    import time
-
     while True:
         time.sleep(0.5)
         try:
@@ -169,10 +170,6 @@ def _main_unimportable() -> str | None:
 def _run_local(spec, model_arg, metrics, pending, workers, retries) -> Iterator[tuple[int, dict]]:
     """Chunks on a pool of processes; a pool broken by a lost worker is
     started again for the chunks not yet returned, ``retries`` times."""
-    import multiprocessing as mp
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-    from concurrent.futures.process import BrokenProcessPool
-
     method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
     todo = list(pending)
     for attempt in range(retries + 1):
@@ -208,7 +205,7 @@ def _run_local(spec, model_arg, metrics, pending, workers, retries) -> Iterator[
 
 def _run_dask(spec, model_arg, metrics, pending, workers, address, retries) -> Iterator[tuple[int, dict]]:
     try:
-        from distributed import Client, LocalCluster, as_completed
+        from distributed import Client, LocalCluster, as_completed  # the optional 'sweep' extra (dask.distributed)
     except ImportError:  # pragma: no cover
         raise ModelError("the Dask executor needs dask[distributed]: pip install 'locomotor[sweep]'") from None
     cluster = None
@@ -314,7 +311,7 @@ def sweep(model, grid: Mapping[str, Sequence[float]], *, job: str = "fixed-point
     memory: dict[int, dict] = {}
     bar = None
     if progress:
-        from tqdm import tqdm
+        from tqdm import tqdm  # the optional 'sweep' extra
 
         bar = tqdm(total=total, initial=done_points, unit="pt", desc=f"sweep {mobj.name}", file=sys.stderr,
                    smoothing=0.1, dynamic_ncols=True)

@@ -14,9 +14,11 @@ from ..engine.batch import (
     FP_CONVERGED, FP_MAP_ACCURACY, FP_MAP_UNDEFINED, FP_MAX_ITER, FP_NO_DECREASE, FP_SINGULAR,
     FP_STENCIL_UNDEFINED,
 )
-from ..engine import status as st
+from ..analysis import ReturnMap
+from ..engine import SolverOptions, status as st
 from ..model import Model
 from ..models import get_model
+from ..simulate import simulate
 from .spec import chunk_slices, serpentine
 
 # coded variables: code -> (name, message)
@@ -71,9 +73,6 @@ def _setup(spec: dict, model):
            repr(spec["params"]), repr(spec.get("fixed")), repr(spec["solver"]), spec["t_max"])
     hit = _cache.get(key)
     if hit is None:
-        from ..analysis import ReturnMap
-        from ..engine import SolverOptions
-
         m = get_model(model)
         opts = SolverOptions(**spec["solver"])
         rmap = None
@@ -162,8 +161,6 @@ def compute_chunk(spec: dict, model, metrics: Mapping[str, Callable], index: int
 def _simulate_points(spec, m: Model, opts, rmap, P, S, values, z, metrics) -> dict[str, np.ndarray]:
     """The simulation job: per point, a run and its metrics (Python per
     point: a trajectory is a Python object the metrics read)."""
-    from ..simulate import simulate
-
     sim = spec["simulate"]
     n = len(P)
     out = {"sim_outcome": np.full(n, -1, dtype=np.int8), "sim_time": np.full(n, np.nan)}

@@ -16,6 +16,7 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
+from ..analysis import ReturnMap
 from ..engine import SolverOptions
 from ..model import Model, ModelError
 from ..models import get_model
@@ -152,8 +153,6 @@ def build_spec(model: Model | str, grid: Mapping[str, Sequence[float]], *, job: 
         "t_max": float(t_max),
     }
     if job in ("fixed-point", "both"):
-        from ..analysis import ReturnMap
-
         rmap = ReturnMap(model, section, base_params, fixed, opts=options, t_max=t_max)
         start = rmap.default_guess() if guess is None else rmap.point(
             {**dict(zip(rmap.coords, rmap.default_guess())), **guess} if isinstance(guess, Mapping) else guess)

@@ -35,7 +35,7 @@ XARRAY_HOOKS: list = []
 
 def _xr():
     try:
-        import xarray as xr
+        import xarray as xr  # the optional 'sweep' extra
     except ImportError:  # pragma: no cover - the sweep extra is missing
         raise ModelError("sweeps need xarray, zarr and dask: pip install 'locomotor[sweep]'") from None
     for hook in XARRAY_HOOKS:
@@ -87,7 +87,7 @@ def template(spec: dict, model: Model, version: str):
     """The sweep's dataset with lazy (dask) variables: written with
     compute=False it stores coordinates, attributes and metadata only."""
     xr = _xr()
-    import dask.array as da
+    import dask.array as da  # the optional 'sweep' extra
 
     dims = tuple(d["name"] for d in spec["grid"])
     shape = shape_of(spec)
@@ -128,7 +128,7 @@ def _quiet():
 
 
 def stored_spec(path: str | os.PathLike) -> dict:
-    import zarr
+    import zarr  # the optional 'sweep' extra
 
     try:
         group = zarr.open_group(str(path), mode="r")
@@ -188,7 +188,7 @@ def _pid_alive(text: str) -> bool:
 
 def done_chunks(path: str | os.PathLike, spec: dict) -> set[int]:
     """Indices of the chunks whose every point is stored."""
-    import zarr
+    import zarr  # the optional 'sweep' extra
 
     arr = zarr.open_array(str(Path(path) / "done"), mode="r")
     done = set()
