@@ -35,8 +35,9 @@ def no_compute(monkeypatch):
     def computed(*args, **kwargs):
         raise AssertionError("computed before checking the output")
 
-    monkeypatch.setattr(importlib.import_module("locomotor.simulate"), "simulate", computed)
-    monkeypatch.setattr(importlib.import_module("locomotor.reproduce"), "run_entry", computed)
+    # where the command looks them up (its imports are at the top)
+    monkeypatch.setattr(importlib.import_module("locomotor.cli"), "simulate", computed)
+    monkeypatch.setattr(importlib.import_module("locomotor.cli"), "run_entry", computed)
 
 
 def one_error_line(res):
@@ -160,7 +161,7 @@ def test_runtime_errors_do_not_escape(run, monkeypatch):
     def undefined(rmap, guess, **kw):
         raise lm.ReturnMapError([1.0], lm.Outcome("fell", "terminal event 'ground'"))
 
-    monkeypatch.setattr("locomotor.analysis.find_fixed_point", undefined)
+    monkeypatch.setattr("locomotor.cli.find_fixed_point", undefined)
     res = run("fixed-point", "slip")
     assert res.exit_code == 1
     assert "return map undefined at z = [1.]" in one_error_line(res)
@@ -170,7 +171,7 @@ def test_interrupt_is_one_line_and_status_130(run, monkeypatch):
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(importlib.import_module("locomotor.simulate"), "simulate", interrupted)
+    monkeypatch.setattr(importlib.import_module("locomotor.cli"), "simulate", interrupted)
     res = run("simulate", "slip")
     assert res.exit_code == 130 and res.stderr.strip() == "interrupted"
 

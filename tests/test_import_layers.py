@@ -1,6 +1,7 @@
 """Imports run one way: every import in the package (those inside functions
 included) goes to the importer's own layer or one above it in the layer
-table of docs/design.md, and no import circle closes anywhere.
+table of docs/design.md, and no import circle closes anywhere; an import
+inside a function says in a comment why it is there and not at the top.
 
 The layer order is read from that table (its "where" column, row by row),
 so the document and the check cannot drift apart: a new file outside every
@@ -27,6 +28,11 @@ RHEX_GAIT_GUESS_NOT_YET_MOVED = {
     ("locomotor.models.rhex", "locomotor.simulate"),
     ("locomotor.models.rhex", "locomotor.viz.shapes"),
 }
+
+
+# the hexapod's files are being rewritten (issue 23) as this is written; their
+# imports inside functions move to the top after that, and this set goes
+FUNCTION_LEVEL_IMPORTS_LEFT_TO_ISSUE_23 = {"locomotor/models/rhex.py", "locomotor/reproduce/rhex.py"}
 
 
 def layer_table(text: str) -> list[tuple[str, list[str]]]:
@@ -92,6 +98,27 @@ def imports_of(sources: dict[str, str]) -> list[tuple[str, str, int]]:
                 if target is not None and target != me:
                     edges.append((me, target, node.lineno))
     return edges
+
+
+def unexplained_lazy_imports(path: str, text: str) -> list[str]:
+    """Imports inside functions with no comment on their line or the line
+    above (the reason they are not at the top: an optional dependency, the
+    start-up time of a heavy one, a probe)."""
+    lines = text.splitlines()
+    tree = ast.parse(text, path)
+    found = []
+
+    def visit(node, in_function):
+        for child in ast.iter_child_nodes(node):
+            inside = in_function or isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef))
+            if in_function and isinstance(child, (ast.Import, ast.ImportFrom)):
+                span = lines[child.lineno - 2: child.end_lineno]
+                if not any("#" in line for line in span):
+                    found.append(f"{path}:{child.lineno}: {lines[child.lineno - 1].strip()}")
+            visit(child, inside)
+
+    visit(tree, False)
+    return found
 
 
 def upward(edges, layer: dict[str, int]) -> list[tuple[str, str, int]]:
@@ -187,6 +214,16 @@ def test_no_import_circle(package):
     assert not circles, "import circles:\n" + "\n".join(" -> ".join(c) for c in circles)
 
 
+def test_imports_inside_functions_say_why(package):
+    _, sources, _ = package
+    found = [hit for path, text in sources.items() if path not in FUNCTION_LEVEL_IMPORTS_LEFT_TO_ISSUE_23
+             for hit in unexplained_lazy_imports(path, text)]
+    assert not found, ("imports inside functions without a reason (move them to the top, or say why not):\n"
+                       + "\n".join(found))
+    done = {p for p in FUNCTION_LEVEL_IMPORTS_LEFT_TO_ISSUE_23 if not unexplained_lazy_imports(p, sources[p])}
+    assert not done, f"no import left inside a function of {sorted(done)}: delete it from the set"
+
+
 def test_the_checks_see_what_they_must():
     # a synthetic package: an import inside a function that runs up a layer
     # and closes a circle, a submodule imported as "from . import x", and
@@ -209,3 +246,6 @@ def test_the_checks_see_what_they_must():
     assert [(a, b, ln) for a, b, ln in upward(edges, layer)] == [("pkg.low", "pkg.high", 4)]
     assert cycles(edges) == [["pkg.high", "pkg.low", "pkg.high"]]
     assert cycles([e for e in edges if e[0] != "pkg.low"]) == []
+    probe = ("import math\n\ndef f():\n    import json\n    import scipy  # heavy: only f needs it\n"
+             "    # the optional extra\n    import pandas\n    return json, scipy, pandas\n")
+    assert unexplained_lazy_imports("probe.py", probe) == ["probe.py:4: import json"]

@@ -11,7 +11,7 @@ def test_unknown_keyword_of_simulate_is_bad_input():
 
 
 def test_report_of_a_degenerate_fixed_point_says_so(monkeypatch):
-    from locomotor import analysis
+    from locomotor.report import model_page
     from locomotor.analysis import ReturnMapError
     from locomotor.report import model_report
     from locomotor.simulate import Outcome
@@ -20,7 +20,7 @@ def test_report_of_a_degenerate_fixed_point_says_so(monkeypatch):
         # what stability meets at a fixed point whose neighbours fall
         raise ReturnMapError(z + 1e-6, Outcome("fell", "terminal event 'fall'", "fall"))
 
-    monkeypatch.setattr(analysis, "stability", undefined_beside)
+    monkeypatch.setattr(model_page, "stability", undefined_beside)
     rep = model_report("rimless-wheel", returns=2, strides=1, animation=False)
     assert rep.converged and rep.verdict == "degenerate"
     assert "degenerate fixed point" in rep.html and "return map undefined at z" in rep.html

@@ -280,7 +280,7 @@ def test_an_output_path_that_cannot_be_written_is_refused_before_computing(tmp_p
 
 
 def test_a_page_that_cannot_be_written_is_kept_and_the_exit_is_6(tmp_path, monkeypatch):
-    import locomotor.report as report
+    import locomotor.cli as cli
 
     target = tmp_path / "r.html"
 
@@ -290,7 +290,7 @@ def test_a_page_that_cannot_be_written_is_kept_and_the_exit_is_6(tmp_path, monke
             raise OSError(28, "No space left on device")
         return write_page(text, path)
 
-    monkeypatch.setattr(report, "write_page", full_disk)
+    monkeypatch.setattr(cli, "write_page", full_disk)
     res = CliRunner().invoke(main, ["report", "simplest-walker", "--out", str(target)])
     assert res.exit_code == 6, res.output
     kept = res.stderr.rsplit("kept the output in ", 1)[1].strip()
