@@ -275,5 +275,5 @@ def _trajectory_animate(self, fps: float = 30, speed: float | None = None, views
 
 
 # the executor layer does not import viz: its Trajectory gets the method here
-_trajectory_animate.__name__ = _trajectory_animate.__qualname__ = "animate"
+_trajectory_animate.__name__, _trajectory_animate.__qualname__ = "animate", "Trajectory.animate"
 Trajectory.animate = _trajectory_animate
