@@ -28,20 +28,35 @@ a bar on a terminal, plain lines on a pipe, once it has taken 2 s
 from __future__ import annotations
 
 import contextlib
+import importlib
 import json
 import math
 import os
 import sys
 import tempfile
+import time
+import warnings
 from functools import wraps
 from pathlib import Path
 
 import click
 import numpy as np
 
+from .analysis import ReturnMap, continuation, find_fixed_point, stability, switch_at_period_doubling
+from .analysis.robustness import basin, viability
 from .model import INT64_MAX, LocomotorRuntimeError, ModelError, check_integer, check_number
 from .models import get_model, model_names
 from .suggest import did_you_mean
+from .outputs import NotARegularFile, figure_format, output_target, write_file
+from .progress import Progress
+from .plots import plot_basin, plot_bifurcation, plot_sweep, plot_trajectory, plot_viability, pyplot, time_unit
+from .report import continuation_report, model_report, reproduce_report, sweep_report, write_page
+from .reproduce import ENTRIES, entry_options, run_entry
+from .simulate import simulate
+from .sweep import SweepInterrupted, SweepWarning, parse_range, sweep
+from .viz import frames as make_frames
+from .viz.frames import frame_times, playback_speed
+from .viz.render import check_animation_path, save_animation
 
 EXIT_OK, EXIT_RUNTIME, EXIT_BAD_INPUT, EXIT_FELL, EXIT_STOPPED, EXIT_NOT_CONVERGED, EXIT_WRITE = 0, 1, 2, 3, 4, 5, 6
 EXIT_INTERRUPTED = 130
@@ -205,8 +220,6 @@ def _emit_json(obj) -> None:
 def _progress(desc: str, total=None, delay: float = 2.0, **options):
     """Progress of ``desc`` on stderr, shown once the work has taken
     ``delay`` seconds (``LOCOMOTOR_PROGRESS_DELAY`` overrides it)."""
-    from .progress import Progress
-
     try:
         delay = float(os.environ.get("LOCOMOTOR_PROGRESS_DELAY", delay))
     except ValueError:
@@ -228,8 +241,6 @@ def prepare_output(path: str | None, option: str, folder: bool = False) -> str |
     target = Path(path)
     try:
         if not folder:
-            from .outputs import NotARegularFile, output_target
-
             try:
                 target = output_target(path)
             except NotARegularFile:
@@ -259,8 +270,6 @@ def write_or_keep(path: str, write, suffix: str, as_json: bool) -> bool:
     (through symbolic links, a regular file or a new one, a temporary file
     renamed); if that fails, write to a temporary file instead and say both
     on stderr.  True when ``path`` was written."""
-    from .outputs import write_file
-
     try:
         write_file(path, write)
         _note(f"wrote {path}", as_json)
@@ -428,8 +437,6 @@ def simulate_cmd(model, params, preset, x0, mode, initial, crossings, t_end, sec
 
     Exit status: 0 completed, 3 fell, 4 stopped short (a limit, zeno, section
     not reached...), 2 bad input, 6 an output could not be written."""
-    from .simulate import simulate
-
     m = get_model(model)
     all_default = not (params or preset or x0 or mode or initial)
     crossings = _count("--crossings", crossings)
@@ -478,9 +485,6 @@ def simulate_cmd(model, params, preset, x0, mode, initial, crossings, t_end, sec
 
 def _write_figure(fig, path, as_json, dpi: int = 110) -> bool:
     """``write_or_keep`` of a figure, to exactly ``path``; the figure is closed."""
-    from .outputs import figure_format
-    from .plots import pyplot
-
     fmt = figure_format(fig, path)
     try:
         return write_or_keep(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format=fmt), f".{fmt}", as_json)
@@ -489,8 +493,6 @@ def _write_figure(fig, path, as_json, dpi: int = 110) -> bool:
 
 
 def _plot_trajectory(traj, path):
-    from .plots import plot_trajectory, pyplot
-
     axes = plot_trajectory(traj, dense=800)
     fig = axes[0].figure
     try:
@@ -531,8 +533,6 @@ def fixed_point_cmd(model, params, preset, section, fixed, guess, jacobian, as_j
 
     Exit status: 0 found, 5 not found, 1 the return map undefined at the
     fixed point, 2 bad input."""
-    from .analysis import ReturnMap, find_fixed_point, stability
-
     m = get_model(model)
     if m.no_gait_reason and not (params or preset or section or fixed or guess):
         if as_json:
@@ -575,8 +575,6 @@ def fixed_point_cmd(model, params, preset, section, fixed, guess, jacobian, as_j
             click.echo("eigenvalues: " + ", ".join(f"{e.real:.10g}{e.imag:+.10g}j" for e in s.eigenvalues))
             click.echo(f"|det|: {s.abs_det:.12g}")
             click.echo(f"verdict: {s.verdict} (an |lambda| within {s.tol:g} of 1 counts as neutral)")
-            from .report.model_page import time_unit
-
             click.echo(f"characteristic time: {s.characteristic_time_text(time_unit(rm.model))}")
     if not fp.converged:
         sys.exit(EXIT_NOT_CONVERGED)
@@ -589,8 +587,6 @@ def fixed_point_cmd(model, params, preset, section, fixed, guess, jacobian, as_j
 @_friendly
 def demo_cmd(plot, as_json):
     """The flagship job: Seyfarth's SLIP running gait, its stability, a figure."""
-    from .reproduce import run_entry
-
     prepare_output(plot, "--plot")
     try:
         with _progress("demo slip-seyfarth", unit=None) as working:
@@ -618,8 +614,6 @@ def demo_cmd(plot, as_json):
 @_friendly
 def reproduce_cmd(name, list_, out_dir, grid_size, store, executor, workers, as_json, html_out=None):
     """Reproduce a result of the papers (see --list)."""
-    from .reproduce import ENTRIES, entry_options, run_entry
-
     if list_ or name is None:
         if as_json:
             _emit_json({key: entry.title for key, entry in ENTRIES.items()})
@@ -688,8 +682,6 @@ def continue_cmd(model, param, start, stop, at, params, preset, section, fixed, 
     """Follow the branch of fixed points of MODEL's return map in PARAM
     (pseudo-arclength), with its folds, period doublings, Neimark-Sacker
     points, branch points and complex-real transitions."""
-    from .analysis import ReturnMap, continuation, switch_at_period_doubling
-
     if cascade < 0:
         raise ModelError(f"--cascade {cascade} must be >= 0")
     prepare_output(plot, "--plot")
@@ -738,14 +730,10 @@ def continue_cmd(model, param, start, stop, at, params, preset, section, fixed, 
                            + f"; eigenvalues {ev}" + ("" if sp.located else f" ({sp.message})"))
     written = True
     if plot:
-        from .plots import plot_bifurcation
-
         ax = plot_bifurcation(branches, coord=coord)
         ax.figure.tight_layout()
         written &= _write_figure(ax.figure, plot, as_json)
     if html_out and branches[0].points:
-        from .report import continuation_report, write_page
-
         html = continuation_report(branches, coord=coord)
         written &= write_or_keep(html_out, lambda path: write_page(html, path), ".html", as_json)
     if not branches[0].points:
@@ -757,8 +745,6 @@ def continue_cmd(model, param, start, stop, at, params, preset, section, fixed, 
 
 def _metric_functions(items) -> dict:
     """--metric NAME=MODULE:FUNCTION -> {NAME: function}."""
-    import importlib
-
     out = {}
     for item in items:
         name, sep, target = item.partition("=")
@@ -785,8 +771,6 @@ def _count_codes(ds, name) -> dict:
 
 def _grid_values(grid, option: str = "grid") -> dict:
     """``NAME=START:STOP:N`` or ``NAME=V1,V2,...`` items as name -> values."""
-    from .sweep import parse_range
-
     values = {}
     for item in grid:
         name, sep, text = item.partition("=")
@@ -835,10 +819,6 @@ def sweep_cmd(model, grid, store, job, params, preset, section, fixed, guess, x0
               chunk, t_max, executor, dask, workers, cold, as_json, method, rtol, atol, max_steps, max_events,
               max_step):
     """Sweep MODEL over a grid: fixed points and stability, or simulations."""
-    import time
-
-    from .sweep import SweepInterrupted, SweepWarning, sweep
-
     grid_values = _grid_values(grid)
     chunks = {k: int(v) for k, v in _pairs(chunk, "chunk").items()} or None
     if dask and executor not in (None, "dask"):
@@ -849,8 +829,6 @@ def sweep_cmd(model, grid, store, job, params, preset, section, fixed, guess, x0
         if t_end is not None:
             t_end = check_number("--t-end", t_end, 0.0, math.inf, "high")
         settings.update(t_end=t_end, crossings=_count("--crossings", crossings), x0=_pairs(x0, "state") or None)
-    import warnings
-
     start = time.perf_counter()
     caught = warnings.catch_warnings(record=True)
     seen = caught.__enter__()
@@ -921,8 +899,6 @@ def _store_argument():
 @_friendly
 def plot_sweep_cmd(store, var, x, y, select, out, as_json):
     """Heat map of a sweep STORE (complete or not), the stable region outlined."""
-    from .plots import plot_sweep
-
     prepare_output(out, "--out")
     with _store_argument():
         ax = plot_sweep(store, var, x=x, y=y, select=_pairs(select, "select"))
@@ -959,11 +935,6 @@ def animate_cmd(model, params, preset, initial, crossings, t_end, section, fps, 
     the time, the mode and the last event shown.  A run that falls or stops
     short is animated up to where it ended, and the exit status says so (3
     fell, 4 stopped short); 2 bad input, 6 the file could not be written."""
-    from .simulate import simulate
-    from .viz.frames import frame_times, playback_speed
-    from .viz.render import check_animation_path, save_animation
-    from .viz import frames as make_frames
-
     m = get_model(model)
     if m.drawing is None:
         raise ModelError(f"model {m.name!r} declares no drawing; it cannot be animated")
@@ -1011,9 +982,6 @@ def animate_cmd(model, params, preset, initial, crossings, t_end, section, fps, 
 
 
 def _write_reproduce_page(name, result, html_out, as_json):
-    from .report import reproduce_report, write_page
-    from .reproduce import ENTRIES
-
     entry = ENTRIES[name]
     text = entry.report(result) if entry.report is not None else None
     html = reproduce_report(name, entry.title, result, text)
@@ -1044,8 +1012,6 @@ def report_cmd(model, params, preset, section, fixed, returns, crossings, t_end,
 
     Exit status: 0 written, 5 no fixed point found (the page says so and
     shows the simulation), 2 bad input, 6 the page could not be written."""
-    from .report import model_report, write_page
-
     m = get_model(model)
     returns = check_integer("--returns", returns, 1, 10_000)
     crossings = check_integer("--crossings", crossings, 1, 1_000)
@@ -1086,8 +1052,6 @@ def report_cmd(model, params, preset, section, fixed, returns, crossings, t_end,
 def report_sweep_cmd(store, x, y, select, out, as_json):
     """Write the page of a sweep STORE (complete or not): heat maps of the
     verdict and of max |lambda|, every point's numbers on hover or click."""
-    from .report import sweep_report, write_page
-
     prepare_output(out, "--out")
     with _store_argument():
         html = sweep_report(store, x=x, y=y, select=_pairs(select, "select"))
@@ -1105,8 +1069,6 @@ if __name__ == "__main__":  # pragma: no cover
 def _robustness_map(model, params, preset, section, fixed, guess, settings, t_max):
     """The return map and its fixed point that a robustness command measures
     (the fixed point searched from ``--guess`` or the model's own start)."""
-    from .analysis import ReturnMap, find_fixed_point
-
     rm = ReturnMap(model, section, _pairs(params, "parameter"), _pairs(fixed, "section constant"),
                    preset=preset, t_max=t_max, **settings)
     start = dict(zip(rm.coords, rm.default_guess()))
@@ -1152,8 +1114,6 @@ def basin_cmd(model, grid, params, preset, section, fixed, guess, returns, tol, 
     converges to the gait, settles on another orbit, fails (falls, or the
     section is not reached), or undecided.  Exit status: 0, 5 no fixed point
     to measure, 2 bad input."""
-    from .analysis.robustness import basin
-
     grid_values = _grid_values(grid)
     returns = _count("--returns", returns)
     tol = check_number("--tol", tol, 0.0, 1.0)
@@ -1174,8 +1134,6 @@ def basin_cmd(model, grid, params, preset, section, fixed, guess, returns, tol, 
               "area": b.area, "boundary_distance": _finite(b.boundary_distance)}
     written = True
     if plot or plot_returns:
-        from .plots import plot_basin
-
         for path, by in ((plot, "label"), (plot_returns, "returns")):
             if path:
                 written &= _write_figure(plot_basin(b, by=by).figure, path, as_json)
@@ -1215,9 +1173,6 @@ def viability_cmd(model, grid, action, params, preset, section, fixed, t_max, pl
     """The viability kernel of MODEL on a grid of its section, with an action
     (a parameter) chosen at every return: the states from which some
     sequence of actions never fails, and each state's share of viable actions."""
-    from .analysis import ReturnMap
-    from .analysis.robustness import viability
-
     grid_values = _grid_values(grid)
     actions = _grid_values([action], "--action")
     (name, values), = actions.items()
@@ -1234,8 +1189,6 @@ def viability_cmd(model, grid, action, params, preset, section, fixed, t_max, pl
               "largest_viable_share": float(v.measure.max())}
     written = True
     if plot:
-        from .plots import plot_viability
-
         written = _write_figure(plot_viability(v).figure, plot, as_json)
     if as_json:
         _emit_json(result)

@@ -58,7 +58,7 @@ class Progress:
             terminal = _is_terminal(self.stream)
         if terminal:
             try:
-                from tqdm import tqdm
+                from tqdm import tqdm  # the optional 'sweep' extra: without it, plain lines
             except ImportError:
                 tqdm = None
             if tqdm is not None:

@@ -194,20 +194,6 @@ class Trajectory:
                     names.append(s)
         return names
 
-    def _repr_html_(self) -> str:
-        from .viz.notebook import trajectory_html
-
-        return trajectory_html(self)
-
-    def animate(self, fps: float = 30, speed: float | None = None, views=None):
-        """The run as an animation (frames at uniform times from the dense
-        output, drawn by the model's ``drawing``; by default slowed to play
-        in about four seconds): a Jupyter notebook plays it inline;
-        ``.save("run.gif")`` writes a file (.gif, .mp4, .html)."""
-        from .viz.render import animate
-
-        return animate(self, fps=fps, speed=speed, views=views)
-
     def to_dataframe(self):
         """Samples as a pandas DataFrame indexed by time ``t``: the mode
         (categorical) and every state (NaN in modes without it).  A sample
@@ -227,7 +213,7 @@ class Trajectory:
         repeats at each event (before and after), so select with
         ``ds.drop_duplicates("t", keep="last").sel(t=..., method="nearest")``."""
         try:
-            import xarray as xr
+            import xarray as xr  # the optional 'sweep' extra
         except ImportError as exc:  # pragma: no cover - depends on the extra
             raise ImportError("to_xarray needs xarray: pip install 'locomotor[sweep]'") from exc
         data = {"mode": ("t", np.array([self.mode_names[int(m)] for m in self.mode]), {"long_name": "mode"})}
@@ -252,7 +238,7 @@ class Trajectory:
 
 def _pandas():
     try:
-        import pandas
+        import pandas  # pandas: the optional 'data' extra
     except ImportError as exc:  # pragma: no cover - depends on the extra
         raise ImportError("data frames need pandas: pip install 'locomotor[data]'") from exc
     return pandas

@@ -188,7 +188,7 @@ class BasinResult:
         return traj.outcome if not traj.outcome.ok else outcome_of_return(rm.model, int(self.status[index]))
 
     def to_xarray(self):
-        import xarray as xr  # the sweep extra
+        import xarray as xr  # the optional 'sweep' extra
 
         dims = list(self.coords)
         coords = {c: ax for c, ax in zip(self.coords, self.axes)}
@@ -385,7 +385,7 @@ def gait_sensitivity_norm(A, B, C, D) -> tuple[float, np.ndarray]:
     d_0 = 1: sqrt(sum_k |e_k|^2) = sqrt(|D|^2 + B^T W B) with W the
     observability Gramian (A^T W A - W + C^T C = 0; A must be stable).
     Returns the norm and each indicator's share (its own 2-norm)."""
-    from scipy.linalg import solve_discrete_lyapunov
+    from scipy.linalg import solve_discrete_lyapunov  # scipy.linalg only when asked (start-up time)
 
     A = np.atleast_2d(np.asarray(A, dtype=float))
     B = np.asarray(B, dtype=float).reshape(len(A))
@@ -622,7 +622,7 @@ def optimise_eigenvalues(rmap: ReturnMap, guess, bounds: Mapping[str, tuple[floa
     max |lambda| good enough: near a deadbeat gait |lambda| has a kink at 0
     that a gradient method refines for many evaluations), after
     ``max_evaluations``, or where L-BFGS-B converges."""
-    from scipy.optimize import minimize
+    from scipy.optimize import minimize  # scipy.optimize only when asked (start-up time)
 
     max_evaluations = check_integer("max_evaluations", max_evaluations, 1, 100000)
     target = check_number("target", target, 0.0, math.inf, "low")

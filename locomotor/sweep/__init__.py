@@ -17,17 +17,24 @@ run computed it.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import hashlib
+import multiprocessing as mp
 import os
 import signal
 import sys
 import threading
+import time
 import warnings
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from typing import Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 
+from .._version import __version__
 from ..model import LocomotorRuntimeError, ModelError
+from ..progress import Progress
 from .compute import FIRST_FAILURES, MAP_STATUSES, METRIC_ERRORS, OUTCOMES, SIM_OUTCOMES, VERDICTS, compute_chunk
 from .spec import build_spec, chunk_slices, n_chunks, spec_json
 from .store import done_chunks, in_memory, open_sweep, prepare, write_chunk
@@ -131,8 +138,6 @@ def _worker_init(parent: int):
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if sys.platform.startswith("linux"):
         try:
-            import ctypes
-
             libc = ctypes.CDLL(None, use_errno=True)
             PR_SET_PDEATHSIG = 1
             libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
@@ -142,8 +147,6 @@ def _worker_init(parent: int):
 
 
 def _watch_parent(parent: int):
-    import time
-
     while True:
         time.sleep(0.5)
         try:
@@ -168,10 +171,6 @@ def _main_unimportable() -> str | None:
 def _run_local(spec, model_arg, metrics, pending, workers, retries) -> Iterator[tuple[int, dict]]:
     """Chunks on a pool of processes; a pool broken by a lost worker is
     started again for the chunks not yet returned, ``retries`` times."""
-    import multiprocessing as mp
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-    from concurrent.futures.process import BrokenProcessPool
-
     method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
     todo = list(pending)
     for attempt in range(retries + 1):
@@ -207,7 +206,7 @@ def _run_local(spec, model_arg, metrics, pending, workers, retries) -> Iterator[
 
 def _run_dask(spec, model_arg, metrics, pending, workers, address, retries) -> Iterator[tuple[int, dict]]:
     try:
-        from distributed import Client, LocalCluster, as_completed
+        from distributed import Client, LocalCluster, as_completed  # the optional 'sweep' extra (dask.distributed)
     except ImportError:  # pragma: no cover
         raise ModelError("the Dask executor needs dask[distributed]: pip install 'locomotor[sweep]'") from None
     cluster = None
@@ -280,8 +279,6 @@ def sweep(model, grid: Mapping[str, Sequence[float]], *, job: str = "fixed-point
     ``max_iter``, ``fd_step``, ``noise_floor``, ``stability_tol``,
     ``warm_start``, ``t_max`` and solver options (``rtol``, ``method``...).
     """
-    from .. import __version__
-
     if executor not in EXECUTORS:
         raise ModelError(f"executor = {executor!r}; allowed: {', '.join(repr(e) for e in EXECUTORS)}")
     if workers is not None and not (isinstance(workers, (int, np.integer)) and workers >= 1):
@@ -316,8 +313,6 @@ def sweep(model, grid: Mapping[str, Sequence[float]], *, job: str = "fixed-point
     memory: dict[int, dict] = {}
     bar = None
     if progress:
-        from ..progress import Progress
-
         # its clock runs from before the first chunk, which includes any compile
         bar = Progress(f"sweep {mobj.name}", total, unit="pt", initial=done_points)
     first_failures: dict[str, str] = {}
