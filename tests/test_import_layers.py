@@ -17,19 +17,6 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 DESIGN = ROOT / "docs" / "design.md"
 
-# The hexapod's gait search (rhex_gait_guess: simulate, then a ReturnMap)
-# and its drawing's shapes are still imported by the model file while
-# rhex.py is being rewritten; rhex_gait_guess_move.patch moves the search to
-# locomotor/reproduce/rhex.py and the shapes' import to locomotor.drawing.
-# Whoever applies that patch deletes this set (the test fails on an entry
-# that no longer occurs, so it cannot outlive the move).
-RHEX_GAIT_GUESS_NOT_YET_MOVED = {
-    ("locomotor.models.rhex", "locomotor.analysis.returnmap"),
-    ("locomotor.models.rhex", "locomotor.simulate"),
-    ("locomotor.models.rhex", "locomotor.viz.shapes"),
-}
-
-
 # the hexapod's files are being rewritten (issue 23) as this is written; their
 # imports inside functions move to the top after that, and this set goes
 FUNCTION_LEVEL_IMPORTS_LEFT_TO_ISSUE_23 = {"locomotor/models/rhex.py", "locomotor/reproduce/rhex.py"}
@@ -201,11 +188,8 @@ def test_no_import_runs_up_the_layers(package):
     rows, sources, edges = package
     layer = {module_name(p): layer_of(p, rows) for p in sources}
     bad = upward(edges, layer)
-    unexpected = sorted({f"{a} (line {ln}) imports {b}: {rows[layer[a]][0]} -> {rows[layer[b]][0]}"
-                         for a, b, ln in bad if (a, b) not in RHEX_GAIT_GUESS_NOT_YET_MOVED})
-    assert not unexpected, "imports against the layer order:\n" + "\n".join(unexpected)
-    stale = RHEX_GAIT_GUESS_NOT_YET_MOVED - {(a, b) for a, b, _ in bad}
-    assert not stale, f"moved already: delete {sorted(stale)} from RHEX_GAIT_GUESS_NOT_YET_MOVED"
+    found = sorted({f"{a} (line {ln}) imports {b}: {rows[layer[a]][0]} -> {rows[layer[b]][0]}" for a, b, ln in bad})
+    assert not found, "imports against the layer order:\n" + "\n".join(found)
 
 
 def test_no_import_circle(package):

@@ -9,7 +9,8 @@ from scipy.optimize import brentq
 
 import locomotor as lm
 from locomotor.analysis.stability import jacobian_fd
-from locomotor.models.rhex import STATES, rhex, rhex_energy, rhex_gait_guess, rhex_leg_forces, rhex_state
+from locomotor.models.rhex import STATES, rhex, rhex_energy, rhex_leg_forces, rhex_state
+from locomotor.reproduce.rhex import rhex_gait_guess
 
 INF = float("inf")
 

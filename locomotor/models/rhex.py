@@ -111,7 +111,7 @@ i); an apex with the mirror pattern is mirrored (x -> -x, leg i <-> i + 3,
 the clock half a period back), which the alternating tripods' symmetry
 (mirror and half-period shift) makes the same section: the map is the
 symmetry-factored half-period map (AKH-factored sec. 2).  Any other contact
-pattern reduces to NaN.  ``rhex_gait_guess`` gives Newton a start.
+pattern reduces to NaN.  :func:`locomotor.reproduce.rhex.rhex_gait_guess` gives Newton a start.
 
 Motor (RHex sec. 4.1): hip torque limited by the torque-speed line of the
 Maxon RE118751 through the gear k_g, with motor speed w_m = k_g dtheta/dt:
@@ -136,10 +136,11 @@ import math
 
 import numpy as np
 
+from ..drawing import Circle, Ground, Line, Polygon, Spring
 from ..model import Event, Helper, Mode, Model, ModelError, Param, Section
 
 __all__ = ["rhex", "STATES", "LEG_NAMES", "rhex_leg_forces", "rhex_contact_forces", "rhex_energy", "rhex_state",
-           "rhex_gait_guess", "rhex_standing_geometry"]
+           "rhex_standing_geometry"]
 
 LEG_NAMES = ("front-right", "middle-right", "rear-right", "front-left", "middle-left", "rear-left")
 
@@ -961,43 +962,6 @@ def rhex_contact_forces(model: Model, x, params) -> dict:
     return out
 
 
-def rhex_gait_guess(model: Model, params=None, section: str = "strobe", strides: int = 10):
-    """A start for Newton on the gait's ``strobe`` or ``apex`` map: the
-    reduced state after ``strides`` clock periods of running from a level
-    drop (``apex``: the last apex by then, whose contact pattern becomes the
-    section constant ``stance``).  Returns (guess by coordinate name,
-    section constants)."""
-    from ..analysis.returnmap import ReturnMap
-    from ..model import check_integer
-    from ..simulate import simulate
-
-    strides = check_integer("strides", strides, 1, 100000)
-    if section not in ("strobe", "apex"):
-        raise ModelError(f"section = {section!r}; allowed: 'strobe', 'apex'")
-    params = dict(params or {})
-    tr = simulate(model, rhex_state(params=params), "run", params, section="run.stride", crossings=strides,
-                  record_every=0)
-    if not tr.outcome.ok:
-        raise ModelError(f"no guess: the gait did not run {strides} strides from a drop ({tr.outcome})")
-    n = len(STATES)
-    fixed = {}
-    x = tr.x_final[:n]
-    if section == "apex":
-        apexes = tr.events_named("apex")
-        if not apexes:
-            raise ModelError(f"no guess: no apex in {strides} strides")
-        x = apexes[-1].x_after[:n]
-        fixed = {"stance": float(sum(2 ** i for i in range(6) if model.mode("run").named(x).c[i] > 0.5))}
-        if fixed["stance"] == 0.0:
-            raise ModelError("no guess: the last apex is in flight (no leg down)")
-    rm = ReturnMap(model, section, params, fixed)
-    z = rm.engine.reduce(rm.section_index, np.asarray(x, dtype=float), rm.p, rm.s, rm.dim)
-    if not np.all(np.isfinite(z)):
-        raise ModelError(f"no guess: at the strobe after {strides} strides the contact pattern is not "
-                         "tripod A in stance, B in flight")
-    return dict(zip(rm.coords, (float(v) for v in z))), fixed
-
-
 # --- the model ----------------------------------------------------------------
 SIMSECT = "SimSect.rc (RHexLib) as the RHex issue lists it"
 
@@ -1107,8 +1071,6 @@ def rhex_drawing(mode, x, p):
     from its hip to its toe, at the toe (fx_i, fy_i, 0) in stance and in
     flight at rest length, psi0 and the clock's reference angle (tripod A
     dark, tripod B red)."""
-    from ..viz.shapes import Circle, Ground, Line, Polygon, Spring
-
     R = rhex_rotation(x)
 
     def world(b):

@@ -12,10 +12,46 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model import check_integer, check_number
+from ..analysis.returnmap import ReturnMap
+from ..model import ModelError, check_integer, check_number
+from ..models.rhex import STATES, rhex_state
+from ..simulate import simulate
 
 PAPER_SPEED = (0.45, 0.55)          # m/s, RHex sec. 5 (the robot)
 PAPER_SPECIFIC_RESISTANCE = (2.21, 3.74)   # RHex sec. 5.2 experiments
+
+
+def rhex_gait_guess(model, params=None, section: str = "strobe", strides: int = 10):
+    """A start for Newton on the gait's ``strobe`` or ``apex`` map: the
+    reduced state after ``strides`` clock periods of running from a level
+    drop (``apex``: the last apex by then, whose contact pattern becomes the
+    section constant ``stance``).  Returns (guess by coordinate name,
+    section constants)."""
+    strides = check_integer("strides", strides, 1, 100000)
+    if section not in ("strobe", "apex"):
+        raise ModelError(f"section = {section!r}; allowed: 'strobe', 'apex'")
+    params = dict(params or {})
+    tr = simulate(model, rhex_state(params=params), "run", params, section="run.stride", crossings=strides,
+                  record_every=0)
+    if not tr.outcome.ok:
+        raise ModelError(f"no guess: the gait did not run {strides} strides from a drop ({tr.outcome})")
+    n = len(STATES)
+    fixed = {}
+    x = tr.x_final[:n]
+    if section == "apex":
+        apexes = tr.events_named("apex")
+        if not apexes:
+            raise ModelError(f"no guess: no apex in {strides} strides")
+        x = apexes[-1].x_after[:n]
+        fixed = {"stance": float(sum(2 ** i for i in range(6) if model.mode("run").named(x).c[i] > 0.5))}
+        if fixed["stance"] == 0.0:
+            raise ModelError("no guess: the last apex is in flight (no leg down)")
+    rm = ReturnMap(model, section, params, fixed)
+    z = rm.engine.reduce(rm.section_index, np.asarray(x, dtype=float), rm.p, rm.s, rm.dim)
+    if not np.all(np.isfinite(z)):
+        raise ModelError(f"no guess: at the strobe after {strides} strides the contact pattern is not "
+                         "tripod A in stance, B in flight")
+    return dict(zip(rm.coords, (float(v) for v in z))), fixed
 
 
 def _yaw(x):
