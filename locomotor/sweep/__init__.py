@@ -30,7 +30,7 @@ import numpy as np
 from ..model import LocomotorRuntimeError, ModelError
 from .compute import FIRST_FAILURES, MAP_STATUSES, METRIC_ERRORS, OUTCOMES, SIM_OUTCOMES, VERDICTS, compute_chunk
 from .spec import build_spec, chunk_slices, n_chunks, spec_json
-from .store import done_chunks, in_memory, open_sweep, prepare, write_chunk
+from .store import ChunkWriter, done_chunks, in_memory, open_sweep, prepare
 
 __all__ = ["sweep", "open_sweep", "messages", "SweepInterrupted", "SweepWarning", "OUTCOMES", "VERDICTS",
            "MAP_STATUSES", "SIM_OUTCOMES", "METRIC_ERRORS", "parse_range"]
@@ -320,13 +320,14 @@ def sweep(model, grid: Mapping[str, Sequence[float]], *, job: str = "fixed-point
         bar = tqdm(total=total, initial=done_points, unit="pt", desc=f"sweep {mobj.name}", file=sys.stderr,
                    smoothing=0.1, dynamic_ncols=True)
     first_failures: dict[str, str] = {}
+    writer = ChunkWriter(store, spec) if store is not None else None
     try:
         for index, arrays in results:
             for name, text in arrays.pop(FIRST_FAILURES, {}).items():
                 first_failures.setdefault(name, text)
             if store is not None:
                 with _sigint_deferred():
-                    write_chunk(store, spec, index, arrays)
+                    writer.write(index, arrays)
             else:
                 memory[index] = arrays
             done_points += sizes[index]

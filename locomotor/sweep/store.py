@@ -93,11 +93,14 @@ def template(spec: dict, model: Model, version: str):
     data = {}
     for name, (trail, dtype, attrs) in variable_layout(spec).items():
         full = shape + tuple(extra[t] for t in trail)
-        chunks = tuple(spec["chunks"]) + tuple(extra[t] for t in trail)
         fill = {np.dtype(np.float64): np.nan, np.dtype(np.complex128): np.nan + 0j}.get(np.dtype(dtype), 0)
-        data[name] = xr.Variable(dims + trail, da.full(full, fill, chunks=chunks, dtype=dtype), attrs)
-    data["done"] = xr.Variable(dims, da.zeros(shape, chunks=tuple(spec["chunks"]), dtype=bool),
-                               {"long_name": "point computed and stored"})
+        # one dask block per variable, the zarr chunks given as its encoding: a
+        # block per zarr chunk made dask's graph of a 10^6-point template cost
+        # seconds, for a write of metadata only (compute=False)
+        data[name] = xr.Variable(dims + trail, da.full(full, fill, chunks=full, dtype=dtype), attrs,
+                                 encoding={"chunks": tuple(spec["chunks"]) + tuple(extra[t] for t in trail)})
+    data["done"] = xr.Variable(dims, da.zeros(shape, chunks=shape, dtype=bool),
+                               {"long_name": "point computed and stored"}, encoding={"chunks": tuple(spec["chunks"])})
     coords = {d["name"]: (d["name"], np.asarray(d["values"]), {"units": d["unit"], "kind": d["kind"]})
               for d in spec["grid"]}
     ds = xr.Dataset(data, coords=coords)
@@ -160,7 +163,8 @@ def prepare(path: str | os.PathLike, spec: dict, model: Model, version: str) -> 
     ds = template(spec, model, version)
     ctx = _quiet()
     try:
-        ds.to_zarr(str(tmp), compute=False, mode="w-", consolidated=False, zarr_format=3)
+        # safe_chunks: the single dask block spans many zarr chunks, and is never written
+        ds.to_zarr(str(tmp), compute=False, mode="w-", consolidated=False, zarr_format=3, safe_chunks=False)
     finally:
         ctx.__exit__(None, None, None)
     try:
@@ -206,27 +210,34 @@ def done_chunks(path: str | os.PathLike, spec: dict) -> set[int]:
     return done
 
 
+class ChunkWriter:
+    """Writes the chunks of one sweep into its store: each variable's zarr
+    array opened once, a chunk's results written straight into its zarr
+    chunks (they align), then its done flags.  The bytes are those xarray's
+    ``to_zarr(region=...)`` writes (the same arrays, codecs and native
+    dtypes), at about a third of its cost per chunk: xarray opened and
+    decoded every variable of the store for each chunk, in the process that
+    the workers share the cores with."""
+
+    def __init__(self, path: str | os.PathLike, spec: dict):
+        import zarr
+
+        group = zarr.open_group(str(path), mode="r+")
+        self.spec = spec
+        self.layout = variable_layout(spec)
+        self.arrays = {name: group[name] for name in self.layout}
+        self.done = group["done"]
+
+    def write(self, index: int, arrays: dict[str, np.ndarray]) -> None:
+        sl = chunk_slices(self.spec, index)
+        for name, (_, dtype, _) in self.layout.items():
+            self.arrays[name][sl] = np.asarray(arrays[name], dtype=dtype)
+        self.done[sl] = np.ones(tuple(s.stop - s.start for s in sl), dtype=bool)
+
+
 def write_chunk(path: str | os.PathLike, spec: dict, index: int, arrays: dict[str, np.ndarray]) -> None:
     """The chunk's results into their region, then its done flags."""
-    xr = _xr()
-    dims = tuple(d["name"] for d in spec["grid"])
-    sl = chunk_slices(spec, index)
-    extra = _extra_sizes(spec)
-    region = dict(zip(dims, sl))
-    layout = variable_layout(spec)
-    data = {}
-    for name, (trail, dtype, _) in layout.items():
-        data[name] = xr.Variable(dims + trail, np.asarray(arrays[name], dtype=dtype))
-        for t in trail:
-            region[t] = slice(0, extra[t])
-    shape = tuple(s.stop - s.start for s in sl)
-    ctx = _quiet()
-    try:
-        xr.Dataset(data).to_zarr(str(path), region=region, consolidated=False)
-        done = xr.Dataset({"done": xr.Variable(dims, np.ones(shape, dtype=bool))})
-        done.to_zarr(str(path), region=dict(zip(dims, sl)), consolidated=False)
-    finally:
-        ctx.__exit__(None, None, None)
+    ChunkWriter(path, spec).write(index, arrays)
 
 
 def labelled(ds):
@@ -318,4 +329,4 @@ class SweepPlane:
         return da.transpose(*self.order, *[d for d in da.dims if d not in self.order])
 
 
-__all__ = ["prepare", "done_chunks", "write_chunk", "open_sweep", "template", "chunk_grid", "SweepPlane"]
+__all__ = ["prepare", "done_chunks", "write_chunk", "ChunkWriter", "open_sweep", "template", "chunk_grid", "SweepPlane"]
