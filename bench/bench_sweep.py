@@ -20,7 +20,16 @@ Run with ``make bench-sweep`` (or ``.venv/bin/python bench/bench_sweep.py
    Newton iterations, in both paths);
 4. the per-point overhead of the Dask executor (a LocalCluster of W
    workers) against the local one on the same sweep, with the cluster's
-   start-up time on its own.
+   start-up time on its own;
+5. what the sweep's wall time holds besides its points: the store (the
+   template, and writing every chunk's results again into a fresh one) and
+   the workers' start (a sweep of W one-point chunks: processes forked,
+   locomotor imported, the engine loaded).
+
+``--compare-with DIR`` runs the sweep part (1, 3, 5) of this benchmark and
+of the one in DIR (another checkout, e.g. the previous main) in fresh
+processes, alternating, ``--rounds`` times each, and prints their times and
+outcome mixes side by side.
 
 Issue 10 asks for 20x over the Python loop and 10^6 points in under 60 s on
 the 2-core machine.
@@ -30,7 +39,10 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import shutil
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -39,7 +51,7 @@ import numpy as np
 
 import locomotor as lm
 from locomotor.sweep.compute import OUTCOMES, compute_chunk
-from locomotor.sweep.spec import build_spec, n_chunks, serpentine
+from locomotor.sweep.spec import build_spec, chunk_slices, n_chunks, serpentine
 
 K_RANGE = (15000.0, 35000.0)
 ALPHA_RANGE = (64.0, 74.0)
@@ -97,6 +109,61 @@ def timed_sweep(g, store: Path, **kw) -> tuple[float, object]:
     return time.perf_counter() - t0, ds
 
 
+def store_seconds(ds, store: Path) -> tuple[float, float]:
+    """Seconds to make the sweep's store (the template) and to write every
+    chunk of ``ds`` into it, as the sweep does."""
+    from locomotor.sweep.store import ChunkWriter, prepare
+
+    spec = json.loads(ds.attrs["sweep_spec"])
+    names = [n for n in ds.data_vars if n != "done"]
+    chunks = [{n: ds[n].values[chunk_slices(spec, i)] for n in names} for i in range(n_chunks(spec))]
+    shutil.rmtree(store, ignore_errors=True)
+    t0 = time.perf_counter()
+    prepare(store, spec, lm.get_model("slip"), lm.__version__)
+    t_prepare = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    writer = ChunkWriter(store, spec)
+    for i, arrays in enumerate(chunks):
+        writer.write(i, arrays)
+    return t_prepare, time.perf_counter() - t0
+
+
+def workers_start_seconds(workers: int) -> float:
+    """A sweep of one point per worker, each its own chunk: the pool's start."""
+    g = {"k": np.linspace(*K_RANGE, workers), "alpha": [70.0]}
+    t0 = time.perf_counter()
+    lm.sweep("slip", g, guess=GUESS, progress=False, t_max=T_MAX, executor="local", workers=workers,
+             chunks=1)
+    return time.perf_counter() - t0
+
+
+def compare(args) -> None:
+    """This benchmark's sweep and that of ``args.compare_with``, alternating."""
+    here = Path(__file__).resolve().parents[1]
+    other = Path(args.compare_with).resolve()
+    runs: dict[str, list] = {"this": [], "other": []}
+    for _ in range(args.rounds):
+        for label, root in (("this", here), ("other", other)):
+            cmd = [sys.executable, str(root / "bench" / "bench_sweep.py"), "--points", str(args.points),
+                   "--workers", str(args.workers), "--loop-points", "4", "--dask-points", "0", "--json"]
+            env = {**os.environ, "PYTHONPATH": str(root)}
+            out = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True).stdout
+            runs[label].append(json.loads(out.strip().splitlines()[-1]))
+    print(f"SLIP stability map, {runs['this'][0]['points']} points, {args.workers} local workers, "
+          f"{args.rounds} alternating rounds: this tree ({here}) and {other}")
+    for label in ("this", "other"):
+        secs = [r["sweep_seconds"] for r in runs[label]]
+        print(f"  {label:5s}: {', '.join(f'{t:.1f}' for t in secs)} s  (best {min(secs):.1f} s, "
+              f"{runs[label][0]['points'] / min(secs):.0f} points/s)")
+        print(f"         outcomes: {', '.join(f'{k} {v}' for k, v in runs[label][0]['outcomes'].items())}; "
+              f"stable {runs[label][0]['stable']}")
+        extra = [r for r in runs[label] if "store_prepare_seconds" in r]
+        if extra:
+            print(f"         store: template {min(r['store_prepare_seconds'] for r in extra):.2f} s, "
+                  f"writes {min(r['store_write_seconds'] for r in extra):.2f} s; workers' start "
+                  f"{min(r['workers_start_seconds'] for r in extra):.2f} s")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--points", type=int, default=40_000, help="points of the sweep (a square grid)")
@@ -104,7 +171,12 @@ def main() -> None:
     ap.add_argument("--loop-points", type=int, default=400, help="points of the Python loop")
     ap.add_argument("--dask-points", type=int, default=10_000, help="points of the Dask comparison (0: skip)")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
+    ap.add_argument("--compare-with", metavar="DIR", help="another checkout whose sweep runs alternately with this one's")
+    ap.add_argument("--rounds", type=int, default=2, help="alternating rounds of --compare-with")
     args = ap.parse_args()
+    if args.compare_with:
+        compare(args)
+        return
     side = max(2, int(round(math.sqrt(args.points))))
     n = side * side
     tmp = Path(tempfile.mkdtemp(prefix="bench-sweep-"))
@@ -119,6 +191,8 @@ def main() -> None:
         out["sweep_points_per_s"] = n / t_sweep
         out["outcomes"] = {OUTCOMES[int(c)][0]: int(m) for c, m in zip(codes, counts)}
         out["stable"] = int((ds.verdict.values == 0).sum())
+        out["store_prepare_seconds"], out["store_write_seconds"] = store_seconds(ds, tmp / "again.zarr")
+        out["workers_start_seconds"] = workers_start_seconds(args.workers)
 
         loop_side = max(2, int(round(math.sqrt(args.loop_points))))
         g_loop = grid(loop_side)
@@ -164,6 +238,8 @@ def main() -> None:
     print(f"  outcomes: {', '.join(f'{k} {v}' for k, v in out['outcomes'].items())}; stable {out['stable']}")
     print(f"  sweep:            {out['sweep_points_per_s']:10.0f} points/s  ({out['sweep_seconds']:.1f} s; "
           f"1e6 points would take {out['seconds_for_1e6_points_at_this_rate']:.0f} s)")
+    print(f"    besides the points (measured apart): the store's template {out['store_prepare_seconds']:.2f} s, its writes "
+          f"{out['store_write_seconds']:.2f} s; the workers' start {out['workers_start_seconds']:.2f} s")
     print(f"  Python loop:      {out['loop_points_per_s']:10.0f} points/s  ({out['loop_points']} points, "
           f"find_fixed_point + stability; from the guess {out['loop_cold_points_per_s']:.0f}/s, "
           f"warm-started {out['loop_warm_points_per_s']:.0f}/s)")

@@ -298,16 +298,21 @@ class Engine:
         return zs, periods, st, done
 
     def fixed_point_batch(self, G, P, S, warm: bool, section: int, sec_mode: int, sec_event: int, fopts, iopts,
-                          tol: float, max_iter: int, fd_step: float, noise_floor: float):
+                          tol: float, max_iter: int, fd_step: float, noise_floor: float, neighbours=None):
         """Fixed points for every row of G (guesses), P (parameter vectors,
         derived entries included) and S (section constants) in one compiled
-        call (locomotor/engine/batch.py)."""
+        call (locomotor/engine/batch.py); ``neighbours``: each row's grid
+        neighbours among the earlier rows, nearest first, -1 padded (the warm
+        starts' candidates; None: the previous row)."""
         P = np.ascontiguousarray(P, dtype=np.float64)
         if self.debug:
             P = np.hstack([P, np.full((len(P), 64), np.nan)])
+        if neighbours is None:
+            neighbours = (np.arange(len(G)) - 1)[:, None]
         return self.kernel.fixed_point_batch(
             self._tables, np.ascontiguousarray(G, dtype=np.float64), P, np.ascontiguousarray(S, dtype=np.float64),
-            bool(warm), section, sec_mode, sec_event, fopts, iopts, tol, max_iter, fd_step, noise_floor)
+            np.ascontiguousarray(neighbours, dtype=np.int64), bool(warm), section, sec_mode, sec_event, fopts, iopts,
+            tol, max_iter, fd_step, noise_floor)
 
     # ------------------------------------------------------------ model functions, compiled
     def _buffer(self, x) -> np.ndarray:

@@ -12,8 +12,11 @@ stencil of its last Newton iterate) for the eigenvalues, which numpy takes
 on the stack of Jacobians.
 
 Points are solved in the order given.  With ``warm`` set, a point starts
-from the last converged point of the batch (the caller orders the batch so
-that this is a grid neighbour) by quasi-Newton iterations that start with
+from the nearest solved point: the first of its grid neighbours solved
+earlier in the batch (``N``: rows of earlier row indices, nearest first,
+-1 padding; the caller orders the batch so that the previous row is a grid
+neighbour, and lists it first), then, where that fails or none is solved,
+the last converged point of the batch, by quasi-Newton iterations that start with
 that point's Jacobian and improve it by Broyden's update: one return per
 iteration instead of 1 + 2d, accepted when the residual halves at every
 iteration and reaches find_fixed_point's tolerance within ``MAX_CHORD``
@@ -280,10 +283,12 @@ def _chord_point(T, start, J0, p, s, sec, sec_mode, sec_event, fopts, iopts, tol
 
 
 @njit(cache=True)
-def fixed_point_batch(tables, G, P, S, warm, sec, sec_mode, sec_event, fopts, iopts, tol, max_iter,
+def fixed_point_batch(tables, G, P, S, N, warm, sec, sec_mode, sec_event, fopts, iopts, tol, max_iter,
                       fd_step, noise_floor):
     """Fixed points of the return map for every row of G (guesses), P
-    (parameter vectors) and S (section constants), in row order.
+    (parameter vectors) and S (section constants), in row order; N: each
+    row's grid neighbours among the earlier rows, nearest first (-1: none),
+    the warm starts' candidates.
 
     Returns the points (NaN rows where no iterate was defined), the
     Jacobians at them, residuals, iterations, periods, outcome codes, the
@@ -305,7 +310,8 @@ def fixed_point_batch(tables, G, P, S, warm, sec, sec_mode, sec_event, fopts, io
     start = np.empty(d)
     last = np.empty(d)
     Jlast = np.empty((d, d))
-    have_last = False
+    solved = np.zeros(m, dtype=np.bool_)
+    last_row = -1
     z = np.empty(d)
     J = np.empty((d, d))
     for r in range(m):
@@ -315,7 +321,23 @@ def fixed_point_batch(tables, G, P, S, warm, sec, sec_mode, sec_event, fopts, io
             s[i] = S[r, i]
         done = False
         from_last = False
-        if warm and have_last:
+        near = -1
+        for c in range(N.shape[1]):
+            q = N[r, c]
+            if q >= 0 and solved[q]:
+                near = q
+                break
+        # the nearest solved neighbour, then the last solved point however far
+        # back (the one start before neighbours were known: what it solved
+        # stays solved)
+        for attempt in range(2):
+            src = near if attempt == 0 else last_row
+            if not warm or done or src < 0 or (attempt == 1 and near == last_row):
+                continue
+            for i in range(d):
+                last[i] = Z[src, i]
+                for j in range(d):
+                    Jlast[i, j] = Jac[src, i, j]
             ok, res, its, per = _chord_point(T, last, Jlast, p, s, sec, sec_mode, sec_event, fopts, iopts, tol,
                                              MAX_CHORD, fd_step, W, x0, recs, z, J)
             if ok:
@@ -336,11 +358,8 @@ def fixed_point_batch(tables, G, P, S, warm, sec, sec_mode, sec_event, fopts, io
             for j in range(d):
                 Jac[r, i, j] = J[i, j] if oc <= FP_MAP_ACCURACY else np.nan
         if oc <= FP_MAP_ACCURACY and np.isfinite(J[0, 0]):
-            have_last = True
-            for i in range(d):
-                last[i] = z[i]
-                for j in range(d):
-                    Jlast[i, j] = J[i, j]
+            solved[r] = True
+            last_row = r
     return Z, Jac, residual, iterations, period, outcome, status, warm_started
 '''
 

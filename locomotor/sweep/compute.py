@@ -94,6 +94,32 @@ def chunk_points(spec: dict, index: int):
     return slices, shape, order, values
 
 
+def earlier_neighbours(order: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+    """For each point of a chunk visited in ``order``: its grid neighbours
+    visited before it (row numbers), nearest first, -1 padded.  The
+    previous point comes first (serpentine order makes it a neighbour);
+    the others (the row before, in a 2-D chunk) are kept for when it
+    failed: a warm start then comes from a solved neighbour, not from the
+    last solved point, which can lie a whole failed stretch back."""
+    m, nd = order.shape
+    rows = np.arange(m)
+    pos = np.empty(shape, dtype=np.int64)
+    pos[tuple(order.T)] = rows
+    others = []
+    for i in range(nd):
+        for step in (-1, 1):
+            nb = order.copy()
+            nb[:, i] += step
+            inside = (nb[:, i] >= 0) & (nb[:, i] < shape[i])
+            q = np.full(m, -1, dtype=np.int64)
+            q[inside] = pos[tuple(nb[inside].T)]
+            q[(q >= rows) | (q == rows - 1)] = -1
+            others.append(q)
+    # all at grid distance 1: the one visited last first
+    others = -np.sort(-np.column_stack(others), axis=1) if others else np.empty((m, 0), dtype=np.int64)
+    return np.column_stack([rows - 1, others])
+
+
 def compute_chunk(spec: dict, model, metrics: Mapping[str, Callable], index: int) -> dict[str, np.ndarray]:
     """Every result variable of chunk ``index``, shaped as the chunk."""
     m, opts, rmap = _setup(spec, model)
@@ -123,7 +149,8 @@ def compute_chunk(spec: dict, model, metrics: Mapping[str, Callable], index: int
         nw = spec["newton"]
         Z, J, residual, iterations, period, outcome, map_status, warm = rmap.engine.fixed_point_batch(
             G, P, S, bool(spec["warm_start"]), rmap.section_index, rmap._sec_mode, rmap._sec_event,
-            rmap.fopts, rmap.iopts, nw["tol"], nw["max_iter"], nw["fd_step"], nw["noise_floor"])
+            rmap.fopts, rmap.iopts, nw["tol"], nw["max_iter"], nw["fd_step"], nw["noise_floor"],
+            neighbours=earlier_neighbours(order, shape))
         dim = Z.shape[1]
         eig = np.full((n, dim), np.nan + 0j)
         good = np.all(np.isfinite(J.reshape(n, -1)), axis=1)
