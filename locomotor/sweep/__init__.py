@@ -9,10 +9,11 @@ that dies is resumed by running it again; see :mod:`locomotor.sweep.store`.
 
 Fixed points are found by the compiled batched Newton of
 :mod:`locomotor.engine.batch`, one call per chunk; the points of a chunk
-are visited in serpentine order, each warm-started from the last solved
-one (and retried from the guess if that fails), so warm starts never cross
-a chunk and a chunk's numbers do not depend on which worker, executor or
-run computed it.
+are visited in serpentine order, each warm-started from its nearest solved
+neighbour (the previous point; where that failed, a solved one in the row
+before; else the last solved point), then retried from the guess, so warm
+starts never cross a chunk and a chunk's numbers do not depend on which
+worker, executor or run computed it.
 """
 from __future__ import annotations
 
@@ -173,6 +174,11 @@ def _run_local(spec, model_arg, metrics, pending, workers, retries) -> Iterator[
     from concurrent.futures.process import BrokenProcessPool
 
     method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
+    if method == "forkserver":
+        # workers forked from a server that has imported locomotor start without
+        # importing it each (measured: 1.5-4 s less of a 10-12 s start of two
+        # workers on the loaded 2-core machine); no effect once the server runs
+        mp.get_context(method).set_forkserver_preload(["__main__", "locomotor.sweep.compute"])
     todo = list(pending)
     for attempt in range(retries + 1):
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method),
