@@ -9,10 +9,11 @@ that dies is resumed by running it again; see :mod:`locomotor.sweep.store`.
 
 Fixed points are found by the compiled batched Newton of
 :mod:`locomotor.engine.batch`, one call per chunk; the points of a chunk
-are visited in serpentine order, each warm-started from the last solved
-one (and retried from the guess if that fails), so warm starts never cross
-a chunk and a chunk's numbers do not depend on which worker, executor or
-run computed it.
+are visited in serpentine order, each warm-started from its nearest solved
+neighbour (the previous point; where that failed, a solved one in the row
+before; else the last solved point), then retried from the guess, so warm
+starts never cross a chunk and a chunk's numbers do not depend on which
+worker, executor or run computed it.
 """
 from __future__ import annotations
 
@@ -37,7 +38,7 @@ from ..model import LocomotorRuntimeError, ModelError
 from ..progress import Progress
 from .compute import FIRST_FAILURES, MAP_STATUSES, METRIC_ERRORS, OUTCOMES, SIM_OUTCOMES, VERDICTS, compute_chunk
 from .spec import build_spec, chunk_slices, n_chunks, spec_json
-from .store import done_chunks, in_memory, open_sweep, prepare, write_chunk
+from .store import ChunkWriter, done_chunks, in_memory, open_sweep, prepare
 
 __all__ = ["sweep", "open_sweep", "messages", "SweepInterrupted", "SweepWarning", "OUTCOMES", "VERDICTS",
            "MAP_STATUSES", "SIM_OUTCOMES", "METRIC_ERRORS", "parse_range"]
@@ -172,6 +173,11 @@ def _run_local(spec, model_arg, metrics, pending, workers, retries) -> Iterator[
     """Chunks on a pool of processes; a pool broken by a lost worker is
     started again for the chunks not yet returned, ``retries`` times."""
     method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
+    if method == "forkserver":
+        # workers forked from a server that has imported locomotor start without
+        # importing it each (measured: 1.5-4 s less of a 10-12 s start of two
+        # workers on the loaded 2-core machine); no effect once the server runs
+        mp.get_context(method).set_forkserver_preload(["__main__", "locomotor.sweep.compute"])
     todo = list(pending)
     for attempt in range(retries + 1):
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method),
@@ -316,13 +322,14 @@ def sweep(model, grid: Mapping[str, Sequence[float]], *, job: str = "fixed-point
         # its clock runs from before the first chunk, which includes any compile
         bar = Progress(f"sweep {mobj.name}", total, unit="pt", initial=done_points)
     first_failures: dict[str, str] = {}
+    writer = ChunkWriter(store, spec) if store is not None else None
     try:
         for index, arrays in results:
             for name, text in arrays.pop(FIRST_FAILURES, {}).items():
                 first_failures.setdefault(name, text)
             if store is not None:
                 with _sigint_deferred():
-                    write_chunk(store, spec, index, arrays)
+                    writer.write(index, arrays)
             else:
                 memory[index] = arrays
             done_points += sizes[index]
