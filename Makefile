@@ -36,8 +36,26 @@ test: $(STAMP)
 		$(BIN)/python -m pytest; \
 	fi
 
+# The physics and contract tests on small models, without the slow kinds
+# (pyproject's markers: browser, dask, app_a_grid, fit, cold_compile,
+# kill_resume): under a minute on a warm cache.  `make test` and CI run everything.
+.PHONY: test-fast bench-compile
+FAST_TESTS := tests/test_tableaus.py tests/test_events.py tests/test_event_guarantee.py tests/test_models.py \
+	tests/test_akh_models.py tests/test_akh_closed_forms.py tests/test_differences.py tests/test_inputs.py \
+	tests/test_engine_interface.py tests/test_objects.py tests/test_specialised.py tests/test_callback_order.py \
+	tests/test_states_by_name.py tests/test_parameter_loop.py tests/test_compile_notice.py
+SLOW_MARKERS := browser or dask or app_a_grid or fit or cold_compile or kill_resume
+
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -m "not ($(SLOW_MARKERS))" $(FAST_TESTS)
+
 bench: $(STAMP)
 	$(BIN)/python bench/bench_stride.py
+
+# the first result with an empty cache, engine cold and warm, beside the
+# previous main (BENCH_COMPILE_ARGS: e.g. --models slip --engine-cold first --no-base)
+bench-compile: $(STAMP)
+	$(BIN)/python bench/bench_compile.py $(BENCH_COMPILE_ARGS)
 
 # The documentation site (docs/_build/html), warnings as errors, every page
 # read afresh (-E: an edited extension or docstring is never missed); its model
