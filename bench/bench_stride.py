@@ -37,6 +37,10 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
+# on a cold cache the models' own stages compile here, not in the background
+# (codegen's tiers), so that the strides timed are the own stages' (inherited
+# by the processes this starts)
+os.environ.setdefault("LOCOMOTOR_BACKGROUND_COMPILE", "0")
 
 import baselines  # noqa: E402
 

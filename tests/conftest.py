@@ -9,6 +9,16 @@ from pathlib import Path
 # modules are cached by content).  test_specialised.py compares the two paths
 # bit for bit.
 os.environ.setdefault("LOCOMOTOR_SPECIALISE", "0")
+# The tests that ask for the default path get the models' own stages, compiled
+# in the test's process: with a background compile (the users' tier) they
+# would run the generic path while it lasts, and the tests comparing the two
+# paths would compare the generic path with itself.  test_compile_tiers.py
+# tests the tier in processes of its own.
+os.environ.setdefault("LOCOMOTOR_BACKGROUND_COMPILE", "0")
+# Compiles announce themselves on stderr (locomotor.engine.notice), which
+# the CLI tests read: on a cold cache (CI) that would be noise in their
+# output; test_compile_notice.py turns it on where it is tested.
+os.environ.setdefault("LOCOMOTOR_COMPILE_NOTICE", "0")
 
 import pytest
 
@@ -18,7 +28,11 @@ ENGINE_PATHS = ("generic", "default")
 
 
 def pytest_generate_tests(metafunc):
-    if "engine_path" in metafunc.fixturenames and Path(str(metafunc.definition.fspath)).stem in PHYSICS_FILES:
+    # a test marked one_path runs the generic path only: what it tests never
+    # reaches the models' own stages (another integrator than DOP853), so a
+    # second run would compile its throw-away model's own stages for nothing
+    if ("engine_path" in metafunc.fixturenames and Path(str(metafunc.definition.fspath)).stem in PHYSICS_FILES
+            and metafunc.definition.get_closest_marker("one_path") is None):
         # session scope: pytest runs every physics test on one path, then on the other
         metafunc.parametrize("engine_path", ENGINE_PATHS, indirect=True, scope="session")
 
@@ -65,3 +79,32 @@ def oscillator():
     return lm.Model("osc", (), (lm.Mode("m", ("q", "v"), oscillator_flow,
                                         events=(lm.Event("zero", oscillator_position, 0, target="m"),)),),
                     initial_mode="m", x0={"q": 1.0, "v": 0.0})
+
+
+@pytest.fixture
+def engine_only_cache(tmp_path):
+    """A fresh LOCOMOTOR_CACHE_DIR holding the compiled engine and nothing
+    else, so that a process started on it compiles its model cold (seconds)
+    and not the engine (minutes): the engine's entry, copied with its
+    modification times, which numba's index checks."""
+    import shutil
+
+    from click.testing import CliRunner
+
+    import locomotor as lm
+    from bouncing_ball import ball
+    from locomotor.cli import main
+    from locomotor.engine import cache, codegen
+
+    # the entry points the processes on this cache call, compiled here
+    # first (a warm cache: a few milliseconds), so that they find them
+    lm.simulate(ball, t_end=1.0)
+    assert CliRunner().invoke(main, ["fixed-point", "rimless-wheel", "--json"]).exit_code == 0
+    engine_file = Path(codegen.engine_module().__file__)
+    root = tmp_path / "cache"
+    folder = root / codegen.cache_dir().name
+    (folder / "__pycache__").mkdir(parents=True)
+    for f in cache.entry_files(engine_file.parent, engine_file.stem):
+        dest = folder / f.name if f.suffix == ".py" else folder / "__pycache__" / f.name
+        shutil.copy2(f, dest)
+    return root

@@ -9,12 +9,14 @@ from __future__ import annotations
 import ctypes
 import signal
 import threading
+import time
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..model import Model, ModelError
 from . import layout, status
+from . import codegen
 from .codegen import compiled_module, debug_enabled, engine_module, specialisation_enabled, structure_key
 from .layout import MAX_EVENT_SAMPLES, METHOD_NAMES, RunResult
 
@@ -151,6 +153,9 @@ class Engine:
         self.model = model
         self.debug = debug_enabled() if debug is None else debug
         self.module = compiled_module(model, specialise, self.debug)
+        # the own-stages module compiling in the background meanwhile (codegen's tiers)
+        self.pending = codegen.pending(model) if self.module.SPECIALISED.sum() == 0 else None
+        self._pending_checked = time.monotonic()
         self.kernel = engine_module()
         self.tables: layout.ModelTables = self.module.TABLES
         # what the compiled entry points take (kernel.named_tables)
@@ -372,7 +377,24 @@ def engine_for(model: Model) -> Engine:
     key = ("structure" if token is not None else "object", token if token is not None else id(model),
            specialisation_enabled(), debug_enabled())
     eng = _engines.get(key)
+    if eng is not None and eng.pending is not None and _own_stages_ready(eng):
+        eng = None
     if eng is None or (token is None and eng.model is not model):
         eng = Engine(model, key[2], key[3])
         _engines[key] = eng
     return eng
+
+
+def _own_stages_ready(eng: Engine) -> bool:
+    """Whether the own stages that ``eng``'s model waits for have come out
+    of their background compile (looked at once a second at most)."""
+    now = time.monotonic()
+    if now - eng._pending_checked < 1.0:
+        return False
+    eng._pending_checked = now
+    if eng.pending.with_suffix(".compiling").exists():
+        return False
+    ready = codegen.entry_compiled(eng.pending)
+    codegen.forget_pending(eng.model)
+    eng.pending = None
+    return ready

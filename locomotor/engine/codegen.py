@@ -23,6 +23,7 @@ import os
 import re
 import sys
 import textwrap
+import time
 from pathlib import Path
 from types import ModuleType
 from typing import Callable, Mapping
@@ -32,7 +33,7 @@ import numpy as np
 
 from ..model import Helper, Model, ModelError, StateLayout
 from .layout import CALLBACK_ORDER, TARGET_OBSERVER, TARGET_TERMINAL
-from . import cache
+from . import cache, notice
 from .specialised import (
     MAX_SPECIALISED_DIM, closed_form_scan_source, closed_form_turn_source,
     dense_source, dense_threshold_source, dispatch_source, scan_source, step_source, turn_source,
@@ -522,12 +523,18 @@ def _slug(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9]+", "_", name).strip("_").lower() or "model"
 
 
-def _load(name: str, source: str) -> ModuleType:
-    """Write ``source`` once under a content-hashed name and import it (the
-    cache's rules: :mod:`locomotor.engine.cache`)."""
-    digest = hashlib.sha256(
+def _digest(source: str) -> str:
+    return hashlib.sha256(
         "\0".join([source, _ENGINE_SOURCES, numba.__version__, sys.version]).encode()
     ).hexdigest()[:20]
+
+
+def _load(name: str, source: str, what: str | None = None) -> ModuleType:
+    """Write ``source`` once under a content-hashed name and import it (the
+    cache's rules: :mod:`locomotor.engine.cache`); a compile on the way is
+    announced on stderr as ``what`` (:mod:`locomotor.engine.notice`; by
+    default, what the module's name says)."""
+    digest = _digest(source)
     if digest in _loaded:
         return _loaded[digest]
     stem = f"{_slug(name)}_{digest}"
@@ -537,7 +544,8 @@ def _load(name: str, source: str) -> ModuleType:
         module = importlib.util.module_from_spec(spec)
         sys.modules[spec.name] = module
         try:
-            spec.loader.exec_module(module)
+            with notice.announce(what or notice.describe_module(spec.name)):
+                spec.loader.exec_module(module)
             break
         except numba.core.errors.TypingError as exc:
             sys.modules.pop(spec.name, None)
@@ -569,8 +577,9 @@ def engine_module() -> ModuleType:
     from .batch import batch_source
     from .unrolled import steppers_source
 
+    notice.install()  # its entry points compile on their first call, each announced
     return _load("engine", (_ENGINE_DIR / "kernel.py").read_text() + "\n\n" + steppers_source()
-                 + "\n\n" + batch_source())
+                 + "\n\n" + batch_source(), "the engine")
 
 
 # Fields the generated module never reads: Python-side validation, drawing,
@@ -633,11 +642,99 @@ def structure_key(model: Model) -> int | None:
 _modules: dict[tuple, ModuleType] = {}
 
 
+def background_enabled() -> bool:
+    """False when ``LOCOMOTOR_BACKGROUND_COMPILE=0``: a model's own stages
+    then compile in the process that asks for them, which waits (the test
+    suite does that, so that its default-path tests run the own stages)."""
+    return os.environ.get("LOCOMOTOR_BACKGROUND_COMPILE", "1").strip().lower() not in ("0", "false", "no", "off")
+
+
+def entry_compiled(path: Path) -> bool:
+    """Whether numba's cache holds every callback of the generated module
+    at ``path`` (importing it then loads them and compiles nothing): the
+    callbacks are compiled at import, the functions they call into them."""
+    folder = cache.numba_cache_path(path)
+    stem = path.stem
+    return all(any(folder.glob(f"{stem}.model_{name}-*.nbi")) for name in CALLBACK_ORDER)
+
+
+# A background compile whose lock is older than this is taken to have died
+# (the hexapod's own stages take minutes on a loaded machine, not hours).
+_STALE_LOCK_S = 3600.0
+
+
+def _start_background(path: Path, what: str) -> bool:
+    """Compile the generated module at ``path`` in a background process,
+    unless one is at it already or failed on it before; True if one runs."""
+    lock = path.with_suffix(".compiling")
+    if lock.with_suffix(".failed").exists():
+        return False
+    try:
+        fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, cache.FILE_MODE)
+    except FileExistsError:
+        try:
+            if time.time() - lock.stat().st_mtime < _STALE_LOCK_S:
+                return True
+            lock.unlink()
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, cache.FILE_MODE)
+        except OSError:
+            return True  # another process took it over
+    except OSError:
+        return False  # a folder we cannot write: no tier, the generic path stays
+    import subprocess
+
+    package_parent = str(Path(__file__).resolve().parents[2])
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [package_parent] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]))
+    try:
+        proc = subprocess.Popen([sys.executable, "-m", "locomotor.engine.background", str(path), str(lock)],
+                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                env=env, start_new_session=True)
+    except OSError:
+        os.close(fd)
+        lock.unlink()
+        return False
+    os.write(fd, f"{proc.pid}\n".encode())
+    os.close(fd)
+    notice.say(f"compiling {what} in a background process (once: the compiled code is cached in "
+               f"{path.parent}); until it is done, runs take the generic path, which gives the same bits")
+    return True
+
+
+# model structure memo -> the own-stages module file compiling in the
+# background while the generic module serves (see compiled_module)
+_pending: dict[tuple, Path] = {}
+
+
+def pending(model: Model) -> Path | None:
+    """The file of ``model``'s own-stages module while it compiles in the
+    background (its runs take the generic path meanwhile), else None."""
+    key = structure_key(model)
+    return None if key is None else _pending.get((key, True, False))
+
+
+def forget_pending(model: Model) -> None:
+    """The background compile of ``model``'s own stages is over (done or
+    failed): the next :func:`compiled_module` looks at the cache afresh."""
+    key = structure_key(model)
+    if key is not None:
+        _pending.pop((key, True, False), None)
+
+
 def compiled_module(model: Model, specialise: bool | None = None, debug: bool | None = None) -> ModuleType:
     """The generated, imported module of ``model``'s callbacks and tables
     (``specialise=None``: unless ``LOCOMOTOR_SPECIALISE=0``; ``debug=None``:
     ``LOCOMOTOR_DEBUG``; a debug module has no own stages).  Generated once
-    per model structure and process (:func:`structure_key`)."""
+    per model structure and process (:func:`structure_key`).
+
+    Two tiers: when the model's own stages (the specialised module) are
+    not in the cache yet, they compile in a background process
+    (:mod:`locomotor.engine.background`) and the generic module, seconds
+    to compile where the own stages take tens of seconds to minutes,
+    answers meanwhile: the same arithmetic, so the same bits
+    (tests/test_compile_tiers.py).  A later call, or a later process,
+    takes the own stages once they are cached (:func:`pending`).
+    ``LOCOMOTOR_BACKGROUND_COMPILE=0`` compiles them here instead."""
     if debug is None:
         debug = debug_enabled()
     if specialise is None:
@@ -646,7 +743,18 @@ def compiled_module(model: Model, specialise: bool | None = None, debug: bool | 
     memo = None if key is None else (key, bool(specialise), bool(debug))
     if memo is not None and memo in _modules:
         return _modules[memo]
-    module = _load(f"model_{model.name}", generate_source(model, specialise and not debug, debug))
+    own = specialise and not debug
+    what = f"model {model.name!r}" + (" with its own DOP853 stages" if own else "")
+    source = generate_source(model, own, debug)
+    has_own = any(m.dim <= MAX_SPECIALISED_DIM for m in model.modes)
+    if own and has_own and memo is not None and background_enabled() and _digest(source) not in _loaded:
+        stem = f"{_slug('model_' + model.name)}_{_digest(source)}"
+        path = cache.prepare_entry(cache_dir(), stem, source)
+        if not entry_compiled(path) and _start_background(path, f"model {model.name!r}'s own DOP853 stages"):
+            _pending[memo] = path
+            return compiled_module(model, False, debug)
+        _pending.pop(memo, None)
+    module = _load(f"model_{model.name}", source, what)
     if memo is not None:
         _modules[memo] = module
     return module

@@ -37,8 +37,14 @@ def _stages(first: int, last: int, nexpr: str = "N") -> str:
 # State dimensions with their own DOP853 step and dense output: a constant
 # loop bound lets LLVM unroll and vectorise the stage sums (as a C compiler
 # does for a fixed-size problem); other dimensions (and the variational
-# runs) take the generic version.
-SPECIALISED_DIMS = (2, 3, 4, 5, 6, 7, 8)
+# runs) take the generic version.  Only 7 and 8: modes of up to
+# specialised.MAX_SPECIALISED_DIM states run their own compiled stages on
+# the default path, so the engine's copies for 2-6 served only the generic
+# path (specialise=False, debug, the test suite), and each copy is a few
+# seconds of every cold engine compile, in each entry point that links it
+# (docs/design.md, "The first result": 10 of the 16 stepper functions, a
+# quarter of the engine's cold compile).
+SPECIALISED_DIMS = (7, 8)
 
 
 def _dop853_functions(suffix: str, nexpr: str) -> str:
