@@ -214,6 +214,7 @@ def _slip_stance():
     return data, truth, arr[:, 9]
 
 
+@pytest.mark.fit
 def test_fit_recovers_rhex_slip_parameters_from_a_perturbed_start():
     data, truth, energies = _slip_stance()
     assert np.ptp(energies) < 1e-8 * energies[0]            # the engine's stance conserves energy
@@ -243,6 +244,7 @@ def test_template_params_are_the_dimensionless_rhex_slip_ones():
 
 
 # ------------------------------------------------------------------ the grid
+@pytest.mark.app_a_grid
 def test_grid_is_the_papers_1815_runs():
     g = A.grid_values()
     assert [len(v) for v in g.values()] == [3, 5, 11, 11] and math.prod(len(v) for v in g.values()) == 1815
@@ -260,6 +262,7 @@ def small_grid(tmp_path_factory):
     return out, json.loads(res.stdout)
 
 
+@pytest.mark.app_a_grid
 def test_reduced_grid_end_to_end(small_grid):
     out, r = small_grid
     assert r["runs"] == 4 and sum(r["outcomes"].values()) == 4
@@ -277,6 +280,7 @@ def test_reduced_grid_end_to_end(small_grid):
         assert row["kappa"] > 0 and 0 < row["err_cartesian"] < 50
 
 
+@pytest.mark.app_a_grid
 def test_fitted_template_abs_det_is_table1_on_every_fitted_case(small_grid):
     _, r = small_grid
     cases = [row for row in r["rows"] if row.get("tmpl_abs_det") is not None]
@@ -290,6 +294,7 @@ def test_fitted_template_abs_det_is_table1_on_every_fitted_case(small_grid):
         assert max(row[f"tmpl_abs_eig{i}"] for i in range(4)) == row["tmpl_abs_eig0"]
 
 
+@pytest.mark.app_a_grid
 def test_grid_resumes_from_its_store(small_grid):
     out, r = small_grid
     again = A.akh_clock_grid(None, grid_size=(1, 2, 2, 1), store=str(out / "akh_clock_grid.zarr"),
@@ -298,6 +303,7 @@ def test_grid_resumes_from_its_store(small_grid):
     assert again["fit_error_cartesian_pct"][0] == pytest.approx(r["fit_error_cartesian_pct"][0], rel=0, abs=0)
 
 
+@pytest.mark.app_a_grid
 def test_grid_on_worker_processes_gives_the_same_numbers(small_grid):
     # the model variant and the metrics travel to workers (pickled) and back
     _, r = small_grid

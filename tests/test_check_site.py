@@ -54,6 +54,7 @@ def test_theme_templates_in_static_are_not_pages(tmp_path):
     assert check_site.broken_links(site) == []
 
 
+@pytest.mark.browser
 def test_browser_reports_console_errors_exceptions_and_failed_loads(tmp_path):
     chromium = check_site.find_chromium()
     if chromium is None:

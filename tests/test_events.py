@@ -34,6 +34,7 @@ def _thrown(guard_height, direction, events_extra=()):
                     initial_mode="air", x0={"y": 0.0, "v": 10.0})
 
 
+@pytest.mark.one_path  # rk4: the own stages are DOP853's, the default path runs this same code
 def test_two_crossings_inside_one_step_are_found():
     # one fixed RK4 step of 2 s (exact for the parabola, as is its cubic
     # Hermite dense output) spans both crossings of y = 5 (apex 5.097 m):

@@ -147,6 +147,7 @@ def test_the_comparisons_of_a_reproduction_come_from_its_own_numbers():
     assert not phi.ok and abs(phi.computed - 2 * result["fixed_point"]["theta"]) < 1e-12 and "2 theta" in phi.note
 
 
+@pytest.mark.app_a_grid
 def test_the_akh_comparisons_hold_on_a_small_grid():
     from locomotor.reproduce.akh import akh_table1, slip_policy_map
 

@@ -16,6 +16,9 @@ import pytest
 import report_pages as pages
 from browser import Chromium, chromium_path
 
+pytestmark = pytest.mark.browser
+
+
 SCREENSHOTS = Path(__file__).resolve().parent / "screenshots"
 
 

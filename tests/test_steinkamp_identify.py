@@ -15,6 +15,8 @@ from locomotor.models.rimless_wheel import closed_form_fixed_point, impact_ratio
 from locomotor.models.steinkamp_hopper import IDENTIFIED
 from locomotor.reproduce.steinkamp import SOLVER, hopper_targets
 
+pytestmark = pytest.mark.fit
+
 
 @pytest.fixture(scope="module")
 def truth():

@@ -168,6 +168,7 @@ def _wait_for_chunks(store: Path, count: int, proc, timeout=120.0):
     raise AssertionError("the sweep stored no chunk in time")
 
 
+@pytest.mark.kill_resume
 def test_killed_and_interrupted_sweep_resumes_to_the_uninterrupted_store(tmp_path):
     """SIGKILL mid-sweep, then Ctrl-C mid-sweep, then the same command to the
     end: the store is byte for byte the one of an uninterrupted run, and
@@ -221,6 +222,7 @@ def test_another_sweep_on_a_store_is_refused(tmp_path):
     assert res.exit_code == 2 and "'alpha' = 95.0 is out of range" in res.output
 
 
+@pytest.mark.dask
 def test_dask_local_cluster_and_local_processes_store_the_same_bits(tmp_path):
     pytest.importorskip("distributed")
     grid = {"k": K, "alpha": ALPHA}
@@ -249,7 +251,7 @@ def speed_but_kill_the_worker_once(marker, traj):
     os._exit(1)
 
 
-@pytest.mark.parametrize("executor", ["local", "dask"])
+@pytest.mark.parametrize("executor", ["local", pytest.param("dask", marks=pytest.mark.dask)])
 def test_a_lost_worker_is_replaced_and_its_chunk_run_again(tmp_path, executor):
     if executor == "dask":
         pytest.importorskip("distributed")
@@ -342,6 +344,7 @@ def test_plot_of_a_partly_computed_store_leaves_missing_points_blank(tmp_path):
     assert math.isfinite(float(ds.max_modulus.max()))
 
 
+@pytest.mark.kill_resume
 def test_a_resumed_store_drops_what_a_killed_write_left(tmp_path):
     # zarr writes each chunk file as NAME.<id>.partial and renames it; a kill
     # between the two leaves the .partial, which a resume must not keep

@@ -137,6 +137,7 @@ def alive(pid):
     return state != "Z"
 
 
+@pytest.mark.kill_resume
 @pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads /proc to find the workers")
 def test_workers_die_with_a_sweep_killed_by_sigkill(tmp_path):
     script = tmp_path / "long_sweep.py"
