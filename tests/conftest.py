@@ -99,6 +99,7 @@ def engine_only_cache(tmp_path):
     # the entry points the processes on this cache call, compiled here
     # first (a warm cache: a few milliseconds), so that they find them
     lm.simulate(ball, t_end=1.0)
+    lm.ReturnMap(ball)([3.0])
     assert CliRunner().invoke(main, ["fixed-point", "rimless-wheel", "--json"]).exit_code == 0
     engine_file = Path(codegen.engine_module().__file__)
     root = tmp_path / "cache"

@@ -31,10 +31,11 @@ from bouncing_ball import ball
 
 
 def result():
+    own_code = engine_for(ball).tables.own_code.tolist()  # the engine this result starts on
     traj = lm.simulate(ball, t_end=3.0)
     image = lm.ReturnMap(ball)([3.0])
     return {{
-        "own_code": engine_for(ball).tables.own_code.tolist(),
+        "own_code": own_code,
         "events": [float(e.t).hex() for e in traj.events],
         "final": [float(v).hex() for v in np.ravel(traj.x[-1])],
         "image": [float(v).hex() for v in np.ravel(image)],

@@ -744,9 +744,9 @@ def compiled_module(model: Model, specialise: bool | None = None, debug: bool | 
     if memo is not None and memo in _modules:
         return _modules[memo]
     own = specialise and not debug
-    what = f"model {model.name!r}" + (" with its own DOP853 stages" if own else "")
     source = generate_source(model, own, debug)
     has_own = any(m.dim <= MAX_SPECIALISED_DIM for m in model.modes)
+    what = f"model {model.name!r}" + (" with its own DOP853 stages" if own and has_own else "")
     if own and has_own and memo is not None and background_enabled() and _digest(source) not in _loaded:
         stem = f"{_slug('model_' + model.name)}_{_digest(source)}"
         path = cache.prepare_entry(cache_dir(), stem, source)
