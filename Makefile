@@ -38,10 +38,12 @@ test: $(STAMP)
 
 # The physics and contract tests on small models, without the slow kinds
 # (pyproject's markers: browser, dask, app_a_grid, fit, cold_compile,
-# kill_resume): under a minute on a warm cache.  `make test` and CI run everything.
+# kill_resume): under a minute of CPU on a warm cache (test_akh_models, the
+# AKH models' physics on slip-pitch, lls and the hexapod template, is left
+# out: it was half of the time).  `make test` and CI run everything.
 .PHONY: test-fast bench-compile
 FAST_TESTS := tests/test_tableaus.py tests/test_events.py tests/test_event_guarantee.py tests/test_models.py \
-	tests/test_akh_models.py tests/test_akh_closed_forms.py tests/test_differences.py tests/test_inputs.py \
+	tests/test_akh_closed_forms.py tests/test_differences.py tests/test_inputs.py \
 	tests/test_engine_interface.py tests/test_objects.py tests/test_specialised.py tests/test_callback_order.py \
 	tests/test_states_by_name.py tests/test_parameter_loop.py tests/test_compile_notice.py
 SLOW_MARKERS := browser or dask or app_a_grid or fit or cold_compile or kill_resume
