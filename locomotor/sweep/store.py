@@ -222,7 +222,7 @@ class ChunkWriter:
     the workers share the cores with."""
 
     def __init__(self, path: str | os.PathLike, spec: dict):
-        import zarr
+        import zarr  # the optional 'sweep' extra
 
         group = zarr.open_group(str(path), mode="r+")
         self.spec = spec
