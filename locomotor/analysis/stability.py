@@ -12,7 +12,7 @@ Two independent Jacobians of a return map:
   central differences of the compiled functions.
 
 Finite differences near a touchdown singularity are limited by their step,
-not the tolerance (docs/design.md, measured facts); the variational Jacobian is not.
+not the tolerance (docs/design.md, two Jacobians); the variational Jacobian is not.
 """
 from __future__ import annotations
 

@@ -9,7 +9,7 @@ numba and Python versions), then imported; everything in it has
 same way and compiled once for all models; it reaches a model through the
 callback addresses in ``TABLES``.  Files are written once, atomically,
 because numba judges staleness by mtime and does not follow edits of callees
-in other files (docs/design.md has the measurements).
+in other files (docs/performance-log.md has the measurements).
 """
 from __future__ import annotations
 

@@ -32,7 +32,7 @@ The layers, top to bottom:
 
 Model functions are reached through C callbacks by address (the binding
 that keeps this module and every model in numba's cache and lets a new
-model compile in about a second; docs/design.md has the measurements).
+model compile in about a second; docs/performance-log.md has the measurements).
 """
 import math
 
