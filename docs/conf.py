@@ -21,6 +21,7 @@ extensions = [
     "numpydoc",
     "sphinx_click",
     "locomotor_pages",
+    "mathtext_math",
 ]
 source_suffix = {".md": "markdown", ".rst": "restructuredtext"}
 root_doc = "index"
@@ -28,7 +29,9 @@ root_doc = "index"
 exclude_patterns = ["_build", "models/*.md", "Thumbs.db", ".DS_Store"]
 suppress_warnings = ["myst.header"]
 
-myst_enable_extensions = ["colon_fence", "deflist", "attrs_inline"]
+# $...$ and $$...$$ are Sphinx math, which mathtext_math renders to SVG at build time
+myst_enable_extensions = ["colon_fence", "deflist", "attrs_inline", "dollarmath"]
+html_math_renderer = "mathtext"
 myst_heading_anchors = 3
 
 autosummary_generate = True
@@ -42,6 +45,7 @@ numpydoc_xref_param_type = False
 html_theme = "pydata_sphinx_theme"
 html_title = f"locomotor {release}"
 html_static_path = ["_static"]
+html_css_files = ["locomotor.css"]
 html_theme_options = {
     "navigation_with_keys": False,
     "show_toc_level": 2,

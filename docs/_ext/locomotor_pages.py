@@ -17,9 +17,11 @@ from __future__ import annotations
 import ast
 import functools
 import hashlib
+import inspect
 import json
 import math
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -261,8 +263,71 @@ def _cited(text: str) -> list[tuple[str, str]]:
     return found
 
 
+_CODE_SPAN = re.compile(r"(``.+?``|`[^`]+`)")
+
+
 def _md_escape(text: str) -> str:
-    return text.replace("|", "\\|").replace("*", "\\*").replace("_", "\\_").replace("<", "&lt;")
+    """``text`` for a Markdown table cell: markup characters escaped outside
+    code spans, left as written inside them (where a backslash would show),
+    but for the bar, which ends a cell even there.  RST's ``double`` backticks
+    become Markdown's single ones."""
+    parts = _CODE_SPAN.split(text)
+    for k, part in enumerate(parts):
+        if k % 2:
+            parts[k] = "`" + part.strip("`").replace("|", "\\|") + "`"
+        else:
+            parts[k] = part.replace("|", "\\|").replace("*", "\\*").replace("_", "\\_").replace("<", "&lt;")
+    return "".join(parts)
+
+
+def _escape_rst_bars(text: str) -> str:
+    """RST reads ``|lambda|`` as a substitution: bars are escaped, but not in
+    inline literals, roles (``:math:`|x|```) or literal and directive blocks
+    (a ``::`` paragraph's indented body, ``.. math::``), where a backslash would
+    show or change the meaning."""
+    out, block_indent = [], None
+    for line in text.splitlines():
+        indent = len(line) - len(line.lstrip())
+        if block_indent is not None and (not line.strip() or indent > block_indent):
+            out.append(line)
+            continue
+        block_indent = None
+        parts = _CODE_SPAN.split(line)
+        out.append("".join(part if k % 2 else part.replace("|", "\\|") for k, part in enumerate(parts)))
+        if line.rstrip().endswith("::"):
+            block_indent = indent
+    return "\n".join(out)
+
+
+_UNDERLINE = re.compile(r"^([-=~^]{3,})\s*$")
+
+
+def _rst_sections(text: str, level: int) -> list[str]:
+    """A docstring as page lines: its numpydoc-style sections (a title
+    underlined with ``---``) as Markdown headings of ``level``, each body as
+    reStructuredText (math, literal blocks, inline markup rendered)."""
+    text = inspect.cleandoc(text)
+    lines = text.splitlines()
+    chunks, title, body = [], None, []
+    i = 0
+    while i < len(lines):
+        if i + 1 < len(lines) and lines[i].strip() and _UNDERLINE.match(lines[i + 1]) \
+                and len(lines[i + 1].strip()) >= len(lines[i].strip()) and not lines[i].startswith(" "):
+            chunks.append((title, body))
+            title, body = lines[i].strip(), []
+            i += 2
+            continue
+        body.append(lines[i])
+        i += 1
+    chunks.append((title, body))
+    page = []
+    for title, body in chunks:
+        if title:
+            page += ["#" * level + " " + title, ""]
+        rst = "\n".join(body).strip()
+        if rst:
+            page += ["```{eval-rst}", _escape_rst_bars(rst), "```", ""]
+    return page
 
 
 def _num(v, fmt=".10g") -> str:
@@ -270,8 +335,6 @@ def _num(v, fmt=".10g") -> str:
 
 
 def _model_page(name: str, record: dict, folder: Path, handwritten: Path | None) -> str:
-    import inspect
-
     import locomotor as lm
     from locomotor.models import REGISTRY
 
@@ -289,9 +352,9 @@ def _model_page(name: str, record: dict, folder: Path, handwritten: Path | None)
         lines += ["**Sources** (from the model's and its file's docstrings):", ""]
         lines += [f"- {short}: {citation}" for short, citation in cited]
         lines.append("")
-    rest = "\n\n".join((model.doc or "").split("\n\n")[1:]).strip()
+    rest = "\n\n".join(inspect.cleandoc(model.doc or "").split("\n\n")[1:]).strip()
     if rest:
-        lines += ["```text", rest, "```", ""]
+        lines += ["## The model", ""] + _rst_sections(rest, 3)
     lines += ["## Modes and events", "",
               f"![Modes of {name}]({name}/modes.svg)", "",
               "| mode | states | event | kind | direction | goes to | doc |", "|---|---|---|---|---|---|---|"]
@@ -373,9 +436,9 @@ def _model_page(name: str, record: dict, folder: Path, handwritten: Path | None)
                   f"writes it): {movie['frames']} frames, {movie['speed']:.3g} model time units per second of "
                   "playback; press play or drag the slider.", "",
                   "```{raw} html", (folder / "animation.html").read_text(), "```", ""]
-    if mod.__doc__:
-        lines += ["## The model file", "", f"The docstring of `{module}` (the equations as the file cites them):",
-                  "", "```text", inspect.cleandoc(mod.__doc__), "```", ""]
+    # a model whose file's docstring is its own says it once
+    if mod.__doc__ and inspect.cleandoc(mod.__doc__) != inspect.cleandoc(model.doc or ""):
+        lines += ["## The model file", "", f"The docstring of `{module}`:", ""] + _rst_sections(mod.__doc__, 3)
     if handwritten is not None:
         rel = os.path.relpath(handwritten, GENERATED / "models")
         lines += ["## Notes", "", f"```{{include}} {rel}", ":heading-offset: 2", ":relative-images:",
