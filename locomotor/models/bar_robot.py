@@ -1,22 +1,26 @@
-"""Robot with a bar mass on the hip (Dilmac-thesis ch. 5, eq. 5.1-5.15).
+r"""Robot with a bar mass on the hip (Dilmac-thesis ch. 5, eq. 5.1-5.15).
 
 A rigid bar (mass ``m``, length ``d``, centre of mass at its middle, moment
 of inertia ``m d^2 / 12``, eq. 5.3) carries a massless sprung leg at each
 end (stiffness ``k``, rest length ``l0``).  Configuration: the centre of
 mass ``(x, y)`` and the bar angle ``alpha`` from the ground (positive
-counter-clockwise, front end at +x).  The leg tops (hips) are (eq. 5.4-5.7)::
+counter-clockwise, front end at +x).  The leg tops (hips) are (eq. 5.4-5.7):
 
-    front: (x + d/2 cos(alpha), y + d/2 sin(alpha))
-    rear:  (x - d/2 cos(alpha), y - d/2 sin(alpha))
+.. math::
+
+    \mathrm{front:}\quad (x + \frac{d}{2} \cos\alpha,\; y + \frac{d}{2} \sin\alpha) \\
+    \mathrm{rear:}\quad (x - \frac{d}{2} \cos\alpha,\; y - \frac{d}{2} \sin\alpha)
 
 A leg's angle from the body is ``beta = arctan((y_top - y_foot) / (x_top -
 x_foot)) - alpha`` (eq. 5.8, 5.10): ``alpha + beta`` is the direction of the
 vector from the foot to the hip, from +x.  The leg force on its hip is
-``k (l0 - l) (cos(alpha + beta), sin(alpha + beta))``, so (eq. 5.1-5.3)::
+``k (l0 - l) (cos(alpha + beta), sin(alpha + beta))``, so (eq. 5.1-5.3):
 
-    m x''  = sum k (l0 - l_i) cos(alpha + beta_i)
-    m y''  = sum k (l0 - l_i) sin(alpha + beta_i) - m g
-    (m d^2/12) alpha'' = (d/2) k [(l0 - l_f) sin(beta_f) - (l0 - l_r) sin(beta_r)]
+.. math::
+
+    m \ddot{x} = \sum_i k (l_0 - l_i) \cos(\alpha + \beta_i) \\
+    m \ddot{y} = \sum_i k (l_0 - l_i) \sin(\alpha + \beta_i) - m g \\
+    \frac{m d^2}{12} \ddot{\alpha} = \frac{d}{2} k\, [(l_0 - l_f) \sin\beta_f - (l_0 - l_r) \sin\beta_r]
 
 The thesis prints eq. 5.3 with the factor ``d`` (not ``d/2``) and with the
 spring terms divided by ``m`` and then by ``m d^2 / 12``; the torque of a

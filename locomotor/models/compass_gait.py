@@ -1,4 +1,4 @@
-"""Compass-gait passive walker (Goswami, Thuilot and Espiau 1996; Drake's
+r"""Compass-gait passive walker (Goswami, Thuilot and Espiau 1996; Drake's
 ``examples/compass_gait``; Dilmac-thesis ch. 2).
 
 Two rigid legs of length ``l = a + b`` joined by a frictionless hip.  A point
@@ -19,13 +19,15 @@ States (one mode, ``stance``):
   (``2 alpha`` the angle between the legs at heelstrike).
 
 Swing dynamics (Lagrange, derived here; identical to Drake's
-``MassMatrix``/``DynamicsBiasTerm``)::
+``MassMatrix``/``DynamicsBiasTerm``), with ``q = (stance, swing)`` written
+(q_1, q_2) and the matrix ``M`` by its entries:
 
-    M(q) qdd + C(q, qd) + G(q) = 0,   q = (stance, swing)
-    M = [[mh l^2 + m (l^2 + a^2),  -m l b cos(st - sw)],
-         [-m l b cos(st - sw),      m b^2            ]]
-    C = [-m l b sin(st - sw) swd^2,  m l b sin(st - sw) std^2]
-    G = [-(mh l + m (a + l)) g sin(st),  m b g sin(sw)]
+.. math::
+
+    M(q)\, \ddot{q} + C(q, \dot{q}) + G(q) = 0, \\
+    M_{11} = m_h l^2 + m (l^2 + a^2), \quad M_{12} = M_{21} = -m l b \cos(q_1 - q_2), \quad M_{22} = m b^2, \\
+    C = (-m l b \sin(q_1 - q_2)\, \dot{q}_2^2,\; m l b \sin(q_1 - q_2)\, \dot{q}_1^2), \\
+    G = (-(m_h l + m (a + l))\, g \sin q_1,\; m b g \sin q_2)
 
 Heelstrike (plastic, no slip, no bounce) when the swing foot reaches the ramp
 in front of the stance foot: ``stance + swing = 2 gamma`` with
@@ -35,20 +37,25 @@ swing leg scuffs the ramp, is excluded by ``stance > swing`` as in Garcia et
 al. and in Dilmac-thesis sec. 2.2).  The impact conserves (i) the angular
 momentum of the whole walker about the new stance foot and (ii) that of the
 old stance leg (the new swing leg) about the hip; then the legs swap names
-(Goswami et al.'s ``Q+ qd+ = Q- qd-``)::
+(Goswami et al.'s ``Q+ qd+ = Q- qd-``), M after the impact:
 
-    (Q+)  [[M11 + M12, M12 + M22], [M12, M22]] (std+, swd+)
-        = [[(mh l^2 + 2 m a l) c - m a b, -m a b], [-m a b, 0]] (std-, swd-)
-    stance+ = swing-,  swing+ = stance-,  c = cos(stance- - swing-)
+.. math::
+
+    Q^+ \dot{q}^+ = Q^- \dot{q}^-, \qquad c = \cos(q_1^- - q_2^-), \\
+    Q^+_{11} = M_{11} + M_{12}, \quad Q^+_{12} = M_{12} + M_{22}, \quad Q^+_{21} = M_{12}, \quad Q^+_{22} = M_{22}, \\
+    Q^-_{11} = (m_h l^2 + 2 m a l)\, c - m a b, \quad Q^-_{12} = Q^-_{21} = -m a b, \quad Q^-_{22} = 0, \\
+    q_1^+ = q_2^-, \qquad q_2^+ = q_1^-
 
 Relation to Dilmac-thesis ch. 2 and the simplest walker.  The thesis's model
 (eq. 2.1-2.3) is Garcia et al.'s *simplest walking model*: the hip mass
 dominates (``M >> m``) and the leg masses sit at the feet.  That is this model
 in the limit ``a -> 0`` (so ``b = l``) and ``m / mh -> 0``; with time in units
 of ``sqrt(l / g)`` and Garcia's angles (``theta`` the stance leg from the ramp
-normal, positive uphill; ``phi`` the angle between the legs)::
+normal, positive uphill; ``phi`` the angle between the legs):
 
-    stance = gamma - theta,   swing = gamma - theta + phi
+.. math::
+
+    \mathrm{stance} = \gamma - \theta, \qquad \mathrm{swing} = \gamma - \theta + \phi
 
 the equations above reduce to eq. 2.1-2.2 (theta'' = sin(theta - gamma);
 theta'' - phi'' + theta'^2 sin(phi) - cos(theta - gamma) sin(phi) = 0) and the

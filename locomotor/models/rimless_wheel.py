@@ -1,18 +1,22 @@
-"""The rimless wheel (McGeer 1990; Coleman, Chatterjee & Ruina 1997): n
+r"""The rimless wheel (McGeer 1990; Coleman, Chatterjee & Ruina 1997): n
 massless spokes of length l around a hub of mass m with radius of gyration r
 about it, rolling down a slope gamma.
 
 theta is the angle of the stance spoke from the vertical (downhill
 positive), alpha = pi/n half the angle between spokes.  Stance is an
-inverted pendulum about the foot::
+inverted pendulum about the foot:
 
-    (l^2 + r^2) theta'' = g l sin(theta)
+.. math::
+
+    (l^2 + r^2)\, \ddot{\theta} = g\, l \sin\theta
 
 The next spoke strikes the slope at theta = gamma + alpha; angular momentum
-about the new foot is conserved in the plastic impact::
+about the new foot is conserved in the plastic impact:
 
-    theta+ = theta- - 2 alpha,   theta'+ = mu theta'-,
-    mu = (r^2 + l^2 cos(2 alpha)) / (r^2 + l^2)
+.. math::
+
+    \theta^+ = \theta^- - 2 \alpha, \qquad \dot{\theta}^+ = \mu\, \dot{\theta}^-, \\
+    \mu = \frac{r^2 + l^2 \cos 2\alpha}{r^2 + l^2}
 
 If theta' reaches zero before the impact the wheel stops (it rocks back).
 """

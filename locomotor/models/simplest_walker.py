@@ -1,18 +1,22 @@
-"""Garcia, Chatterjee, Ruina & Coleman's simplest walking model
+r"""Garcia, Chatterjee, Ruina & Coleman's simplest walking model
 (J. Biomech. Eng. 1998), as in Dilmac-thesis ch. 2, eq. 2.1-2.3.
 
 A point-mass hip on two massless legs of length l with infinitesimal point
 feet, walking down a slope gamma; time in units of sqrt(l/g).  theta is the
-stance-leg angle from the slope normal, phi the angle between the legs::
+stance-leg angle from the slope normal, phi the angle between the legs:
 
-    theta'' = sin(theta - gamma)                                        (2.1)
-    phi''   = sin(phi) (theta'^2 - cos(theta - gamma)) + sin(theta - gamma)  (2.2)
+.. math::
+
+    \ddot{\theta} = \sin(\theta - \gamma) \qquad (2.1) \\
+    \ddot{\phi} = \sin\phi\, (\dot{\theta}^2 - \cos(\theta - \gamma)) + \sin(\theta - \gamma) \qquad (2.2)
 
 Heelstrike when phi = 2 theta (eq. 2.4); the legs swap and the transition
-map (eq. 2.3) is::
+map (eq. 2.3) is:
 
-    theta+ = -theta-,  theta'+ = cos(2 theta-) theta'-,
-    phi+ = -2 theta-,  phi'+ = cos(2 theta-) (1 - cos(2 theta-)) theta'-
+.. math::
+
+    \theta^+ = -\theta^-, \qquad \dot{\theta}^+ = \cos(2\theta^-)\, \dot{\theta}^-, \\
+    \phi^+ = -2 \theta^-, \qquad \dot{\phi}^+ = \cos(2\theta^-)\, (1 - \cos(2\theta^-))\, \dot{\theta}^-
 
 The condition phi = 2 theta also holds when the legs pass each other near
 mid-stance (scuffing); like Garcia et al. that crossing is ignored.  After

@@ -1,21 +1,25 @@
-"""Spring-loaded inverted pendulum (SLIP): a point mass on a massless linear
+r"""Spring-loaded inverted pendulum (SLIP): a point mass on a massless linear
 spring leg, dimensional, with a fixed touchdown angle.
 
 Seyfarth, Geyer, Guenther & Blickhan (J. Biomech. 2002) parameters are the
 defaults: m = 80 kg, L0 = 1 m, k = 20 kN/m, touchdown angle 68 deg from the
 ground, and the energy of an apex 1 m high at 5 m/s.
 
-Flight (ballistic)::
+Flight (ballistic):
 
-    x'' = 0,  y'' = -g
+.. math::
+
+    \ddot{x} = 0, \qquad \ddot{y} = -g
 
 touchdown when the foot, held at the touchdown angle alpha (from the
 horizontal, foot ahead of the hip), reaches the ground:
 y = L0 sin(alpha) while falling; the foot is then fixed at
-xf = x + L0 cos(alpha).  Stance, with leg length l = sqrt((x - xf)^2 + y^2)::
+xf = x + L0 cos(alpha).  Stance, with leg length l = sqrt((x - xf)^2 + y^2):
 
-    m x'' = k (L0 - l) (x - xf) / l
-    m y'' = k (L0 - l) y / l - m g
+.. math::
+
+    m \ddot{x} = k (L_0 - l) \frac{x - x_f}{l} \\
+    m \ddot{y} = k (L_0 - l) \frac{y}{l} - m g
 
 liftoff when the leg is back to its rest length, l = L0, while extending.
 The total energy E = m (vx^2 + vy^2)/2 + m g y + k (L0 - l)^2 / 2 is
@@ -27,10 +31,12 @@ touchdown transition map (the dimension changes 4 -> 5 -> 4).
 Leg-placement policies (``slip(policy=...)``), AKH-factored eq. 15 in
 dimensional form.  With the paper's leg angle phi (the hip seen from the
 foot, from the vertical, positive with the hip ahead), flight entered from
-(y0, vy0) at liftoff and tau the time since liftoff::
+(y0, vy0) at liftoff and tau the time since liftoff:
 
-    phi(tau) = k_rec arccos(y0 / L0) + a(tau - l_rec vy0 / g),
-    a(s) = alpha_A + omega s for s >= 0, 0 for s < 0
+.. math::
+
+    \phi(\tau) = k_\mathrm{rec} \arccos(y_0 / L_0) + a(\tau - l_\mathrm{rec} v_{y0} / g), \\
+    a(s) = \alpha_A + \omega s \quad (s \geq 0), \qquad a(s) = 0 \quad (s < 0)
 
 (the dimensionless eq. 15 with t-bar = t sqrt(g/L0), zdot-bar = vy /
 sqrt(g L0), omega-bar = omega sqrt(L0/g)).  Touchdown is eq. 11:

@@ -1,4 +1,4 @@
-"""SLIP with a DC motor at the hip that swings the leg in flight
+r"""SLIP with a DC motor at the hip that swings the leg in flight
 (Dilmac-thesis ch. 3).
 
 Body (eq. 3.1-3.10).  A point mass ``m`` at the hip on a massless leg with a
@@ -27,11 +27,13 @@ vertical.)
   the hip after a stumble.  Not in the thesis.
 * liftoff (eq. 3.12): ``l - l0 = 0``, lengthening.
 
-Motor (eq. 3.13-3.14, Table 3.1) and controller, states of the flight flow::
+Motor (eq. 3.13-3.14, Table 3.1) and controller, states of the flight flow:
 
-    J theta'' + b theta' = k_m I              (3.13)
-    L I' + R I = V - k_m theta'               (3.14)
-    V = Kp e + Ki int(e) + Kd e',  e = theta_ref - theta,  e' = -theta'
+.. math::
+
+    J \ddot{\theta} + b \dot{\theta} = k_m I \qquad (3.13) \\
+    L \dot{I} + R I = V - k_m \dot{\theta} \qquad (3.14) \\
+    V = K_p e + K_i \int e\, dt + K_d \dot{e}, \qquad e = \theta_\mathrm{ref} - \theta, \quad \dot{e} = -\dot{\theta}
 
 ``theta`` is the motor angle, which in flight *is* the leg angle (direct
 drive, no gear: the thesis gives none).  The PID (Kp = 1.12, Ki = 0.58,
@@ -82,9 +84,11 @@ Modelling choices the thesis leaves open (stated here):
   ``initial="table-3.3"`` puts the foot at the origin, under the initial hip ``x = 0`` (leg
   vertical, 0.1 m compressed).
 
-Transfer function.  Eliminating ``I`` from 3.13-3.14 gives (eq. 3.15)::
+Transfer function.  Eliminating ``I`` from 3.13-3.14 gives (eq. 3.15):
 
-    theta(s)/V(s) = k_m / (J L s^3 + (J R + b L) s^2 + (b R + k_m^2) s)
+.. math::
+
+    \frac{\theta(s)}{V(s)} = \frac{k_m}{J L s^3 + (J R + b L) s^2 + (b R + k_m^2) s}
 
 With Table 3.1 (J = 0.00025, b = 0.0001, k_m = 0.05, R = 0.5, L = 0.0015)
 that is ``0.05 / (3.75e-7 s^3 + 1.2515e-4 s^2 + 2.55e-3 s)``.  The thesis's
