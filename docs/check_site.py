@@ -8,7 +8,10 @@ address must name a file of the site, and its ``#fragment`` an ``id`` (or
 ``name``) in that file.  Browser: each page is loaded over the DevTools
 protocol on a pipe (``--remote-debugging-pipe``, so no port and nothing but
 the standard library); an uncaught exception, a ``console.error`` or a
-resource that fails to load is an error.  Exit status 0 if all is well, 1
+resource that fails to load is an error, and so is anything that runs past
+its card at a desktop window's width (``OVERFLOW_JS``: a line of code, a
+table, a figure or an inline page wider than the article or a sidebar, or
+that makes a box inside one scroll sideways).  Exit status 0 if all is well, 1
 with one line per problem otherwise, 2 if the site or the browser is missing.
 """
 from __future__ import annotations
@@ -29,6 +32,59 @@ from urllib.parse import unquote, urlsplit
 
 BROWSER_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                  "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+WINDOW = (1280, 900)    # a desktop window: the theme shows the article and both sidebars
+# The cards of a page: the article, the sidebars, sphinx-design's cards, the
+# inline report and animation players.
+CARDS = ".bd-article, .bd-sidebar-primary, .bd-sidebar-secondary, .sd-card, .lm-player"
+# One line per element that runs past its card (the outermost only), and per
+# box inside a card whose content is wider than the box (so it scrolls or is
+# cut).  Hidden elements and the theme's own off-screen helpers do not count.
+OVERFLOW_JS = r"""
+(() => {
+  const problems = [];
+  const describe = (el, withText = true) => {
+    let s = el.tagName.toLowerCase();
+    if (el.id) s += "#" + el.id;
+    if (el.classList.length) s += "." + [...el.classList].slice(0, 2).join(".");
+    const text = (el.textContent || "").trim().replace(/\s+/g, " ").slice(0, 40);
+    return text && withText ? s + ' "' + text + '"' : s;
+  };
+  const visible = (el) => {
+    const st = getComputedStyle(el);
+    if (st.display === "none" || st.visibility === "hidden" || st.position === "fixed") return false;
+    const r = el.getBoundingClientRect();
+    return r.width > 0 && r.height > 0;
+  };
+  for (const card of document.querySelectorAll(CARDS)) {
+    if (!visible(card)) continue;
+    const box = card.getBoundingClientRect();
+    const reported = new Set();
+    for (const el of card.querySelectorAll("*")) {
+      if (!visible(el)) continue;
+      let ancestor = el.parentElement, skip = false;
+      while (ancestor && ancestor !== card) {
+        if (reported.has(ancestor)) { skip = true; break; }
+        ancestor = ancestor.parentElement;
+      }
+      if (skip) continue;
+      const st = getComputedStyle(el);
+      if (st.overflowX !== "visible" && el.scrollWidth > el.clientWidth + 1 && el.tagName !== "TEXTAREA") {
+        problems.push(describe(card, false) + ": " + describe(el) + " is " + el.scrollWidth + " px wide inside "
+                      + el.clientWidth + " px (scrolls or is cut)");
+        reported.add(el);
+        continue;
+      }
+      const r = el.getBoundingClientRect();
+      if (r.right > box.right + 1 || r.left < box.left - 1) {
+        problems.push(describe(card, false) + ": " + describe(el) + " runs " + Math.round(Math.max(r.right - box.right,
+                      box.left - r.left)) + " px past its card");
+        reported.add(el);
+      }
+    }
+  }
+  return problems;
+})()
+""".replace("CARDS", json.dumps(CARDS))
 EXTERNAL_SCHEMES = {"http", "https", "mailto", "data", "javascript", "ftp", "tel"}
 
 
@@ -174,6 +230,8 @@ class Browser(DevTools):
         self.session = self.call("Target.attachToTarget", targetId=target, flatten=True)["sessionId"]
         for domain in ("Runtime", "Log", "Page"):
             self.call(f"{domain}.enable", session=self.session)
+        self.call("Emulation.setDeviceMetricsOverride", session=self.session, width=WINDOW[0], height=WINDOW[1],
+                  deviceScaleFactor=1, mobile=False)
 
     def errors_of(self, url: str, timeout: float = 30.0, settle: float = 0.3) -> list[str]:
         """Load ``url``; the console errors, exceptions and failed loads it caused."""
@@ -183,7 +241,7 @@ class Browser(DevTools):
         errors, loaded_at, deadline = [], None, time.monotonic() + timeout
         while time.monotonic() < deadline:
             if loaded_at is not None and time.monotonic() > loaded_at + settle:
-                return errors
+                return errors + self.overflow()
             try:
                 event = self.events.get(timeout=0.05)
             except queue.Empty:
@@ -204,8 +262,17 @@ class Browser(DevTools):
         return errors + [f"did not finish loading in {timeout:g} s"]
 
 
+    def overflow(self) -> list[str]:
+        """What runs past its card on the page loaded (``OVERFLOW_JS``)."""
+        reply = self.call("Runtime.evaluate", session=self.session, expression=OVERFLOW_JS, returnByValue=True)
+        if "exceptionDetails" in reply:
+            return ["the overflow check failed: " + reply["exceptionDetails"].get("text", "")]
+        return [f"overflow: {line}" for line in reply["result"].get("value", [])]
+
+
 def console_errors(site: Path, executable: str) -> list[str]:
-    """One line per console error of any page of ``site`` in headless Chromium."""
+    """One line per console error of any page of ``site`` in headless
+    Chromium, and per element that runs past its card."""
     browser = Browser(executable)
     problems = []
     try:
@@ -245,7 +312,7 @@ def main(argv=None) -> int:
             return 2
         start = time.perf_counter()
         errors = console_errors(args.site, executable)
-        print(f"browser: {pages} pages in {executable}, {len(errors)} console errors "
+        print(f"browser: {pages} pages in {executable}, {len(errors)} console errors and overflows "
               f"({time.perf_counter() - start:.1f} s)")
         problems += errors
     for line in problems:

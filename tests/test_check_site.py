@@ -71,3 +71,33 @@ def test_browser_reports_console_errors_exceptions_and_failed_loads(tmp_path):
     assert any("console.error: broken page" in p for p in by_page["bad.html"])
     assert any("undefinedFunction" in p for p in by_page["throws.html"])
     assert any("nothere.png" in p for p in by_page["missing.html"])
+
+
+def test_browser_reports_what_runs_past_its_card(tmp_path):
+    """A long unwrapped line, a wide table and a wide image in the article
+    are each found (the outermost element only); wrapped text and a figure
+    scaled to its column pass."""
+    chromium = check_site.find_chromium()
+    if chromium is None:
+        pytest.skip("no Chromium on this machine (apt-get install chromium); `make docs-check` needs it too")
+    article = '<article class="bd-article" style="width: 600px">{}</article>'
+    long_line = "x = " + "1 + " * 200 + "1"
+    site = make_site(tmp_path, {
+        "clean.html": article.format(f'<pre style="white-space: pre-wrap; overflow-wrap: anywhere">{long_line}</pre>'
+                                     '<img src="data:," style="width: 2000px; max-width: 100%; height: 10px">'
+                                     '<table style="width: 100%"><tr><td>a</td><td>b</td></tr></table>'),
+        "pre.html": article.format(f'<div class="highlight"><pre style="overflow-x: auto">{long_line}</pre></div>'),
+        "table.html": article.format('<table><tr>' + '<td style="white-space: nowrap">a wide cell of text</td>' * 12
+                                     + '</tr></table>'),
+        "image.html": article.format('<p><img src="data:," style="width: 900px; height: 10px"></p>'),
+    })
+    problems = check_site.console_errors(site, chromium)
+    by_page = {name: [p for p in problems if p.startswith(name + ":")]
+               for name in ("clean.html", "pre.html", "table.html", "image.html")}
+    assert by_page["clean.html"] == []
+    assert len(by_page["pre.html"]) == 1 and "scrolls or is cut" in by_page["pre.html"][0]
+    assert "pre" in by_page["pre.html"][0]
+    assert len(by_page["table.html"]) == 1 and "table" in by_page["table.html"][0]
+    assert "past its card" in by_page["table.html"][0]
+    assert len(by_page["image.html"]) == 1 and "img" in by_page["image.html"][0]
+    assert "runs 300 px past its card" in by_page["image.html"][0]
