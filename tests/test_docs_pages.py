@@ -72,6 +72,56 @@ def test_gallery_page_says_a_reduced_run_and_shows_the_comparisons():
     assert "| share of runs passing A1 | 0.2876 | 0 | 0.005 | **no** | a\\|b |" in text
     assert "| apex correlation above 0.85 | r > 0.85 | z 0.919 | qualitative | yes |  |" in text
     assert "A reduced configuration" not in pages._entry_page("dilmac-ch2", record)
+    # the verdict, from the rows: one of the two is outside its tolerance
+    assert "**disagrees (1 of 2 rows outside tolerance)**." in text
+    rows[0]["agrees"] = True
+    assert "**agrees (2 of 2)**: every row" in pages._entry_page("dilmac-ch2", record)
+    assert pages._verdict({"ok": True, "result": {}}) == "no paper numbers compared"
+    assert pages._verdict({"ok": False}) == "failed to run"
+
+
+def test_report_text_loses_rst_literal_marks():
+    record = {"ok": True, "seconds": 1.0, "report": "fixed point of ``slip`` on ``apex``: |lambda| 0.5",
+              "figures": [], "result": {}}
+    text = pages._entry_page("dilmac-ch2", record)
+    assert "fixed point of slip on apex: |lambda| 0.5" in text and "``slip``" not in text
+
+
+def test_table_cells_escape_markup_outside_code_spans_only():
+    assert pages._md_escape("k_rec in ``slip(policy=...)``, |x| <= 1") == "k\\_rec in `slip(policy=...)`, \\|x\\| &lt;= 1"
+    assert pages._md_escape("`x_new.psi` *a*") == "`x_new.psi` \\*a\\*"
+
+
+def test_docstring_becomes_headings_and_rst_with_math_and_escaped_bars():
+    doc = """Intro with |lambda| and ``|x|``.
+
+    Equations
+    ---------
+    Stance:
+
+    .. math::
+
+        |v| = \\sqrt{x^2}
+
+    Literal::
+
+        a | b
+    """
+    page = pages._rst_sections(doc, 3)
+    text = "\n".join(page)
+    assert page[:2] == ["```{eval-rst}", "Intro with \\|lambda\\| and ``|x|``."]
+    assert "### Equations" in page
+    assert "\n    |v| = \\sqrt{x^2}\n" in text and "\n    a | b\n" in text   # blocks untouched
+    assert text.count("```{eval-rst}") == 2
+
+
+def test_model_page_typesets_the_docstring_equations(tmp_path):
+    record = {"model": "slip", "ok": True, "no_gait_reason": "not computed here"}
+    text = pages._model_page("slip", record, tmp_path, None)
+    assert "## The model" in text and "```{eval-rst}" in text and "```text" not in text
+    assert ".. math::" in text and "m \\ddot{x} = k (L_0 - l) \\frac{x - x_f}{l}" in text
+    # slip's file docstring is the model's: said once
+    assert "## The model file" not in text and text.count("Flight (ballistic)") == 1
 
 
 def test_model_without_a_gait_states_its_reason(tmp_path):

@@ -503,6 +503,8 @@ def _entry_page(name: str, record: dict) -> str:
         lines += [f"The run failed: `{record.get('error')}`", ""]
         return "\n".join(lines)
     comparisons = record["result"].get("comparisons", [])
+    lines += [f"**{_verdict(record)}**" + (": every row of the table below is within its tolerance."
+                                           if comparisons and _verdict(record).startswith("agrees") else "."), ""]
     if comparisons:
         lines += ["## Paper vs computed", "", "| | paper | computed | tolerance | agrees | note |",
                   "|---|---|---|---|---|---|"]
@@ -512,12 +514,28 @@ def _entry_page(name: str, record: dict) -> str:
             cells += ["yes" if c["agrees"] else "**no**", _md_escape(c["note"])]
             lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
-    lines += ["## Report", "", "```text", record["report"].rstrip(), "```", ""]
+    # the reports are written for a terminal; RST's inline-literal marks are noise on a page
+    report = re.sub(r"``([^`]+)``", r"\1", record["report"].rstrip())
+    lines += ["## Report", "", "```text", report, "```", ""]
     if record["figures"]:
         lines += ["## Figures", ""]
     for fig in record["figures"]:
         lines += [f"![{name}: {fig}]({name}/{fig})", ""]
     return "\n".join(lines)
+
+
+def _verdict(record: dict) -> str:
+    """Whether an entry's run agrees with its paper, in words, from its
+    paper-vs-computed rows."""
+    if not record.get("ok"):
+        return "failed to run"
+    comparisons = record["result"].get("comparisons", [])
+    if not comparisons:
+        return "no paper numbers compared"
+    agree = sum(1 for c in comparisons if c["agrees"])
+    if agree == len(comparisons):
+        return f"agrees ({agree} of {agree})"
+    return f"disagrees ({len(comparisons) - agree} of {len(comparisons)} rows outside tolerance)"
 
 
 def _cell(value) -> str:
@@ -619,13 +637,17 @@ def generate(warn=print, progress=lambda item, seconds: None) -> dict[str, float
         _write(GENERATED / "gallery" / f"{name}.md", _entry_page(name, record))
         thumb = (f"![{name}]({name}/{record['figures'][0]}){{width=260px}}"
                  if record.get("ok") and record["figures"] else "")
-        cards.append(f"| [{name}]({name}.md) | {_md_escape(ENTRIES[name].title)} | {record['seconds']} | {thumb} |")
+        verdict = _verdict(record)
+        verdict = verdict if verdict.startswith(("agrees", "no paper")) else f"**{verdict}**"
+        cards.append(f"| [{name}]({name}.md) | {_md_escape(ENTRIES[name].title)} | {verdict} | {record['seconds']} "
+                     f"| {thumb} |")
     _write(GENERATED / "gallery" / "index.md", "\n".join(
         ["# Gallery: the papers' results", "",
          "Each `locomotor reproduce` entry, run when these pages were built: its figures and its "
          "paper-vs-computed report. The time is that entry's run on the build machine "
-         "(cached between builds until the package's code changes).", "",
-         "| entry | result | seconds | figure |", "|---|---|---|---|", *cards, "",
+         "(cached between builds until the package's code changes); *paper vs computed* says whether every "
+         "number the entry compares with its paper is within its tolerance.", "",
+         "| entry | result | paper vs computed | seconds | figure |", "|---|---|---|---|---|", *cards, "",
          "```{toctree}", ":hidden:", "", *ENTRIES, "```", ""]))
     _write(GENERATED / "api.md", _api_page())
     for stale in CACHE.iterdir():     # the results of code that no longer exists
