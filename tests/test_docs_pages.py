@@ -132,3 +132,24 @@ def test_model_without_a_gait_states_its_reason(tmp_path):
     text = pages._model_page("rhex", record, tmp_path, pages._handwritten_model_pages().get("rhex"))
     assert "No gait is computed: " in text and "Fixed point" not in text
     assert "```{include} ../../models/rhex.md" in text  # the hand-written page merged in
+
+
+def test_api_reference_by_task_without_constants_or_reexported_modules():
+    import locomotor as lm
+
+    rows = pages.api_names()
+    where = {(w, n): task for task, w, n in rows}
+    assert len(where) == len(rows)                       # each name once
+    assert {task for task, _, _ in rows} == {heading for heading, _, _ in pages.API_TASKS}
+    assert ("locomotor.plots", "pyplot") not in where and ("locomotor.model", "INT64_MAX") not in where
+    assert not any(n.isupper() for _, _, n in rows)      # no constants or vocabularies
+    assert where[("locomotor", "simulate")] == "Running" and where[("locomotor", "Model")] == "Models"
+    assert where[("locomotor", "stability")] == "Maps and stability"
+    assert where[("locomotor", "continuation")] == "Continuation"
+    assert where[("locomotor", "plot_sweep")] == "Sweeps" and where[("locomotor", "sweep")] == "Sweeps"
+    assert where[("locomotor.viz", "frames")] == "Plots and reports"
+    assert where[("locomotor", "LocomotorRuntimeError")] == "Running"
+    assert {n for w, n in where if w == "locomotor"} == set(lm.__all__)
+    text = pages._api_page()
+    assert text.index("## Models") < text.index("## Running") < text.index("## Plots and reports")
+    assert "   pyplot\n" not in text and "INT64_MAX" not in text

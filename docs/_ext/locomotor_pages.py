@@ -547,32 +547,79 @@ def _cell(value) -> str:
 
 
 # -- the API reference --------------------------------------------------------
-def _api_page() -> str:
+# The reference by task, as a reader looks for a name: (heading, what it is
+# for, the modules whose names it holds).  A public name is placed by the
+# module that defines it, so a new one lands in its task's table unasked.
+API_TASKS = [
+    ("Models", "Declaring a hybrid model (modes, events, sections, parameters) and finding the registered ones.",
+     ("locomotor.model", "locomotor.models")),
+    ("Running", "Integrating a model: the run, its trajectory and outcome, the solver's options and errors.",
+     ("locomotor.simulate", "locomotor.engine")),
+    ("Maps and stability", "Return maps, fixed points, Jacobians, eigenvalues and verdicts; fitting a gait to "
+     "observed numbers.", ("locomotor.analysis.returnmap", "locomotor.analysis.stability",
+                           "locomotor.analysis.iterated", "locomotor.analysis.descent", "locomotor.analysis.identify")),
+    ("Continuation", "Following a gait as a parameter changes: branches, special points, branch switching and "
+     "two-parameter curves.", ("locomotor.analysis.continuation",)),
+    ("Sweeps", "Grids of parameter sets run in parallel, stored as xarray datasets.", ("locomotor.sweep",)),
+    ("Plots and reports", "Figures, animations, report pages, the papers' reproductions and the files they write.",
+     ("locomotor.plots", "locomotor.viz", "locomotor.report", "locomotor.reproduce", "locomotor.outputs")),
+]
+# names that a module defines but that belong to another task
+API_TASK_OF = {"LocomotorRuntimeError": "Running", "plot_sweep": "Sweeps"}
+# re-exported modules: the reader wants matplotlib's own documentation
+API_LEFT_OUT = {("locomotor.plots", "pyplot")}
+
+
+def api_names() -> list[tuple[str, str, str]]:
+    """(task, module it is documented under, name) of every public name: those
+    of ``locomotor.__all__`` under ``locomotor``, then the public submodules'
+    own ``__all__``; classes and functions only (a constant such as
+    ``INT64_MAX`` or a vocabulary dict has no docstring of its own), never a
+    re-exported module or a name defined outside the package."""
     import importlib
+    import inspect as _inspect
     import pkgutil
 
     import locomotor
 
-    lines = ["# API reference", "",
-             "Every name in `locomotor.__all__` (`import locomotor as lm`), then the public "
-             "submodules that declare their own `__all__`. Generated from the docstrings.", "",
-             "```{eval-rst}", ".. currentmodule:: locomotor", "", ".. autosummary::", "   :toctree: api",
-             "   :nosignatures:", ""]
-    lines += [f"   {n}" for n in locomotor.__all__]
-    lines += ["```", ""]
+    listed = [("locomotor", n) for n in locomotor.__all__]
     for info in pkgutil.iter_modules(locomotor.__path__):
         if info.name.startswith("_") or info.name in ("engine", "cli"):
             continue
         mod = importlib.import_module(f"locomotor.{info.name}")
-        names = [n for n in getattr(mod, "__all__", []) if n not in locomotor.__all__]
-        if not names:
+        listed += [(mod.__name__, n) for n in getattr(mod, "__all__", []) if n not in locomotor.__all__]
+    rows = []
+    for where, name in listed:
+        obj = getattr(importlib.import_module(where), name)
+        defined = getattr(obj, "__module__", None) or ""
+        if (where, name) in API_LEFT_OUT or not (_inspect.isclass(obj) or _inspect.isfunction(obj)) \
+                or not defined.startswith("locomotor") or name.startswith("_"):
             continue
-        summary = " ".join((mod.__doc__ or "").strip().split("\n\n")[0].split())
-        lines += [f"## `locomotor.{info.name}`", "", _md_escape(summary), "", "```{eval-rst}",
-                  f".. currentmodule:: locomotor.{info.name}", "",
-                  ".. autosummary::", "   :toctree: api", "   :nosignatures:", ""]
-        lines += [f"   {n}" for n in names]
-        lines += ["```", ""]
+        task = API_TASK_OF.get(name)
+        if task is None:
+            task = next((heading for heading, _, modules in API_TASKS
+                         if any(defined == m or defined.startswith(m + ".") for m in modules)), "Plots and reports")
+        rows.append((task, where, name))
+    return rows
+
+
+def _api_page() -> str:
+    lines = ["# API reference", "",
+             "The public names by task.  Each table says the module a name is read from: `locomotor` "
+             "(`import locomotor as lm`, then `lm.simulate`) or a submodule (`locomotor.viz.frames`). "
+             "Generated from the docstrings; the command line has [its own page](../guide/cli.md).", ""]
+    rows = api_names()
+    for heading, purpose, _ in API_TASKS:
+        mine = [(where, name) for task, where, name in rows if task == heading]
+        if not mine:
+            continue
+        lines += [f"## {heading}", "", purpose, ""]
+        for where in dict.fromkeys(w for w, _ in mine):
+            lines += [f"In `{where}`:", ""]
+            lines += ["```{eval-rst}", f".. currentmodule:: {where}", "", ".. autosummary::", "   :toctree: api",
+                      "   :nosignatures:", ""]
+            lines += [f"   {name}" for w, name in mine if w == where]
+            lines += ["```", ""]
     return "\n".join(lines)
 
 
