@@ -39,18 +39,26 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python bench/bench_stride.py
 
-# The documentation site (docs/_build/html), warnings as errors, every page
-# read afresh (-E: an edited extension or docstring is never missed); its model
-# pages and gallery are cached in docs/_build/cache between builds.
+# The documentation site (docs/_build/html), warnings as errors.  Incremental:
+# Sphinx reads again a page whose source changed or whose documented module did
+# (autodoc records the module's file), and every page when the docs' extensions
+# or stylesheet change (their hash is a config value: locomotor_pages.setup);
+# the model pages and gallery are cached in docs/_build/cache.  A failed build
+# forgets its environment, so that the next one reads every page again and
+# shows the same warnings.  `make docs-fresh` reads every page afresh.
 DOCS_STAMP := $(VENV)/.docs-installed
-.PHONY: docs docs-check
+SPHINX := $(BIN)/python -m sphinx -b html -W --keep-going -d docs/_build/doctrees docs docs/_build/html
+.PHONY: docs docs-fresh docs-check
 
 $(DOCS_STAMP): $(STAMP) pyproject.toml
 	$(BIN)/pip install --quiet -e '.[test,sweep,docs]'
 	touch $(DOCS_STAMP)
 
 docs: $(DOCS_STAMP)
-	$(BIN)/python -m sphinx -b html -E -W --keep-going -d docs/_build/doctrees docs docs/_build/html
+	$(SPHINX) || { rm -f docs/_build/doctrees/environment.pickle; exit 1; }
+
+docs-fresh: $(DOCS_STAMP)
+	$(SPHINX) -E || { rm -f docs/_build/doctrees/environment.pickle; exit 1; }
 
 # internal links of the built site, then every page in headless Chromium
 docs-check: docs

@@ -22,6 +22,7 @@ extensions = [
     "sphinx_click",
     "locomotor_pages",
     "mathtext_math",
+    "guide_outputs",
 ]
 source_suffix = {".md": "markdown", ".rst": "restructuredtext"}
 root_doc = "index"

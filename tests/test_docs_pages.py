@@ -153,3 +153,29 @@ def test_api_reference_by_task_without_constants_or_reexported_modules():
     text = pages._api_page()
     assert text.index("## Models") < text.index("## Running") < text.index("## Plots and reports")
     assert "   pyplot\n" not in text and "INT64_MAX" not in text
+
+
+def test_guide_examples_show_their_output_and_figures(tmp_path, monkeypatch):
+    sys.path.insert(0, str(ROOT / "docs" / "_ext"))
+    import guide_outputs
+
+    monkeypatch.setattr(pages, "CACHE", tmp_path / "cache")
+    monkeypatch.setattr(pages, "GENERATED", tmp_path / "docs" / "generated")
+    monkeypatch.setattr(pages, "DOCS", tmp_path / "docs")
+    text = ("# Page\n\n```python\nx = 6 * 7\nprint('x is', x)\n```\n\nthen\n\n```python\n"
+            "import matplotlib.pyplot as plt\nplt.plot([0, 1], [x, x])\nprint(x + 1)\n```\n\n```sh\necho no\n```\n")
+    warnings = []
+    page = guide_outputs.with_outputs("guide/page", text, warnings.append)
+    assert warnings == []
+    first, second = page.split("then")
+    assert "```{code-block} text" in first and "\nx is 42\n" in first     # the block's own output, after it
+    assert "\n43\n" in second and "x is 42" not in second                  # the namespace carries over
+    image = "../generated/guide/guide-page/figure-1-1.png"
+    assert f"![figure-1-1.png]({image})" in second
+    assert (tmp_path / "docs" / "guide" / image).resolve().stat().st_size > 1000
+    assert page.endswith("```sh\necho no\n```\n")                          # other languages do not run
+    broken = guide_outputs.with_outputs("guide/page", "```python\nraise ValueError('no')\n```\n", warnings.append)
+    assert broken.startswith("```python") and "ValueError: no" in warnings[0]
+    # cached: a second build runs nothing (the record is read back)
+    monkeypatch.setattr(guide_outputs, "_run_page", lambda *a: (_ for _ in ()).throw(AssertionError("ran")))
+    assert guide_outputs.with_outputs("guide/page", text, warnings.append) == page

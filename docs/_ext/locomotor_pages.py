@@ -724,6 +724,13 @@ def _escape_bars_in_option_help(app, ctx, lines):
             lines[i] = "``".join(p if k % 2 else p.replace("|", "\\|") for k, p in enumerate(line.split("``")))
 
 
+def _docs_code_key() -> str:
+    h = hashlib.sha256()
+    for path in sorted([*(DOCS / "_ext").glob("*.py"), *(DOCS / "_static").glob("*")]):
+        h.update(path.name.encode() + path.read_bytes())
+    return h.hexdigest()[:16]
+
+
 def setup(app):
     from sphinx.util import logging
 
@@ -734,6 +741,9 @@ def setup(app):
         for part in ("options", "arguments"):
             app.connect(f"sphinx-click-process-{part}", _escape_bars_in_option_help)
 
+    # Sphinx reads every page again when an "env" config value changes: this one
+    # changes with the docs' own code and styles, which shape every page
+    app.add_config_value("locomotor_docs_code", _docs_code_key(), "env")
     logger = logging.getLogger(__name__)
 
     def on_init(app, config):
