@@ -107,12 +107,12 @@ def setup(app):
     logger = logging.getLogger(__name__)
 
     def on_source_read(app, docname, source):
-        if docname.startswith(PAGES):
+        if docname.startswith(PAGES) and pages.in_subset(docname):
             source[0] = with_outputs(docname, source[0], logger.warning)
 
     def on_outdated(app, env, added, changed, removed):
         # the package changed under an unchanged page: its outputs are stale
-        return [d for d in env.found_docs if d.startswith(PAGES) and d not in added | changed
+        return [d for d in env.found_docs if d.startswith(PAGES) and pages.in_subset(d) and d not in added | changed
                 and _cached_run_missing(d, Path(app.srcdir))]
 
     app.connect("source-read", on_source_read)

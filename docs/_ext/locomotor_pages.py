@@ -34,6 +34,15 @@ ROOT = DOCS.parent
 PACKAGE = ROOT / "locomotor"
 GENERATED = DOCS / "generated"
 CACHE = Path(os.environ.get("LOCOMOTOR_DOCS_CACHE", DOCS / "_build" / "cache"))
+# A build of part of the site while working on the docs: the models, gallery
+# entries and guide pages ("guide/first-gait") named here, comma-separated;
+# the others are left out (models, gallery) or shown without their outputs
+# (guide).  Unset: everything.
+SUBSET = {s.strip() for s in os.environ.get("LOCOMOTOR_DOCS_SUBSET", "").split(",") if s.strip()}
+
+
+def in_subset(name: str) -> bool:
+    return not SUBSET or name in SUBSET
 
 
 # -- the cache key ------------------------------------------------------------
@@ -662,7 +671,9 @@ def generate(warn=print, progress=lambda item, seconds: None) -> dict[str, float
         if name not in REGISTRY:
             warn(f"docs/models: {handwritten[name].name} describes {name!r}, which is not a registered model")
     model_rows = []
-    for name in REGISTRY:
+    models = [name for name in REGISTRY if in_subset(name)]
+    entries = [name for name in ENTRIES if in_subset(name)]
+    for name in models:
         record, folder = built("models", "model", name, lambda f, n=name: _model_record(n, f))
         _copy_assets(folder, GENERATED / "models" / name, [p.name for p in folder.iterdir() if p.suffix in (".svg", ".png")])
         _write(GENERATED / "models" / f"{name}.md", _model_page(name, record, folder, handwritten.get(name)))
@@ -675,9 +686,9 @@ def generate(warn=print, progress=lambda item, seconds: None) -> dict[str, float
         ["# Models", "", "One page per registered model (`locomotor models`), generated from its declaration; "
          "the verdict is that of the default gait, computed when these pages were built.", "",
          "| model | description | default gait |", "|---|---|---|", *model_rows, "", "```{toctree}", ":hidden:", "",
-         *REGISTRY, "```", ""]))
+         *models, "```", ""]))
     cards = []
-    for name in ENTRIES:
+    for name in entries:
         record, folder = built("gallery", "reproduce", name, lambda f, n=name: _entry_record(n, f))
         if record.get("ok"):
             _copy_assets(folder / "out", GENERATED / "gallery" / name, record["figures"])
@@ -695,8 +706,12 @@ def generate(warn=print, progress=lambda item, seconds: None) -> dict[str, float
          "(cached between builds until the package's code changes); *paper vs computed* says whether every "
          "number the entry compares with its paper is within its tolerance.", "",
          "| entry | result | paper vs computed | seconds | figure |", "|---|---|---|---|---|", *cards, "",
-         "```{toctree}", ":hidden:", "", *ENTRIES, "```", ""]))
+         "```{toctree}", ":hidden:", "", *entries, "```", ""]))
     _write(GENERATED / "api.md", _api_page())
+    for kind, names in (("models", models), ("gallery", entries)):
+        for page in (GENERATED / kind).glob("*.md"):   # of a model or entry no longer built
+            if page.stem not in names and page.stem != "index":
+                page.unlink()
     for stale in CACHE.iterdir():     # the results of code that no longer exists
         if stale.is_dir() and stale.name != source_key():
             shutil.rmtree(stale, ignore_errors=True)
