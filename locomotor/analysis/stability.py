@@ -70,7 +70,8 @@ def _complex_text(e) -> str:
 
 def find_fixed_point(rmap: ReturnMap, guess, *, tol: float = 1e-11, max_iter: int = 40,
                      fd_step: float = 1e-6, noise_floor: float = 1e-8) -> FixedPointResult:
-    """Newton's method on R(z) - z with a finite-difference Jacobian.
+    """A fixed point of a return map: Newton's method on R(z) - z with a
+    finite-difference Jacobian.
 
     Each iteration is one compiled batch: the iterate and its central
     differences.  A step that makes the residual grow is halved (up to 12
@@ -79,6 +80,50 @@ def find_fixed_point(rmap: ReturnMap, guess, *, tol: float = 1e-11, max_iter: in
     residual already below ``noise_floor``: the map's own integration error
     (an unstable eigenvalue amplifies it) then limits the fixed point, and
     the message says so.
+
+    Parameters
+    ----------
+    rmap : ReturnMap
+        The map, on its section's coordinates (``rmap.coords``).
+    guess : array_like
+        The starting point, one value per coordinate.
+    tol : float, optional
+        Residual |R(z) - z| (max norm, relative to max(1, |z|)) at which
+        Newton stops; in [0, 1].
+    max_iter : int, optional
+        Newton iterations at most; at least 1.
+    fd_step : float, optional
+        Relative step of the central differences, in (0, 1).
+    noise_floor : float, optional
+        A residual below which a step that no longer helps still counts as
+        converged (the map's accuracy); in [0, 1).
+
+    Returns
+    -------
+    FixedPointResult
+        The point, its residual and period; ``converged`` False with a
+        ``message`` saying why when no fixed point was found (the map
+        undefined at an iterate, no step reducing the residual).
+
+    Raises
+    ------
+    ModelError
+        A tolerance or count out of its range, or a guess of the wrong
+        length.
+
+    See Also
+    --------
+    stability : the eigenvalues and verdict at the point found.
+
+    Examples
+    --------
+    Seyfarth et al. 2002's SLIP, from a 1 m apex:
+
+    >>> import locomotor as lm
+    >>> rm = lm.ReturnMap("slip", "apex")
+    >>> fp = lm.find_fixed_point(rm, [1.0])
+    >>> fp.converged, round(float(fp.z[0]), 6), round(fp.period, 4)
+    (True, 0.940267, 0.2525)
     """
     tol = check_number("tol", tol, 0.0, 1.0)
     max_iter = check_integer("max_iter", max_iter, 1, INT64_MAX)
@@ -137,12 +182,48 @@ def find_fixed_point(rmap: ReturnMap, guess, *, tol: float = 1e-11, max_iter: in
 
 
 def jacobian_fd(rmap: ReturnMap, z, *, steps=None) -> tuple[np.ndarray, float]:
-    """Central-difference Jacobian with automatic step selection.
+    """The Jacobian of a return map by central differences, the step chosen
+    automatically.
 
     Central differences at a ladder of relative steps 10^-3 ... 10^-7; the
     neighbouring pair that agrees best is taken (truncation error falls and
     round-off grows along the ladder) and its disagreement is returned as the
     error estimate (max norm).
+
+    Parameters
+    ----------
+    rmap : ReturnMap
+        The map.
+    z : array_like
+        The point, one value per coordinate of ``rmap``.
+    steps : array_like, optional
+        The ladder of relative steps, at least 2, each in (0, 1).
+
+    Returns
+    -------
+    jacobian : ndarray, shape (d, d)
+        DR(z), from the best-agreeing pair's smaller step.
+    error : float
+        That pair's disagreement (max norm): the estimate of its error.
+
+    Raises
+    ------
+    ModelError
+        ``steps`` not a list of at least 2 relative steps in (0, 1).
+    ReturnMapError
+        The map undefined at every step of the ladder.
+
+    See Also
+    --------
+    jacobian_variational : the same Jacobian, independently.
+
+    Examples
+    --------
+    >>> import locomotor as lm
+    >>> rm = lm.ReturnMap("slip", "apex")
+    >>> J, error = lm.jacobian_fd(rm, [0.940267144])
+    >>> round(float(J[0, 0]), 4), bool(error < 1e-6)
+    (-0.1613, True)
     """
     z = rmap.point(z)
     d = rmap.dim
@@ -170,7 +251,37 @@ def jacobian_fd(rmap: ReturnMap, z, *, steps=None) -> tuple[np.ndarray, float]:
 
 
 def jacobian_variational(rmap: ReturnMap, z) -> np.ndarray:
-    """Jacobian from the variational equations with saltation matrices."""
+    """The Jacobian of a return map from the variational equations, with a
+    saltation matrix at every transition.
+
+    Independent of :func:`jacobian_fd`: the flow's derivative is integrated
+    along the orbit (its first crossing of the section), corrected at each
+    event for the shift of the event time, and composed with the
+    derivatives of the section's lift and reduce.
+
+    Parameters
+    ----------
+    rmap : ReturnMap
+        The map.
+    z : array_like
+        The point, one value per coordinate of ``rmap``.
+
+    Returns
+    -------
+    ndarray, shape (d, d)
+        DR(z).
+
+    Raises
+    ------
+    ReturnMapError
+        The run from ``z`` does not reach the section (it falls, stalls or
+        runs out of time).
+
+    See Also
+    --------
+    jacobian_fd : the same Jacobian by central differences.
+    stability : ``method="variational"`` uses this one.
+    """
     z = rmap.point(z)
     eng, sec = rmap.engine, rmap.section_index
     mode0, x0 = eng.lift(sec, z, rmap.p, rmap.s)
@@ -279,9 +390,44 @@ class Stability:
 
 def stability(rmap: ReturnMap, z, *, method: str = "fd", tol: float = 1e-6,
               period: float | None = None) -> Stability:
-    """Eigenvalues, determinant and verdict of DR at ``z`` (method ``fd``
-    or ``variational``); ``z`` may be a :class:`FixedPointResult`, whose
-    period is then reused."""
+    """The linear stability of a fixed point: eigenvalues, determinant and
+    verdict of the return map's Jacobian there.
+
+    Parameters
+    ----------
+    rmap : ReturnMap
+        The map.
+    z : array_like or FixedPointResult
+        The fixed point; a :class:`FixedPointResult`'s period is reused.
+    method : {"fd", "variational"}, optional
+        The Jacobian: :func:`jacobian_fd` or :func:`jacobian_variational`.
+    tol : float, optional
+        The band around |lambda| = 1 that is called neutral; in [0, 1).
+    period : float, optional
+        The orbit's period, for the characteristic time; computed (one run
+        of the map) when not given.
+
+    Returns
+    -------
+    Stability
+        Eigenvalues, determinant, verdict (stable, unstable or neutral) and
+        characteristic time.
+
+    Raises
+    ------
+    ModelError
+        ``method`` not one of the two, ``tol`` or ``period`` out of range.
+    ReturnMapError
+        The map undefined at ``z``.
+
+    Examples
+    --------
+    >>> import locomotor as lm
+    >>> rm = lm.ReturnMap("slip", "apex")
+    >>> st = lm.stability(rm, lm.find_fixed_point(rm, [1.0]))
+    >>> st.verdict, round(st.max_modulus, 4)
+    ('stable', 0.1613)
+    """
     tol = check_number("tol", tol, 0.0, 1.0, "low")
     if isinstance(z, FixedPointResult):
         period = z.period if period is None else period

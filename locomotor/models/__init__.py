@@ -32,6 +32,18 @@ REGISTRY: dict[str, tuple] = {
 
 
 def model_names() -> list[str]:
+    """The names of the registered models, sorted (``locomotor models``).
+
+    Returns
+    -------
+    list of str
+
+    Examples
+    --------
+    >>> import locomotor as lm
+    >>> "slip" in lm.model_names() and "rhex" in lm.model_names()
+    True
+    """
     return sorted(REGISTRY)
 
 
@@ -41,7 +53,32 @@ _built: dict[tuple, Model] = {}
 
 
 def get_model(name: str | Model, **options) -> Model:
-    """The model called ``name`` (or ``name`` itself if it is a Model)."""
+    """The registered model called ``name``, built once per process.
+
+    Parameters
+    ----------
+    name : str or Model
+        A name of :func:`model_names`; a :class:`Model` is returned as is.
+    **options
+        The model's own options (``slip``'s ``policy``...).
+
+    Returns
+    -------
+    Model
+
+    Raises
+    ------
+    ModelError
+        An unknown name (the message lists the known ones), or options the
+        model does not take.
+
+    Examples
+    --------
+    >>> import locomotor as lm
+    >>> model = lm.get_model("slip")
+    >>> [mode.name for mode in model.modes], {p.name: p.default for p in model.params}["k"]
+    (['flight', 'stance'], 20000.0)
+    """
     if isinstance(name, Model):
         return name
     if name not in REGISTRY:
