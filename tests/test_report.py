@@ -335,3 +335,15 @@ def test_write_page_replaces_atomically_and_leaves_nothing_behind(tmp_path, monk
 
 def test_fmt_marks_missing_numbers():
     assert fmt(None) == fmt(math.nan) == "—" and fmt(complex(1, -2), 3) == "1-2j" and fmt(3) == "3"
+
+
+def test_model_description_shows_no_raw_markup():
+    from locomotor.report.model_page import _description_html
+
+    html = _description_html("Flight (``x``, ``y``):\n\n.. math::\n\n    \\ddot{y} = -g\n\n"
+                             "Stance::\n\n    m y'' = k (L0 - l) y / l\n\nthen <lift-off>.")
+    assert "``" not in html and ".. math::" not in html and "::" not in html
+    assert "<p>Flight (<code>x</code>, <code>y</code>):</p>" in html
+    assert '<pre style="white-space: pre-wrap">\\ddot{y} = -g</pre>' in html
+    assert "<p>Stance:</p>" in html and "m y&#x27;&#x27; = k (L0 - l) y / l</pre>" in html
+    assert "<p>then &lt;lift-off&gt;.</p>" in html

@@ -6,6 +6,7 @@ the analysis layer.
 """
 from __future__ import annotations
 
+import inspect
 import math
 import re
 from dataclasses import dataclass, field
@@ -53,6 +54,27 @@ def time_unit(model) -> str:
 
 
 # ------------------------------------------------------------------ summary
+def _description_html(text: str) -> str:
+    """A model docstring's reStructuredText as HTML without a renderer:
+    paragraphs, ``inline literals`` as code, and the indented body of a
+    ``::`` paragraph or a ``.. math::`` directive (its LaTeX source) as
+    preformatted text, so no markup shows raw."""
+    out, block = [], False
+    for para in re.split(r"\n\s*\n", text.strip("\n")):
+        if block and para.startswith((" ", "\t")):
+            out.append(f'<pre style="white-space: pre-wrap">{esc(inspect.cleandoc(para))}</pre>')
+            continue
+        block = False
+        if para.strip() == ".. math::":
+            block = True
+            continue
+        if para.rstrip().endswith("::"):
+            block, para = True, para.rstrip()[:-1]
+        html = re.sub(r"``(.+?)``", r"<code>\1</code>", str(esc(" ".join(para.split()))), flags=re.S)
+        out.append(f"<p>{html}</p>")
+    return "".join(out)
+
+
 def _summary(model, params: dict, rm) -> str:
     doc = (model.doc or "").strip()
     modes = []
@@ -81,7 +103,7 @@ def _summary(model, params: dict, rm) -> str:
     body = ""
     if doc:   # the first sentence, the rest (often long: equations, readings of the paper) folded
         body = (f"<p>{esc(first if first.endswith('.') or not rest else first + '.')}</p>" + (f"<details><summary>the model's description"
-                f"</summary><p>{esc(rest)}</p></details>" if rest else ""))
+                f"</summary>{_description_html(rest)}</details>" if rest else ""))
     body += "<h3>Modes</h3>" + table(["mode", "states", "events"], modes)
     body += "<h3>Parameters</h3>" + table(["name", "value", "default", "unit", "allowed", "where the default comes from"],
                                           prows, row_classes=classes, numeric=(2,))
