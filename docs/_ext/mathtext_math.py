@@ -111,7 +111,7 @@ def visit_displaymath(self, node):
         self.body.append("</span>")
     for lines in display_lines(node.astext()):
         self.body.append('<p class="lm-math-equation">')
-        self.body.append("<br/>".join(_img(self, line, "lm-math-line") for line in lines))
+        self.body.append("".join(_img(self, line, "lm-math-line") for line in lines))
         self.body.append("</p>")
     self.body.append("</div>\n")
     raise nodes.SkipNode
