@@ -72,6 +72,56 @@ def test_gallery_page_says_a_reduced_run_and_shows_the_comparisons():
     assert "| share of runs passing A1 | 0.2876 | 0 | 0.005 | **no** | a\\|b |" in text
     assert "| apex correlation above 0.85 | r > 0.85 | z 0.919 | qualitative | yes |  |" in text
     assert "A reduced configuration" not in pages._entry_page("dilmac-ch2", record)
+    # the verdict, from the rows: one of the two is outside its tolerance
+    assert "**disagrees (1 of 2 rows outside tolerance)**." in text
+    rows[0]["agrees"] = True
+    assert "**agrees (2 of 2)**: every row" in pages._entry_page("dilmac-ch2", record)
+    assert pages._verdict({"ok": True, "result": {}}) == "no paper numbers compared"
+    assert pages._verdict({"ok": False}) == "failed to run"
+
+
+def test_report_text_loses_rst_literal_marks():
+    record = {"ok": True, "seconds": 1.0, "report": "fixed point of ``slip`` on ``apex``: |lambda| 0.5",
+              "figures": [], "result": {}}
+    text = pages._entry_page("dilmac-ch2", record)
+    assert "fixed point of slip on apex: |lambda| 0.5" in text and "``slip``" not in text
+
+
+def test_table_cells_escape_markup_outside_code_spans_only():
+    assert pages._md_escape("k_rec in ``slip(policy=...)``, |x| <= 1") == "k\\_rec in `slip(policy=...)`, \\|x\\| &lt;= 1"
+    assert pages._md_escape("`x_new.psi` *a*") == "`x_new.psi` \\*a\\*"
+
+
+def test_docstring_becomes_headings_and_rst_with_math_and_escaped_bars():
+    doc = """Intro with |lambda| and ``|x|``.
+
+    Equations
+    ---------
+    Stance:
+
+    .. math::
+
+        |v| = \\sqrt{x^2}
+
+    Literal::
+
+        a | b
+    """
+    page = pages._rst_sections(doc, 3)
+    text = "\n".join(page)
+    assert page[:2] == ["```{eval-rst}", "Intro with \\|lambda\\| and ``|x|``."]
+    assert "### Equations" in page
+    assert "\n    |v| = \\sqrt{x^2}\n" in text and "\n    a | b\n" in text   # blocks untouched
+    assert text.count("```{eval-rst}") == 2
+
+
+def test_model_page_typesets_the_docstring_equations(tmp_path):
+    record = {"model": "slip", "ok": True, "no_gait_reason": "not computed here"}
+    text = pages._model_page("slip", record, tmp_path, None)
+    assert "## The model" in text and "```{eval-rst}" in text and "```text" not in text
+    assert ".. math::" in text and "m \\ddot{x} = k (L_0 - l) \\frac{x - x_f}{l}" in text
+    # slip's file docstring is the model's: said once
+    assert "## The model file" not in text and text.count("Flight (ballistic)") == 1
 
 
 def test_model_without_a_gait_states_its_reason(tmp_path):
@@ -82,3 +132,50 @@ def test_model_without_a_gait_states_its_reason(tmp_path):
     text = pages._model_page("rhex", record, tmp_path, pages._handwritten_model_pages().get("rhex"))
     assert "No gait is computed: " in text and "Fixed point" not in text
     assert "```{include} ../../models/rhex.md" in text  # the hand-written page merged in
+
+
+def test_api_reference_by_task_without_constants_or_reexported_modules():
+    import locomotor as lm
+
+    rows = pages.api_names()
+    where = {(w, n): task for task, w, n in rows}
+    assert len(where) == len(rows)                       # each name once
+    assert {task for task, _, _ in rows} == {heading for heading, _, _ in pages.API_TASKS}
+    assert ("locomotor.plots", "pyplot") not in where and ("locomotor.model", "INT64_MAX") not in where
+    assert not any(n.isupper() for _, _, n in rows)      # no constants or vocabularies
+    assert where[("locomotor", "simulate")] == "Running" and where[("locomotor", "Model")] == "Models"
+    assert where[("locomotor", "stability")] == "Maps and stability"
+    assert where[("locomotor", "continuation")] == "Continuation"
+    assert where[("locomotor", "plot_sweep")] == "Sweeps" and where[("locomotor", "sweep")] == "Sweeps"
+    assert where[("locomotor.viz", "frames")] == "Plots and reports"
+    assert where[("locomotor", "LocomotorRuntimeError")] == "Running"
+    assert {n for w, n in where if w == "locomotor"} == set(lm.__all__)
+    text = pages._api_page()
+    assert text.index("## Models") < text.index("## Running") < text.index("## Plots and reports")
+    assert "   pyplot\n" not in text and "INT64_MAX" not in text
+
+
+def test_guide_examples_show_their_output_and_figures(tmp_path, monkeypatch):
+    sys.path.insert(0, str(ROOT / "docs" / "_ext"))
+    import guide_outputs
+
+    monkeypatch.setattr(pages, "CACHE", tmp_path / "cache")
+    monkeypatch.setattr(pages, "GENERATED", tmp_path / "docs" / "generated")
+    monkeypatch.setattr(pages, "DOCS", tmp_path / "docs")
+    text = ("# Page\n\n```python\nx = 6 * 7\nprint('x is', x)\n```\n\nthen\n\n```python\n"
+            "import matplotlib.pyplot as plt\nplt.plot([0, 1], [x, x])\nprint(x + 1)\n```\n\n```sh\necho no\n```\n")
+    warnings = []
+    page = guide_outputs.with_outputs("guide/page", text, warnings.append)
+    assert warnings == []
+    first, second = page.split("then")
+    assert "```{code-block} text" in first and "\nx is 42\n" in first     # the block's own output, after it
+    assert "\n43\n" in second and "x is 42" not in second                  # the namespace carries over
+    image = "../generated/guide/guide-page/figure-1-1.png"
+    assert f"![figure-1-1.png]({image})" in second
+    assert (tmp_path / "docs" / "guide" / image).resolve().stat().st_size > 1000
+    assert page.endswith("```sh\necho no\n```\n")                          # other languages do not run
+    broken = guide_outputs.with_outputs("guide/page", "```python\nraise ValueError('no')\n```\n", warnings.append)
+    assert broken.startswith("```python") and "ValueError: no" in warnings[0]
+    # cached: a second build runs nothing (the record is read back)
+    monkeypatch.setattr(guide_outputs, "_run_page", lambda *a: (_ for _ in ()).throw(AssertionError("ran")))
+    assert guide_outputs.with_outputs("guide/page", text, warnings.append) == page

@@ -17,9 +17,11 @@ from __future__ import annotations
 import ast
 import functools
 import hashlib
+import inspect
 import json
 import math
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -32,6 +34,15 @@ ROOT = DOCS.parent
 PACKAGE = ROOT / "locomotor"
 GENERATED = DOCS / "generated"
 CACHE = Path(os.environ.get("LOCOMOTOR_DOCS_CACHE", DOCS / "_build" / "cache"))
+# A build of part of the site while working on the docs: the models, gallery
+# entries and guide pages ("guide/first-gait") named here, comma-separated;
+# the others are left out (models, gallery) or shown without their outputs
+# (guide).  Unset: everything.
+SUBSET = {s.strip() for s in os.environ.get("LOCOMOTOR_DOCS_SUBSET", "").split(",") if s.strip()}
+
+
+def in_subset(name: str) -> bool:
+    return not SUBSET or name in SUBSET
 
 
 # -- the cache key ------------------------------------------------------------
@@ -261,8 +272,71 @@ def _cited(text: str) -> list[tuple[str, str]]:
     return found
 
 
+_CODE_SPAN = re.compile(r"(``.+?``|`[^`]+`)")
+
+
 def _md_escape(text: str) -> str:
-    return text.replace("|", "\\|").replace("*", "\\*").replace("_", "\\_").replace("<", "&lt;")
+    """``text`` for a Markdown table cell: markup characters escaped outside
+    code spans, left as written inside them (where a backslash would show),
+    but for the bar, which ends a cell even there.  RST's ``double`` backticks
+    become Markdown's single ones."""
+    parts = _CODE_SPAN.split(text)
+    for k, part in enumerate(parts):
+        if k % 2:
+            parts[k] = "`" + part.strip("`").replace("|", "\\|") + "`"
+        else:
+            parts[k] = part.replace("|", "\\|").replace("*", "\\*").replace("_", "\\_").replace("<", "&lt;")
+    return "".join(parts)
+
+
+def _escape_rst_bars(text: str) -> str:
+    """RST reads ``|lambda|`` as a substitution: bars are escaped, but not in
+    inline literals, roles (``:math:`|x|```) or literal and directive blocks
+    (a ``::`` paragraph's indented body, ``.. math::``), where a backslash would
+    show or change the meaning."""
+    out, block_indent = [], None
+    for line in text.splitlines():
+        indent = len(line) - len(line.lstrip())
+        if block_indent is not None and (not line.strip() or indent > block_indent):
+            out.append(line)
+            continue
+        block_indent = None
+        parts = _CODE_SPAN.split(line)
+        out.append("".join(part if k % 2 else part.replace("|", "\\|") for k, part in enumerate(parts)))
+        if line.rstrip().endswith("::"):
+            block_indent = indent
+    return "\n".join(out)
+
+
+_UNDERLINE = re.compile(r"^([-=~^]{3,})\s*$")
+
+
+def _rst_sections(text: str, level: int) -> list[str]:
+    """A docstring as page lines: its numpydoc-style sections (a title
+    underlined with ``---``) as Markdown headings of ``level``, each body as
+    reStructuredText (math, literal blocks, inline markup rendered)."""
+    text = inspect.cleandoc(text)
+    lines = text.splitlines()
+    chunks, title, body = [], None, []
+    i = 0
+    while i < len(lines):
+        if i + 1 < len(lines) and lines[i].strip() and _UNDERLINE.match(lines[i + 1]) \
+                and len(lines[i + 1].strip()) >= len(lines[i].strip()) and not lines[i].startswith(" "):
+            chunks.append((title, body))
+            title, body = lines[i].strip(), []
+            i += 2
+            continue
+        body.append(lines[i])
+        i += 1
+    chunks.append((title, body))
+    page = []
+    for title, body in chunks:
+        if title:
+            page += ["#" * level + " " + title, ""]
+        rst = "\n".join(body).strip()
+        if rst:
+            page += ["```{eval-rst}", _escape_rst_bars(rst), "```", ""]
+    return page
 
 
 def _num(v, fmt=".10g") -> str:
@@ -270,8 +344,6 @@ def _num(v, fmt=".10g") -> str:
 
 
 def _model_page(name: str, record: dict, folder: Path, handwritten: Path | None) -> str:
-    import inspect
-
     import locomotor as lm
     from locomotor.models import REGISTRY
 
@@ -289,9 +361,9 @@ def _model_page(name: str, record: dict, folder: Path, handwritten: Path | None)
         lines += ["**Sources** (from the model's and its file's docstrings):", ""]
         lines += [f"- {short}: {citation}" for short, citation in cited]
         lines.append("")
-    rest = "\n\n".join((model.doc or "").split("\n\n")[1:]).strip()
+    rest = "\n\n".join(inspect.cleandoc(model.doc or "").split("\n\n")[1:]).strip()
     if rest:
-        lines += ["```text", rest, "```", ""]
+        lines += ["## The model", ""] + _rst_sections(rest, 3)
     lines += ["## Modes and events", "",
               f"![Modes of {name}]({name}/modes.svg)", "",
               "| mode | states | event | kind | direction | goes to | doc |", "|---|---|---|---|---|---|---|"]
@@ -373,9 +445,9 @@ def _model_page(name: str, record: dict, folder: Path, handwritten: Path | None)
                   f"writes it): {movie['frames']} frames, {movie['speed']:.3g} model time units per second of "
                   "playback; press play or drag the slider.", "",
                   "```{raw} html", (folder / "animation.html").read_text(), "```", ""]
-    if mod.__doc__:
-        lines += ["## The model file", "", f"The docstring of `{module}` (the equations as the file cites them):",
-                  "", "```text", inspect.cleandoc(mod.__doc__), "```", ""]
+    # a model whose file's docstring is its own says it once
+    if mod.__doc__ and inspect.cleandoc(mod.__doc__) != inspect.cleandoc(model.doc or ""):
+        lines += ["## The model file", "", f"The docstring of `{module}`:", ""] + _rst_sections(mod.__doc__, 3)
     if handwritten is not None:
         rel = os.path.relpath(handwritten, GENERATED / "models")
         lines += ["## Notes", "", f"```{{include}} {rel}", ":heading-offset: 2", ":relative-images:",
@@ -440,6 +512,8 @@ def _entry_page(name: str, record: dict) -> str:
         lines += [f"The run failed: `{record.get('error')}`", ""]
         return "\n".join(lines)
     comparisons = record["result"].get("comparisons", [])
+    lines += [f"**{_verdict(record)}**" + (": every row of the table below is within its tolerance."
+                                           if comparisons and _verdict(record).startswith("agrees") else "."), ""]
     if comparisons:
         lines += ["## Paper vs computed", "", "| | paper | computed | tolerance | agrees | note |",
                   "|---|---|---|---|---|---|"]
@@ -449,12 +523,28 @@ def _entry_page(name: str, record: dict) -> str:
             cells += ["yes" if c["agrees"] else "**no**", _md_escape(c["note"])]
             lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
-    lines += ["## Report", "", "```text", record["report"].rstrip(), "```", ""]
+    # the reports are written for a terminal; RST's inline-literal marks are noise on a page
+    report = re.sub(r"``([^`]+)``", r"\1", record["report"].rstrip())
+    lines += ["## Report", "", "```text", report, "```", ""]
     if record["figures"]:
         lines += ["## Figures", ""]
     for fig in record["figures"]:
         lines += [f"![{name}: {fig}]({name}/{fig})", ""]
     return "\n".join(lines)
+
+
+def _verdict(record: dict) -> str:
+    """Whether an entry's run agrees with its paper, in words, from its
+    paper-vs-computed rows."""
+    if not record.get("ok"):
+        return "failed to run"
+    comparisons = record["result"].get("comparisons", [])
+    if not comparisons:
+        return "no paper numbers compared"
+    agree = sum(1 for c in comparisons if c["agrees"])
+    if agree == len(comparisons):
+        return f"agrees ({agree} of {agree})"
+    return f"disagrees ({len(comparisons) - agree} of {len(comparisons)} rows outside tolerance)"
 
 
 def _cell(value) -> str:
@@ -466,32 +556,79 @@ def _cell(value) -> str:
 
 
 # -- the API reference --------------------------------------------------------
-def _api_page() -> str:
+# The reference by task, as a reader looks for a name: (heading, what it is
+# for, the modules whose names it holds).  A public name is placed by the
+# module that defines it, so a new one lands in its task's table unasked.
+API_TASKS = [
+    ("Models", "Declaring a hybrid model (modes, events, sections, parameters) and finding the registered ones.",
+     ("locomotor.model", "locomotor.models")),
+    ("Running", "Integrating a model: the run, its trajectory and outcome, the solver's options and errors.",
+     ("locomotor.simulate", "locomotor.engine")),
+    ("Maps and stability", "Return maps, fixed points, Jacobians, eigenvalues and verdicts; fitting a gait to "
+     "observed numbers.", ("locomotor.analysis.returnmap", "locomotor.analysis.stability",
+                           "locomotor.analysis.iterated", "locomotor.analysis.descent", "locomotor.analysis.identify")),
+    ("Continuation", "Following a gait as a parameter changes: branches, special points, branch switching and "
+     "two-parameter curves.", ("locomotor.analysis.continuation",)),
+    ("Sweeps", "Grids of parameter sets run in parallel, stored as xarray datasets.", ("locomotor.sweep",)),
+    ("Plots and reports", "Figures, animations, report pages, the papers' reproductions and the files they write.",
+     ("locomotor.plots", "locomotor.viz", "locomotor.report", "locomotor.reproduce", "locomotor.outputs")),
+]
+# names that a module defines but that belong to another task
+API_TASK_OF = {"LocomotorRuntimeError": "Running", "plot_sweep": "Sweeps"}
+# re-exported modules: the reader wants matplotlib's own documentation
+API_LEFT_OUT = {("locomotor.plots", "pyplot")}
+
+
+def api_names() -> list[tuple[str, str, str]]:
+    """(task, module it is documented under, name) of every public name: those
+    of ``locomotor.__all__`` under ``locomotor``, then the public submodules'
+    own ``__all__``; classes and functions only (a constant such as
+    ``INT64_MAX`` or a vocabulary dict has no docstring of its own), never a
+    re-exported module or a name defined outside the package."""
     import importlib
+    import inspect as _inspect
     import pkgutil
 
     import locomotor
 
-    lines = ["# API reference", "",
-             "Every name in `locomotor.__all__` (`import locomotor as lm`), then the public "
-             "submodules that declare their own `__all__`. Generated from the docstrings.", "",
-             "```{eval-rst}", ".. currentmodule:: locomotor", "", ".. autosummary::", "   :toctree: api",
-             "   :nosignatures:", ""]
-    lines += [f"   {n}" for n in locomotor.__all__]
-    lines += ["```", ""]
+    listed = [("locomotor", n) for n in locomotor.__all__]
     for info in pkgutil.iter_modules(locomotor.__path__):
         if info.name.startswith("_") or info.name in ("engine", "cli"):
             continue
         mod = importlib.import_module(f"locomotor.{info.name}")
-        names = [n for n in getattr(mod, "__all__", []) if n not in locomotor.__all__]
-        if not names:
+        listed += [(mod.__name__, n) for n in getattr(mod, "__all__", []) if n not in locomotor.__all__]
+    rows = []
+    for where, name in listed:
+        obj = getattr(importlib.import_module(where), name)
+        defined = getattr(obj, "__module__", None) or ""
+        if (where, name) in API_LEFT_OUT or not (_inspect.isclass(obj) or _inspect.isfunction(obj)) \
+                or not defined.startswith("locomotor") or name.startswith("_"):
             continue
-        summary = " ".join((mod.__doc__ or "").strip().split("\n\n")[0].split())
-        lines += [f"## `locomotor.{info.name}`", "", _md_escape(summary), "", "```{eval-rst}",
-                  f".. currentmodule:: locomotor.{info.name}", "",
-                  ".. autosummary::", "   :toctree: api", "   :nosignatures:", ""]
-        lines += [f"   {n}" for n in names]
-        lines += ["```", ""]
+        task = API_TASK_OF.get(name)
+        if task is None:
+            task = next((heading for heading, _, modules in API_TASKS
+                         if any(defined == m or defined.startswith(m + ".") for m in modules)), "Plots and reports")
+        rows.append((task, where, name))
+    return rows
+
+
+def _api_page() -> str:
+    lines = ["# API reference", "",
+             "The public names by task.  Each table says the module a name is read from: `locomotor` "
+             "(`import locomotor as lm`, then `lm.simulate`) or a submodule (`locomotor.viz.frames`). "
+             "Generated from the docstrings; the command line has [its own page](../guide/cli.md).", ""]
+    rows = api_names()
+    for heading, purpose, _ in API_TASKS:
+        mine = [(where, name) for task, where, name in rows if task == heading]
+        if not mine:
+            continue
+        lines += [f"## {heading}", "", purpose, ""]
+        for where in dict.fromkeys(w for w, _ in mine):
+            lines += [f"In `{where}`:", ""]
+            lines += ["```{eval-rst}", f".. currentmodule:: {where}", "", ".. autosummary::", "   :toctree: api",
+                      "   :nosignatures:", ""]
+            lines += [f"   {name}" for w, name in mine if w == where]
+            lines += ["```", ""]
     return "\n".join(lines)
 
 
@@ -534,7 +671,9 @@ def generate(warn=print, progress=lambda item, seconds: None) -> dict[str, float
         if name not in REGISTRY:
             warn(f"docs/models: {handwritten[name].name} describes {name!r}, which is not a registered model")
     model_rows = []
-    for name in REGISTRY:
+    models = [name for name in REGISTRY if in_subset(name)]
+    entries = [name for name in ENTRIES if in_subset(name)]
+    for name in models:
         record, folder = built("models", "model", name, lambda f, n=name: _model_record(n, f))
         _copy_assets(folder, GENERATED / "models" / name, [p.name for p in folder.iterdir() if p.suffix in (".svg", ".png")])
         _write(GENERATED / "models" / f"{name}.md", _model_page(name, record, folder, handwritten.get(name)))
@@ -547,24 +686,32 @@ def generate(warn=print, progress=lambda item, seconds: None) -> dict[str, float
         ["# Models", "", "One page per registered model (`locomotor models`), generated from its declaration; "
          "the verdict is that of the default gait, computed when these pages were built.", "",
          "| model | description | default gait |", "|---|---|---|", *model_rows, "", "```{toctree}", ":hidden:", "",
-         *REGISTRY, "```", ""]))
+         *models, "```", ""]))
     cards = []
-    for name in ENTRIES:
+    for name in entries:
         record, folder = built("gallery", "reproduce", name, lambda f, n=name: _entry_record(n, f))
         if record.get("ok"):
             _copy_assets(folder / "out", GENERATED / "gallery" / name, record["figures"])
         _write(GENERATED / "gallery" / f"{name}.md", _entry_page(name, record))
         thumb = (f"![{name}]({name}/{record['figures'][0]}){{width=260px}}"
                  if record.get("ok") and record["figures"] else "")
-        cards.append(f"| [{name}]({name}.md) | {_md_escape(ENTRIES[name].title)} | {record['seconds']} | {thumb} |")
+        verdict = _verdict(record)
+        verdict = verdict if verdict.startswith(("agrees", "no paper")) else f"**{verdict}**"
+        cards.append(f"| [{name}]({name}.md) | {_md_escape(ENTRIES[name].title)} | {verdict} | {record['seconds']} "
+                     f"| {thumb} |")
     _write(GENERATED / "gallery" / "index.md", "\n".join(
         ["# Gallery: the papers' results", "",
          "Each `locomotor reproduce` entry, run when these pages were built: its figures and its "
          "paper-vs-computed report. The time is that entry's run on the build machine "
-         "(cached between builds until the package's code changes).", "",
-         "| entry | result | seconds | figure |", "|---|---|---|---|", *cards, "",
-         "```{toctree}", ":hidden:", "", *ENTRIES, "```", ""]))
+         "(cached between builds until the package's code changes); *paper vs computed* says whether every "
+         "number the entry compares with its paper is within its tolerance.", "",
+         "| entry | result | paper vs computed | seconds | figure |", "|---|---|---|---|---|", *cards, "",
+         "```{toctree}", ":hidden:", "", *entries, "```", ""]))
     _write(GENERATED / "api.md", _api_page())
+    for kind, names in (("models", models), ("gallery", entries)):
+        for page in (GENERATED / kind).glob("*.md"):   # of a model or entry no longer built
+            if page.stem not in names and page.stem != "index":
+                page.unlink()
     for stale in CACHE.iterdir():     # the results of code that no longer exists
         if stale.is_dir() and stale.name != source_key():
             shutil.rmtree(stale, ignore_errors=True)
@@ -592,6 +739,13 @@ def _escape_bars_in_option_help(app, ctx, lines):
             lines[i] = "``".join(p if k % 2 else p.replace("|", "\\|") for k, p in enumerate(line.split("``")))
 
 
+def _docs_code_key() -> str:
+    h = hashlib.sha256()
+    for path in sorted([*(DOCS / "_ext").glob("*.py"), *(DOCS / "_static").glob("*")]):
+        h.update(path.name.encode() + path.read_bytes())
+    return h.hexdigest()[:16]
+
+
 def setup(app):
     from sphinx.util import logging
 
@@ -602,6 +756,9 @@ def setup(app):
         for part in ("options", "arguments"):
             app.connect(f"sphinx-click-process-{part}", _escape_bars_in_option_help)
 
+    # Sphinx reads every page again when an "env" config value changes: this one
+    # changes with the docs' own code and styles, which shape every page
+    app.add_config_value("locomotor_docs_code", _docs_code_key(), "env")
     logger = logging.getLogger(__name__)
 
     def on_init(app, config):
