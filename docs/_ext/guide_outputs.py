@@ -20,6 +20,7 @@ from pathlib import Path
 
 import locomotor_pages as pages
 
+DOCS_DIR = Path(__file__).resolve().parent.parent
 FENCE = re.compile(r"^```python[ \t]*\n(.*?)^```[ \t]*\n", re.S | re.M)
 IMAGES = (".png", ".svg", ".gif")
 PAGES = "guide/"          # the docnames whose examples run
@@ -46,7 +47,9 @@ def _run_page(docname: str, text: str, folder: Path) -> dict:
         for k, match in enumerate(FENCE.finditer(text)):
             before = {p for p in folder.rglob("*") if p.suffix in IMAGES}
             line = text.count("\n", 0, match.start(1))
-            code = compile("\n" * line + match.group(1), f"docs/{docname}.md", "exec")
+            # the page's own path, absolute: the examples run in another folder, and
+            # locomotor reads a model function's source through it (inspect, linecache)
+            code = compile("\n" * line + match.group(1), str(DOCS_DIR / f"{docname}.md"), "exec")
             out = io.StringIO()
             with contextlib.redirect_stdout(out):
                 exec(code, namespace)

@@ -34,13 +34,14 @@ ydot -> ydot, matching S1).  Touchdown: eq. 11, h = z + d cos(theta) -
 cos(phi(tau)), the hip height reaching the leg's reach with phi in
 (3 pi/2, 2 pi).  Policies:
 
-``"fixed"``          phi = 2 pi - beta (inertial frame).
-``"recirculation"``  the eq. 15 family with the liftoff angle of the hip,
-                     phi = k arccos(z0 + d cos theta0) + alpha(tau - l zdot0),
-                     alpha(x) = alpha_A + omega x (x >= 0), 0 (x < 0).  The
-                     paper leaves the pitching case to AKH-clock; this is the
-                     direct generalisation (the liftoff leg angle is the angle
-                     of the hip seen from the old foot).
+``"fixed"``
+    phi = 2 pi - beta (inertial frame).
+``"recirculation"``
+    the eq. 15 family with the liftoff angle of the hip,
+    phi = k arccos(z0 + d cos theta0) + alpha(tau - l zdot0),
+    alpha(x) = alpha_A + omega x (x >= 0), 0 (x < 0).  The paper leaves the
+    pitching case to AKH-clock; this is the direct generalisation (the
+    liftoff leg angle is the angle of the hip seen from the old foot).
 
 Section ``liftoff``: (z, theta, zdot, thetadot) at liftoff, energy E as the
 section constant; the lifted state is a flight state with the hip at unit
