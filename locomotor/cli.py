@@ -393,6 +393,10 @@ _max_step_opt = click.option("--max-step", "max_step", type=float, default=None,
                                   "threshold that is not polynomial in time along the flow.")
 
 
+_t_max_opt = click.option("--t-max", "t_max", type=float, default=1e3, show_default=True,
+                          help="Longest time of one return; longer ones count as failed.")
+
+
 def _solver_opts(fn):
     """The integrator's options, the same on every command that integrates."""
     for option in (_max_step_opt, _max_events_opt, _max_steps_opt, _atol_opt, _rtol_opt, _method_opt):
@@ -803,8 +807,7 @@ def _grid_values(grid, option: str = "grid") -> dict:
 @click.option("--t-end", "t_end", type=float, default=None,
               help="Simulate up to this time instead (model time units, > 0).")
 @click.option("--chunk", "chunk", multiple=True, metavar="NAME=SIZE", help="Points per chunk along a dim.")
-@click.option("--t-max", "t_max", type=float, default=1e3, show_default=True,
-              help="Longest time of one return; longer ones count as failed.")
+@_t_max_opt
 @click.option("--executor", default=None, type=click.Choice(["local", "serial", "dask"]),
               help="Where the chunks run: local processes (the default), serially in this process, or Dask.")
 @click.option("--dask", "dask", default=None, metavar="ADDRESS|local",
@@ -1097,8 +1100,7 @@ class _NoFixedPoint(Exception):
 @click.option("--returns", type=int, default=50, show_default=True, help="Returns per point at most, >= 1.")
 @click.option("--tol", type=float, default=1e-6, show_default=True,
               help="Distance from the fixed point that counts as converged (max norm, relative), in (0, 1).")
-@click.option("--t-max", "t_max", type=float, default=1e3, show_default=True,
-              help="Longest time of one return; longer ones count as failed.")
+@_t_max_opt
 @click.option("--plot", type=click.Path(dir_okay=False), default=None,
               help="Write the basin coloured by outcome (PNG or SVG).")
 @click.option("--plot-returns", type=click.Path(dir_okay=False), default=None,
@@ -1161,8 +1163,7 @@ def basin_cmd(model, grid, params, preset, section, fixed, guess, returns, tol, 
 @_preset_opt
 @click.option("--section", default=None, help="Poincare section (default: the model's first).")
 @click.option("--fixed", "fixed", multiple=True, metavar="NAME=VALUE", help="Section constant (e.g. E for the SLIP apex).")
-@click.option("--t-max", "t_max", type=float, default=1e3, show_default=True,
-              help="Longest time of one return; longer ones count as failed.")
+@_t_max_opt
 @click.option("--plot", type=click.Path(dir_okay=False), default=None,
               help="Write the viable actions of every state and the kernel (PNG or SVG; one coordinate).")
 @_json_opt
