@@ -1014,7 +1014,9 @@ def report_cmd(model, params, preset, section, fixed, returns, crossings, t_end,
     animation, in one self-contained HTML file.
 
     Exit status: 0 written, 5 no fixed point found (the page says so and
-    shows the simulation), 2 bad input, 6 the page could not be written."""
+    shows the simulation), 1 a degenerate fixed point (the return map
+    undefined beside it; the page says so), 2 bad input, 6 the page could
+    not be written."""
     m = get_model(model)
     returns = check_integer("--returns", returns, 1, 10_000)
     crossings = check_integer("--crossings", crossings, 1, 1_000)
@@ -1032,8 +1034,10 @@ def report_cmd(model, params, preset, section, fixed, returns, crossings, t_end,
                            t_end=t_end, progress=working.stage, **solver)
     written = write_or_keep(out, lambda path: write_page(rep.html, path), ".html", as_json)
     # the page shows a fixed point only when Newton converged; otherwise it
-    # says there is none (no gait at the defaults, or no convergence): exit 5
-    code = EXIT_WRITE if not written else EXIT_OK if rep.converged else EXIT_NOT_CONVERGED
+    # says there is none (no gait at the defaults, or no convergence): exit 5;
+    # a degenerate one (the map undefined beside it) exits 1, as fixed-point does
+    code = (EXIT_WRITE if not written else EXIT_NOT_CONVERGED if not rep.converged
+            else EXIT_RUNTIME if rep.verdict == "degenerate" else EXIT_OK)
     if as_json:
         _emit_json({"model": m.name, "section": rep.section, "converged": rep.converged,
                     "fixed_point": rep.fixed_point, "verdict": rep.verdict,

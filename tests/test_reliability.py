@@ -27,6 +27,32 @@ def test_report_of_a_degenerate_fixed_point_says_so(monkeypatch):
     assert "No fixed point found" not in rep.html
 
 
+def test_report_of_a_degenerate_fixed_point_exits_1_as_fixed_point_does(monkeypatch, tmp_path):
+    """The page is written and says so; the exit status is the one
+    `fixed-point` gives when the return map is undefined beside its point."""
+    import json
+
+    from click.testing import CliRunner
+
+    from locomotor.report import model_page
+
+    from locomotor.analysis import ReturnMapError
+    from locomotor.cli import EXIT_RUNTIME, main
+    from locomotor.simulate import Outcome
+
+    def undefined_beside(rm, z, *args, **kwargs):
+        raise ReturnMapError(z + 1e-6, Outcome("fell", "terminal event 'fall'", "fall"))
+
+    monkeypatch.setattr(model_page, "stability", undefined_beside)
+    page = tmp_path / "r.html"
+    res = CliRunner().invoke(main, ["report", "rimless-wheel", "--returns", "2", "--crossings", "1",
+                                    "--out", str(page), "--json"])
+    assert res.exit_code == EXIT_RUNTIME, res.output
+    out = json.loads(res.stdout)
+    assert out["verdict"] == "degenerate" and out["exit_code"] == EXIT_RUNTIME and out["written"]
+    assert "degenerate fixed point" in page.read_text()
+
+
 # -- long runs: memory, Ctrl-C, long steps -----------------------------------
 import math  # noqa: E402
 import os  # noqa: E402
