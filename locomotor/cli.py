@@ -520,6 +520,15 @@ def _no_gait_line(model) -> str:
     return f"{model.name} has no default gait: {model.no_gait_reason}"
 
 
+def _start_of(rm, guess) -> np.ndarray:
+    """The start of a fixed point's search: the map's default guess, with
+    the coordinates ``--guess`` names replaced (checked)."""
+    given = _pairs(guess, "coordinate")
+    if not given:
+        return rm.default_guess()
+    return rm.point({**dict(zip(rm.coords, rm.default_guess())), **given})
+
+
 @main.command("fixed-point")
 @click.argument("model")
 @_param_opt
@@ -546,13 +555,7 @@ def fixed_point_cmd(model, params, preset, section, fixed, guess, jacobian, as_j
         sys.exit(EXIT_NOT_CONVERGED)   # no fixed point, as `report` says of the same model
     rm = ReturnMap(model, section, _pairs(params, "parameter"), _pairs(fixed, "section constant"),
                    preset=preset, **_solver_settings(method, rtol, atol, max_steps, max_events, max_step))
-    g = _pairs(guess, "coordinate")
-    if g:
-        base = dict(zip(rm.coords, rm.default_guess()))
-        base.update(g)
-        start = rm.point(base)
-    else:
-        start = rm.default_guess()
+    start = _start_of(rm, guess)
     with _progress(f"fixed-point {rm.model.name}", unit=None) as working:
         working.stage("Newton")
         fp = find_fixed_point(rm, start)
@@ -1078,13 +1081,12 @@ def _robustness_map(model, params, preset, section, fixed, guess, settings, t_ma
     (the fixed point searched from ``--guess`` or the model's own start)."""
     rm = ReturnMap(model, section, _pairs(params, "parameter"), _pairs(fixed, "section constant"),
                    preset=preset, t_max=t_max, **settings)
-    start = dict(zip(rm.coords, rm.default_guess()))
-    start.update(_pairs(guess, "coordinate"))
-    fp = find_fixed_point(rm, rm.point(start))
+    start = _start_of(rm, guess)
+    fp = find_fixed_point(rm, start)
     if not fp.converged:
         raise _NoFixedPoint(f"no fixed point of {rm.model.name} on section {rm.section.name} from "
-                            f"{', '.join(f'{k}={v:g}' for k, v in start.items())}: {_cli_message(fp.message)}; "
-                            "try --guess")
+                            f"{', '.join(f'{k}={v:g}' for k, v in zip(rm.coords, start))}: "
+                            f"{_cli_message(fp.message)}; try --guess")
     return rm, fp
 
 

@@ -37,6 +37,7 @@ from ..engine import status as st
 from ..model import INT64_MAX, ModelError, check_integer, check_number
 from ..simulate import Outcome, simulate
 from ..suggest import did_you_mean
+from .differences import central_points, central_steps, columns_from_rows
 from .returnmap import ReturnMap, outcome_of_return
 from .stability import FixedPointResult, find_fixed_point, jacobian_fd, jacobian_variational
 
@@ -75,8 +76,13 @@ def _grid(rmap: ReturnMap, grid: Mapping[str, Sequence[float]]) -> tuple[tuple[n
         if ax.size < 2 or not np.all(np.isfinite(ax)) or not np.all(np.diff(ax) > 0):
             raise ModelError(f"grid[{c!r}]: allowed: at least 2 finite values, increasing")
         axes.append(ax)
-    mesh = np.meshgrid(*axes, indexing="ij")
-    return tuple(axes), np.stack([m.ravel() for m in mesh], axis=1)
+    return tuple(axes), _grid_points(axes)
+
+
+def _grid_points(axes) -> np.ndarray:
+    """The points of the grid of ``axes``, one row each, in C order (the
+    order of a grid-shaped result's ravel)."""
+    return np.stack([m.ravel() for m in np.meshgrid(*axes, indexing="ij")], axis=1)
 
 
 # a grid point the section's own check refuses (an apex below touchdown
@@ -154,8 +160,7 @@ class BasinResult:
         point to the nearest grid point that does not converge to it (inf if
         every point converges): the largest push, on this grid's resolution,
         that the gait surely survives."""
-        pts = np.stack([m.ravel() for m in np.meshgrid(*self.axes, indexing="ij")], axis=1)
-        out = pts[self.label.ravel() != CONVERGES]
+        out = _grid_points(self.axes)[self.label.ravel() != CONVERGES]
         if not len(out):
             return math.inf
         return float(np.min(np.linalg.norm(out - self.fixed_point, axis=1)))
@@ -178,8 +183,7 @@ class BasinResult:
         batch keeps statuses only, so the point is run again by
         :func:`simulate` (the same lift, parameters and settings)."""
         rm = self.rmap
-        z = np.array([ax[i] for ax, i in zip(self.axes, np.unravel_index(np.ravel_multi_index(
-            tuple(np.atleast_1d(index)), self.shape), self.shape))])
+        z = np.array([ax[i] for ax, i in zip(self.axes, np.atleast_1d(index))])
         mode_index, x = rm.engine.lift(rm.section_index, z, rm.p, rm.s)
         mode = rm.model.modes[mode_index]
         traj = simulate(rm.model, x[: mode.dim], mode.name, rm.params, section=f"{rm.section.mode}.{rm.section.event}",
@@ -463,19 +467,14 @@ def gait_sensitivity(rmap: ReturnMap, fixed_point, disturbance: str | Sequence[f
             raise ModelError(f"indicator {ind!r}: allowed: 'period', a coordinate ({', '.join(rmap.coords)}) "
                              "or a callable f(z, z_next, period)")
     names = tuple(ind if isinstance(ind, str) else getattr(ind, "__name__", "indicator") for ind in indicators)
-    h = step * np.maximum(1.0, np.abs(z))
-    pts = [z]
-    for j in range(d):
-        e = np.zeros(d)
-        e[j] = h[j]
-        pts += [z + e, z - e]
-    out, periods, statuses = rmap.batch(np.array(pts))
+    h = central_steps(z, step)
+    pts = central_points(z, h)
+    out, periods, statuses = rmap.batch(pts)
     if np.any(statuses != st.SECTION):
         raise ModelError("gait_sensitivity: the return map is undefined next to the fixed point "
                          f"(step {step:g}); allowed: a smaller step")
-    E = _indicator_values(rmap, np.array(pts), out, periods, indicators)
-    A = np.column_stack([(out[1 + 2 * j] - out[2 + 2 * j]) / (2 * h[j]) for j in range(d)])
-    C = np.column_stack([(E[1 + 2 * j] - E[2 + 2 * j]) / (2 * h[j]) for j in range(d)])
+    A = columns_from_rows(out, h)
+    C = columns_from_rows(_indicator_values(rmap, pts, out, periods, indicators), h)
     if isinstance(disturbance, str):
         if disturbance not in rmap.model.param_names:
             raise ModelError(f"disturbance {disturbance!r}: allowed: a parameter of {rmap.model.name!r} "
