@@ -24,12 +24,17 @@ _VIRIDIS = ((68, 1, 84), (71, 44, 122), (59, 81, 139), (44, 113, 142), (33, 144,
             (92, 200, 99), (170, 220, 50), (253, 231, 37))
 
 
-def _viridis(u: float) -> str:
-    u = min(1.0, max(0.0, u)) * (len(_VIRIDIS) - 1)
-    i = min(int(u), len(_VIRIDIS) - 2)
+def _interpolated(stops, u: float) -> str:
+    """The colour at ``u`` in [0, 1] (clipped) of a scale given by evenly spaced RGB ``stops``."""
+    u = min(1.0, max(0.0, u)) * (len(stops) - 1)
+    i = min(int(u), len(stops) - 2)
     f = u - i
-    c = [round(a + (b - a) * f) for a, b in zip(_VIRIDIS[i], _VIRIDIS[i + 1])]
+    c = [round(a + (b - a) * f) for a, b in zip(stops[i], stops[i + 1])]
     return "#%02x%02x%02x" % tuple(c)
+
+
+def _viridis(u: float) -> str:
+    return _interpolated(_VIRIDIS, u)
 
 
 # a diverging scale (ColorBrewer RdBu, reversed) at 7 stops: blue below the centre, white at it, red above
@@ -38,11 +43,7 @@ _DIVERGING = ((33, 102, 172), (103, 169, 207), (209, 229, 240), (247, 247, 247),
 
 
 def _diverging(u: float) -> str:
-    u = min(1.0, max(0.0, u)) * (len(_DIVERGING) - 1)
-    i = min(int(u), len(_DIVERGING) - 2)
-    f = u - i
-    c = [round(a + (b - a) * f) for a, b in zip(_DIVERGING[i], _DIVERGING[i + 1])]
-    return "#%02x%02x%02x" % tuple(c)
+    return _interpolated(_DIVERGING, u)
 
 
 class ColourScale:
