@@ -2,7 +2,6 @@
 never lost, integer options in range, exit codes that say the outcome,
 strict JSON on stdout with messages on stderr."""
 import importlib
-import json
 import os
 from pathlib import Path
 
@@ -11,12 +10,7 @@ from click.testing import CliRunner
 
 import locomotor as lm
 from locomotor.cli import EXIT_CODES, main
-
-
-def strict_json(text):
-    def refuse(token):
-        raise ValueError(f"non-standard JSON token {token}")
-    return json.loads(text, parse_constant=refuse)
+from strict_json import strict_json
 
 
 @pytest.fixture(scope="module")

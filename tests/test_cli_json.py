@@ -1,7 +1,6 @@
 """Every command with --json: stdout is one strict JSON object (no NaN or
 Infinity), for a good input and for a bad one, where it is
 {"error": ..., "exit_code": ...} beside the same line on stderr."""
-import json
 from pathlib import Path
 
 import pytest
@@ -9,14 +8,7 @@ from click.testing import CliRunner
 
 import locomotor as lm
 from locomotor.cli import EXIT_BAD_INPUT, EXIT_NOT_CONVERGED, main
-
-
-def strict(text: str):
-    """``text`` parsed as exactly one JSON value, refusing NaN and Infinity."""
-    def refuse(name):
-        raise ValueError(f"non-strict JSON constant {name}")
-
-    return json.loads(text, parse_constant=refuse)
+from strict_json import strict_json as strict
 
 
 @pytest.fixture(scope="module")

@@ -1,7 +1,6 @@
 """Progress on stderr: a bar on a pseudo-terminal, plain lines on a pipe
 (no carriage returns), never on stdout, so --json output stays one object."""
 import importlib.util
-import json
 import os
 import subprocess
 import sys
@@ -13,18 +12,12 @@ from click.testing import CliRunner
 
 from locomotor.cli import main
 from locomotor.progress import Progress
+from strict_json import strict_json as strict
 
 ROOT = Path(__file__).resolve().parents[1]
 # the bar is tqdm's (without tqdm a terminal gets the plain lines too); pseudo-terminals are POSIX
 needs_bar = pytest.mark.skipif(not hasattr(os, "openpty") or not importlib.util.find_spec("tqdm"),
                                reason="needs os.openpty and tqdm")
-
-
-def strict(text):
-    def refuse(name):
-        raise ValueError(name)
-
-    return json.loads(text, parse_constant=refuse)
 
 
 def read_all(fd) -> bytes:

@@ -14,6 +14,7 @@ import locomotor as lm
 from locomotor.analysis import closed_forms as cf
 from locomotor.cli import main
 from locomotor.models.rimless_wheel import closed_form_fixed_point
+from strict_json import strict_json
 
 
 @pytest.fixture(scope="module")
@@ -224,11 +225,7 @@ def test_cli_continue_json_is_strict_and_plot_is_written(tmp_path):
     out = CliRunner().invoke(main, ["continue", "slip", "alpha", "--from", "66", "--to", "69.5",
                                     "--at", "68", "--directions", "both", "--json", "--plot", str(png)])
     assert out.exit_code == 0, out.output
-
-    def no_constants(name):
-        raise AssertionError(f"non-strict JSON token {name}")
-
-    data = json.loads(out.stdout, parse_constant=no_constants)   # messages go to stderr
+    data = strict_json(out.stdout)   # messages go to stderr
     assert f"wrote {png}" in out.stderr
     assert data["model"] == "slip" and data["param"] == "alpha"
     assert len(data["points"]) > 5 and {"param", "fixed_point", "eigenvalues", "max_modulus", "verdict",
