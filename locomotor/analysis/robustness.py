@@ -239,36 +239,36 @@ def basin(rmap: ReturnMap, fixed_point, grid: Mapping[str, Sequence[float]], *, 
     returns = np.full(n, -1, dtype=np.int64)
     period = np.zeros(n, dtype=np.int64)
     status = np.zeros(n, dtype=np.int64)
-    # the last max_period + 1 iterates of each active point, newest last
-    history = np.full((max_period + 1, n, d), np.nan)
+    # the last max_period + 1 iterates of each point, a ring: iterate k in slot k % slots
+    slots = max_period + 1
+    history = np.full((slots, n, d), np.nan)
     near = np.max(np.abs(Z - zstar), axis=1) <= scale
     label[near], returns[near] = CONVERGES, 0
     outside = ~_on_section(rmap, Z)
     label[outside], returns[outside], status[outside] = FAILS, 0, NOT_ON_SECTION
     active = np.flatnonzero(~near & ~outside)
     z = Z[active]
-    history[-1, active] = z
+    history[0, active] = z
     for k in range(1, max_returns + 1):
         if not len(active):
             break
         out, _, statuses = rmap.batch(z)
         failed = statuses != st.SECTION
         label[active[failed]], returns[active[failed]], status[active[failed]] = FAILS, k, statuses[failed]
-        history = np.roll(history, -1, axis=0)
-        history[-1, active] = out
+        history[k % slots, active] = out
         dist = np.max(np.abs(out - zstar), axis=1)
         done = failed | (dist <= scale)
         conv = ~failed & (dist <= scale)
         label[active[conv]], returns[active[conv]] = CONVERGES, k
         for p in range(1, min(max_period, k) + 1):
-            closes = ~done & (np.max(np.abs(out - history[-1 - p, active]), axis=1) <= scale / 100)
+            closes = ~done & (np.max(np.abs(out - history[(k - p) % slots, active]), axis=1) <= scale / 100)
             if closes.any():
                 # an orbit that closes after p returns may be one of period q | p that closed
                 # less tightly: its period is the least such q within tol
                 least = np.full(int(closes.sum()), p)
                 for q in range(p - 1, 0, -1):
                     if p % q == 0:
-                        gap = np.max(np.abs(out[closes] - history[-1 - q, active[closes]]), axis=1)
+                        gap = np.max(np.abs(out[closes] - history[(k - q) % slots, active[closes]]), axis=1)
                         least = np.where(gap <= scale, q, least)
                 label[active[closes]], returns[active[closes]], period[active[closes]] = OTHER_ORBIT, k, least
             done |= closes
