@@ -205,11 +205,6 @@ def test_default_gait_runs_forward(model):
     assert tr.x_final[idx("charge")] < 1.0 and tr.x_final[idx("energy")] > 0.0
 
 
-def test_friction_cone_ends_the_run_with_slip(model):
-    tr = lm.simulate(model, rhex_state(), "run", preset="simsect-friction", t_end=5.0, record_every=0)
-    assert tr.outcome.status == "fell" and "slip" in tr.outcome.reason
-
-
 def test_bad_parameter_is_a_model_error(model):
     with pytest.raises(lm.ModelError, match="phi_s"):
         model.param_vector({"phi_s": 7.0})

@@ -39,54 +39,49 @@ legs with gravity (eq. 1-2) drives
 Radial: F_r = k (rho0 - rho) - c drho/dt; lateral: tau_psi = -k_psi (psi -
 psi0) - c_psi dpsi/dt (psi0 splays the toes outwards); hip: PD on the clock
 reference, tau = kp (theta_ref - theta) + kd (dtheta_ref - dtheta), clipped
-to the motor line through the gear (below).  A leg in flight is massless: it
-sits at rest length, psi0 and the reference angle and costs no torque.
+to the motor line through the gear (below).  A leg in flight is massless:
+it carries no force, so each of its springs relaxes through its damper
+(length rho_i: d rho / dt = k (L0 - rho) / c; lateral angle lat_i: -k_psi
+(psi - psi0) / c_psi; hip angle th_i: the PD's zero-torque rate, below);
+a spring without a damper sits at rest, and a coordinate with neither
+spring nor damper stays where the leg left the ground.
 
-Contacts as states.  Six contact flags (0 flight, 1 stance) and six toe
-positions (fx_i, fy_i) are states with zero derivative, set by the
-touchdown and lift-off transition maps; one flow and twelve thresholds
-cover all 2^6 contact patterns (no mode per pattern).  Touchdown of leg i:
-its flight toe reaches z = 0 going down; the toe is then fixed.  Lift-off:
-the ground's normal force on the toe (world z of the leg's force on the
-ground: the radial force and the hip and lateral torques' share) falls to
-zero, provided the leg's flight configuration (rest length, psi0, the
-reference angle) would hold the toe at or above the ground; while the
-reference would drive a massless leg's toe into the ground, its motor
-presses the toe there and the leg stays in stance.  Measured on RHex Fig.
-6's grid (t_s = t_c/2, phi_o = 0, 5 s): lift-off at rest length while
-extending (the first version) completed 7 of 25 running runs and 0 of 25
-turning runs; with that and the flight-toe condition 25 and 9; with the
-normal force and the flight-toe condition (this rule) 25 and 11 (before
-the paper's dimensions).  With ``flight_motor`` 1 the flight configuration
-takes the stance angle the flight leg starts from, and the condition also
-asks that its toe not descend at once (rhex_stance_flight_toe_rate).  The
-contact can therefore pull (a negative normal force while the flight toe
-would be below the ground).  The unilateral rule alone (lift-off at N = 0
-whatever the flight toe, a flight toe below the ground touching down again
-at once) was tried and is ill-posed for massless legs without a sliding
-toe: a leg whose hip torque lifts its compressed toe leaves with its
-rest-length toe below the ground and, placed again, pulls at once; a
-stretched leg whose saturated hip torque presses the toe down touches down
-microseconds after leaving, without end (Zeno).  See docs/models/rhex.md.
-The runs that fell had the landing tripod touch down and lift off at once
-(body rising, leg extending), its legs then swept "through" the ground in
-flight and the body, carried by the other tripod alone at the motor's
-limit, pitched over.  A stance leg may be longer than its rest length
-(the spring pulls) while the hip torque presses the toe down.  A transition map also
-sets every other leg whose threshold is that of the leg whose event it is
-(within 1e-8 m: simultaneous touchdowns of a level body; relative, so that
-the finite-difference stencil of the map's Jacobian, which moves the whole
-body, keeps the same set of legs).  A massless leg gives up
-the spring energy it holds (radial and torsional) at lift-off.
+Contacts as states.  Six contact flags (0 flight, 1 stick, 2 slide) and
+six toe positions (fx_i, fy_i) are states, set by the touchdown and
+lift-off transition maps; one flow and eighteen thresholds cover every
+contact pattern (no mode per pattern).  Touchdown of leg i: its flight toe
+reaches z = 0 going down; the toe is placed there.  Lift-off: the ground's
+normal force on the toe (world z of the leg's force on the ground: the
+radial force and the hip and lateral torques' share) falls to zero.  The
+contact is unilateral: the ground never pulls.  The flight leg starts from
+the stance leg's length and angles, so the toe leaves the ground without a
+jump; where it would descend at once it touches down again by the same
+rule (its length is taken 1e-12 short so the crossing is seen), and a
+flight leg the clock places below the ground (``flight_motor`` 0) is placed
+again at once, along its line.  A transition map also sets every other leg
+whose threshold is that of the leg whose event it is (within 1e-8:
+simultaneous touchdowns of a level body; relative, so that the
+finite-difference stencil of the map's Jacobian, which moves the whole
+body, keeps the same set of legs).
 
-Friction cone (mu; default inf, not checked, see the parameter).  The
-ground force on a stance toe is R F_i; the run ends (terminal ``slip``) when
-mu F_n - |F_t| crosses zero for any stance leg, and (terminal
-``slip-at-touchdown``) when a touchdown starts outside the cone: a touchdown
-map that finds the cone violated arms the state ``slip`` (-1e-9, rising at
-rate 1), whose crossing of zero ends the run an instant later.  The body
-touching the ground (a hip at z = 0; the hips are the body's lowest points
-here, a simplification of the 53 x 20 x 15 cm box) is a fall.
+Coulomb friction (mu, SimSect's 0.5), exact.  A sticking toe stays put
+while its ground force F = R F_i lies in the cone |F_t| <= mu N.  When it
+leaves the cone (event ``slide-i``) the toe slides, its position moving
+with the velocity u that puts the force on the cone's edge against the
+slide, F_t(u) = -mu N(u) u / |u| (the massless leg's force depends on u
+through its dampers and the hip's PD: rhex_slide_velocity solves it).  The
+slide speed reaches zero exactly where the force the leg would exert with
+its toe at rest re-enters the cone, so the same threshold, mu N - |F_t| at
+rest, ends the slide (``slide-i`` again).  No regularised friction: the
+stiff smoothing of a tanh law never enters.  With finite mu a toe whose
+normal force tends to zero slides first, so at lift-off the whole leg
+force is zero and the massless leg leaves with no energy in its springs
+beyond what its dampers hold.  A toe that touches down with its force at
+rest outside the cone (the massless leg's PD derivative term already
+pulling sideways at nearly zero normal load, as at the first touchdown
+from a drop) slides from the start.  The body touching the ground (a hip
+at z = 0; the hips are the body's lowest points here, a simplification of
+the 53 x 20 x 15 cm box) is a fall.
 
 Clock (RHex sec. 3.1, as AKH-clock eq. 7): each tripod's reference advances
 by 2 pi per period t_c, slowly (phi_s in t_s) through the sweep centred on
@@ -147,13 +142,16 @@ LEG_NAMES = ("front-right", "middle-right", "rear-right", "front-left", "middle-
 STATES = (("x", "y", "z", "qw", "qx", "qy", "qz", "wx", "wy", "wz", "vx", "vy", "vz")
           + tuple(f"c{i}" for i in range(6))
           + tuple(n for i in range(6) for n in (f"fx{i}", f"fy{i}"))
-          + ("clock", "energy", "charge", "slip", "slow_a", "slow_b")
-          + tuple(f"th{i}" for i in range(6)))
+          + ("clock", "energy", "charge", "slow_a", "slow_b")
+          + tuple(f"th{i}" for i in range(6))
+          + tuple(f"rho{i}" for i in range(6))
+          + tuple(f"lat{i}" for i in range(6)))
 # state layout: 0-2 position, 3-6 quaternion, 7-9 body angular velocity,
-# 10-12 world velocity, 13-18 contact flags, 19-30 toes, 31 clock, 32 electrical
-# energy [J], 33 battery charge fraction, 34 slip alarm, 35-36 tripod A/B in
-# its slow phase (1) or fast phase (0), set by the phase events, 37-42 the
-# flight legs' hip angles (the motor moves them; unused in stance)
+# 10-12 world velocity, 13-18 contact flags (0 flight, 1 stick, 2 slide),
+# 19-30 toes (they move while their leg slides), 31 clock, 32 electrical
+# energy [J], 33 battery charge fraction, 34-35 tripod A/B in its slow phase
+# (1) or fast phase (0), set by the phase events, 36-53 the flight legs'
+# hip angles, lengths and lateral angles (unused in stance)
 N_STATES = len(STATES)
 
 
@@ -217,14 +215,43 @@ def rhex_reference(p, x, i):
 
 
 def rhex_phase_set(x, p, xn):
-    """Phase-switch map: a tripod at a switch enters (1) or leaves (0) its slow phase."""
-    for j in range(43):
+    """Phase-switch map: a tripod at a switch enters (1) or leaves (0) its
+    slow phase.  The reference's rate jumps there, so the hip's PD torque
+    and every stance leg's ground force jump with it: the contacts are
+    settled again at once (rhex_settle_contacts)."""
+    for j in range(54):
         xn[j] = x[j]
     for k in range(2):
         t = x.clock - (0.0 if k == 0 else p.tripod_lag * p.t_c)
         r = t - p.t_c * math.floor((t + 0.5 * p.t_c) / p.t_c)
         if abs(abs(r) - 0.5 * p.t_s) < 1e-9 * p.t_c:
             xn.slow[k] = 1.0 if r < 0.0 else 0.0
+    rhex_settle_contacts(p, xn)
+
+
+def rhex_settle_contacts(p, xn):
+    """Every stance leg of xn made consistent with its ground force after a
+    jump of that force (the clock's rate jumps at a phase switch, and the
+    massless leg's PD torque with it): a toe whose force at rest is outside
+    the friction cone slides, one inside it sticks, and a leg whose normal
+    force is then negative leaves the ground (the ground never pulls; a
+    threshold that starts on the far side of zero would never be crossed)."""
+    R = rhex_rotation(xn)
+    for i in range(6):
+        if xn.c[i] > 0.5:
+            xn.c[i] = 2.0 if rhex_stick_margin(xn, p, i, R) < 0.0 else 1.0
+            if rhex_normal_force(xn, p, i, R) < 0.0:
+                rhex_lift_leg(xn, p, xn, i, R)
+
+
+def rhex_lift_leg(x, p, xn, i, R):
+    """Stance leg i of x leaves the ground in xn, its flight leg starting
+    from its stance length and angles (so its toe does not jump)."""
+    rho, th, psi = rhex_stance_config(x, p, i, R)
+    xn.c[i] = 0.0
+    xn.th[i] = th
+    xn.rho[i] = rho * (1.0 - 1e-12)
+    xn.lat[i] = psi
 
 
 def rhex_wrap(a):
@@ -276,33 +303,87 @@ def rhex_flight_rate_at(x, p, i, th):
 
 
 def rhex_flight_toe_z(x, p, i):
-    """World height of flight leg i's toe at rest length, psi0 and its flight angle."""
+    """World height of flight leg i's toe (rhex_flight_toe)."""
     R = rhex_rotation(x)
+    fx, fy, fz = rhex_flight_toe(x, p, i, R)
+    return fz
+
+
+def rhex_flight_length(x, p, i):
+    """Flight leg i's length: the state rho_i, which its radial damper lets
+    relax to rest length (rate k (L0 - rho) / c: the massless leg carries no
+    force); at rest length when the leg has no damper."""
+    ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
+    if c > 0.0:
+        return x.rho[i]
+    return p.rest_length
+
+
+def rhex_flight_lateral(x, p, i):
+    """Flight leg i's lateral angle: the state lat_i, relaxing to psi0 at the
+    rate -k_psi (psi - psi0) / c_psi; at psi0 without a lateral damper, and
+    where it left the ground without a lateral spring either."""
+    ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
+    if cpsi > 0.0 or kpsi == 0.0:
+        return x.lat[i]
+    return psi0
+
+
+def rhex_flight_toe(x, p, i, R):
+    """World position of flight leg i's toe: its length, hip angle and
+    lateral angle (rhex_flight_length, rhex_flight_angle, rhex_flight_lateral)."""
     ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
     th = rhex_flight_angle(x, p, i)
-    ux = math.sin(psi0)
-    uy = -math.sin(th) * math.cos(psi0)
-    uz = -math.cos(th) * math.cos(psi0)
-    bx = ax + p.rest_length * ux
-    by = ay + p.rest_length * uy
-    bz = p.rest_length * uz
-    return x.z + R[6] * bx + R[7] * by + R[8] * bz
+    psi = rhex_flight_lateral(x, p, i)
+    length = rhex_flight_length(x, p, i)
+    bx = ax + length * math.sin(psi)
+    by = ay - length * math.sin(th) * math.cos(psi)
+    bz = -length * math.cos(th) * math.cos(psi)
+    return (x.x + R[0] * bx + R[1] * by + R[2] * bz, x.y + R[3] * bx + R[4] * by + R[5] * bz,
+            x.z + R[6] * bx + R[7] * by + R[8] * bz)
 
 
 def rhex_torque_range(p, hip_rate):
     """(lowest, highest) hip torque [N m] at hip rate ``hip_rate``: the motor
     line K_tau (+-V - w_m / K_w) / r_a through the gear (w_m = k_g dtheta/dt,
-    K_tau = 1 / K_w in SI, V the PWM's full supply), and the gear's
-    intermittent output limit +-tau_max (RHex sec. 5.1: 6 N m)."""
+    K_tau = 1 / K_w in SI, V the PWM's full supply), which passes through
+    the stall torque of RHex sec. 5.1 (6 N m at zero speed: r_a is
+    identified from it), and the drive's optional current limit +-tau_max
+    (none by default).  The line's slope is what makes the massless leg's
+    sliding and lift-off well posed: at a flat limit the hip torque would
+    not depend on the hip's rate, and a toe sliding across the leg would
+    meet no resistance but the radial damper's share."""
     w_m = p.gear * hip_rate
     hi = p.gear * (p.supply_voltage - w_m / p.K_w) / (p.K_w * p.r_a)
     lo = p.gear * (-p.supply_voltage - w_m / p.K_w) / (p.K_w * p.r_a)
     return max(lo, -p.output_torque_limit), min(hi, p.output_torque_limit)
 
 
-def rhex_leg(x, p, i, R):
-    """A stance leg: (force on the body in B (3), toe point a + d in B (3),
-    F_r, tau_theta, dtheta/dt (hip rate relative to the body))."""
+def rhex_hip_torque(p, x, i, theta, theta_dot):
+    """(tau, kappa): leg i's hip torque [N m] at hip angle theta and rate
+    theta_dot, the PD on the clock reference clipped to the motor line
+    (rhex_torque_range), and kappa = -d tau / d theta_dot [N m s/rad] of the
+    piece it is on (kd on the PD, the line's k_g^2 / (K_w^2 r_a) on the
+    line, 0 at a flat drive limit)."""
+    th_ref, dth_ref = rhex_reference(p, x, i)
+    tau = p.kp * rhex_wrap(th_ref - theta) + p.kd * (dth_ref - theta_dot) - p.k_hip_passive * theta
+    kappa = p.kd
+    if p.motor_limit > 0.5:
+        lo, hi = rhex_torque_range(p, theta_dot)
+        line = p.gear * p.gear / (p.K_w * p.K_w * p.r_a)
+        if tau > hi:
+            tau = hi
+            kappa = 0.0 if hi >= p.output_torque_limit else line
+        elif tau < lo:
+            tau = lo
+            kappa = 0.0 if lo <= -p.output_torque_limit else line
+    return tau, kappa
+
+
+def rhex_leg_state(x, p, i, R, ux, uy):
+    """Stance leg i with its toe moving over the ground at world velocity
+    (ux, uy) (zero while it sticks): (toe point a + d in B (3), d (3), d' (3),
+    rho, theta, psi), d' = R^T (u - v) - w x (a + d)."""
     ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
     rx = x.fx[i] - x.x
     ry = x.fy[i] - x.y
@@ -314,51 +395,181 @@ def rhex_leg(x, p, i, R):
     dx = ex - ax
     dy = ey - ay
     dz = ez
-    # d' = -R^T v - w x (a + d), the toe fixed on the ground
-    vbx = R[0] * x.vx + R[3] * x.vy + R[6] * x.vz
-    vby = R[1] * x.vx + R[4] * x.vy + R[7] * x.vz
-    vbz = R[2] * x.vx + R[5] * x.vy + R[8] * x.vz
-    wx = x.wx
-    wy = x.wy
-    wz = x.wz
-    ddx = -vbx - (wy * ez - wz * ey)
-    ddy = -vby - (wz * ex - wx * ez)
-    ddz = -vbz - (wx * ey - wy * ex)
+    vbx = R[0] * (x.vx - ux) + R[3] * (x.vy - uy) + R[6] * x.vz
+    vby = R[1] * (x.vx - ux) + R[4] * (x.vy - uy) + R[7] * x.vz
+    vbz = R[2] * (x.vx - ux) + R[5] * (x.vy - uy) + R[8] * x.vz
+    ddx = -vbx - (x.wy * ez - x.wz * ey)
+    ddy = -vby - (x.wz * ex - x.wx * ez)
+    ddz = -vbz - (x.wx * ey - x.wy * ex)
     rho = math.sqrt(dx * dx + dy * dy + dz * dz)
+    theta = math.atan2(-dy, -dz)
+    psi = math.asin(max(-1.0, min(1.0, dx / rho)))
+    return ex, ey, ez, dx, dy, dz, ddx, ddy, ddz, rho, theta, psi
+
+
+def rhex_leg(x, p, i, R, ux, uy):
+    """A stance leg whose toe moves over the ground at world velocity (ux,
+    uy) (zero while it sticks): (force on the body in B (3), toe point a + d
+    in B (3), F_r, tau_theta, dtheta/dt (hip rate relative to the body))."""
+    ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
+    ex, ey, ez, dx, dy, dz, ddx, ddy, ddz, rho, theta, psi = rhex_leg_state(x, p, i, R, ux, uy)
     s2 = dy * dy + dz * dz
     s = math.sqrt(s2)
-    ux = dx / rho
-    uy = dy / rho
-    uz = dz / rho
-    sin_psi = ux
-    psi = math.asin(max(-1.0, min(1.0, ux)))
-    theta = math.atan2(-dy, -dz)
-    rho_dot = ux * ddx + uy * ddy + uz * ddz
+    ux_ = dx / rho
+    uy_ = dy / rho
+    uz_ = dz / rho
+    sin_psi = ux_
+    rho_dot = ux_ * ddx + uy_ * ddy + uz_ * ddz
     theta_dot = (dz * ddy - dy * ddz) / s2
     psi_dot = (ddx - sin_psi * rho_dot) / s
     f_r = k * (p.rest_length - rho) - c * rho_dot
     tau_psi = -kpsi * (psi - psi0) - cpsi * psi_dot
-    th_ref, dth_ref = rhex_reference(p, x, i)
-    tau = p.kp * rhex_wrap(th_ref - theta) + p.kd * (dth_ref - theta_dot) - p.k_hip_passive * theta
-    if p.motor_limit > 0.5:
-        lo, hi = rhex_torque_range(p, theta_dot)
-        tau = min(hi, max(lo, tau))
+    tau, kappa = rhex_hip_torque(p, x, i, theta, theta_dot)
     # G = J^T Q: dtheta/dd = (0, dz, -dy) / s^2, dpsi/dd = (e_x - sin_psi u) / s
-    gx = f_r * ux + tau_psi * (1.0 - sin_psi * ux) / s
-    gy = f_r * uy + tau * dz / s2 - tau_psi * sin_psi * uy / s
-    gz = f_r * uz - tau * dy / s2 - tau_psi * sin_psi * uz / s
+    gx = f_r * ux_ + tau_psi * (1.0 - sin_psi * ux_) / s
+    gy = f_r * uy_ + tau * dz / s2 - tau_psi * sin_psi * uy_ / s
+    gz = f_r * uz_ - tau * dy / s2 - tau_psi * sin_psi * uz_ / s
     return -gx, -gy, -gz, ex, ey, ez, f_r, tau, theta_dot
 
 
-def rhex_leg_cone(x, p, i, R):
-    """mu F_n - |F_t| of stance leg i's ground force R F (+1: mu = inf, no check)."""
+def rhex_ground_force(x, p, i, R, ux, uy):
+    """The ground's force on stance leg i's toe, world axes, the toe moving
+    at (ux, uy): the massless leg passes to the ground exactly the force it
+    exerts on the body."""
+    fx, fy, fz, ex, ey, ez, f_r, tau, thd = rhex_leg(x, p, i, R, ux, uy)
+    return (R[0] * fx + R[1] * fy + R[2] * fz, R[3] * fx + R[4] * fy + R[5] * fz,
+            R[6] * fx + R[7] * fy + R[8] * fz)
+
+
+def rhex_slide_resistance(x, p, i, R, ux, uy):
+    """How the ground force on stance leg i's toe grows with the toe's
+    velocity u over the ground, at u: (A11, A12, A22, b1, b2) with d F_t / d u
+    = A (symmetric, positive semi-definite) and d N / d u = b.  The
+    massless leg's force is J^T Q with Q = (F_r, tau, tau_psi) and J the
+    rows d(rho, theta, psi)/dd; its dampers make d Q / dd' = -diag(c, kappa,
+    c_psi) J, and d' moves with R^T u, so d F / d u = R J^T diag(c, kappa,
+    c_psi) J R^T restricted to the ground plane: a sum over the three leg
+    coordinates of their damping times the outer product of their gradient
+    in world axes."""
+    ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
+    ex, ey, ez, dx, dy, dz, ddx, ddy, ddz, rho, theta, psi = rhex_leg_state(x, p, i, R, ux, uy)
+    s2 = dy * dy + dz * dz
+    s = math.sqrt(s2)
+    ux_ = dx / rho
+    uy_ = dy / rho
+    uz_ = dz / rho
+    theta_dot = (dz * ddy - dy * ddz) / s2
+    tau, kappa = rhex_hip_torque(p, x, i, theta, theta_dot)
+    a11 = 0.0
+    a12 = 0.0
+    a22 = 0.0
+    b1 = 0.0
+    b2 = 0.0
+    for n in range(3):
+        if n == 0:
+            gbx, gby, gbz, damping = ux_, uy_, uz_, c
+        elif n == 1:
+            gbx, gby, gbz, damping = 0.0, dz / s2, -dy / s2, kappa
+        else:
+            gbx, gby, gbz, damping = (1.0 - ux_ * ux_) / s, -ux_ * uy_ / s, -ux_ * uz_ / s, cpsi
+        wx = R[0] * gbx + R[1] * gby + R[2] * gbz
+        wy = R[3] * gbx + R[4] * gby + R[5] * gbz
+        wz = R[6] * gbx + R[7] * gby + R[8] * gbz
+        a11 += damping * wx * wx
+        a12 += damping * wx * wy
+        a22 += damping * wy * wy
+        b1 += damping * wz * wx
+        b2 += damping * wz * wy
+    return a11, a12, a22, b1, b2
+
+
+def rhex_stick_margin(x, p, i, R):
+    """mu N - |F_t| of stance leg i's ground force with its toe at rest: >= 0
+    where sticking is consistent, < 0 where the toe must slide (+1 for mu =
+    inf: a toe that never slides).  The same function decides both ways: a
+    sliding massless toe's speed is zero exactly where its force at rest
+    re-enters the cone (rhex_slide_velocity)."""
     if p.mu > 1e300:
         return 1.0
-    fx, fy, fz, ex, ey, ez, f_r, tau, thd = rhex_leg(x, p, i, R)
-    gx = R[0] * fx + R[1] * fy + R[2] * fz
-    gy = R[3] * fx + R[4] * fy + R[5] * fz
-    gz = R[6] * fx + R[7] * fy + R[8] * fz
+    gx, gy, gz = rhex_ground_force(x, p, i, R, 0.0, 0.0)
     return p.mu * gz - math.sqrt(gx * gx + gy * gy)
+
+
+def rhex_slide_velocity(x, p, i, R):
+    """(ux, uy): the world velocity of stance leg i's sliding toe, the root
+    of r(u) = F_t(u) + mu N(u) u / |u| = 0 (Coulomb: the ground force on the
+    cone's edge, against the slide).  The massless leg's force is piecewise
+    affine in u (its dampers, and the hip torque's PD or motor-line piece:
+    rhex_slide_resistance), so Newton with the exact Jacobian A + mu (e b^T
+    + N (I - e e^T) / |u|), e = u / |u|, converges in a few steps; it starts
+    from the one-dimensional solution along -F_t(0) and halves a step that
+    would not shrink |r|.  Zero where the force at rest is inside the cone
+    (the event has just put the toe on the edge)."""
+    g0x, g0y, g0z = rhex_ground_force(x, p, i, R, 0.0, 0.0)
+    gt = math.sqrt(g0x * g0x + g0y * g0y)
+    excess = gt - p.mu * g0z
+    if excess <= 0.0 or gt == 0.0:
+        return 0.0, 0.0
+    scale = gt + abs(g0z)
+    ex = -g0x / gt
+    ey = -g0y / gt
+    a11, a12, a22, b1, b2 = rhex_slide_resistance(x, p, i, R, 0.0, 0.0)
+    along = ex * (a11 * ex + a12 * ey) + ey * (a12 * ex + a22 * ey) + p.mu * (b1 * ex + b2 * ey)
+    speed = excess / along if along > 1e-12 * scale else 1e-3
+    ux = speed * ex
+    uy = speed * ey
+    gx, gy, gz = rhex_ground_force(x, p, i, R, ux, uy)
+    sp = math.sqrt(ux * ux + uy * uy)
+    rx = gx + p.mu * gz * ux / sp
+    ry = gy + p.mu * gz * uy / sp
+    for it in range(40):
+        size = abs(rx) + abs(ry)
+        if size <= 1e-13 * scale:
+            break
+        a11, a12, a22, b1, b2 = rhex_slide_resistance(x, p, i, R, ux, uy)
+        e1 = ux / sp
+        e2 = uy / sp
+        q = p.mu * gz / sp
+        j11 = a11 + p.mu * e1 * b1 + q * (1.0 - e1 * e1)
+        j12 = a12 + p.mu * e1 * b2 - q * e1 * e2
+        j21 = a12 + p.mu * e2 * b1 - q * e1 * e2
+        j22 = a22 + p.mu * e2 * b2 + q * (1.0 - e2 * e2)
+        det = j11 * j22 - j12 * j21
+        if det == 0.0:
+            break
+        du = (j22 * rx - j12 * ry) / det
+        dv = (j11 * ry - j21 * rx) / det
+        step = 1.0
+        accepted = False
+        for k in range(40):
+            nx = ux - step * du
+            ny = uy - step * dv
+            nsp = math.sqrt(nx * nx + ny * ny)
+            if nsp > 0.0:
+                ngx, ngy, ngz = rhex_ground_force(x, p, i, R, nx, ny)
+                nrx = ngx + p.mu * ngz * nx / nsp
+                nry = ngy + p.mu * ngz * ny / nsp
+                if abs(nrx) + abs(nry) < size:
+                    accepted = True
+                    break
+            step = 0.5 * step
+        if not accepted:
+            break
+        ux = nx
+        uy = ny
+        gz = ngz
+        sp = nsp
+        rx = nrx
+        ry = nry
+    return ux, uy
+
+
+def rhex_toe_velocity(x, p, i, R):
+    """Stance leg i's toe velocity on the ground: zero while it sticks, the
+    Coulomb slide while it slides (contact flag 2)."""
+    if x.c[i] > 1.5:
+        return rhex_slide_velocity(x, p, i, R)
+    return 0.0, 0.0
 
 
 def rhex_peukert_rate(current, p):
@@ -379,8 +590,13 @@ def rhex_flow(t, x, p, dx):
     power = 0.0
     current = 0.0
     for i in range(6):
+        dx.fx[i] = 0.0
+        dx.fy[i] = 0.0
         if x.c[i] > 0.5:
-            fx, fy, fz, ex, ey, ez, f_r, tau, thd = rhex_leg(x, p, i, R)
+            ux, uy = rhex_toe_velocity(x, p, i, R)
+            dx.fx[i] = ux
+            dx.fy[i] = uy
+            fx, fy, fz, ex, ey, ez, f_r, tau, thd = rhex_leg(x, p, i, R, ux, uy)
             fbx += fx
             fby += fy
             fbz += fz
@@ -413,21 +629,28 @@ def rhex_flow(t, x, p, dx):
     dx.vx = (R[0] * fbx + R[1] * fby + R[2] * fbz) / p.m
     dx.vy = (R[3] * fbx + R[4] * fby + R[5] * fbz) / p.m
     dx.vz = (R[6] * fbx + R[7] * fby + R[8] * fbz) / p.m - p.g
-    for i in range(6):     # contacts and toes change only at events
+    for i in range(6):     # contacts change only at events
         dx.c[i] = 0.0
-        dx.fx[i] = 0.0
-        dx.fy[i] = 0.0
-        dx.th[i] = rhex_flight_rate(x, p, i) if x.c[i] < 0.5 and p.flight_motor > 0.5 else 0.0
+        dx.th[i] = 0.0
+        dx.rho[i] = 0.0
+        dx.lat[i] = 0.0
+        if x.c[i] < 0.5:
+            # the massless flight leg carries no force: each spring relaxes
+            # through its damper
+            ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
+            if p.flight_motor > 0.5:
+                dx.th[i] = rhex_flight_rate(x, p, i)
+            if c > 0.0:
+                dx.rho[i] = k * (p.rest_length - x.rho[i]) / c
+            if cpsi > 0.0:
+                dx.lat[i] = -kpsi * (x.lat[i] - psi0) / cpsi
     dx.clock = 1.0
     dx.energy = power
     dx.charge = -rhex_peukert_rate(current, p)
-    dx.slip = 1.0 if x.slip < 0.0 else 0.0
     dx.slow_a = 0.0
     dx.slow_b = 0.0
 
 
-# touchdown and lift-off of leg i (the event's argument): inert (+1) when
-# the leg is already there
 def rhex_touchdown_height(x, xe, tau, p, i):
     if x.c[i] > 0.5:
         return 1.0
@@ -435,9 +658,11 @@ def rhex_touchdown_height(x, xe, tau, p, i):
 
 
 def rhex_normal_force(x, p, i, R):
-    """The ground's normal force on stance leg i's toe (world z of R F)."""
-    fx, fy, fz, ex, ey, ez, f_r, tau, thd = rhex_leg(x, p, i, R)
-    return R[6] * fx + R[7] * fy + R[8] * fz
+    """The ground's normal force on stance leg i's toe (world z of R F), at
+    the toe's velocity (sticking or sliding)."""
+    ux, uy = rhex_toe_velocity(x, p, i, R)
+    gx, gy, gz = rhex_ground_force(x, p, i, R, ux, uy)
+    return gz
 
 
 def rhex_leg_length(x, p, i, R):
@@ -452,80 +677,67 @@ def rhex_leg_length(x, p, i, R):
 
 
 def rhex_liftoff_threshold(x, xe, tau, p, i):
-    """Lift-off threshold of stance leg i: max(N, -k_z z_flight), N the
-    ground's normal force [N] and z_flight the toe height of the leg's
-    flight configuration (rest length, psi0, and the stance angle the flight
-    leg would start from), scaled by k_z = 1000 N/m only to share a unit;
-    zero when the toe is unloaded and free to leave the ground.  While the
-    flight toe is below the ground only -k_z z_flight is computed: it has
-    the max's sign there, and the normal force costs a leg's full force.
-    The unilateral rule (lift-off at N = 0 whatever the flight toe) is NOT
-    used: with massless legs it is ill-posed (docs/models/rhex.md)."""
+    """Lift-off threshold of stance leg i: the ground's normal force [N] on
+    its toe.  The contact is unilateral: the leg leaves when the ground
+    would have to pull.  With finite mu the toe slides before (the cone
+    shrinks to nothing), so the whole leg force is zero there and the flight
+    leg starts from the stance leg's configuration without a jump."""
     if x.c[i] < 0.5:
         return 1.0
     R = rhex_rotation(x)
-    below = -1000.0 * rhex_stance_flight_toe_z(x, p, i, R)
-    if below > 0.0:
-        return below
-    if p.flight_motor > 0.5:
-        below = max(below, -100.0 * rhex_stance_flight_toe_rate(x, p, i, R))
-    return max(rhex_normal_force(x, p, i, R), below)
+    return rhex_normal_force(x, p, i, R)
 
 
-def rhex_stance_flight_toe_rate(x, p, i, R):
-    """d/dt of rhex_stance_flight_toe_z were leg i to leave now (flight_motor
-    1): the body's motion and the flight leg's own rate from its stance
-    angle.  A leg whose flight toe would at once descend into the ground
-    stays down (the second half of the flight-toe condition; without it the
-    massless leg touches down again microseconds after each lift-off, Zeno)."""
-    ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
-    th = rhex_stance_angle(x, p, i, R)
-    rate = rhex_flight_rate_at(x, p, i, th)
-    bx = ax + p.rest_length * math.sin(psi0)
-    by = ay - p.rest_length * math.sin(th) * math.cos(psi0)
-    bz = -p.rest_length * math.cos(th) * math.cos(psi0)
-    # body-frame velocity of the toe: w x b + (db/dth) rate
-    vx = x.wy * bz - x.wz * by
-    vy = x.wz * bx - x.wx * bz - p.rest_length * math.cos(th) * math.cos(psi0) * rate
-    vz = x.wx * by - x.wy * bx + p.rest_length * math.sin(th) * math.cos(psi0) * rate
-    return x.vz + R[6] * vx + R[7] * vy + R[8] * vz
+def rhex_slide_threshold(x, xe, tau, p, i):
+    """Stick/slide threshold of stance leg i, falling through zero at either
+    switch: a sticking toe's mu N - |F_t| at rest (it leaves the cone), a
+    sliding toe's negative of it (its force at rest re-enters the cone,
+    where the slide speed reaches zero)."""
+    if x.c[i] < 0.5 or p.mu > 1e300:
+        return 1.0
+    R = rhex_rotation(x)
+    margin = rhex_stick_margin(x, p, i, R)
+    if x.c[i] > 1.5:
+        return -margin
+    return margin
 
 
-def rhex_stance_flight_toe_z(x, p, i, R):
-    """World height of stance leg i's toe were it to leave now: rest length,
-    psi0, its present hip angle (where its flight angle starts)."""
-    ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
-    if p.flight_motor < 0.5:
-        th, dth = rhex_reference(p, x, i)
-    else:
-        th = rhex_stance_angle(x, p, i, R)
-    return (x.z + R[6] * (ax + p.rest_length * math.sin(psi0))
-            + R[7] * (ay - p.rest_length * math.sin(th) * math.cos(psi0))
-            - R[8] * p.rest_length * math.cos(th) * math.cos(psi0))
+def rhex_slide_switch(x, p, xn, leg):
+    """Stick/slide map: leg ``leg`` starts or stops sliding (its toe where it is)."""
+    for j in range(54):
+        xn[j] = x[j]
+    xn.c[leg] = 1.0 if x.c[leg] > 1.5 else 2.0
 
 
-def rhex_stance_angle(x, p, i, R):
-    """Stance leg i's hip angle theta from its hip-to-toe vector."""
+def rhex_stance_config(x, p, i, R):
+    """(length, hip angle theta, lateral angle psi) of stance leg i."""
     ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
     rx = x.fx[i] - x.x
     ry = x.fy[i] - x.y
     rz = -x.z
+    dx = R[0] * rx + R[3] * ry + R[6] * rz - ax
     dy = R[1] * rx + R[4] * ry + R[7] * rz - ay
     dz = R[2] * rx + R[5] * ry + R[8] * rz
-    return math.atan2(-dy, -dz)
+    rho = math.sqrt(dx * dx + dy * dy + dz * dz)
+    return rho, math.atan2(-dy, -dz), math.asin(max(-1.0, min(1.0, dx / rho)))
 
 
 def rhex_place_toe(x, p, xn, i, R):
-    """Leg i's toe onto the ground where its flight leg (psi0 and its flight
-    angle) meets it: at rest length when the flight toe is at the ground (a
-    touchdown), nearer the hip when the flight toe would be below it."""
+    """Leg i's toe onto the ground where its flight leg (rhex_flight_toe)
+    meets it: at the flight toe when that is at the ground (a touchdown),
+    nearer the hip along the leg when it is below (a flight leg placed by
+    the clock below the ground); sticking if its force at rest is inside the
+    friction cone, sliding if not (a massless leg touching down with the
+    hip's PD already pulling sideways slides at once)."""
     ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
     th = rhex_flight_angle(x, p, i)
-    ux = math.sin(psi0)
-    uy = -math.sin(th) * math.cos(psi0)
-    uz = -math.cos(th) * math.cos(psi0)
-    length = p.rest_length
-    if rhex_flight_toe_z(x, p, i) < 0.0:
+    psi = rhex_flight_lateral(x, p, i)
+    ux = math.sin(psi)
+    uy = -math.sin(th) * math.cos(psi)
+    uz = -math.cos(th) * math.cos(psi)
+    length = rhex_flight_length(x, p, i)
+    tx, ty, tz = rhex_flight_toe(x, p, i, R)
+    if tz < 0.0:
         length = -(x.z + R[6] * ax + R[7] * ay) / (R[6] * ux + R[7] * uy + R[8] * uz)
     bx = ax + length * ux
     by = ay + length * uy
@@ -533,12 +745,14 @@ def rhex_place_toe(x, p, xn, i, R):
     xn.c[i] = 1.0
     xn.fx[i] = x.x + R[0] * bx + R[1] * by + R[2] * bz
     xn.fy[i] = x.y + R[3] * bx + R[4] * by + R[5] * bz
+    if rhex_stick_margin(xn, p, i, R) < 0.0:
+        xn.c[i] = 2.0
 
 
 def rhex_touch(x, p, xn, leg):
     """Touchdown map: leg ``leg`` (and any flight leg whose toe is at the
-    same height, within 1e-8 m, at this instant) takes its toe fixed where it is."""
-    for j in range(43):
+    same height, within 1e-8 m, at this instant) takes its toe where it is."""
+    for j in range(54):
         xn[j] = x[j]
     R = rhex_rotation(x)
     # "at the ground" relative to the touching toe, so that a perturbation of
@@ -547,24 +761,26 @@ def rhex_touch(x, p, xn, leg):
     for i in range(6):
         if x.c[i] < 0.5 and (i == leg or abs(rhex_flight_toe_z(x, p, i) - here) <= 1e-8):
             rhex_place_toe(x, p, xn, i, R)
-    for i in range(6):
-        if xn.c[i] > 0.5 and x.c[i] < 0.5 and xn.slip == 0.0:
-            if rhex_leg_cone(xn, p, i, R) < 0.0:
-                xn.slip = -1e-9
 
 
 def rhex_release(x, p, xn, leg):
-    """Lift-off map: leg ``leg`` (and any stance leg whose lift-off
-    threshold is that of ``leg`` within 1e-8, at this instant) leaves the
-    ground, its flight angle starting at its stance angle."""
-    for j in range(43):
+    """Lift-off map: leg ``leg`` (and any stance leg whose normal force is
+    that of ``leg`` within 1e-8 N, at this instant) leaves the ground, its
+    flight leg starting from its stance length and angles.  The length is
+    taken 1e-12 shorter (1e-13 m) so that a flight toe that would descend at
+    once is seen crossing the ground and touches down again by the same
+    rule; a flight leg that starts below the ground (one the clock places,
+    flight_motor 0) is placed again at once."""
+    for j in range(54):
         xn[j] = x[j]
     R = rhex_rotation(x)
     here = rhex_liftoff_threshold(x, x, 0.0, p, leg)
     for i in range(6):
         if x.c[i] > 0.5 and (i == leg or abs(rhex_liftoff_threshold(x, x, 0.0, p, i) - here) <= 1e-8):
-            xn.c[i] = 0.0
-            xn.th[i] = rhex_stance_angle(x, p, i, R)
+            rhex_lift_leg(x, p, xn, i, R)
+    for i in range(6):
+        if x.c[i] > 0.5 and xn.c[i] < 0.5 and rhex_flight_toe_z(xn, p, i) < 0.0:
+            rhex_place_toe(xn, p, xn, i, R)
 
 
 def rhex_phase_a(x, xe, tau, p):
@@ -584,7 +800,7 @@ def rhex_stride(x, xe, tau, p):
 
 
 def rhex_restart_lift(z, p, s, x):
-    for j in range(43):
+    for j in range(54):
         x[j] = 0.0
     x.z = z[0]
     x.qw = 1.0
@@ -598,11 +814,15 @@ def rhex_restart_lift(z, p, s, x):
 
 
 def rhex_flight_at_reference(p, x):
-    """Every flight leg's angle at its clock reference (a start at rest)."""
+    """Every flight leg at rest: its angle at its clock reference, rest
+    length, psi0 (a start at rest)."""
     for i in range(6):
         if x.c[i] < 0.5:
+            ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
             th_ref, dth_ref = rhex_reference(p, x, i)
             x.th[i] = th_ref
+            x.rho[i] = p.rest_length
+            x.lat[i] = psi0
 
 
 def rhex_restart_reduce(x, p, s, z):
@@ -611,7 +831,8 @@ def rhex_restart_reduce(x, p, s, z):
 
 
 STROBE_COORDS = ("height", "pitch", "roll", "wx", "wy", "wz", "v_side", "v_fore", "vz",
-                 "toe_x3", "toe_y3", "toe_x1", "toe_y1", "toe_x5", "toe_y5", "lag0", "lag4", "lag2")
+                 "toe_x3", "toe_y3", "toe_x1", "toe_y1", "toe_x5", "toe_y5", "lag0", "lag4", "lag2",
+                 "len0", "len4", "len2", "lat0", "lat4", "lat2")
 
 
 def rhex_strobe_lift(z, p, s, x):
@@ -619,8 +840,10 @@ def rhex_strobe_lift(z, p, s, x):
     origin, heading along y (yaw 0), tilted by pitch (about the heading
     frame's x axis) then roll (about the body's y axis); tripod A in stance
     with its toes at the given offsets from the centre of mass (heading
-    frame), tripod B in flight."""
-    for j in range(43):
+    frame; sticking or sliding as the cone says), tripod B in flight, each
+    flight leg behind its clock reference by its lag, its length and
+    lateral angle off rest by len_i and lat_i."""
+    for j in range(54):
         x[j] = 0.0
     x.z = z[0]
     rhex_tilt_quaternion(z[1], z[2], x)
@@ -637,10 +860,18 @@ def rhex_strobe_lift(z, p, s, x):
         x.fy[leg] = z[10 + 2 * k]
     x.charge = 1.0
     rhex_phase_flags(p, x)
+    R = rhex_rotation(x)
+    for k in range(3):
+        leg = 3 if k == 0 else (1 if k == 1 else 5)
+        if rhex_stick_margin(x, p, leg, R) < 0.0:
+            x.c[leg] = 2.0
     for k in range(3):
         leg = 0 if k == 0 else (4 if k == 1 else 2)
+        ax, ay, kr, c, kpsi, cpsi, psi0 = rhex_hip(p, leg)
         th_ref, dth_ref = rhex_reference(p, x, leg)
         x.th[leg] = th_ref - z[15 + k]
+        x.rho[leg] = p.rest_length + z[18 + k]
+        x.lat[leg] = psi0 + z[21 + k]
 
 
 def rhex_strobe_reduce(x, p, s, z):
@@ -649,7 +880,7 @@ def rhex_strobe_reduce(x, p, s, z):
     the contact pattern the coordinates describe)."""
     pattern = x.c3 > 0.5 and x.c1 > 0.5 and x.c5 > 0.5 and x.c0 < 0.5 and x.c2 < 0.5 and x.c4 < 0.5
     if not pattern:
-        for j in range(18):
+        for j in range(24):
             z[j] = math.nan
         return
     R = rhex_rotation(x)
@@ -673,7 +904,10 @@ def rhex_strobe_reduce(x, p, s, z):
         z[10 + 2 * k] = -sn * dx + c * dy
     for k in range(3):
         leg = 0 if k == 0 else (4 if k == 1 else 2)
+        ax, ay, kr, cr, kpsi, cpsi, psi0 = rhex_hip(p, leg)
         z[15 + k] = rhex_flight_lag(x, p, leg)
+        z[18 + k] = rhex_flight_length(x, p, leg) - p.rest_length
+        z[21 + k] = rhex_flight_lateral(x, p, leg) - psi0
 
 
 def rhex_flight_lag(x, p, i):
@@ -684,7 +918,8 @@ def rhex_flight_lag(x, p, i):
 
 APEX_COORDS = (("height", "pitch", "roll", "wx", "wy", "wz", "v_side", "v_fore", "phase")
                + tuple(n for i in range(6) for n in (f"toe_x{i}", f"toe_y{i}"))
-               + tuple(f"lag{i}" for i in range(6)))
+               + tuple(f"lag{i}" for i in range(6)) + tuple(f"len{i}" for i in range(6))
+               + tuple(f"lat{i}" for i in range(6)))
 
 
 def rhex_apex(x, xe, tau, p):
@@ -718,9 +953,10 @@ def rhex_stance_bit(pattern, i):
 def rhex_apex_lift(z, p, s, x):
     """The state at an apex (vz = 0) from the apex coordinates: the body at
     the origin, heading along y, the legs of the pattern s[0] (bit i: leg i)
-    in stance with their toes at the given offsets (heading frame), the
-    clock at ``phase``."""
-    for j in range(43):
+    in stance with their toes at the given offsets (heading frame; sticking
+    or sliding as the cone says), the clock at ``phase``, the flight legs
+    behind their references by lag_i, off rest by len_i and lat_i."""
+    for j in range(54):
         x[j] = 0.0
     x.z = z[0]
     rhex_tilt_quaternion(z[1], z[2], x)
@@ -737,10 +973,17 @@ def rhex_apex_lift(z, p, s, x):
     x.clock = z[8]
     x.charge = 1.0
     rhex_phase_flags(p, x)
+    R = rhex_rotation(x)
     for i in range(6):
-        if not rhex_stance_bit(s[0], i):
+        ax, ay, kr, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
+        if rhex_stance_bit(s[0], i):
+            if rhex_stick_margin(x, p, i, R) < 0.0:
+                x.c[i] = 2.0
+        else:
             th_ref, dth_ref = rhex_reference(p, x, i)
             x.th[i] = th_ref - z[21 + i]
+            x.rho[i] = p.rest_length + z[27 + i]
+            x.lat[i] = psi0 + z[33 + i]
 
 
 def rhex_apex_reduce(x, p, s, z):
@@ -761,7 +1004,7 @@ def rhex_apex_reduce(x, p, s, z):
         if on != rhex_stance_bit(s[0], (i + 3) % 6):
             mirrored = False
     if not same and not mirrored:
-        for j in range(27):
+        for j in range(39):
             z[j] = math.nan
         return
     R = rhex_rotation(x)
@@ -791,18 +1034,24 @@ def rhex_apex_reduce(x, p, s, z):
     z[8] = t - p.t_c * math.floor(t / p.t_c)
     for i in range(6):
         src = i if same else (i + 3) % 6
+        z[9 + 2 * i] = 0.0
+        z[10 + 2 * i] = 0.0
+        z[21 + i] = 0.0
+        z[27 + i] = 0.0
+        z[33 + i] = 0.0
         if x.c[src] > 0.5:
             dx = x.fx[src] - x.x
             dy = x.fy[src] - x.y
             z[9 + 2 * i] = sign * (c * dx + sn * dy)
             z[10 + 2 * i] = -sn * dx + c * dy
-            z[21 + i] = 0.0
         else:
-            z[9 + 2 * i] = 0.0
-            z[10 + 2 * i] = 0.0
             # theta is a sagittal angle, the same under the mirror; leg src
-            # half a period later has leg i's reference
+            # half a period later has leg i's reference; the lateral angle
+            # (off psi0, which the mirror negates with the side) changes sign
+            ax, ay, kr, cr, kpsi, cpsi, psi0 = rhex_hip(p, src)
             z[21 + i] = rhex_flight_lag(x, p, src)
+            z[27 + i] = rhex_flight_length(x, p, src) - p.rest_length
+            z[33 + i] = sign * (rhex_flight_lateral(x, p, src) - psi0)
 
 
 def _check_stance_pattern(params, fixed):
@@ -810,19 +1059,6 @@ def _check_stance_pattern(params, fixed):
     if v != math.floor(v) or not 1 <= v <= 63:
         raise ModelError(f"section constant stance = {v!r} is out of range; allowed: an integer 1..63 "
                          "(bit i set: leg i in stance at the apex)")
-
-
-def rhex_cone_margin(x, xe, tau, p):
-    R = rhex_rotation(x)
-    worst = 1e300
-    for i in range(6):
-        if x.c[i] > 0.5:
-            worst = min(worst, rhex_leg_cone(x, p, i, R))
-    return worst if worst < 1e300 else 1.0
-
-
-def rhex_slip_alarm(x, xe, tau, p):
-    return x.slip
 
 
 def rhex_lowest_hip(x, xe, tau, p):
@@ -841,16 +1077,18 @@ def rhex_charge(x, xe, tau, p):
 # --- Python-side physics ------------------------------------------------------
 def rhex_leg_forces(model: Model, x, params) -> list[dict]:
     """Per stance leg: force on the body (B), F_r, hip torque and hip rate,
-    evaluated by the model's own functions (for tests and plots)."""
+    and the toe's slide velocity (zero while it sticks), evaluated by the
+    model's own functions (for tests and plots)."""
     p = params if hasattr(params, "_names") else model.param_vector(params)
     x = model.mode("run").named(np.asarray(x, dtype=float))
     R = rhex_rotation(x)
     out = []
     for i in range(6):
         if x.c[i] > 0.5:
-            fx, fy, fz, ex, ey, ez, f_r, tau, thd = rhex_leg(x, p, i, R)
+            ux, uy = rhex_toe_velocity(x, p, i, R)
+            fx, fy, fz, ex, ey, ez, f_r, tau, thd = rhex_leg(x, p, i, R, ux, uy)
             out.append({"leg": i, "force_body": (fx, fy, fz), "toe_body": (ex, ey, ez), "F_r": f_r,
-                        "tau_hip": tau, "hip_rate": thd})
+                        "tau_hip": tau, "hip_rate": thd, "slide_velocity": (ux, uy)})
     return out
 
 
@@ -913,9 +1151,9 @@ def rhex_standing_geometry(model: Model, params=None) -> dict:
 
 
 def rhex_state(z: float = 0.2, vy: float = 0.0, params=None, **values) -> dict:
-    """A start state by name: level body at height z, legs in flight at their
-    clock references, clock 0, full battery, the phase flags of the gait
-    ``params`` (a mapping; default gait: tripod A slow, B fast); other
+    """A start state by name: level body at height z, legs in flight at rest
+    at their clock references, clock 0, full battery, the phase flags of the
+    gait ``params`` (a mapping; default gait: tripod A slow, B fast); other
     entries of ``values`` override."""
     p = _param_namespace(params)
     r = -p.tripod_lag * p.t_c - p.t_c * math.floor((-p.tripod_lag * p.t_c + 0.5 * p.t_c) / p.t_c)
@@ -925,6 +1163,8 @@ def rhex_state(z: float = 0.2, vy: float = 0.0, params=None, **values) -> dict:
     view = SimpleNamespace(**x)
     for i in range(6):
         x[f"th{i}"] = rhex_reference(p, view, i)[0]
+        x[f"rho{i}"] = p.rest_length
+        x[f"lat{i}"] = p.psi0 if i < 3 else -p.psi0
     unknown = [k for k in values if k not in x]
     if unknown:
         raise ModelError(f"unknown rhex state {unknown[0]!r}; states: {', '.join(STATES)}")
@@ -943,26 +1183,39 @@ def rhex_contact_forces(model: Model, x, params) -> dict:
     """The ground's force on each toe, by leg, for states ``x`` (one state or
     a trajectory's samples, rows; a Trajectory's ``x``): arrays ``normal``
     (world z), ``tangential_x`` and ``tangential_y`` [N] of shape (samples,
-    6), NaN for a leg in flight, and ``stance`` (bool)."""
+    6), NaN for a leg in flight; ``slide_x`` and ``slide_y`` [m/s], the
+    toe's velocity on the ground (zero while it sticks, NaN in flight);
+    ``stance`` and ``sliding`` (bool)."""
     p = params if hasattr(params, "_names") else model.param_vector(params)
     rows = np.atleast_2d(np.asarray(getattr(x, "x", x), dtype=float))[:, :N_STATES]
-    out = {k: np.full((len(rows), 6), np.nan) for k in ("normal", "tangential_x", "tangential_y")}
+    out = {k: np.full((len(rows), 6), np.nan) for k in ("normal", "tangential_x", "tangential_y", "slide_x",
+                                                        "slide_y")}
     out["stance"] = np.zeros((len(rows), 6), dtype=bool)
+    out["sliding"] = np.zeros((len(rows), 6), dtype=bool)
     mode = model.mode("run")
     for n, row in enumerate(rows):
         v = mode.named(row)
         R = rhex_rotation(v)
         for i in range(6):
             if v.c[i] > 0.5:
-                fx, fy, fz, ex, ey, ez, f_r, tau, thd = rhex_leg(v, p, i, R)
-                out["normal"][n, i] = R[6] * fx + R[7] * fy + R[8] * fz
-                out["tangential_x"][n, i] = R[0] * fx + R[1] * fy + R[2] * fz
-                out["tangential_y"][n, i] = R[3] * fx + R[4] * fy + R[5] * fz
+                ux, uy = rhex_toe_velocity(v, p, i, R)
+                gx, gy, gz = rhex_ground_force(v, p, i, R, ux, uy)
+                out["normal"][n, i] = gz
+                out["tangential_x"][n, i] = gx
+                out["tangential_y"][n, i] = gy
+                out["slide_x"][n, i] = ux
+                out["slide_y"][n, i] = uy
                 out["stance"][n, i] = True
+                out["sliding"][n, i] = v.c[i] > 1.5
     return out
 
 
 # --- the model ----------------------------------------------------------------
+def rhex_armature_resistance(p) -> float:
+    """r_a [ohm] identified from the stall torque: K_tau k_g V / r_a = tau_stall, K_tau = 1 / K_w."""
+    return p["gear"] * p["supply_voltage"] / (p["K_w"] * p["stall_torque"])
+
+
 SIMSECT = "SimSect.rc (RHexLib) as the RHex issue lists it"
 
 
@@ -1008,10 +1261,9 @@ def _params() -> tuple[Param, ...]:
         P("cpsi_middle", 0.16, "N m s/rad", closed="low", doc=f"middle legs' lateral damping: ASSUMED, {SIMSECT} (RHex sec. 4.3: not given, not verified)"),
         P("cpsi_rear", 0.12, "N m s/rad", closed="low", doc=f"rear legs' lateral damping: ASSUMED, {SIMSECT} (RHex sec. 4.3: not given, not verified)"),
         P("psi0", 0.05, "rad", -0.5, 0.5, doc=f"lateral rest angle, toes splayed outwards (+-psi0): ASSUMED, {SIMSECT} (RHex sec. 4.3: not given, not verified)"),
-        P("mu", math.inf, "", 0.0, math.inf, "high",
-          doc="ground friction coefficient (inf: cone not checked).  SimSect.rc's 0.5 is the preset "
-              "simsect-friction: a massless leg's touchdown starts outside that cone (the PD's derivative "
-              "term pulls sideways at nearly zero normal load), so runs end in slip at the first touchdown"),
+        P("mu", 0.5, "", 0.0, math.inf, "high",
+          doc=f"Coulomb friction coefficient of the toes on the ground (a toe sticks inside the cone and slides "
+              f"on its edge): ASSUMED, {SIMSECT}; inf: toes never slide (preset sticking)"),
         P("kp", 24.03, "N m/rad", closed="low", doc=f"hip PD stiffness: ASSUMED, {SIMSECT} (RHex sec. 4.3: not given, not verified)"),
         P("kd", 0.6727, "N m s/rad", closed="low", doc=f"hip PD damping: ASSUMED, {SIMSECT} (RHex sec. 4.3: not given, not verified)"),
         P("k_hip_passive", 0.0, "N m/rad", closed="low",
@@ -1025,22 +1277,26 @@ def _params() -> tuple[Param, ...]:
         P("direction", 1.0, "", -1.0, 1.0, "both", doc="+1 forward, -1 backward running (RHex sec. 3.1)"),
         P("turn", 0.0, "", -1.0, 1.0, "both", doc="0 running, 1 turning in place: left legs negated (RHex sec. 3.2)"),
         P("stand", 0.0, "", 0.0, 1.0, "both", doc="1: every hip held at phi_o (standing), 0: the clock"),
-        P("flight_motor", 0.0, "", 0.0, 1.0, "both",
+        P("flight_motor", 1.0, "", 0.0, 1.0, "both",
           doc="1: a flight leg's angle is a state the motor moves (the massless leg's zero-torque PD rate, clipped "
               "at the no-load speed: it can arrive late); 0: a flight leg sits at its clock reference (the first "
-              "version).  1 is not the default: with massless legs and the lift-off rule it Zeno-chatters where a "
-              "stretched leg's saturated hip torque holds the toe at zero normal force (docs/models/rhex.md)"),
+              "version; its toe jumps at lift-off, so a leg can leave below the ground and is placed again)"),
         P("motor_limit", 1.0, "", 0.0, 1.0, "both", doc="1: hip torque clipped to the motor line, 0: unlimited"),
         P("K_w", 55.37, "rad/s/V",
           doc=f"motor speed constant (the torque constant is K_tau = 1 / K_w in SI, 0.01806 N m/A): ASSUMED, "
               f"{SIMSECT} (RHex sec. 4.1 names the constants, Maxon RE118751, without values)"),
-        P("r_a", 1.33, "ohm", doc=f"armature resistance: ASSUMED, {SIMSECT} (RHex sec. 4.1 without a value)"),
         P("supply_voltage", 24.0, "V",
           doc="the PWM drives' full voltage: identified from the robot's two 12 V batteries (RHex sec. 5.1), "
               "ASSUMED in series; with K_w the hip's no-load speed is K_w V / k_g = 40.2 rad/s"),
-        P("output_torque_limit", 6.0, "N m",
-          doc="the gear output's intermittent stall torque: measured, RHex sec. 5.1 (6 N m); it caps the motor "
-              "line K_tau k_g V / r_a = 10.8 N m"),
+        P("stall_torque", 6.0, "N m",
+          doc="the hip's stall torque, where the torque-speed line meets zero speed: measured, RHex sec. 5.1 "
+              "(\"an intermittent stall torque of 6 Nm\"); it fixes the armature resistance r_a = k_g V / "
+              "(K_w tau_stall) = 2.388 ohm (a derived parameter; SimSect.rc's 1.33 ohm would stall at 10.8 N m)"),
+        P("output_torque_limit", math.inf, "N m", closed="high",
+          doc="an optional flat limit +-tau_max of the drive on top of the motor line (inf: none, the "
+              "default).  A finite value makes the hip torque independent of the hip's rate there, and a "
+              "massless leg sliding or leaving the ground at that limit meets almost no resistance (stiff; "
+              "docs/models/rhex.md)"),
         P("gear", 33.0625, "", doc="gear reduction k_g: measured, RHex sec. 4.1 and 5.1 (Maxon 114473, \"33:1\"; "
                                    "the gear's exact 529:16)"),
         P("battery_ah", 2.2, "A h", doc="battery capacity: measured, RHex sec. 4.2 / 5.1 (Panasonic 12 V 2.2 Ah; two in series)"),
@@ -1098,8 +1354,10 @@ def rhex_drawing(mode, x, p):
             toe = (getattr(x, f"fy{i}"), -getattr(x, f"fx{i}"), 0.0)
         else:
             th = _drawn_flight_angle(x, p, i)
-            u = (math.sin(psi0), -math.sin(th) * math.cos(psi0), -math.cos(th) * math.cos(psi0))
-            toe = world((ax + p.rest_length * u[0], ay + p.rest_length * u[1], p.rest_length * u[2]))
+            psi = getattr(x, f"lat{i}") if cpsi > 0.0 or kpsi == 0.0 else psi0
+            length = getattr(x, f"rho{i}") if c > 0.0 else p.rest_length
+            u = (math.sin(psi), -math.sin(th) * math.cos(psi), -math.cos(th) * math.cos(psi))
+            toe = world((ax + length * u[0], ay + length * u[1], length * u[2]))
         color = "#333333" if i in (1, 3, 5) else "#b5523b"
         shapes += [Spring(hip, toe, coils=5, radius=0.012, color=color),
                    Circle(toe, 0.008, color=color, fill=color)]
@@ -1111,7 +1369,11 @@ def rhex() -> Model:
     events = tuple(Event(f"touchdown-{i}", rhex_touchdown_height, -1, target="run", reset=rhex_touch, args=(i,),
                          doc=f"{LEG_NAMES[i]} toe reaches the ground") for i in range(6))
     events += tuple(Event(f"liftoff-{i}", rhex_liftoff_threshold, -1, target="run", reset=rhex_release, args=(i,),
-                          doc=f"{LEG_NAMES[i]} toe unloaded, its flight configuration clear of the ground")
+                          doc=f"{LEG_NAMES[i]} toe unloaded: the ground's normal force reaches zero")
+                    for i in range(6))
+    events += tuple(Event(f"slide-{i}", rhex_slide_threshold, -1, target="run", reset=rhex_slide_switch,
+                          args=(i,), doc=f"{LEG_NAMES[i]} toe starts sliding (its force leaves the friction cone) "
+                                         "or stops (its force at rest re-enters it)")
                     for i in range(6))
     events += (
         Event("phase-A", rhex_phase_a, 0, target="run", reset=rhex_phase_set,
@@ -1120,9 +1382,6 @@ def rhex() -> Model:
               doc="tripod B enters or leaves its slow phase"),
         Event("stride", rhex_stride, 1, doc="the clock completes a period (clock = n t_c)"),
         Event("apex", rhex_apex, -1, doc="the body's apex: vertical velocity zero going down"),
-        Event("slip", rhex_cone_margin, -1, terminal="a stance toe left the friction cone (slip)"),
-        Event("slip-at-touchdown", rhex_slip_alarm, 1,
-              terminal="a toe touched down outside the friction cone (slip)"),
         Event("body-ground", rhex_lowest_hip, -1, terminal="the body touched the ground"),
         Event("battery", rhex_charge, -1, terminal="the battery is empty"),
     )
@@ -1148,19 +1407,22 @@ def rhex() -> Model:
                           doc="the gait's apex map (vz = 0 going down), forward and lateral position "
                               "and yaw factored out, every other apex mirrored (left for right, half "
                               "a period back): the symmetry-factored map of the alternating tripods")),
-        presets={"simsect-friction": {"mu": 0.5}},
+        derived={"r_a": rhex_armature_resistance},
+        presets={"sticking": {"mu": math.inf}},
         initial_mode="run",
         x0=rhex_state(),
         helpers=(rhex_hip, Helper(rhex_rotation, x="run"), rhex_clock_branch, Helper(rhex_reference, x="run"),
                  rhex_wrap, Helper(rhex_flight_toe_z, x="run"), Helper(rhex_leg, x="run"),
-                 Helper(rhex_leg_cone, x="run"), rhex_peukert_rate, Helper(rhex_normal_force, x="run"),
+                 Helper(rhex_ground_force, x="run"), Helper(rhex_stick_margin, x="run"),
+                 Helper(rhex_slide_velocity, x="run"), Helper(rhex_hip_torque, x="run"), Helper(rhex_settle_contacts, xn="run"), Helper(rhex_lift_leg, x="run", xn="run"), Helper(rhex_leg_state, x="run"), Helper(rhex_slide_resistance, x="run"), Helper(rhex_toe_velocity, x="run"),
+                 rhex_peukert_rate, Helper(rhex_normal_force, x="run"),
                  Helper(rhex_leg_length, x="run"), Helper(rhex_tilt_quaternion, q="run"),
                  Helper(rhex_phase_flags, x="run"), rhex_stance_bit, Helper(rhex_flight_angle, x="run"),
                  rhex_motor_speed_limit, Helper(rhex_flight_rate, x="run"), rhex_torque_range,
-                 Helper(rhex_stance_angle, x="run"), Helper(rhex_place_toe, x="run", xn="run"),
+                 Helper(rhex_stance_config, x="run"), Helper(rhex_place_toe, x="run", xn="run"),
                  Helper(rhex_flight_at_reference, x="run"), Helper(rhex_flight_lag, x="run"),
-                 Helper(rhex_stance_flight_toe_z, x="run"), Helper(rhex_flight_rate_at, x="run"),
-                 Helper(rhex_stance_flight_toe_rate, x="run")),
+                 Helper(rhex_flight_rate_at, x="run"), Helper(rhex_flight_length, x="run"),
+                 Helper(rhex_flight_lateral, x="run"), Helper(rhex_flight_toe, x="run")),
         doc=__doc__,
         drawing=rhex_drawing,
         no_gait_reason=("the default section (restart) maps drops; the gait's own maps are the sections "
