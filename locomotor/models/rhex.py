@@ -134,7 +134,7 @@ import numpy as np
 from ..drawing import Circle, Ground, Line, Polygon, Spring
 from ..model import Event, Helper, Mode, Model, ModelError, Param, Section
 
-__all__ = ["rhex", "STATES", "LEG_NAMES", "rhex_leg_forces", "rhex_contact_forces", "rhex_energy", "rhex_state",
+__all__ = ["rhex", "rhex_settle", "STATES", "LEG_NAMES", "rhex_leg_forces", "rhex_contact_forces", "rhex_energy", "rhex_state",
            "rhex_standing_geometry"]
 
 LEG_NAMES = ("front-right", "middle-right", "rear-right", "front-left", "middle-left", "rear-left")
@@ -565,11 +565,16 @@ def rhex_slide_velocity(x, p, i, R):
 
 
 def rhex_toe_velocity(x, p, i, R):
-    """Stance leg i's toe velocity on the ground: zero while it sticks, the
-    Coulomb slide while it slides (contact flag 2)."""
-    if x.c[i] > 1.5:
-        return rhex_slide_velocity(x, p, i, R)
-    return 0.0, 0.0
+    """Stance leg i's toe velocity on the ground: zero while its force at
+    rest is inside the friction cone (it sticks), the Coulomb slide while it
+    is outside.  Decided by the force, not by the contact flag (1 stick, 2
+    slide), which only orients the stick/slide event: the slide speed is
+    zero on the cone's edge, so the flow is continuous there, and a state
+    whose flag disagrees with its force (a start state set by hand) still
+    moves as Coulomb says."""
+    if p.mu > 1e300:
+        return 0.0, 0.0
+    return rhex_slide_velocity(x, p, i, R)
 
 
 def rhex_peukert_rate(current, p):
@@ -703,10 +708,15 @@ def rhex_slide_threshold(x, xe, tau, p, i):
 
 
 def rhex_slide_switch(x, p, xn, leg):
-    """Stick/slide map: leg ``leg`` starts or stops sliding (its toe where it is)."""
+    """Stick/slide map: leg ``leg`` starts or stops sliding (its toe where it
+    is), and so does any other stance leg whose threshold is at zero with it
+    (within 1e-8 N: the mirror legs of a symmetric motion reach the cone's
+    edge together, and a threshold that starts at zero does not fire)."""
     for j in range(54):
         xn[j] = x[j]
-    xn.c[leg] = 1.0 if x.c[leg] > 1.5 else 2.0
+    for i in range(6):
+        if x.c[i] > 0.5 and (i == leg or abs(rhex_slide_threshold(x, x, 0.0, p, i)) <= 1e-8):
+            xn.c[i] = 1.0 if x.c[i] > 1.5 else 2.0
 
 
 def rhex_stance_config(x, p, i, R):
@@ -1172,6 +1182,19 @@ def rhex_state(z: float = 0.2, vy: float = 0.0, params=None, **values) -> dict:
     return x
 
 
+def rhex_settle(model: Model, x, params=None) -> dict:
+    """State ``x`` (a mapping by name) with its contact flags made consistent
+    with its ground forces, as the phase switch does (rhex_settle_contacts):
+    a stance toe outside the friction cone flagged sliding (2), one inside
+    it sticking (1), a stance leg whose normal force is negative in flight.
+    For start states set by hand, whose thresholds would otherwise start on
+    the far side of zero."""
+    p = model.param_vector(params or {})
+    row = model.state_vector("run", x)
+    rhex_settle_contacts(p, model.mode("run").named(row))
+    return dict(zip(STATES, row.tolist()))
+
+
 def _param_namespace(params):
     from types import SimpleNamespace
     values = {q.name: q.default for q in _params()}
@@ -1206,7 +1229,7 @@ def rhex_contact_forces(model: Model, x, params) -> dict:
                 out["slide_x"][n, i] = ux
                 out["slide_y"][n, i] = uy
                 out["stance"][n, i] = True
-                out["sliding"][n, i] = v.c[i] > 1.5
+                out["sliding"][n, i] = ux != 0.0 or uy != 0.0
     return out
 
 

@@ -129,7 +129,7 @@ def running_start() -> tuple:
     for i in range(6):
         x[f"fx{i}"] -= x["x"]
         x[f"fy{i}"] -= x["y"]
-    x.update(x=0.0, y=0.0, clock=0.0, energy=0.0, charge=1.0, slip=0.0)
+    x.update(x=0.0, y=0.0, clock=0.0, energy=0.0, charge=1.0)
     text = (f"a steady running state of the centre gait (t_c {centre['t_c']:.3f} s, duty {centre['duty']:.2f}, "
             f"phi_s {centre['phi_s']:.2f} rad, phi_o {centre['phi_o']:.2f} rad) after {RUNNING_START_STRIDES} "
             f"strides from a level drop at {RUNNING_START_SPEED} m/s; forward speed there {x['vy']:.3f} m/s")
