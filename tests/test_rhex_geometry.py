@@ -24,15 +24,26 @@ def test_parameter_table_dimensions_are_the_papers(model):
     assert geo["width_middle"] == pytest.approx(0.52, abs=1e-5)
     assert geo["body"] == pytest.approx((0.20, 0.53, 0.15), abs=1e-6)
     p = model.param_vector({})
-    assert p.m == 7.0 and p.gear == pytest.approx(33.0, rel=0.01) and p.output_torque_limit == 6.0
+    assert p.m == 7.0 and p.gear == pytest.approx(33.0, rel=0.01) and p.stall_torque == 6.0
+    assert p.output_torque_limit == math.inf  # no flat cap: the motor line ends at the stall torque
 
 
 def test_robot_stands_with_the_gear_shaft_at_17_5_cm(model):
-    # standing (every hip held at theta = 0) from a drop: the body settles
-    # where the six legs carry it; RHex sec. 5.1 measures 17.5 cm there
-    params = {"stand": 1.0, "phi_o": 0.0, "mu": math.inf}
+    # standing (every hip held at theta = 0), let go with the toes under the
+    # hips 4 mm below touchdown: the body settles where the six legs carry
+    # it; RHex sec. 5.1 measures 17.5 cm there.  (From a drop the legs
+    # bounce, lift off and land elsewhere, and it stands a little higher.)
+    params = {"stand": 1.0, "phi_o": 0.0}
     assert rhex_standing_geometry(model, params)["standing_height"] == pytest.approx(0.175, abs=1e-6)
-    tr = lm.simulate(model, rhex_state(z=0.19), "run", params, t_end=6.0, record_every=0)
+    p = model.param_vector(params)
+    x = rhex_state(z=p.rest_length * math.cos(p.psi0) - 0.004)
+    hips = [(p.hip_x_front, p.hip_y_front), (p.hip_x_middle, p.hip_y_middle), (p.hip_x_rear, p.hip_y_rear)]
+    for i in range(6):
+        side = 1.0 if i < 3 else -1.0
+        x[f"c{i}"] = 1.0
+        x[f"fx{i}"] = side * (hips[i % 3][0] + p.rest_length * math.sin(p.psi0))
+        x[f"fy{i}"] = hips[i % 3][1]
+    tr = lm.simulate(model, x, "run", params, t_end=6.0, record_every=0)
     assert tr.outcome.ok, tr.outcome
     assert all(tr.x_final[STATES.index(f"c{i}")] == 1.0 for i in range(6))
     assert tr.x_final[STATES.index("z")] == pytest.approx(0.175, abs=1e-5)
@@ -49,7 +60,7 @@ def test_motor_constants_are_consistent_in_si(model):
     legs = rhex_leg_forces(model, tr.x_final, p)
     assert len(legs) == 6
     line_stall = p.gear * 24.0 / (p.K_w * p.r_a)
-    assert 6.0 < line_stall < 12.0  # the 6 N m cap, not the line, limits a stalled hip
+    assert line_stall == pytest.approx(6.0, rel=1e-12)  # RHex sec. 5.1's stall torque: r_a is identified from it
     no_load_hip = p.K_w * 24.0 / p.gear
     assert no_load_hip == pytest.approx(40.2, abs=0.1)
 

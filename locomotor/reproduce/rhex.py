@@ -76,7 +76,7 @@ def _run(model, params, duration):
             return {"outcome": "degenerate-leg", "reason": "a leg reached psi = +-pi/2 or zero length",
                     "duration_s": None, "forward_speed_m_s": None, "lateral_drift_m": None,
                     "net_translation_m": None, "yaw_rate_rad_s": None, "mean_power_W": None,
-                    "battery_used": None}
+                    "battery_used": None, "slide_switches": None}
     n = len(model.modes[0].states)
     xs = tr.x[:, :n]
     yaw = np.unwrap([_yaw(r) for r in xs])
@@ -88,8 +88,10 @@ def _run(model, params, duration):
         "lateral_drift_m": float(xf[0]),
         "net_translation_m": float(math.hypot(xf[0], xf[1])),
         "yaw_rate_rad_s": float((yaw[-1] - yaw[0]) / t) if t > 0 else None,
-        "mean_power_W": float(xf[32] / t) if t > 0 else None,
-        "battery_used": float(1.0 - xf[33]),
+        "mean_power_W": float(xf[STATES.index("energy")] / t) if t > 0 else None,
+        "battery_used": float(1.0 - xf[STATES.index("charge")]),
+        # stick-slide switches of any toe (Coulomb friction, mu)
+        "slide_switches": sum(e.name.startswith("slide-") for e in tr.events),
     }
 
 
@@ -116,16 +118,13 @@ def rhex_fig6(out_dir=None, plot: str | None = None, *, n_tc: int = 5, n_phis: i
             base = {"t_c": float(tc), "t_s": float(tc) / 2, "phi_s": float(ps), "phi_o": 0.0}
             run = _run(model, base, duration)
             turn = _run(model, {**base, "turn": 1.0}, duration)
-            slip = _run(model, {**base, "mu": 0.5}, duration)
             if run["outcome"] == "completed":
                 speed[i, j] = run["forward_speed_m_s"]
                 if run["forward_speed_m_s"] > 0:
                     sr[i, j] = run["mean_power_W"] / (m * g * run["forward_speed_m_s"])
             if turn["outcome"] == "completed":
                 yaw_rate[i, j] = turn["yaw_rate_rad_s"]
-            runs.append({**base, "running": run, "turning": turn,
-                         "running_mu_0.5": {"outcome": slip["outcome"], "reason": slip["reason"],
-                                            "time_s": slip["duration_s"]}})
+            runs.append({**base, "running": run, "turning": turn})
     done = np.isfinite(speed)
     result = {
         "model": "rhex", "duration_s": duration, "t_c": t_cs, "phi_s": phis,
@@ -144,7 +143,9 @@ def rhex_fig6(out_dir=None, plot: str | None = None, *, n_tc: int = 5, n_phis: i
                                              max(r["turning"]["net_translation_m"] for r in runs
                                                  if r["turning"]["outcome"] == "completed")]
                                             if np.isfinite(yaw_rate).any() else None),
-        "runs_slipping_at_mu_0.5": sum(r["running_mu_0.5"]["outcome"] != "completed" for r in runs),
+        "mu": float(model.param_vector({}).mu),
+        "median_slide_switches": float(np.median([r["running"]["slide_switches"] for r in runs
+                                                  if r["running"]["slide_switches"] is not None])),
     }
     return _written(result, _figure, "rhex_fig6", out_dir, plot)
 
@@ -218,7 +219,8 @@ def format_fig6(r: dict) -> str:
            f"rad/s, net translation {r['turning_net_translation_range_m'][0]:.2f} to "
            f"{r['turning_net_translation_range_m'][1]:.2f} m in {r['duration_s']:g} s"
            if r["computed_yaw_rate_range_rad_s"] else ""),
-        f"  at SimSect.rc's friction 0.5, {r['runs_slipping_at_mu_0.5']} of {len(r['runs'])} runs end in slip",
+        f"  Coulomb friction at SimSect.rc's mu = {r['mu']:g}: toes stick and slide (median "
+        f"{r['median_slide_switches']:.0f} stick-slide switches per {r['duration_s']:g} s run)",
         "  t_c [s] \\ phi_s [rad]: " + " ".join(f"{v:7.3f}" for v in r["phi_s"]),
     ]
     for tc, row in zip(r["t_c"], np.asarray(r["forward_speed_m_s"], dtype=float)):
@@ -306,7 +308,10 @@ def full_run_lifetime(model, params, t_max: float = 1e5) -> dict:
     from ..models.rhex import rhex_state
     from ..simulate import simulate
 
-    tr = simulate(model, rhex_state(), "run", params, t_end=t_max, record_every=0)
+    # tens of minutes of running: millions of steps and hundreds of
+    # thousands of contact events, past simulate's default limits
+    tr = simulate(model, rhex_state(), "run", params, t_end=t_max, record_every=0,
+                  max_steps=10 ** 9, max_events=10 ** 8)
     empty = tr.outcome.reason == "the battery is empty"
     return {"outcome": tr.outcome.status, "reason": tr.outcome.reason, "time_s": tr.t_final,
             "lifetime_s": tr.t_final if empty else None}
@@ -424,8 +429,12 @@ def format_fig7(r: dict) -> str:
     ]
     for name, span in r.get("computed_lifetime_range_min_by_law", {}).items():
         if span:
-            verdict = "reaches" if span[1] >= PAPER_LIFETIME_MIN else "stays below"
-            lines.append(f"  law {name}: {span[0]:.1f} to {span[1]:.1f} min ({verdict} the paper's ~20 min)")
+            # "up to about 20 minutes" is the longest lifetime: within 25 % agrees
+            verdict = ("its longest stays below" if span[1] < 0.75 * PAPER_LIFETIME_MIN else
+                       "its longest exceeds" if span[1] > 1.25 * PAPER_LIFETIME_MIN else
+                       "its longest agrees, within 25 %, with")
+            lines.append(f"  law {name}: {span[0]:.1f} to {span[1]:.1f} min ({verdict} the paper's "
+                         f"'up to about {PAPER_LIFETIME_MIN:g} min')")
     for key, name, unit in (("vs_t_c", "t_c", "s"), ("vs_phi_s", "phi_s", "rad")):
         other = f"phi_s = {r['phi_s_a']:g} rad" if key == "vs_t_c" else f"t_c = {r['t_c_b']:g} s"
         laws = r.get("battery_laws", [])[1:]
