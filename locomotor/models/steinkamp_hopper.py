@@ -82,13 +82,16 @@ import math
 import numpy as np
 
 from ..drawing import Circle, Ground, Line, Polygon
-from ..model import Event, Helper, Mode, Model, ModelError, Param, Section, StateLayout, StateVector
+from ..model import (
+    Event, Helper, LocomotorRuntimeError, Mode, Model, ModelError, Param, Section, StateLayout, StateVector,
+)
 
 __all__ = [
     "steinkamp_hopper", "PARAMS", "FLIGHT_STATES", "STANCE_STATES", "SECTION_COORDS", "flight_view", "stance_view",
     "stiffness_matrix", "damping_matrix", "clamped_leg_modes", "swing_mode_damping",
     "flight_accel", "stance_accel", "strike_velocities", "body_positions", "energy",
-    "momentum_about", "FIT", "IDENTIFIED", "PROVENANCE", "INITIAL_GUESS", "nondimensional", "clamped_leg_decay_times", "com_height",
+    "momentum_about", "GaitMetrics", "hop_metrics", "foot_point", "foot_path", "mode_shares", "flight_state_scale",
+    "mean_hand_force", "release", "FIT", "IDENTIFIED", "PROVENANCE", "INITIAL_GUESS", "nondimensional", "clamped_leg_decay_times", "com_height",
 ]
 
 FLIGHT_STATES = ("X0", "Y0", "phi", "d", "theta", "X0dot", "Y0dot", "phidot", "ddot", "thetadot")
@@ -669,6 +672,108 @@ def momentum_about(x, p, mode: str, point) -> float:
         return a[0] * b[1] - a[1] * b[0]
 
     return p.m0 * cross(R0 - c, v0) + p.I0 * w0 + p.m1 * cross(R1 - c, v1) + p.I1 * w1
+
+
+
+# --------------------------------------------------------------- a hop's physics, read off a run
+# These read a run (anything with the ``t``, ``x``, ``mode``, ``state`` and
+# ``events_named`` of a Trajectory) or its states; the runs themselves are
+# made above this layer (locomotor.reproduce.steinkamp_gait).
+@dataclasses.dataclass(frozen=True)
+class GaitMetrics:
+    period_s: float
+    stance_s: float
+    step_m: float
+    swing_rad: float        # forward swing of the leg (ground frame) in flight
+    retraction_rad_s: float  # leg angular rate just before strike (< 0: retraction)
+    speed_m_s: float
+
+    def as_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+def hop_metrics(model, traj, z) -> GaitMetrics:
+    """Period, stance time, step length (the foot's advance), leg swing and
+    retraction of the one hop ``traj`` ran from the post-strike point ``z``
+    (stance, strike to strike)."""
+    lift = traj.events_named("liftoff")
+    strike = traj.events_named("strike")
+    if not lift or not strike:
+        raise LocomotorRuntimeError(f"the hop from z = {np.round(z, 6).tolist()} has no lift-off")
+    psi = traj.state("phi") + traj.state("theta")
+    flight = traj.mode == model.mode_index("flight")
+    before = flight_view(strike[-1].x_before)
+    step = float(stance_view(strike[-1].x_after).xc)   # it was 0 at the start and psi returns
+    period = float(strike[-1].t)
+    return GaitMetrics(period, float(lift[0].t), step, float(np.nanmax(psi[flight]) - psi[0]),
+                       float(before.phidot + before.thetadot), step / period)
+
+
+def foot_point(x, p, in_flight: bool) -> np.ndarray:
+    """The foot centre (X, Y) in the ramp frame of a flight or a stance
+    state (in stance it rolls: (xc - r_f psi, r_f))."""
+    if in_flight:
+        out = np.empty(2)
+        sk_foot_centre_flight(flight_view(x), p, out)
+        return out
+    s = stance_view(x)
+    return np.array([s.xc - p.r_f * (s.phi + s.theta), p.r_f])
+
+
+def foot_path(model, p, traj) -> np.ndarray:
+    """The foot centre (X, Y) in the ramp frame at each sample of ``traj``."""
+    fl = model.mode_index("flight")
+    out = np.empty((len(traj.t), 2))
+    for i in range(len(traj.t)):
+        out[i] = foot_point(traj.x[i], p, int(traj.mode[i]) == fl)
+    return out
+
+
+def mode_shares(vectors, z, p, spans: dict) -> np.ndarray:
+    """For each eigenvector (columns, in SECTION_COORDS) of the strike map at
+    the post-strike point ``z``, how much it moves the forward speed, the
+    body pitch (totter), the leg swing and the bounce, each relative to how
+    much that quantity varies over the gait's own hop (``spans``: the range
+    of each section coordinate over the hop), so that a stiff leg spring
+    does not make every mode look like swing; normalised to shares summing
+    to one (columns: speed, totter, swing, bounce)."""
+    base = np.asarray(z, float)
+    vx_scale = abs(float(body_positions(np.concatenate([base, [0.0]]), p, "stance")[1][0]))
+
+    def vel(zz):
+        return body_positions(np.concatenate([zz, [0.0]]), p, "stance")[1]
+
+    D = np.empty((2, 6))
+    for j in range(6):
+        e = np.zeros(6)
+        e[j] = 1e-6
+        D[:, j] = (vel(base + e) - vel(base - e)) / 2e-6
+    shares = []
+    for k in range(vectors.shape[1]):
+        v = dict(zip(SECTION_COORDS, vectors[:, k]))
+        dv = D @ vectors[:, k]
+        speed = abs(dv[0]) / max(vx_scale, 1e-12)
+        totter = math.hypot(abs(v["phi"]) / spans["phi"], abs(v["phidot"]) / spans["phidot"])
+        swing = math.hypot(abs(v["theta"]) / spans["theta"], abs(v["thetadot"]) / spans["thetadot"])
+        bounce = math.hypot(abs(v["d"]) / spans["d"], abs(v["ddot"]) / spans["ddot"])
+        tot = speed + totter + swing + bounce
+        shares.append(np.array([speed, totter, swing, bounce]) / tot)
+    return np.array(shares)
+
+
+def flight_state_scale(p) -> np.ndarray:
+    """Divisors that make a flight state nondimensional (length l, time
+    sqrt(l/g0), g0 = 9.81 m/s^2 as the time scale even where g = 0)."""
+    l, g0 = p.l, 9.81
+    v, w = math.sqrt(g0 * l), math.sqrt(g0 / l)
+    return np.array([l, l, 1.0, l, 1.0, v, v, w, v, w])
+
+
+def mean_hand_force(model, strike) -> float:
+    """The held hopper's hand's mean force on it along the ramp (N) over the
+    hop that ends at the ``strike`` event: the impulse it gave (a state of
+    the held stance mode) over the hop's time."""
+    return float(strike.x_after[model.mode("stance").states.index("impulse")] / strike.t)
 
 
 # --------------------------------------------------------------- where each parameter comes from

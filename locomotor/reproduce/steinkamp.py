@@ -10,31 +10,45 @@ does to the eigenvalues (sec. 5.1).
 
 Every number printed beside a paper's number is computed here; none is
 tuned to the paper's eigenvalues (only the observed gait is fitted).
+
+This module holds the reproductions: each runs, compares with the paper
+and prints.  The gait they start from, its identification, the mode labels
+and the launch runs are :mod:`locomotor.reproduce.steinkamp_gait` (and are
+importable from here as before); the physics read off a run (a hop's
+metrics, the foot's path, the eigenvectors' motions, the hand's force) is
+the model's (:mod:`locomotor.models.steinkamp_hopper`); the model-agnostic
+parts are :mod:`locomotor.analysis` (``identify``, ``modes``, ``paths``).
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..analysis import ReturnMap, eigenvalue_descent, find_fixed_point, stability
-from ..analysis.identify import Target, identify
+from ..analysis.paths import self_intersections
 from ..model import LocomotorRuntimeError
 from ..models import get_model
 from ..models.steinkamp_hopper import (
-    FIT, IDENTIFIED, body_positions, clamped_leg_decay_times, com_height, flight_view, release, sk_foot_centre_flight,
+    IDENTIFIED, clamped_leg_decay_times, flight_state_scale, foot_path, foot_point, stance_view,
 )
 from ..plots import pyplot, save
 from ..simulate import simulate
 from ..sweep import sweep
+# the hopper's gait, its identification and the launch runs live in steinkamp_gait; their
+# names are offered here too, where they were first published
+from .steinkamp_gait import (
+    GAIT_FREE, IDENTIFY_FREE, SOLVER, GaitMetrics, distance_after_release, free_speed, gait_metrics, held_gait,
+    hopper_targets, identified_gait, identify_hopper, label_modes, mean_launch_force, refit_gait,
+)
 
 __all__ = [
     "OBSERVED", "PAPER_EIGENVALUES", "GaitMetrics", "gait_metrics", "refit_gait", "identified_gait",
     "hopper_targets", "identify_hopper", "IDENTIFY_FREE",
     "label_modes", "steinkamp_fig9", "format_fig9", "SOLVER", "steinkamp_fall", "format_fall",
     "steinkamp_fig6b", "format_fig6b", "steinkamp_fig10", "format_fig10",
+    "free_speed", "held_gait", "mean_launch_force", "distance_after_release", "self_intersections", "foot_path",
 ]
 
 # sec. 2: about 11 hops per second (period about 90 ms), stance about 25 ms,
@@ -43,238 +57,6 @@ OBSERVED = {"period_s": 1.0 / 11.0, "stance_s": 0.025, "speed_m_s": 0.5}
 # sec. 5.1 and Fig. 9: speed eigenvalue about 1.03 (real), totter pair
 # |lambda| = 0.985 at arg 0.558, swing pair well inside the unit circle
 PAPER_EIGENVALUES = {"speed": 1.03, "totter_modulus": 0.985, "totter_arg": 0.558}
-SOLVER = {"rtol": 1e-11, "atol": 1e-12}
-
-
-@dataclass(frozen=True)
-class GaitMetrics:
-    period_s: float
-    stance_s: float
-    step_m: float
-    swing_rad: float        # forward swing of the leg (ground frame) in flight
-    retraction_rad_s: float  # leg angular rate just before strike (< 0: retraction)
-    speed_m_s: float
-
-    def as_dict(self) -> dict:
-        return dict(self.__dict__)
-
-
-def gait_metrics(model, params, z) -> GaitMetrics:
-    """One cycle from the post-strike point ``z``: its period, stance time,
-    step length (the foot's advance), leg swing and retraction."""
-    rm_mode = "stance"
-    x = np.concatenate([np.asarray(z, float), [0.0]])
-    traj = simulate(model, x, rm_mode, params, section="strike", crossings=1, **SOLVER)
-    if not traj.outcome.ok:
-        raise LocomotorRuntimeError(f"no full hop from z = {np.round(z, 6).tolist()}: {traj.outcome}")
-    lift = traj.events_named("liftoff")
-    strike = traj.events_named("strike")
-    if not lift or not strike:
-        raise LocomotorRuntimeError(f"the hop from z = {np.round(z, 6).tolist()} has no lift-off")
-    psi = traj.state("phi") + traj.state("theta")
-    flight = traj.mode == model.mode_index("flight")
-    xb = strike[-1].x_before
-    step = float(strike[-1].x_after[6])   # xc after the strike; it was 0 and psi returns
-    period = float(strike[-1].t)
-    return GaitMetrics(period, float(lift[0].t), step, float(np.nanmax(psi[flight]) - psi[0]),
-                       float(xb[7] + xb[9]), step / period)
-
-
-GAIT_TARGETS = ("period_s", "stance_s", "speed_m_s")
-GAIT_FREE = ("r0x", "EI", "L")
-
-
-def refit_gait(rmap, z, free=GAIT_FREE, targets=GAIT_TARGETS, spread: float = 0.5):
-    """The gait refitted to the observed period, stance time and speed
-    (sec. 2) at ``rmap``'s other parameters: the identification
-    (:func:`locomotor.analysis.identify.identify`) of ``free`` (three
-    parameters for three targets: well-posed) within +-``spread`` of
-    their values (r0x within +-3 cm), from the gait near ``z``."""
-    chosen = [t for t in hopper_targets() if t.name in targets]
-    bounds = {}
-    for n in free:
-        v = rmap.params[n]
-        bounds[n] = (v - 0.03, v + 0.03) if n == "r0x" else (v * (1 - spread), v * (1 + spread))
-    return identify(rmap, z, chosen, bounds)
-
-
-# --------------------------------------------------------------- the identification's targets
-def _gait(point) -> GaitMetrics:
-    return point.shared("gait", lambda: gait_metrics(point.model, point.params, point.z))
-
-
-def _modes(point) -> list:
-    return point.shared("modes", lambda: [m for m in label_modes(point.model, point.params, point.z,
-                                                                  point.stability.jacobian)
-                                          if m["label"] != "along-flow"])
-
-
-def _mode(point, label) -> dict:
-    found = [m for m in _modes(point) if m["label"] == label]
-    if not found:
-        raise LocomotorRuntimeError(f"no {label} mode among the eigenvalues "
-                                    f"{[round(m['modulus'], 4) for m in _modes(point)]}")
-    return found[0]
-
-
-def _largest_other_modulus(point) -> float:
-    return max(m["modulus"] for m in _modes(point) if m["label"] != "speed")
-
-
-def _largest_swing_modulus(point) -> float:
-    """The largest |lambda| but the speed and totter modes': the swing pair,
-    or what it has become (two real eigenvalues, as in the paper's Fig. 10)."""
-    return max(m["modulus"] for m in _modes(point) if m["label"] not in ("speed", "totter"))
-
-
-def hopper_targets() -> tuple:
-    """Every quantity Steinkamp-hopper states about the device's gait, as
-    identification targets (:class:`locomotor.analysis.identify.Target`),
-    each with a tolerance that reads the paper's "about"; the speed and
-    totter eigenvalues are the paper's own simulation's (sec. 5.1; the
-    modulation they predict is observed, Fig. 6a)."""
-    return (
-        Target("period_s", 1.0 / 11.0, 0.002, lambda pt: pt.fixed_point.period,
-               source="sec. 2: about 11 hops/s, period ~90 ms", unit="s"),
-        Target("stance_s", 0.025, 0.001, lambda pt: _gait(pt).stance_s, source="sec. 2: stance about 25 ms",
-               unit="s"),
-        Target("speed_m_s", 0.5, 0.01, lambda pt: _gait(pt).speed_m_s, source="sec. 2: about 0.5 m/s",
-               unit="m/s"),
-        Target("com_height_m", 0.18, 0.005, lambda pt: com_height(pt.params),
-               source="sec. 2: overall COM at a height of ~18 cm", unit="m"),
-        Target("swing_rad", 0.4, 0.03, lambda pt: _gait(pt).swing_rad,
-               source="sec. 2: the leg rotates forward about 0.4 rad in flight", unit="rad"),
-        Target("swing_decay_s", 6.5, 0.2, lambda pt: clamped_leg_decay_times(pt.params)[0],
-               source="sec. 3.2: clamped-body swing decay ~6.5 s", unit="s"),
-        Target("speed_eigenvalue", 1.03, 0.005, lambda pt: _mode(pt, "speed")["eigenvalue"].real,
-               source="sec. 5.1, Fig. 9: speed mode ~1.03, real"),
-        Target("totter_modulus", 0.985, 0.005, lambda pt: _mode(pt, "totter")["modulus"],
-               source="sec. 5.1: |lambda_totter| = 0.985"),
-        Target("totter_argument", 0.558, 0.01, lambda pt: _mode(pt, "totter")["argument"],
-               source="sec. 5.1: arg 0.558 (~11 hops, Fig. 6)", unit="rad"),
-        Target("other_modes_modulus", 0.99, 0.005, _largest_other_modulus, kind="at_most",
-               source="Fig. 9: only the speed mode outside the unit circle"),
-        Target("swing_modulus", 0.9, 0.02, _largest_swing_modulus, kind="at_most",
-               source="Fig. 9: the swing pair 'quite stable (far inside the unit circle)'; 0.9 is our reading"),
-    )
-
-
-# --------------------------------------------------------------- eigenvector labels
-MODE_NAMES = ("speed", "totter", "swing", "bounce")
-
-
-def _physical_shares(model, params, z, vectors) -> np.ndarray:
-    """For each eigenvector (columns, section coordinates) how much it moves
-    the forward speed, the body pitch (totter), the leg swing and the bounce,
-    each relative to how much that quantity varies over the gait's own hop
-    (so that a stiff leg spring does not make every mode look like swing);
-    normalised to shares summing to one."""
-    p = model.param_vector(params)
-    base = np.asarray(z, float)
-    traj = simulate(model, np.concatenate([base, [0.0]]), "stance", params, section="strike", crossings=1,
-                    **SOLVER)
-
-    def span(name):
-        v = traj.state(name)
-        return float(np.nanmax(v) - np.nanmin(v))
-
-    vx_scale = abs(float(body_positions(np.concatenate([base, [0.0]]), p, "stance")[1][0]))
-    scales = {"phi": span("phi"), "phidot": span("phidot"), "theta": span("theta"), "thetadot": span("thetadot"),
-              "d": span("d"), "ddot": span("ddot")}
-
-    def vel(zz):
-        return body_positions(np.concatenate([zz, [0.0]]), p, "stance")[1]
-
-    D = np.empty((2, 6))
-    for j in range(6):
-        e = np.zeros(6)
-        e[j] = 1e-6
-        D[:, j] = (vel(base + e) - vel(base - e)) / 2e-6
-    shares = []
-    for k in range(vectors.shape[1]):
-        v = vectors[:, k]
-        dv = D @ v
-        speed = abs(dv[0]) / max(vx_scale, 1e-12)
-        totter = math.hypot(abs(v[0]) / scales["phi"], abs(v[3]) / scales["phidot"])
-        swing = math.hypot(abs(v[2]) / scales["theta"], abs(v[5]) / scales["thetadot"])
-        bounce = math.hypot(abs(v[1]) / scales["d"], abs(v[4]) / scales["ddot"])
-        tot = speed + totter + swing + bounce
-        shares.append(np.array([speed, totter, swing, bounce]) / tot)
-    return np.array(shares)
-
-
-def label_modes(model, params, z, jacobian):
-    """Eigenvalues of ``jacobian`` with labels from their eigenvectors
-    (Steinkamp-hopper sec. 5.1): "along-flow" for the section's zero
-    eigenvalue, "speed" for the real eigenvalue whose eigenvector is most
-    forward speed, "totter" and "swing" for the complex pairs most body
-    pitch and most leg swing.  Returns a list of dicts, largest |lambda| first."""
-    lam, V = np.linalg.eig(jacobian)
-    shares = _physical_shares(model, params, z, V)
-    order = np.argsort(-np.abs(lam))
-    labels = {}
-    zero = [i for i in order if abs(lam[i]) < 1e-5]
-    for i in zero:
-        labels[i] = "along-flow"
-    real = [i for i in order if i not in labels and abs(lam[i].imag) < 1e-9]
-    upper = [i for i in order if i not in labels and lam[i].imag > 1e-9]
-    if real:
-        i = max(real, key=lambda i: shares[i][0])
-        labels[i] = "speed"
-    for name, col in (("totter", 1), ("swing", 2)):
-        free = [i for i in upper if i not in labels]
-        if free:
-            labels[max(free, key=lambda i: shares[i][col])] = name
-    out = []
-    for i in order:
-        name = labels.get(i)
-        if name is None:
-            conj = [j for j in upper if abs(lam[j] - np.conj(lam[i])) < 1e-9 * max(1, abs(lam[i]))]
-            name = labels.get(conj[0]) if conj else None
-        if name is None:
-            name = MODE_NAMES[int(np.argmax(shares[i]))]
-            # a second mode mostly of the same motion: say which kind it is
-            name += "-like" if name in labels.values() else ""
-        out.append({"eigenvalue": complex(lam[i]), "modulus": float(abs(lam[i])),
-                    "argument": float(abs(np.angle(lam[i]))), "label": name,
-                    "shares": dict(zip(MODE_NAMES, map(float, shares[i])))})
-    return out
-
-
-# --------------------------------------------------------------- the identified gait
-def identified_gait(model=None, preset: str | None = None):
-    """(ReturnMap, FixedPointResult) of the hopper's default (identified)
-    gait, or of a named preset's ("gait-fit": the earlier fit at l = 0.14
-    m), Newton from the stored fixed point (a few iterations at most)."""
-    model = get_model(model or "steinkamp-hopper")
-    rm = ReturnMap(model, "strike", preset=preset, **SOLVER)
-    z = FIT["z"] if preset == "gait-fit" else IDENTIFIED["z"]
-    fp = find_fixed_point(rm, z)
-    if not fp.converged:
-        raise LocomotorRuntimeError(f"the {preset or 'identified'} gait was not found again: {fp.message}")
-    return rm, fp
-
-
-# the identification's free parameters and their bounds (the physical reasons: the model's
-# PROVENANCE); everything else is measured or assumed.  l (0.18-0.22 m) and c3 were free too:
-# the weighted Jacobian then has two small singular values (0.45 and 0.26 against 2200), l
-# against I0 and c1 against c3, and l's and c3's intervals were wider than their bounds, so
-# they are fixed (l at the text's 0.20 m, c3 by sec. 3.2's modal condition)
-IDENTIFY_FREE = {"r0y": (-0.05, 0.08), "r0x": (-0.06, 0.06), "I0": (0.0015, 0.012), "EI": (0.005, 0.5),
-                 "L": (0.01, 0.08), "c1": (0.005, 0.2), "c2": (0.0, 3.0)}
-# the bounds l and c3 had while free
-FIXED_AFTER_TRIAL = {"l": (0.18, 0.22), "c3": (-2.5, -0.5)}
-
-
-def identify_hopper(preset: str | None = None, z0=None, free=None, max_nfev: int = 60, log=None):
-    """The identification of the hopper's unknown parameters from every
-    target of :func:`hopper_targets`, from ``preset``'s parameters (default:
-    the model's) and its gait near ``z0`` (default: the stored one)."""
-    rm = ReturnMap("steinkamp-hopper", "strike", preset=preset, **SOLVER)
-    if z0 is None:
-        z0 = FIT["z"] if preset == "gait-fit" else IDENTIFIED["z"]
-    return identify(rm, z0, hopper_targets(), dict(IDENTIFY_FREE if free is None else free),
-                    max_nfev=max_nfev, log=log)
 
 
 def _paper_points():
@@ -463,18 +245,16 @@ def format_fall(r: dict) -> str:
 def _foot_apexes(model, p, traj):
     """(distance of the foot at each strike, highest foot height in the flight before)."""
     fl = model.mode_index("flight")
-    fc = np.empty(2)
     heights, dists = [], []
     current = None
     for i in range(len(traj.t)):
         if int(traj.mode[i]) == fl:
-            sk_foot_centre_flight(flight_view(traj.x[i]), p, fc)
-            h = fc[1] - p.r_f
+            h = foot_point(traj.x[i], p, True)[1] - p.r_f
             current = h if current is None else max(current, h)
         elif current is not None:
             heights.append(current)
             current = None
-            dists.append(float(traj.x[i, 6]))
+            dists.append(float(stance_view(traj.x[i]).xc))
     return np.array(dists), np.array(heights)
 
 
@@ -512,18 +292,8 @@ def steinkamp_fig6b(out_dir: Path | None = None, plot: str | None = None, *, per
     if path:
         plt = pyplot()
 
-        t = traj.t
-        fc = np.empty(2)
-        xs, ys = [], []
-        for i in range(len(t)):
-            m = int(traj.mode[i])
-            if m == rm.model.mode_index("flight"):
-                sk_foot_centre_flight(flight_view(traj.x[i]), rm.p, fc)
-                xs.append(fc[0])
-                ys.append(fc[1] - rm.p.r_f)
-            else:
-                xs.append(traj.x[i, 6] - rm.p.r_f * (traj.x[i, 0] + traj.x[i, 2]))
-                ys.append(0.0)
+        foot = foot_path(rm.model, rm.p, traj)
+        xs, ys = foot[:, 0], foot[:, 1] - rm.p.r_f
         fig, ax = plt.subplots(figsize=(8, 3))
         ax.plot(xs, np.array(ys) * 1e3, lw=0.5)
         ax.plot(dists, heights * 1e3, "r.", ms=3, label="highest foot point of each flight")
@@ -558,7 +328,6 @@ FIG10_SPREAD = {"c2": 0.25, "c3": 0.35, "r0x": 0.01}
 def fig10_bounds(params) -> dict:
     return {n: (max(params[n] - w, 0.0) if n == "c2" else params[n] - w, params[n] + w)
             for n, w in FIG10_SPREAD.items()}
-
 
 
 def steinkamp_fig10(out_dir: Path | None = None, plot: str | None = None, *, trials: int = 40,
@@ -614,12 +383,6 @@ def format_fig10(r: dict) -> str:
 
 
 # --------------------------------------------------------------- Fig. 8
-def _nd_state_scale(p) -> np.ndarray:
-    """Divisors that make a flight state nondimensional (length l, time
-    sqrt(l/g0), g0 = 9.81 m/s^2 as the time scale even where g = 0)."""
-    l, g0 = p.l, 9.81
-    v, w = math.sqrt(g0 * l), math.sqrt(g0 / l)
-    return np.array([l, l, 1.0, l, 1.0, v, v, w, v, w])
 
 
 def steinkamp_fig8(out_dir: Path | None = None, plot: str | None = None, *, deltas=None,
@@ -637,7 +400,7 @@ def steinkamp_fig8(out_dir: Path | None = None, plot: str | None = None, *, delt
               for slot in ("body", "leg")}
     params = {"g": 0.0}
     p = models["body"].param_vector(params)
-    scale = _nd_state_scale(p)
+    scale = flight_state_scale(p)
     direction = np.zeros(10)
     direction[[3, 4, 8, 9]] = 0.5
     rows = []
@@ -701,45 +464,6 @@ def format_fig8(r: dict) -> str:
 # speeds as fractions of its free gait's speed v* ~ 0.551: more than 4 m for 0.544 < v_l < 0.609
 PAPER_LAUNCH = {"k_l": 0.5, "c_l": 0.5, "v_star": 0.551, "far_low": 0.544, "far_high": 0.609,
                 "far_m": 4.0, "force_N": 0.03}
-
-
-def free_speed() -> float:
-    """The identified free gait's mean speed (m/s), the hand speed of Fig. 11."""
-    rm, fp = identified_gait()
-    return gait_metrics(rm.model, rm.params, fp.z).speed_m_s
-
-
-def held_gait(params: dict | None = None, guess=None):
-    """(ReturnMap, FixedPointResult) of the held hopper (``steinkamp-hopper-held``)
-    at ``params`` (k_l, c_l, v_l...), Newton from ``guess`` (default: the
-    free gait with the hand where it pulls with no spring force)."""
-    rm = ReturnMap("steinkamp-hopper-held", "strike", params or {}, **SOLVER)
-    fp = find_fixed_point(rm, rm.default_guess() if guess is None else guess)
-    return rm, fp
-
-
-def mean_launch_force(rm, z) -> float:
-    """The hand's mean force on the hopper along the ramp (N) over one hop
-    from ``z``: the impulse it gave (a state of the held model) over the period."""
-    mode, x0 = rm.lift(z)
-    traj = simulate(rm.model, x0, mode, rm.params, section="strike", crossings=1, **SOLVER)
-    strike = traj.events_named("strike")
-    if not traj.outcome.ok or not strike:
-        raise LocomotorRuntimeError(f"the held hop from z = {np.round(z, 6).tolist()} did not complete: "
-                                    f"{traj.outcome}")
-    return float(strike[-1].x_after[rm.model.mode("stance").states.index("impulse")] / strike[-1].t)
-
-
-def distance_after_release(z_held, max_hops: int = 1000) -> dict:
-    """Let go at a strike of the held hopper (``release``: the free hopper's
-    state is the held one, the hand forgotten) and hop until a fall: hops,
-    distance (m, the contact point at the last strike), how it ended."""
-    model = get_model("steinkamp-hopper")
-    traj = simulate(model, np.concatenate([release(z_held), [0.0]]), "stance", section="strike",
-                    crossings=max_hops, record_every=0, **SOLVER)
-    strikes = traj.events_named("strike")
-    return {"hops": len(strikes), "distance_m": float(strikes[-1].x_after[6]) if strikes else 0.0,
-            "outcome": traj.outcome.status}
 
 
 FIG11_GRID = {"k_l": np.round(np.logspace(-2, 1, 13), 6).tolist(),
@@ -939,35 +663,6 @@ def format_fig12(r: dict) -> str:
 
 
 # --------------------------------------------------------------- Fig. 5 and the short-period gait
-def foot_path(model, p, traj) -> np.ndarray:
-    """The foot centre (X, Y) in the ramp frame at each sample of ``traj``."""
-    fl = model.mode_index("flight")
-    fc = np.empty(2)
-    out = np.empty((len(traj.t), 2))
-    for i in range(len(traj.t)):
-        if int(traj.mode[i]) == fl:
-            sk_foot_centre_flight(flight_view(traj.x[i]), p, fc)
-            out[i] = fc
-        else:
-            out[i] = (traj.x[i, 6] - p.r_f * (traj.x[i, 0] + traj.x[i, 2]), p.r_f)
-    return out
-
-
-def self_intersections(path: np.ndarray) -> list[tuple[int, int, np.ndarray]]:
-    """(i, j, point) for every crossing of segment i with a later,
-    non-adjacent segment j of a polyline."""
-    a, b = path[:-1], path[1:]
-    out = []
-    for i in range(len(a) - 2):
-        p0, r = a[i], b[i] - a[i]
-        q0, s = a[i + 2:], b[i + 2:] - a[i + 2:]
-        den = r[0] * s[:, 1] - r[1] * s[:, 0]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = ((q0[:, 0] - p0[0]) * s[:, 1] - (q0[:, 1] - p0[1]) * s[:, 0]) / den
-            u = ((q0[:, 0] - p0[0]) * r[1] - (q0[:, 1] - p0[1]) * r[0]) / den
-        for k in np.flatnonzero((den != 0) & (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)):
-            out.append((i, i + 2 + int(k), p0 + t[k] * r))
-    return out
 
 
 SHORT_SEEDS = (0.15, 0.25, 0.35, 0.5)
