@@ -37,7 +37,8 @@ from .layout import CALLBACK_ORDER, TARGET_OBSERVER, TARGET_TERMINAL
 from . import cache, notice
 from .specialised import (
     MAX_SPECIALISED_DIM, closed_form_scan_source, closed_form_turn_source,
-    dense_source, dense_threshold_source, dispatch_source, scan_source, step_source, turn_source,
+    callback_source, dense_source, dense_threshold_source, dispatch_chain, dispatch_source, scan_source,
+    step_source, turn_source,
 )
 from .specialised import enabled as specialisation_enabled
 from .specialised import environ_value
@@ -341,162 +342,174 @@ def debug_enabled() -> bool:
     return environ_value("LOCOMOTOR_DEBUG", "0").strip().lower() in ("1", "true", "yes", "on")
 
 
-def generate_source(model: Model, specialise: bool = True, debug: bool = False) -> str:
-    """The complete source of the model's compiled module; with
-    ``specialise``, small modes get their own DOP853 stages (specialised.py);
-    with ``debug``, outputs are filled with NaN before each call (debug_enabled)."""
-    col = _Collector(model)
+@dataclasses.dataclass
+class _ModelCode:
+    """What a model's generated module is made of, collected before any of
+    it is written: the dispatch branches of each callback as (mode or
+    section, body lines) pairs for :func:`dispatch_chain`, the tables, and
+    the event wrappers of the specialised stages."""
+
+    flow: list = dataclasses.field(default_factory=list)
+    threshold: list = dataclasses.field(default_factory=list)
+    when: list = dataclasses.field(default_factory=list)
+    reset: list = dataclasses.field(default_factory=list)
+    closed_form: list = dataclasses.field(default_factory=list)
+    closed_form_step: list = dataclasses.field(default_factory=list)
+    lift: list = dataclasses.field(default_factory=list)
+    reduce: list = dataclasses.field(default_factory=list)
+    directions: list = dataclasses.field(default_factory=list)
+    targets: list = dataclasses.field(default_factory=list)
+    has_when: list = dataclasses.field(default_factory=list)
+    has_closed_form: list = dataclasses.field(default_factory=list)
+    event_wrappers: list = dataclasses.field(default_factory=list)
+
+
+def _collect_helpers(model: Model, col: _Collector) -> None:
     for h in model.helpers:
         if isinstance(h, Helper):
             col.add(h.fn, f"model {model.name!r} helper",
                     {arg: model.mode(mode).layout for arg, mode in h.states.items()})
         else:
             col.add(h, f"model {model.name!r} helper")
-    modes = model.modes
-    n_modes = len(modes)
-    maxev = model.max_events
-    dims = [m.dim for m in modes]
-    nmax = max(dims)
-    idx = {m.name: i for i, m in enumerate(modes)}
 
-    flow_calls, thr_calls, when_calls, reset_calls, cf_calls, cfs_calls = [], [], [], [], [], []
-    directions, targets, has_when, has_cf = [], [], [], []
-    event_wrappers = []
-    for i, m in enumerate(modes):
-        kw = "if" if i == 0 else "elif"
+
+def _event_target(model: Model, ev) -> int:
+    if ev.terminal is not None:
+        return TARGET_TERMINAL
+    return TARGET_OBSERVER if ev.target is None else model.mode_index(ev.target)
+
+
+def _collect_events(model: Model, col: _Collector, code: _ModelCode, i: int, specialise: bool) -> None:
+    """Mode ``i``'s events: their dispatch branches over k and their rows of
+    the tables (padded to the model's most events)."""
+    m = model.modes[i]
+    own = m.layout
+    thresholds, whens, resets = [], [], []
+    for k, ev in enumerate(m.events):
+        role = f"event {ev.name!r} of mode {m.name!r}"
+        extra = "".join(f", {_literal(a)}" for a in ev.args)
+        tname = col.add(ev.threshold, role + " threshold", {0: own, 1: own})
+        thresholds.append((k, [f"return float({tname}(x, xe, tau, p{extra}))"]))
+        if ev.args and specialise and m.dim <= MAX_SPECIALISED_DIM:
+            # the mode's own stages call thresholds as h(x, xe, tau, p)
+            code.event_wrappers.append(f"@njit(cache=True)\ndef _threshold_m{i}_e{k}(x, xe, tau, p):\n"
+                                       f"    return {tname}(x, xe, tau, p{extra})\n\n\n")
+        if ev.when is not None:
+            wname = col.add(ev.when, role + " condition", {0: own, 1: own})
+            whens.append((k, [f"return int({wname}(x, xe, tau, p{extra}))"]))
+        if ev.reset is not None:
+            target = model.mode(ev.target).layout if ev.target is not None else own
+            rname = col.add(ev.reset, role + " transition map", {0: own, 2: target})
+            resets.append((k, [f"{rname}(x, p, xn{extra})", "return"]))
+    pad = model.max_events - len(m.events)
+    code.directions.append([ev.direction for ev in m.events] + [0] * pad)
+    code.targets.append([_event_target(model, ev) for ev in m.events] + [TARGET_OBSERVER] * pad)
+    code.has_when.append([ev.when is not None for ev in m.events] + [False] * pad)
+    for branches, chain in ((code.threshold, thresholds), (code.when, whens), (code.reset, resets)):
+        if chain:
+            branches.append((i, dispatch_chain("k", chain)))
+
+
+def _collect(model: Model, col: _Collector, specialise: bool) -> _ModelCode:
+    """Every model function into ``col`` and every branch and table entry
+    into a :class:`_ModelCode`."""
+    _collect_helpers(model, col)
+    code = _ModelCode()
+    for i, m in enumerate(model.modes):
         own = m.layout
         fname = col.add(m.flow, f"mode {m.name!r} flow", {1: own, 3: own})
-        flow_calls.append(f"    {kw} mode == {i}:\n        {fname}(t, x, p, dx)")
-        drow, trow, wrow = [], [], []
-        tb, wb, rb = [], [], []
-        for k, ev in enumerate(m.events):
-            role = f"event {ev.name!r} of mode {m.name!r}"
-            extra = "".join(f", {_literal(a)}" for a in ev.args)
-            tname = col.add(ev.threshold, role + " threshold", {0: own, 1: own})
-            tb.append(f"        {'elif' if tb else 'if'} k == {k}:\n            return float({tname}(x, xe, tau, p{extra}))")
-            if ev.args and specialise and m.dim <= MAX_SPECIALISED_DIM:
-                # the mode's own stages call thresholds as h(x, xe, tau, p)
-                event_wrappers.append(f"@njit(cache=True)\ndef _threshold_m{i}_e{k}(x, xe, tau, p):\n"
-                                      f"    return {tname}(x, xe, tau, p{extra})\n\n\n")
-            if ev.when is not None:
-                wname = col.add(ev.when, role + " condition", {0: own, 1: own})
-                wb.append(f"        {'elif' if wb else 'if'} k == {k}:\n            return bool({wname}(x, xe, tau, p{extra}))")
-            drow.append(ev.direction)
-            if ev.terminal is not None:
-                trow.append(TARGET_TERMINAL)
-            elif ev.target is None:
-                trow.append(TARGET_OBSERVER)
-            else:
-                trow.append(idx[ev.target])
-            wrow.append(ev.when is not None)
-            if ev.reset is not None:
-                target = model.mode(ev.target).layout if ev.target is not None else own
-                rname = col.add(ev.reset, role + " transition map", {0: own, 2: target})
-                rb.append(f"        {'elif' if rb else 'if'} k == {k}:\n            {rname}(x, p, xn{extra})\n            return")
-        drow += [0] * (maxev - len(drow))
-        trow += [TARGET_OBSERVER] * (maxev - len(trow))
-        wrow += [False] * (maxev - len(wrow))
-        directions.append(drow)
-        targets.append(trow)
-        has_when.append(wrow)
-        if tb:
-            thr_calls.append(f"    {kw} mode == {i}:\n" + "\n".join(tb))
-        if wb:
-            when_calls.append(f"    {kw} mode == {i}:\n" + "\n".join(wb))
-        if rb:
-            reset_calls.append(f"    {kw} mode == {i}:\n" + "\n".join(rb))
-        has_cf.append(m.closed_form is not None)
+        code.flow.append((i, [f"{fname}(t, x, p, dx)"]))
+        _collect_events(model, col, code, i, specialise)
+        code.has_closed_form.append(m.closed_form is not None)
         if m.closed_form is not None:
             cname = col.add(m.closed_form, f"mode {m.name!r} closed form", {1: own, 3: own})
             sname = col.add(m.closed_form_step, f"mode {m.name!r} closed-form step", {0: own})
-            cf_calls.append(f"    {kw} mode == {i}:\n        {cname}(tau, xe, p, x)")
-            cfs_calls.append(f"    {kw} mode == {i}:\n        return float({sname}(xe, p))")
-
-    lift_calls, reduce_calls = [], []
+            code.closed_form.append((i, [f"{cname}(tau, xe, p, x)"]))
+            code.closed_form_step.append((i, [f"return float({sname}(xe, p))"]))
     for j, sec in enumerate(model.sections):
-        kw = "if" if j == 0 else "elif"
-        start_layout = model.section_start_mode(sec).layout
-        lname = col.add(sec.lift, f"section {sec.name!r} lift", {3: start_layout})
-        rname = col.add(sec.reduce, f"section {sec.name!r} reduce", {0: start_layout})
-        start = idx[model.section_start_mode(sec).name]
-        lift_calls.append(f"    {kw} sec == {j}:\n        {lname}(z, p, s, x)\n        return {start}")
-        reduce_calls.append(f"    {kw} sec == {j}:\n        {rname}(x, p, s, z)")
-
+        start_mode = model.section_start_mode(sec)
+        lname = col.add(sec.lift, f"section {sec.name!r} lift", {3: start_mode.layout})
+        rname = col.add(sec.reduce, f"section {sec.name!r} reduce", {0: start_mode.layout})
+        code.lift.append((j, [f"{lname}(z, p, s, x)", f"return {model.mode_index(start_mode.name)}"]))
+        code.reduce.append((j, [f"{rname}(x, p, s, z)"]))
     col.check_globals(model.constants)
+    return code
 
-    def block(calls: list[str]) -> str:
-        return "\n".join(calls) + "\n" if calls else ""
 
-    def fix_if(calls: list[str]) -> list[str]:
-        # branches were numbered per mode; the first emitted one must be "if"
-        if calls and calls[0].lstrip().startswith("elif"):
-            calls[0] = calls[0].replace("elif", "if", 1)
-        return calls
-
-    thr_calls, when_calls, reset_calls = fix_if(thr_calls), fix_if(when_calls), fix_if(reset_calls)
-    cf_calls, cfs_calls = fix_if(cf_calls), fix_if(cfs_calls)
-
+def _header_source(model: Model) -> str:
+    dims = [m.dim for m in model.modes]
+    nmax = max(dims)
     nx = nmax + nmax * nmax
     npar = max(1, len(model.bound_names))
     nz = max([1] + [sec.dim for sec in model.sections])
     ns = max([1] + [len(sec.fixed) for sec in model.sections])
-    parts = [
+    return (
         f"# Generated by locomotor.engine.codegen for model {model.name!r}. Do not edit:\n"
-        "# the file name hashes its content, a changed model gets a new file.\n",
+        "# the file name hashes its content, a changed model gets a new file.\n"
         "import math\n\nimport numpy as np\nfrom numba import carray, cfunc, njit\n\n"
         "from locomotor.engine.callbacks import CALLBACK_SIGNATURES as SIG\n"
         "from locomotor.engine.crossing import RATE_STEP\n"
         "from locomotor.engine.crossing import cubic as _cubic, rule as _crossing_rule, side as _side\n"
         "from locomotor.engine.crossing import turn_is_clear as _turn_is_clear, turn_toward_zero as _turn_toward_zero\n"
-        "from locomotor.engine.layout import ModelTables\n\n",
-        f"NX = {nx}\nNP = {npar}\nNZ = {nz}\nNS = {ns}\n",
-    ]
-    for name, value in model.constants.items():
-        parts.append(f"{name} = {float(value)!r}\n")
-    parts.append("\n")
-    for name, src in col.sources.items():
-        parts.append("@njit(cache=True)\n" + src + "\n\n")
-    parts.extend(event_wrappers)
-    parts.append(
-        f"MODE_DIM = np.array({dims!r}, dtype=np.int64)\n"
-        f"N_EVENTS = np.array({[len(m.events) for m in modes]!r}, dtype=np.int64)\n"
-        f"EV_DIRECTION = np.array({directions!r}, dtype=np.int64).reshape({n_modes}, {maxev})\n"
-        f"EV_TARGET = np.array({targets!r}, dtype=np.int64).reshape({n_modes}, {maxev})\n"
-        f"EV_HAS_WHEN = np.array({[[int(v) for v in r] for r in has_when]!r}, dtype=np.int64).reshape({n_modes}, {maxev})\n"
-        f"HAS_CLOSED_FORM = np.array({[int(v) for v in has_cf]!r}, dtype=np.int64)\n"
-        + (f"SEC_DIM = np.array({[sec.dim for sec in model.sections] or [0]!r}, dtype=np.int64)\n"
-           if debug else "")
-        + f"NMAX = {nmax}\nMAXEV = {maxev}\n\n\n"
+        "from locomotor.engine.layout import ModelTables\n\n"
+        f"NX = {nx}\nNP = {npar}\nNZ = {nz}\nNS = {ns}\n"
+        + "".join(f"{name} = {float(value)!r}\n" for name, value in model.constants.items())
+        + "\n"
     )
 
-    def cfunc_def(role, args, views, body, tail, output=None):
+
+def _tables_source(model: Model, code: _ModelCode, debug: bool) -> str:
+    modes = model.modes
+    n_modes, maxev = len(modes), model.max_events
+    dims = [m.dim for m in modes]
+    return (
+        f"MODE_DIM = np.array({dims!r}, dtype=np.int64)\n"
+        f"N_EVENTS = np.array({[len(m.events) for m in modes]!r}, dtype=np.int64)\n"
+        f"EV_DIRECTION = np.array({code.directions!r}, dtype=np.int64).reshape({n_modes}, {maxev})\n"
+        f"EV_TARGET = np.array({code.targets!r}, dtype=np.int64).reshape({n_modes}, {maxev})\n"
+        f"EV_HAS_WHEN = np.array({[[int(v) for v in r] for r in code.has_when]!r}, dtype=np.int64)"
+        f".reshape({n_modes}, {maxev})\n"
+        f"HAS_CLOSED_FORM = np.array({[int(v) for v in code.has_closed_form]!r}, dtype=np.int64)\n"
+        + (f"SEC_DIM = np.array({[sec.dim for sec in model.sections] or [0]!r}, dtype=np.int64)\n"
+           if debug else "")
+        + f"NMAX = {max(dims)}\nMAXEV = {maxev}\n\n\n"
+    )
+
+
+def _callbacks_source(code: _ModelCode, debug: bool) -> str:
+    """The model's C callbacks, one dispatch over modes (or sections) each."""
+    def callback(role, args, views, branches, fallback, output=None, var="mode"):
         # only the entries the caller's buffer surely has: the views are
         # longer than some of the buffers behind them
         fill = (f"    for i in range({output[1]}):\n        {output[0]}[i] = np.nan\n"
                 if debug and output else "")
-        return (f"@cfunc(SIG[{role!r}], cache=True)\ndef model_{role}({args}):\n" + views + fill
-                + (body or "") + tail + "\n\n")
+        return callback_source(role, args, views, dispatch_chain(var, branches), fallback, fill)
 
     xp_view = "    x = carray(xp, NX)\n    p = carray(pp, NP)\n"
-    parts.append(cfunc_def("flow", "mode, t, xp, pp, dxp", xp_view + "    dx = carray(dxp, NX)\n",
-                           block(flow_calls), "    return\n", ("dx", "MODE_DIM[mode]")))
     thr_view = "    x = carray(xp, NX)\n    xe = carray(xep, NX)\n    p = carray(pp, NP)\n"
-    parts.append(cfunc_def("threshold", "mode, k, xp, xep, tau, pp", thr_view, block(thr_calls), "    return 0.0\n"))
-    when_body = block(when_calls).replace("return bool(", "return int(")
-    parts.append(cfunc_def("when", "mode, k, xp, xep, tau, pp", thr_view, when_body, "    return 1\n"))
-    parts.append(cfunc_def("reset", "mode, k, xp, pp, xnp", xp_view + "    xn = carray(xnp, NX)\n",
-                           block(reset_calls),
-                           "    for i in range(MODE_DIM[mode]):\n        xn[i] = x[i]\n", ("xn", "NMAX")))
-    parts.append(cfunc_def("closed_form", "mode, tau, xep, pp, xp",
-                           "    xe = carray(xep, NX)\n    p = carray(pp, NP)\n    x = carray(xp, NX)\n",
-                           block(cf_calls), "    return\n", ("x", "MODE_DIM[mode]")))
-    parts.append(cfunc_def("closed_form_step", "mode, xep, pp", "    xe = carray(xep, NX)\n    p = carray(pp, NP)\n",
-                           block(cfs_calls), "    return 1.0\n"))
+    cf_view = "    xe = carray(xep, NX)\n    p = carray(pp, NP)\n"
     sec_view = "    z = carray(zp, NZ)\n    p = carray(pp, NP)\n    s = carray(sp, NS)\n    x = carray(xp, NX)\n"
-    parts.append(cfunc_def("lift", "sec, zp, pp, sp, xp", sec_view, block(lift_calls), "    return -1\n", ("x", "NMAX")))
-    parts.append(cfunc_def("reduce", "sec, xp, pp, sp, zp", sec_view, block(reduce_calls), "    return\n", ("z", "SEC_DIM[sec]")))
-    specialised = [i for i, m in enumerate(modes) if specialise and m.dim <= MAX_SPECIALISED_DIM]
+    return "".join([
+        callback("flow", "mode, t, xp, pp, dxp", xp_view + "    dx = carray(dxp, NX)\n", code.flow, ["return"],
+                 ("dx", "MODE_DIM[mode]")),
+        callback("threshold", "mode, k, xp, xep, tau, pp", thr_view, code.threshold, ["return 0.0"]),
+        callback("when", "mode, k, xp, xep, tau, pp", thr_view, code.when, ["return 1"]),
+        callback("reset", "mode, k, xp, pp, xnp", xp_view + "    xn = carray(xnp, NX)\n", code.reset,
+                 ["for i in range(MODE_DIM[mode]):", "    xn[i] = x[i]"], ("xn", "NMAX")),
+        callback("closed_form", "mode, tau, xep, pp, xp", cf_view + "    x = carray(xp, NX)\n", code.closed_form,
+                 ["return"], ("x", "MODE_DIM[mode]")),
+        callback("closed_form_step", "mode, xep, pp", cf_view, code.closed_form_step, ["return 1.0"]),
+        callback("lift", "sec, zp, pp, sp, xp", sec_view, code.lift, ["return -1"], ("x", "NMAX"), var="sec"),
+        callback("reduce", "sec, xp, pp, sp, zp", sec_view, code.reduce, ["return"], ("z", "SEC_DIM[sec]"),
+                 var="sec"),
+    ])
+
+
+def _specialised_source(model: Model, col: _Collector, specialised: list[int]) -> str:
+    """Each specialised mode's own stages (specialised.py), then their dispatch."""
+    modes = model.modes
     closed = [i for i in specialised if modes[i].closed_form is not None]
+    parts = []
     for i in specialised:
         m = modes[i]
         thresholds = [f"_threshold_m{i}_e{k}" if ev.args else col.name_of(ev.threshold)
@@ -511,15 +524,30 @@ def generate_source(model: Model, specialise: bool = True, debug: bool = False) 
             parts.append(closed_form_turn_source(i, col.name_of(m.closed_form), thresholds))
             parts.append(closed_form_scan_source(i, col.name_of(m.closed_form), thresholds, directions))
     parts.append(dispatch_source(specialised, closed))
-    parts.append(
-        f"SPECIALISED = np.array({[int(i in specialised) for i in range(n_modes)]!r}, dtype=np.int64)\n"
+    return "".join(parts)
+
+
+def generate_source(model: Model, specialise: bool = True, debug: bool = False) -> str:
+    """The complete source of the model's compiled module; with
+    ``specialise``, small modes get their own DOP853 stages (specialised.py);
+    with ``debug``, outputs are filled with NaN before each call (debug_enabled)."""
+    col = _Collector(model)
+    code = _collect(model, col, specialise)
+    specialised = [i for i, m in enumerate(model.modes) if specialise and m.dim <= MAX_SPECIALISED_DIM]
+    return "".join([
+        _header_source(model),
+        "".join("@njit(cache=True)\n" + src + "\n\n" for src in col.sources.values()),
+        "".join(code.event_wrappers),
+        _tables_source(model, code, debug),
+        _callbacks_source(code, debug),
+        _specialised_source(model, col, specialised),
+        f"SPECIALISED = np.array({[int(i in specialised) for i in range(len(model.modes))]!r}, dtype=np.int64)\n"
         "CALLBACKS = np.array([\n"
         + "".join(f"    model_{name}.address,\n" for name in CALLBACK_ORDER)
         + "], dtype=np.int64)\n"
         "TABLES = ModelTables(CALLBACKS, MODE_DIM, N_EVENTS, EV_DIRECTION, EV_TARGET, EV_HAS_WHEN,\n"
-        "                     HAS_CLOSED_FORM, NMAX, MAXEV, SPECIALISED)\n"
-    )
-    return "".join(parts)
+        "                     HAS_CLOSED_FORM, NMAX, MAXEV, SPECIALISED)\n",
+    ])
 
 
 def _slug(name: str) -> str:

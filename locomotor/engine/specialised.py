@@ -368,6 +368,27 @@ def closed_form_turn_source(index: int, closed_form: str, thresholds: list[str])
                         f"    {closed_form}(_tau, _xe, _p, _x)\n", thresholds)
 
 
+def dispatch_chain(var: str, branches) -> list[str]:
+    """The lines of an ``if var == v:`` / ``elif`` chain over ``branches``,
+    (value, body lines) pairs, each body one level in; nested chains are
+    bodies too.  Every dispatch of a generated module (over modes, events,
+    sections) is written by this one function."""
+    lines = []
+    for j, (value, body) in enumerate(branches):
+        lines.append(f"{'if' if j == 0 else 'elif'} {var} == {value}:")
+        lines += ["    " + line for line in body]
+    return lines
+
+
+def callback_source(role: str, args: str, views: str, chain: list[str], fallback: list[str], fill: str = "") -> str:
+    """One C callback (``model_<role>``) of a generated module: the carray
+    ``views`` of its pointers, ``fill`` (the debug build's NaN fill), the
+    dispatch ``chain``, then the ``fallback`` lines, reached when no branch
+    returned."""
+    body = "".join(f"    {line}\n" for line in chain + fallback)
+    return f"@cfunc(SIG[{role!r}], cache=True)\ndef model_{role}({args}):\n" + views + fill + body + "\n\n"
+
+
 def dispatch_source(specialised: list[int], closed_form: list[int]) -> str:
     """The callbacks over the specialised modes (the others: -1.0 / -1 /
     NaN / nothing; the engine only calls them for modes flagged in
@@ -375,10 +396,8 @@ def dispatch_source(specialised: list[int], closed_form: list[int]) -> str:
     views = f"    W = carray(Wp, ({L.W_ROWS}, ncols))\n    p = carray(pp, NP)\n"
 
     def callback(role, args, modes, call, fallback):
-        chain = "".join(f"    {'if' if j == 0 else 'elif'} mode == {i}:\n        {call.format(i=i)}\n"
-                        for j, i in enumerate(modes))
-        return (f"@cfunc(SIG[{role!r}], cache=True)\ndef model_{role}({args}):\n" + views + chain
-                + f"    {fallback}\n\n\n")
+        chain = dispatch_chain("mode", [(i, [call.format(i=i)]) for i in modes])
+        return callback_source(role, args, views, chain, [fallback])
 
     return "".join([
         callback("step", "mode, t, h, Wp, ncols, pp, atol, rtol", specialised,
