@@ -3,6 +3,44 @@
 
 Everything crossing into and out of the compiled engine is named in
 :mod:`locomotor.engine.layout`; statuses are :mod:`locomotor.engine.status`.
+
+The files are of four kinds.  The *compiled template* is copied as text
+into a generated module and compiled there, never used where it lies; a
+*compiled library* is imported by compiled code (its njit functions compile
+into its callers); a *generator* writes source text that joins a generated
+module; *Python runtime* runs in the interpreter.  The engine module is
+kernel.py with the text of unrolled.py and batch.py appended
+(``codegen.engine_module``); a model's module is codegen's text with
+specialised.py's stages (``codegen.generate_source``).  Each is cached under
+a hash of its whole text (the engine's also of the files it imports).
+
+==============  =================  ==============================================
+file            kind               what
+==============  =================  ==============================================
+kernel.py       compiled template  integrators, step control, the event locator,
+                                   the hybrid executor, the return-map loops
+crossing.py     compiled library   the crossing rule (the engine's and the
+                                   specialised stages')
+callbacks.py    compiled library   calls into a model's C callbacks by address,
+                                   and their signatures
+layout.py       compiled library   the named data crossing the boundary
+                                   (workspace rows, slots, options, tables)
+status.py       compiled library   the executor's statuses and their messages
+tableaus.py     compiled library   Butcher tableaus as checked data
+unrolled.py     generator          the unrolled DOP853 / Dormand-Prince steppers,
+                                   appended to kernel.py
+batch.py        generator          the batched fixed-point Newton, appended to
+                                   kernel.py
+specialised.py  generator          a small mode's own stages and scans, and the
+                                   one dispatch emitter (``dispatch_chain``)
+codegen.py      generator          a model's module (its functions, callbacks,
+                                   tables); loads and caches both modules
+__init__.py     Python runtime     :class:`Engine`, :class:`SolverOptions`
+cache.py        Python runtime     the on-disk cache of generated modules
+background.py   Python runtime     a generated module compiled in a process of
+                                   its own
+notice.py       Python runtime     the "compiling ..." lines on stderr
+==============  =================  ==============================================
 """
 from __future__ import annotations
 
@@ -324,6 +362,7 @@ class Engine:
             P = np.hstack([P, np.full((len(P), 64), np.nan)])
         if neighbours is None:
             neighbours = (np.arange(len(G)) - 1)[:, None]
+        # fixed_point_batch: appended to the engine by batch.py (batch_source)
         return self.kernel.fixed_point_batch(
             self._tables, np.ascontiguousarray(G, dtype=np.float64), P, np.ascontiguousarray(S, dtype=np.float64),
             np.ascontiguousarray(neighbours, dtype=np.int64), bool(warm), section, sec_mode, sec_event, fopts, iopts,
@@ -343,6 +382,7 @@ class Engine:
         """The compiled flow of ``mode`` at (t, x), called from Python."""
         xb, pb = self._buffer(x), self.params(p)
         dx = np.zeros(self.module.NX)
+        # model_flow, model_threshold, model_when: the model's callbacks, written by codegen.generate_source
         self.module.model_flow.ctypes(int(mode), float(t), self._ptr(xb), self._ptr(pb), self._ptr(dx))
         return dx[: self.model.modes[mode].dim]
 
