@@ -12,7 +12,9 @@ module; *Python runtime* runs in the interpreter.  The engine module is
 kernel.py with the text of unrolled.py and batch.py appended
 (``codegen.engine_module``); a model's module is codegen's text with
 specialised.py's stages (``codegen.generate_source``).  Each is cached under
-a hash of its whole text (the engine's also of the files it imports).
+a hash of its whole text, the engine's files' text (``_ENGINE_SOURCES``) and
+the numba and Python versions, so an edit of one of those files, comments
+included, compiles the engine and every model's module again.
 
 ==============  =================  ==============================================
 file            kind               what
