@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "docs" / "_ext"))     # the extensions import each other
 spec = importlib.util.spec_from_file_location("locomotor_pages", ROOT / "docs" / "_ext" / "locomotor_pages.py")
 pages = importlib.util.module_from_spec(spec)
 sys.modules["locomotor_pages"] = pages
@@ -174,8 +175,64 @@ def test_guide_examples_show_their_output_and_figures(tmp_path, monkeypatch):
     assert f"![figure-1-1.png]({image})" in second
     assert (tmp_path / "docs" / "guide" / image).resolve().stat().st_size > 1000
     assert page.endswith("```sh\necho no\n```\n")                          # other languages do not run
-    broken = guide_outputs.with_outputs("guide/page", "```python\nraise ValueError('no')\n```\n", warnings.append)
+    broken = guide_outputs.with_outputs("guide/broken", "```python\nraise ValueError('no')\n```\n", warnings.append)
     assert broken.startswith("```python") and "ValueError: no" in warnings[0]
     # cached: a second build runs nothing (the record is read back)
     monkeypatch.setattr(guide_outputs, "_run_page", lambda *a: (_ for _ in ()).throw(AssertionError("ran")))
     assert guide_outputs.with_outputs("guide/page", text, warnings.append) == page
+
+
+def _code_keys():
+    import code_keys
+
+    return code_keys
+
+
+def test_code_read_through_an_alias_is_traced_to_the_module_that_defines_it():
+    keys = _code_keys()
+    assert keys.roots_of_source("import locomotor as lm\nrm = lm.ReturnMap('slip')\nlm.plots.save\n") == \
+        {"locomotor.analysis.returnmap", "locomotor.plots"}
+    assert keys.roots_of_source("from locomotor import simulate, find_fixed_point\nsimulate\nfind_fixed_point\n") \
+        == {"locomotor.simulate", "locomotor.analysis.stability"}
+    # imported only to be re-exported: no dependency
+    assert keys.roots_of_source("from locomotor import simulate\n__all__ = ['simulate']\n") == set()
+
+
+def test_an_entry_depends_on_its_own_reproduction_not_on_the_others():
+    keys = _code_keys()
+    dilmac = keys.closure({"locomotor.reproduce.dilmac"})
+    assert {"locomotor.engine.codegen", "locomotor.model", "locomotor.models.slip"} <= set(dilmac)
+    # get_model imports every registered model by name
+    assert {f"locomotor.models.{m}" for m in ("rhex", "bslip", "steinkamp_hopper")} <= set(dilmac)
+    assert not {"locomotor.reproduce.steinkamp", "locomotor.reproduce.akh", "locomotor.cli"} & set(dilmac)
+
+
+def test_cache_keys_change_with_the_code_an_item_runs_only(monkeypatch):
+    keys = _code_keys()
+    names = [("gallery", "steinkamp-fig9"), ("gallery", "dilmac-ch2"), ("gallery", "akh-fig2"),
+             ("models", "slip")]
+    before = {n: pages.item_key(*n) for n in names}
+    real = keys._module_record
+
+    def edited(module):
+        def record(name):
+            r = real(name)
+            return {**r, "code": r["code"] + "edited"} if name == module else r
+        return record
+
+    monkeypatch.setattr(keys, "_module_record", edited("locomotor.reproduce.steinkamp"))
+    after = {n: pages.item_key(*n) for n in names}
+    assert [n for n in names if after[n] != before[n]] == [("gallery", "steinkamp-fig9")]
+    monkeypatch.setattr(keys, "_module_record", edited("locomotor.engine.kernel"))
+    after = {n: pages.item_key(*n) for n in names}
+    assert all(after[n] != before[n] for n in names)
+    # the engine's kernel is read as text by codegen, imported by no one
+    assert "locomotor.engine.kernel" in keys.closure({"locomotor.analysis.returnmap"})
+
+
+def test_a_docstring_edit_keeps_a_modules_code_hash():
+    keys = _code_keys()
+    code = 'def f(x):\n    """Doc."""\n    return x + 1\n'
+    first = keys._record(code, "locomotor")["code"]
+    assert keys._record(code.replace("Doc.", "Other words."), "locomotor")["code"] == first
+    assert keys._record(code.replace("x + 1", "x + 2"), "locomotor")["code"] != first

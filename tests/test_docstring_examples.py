@@ -18,6 +18,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "docs" / "_ext"))     # the extensions import each other
 _spec = importlib.util.spec_from_file_location("locomotor_pages", ROOT / "docs" / "_ext" / "locomotor_pages.py")
 pages = importlib.util.module_from_spec(_spec)
 sys.modules.setdefault("locomotor_pages", pages)

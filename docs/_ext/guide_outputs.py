@@ -4,20 +4,22 @@ namespace (as ``tests/test_doc_examples.py`` runs them), and what it printed
 and the figures it drew or wrote follow it on the page.
 
 A page's run is cached with the model pages (``locomotor_pages._cached``),
-keyed by the package's code and the page's text, so a warm build runs
-nothing; a page whose run is not in the cache (the package changed) is read
-again.  An example that raises fails the build (a warning under ``-W``), as
+keyed by the page's text and the code its examples use (the package modules
+they import and those modules' dependencies, ``code_keys``), so a warm build
+runs nothing and an edit elsewhere in the package runs nothing either; a page
+whose run is not in the cache (code it uses changed) is read again.  An example that raises fails the build (a warning under ``-W``), as
 it fails the tests.
 """
 from __future__ import annotations
 
 import contextlib
-import hashlib
+import inspect
 import io
 import os
 import re
 from pathlib import Path
 
+import code_keys
 import locomotor_pages as pages
 
 DOCS_DIR = Path(__file__).resolve().parent.parent
@@ -28,7 +30,13 @@ MAX_OUTPUT_LINES = 40     # a longer output is cut, saying how much
 
 
 def _run_key(text: str) -> str:
-    return hashlib.sha256(text.encode()).hexdigest()[:12]
+    """The page's text and the code its examples use."""
+    code = "\n".join(m.group(1) for m in FENCE.finditer(text))
+    try:
+        roots = code_keys.roots_of_source(code)
+    except SyntaxError:     # the run fails and says so; the text alone keys it
+        roots = set()
+    return code_keys.key_of(roots, text, _RUN_PAGE_SOURCE)
 
 
 def _run_page(docname: str, text: str, folder: Path) -> dict:
@@ -66,6 +74,9 @@ def _run_page(docname: str, text: str, folder: Path) -> dict:
     return {"docname": docname, "blocks": blocks}
 
 
+_RUN_PAGE_SOURCE = inspect.getsource(_run_page)
+
+
 def _output_markdown(block: dict, image_dir: str) -> str:
     parts = []
     output = block["output"].rstrip()
@@ -83,7 +94,7 @@ def with_outputs(docname: str, text: str, warn) -> str:
     """The page's Markdown with each python block followed by its output."""
     if not FENCE.search(text):
         return text
-    record, folder = pages._cached("guide", f"{docname.replace('/', '-')}-{_run_key(text)}",
+    record, folder = pages._cached("guide", docname.replace("/", "-"), _run_key(text),
                                    lambda f: _run_page(docname, text, f))
     if not record.get("ok"):
         warn(f"docs/{docname}.md: an example failed: {record['error']}\n{record.get('traceback', '')}")
@@ -100,7 +111,7 @@ def _cached_run_missing(docname: str, srcdir: Path) -> bool:
     if not path.is_file():
         return False
     text = path.read_text()
-    folder = pages.CACHE / pages.source_key() / "guide" / f"{docname.replace('/', '-')}-{_run_key(text)}"
+    folder = pages.CACHE / "guide" / docname.replace("/", "-") / _run_key(text)
     return bool(FENCE.search(text)) and not (folder / "record.json").is_file()
 
 

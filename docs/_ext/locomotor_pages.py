@@ -5,16 +5,15 @@ Everything is listed from the code (``locomotor.models.REGISTRY``,
 ``locomotor.reproduce.ENTRIES``, ``locomotor.__all__``), so a new model,
 entry or public name appears without editing the docs.  What takes time (a
 model's fixed point and figure, an entry's run) is cached under
-``docs/_build/cache/<key>/``, the key a hash of the package's code with its
-docstrings and comments left out (``source_key``): a docstring edit rebuilds
-only the pages, a code change recomputes everything.
+``docs/_build/cache/<kind>/<name>/<key>/``, the key a hash of the code the
+item runs, docstrings and comments left out (``item_key``): a docstring edit
+rebuilds only the pages, a code change recomputes the items that run it.
 
 Run as a script (``python docs/_ext/locomotor_pages.py``) it fills the cache
 without Sphinx and prints each item's time.
 """
 from __future__ import annotations
 
-import ast
 import functools
 import hashlib
 import inspect
@@ -29,6 +28,8 @@ import time
 import traceback
 from pathlib import Path
 
+import code_keys
+
 DOCS = Path(__file__).resolve().parent.parent
 ROOT = DOCS.parent
 PACKAGE = ROOT / "locomotor"
@@ -38,6 +39,7 @@ CACHE = Path(os.environ.get("LOCOMOTOR_DOCS_CACHE", DOCS / "_build" / "cache"))
 # entries and guide pages ("guide/first-gait") named here, comma-separated;
 # the others are left out (models, gallery) or shown without their outputs
 # (guide).  Unset: everything.
+code_keys.STORE = CACHE / "code-keys.json"
 SUBSET = {s.strip() for s in os.environ.get("LOCOMOTOR_DOCS_SUBSET", "").split(",") if s.strip()}
 
 
@@ -46,36 +48,48 @@ def in_subset(name: str) -> bool:
 
 
 # -- the cache key ------------------------------------------------------------
-def _without_docstrings(tree: ast.AST) -> ast.AST:
-    for node in ast.walk(tree):
-        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):
-            body = node.body
-            if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant) \
-                    and isinstance(body[0].value.value, str):
-                node.body = body[1:] or [ast.Pass()]
-    return tree
+_without_docstrings = code_keys.without_docstrings
 
 
-@functools.lru_cache(maxsize=1)
-def source_key() -> str:
-    """A hash of what the package computes: every module's syntax tree without
-    docstrings (comments are not in the tree), plus the source of this file's
-    functions that compute (not of those that only write pages)."""
-    import inspect
+def item_key(kind: str, name: str) -> str:
+    """The cache key of a model page's or gallery entry's computed part: the
+    code it runs (the package modules it depends on, ``code_keys``, and the
+    source of the functions here that compute it), so that editing one
+    reproduction recomputes its entry only and a docstring edit recomputes
+    nothing.  (A guide page's key: ``guide_outputs._run_key``.)"""
+    if kind == "models":
+        from locomotor.models import REGISTRY
 
-    h = hashlib.sha256()
-    for path in sorted(PACKAGE.rglob("*.py")):
-        h.update(str(path.relative_to(ROOT)).encode())
-        h.update(ast.dump(_without_docstrings(ast.parse(path.read_text()))).encode())
-    for fn in (_diagram, _model_record, _entry_record):
-        h.update(inspect.getsource(fn).encode())
-    return h.hexdigest()[:16]
+        fns, roots = (_diagram, _model_record), {REGISTRY[name][0]}
+        extra = [repr(REGISTRY[name])]
+    else:
+        from locomotor.reproduce import ENTRIES
+
+        entry = ENTRIES[name]
+        fns, roots = (_entry_record,), {entry.target.split(":")[0], "locomotor.reproduce"}
+        # a report read by name at run time (reproduce._lazy_report) is in the closure's cells
+        for cell in getattr(entry.report, "__closure__", None) or ():
+            if isinstance(cell.cell_contents, str) and ":" in cell.cell_contents:
+                roots.add(cell.cell_contents.split(":")[0])
+        if entry.report is not None:
+            roots.add(entry.report.__module__)
+        extra = [entry.target, repr(REDUCED.get(name))]
+    sources = [_source_of(fn) for fn in fns]
+    for source in sources:
+        roots |= code_keys.roots_of_source(source)
+    return code_keys.key_of(roots, *sources, *extra)
 
 
-def _cached(kind: str, name: str, compute) -> tuple[dict, Path]:
-    """(record, folder) of ``compute(folder)``, computed once per source key.
+@functools.lru_cache(maxsize=None)
+def _source_of(fn) -> str:
+    return inspect.getsource(fn)
+
+
+def _cached(kind: str, name: str, key: str, compute) -> tuple[dict, Path]:
+    """(record, folder) of ``compute(folder)``, computed once per ``key``; a
+    record of an older key of the same item is removed when it is replaced.
     A record is written last, so a build killed half way recomputes the item."""
-    folder = CACHE / source_key() / kind / name
+    folder = CACHE / kind / name / key
     record = folder / "record.json"
     if record.is_file():
         return json.loads(record.read_text()), folder
@@ -88,8 +102,9 @@ def _cached(kind: str, name: str, compute) -> tuple[dict, Path]:
         result = {"ok": False, "error": f"{type(exc).__name__}: {exc}",
                   "traceback": traceback.format_exc()}
     result["seconds"] = round(time.perf_counter() - start, 2)
-    if folder.exists():
-        shutil.rmtree(folder)
+    if folder.parent.exists():
+        for older in folder.parent.iterdir():
+            shutil.rmtree(older, ignore_errors=True)
     folder.parent.mkdir(parents=True, exist_ok=True)
     shutil.move(str(work), folder)
     if result["ok"]:
@@ -659,7 +674,7 @@ def generate(warn=print, progress=lambda item, seconds: None) -> dict[str, float
     def built(kind, label, name, make):
         """A model page's or gallery entry's record from the cache (made on a
         miss), its time noted and shown, a warning (so the build fails) if it failed."""
-        record, folder = _cached(kind, name, make)
+        record, folder = _cached(kind, name, item_key(kind, name), make)
         timings[f"{label} {name}"] = record["seconds"]
         progress(f"{label} {name}", record["seconds"])
         if not record.get("ok"):
@@ -708,13 +723,19 @@ def generate(warn=print, progress=lambda item, seconds: None) -> dict[str, float
          "| entry | result | paper vs computed | seconds | figure |", "|---|---|---|---|---|", *cards, "",
          "```{toctree}", ":hidden:", "", *entries, "```", ""]))
     _write(GENERATED / "api.md", _api_page())
+    code_keys.save_records()
     for kind, names in (("models", models), ("gallery", entries)):
         for page in (GENERATED / kind).glob("*.md"):   # of a model or entry no longer built
             if page.stem not in names and page.stem != "index":
                 page.unlink()
-    for stale in CACHE.iterdir():     # the results of code that no longer exists
-        if stale.is_dir() and stale.name != source_key():
+    CACHE.mkdir(parents=True, exist_ok=True)
+    for stale in CACHE.iterdir():     # an older layout's folders (one per hash of the whole package)
+        if stale.is_dir() and stale.name not in ("models", "gallery", "guide"):
             shutil.rmtree(stale, ignore_errors=True)
+    for kind, names in (("models", REGISTRY), ("gallery", ENTRIES)):
+        for stale in (CACHE / kind).glob("*"):     # of a model or entry that no longer exists
+            if stale.name not in names:
+                shutil.rmtree(stale, ignore_errors=True)
     return timings
 
 
@@ -766,10 +787,12 @@ def setup(app):
         timings = generate(warn=logger.warning)
         logger.info(f"locomotor pages: {len(timings)} model pages and gallery entries in "
                     f"{time.perf_counter() - start:.1f} s (first computed in {sum(timings.values()):.1f} s; "
-                    f"cache {CACHE / source_key()})")
+                    f"cache {CACHE})")
 
     # before Sphinx lists the source files, so that autosummary finds the API page
     app.connect("config-inited", on_init)
+    # with the guide pages' records, read after on_init
+    app.connect("build-finished", lambda app, exc: code_keys.save_records())
     return {"parallel_read_safe": True, "parallel_write_safe": True}
 
 
