@@ -48,13 +48,45 @@ def _positive(value, what: str) -> float:
 
 
 def point3(pt) -> tuple[float, float, float]:
-    """A point as (x, y, z): a 2-point (x, z) lies in the plane y = 0."""
+    """A point as (x, y, z): a 2-point (x, z) lies in the plane y = 0.
+
+    Parameters
+    ----------
+    pt : tuple of float
+        (x, z) or (x, y, z).
+
+    Returns
+    -------
+    tuple of float
+        (x, y, z).
+
+    Examples
+    --------
+    >>> from locomotor.drawing import point3
+    >>> point3((1.0, 2.0))
+    (1.0, 0.0, 2.0)
+    """
     return (pt[0], 0.0, pt[1]) if len(pt) == 2 else tuple(pt)
 
 
 @dataclass(frozen=True)
 class Line:
-    """A polyline through ``points``."""
+    """A polyline through ``points``.
+
+    Parameters
+    ----------
+    points : sequence of (x, z) or (x, y, z)
+        The vertices (at least two).
+    color : str, optional
+        A CSS colour.
+    width : float, optional
+        The line width in pixels (> 0).
+
+    Raises
+    ------
+    ModelError
+        A point is not numbers, there are fewer than two, or the width is not positive.
+    """
 
     points: tuple
     color: str = "black"
@@ -72,7 +104,26 @@ class Line:
 @dataclass(frozen=True)
 class Spring:
     """A spring from ``start`` to ``end``, drawn as a zigzag of ``coils``
-    coils of half-width ``radius`` between two short straight ends."""
+    coils of half-width ``radius`` between two short straight ends.
+
+    Parameters
+    ----------
+    start, end : (x, z) or (x, y, z)
+        The ends.
+    coils : int, optional
+        The number of coils (>= 1).
+    radius : float, optional
+        The zigzag's half-width (> 0).
+    color : str, optional
+        A CSS colour.
+    width : float, optional
+        The line width in pixels (> 0).
+
+    Raises
+    ------
+    ModelError
+        An end is not a point, or coils, radius or width is out of range.
+    """
 
     start: tuple
     end: tuple
@@ -100,7 +151,26 @@ class Spring:
 
 @dataclass(frozen=True)
 class Circle:
-    """A circle (a disc with ``fill``) of ``radius`` about ``center``."""
+    """A circle (a disc with ``fill``) of ``radius`` about ``center``.
+
+    Parameters
+    ----------
+    center : (x, z) or (x, y, z)
+        The centre.
+    radius : float
+        The radius (> 0).
+    color : str, optional
+        A CSS colour of the outline.
+    fill : str, optional
+        A CSS colour inside (None: not filled).
+    width : float, optional
+        The line width in pixels (> 0).
+
+    Raises
+    ------
+    ModelError
+        The centre is not a point, or radius or width is not positive.
+    """
 
     center: tuple
     radius: float
@@ -120,7 +190,24 @@ class Circle:
 
 @dataclass(frozen=True)
 class Polygon:
-    """A closed polygon through ``points`` (filled with ``fill``)."""
+    """A closed polygon through ``points`` (filled with ``fill``).
+
+    Parameters
+    ----------
+    points : sequence of (x, z) or (x, y, z)
+        The vertices (at least three).
+    color : str, optional
+        A CSS colour of the outline.
+    fill : str, optional
+        A CSS colour inside (None: not filled).
+    width : float, optional
+        The line width in pixels (> 0).
+
+    Raises
+    ------
+    ModelError
+        A point is not numbers, there are too few, or the width is not positive.
+    """
 
     points: tuple
     color: str = "black"
@@ -140,7 +227,22 @@ class Polygon:
 class Ground:
     """The ground line z = offset + x tan(slope) (slope in radians,
     positive uphill in +x), drawn across the whole view; in a top view it
-    is not drawn."""
+    is not drawn.
+
+    Parameters
+    ----------
+    slope : float, optional
+        The slope in radians, in (-pi/2, pi/2).
+    offset : float, optional
+        The height at x = 0.
+    color : str, optional
+        A CSS colour.
+
+    Raises
+    ------
+    ModelError
+        The slope is out of range or the offset not finite.
+    """
 
     slope: float = 0.0
     offset: float = 0.0
@@ -167,7 +269,23 @@ Shape = Line | Spring | Circle | Polygon | Ground
 
 def shape_points(shape) -> list[tuple[float, float, float]]:
     """The 3-points a shape reaches (a circle's extremes along each axis);
-    none for the ground, which spans any view."""
+    none for the ground, which spans any view.
+
+    Parameters
+    ----------
+    shape : Line, Spring, Circle, Polygon or Ground
+        The shape.
+
+    Returns
+    -------
+    list of (float, float, float)
+
+    Examples
+    --------
+    >>> from locomotor.drawing import Circle, shape_points
+    >>> shape_points(Circle((0.0, 1.0), 0.5))
+    [(-0.5, 0.0, 1.0), (0.5, 0.0, 1.0), (0.0, -0.5, 1.0), (0.0, 0.5, 1.0), (0.0, 0.0, 0.5), (0.0, 0.0, 1.5)]
+    """
     if isinstance(shape, (Line, Polygon)):
         return [point3(p) for p in shape.points]
     if isinstance(shape, Spring):
@@ -180,7 +298,17 @@ def shape_points(shape) -> list[tuple[float, float, float]]:
 
 
 def dims_of(shape) -> int:
-    """2 when every point of the shape is an (x, z) pair, else 3."""
+    """2 when every point of the shape is an (x, z) pair, else 3.
+
+    Parameters
+    ----------
+    shape : Line, Spring, Circle, Polygon or Ground
+        The shape.
+
+    Returns
+    -------
+    int
+    """
     if isinstance(shape, (Line, Polygon)):
         return max(len(p) for p in shape.points)
     if isinstance(shape, Spring):

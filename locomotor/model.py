@@ -86,7 +86,40 @@ def check_number(name: str, value, low: float = -math.inf, high: float = math.in
                  unit: str = "") -> float:
     """``value`` as a float, or a ModelError naming ``name`` and the range
     (open at both ends unless ``closed`` is "low", "high" or "both");
-    booleans and strings are not numbers here."""
+    booleans and strings are not numbers here.
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, as the error message says it.
+    value : float or int
+        The value to check.
+    low, high : float, optional
+        The ends of the allowed range (default: the whole real line).
+    closed : {"", "low", "high", "both"}, optional
+        The ends that belong to the range.
+    unit : str, optional
+        Written after the range in the message.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ModelError
+        ``value`` is not a number, is NaN or lies outside the range.
+
+    Examples
+    --------
+    >>> from locomotor.model import check_number
+    >>> check_number("rtol", 1e-9, 0.0, 1.0)
+    1e-09
+    >>> check_number("rtol", 2, 0.0, 1.0)
+    Traceback (most recent call last):
+    ...
+    locomotor.model.ModelError: rtol = 2 is out of range; allowed: (0, 1)
+    """
     if type(value) is float and low < value < high:  # inside the range, whichever ends are closed
         return value
     allowed = _range_text(low, high, closed) + (f" {unit}" if unit else "")
@@ -105,7 +138,36 @@ def check_number(name: str, value, low: float = -math.inf, high: float = math.in
 
 def check_integer(name: str, value, low: int = 1, high: int = INT64_MAX) -> int:
     """``value`` as an int in [low, high] (the engine's int64 at most), or a
-    ModelError naming ``name`` and the range; booleans are not integers here."""
+    ModelError naming ``name`` and the range; booleans are not integers here.
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, as the error message says it.
+    value : int
+        The value to check.
+    low, high : int, optional
+        The ends of the allowed range, both allowed (default 1 to 2**63 - 1).
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    ModelError
+        ``value`` is not an integer (a bool is not) or lies outside [low, high].
+
+    Examples
+    --------
+    >>> from locomotor.model import check_integer
+    >>> check_integer("crossings", 3)
+    3
+    >>> check_integer("crossings", 0)
+    Traceback (most recent call last):
+    ...
+    locomotor.model.ModelError: crossings = 0 is out of range; allowed: integers in [1, 9223372036854775807]
+    """
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
         raise ModelError(f"{name} = {value!r} is not an integer; allowed: integers in [{low}, {high}]")
     if not low <= value <= high:
@@ -117,7 +179,22 @@ class ParamVector(np.ndarray):
     """A model's parameter vector whose entries are also attributes by name
     (``p.k``), as model functions read them: in compiled code the generator
     turns ``p.k`` into ``p[i]``; called from Python, a model function reads
-    the attribute of this array."""
+    the attribute of this array.
+
+    Parameters
+    ----------
+    values : array_like of float
+        The parameter values, in declaration order (then the derived ones).
+    names : tuple of str
+        The name of each entry.
+
+    Examples
+    --------
+    >>> from locomotor.model import ParamVector
+    >>> p = ParamVector([20000.0, 80.0], ("k", "m"))
+    >>> p.k, p.m
+    (20000.0, 80.0)
+    """
 
     def __new__(cls, values, names: tuple[str, ...]):
         obj = np.asarray(values, dtype=np.float64).view(cls)
@@ -145,7 +222,17 @@ class StateLayout:
     compiled as ``x[first + stride * i]``.  A family is either declared
     (:attr:`Mode.families`) or implied by numbered names: states ``fx0``,
     ``fx1``, ... ``fx5`` (numbered from 0, evenly spaced in the vector, no
-    state called ``fx``) form the family ``fx``."""
+    state called ``fx``) form the family ``fx``.
+
+    Parameters
+    ----------
+    mode : str
+        The mode's name (for error messages).
+    names : tuple of str
+        The states in vector order.
+    families : mapping of str to (int, int, int)
+        Each family's first entry, stride and count; :meth:`of` finds them.
+    """
 
     mode: str
     names: tuple[str, ...]
@@ -197,7 +284,15 @@ class StateVector(np.ndarray):
     name (``x.z``, ``dx.zdot = ...``, ``x.fx[i]``), as model functions read
     and write them: in compiled code the generator turns ``x.z`` into
     ``x[i]``; called from Python (a reference executor, a test), a model
-    function gets this view of the same memory (:meth:`Mode.named`)."""
+    function gets this view of the same memory (:meth:`Mode.named`).
+
+    Parameters
+    ----------
+    values : array_like of float
+        The state (a view of it is returned, sharing its memory).
+    layout : StateLayout
+        Where each named state sits.
+    """
 
     def __new__(cls, values, layout: StateLayout):
         obj = np.asarray(values, dtype=np.float64).view(cls)
@@ -249,7 +344,15 @@ class Helper:
     argument name to the mode whose layout it has, so that the helper reads
     ``x.z`` (``Helper(leg_force, x="stance")``).  Plain functions in
     ``Model.helpers`` bind no states (they may still take states and index
-    them by position, or take numbers)."""
+    them by position, or take numbers).
+
+    Parameters
+    ----------
+    fn : callable
+        The helper function, called from the model's functions.
+    **states : str
+        Argument name -> the mode whose state layout that argument has.
+    """
 
     fn: Callable
     states: Mapping[str, str] = field(default_factory=dict)
@@ -269,6 +372,28 @@ class Param:
 
     The range is open at both ends unless ``closed`` names the ends that are
     allowed (``"low"``, ``"high"`` or ``"both"``).
+
+    Parameters
+    ----------
+    name : str
+        The name, read in model functions as ``p.name``.
+    default : float
+        The value used when none is given.
+    unit : str, optional
+        The unit, shown in tables and messages.
+    low, high : float, optional
+        The ends of the valid range (default: unbounded).
+    closed : {"", "low", "high", "both"}, optional
+        The ends that are themselves valid.
+    doc : str, optional
+        One line saying what the parameter is.
+
+    Examples
+    --------
+    >>> from locomotor import Param
+    >>> k = Param("k", 20000.0, "N/m", 0.0, closed="")
+    >>> k.range_text(), k.check(1.5e4)
+    ('(0, inf)', 15000.0)
     """
 
     name: str
@@ -320,6 +445,32 @@ class Event:
     touchdown, -1, reset=touch, args=(2,))`` calls ``touchdown(x, x_entry,
     tau, p, 2)`` and ``touch(x, p, x_new, 2)``, so that one function serves
     every leg (the literal is written into the generated call).
+
+    Parameters
+    ----------
+    name : str
+        The event's name (events, sections and outcomes refer to it).
+    threshold : callable
+        ``threshold(x, x_entry, tau, p)``; the event happens where it crosses zero.
+    direction : {-1, 0, 1}, optional
+        The crossings that count: falling, both, rising.
+    target : str, optional
+        The mode entered (a transition).
+    reset : callable, optional
+        The transition map ``reset(x, p, x_new)``.
+    terminal : str, optional
+        The reason a run ends here with outcome ``fell``.
+    when : callable, optional
+        A condition ``when(x, x_entry, tau, p)``; a crossing where it is false is ignored.
+    doc : str, optional
+        One line saying what the event is.
+    args : tuple of int or float, optional
+        Literal arguments appended to the event's function calls.
+
+    Raises
+    ------
+    ModelError
+        ``args`` holds anything but finite int or float literals.
     """
 
     name: str
@@ -360,6 +511,34 @@ class Mode:
     ``x.slow[k]``.  ``max_step`` caps the steps in this mode (the
     time scale of a threshold that is not polynomial along the flow, which a
     long step could step over; the run's own ``max_step`` applies as well).
+
+    Parameters
+    ----------
+    name : str
+        The mode's name.
+    states : tuple of str
+        The state names, in vector order.
+    flow : callable
+        The vector field ``flow(x, p, dx)``, writing the derivative into ``dx``.
+    events : tuple of Event, optional
+        The events that end or mark a stretch of this mode.
+    closed_form : callable, optional
+        The exact flow, replacing integration.
+    closed_form_step : callable, optional
+        The spacing at which thresholds are sampled along ``closed_form``.
+    symmetry : tuple of float, optional
+        The signs (+-1) of a time-reversal involution on the states.
+    doc : str, optional
+        One line saying what the mode is.
+    families : mapping of str to tuple of str, optional
+        Declared families of indexed states.
+    max_step : float, optional
+        The largest step in this mode (> 0).
+
+    Raises
+    ------
+    ModelError
+        ``max_step`` is not a positive number.
     """
 
     name: str
@@ -411,6 +590,27 @@ class Section:
     ``check_fixed(params, fixed)`` (optional) raises :class:`ModelError`
     naming the constant when the section constants leave no point to lift
     (an energy below that of the lowest apex).
+
+    Parameters
+    ----------
+    name : str
+        The section's name.
+    mode, event : str
+        The mode and the event of that mode at which the section lies.
+    coords : tuple of str
+        The names of the reduced coordinates.
+    lift : callable
+        ``lift(z, p, s, x)``: the full state from the reduced point ``z``.
+    reduce : callable
+        ``reduce(x, p, s, z)``: the reduced point of a state.
+    fixed : tuple of Param, optional
+        The section's own constants, passed to ``lift`` and ``reduce`` as ``s``.
+    check : callable, optional
+        ``check(z, params, fixed)``: raises ModelError for a point that cannot be lifted.
+    doc : str, optional
+        One line saying what the section is.
+    check_fixed : callable, optional
+        ``check_fixed(params, fixed)``: raises ModelError for constants that leave no point.
     """
 
     name: str
@@ -438,7 +638,23 @@ class SymmetricOrbitSpec:
     fixed set of the stance symmetry (mid-stance) with energy E, leg length
     zeta_b and pitch rate thetadot_b, or None where E is too low for it.
     ``pitch`` / ``pitch_rate`` name the flight's pitch states (None: no
-    pitch, one unknown zeta_b)."""
+    pitch, one unknown zeta_b).
+
+    Parameters
+    ----------
+    mid_stance : callable
+        ``mid_stance(p, E, zeta_b, thetadot_b)``: the mid-stance state, or None.
+    stance, flight : str, optional
+        The names of the stance and flight modes.
+    liftoff, touchdown : str, optional
+        The names of the events that leave stance and flight.
+    height, vertical_speed : str, optional
+        The flight states of height and vertical speed.
+    pitch, pitch_rate : str, optional
+        The flight's pitch states (None: no pitch).
+    stance_params : tuple of str, optional
+        The parameters the stance phase reads.
+    """
 
     mid_stance: Callable
     stance: str = "stance"
@@ -498,6 +714,51 @@ class Model:
     mode does not have is a :class:`ModelError` naming the function, the
     state and the mode's states.  Positional subscripts (``x[2]``) still
     compile unchanged.
+
+    Parameters
+    ----------
+    name : str
+        The model's name.
+    params : tuple of Param
+        The parameters, in the order of the parameter vector.
+    modes : tuple of Mode
+        The modes.
+    sections : tuple of Section, optional
+        The Poincare sections (the first is the default one).
+    initial_mode : str, optional
+        The mode a run starts in by default.
+    x0 : mapping of str to float, optional
+        The default start state by name.
+    presets : mapping of str to mapping, optional
+        Preset name -> parameter overrides.
+    initial_conditions : mapping, optional
+        Name -> ``(mode, {state: value})``.
+    helpers : tuple of callable or Helper, optional
+        Functions the model's functions call.
+    constants : mapping of str to float, optional
+        Module-level constants of the generated module.
+    derived : mapping of str to callable, optional
+        Derived parameter name -> its function of the parameters.
+    doc : str, optional
+        The model's description (its page's text).
+    no_gait_reason : str, optional
+        Why the defaults have no gait (None: they have one).
+    symmetric_orbit : SymmetricOrbitSpec, optional
+        What the symmetric-orbit shooting needs.
+    drawing : callable, optional
+        ``drawing(mode, x, p)``: the shapes of the model in a state.
+
+    Raises
+    ------
+    ModelError
+        The declaration is inconsistent (the message names what and where).
+
+    Examples
+    --------
+    >>> import locomotor as lm
+    >>> model = lm.get_model("slip")
+    >>> [m.name for m in model.modes], model.sections[0].name
+    (['flight', 'stance'], 'apex')
     """
 
     name: str

@@ -33,7 +33,23 @@ class NotARegularFile(OSError):
 
 def output_target(path) -> Path:
     """The file that writing ``path`` writes: the end of its symbolic links.
-    An ``OSError`` when it exists and is not a regular file."""
+    An ``OSError`` when it exists and is not a regular file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The path to be written.
+
+    Returns
+    -------
+    pathlib.Path
+        The resolved target.
+
+    Raises
+    ------
+    NotARegularFile
+        The path exists and is a folder, a device or a FIFO.
+    """
     target = Path(os.path.realpath(path))
     try:
         st = os.stat(target)
@@ -48,7 +64,25 @@ def output_target(path) -> Path:
 def write_file(path, write) -> Path:
     """Make ``path`` (:func:`output_target`) by ``write(tmp)``, which writes
     a temporary file with the same suffix beside the target, then a rename.
-    An existing file keeps its permission bits; a new one gets 0644."""
+    An existing file keeps its permission bits; a new one gets 0644.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to make.
+    write : callable
+        ``write(tmp)`` writes the content to the temporary file ``tmp``.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    NotARegularFile
+        The path exists and is not a regular file.
+    """
     target = output_target(path)
     target.parent.mkdir(parents=True, exist_ok=True)
     try:
@@ -70,6 +104,20 @@ def write_file(path, write) -> Path:
 
 
 def write_text(path, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` by :func:`write_file`'s rule.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to make.
+    text : str
+        Its content.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     def fill(tmp):
         with open(tmp, "w", encoding="utf-8") as fh:
             fh.write(text)
@@ -77,16 +125,58 @@ def write_text(path, text: str) -> Path:
 
 
 def copy_file(source, path) -> Path:
+    """Copy the file ``source`` to ``path`` by :func:`write_file`'s rule.
+
+    Parameters
+    ----------
+    source : str or os.PathLike
+        The file copied.
+    path : str or os.PathLike
+        The file to make.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     return write_file(path, lambda tmp: shutil.copyfile(source, tmp))
 
 
 def figure_format(fig, path) -> str:
-    """The path's suffix when matplotlib writes that format, else PNG."""
+    """The path's suffix when matplotlib writes that format, else PNG.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure to be written.
+    path : str or os.PathLike
+        The file name.
+
+    Returns
+    -------
+    str
+        A matplotlib format name (``"png"``, ``"svg"``, ``"pdf"``, ...).
+    """
     suffix = Path(path).suffix.lower().lstrip(".")
     return suffix if suffix in fig.canvas.get_supported_filetypes() else "png"
 
 
 def save_figure(fig, path, dpi: int = 110) -> Path:
-    """Write ``fig`` to exactly ``path`` (not closing it)."""
+    """Write ``fig`` to exactly ``path`` (not closing it).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    path : str or os.PathLike
+        The file; its suffix gives the format.
+    dpi : int, optional
+        Resolution of a raster format.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     fmt = figure_format(fig, path)
     return write_file(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format=fmt))

@@ -37,7 +37,25 @@ TITLES = {"max_modulus": "Largest eigenvalue modulus max |λ| (the gait is stabl
 def time_unit(model) -> str:
     """The unit of the model's time: seconds when its parameters carry SI
     units (a mass in kg, a length in m...), else the model is dimensionless
-    (time scaled, e.g. by sqrt(l/g)) and says "time units"."""
+    (time scaled, e.g. by sqrt(l/g)) and says "time units".
+
+    Parameters
+    ----------
+    model : Model
+        The model.
+
+    Returns
+    -------
+    str
+        ``"s"`` or ``"time units"``.
+
+    Examples
+    --------
+    >>> import locomotor as lm
+    >>> from locomotor.plots import time_unit
+    >>> time_unit(lm.get_model("slip")), time_unit(lm.get_model("simplest-walker"))
+    ('s', 'time units')
+    """
     for q in model.params:
         if _SI_TOKENS & set(re.split(r"[\s/^()*0-9.-]+", q.unit or "")):
             return "s"
@@ -73,7 +91,23 @@ def plot_trajectory(traj: Trajectory, states: Sequence[str] | None = None, axes=
     """Each state against time, modes shaded, events as vertical lines.
 
     ``dense`` > 0 resamples at that many evenly spaced times (the engine's
-    steps are long where the flow is smooth)."""
+    steps are long where the flow is smooth).
+
+    Parameters
+    ----------
+    traj : Trajectory
+        The run.
+    states : sequence of str, optional
+        The states drawn, one axis each (default: all).
+    axes : array of matplotlib.axes.Axes, optional
+        Where to draw, one per state (default: a new figure).
+    dense : int, optional
+        Resample at this many times (0: the run's own samples).
+
+    Returns
+    -------
+    numpy.ndarray of matplotlib.axes.Axes
+    """
     plt = pyplot()
     names = list(states) if states else [s for s in dict.fromkeys(
         s for m in traj.model.modes for s in m.states)]
@@ -105,7 +139,31 @@ def plot_trajectory(traj: Trajectory, states: Sequence[str] | None = None, axes=
 
 def map_curve(rmap, lo: float, hi: float, n: int = 200) -> tuple[np.ndarray, np.ndarray]:
     """A 1-D return map evaluated at ``n`` points of [lo, hi] (one compiled
-    batch); NaN where the map is undefined (the model fell, ...)."""
+    batch); NaN where the map is undefined (the model fell, ...).
+
+    Parameters
+    ----------
+    rmap : ReturnMap
+        A map with one coordinate.
+    lo, hi : float
+        The interval.
+    n : int, optional
+        The number of points.
+
+    Returns
+    -------
+    z, image : numpy.ndarray
+        The points and R(z) at each (NaN where undefined: an apex of 0.9 m
+        at this energy is below the touchdown height).
+
+    Examples
+    --------
+    >>> import locomotor as lm
+    >>> from locomotor.plots import map_curve
+    >>> z, image = map_curve(lm.ReturnMap("slip", "apex", fixed={"E": 1900.0}), 0.9, 1.1, 3)
+    >>> z, image.round(6)
+    (array([0.9, 1. , 1.1]), array([     nan, 0.936513, 0.987476]))
+    """
     zs = np.linspace(lo, hi, n)
     images, _, statuses = rmap.batch(zs[:, None])
     values = np.where(statuses == st.SECTION, images[:, 0], np.nan)
@@ -115,7 +173,25 @@ def map_curve(rmap, lo: float, hi: float, n: int = 200) -> tuple[np.ndarray, np.
 def plot_iterates(it: Iterates, coords: Sequence[str], ax=None, fixed_point=None, rmap=None):
     """A cobweb (1-D maps) or the iterates in the plane of the first two
     coordinates.  With ``rmap`` (the map that made the iterates), a 1-D
-    cobweb also shows the map itself over the plotted range."""
+    cobweb also shows the map itself over the plotted range.
+
+    Parameters
+    ----------
+    it : Iterates
+        The iterates (:meth:`ReturnMap.iterate`).
+    coords : sequence of str
+        The section's coordinate names (axis labels).
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default: a new figure).
+    fixed_point : array_like, optional
+        Marked when given.
+    rmap : ReturnMap, optional
+        The map that made the iterates, drawn under a 1-D cobweb.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+    """
     plt = pyplot()
     if ax is None:
         _, ax = plt.subplots(figsize=(4.5, 4.5))
@@ -149,7 +225,23 @@ def plot_iterates(it: Iterates, coords: Sequence[str], ax=None, fixed_point=None
 
 
 def flagship_figure(traj: Trajectory, it: Iterates, coords, fixed_point, path: str, rmap=None):
-    """Body path, states over time and the return-map iterates in one PNG."""
+    """Body path, states over time and the return-map iterates in one PNG.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        A run of the gait (its ``y`` and ``vy`` are drawn).
+    it : Iterates
+        Return-map iterates.
+    coords : sequence of str
+        The section's coordinate names.
+    fixed_point : array_like
+        The fixed point, marked on the map.
+    path : str
+        The PNG written.
+    rmap : ReturnMap, optional
+        The map, drawn under a 1-D cobweb.
+    """
     plt = pyplot()
     fig = plt.figure(figsize=(11, 6.5))
     gs = fig.add_gridspec(3, 2, width_ratios=[1.6, 1])
@@ -174,7 +266,24 @@ def flagship_figure(traj: Trajectory, it: Iterates, coords, fixed_point, path: s
 
 def save(fig, path, dpi: int = 110, tight: bool = False) -> str:
     """Write ``fig`` to exactly ``path`` (its folder made if missing; the
-    rule of :mod:`locomotor.outputs`) and close it; ``tight``: lay it out first."""
+    rule of :mod:`locomotor.outputs`) and close it; ``tight``: lay it out first.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure (closed after writing).
+    path : str or os.PathLike
+        The file; its suffix gives the format.
+    dpi : int, optional
+        Resolution of a raster format.
+    tight : bool, optional
+        Lay the figure out first.
+
+    Returns
+    -------
+    str
+        The path written.
+    """
     if tight:
         fig.tight_layout()
     try:
@@ -229,7 +338,23 @@ class BifurcationDiagram:
     ``curves``: every iterate of every branch (a period-n orbit has n),
     split where the stability changes; ``points``: every iterate of every
     computed point; ``specials``: every iterate of every special point;
-    ``branches``: (legend text, colour) per branch."""
+    ``branches``: (legend text, colour) per branch.
+
+    Attributes
+    ----------
+    param : str
+        The continued parameter.
+    xlabel, ylabel, title : str
+        The axis labels and the title.
+    curves : list of DiagramCurve
+        Every iterate of every branch, split where the stability changes.
+    points : list of DiagramMark
+        Every iterate of every computed point.
+    specials : list of DiagramMark
+        Every iterate of every special point.
+    branches : list of (str, str)
+        The legend text and colour of each branch.
+    """
 
     param: str
     xlabel: str
@@ -320,7 +445,24 @@ def bifurcation_diagram(results, coord: str | None = None) -> BifurcationDiagram
     """The :class:`BifurcationDiagram` of one or more :class:`ContinuationResult`:
     ``coord`` of the fixed point (default the first coordinate;
     ``"max_modulus"`` for max |lambda|) against the parameter.  Branches of
-    R^n show all n points of their orbits, and so do their special points."""
+    R^n show all n points of their orbits, and so do their special points.
+
+    Parameters
+    ----------
+    results : ContinuationResult or sequence of them
+        The branches.
+    coord : str, optional
+        The coordinate drawn, or ``"max_modulus"``.
+
+    Returns
+    -------
+    BifurcationDiagram
+
+    Raises
+    ------
+    ModelError
+        No points to draw, or an unknown ``coord``.
+    """
     results = list(results) if isinstance(results, (list, tuple)) else [results]
     results = [r for r in results if r.points]
     if not results:
@@ -403,7 +545,28 @@ def plot_bifurcation(results, coord: str | None = None, ax=None, labels: bool = 
     doubling, NS Neimark-Sacker, BP branch point, CR complex pair becoming
     real) where the labels do not overlap.  Branches of R^n show all n
     points of their orbits.  Drawn from :func:`bifurcation_diagram`, as the
-    report page's diagram is."""
+    report page's diagram is.
+
+    Parameters
+    ----------
+    results : ContinuationResult or sequence of them
+        The branches.
+    coord : str, optional
+        The coordinate drawn, or ``"max_modulus"``.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default: a new figure).
+    labels : bool, optional
+        Label the special points.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+
+    Raises
+    ------
+    ModelError
+        No points to draw, or an unknown ``coord``.
+    """
     plt = pyplot()
     diagram = results if isinstance(results, BifurcationDiagram) else bifurcation_diagram(results, coord)
     own = ax is None
@@ -450,7 +613,19 @@ def plot_bifurcation(results, coord: str | None = None, ax=None, labels: bool = 
 
 def plot_bifurcation_curve(curves, ax=None):
     """Curves of folds / period doublings (:class:`BifurcationCurve`) in the
-    plane of their two parameters."""
+    plane of their two parameters.
+
+    Parameters
+    ----------
+    curves : BifurcationCurve or sequence of them
+        The curves (:func:`~locomotor.continue_bifurcation`).
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default: a new figure).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+    """
     plt = pyplot()
     curves = list(curves) if isinstance(curves, (list, tuple)) else [curves]
     if ax is None:
@@ -515,6 +690,30 @@ def plot_sweep(store, var: str | None = None, *, x: str | None = None, y: str | 
     blank.  ``x``/``y`` choose the dims (default: the last two swept);
     other swept dims are fixed by ``select`` ({name: value}, nearest) or at
     their first value.
+
+    Parameters
+    ----------
+    store : str, os.PathLike or xarray.Dataset
+        A sweep store's folder, or its dataset.
+    var : str, optional
+        The variable drawn (default: the verdict); ``name[i]`` picks an entry.
+    x, y : str, optional
+        The swept dims on the axes (default: the last two).
+    select : dict, optional
+        Values of the other swept dims ({name: value}, nearest).
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default: a new figure).
+    path : str, optional
+        Write the figure there (and close it).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+
+    Raises
+    ------
+    ModelError
+        An unknown variable, dim or entry (the message lists the allowed ones).
     """
     from matplotlib.colors import BoundaryNorm, ListedColormap  # matplotlib only when drawing (see pyplot)
     from matplotlib.patches import Patch  # matplotlib (~0.3 s at import) only when a figure is drawn
@@ -604,7 +803,28 @@ def plot_basin(result, ax=None, path: str | None = None, *, by: str = "label"):
     on its grid: coloured by outcome (``by="label"``: converges, other
     orbit, fails, undecided) or by the returns a converging point took
     (``by="returns"``); the fixed point marked.  One coordinate: a strip over
-    the axis; two: the plane; more: not drawn (a ModelError)."""
+    the axis; two: the plane; more: not drawn (a ModelError).
+
+    Parameters
+    ----------
+    result : BasinResult
+        A basin (:func:`~locomotor.basin`).
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default: a new figure).
+    path : str, optional
+        Write the figure there (and close it).
+    by : {"label", "returns"}, optional
+        Colour by outcome or by returns to converge.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+
+    Raises
+    ------
+    ModelError
+        ``by`` is unknown, or the basin has more than two coordinates.
+    """
     from matplotlib.colors import BoundaryNorm, ListedColormap  # matplotlib only when drawing (see pyplot)
     from matplotlib.patches import Patch  # matplotlib only when drawing (see pyplot)
 
@@ -651,7 +871,26 @@ def plot_viability(result, ax=None, path: str | None = None):
     """A viability result (:func:`locomotor.analysis.robustness.viability`)
     over one section coordinate: which actions are viable from each state
     (filled), the kernel's states on top, each state's share of viable
-    actions beside."""
+    actions beside.
+
+    Parameters
+    ----------
+    result : ViabilityResult
+        A viability result (:func:`~locomotor.viability`) over one coordinate.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default: a new figure).
+    path : str, optional
+        Write the figure there (and close it).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+
+    Raises
+    ------
+    ModelError
+        The result has more than one coordinate.
+    """
     if len(result.axes) != 1:
         raise ModelError(f"viability over {len(result.axes)} coordinates cannot be drawn here; allowed: 1")
     plt = pyplot()

@@ -40,6 +40,27 @@ class Progress:
     work that ends within ``delay`` seconds.  Without tqdm installed the
     lines are used on a terminal too.  Use it as a context manager, or call
     :meth:`close`.
+
+    Parameters
+    ----------
+    desc : str
+        What is under way.
+    total : float, optional
+        The items to do (None: unknown).
+    unit : str or None, optional
+        The items' unit (None: no count, stages only).
+    initial : float, optional
+        The items already done.
+    stream : file, optional
+        Where it writes (default: stderr).
+    terminal : bool, optional
+        Draw a bar (default: whether ``stream`` is a terminal).
+    delay : float, optional
+        Seconds before anything shows.
+    line_every : float, optional
+        Seconds between plain lines off a terminal.
+    tick : float, optional
+        Seconds between the bar's clock updates.
     """
 
     def __init__(self, desc: str, total: float | None = None, *, unit: str | None = "it", initial: float = 0,

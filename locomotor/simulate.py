@@ -25,7 +25,20 @@ __all__ = ["simulate", "Trajectory", "EventRecord", "Outcome", "resolve_options"
 class Outcome:
     """How a run ended: ``status`` is one of completed, fell, zeno,
     section_not_reached, step_limit, event_limit, step_too_small, nonfinite;
-    ``reason`` names the terminal event for ``fell``."""
+    ``reason`` names the terminal event for ``fell``.
+
+    Attributes
+    ----------
+    status : str
+        completed, fell, zeno, section_not_reached, step_limit, event_limit,
+        step_too_small, nonfinite, out_of_memory or interrupted.
+    message : str
+        The status in words.
+    reason : str or None
+        The terminal event's reason, for ``fell``.
+    ok : bool
+        Whether the run completed.
+    """
 
     status: str
     message: str
@@ -41,6 +54,23 @@ class Outcome:
 
 @dataclass(frozen=True)
 class EventRecord:
+    """One logged event of a run.
+
+    Attributes
+    ----------
+    t : float
+        The event's time.
+    name : str
+        The event's name.
+    from_mode : str
+        The mode it happened in.
+    to_mode : str or None
+        The mode after it (its own for an observer, None for a terminal event).
+    x_before : numpy.ndarray
+        The state just before, in ``from_mode``'s layout.
+    x_after : numpy.ndarray or None
+        The state just after (the transition map's image), in ``to_mode``'s layout.
+    """
     t: float
     name: str
     from_mode: str
@@ -93,7 +123,35 @@ class Trajectory:
     re-integrates with them, so dense samples of an rk4 or loose-tolerance
     run come from the same integrator as its own samples.  ``events`` holds
     the logged events (the first ``record_events``), ``n_events`` counts
-    every event fired."""
+    every event fired.
+
+    Attributes
+    ----------
+    model : Model
+        The model that ran.
+    params : numpy.ndarray
+        The parameter vector of the run.
+    t : numpy.ndarray
+        The sample times.
+    x : numpy.ndarray
+        The samples, one row each, NaN-padded to the largest mode dimension.
+    mode : numpy.ndarray
+        The mode index of each sample.
+    events : sequence of EventRecord
+        The logged events.
+    outcome : Outcome
+        How the run ended.
+    n_steps : int
+        The integrator steps taken.
+    crossings : int
+        The section crossings counted (with ``crossings=``).
+    mode_names : tuple of str
+        The mode names, by index.
+    opts : SolverOptions or None
+        The solver options of the run.
+    n_events : int
+        Every event fired, logged or not.
+    """
 
     model: Model
     params: np.ndarray
@@ -273,6 +331,30 @@ def deprecated_keyword(function: str, old: str, old_value, new: str, new_value, 
 
 
 def resolve_options(opts: SolverOptions | None, **overrides) -> SolverOptions:
+    """``opts`` (or the defaults) with the keyword settings that are not None put in.
+
+    Parameters
+    ----------
+    opts : SolverOptions or None
+        The options to start from (None: the defaults).
+    **overrides
+        Solver settings by name (``rtol=1e-8``); a None value keeps the setting.
+
+    Returns
+    -------
+    SolverOptions
+
+    Raises
+    ------
+    ModelError
+        A keyword is not a solver setting, or a value is out of its range.
+
+    Examples
+    --------
+    >>> from locomotor.simulate import resolve_options
+    >>> resolve_options(None, rtol=1e-8, atol=None).rtol
+    1e-08
+    """
     base = opts or _DEFAULT_OPTIONS
     if not overrides:
         return base
@@ -343,6 +425,58 @@ def simulate(
     Ctrl-C stops the run within a fraction of a second and raises
     :class:`~locomotor.Interrupted`, whose ``partial`` is the trajectory up
     to then (outcome ``interrupted``).
+
+    Parameters
+    ----------
+    model : Model or str
+        The model, or a registered model's name.
+    x0 : mapping or sequence of float, optional
+        The start state, by name or in order (default: the model's ``x0``).
+    mode : str, optional
+        The start mode (default: the model's initial mode).
+    params : mapping of str to float, optional
+        Parameter values by name; the others keep their defaults.
+    preset : str, optional
+        One of the model's presets, applied before ``params``.
+    initial : str, optional
+        One of the model's initial conditions, instead of ``x0`` and ``mode``.
+    t_end : float, optional
+        The end time (> 0; default 10, or none with ``crossings``).
+    section : str, optional
+        A section name or ``"mode.event"`` whose crossings are counted.
+    crossings : int, optional
+        Stop after this many crossings of ``section`` (>= 1).
+    opts : SolverOptions, optional
+        The solver options; keyword settings in ``solver`` override them.
+    record_every : int, optional
+        Keep every n-th step as a sample (0: only the events, start and end).
+    record_events : int, optional
+        Log the first n events (default 100,000); later ones are counted only.
+    **solver
+        Solver settings of :class:`~locomotor.SolverOptions` by name
+        (``method``, ``rtol``, ``atol``, ``max_step``, ...).
+
+    Returns
+    -------
+    Trajectory
+        The samples, events and outcome.
+
+    Raises
+    ------
+    ModelError
+        An unknown name, a value out of range, a start state past a terminal
+        event, or ``section`` without ``crossings``.
+    Interrupted
+        Ctrl-C; its ``partial`` is the trajectory so far.
+
+    Examples
+    --------
+    >>> import locomotor as lm
+    >>> traj = lm.simulate("slip", section="apex", crossings=2)
+    >>> traj.outcome.status, traj.crossings, round(traj.t_final, 6)
+    ('completed', 2, 0.678016)
+    >>> [e.name for e in traj.events]
+    ['touchdown', 'liftoff', 'apex', 'touchdown', 'liftoff', 'apex']
     """
     model = get_model(model)
     p = model.param_vector(params, preset)
@@ -414,7 +548,27 @@ def check_start_state(model: Model, mode: str, x: np.ndarray, p: np.ndarray, eng
     zero for direction -1, above for +1, with its condition true).  Such a
     run never fires the event (a crossing needs both sides) and would go on
     in a state the model declares impossible, e.g. below the ground.  A
-    threshold exactly zero is allowed (the half-open rule)."""
+    threshold exactly zero is allowed (the half-open rule).
+
+    Parameters
+    ----------
+    model : Model
+        The model.
+    mode : str
+        The start mode's name.
+    x : numpy.ndarray
+        The start state, in that mode's layout.
+    p : numpy.ndarray
+        The parameter vector.
+    eng : Engine, optional
+        The model's engine (made when omitted).
+
+    Raises
+    ------
+    ModelError
+        The state is past one of the mode's terminal events; the message names
+        the event, the state and the threshold's value.
+    """
     eng = eng or engine_for(model)
     mi = model.mode_index(mode)
     m = model.modes[mi]

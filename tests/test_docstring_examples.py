@@ -64,3 +64,126 @@ def test_a_wrong_example_fails():
     for test in doctest.DocTestFinder(recurse=False).find(wrong, "wrong", globs={}):
         runner.run(test, out=lambda text: None)
     assert runner.summarize(verbose=False).failed == 1
+
+
+# Files other sessions were editing when this rule came in; their owners add
+# the sections, then take their file off this list.
+SECTIONS_PENDING = {"locomotor/analysis/continuation.py", "locomotor/analysis/robustness.py",
+                    "locomotor/models/rhex.py", "locomotor/reproduce/rhex.py",
+                    "locomotor/reproduce/akh_clock.py", "locomotor/reproduce/steinkamp.py"}
+
+
+def _signature_names(obj) -> list[str]:
+    try:
+        signature = inspect.signature(obj)
+    except (TypeError, ValueError):     # an exception class of the builtins' kind
+        return []
+    names = []
+    for p in signature.parameters.values():
+        if p.name in ("self", "cls"):
+            continue
+        names.append({p.VAR_POSITIONAL: "*", p.VAR_KEYWORD: "**"}.get(p.kind, "") + p.name)
+    return names
+
+
+def _own_raises(fn) -> bool:
+    """Whether the function's own body (not a nested function's) raises an exception it names."""
+    import ast
+    import textwrap
+
+    try:
+        tree = ast.parse(textwrap.dedent(inspect.getsource(fn)))
+    except (OSError, TypeError):
+        return False
+    body = tree.body[0]
+    todo, found = list(body.body), False
+    while todo:
+        node = todo.pop()
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef, ast.Lambda)):
+            continue
+        if isinstance(node, ast.Raise) and node.exc is not None:
+            found = True
+        todo += list(ast.iter_child_nodes(node))
+    return found
+
+
+def _section_problems(where: str, name: str, obj) -> list[str]:
+    from numpydoc.docscrape import NumpyDocString
+
+    doc = NumpyDocString(inspect.getdoc(obj) or "")
+    documented = [n.strip() for p in doc["Parameters"] for n in p.name.split(",")]
+    attributes = [n.strip() for p in doc["Attributes"] for n in p.name.split(",")]
+    signature = _signature_names(obj)
+    problems = []
+    if inspect.isclass(obj):
+        missing = [n for n in signature if n not in documented + attributes]
+        extra = [n for n in documented if n not in signature]
+    else:
+        missing = [n for n in signature if n not in documented]
+        extra = [n for n in documented if n not in signature]
+    if missing:
+        problems.append(f"{where}.{name}: no Parameters{'/Attributes' * inspect.isclass(obj)} entry for "
+                        f"{', '.join(missing)}")
+    if extra:
+        problems.append(f"{where}.{name}: Parameters names {', '.join(extra)}, not in the signature {signature}")
+    if inspect.isfunction(obj):
+        returns = inspect.signature(obj).return_annotation
+        if returns not in (None, "None", inspect.Signature.empty) and not (doc["Returns"] or doc["Yields"]):
+            problems.append(f"{where}.{name}: no Returns section")
+        if _own_raises(obj) and not doc["Raises"]:
+            problems.append(f"{where}.{name}: raises, but has no Raises section")
+    return problems
+
+
+def _api_objects():
+    for _, where, name in pages.api_names():
+        obj = getattr(importlib.import_module(where), name)
+        path = Path(inspect.getsourcefile(obj)).resolve().relative_to(ROOT).as_posix()
+        yield where, name, obj, path
+
+
+def test_every_public_callable_documents_its_parameters_returns_and_raises():
+    problems = []
+    for where, name, obj, path in _api_objects():
+        if path not in SECTIONS_PENDING:
+            problems += _section_problems(where, name, obj)
+    assert not problems, f"{len(problems)} numpydoc sections missing or wrong:\n" + "\n".join(problems)
+
+
+def test_the_section_rule_catches_a_missing_a_misnamed_and_an_unraised_entry():
+    def good(a, b=1, **solver):
+        """Add.
+
+        Parameters
+        ----------
+        a, b : float
+            The terms.
+        **solver
+            Passed on.
+
+        Returns
+        -------
+        float
+        """
+        return a + b
+
+    def misnamed(a, c) -> float:
+        """Add.
+
+        Parameters
+        ----------
+        a : float
+        b : float
+        """
+        if a < 0:
+            raise ValueError("a")
+        return a + c
+
+    assert _section_problems("m", "good", good) == []
+    assert _section_problems("m", "misnamed", misnamed) == [
+        "m.misnamed: no Parameters entry for c", "m.misnamed: Parameters names b, not in the signature ['a', 'c']",
+        "m.misnamed: no Returns section", "m.misnamed: raises, but has no Raises section"]
+
+
+def test_the_pending_list_names_files_that_hold_public_names_or_are_being_written():
+    assert all((ROOT / path).is_file() for path in SECTIONS_PENDING)

@@ -42,6 +42,21 @@ def max_modulus(eigenvalues: np.ndarray) -> float:
 
 @dataclass(frozen=True)
 class DescentTrial:
+    """One trial step of :func:`eigenvalue_descent`, accepted or not.
+
+    Attributes
+    ----------
+    params : dict
+        The trial parameters.
+    objective : float
+        The objective there (NaN where no fixed point was found).
+    accepted : bool
+        Whether the step was taken.
+    eigenvalues : numpy.ndarray
+        The fixed point's eigenvalues there.
+    reason : str
+        Why a rejected step was rejected.
+    """
     params: dict
     objective: float          # nan where no fixed point was found
     accepted: bool
@@ -51,6 +66,25 @@ class DescentTrial:
 
 @dataclass(frozen=True)
 class DescentResult:
+    """The outcome of :func:`eigenvalue_descent`.
+
+    Attributes
+    ----------
+    params : dict
+        The best parameters found.
+    z : numpy.ndarray
+        The fixed point there.
+    objective : float
+        The objective there.
+    eigenvalues : numpy.ndarray
+        The fixed point's eigenvalues there.
+    start_objective : float
+        The objective at the start.
+    trials : list of DescentTrial
+        Every trial, in order.
+    stop_reason : str
+        Why the search stopped.
+    """
     params: dict
     z: np.ndarray
     objective: float
@@ -85,7 +119,50 @@ def eigenvalue_descent(rmap: ReturnMap, z0, names: Sequence[str], *,
     ``bounds`` (name -> (low, high)) is the box searched, by default each
     parameter's own range; ``scales`` (name -> size, default max(|P|, 1e-3))
     make the parameters comparable: ``max_step`` and ``grad_step`` are in
-    those units.  ``seed`` makes the run reproducible."""
+    those units.  ``seed`` makes the run reproducible.
+
+    Parameters
+    ----------
+    rmap : ReturnMap
+        The map at the starting parameters.
+    z0 : array_like
+        A point near the gait's fixed point.
+    names : sequence of str
+        The parameters varied.
+    bounds : mapping of str to (float, float), optional
+        The box searched (default: each parameter's range).
+    delta_f : float, optional
+        The change of the objective a step aims for (< 0).
+    refresh : int, optional
+        Trials between gradient evaluations.
+    max_step : float, optional
+        The largest step, in units of ``scales``.
+    scales : mapping of str to float, optional
+        Each parameter's size (default max(|P|, 1e-3)).
+    max_rejections : int, optional
+        Stop after this many rejections in a row.
+    max_trials : int, optional
+        Stop after this many trials.
+    seed : int, optional
+        The random directions' seed.
+    method : {"fd", "variational"}, optional
+        How the Jacobians are computed.
+    objective : callable, optional
+        A function of the eigenvalues (default: max |lambda|).
+    grad_step : float, optional
+        The gradient's difference step, in units of ``scales``.
+
+    Returns
+    -------
+    DescentResult
+
+    Raises
+    ------
+    ModelError
+        No or unknown parameter names, bad bounds, or a setting out of range.
+    LocomotorRuntimeError
+        No fixed point near ``z0`` at the start.
+    """
     names = tuple(names)
     if not names:
         raise ModelError("names: give at least one parameter to vary")

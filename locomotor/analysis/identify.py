@@ -59,7 +59,25 @@ class Target:
     """A stated property of the gait: ``function(point)`` should equal
     ``value`` (``kind="equal"``) or not exceed / not fall below it, within
     ``tolerance`` (the weight is 1 / tolerance); ``source`` says where the
-    value is stated."""
+    value is stated.
+
+    Parameters
+    ----------
+    name : str
+        The target's name (unique among the targets of a fit).
+    value : float
+        The stated value.
+    tolerance : float
+        Its tolerance (> 0); the residual's weight is 1 / tolerance.
+    function : callable
+        ``function(point)`` of a :class:`GaitPoint`, the computed value.
+    kind : {"equal", "at_most", "at_least"}, optional
+        Whether the computed value should equal the stated one or bound it.
+    source : str, optional
+        Where the value is stated (a paper's table).
+    unit : str, optional
+        The value's unit.
+    """
 
     name: str
     value: float
@@ -90,7 +108,19 @@ class GaitPoint:
     fixed point, its ``stability`` (computed when a target or the next
     prediction first asks for it: targets of the gait alone cost no
     Jacobian), and a ``cache`` that targets share (a gait simulation, mode
-    labels) within one parameter set."""
+    labels) within one parameter set.
+
+    Parameters
+    ----------
+    rmap : ReturnMap
+        The map at the trial parameters.
+    fixed_point : FixedPointResult
+        Its fixed point.
+    stability_result : Stability, optional
+        Its stability, if already computed.
+    method : {"variational", "fd"}, optional
+        How the stability is computed when first asked for.
+    """
 
     def __init__(self, rmap: ReturnMap, fixed_point: FixedPointResult, stability_result: Stability | None = None,
                  method: str = "variational"):
@@ -128,6 +158,29 @@ class GaitPoint:
 
 @dataclass(frozen=True)
 class TargetFit:
+    """How one target is met by an :class:`Identification`.
+
+    Attributes
+    ----------
+    name : str
+        The target's name.
+    value : float
+        The stated value.
+    computed : float
+        The value at the identified parameters.
+    residual : float
+        computed - value (0 for a bound that holds).
+    weighted : float
+        residual / tolerance.
+    tolerance : float
+        The target's tolerance.
+    kind : str
+        "equal", "at_most" or "at_least".
+    source : str
+        Where the value is stated.
+    unit : str
+        The value's unit.
+    """
     name: str
     value: float
     computed: float
@@ -148,6 +201,27 @@ class TargetFit:
 
 @dataclass(frozen=True)
 class ParameterFit:
+    """One identified parameter of an :class:`Identification`.
+
+    Attributes
+    ----------
+    name : str
+        The parameter.
+    value : float
+        Its identified value.
+    start : float
+        Its value at the start.
+    low, high : float
+        The bounds searched.
+    std_error : float
+        Its standard error (from the weighted Jacobian).
+    interval95 : tuple of float
+        Its 95 % confidence interval.
+    at_bound : {"", "low", "high"}
+        The bound it ended on, if any.
+    identifiable : bool
+        Whether the targets determine it.
+    """
     name: str
     value: float
     start: float
@@ -166,6 +240,39 @@ class ParameterFit:
 
 @dataclass(frozen=True)
 class Identification:
+    """The result of :func:`identify`.
+
+    Attributes
+    ----------
+    params : dict
+        Every parameter of the model at the identified values.
+    z : numpy.ndarray
+        The fixed point there.
+    parameters : tuple of ParameterFit
+        The identified parameters.
+    targets : tuple of TargetFit
+        How each target is met.
+    singular_values : numpy.ndarray
+        Of the weighted Jacobian of the targets by the parameters.
+    rank : int
+        Its numerical rank.
+    undetermined : tuple
+        (singular value, {parameter: component}) per rank deficiency.
+    conflicts : tuple
+        (unmet target, the targets or bounds opposing it).
+    residual_variance : float
+        The weighted residuals' variance.
+    cost : float
+        Half the sum of the squared weighted residuals.
+    evaluations, jacobian_evaluations : int
+        The residual and Jacobian evaluations taken.
+    message : str
+        The least-squares solver's message.
+    success : bool
+        Whether the solver converged.
+    jacobian : numpy.ndarray
+        The weighted Jacobian.
+    """
     params: dict                   # the full parameter set at the optimum
     z: np.ndarray                  # its fixed point
     parameters: tuple              # ParameterFit per free parameter
@@ -240,7 +347,20 @@ class Identification:
 
 
 def evaluate_targets(point: GaitPoint, targets: Sequence[Target]) -> np.ndarray:
-    """The computed value of every target at ``point``."""
+    """The computed value of every target at ``point``.
+
+    Parameters
+    ----------
+    point : GaitPoint
+        The gait at trial parameters.
+    targets : sequence of Target
+        The targets.
+
+    Returns
+    -------
+    numpy.ndarray
+        One value per target.
+    """
     return np.array([float(t.function(point)) for t in targets])
 
 
@@ -319,7 +439,47 @@ def identify(rmap: ReturnMap, z0, targets: Sequence[Target], free: Mapping[str, 
     the targets, each moved from its value at the start to the stated one
     in that many equal steps, each step's fit started from the last (where
     the stated values lie far from the start, a single fit leaves the
-    region where the gait exists)."""
+    region where the gait exists).
+
+    Parameters
+    ----------
+    rmap : ReturnMap
+        The map at the starting parameters.
+    z0 : array_like
+        A point near the gait's fixed point.
+    targets : sequence of Target
+        The stated properties to meet.
+    free : mapping of str to (float, float)
+        The parameters identified and their bounds.
+    method : {"variational", "fd"}, optional
+        How the Jacobians are computed.
+    fixed_point_tol : float, optional
+        The fixed-point search's tolerance.
+    diff_step : float, optional
+        The central-difference step, in units of each parameter's bound width.
+    max_nfev : int, optional
+        The least-squares limit on residual evaluations.
+    ftol, xtol, gtol : float, optional
+        The least-squares tolerances (:func:`scipy.optimize.least_squares`).
+    rank_tol : float, optional
+        Singular values below it times the largest count as rank deficiency.
+    stages : int, optional
+        Steps of continuation in the targets (>= 1).
+    log : callable, optional
+        Called with a line of progress.
+
+    Returns
+    -------
+    Identification
+
+    Raises
+    ------
+    ModelError
+        No targets or parameters, a repeated target name, an unknown parameter
+        or method, bounds that do not contain the start, or a setting out of range.
+    LocomotorRuntimeError
+        No fixed point to start from.
+    """
     targets = tuple(targets)
     if not targets:
         raise ModelError("targets: give at least one target")

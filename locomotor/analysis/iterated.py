@@ -15,7 +15,20 @@ __all__ = ["IteratedMap", "iterated_map"]
 
 class IteratedMap(MapCalls):
     """R^n for a return map R; every batch is n compiled calls of R's batch
-    (rows that fail stay failed: NaN image, the first failing status)."""
+    (rows that fail stay failed: NaN image, the first failing status).
+
+    Parameters
+    ----------
+    base : ReturnMap or IteratedMap
+        The map R (an IteratedMap's own base and count are multiplied out).
+    n : int
+        The number of returns per step (>= 1).
+
+    Raises
+    ------
+    ModelError
+        ``n`` is not an integer >= 1, or ``base`` is not a return map.
+    """
 
     def __init__(self, base, n: int):
         if not (isinstance(n, (int, np.integer)) and n >= 1):
@@ -82,5 +95,29 @@ class IteratedMap(MapCalls):
 
 
 def iterated_map(rmap, n: int) -> IteratedMap:
-    """R^n: e.g. ``iterated_map(rmap, 2)`` for the period-2 gaits."""
+    """R^n: e.g. ``iterated_map(rmap, 2)`` for the period-2 gaits.
+
+    Parameters
+    ----------
+    rmap : ReturnMap or IteratedMap
+        The map R.
+    n : int
+        The number of returns per step (>= 1).
+
+    Returns
+    -------
+    IteratedMap
+
+    Raises
+    ------
+    ModelError
+        ``n`` is not an integer >= 1, or ``rmap`` is not a return map.
+
+    Examples
+    --------
+    >>> import locomotor as lm
+    >>> r2 = lm.iterated_map(lm.ReturnMap("slip", "apex", fixed={"E": 1900.0}), 2)
+    >>> r2, r2.step([1.0]).z.round(6)
+    (IteratedMap('slip', section 'apex', n=2), array([0.935111]))
+    """
     return IteratedMap(rmap, n)

@@ -24,7 +24,15 @@ __all__ = ["ReturnMap", "MapResult", "Iterates", "ReturnMapError", "outcome_of_r
 
 class ReturnMapError(LocomotorRuntimeError):
     """The map could not be evaluated at a point (the model fell, stalled...):
-    a runtime failure at a valid point, not bad input (:class:`ModelError`)."""
+    a runtime failure at a valid point, not bad input (:class:`ModelError`).
+
+    Parameters
+    ----------
+    z : array_like
+        The reduced point at which the map is undefined.
+    outcome : Outcome
+        How the run from it ended.
+    """
 
     def __init__(self, z, outcome: Outcome):
         super().__init__(f"return map undefined at z = {np.array2string(np.asarray(z), precision=12)}: {outcome}")
@@ -34,6 +42,17 @@ class ReturnMapError(LocomotorRuntimeError):
 
 @dataclass(frozen=True)
 class MapResult:
+    """One return of a map: the image, the time it took and how the run ended.
+
+    Attributes
+    ----------
+    z : numpy.ndarray
+        The image R(z) (NaN where the return failed).
+    period : float
+        The time of the return.
+    outcome : Outcome
+        How the run ended (``completed`` for a return).
+    """
     z: np.ndarray
     period: float
     outcome: Outcome
@@ -41,7 +60,19 @@ class MapResult:
 
 @dataclass(frozen=True)
 class Iterates:
-    """Rows of ``z`` are z_0 ... z_k (k = ``completed``); periods per return."""
+    """Rows of ``z`` are z_0 ... z_k (k = ``completed``); periods per return.
+
+    Attributes
+    ----------
+    z : numpy.ndarray
+        The iterates, one row each, from the start (``completed + 1`` rows).
+    periods : numpy.ndarray
+        The time of each return.
+    completed : int
+        The returns completed.
+    outcome : Outcome
+        How the last run ended.
+    """
 
     z: np.ndarray
     periods: np.ndarray
@@ -83,6 +114,43 @@ class ReturnMap(MapCalls):
 
     ``fixed`` sets the section's own constants (e.g. the energy ``E`` of the
     SLIP apex section); ``t_max`` bounds the time of one return.
+
+    Parameters
+    ----------
+    model : Model or str
+        The model, or a registered model's name.
+    section : str, optional
+        The section's name (default: the model's first section).
+    params : mapping of str to float, optional
+        Parameter values by name; the others keep their defaults.
+    fixed : mapping of str to float, optional
+        The section's own constants by name.
+    preset : str, optional
+        One of the model's presets, applied before ``params``.
+    opts : SolverOptions, optional
+        The solver options; keyword settings in ``solver`` override them.
+    t_max : float, optional
+        The longest a return may take (> 0).
+    **solver
+        Solver settings of :class:`~locomotor.SolverOptions` by name.
+
+    Raises
+    ------
+    ModelError
+        An unknown model, section, parameter or constant (with "did you mean"),
+        a value out of range, or constants that leave no point to lift.
+
+    Examples
+    --------
+    >>> import locomotor as lm
+    >>> rm = lm.ReturnMap("slip", "apex", fixed={"E": 1900.0})
+    >>> rm.coords, rm.default_guess()
+    (('y',), array([1.]))
+    >>> step = rm.step([1.0])
+    >>> step.z.round(6), round(step.period, 6), step.outcome.status
+    (array([0.936513]), 0.363944, 'completed')
+    >>> rm.iterate([1.0], 3).z[:, 0].round(6)
+    array([1.      , 0.936513, 0.935111, 0.93598 ])
     """
 
     def __init__(

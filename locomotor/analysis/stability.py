@@ -35,7 +35,25 @@ __all__ = [
 @dataclass(frozen=True)
 class FixedPointResult:
     """``z`` with residual |R(z) - z| (max norm); ``converged`` is False
-    with a ``message`` saying why when no fixed point was found."""
+    with a ``message`` saying why when no fixed point was found.
+
+    Attributes
+    ----------
+    z : numpy.ndarray
+        The point found (the last iterate when not converged).
+    residual : float
+        max |R(z) - z|.
+    iterations : int
+        Newton iterations taken.
+    converged : bool
+        Whether the residual reached the tolerance.
+    message : str
+        How the search ended, in words.
+    period : float
+        The time of the return from ``z`` (NaN when not evaluated).
+    coords : tuple of str
+        The section's coordinate names (``as_dict`` pairs them with ``z``).
+    """
 
     z: np.ndarray
     residual: float
@@ -314,6 +332,33 @@ class Stability:
     neutral.  ``characteristic_time`` = period / ln|lambda_max| (Steinkamp-
     hopper sec. 6): the time for the worst mode to grow by e (negative: to
     decay by e).
+
+    Attributes
+    ----------
+    z : numpy.ndarray
+        The fixed point.
+    jacobian : numpy.ndarray
+        DR(z), the return map's Jacobian.
+    eigenvalues : numpy.ndarray
+        Its eigenvalues (complex).
+    det : float
+        Its determinant.
+    verdict : {"stable", "unstable", "neutral"}
+        From the largest modulus and ``tol``.
+    tol : float
+        The margin around |lambda| = 1 that counts as neutral.
+    period : float
+        The gait's period (one return).
+    method : {"fd", "variational"}
+        How the Jacobian was computed.
+    jacobian_error : float
+        An estimate of the Jacobian's error (NaN when not estimated).
+    coords : tuple of str
+        The section's coordinate names.
+    abs_det, max_modulus : float
+        |det| and max |lambda|.
+    characteristic_time : float
+        period / ln max|lambda| (negative for a stable gait).
     """
 
     z: np.ndarray

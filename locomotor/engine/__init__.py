@@ -72,7 +72,13 @@ class _DeferredInterrupt:
 class Interrupted(KeyboardInterrupt):
     """Ctrl-C during a run.  ``partial`` holds what was computed until then
     (a :class:`RunResult` from the engine; a Trajectory with outcome
-    ``interrupted`` from :func:`locomotor.simulate`)."""
+    ``interrupted`` from :func:`locomotor.simulate`).
+
+    Parameters
+    ----------
+    partial : RunResult or Trajectory, optional
+        What was computed before the interrupt.
+    """
 
     def __init__(self, partial=None):
         super().__init__("interrupted")
@@ -98,6 +104,46 @@ class SolverOptions:
     ``specialise``: DOP853 runs each mode's own compiled stages and threshold
     scan, generated with the model (the engine's arithmetic, term for term,
     so the results are the same bits); ``False`` takes the generic path.
+
+    Parameters
+    ----------
+    method : {"dop853", "dopri5", "rk4"}, optional
+        The integrator (rk4: fixed step ``h``).
+    rtol : float, optional
+        The relative tolerance, in [1e-14, 1e-2].
+    atol : float, optional
+        The absolute tolerance (> 0).
+    h : float, optional
+        The fixed step of ``rk4`` (> 0).
+    max_steps : int, optional
+        A run ends with ``step_limit`` after this many steps (>= 1).
+    max_events : int, optional
+        A run ends with ``event_limit`` after this many events (>= 1).
+    event_samples : int, optional
+        Sub-intervals per step for the threshold scan, 1 to 16.
+    zeno_dwell : float, optional
+        A transition sooner than ``zeno_dwell * (1 + |t|)`` after the last counts towards Zeno (> 0).
+    zeno_count : int, optional
+        That many such transitions in a row end the run as ``zeno`` (>= 1).
+    specialise : bool, optional
+        Use the model's own compiled stages (same results, faster).
+    max_step : float, optional
+        The largest step (> 0; default unbounded).
+
+    Raises
+    ------
+    ModelError
+        A setting is out of its range; the message names it and the range.
+
+    Examples
+    --------
+    >>> import locomotor as lm
+    >>> lm.SolverOptions(rtol=1e-8).rtol
+    1e-08
+    >>> lm.SolverOptions(rtol=1.0)
+    Traceback (most recent call last):
+    ...
+    locomotor.model.ModelError: rtol = 1.0 is out of range; allowed: [1e-14, 0.01]
     """
 
     method: str = "dop853"

@@ -166,7 +166,22 @@ def _edges(v: np.ndarray) -> np.ndarray:
 def sweep_report(store, *, x: str | None = None, y: str | None = None, select: dict | None = None) -> str:
     """The page of a sweep store (complete or not): heat maps of the
     verdict and of max |lambda| over two swept dims (others at ``select``,
-    default their first value), each cell's numbers on hover or click."""
+    default their first value), each cell's numbers on hover or click.
+
+    Parameters
+    ----------
+    store : str, os.PathLike or xarray.Dataset
+        A sweep store or its dataset.
+    x, y : str, optional
+        The swept dims of the maps (default: the last two).
+    select : dict, optional
+        Values of the other swept dims.
+
+    Returns
+    -------
+    str
+        A standalone HTML page.
+    """
     ds = store if hasattr(store, "data_vars") else open_sweep(store)
     plane = SweepPlane(ds, x, y, select)
     x, y, grid, units, fixed_dims = plane.x, plane.y, plane.grid, plane.units, plane.fixed
@@ -375,7 +390,25 @@ def continuation_report(results, coord: str | None = None) -> str:
     orbit), every point's numbers on hover or click, and the special points
     in a table.  The diagram is drawn from the same
     :func:`~locomotor.plots.bifurcation_diagram` as the PNG of
-    :func:`~locomotor.plots.plot_bifurcation`."""
+    :func:`~locomotor.plots.plot_bifurcation`.
+
+    Parameters
+    ----------
+    results : ContinuationResult or sequence of them
+        The branches.
+    coord : str, optional
+        The coordinate drawn, or ``"max_modulus"``.
+
+    Returns
+    -------
+    str
+        A standalone HTML page.
+
+    Raises
+    ------
+    ModelError
+        No continuation points, or an unknown ``coord``.
+    """
     results = list(results) if isinstance(results, (list, tuple)) else [results]
     results = [r for r in results if r.points]
     if not results:

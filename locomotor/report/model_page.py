@@ -31,7 +31,37 @@ MODE_COLOURS = ("#4e79a7", "#f28e2b", "#59a14f", "#b07aa1", "#edc948", "#76b7b2"
 
 @dataclass
 class ModelReport:
-    """What the page shows, as numbers (the tests read them), and the page."""
+    """What the page shows, as numbers (the tests read them), and the page.
+
+    Attributes
+    ----------
+    model : Model
+        The model.
+    params : dict
+        The parameters analysed.
+    section : str or None
+        The section of the gait (None: no gait analysed).
+    fixed_point : dict or None
+        The fixed point by coordinate name.
+    converged : bool
+        Whether Newton converged.
+    message : str
+        Its message, or why there is no gait.
+    eigenvalues : list
+        The fixed point's eigenvalues.
+    verdict : str or None
+        stable, unstable or neutral.
+    characteristic_time : float or None
+        period / ln max|lambda|.
+    period : float or None
+        The gait's period.
+    outcome : str
+        How the page's run ended.
+    cobweb : dict
+        The cobweb's start and iterates.
+    html : str
+        The page.
+    """
 
     model: object
     params: dict
@@ -335,6 +365,38 @@ def model_report(model, params: dict | None = None, *, section_name: str | None 
     starts.  ``solver``: solver options of every run (``method``, ``rtol``,
     ``atol``, ``max_steps``, ``max_events``, ``max_step``).  ``strides`` and
     ``time`` are deprecated names of ``crossings`` and ``t_end``.
+
+    Parameters
+    ----------
+    model : Model or str
+        The model, or a registered model's name.
+    params : dict, optional
+        Parameter values by name.
+    section_name : str, optional
+        The section of the gait (default: the model's first).
+    preset : str, optional
+        One of the model's presets.
+    fixed : dict, optional
+        The section's constants by name.
+    returns : int, optional
+        The cobweb's returns.
+    crossings : int, optional
+        Returns from the fixed point for the timeline and animation.
+    t_end : float, optional
+        The length of the run shown when there is no gait.
+    animation : bool, optional
+        Include the animation (for a model with a drawing).
+    progress : callable, optional
+        Called with each step's name as it starts.
+    strides, time : optional
+        Deprecated names of ``crossings`` and ``t_end``.
+    **solver
+        Solver settings of every run (``method``, ``rtol``, ...).
+
+    Returns
+    -------
+    ModelReport
+        The numbers and the page (``.html``).
     """
     crossings = deprecated_keyword("model_report", "strides", strides, "crossings", crossings, 3)
     t_end = deprecated_keyword("model_report", "time", time, "t_end", t_end, None)

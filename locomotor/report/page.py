@@ -156,5 +156,18 @@ def write_page(text: str, path) -> Path:
     """Write ``text`` to ``path`` under the rule of :mod:`locomotor.outputs`:
     through a symbolic link, onto a regular file or a new one only (else an
     OSError), atomically (a temporary file beside it, then a rename), so an
-    existing page is never left half-written."""
+    existing page is never left half-written.
+
+    Parameters
+    ----------
+    text : str
+        The page.
+    path : str or os.PathLike
+        The file.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     return write_text(path, text)

@@ -18,7 +18,18 @@ def _value(v) -> str:
 
 
 def comparison_table(comparisons) -> str:
-    """The table: name, paper, computed, difference, tolerance, agrees (a green or red cell), note."""
+    """The table: name, paper, computed, difference, tolerance, agrees (a green or red cell), note.
+
+    Parameters
+    ----------
+    comparisons : sequence of dict
+        The result's ``"comparisons"`` (:func:`~locomotor.reproduce.with_comparisons`).
+
+    Returns
+    -------
+    str
+        An HTML table.
+    """
     rows, classes = [], []
     for c in comparisons:
         c = c if isinstance(c, Comparison) else Comparison.from_dict(c)
@@ -48,7 +59,24 @@ def figure_paths(result: dict) -> list[Path]:
 
 
 def reproduce_report(name: str, title: str, result: dict, text: str | None = None) -> str:
-    """The page of entry ``name``: the comparisons, its printed report and its figures (inlined PNGs)."""
+    """The page of entry ``name``: the comparisons, its printed report and its figures (inlined PNGs).
+
+    Parameters
+    ----------
+    name : str
+        The entry.
+    title : str
+        The entry's title.
+    result : dict
+        Its result, with comparisons.
+    text : str, optional
+        Its printed report.
+
+    Returns
+    -------
+    str
+        A standalone HTML page.
+    """
     comparisons = result.get("comparisons", [])
     ok = sum(1 for c in comparisons if c["agrees"])
     parts = [section("Paper against computed",

@@ -33,6 +33,18 @@ __all__ = ["ENTRIES", "Entry", "run_entry", "slip_seyfarth", "with_comparisons"]
 
 @dataclass(frozen=True)
 class Entry:
+    """A ``locomotor reproduce`` entry: what it reproduces, the function that computes it and its report.
+
+    Parameters
+    ----------
+    title : str
+        One line: the paper's result.
+    target : str
+        ``"module:function"``; the function takes ``(out_dir, plot)`` and
+        keyword options and returns a dict.
+    report : callable, optional
+        ``report(result)``: the printed report (None: the result as JSON).
+    """
     title: str
     target: str  # "module:function" taking (out_dir, plot) and returning a dict
     report: Callable[[dict], str] | None = None
@@ -47,7 +59,30 @@ def slip_seyfarth(out_dir: Path | None = None, plot: str | None = None, *, pertu
     """The flagship job: the SLIP running gait at Seyfarth et al.'s parameters
     (m = 80 kg, L0 = 1 m, k = 20 kN/m, touchdown angle 68 deg, the energy of a
     1 m apex at 5 m/s), its eigenvalue by two independent Jacobians, and the
-    return-map iterates from a perturbed apex."""
+    return-map iterates from a perturbed apex.
+
+    Parameters
+    ----------
+    out_dir : str or pathlib.Path, optional
+        The folder of the figure (None: no figure unless ``plot``).
+    plot : str, optional
+        The figure's path, instead of ``out_dir``.
+    perturbation : float, optional
+        The apex height added to the fixed point for the iterates (m).
+    returns : int, optional
+        The returns iterated.
+
+    Returns
+    -------
+    dict
+        The numbers (fixed point, eigenvalues by both Jacobians, iterates) and
+        the figure's path.
+
+    Raises
+    ------
+    ModelError
+        No fixed point found.
+    """
     energy = apex_energy(80.0, 9.81, 1.0, 5.0)
     rm = ReturnMap("slip", "apex", fixed={"E": energy})
     fp = find_fixed_point(rm, [1.0])
@@ -191,7 +226,35 @@ def run_entry(name: str, out_dir: str | None = "out", plot: str | None = None, a
     """Run entry ``name``; ``options`` are keyword options of that entry
     (:func:`entry_options`).  ``working``: a progress display
     (:class:`locomotor.progress.Progress`), closed when the computing ends,
-    before the result is printed."""
+    before the result is printed.
+
+    Parameters
+    ----------
+    name : str
+        The entry (``locomotor reproduce --list``).
+    out_dir : str, optional
+        The folder of its figures and files (None: none, unless ``plot``).
+    plot : str, optional
+        The path of its main figure.
+    as_json : bool, optional
+        Print the result as JSON, not the report.
+    options : dict, optional
+        Keyword options of the entry.
+    working : Progress, optional
+        Closed when the computing ends.
+
+    Returns
+    -------
+    dict
+        The result, with its comparisons.
+
+    Raises
+    ------
+    ModelError
+        An unknown entry or option.
+    OSError
+        A file could not be moved to its place (it is kept where it was made, named in the message).
+    """
     if name not in ENTRIES:
         raise ModelError(f"unknown result {name!r}; available: {', '.join(ENTRIES)}{did_you_mean(name, ENTRIES)}")
     entry = ENTRIES[name]
@@ -252,7 +315,19 @@ def run_entry(name: str, out_dir: str | None = "out", plot: str | None = None, a
 
 
 def with_comparisons(name: str, result: dict) -> dict:
-    """``result`` with its paper-vs-computed comparisons (:mod:`.comparisons`) under ``"comparisons"``."""
+    """``result`` with its paper-vs-computed comparisons (:mod:`.comparisons`) under ``"comparisons"``.
+
+    Parameters
+    ----------
+    name : str
+        The entry.
+    result : dict
+        Its result.
+
+    Returns
+    -------
+    dict
+    """
     return {**result, "comparisons": [c.as_dict() for c in comparisons_of(name, result)]}
 
 

@@ -48,7 +48,15 @@ EXECUTORS = ("local", "serial", "dask")
 
 class SweepInterrupted(KeyboardInterrupt):
     """Ctrl-C during a sweep: what was done is stored; ``message`` says how
-    to resume."""
+    to resume.
+
+    Parameters
+    ----------
+    message : str
+        How to resume.
+    done, total : int
+        The points done and the sweep's points.
+    """
 
     def __init__(self, message: str, done: int, total: int):
         super().__init__(message)
@@ -66,7 +74,28 @@ def _warn(message: str) -> None:
 
 
 def parse_range(text: str) -> np.ndarray:
-    """``START:STOP:N`` (N values, both ends included) or a comma list."""
+    """``START:STOP:N`` (N values, both ends included) or a comma list.
+
+    Parameters
+    ----------
+    text : str
+        ``START:STOP:N`` or ``V1,V2,...``.
+
+    Returns
+    -------
+    numpy.ndarray
+
+    Raises
+    ------
+    ModelError
+        ``text`` has neither form, or N < 1.
+
+    Examples
+    --------
+    >>> from locomotor.sweep import parse_range
+    >>> parse_range("0:1:3"), parse_range("1,2.5")
+    (array([0. , 0.5, 1. ]), array([1. , 2.5]))
+    """
     parts = text.split(":")
     try:
         if len(parts) == 3:
@@ -85,7 +114,18 @@ def messages(ds):
     """The message of every point of a sweep ('' where not done): the
     fixed-point search's outcome, with the failing return's reason where one
     failed; for a simulation, its outcome and each metric that failed; as a
-    DataArray on the sweep's grid."""
+    DataArray on the sweep's grid.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A sweep's dataset (:func:`~locomotor.sweep`, :func:`~locomotor.open_sweep`).
+
+    Returns
+    -------
+    xarray.DataArray
+        Of strings, on the sweep's grid.
+    """
     done = np.asarray(ds["done"].values)
     out = np.empty(done.shape, dtype=object)
     has_fp = "outcome" in ds.data_vars
@@ -284,6 +324,65 @@ def sweep(model, grid: Mapping[str, Sequence[float]], *, job: str = "fixed-point
     along each dim), ``preset``, ``x0``, ``t_end``, ``crossings``, ``tol``,
     ``max_iter``, ``fd_step``, ``noise_floor``, ``stability_tol``,
     ``warm_start``, ``t_max`` and solver options (``rtol``, ``method``...).
+
+    Parameters
+    ----------
+    model : Model or str
+        The model, or a registered model's name.
+    grid : mapping of str to sequence of float
+        Parameter (or section constant) name -> its values; the grid is their product.
+    job : {"fixed-point", "simulate", "both"}, optional
+        What is computed per point.
+    store : str or os.PathLike, optional
+        A zarr folder to save to and resume from.
+    executor : {"local", "dask", "serial"}, optional
+        Who runs the chunks.
+    workers : int, optional
+        Processes (>= 1; default: one per core).
+    address : str, optional
+        A Dask scheduler's address (``executor="dask"``).
+    retries : int, optional
+        Runs of a chunk whose worker was lost.
+    progress : bool, optional
+        Progress on stderr (default: when stderr is a terminal).
+    metrics : mapping of str to callable, optional
+        Name -> function of the Trajectory giving a float (``job="simulate"``, ``"both"``).
+    guess : sequence of float, optional
+        The fixed-point search's start (default: the section's default guess).
+    section : str, optional
+        The section's name (default: the model's first).
+    params : mapping of str to float, optional
+        Parameter values held fixed across the grid.
+    fixed : mapping of str to float, optional
+        Section constants held fixed across the grid.
+    chunks : int or mapping, optional
+        Points per chunk along each dim.
+    **settings
+        ``preset``, ``x0``, ``t_end``, ``crossings``, ``tol``, ``max_iter``,
+        ``fd_step``, ``noise_floor``, ``stability_tol``, ``warm_start``,
+        ``t_max`` and solver settings (``rtol``, ``method``, ...).
+
+    Returns
+    -------
+    xarray.Dataset
+        One variable per result, on the grid's dims.
+
+    Raises
+    ------
+    ModelError
+        An unknown name or executor, a value out of range, or a store made by
+        another sweep.
+    SweepInterrupted
+        Ctrl-C; what was done is stored.
+
+    Examples
+    --------
+    >>> import locomotor as lm
+    >>> ds = lm.sweep("slip", {"k": [20000.0, 22000.0]}, executor="serial")
+    >>> ds.max_modulus.values.round(6), ds.verdict.values
+    (array([0.161308, 0.494203]), array([0, 0], dtype=int8))
+    >>> lm.sweep_messages(ds).values
+    array(['converged', 'converged'], dtype=object)
     """
     if executor not in EXECUTORS:
         raise ModelError(f"executor = {executor!r}; allowed: {', '.join(repr(e) for e in EXECUTORS)}")

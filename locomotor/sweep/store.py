@@ -277,7 +277,22 @@ def in_memory(spec: dict, model: Model, version: str, results: dict[int, dict[st
 
 
 def open_sweep(path: str | os.PathLike):
-    """The dataset of a sweep store (lazy; complete or not)."""
+    """The dataset of a sweep store (lazy; complete or not).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The sweep's zarr folder.
+
+    Returns
+    -------
+    xarray.Dataset
+
+    Raises
+    ------
+    ModelError
+        ``path`` is not a sweep store.
+    """
     xr = _xr()
     stored_spec(path)
     ctx = _quiet()

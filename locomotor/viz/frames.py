@@ -36,7 +36,23 @@ class StateView:
     :class:`~locomotor.simulate.EventRecord` s up to ``x.time``), for
     drawings that depend on them: a leg swung by a clock since liftoff, a
     walker whose contact point advances by a step at each heelstrike
-    though its state does not hold it."""
+    though its state does not hold it.
+
+    Parameters
+    ----------
+    names : sequence of str
+        The mode's state names.
+    values : sequence of float
+        The state.
+    time : float, optional
+        The run's time.
+    time_in_mode : float, optional
+        The time since the mode was entered.
+    entry : StateView, optional
+        The state at mode entry.
+    events : sequence of EventRecord, optional
+        The run's events up to ``time``.
+    """
 
     __slots__ = ("_names", "_values", "time", "time_in_mode", "entry", "events")
 
@@ -74,7 +90,35 @@ class StateView:
 def draw_state(model, mode: str, x, p, *, time: float = 0.0, time_in_mode: float = 0.0, entry=None,
                events=()) -> list:
     """``model.drawing`` of ``x`` (a sequence or mapping of the states of
-    ``mode``) with parameters ``p``, checked to be a list of shapes."""
+    ``mode``) with parameters ``p``, checked to be a list of shapes.
+
+    Parameters
+    ----------
+    model : Model
+        A model with a ``drawing``.
+    mode : str
+        The mode of the state.
+    x : sequence or mapping of float
+        The state, in order or by name.
+    p : mapping or ParamVector
+        The parameters.
+    time, time_in_mode : float, optional
+        The run's time and the time since the mode was entered.
+    entry : sequence or mapping of float, optional
+        The state at mode entry (default: ``x``).
+    events : sequence of EventRecord, optional
+        The run's events up to ``time``.
+
+    Returns
+    -------
+    list of shapes
+        :mod:`locomotor.drawing` shapes.
+
+    Raises
+    ------
+    ModelError
+        The model declares no drawing, or its drawing returned something that is not a shape.
+    """
     if model.drawing is None:
         raise ModelError(f"model {model.name!r} declares no drawing (Model(drawing=...)); "
                          "it cannot be animated")
@@ -101,7 +145,37 @@ class Frames:
     "top" x-y, "front" y-z), ``window`` (per frame, the x-range a
     following camera shows; all equal to bounds["x"] when the whole run
     fits), ``states`` (per frame, the StateView drawn) and the run's
-    ``outcome``."""
+    ``outcome``.
+
+    Attributes
+    ----------
+    times : numpy.ndarray
+        The frame times (uniform).
+    modes : list of str
+        The mode of each frame.
+    scenes : list of list
+        The shapes of each frame.
+    events : list of (float, str)
+        The run's events.
+    bounds : dict of str to [float, float]
+        The box holding every frame.
+    dims : {2, 3}
+        Whether the shapes are planar.
+    fps : float
+        Frames per second of playback.
+    speed : float
+        Model time units per second of playback.
+    views : tuple of str
+        The projections shown ("side", "top", "front").
+    window : list of [float, float]
+        Per frame, the x-range a following camera shows.
+    states : list of StateView
+        Per frame, the state drawn.
+    model : str
+        The model's name.
+    outcome : str
+        How the run ended.
+    """
 
     times: np.ndarray
     modes: list[str]
@@ -186,7 +260,37 @@ def frames(traj, fps: float = 30, speed: float | None = None, views=None) -> Fra
     playing ``speed`` model time units per second (see the module
     docstring; default :func:`playback_speed` of the run's duration, about
     four seconds of playback).  ``views``: which projections a renderer
-    shows (default "side" for a planar model, ("side", "top") for a 3D one)."""
+    shows (default "side" for a planar model, ("side", "top") for a 3D one).
+
+    Parameters
+    ----------
+    traj : Trajectory
+        A run of a model with a drawing.
+    fps : float, optional
+        Frames per second of playback.
+    speed : float, optional
+        Model time units per second of playback (default: about four seconds of playback).
+    views : str or sequence of str, optional
+        "side", "top" and/or "front".
+
+    Returns
+    -------
+    Frames
+
+    Raises
+    ------
+    ModelError
+        The model declares no drawing, a view is unknown, the run has no finite
+        state, or it would need too many frames.
+
+    Examples
+    --------
+    >>> import locomotor as lm
+    >>> from locomotor.viz import frames
+    >>> fr = frames(lm.simulate("slip", section="apex", crossings=1), fps=25)
+    >>> len(fr.times), fr.views, fr.dims, round(fr.speed, 4)
+    (101, ('side',), 2, 0.0955)
+    """
     fps = check_number("fps", fps, 0.0, 240.0, "high")
     if speed is None:
         speed = playback_speed(float(traj.t[-1]) - float(traj.t[0]))

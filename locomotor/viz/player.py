@@ -132,7 +132,22 @@ PLAYER_SCRIPT = r"""
 def html_player(frames: Frames, element_id: str | None = None, autoplay: bool = True) -> str:
     """A self-contained HTML fragment that plays ``frames`` (see the module
     docstring); ``element_id`` is the id of its root element (default: a
-    fresh unique one)."""
+    fresh unique one).
+
+    Parameters
+    ----------
+    frames : Frames
+        The animation (:func:`~locomotor.viz.frames`).
+    element_id : str, optional
+        The id of the root element.
+    autoplay : bool, optional
+        Start playing when shown.
+
+    Returns
+    -------
+    str
+        HTML with its own script and styles, needing nothing online.
+    """
     element_id = element_id or f"lm-player-{uuid.uuid4().hex[:12]}"
     payload = json.dumps(frames.to_json(), separators=(",", ":"), allow_nan=False)
     # "</" would end the script element early
@@ -157,7 +172,19 @@ def html_player(frames: Frames, element_id: str | None = None, autoplay: bool = 
 
 
 def html_page(frames: Frames, title: str) -> str:
-    """A whole standalone HTML page holding one :func:`html_player`."""
+    """A whole standalone HTML page holding one :func:`html_player`.
+
+    Parameters
+    ----------
+    frames : Frames
+        The animation.
+    title : str
+        The page's title.
+
+    Returns
+    -------
+    str
+    """
     t = html.escape(title)
     return (
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"

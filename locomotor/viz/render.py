@@ -175,7 +175,29 @@ def check_animation_path(path: str) -> str:
 
 def save_animation(fr: Frames, path: str, dpi: int = 80, title: str | None = None) -> str:
     """Write ``fr`` to ``path`` (.gif, .mp4, .html or the overlaid still
-    .png, from its suffix)."""
+    .png, from its suffix).
+
+    Parameters
+    ----------
+    fr : Frames
+        The animation.
+    path : str
+        The file; .gif, .mp4, .html or .png.
+    dpi : int, optional
+        Resolution of the drawn frames.
+    title : str, optional
+        The page title of an .html file.
+
+    Returns
+    -------
+    str
+        The path written.
+
+    Raises
+    ------
+    ModelError
+        An unknown suffix, or .mp4 without ffmpeg.
+    """
     ext = check_animation_path(path)
     if ext == ".html":
         with open(path, "w", encoding="utf-8") as fh:
@@ -238,7 +260,13 @@ def save_snapshots(fr: Frames, path: str, dpi: int = 120) -> str:
 
 class Animation:
     """A trajectory's animation: plays inline in a Jupyter notebook
-    (``_repr_html_``: the HTML player), ``save(path)`` writes a file."""
+    (``_repr_html_``: the HTML player), ``save(path)`` writes a file.
+
+    Parameters
+    ----------
+    frames : Frames
+        The animation's frames.
+    """
 
     def __init__(self, frames: Frames):
         self.frames = frames
@@ -262,7 +290,28 @@ class Animation:
 
 
 def animate(traj, fps: float = 30, speed: float | None = None, views=None) -> Animation:
-    """The :class:`Animation` of ``traj`` (see :func:`locomotor.viz.frames`)."""
+    """The :class:`Animation` of ``traj`` (see :func:`locomotor.viz.frames`).
+
+    Parameters
+    ----------
+    traj : Trajectory
+        A run of a model with a drawing.
+    fps : float, optional
+        Frames per second of playback.
+    speed : float, optional
+        Model time units per second of playback.
+    views : str or sequence of str, optional
+        "side", "top" and/or "front".
+
+    Returns
+    -------
+    Animation
+
+    Raises
+    ------
+    ModelError
+        As :func:`locomotor.viz.frames`.
+    """
     return Animation(make_frames(traj, fps=fps, speed=speed, views=views))
 
 
