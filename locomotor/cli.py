@@ -52,7 +52,7 @@ from .progress import Progress
 from .plots import plot_basin, plot_bifurcation, plot_sweep, plot_trajectory, plot_viability, pyplot, time_unit
 from .report import continuation_report, model_report, reproduce_report, sweep_report, write_page
 from .reproduce import ENTRIES, entry_options, run_entry
-from .simulate import simulate
+from .simulate import simulate, solver_defaults
 from .sweep import SweepInterrupted, SweepWarning, parse_range, sweep
 from .viz import frames as make_frames
 from .viz.frames import frame_times, playback_speed
@@ -591,12 +591,16 @@ def fixed_point_cmd(model, params, preset, section, fixed, guess, jacobian, as_j
 @click.option("--plot", type=click.Path(dir_okay=False), default="slip_gait.png", show_default=True,
               help="The figure to write (PNG).")
 @_json_opt
+@_solver_opts
 @_friendly
-def demo_cmd(plot, as_json):
-    """The flagship job: Seyfarth's SLIP running gait, its stability, a figure."""
+def demo_cmd(plot, as_json, method, rtol, atol, max_steps, max_events, max_step):
+    """The flagship job: Seyfarth's SLIP running gait, its stability, a figure.
+
+    The solver options are the defaults of its runs."""
     prepare_output(plot, "--plot")
+    solver = _solver_settings(method, rtol, atol, max_steps, max_events, max_step)
     try:
-        with _progress("demo slip-seyfarth", unit=None) as working:
+        with _progress("demo slip-seyfarth", unit=None) as working, solver_defaults(**solver):
             run_entry("slip-seyfarth", out_dir=None, plot=plot, as_json=as_json, working=working)
     except OSError as exc:   # the figure: the result is on stdout already, the error says where the file is kept
         click.echo(f"error: {exc.strerror or _one_line(exc)}", err=True)
@@ -618,9 +622,14 @@ def demo_cmd(plot, as_json):
 @click.option("--html", "html_out", type=click.Path(dir_okay=False), default=None,
               help="Also write the report page: paper vs computed, the figures (self-contained HTML).")
 @_json_opt
+@_solver_opts
 @_friendly
-def reproduce_cmd(name, list_, out_dir, grid_size, store, executor, workers, as_json, html_out=None):
-    """Reproduce a result of the papers (see --list)."""
+def reproduce_cmd(name, list_, out_dir, grid_size, store, executor, workers, as_json, method, rtol, atol,
+                  max_steps, max_events, max_step, html_out=None):
+    """Reproduce a result of the papers (see --list).
+
+    The solver options are the defaults of the entry's runs; a setting
+    that the entry fixes itself (a paper's tolerance) is kept."""
     if list_ or name is None:
         if as_json:
             _emit_json({key: entry.title for key, entry in ENTRIES.items()})
@@ -644,8 +653,9 @@ def reproduce_cmd(name, list_, out_dir, grid_size, store, executor, workers, as_
     if store is not None or "store" in entry_options(name):
         options["store"] = store or str(Path(out_dir) / f"{name.replace('-', '_')}.zarr")
     prepare_output(html_out, "--html")
+    solver = _solver_settings(method, rtol, atol, max_steps, max_events, max_step)
     try:
-        with _progress(f"reproduce {name}", unit=None) as working:
+        with _progress(f"reproduce {name}", unit=None) as working, solver_defaults(**solver):
             result = run_entry(name, out_dir=out_dir, as_json=as_json, options=options, working=working)
     except OSError as exc:
         click.echo(f"error: writing into {out_dir} failed: {exc.strerror or exc}", err=True)

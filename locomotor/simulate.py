@@ -6,6 +6,7 @@ messages, and returns plain objects.
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import warnings
 from collections.abc import Sequence as SequenceABC
@@ -18,7 +19,8 @@ from .engine import RECORD_EVENTS, Interrupted, SolverOptions, engine_for, statu
 from .model import INT64_MAX, Model, ModelError, check_integer, check_number
 from .models import get_model
 
-__all__ = ["simulate", "Trajectory", "EventRecord", "Outcome", "resolve_options", "check_start_state"]
+__all__ = ["simulate", "Trajectory", "EventRecord", "Outcome", "resolve_options", "check_start_state",
+           "solver_defaults"]
 
 
 @dataclass(frozen=True)
@@ -316,6 +318,52 @@ def _entry_times(traj: Trajectory) -> list[tuple[float, np.ndarray]]:
 
 
 _DEFAULT_OPTIONS = SolverOptions()
+
+
+@contextlib.contextmanager
+def solver_defaults(**settings):
+    """Within the block, the solver settings that a run, a return map or a
+    sweep uses where it is given none (the defaults of
+    :class:`~locomotor.SolverOptions`) are ``settings``.
+
+    A run that sets its own keeps them: a reproduction that fixes a
+    paper's tolerance keeps it.  Sweeps store the settings in their
+    specification, so their worker processes use them too.
+
+    Parameters
+    ----------
+    **settings
+        Solver settings by name (``rtol=1e-8``); a None value keeps the default.
+
+    Yields
+    ------
+    SolverOptions
+        The defaults in force within the block.
+
+    Raises
+    ------
+    ModelError
+        A keyword is not a solver setting, or a value is out of its range.
+
+    Examples
+    --------
+    >>> import locomotor as lm
+    >>> from locomotor.simulate import solver_defaults
+    >>> with solver_defaults(rtol=1e-6, method="rk4"):
+    ...     rm = lm.ReturnMap("slip")
+    ...     inner = lm.ReturnMap("slip", rtol=1e-12)
+    >>> rm.opts.rtol, rm.opts.method, inner.opts.rtol, inner.opts.method
+    (1e-06, 'rk4', 1e-12, 'rk4')
+    >>> lm.ReturnMap("slip").opts.rtol
+    1e-10
+    """
+    global _DEFAULT_OPTIONS
+    previous = _DEFAULT_OPTIONS
+    _DEFAULT_OPTIONS = resolve_options(previous, **settings)
+    try:
+        yield _DEFAULT_OPTIONS
+    finally:
+        _DEFAULT_OPTIONS = previous
 
 
 def deprecated_keyword(function: str, old: str, old_value, new: str, new_value, default):

@@ -13,7 +13,7 @@ import locomotor as lm
 from locomotor.cli import DEPRECATED_OPTIONS, main
 from locomotor.simulate import deprecated_keyword
 
-INTEGRATING = ("simulate", "fixed-point", "continue", "sweep", "animate", "report")
+INTEGRATING = ("simulate", "fixed-point", "continue", "sweep", "animate", "report", "demo", "reproduce")
 SOLVER_OPTIONS = ("--method", "--rtol", "--atol", "--max-steps", "--max-events", "--max-step")
 
 

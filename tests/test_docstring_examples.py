@@ -138,7 +138,7 @@ def _section_problems(where: str, name: str, obj) -> list[str]:
 def _api_objects():
     for _, where, name in pages.api_names():
         obj = getattr(importlib.import_module(where), name)
-        path = Path(inspect.getsourcefile(obj)).resolve().relative_to(ROOT).as_posix()
+        path = Path(inspect.getsourcefile(inspect.unwrap(obj))).resolve().relative_to(ROOT).as_posix()
         yield where, name, obj, path
 
 
