@@ -718,7 +718,7 @@ def generate(warn=print, progress=lambda item, seconds: None) -> dict[str, float
         ["# Gallery: the papers' results", "",
          "Each `locomotor reproduce` entry, run when these pages were built: its figures and its "
          "paper-vs-computed report. The time is that entry's run on the build machine "
-         "(cached between builds until the package's code changes); *paper vs computed* says whether every "
+         "(cached between builds until the code it runs changes); *paper vs computed* says whether every "
          "number the entry compares with its paper is within its tolerance.", "",
          "| entry | result | paper vs computed | seconds | figure |", "|---|---|---|---|---|", *cards, "",
          "```{toctree}", ":hidden:", "", *entries, "```", ""]))
