@@ -519,11 +519,11 @@ class Mode:
     states : tuple of str
         The state names, in vector order.
     flow : callable
-        The vector field ``flow(x, p, dx)``, writing the derivative into ``dx``.
+        The vector field ``flow(t, x, p, dx)``, writing the derivative into ``dx``.
     events : tuple of Event, optional
         The events that end or mark a stretch of this mode.
     closed_form : callable, optional
-        The exact flow, replacing integration.
+        The exact flow ``closed_form(tau, x_entry, p, x)``, replacing integration.
     closed_form_step : callable, optional
         The spacing at which thresholds are sampled along ``closed_form``.
     symmetry : tuple of float, optional

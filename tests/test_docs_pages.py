@@ -236,3 +236,12 @@ def test_a_docstring_edit_keeps_a_modules_code_hash():
     first = keys._record(code, "locomotor")["code"]
     assert keys._record(code.replace("Doc.", "Other words."), "locomotor")["code"] == first
     assert keys._record(code.replace("x + 1", "x + 2"), "locomotor")["code"] != first
+
+
+def test_stale_cache_folders_go_and_the_math_cache_stays(tmp_path):
+    for folder in ("math", "0123456789abcdef", "models/slip/k1", "models/gone/k2", "gallery/akh-fig2/k3"):
+        (tmp_path / folder).mkdir(parents=True)
+    pages.forget_stale(tmp_path, {"models": {"slip"}, "gallery": {"akh-fig2"}})
+    left = sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*") if p.is_dir())
+    assert left == ["gallery", "gallery/akh-fig2", "gallery/akh-fig2/k3", "math", "models", "models/slip",
+                    "models/slip/k1"]

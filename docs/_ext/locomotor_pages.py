@@ -728,15 +728,23 @@ def generate(warn=print, progress=lambda item, seconds: None) -> dict[str, float
         for page in (GENERATED / kind).glob("*.md"):   # of a model or entry no longer built
             if page.stem not in names and page.stem != "index":
                 page.unlink()
-    CACHE.mkdir(parents=True, exist_ok=True)
-    for stale in CACHE.iterdir():     # an older layout's folders (one per hash of the whole package)
-        if stale.is_dir() and stale.name not in ("models", "gallery", "guide"):
+    forget_stale(CACHE, {"models": REGISTRY, "gallery": ENTRIES})
+    return timings
+
+
+def forget_stale(cache: Path, current: dict) -> None:
+    """Remove the cache's folders of the older layout (one per hash of the
+    whole package) and of the models and entries (``current``: kind ->
+    names) that no longer exist; other folders (``math/``, mathtext_math's)
+    are left alone."""
+    cache.mkdir(parents=True, exist_ok=True)
+    for stale in cache.iterdir():
+        if stale.is_dir() and re.fullmatch(r"[0-9a-f]{16}", stale.name):
             shutil.rmtree(stale, ignore_errors=True)
-    for kind, names in (("models", REGISTRY), ("gallery", ENTRIES)):
-        for stale in (CACHE / kind).glob("*"):     # of a model or entry that no longer exists
+    for kind, names in current.items():
+        for stale in (cache / kind).glob("*"):
             if stale.name not in names:
                 shutil.rmtree(stale, ignore_errors=True)
-    return timings
 
 
 def _escape_bars(app, what, name, obj, options, lines):

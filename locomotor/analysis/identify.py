@@ -77,6 +77,11 @@ class Target:
         Where the value is stated (a paper's table).
     unit : str, optional
         The value's unit.
+
+    Raises
+    ------
+    ModelError
+        The tolerance is not positive, the value not a number, or the kind unknown.
     """
 
     name: str

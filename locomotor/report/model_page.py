@@ -58,7 +58,9 @@ class ModelReport:
     outcome : str
         How the page's run ended.
     cobweb : dict
-        The cobweb's start and iterates.
+        The cobweb's start (offset ``delta`` along the eigenvector of
+        ``eigenvalue``), its first and last distance to the fixed point and
+        its returns; empty when there is none.
     html : str
         The page.
     """
