@@ -15,7 +15,7 @@ from .analysis import (
     locate_crossing, stability, switch_at_period_doubling,
 )
 from .analysis.robustness import (
-    basin, eigenvalue_gradients, gait_sensitivity, gait_sensitivity_norm, optimise_eigenvalues, viability,
+    eigenvalue_gradients, gait_sensitivity, gait_sensitivity_norm, optimise_eigenvalues,
 )
 from .engine import Interrupted, SolverOptions
 from .engine.cache import CacheError, CacheWarning
@@ -25,6 +25,9 @@ from .plots import plot_sweep
 from .simulate import EventRecord, Outcome, Trajectory, simulate
 from .sweep import SweepInterrupted, SweepWarning, open_sweep, sweep
 from .sweep import messages as sweep_messages
+# the basin and the viability kernel of the analysis layer, which can also be
+# stored, resumed and spread over processes on the sweep machinery
+from .sweep.robustness import basin, viability
 
 
 __all__ = [

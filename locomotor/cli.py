@@ -43,17 +43,19 @@ import click
 import numpy as np
 
 from .analysis import ReturnMap, continuation, find_fixed_point, stability, switch_at_period_doubling
-from .analysis.robustness import basin, viability
 from .model import INT64_MAX, LocomotorRuntimeError, ModelError, check_integer, check_number
 from .models import get_model, model_names
 from .suggest import did_you_mean
 from .outputs import NotARegularFile, figure_format, output_target, write_file
 from .progress import Progress
 from .plots import plot_basin, plot_bifurcation, plot_sweep, plot_trajectory, plot_viability, pyplot, time_unit
-from .report import continuation_report, model_report, reproduce_report, sweep_report, write_page
+from .report import (
+    basin_report, continuation_report, model_report, reproduce_report, sweep_report, viability_report, write_page,
+)
 from .reproduce import ENTRIES, entry_options, run_entry
 from .simulate import simulate
 from .sweep import SweepInterrupted, SweepWarning, parse_range, sweep
+from .sweep.robustness import basin, viability
 from .viz import frames as make_frames
 from .viz.frames import frame_times, playback_speed
 from .viz.render import check_animation_path, save_animation
@@ -1094,6 +1096,76 @@ class _NoFixedPoint(Exception):
     pass
 
 
+def _store_opts(fn):
+    """--store and where its chunks run, as the sweep command takes them."""
+    for option in reversed([
+        click.option("--store", type=click.Path(file_okay=False), default=None,
+                     help="Zarr folder: results saved chunk by chunk; the same command again resumes "
+                          "(on a complete store it computes nothing)."),
+        click.option("--executor", default=None, type=click.Choice(["local", "serial", "dask"]),
+                     help="Where the chunks run (with --store: local processes by default; without: "
+                          "this process, the whole grid at once)."),
+        click.option("--dask", "dask", default=None, metavar="ADDRESS|local",
+                     help="Run on a Dask scheduler (or a LocalCluster with 'local'); implies --executor dask."),
+        click.option("--workers", type=int, default=None, help="Worker processes (default: one per core)."),
+        click.option("--chunk", "chunk", multiple=True, metavar="NAME=SIZE",
+                     help="Points per chunk along a grid dimension (with --store or --executor)."),
+    ]):
+        fn = option(fn)
+    return fn
+
+
+def _where_to_run(grid_names, store, executor, dask, workers, chunk) -> dict:
+    """The sweep machinery's keywords of a robustness command's options."""
+    if dask and executor not in (None, "dask"):
+        raise ModelError(f"--dask needs --executor dask (or none), got --executor {executor}")
+    executor = "dask" if dask else executor
+    if workers is not None:
+        workers = _count("--workers", workers)
+    sizes = {k: int(v) for k, v in _pairs(chunk, "chunk").items()}
+    unknown = [k for k in sizes if k not in grid_names]
+    if unknown:
+        raise ModelError(f"--chunk {unknown[0]!r}: allowed: a grid dimension ({', '.join(grid_names)})")
+    if sizes and store is None and executor is None:
+        raise ModelError("--chunk needs --store or --executor (the whole grid is computed at once without them)")
+    chunks = [sizes.get(k, 10 ** 9) for k in grid_names] if sizes else None
+    return {"store": store, "executor": executor, "workers": workers, "address": dask,
+            "progress": True if (store is not None or executor is not None) else None, "chunks": chunks}
+
+
+@contextlib.contextmanager
+def _stored_run(as_json: bool, what: str):
+    """A robustness command on the sweep machinery: Ctrl-C exits 130 with
+    the interruption's message (what is stored stays), as the sweep
+    command does."""
+    try:
+        yield
+    except SweepInterrupted as exc:
+        click.echo(exc.message, err=True)
+        if as_json:
+            _emit_json({"error": exc.message, "exit_code": EXIT_INTERRUPTED, "done": exc.done, "points": exc.total})
+        sys.exit(EXIT_INTERRUPTED)
+    except KeyboardInterrupt:
+        message = f"{what} interrupted before any chunk was stored; run the same command again to start it"
+        click.echo(message, err=True)
+        if as_json:
+            _emit_json({"error": message, "exit_code": EXIT_INTERRUPTED})
+        sys.exit(EXIT_INTERRUPTED)
+
+
+def _quiet_unless_in_memory(where: dict, desc: str):
+    """The command's own progress for a grid computed at once; the sweep
+    machinery shows its own (points stored, per chunk)."""
+    return _progress(desc, unit=None) if where["progress"] is None else contextlib.nullcontext()
+
+
+def _store_note(result, as_json: bool) -> None:
+    """Where a stored result is and what this run added to it (stderr: the
+    result on stdout is the same whether computed now or read back)."""
+    if result.store is not None:
+        click.echo(f"store {result.store}: {result.points_computed} points computed this run", err=True)
+
+
 @main.command("basin")
 @click.argument("model")
 @click.option("--grid", "grid", multiple=True, required=True, metavar="COORD=START:STOP:N",
@@ -1111,11 +1183,14 @@ class _NoFixedPoint(Exception):
               help="Write the basin coloured by outcome (PNG or SVG).")
 @click.option("--plot-returns", type=click.Path(dir_okay=False), default=None,
               help="Write the basin coloured by the returns to converge.")
+@click.option("--html", "html_out", type=click.Path(dir_okay=False), default=None,
+              help="Write the basin's report page (HTML).")
+@_store_opts
 @_json_opt
 @_solver_opts
 @_friendly
-def basin_cmd(model, grid, params, preset, section, fixed, guess, returns, tol, t_max, plot, plot_returns, as_json,
-              method, rtol, atol, max_steps, max_events, max_step):
+def basin_cmd(model, grid, params, preset, section, fixed, guess, returns, tol, t_max, plot, plot_returns, html_out,
+              store, executor, dask, workers, chunk, as_json, method, rtol, atol, max_steps, max_events, max_step):
     """The basin of attraction of MODEL's gait on a grid of its section.
 
     Every grid point is iterated up to --returns times and classified:
@@ -1128,23 +1203,28 @@ def basin_cmd(model, grid, params, preset, section, fixed, guess, returns, tol, 
     t_max = check_number("--t-max", t_max, 0.0, math.inf)
     plot = prepare_output(plot, "--plot")
     plot_returns = prepare_output(plot_returns, "--plot-returns")
+    html_out = prepare_output(html_out, "--html")
     settings = _solver_settings(method, rtol, atol, max_steps, max_events, max_step)
     try:
         rm, fp = _robustness_map(model, params, preset, section, fixed, guess, settings, t_max)
     except _NoFixedPoint as exc:
         _fail(str(exc), EXIT_NOT_CONVERGED, as_json)
-    with _progress(f"basin of {rm.model.name}", unit=None):
-        b = basin(rm, fp, grid_values, max_returns=returns, tol=tol)
+    where = _where_to_run(list(rm.coords), store, executor, dask, workers, chunk)
+    with _stored_run(as_json, "basin"), _quiet_unless_in_memory(where, f"basin of {rm.model.name}"):
+        b = basin(rm, fp, grid_values, max_returns=returns, tol=tol, **where)
+    _store_note(b, as_json)
     result = {"model": rm.model.name, "section": rm.section.name, "params": rm.params, "fixed": rm.fixed,
               "fixed_point": fp.as_dict(), "grid": {c: [float(ax[0]), float(ax[-1]), len(ax)]
                                                     for c, ax in zip(b.coords, b.axes)},
               "max_returns": returns, "tol": tol, "counts": b.counts(), "fraction": b.fraction,
-              "area": b.area, "boundary_distance": _finite(b.boundary_distance)}
+              "area": b.area, "boundary_distance": _finite(b.boundary_distance), "store": b.store}
     written = True
     if plot or plot_returns:
         for path, by in ((plot, "label"), (plot_returns, "returns")):
             if path:
                 written &= _write_figure(plot_basin(b, by=by).figure, path, as_json)
+    if html_out:
+        written &= write_or_keep(html_out, lambda path: write_page(basin_report(b), path), ".html", as_json)
     if as_json:
         _emit_json(result)
     else:
@@ -1172,11 +1252,14 @@ def basin_cmd(model, grid, params, preset, section, fixed, guess, returns, tol, 
 @_t_max_opt
 @click.option("--plot", type=click.Path(dir_okay=False), default=None,
               help="Write the viable actions of every state and the kernel (PNG or SVG; one coordinate).")
+@click.option("--html", "html_out", type=click.Path(dir_okay=False), default=None,
+              help="Write the kernel's report page (HTML).")
+@_store_opts
 @_json_opt
 @_solver_opts
 @_friendly
-def viability_cmd(model, grid, action, params, preset, section, fixed, t_max, plot, as_json, method, rtol, atol,
-                  max_steps, max_events, max_step):
+def viability_cmd(model, grid, action, params, preset, section, fixed, t_max, plot, html_out, store, executor, dask,
+                  workers, chunk, as_json, method, rtol, atol, max_steps, max_events, max_step):
     """The viability kernel of MODEL on a grid of its section, with an action
     (a parameter) chosen at every return: the states from which some
     sequence of actions never fails, and each state's share of viable actions."""
@@ -1185,18 +1268,23 @@ def viability_cmd(model, grid, action, params, preset, section, fixed, t_max, pl
     (name, values), = actions.items()
     t_max = check_number("--t-max", t_max, 0.0, math.inf)
     plot = prepare_output(plot, "--plot")
+    html_out = prepare_output(html_out, "--html")
     rm = ReturnMap(model, section, _pairs(params, "parameter"), _pairs(fixed, "section constant"), preset=preset,
                    t_max=t_max, **_solver_settings(method, rtol, atol, max_steps, max_events, max_step))
-    with _progress(f"viability of {rm.model.name}", unit=None):
-        v = viability(rm, grid_values, name, values)
+    where = _where_to_run([*rm.coords, name], store, executor, dask, workers, chunk)
+    with _stored_run(as_json, "viability"), _quiet_unless_in_memory(where, f"viability of {rm.model.name}"):
+        v = viability(rm, grid_values, name, values, **where)
+    _store_note(v, as_json)
     result = {"model": rm.model.name, "section": rm.section.name, "params": rm.params, "fixed": rm.fixed,
               "action": name, "actions": [float(values[0]), float(values[-1]), len(values)],
               "grid": {c: [float(ax[0]), float(ax[-1]), len(ax)] for c, ax in zip(v.coords, v.axes)},
               "kernel_states": int(v.kernel.sum()), "states": int(v.kernel.size), "fraction": v.fraction,
-              "largest_viable_share": float(v.measure.max())}
+              "largest_viable_share": float(v.measure.max()), "store": v.store}
     written = True
     if plot:
         written = _write_figure(plot_viability(v).figure, plot, as_json)
+    if html_out:
+        written &= write_or_keep(html_out, lambda path: write_page(viability_report(v), path), ".html", as_json)
     if as_json:
         _emit_json(result)
     else:

@@ -42,7 +42,8 @@ from .returnmap import ReturnMap, outcome_of_return
 from .stability import FixedPointResult, find_fixed_point, jacobian_fd, jacobian_variational
 
 __all__ = [
-    "BASIN_LABELS", "BasinResult", "basin", "ViabilityResult", "viability", "FAILS_AT_ONCE", "LEAVES_GRID",
+    "BASIN_LABELS", "BASIN_ALGORITHM", "VIABILITY_ALGORITHM", "BasinResult", "basin", "classify_basin_points",
+    "check_basin_settings", "point_of", "viability_next_indices", "viability_kernel", "check_actions", "grid_axes", "ViabilityResult", "viability", "FAILS_AT_ONCE", "LEAVES_GRID",
     "GaitSensitivity", "gait_sensitivity", "gait_sensitivity_norm",
     "EigenvalueGradients", "eigenvalue_gradients", "EigenvalueOptimum", "optimise_eigenvalues",
 ]
@@ -51,12 +52,19 @@ __all__ = [
 CONVERGES, OTHER_ORBIT, FAILS, UNDECIDED = 0, 1, 2, 3
 BASIN_LABELS = {CONVERGES: "converges", OTHER_ORBIT: "other orbit", FAILS: "fails", UNDECIDED: "undecided"}
 
+# The versions of the rules below, written into a store's spec: raise one when
+# a change can move a point's stored numbers (a basin label, return count,
+# period or status; a viability image's index), so that a store written under
+# the old rule is refused instead of being completed under the new one.
+BASIN_ALGORITHM = 1
+VIABILITY_ALGORITHM = 1
 
-def _point_of(rmap: ReturnMap, z) -> np.ndarray:
+
+def point_of(rmap: ReturnMap, z) -> np.ndarray:
     return rmap.point(z.z if isinstance(z, FixedPointResult) else z)
 
 
-def _grid(rmap: ReturnMap, grid: Mapping[str, Sequence[float]]) -> tuple[tuple[np.ndarray, ...], np.ndarray]:
+def grid_axes(rmap: ReturnMap, grid: Mapping[str, Sequence[float]]) -> tuple[tuple[np.ndarray, ...], np.ndarray]:
     """The axes of a grid over the section's coordinates (every coordinate
     named, each axis increasing) and its points, one row each (C order)."""
     if not isinstance(grid, Mapping):
@@ -130,6 +138,11 @@ class BasinResult:
     status: np.ndarray
     max_returns: int
     tol: float
+    max_period: int = 8
+    # the zarr store it was computed in and read from (None: computed in memory),
+    # and how many of its points this call computed (0: all were stored before)
+    store: str | None = None
+    points_computed: int | None = None
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -212,6 +225,11 @@ class BasinResult:
                 f"{self.boundary_distance:.4g} from the gait>")
 
 
+def check_basin_settings(max_returns, tol, max_period) -> tuple[int, float, int]:
+    return (check_integer("max_returns", max_returns, 1, INT64_MAX), check_number("tol", tol, 0.0, 1.0),
+            check_integer("max_period", max_period, 1, 1000))
+
+
 def basin(rmap: ReturnMap, fixed_point, grid: Mapping[str, Sequence[float]], *, max_returns: int = 50,
           tol: float = 1e-6, max_period: int = 8) -> BasinResult:
     """Iterate every point of ``grid`` (coordinate name -> increasing
@@ -227,12 +245,26 @@ def basin(rmap: ReturnMap, fixed_point, grid: Mapping[str, Sequence[float]], *, 
     section was not reached: :meth:`BasinResult.outcome` says which); else
     it is *undecided*.  A grid point the section's check refuses (an apex
     below touchdown height) fails at return 0.
+
+    This computes the whole grid in memory, one compiled batch per iterate;
+    ``locomotor.basin`` (:func:`locomotor.sweep.robustness.basin`) takes the
+    same arguments and can store, resume and spread the grid over processes.
     """
-    max_returns = check_integer("max_returns", max_returns, 1, INT64_MAX)
-    tol = check_number("tol", tol, 0.0, 1.0)
-    max_period = check_integer("max_period", max_period, 1, 1000)
-    zstar = _point_of(rmap, fixed_point)
-    axes, Z = _grid(rmap, grid)
+    max_returns, tol, max_period = check_basin_settings(max_returns, tol, max_period)
+    zstar = point_of(rmap, fixed_point)
+    axes, Z = grid_axes(rmap, grid)
+    label, returns, period, status = classify_basin_points(rmap, zstar, Z, max_returns, tol, max_period)
+    shape = tuple(len(ax) for ax in axes)
+    return BasinResult(rmap, rmap.coords, axes, zstar, label.reshape(shape), returns.reshape(shape),
+                       period.reshape(shape), status.reshape(shape), max_returns, tol, max_period,
+                       points_computed=len(Z))
+
+
+def classify_basin_points(rmap: ReturnMap, zstar: np.ndarray, Z: np.ndarray, max_returns: int, tol: float,
+                          max_period: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`basin`'s rule on the rows of Z (settings checked): the label,
+    returns, period and status of each row.  A row's numbers depend on that
+    row alone, so any split of a grid into parts gives the same bits."""
     n, d = Z.shape
     scale = tol * max(1.0, float(np.max(np.abs(zstar))))
     label = np.full(n, UNDECIDED, dtype=np.int8)
@@ -273,9 +305,7 @@ def basin(rmap: ReturnMap, fixed_point, grid: Mapping[str, Sequence[float]], *, 
                 label[active[closes]], returns[active[closes]], period[active[closes]] = OTHER_ORBIT, k, least
             done |= closes
         active, z = active[~done], out[~done]
-    shape = tuple(len(ax) for ax in axes)
-    return BasinResult(rmap, rmap.coords, axes, zstar, label.reshape(shape), returns.reshape(shape),
-                       period.reshape(shape), status.reshape(shape), max_returns, tol)
+    return label, returns, period, status
 
 
 # ---------------------------------------------------------------------------
@@ -304,6 +334,12 @@ class ViabilityResult:
     kernel: np.ndarray
     measure: np.ndarray
     sweeps: int
+    # the map the images came from (the action at its stored value), the store
+    # the result was computed in and read from, and the points (state, action)
+    # this call computed
+    rmap: ReturnMap | None = field(default=None, repr=False)
+    store: str | None = None
+    points_computed: int | None = None
 
     @property
     def fraction(self) -> float:
@@ -335,6 +371,21 @@ def _nearest_index(axes: tuple[np.ndarray, ...], Z: np.ndarray) -> np.ndarray:
     return np.where(ok, idx, LEAVES_GRID)
 
 
+def check_actions(rmap: ReturnMap, action: str, actions: Sequence[float]) -> np.ndarray:
+    """The action's values as an array; a parameter of the model, finite."""
+    if action not in rmap.model.param_names:
+        raise ModelError(f"action {action!r} is not a parameter of {rmap.model.name!r}; "
+                         f"parameters: {', '.join(rmap.model.param_names)}"
+                         + did_you_mean(action, rmap.model.param_names))
+    try:
+        acts = np.asarray(actions, dtype=np.float64).ravel()
+    except (TypeError, ValueError):
+        raise ModelError("actions must be numbers") from None
+    if acts.size < 1 or not np.all(np.isfinite(acts)):
+        raise ModelError("actions: allowed: at least one finite value")
+    return acts
+
+
 def viability(rmap: ReturnMap, grid: Mapping[str, Sequence[float]], action: str,
               actions: Sequence[float]) -> ViabilityResult:
     """The viability kernel on ``grid`` (section coordinate -> values) when
@@ -346,25 +397,36 @@ def viability(rmap: ReturnMap, grid: Mapping[str, Sequence[float]], action: str,
     apex below the touchdown height of that angle), are failures.  The kernel is the largest set of grid states
     from which some action leads back into the set (backward iteration
     from the whole grid until it no longer shrinks).
+
+    This computes the whole grid in memory; ``locomotor.viability``
+    (:func:`locomotor.sweep.robustness.viability`) takes the same arguments
+    and can store, resume and spread the grid over processes.
     """
-    if action not in rmap.model.param_names:
-        raise ModelError(f"action {action!r} is not a parameter of {rmap.model.name!r}; "
-                         f"parameters: {', '.join(rmap.model.param_names)}"
-                         + did_you_mean(action, rmap.model.param_names))
-    try:
-        acts = np.asarray(actions, dtype=np.float64).ravel()
-    except (TypeError, ValueError):
-        raise ModelError("actions must be numbers") from None
-    if acts.size < 1 or not np.all(np.isfinite(acts)):
-        raise ModelError("actions: allowed: at least one finite value")
-    axes, Z = _grid(rmap, grid)
+    acts = check_actions(rmap, action, actions)
+    axes, Z = grid_axes(rmap, grid)
+    nxt = viability_next_indices(rmap, axes, Z, action, acts)
+    return viability_kernel(rmap, axes, action, acts, nxt, points_computed=nxt.size)
+
+
+def viability_next_indices(rmap: ReturnMap, axes: tuple[np.ndarray, ...], Z: np.ndarray, action: str,
+                           acts: np.ndarray) -> np.ndarray:
+    """The grid index (flat, over ``axes``) nearest each row of Z's image
+    under each action (rows x actions), :data:`FAILS_AT_ONCE` or
+    :data:`LEAVES_GRID`.  Each entry depends on its row and action alone."""
     nxt = np.empty((len(Z), len(acts)), dtype=np.int64)
     for j, a in enumerate(acts):
         m = rmap.with_params(**{action: float(a)})
         out, _, statuses = m.batch(Z)
         idx = _nearest_index(axes, out)
         nxt[:, j] = np.where(_on_section(m, Z, among=statuses == st.SECTION), idx, FAILS_AT_ONCE)
-    kernel = np.ones(len(Z), dtype=bool)
+    return nxt
+
+
+def viability_kernel(rmap: ReturnMap, axes: tuple[np.ndarray, ...], action: str, acts: np.ndarray,
+                     nxt: np.ndarray, **where) -> ViabilityResult:
+    """The kernel of the images ``nxt`` (grid states x actions, from
+    :func:`viability_next_indices` over the whole grid) and its measure."""
+    kernel = np.ones(len(nxt), dtype=bool)
     sweeps = 0
     while True:
         sweeps += 1
@@ -377,7 +439,7 @@ def viability(rmap: ReturnMap, grid: Mapping[str, Sequence[float]], action: str,
     shape = tuple(len(ax) for ax in axes)
     unit = next(q.unit for q in rmap.model.params if q.name == action)
     return ViabilityResult(rmap.coords, axes, action, acts, unit, nxt, viable, kernel.reshape(shape),
-                           viable.mean(axis=1).reshape(shape), sweeps)
+                           viable.mean(axis=1).reshape(shape), sweeps, rmap=rmap, **where)
 
 
 # ---------------------------------------------------------------------------
@@ -460,7 +522,7 @@ def gait_sensitivity(rmap: ReturnMap, fixed_point, disturbance: str | Sequence[f
     period)``.  Derivatives by central differences of step ``step``
     (relative) through the compiled batch.
     """
-    z = _point_of(rmap, fixed_point)
+    z = point_of(rmap, fixed_point)
     d = rmap.dim
     for ind in indicators:
         if isinstance(ind, str) and ind != "period" and ind not in rmap.coords:
@@ -557,7 +619,7 @@ def eigenvalue_gradients(rmap: ReturnMap, fixed_point, params: Sequence[str] | N
     if method not in ("variational", "fd"):
         raise ModelError(f"method = {method!r}; allowed: 'variational', 'fd'")
     step = check_number("step", step, 0.0, 1.0)
-    z = _point_of(rmap, fixed_point)
+    z = point_of(rmap, fixed_point)
     names = tuple(rmap.model.param_names if params is None else params)
     for name in names:
         if name not in rmap.model.param_names:
@@ -634,7 +696,7 @@ def optimise_eigenvalues(rmap: ReturnMap, guess, bounds: Mapping[str, tuple[floa
             raise ModelError(f"bounds[{name!r}] = ({lo!r}, {hi!r}): allowed: low < high")
     x0 = np.array([rmap.params[n] for n in names])
     x0 = np.clip(x0, [bounds[n][0] for n in names], [bounds[n][1] for n in names])
-    start_z = _point_of(rmap, guess)
+    start_z = point_of(rmap, guess)
     state = {"z": start_z, "count": 0, "history": [], "best": None}
 
     def fun(x):

@@ -41,7 +41,7 @@ from .spec import build_spec, chunk_slices, n_chunks, spec_json
 from .store import ChunkWriter, done_chunks, in_memory, open_sweep, prepare
 
 __all__ = ["sweep", "open_sweep", "messages", "SweepInterrupted", "SweepWarning", "OUTCOMES", "VERDICTS",
-           "MAP_STATUSES", "SIM_OUTCOMES", "METRIC_ERRORS", "parse_range"]
+           "MAP_STATUSES", "SIM_OUTCOMES", "METRIC_ERRORS", "parse_range", "run_chunks"]
 
 EXECUTORS = ("local", "serial", "dask")
 
@@ -293,6 +293,21 @@ def sweep(model, grid: Mapping[str, Sequence[float]], *, job: str = "fixed-point
     spec, mobj = build_spec(model, grid, job=job, section=section, params=params, fixed=fixed, guess=guess,
                             metrics=metrics, chunks=chunks, **settings)
     model_arg = model if isinstance(model, str) else mobj
+    ds, _ = run_chunks(spec, mobj, model_arg, store=store, executor=executor, workers=workers, address=address,
+                       retries=retries, progress=progress, metrics=metrics, what="sweep")
+    return ds
+
+
+def run_chunks(spec: dict, mobj, model_arg, *, store=None, executor: str = "local", workers: int | None = None,
+               address: str | None = None, retries: int = 3, progress: bool | None = None,
+               metrics: Mapping[str, Callable] | None = None, what: str = "sweep"):
+    """Compute the chunks of ``spec`` not yet in ``store`` (all of them
+    without one) on ``executor`` and return the dataset and the number of
+    points this call computed: the machinery every job of the store shares
+    (sweeps, basins, viability kernels).  ``what`` (the Python function:
+    "sweep", "basin", "viability") names the job in its progress and in the
+    message of an interruption."""
+    metrics = dict(metrics or {})
     total_chunks = n_chunks(spec)
     if store is not None:
         prepare(store, spec, mobj, __version__)
@@ -302,12 +317,12 @@ def sweep(model, grid: Mapping[str, Sequence[float]], *, job: str = "fixed-point
     pending = [i for i in range(total_chunks) if i not in done]
     sizes = {i: int(np.prod([s.stop - s.start for s in chunk_slices(spec, i)])) for i in range(total_chunks)}
     total = sum(sizes.values())
-    done_points = sum(sizes[i] for i in done)
+    done_points = stored_points = sum(sizes[i] for i in done)
     if progress is None:
         progress = sys.stderr.isatty()
     workers = workers or os.cpu_count() or 1
     if executor == "local" and pending and _main_unimportable():
-        _warn(f"lm.sweep runs in this process (executor='serial'): worker processes cannot import this "
+        _warn(f"lm.{what} runs in this process (executor='serial'): worker processes cannot import this "
               f"program, as {_main_unimportable()}; save the script to a file to use several processes")
         executor = "serial"
     if executor == "serial" or not pending:
@@ -320,7 +335,7 @@ def sweep(model, grid: Mapping[str, Sequence[float]], *, job: str = "fixed-point
     bar = None
     if progress:
         # its clock runs from before the first chunk, which includes any compile
-        bar = Progress(f"sweep {mobj.name}", total, unit="pt", initial=done_points)
+        bar = Progress(f"{what} {mobj.name}", total, unit="pt", initial=done_points)
     first_failures: dict[str, str] = {}
     writer = ChunkWriter(store, spec) if store is not None else None
     try:
@@ -337,9 +352,9 @@ def sweep(model, grid: Mapping[str, Sequence[float]], *, job: str = "fixed-point
                 bar.update(sizes[index])
     except KeyboardInterrupt:
         results.close()
-        where = (f"saved in {os.fspath(store)}; run the same sweep again to resume" if store is not None
+        where = (f"saved in {os.fspath(store)}; run the same {what} again to resume" if store is not None
                  else "not saved (no store given)")
-        raise SweepInterrupted(f"sweep interrupted: {done_points} of {total} points {where}",
+        raise SweepInterrupted(f"{what} interrupted: {done_points} of {total} points {where}",
                                done_points, total) from None
     finally:
         if bar is not None:
@@ -347,6 +362,7 @@ def sweep(model, grid: Mapping[str, Sequence[float]], *, job: str = "fixed-point
         for name, text in first_failures.items():
             _warn(f"metric {name!r} failed at some points (stored as NaN, {name}_error says why); "
                   f"first: {text}")
+    computed = done_points - stored_points
     if store is not None:
-        return open_sweep(store)
-    return in_memory(spec, mobj, __version__, memory)
+        return open_sweep(store), computed
+    return in_memory(spec, mobj, __version__, memory), computed

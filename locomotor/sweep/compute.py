@@ -15,6 +15,9 @@ from ..engine.batch import (
     FP_STENCIL_UNDEFINED,
 )
 from ..analysis import ReturnMap
+from ..analysis.robustness import (
+    BASIN_LABELS, classify_basin_points, grid_axes, viability_next_indices,
+)
 from ..engine import SolverOptions, status as st
 from ..model import Model
 from ..models import get_model
@@ -45,6 +48,7 @@ SIM_OUTCOMES = {-1: ("not_run", "no simulation (no fixed point to start from)"),
                 4: ("step_limit", "step limit reached"), 5: ("event_limit", "event limit reached"),
                 6: ("step_too_small", "step size below resolution"), 7: ("nonfinite", "NaN or infinite state"),
                 8: ("out_of_memory", "memory ran out for the run's records")}
+BASIN_CODES = {code: (name.replace(" ", "_"), name) for code, name in BASIN_LABELS.items()}
 _SIM_CODE = {name: code for code, (name, _) in SIM_OUTCOMES.items()}
 # a metric's failure is a per-point outcome, as a Newton failure is
 METRIC_ERRORS = {-1: ("not_run", "no simulation at this point"), 0: ("none", "the metric returned a number"),
@@ -122,6 +126,10 @@ def earlier_neighbours(order: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
 def compute_chunk(spec: dict, model, metrics: Mapping[str, Callable], index: int) -> dict[str, np.ndarray]:
     """Every result variable of chunk ``index``, shaped as the chunk."""
     m, opts, rmap = _setup(spec, model)
+    if spec["job"] == "basin":
+        return _basin_chunk(spec, rmap, index)
+    if spec["job"] == "viability":
+        return _viability_chunk(spec, rmap, index)
     slices, shape, order, values = chunk_points(spec, index)
     n = len(order)
     flat: dict[str, np.ndarray] = {}
@@ -183,6 +191,34 @@ def compute_chunk(spec: dict, model, metrics: Mapping[str, Callable], index: int
     if failures:
         out[FIRST_FAILURES] = failures
     return out
+
+
+def _chunk_axes(spec: dict, index: int):
+    slices = chunk_slices(spec, index)
+    return slices, [np.asarray(d["values"])[sl] for d, sl in zip(spec["grid"], slices)]
+
+
+def _basin_chunk(spec: dict, rmap: ReturnMap, index: int) -> dict[str, np.ndarray]:
+    """The basin's numbers of the chunk's points (in C order: no point
+    depends on another, so no visiting order matters)."""
+    slices, axes = _chunk_axes(spec, index)
+    shape = tuple(len(ax) for ax in axes)
+    Z = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
+    b = spec["basin"]
+    arrays = classify_basin_points(rmap, np.array(spec["fixed_point"]), Z, b["max_returns"], b["tol"],
+                                   b["max_period"])
+    return {name: arr.reshape(shape) for name, arr in zip(("label", "returns", "period", "status"), arrays)}
+
+
+def _viability_chunk(spec: dict, rmap: ReturnMap, index: int) -> dict[str, np.ndarray]:
+    """The images of the chunk's states under the chunk's actions, as
+    indices into the whole grid of states."""
+    slices, axes = _chunk_axes(spec, index)
+    states, action = spec["grid"][:-1], spec["grid"][-1]
+    whole, _ = grid_axes(rmap, {d["name"]: d["values"] for d in states})
+    Z = np.stack([g.ravel() for g in np.meshgrid(*axes[:-1], indexing="ij")], axis=1)
+    nxt = viability_next_indices(rmap, whole, Z, action["name"], axes[-1])
+    return {"next_index": nxt.reshape(tuple(len(ax) for ax in axes))}
 
 
 def _simulate_points(spec, m: Model, opts, rmap, P, S, values, z, metrics) -> dict[str, np.ndarray]:

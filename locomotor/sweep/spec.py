@@ -17,6 +17,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from ..analysis import ReturnMap
+from ..analysis.robustness import BASIN_ALGORITHM, VIABILITY_ALGORITHM
 from ..engine import SolverOptions
 from ..model import Model, ModelError
 from ..suggest import did_you_mean
@@ -24,6 +25,9 @@ from ..models import get_model
 from ..simulate import resolve_options
 
 JOBS = ("fixed-point", "simulate", "both")
+# the jobs of the robustness measures (lm.basin, lm.viability with a store):
+# their specs are built from a return map, not by build_spec
+MAP_JOBS = ("basin", "viability")
 FORMAT = 1  # version of the store layout
 MAX_CHUNK_POINTS = 4096
 
@@ -188,7 +192,68 @@ def build_spec(model: Model | str, grid: Mapping[str, Sequence[float]], *, job: 
     return spec, model
 
 
+def _map_spec(rmap: ReturnMap, job: str, dims: list[dict], chunks, algorithm: int) -> dict:
+    """What a robustness job's stored numbers depend on, from its map:
+    model, section and constants, parameters, solver, the grid, the chunks,
+    and the version of the rule that computed them."""
+    shape = [len(d["values"]) for d in dims]
+    if chunks is None:
+        sizes = default_chunks(shape)
+    else:
+        try:
+            sizes = [int(c) for c in np.broadcast_to(np.asarray(chunks), (len(dims),))]
+        except ValueError:
+            raise ModelError(f"chunks = {chunks!r}; allowed: one size, or one per grid dimension "
+                             f"({', '.join(d['name'] for d in dims)}), each >= 1") from None
+        if any(c < 1 for c in sizes):
+            raise ModelError(f"chunks = {chunks!r}; allowed: sizes >= 1")
+    return {
+        "format": FORMAT,
+        "model": rmap.model.name,
+        "job": job,
+        "algorithm": {job: algorithm},
+        "grid": dims,
+        "chunks": [min(c, n) for c, n in zip(sizes, shape)],
+        "params": dict(rmap.params),
+        "preset": None,
+        "solver": asdict(rmap.opts),
+        "t_max": rmap.t_max,
+        "section": rmap.section.name,
+        "coords": list(rmap.coords),
+        "fixed": dict(rmap.fixed),
+    }
+
+
+def _coordinate_dims(rmap: ReturnMap, axes) -> list[dict]:
+    return [{"name": c, "kind": "coord", "unit": "", "values": [float(v) for v in ax]}
+            for c, ax in zip(rmap.coords, axes)]
+
+
+def basin_spec(rmap: ReturnMap, fixed_point: np.ndarray, axes, *, max_returns: int, tol: float,
+               max_period: int, chunks=None) -> dict:
+    """The spec of :func:`locomotor.sweep.robustness.basin`: a grid over the
+    section's coordinates (checked by the caller), the fixed point and the
+    classification's settings."""
+    spec = _map_spec(rmap, "basin", _coordinate_dims(rmap, axes), chunks, BASIN_ALGORITHM)
+    spec["fixed_point"] = [float(v) for v in fixed_point]
+    spec["basin"] = {"max_returns": int(max_returns), "tol": float(tol), "max_period": int(max_period)}
+    return spec
+
+
+def viability_spec(rmap: ReturnMap, axes, action: str, actions: np.ndarray, *, chunks=None) -> dict:
+    """The spec of :func:`locomotor.sweep.robustness.viability`: a grid over
+    the section's coordinates and the action's values (its last dimension)."""
+    unit = next(q.unit for q in rmap.model.params if q.name == action)
+    dims = _coordinate_dims(rmap, axes) + [{"name": action, "kind": "param", "unit": unit,
+                                            "values": [float(v) for v in actions]}]
+    return _map_spec(rmap, "viability", dims, chunks, VIABILITY_ALGORITHM)
+
+
 def variable_names(spec: dict) -> list[str]:
+    if spec["job"] == "basin":
+        return ["label", "returns", "period", "status"]
+    if spec["job"] == "viability":
+        return ["next_index"]
     names = []
     if spec["job"] in ("fixed-point", "both"):
         names += ["fixed_point", "jacobian", "eigenvalues", "max_modulus", "abs_det", "verdict", "period",
@@ -205,8 +270,10 @@ def spec_json(spec: dict) -> str:
 
 
 def spec_difference(stored: dict, wanted: dict) -> str | None:
-    """A short description of the first difference, or None."""
-    for key in sorted(set(stored) | set(wanted)):
+    """A short description of the first difference, or None: the model's
+    and the job's first (a store of another model differs in much else)."""
+    keys = sorted(set(stored) | set(wanted))
+    for key in [k for k in ("model", "job") if k in keys] + [k for k in keys if k not in ("model", "job")]:
         a, b = stored.get(key), wanted.get(key)
         if json.dumps(a, sort_keys=True) != json.dumps(b, sort_keys=True):
             if key == "grid" and isinstance(a, list) and isinstance(b, list):

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model import LocomotorRuntimeError, Model, ModelError
-from .compute import MAP_STATUSES, METRIC_ERRORS, OUTCOMES, SIM_OUTCOMES, VERDICTS, legend
+from .compute import BASIN_CODES, MAP_STATUSES, METRIC_ERRORS, OUTCOMES, SIM_OUTCOMES, VERDICTS, legend
 from .spec import (
     chunk_grid, chunk_slices, n_chunks, shape_of, spec_difference, spec_json, variable_names,
 )
@@ -46,7 +46,19 @@ def _xr():
 def variable_layout(spec: dict) -> dict[str, tuple[tuple[str, ...], np.dtype, dict]]:
     """name -> (trailing dims, dtype, attrs) of every result variable."""
     out: dict[str, tuple[tuple[str, ...], np.dtype, dict]] = {}
-    if "coords" in spec:
+    if spec["job"] == "basin":
+        out.update({
+            "label": ((), np.int8, {"long_name": "what the point's iterates did", **legend(BASIN_CODES)}),
+            "returns": ((), np.int64, {"long_name": "returns to converge, to close the other orbit or to fail "
+                                                    "(-1: undecided)"}),
+            "period": ((), np.int64, {"long_name": "least period of the other orbit (0 elsewhere)"}),
+            "status": ((), np.int64, {"long_name": "engine status of a failing point's last return "
+                                                   "(-1: not a point of the section)"}),
+        })
+    elif spec["job"] == "viability":
+        out["next_index"] = ((), np.int64, {"long_name": "flat grid index of the state nearest the image "
+                                                         "(-1: the return fails, -2: the image leaves the grid)"})
+    elif "coords" in spec:
         c = ", ".join(spec["coords"])
         out.update({
             "fixed_point": (("coordinate",), np.float64, {"long_name": f"fixed point ({c})",
