@@ -1074,9 +1074,6 @@ def report_sweep_cmd(store, x, y, select, out, as_json):
         sys.exit(EXIT_WRITE)
 
 
-if __name__ == "__main__":  # pragma: no cover
-    main()
-
 
 def _robustness_map(model, params, preset, section, fixed, guess, settings, t_max):
     """The return map and its fixed point that a robustness command measures
@@ -1294,3 +1291,8 @@ def viability_cmd(model, grid, action, params, preset, section, fixed, t_max, pl
                    f"largest share of viable actions {float(v.measure.max()):.3f}")
     if not written:
         sys.exit(EXIT_WRITE)
+
+
+# last: a command declared below this line would be missing from `python -m locomotor.cli`
+if __name__ == "__main__":  # pragma: no cover
+    main()

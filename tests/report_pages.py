@@ -141,3 +141,28 @@ def simulation_sweep_page():
     ds = lm.sweep("slip", {"alpha": np.array([50.0, 68.0, 80.0])}, job="simulate", t_end=1.0, store=str(store),
                   workers=1, progress=False)
     return ds, write_page(sweep_report(str(store)), folder() / "sweep_runs.html")
+
+
+@functools.lru_cache(maxsize=None)
+def basin_page():
+    """``locomotor basin simplest-walker --html``: the walker's thin basin at gamma = 0.009 (converging
+    and failing points, no other orbit, none undecided)."""
+    import locomotor as lm
+    from locomotor.report import basin_report, write_page
+
+    rm = lm.ReturnMap("simplest-walker", params={"gamma": 0.009})
+    fp = lm.find_fixed_point(rm, [0.2, -0.2])
+    b = lm.basin(rm, fp, {"theta": np.linspace(0.17, 0.23, 13), "theta_dot": np.linspace(-0.23, -0.17, 11)},
+                 max_returns=30)
+    return b, write_page(basin_report(b), folder() / "basin_walker.html")
+
+
+@functools.lru_cache(maxsize=None)
+def viability_page():
+    """``locomotor viability slip --html``: apex height x touchdown angle at Seyfarth's parameters."""
+    import locomotor as lm
+    from locomotor.report import viability_report, write_page
+
+    rm = lm.ReturnMap("slip", "apex", t_max=5.0)
+    v = lm.viability(rm, {"y": np.linspace(0.8, 1.3, 14)}, "alpha", np.linspace(60.0, 76.0, 9))
+    return v, write_page(viability_report(v), folder() / "viability_slip.html")

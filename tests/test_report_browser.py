@@ -15,6 +15,8 @@ import pytest
 
 import report_pages as pages
 from browser import Chromium, chromium_path
+from locomotor.analysis.robustness import BASIN_LABELS
+from locomotor.report.robustness_pages import BASIN_COLOURS
 
 pytestmark = pytest.mark.browser
 
@@ -265,3 +267,49 @@ def test_the_harness_sees_console_errors_exceptions_and_requests(tab, tmp_path):
     tab.open(bad)
     assert any("boom" in e for e in tab.errors) and any("oops" in e for e in tab.errors)
     assert "http://127.0.0.1:9/x.png" in tab.requests
+
+
+def test_the_basin_page_draws_its_map_legend_and_fixed_point_and_shows_a_cell_on_click(tab):
+    b, path = pages.basin_page()
+    opened(tab, path, "basin_walker")
+    assert tab.evaluate("document.body.dataset.report") == "basin"
+    assert drawn(tab, '[data-figure="basin"], [data-figure="returns"]') == 2
+    assert tab.evaluate("document.querySelectorAll('[data-figure=\"basin\"] .lm-cell').length") == b.label.size
+    # the legend as the reader sees it: the outcomes the grid has, each with its count, and no other
+    shown = tab.evaluate("""Object.fromEntries(Array.from(document.querySelectorAll('#basin .lm-legend'))
+        .map(s => [s.dataset.label, s.textContent.trim()]))""")
+    present = {k: v for k, v in b.counts().items() if v}
+    assert set(shown) == set(present) and "undecided" not in shown
+    assert all(text.endswith(f"({present[k]})") for k, text in shown.items())
+    # the cells of each colour are as many as the legend says
+    colours = tab.evaluate("""Array.from(document.querySelectorAll('[data-figure="basin"] .lm-cell'))
+        .map(c => c.getAttribute('fill'))""")
+    for k, name in BASIN_LABELS.items():
+        assert colours.count(BASIN_COLOURS[k]) == present.get(name, 0), name
+    # the star sits inside the map's frame, on the cell of the grid point nearest the fixed point
+    star, cell = tab.evaluate("""(() => {
+        const s = document.querySelector('[data-figure="basin"] .lm-fixed-point').getBoundingClientRect();
+        const x = s.x + s.width / 2, y = s.y + s.height / 2;
+        const under = Array.from(document.querySelectorAll('[data-figure="basin"] .lm-cell')).find(c => {
+            const r = c.getBoundingClientRect(); return x >= r.left && x < r.right && y >= r.top && y < r.bottom; });
+        return [[x, y], under ? under.getAttribute('data-info') : null]; })()""")
+    i = int(np.argmin(np.abs(b.axes[0] - b.fixed_point[0])))
+    j = int(np.argmin(np.abs(b.axes[1] - b.fixed_point[1])))
+    assert cell is not None and cell.startswith(f"theta = {b.axes[0][i]:.8g}\ntheta_dot = {b.axes[1][j]:.8g}\n")
+    info, pinned, hover = click_shows(tab, '[data-figure="basin"] .lm-cell', "pin-basin")
+    assert info.startswith("theta = ") and ("converges" in info or "fails at return" in info)
+    assert pinned == info == hover
+    assert tab.errors == []
+
+
+def test_the_viability_page_draws_its_maps_and_shows_a_cell_on_click(tab):
+    v, path = pages.viability_page()
+    opened(tab, path, "viability_slip")
+    assert tab.evaluate("document.body.dataset.report") == "viability"
+    assert drawn(tab, '[data-figure="actions"], [data-figure="kernel"]') == 2
+    assert tab.evaluate("document.querySelectorAll('[data-figure=\"actions\"] .lm-cell').length") == v.next_index.size
+    shown = tab.evaluate("""Array.from(document.querySelectorAll('#actions .lm-legend')).map(s => s.dataset.label)""")
+    assert "viable: leads into the kernel" in shown and "fails at once" in shown and "leaves the grid" in shown
+    info, pinned, hover = click_shows(tab, '[data-figure="kernel"] .lm-cell', "pin-kernel")
+    assert info.startswith("y = ") and "kernel" in info and pinned == info == hover
+    assert tab.errors == []

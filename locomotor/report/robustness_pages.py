@@ -77,16 +77,17 @@ def _star(cx: float, cy: float, r: float = 9.0) -> str:
     return " ".join(pts)
 
 
-def _map_settings(rmap, rows: list) -> list:
+def _map_settings(rmap, rows: list, action: str | None = None) -> list:
     """The map's own settings as table rows: model, section, constants,
     parameters (those off their defaults), solver, t_max."""
     defaults = {q.name: q.default for q in rmap.model.params}
-    changed = {k: v for k, v in rmap.params.items() if v != defaults.get(k)}
+    changed = {k: v for k, v in rmap.params.items() if v != defaults.get(k) and k != action}
     opts = rmap.opts
     return [["model", rmap.model.name],
             ["section", f"{rmap.section.name} ({rmap.section.mode}.{rmap.section.event})"],
             ["section constants", ", ".join(f"{k} = {fmt(v, 10)}" for k, v in rmap.fixed.items()) or "—"],
-            ["parameters", ", ".join(f"{k} = {fmt(v, 10)}" for k, v in rmap.params.items())
+            ["parameters", ", ".join(f"{k} = {fmt(v, 10)}" if k != action else f"{k}: the action (below)"
+                                     for k, v in rmap.params.items())
              + (f" (off the defaults: {', '.join(changed)})" if changed else " (the model's defaults)")],
             *rows,
             ["solver", f"{opts.method}, rtol {opts.rtol:g}, atol {opts.atol:g}; at most {rmap.t_max:g} "
@@ -248,7 +249,7 @@ def viability_report(v) -> str:
         ["images", "snapped to the nearest grid state; one beyond half a cell of the grid's ends leaves it"],
         ["kernel", f"after {v.sweeps} sweeps of backward iteration from the whole grid"],
         _stored_row(v, VIABILITY_ALGORITHM),
-    ])
+    ], action=v.action)
     rows = [["states in the kernel", int(v.kernel.sum())], ["states outside it", int((~v.kernel).sum())]]
     rows += [[f"state and action: {VIABILITY_CELLS[c][0]}", n] for c, n in cell_counts.items() if n]
     parts = [section("Viability kernel", f"<p class=\"lm-summary\">{esc(viability_summary(v))}</p>"
