@@ -12,6 +12,11 @@ loop over the same measure on a sub-grid, in one run, per point.
    compiled batch per return), against a loop of ``ReturnMap.step`` calls
    that iterates each point of a sub-grid the same way.
 
+3. Both again through the sweep machinery (``store=``, local worker
+   processes, ``--store-workers``), in the same run: the time of a stored
+   grid against the in-memory one, and whether their numbers are the same
+   bits (they must be).
+
 The ratio is per point (per state-action pair; per basin point with the
 same returns).  vibly (Heim & Sproewitz's package) is not on PyPI and is
 not installed here, so it is not compared.
@@ -21,6 +26,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import shutil
+import tempfile
 import time
 
 import numpy as np
@@ -70,6 +77,8 @@ def main() -> None:
     ap.add_argument("--points", type=int, default=100_000, help="points of each measure's grid")
     ap.add_argument("--loop-points", type=int, default=2_000, help="points of the plain loop's sub-grid")
     ap.add_argument("--returns", type=int, default=30, help="returns per basin point at most")
+    ap.add_argument("--store-workers", type=int, default=2,
+                    help="worker processes of the stored runs (0: leave them out)")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     args = ap.parse_args()
     out = {}
@@ -111,6 +120,26 @@ def main() -> None:
     out["basin_loop_us_per_point"] = t_bl / (sub * sub) * 1e6
     out["basin_speedup"] = out["basin_loop_us_per_point"] / out["basin_us_per_point"]
     out["basin_fraction"] = b.fraction
+    if args.store_workers:
+        folder = tempfile.mkdtemp(prefix="bench-robustness-")
+        try:
+            t0 = time.perf_counter()
+            vs = lm.viability(rm, {"y": ys}, "alpha", alphas, store=f"{folder}/v.zarr", executor="local",
+                              workers=args.store_workers, progress=False)
+            out["viability_store_s"] = time.perf_counter() - t0
+            out["viability_store_same_bits"] = bool(np.array_equal(vs.next_index, v.next_index))
+            t0 = time.perf_counter()
+            bs = lm.basin(wm, fp, {"theta": thetas, "theta_dot": rates}, max_returns=args.returns,
+                          store=f"{folder}/b.zarr", executor="local", workers=args.store_workers, progress=False)
+            out["basin_store_s"] = time.perf_counter() - t0
+            out["basin_store_same_bits"] = all(np.array_equal(getattr(bs, k), getattr(b, k))
+                                               for k in ("label", "returns", "period", "status"))
+            t0 = time.perf_counter()
+            lm.basin(wm, fp, {"theta": thetas, "theta_dot": rates}, max_returns=args.returns,
+                     store=f"{folder}/b.zarr", executor="local", workers=args.store_workers, progress=False)
+            out["basin_store_rerun_s"] = time.perf_counter() - t0
+        finally:
+            shutil.rmtree(folder, ignore_errors=True)
     if args.json:
         print(json.dumps(out))
         return
@@ -122,6 +151,12 @@ def main() -> None:
           f"{out['basin_us_per_point']:.2f} us a point; a loop of ReturnMap.step on {sub * sub} points: "
           f"{out['basin_loop_us_per_point']:.1f} us a point = {out['basin_speedup']:.0f}x slower "
           f"({100 * b.fraction:.1f} % converge)")
+    if args.store_workers:
+        print(f"stored, {args.store_workers} worker processes: viability {out['viability_store_s']:.2f} s "
+              f"({out['viability_store_s'] / t_v:.2f}x the in-memory run; same bits: "
+              f"{out['viability_store_same_bits']}), basin {out['basin_store_s']:.2f} s "
+              f"({out['basin_store_s'] / t_b:.2f}x; same bits: {out['basin_store_same_bits']}); "
+              f"the basin again on its complete store: {out['basin_store_rerun_s']:.2f} s")
 
 
 if __name__ == "__main__":

@@ -682,7 +682,10 @@ def optimise_eigenvalues(rmap: ReturnMap, guess, bounds: Mapping[str, tuple[floa
     from the last one (``guess`` for the first).  Stops at ``target`` (a
     max |lambda| good enough: near a deadbeat gait |lambda| has a kink at 0
     that a gradient method refines for many evaluations), after
-    ``max_evaluations``, or where L-BFGS-B converges."""
+    ``max_evaluations``, or where L-BFGS-B converges.  A trial point where
+    no fixed point is found counts as an evaluation worse than the last
+    one, so the search backs off from it (the message counts them); only a
+    start without a fixed point is an error."""
     from scipy.optimize import minimize  # scipy.optimize only when asked (start-up time)
 
     max_evaluations = check_integer("max_evaluations", max_evaluations, 1, 100000)
@@ -697,7 +700,7 @@ def optimise_eigenvalues(rmap: ReturnMap, guess, bounds: Mapping[str, tuple[floa
     x0 = np.array([rmap.params[n] for n in names])
     x0 = np.clip(x0, [bounds[n][0] for n in names], [bounds[n][1] for n in names])
     start_z = point_of(rmap, guess)
-    state = {"z": start_z, "count": 0, "history": [], "best": None}
+    state = {"z": start_z, "count": 0, "history": [], "best": None, "last": None, "no_gait": 0}
 
     def fun(x):
         state["count"] += 1
@@ -713,13 +716,22 @@ def optimise_eigenvalues(rmap: ReturnMap, guess, bounds: Mapping[str, tuple[floa
                 break
             message = fp.message
         if fp is None or not fp.converged:
-            raise _NoGait(message)
+            if state["last"] is None:
+                raise _NoGait(message)
+            # a trial point with no gait reads as a much worse one with the last
+            # slope: the line search then backs off towards the last gait, as
+            # from any rise (on the hopper L-BFGS-B's first step, a whole
+            # gradient long, left every gait and so ended the search)
+            state["no_gait"] += 1
+            value, slope = state["last"]
+            return value + 1.0, slope
         state["z"] = fp.z
         g = eigenvalue_gradients(m, fp, names, method=method)
         value = float(np.max(np.abs(g.eigenvalues)))
         state["history"].append(value)
         if state["best"] is None or value < state["best"][0]:
             state["best"] = (value, x.copy(), fp.z.copy())
+        state["last"] = (value, g.max_modulus_gradient)
         if value <= target:
             raise _Reached
         return value, g.max_modulus_gradient
@@ -732,6 +744,8 @@ def optimise_eigenvalues(rmap: ReturnMap, guess, bounds: Mapping[str, tuple[floa
         converged, message = True, f"reached the target max |lambda| <= {target:g}"
     except _NoGait as exc:
         converged, message = False, f"no fixed point at a trial point: {exc}"
+    if state["no_gait"]:
+        message += f"; {state['no_gait']} trial points had no fixed point"
     start = state["history"][0] if state["history"] else math.nan
     if state["best"] is None:
         raise ModelError(f"optimise_eigenvalues: no fixed point at the start ({message})")
