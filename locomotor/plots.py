@@ -624,8 +624,9 @@ def plot_basin(result, ax=None, path: str | None = None, *, by: str = "label"):
         ax.pcolormesh(xs, ys, label.T, cmap=cmap, norm=BoundaryNorm([-0.5, 0.5, 1.5, 2.5, 3.5], cmap.N),
                       shading="nearest")
         counts = result.counts()
+        # only the outcomes the grid has: a swatch with a count of 0 claims an outcome the data lacks
         ax.legend(handles=[Patch(color=_BASIN_COLOURS[k], label=f"{name} ({counts[name]})")
-                           for k, name in BASIN_LABELS.items()],
+                           for k, name in BASIN_LABELS.items() if counts[name]],
                   loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, frameon=False)
     else:
         field = np.ma.masked_where(label != CONVERGES, returns.astype(float))

@@ -286,3 +286,39 @@ def test_an_empty_viability_kernel_says_so():
     landed = int((v.next_index >= 0).sum())
     assert landed > 0 and _legend(html)["leads to a state outside the kernel"] == landed
     assert _legend(html)["outside"] == 6
+
+
+def test_the_basin_figure_names_only_the_outcomes_the_grid_has(walker):
+    from locomotor.plots import plot_basin, pyplot
+
+    rm, fp = walker
+    b = rb.basin(rm, fp, {"theta": THETA, "theta_dot": THETA_DOT}, max_returns=30)
+    ax = plot_basin(b)
+    shown = [t.get_text() for t in ax.get_legend().get_texts()]
+    pyplot().close(ax.figure)
+    assert shown == [f"{k} ({v})" for k, v in b.counts().items() if v] and len(shown) == 2
+
+
+@pytest.mark.dask
+def test_local_processes_and_dask_store_the_basin_bits_of_this_process(walker, tmp_path):
+    pytest.importorskip("distributed")
+    rm, fp = walker
+    grid = {"theta": THETA, "theta_dot": THETA_DOT}
+    for executor in ("serial", "local", "dask"):
+        lm.basin(rm, fp, grid, max_returns=30, store=tmp_path / f"{executor}.zarr", executor=executor, workers=2,
+                 address="local" if executor == "dask" else None, chunks=[2, 6])
+    assert _tree(tmp_path / "local.zarr") == _tree(tmp_path / "serial.zarr") == _tree(tmp_path / "dask.zarr")
+
+
+def test_the_viability_command_resumes_its_store_and_prints_the_same(tmp_path):
+    args = ["viability", "slip", "--grid", "y=0.8:1.3:14", "--action", "alpha=60:76:9", "--t-max", "5",
+            "--store", str(tmp_path / "v.zarr"), "--executor", "serial", "--chunk", "y=5"]
+    first = CliRunner().invoke(main, args)
+    assert first.exit_code == 0, first.output
+    assert "126 points computed this run" in first.stderr
+    again = CliRunner().invoke(main, args)
+    assert again.exit_code == 0 and again.stdout == first.stdout
+    assert "0 points computed this run" in again.stderr
+    v = rb.viability(lm.ReturnMap("slip", "apex", t_max=5.0), {"y": np.linspace(0.8, 1.3, 14)}, "alpha",
+                     np.linspace(60, 76, 9))
+    assert f"kernel: {int(v.kernel.sum())} of 14 states" in first.stdout
