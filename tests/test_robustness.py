@@ -283,6 +283,30 @@ def test_optimising_the_slips_eigenvalue_reaches_the_best_angle_of_a_scan():
     assert opt.history[0] == opt.start_max_modulus and opt.history[-1] == opt.max_modulus <= 1e-3
 
 
+def test_the_optimiser_backs_off_from_a_trial_point_without_a_gait(monkeypatch):
+    """The SLIP problem of test_robustness, with the second evaluation's
+    fixed point made to fail: the search backs off and still reaches the
+    target, and says how many trial points had no gait."""
+    rm = lm.ReturnMap("slip", "apex", params={"alpha": 69.0}, t_max=5.0)
+    fp = lm.find_fixed_point(rm, [0.97])
+    found = rb.find_fixed_point
+    calls = {"n": 0}
+
+    def second_fails(m, z):
+        calls["n"] += 1
+        res = found(m, z)
+        if calls["n"] in (2, 3):      # both of its guesses: the last fixed point, then the start
+            return type(res)(**{**res.__dict__, "converged": False, "message": "made to fail"})
+        return res
+
+    monkeypatch.setattr(rb, "find_fixed_point", second_fails)
+    opt = rb.optimise_eigenvalues(rm, fp, {"alpha": (66.8, 70.0)}, target=1e-3)
+    assert calls["n"] > 3
+    assert opt.converged and opt.max_modulus <= 1e-3 and 67.0 < opt.params["alpha"] < 68.5
+    assert "1 trial points had no fixed point" in opt.message
+    assert len(opt.history) == opt.evaluations - 1      # the failed point has no value of its own
+
+
 # --- the command line ---------------------------------------------------------
 
 def test_the_basin_and_viability_commands_report_what_the_api_computes(tmp_path):

@@ -322,3 +322,4 @@ def test_the_viability_command_resumes_its_store_and_prints_the_same(tmp_path):
     v = rb.viability(lm.ReturnMap("slip", "apex", t_max=5.0), {"y": np.linspace(0.8, 1.3, 14)}, "alpha",
                      np.linspace(60, 76, 9))
     assert f"kernel: {int(v.kernel.sum())} of 14 states" in first.stdout
+
