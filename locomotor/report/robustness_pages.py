@@ -141,7 +141,7 @@ def basin_summary(b) -> str:
     n = b.label.size
     if counts["undecided"] == n:
         return (f"Every one of the {n} grid points is undecided: none converged, failed or closed another orbit "
-                f"within {b.max_returns} returns. This grid says nothing about the basin yet; more returns "
+                f"within {b.max_returns} return{'s' if b.max_returns != 1 else ''}. This grid says nothing about the basin yet; more returns "
                 "(--returns) decide more points.")
     if counts["fails"] == n:
         return (f"Every one of the {n} grid points fails: no point of this grid converges to the gait, "
