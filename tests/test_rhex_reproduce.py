@@ -42,18 +42,19 @@ def test_fig6_bad_grid_is_a_model_error():
 
 
 def test_lifetime_from_a_steady_window_equals_the_run_to_an_empty_battery():
-    # a 0.015 Ah battery empties in about 25 s at this gait (a stable fixed
+    # a 0.03 Ah battery empties in about 23 s at this gait (a stable fixed
     # point of the strobe map), so the full run to C = 0 is short
     from locomotor.models.rhex import rhex
     from locomotor.reproduce.rhex import battery_lifetime, full_run_lifetime
 
     model = rhex()
-    gait = {"t_c": 0.5, "t_s": 0.25, "phi_s": 0.8, "phi_o": 0.0, "battery_ah": 0.015}
+    gait = {"t_c": 0.5, "t_s": 0.25, "phi_s": 0.8, "phi_o": 0.0, "battery_ah": 0.03}
     window = battery_lifetime(model, gait, transient=12.0, window=3.0)
     full = full_run_lifetime(model, gait)
     assert full["reason"] == "the battery is empty" and 15.0 < full["lifetime_s"] < 40.0
     assert window["window_strobe_residual"] < 1e-7
-    assert window["lifetime_s"] == pytest.approx(full["lifetime_s"], rel=1e-9)
+    # to the window's distance from the periodic orbit (measured 1.3e-7)
+    assert window["lifetime_s"] == pytest.approx(full["lifetime_s"], rel=1e-6)
 
 
 def test_fig7_small_grid(tmp_path):

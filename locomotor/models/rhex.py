@@ -83,6 +83,17 @@ from a drop) slides from the start.  The body touching the ground (a hip
 at z = 0; the hips are the body's lowest points here, a simplification of
 the 53 x 20 x 15 cm box) is a fall.
 
+Large friction is ill-posed here (measured).  A sliding massless leg's
+toe obeys v = M F (M = J C^-1 J^T, C its damping), and with F on the cone's
+edge the normal compliance is M_zz - mu (M s)_z for the slide direction s:
+for mu large enough it changes sign, the contact's Painleve paradox, and
+neither sticking, sliding nor lifting is consistent.  At the default gait
+mu = 0.5, 1 and 2 run 10 s; mu = 5 and 20 end in Zeno within 1.3 s, and
+mu = inf (no sliding: at zero normal force the tangential force need not
+vanish, so the flight toe can head into the ground) in lift-off and
+touchdown at one instant, again and again, at 1.5 s.  Such runs end as
+``zeno`` results.
+
 Clock (RHex sec. 3.1, as AKH-clock eq. 7): each tripod's reference advances
 by 2 pi per period t_c, slowly (phi_s in t_s) through the sweep centred on
 phi_o, fast (2 pi - phi_s in t_c - t_s) through the rest; tripod B lags by
@@ -116,8 +127,11 @@ rad/s per V, so back-EMF w_m / K_w; the seed's "K_w w / k_g" with consistent
 units), electrical power v i per motor; ``energy`` integrates sum max(v i, 0)
 (drives dissipate what a motor regenerates).
 
-Battery (RHex sec. 4.2): dC/dt = -1 / f(sum |i_i|), C the fraction left
-(H-bridges: the motor currents add at the battery).  f, the discharge time
+Battery (RHex sec. 4.2): dC/dt = -1 / f(I), C the fraction left, I the
+PWM drives' battery current sum |d_i i_i| with duty d_i = v_i / V
+(``battery_law`` 1, the default: the paper's "approximation of the PWM
+electronics") or the motor currents sum |i_i| (``battery_law`` 0, the
+equation as printed).  f, the discharge time
 at constant current, is Peukert's law f(I) = H (C_Ah / (I H))^k_peukert
 hours, through the rated point (C_Ah at the H-hour rate) of a 12 V 2.2 Ah
 sealed lead-acid battery (Panasonic LC-R122R2: 2.2 Ah at the 20 h rate).
@@ -1286,7 +1300,8 @@ def _params() -> tuple[Param, ...]:
         P("psi0", 0.05, "rad", -0.5, 0.5, doc=f"lateral rest angle, toes splayed outwards (+-psi0): ASSUMED, {SIMSECT} (RHex sec. 4.3: not given, not verified)"),
         P("mu", 0.5, "", 0.0, math.inf, "high",
           doc=f"Coulomb friction coefficient of the toes on the ground (a toe sticks inside the cone and slides "
-              f"on its edge): ASSUMED, {SIMSECT}; inf: toes never slide (preset sticking)"),
+              f"on its edge): ASSUMED, {SIMSECT}; inf: toes never slide (preset sticking); above about 2 the "
+              f"sliding contact can be ill-posed and a run end in Zeno (module docstring)"),
         P("kp", 24.03, "N m/rad", closed="low", doc=f"hip PD stiffness: ASSUMED, {SIMSECT} (RHex sec. 4.3: not given, not verified)"),
         P("kd", 0.6727, "N m s/rad", closed="low", doc=f"hip PD damping: ASSUMED, {SIMSECT} (RHex sec. 4.3: not given, not verified)"),
         P("k_hip_passive", 0.0, "N m/rad", closed="low",
@@ -1449,6 +1464,7 @@ def rhex() -> Model:
         doc=__doc__,
         drawing=rhex_drawing,
         no_gait_reason=("the default section (restart) maps drops; the gait's own maps are the sections "
-                        "strobe (at the defaults Newton converges from rhex_gait_guess) and apex (e.g. at t_c "
-                        "0.5, t_s 0.25, phi_s 0.8, phi_o 0; at the defaults the apexes are not mirror images)"),
+                        "apex (at the defaults Newton converges from rhex_gait_guess, stance 20) and strobe "
+                        "(e.g. at t_c 0.5, t_s 0.25, phi_s 0.8, phi_o 0; at the defaults its residual stalls "
+                        "at 2e-8)"),
     )
