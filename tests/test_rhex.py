@@ -302,11 +302,12 @@ def test_apex_fixed_point_at_the_defaults_and_its_eigenvalues(model, default_ape
     assert fd[0] ** 2 == pytest.approx(complex(0.1109, -0.2339), abs=2e-3)
 
 
-@pytest.mark.xfail(strict=True, reason="the apex map's variational Jacobian at the default gait has real "
-                   "eigenvalues 0.59, -0.56 where the differences (and the strobe map, both ways) give "
-                   "0.430 +- 0.272 i: a defect of the apex map's variational path, not yet found")
+# the clock's branch (slow or fast) is read from the phase flag within a
+# tenth of a phase of a switch: with 1e-9 t_c the flow's finite-difference
+# stencil straddled the switch just after a phase event, and this map's
+# variational eigenvalues were 0.59 and -0.56 (measured) against 0.430 +- 0.272i
 def test_apex_variational_eigenvalues_at_the_defaults_match_the_differences(default_apex):
     ra, fa = default_apex
     fd = leading(lm.stability(ra, fa).eigenvalues)
     var = leading(lm.stability(ra, fa, method="variational").eigenvalues)
-    assert np.max(np.abs(np.array(fd[:2]) - np.array(var[:2]))) < 2e-3
+    assert np.max(np.abs(np.array(fd[:4]) - np.array(var[:4]))) < 5e-3   # measured 1e-4 and 2.3e-3

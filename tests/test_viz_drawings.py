@@ -215,7 +215,7 @@ def test_lls_leg_from_the_centre_of_pressure_has_the_models_spring_length():
 
 
 def test_rhex_toes_on_the_ground_in_stance_and_at_the_models_toe_height_in_flight():
-    from locomotor.models.rhex import rhex_flight_toe_z, rhex_leg_length, rhex_rotation
+    from locomotor.models.rhex import rhex_flight_length, rhex_flight_toe_z, rhex_leg_length, rhex_rotation
 
     m = get_model("rhex")
     traj = lm.simulate("rhex", t_end=0.35)
@@ -230,7 +230,7 @@ def test_rhex_toes_on_the_ground_in_stance_and_at_the_models_toe_height_in_fligh
             assert leg.length == pytest.approx(rhex_leg_length(x, p, i, R), rel=1e-12)
         else:
             assert leg.end[2] == pytest.approx(rhex_flight_toe_z(x, p, i), abs=1e-12)
-            assert leg.length == pytest.approx(p.rest_length, rel=1e-12)
+            assert leg.length == pytest.approx(rhex_flight_length(x, p, i), rel=1e-12)
 
 
 def test_hopper_foot_rolls_on_the_ramp_in_stance():

@@ -197,14 +197,19 @@ def rhex_rotation(x):
 
 
 def rhex_clock_branch(t, t_c, t_s, phi_s, slow_flag):
-    """rhex_clock_g and its rate, the phase taken from ``slow_flag`` within
-    1e-9 t_c of a phase switch: there the flow before and after a phase
-    event differ, as the saltation of the variational equations needs."""
+    """rhex_clock_g and its rate, the phase taken from ``slow_flag`` near a
+    phase switch (within a tenth of the shorter phase): there the flow
+    before and after a phase event differ, as the saltation of the
+    variational equations needs, and the finite-difference stencil of the
+    flow's Jacobian, which moves the clock by up to 2e-5 max(1, |clock|),
+    stays on the branch the trajectory is on (a window of 1e-9 t_c let it
+    straddle the switch just after a phase event, a spurious d/dclock of
+    order (rate jump) / 1e-5 in the variational equations)."""
     ws = phi_s / t_s
     wf = (2.0 * math.pi - phi_s) / (t_c - t_s)
     n = math.floor((t + 0.5 * t_c) / t_c)
     r = t - n * t_c
-    if abs(abs(r) - 0.5 * t_s) < 1e-9 * t_c:
+    if abs(abs(r) - 0.5 * t_s) < max(1e-9 * t_c, 0.1 * min(t_s, t_c - t_s)):
         slow = slow_flag > 0.5
     else:
         slow = abs(r) <= 0.5 * t_s
@@ -228,17 +233,21 @@ def rhex_reference(p, x, i):
     return sign * (p.phi_o + g), sign * rate
 
 
-def rhex_phase_set(x, p, xn):
-    """Phase-switch map: a tripod at a switch enters (1) or leaves (0) its
-    slow phase.  The reference's rate jumps there, so the hip's PD torque
-    and every stance leg's ground force jump with it: the contacts are
-    settled again at once (rhex_settle_contacts)."""
+def rhex_phase_set(x, p, xn, tripod):
+    """Phase-switch map of ``tripod`` (0: A, 1: B): it enters (1) or leaves
+    (0) its slow phase, by the side of the switch the clock is on, so that
+    the finite-difference stencil of the map's Jacobian, which moves the
+    clock a little, gets the same map; the other tripod switches with it
+    only when its own switch is at this instant (within 1e-9 t_c).  The
+    reference's rate jumps there, so the hip's PD torque and every stance
+    leg's ground force jump with it: the contacts are settled again at once
+    (rhex_settle_contacts)."""
     for j in range(54):
         xn[j] = x[j]
     for k in range(2):
         t = x.clock - (0.0 if k == 0 else p.tripod_lag * p.t_c)
         r = t - p.t_c * math.floor((t + 0.5 * p.t_c) / p.t_c)
-        if abs(abs(r) - 0.5 * p.t_s) < 1e-9 * p.t_c:
+        if k == tripod or abs(abs(r) - 0.5 * p.t_s) < 1e-9 * p.t_c:
             xn.slow[k] = 1.0 if r < 0.0 else 0.0
     rhex_settle_contacts(p, xn)
 
@@ -807,16 +816,13 @@ def rhex_release(x, p, xn, leg):
             rhex_place_toe(xn, p, xn, i, R)
 
 
-def rhex_phase_a(x, xe, tau, p):
+def rhex_phase(x, xe, tau, p, tripod):
+    """Zero where ``tripod`` (0: A, 1: B, lagging by tripod_lag t_c)
+    enters or leaves its slow phase."""
     if p.stand > 0.5:
         return 1.0
-    return math.cos(2.0 * math.pi * x.clock / p.t_c) - math.cos(math.pi * p.t_s / p.t_c)
-
-
-def rhex_phase_b(x, xe, tau, p):
-    if p.stand > 0.5:
-        return 1.0
-    return math.cos(2.0 * math.pi * (x.clock - p.tripod_lag * p.t_c) / p.t_c) - math.cos(math.pi * p.t_s / p.t_c)
+    lag = 0.0 if tripod == 0 else p.tripod_lag * p.t_c
+    return math.cos(2.0 * math.pi * (x.clock - lag) / p.t_c) - math.cos(math.pi * p.t_s / p.t_c)
 
 
 def rhex_stride(x, xe, tau, p):
@@ -1414,9 +1420,9 @@ def rhex() -> Model:
                                          "or stops (its force at rest re-enters it)")
                     for i in range(6))
     events += (
-        Event("phase-A", rhex_phase_a, 0, target="run", reset=rhex_phase_set,
+        Event("phase-A", rhex_phase, 0, target="run", reset=rhex_phase_set, args=(0,),
               doc="tripod A enters or leaves its slow phase (the reference's rate jumps)"),
-        Event("phase-B", rhex_phase_b, 0, target="run", reset=rhex_phase_set,
+        Event("phase-B", rhex_phase, 0, target="run", reset=rhex_phase_set, args=(1,),
               doc="tripod B enters or leaves its slow phase"),
         Event("stride", rhex_stride, 1, doc="the clock completes a period (clock = n t_c)"),
         Event("apex", rhex_apex, -1, doc="the body's apex: vertical velocity zero going down"),

@@ -156,7 +156,19 @@ def basin_summary(b) -> str:
 
 
 def basin_report(b) -> str:
-    """The page of a :class:`~locomotor.analysis.robustness.BasinResult`."""
+    """The page of a :class:`~locomotor.analysis.robustness.BasinResult`.
+
+    Parameters
+    ----------
+    b : BasinResult
+        A basin (:func:`locomotor.basin`), with its return map.
+
+    Returns
+    -------
+    str
+        A standalone HTML page: the summary and outcome counts, the grid and settings, and for one or two
+        coordinates the map of every point's outcome (the fixed point starred) and of the returns to converge.
+    """
     rm = b.rmap
     counts = b.counts()
     words = _basin_words(b, rm)
@@ -237,7 +249,20 @@ def viability_summary(v) -> str:
 
 
 def viability_report(v) -> str:
-    """The page of a :class:`~locomotor.analysis.robustness.ViabilityResult`."""
+    """The page of a :class:`~locomotor.analysis.robustness.ViabilityResult`.
+
+    Parameters
+    ----------
+    v : ViabilityResult
+        A viability kernel (:func:`locomotor.viability`), with its return map.
+
+    Returns
+    -------
+    str
+        A standalone HTML page: the summary and counts, the grid and settings, for one coordinate the map
+        of every state under every action, and for one or two the kernel with each state's share of viable
+        actions.
+    """
     rm = v.rmap
     unit = f" [{v.action_unit}]" if v.action_unit else ""
     cell = np.where(v.next_index < 0, v.next_index, np.where(v.viable, VIABLE, LEADS_OUT))

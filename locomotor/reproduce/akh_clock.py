@@ -101,7 +101,8 @@ def rhex_akh_clock():
     base = rhex()
     params = tuple(q for q in base.params if q.name != "t_s") + (
         Param("duty", 0.56, "", 0.0, 1.0, doc="AKH-clock duty factor d_f = (t_c - t_s) / t_c; t_s derived"),)
-    return dataclasses.replace(base, name="rhex-akh-clock", params=params, derived={"t_s": slow_phase_time})
+    return dataclasses.replace(base, name="rhex-akh-clock", params=params,
+                               derived={**base.derived, "t_s": slow_phase_time})
 
 
 RUNNING_START_SPEED = 1.2   # m/s: a level drop at this forward speed settles into the centre gait
@@ -138,7 +139,10 @@ def running_start() -> tuple:
 
 # ------------------------------------------------------------------ A1: stability criteria
 # columns of the rhex state used here (locomotor.models.rhex.STATES)
-_Z, _Q, _W, _V, _C, _SLOW = 2, slice(3, 7), slice(7, 10), slice(10, 13), slice(13, 19), slice(35, 37)
+# rhex's state layout, by name (the slices are contiguous runs of its STATES)
+_Z = STATES.index("z")
+_Q, _W, _V, _C, _SLOW = (slice(STATES.index(first), STATES.index(first) + n)
+                         for first, n in (("qw", 4), ("wx", 3), ("vx", 3), ("c0", 6), ("slow_a", 2)))
 TRIPOD_A = (3, 1, 5)
 TRIPOD_B = (0, 4, 2)
 

@@ -405,7 +405,56 @@ def run_chunks(spec: dict, mobj, model_arg, *, store=None, executor: str = "loca
     points this call computed: the machinery every job of the store shares
     (sweeps, basins, viability kernels).  ``what`` (the Python function:
     "sweep", "basin", "viability") names the job in its progress and in the
-    message of an interruption."""
+    message of an interruption.
+
+    Parameters
+    ----------
+    spec : dict
+        The job's specification (:mod:`locomotor.sweep.spec`: grid, chunks, settings), checked by the caller.
+    mobj : Model
+        The model: its name labels the progress, and a new store's template is made from it.
+    model_arg : Model or str
+        The model as the workers get it: a registered model's name (each worker builds it) or the
+        model itself (pickled).
+    store : str or os.PathLike, optional
+        A zarr folder: made from the spec, or checked to hold this very spec; only its missing chunks are
+        computed, each written as it finishes (default: none, the chunks are kept in memory).
+    executor : {"local", "dask", "serial"}, optional
+        Who computes the chunks (checked by the caller): "local" processes (default; "serial" with a
+        :class:`SweepWarning` when worker processes cannot import this program's ``__main__``), "dask"
+        or "serial" (this process).
+    workers : int, optional
+        Processes, >= 1 (default: one per core; "local" starts no more than the chunks to compute).
+    address : str, optional
+        A Dask scheduler's address (``executor="dask"``); None or "local": a LocalCluster of ``workers``
+        processes.
+    retries : int, optional
+        Times a chunk whose worker was lost is run again (default 3).
+    progress : bool, optional
+        Progress on stderr (default: when stderr is a terminal).
+    metrics : mapping of str to callable, optional
+        Name -> function of the Trajectory giving a float (simulation jobs); a metric that failed at some
+        points gives one :class:`SweepWarning` with its first failure.
+    what : {"sweep", "basin", "viability"}, optional
+        The job's name in the progress and in an interruption's message.
+
+    Returns
+    -------
+    xarray.Dataset
+        The job's dataset: the store's, opened, or one built in memory.
+    int
+        The points this call computed (0 on a complete store).
+
+    Raises
+    ------
+    ModelError
+        A store that holds a different job, or the Dask executor without dask.distributed or with a
+        scheduler that cannot be reached.
+    LocomotorRuntimeError
+        The local workers died ``retries`` + 1 times, or another run created the same store meanwhile.
+    SweepInterrupted
+        Ctrl-C: the chunks done are stored (with ``store``); its message says how to resume.
+    """
     metrics = dict(metrics or {})
     total_chunks = n_chunks(spec)
     if store is not None:

@@ -63,6 +63,63 @@ def basin(rmap: ReturnMap, fixed_point, grid: Mapping[str, Sequence[float]], *, 
     ``progress`` and ``chunks`` (points per chunk along each coordinate)
     are :func:`locomotor.sweep`'s.  Without store and executor, the whole
     grid is computed in this process, one batch per return.
+
+    Parameters
+    ----------
+    rmap : ReturnMap
+        The return map (model, section, parameters, solver) whose points are iterated.
+    fixed_point : FixedPointResult, mapping of str to float, or sequence of float
+        The gait's fixed point on the section (a result of the fixed-point search, or its coordinates
+        by name or in the section's order).
+    grid : mapping of str to sequence of float
+        Every section coordinate -> its values (at least 2 finite, increasing); the grid is their product.
+    max_returns : int, optional
+        Returns iterated per point at most (an integer >= 1; default 50); a point not decided by then
+        is undecided.
+    tol : float, optional
+        Convergence tolerance, 0 < tol < 1 (max norm, relative to max(1, |z*|); default 1e-6); an other
+        orbit closes to tol / 100.
+    max_period : int, optional
+        The longest other orbit recognised, 1 to 1000 returns (default 8).
+    store : str or os.PathLike, optional
+        A zarr folder to save to and resume from (default: none, the result is kept in memory).
+    executor : {"local", "dask", "serial"}, optional
+        Who computes the chunks: "local" processes (the default when ``store`` is given), "dask" (at
+        ``address``) or "serial" (this process).  With neither ``store`` nor ``executor`` the grid is
+        computed whole in this process by :func:`locomotor.analysis.robustness.basin`, and ``address``,
+        ``retries``, ``progress`` and ``chunks`` are not used.
+    workers : int, optional
+        Processes (an integer >= 1; default: one per core), checked even without ``store`` or ``executor``.
+    address : str, optional
+        A Dask scheduler's address (``executor="dask"``); None or "local": a LocalCluster of ``workers``
+        processes.
+    retries : int, optional
+        Times a chunk whose worker was lost is run again (default 3).
+    progress : bool, optional
+        Progress on stderr (default: when stderr is a terminal).
+    chunks : int or sequence of int, optional
+        Points per chunk: one size for every coordinate, or one per coordinate, each >= 1 (default: the
+        sweep's default chunking).
+
+    Returns
+    -------
+    BasinResult
+        Each grid point's label, returns, period and status, with the settings; ``store`` and
+        ``points_computed`` (the points this call computed: 0 on a complete store) say where it came from.
+
+    Raises
+    ------
+    ModelError
+        An unknown or missing coordinate in ``grid`` or ``fixed_point``, a grid axis that is not at least
+        2 finite increasing values, a setting out of range, an unknown ``executor``, ``workers`` not an
+        integer >= 1, bad ``chunks``, a store that holds another job
+        (other model, parameters, grid, settings or rule version), or the Dask executor without
+        dask.distributed or with a scheduler that cannot be reached.
+    LocomotorRuntimeError
+        The local workers died ``retries`` + 1 times, or another run created the same store meanwhile.
+    SweepInterrupted
+        Ctrl-C with ``store`` or ``executor``: what was done is stored (a ``KeyboardInterrupt``; without
+        them, Ctrl-C raises a plain ``KeyboardInterrupt``).
     """
     if not _distributed(store, executor, workers):
         return rb.basin(rmap, fixed_point, grid, max_returns=max_returns, tol=tol, max_period=max_period)
@@ -96,7 +153,59 @@ def viability(rmap: ReturnMap, grid: Mapping[str, Sequence[float]], action: str,
     machinery when ``store`` or ``executor`` is given (see :func:`basin`:
     stored, resumed, refused on another spec).  The store holds each
     state's image under each action (``next_index``, states x action); the
-    kernel is computed from them when the store is complete."""
+    kernel is computed from them when the store is complete.
+
+    Parameters
+    ----------
+    rmap : ReturnMap
+        The return map (model, section, parameters, solver); its value of ``action`` is replaced by each
+        of ``actions``.
+    grid : mapping of str to sequence of float
+        Every section coordinate -> its values (at least 2 finite, increasing); the states are their product.
+    action : str
+        The parameter of the model chosen anew at every return.
+    actions : sequence of float
+        Its values (at least one, finite), in the parameter's unit.
+    store : str or os.PathLike, optional
+        A zarr folder to save to and resume from (default: none, the result is kept in memory).
+    executor : {"local", "dask", "serial"}, optional
+        Who computes the chunks: "local" processes (the default when ``store`` is given), "dask" (at
+        ``address``) or "serial" (this process).  With neither ``store`` nor ``executor`` the grid is
+        computed whole in this process by :func:`locomotor.analysis.robustness.viability`, and ``address``,
+        ``retries``, ``progress`` and ``chunks`` are not used.
+    workers : int, optional
+        Processes (an integer >= 1; default: one per core), checked even without ``store`` or ``executor``.
+    address : str, optional
+        A Dask scheduler's address (``executor="dask"``); None or "local": a LocalCluster of ``workers``
+        processes.
+    retries : int, optional
+        Times a chunk whose worker was lost is run again (default 3).
+    progress : bool, optional
+        Progress on stderr (default: when stderr is a terminal).
+    chunks : int or sequence of int, optional
+        Points per chunk: one size for every dimension, or one per coordinate and one for the action
+        (last), each >= 1 (default: the sweep's default chunking).
+
+    Returns
+    -------
+    ViabilityResult
+        The images (``next_index``), the kernel and each state's share of viable actions; ``store`` and
+        ``points_computed`` (the (state, action) points this call computed) say where it came from.
+
+    Raises
+    ------
+    ModelError
+        ``action`` not a parameter of the model, ``actions`` not finite numbers, an unknown or missing
+        coordinate in ``grid``, a grid axis that is not at least 2 finite increasing values, an unknown
+        ``executor``, ``workers`` not an integer >= 1, bad ``chunks``, a store that holds another job
+        (other model, parameters, grid, settings or rule version), or the Dask executor without
+        dask.distributed or with a scheduler that cannot be reached.
+    LocomotorRuntimeError
+        The local workers died ``retries`` + 1 times, or another run created the same store meanwhile.
+    SweepInterrupted
+        Ctrl-C with ``store`` or ``executor``: what was done is stored (a ``KeyboardInterrupt``; without
+        them, Ctrl-C raises a plain ``KeyboardInterrupt``).
+    """
     if not _distributed(store, executor, workers):
         return rb.viability(rmap, grid, action, actions)
     acts = rb.check_actions(rmap, action, actions)
