@@ -31,10 +31,11 @@ KINKED_FLOW_RTOL = {"rhex": 5e-4}
 
 
 # the hexapod with sliding toes and unilateral contacts: the variational
-# Jacobian of its restart map disagrees with the differences (0.63 in an
-# entry of 1.1-1.7, measured), as does its apex map's at the default gait,
-# while its strobe map's agrees: a defect of the variational path through
-# the new contact events, not yet found
+# Jacobian of its restart map (a drop: touchdowns straight into sliding)
+# disagrees with the differences (0.63 in an entry of 1.1-1.7, measured
+# before the clock-branch fix; still beyond the tolerance after it), while
+# its strobe and apex maps' agree: a defect of the variational path through
+# some contact event of the drop, not yet found
 VARIATIONAL_DEFECT = {"rhex"}
 
 
