@@ -9,7 +9,7 @@ from scipy.optimize import brentq
 
 import locomotor as lm
 from locomotor.analysis.stability import jacobian_fd
-from locomotor.models.rhex import STATES, rhex, rhex_energy, rhex_leg_forces, rhex_state
+from locomotor.models.rhex import STATES, rhex, rhex_energy, rhex_leg_forces, rhex_standing_state, rhex_state
 from locomotor.reproduce.rhex import rhex_gait_guess
 
 INF = float("inf")
@@ -63,27 +63,11 @@ def conservative(**extra):
     return base
 
 
-def standing_state(model, params, sink):
-    """Every leg in stance with its toe where the rest-length leg at
-    theta = 0 reaches, the body ``sink`` below touchdown height."""
-    p = model.param_vector(params)
-    z_td = p.rest_length * math.cos(p.psi0)
-    x = rhex_state(z=z_td - sink)
-    hips = [(p.hip_x_front, p.hip_y_front), (p.hip_x_middle, p.hip_y_middle), (p.hip_x_rear, p.hip_y_rear)]
-    for i in range(6):
-        side = 1.0 if i < 3 else -1.0
-        ax, ay = hips[i % 3]
-        x[f"c{i}"] = 1.0
-        x[f"fx{i}"] = side * (ax + p.rest_length * math.sin(p.psi0))
-        x[f"fy{i}"] = ay
-    return x
-
-
 def test_energy_conserved_in_stance_with_lateral_and_hip_springs(model):
     # the torsional terms of the leg force (tau_psi / rho, tau_theta / (rho cos psi))
     # are conservative only if they are the exact Jacobian transpose
     params = conservative(stand=1.0, phi_o=0.0, k_hip_passive=20.0)
-    x0 = standing_state(model, params, 0.004)
+    x0 = rhex_standing_state(model, params, sink=0.004)
     x0.update(wx=0.3, wy=-0.5, wz=0.4, vx=0.02, vy=-0.03)
     tr = lm.simulate(model, x0, "run", params, t_end=2.0)
     assert tr.outcome.ok and not [e for e in tr.events if e.name.startswith(("touchdown", "liftoff"))]
@@ -112,7 +96,7 @@ def test_standing_height_from_the_spring_stiffnesses(model):
     z_static = brentq(dV, 0.1, p.rest_length * math.cos(p.psi0))
     # let go 4 mm below touchdown (half the sag): the damped bounce never
     # unloads a leg, so the toes stay where the equation puts them
-    tr = lm.simulate(model, standing_state(model, params, 0.004), "run", params, t_end=5.0)
+    tr = lm.simulate(model, rhex_standing_state(model, params, sink=0.004), "run", params, t_end=5.0)
     assert tr.outcome.ok, tr.outcome
     assert not [e for e in tr.events if e.name.startswith(("touchdown", "liftoff", "slide"))]
     assert all(tr.x_final[idx(f"c{i}")] == 1.0 for i in range(6))

@@ -2,13 +2,12 @@
 20(7) 2001, sec. 2.2): Coulomb friction, exact (a toe sticks inside the
 cone and slides on its edge, stick/slide as events), and a unilateral
 contact (a leg leaves the ground when its normal force reaches zero)."""
-import math
 
 import numpy as np
 import pytest
 
 import locomotor as lm
-from locomotor.models.rhex import STATES, rhex, rhex_contact_forces, rhex_energy, rhex_settle, rhex_state
+from locomotor.models.rhex import STATES, rhex, rhex_contact_forces, rhex_energy, rhex_standing_state, rhex_state
 
 INF = float("inf")
 
@@ -22,18 +21,8 @@ def standing_on_toes(model, params, vy=0.0):
     """Every leg in stance under its hip (theta = 0, psi0), the body at the
     height where the six radial springs carry its weight, moving at vy."""
     p = model.param_vector(params)
-    hips = [(p.hip_x_front, p.hip_y_front, p.k_front), (p.hip_x_middle, p.hip_y_middle, p.k_middle),
-            (p.hip_x_rear, p.hip_y_rear, p.k_rear)]
-    sag = p.m * p.g / (2.0 * sum(h[2] for h in hips))
-    length = p.rest_length - sag
-    x = rhex_state(z=length * math.cos(p.psi0), vy=vy, params=params)
-    for i in range(6):
-        side = 1.0 if i < 3 else -1.0
-        ax, ay, k = hips[i % 3]
-        x[f"c{i}"] = 1.0
-        x[f"fx{i}"] = side * (ax + length * math.sin(p.psi0))
-        x[f"fy{i}"] = ay
-    return rhex_settle(model, x, params)
+    sag = p.m * p.g / (2.0 * (p.k_front + p.k_middle + p.k_rear))
+    return rhex_standing_state(model, params, length=p.rest_length - sag, vy=vy)
 
 
 def test_a_pushed_robot_slides_like_a_block_and_stops_where_coulomb_says(model):

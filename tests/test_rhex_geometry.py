@@ -8,7 +8,7 @@ import pytest
 
 import locomotor as lm
 from locomotor.models.rhex import (STATES, rhex, rhex_contact_forces, rhex_leg_forces, rhex_standing_geometry,
-                                   rhex_state)
+                                   rhex_standing_state, rhex_state)
 
 
 @pytest.fixture(scope="module")
@@ -35,15 +35,8 @@ def test_robot_stands_with_the_gear_shaft_at_17_5_cm(model):
     # bounce, lift off and land elsewhere, and it stands a little higher.)
     params = {"stand": 1.0, "phi_o": 0.0}
     assert rhex_standing_geometry(model, params)["standing_height"] == pytest.approx(0.175, abs=1e-6)
-    p = model.param_vector(params)
-    x = rhex_state(z=p.rest_length * math.cos(p.psi0) - 0.004)
-    hips = [(p.hip_x_front, p.hip_y_front), (p.hip_x_middle, p.hip_y_middle), (p.hip_x_rear, p.hip_y_rear)]
-    for i in range(6):
-        side = 1.0 if i < 3 else -1.0
-        x[f"c{i}"] = 1.0
-        x[f"fx{i}"] = side * (hips[i % 3][0] + p.rest_length * math.sin(p.psi0))
-        x[f"fy{i}"] = hips[i % 3][1]
-    tr = lm.simulate(model, x, "run", params, t_end=6.0, record_every=0)
+    tr = lm.simulate(model, rhex_standing_state(model, params, sink=0.004), "run", params, t_end=6.0,
+                     record_every=0)
     assert tr.outcome.ok, tr.outcome
     assert all(tr.x_final[STATES.index(f"c{i}")] == 1.0 for i in range(6))
     assert tr.x_final[STATES.index("z")] == pytest.approx(0.175, abs=1e-5)

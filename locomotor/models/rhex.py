@@ -148,7 +148,7 @@ import numpy as np
 from ..drawing import Circle, Ground, Line, Polygon, Spring
 from ..model import Event, Helper, Mode, Model, ModelError, Param, Section
 
-__all__ = ["rhex", "rhex_settle", "STATES", "LEG_NAMES", "rhex_leg_forces", "rhex_contact_forces", "rhex_energy", "rhex_state",
+__all__ = ["rhex", "rhex_settle", "rhex_standing_state", "STATES", "LEG_NAMES", "rhex_leg_forces", "rhex_contact_forces", "rhex_energy", "rhex_state",
            "rhex_standing_geometry"]
 
 LEG_NAMES = ("front-right", "middle-right", "rear-right", "front-left", "middle-left", "rear-left")
@@ -1200,6 +1200,24 @@ def rhex_state(z: float = 0.2, vy: float = 0.0, params=None, **values) -> dict:
         raise ModelError(f"unknown rhex state {unknown[0]!r}; states: {', '.join(STATES)}")
     x.update(values)
     return x
+
+
+def rhex_standing_state(model: Model, params=None, *, length: float | None = None, sink: float = 0.0,
+                        vy: float = 0.0) -> dict:
+    """A start state by name with every leg in stance: each toe where a leg
+    of ``length`` [m] (default the rest length) at theta = 0 and its lateral
+    rest angle reaches from its hip, the body level, ``sink`` [m] below the
+    height those legs hold it at, moving forward at ``vy`` [m/s]; contacts
+    settled (:func:`rhex_settle`)."""
+    p = model.param_vector(params or {})
+    length = p.rest_length if length is None else length
+    x = rhex_state(z=length * math.cos(p.psi0) - sink, vy=vy, params=params)
+    for i in range(6):
+        ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
+        x[f"c{i}"] = 1.0
+        x[f"fx{i}"] = ax + length * math.sin(psi0)
+        x[f"fy{i}"] = ay
+    return rhex_settle(model, x, params)
 
 
 def rhex_settle(model: Model, x, params=None) -> dict:

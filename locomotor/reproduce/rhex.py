@@ -61,9 +61,6 @@ def _yaw(x):
 
 
 def _run(model, params, duration):
-    from ..simulate import simulate
-    from ..models.rhex import rhex_state
-
     try:
         tr = simulate(model, rhex_state(), "run", params, t_end=duration, record_every=0)
     except ZeroDivisionError:
@@ -232,6 +229,8 @@ def format_fig6(r: dict) -> str:
 
 # --- Fig. 7: battery lifetime ------------------------------------------------
 PAPER_LIFETIME_MIN = 20.0   # "up to 20 minutes", RHex sec. 4.4 (Fig. 7)
+# "up to about" read as: a longest lifetime within 25 % of it agrees
+LIFETIME_AGREEMENT = 0.25
 # the battery laws compared side by side: (name, battery_law, peukert);
 # the first is the model's default (RHex sec. 4.2 with the PWM electronics)
 BATTERY_LAWS = (("PWM, Peukert 1.2", 1.0, 1.2), ("motor currents, Peukert 1.2", 0.0, 1.2),
@@ -305,9 +304,6 @@ def battery_lifetime(model, params, *, transient: float = 10.0, window: float = 
 
 def full_run_lifetime(model, params, t_max: float = 1e5) -> dict:
     """The lifetime by running the gait until the ``battery`` event (C = 0)."""
-    from ..models.rhex import rhex_state
-    from ..simulate import simulate
-
     # tens of minutes of running: millions of steps and hundreds of
     # thousands of contact events, past simulate's default limits
     tr = simulate(model, rhex_state(), "run", params, t_end=t_max, record_every=0,
@@ -429,10 +425,9 @@ def format_fig7(r: dict) -> str:
     ]
     for name, span in r.get("computed_lifetime_range_min_by_law", {}).items():
         if span:
-            # "up to about 20 minutes" is the longest lifetime: within 25 % agrees
-            verdict = ("its longest stays below" if span[1] < 0.75 * PAPER_LIFETIME_MIN else
-                       "its longest exceeds" if span[1] > 1.25 * PAPER_LIFETIME_MIN else
-                       "its longest agrees, within 25 %, with")
+            verdict = ("its longest stays below" if span[1] < (1 - LIFETIME_AGREEMENT) * PAPER_LIFETIME_MIN else
+                       "its longest exceeds" if span[1] > (1 + LIFETIME_AGREEMENT) * PAPER_LIFETIME_MIN else
+                       f"its longest agrees, within {LIFETIME_AGREEMENT:.0%}, with")
             lines.append(f"  law {name}: {span[0]:.1f} to {span[1]:.1f} min ({verdict} the paper's "
                          f"'up to about {PAPER_LIFETIME_MIN:g} min')")
     for key, name, unit in (("vs_t_c", "t_c", "s"), ("vs_phi_s", "phi_s", "rad")):
