@@ -430,20 +430,23 @@ def rhex_leg_state(x, p, i, R, ux, uy):
     return ex, ey, ez, dx, dy, dz, ddx, ddy, ddz, rho, theta, psi
 
 
+def rhex_leg_directions(dx, dy, dz, ddy, ddz, rho):
+    """A stance leg's hip-to-toe vector d (body axes, length rho) and its
+    rate d': (s^2, s, the unit vector d / rho, dtheta/dt), s^2 = d_y^2 +
+    d_z^2 the leg's squared reach in the hip's sagittal plane."""
+    s2 = dy * dy + dz * dz
+    return s2, math.sqrt(s2), dx / rho, dy / rho, dz / rho, (dz * ddy - dy * ddz) / s2
+
+
 def rhex_leg(x, p, i, R, ux, uy):
     """A stance leg whose toe moves over the ground at world velocity (ux,
     uy) (zero while it sticks): (force on the body in B (3), toe point a + d
     in B (3), F_r, tau_theta, dtheta/dt (hip rate relative to the body))."""
     ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
     ex, ey, ez, dx, dy, dz, ddx, ddy, ddz, rho, theta, psi = rhex_leg_state(x, p, i, R, ux, uy)
-    s2 = dy * dy + dz * dz
-    s = math.sqrt(s2)
-    ux_ = dx / rho
-    uy_ = dy / rho
-    uz_ = dz / rho
+    s2, s, ux_, uy_, uz_, theta_dot = rhex_leg_directions(dx, dy, dz, ddy, ddz, rho)
     sin_psi = ux_
     rho_dot = ux_ * ddx + uy_ * ddy + uz_ * ddz
-    theta_dot = (dz * ddy - dy * ddz) / s2
     psi_dot = (ddx - sin_psi * rho_dot) / s
     f_r = k * (p.rest_length - rho) - c * rho_dot
     tau_psi = -kpsi * (psi - psi0) - cpsi * psi_dot
@@ -476,12 +479,7 @@ def rhex_slide_resistance(x, p, i, R, ux, uy):
     in world axes."""
     ax, ay, k, c, kpsi, cpsi, psi0 = rhex_hip(p, i)
     ex, ey, ez, dx, dy, dz, ddx, ddy, ddz, rho, theta, psi = rhex_leg_state(x, p, i, R, ux, uy)
-    s2 = dy * dy + dz * dz
-    s = math.sqrt(s2)
-    ux_ = dx / rho
-    uy_ = dy / rho
-    uz_ = dz / rho
-    theta_dot = (dz * ddy - dy * ddz) / s2
+    s2, s, ux_, uy_, uz_, theta_dot = rhex_leg_directions(dx, dy, dz, ddy, ddz, rho)
     tau, kappa = rhex_hip_torque(p, x, i, theta, theta_dot)
     a11 = 0.0
     a12 = 0.0
@@ -1476,7 +1474,7 @@ def rhex() -> Model:
         helpers=(rhex_hip, Helper(rhex_rotation, x="run"), rhex_clock_branch, Helper(rhex_reference, x="run"),
                  rhex_wrap, Helper(rhex_flight_toe_z, x="run"), Helper(rhex_leg, x="run"),
                  Helper(rhex_ground_force, x="run"), Helper(rhex_stick_margin, x="run"),
-                 Helper(rhex_slide_velocity, x="run"), Helper(rhex_hip_torque, x="run"), Helper(rhex_settle_contacts, xn="run"), Helper(rhex_lift_leg, x="run", xn="run"), Helper(rhex_leg_state, x="run"), Helper(rhex_slide_resistance, x="run"), Helper(rhex_toe_velocity, x="run"),
+                 Helper(rhex_slide_velocity, x="run"), Helper(rhex_hip_torque, x="run"), Helper(rhex_settle_contacts, xn="run"), Helper(rhex_lift_leg, x="run", xn="run"), Helper(rhex_leg_state, x="run"), rhex_leg_directions, Helper(rhex_slide_resistance, x="run"), Helper(rhex_toe_velocity, x="run"),
                  rhex_peukert_rate, Helper(rhex_normal_force, x="run"),
                  Helper(rhex_leg_length, x="run"), Helper(rhex_tilt_quaternion, q="run"),
                  Helper(rhex_phase_flags, x="run"), rhex_stance_bit, Helper(rhex_flight_angle, x="run"),
