@@ -836,6 +836,15 @@ class Model:
         if self.no_gait_reason is not None and (not self.no_gait_reason.strip() or "\n" in self.no_gait_reason):
             raise ModelError(f"model {self.name!r}: no_gait_reason must be one non-empty line")
 
+    # attributes a process keeps on a model object for itself: the engine's
+    # structure token numbers this process's models (another process's token
+    # 0 is a different model: carried in a pickle to a sweep worker, it made a
+    # metric's own model there run the hexapod's compiled code)
+    _PROCESS_LOCAL = ("_structure_key",)
+
+    def __getstate__(self):
+        return {k: v for k, v in self.__dict__.items() if k not in self._PROCESS_LOCAL}
+
     def initial_condition(self, name: str) -> tuple[str, np.ndarray]:
         """(mode, state) of a named initial condition."""
         if name not in self.initial_conditions:

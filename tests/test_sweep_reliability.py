@@ -204,3 +204,22 @@ def test_ctrl_c_stops_a_local_sweep_at_once(tmp_path):
     assert "stopped" in out, err[-2000:]
     stopped_at = float(out.split()[1])
     assert stopped_at - sent < 2.0, f"the sweep took {stopped_at - sent:.1f} s to stop"
+
+
+def test_a_pickled_model_leaves_its_process_numbering_behind():
+    # a worker numbers its own models: the parent's engine token travelling in
+    # the pickle made the first model a worker built itself (a metric's
+    # template) share the parent's first model's compiled code
+    import pickle
+
+    from locomotor.engine import engine_for
+    from locomotor.engine.codegen import structure_key
+
+    walker, slip = lm.get_model("simplest-walker"), lm.get_model("slip")
+    assert structure_key(walker) != structure_key(slip)
+    foreign = pickle.loads(pickle.dumps(walker))
+    object.__setattr__(foreign, "_structure_key", structure_key(slip))   # as another process numbered it
+    arrived = pickle.loads(pickle.dumps(foreign))
+    assert "_structure_key" not in arrived.__dict__
+    assert structure_key(arrived) == structure_key(walker)
+    assert engine_for(arrived).model.name == "simplest-walker"
