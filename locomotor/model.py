@@ -611,6 +611,12 @@ class Section:
         One line saying what the section is.
     check_fixed : callable, optional
         ``check_fixed(params, fixed)``: raises ModelError for constants that leave no point.
+    warm_up : int, optional
+        Where the model's ``x0`` does not lie on the gait (a drop), the
+        default guess of the return map's fixed point is found by running:
+        the model from ``x0`` for ``warm_up`` crossings of this section, the
+        last crossing whose state reduces to a point (0: no run, ``x0``
+        reduced).
     """
 
     name: str
@@ -623,6 +629,7 @@ class Section:
     check: Callable | None = None
     doc: str = ""
     check_fixed: Callable | None = None
+    warm_up: int = 0
 
     @property
     def dim(self) -> int:
@@ -829,6 +836,9 @@ class Model:
                 raise ModelError(f"section {sec.name!r}: mode {sec.mode!r} has no event {sec.event!r}")
             if next(e for e in m.events if e.name == sec.event).kind == "terminal":
                 raise ModelError(f"section {sec.name!r}: event {sec.event!r} is terminal")
+            if isinstance(sec.warm_up, bool) or not isinstance(sec.warm_up, int) or not 0 <= sec.warm_up <= 10_000:
+                raise ModelError(f"section {sec.name!r}: warm_up = {sec.warm_up!r}; allowed: a whole number of "
+                                 "crossings in [0, 10000]")
         if self.initial_mode is not None and self.initial_mode not in names:
             raise ModelError(f"initial_mode {self.initial_mode!r} is not a mode")
         for key, (mode, values) in self.initial_conditions.items():

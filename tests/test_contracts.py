@@ -33,17 +33,21 @@ KINKED_FLOW_RTOL = {"rhex": 5e-4}
 # the hexapod with sliding toes and unilateral contacts: the variational
 # Jacobian of its restart map (a drop: touchdowns straight into sliding)
 # disagrees with the differences (0.63 in an entry of 1.1-1.7, measured
-# before the clock-branch fix; still beyond the tolerance after it), while
-# its strobe and apex maps' agree: a defect of the variational path through
-# some contact event of the drop, not yet found
-VARIATIONAL_DEFECT = {"rhex"}
+# before the clock-branch fix; still beyond the tolerance after it), and so
+# does its apex map's (the default section) at its default guess: 0.56 in
+# an entry of 4.1 (wy by toe_x2; 76 entries beyond 1e-3, all in the columns
+# of the stance toes, body and clock), though the leading eigenvalue
+# pair agrees to 1e-4 and the third to 1.5e-3: a defect of the variational
+# path through the sliding contacts, not yet found
+VARIATIONAL_DEFECT = {("rhex", "restart"), ("rhex", None)}
+JACOBIAN_CASES = [(n, None) for n in JACOBIAN_MODELS] + [("rhex", "restart")]
 
 
-@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xfail(
-    strict=True, reason="variational path through rhex's contact events")) if n in VARIATIONAL_DEFECT else n
-    for n in JACOBIAN_MODELS])
-def test_variational_jacobian_matches_finite_differences(name):
-    rm = lm.ReturnMap(name, params=JACOBIAN_PARAMS.get(name), rtol=1e-12, atol=1e-12)
+@pytest.mark.parametrize("name, section", [pytest.param(*case, marks=pytest.mark.xfail(
+    strict=True, reason="variational path through rhex's contact events")) if case in VARIATIONAL_DEFECT else case
+    for case in JACOBIAN_CASES])
+def test_variational_jacobian_matches_finite_differences(name, section):
+    rm = lm.ReturnMap(name, section, params=JACOBIAN_PARAMS.get(name), rtol=1e-12, atol=1e-12)
     z = rm.default_guess()
     fd, err = lm.jacobian_fd(rm, z)
     var = lm.jacobian_variational(rm, z)

@@ -128,11 +128,14 @@ def test_model_page_typesets_the_docstring_equations(tmp_path):
 def test_model_without_a_gait_states_its_reason(tmp_path):
     import locomotor as lm
 
-    model = lm.get_model("rhex")
-    record = {"model": "rhex", "ok": True, "no_gait_reason": model.no_gait_reason}
-    text = pages._model_page("rhex", record, tmp_path, pages._handwritten_model_pages().get("rhex"))
+    reason = lm.get_model("bar-robot").no_gait_reason
+    record = {"model": "bar-robot", "ok": True, "no_gait_reason": reason}
+    text = pages._model_page("bar-robot", record, tmp_path, None)
     assert "No gait is computed: " in text and "Fixed point" not in text
-    assert "```{include} ../../models/rhex.md" in text  # the hand-written page merged in
+    # a hand-written page is merged in (rhex's, here with a record that has no gait)
+    record = {"model": "rhex", "ok": True, "no_gait_reason": reason}
+    text = pages._model_page("rhex", record, tmp_path, pages._handwritten_model_pages().get("rhex"))
+    assert "```{include} ../../models/rhex.md" in text
 
 
 def test_api_reference_by_task_without_constants_or_reexported_modules():

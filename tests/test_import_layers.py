@@ -17,9 +17,6 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 DESIGN = ROOT / "docs" / "design.md"
 
-# the hexapod's files are being rewritten (issue 23) as this is written; their
-# imports inside functions move to the top after that, and this set goes
-FUNCTION_LEVEL_IMPORTS_LEFT_TO_ISSUE_23 = {"locomotor/models/rhex.py", "locomotor/reproduce/rhex.py"}
 
 
 def layer_table(text: str) -> list[tuple[str, list[str]]]:
@@ -200,12 +197,9 @@ def test_no_import_circle(package):
 
 def test_imports_inside_functions_say_why(package):
     _, sources, _ = package
-    found = [hit for path, text in sources.items() if path not in FUNCTION_LEVEL_IMPORTS_LEFT_TO_ISSUE_23
-             for hit in unexplained_lazy_imports(path, text)]
+    found = [hit for path, text in sources.items() for hit in unexplained_lazy_imports(path, text)]
     assert not found, ("imports inside functions without a reason (move them to the top, or say why not):\n"
                        + "\n".join(found))
-    done = {p for p in FUNCTION_LEVEL_IMPORTS_LEFT_TO_ISSUE_23 if not unexplained_lazy_imports(p, sources[p])}
-    assert not done, f"no import left inside a function of {sorted(done)}: delete it from the set"
 
 
 def test_the_checks_see_what_they_must():

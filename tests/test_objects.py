@@ -111,3 +111,38 @@ def test_sweep_dims_are_labelled_and_messages_are_a_data_array(tmp_path):
         msg = lm.sweep_messages(ds)
         assert msg.dims == ds.done.dims and msg.name == "message"
         assert str(msg.sel(k=20000.0, alpha=68.0).values) == "converged"
+
+
+class _NoisyAffineMap:
+    """R(z) = z* + A (z - z*) + noise: a return map whose own error (up to
+    ``noise``, drawn afresh at every evaluation from a seeded generator, as
+    an integration's error changes with every step pattern) lies above
+    Newton's tol."""
+    dim, coords = 2, ("a", "b")
+    centre = np.array([0.3, -0.7])
+    A = np.array([[0.5, 0.2], [0.0, -0.3]])
+
+    def __init__(self, noise, seed=1):
+        self.noise = noise
+        self.rng = np.random.default_rng(seed)
+
+    def point(self, z):
+        return np.asarray(z, dtype=float)
+
+    def batch(self, Z):
+        out = self.centre + (Z - self.centre) @ self.A.T + self.noise * self.rng.uniform(-1.0, 1.0, Z.shape)
+        n = len(Z)
+        return out, np.ones(n), np.full(n, lm.engine.status.SECTION)
+
+
+def test_newton_stops_at_the_accuracy_of_a_noisy_map():
+    from locomotor.engine.batch import STALLED_ITERATIONS
+
+    for seed in range(6):
+        fp = lm.find_fixed_point(_NoisyAffineMap(1e-10, seed), [1.0, 1.0])
+        assert fp.converged and fp.message.startswith("converged to the map's accuracy"), (seed, fp.message)
+        # not 22-40 iterations of wandering at 1e-10 (measured without the rule; one of the six ran out)
+        assert fp.iterations <= 3 + 2 * STALLED_ITERATIONS, (seed, fp.iterations)
+        assert np.max(np.abs(fp.z - _NoisyAffineMap.centre)) < 1e-9 and fp.residual < 1e-9
+    exact = lm.find_fixed_point(_NoisyAffineMap(0.0), [1.0, 1.0])
+    assert exact.message == "converged" and np.max(np.abs(exact.z - _NoisyAffineMap.centre)) < 1e-12

@@ -356,3 +356,22 @@ def test_a_resumed_store_drops_what_a_killed_write_left(tmp_path):
     stale.write_bytes(b"")
     lm.sweep("slip", grid, guess=GUESS, store=store, executor="serial")
     assert not list(store.rglob("*.partial"))
+
+
+def test_a_map_at_its_accuracy_stops_both_newtons_at_the_same_iterate():
+    """With tol 1e-300 no residual is small enough: Newton goes on at the map's
+    round-off (1e-16) until the residual stops falling, and the compiled
+    batch stops where find_fixed_point does, at the same iterate, with the
+    same message (before the stall rule: only after 12 halvings in a row)."""
+    settings = {"tol": 1e-300}
+    ks = [16000.0, 19000.0, 22000.0]
+    ds = lm.sweep("slip", {"k": ks}, params={"alpha": 67.4}, guess=GUESS, executor="serial", warm_start=False,
+                  **settings)
+    for i, k in enumerate(ks):
+        rm = lm.ReturnMap("slip", params={"k": k, "alpha": 67.4})
+        fp = lm.find_fixed_point(rm, GUESS, **settings)
+        assert fp.converged and fp.message.startswith("converged to the map's accuracy"), fp.message
+        assert fp.residual < 1e-13
+        assert int(ds.outcome.values[i]) == 1 and int(ds.iterations.values[i]) == fp.iterations
+        assert ds.fixed_point.values[i, 0] == fp.z[0] and ds.residual.values[i] == fp.residual
+        assert np.all(np.isfinite(ds.jacobian.values[i]))

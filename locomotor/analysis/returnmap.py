@@ -16,7 +16,7 @@ import numpy as np
 from ..engine import SolverOptions, engine_for
 from ..model import INT64_MAX, LocomotorRuntimeError, Model, ModelError, check_integer, check_number
 from ..models import get_model
-from ..simulate import Outcome, section_event, outcome_of, resolve_options
+from ..simulate import Outcome, section_event, outcome_of, resolve_options, simulate
 from ..suggest import did_you_mean
 
 __all__ = ["ReturnMap", "MapResult", "Iterates", "ReturnMapError", "outcome_of_return"]
@@ -248,13 +248,35 @@ class ReturnMap(MapCalls):
 
     def default_guess(self) -> np.ndarray:
         """The model's default state reduced onto the section (when it lies
-        in the section's start mode), else ones."""
+        in the section's start mode), else ones.  A section with
+        ``warm_up`` crossings (its model's ``x0`` is a drop, not a gait)
+        runs the model from ``x0`` at this map's parameters for that many
+        crossings and takes the last crossing that reduces to a point (one
+        whose contact pattern is the section's, say); where the run ends
+        early or no crossing reduces, the reduced ``x0``."""
         model = self.model
         start = model.section_start_mode(self.section).name
         if model.x0 and (model.initial_mode or model.modes[0].name) == start:
             x = model.state_vector(start, model.x0)
-            return self.engine.reduce(self.section_index, x, self.p, self.s, self.dim)
+            reduced = self.engine.reduce(self.section_index, x, self.p, self.s, self.dim)
+            if self.section.warm_up:
+                return self._warmed_up(start, x, reduced)
+            return reduced
         return np.ones(self.dim)
+
+    def _warmed_up(self, start: str, x0: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+        # the section's own crossings of a run from x0, the latest first
+        sec = self.section
+        tr = simulate(self.model, x0, start, self.params, section=f"{sec.mode}.{sec.event}",
+                      crossings=sec.warm_up, record_every=0, opts=self.opts, t_end=self.t_max * sec.warm_up)
+        for event in reversed(tr.events_named(sec.event)):
+            if event.from_mode != sec.mode or event.x_after is None:
+                continue
+            z = self.engine.reduce(self.section_index, np.asarray(event.x_after, dtype=np.float64), self.p, self.s,
+                                   self.dim)
+            if np.all(np.isfinite(z)):
+                return z
+        return fallback
 
     # ------------------------------------------------------------------
 

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..engine import status as st
+from ..engine.batch import STALLED_ITERATIONS
 from ..model import INT64_MAX, ModelError, check_integer, check_number
 from .differences import central_jacobian, central_points, central_steps, columns_from_rows
 from .returnmap import ReturnMap, ReturnMapError, outcome_of_return
@@ -89,8 +90,10 @@ def find_fixed_point(rmap: ReturnMap, guess, *, tol: float = 1e-11, max_iter: in
     Each iteration is one compiled batch: the iterate and its central
     differences.  A step that makes the residual grow is halved (up to 12
     times) before the next Jacobian is taken.  Converged when the residual
-    is below ``tol`` (relative to max(1, |z|)), or when no step reduces a
-    residual already below ``noise_floor``: the map's own integration error
+    is below ``tol`` (relative to max(1, |z|)), or when the residual is
+    already below ``noise_floor`` and either no step reduces it or
+    STALLED_ITERATIONS iterations in a row fail to halve the least residual
+    so far (the best iterate is returned): the map's own integration error
     (an unstable eigenvalue amplifies it) then limits the fixed point, and
     the message says so.
 
@@ -148,10 +151,19 @@ def find_fixed_point(rmap: ReturnMap, guess, *, tol: float = 1e-11, max_iter: in
     res_prev, z_prev, dz_prev = math.inf, None, None
     halvings = 0
     period = math.nan
+    best_res, best_z, best_period, stalled = math.inf, None, math.nan, 0
     for it in range(1, max_iter + 1):
         out, periods, statuses = rmap.batch(np.vstack([z, central_points(z, h)]))
         ok = statuses[0] == st.SECTION
         res = float(np.max(np.abs(out[0] - z))) if ok else math.inf
+        # a residual wandering at the map's noise: stop at the best iterate
+        stalled = 0 if res <= 0.5 * best_res else stalled + 1
+        if res < best_res:
+            best_res, best_z, best_period = res, z, float(periods[0])
+        if stalled >= STALLED_ITERATIONS and best_res <= noise_floor * max(1.0, float(np.max(np.abs(best_z)))):
+            return FixedPointResult(best_z, best_res, it, True,
+                                    f"converged to the map's accuracy (residual {best_res:.1e})",
+                                    best_period, rmap.coords)
         if not res < res_prev * (1 + 1e-9) + 1e-300 and z_prev is not None:
             # the last step made things worse: halve it and try again
             halvings += 1

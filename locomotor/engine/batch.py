@@ -45,8 +45,16 @@ FP_NO_DECREASE = 4
 FP_SINGULAR = 5
 FP_MAX_ITER = 6
 
+# Newton iterations in a row that do not halve the least residual so far
+# before a residual below the noise floor counts as the map's accuracy (the
+# best iterate is the point): on a smooth map each iteration cuts it by far
+# more until tol; on the hexapod's apex map (54 states, hundreds of events a
+# return) it wanders between 4e-11 and 1e-9 after the third iteration, at
+# rtol 1e-10.  find_fixed_point reads it from here.
+STALLED_ITERATIONS = 4
+
 _CODES = ("FP_CONVERGED", "FP_MAP_ACCURACY", "FP_MAP_UNDEFINED", "FP_STENCIL_UNDEFINED", "FP_NO_DECREASE",
-          "FP_SINGULAR", "FP_MAX_ITER")
+          "FP_SINGULAR", "FP_MAX_ITER", "STALLED_ITERATIONS")
 
 # the compiled code gets the codes above, written once, as its own constants
 _SOURCE = "\n" + "".join(f"{name} = {globals()[name]}\n" for name in _CODES) + '''MAX_CHORD = 10
@@ -149,6 +157,12 @@ def _newton_point(T, guess, p, s, sec, sec_mode, sec_event, fopts, iopts, tol, m
     have_prev = False
     halvings = 0
     period = np.nan
+    best_res = np.inf
+    best_period = np.nan
+    best_z = np.empty(d)
+    best_J = np.full((d, d), np.nan)
+    best_is_current = False
+    stalled = 0
     for it in range(1, max_iter + 1):
         st, per = _batch_return(T, z, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc, recs)
         ok = st == BATCH_SECTION
@@ -158,6 +172,33 @@ def _newton_point(T, guess, p, s, sec, sec_mode, sec_event, fopts, iopts, tol, m
             for i in range(d):
                 f0[i] = zc[i]
                 res = max(res, abs(zc[i] - z[i]))
+        # a residual wandering at the map's noise: stop at the best iterate
+        if res <= 0.5 * best_res:
+            stalled = 0
+        else:
+            stalled += 1
+        best_is_current = False
+        if res < best_res:
+            best_res = res
+            best_period = per
+            best_is_current = True
+            for i in range(d):
+                best_z[i] = z[i]
+        if stalled >= STALLED_ITERATIONS:
+            zscale = 1.0
+            for i in range(d):
+                zscale = max(zscale, abs(best_z[i]))
+            if best_res <= noise_floor * zscale:
+                for i in range(d):
+                    z_out[i] = best_z[i]
+                fail = 0
+                if best_is_current:
+                    fail = _stencil_jacobian(T, z, h, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc,
+                                             zi, recs, best_J)
+                for i in range(d):
+                    for j in range(d):
+                        J_out[i, j] = best_J[i, j] if fail == 0 else np.nan
+                return FP_MAP_ACCURACY, best_res, it, best_period, fail
         if have_prev and not res < res_prev * (1 + 1e-9) + 1e-300:
             # the last step made things worse: halve it and try again
             halvings += 1
@@ -187,6 +228,10 @@ def _newton_point(T, guess, p, s, sec, sec_mode, sec_event, fopts, iopts, tol, m
         for i in range(d):
             zscale = max(zscale, abs(z[i]))
         fail = _stencil_jacobian(T, z, h, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc, zi, recs, J)
+        if best_is_current:
+            for i in range(d):
+                for j in range(d):
+                    best_J[i, j] = J[i, j] if fail == 0 else np.nan
         for i in range(d):
             z_out[i] = z[i]
         if res <= tol * zscale:

@@ -616,7 +616,7 @@ def engine_module() -> ModuleType:
 # structure, so leaving one out here can only cost a regeneration.
 _PYTHON_ONLY = {
     "Model": {"x0", "presets", "initial_conditions", "doc", "no_gait_reason", "symmetric_orbit", "drawing"},
-    "Section": {"check", "check_fixed", "doc"},
+    "Section": {"check", "check_fixed", "doc", "warm_up"},
     "Mode": {"doc", "symmetry"},
     "Event": {"doc"},
     "Param": {"default", "unit", "low", "high", "closed", "doc"},

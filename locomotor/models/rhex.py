@@ -117,7 +117,12 @@ i); an apex with the mirror pattern is mirrored (x -> -x, leg i <-> i + 3,
 the clock half a period back), which the alternating tripods' symmetry
 (mirror and half-period shift) makes the same section: the map is the
 symmetry-factored half-period map (AKH-factored sec. 2).  Any other contact
-pattern reduces to NaN.  :func:`locomotor.reproduce.rhex.rhex_gait_guess` gives Newton a start.
+pattern reduces to NaN.  ``apex`` is the default section; the default
+guess of either gait map is the robot run from its drop (``x0``) for ten
+strides (``Section.warm_up``), and ``restart`` (height and forward speed
+after the first stride from a level flight) maps drops, not the gait.
+:func:`locomotor.reproduce.rhex.rhex_gait_guess` gives Newton the same start
+at any parameters and finds the apex's stance pattern.
 
 Motor (RHex sec. 4.1): hip torque limited by the torque-speed line of the
 Maxon RE118751 through the gear k_g, with motor speed w_m = k_g dtheta/dt:
@@ -142,6 +147,7 @@ the datasheet curve of RHex Fig. 5b is not available).  Empty battery
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -1153,7 +1159,7 @@ def rhex_standing_geometry(model: Model, params=None) -> dict:
     radial and lateral springs); ``width_front_rear`` and ``width_middle``
     across the legs' outsides at half that height; ``body`` (lateral, long,
     vertical) the uniform box whose inertia is (Ixx, Iyy, Izz)."""
-    from scipy.optimize import brentq
+    from scipy.optimize import brentq  # scipy.optimize costs its import only to those who ask for a geometry
 
     p = params if hasattr(params, "_names") else model.param_vector(params or {})
     splay = p.rest_length * math.sin(p.psi0)
@@ -1187,7 +1193,6 @@ def rhex_state(z: float = 0.2, vy: float = 0.0, params=None, **values) -> dict:
     r = -p.tripod_lag * p.t_c - p.t_c * math.floor((-p.tripod_lag * p.t_c + 0.5 * p.t_c) / p.t_c)
     x = {name: 0.0 for name in STATES}
     x.update(z=z, qw=1.0, vy=vy, charge=1.0, slow_a=1.0, slow_b=1.0 if abs(r) <= 0.5 * p.t_s else 0.0)
-    from types import SimpleNamespace
     view = SimpleNamespace(**x)
     for i in range(6):
         x[f"th{i}"] = rhex_reference(p, view, i)[0]
@@ -1232,7 +1237,6 @@ def rhex_settle(model: Model, x, params=None) -> dict:
 
 
 def _param_namespace(params):
-    from types import SimpleNamespace
     values = {q.name: q.default for q in _params()}
     values.update(dict(params or {}))
     return SimpleNamespace(**values)
@@ -1451,22 +1455,26 @@ def rhex() -> Model:
         name="rhex",
         params=_params(),
         modes=(mode,),
-        sections=(Section("restart", "run", "stride", ("z", "vy"), rhex_restart_lift, rhex_restart_reduce,
-                          doc="height and forward speed after one clock period, started level in flight "
-                              "at clock 0 with that height and speed (the first stride from a drop)"),
+        # the gait's maps first: the apex map is the default section; their
+        # default guesses run the robot from its drop (x0) for ten strides
+        sections=(Section("apex", "run", "apex", APEX_COORDS, rhex_apex_lift, rhex_apex_reduce,
+                          fixed=(Param("stance", 20.0, "", 1.0, 63.0, "both",
+                                       doc="the legs in stance at the apex, bit i for leg i (20: legs 2 "
+                                           "and 4, measured at the defaults' gait, whose leg 0 of tripod "
+                                           "B is up by its apex; 21: the whole of tripod B)"),),
+                          check_fixed=_check_stance_pattern, warm_up=20,
+                          doc="the gait's apex map (vz = 0 going down), forward and lateral position "
+                              "and yaw factored out, every other apex mirrored (left for right, half "
+                              "a period back): the symmetry-factored map of the alternating tripods"),
                   Section("strobe", "run", "stride", STROBE_COORDS, rhex_strobe_lift, rhex_strobe_reduce,
+                          warm_up=10,
                           doc="the gait's stroboscopic map: the state at each clock period (clock = n t_c: "
                               "tripod A at mid-stance, B in flight), forward and lateral position and yaw "
                               "factored out; toe offsets of tripod A (legs 3, 1, 5) from the centre of "
                               "mass in the heading frame"),
-                  Section("apex", "run", "apex", APEX_COORDS, rhex_apex_lift, rhex_apex_reduce,
-                          fixed=(Param("stance", 21.0, "", 1.0, 63.0, "both",
-                                       doc="the legs in stance at the apex, bit i for leg i (21: legs "
-                                           "0, 2, 4, tripod B)"),),
-                          check_fixed=_check_stance_pattern,
-                          doc="the gait's apex map (vz = 0 going down), forward and lateral position "
-                              "and yaw factored out, every other apex mirrored (left for right, half "
-                              "a period back): the symmetry-factored map of the alternating tripods")),
+                  Section("restart", "run", "stride", ("z", "vy"), rhex_restart_lift, rhex_restart_reduce,
+                          doc="height and forward speed after one clock period, started level in flight "
+                              "at clock 0 with that height and speed (the first stride from a drop)")),
         derived={"r_a": rhex_armature_resistance},
         presets={"sticking": {"mu": math.inf}},
         initial_mode="run",
@@ -1485,8 +1493,4 @@ def rhex() -> Model:
                  Helper(rhex_flight_lateral, x="run"), Helper(rhex_flight_toe, x="run")),
         doc=__doc__,
         drawing=rhex_drawing,
-        no_gait_reason=("the default section (restart) maps drops; the gait's own maps are the sections "
-                        "apex (at the defaults Newton converges from rhex_gait_guess, stance 20) and strobe "
-                        "(e.g. at t_c 0.5, t_s 0.25, phi_s 0.8, phi_o 0; at the defaults its residual stalls "
-                        "at 2e-8)"),
     )

@@ -449,8 +449,10 @@ def model_report(model, params: dict | None = None, *, section_name: str | None 
             fixed_text = ", ".join(f"{k} = {fmt(v, 10)}" for k, v in rm.fixed.items())
             body = (f"<p>Section <b>{esc(rm.section.name)}</b>"
                     + (f" at {esc(fixed_text)}" if fixed_text else "")
-                    + f": Newton converged in {fp.iterations} iterations from the model's default guess, "
-                    f"residual {fmt(fp.residual, 3)}; return time (period) "
+                    + f": Newton {esc(fp.message)} in {fp.iterations} iterations from the model's default guess"
+                    + (f" (its start run for {rm.section.warm_up} crossings of the section)"
+                       if rm.section.warm_up else "")
+                    + f", residual {fmt(fp.residual, 3)}; return time (period) "
                     f"<span class=\"num\">{fmt(fp.period, 10)}</span>.</p>"
                     + table(["coordinate", "fixed point z*"], rows))
             parts.append(section("The gait's fixed point", body, "gait"))

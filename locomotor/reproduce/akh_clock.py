@@ -820,6 +820,8 @@ def akh_clock_grid(out_dir=None, plot: str | None = None, *, grid_size=None, sto
         "passed_at_tolerance_factor": sens,
         "criteria_tolerances": {"velocity_m_s": VELOCITY_TOL, "angular_rad_s": ANGULAR_TOL,
                                 "strides": N_STRIDES, "duration_s": DURATION},
+        "largest_deviations": {"velocity_m_s": _nanmax(flat["velocity_deviation"][comp]),
+                               "angular_rad_s": _nanmax(flat["angular_deviation"][comp])},
         "fitted": int(fitted.sum()),
         "fit_error_cartesian_pct": _mean_sd(flat["err_cartesian"][fitted]),
         "fit_error_pitch_pct": _mean_sd(flat["err_pitch"][fitted]),
@@ -913,10 +915,23 @@ def _aerial_summary(flat) -> dict:
             "stance_leg_length_at_apex_sample_quantiles": _quantiles(flat["max_leg_length_at_maxima"][late])}
 
 
+def _nanmax(v) -> float:
+    v = np.asarray(v, float)
+    return float(np.nanmax(v)) if np.any(np.isfinite(v)) else math.nan
+
+
 def _notes(r: dict) -> list[str]:
     """Where and why these numbers differ from AKH-clock's, from the numbers themselves."""
     notes = ["the hexapod's 'fixed point' is its state at the end of the selected stance (rhex-slip's section "
              "is at liftoff); AKH-clock projects the stance's first point"]
+    dev, tol = r["largest_deviations"], r["criteria_tolerances"]
+    if r["passed"] > 2 * PAPER["stable_fraction"] * r["runs"] and dev["velocity_m_s"] < tol["velocity_m_s"] / 2:
+        notes.append(
+            f"{r['passed']} runs pass A1 against the paper's {PAPER['stable_fraction']:.0%}: every completed run is "
+            f"steady well inside A1.2's tolerances (largest deviations {dev['velocity_m_s']:.3g} m/s and "
+            f"{dev['angular_rad_s']:.3g} rad/s against {tol['velocity_m_s']:g} and {tol['angular_rad_s']:g}), so "
+            "the paper's lower count comes from its runs (their start and SimSect's tuning, which it does not "
+            "give), not from a threshold; see docs/akh_clock.md")
     a = r["aerial"]
     late = a["completed"] - a["airborne_at_both_apexes"]
     lag = a["apex_to_aerial_ms_quantiles_where_not_airborne"]
@@ -935,6 +950,11 @@ def _notes(r: dict) -> list[str]:
         notes.append(f"the fitted templates are strongly unstable (median max |lambda| {q:.2f}; "
                      f"{100 * share:.1f} % with all |lambda| < 1.05, paper 92 %); their pitch terms are large "
                      "(docs/akh_clock.md measures how the eigenvalues fall with them)")
+    weak = [k for k in ("theta", "zdot", "thetadot") if not r["fixed_point_correlation"][k] > 0.5]
+    if weak:
+        notes.append(f"the fixed-point correlation of {', '.join(weak)} is below the paper's 0.5: the template's "
+                     f"pitch is fitted worst (pitch error {r['fit_error_pitch_pct'][0]:.0f} %), and its fixed "
+                     "point's pitch follows the fit, not the hexapod")
     if r["asymmetric_fixed_points"]:
         notes.append(f"{r['asymmetric_fixed_points']} fitted fixed points are asymmetric: Table 1 (symmetric "
                      "orbits) is not compared there")

@@ -7,6 +7,7 @@ point.  Fig. 7: the battery lifetime against t_c (phi_s = 0.15 rad) and
 against phi_s (t_c = 0.6 s), with each point's specific resistance."""
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -14,8 +15,10 @@ import numpy as np
 
 from ..analysis.returnmap import ReturnMap
 from ..model import ModelError, check_integer, check_number
-from ..models.rhex import STATES, rhex_state
+from ..models.rhex import STATES, rhex, rhex_state
+from ..plots import pyplot, save
 from ..simulate import simulate
+from . import _clean
 
 PAPER_SPEED = (0.45, 0.55)          # m/s, RHex sec. 5 (the robot)
 PAPER_SPECIFIC_RESISTANCE = (2.21, 3.74)   # RHex sec. 5.2 experiments
@@ -95,8 +98,6 @@ def _run(model, params, duration):
 def rhex_fig6(out_dir=None, plot: str | None = None, *, n_tc: int = 5, n_phis: int = 5,
               t_c_range=(0.4, 0.8), phi_s_range=(0.2, 1.0), duration: float = 5.0) -> dict:
     """The Fig. 6 grid; every run's outcome is recorded."""
-    from ..models.rhex import rhex
-
     n_tc = check_integer("n_tc", n_tc, 2, 50)
     n_phis = check_integer("n_phis", n_phis, 2, 50)
     duration = check_number("duration", duration, 0.0, 600.0, unit="s")
@@ -156,18 +157,12 @@ def _written(result: dict, figure, stem: str, out_dir, plot) -> dict:
         figure(result, path)
         result["figure"] = path
     if out_dir:
-        import json
-
-        from . import _clean
-
         result["json"] = str(Path(out_dir) / f"{stem}.json")
         Path(result["json"]).write_text(json.dumps(_clean(result), indent=1))
     return result
 
 
 def _figure(r, path):
-    from ..plots import pyplot, save
-
     plt = pyplot()
 
     fig, axes = plt.subplots(1, 3, figsize=(14, 4.2))
@@ -255,9 +250,6 @@ def battery_lifetime(model, params, *, transient: float = 10.0, window: float = 
     rate is.  Should the last period not empty the battery (a gait far from
     periodic), the mean rate's t_0 + C_0 / rate is used.
     """
-    from ..models.rhex import rhex_state
-    from ..simulate import simulate
-
     p = model.param_vector(params)
     n0 = max(1, math.ceil(transient / p.t_c - 1e-9))
     n1 = max(1, math.ceil(window / p.t_c - 1e-9))
@@ -291,8 +283,6 @@ def battery_lifetime(model, params, *, transient: float = 10.0, window: float = 
     power = (x1[32] - x0[32]) / t_w
     # the constant current that drains at the window's mean rate (f^-1 of 1/rate)
     current = p.battery_ah / p.battery_hours * (rate * 3600.0 * p.battery_hours) ** (1.0 / p.peukert)
-    from ..analysis.returnmap import ReturnMap
-
     rm = ReturnMap(model, "strobe", params)
     z0 = rm.engine.reduce(rm.section_index, np.asarray(x0, dtype=float), rm.p, rm.s, rm.dim)
     z1 = rm.engine.reduce(rm.section_index, x1, rm.p, rm.s, rm.dim)
@@ -323,8 +313,6 @@ def rhex_fig7(out_dir=None, plot: str | None = None, *, n_tc: int = 9, n_phis: i
     also run to C = 0 as a check.  A loop, not :func:`locomotor.sweep`:
     t_s = t_c/2 ties two parameters, which a product grid cannot, and a
     point costs about 0.1 s."""
-    from ..models.rhex import rhex
-
     n_tc = check_integer("n_tc", n_tc, 2, 50)
     n_phis = check_integer("n_phis", n_phis, 2, 50)
     lo, hi = (check_number("t_c_range", v, 0.05, 5.0, unit="s") for v in t_c_range)
@@ -381,8 +369,6 @@ def rhex_fig7(out_dir=None, plot: str | None = None, *, n_tc: int = 9, n_phis: i
 
 
 def _figure7(r, path):
-    from ..plots import pyplot, save
-
     plt = pyplot()
 
     fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex="col")

@@ -28,7 +28,7 @@ from .spec import chunk_slices, serpentine
 OUTCOMES = {
     FP_CONVERGED: ("converged", "converged"),
     FP_MAP_ACCURACY: ("converged_to_map_accuracy",
-                      "converged to the map's accuracy (no step reduced a residual below the noise floor)"),
+                      "converged to the map's accuracy (a residual below the noise floor stopped falling)"),
     FP_MAP_UNDEFINED: ("map_undefined", "return map undefined at an iterate (see map_status)"),
     FP_STENCIL_UNDEFINED: ("stencil_undefined",
                            "return map undefined next to the iterate (finite-difference step)"),
