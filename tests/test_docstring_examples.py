@@ -68,9 +68,7 @@ def test_a_wrong_example_fails():
 
 # Files other sessions were editing when this rule came in; their owners add
 # the sections, then take their file off this list.
-SECTIONS_PENDING = {*(f"locomotor/analysis/continuation/{room}.py" for room in
-                      ("natural", "one_parameter", "results", "special", "switching", "two_parameter")),
-                    "locomotor/analysis/robustness.py",
+SECTIONS_PENDING = {"locomotor/analysis/robustness.py",
                     "locomotor/models/rhex.py", "locomotor/reproduce/rhex.py",
                     "locomotor/reproduce/akh_clock.py", "locomotor/reproduce/steinkamp.py"}
 

@@ -18,7 +18,26 @@ from ..stability import Stability, find_fixed_point, stability
 @dataclass
 class Branch:
     """Fixed points along a list of parameter values: values, points,
-    eigenvalues, verdicts (:func:`continue_fixed_points`)."""
+    eigenvalues, verdicts (:func:`continue_fixed_points`).
+
+    Attributes
+    ----------
+    param : str
+        The parameter stepped.
+    values : list of float
+        The parameter values solved, in order; the halved steps taken after
+        a failed Newton are among them.
+    points : list of numpy.ndarray
+        The fixed point at each value.
+    stabilities : list of Stability
+        The stability of each point.
+    message : str
+        "completed", or where and why the branch was lost.
+    eigenvalues : list of numpy.ndarray
+        Each point's eigenvalues (from ``stabilities``).
+    verdicts : list of str
+        Each point's verdict: stable, unstable or neutral.
+    """
 
     param: str
     values: list[float] = field(default_factory=list)
@@ -44,7 +63,19 @@ class Branch:
     def to_dataframe(self):
         """One row per value of the parameter (the index): the fixed point
         by coordinate (``z0``, ``z1``... without names), max |lambda|, the
-        verdict and each eigenvalue (needs pandas)."""
+        verdict and each eigenvalue (needs pandas).
+
+        Returns
+        -------
+        pandas.DataFrame
+            Indexed by ``param``; columns the coordinates, ``max_modulus``,
+            ``verdict`` and ``lambda0``, ``lambda1``... (complex).
+
+        Raises
+        ------
+        ModelError
+            pandas is not installed.
+        """
         try:
             import pandas as pd  # pandas: the optional 'data' extra
         except ImportError:  # pragma: no cover - depends on the environment
@@ -70,6 +101,41 @@ def continue_fixed_points(rmap: ReturnMap, param: str, values: Sequence[float], 
     parameter stepping).  Each point starts from a secant prediction of the
     last two; when Newton fails the parameter step is halved (down to
     ``min_step``) before giving up, and the branch so far is kept.
+
+    Parameters
+    ----------
+    rmap : ReturnMap
+        The map.
+    param : str
+        The parameter to step.
+    values : sequence of float
+        The parameter values, in the order they are stepped through.
+    guess : array_like or mapping of str to float
+        The start of Newton at the first value, one value per coordinate
+        (or by coordinate name).
+    method : {"fd", "variational"}, optional
+        The Jacobian of each point's :func:`stability`.
+    min_step : float, optional
+        The parameter step below which a failed Newton ends the branch
+        rather than halving it.
+
+    Returns
+    -------
+    Branch
+        The fixed points found, in order; ``message`` "completed", or where
+        the branch was lost and Newton's message there.
+
+    Raises
+    ------
+    ModelError
+        An unknown ``param``, a ``guess`` that is not a point of the map's
+        section, a value out of the parameter's range, or ``method`` not one
+        of the two.
+
+    Warns
+    -----
+    DeprecationWarning
+        At every call.
     """
     warnings.warn("continue_fixed_points is deprecated: use locomotor.continuation(rmap, param, start, stop, "
                   "guess), which follows the branch through folds and locates its bifurcations",
@@ -117,7 +183,39 @@ def locate_crossing(rmap: ReturnMap, param: str, low: float, high: float, guess,
     (e.g. ``lambda s: min(s.eigenvalues.real) + 1`` for period doubling),
     solving the fixed point from ``guess`` at each trial value and taking
     the eigenvalues from :func:`stability` (independent of the test
-    functions of :func:`continuation`).  Returns (value, point)."""
+    functions of :func:`continuation`).  Returns (value, point).
+
+    Parameters
+    ----------
+    rmap : ReturnMap
+        The map.
+    param : str
+        The parameter to bisect.
+    low, high : float
+        The bracket, ``low < high``; ``indicator`` must differ in sign at
+        its ends.
+    guess : array_like or mapping of str to float
+        The start of Newton at ``low``; each later trial value starts from
+        the fixed point at the bracket's low end.
+    indicator : callable
+        Stability -> float, whose sign change is sought.
+    xtol : float, optional
+        The bracket's width at which bisection stops.
+
+    Returns
+    -------
+    value : float
+        The middle of the last bracket.
+    point : numpy.ndarray
+        The fixed point at the last bracket's low end.
+
+    Raises
+    ------
+    ModelError
+        No fixed point found at a trial value, ``indicator`` of one sign at
+        ``low`` and ``high``, an unknown ``param`` or a value out of its
+        range, or a ``guess`` that is not a point of the map's section.
+    """
     def evaluate(v, z0):
         rm = rmap.with_params(**{param: v})
         fp = find_fixed_point(rm, z0)

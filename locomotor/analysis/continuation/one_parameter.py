@@ -44,6 +44,67 @@ def continuation(rmap, param: str, start: float, stop: float, guess, *, at: floa
     special points are located to ``param_xtol`` in the parameter.
     ``progress``: called with the parameter value of each point found (a
     progress display).
+
+    Parameters
+    ----------
+    rmap : ReturnMap or IteratedMap
+        The map.
+    param : str
+        The parameter to follow the branch in.
+    start, stop : float
+        The parameter's range; ``"forward"`` heads towards ``stop``.
+    guess : array_like or mapping of str to float
+        The start of Newton for the first point.
+    at : float, optional
+        The parameter value of the first point, in [start, stop] (default
+        ``start``).
+    ds : float, optional
+        The first arclength step; ``ds_min <= ds <= ds_max``.
+    ds_min : float, optional
+        The smallest step: a direction that needs a smaller one ends on a
+        failure.
+    ds_max : float, optional
+        The largest step.
+    max_points : int, optional
+        The points of each direction at most, the first point included;
+        at least 2.
+    directions : {"forward", "backward", "both"}, optional
+        Which way to follow the branch from the first point.
+    tol : float, optional
+        The corrector's residual at which a point is accepted.
+    noise_floor : float, optional
+        The residual below which a corrector that stops contracting is
+        accepted.
+    fd_step : float, optional
+        The relative step of the central differences in z and ``param``, in
+        (0, 0.1).
+    detect : bool or sequence of str, optional
+        True for every kind of SPECIAL_KINDS, False (or None) for none, or
+        the kinds.
+    param_xtol : float, optional
+        The accuracy in ``param`` of the located special points.
+    verdict_tol : float, optional
+        The band around |lambda| = 1 that each point's verdict calls neutral.
+    progress : callable, optional
+        Called with the parameter value of each point after the first.
+
+    Returns
+    -------
+    ContinuationResult
+        The branch, its special points and why each direction stopped; no
+        points, with ``failures["start"]``, when there is no fixed point at
+        ``at`` from ``guess`` or the map is undefined next to it.
+
+    Raises
+    ------
+    ModelError
+        ``directions`` not one of the three; ``ds``, ``ds_min``, ``ds_max``
+        not positive or out of order; ``max_points`` not an integer >= 2;
+        ``start`` or ``stop`` not finite, or equal; ``at`` outside [start,
+        stop]; an unknown kind in ``detect``; an unknown ``param``;
+        ``fd_step`` out of range; a ``guess`` that is not a point of the
+        map's section; a parameter value the branch (or a difference around
+        it) reaches outside the parameter's own range.
     """
     if not isinstance(directions, str) or directions not in _DIRECTIONS:
         raise ModelError(f"directions = {directions!r}; allowed: {', '.join(_DIRECTIONS)}")

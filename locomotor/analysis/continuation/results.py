@@ -28,7 +28,36 @@ SPECIAL_KINDS = {
 @dataclass(frozen=True)
 class ContinuationPoint:
     """One point of a branch: ``param`` value, fixed point ``z``, the
-    eigenvalues of DR there, max |lambda|, verdict and residual |R(z) - z|."""
+    eigenvalues of DR there, max |lambda|, verdict and residual |R(z) - z|.
+
+    Attributes
+    ----------
+    param : float
+        The parameter's value.
+    z : numpy.ndarray
+        The fixed point.
+    eigenvalues : numpy.ndarray
+        The eigenvalues of DR(z) (complex).
+    residual : float
+        max |R(z) - z| where the corrector (for the first point, Newton)
+        stopped.
+    iterations : int
+        The corrector's (Newton's) iterations.
+    tangent : numpy.ndarray
+        The branch's unit tangent in the scaled unknowns (z, param / range),
+        oriented along the order of the points.
+    test_values : dict of str to float
+        The test function of each special kind at the point
+        (Neimark-Sacker and complex-real only for two or more coordinates).
+    verdict_tol : float
+        The band around |lambda| = 1 that ``verdict`` calls neutral.
+    max_modulus : float
+        max |lambda|.
+    verdict : {"stable", "unstable", "neutral"}
+        From the eigenvalues and ``verdict_tol``.
+    stable : bool
+        Whether ``verdict`` is stable.
+    """
 
     param: float
     z: np.ndarray
@@ -57,6 +86,20 @@ class ContinuationPoint:
                 f"{self.verdict}>")
 
     def as_dict(self, coords: Sequence[str]) -> dict:
+        """The point as plain JSON-safe values.
+
+        Parameters
+        ----------
+        coords : sequence of str
+            The coordinate names, keys of ``fixed_point``.
+
+        Returns
+        -------
+        dict
+            ``param``, ``fixed_point``, ``eigenvalues`` as [real, imag]
+            pairs, ``max_modulus``, ``verdict``, ``residual`` (None when not
+            finite), ``corrector_iterations``.
+        """
         return {
             "param": float(self.param),
             "fixed_point": dict(zip(coords, map(float, self.z))),
@@ -75,7 +118,32 @@ class SpecialPoint:
     ``located`` is False (with ``message`` saying why) when the accurate
     location failed; ``param`` and ``z`` are then interpolated.
     ``eigenvector``: for a period doubling, the eigenvector of the -1
-    eigenvalue; for a fold, of the +1 eigenvalue (real, unit length)."""
+    eigenvalue; for a fold, of the +1 eigenvalue (real, unit length).
+
+    Attributes
+    ----------
+    kind : str
+        One of SPECIAL_KINDS.
+    index : int
+        The index of the branch's point before it.
+    param : float
+        The parameter's value.
+    z : numpy.ndarray
+        The fixed point.
+    eigenvalues : numpy.ndarray
+        The eigenvalues of DR(z) (complex).
+    test_value : float
+        The test function of ``kind`` there (near 0 when located).
+    located : bool
+        Whether the accurate location succeeded.
+    message : str
+        "located", or why the location failed.
+    eigenvector : numpy.ndarray or None
+        The critical eigenvector of a period doubling or a fold; None for
+        the other kinds.
+    label : str
+        The short label of ``kind`` (LP, BP, PD, NS, CR).
+    """
 
     kind: str
     index: int
@@ -97,6 +165,21 @@ class SpecialPoint:
                 + ("" if self.located else f", not located: {self.message}") + f"; eigenvalues {ev}>")
 
     def as_dict(self, coords: Sequence[str]) -> dict:
+        """The special point as plain JSON-safe values.
+
+        Parameters
+        ----------
+        coords : sequence of str
+            The coordinate names, keys of ``fixed_point``.
+
+        Returns
+        -------
+        dict
+            ``kind``, ``label``, ``index``, ``param``, ``fixed_point``,
+            ``eigenvalues`` as [real, imag] pairs, ``test_value`` (None when
+            not finite), ``located``, ``message``; for a Neimark-Sacker point
+            also ``angle``, |arg| of its complex pair.
+        """
         out = {
             "kind": self.kind, "label": self.label, "index": int(self.index), "param": float(self.param),
             "fixed_point": dict(zip(coords, map(float, self.z))),
@@ -115,7 +198,41 @@ class ContinuationResult:
     ``directions="both"`` the backward half reversed, then the forward
     half), the ``special_points`` found between them, and per direction the
     reason it stopped (``messages``); ``failures`` lists the directions that
-    ended on a failure rather than at a range end."""
+    ended on a failure rather than at a range end.
+
+    Attributes
+    ----------
+    rmap : ReturnMap or IteratedMap
+        The map followed.
+    param : str
+        The parameter.
+    start, stop : float
+        The parameter's range.
+    points : list of ContinuationPoint
+        The points in order along the branch.
+    special_points : list of SpecialPoint
+        The special points found, in order along the branch.
+    messages : dict of str to str
+        Why each direction stopped, by direction (``"start"`` when there was
+        no first point).
+    failures : dict of str to str
+        The same, for the directions that ended on a failure only.
+    origin : SpecialPoint or None
+        The period doubling a switched branch was born at
+        (:func:`switch_at_period_doubling`).
+    coords : tuple of str
+        The map's coordinate names.
+    params : numpy.ndarray
+        The parameter value of each point.
+    fixed_points : numpy.ndarray
+        The fixed points, one row each.
+    max_modulus : numpy.ndarray
+        max |lambda| of each point.
+    stable : numpy.ndarray
+        Whether each point is stable (bool).
+    period : int
+        How many returns of the underlying map one point of this branch is.
+    """
 
     rmap: object
     param: str
@@ -153,12 +270,38 @@ class ContinuationResult:
         return self.rmap.n if isinstance(self.rmap, IteratedMap) else 1
 
     def special(self, kind: str) -> list[SpecialPoint]:
+        """The special points of one kind.
+
+        Parameters
+        ----------
+        kind : str
+            One of SPECIAL_KINDS.
+
+        Returns
+        -------
+        list of SpecialPoint
+            In order along the branch.
+
+        Raises
+        ------
+        ModelError
+            ``kind`` not one of SPECIAL_KINDS.
+        """
         if kind not in SPECIAL_KINDS:
             raise ModelError(f"kind = {kind!r}; allowed: {', '.join(SPECIAL_KINDS)}")
         return [s for s in self.special_points if s.kind == kind]
 
     def as_dict(self) -> dict:
-        """Everything as plain JSON-safe values (NaN and inf become None)."""
+        """Everything as plain JSON-safe values (NaN and inf become None).
+
+        Returns
+        -------
+        dict
+            The model, section, parameter, range, period, the map's
+            parameters and section constants, the coordinates, the points
+            and special points (their own ``as_dict``), ``messages``,
+            ``failures`` and ``born_at`` (``origin``, or None).
+        """
         return {
             "model": self.rmap.model.name, "section": self.rmap.section.name, "param": self.param,
             "start": float(self.start), "stop": float(self.stop), "period": self.period,
@@ -187,7 +330,20 @@ class ContinuationResult:
         return "\n".join(lines)
 
     def to_dataframe(self):
-        """One row per point (needs pandas)."""
+        """One row per point (needs pandas).
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns ``param``'s name, the coordinates, ``max_modulus``,
+            ``verdict``, ``residual`` and ``lambda0``, ``lambda1``...
+            (complex).
+
+        Raises
+        ------
+        ModelError
+            pandas is not installed.
+        """
         try:
             import pandas as pd  # pandas: the optional 'data' extra
         except ImportError:  # pragma: no cover - depends on the environment
@@ -214,12 +370,41 @@ def _complex_text(e) -> str:
 
 @dataclass(frozen=True)
 class BifurcationCurvePoint:
+    """One point of a :class:`BifurcationCurve`.
+
+    Attributes
+    ----------
+    params : tuple of float
+        The values of the two parameters.
+    z : numpy.ndarray
+        The fixed point.
+    eigenvalues : numpy.ndarray
+        The eigenvalues of DR(z) (complex).
+    residual : float
+        max |R(z) - z| at the point.
+    """
+
     params: tuple[float, float]
     z: np.ndarray
     eigenvalues: np.ndarray
     residual: float
 
     def as_dict(self, names, coords) -> dict:
+        """The point as plain JSON-safe values.
+
+        Parameters
+        ----------
+        names : sequence of str
+            The two parameters' names, keys of their values.
+        coords : sequence of str
+            The coordinate names, keys of ``fixed_point``.
+
+        Returns
+        -------
+        dict
+            The two parameters by name, ``fixed_point``, ``eigenvalues`` as
+            [real, imag] pairs and ``residual`` (None when not finite).
+        """
         return {**{n: float(v) for n, v in zip(names, self.params)},
                 "fixed_point": dict(zip(coords, map(float, self.z))),
                 "eigenvalues": [[float(e.real), float(e.imag)] for e in self.eigenvalues],
@@ -228,7 +413,26 @@ class BifurcationCurvePoint:
 
 @dataclass
 class BifurcationCurve:
-    """The curve of a fold or period doubling in the plane of two parameters."""
+    """The curve of a fold or period doubling in the plane of two parameters.
+
+    Attributes
+    ----------
+    rmap : ReturnMap or IteratedMap
+        The map.
+    kind : {"fold", "period-doubling"}
+        The bifurcation followed.
+    names : tuple of str
+        The two parameters: the branch's, then the second.
+    points : list of BifurcationCurvePoint
+        The points in order along the curve.
+    messages : dict of str to str
+        Why each direction stopped, by direction (``"start"`` when the
+        bifurcation could not be refined).
+    failures : dict of str to str
+        The same, for the directions that ended on a failure only.
+    params : numpy.ndarray
+        The two parameters' values, one row per point.
+    """
 
     rmap: object
     kind: str
@@ -250,6 +454,14 @@ class BifurcationCurve:
         return out + ">" + "".join(f"\n  {d}: {m}" for d, m in self.messages.items())
 
     def as_dict(self) -> dict:
+        """Everything as plain JSON-safe values.
+
+        Returns
+        -------
+        dict
+            The model, section, ``kind``, its ``label``, ``names``, the
+            points (their own ``as_dict``), ``messages`` and ``failures``.
+        """
         return {"model": self.rmap.model.name, "section": self.rmap.section.name, "kind": self.kind,
                 "label": SPECIAL_KINDS[self.kind], "names": list(self.names),
                 "points": [p.as_dict(self.names, self.rmap.coords) for p in self.points],

@@ -30,6 +30,43 @@ def switch_at_period_doubling(result: ContinuationResult, special: SpecialPoint 
     over [start, stop] (default: ``result``'s range).  ``special``: one of
     ``result.special("period-doubling")`` (default the first).
     ``options``: as for :func:`continuation`.
+
+    Parameters
+    ----------
+    result : ContinuationResult
+        The branch with the period doubling.
+    special : SpecialPoint, optional
+        The period doubling to switch at (default the first of ``result``).
+    eps : float, optional
+        The projection on v of the first point's offset from the doubling,
+        nonzero; -``eps`` is tried when ``eps`` finds no period-2 point.
+    start, stop : float, optional
+        The parameter's range for the new branch, containing the doubling
+        (default ``result.start``, ``result.stop``).
+    **options
+        ``ds``, ``ds_min``, ``ds_max``, ``max_points``, ``tol``,
+        ``noise_floor``, ``fd_step``, ``detect``, ``param_xtol``,
+        ``verdict_tol``, ``progress``: as for :func:`continuation`, with its
+        defaults.
+
+    Returns
+    -------
+    ContinuationResult
+        The period-2 branch, of ``iterated_map(result.rmap, 2)``, from its
+        first point away from the doubling (direction ``"forward"``), with
+        ``origin`` the doubling; no points, with ``failures["start"]``,
+        when the map is undefined at the doubling or no period-2 point is
+        found next to it.
+
+    Raises
+    ------
+    ModelError
+        ``result`` has no period doubling, ``special`` is not one (or has no
+        eigenvector), ``eps`` zero or not finite, the doubling outside
+        [start, stop], an unknown option, a step option or ``fd_step`` out
+        of range, an unknown kind in ``detect``, or a parameter value the
+        branch (or a difference around it) reaches outside the parameter's
+        own range.
     """
     pds = result.special("period-doubling")
     if special is None:

@@ -93,6 +93,60 @@ def continue_bifurcation(result: ContinuationResult, special: SpecialPoint, para
     pseudo-arclength in the plane, each parameter in units of its range.
     The derivatives of g are differences of finite-difference Jacobians
     (step ``g_step``), so its residual is only trusted to ``g_noise``.
+
+    Parameters
+    ----------
+    result : ContinuationResult
+        The branch the bifurcation was found on.
+    special : SpecialPoint
+        A fold or period doubling of ``result``.
+    param2 : str
+        The second parameter, not ``result.param``.
+    start2, stop2 : float
+        The second parameter's range, containing its value on the branch.
+    bounds1 : (float, float), optional
+        The range of ``result.param`` (default ``result``'s).
+    ds : float, optional
+        The first arclength step; ``ds_min <= ds <= ds_max``.
+    ds_min : float, optional
+        The smallest step: a direction that needs a smaller one ends on a
+        failure.
+    ds_max : float, optional
+        The largest step.
+    max_points : int, optional
+        The points of each direction at most, the first point included;
+        at least 2.
+    directions : {"both", "forward", "backward"}, optional
+        Which way to follow the curve from the located point.
+    tol, noise_floor : float, optional
+        As for :func:`continuation`, for the fixed-point equations.
+    g_tol, g_noise : float, optional
+        The same for g.
+    fd_step : float, optional
+        The relative step of the central differences of R, in (0, 0.1).
+    g_step : float, optional
+        The relative step of the differences of g.
+
+    Returns
+    -------
+    BifurcationCurve
+        The curve's points in order (the backward half reversed, the
+        refined point, the forward half) and why each direction stopped; no
+        points, with ``failures["start"]``, when the located point could not
+        be refined onto g = 0.
+
+    Raises
+    ------
+    ModelError
+        ``special`` neither a fold nor a period doubling, ``directions``
+        not one of the three, ``param2`` the branch's parameter or unknown,
+        its value outside [start2, stop2], ``start2 == stop2``, a step
+        option or ``fd_step`` out of range, or a parameter value the curve
+        (or a difference around it) reaches outside the parameter's own
+        range.
+    ReturnMapError
+        The map undefined at or next to ``special``'s point (its Jacobian
+        there borders g).
     """
     if special.kind not in ("fold", "period-doubling"):
         raise ModelError(f"two-parameter continuation of a {special.kind!r}; allowed: fold, period-doubling")
