@@ -58,7 +58,9 @@ def rhex_gait_guess(model, params=None, section: str = "strobe", strides: int = 
 
 
 def _yaw(x):
-    w, a, b, c = x[3:7] / np.linalg.norm(x[3:7])
+    """Heading of a state (by name: rhex's ``run`` layout)."""
+    q = np.array([x.qw, x.qx, x.qy, x.qz])
+    w, a, b, c = q / np.linalg.norm(q)
     # heading of the body's y axis (forward) in the ground plane
     return math.atan2(-2.0 * (a * b - w * c), 1.0 - 2.0 * (a * a + c * c))
 
@@ -77,19 +79,18 @@ def _run(model, params, duration):
                     "duration_s": None, "forward_speed_m_s": None, "lateral_drift_m": None,
                     "net_translation_m": None, "yaw_rate_rad_s": None, "mean_power_W": None,
                     "battery_used": None, "slide_switches": None}
-    n = len(model.modes[0].states)
-    xs = tr.x[:, :n]
-    yaw = np.unwrap([_yaw(r) for r in xs])
+    run = model.mode("run")
+    yaw = np.unwrap([_yaw(run.named(r[:run.dim])) for r in tr.x])
     t = tr.t_final
-    xf = tr.x_final
+    xf = run.named(tr.x_final[:run.dim])
     return {
         "outcome": tr.outcome.status, "reason": tr.outcome.reason, "duration_s": t,
-        "forward_speed_m_s": float(xf[1] / t) if t > 0 else None,
-        "lateral_drift_m": float(xf[0]),
-        "net_translation_m": float(math.hypot(xf[0], xf[1])),
+        "forward_speed_m_s": float(xf.y / t) if t > 0 else None,
+        "lateral_drift_m": float(xf.x),
+        "net_translation_m": float(math.hypot(xf.x, xf.y)),
         "yaw_rate_rad_s": float((yaw[-1] - yaw[0]) / t) if t > 0 else None,
-        "mean_power_W": float(xf[STATES.index("energy")] / t) if t > 0 else None,
-        "battery_used": float(1.0 - xf[STATES.index("charge")]),
+        "mean_power_W": float(xf.energy / t) if t > 0 else None,
+        "battery_used": float(1.0 - xf.charge),
         # stick-slide switches of any toe (Coulomb friction, mu)
         "slide_switches": sum(e.name.startswith("slide-") for e in tr.events),
     }
@@ -260,32 +261,33 @@ def battery_lifetime(model, params, *, transient: float = 10.0, window: float = 
            "window_strobe_residual": None}
     if not first.outcome.ok:
         return out
-    x0 = first.x_final[:len(model.modes[0].states)]
-    second = simulate(model, x0, "run", params, section="run.stride", crossings=n1, record_every=0)
+    run = model.mode("run")
+    x0 = run.named(np.array(first.x_final[:run.dim], dtype=float))
+    second = simulate(model, np.asarray(x0), "run", params, section="run.stride", crossings=n1, record_every=0)
     out.update(outcome=second.outcome.status, reason=second.outcome.reason)
     if not second.outcome.ok:
         return out
-    x1 = np.array(second.x_final[:len(x0)], dtype=float)
+    x1 = run.named(np.array(second.x_final[:run.dim], dtype=float))
     t_w = second.t_final
-    rate = (x0[33] - x1[33]) / t_w
+    rate = (x0.charge - x1.charge) / t_w
     # whole periods at the window's drain per period, then the last,
     # partial period run from the window's end with the charge left then
-    per_period = (x0[33] - x1[33]) / n1
-    whole = math.floor(x0[33] / per_period)
-    last = x1.copy()
-    last[33] = x0[33] - whole * per_period
-    tail = simulate(model, last, "run", params, t_end=2.0 * p.t_c, record_every=0)
+    per_period = (x0.charge - x1.charge) / n1
+    whole = math.floor(x0.charge / per_period)
+    last = run.named(np.array(x1, dtype=float))
+    last.charge = x0.charge - whole * per_period
+    tail = simulate(model, np.asarray(last), "run", params, t_end=2.0 * p.t_c, record_every=0)
     if tail.outcome.reason == "the battery is empty":
         lifetime = first.t_final + whole * p.t_c + tail.t_final
     else:   # the gait is not periodic enough for the last period: the mean rate
-        lifetime = first.t_final + x0[33] / rate
-    v = math.hypot(x1[0] - x0[0], x1[1] - x0[1]) / t_w
-    power = (x1[32] - x0[32]) / t_w
+        lifetime = first.t_final + x0.charge / rate
+    v = math.hypot(x1.x - x0.x, x1.y - x0.y) / t_w
+    power = (x1.energy - x0.energy) / t_w
     # the constant current that drains at the window's mean rate (f^-1 of 1/rate)
     current = p.battery_ah / p.battery_hours * (rate * 3600.0 * p.battery_hours) ** (1.0 / p.peukert)
     rm = ReturnMap(model, "strobe", params)
     z0 = rm.engine.reduce(rm.section_index, np.asarray(x0, dtype=float), rm.p, rm.s, rm.dim)
-    z1 = rm.engine.reduce(rm.section_index, x1, rm.p, rm.s, rm.dim)
+    z1 = rm.engine.reduce(rm.section_index, np.asarray(x1, dtype=float), rm.p, rm.s, rm.dim)
     out.update(window_s=t_w, lifetime_s=lifetime, lifetime_min=lifetime / 60.0, forward_speed_m_s=v,
                mean_power_W=power, specific_resistance=power / (p.m * p.g * v) if v > 0 else None,
                equivalent_current_A=current, window_strobe_residual=float(np.max(np.abs(z1 - z0))))
