@@ -17,7 +17,7 @@ from .analysis import (
 from .analysis.robustness import (
     eigenvalue_gradients, gait_sensitivity, gait_sensitivity_norm, optimise_eigenvalues,
 )
-from .engine import Interrupted, SolverOptions
+from .engine import CallbackError, Interrupted, SolverOptions
 from .engine.cache import CacheError, CacheWarning
 from .model import Event, LocomotorRuntimeError, Mode, Model, ModelError, Param, Section
 from .models import get_model, model_names
@@ -33,7 +33,7 @@ from .sweep.robustness import basin, viability
 __all__ = [
     "Param", "Event", "Mode", "Section", "Model", "ModelError", "get_model", "model_names",
     "LocomotorRuntimeError", "CacheError", "CacheWarning",
-    "simulate", "Trajectory", "EventRecord", "Outcome", "SolverOptions", "Interrupted",
+    "simulate", "Trajectory", "EventRecord", "Outcome", "SolverOptions", "Interrupted", "CallbackError",
     "ReturnMap", "ReturnMapError", "MapResult", "Iterates", "find_fixed_point", "FixedPointResult",
     "jacobian_fd", "jacobian_variational", "stability", "Stability",
     "continue_fixed_points", "locate_crossing", "Branch",

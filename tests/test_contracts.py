@@ -86,6 +86,25 @@ def test_step_too_small_is_an_outcome():
     assert traj.x_final[0] > 1e5
 
 
+def reciprocal_flow(t, x, p, dx):
+    # 1 / q raises ZeroDivisionError at q = 0 (numba's Python error model)
+    dx[0] = 1.0 / x[0]
+
+
+RECIPROCAL = lm.Model("reciprocal", (), (lm.Mode("m", ("q",), reciprocal_flow,
+                                                 events=(lm.Event("never", square_growth_never, 1, target="m"),)),),
+                      initial_mode="m", x0={"q": 0.0})
+
+
+def test_a_model_function_that_raises_is_an_error_not_garbage(capfd):
+    # numba prints and swallows an exception in a C callback and returns
+    # what the function had written: the run must not come back as a result
+    with pytest.raises(lm.CallbackError, match=r"raised ZeroDivisionError: division by zero \((once|\d+ times)\)"):
+        lm.simulate(RECIPROCAL, t_end=1.0)
+    assert "Exception ignored" not in capfd.readouterr().err   # reported once, by the error, not printed
+    assert lm.simulate(RECIPROCAL, {"q": 1.0}, t_end=0.1).outcome.ok   # the same model where it is defined
+
+
 def test_nonfinite_is_an_outcome():
     # fixed steps of 0.3 overflow to infinity instead of shrinking
     traj = lm.simulate(BLOWUP, t_end=2.0, method="rk4", h=0.3)

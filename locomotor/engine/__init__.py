@@ -49,13 +49,14 @@ from __future__ import annotations
 import ctypes
 import math
 import signal
+import sys
 import threading
 import time
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..model import INT64_MAX, Model, ModelError, check_integer, check_number
+from ..model import INT64_MAX, LocomotorRuntimeError, Model, ModelError, check_integer, check_number
 from . import layout, status
 from . import codegen
 from .codegen import compiled_module, debug_enabled, engine_module, specialisation_enabled, structure_key
@@ -78,7 +79,64 @@ BATCH_ROWS = 1024
 # memory stays bounded unless it asks for them (record_events)
 RECORD_EVENTS = 100_000
 
-__all__ = ["Engine", "SolverOptions", "METHODS", "status", "engine_for", "Interrupted", "RunResult"]
+__all__ = ["Engine", "SolverOptions", "METHODS", "status", "engine_for", "Interrupted", "RunResult",
+           "CallbackError"]
+
+
+class CallbackError(LocomotorRuntimeError):
+    """A model's compiled function (a flow, threshold, condition, transition
+    map, lift or reduce) raised an exception while the engine ran it.
+
+    numba cannot pass an exception out of a C callback: it reports each
+    through ``sys.unraisablehook`` ("Exception ignored in ...") and returns
+    whatever the function had written, so every number computed from that
+    call on is meaningless.  The engine keeps the first such exception of a
+    compiled call, counts the rest, prints none, and raises this after the
+    call instead of returning its results.
+
+    Parameters
+    ----------
+    message : str
+        What was raised, how often, and what is therefore not returned.
+    """
+
+
+class _CallbackErrors:
+    """Collects what numba reports through ``sys.unraisablehook`` from a
+    model's callbacks while compiled code runs (other reports go to the hook
+    in place); on leaving, raises :class:`CallbackError` if there were any."""
+
+    __slots__ = ("first", "count", "_old")
+
+    def __init__(self):
+        self.first = None
+        self.count = 0
+        self._old = None
+
+    def _note(self, report):
+        if "numba" not in repr(report.object):
+            self._old(report)
+            return
+        if self.first is None:
+            self.first = report.exc_value if report.exc_value is not None else report.exc_type
+        self.count += 1
+
+    def __enter__(self):
+        self._old = sys.unraisablehook
+        sys.unraisablehook = self._note
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        sys.unraisablehook = self._old
+        # an error of the engine's own after a callback failed (a division
+        # by an error norm of garbage, say) is that failure's consequence
+        if self.first is not None and (exc_type is None or issubclass(exc_type, Exception)):
+            what = (f"{type(self.first).__name__}: {self.first}" if isinstance(self.first, BaseException)
+                    else getattr(self.first, "__name__", str(self.first)))
+            times = "once" if self.count == 1 else f"{self.count} times"
+            raise CallbackError(f"the model's compiled code raised {what} ({times}) in a call from the engine; "
+                                "numba cannot pass it on, so the results of that call are not returned") from exc
+        return False
 
 
 class _DeferredInterrupt:
@@ -93,6 +151,7 @@ class _DeferredInterrupt:
     def __init__(self):
         self.requested = False
         self._old = None
+        self._callbacks = _CallbackErrors()
 
     def _note(self, signum, frame):
         self.requested = True
@@ -101,12 +160,13 @@ class _DeferredInterrupt:
         if (threading.current_thread() is threading.main_thread()
                 and signal.getsignal(signal.SIGINT) is signal.default_int_handler):
             self._old = signal.signal(signal.SIGINT, self._note)
+        self._callbacks.__enter__()
         return self
 
     def __exit__(self, *exc):
         if self._old is not None:
             signal.signal(signal.SIGINT, self._old)
-        return False
+        return self._callbacks.__exit__(*exc)
 
 
 class Interrupted(KeyboardInterrupt):
@@ -359,7 +419,9 @@ class Engine:
         Z = np.ascontiguousarray(Z, dtype=np.float64)
         p = self.params(p)
         if len(Z) <= BATCH_ROWS:
-            return self.kernel.return_map_batch(self._tables, Z, p, s, section, sec_mode, sec_event, fopts, iopts)
+            with _CallbackErrors():
+                return self.kernel.return_map_batch(self._tables, Z, p, s, section, sec_mode, sec_event, fopts,
+                                                    iopts)
         parts = []
         with _DeferredInterrupt() as ctrl_c:
             for i in range(0, len(Z), BATCH_ROWS):
@@ -411,10 +473,11 @@ class Engine:
         if neighbours is None:
             neighbours = (np.arange(len(G)) - 1)[:, None]
         # fixed_point_batch: appended to the engine by batch.py (batch_source)
-        return self.kernel.fixed_point_batch(
-            self._tables, np.ascontiguousarray(G, dtype=np.float64), P, np.ascontiguousarray(S, dtype=np.float64),
-            np.ascontiguousarray(neighbours, dtype=np.int64), bool(warm), section, sec_mode, sec_event, fopts, iopts,
-            tol, max_iter, fd_step, noise_floor)
+        with _CallbackErrors():
+            return self.kernel.fixed_point_batch(
+                self._tables, np.ascontiguousarray(G, dtype=np.float64), P,
+                np.ascontiguousarray(S, dtype=np.float64), np.ascontiguousarray(neighbours, dtype=np.int64),
+                bool(warm), section, sec_mode, sec_event, fopts, iopts, tol, max_iter, fd_step, noise_floor)
 
     # ------------------------------------------------------------ model functions, compiled
     def _buffer(self, x) -> np.ndarray:
@@ -431,29 +494,34 @@ class Engine:
         xb, pb = self._buffer(x), self.params(p)
         dx = np.zeros(self.module.NX)
         # model_flow, model_threshold, model_when: the model's callbacks, written by codegen.generate_source
-        self.module.model_flow.ctypes(int(mode), float(t), self._ptr(xb), self._ptr(pb), self._ptr(dx))
+        with _CallbackErrors():
+            self.module.model_flow.ctypes(int(mode), float(t), self._ptr(xb), self._ptr(pb), self._ptr(dx))
         return dx[: self.model.modes[mode].dim]
 
     def threshold(self, mode: int, k: int, x, x_entry, tau: float, p) -> float:
         """The compiled threshold of event k of ``mode``, called from Python."""
         xb, xeb, pb = self._buffer(x), self._buffer(x_entry), self.params(p)
-        return self.module.model_threshold.ctypes(int(mode), int(k), self._ptr(xb), self._ptr(xeb), float(tau),
-                                                  self._ptr(pb))
+        with _CallbackErrors():
+            return self.module.model_threshold.ctypes(int(mode), int(k), self._ptr(xb), self._ptr(xeb),
+                                                      float(tau), self._ptr(pb))
 
     def condition(self, mode: int, k: int, x, x_entry, tau: float, p) -> bool:
         """The compiled condition (``when``) of event k of ``mode``; True without one."""
         xb, xeb, pb = self._buffer(x), self._buffer(x_entry), self.params(p)
-        return bool(self.module.model_when.ctypes(int(mode), int(k), self._ptr(xb), self._ptr(xeb), float(tau),
-                                                  self._ptr(pb)))
+        with _CallbackErrors():
+            return bool(self.module.model_when.ctypes(int(mode), int(k), self._ptr(xb), self._ptr(xeb),
+                                                      float(tau), self._ptr(pb)))
 
     def lift(self, section: int, z, p, s) -> tuple[int, np.ndarray]:
         """(mode index, state padded to the largest dimension) of a reduced point."""
-        return self.kernel.lift_state(self._tables, section, np.asarray(z, dtype=np.float64),
-                                      self.params(p), s)
+        with _CallbackErrors():
+            return self.kernel.lift_state(self._tables, section, np.asarray(z, dtype=np.float64),
+                                          self.params(p), s)
 
     def reduce(self, section: int, x, p, s, dz: int) -> np.ndarray:
-        return self.kernel.reduce_state(self._tables, section, np.asarray(x, dtype=np.float64),
-                                        self.params(p), s, dz)
+        with _CallbackErrors():
+            return self.kernel.reduce_state(self._tables, section, np.asarray(x, dtype=np.float64),
+                                            self.params(p), s, dz)
 
 
 def _grown(rec: layout.Records, n_rec: int, n_ev: int) -> layout.Records:

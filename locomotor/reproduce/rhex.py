@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis.returnmap import ReturnMap
+from ..engine import CallbackError
 from ..model import ModelError, check_integer, check_number
 from ..models.rhex import STATES, rhex, rhex_state
 from ..plots import pyplot, save
@@ -68,13 +69,14 @@ def _yaw(x):
 def _run(model, params, duration):
     try:
         tr = simulate(model, rhex_state(), "run", params, t_end=duration, record_every=0)
-    except ZeroDivisionError:
-        # the compiled run raises this when a transition (a clock phase
-        # switch) falls exactly on t_end, as 5 s does for t_c = 0.8 s, t_s =
-        # t_c/2; a 1e-9 longer run steps past it and changes no mean
+    except (ZeroDivisionError, CallbackError):
+        # the compiled run raised this when a transition (a clock phase
+        # switch) fell exactly on t_end, as 5 s did for t_c = 0.8 s, t_s =
+        # t_c/2 (no longer seen on the contact model); a 1e-9 longer run
+        # steps past it and changes no mean
         try:
             tr = simulate(model, rhex_state(), "run", params, t_end=duration * (1.0 + 1e-9), record_every=0)
-        except ZeroDivisionError:
+        except (ZeroDivisionError, CallbackError):
             return {"outcome": "degenerate-leg", "reason": "a leg reached psi = +-pi/2 or zero length",
                     "duration_s": None, "forward_speed_m_s": None, "lateral_drift_m": None,
                     "net_translation_m": None, "yaw_rate_rad_s": None, "mean_power_W": None,
