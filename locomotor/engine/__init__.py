@@ -92,12 +92,8 @@ class CallbackError(LocomotorRuntimeError):
     whatever the function had written, so every number computed from that
     call on is meaningless.  The engine keeps the first such exception of a
     compiled call, counts the rest, prints none, and raises this after the
-    call instead of returning its results.
-
-    Parameters
-    ----------
-    message : str
-        What was raised, how often, and what is therefore not returned.
+    call instead of returning its results; its message says what was
+    raised and how often.
     """
 
 
