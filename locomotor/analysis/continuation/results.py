@@ -127,9 +127,9 @@ class SpecialPoint:
     index : int
         The index of the branch's point before it.
     param : float
-        The parameter's value.
+        The parameter's value at the special point (located, or bracketed).
     z : numpy.ndarray
-        The fixed point.
+        The fixed point there.
     eigenvalues : numpy.ndarray
         The eigenvalues of DR(z) (complex).
     test_value : float
@@ -170,7 +170,7 @@ class SpecialPoint:
         Parameters
         ----------
         coords : sequence of str
-            The coordinate names, keys of ``fixed_point``.
+            As for :meth:`ContinuationPoint.as_dict`.
 
         Returns
         -------
@@ -397,7 +397,7 @@ class BifurcationCurvePoint:
         names : sequence of str
             The two parameters' names, keys of their values.
         coords : sequence of str
-            The coordinate names, keys of ``fixed_point``.
+            As for :meth:`ContinuationPoint.as_dict`.
 
         Returns
         -------

@@ -106,16 +106,11 @@ def continue_bifurcation(result: ContinuationResult, special: SpecialPoint, para
         The second parameter's range, containing its value on the branch.
     bounds1 : (float, float), optional
         The range of ``result.param`` (default ``result``'s).
-    ds : float, optional
-        The first arclength step; ``ds_min <= ds <= ds_max``.
-    ds_min : float, optional
-        The smallest step: a direction that needs a smaller one ends on a
-        failure.
-    ds_max : float, optional
-        The largest step.
+    ds, ds_min, ds_max : float, optional
+        The first, smallest and largest arclength steps, as for
+        :func:`continuation`.
     max_points : int, optional
-        The points of each direction at most, the first point included;
-        at least 2.
+        The points of each direction at most, as for :func:`continuation`.
     directions : {"both", "forward", "backward"}, optional
         Which way to follow the curve from the located point.
     tol, noise_floor : float, optional
