@@ -466,14 +466,13 @@ class Engine:
         P = np.ascontiguousarray(P, dtype=np.float64)
         if self.debug:
             P = np.hstack([P, np.full((len(P), 64), np.nan)])
-        if neighbours is None:
-            neighbours = (np.arange(len(G)) - 1)[:, None]
+        near = (np.arange(len(G)) - 1)[:, None] if neighbours is None else neighbours
         # fixed_point_batch: appended to the engine by batch.py (batch_source)
         with _CallbackErrors():
             return self.kernel.fixed_point_batch(
-                self._tables, np.ascontiguousarray(G, dtype=np.float64), P,
-                np.ascontiguousarray(S, dtype=np.float64), np.ascontiguousarray(neighbours, dtype=np.int64),
-                bool(warm), section, sec_mode, sec_event, fopts, iopts, tol, max_iter, fd_step, noise_floor)
+                self._tables, np.ascontiguousarray(G, dtype=np.float64), P, np.ascontiguousarray(S, dtype=np.float64),
+                np.ascontiguousarray(near, dtype=np.int64), bool(warm), section, sec_mode, sec_event, fopts, iopts,
+                tol, max_iter, fd_step, noise_floor)
 
     # ------------------------------------------------------------ model functions, compiled
     def _buffer(self, x) -> np.ndarray:
