@@ -66,13 +66,6 @@ def test_a_wrong_example_fails():
     assert runner.summarize(verbose=False).failed == 1
 
 
-# Files other sessions were editing when this rule came in; their owners add
-# the sections, then take their file off this list.
-SECTIONS_PENDING = {"locomotor/analysis/robustness.py",
-                    "locomotor/models/rhex.py", "locomotor/reproduce/rhex.py",
-                    "locomotor/reproduce/akh_clock.py", "locomotor/reproduce/steinkamp.py"}
-
-
 def _signature_names(obj) -> list[str]:
     try:
         signature = inspect.signature(obj)
@@ -137,16 +130,13 @@ def _section_problems(where: str, name: str, obj) -> list[str]:
 
 def _api_objects():
     for _, where, name in pages.api_names():
-        obj = getattr(importlib.import_module(where), name)
-        path = Path(inspect.getsourcefile(inspect.unwrap(obj))).resolve().relative_to(ROOT).as_posix()
-        yield where, name, obj, path
+        yield where, name, getattr(importlib.import_module(where), name)
 
 
 def test_every_public_callable_documents_its_parameters_returns_and_raises():
     problems = []
-    for where, name, obj, path in _api_objects():
-        if path not in SECTIONS_PENDING:
-            problems += _section_problems(where, name, obj)
+    for where, name, obj in _api_objects():
+        problems += _section_problems(where, name, obj)
     assert not problems, f"{len(problems)} numpydoc sections missing or wrong:\n" + "\n".join(problems)
 
 
@@ -183,7 +173,3 @@ def test_the_section_rule_catches_a_missing_a_misnamed_and_an_unraised_entry():
     assert _section_problems("m", "misnamed", misnamed) == [
         "m.misnamed: no Parameters entry for c", "m.misnamed: Parameters names b, not in the signature ['a', 'c']",
         "m.misnamed: no Returns section", "m.misnamed: raises, but has no Raises section"]
-
-
-def test_the_pending_list_names_files_that_hold_public_names_or_are_being_written():
-    assert all((ROOT / path).is_file() for path in SECTIONS_PENDING)

@@ -126,7 +126,37 @@ class BasinResult:
     returns a point took to come within ``tol`` of the fixed point (to close
     its other orbit, or to fail), -1 if undecided; ``period``: the period of
     an other orbit (0 elsewhere); ``status``: the engine status of a failing
-    point's last return (:meth:`outcome`)."""
+    point's last return (:meth:`outcome`).
+
+    Attributes
+    ----------
+    rmap : ReturnMap
+        The map iterated (:meth:`outcome` runs a failing point again on it).
+    coords : tuple of str
+        The section's coordinates, the grid's dimensions in order.
+    axes : tuple of numpy.ndarray
+        Each coordinate's grid values, increasing.
+    fixed_point : numpy.ndarray
+        The gait's point z* on the section.
+    label : numpy.ndarray
+        Grid-shaped int8: each point's :data:`BASIN_LABELS` key.
+    returns : numpy.ndarray
+        Grid-shaped int64: the returns that decided the point, -1 if undecided.
+    period : numpy.ndarray
+        Grid-shaped int64: an other orbit's period, 0 elsewhere.
+    status : numpy.ndarray
+        Grid-shaped int64: a failing point's last engine status (-1: refused by the section's check), 0 elsewhere.
+    max_returns : int
+        Returns iterated per point at most.
+    tol : float
+        The convergence tolerance (relative to max(1, |z*|)).
+    max_period : int
+        The longest other orbit recognised.
+    store : str or None
+        The zarr store it was computed in and read from (None: computed in memory).
+    points_computed : int or None
+        The points this call computed (0: all were stored before).
+    """
 
     rmap: ReturnMap = field(repr=False)
     coords: tuple[str, ...]
@@ -322,7 +352,37 @@ class ViabilityResult:
     action), :data:`LEAVES_GRID` (-2) where its image lies outside the grid; ``viable`` (states x actions): the action keeps the state in
     the kernel; ``kernel`` (grid-shaped): some action sequence from the
     state never fails; ``measure`` (grid-shaped): the share of actions that
-    are viable there (0 outside the kernel)."""
+    are viable there (0 outside the kernel).
+
+    Attributes
+    ----------
+    coords : tuple of str
+        The section's coordinates, the grid's dimensions in order.
+    axes : tuple of numpy.ndarray
+        Each coordinate's grid values, increasing.
+    action : str
+        The parameter chosen anew at each return.
+    actions : numpy.ndarray
+        Its values.
+    action_unit : str
+        The parameter's unit.
+    next_index : numpy.ndarray
+        States x actions, int64: the flat grid index of each image, or a failure code (above).
+    viable : numpy.ndarray
+        States x actions, bool: the action keeps the state in the kernel.
+    kernel : numpy.ndarray
+        Grid-shaped, bool: the viability kernel.
+    measure : numpy.ndarray
+        Grid-shaped: the share of viable actions.
+    sweeps : int
+        The backward iterations over the grid until the kernel stopped shrinking.
+    rmap : ReturnMap or None
+        The map the images came from (the action at its stored value).
+    store : str or None
+        The zarr store it was computed in and read from (None: computed in memory).
+    points_computed : int or None
+        The (state, action) points this call computed.
+    """
 
     coords: tuple[str, ...]
     axes: tuple[np.ndarray, ...]
@@ -450,7 +510,31 @@ def gait_sensitivity_norm(A, B, C, D) -> tuple[float, np.ndarray]:
     dz_{k+1} = A dz_k + B d_k, e_k = C dz_k + D d_k for a unit impulse
     d_0 = 1: sqrt(sum_k |e_k|^2) = sqrt(|D|^2 + B^T W B) with W the
     observability Gramian (A^T W A - W + C^T C = 0; A must be stable).
-    Returns the norm and each indicator's share (its own 2-norm)."""
+    Returns the norm and each indicator's share (its own 2-norm).
+
+    Parameters
+    ----------
+    A : array_like
+        n x n: the step-to-step Jacobian.
+    B : array_like
+        n numbers: the state's response to the disturbance.
+    C : array_like
+        m x n: the indicators' response to the state.
+    D : array_like
+        m numbers: the indicators' direct response to the disturbance.
+
+    Returns
+    -------
+    norm : float
+        The gait sensitivity norm.
+    per : numpy.ndarray
+        Each of the m indicators' own norm.
+
+    Raises
+    ------
+    ModelError
+        ``A`` not stable (max |lambda| >= 1).
+    """
     from scipy.linalg import solve_discrete_lyapunov  # scipy.linalg only when asked (start-up time)
 
     A = np.atleast_2d(np.asarray(A, dtype=float))
@@ -472,7 +556,27 @@ def gait_sensitivity_norm(A, B, C, D) -> tuple[float, np.ndarray]:
 class GaitSensitivity:
     """The gait sensitivity norm of a fixed point for one disturbance; the
     linearisation it came from (``A`` = DzP, ``B`` = dP/dd, indicators
-    e = C dz + D d) and each indicator's own norm."""
+    e = C dz + D d) and each indicator's own norm.
+
+    Attributes
+    ----------
+    norm : float
+        The gait sensitivity norm.
+    indicators : tuple of str
+        The indicators' names (a callable's ``__name__``, else "indicator").
+    per_indicator : numpy.ndarray
+        Each indicator's own norm.
+    disturbance : str
+        The disturbance in words ("parameter ..." or "push (...)").
+    A : numpy.ndarray
+        Coordinates x coordinates: the return map's Jacobian at the fixed point.
+    B : numpy.ndarray
+        Per coordinate: the next state's response to a unit disturbance.
+    C : numpy.ndarray
+        Indicators x coordinates: the indicators' response to the state.
+    D : numpy.ndarray
+        Per indicator: its direct response to a unit disturbance.
+    """
 
     norm: float
     indicators: tuple[str, ...]
@@ -521,6 +625,32 @@ def gait_sensitivity(rmap: ReturnMap, fixed_point, disturbance: str | Sequence[f
     return's end point (e.g. apex height), or a callable ``f(z, z_next,
     period)``.  Derivatives by central differences of step ``step``
     (relative) through the compiled batch.
+
+    Parameters
+    ----------
+    rmap : ReturnMap
+        The map.
+    fixed_point : FixedPointResult, mapping of str to float, or sequence of float
+        The gait's fixed point on the section.
+    disturbance : str or sequence of float
+        A parameter's name, or a direction (one number per section coordinate, finite).
+    indicators : sequence of str or callable, optional
+        The gait indicators (default: the period alone).
+    step : float, optional
+        The relative step of the central differences (default 1e-6).
+
+    Returns
+    -------
+    GaitSensitivity
+        The norm, each indicator's own norm and the linearisation A, B, C, D.
+
+    Raises
+    ------
+    ModelError
+        ``fixed_point`` no point of the section, a string indicator neither "period" nor a coordinate,
+        ``disturbance`` neither a parameter nor a finite direction, the return map undefined at a difference
+        point or at the disturbed parameter, or the map not stable at the fixed point
+        (:func:`gait_sensitivity_norm`).
     """
     z = point_of(rmap, fixed_point)
     d = rmap.dim
@@ -577,7 +707,23 @@ class EigenvalueGradients:
     """d lambda_i / d p_j at a fixed point (``gradients``: eigenvalues x
     parameters, complex), with the fixed point's own derivative
     ``dz_dp`` (coordinates x parameters) and ``max_modulus_gradient``, the
-    gradient of max |lambda|."""
+    gradient of max |lambda|.
+
+    Attributes
+    ----------
+    params : tuple of str
+        The parameters differentiated by.
+    z : numpy.ndarray
+        The fixed point.
+    eigenvalues : numpy.ndarray
+        The eigenvalues of DR at ``z`` (complex).
+    gradients : numpy.ndarray
+        Eigenvalues x parameters (complex): d lambda_i / d p_j.
+    dz_dp : numpy.ndarray
+        Coordinates x parameters: dz*/dp.
+    method : str
+        The Jacobian used, "variational" or "fd".
+    """
 
     params: tuple[str, ...]
     z: np.ndarray
@@ -615,6 +761,33 @@ def eigenvalue_gradients(rmap: ReturnMap, fixed_point, params: Sequence[str] | N
     (relative) of the ``method`` Jacobian ("variational": saltation matrices,
     smooth in the step; "fd"); then d lambda = w^H (dJ/dp) v / (w^H v) with
     the right and left eigenvectors v, w of a simple eigenvalue.
+
+    Parameters
+    ----------
+    rmap : ReturnMap
+        The map.
+    fixed_point : FixedPointResult, mapping of str to float, or sequence of float
+        The fixed point.
+    params : sequence of str, optional
+        Parameters of the model (default: all of them).
+    method : {"variational", "fd"}, optional
+        The Jacobian: :func:`jacobian_variational` (the default) or :func:`jacobian_fd`.
+    step : float, optional
+        The relative parameter step, 0 < step < 1 (default 1e-4).
+
+    Returns
+    -------
+    EigenvalueGradients
+        The eigenvalues, their gradients and dz*/dp.
+
+    Raises
+    ------
+    ModelError
+        ``method`` not one of the two, ``step`` out of range, ``fixed_point`` no point of the section,
+        a name of ``params`` not a parameter of the model, or the return map undefined at a parameter
+        step.
+    ReturnMapError
+        A Jacobian's run not reaching the section.
     """
     if method not in ("variational", "fd"):
         raise ModelError(f"method = {method!r}; allowed: 'variational', 'fd'")
@@ -656,7 +829,27 @@ class EigenvalueOptimum:
     """The result of :func:`optimise_eigenvalues`: the parameters reached,
     max |lambda| there, the fixed point, and the map evaluations it took
     (``evaluations``: gradient evaluations, each a fixed point and its
-    gradients)."""
+    gradients).
+
+    Attributes
+    ----------
+    params : dict of str to float
+        The parameters of the best point reached (the least max |lambda|).
+    max_modulus : float
+        max |lambda| there.
+    z : numpy.ndarray
+        Its fixed point.
+    start_max_modulus : float
+        max |lambda| at the first evaluation.
+    evaluations : int
+        The evaluations, trial points without a fixed point included.
+    converged : bool
+        Whether L-BFGS-B converged or the target was reached.
+    message : str
+        How the search ended, in words.
+    history : tuple of float
+        max |lambda| of every evaluation that found a fixed point, in order.
+    """
 
     params: dict[str, float]
     max_modulus: float
@@ -685,7 +878,37 @@ def optimise_eigenvalues(rmap: ReturnMap, guess, bounds: Mapping[str, tuple[floa
     ``max_evaluations``, or where L-BFGS-B converges.  A trial point where
     no fixed point is found counts as an evaluation worse than the last
     one, so the search backs off from it (the message counts them); only a
-    start without a fixed point is an error."""
+    start without a fixed point is an error.
+
+    Parameters
+    ----------
+    rmap : ReturnMap
+        The map; the search starts from its parameters, clipped to ``bounds``.
+    guess : FixedPointResult, mapping of str to float, or sequence of float
+        A guess of the first fixed point.
+    bounds : mapping of str to (float, float)
+        Each parameter varied -> its (low, high), low < high.
+    method : {"variational", "fd"}, optional
+        The Jacobian of :func:`eigenvalue_gradients` (default "variational").
+    max_evaluations : int, optional
+        L-BFGS-B's limit on evaluations, 1 to 100000 (default 50).
+    target : float, optional
+        The max |lambda| to stop at, >= 0 (default 0).
+
+    Returns
+    -------
+    EigenvalueOptimum
+        The best point reached, with the search's record.
+
+    Raises
+    ------
+    ModelError
+        ``max_evaluations`` or ``target`` out of range, ``guess`` no point of the section, a name of
+        ``bounds`` not a parameter of the model, low >= high, or no fixed point at the start; at an
+        evaluation, as for :func:`eigenvalue_gradients`.
+    ReturnMapError
+        At an evaluation, as for :func:`eigenvalue_gradients`.
+    """
     from scipy.optimize import minimize  # scipy.optimize only when asked (start-up time)
 
     max_evaluations = check_integer("max_evaluations", max_evaluations, 1, 100000)
