@@ -209,6 +209,9 @@ def test_demo_through_the_cli(tmp_path):
     out = json.loads(res.stdout)
     assert out["verdict"] == "stable" and abs(out["fixed_point"]["apex_height_m"] - 0.9402671443) < 1e-8
     assert png.stat().st_size > 10_000 and png.read_bytes()[:4] == b"\x89PNG"
+    text = CliRunner().invoke(main, ["demo", "--plot", str(png)]).stdout
+    # the stable gait's characteristic time in words, never as a bare negative number
+    assert "decays by a factor e in 0.1384 s" in text and "characteristic time -" not in text
 
 
 def test_reproduce_through_the_cli(tmp_path):

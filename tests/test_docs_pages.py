@@ -248,3 +248,15 @@ def test_stale_cache_folders_go_and_the_math_cache_stays(tmp_path):
     left = sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*") if p.is_dir())
     assert left == ["gallery", "gallery/akh-fig2", "gallery/akh-fig2/k3", "math", "models", "models/slip",
                     "models/slip/k1"]
+
+
+def test_model_page_says_the_characteristic_time_in_words(tmp_path):
+    # period / ln max|lambda| is negative for a stable gait: the page says what it means
+    record = {"model": "slip", "ok": True,
+              "fixed_point": {"section": "apex", "coords": ["y"], "guess": [1.0], "converged": True,
+                              "message": "converged", "z": [0.94], "residual": 1e-12, "iterations": 3,
+                              "period": 0.25, "fixed": {}},
+              "stability": {"eigenvalues": [[-0.16, 0.0]], "abs_det": 0.16, "verdict": "stable",
+                            "characteristic_time": -0.1384}}
+    text = pages._model_page("slip", record, tmp_path, None)
+    assert "decays by a factor e in 0.1384 s" in text and "characteristic time -" not in text

@@ -358,6 +358,22 @@ def _num(v, fmt=".10g") -> str:
     return "-" if v is None else format(v, fmt)
 
 
+def _time_unit(name: str) -> str:
+    import locomotor as lm
+    from locomotor.plots import time_unit
+
+    return time_unit(lm.get_model(name))
+
+
+def _e_folding(ct, unit: str) -> str:
+    """A signed characteristic time (period / ln max|lambda|) in words: a
+    bare negative number reads as a defect."""
+    if ct is None or not math.isfinite(ct):
+        return "max |lambda| = 1: a perturbation neither grows nor decays to first order"
+    return (f"a perturbation along the slowest mode {'decays' if ct < 0 else 'grows'} by a factor e in "
+            f"{abs(ct):.6g} {unit} (period / |ln max|lambda||)")
+
+
 def _model_page(name: str, record: dict, folder: Path, handwritten: Path | None) -> str:
     import locomotor as lm
     from locomotor.models import REGISTRY
@@ -444,8 +460,9 @@ def _model_page(name: str, record: dict, folder: Path, handwritten: Path | None)
             lines += ["", "| eigenvalue | modulus |", "|---|---|"]
             lines += [f"| {re:.10g} {im:+.10g}j | {math.hypot(re, im):.10g} |" for re, im in st["eigenvalues"]]
             lines += ["", f"Period {_num(fp['period'], '.10g')}, |det| {_num(st['abs_det'], '.6g')}, "
-                      f"verdict **{st['verdict']}** (finite-difference Jacobian), characteristic time "
-                      f"{_num(st['characteristic_time'], '.6g')}; computed in {record.get('fixed_point_seconds')} s.", ""]
+                      f"verdict **{st['verdict']}** (finite-difference Jacobian); "
+                      f"{_e_folding(st['characteristic_time'], _time_unit(name))}; "
+                      f"computed in {record.get('fixed_point_seconds')} s.", ""]
     tr = record.get("trajectory")
     if tr:
         what = "two returns from the fixed point" if record.get("stability") else "a run from the defaults"

@@ -115,6 +115,14 @@ def slip_seyfarth(out_dir: Path | None = None, plot: str | None = None, *, pertu
     return result
 
 
+def _e_folding_words(ct: float) -> str:
+    """A signed characteristic time (period / ln max|lambda|) in words."""
+    if not math.isfinite(ct):
+        return "max |lambda| = 1: a perturbation neither grows nor decays to first order"
+    return (f"a perturbation along the slowest mode {'decays' if ct < 0 else 'grows'} by a factor e in "
+            f"{abs(ct):.4f} s (period / |ln max|lambda||)")
+
+
 def _report_slip(r: dict) -> str:
     lines = [
         "SLIP running gait, Seyfarth et al. (2002) parameters: m = 80 kg, L0 = 1 m, k = 20 kN/m,",
@@ -126,7 +134,7 @@ def _report_slip(r: dict) -> str:
         "eigenvalue (variational):        " + ", ".join(f"{a:.10f}{b:+.10f}j" for a, b in r["eigenvalues_variational"]),
         f"  the two Jacobians differ by {r['jacobian_difference']:.1e}",
         f"|det| = {r['abs_det']:.10f}; verdict: {r['verdict']}; "
-        f"characteristic time {r['characteristic_time_s']:.4f} s",
+        + _e_folding_words(r["characteristic_time_s"]),
         f"iterates from {r['perturbed_start_m']:.4f} m: " + ", ".join(f"{v:.6f}" for v in r["iterates_m"][:6]) + ", ...",
     ]
     if "figure" in r:
