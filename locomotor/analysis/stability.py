@@ -151,19 +151,20 @@ def find_fixed_point(rmap: ReturnMap, guess, *, tol: float = 1e-11, max_iter: in
     res_prev, z_prev, dz_prev = math.inf, None, None
     halvings = 0
     period = math.nan
-    best_res, best_z, best_period, stalled = math.inf, None, math.nan, 0
+    stalled = 0
     for it in range(1, max_iter + 1):
         out, periods, statuses = rmap.batch(np.vstack([z, central_points(z, h)]))
         ok = statuses[0] == st.SECTION
         res = float(np.max(np.abs(out[0] - z))) if ok else math.inf
-        # a residual wandering at the map's noise: stop at the best iterate
-        stalled = 0 if res <= 0.5 * best_res else stalled + 1
-        if res < best_res:
-            best_res, best_z, best_period = res, z, float(periods[0])
-        if stalled >= STALLED_ITERATIONS and best_res <= noise_floor * max(1.0, float(np.max(np.abs(best_z)))):
-            return FixedPointResult(best_z, best_res, it, True,
-                                    f"converged to the map's accuracy (residual {best_res:.1e})",
-                                    best_period, rmap.coords)
+        # a residual wandering at the map's noise: stop at the best iterate,
+        # this one or the last accepted (accepted residuals only fall)
+        stalled = 0 if res <= 0.5 * res_prev else stalled + 1
+        if stalled >= STALLED_ITERATIONS:
+            best = (z, res, float(periods[0])) if res < res_prev else (z_prev, res_prev, period)
+            if best[1] <= noise_floor * max(1.0, float(np.max(np.abs(best[0])))):
+                return FixedPointResult(best[0], best[1], it, True,
+                                        f"converged to the map's accuracy (residual {best[1]:.1e})",
+                                        best[2], rmap.coords)
         if not res < res_prev * (1 + 1e-9) + 1e-300 and z_prev is not None:
             # the last step made things worse: halve it and try again
             halvings += 1

@@ -157,11 +157,6 @@ def _newton_point(T, guess, p, s, sec, sec_mode, sec_event, fopts, iopts, tol, m
     have_prev = False
     halvings = 0
     period = np.nan
-    best_res = np.inf
-    best_period = np.nan
-    best_z = np.empty(d)
-    best_J = np.full((d, d), np.nan)
-    best_is_current = False
     stalled = 0
     for it in range(1, max_iter + 1):
         st, per = _batch_return(T, z, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc, recs)
@@ -172,33 +167,32 @@ def _newton_point(T, guess, p, s, sec, sec_mode, sec_event, fopts, iopts, tol, m
             for i in range(d):
                 f0[i] = zc[i]
                 res = max(res, abs(zc[i] - z[i]))
-        # a residual wandering at the map's noise: stop at the best iterate
-        if res <= 0.5 * best_res:
+        # a residual wandering at the map's noise: stop at the best iterate,
+        # this one or the last accepted (accepted residuals only fall)
+        if res <= 0.5 * res_prev:
             stalled = 0
         else:
             stalled += 1
-        best_is_current = False
-        if res < best_res:
-            best_res = res
-            best_period = per
-            best_is_current = True
-            for i in range(d):
-                best_z[i] = z[i]
         if stalled >= STALLED_ITERATIONS:
+            current = res < res_prev
+            best = z if current else z_prev
+            best_res = res if current else res_prev
             zscale = 1.0
             for i in range(d):
-                zscale = max(zscale, abs(best_z[i]))
+                zscale = max(zscale, abs(best[i]))
             if best_res <= noise_floor * zscale:
                 for i in range(d):
-                    z_out[i] = best_z[i]
-                fail = 0
-                if best_is_current:
-                    fail = _stencil_jacobian(T, z, h, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc,
-                                             zi, recs, best_J)
-                for i in range(d):
-                    for j in range(d):
-                        J_out[i, j] = best_J[i, j] if fail == 0 else np.nan
-                return FP_MAP_ACCURACY, best_res, it, best_period, fail
+                    z_out[i] = best[i]
+                if not current:
+                    for i in range(d):
+                        for j in range(d):
+                            J_out[i, j] = J_prev[i, j]
+                    return FP_MAP_ACCURACY, res_prev, it, period, 0
+                fail = _stencil_jacobian(T, z, h, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc, zi,
+                                         recs, J_out)
+                if fail != 0:
+                    J_out[:, :] = np.nan
+                return FP_MAP_ACCURACY, res, it, per, fail
         if have_prev and not res < res_prev * (1 + 1e-9) + 1e-300:
             # the last step made things worse: halve it and try again
             halvings += 1
@@ -228,10 +222,6 @@ def _newton_point(T, guess, p, s, sec, sec_mode, sec_event, fopts, iopts, tol, m
         for i in range(d):
             zscale = max(zscale, abs(z[i]))
         fail = _stencil_jacobian(T, z, h, p, s, sec, sec_mode, sec_event, fopts, iopts, W, x0, zc, zi, recs, J)
-        if best_is_current:
-            for i in range(d):
-                for j in range(d):
-                    best_J[i, j] = J[i, j] if fail == 0 else np.nan
         for i in range(d):
             z_out[i] = z[i]
         if res <= tol * zscale:
