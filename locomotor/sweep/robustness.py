@@ -90,13 +90,9 @@ def basin(rmap: ReturnMap, fixed_point, grid: Mapping[str, Sequence[float]], *, 
         ``retries``, ``progress`` and ``chunks`` are not used.
     workers : int, optional
         Processes (an integer >= 1; default: one per core), checked even without ``store`` or ``executor``.
-    address : str, optional
-        A Dask scheduler's address (``executor="dask"``); None or "local": a LocalCluster of ``workers``
-        processes.
-    retries : int, optional
-        Times a chunk whose worker was lost is run again (default 3).
-    progress : bool, optional
-        Progress on stderr (default: when stderr is a terminal).
+    address, retries, progress : optional
+        As for :func:`locomotor.sweep.run_chunks`: the Dask scheduler, the reruns of a chunk whose
+        worker was lost (default 3), progress on stderr (default: when stderr is a terminal).
     chunks : int or sequence of int, optional
         Points per chunk: one size for every coordinate, or one per coordinate, each >= 1 (default: the
         sweep's default chunking).
@@ -166,22 +162,9 @@ def viability(rmap: ReturnMap, grid: Mapping[str, Sequence[float]], action: str,
         The parameter of the model chosen anew at every return.
     actions : sequence of float
         Its values (at least one, finite), in the parameter's unit.
-    store : str or os.PathLike, optional
-        A zarr folder to save to and resume from (default: none, the result is kept in memory).
-    executor : {"local", "dask", "serial"}, optional
-        Who computes the chunks: "local" processes (the default when ``store`` is given), "dask" (at
-        ``address``) or "serial" (this process).  With neither ``store`` nor ``executor`` the grid is
-        computed whole in this process by :func:`locomotor.analysis.robustness.viability`, and ``address``,
-        ``retries``, ``progress`` and ``chunks`` are not used.
-    workers : int, optional
-        Processes (an integer >= 1; default: one per core), checked even without ``store`` or ``executor``.
-    address : str, optional
-        A Dask scheduler's address (``executor="dask"``); None or "local": a LocalCluster of ``workers``
-        processes.
-    retries : int, optional
-        Times a chunk whose worker was lost is run again (default 3).
-    progress : bool, optional
-        Progress on stderr (default: when stderr is a terminal).
+    store, executor, workers, address, retries, progress : optional
+        As for :func:`basin` (with neither ``store`` nor ``executor`` the grid is computed whole in this
+        process by :func:`locomotor.analysis.robustness.viability`).
     chunks : int or sequence of int, optional
         Points per chunk: one size for every dimension, or one per coordinate and one for the action
         (last), each >= 1 (default: the sweep's default chunking).
@@ -197,14 +180,10 @@ def viability(rmap: ReturnMap, grid: Mapping[str, Sequence[float]], action: str,
     ModelError
         ``action`` not a parameter of the model, ``actions`` not finite numbers, an unknown or missing
         coordinate in ``grid``, a grid axis that is not at least 2 finite increasing values, an unknown
-        ``executor``, ``workers`` not an integer >= 1, bad ``chunks``, a store that holds another job
-        (other model, parameters, grid, settings or rule version), or the Dask executor without
-        dask.distributed or with a scheduler that cannot be reached.
-    LocomotorRuntimeError
-        The local workers died ``retries`` + 1 times, or another run created the same store meanwhile.
-    SweepInterrupted
-        Ctrl-C with ``store`` or ``executor``: what was done is stored (a ``KeyboardInterrupt``; without
-        them, Ctrl-C raises a plain ``KeyboardInterrupt``).
+        ``executor``, ``workers`` not an integer >= 1, bad ``chunks``, or a store or executor refused
+        as by :func:`basin`.
+    LocomotorRuntimeError, SweepInterrupted
+        As for :func:`basin`.
     """
     if not _distributed(store, executor, workers):
         return rb.viability(rmap, grid, action, actions)
