@@ -836,9 +836,7 @@ class Model:
                 raise ModelError(f"section {sec.name!r}: mode {sec.mode!r} has no event {sec.event!r}")
             if next(e for e in m.events if e.name == sec.event).kind == "terminal":
                 raise ModelError(f"section {sec.name!r}: event {sec.event!r} is terminal")
-            if isinstance(sec.warm_up, bool) or not isinstance(sec.warm_up, int) or not 0 <= sec.warm_up <= 10_000:
-                raise ModelError(f"section {sec.name!r}: warm_up = {sec.warm_up!r}; allowed: a whole number of "
-                                 "crossings in [0, 10000]")
+            check_integer(f"section {sec.name!r}: warm_up", sec.warm_up, 0, 10_000)
         if self.initial_mode is not None and self.initial_mode not in names:
             raise ModelError(f"initial_mode {self.initial_mode!r} is not a mode")
         for key, (mode, values) in self.initial_conditions.items():

@@ -214,9 +214,10 @@ def _model_record(name: str, folder: Path) -> dict:
     else:
         rm = lm.ReturnMap(name)
         start = time.perf_counter()
-        fp = lm.find_fixed_point(rm, rm.default_guess())
+        guess = rm.default_guess()        # a warm-up run for some sections: once
+        fp = lm.find_fixed_point(rm, guess)
         record["fixed_point"] = {"section": rm.section.name, "coords": list(rm.coords),
-                                 "guess": rm.default_guess().tolist(), "converged": fp.converged,
+                                 "guess": guess.tolist(), "converged": fp.converged,
                                  "message": fp.message, "z": fp.z.tolist(), "residual": fp.residual,
                                  "iterations": fp.iterations, "period": fp.period,
                                  "fixed": dict(rm.fixed)}
